@@ -7,12 +7,12 @@ of the static workspace, 1.2 m below Pi):
    and of the polynomial baseline after Jiang & Gosselin
    (:mod:`planner.motions.baseline`) for the same targets and limits, both
    verified at 1 kHz; "-" where the baseline finds no feasible duration.
-2. Solve times against the grid: one min-time IPOPT solve of a single target
-   (0.7 m, outside the SEW) from the pendulum-swing guess, for 10 .. 200
-   intervals in all (two legs), with the iterations, the time per
-   iteration and the build time of the program; then the whole planner
-   (guess, solve, verification at 1 kHz, refinement) for the single target
-   on the default grid and for a 4-target tour.
+2. Solve times against the grid: min-time IPOPT solves of a single target
+   (0.7 m, outside the SEW) for 24 .. 200 intervals in all (two legs), from
+   the pendulum-swing guess and from the coarse solve the planner makes
+   first, with the iterations, the time per iteration and the build time of
+   the program; then the whole planner (guesses, solves, verification at
+   1 kHz, refinement) for the single target and for a 4-target tour.
 
 Usage:  python benchmarks/point_to_point.py [--quick]
 """
@@ -29,7 +29,8 @@ import numpy as np
 
 from planner import Robot
 from planner.motions.baseline import baseline_with_backswing
-from planner.motions.point_to_point import PointToPointProblem, swing_guess
+from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, FROM_COARSE_OPTIONS,
+                                            PointToPointProblem, swing_guess)
 from planner.solve import check
 from planner.workspace import in_static_workspace
 
@@ -78,53 +79,70 @@ def compare(r, quick):
 
 
 def grid(r, quick):
-    print("\n2a. one min-time solve, single target 0.7 m, from the pendulum-swing guess "
-          "(build: program + IPOPT solver; IPOPT: best of 3 solves)")
-    print(f"{'intervals':>9s} {'expand':>6s} {'build s':>8s} {'IPOPT s':>8s} {'iter':>5s} "
-          f"{'ms/iter':>8s} {'duration s':>10s} {'verified':>9s}")
+    print("\n2a. one min-time solve of a single target (0.7 m) against the grid: from the "
+          "pendulum-swing guess ('cold'), and the planner's way, a coarse solve "
+          f"({COARSE_NODES_PER_SEGMENT} intervals per leg) from the guess, then the fine grid "
+          "from that motion (build: program + IPOPT solver; IPOPT times: best of 3)")
+    print(f"{'intervals':>9s} {'build s':>8s} {'cold s':>7s} {'iter':>5s} {'ms/iter':>8s} "
+          f"{'coarse s':>9s} {'iter':>5s} {'fine s':>7s} {'iter':>5s} {'c+f s':>6s} "
+          f"{'duration s':>10s} {'verified':>9s}")
     problem = PointToPointProblem(r, START, [[0.7, 0.0, -1.2]])
     guess, legs = swing_guess(r, problem.stops, 1)
     groups = problem.screen(guess)
-    for per_leg in ((5, 12, 25, 50) if quick else (5, 12, 25, 50, 100)):
-        for expand in (False, True):
-            tr = problem.transcription.with_options(nodes_per_segment=per_leg, constraints=groups,
-                                                    expand=expand)
-            t0 = time.perf_counter()
-            prog = problem.program(tr)
-            problem.set_objective(prog, "min-time")
-            prog._build()
-            build = time.perf_counter() - t0
-            best = None
-            for _ in range(1 if quick else 3):
-                sol = prog.solve(prog.guess_from(guess, legs))
-                best = sol if best is None or sol.solve_time < best.solve_time else best
-            ok = check(r, prog.trajectory(best), 1000.0).feasible
-            print(f"{2 * per_leg:9d} {str(expand):>6s} {build:8.3f} {best.solve_time:8.3f} "
-                  f"{best.iterations:5d} {1000 * best.solve_time / max(best.iterations, 1):8.1f} "
-                  f"{np.sum(best.durations):10.4f} {str(ok):>9s}")
 
-    print("\n2b. the whole planner (guesses, solves, 1 kHz verification, refinement); "
-          "'again': the same problem planned a second time, its programs and IPOPT solvers "
-          "reused from the first")
-    print(f"{'case':34s} {'expand':>6s} {'run':>6s} {'plan s':>7s} {'IPOPT s':>8s} "
-          f"{'solves':>6s} {'iter':>5s} {'duration s':>10s}")
+    def build(per_leg):
+        tr = problem.transcription.with_options(nodes_per_segment=per_leg, constraints=groups)
+        t0 = time.perf_counter()
+        prog = problem.program(tr)
+        problem.set_objective(prog, "min-time")
+        prog._build()
+        prog._build(FROM_COARSE_OPTIONS)
+        return prog, time.perf_counter() - t0
+
+    def best_of(solve):
+        runs = [solve() for _ in range(1 if quick else 3)]
+        return min(runs, key=lambda s: s.solve_time)
+
+    coarse, _ = build(COARSE_NODES_PER_SEGMENT)
+    c = best_of(lambda: coarse.solve(coarse.guess_from(guess, legs)))
+    seed = coarse.trajectory(c)
+    for per_leg in ((12, 25, 50) if quick else (12, 25, 50, 100)):
+        prog, t_build = build(per_leg)
+        cold = best_of(lambda: prog.solve(prog.guess_from(guess, legs)))
+        head = (f"{2 * per_leg:9d} {t_build:8.3f} {cold.solve_time:7.3f} {cold.iterations:5d} "
+                f"{1000 * cold.solve_time / max(cold.iterations, 1):8.1f}")
+        if per_leg < 2 * COARSE_NODES_PER_SEGMENT:          # the planner solves it cold
+            ok = check(r, prog.trajectory(cold), 1000.0).feasible
+            print(f"{head} {'-':>9s} {'-':>5s} {'-':>7s} {'-':>5s} {'-':>6s} "
+                  f"{np.sum(cold.durations):10.4f} {str(ok):>9s}")
+            continue
+        fine = best_of(lambda: prog.solve(prog.guess_from(seed, c.durations),
+                                          options=FROM_COARSE_OPTIONS))
+        ok = check(r, prog.trajectory(fine), 1000.0).feasible
+        print(f"{head} {c.solve_time:9.3f} {c.iterations:5d} {fine.solve_time:7.3f} "
+              f"{fine.iterations:5d} {c.solve_time + fine.solve_time:6.3f} "
+              f"{np.sum(fine.durations):10.4f} {str(ok):>9s}")
+
+    print("\n2b. the whole planner (guesses, coarse and fine solves, 1 kHz verification, "
+          "refinement); 'again': the same problem planned a second time, its programs and "
+          "IPOPT solvers reused from the first")
+    print(f"{'case':34s} {'run':>6s} {'plan s':>7s} {'IPOPT s':>8s} {'solves':>6s} "
+          f"{'iter':>5s} {'duration s':>10s}")
     tour = CASES["tour of 4 (problems/p2p_tour)"]
     for name, targets, per_leg in (("single 0.7 m, 2 x 50 intervals", [[0.7, 0.0, -1.2]], 50),
-                                   ("tour of 4, 5 x 40 intervals", tour, 40)):
-        for expand in (False, True):
-            for run in ("first", "again"):
-                problem = PointToPointProblem(r, START, targets)
-                problem.transcription = problem.transcription.with_options(
-                    nodes_per_segment=per_leg, expand=expand)
-                t0 = time.perf_counter()
-                res = problem.solve()
-                wall = time.perf_counter() - t0
-                d = res.details
-                print(f"{name:34s} {str(expand):>6s} {run:>6s} {wall:7.2f} "
-                      f"{d['solve_time_s']:8.2f} {len(d['solves']):6d} "
-                      f"{d['ipopt_iterations']:5d} "
-                      f"{res.trajectory.duration if res.success else float('nan'):10.3f}")
-
+                                   ("single 0.7 m, 2 x 40 (default)", [[0.7, 0.0, -1.2]], 40),
+                                   ("tour of 4, 5 x 40 (default)", tour, 40)):
+        for run in ("first", "again"):
+            problem = PointToPointProblem(r, START, targets)
+            problem.transcription = problem.transcription.with_options(
+                nodes_per_segment=per_leg)
+            t0 = time.perf_counter()
+            res = problem.solve()
+            wall = time.perf_counter() - t0
+            d = res.details
+            print(f"{name:34s} {run:>6s} {wall:7.2f} {d['solve_time_s']:8.2f} "
+                  f"{len(d['solves']):6d} {d['ipopt_iterations']:5d} "
+                  f"{res.trajectory.duration if res.success else float('nan'):10.3f}")
 
 
 def main():

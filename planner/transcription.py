@@ -66,10 +66,14 @@ Sec. 7 robot) it can only happen on Pi, which the ``singularity_plane`` rows
 keep away.
 
 Variables are scaled (p by 1 m, v by 1 m/s, a by g, j by 10 g/s, T by 1 s)
-so that IPOPT sees numbers of order one.  The program is a CasADi MX graph
-over one SX function per interval, mapped over the grid: building it takes
-0.05-0.15 s and the derivatives are those of one interval, evaluated K
-times (``expand=True`` trades a longer build for cheaper iterations).
+so that IPOPT sees numbers of order one.  The dynamics and path rows of
+one interval are one SX function of its 22 scaled variables (the two nodes,
+the jerk, the segment duration), applied at every interval; its Jacobian and
+weighted Hessian are derived once and scattered into the program's sparse
+matrices (:mod:`planner.stagewise`).  Building a program takes 0.05-0.1 s
+and each IPOPT iteration evaluates compiled SX code: 4-10 ms for 100
+intervals on a 2-core x86_64, most of it in IPOPT's sparse linear solver
+(MUMPS).
 
 Cost.  Per check point the rows cost, in Hessian operations: tensions ~600
 (special layout, 3 rows), plane 0, cable lengths ~140, Sigma ~400, winch
@@ -147,11 +151,6 @@ class JerkTranscription:
         Optional bound on each Cartesian jerk component, m/s^3.
     duration_bounds : (float, float)
         Bounds on each segment duration T_s, s.
-    expand : bool
-        Let CasADi expand the program into scalar (SX) operations before
-        solving: building takes longer (about 0.4 s for 100 intervals), each
-        IPOPT iteration less (the derivatives are cheaper); worth it when a
-        program is solved several times (:meth:`JerkProgram.retune`).
 
     The back-offs, ``jerk_limit`` and ``duration_bounds`` only set bounds:
     two transcriptions with the same :meth:`structure` give the same
@@ -168,7 +167,6 @@ class JerkTranscription:
     constraints: tuple = GROUPS
     jerk_limit: Optional[float] = None
     duration_bounds: tuple = (0.05, 60.0)
-    expand: bool = False
 
     def with_options(self, **changes) -> "JerkTranscription":
         """A copy with some options changed (e.g. a larger back-off)."""
@@ -176,8 +174,7 @@ class JerkTranscription:
 
     def structure(self) -> tuple:
         """The options that shape the program (the others are bounds only)."""
-        return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints),
-                self.expand)
+        return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints))
 
     def transcribe(self, robot, segments: int) -> "JerkProgram":
         """Build the program of ``segments`` segments for ``robot``.
@@ -434,29 +431,45 @@ class JerkProgram:
         self.T = self._variable("T", (segments, 1), 1.0, *tr.duration_bounds, init=1.0)
         self._extras = []
 
-        # One interval as an SX function, mapped over the grid.
+        # One interval as an SX function of its scaled variables, applied at
+        # every interval; the last node's rows as another (planner.stagewise).
         self.path = path = PathRows(robot, tr)
-        xk, xk1, jk, hk = ca.SX.sym("x", 9), ca.SX.sym("x1", 9), ca.SX.sym("j", 3), ca.SX.sym("h")
+        zx, zx1, zj, zt = ca.SX.sym("x", 9), ca.SX.sym("x1", 9), ca.SX.sym("j", 3), ca.SX.sym("T")
+        xs, js = ca.DM(self._xscale), 10.0 * g
+        xk, xk1, jk, hk = zx * xs, zx1 * xs, zj * js, zt / n
         p1, v1, a1 = flow(xk, jk, hk)
-        defect = (ca.vertcat(p1, v1, a1) - xk1) / ca.DM(self._xscale)
+        defect = (ca.vertcat(p1, v1, a1) - xk1) / xs
         rows = []
         for q in range(m):
             pq, vq, aq = flow(xk, jk, hk * (q / m)) if q else (xk[0:3], xk[3:6], xk[6:9])
             rows.append(path.point(pq, vq, aq, jk))
         if path.jerk is not None:
             rows.append(path.jerk(xk1[0:3], xk1[3:6], xk1[6:9], jk))   # = the flow at a solution
-        interval = ca.Function("interval", [xk, xk1, jk, hk], [defect, ca.vertcat(*rows)])
-        hrow = ca.kron(self.T.T, ca.DM.ones(1, n)) / n                   # (1, K)
-        self.h = self.T / n
-        defects, values = interval.map(K)(self.X[:, :K], self.X[:, 1:], self.J, hrow)
-        self._add_g(ca.vec(defects), 0.0, 0.0, ("dynamics", 9))
+        interval = ca.Function("interval", [ca.vertcat(zx, zx1, zj, zt)],
+                               [ca.vertcat(defect, *rows)])
+        last = ca.Function("last", [ca.vertcat(zx, zj)],
+                           [path.point(xk[0:3], xk[3:6], xk[6:9], jk)])
         per = path.size * m + (3 if path.jerk is not None else 0)
-        self._path_values = values                                       # (per, K)
-        self._path_block = self._add_g(ca.vec(values), 0.0, 0.0, ("path", per))
-        x_end = self.X[:, K]
-        last = path.point(x_end[0:3], x_end[3:6], x_end[6:9], self.J[:, K - 1])
-        self._last_values = last
-        self._last_block = self._add_g(last, 0.0, 0.0, ("last", path.size))
+        k = np.arange(K)
+        i9, i3 = np.arange(9)[:, None], np.arange(3)[:, None]
+        x_at, j_at = 9 * k + i9, 9 * (K + 1) + 3 * k + i3                # (9, K), (3, K)
+        t_at = 9 * (K + 1) + 3 * K + k // n
+        path_rows = 9 * K + per * k + np.arange(per)[:, None]           # (per, K)
+        last_rows = 9 * K + per * K + np.arange(path.size)
+        from .stagewise import Stage
+        self._stages = [
+            Stage(interval, np.vstack([x_at, x_at + 9, j_at, t_at[None, :]]),
+                  np.vstack([x_at, path_rows])),
+            Stage(last, np.concatenate([9 * K + i9[:, 0], j_at[:, -1]])[:, None],
+                  last_rows[:, None])]
+        # Placeholders of the path rows for the planner's expressions
+        # (tension_margins), replaced by the rows themselves in _ensure_nlp.
+        self._path_values = ca.MX.sym("path_values", per, K)
+        self._last_values = ca.MX.sym("last_values", path.size, 1)
+        self._placeholders = [(self._path_values, path_rows), (self._last_values, last_rows)]
+        self._add_g(None, 0.0, 0.0, ("dynamics", 9), size=9 * K)
+        self._path_block = self._add_g(None, 0.0, 0.0, ("path", per), size=per * K)
+        self._last_block = self._add_g(None, 0.0, 0.0, ("last", path.size), size=path.size)
         self._set_path_bounds(tr)
 
     def _set_path_bounds(self, tr):
@@ -500,12 +513,15 @@ class JerkProgram:
         self._solver = None
         return ca.reshape(z, shape[0], shape[1]) * ca.DM(scale)
 
-    def _add_g(self, expr, lb, ub, block) -> int:
+    def _add_g(self, expr, lb, ub, block, size=None) -> int:
+        """Add a block of rows: an MX expression, or (``expr`` None) ``size``
+        stage rows (see :mod:`planner.stagewise`); returns its handle."""
         import casadi as ca
-        expr = ca.vec(expr)
-        size = expr.shape[0]
-        self._gblocks.append((sum(e.shape[0] for e in self._g), size, block))
-        self._g.append(expr)
+        if expr is not None:
+            expr = ca.vec(expr)
+            size = expr.shape[0]
+        self._gblocks.append((self.constraint_count(), size, block))
+        self._g.append((expr, size))
         self._lbg.append(np.broadcast_to(np.asarray(lb, dtype=float), (size,)).astype(float))
         self._ubg.append(np.broadcast_to(np.asarray(ub, dtype=float), (size,)).astype(float))
         self._solver = None
@@ -616,25 +632,28 @@ class JerkProgram:
         per set of options) until the program changes."""
         import casadi as ca
         merged = dict(IPOPT_OPTIONS)
-        merged["expand"] = bool(self.transcription.expand)
         merged.update(options or {})
         key = tuple(sorted((k, repr(v)) for k, v in merged.items()))
         self._ensure_nlp()
         if key not in self._solvers:
-            self._solvers[key] = ca.nlpsol("jerk_program", "ipopt", self._nlp, merged)
+            self._solvers[key] = ca.nlpsol("jerk_program", "ipopt", self._nlp,
+                                           dict(merged, **self._derivatives))
         self._solver_opts = merged
         return self._solvers[key]
 
 
     def _ensure_nlp(self):
-        """The NLP expressions and the constraint function, after any change."""
+        """The NLP, its derivative functions and the constraint function, after any change."""
         import casadi as ca
+        from .stagewise import Stagewise
         if self._solver is None:                         # the program changed
             self._solvers = {}
             z = ca.vertcat(*[v[1] for v in self._vars])
-            g = ca.vertcat(*self._g)
-            self._nlp = {"x": z, "f": self._objective, "g": g}
-            self._gfun = ca.Function("g", [z], [g])
+            user = [e for e, _ in self._g if e is not None]
+            core = Stagewise(z, self._stages)
+            self._nlp, self._derivatives = core.nlp(
+                self._objective, ca.vertcat(*user) if user else ca.MX(0, 1), self._placeholders)
+            self._gfun = ca.Function("g", [z], [self._nlp["g"]])
             self._solver = True
 
     def initial(self, x=None, jerk=None, durations=None, **extras) -> np.ndarray:
@@ -722,7 +741,7 @@ class JerkProgram:
 
     def constraint_count(self) -> int:
         """Number of constraint rows (the length of a solution's ``lam_g``)."""
-        return int(sum(e.shape[0] for e in self._g))
+        return int(sum(size for _, size in self._g))
 
     def unpack(self, z) -> dict:
         """Unscaled values of every variable of a scaled vector, by name, in its shape."""

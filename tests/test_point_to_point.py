@@ -169,7 +169,9 @@ def test_the_back_swing_is_needed(sec7):
     prog.subject_to(prog.X[0, :prog.n + 1], -1e-3, np.inf, "no back-swing")
     for k in (1, 2):
         guess, legs = swing_guess(sec7, problem.stops, k)
-        sol = prog.solve(prog.guess_from(guess, legs), options={"ipopt.max_iter": 400})
+        # IPOPT may wander long in an infeasible program: cut it (as the planner does)
+        sol = prog.solve(prog.guess_from(guess, legs),
+                         options={"ipopt.max_iter": 400, "ipopt.max_wall_time": 15.0})
         assert not (sol.success and check(sec7, prog.trajectory(sol), 1000.0).feasible)
 
 

@@ -31,6 +31,12 @@ transcription) and solves, in this order:
      start by lambda = 0.5, 0.75 and back to 1, each solve starting from
      the previous one (the bounds change, the solver is not rebuilt).
 
+   Each swing guess is solved first on a coarse grid
+   (``COARSE_NODES_PER_SEGMENT`` = 12 intervals per leg, each IPOPT
+   iteration about a third of the cost), and the fine program starts from
+   that motion; from there IPOPT needs 17-21 iterations for one target
+   instead of 30-57 from the guess (``FROM_COARSE_OPTIONS``).
+
 2. **Verification and refinement.**  The result is checked by the verifier
    at the output rate (:func:`planner.solve.check`).  The program starts
    with the tensions, plane Pi and the winch speed and acceleration, and
@@ -73,6 +79,12 @@ from ..transcription import GROUPS, WARM_OPTIONS, JerkTranscription
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
+#: Intervals per leg of the coarse first solve of each start.
+COARSE_NODES_PER_SEGMENT = 12
+#: IPOPT options of the fine solve that starts from the coarse motion: from
+#: near the optimum IPOPT's default (a switch to monotone mode when the
+#: barrier parameter's free mode stalls) takes about twice the iterations.
+FROM_COARSE_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
 #: Finest grid the refinement goes to, intervals per leg.
 MAX_NODES_PER_SEGMENT = 160
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
@@ -387,11 +399,12 @@ class PointToPointProblem:
         return tuple(g for g in GROUPS if g in groups)
 
     # ------------------------------------------------------------ solving
-    def _verified(self, tr, z0, kind, total_time, label, stops=None, warm=None):
+    def _verified(self, tr, z0, kind, total_time, label, stops=None, warm=None, options=None):
         """Solve, verify, refine (see :func:`_refined`): the last :class:`Attempt`.
 
-        ``stops`` other than the problem's (a continuation step) are solved
-        once, without verification rounds.  A start whose first solve lands
+        ``options`` are IPOPT options of the first solve.  ``stops`` other
+        than the problem's (a continuation step) are solved once, without
+        verification rounds.  A start whose first solve lands
         on a motion another start already refined (same duration to 1e-6 s,
         same transcription) returns that outcome instead of repeating it.
         """
@@ -406,10 +419,9 @@ class PointToPointProblem:
             same = warm is not None and prog.constraint_count() == len(warm.lam_g)
             if attempt is not None and time.perf_counter() > self._deadline:
                 break                                    # out of time: keep the last one
-            options = dict(WARM_OPTIONS if same else {},
-                           **{"ipopt.max_iter": self.max_iter,
-                              "ipopt.max_wall_time": self.solve_time_limit})
-            sol = prog.solve(z0, warm=warm if same else None, options=options)
+            first_options = options if attempt is None else None
+            sol = prog.solve(z0, warm=warm if same else None,
+                             options=self._options(WARM_OPTIONS if same else first_options))
             traj = prog.trajectory(sol)
             report = check(self.robot, traj, self.rate)
             attempt = Attempt(label, sol.success, bool(sol.success and report.feasible),
@@ -431,6 +443,35 @@ class PointToPointProblem:
         if first is not None:
             self._seen[first] = attempt
         return attempt
+
+    def _options(self, options=None) -> dict:
+        """IPOPT options of one solve: ``options`` and the iteration and time limits."""
+        return dict(options or {}, **{"ipopt.max_iter": self.max_iter,
+                                      "ipopt.max_wall_time": self.solve_time_limit})
+
+    def _seed(self, tr, guess, legs, label):
+        """The initial point of a start on the grid of ``tr``, and the IPOPT options
+        of its first solve.
+
+        The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
+        intervals per leg, about a quarter of the iterations' cost), and the
+        fine program starts from that motion, with ``FROM_COARSE_OPTIONS``;
+        if the coarse solve fails, or the grid is not much finer, from the
+        guess itself with IPOPT's defaults.
+        """
+        prog = self.cached_program(tr, "min-time")
+        if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT:
+            return prog.guess_from(guess, legs), None
+        coarse_tr = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT)
+        coarse = self.cached_program(coarse_tr, "min-time")
+        sol = coarse.solve(coarse.guess_from(guess, legs), options=self._options())
+        self.attempts.append(Attempt(f"{label} (coarse)", sol.success, False, sol.status,
+                                     sol.iterations, sol.solve_time, sol.max_violation,
+                                     float(np.sum(sol.durations)), sol, coarse,
+                                     intermediate=True, transcription=coarse_tr))
+        if not sol.success:
+            return prog.guess_from(guess, legs), None
+        return prog.guess_from(coarse.trajectory(sol), sol.durations), FROM_COARSE_OPTIONS
 
     def solve(self, progress: bool = False):
         """Plan: min-time, then the objective; returns a :class:`planner.solve.Result`."""
@@ -490,9 +531,8 @@ class PointToPointProblem:
             if k is not None:
                 guess, legs = swing_guess(self.robot, self.stops, k)
                 tr = tr0.with_options(constraints=self.screen(guess))
-                prog = self.cached_program(tr, "min-time")
-                attempt = self._verified(tr, prog.guess_from(guess, legs), "min-time", None,
-                                         label)
+                z0, options = self._seed(tr, guess, legs, label)
+                attempt = self._verified(tr, z0, "min-time", None, label, options=options)
             else:
                 attempt = self._continuation(tr0)
             if attempt is not None and attempt.verified:
