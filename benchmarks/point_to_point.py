@@ -29,7 +29,7 @@ import numpy as np
 
 from planner import Robot
 from planner.motions.baseline import baseline_with_backswing
-from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, FROM_COARSE_OPTIONS,
+from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NEAR_OPTIMUM_OPTIONS,
                                             PointToPointProblem, swing_guess)
 from planner.solve import check
 from planner.workspace import in_static_workspace
@@ -96,7 +96,7 @@ def grid(r, quick):
         prog = problem.program(tr)
         problem.set_objective(prog, "min-time")
         prog._build()
-        prog._build(FROM_COARSE_OPTIONS)
+        prog._build(NEAR_OPTIMUM_OPTIONS)
         return prog, time.perf_counter() - t0
 
     def best_of(solve):
@@ -117,7 +117,7 @@ def grid(r, quick):
                   f"{np.sum(cold.durations):10.4f} {str(ok):>9s}")
             continue
         fine = best_of(lambda: prog.solve(prog.guess_from(seed, c.durations),
-                                          options=FROM_COARSE_OPTIONS))
+                                          options=NEAR_OPTIMUM_OPTIONS))
         ok = check(r, prog.trajectory(fine), 1000.0).feasible
         print(f"{head} {c.solve_time:9.3f} {c.iterations:5d} {fine.solve_time:7.3f} "
               f"{fine.iterations:5d} {c.solve_time + fine.solve_time:6.3f} "

@@ -71,7 +71,7 @@ one interval are one SX function of its 22 scaled variables (the two nodes,
 the jerk, the segment duration), applied at every interval; its Jacobian and
 weighted Hessian are derived once and scattered into the program's sparse
 matrices (:mod:`planner.stagewise`).  Building a program takes 0.05-0.1 s
-and each IPOPT iteration evaluates compiled SX code: 4-10 ms for 100
+and each IPOPT iteration evaluates compiled SX code: 6-10 ms for 100
 intervals on a 2-core x86_64, most of it in IPOPT's sparse linear solver
 (MUMPS).
 
@@ -95,6 +95,7 @@ import numpy as np
 
 from .kinetostatics import symbolic
 from .robot import PAIR_NAMES
+from .stagewise import Stage, Stagewise
 from .trajectory import Trajectory
 from .winch import motor_scale, symbolic_rates
 
@@ -452,15 +453,15 @@ class JerkProgram:
         per = path.size * m + (3 if path.jerk is not None else 0)
         k = np.arange(K)
         i9, i3 = np.arange(9)[:, None], np.arange(3)[:, None]
-        x_at, j_at = 9 * k + i9, 9 * (K + 1) + 3 * k + i3                # (9, K), (3, K)
-        t_at = 9 * (K + 1) + 3 * K + k // n
+        at = dict(zip(("X", "J", "T"), np.cumsum([0] + [v[2][0] * v[2][1] for v in self._vars])))
+        x_at, j_at = at["X"] + 9 * k + i9, at["J"] + 3 * k + i3         # (9, K), (3, K)
+        t_at = at["T"] + k // n
         path_rows = 9 * K + per * k + np.arange(per)[:, None]           # (per, K)
         last_rows = 9 * K + per * K + np.arange(path.size)
-        from .stagewise import Stage
         self._stages = [
             Stage(interval, np.vstack([x_at, x_at + 9, j_at, t_at[None, :]]),
                   np.vstack([x_at, path_rows])),
-            Stage(last, np.concatenate([9 * K + i9[:, 0], j_at[:, -1]])[:, None],
+            Stage(last, np.concatenate([at["X"] + 9 * K + i9[:, 0], j_at[:, -1]])[:, None],
                   last_rows[:, None])]
         # Placeholders of the path rows for the planner's expressions
         # (tension_margins), replaced by the rows themselves in _ensure_nlp.
@@ -645,7 +646,6 @@ class JerkProgram:
     def _ensure_nlp(self):
         """The NLP, its derivative functions and the constraint function, after any change."""
         import casadi as ca
-        from .stagewise import Stagewise
         if self._solver is None:                         # the program changed
             self._solvers = {}
             z = ca.vertcat(*[v[1] for v in self._vars])

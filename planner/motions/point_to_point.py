@@ -35,7 +35,7 @@ transcription) and solves, in this order:
    (``COARSE_NODES_PER_SEGMENT`` = 12 intervals per leg, each IPOPT
    iteration about a third of the cost), and the fine program starts from
    that motion; from there IPOPT needs 17-21 iterations for one target
-   instead of 30-57 from the guess (``FROM_COARSE_OPTIONS``).
+   instead of 30-57 from the guess (``NEAR_OPTIMUM_OPTIONS``).
 
 2. **Verification and refinement.**  The result is checked by the verifier
    at the output rate (:func:`planner.solve.check`).  The program starts
@@ -81,10 +81,11 @@ from ..transcription import GROUPS, WARM_OPTIONS, JerkTranscription
 NODES_PER_SEGMENT = 40
 #: Intervals per leg of the coarse first solve of each start.
 COARSE_NODES_PER_SEGMENT = 12
-#: IPOPT options of the fine solve that starts from the coarse motion: from
-#: near the optimum IPOPT's default (a switch to monotone mode when the
-#: barrier parameter's free mode stalls) takes about twice the iterations.
-FROM_COARSE_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
+#: IPOPT options of the solves that start near an optimum (the fine solve
+#: from the coarse motion, a refinement's re-solve): from there IPOPT's
+#: default (a switch to monotone mode when the barrier parameter's free mode
+#: stalls) takes up to twice the iterations.
+NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
 #: Finest grid the refinement goes to, intervals per leg.
 MAX_NODES_PER_SEGMENT = 160
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
@@ -402,11 +403,12 @@ class PointToPointProblem:
     def _verified(self, tr, z0, kind, total_time, label, stops=None, warm=None, options=None):
         """Solve, verify, refine (see :func:`_refined`): the last :class:`Attempt`.
 
-        ``options`` are IPOPT options of the first solve.  ``stops`` other
-        than the problem's (a continuation step) are solved once, without
-        verification rounds.  A start whose first solve lands
-        on a motion another start already refined (same duration to 1e-6 s,
-        same transcription) returns that outcome instead of repeating it.
+        ``options`` are IPOPT options of the first solve (the re-solves use
+        ``NEAR_OPTIMUM_OPTIONS``).  ``stops`` other than the problem's (a
+        continuation step) are solved once, without verification rounds.  A
+        start whose first solve lands on a motion another start already
+        refined (same duration to 1e-6 s, same transcription) returns that
+        outcome instead of repeating it.
         """
         from ..solve import check
         attempt, first, raised = None, None, set()
@@ -419,9 +421,11 @@ class PointToPointProblem:
             same = warm is not None and prog.constraint_count() == len(warm.lam_g)
             if attempt is not None and time.perf_counter() > self._deadline:
                 break                                    # out of time: keep the last one
-            first_options = options if attempt is None else None
-            sol = prog.solve(z0, warm=warm if same else None,
-                             options=self._options(WARM_OPTIONS if same else first_options))
+            if attempt is None:
+                ipopt = options
+            else:                                        # from the last solution
+                ipopt = dict(WARM_OPTIONS if same else {}, **NEAR_OPTIMUM_OPTIONS)
+            sol = prog.solve(z0, warm=warm if same else None, options=self._options(ipopt))
             traj = prog.trajectory(sol)
             report = check(self.robot, traj, self.rate)
             attempt = Attempt(label, sol.success, bool(sol.success and report.feasible),
@@ -455,7 +459,7 @@ class PointToPointProblem:
 
         The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
         intervals per leg, about a quarter of the iterations' cost), and the
-        fine program starts from that motion, with ``FROM_COARSE_OPTIONS``;
+        fine program starts from that motion, with ``NEAR_OPTIMUM_OPTIONS``;
         if the coarse solve fails, or the grid is not much finer, from the
         guess itself with IPOPT's defaults.
         """
@@ -471,7 +475,7 @@ class PointToPointProblem:
                                      intermediate=True, transcription=coarse_tr))
         if not sol.success:
             return prog.guess_from(guess, legs), None
-        return prog.guess_from(coarse.trajectory(sol), sol.durations), FROM_COARSE_OPTIONS
+        return prog.guess_from(coarse.trajectory(sol), sol.durations), NEAR_OPTIMUM_OPTIONS
 
     def solve(self, progress: bool = False):
         """Plan: min-time, then the objective; returns a :class:`planner.solve.Result`."""
