@@ -10,8 +10,9 @@ import pytest
 from planner import Robot, export_csv, load_problem, verify
 from planner.kinetostatics import evaluate
 from planner.motions.baseline import Quintic, baseline_with_backswing, polynomial_point_to_point
-from planner.motions.point_to_point import (PointToPointProblem, plan_point_to_point,
-                                            swing_guess)
+from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NEAR_OPTIMUM_OPTIONS,
+                                            NODES_PER_SEGMENT, PointToPointProblem,
+                                            plan_point_to_point, swing_guess)
 from planner.schema import PointToPointSpec
 from planner.solve import check
 from planner.transcription import JerkTrajectory, JerkTranscription, flow, node_times
@@ -145,6 +146,36 @@ def test_single_target_outside_the_sew_plans_and_verifies(sec7, single, tmp_path
     out = tmp_path / "p2p.csv"
     export_csv(sec7, traj, out, rate=1000.0)              # starts and ends at rest
     assert out.exists()
+
+
+def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
+    problem, res = single
+    first, fine = res.details["solves"][:2]
+    assert first["guess"] == "swing (coarse)" and first["status"] == "Solve_Succeeded"
+    assert first["nodes_per_segment"] == COARSE_NODES_PER_SEGMENT
+    assert fine["guess"] == "swing" and fine["nodes_per_segment"] == NODES_PER_SEGMENT
+    assert res.details["nodes_per_segment"] == NODES_PER_SEGMENT  # the result is the fine one
+    # the fine program starts from the coarse motion, not from the guess
+    problem = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]])
+    guess, legs = swing_guess(sec7, problem.stops, 1)
+    tr = problem.transcription.with_options(constraints=problem.screen(guess))
+    problem.attempts = []
+    z0, options = problem._seed(tr, guess, legs, "swing")
+    coarse = problem.attempts[-1]
+    prog = problem.cached_program(tr, "min-time")
+    assert options == NEAR_OPTIMUM_OPTIONS
+    assert np.allclose(z0, prog.guess_from(coarse.program.trajectory(coarse.solution),
+                                           coarse.solution.durations))
+    # a coarse solve that fails (one iteration allowed) leaves the guess as the start
+    problem.max_iter = 1
+    z0, options = problem._seed(tr, guess, legs, "swing")
+    assert options is None and not problem.attempts[-1].success
+    assert np.allclose(z0, prog.guess_from(guess, legs))
+    # and a grid not much finer than the coarse one is solved from the guess directly
+    small = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT + 4)
+    count = len(problem.attempts)
+    z0, options = problem._seed(small, guess, legs, "swing")
+    assert options is None and len(problem.attempts) == count
 
 
 def test_target_beyond_one_swing_is_reached_with_a_back_swing(sec7):

@@ -458,7 +458,7 @@ class PointToPointProblem:
         of its first solve.
 
         The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
-        intervals per leg, about a quarter of the iterations' cost), and the
+        intervals per leg, each iteration about a third of the cost), and the
         fine program starts from that motion, with ``NEAR_OPTIMUM_OPTIONS``;
         if the coarse solve fails, or the grid is not much finer, from the
         guess itself with IPOPT's defaults.
