@@ -29,7 +29,7 @@ import numpy as np
 
 from planner import Robot
 from planner.motions.baseline import baseline_with_backswing
-from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NEAR_OPTIMUM_OPTIONS,
+from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, WARM_NEAR_OPTIMUM,
                                             PointToPointProblem, swing_guess)
 from planner.solve import check
 from planner.workspace import in_static_workspace
@@ -82,7 +82,8 @@ def grid(r, quick):
     print("\n2a. one min-time solve of a single target (0.7 m) against the grid: from the "
           "pendulum-swing guess ('cold'), and the planner's way, a coarse solve "
           f"({COARSE_NODES_PER_SEGMENT} intervals per leg) from the guess, then the fine grid "
-          "from that motion (build: program + IPOPT solver; IPOPT times: best of 3)")
+          "from that motion and its multipliers (build: program + IPOPT solvers; IPOPT "
+          "times: best of 3)")
     print(f"{'intervals':>9s} {'build s':>8s} {'cold s':>7s} {'iter':>5s} {'ms/iter':>8s} "
           f"{'coarse s':>9s} {'iter':>5s} {'fine s':>7s} {'iter':>5s} {'c+f s':>6s} "
           f"{'duration s':>10s} {'verified':>9s}")
@@ -96,7 +97,7 @@ def grid(r, quick):
         prog = problem.program(tr)
         problem.set_objective(prog, "min-time")
         prog._build()
-        prog._build(NEAR_OPTIMUM_OPTIONS)
+        prog._build(WARM_NEAR_OPTIMUM)
         return prog, time.perf_counter() - t0
 
     def best_of(solve):
@@ -105,7 +106,6 @@ def grid(r, quick):
 
     coarse, _ = build(COARSE_NODES_PER_SEGMENT)
     c = best_of(lambda: coarse.solve(coarse.guess_from(guess, legs)))
-    seed = coarse.trajectory(c)
     for per_leg in ((12, 25, 50) if quick else (12, 25, 50, 100)):
         prog, t_build = build(per_leg)
         cold = best_of(lambda: prog.solve(prog.guess_from(guess, legs)))
@@ -116,8 +116,8 @@ def grid(r, quick):
             print(f"{head} {'-':>9s} {'-':>5s} {'-':>7s} {'-':>5s} {'-':>6s} "
                   f"{np.sum(cold.durations):10.4f} {str(ok):>9s}")
             continue
-        fine = best_of(lambda: prog.solve(prog.guess_from(seed, c.durations),
-                                          options=NEAR_OPTIMUM_OPTIONS))
+        z0, multipliers = prog.resample(coarse, c)
+        fine = best_of(lambda: prog.solve(z0, warm=multipliers, options=WARM_NEAR_OPTIMUM))
         ok = check(r, prog.trajectory(fine), 1000.0).feasible
         print(f"{head} {c.solve_time:9.3f} {c.iterations:5d} {fine.solve_time:7.3f} "
               f"{fine.iterations:5d} {c.solve_time + fine.solve_time:6.3f} "

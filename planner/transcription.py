@@ -384,6 +384,22 @@ class Solution:
     lam_g: np.ndarray = field(repr=False, default=None)
 
 
+@dataclass
+class Multipliers:
+    """Multipliers to warm-start a solve (:meth:`JerkProgram.resample`).
+
+    Attributes
+    ----------
+    lam_g : ndarray, shape (rows,)
+        Of the constraint rows.
+    lam_x : ndarray, shape (variables,)
+        Of the (scaled) variable bounds.
+    """
+
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+
+
 class JerkProgram:
     """The nonlinear program of a :class:`JerkTranscription` (see the module docstring).
 
@@ -697,16 +713,78 @@ class JerkProgram:
         jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]
         return self.initial(np.hstack([s.p, s.v, s.a]), jerk, durations, **extras)
 
-    def solve(self, z0: np.ndarray, warm: Optional[Solution] = None,
+    def resample(self, program: "JerkProgram", solution: Solution):
+        """A solution of ``program`` (the same segments, another grid) as a warm
+        start of this program: (scaled z0, :class:`Multipliers` or None).
+
+        The primal point samples the solution's motion (:meth:`guess_from`).
+        The multipliers, when the two programs have the same path rows, are
+        interpolated in time: those of the dynamics are discrete costates,
+        about the same on any grid; those of the path rows and of the jerk
+        bounds weigh an interval of length h, so they are scaled by
+        h_this / h_that.  The durations and added variables keep theirs; the
+        planner's constraint blocks of the same label and size keep theirs,
+        the others start at zero.
+        """
+        if program.segments != self.segments:
+            raise ValueError(f"resample needs a program of {self.segments} segments, "
+                             f"not {program.segments}")
+        z0 = self.guess_from(program.trajectory(solution), solution.durations, **solution.extras)
+        if (program.m, program.path.labels) != (self.m, self.path.labels):
+            return z0, None
+        t_from = node_times(solution.durations, program.n)
+        t_to = node_times(solution.durations, self.n)
+        ratio = program.n / self.n
+
+        def interp(values, width, at):
+            """Values (width per interval of ``program``) at the interval starts ``at``."""
+            v = np.asarray(values, dtype=float).reshape(-1, width)
+            return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
+                            axis=1).ravel()
+
+        starts = t_to[:-1]
+        theirs = {block if block[0] == "user" else block[0]: solution.lam_g[off:off + size]
+                  for off, size, block in program._gblocks}
+        lam_g = []
+        for _, size, block in self._gblocks:
+            value = theirs.get(block if block[0] == "user" else block[0], np.zeros(0))
+            if block[0] == "dynamics":
+                lam_g.append(interp(value, 9, starts))
+            elif block[0] == "path":
+                lam_g.append(interp(value, block[1], starts) * ratio)
+            elif value.size == size:                     # the last node, a planner's block
+                lam_g.append(value * (ratio if block[0] == "last" else 1.0))
+            else:
+                lam_g.append(np.zeros(size))
+        theirs_x, lam_x = program._split(solution.lam_x), []
+        for name, _, shape, _ in self._vars:             # multipliers of the scaled bounds
+            if name == "J":                              # column-major (3, K): by interval
+                lam_x.append(interp(theirs_x["J"], 3, starts) * ratio)
+            elif name != "X" and theirs_x.get(name, np.zeros(0)).size == shape[0] * shape[1]:
+                lam_x.append(theirs_x[name])
+            else:
+                lam_x.append(np.zeros(shape[0] * shape[1]))
+        return z0, Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))
+
+    def _split(self, vector) -> dict:
+        """A vector over the decision variables, split by variable (flat, unscaled order)."""
+        out, off = {}, 0
+        for name, _, shape, _ in self._vars:
+            size = shape[0] * shape[1]
+            out[name] = np.asarray(vector[off:off + size], dtype=float)
+            off += size
+        return out
+
+    def solve(self, z0: np.ndarray, warm=None,
               options: Optional[dict] = None) -> Solution:
         """Run IPOPT from a scaled initial vector (:meth:`initial`, :meth:`guess_from`).
 
         Parameters
         ----------
         z0 : ndarray
-        warm : Solution, optional
-            A previous solution whose multipliers start this solve (use with
-            ``{"ipopt.warm_start_init_point": "yes"}``).
+        warm : Solution or Multipliers, optional
+            Multipliers that start this solve, e.g. a previous solution's
+            (use with ``{"ipopt.warm_start_init_point": "yes"}``).
         options : dict, optional
             IPOPT options replacing :data:`IPOPT_OPTIONS` (a change rebuilds
             the solver).

@@ -10,8 +10,8 @@ import pytest
 from planner import Robot, export_csv, load_problem, verify
 from planner.kinetostatics import evaluate
 from planner.motions.baseline import Quintic, baseline_with_backswing, polynomial_point_to_point
-from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NEAR_OPTIMUM_OPTIONS,
-                                            NODES_PER_SEGMENT, PointToPointProblem,
+from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_SEGMENT,
+                                            WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
 from planner.schema import PointToPointSpec
 from planner.solve import check
@@ -160,22 +160,60 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     guess, legs = swing_guess(sec7, problem.stops, 1)
     tr = problem.transcription.with_options(constraints=problem.screen(guess))
     problem.attempts = []
-    z0, options = problem._seed(tr, guess, legs, "swing")
+    z0, options, multipliers = problem._seed(tr, guess, legs, "swing")
     coarse = problem.attempts[-1]
     prog = problem.cached_program(tr, "min-time")
-    assert options == NEAR_OPTIMUM_OPTIONS
+    assert options == WARM_NEAR_OPTIMUM and multipliers is not None
     assert np.allclose(z0, prog.guess_from(coarse.program.trajectory(coarse.solution),
                                            coarse.solution.durations))
     # a coarse solve that fails (one iteration allowed) leaves the guess as the start
     problem.max_iter = 1
-    z0, options = problem._seed(tr, guess, legs, "swing")
-    assert options is None and not problem.attempts[-1].success
+    z0, options, multipliers = problem._seed(tr, guess, legs, "swing")
+    assert options is None and multipliers is None and not problem.attempts[-1].success
     assert np.allclose(z0, prog.guess_from(guess, legs))
     # and a grid not much finer than the coarse one is solved from the guess directly
     small = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT + 4)
     count = len(problem.attempts)
-    z0, options = problem._seed(small, guess, legs, "swing")
-    assert options is None and len(problem.attempts) == count
+    z0, options, multipliers = problem._seed(small, guess, legs, "swing")
+    assert options is None and multipliers is None and len(problem.attempts) == count
+
+
+def test_resample_carries_a_solution_and_its_multipliers_to_another_grid(sec7):
+    problem = PointToPointProblem(sec7, START, [[0.45, 0.0, -1.2]])
+    guess, legs = swing_guess(sec7, problem.stops, 1)
+    tr = problem.transcription.with_options(constraints=problem.screen(guess))
+    coarse = problem.program(tr.with_options(nodes_per_segment=10))
+    problem.set_objective(coarse, "min-time")
+    sol = coarse.solve(coarse.guess_from(guess, legs))
+    assert sol.success
+    # onto the same grid: the same point and the same multipliers
+    z0, mult = coarse.resample(coarse, sol)
+    assert np.allclose(z0, sol.z, rtol=0, atol=1e-6)
+    assert np.allclose(mult.lam_g, sol.lam_g, rtol=0, atol=1e-12)
+    split = coarse._split(sol.lam_x)
+    n_x = split["X"].size
+    assert np.array_equal(mult.lam_x[:n_x], np.zeros(n_x))         # fixed states: none
+    assert np.allclose(mult.lam_x[n_x:], sol.lam_x[n_x:], rtol=0, atol=1e-12)
+    # onto a grid four times finer: the path multipliers are spread over 4 x the rows
+    fine = problem.program(tr.with_options(nodes_per_segment=40))
+    problem.set_objective(fine, "min-time")
+    z0, mult = fine.resample(coarse, sol)
+    rows = slice(fine._gblocks[1][0], fine._gblocks[1][0] + fine._gblocks[1][1])
+    coarse_rows = slice(coarse._gblocks[1][0], coarse._gblocks[1][0] + coarse._gblocks[1][1])
+    assert np.isclose(mult.lam_g[rows].sum(), sol.lam_g[coarse_rows].sum(), rtol=0.25)
+    warm = fine.solve(z0, warm=mult, options=WARM_NEAR_OPTIMUM)
+    cold = fine.solve(z0)
+    assert warm.success and cold.success
+    assert abs(np.sum(warm.durations) - np.sum(cold.durations)) < 1e-6  # the same optimum
+    assert warm.iterations < cold.iterations
+    # another structure of path rows: the motion, but no multipliers
+    other = problem.program(tr.with_options(nodes_per_segment=40,
+                                            constraints=("tension", "winch_speed")))
+    z_other, none = other.resample(coarse, sol)
+    assert none is None and np.allclose(z_other, z0)
+    with pytest.raises(ValueError, match="segments"):
+        PointToPointProblem(sec7, START, [[0.3, 0, -1.2], [0.45, 0, -1.2]]).program(
+            tr.with_options(nodes_per_segment=10)).resample(coarse, sol)
 
 
 def test_target_beyond_one_swing_is_reached_with_a_back_swing(sec7):

@@ -34,8 +34,8 @@ transcription) and solves, in this order:
    Each swing guess is solved first on a coarse grid
    (``COARSE_NODES_PER_SEGMENT`` = 12 intervals per leg, each IPOPT
    iteration about a third of the cost), and the fine program starts from
-   that motion; from there IPOPT needs 17-21 iterations for one target
-   instead of 30-57 from the guess (``NEAR_OPTIMUM_OPTIONS``).
+   that motion and its multipliers; from there IPOPT needs 11-18 iterations
+   for one target instead of 30-57 from the guess.
 
 2. **Verification and refinement.**  The result is checked by the verifier
    at the output rate (:func:`planner.solve.check`).  The program starts
@@ -86,6 +86,8 @@ COARSE_NODES_PER_SEGMENT = 12
 #: default (a switch to monotone mode when the barrier parameter's free mode
 #: stalls) takes up to twice the iterations.
 NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
+#: ... and with multipliers given (from the coarse solve, or the last solve).
+WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS)
 #: Finest grid the refinement goes to, intervals per leg.
 MAX_NODES_PER_SEGMENT = 160
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
@@ -415,16 +417,15 @@ class PointToPointProblem:
 
         for _ in range(self.refinements + 1):
             prog = self.cached_program(tr, kind, total_time, stops)
-            if z0 is None:                               # a new grid: resample the last motion
-                z0 = prog.guess_from(attempt.program.trajectory(attempt.solution),
-                                     attempt.solution.durations, **attempt.solution.extras)
+            if z0 is None:                               # a new grid: resample the last solution
+                z0, warm = prog.resample(attempt.program, attempt.solution)
             same = warm is not None and prog.constraint_count() == len(warm.lam_g)
             if attempt is not None and time.perf_counter() > self._deadline:
                 break                                    # out of time: keep the last one
             if attempt is None:
                 ipopt = options
             else:                                        # from the last solution
-                ipopt = dict(WARM_OPTIONS if same else {}, **NEAR_OPTIMUM_OPTIONS)
+                ipopt = WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS
             sol = prog.solve(z0, warm=warm if same else None, options=self._options(ipopt))
             traj = prog.trajectory(sol)
             report = check(self.robot, traj, self.rate)
@@ -454,18 +455,19 @@ class PointToPointProblem:
                                       "ipopt.max_wall_time": self.solve_time_limit})
 
     def _seed(self, tr, guess, legs, label):
-        """The initial point of a start on the grid of ``tr``, and the IPOPT options
-        of its first solve.
+        """How a start's first solve on the grid of ``tr`` begins: (scaled z0,
+        IPOPT options, multipliers or None).
 
         The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
         intervals per leg, each iteration about a third of the cost), and the
-        fine program starts from that motion, with ``NEAR_OPTIMUM_OPTIONS``;
-        if the coarse solve fails, or the grid is not much finer, from the
-        guess itself with IPOPT's defaults.
+        fine program starts from that motion and its multipliers
+        (:meth:`planner.transcription.JerkProgram.resample`), with
+        ``NEAR_OPTIMUM_OPTIONS``; if the coarse solve fails, or the grid is
+        not much finer, from the guess itself with IPOPT's defaults.
         """
         prog = self.cached_program(tr, "min-time")
         if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT:
-            return prog.guess_from(guess, legs), None
+            return prog.guess_from(guess, legs), None, None
         coarse_tr = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT)
         coarse = self.cached_program(coarse_tr, "min-time")
         sol = coarse.solve(coarse.guess_from(guess, legs), options=self._options())
@@ -474,8 +476,9 @@ class PointToPointProblem:
                                      float(np.sum(sol.durations)), sol, coarse,
                                      intermediate=True, transcription=coarse_tr))
         if not sol.success:
-            return prog.guess_from(guess, legs), None
-        return prog.guess_from(coarse.trajectory(sol), sol.durations), NEAR_OPTIMUM_OPTIONS
+            return prog.guess_from(guess, legs), None, None
+        z0, multipliers = prog.resample(coarse, sol)
+        return z0, WARM_NEAR_OPTIMUM, multipliers
 
     def solve(self, progress: bool = False):
         """Plan: min-time, then the objective; returns a :class:`planner.solve.Result`."""
@@ -535,8 +538,9 @@ class PointToPointProblem:
             if k is not None:
                 guess, legs = swing_guess(self.robot, self.stops, k)
                 tr = tr0.with_options(constraints=self.screen(guess))
-                z0, options = self._seed(tr, guess, legs, label)
-                attempt = self._verified(tr, z0, "min-time", None, label, options=options)
+                z0, options, multipliers = self._seed(tr, guess, legs, label)
+                attempt = self._verified(tr, z0, "min-time", None, label, warm=multipliers,
+                                         options=options)
             else:
                 attempt = self._continuation(tr0)
             if attempt is not None and attempt.verified:
