@@ -742,12 +742,16 @@ class JerkProgram:
             return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
                             axis=1).ravel()
 
+        def key(block):
+            """Blocks of the transcription by kind, a planner's by kind and label."""
+            return block if block[0] == "user" else block[0]
+
         starts = t_to[:-1]
-        theirs = {block if block[0] == "user" else block[0]: solution.lam_g[off:off + size]
+        theirs = {key(block): solution.lam_g[off:off + size]
                   for off, size, block in program._gblocks}
         lam_g = []
         for _, size, block in self._gblocks:
-            value = theirs.get(block if block[0] == "user" else block[0], np.zeros(0))
+            value = theirs.get(key(block), np.zeros(0))
             if block[0] == "dynamics":
                 lam_g.append(interp(value, 9, starts))
             elif block[0] == "path":
@@ -767,7 +771,8 @@ class JerkProgram:
         return z0, Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))
 
     def _split(self, vector) -> dict:
-        """A vector over the decision variables, split by variable (flat, unscaled order)."""
+        """A vector over the decision variables split by variable, each part flat
+        as stored (scaled, column-major)."""
         out, off = {}, 0
         for name, _, shape, _ in self._vars:
             size = shape[0] * shape[1]
