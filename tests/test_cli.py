@@ -17,6 +17,19 @@ def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
+def edited_circle(tmp_path, name, old, new):
+    """problems/circle_sec7.yaml with ``old`` replaced by ``new``, written to tmp_path/name."""
+    text = Path("problems/circle_sec7.yaml").read_text()
+    assert old in text
+    path = tmp_path / name
+    path.write_text(text.replace(old, new))
+    return path
+
+
+#: 4 rad/s instead of the special frequency: outside the feasible band (2.40..3.22 rad/s).
+FAST = ("frequency: natural ", "frequency: 4.0     ")
+
+
 def test_every_problem_file_plans_exports_and_checks(tmp_path):
     assert PROBLEMS, "problems/ holds no example"
     for problem in PROBLEMS:
@@ -51,9 +64,7 @@ def test_init_plans_as_it_is(tmp_path, layout, motion):
 
 
 def test_frequency_outside_band_exits_1_and_writes_nothing(tmp_path):
-    text = Path("problems/circle_sec7.yaml").read_text().replace("frequency: natural ", "frequency: 4.0     ")
-    path = tmp_path / "fast.yaml"
-    path.write_text(text)
+    path = edited_circle(tmp_path, "fast.yaml", *FAST)
     csv = tmp_path / "fast.csv"
     res = run("plan", path, "-o", csv)
     assert res.exit_code == 1
@@ -62,9 +73,7 @@ def test_frequency_outside_band_exits_1_and_writes_nothing(tmp_path):
 
 
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path):
-    text = Path("problems/circle_sec7.yaml").read_text().replace("cycles: 3", "cycles: three")
-    path = tmp_path / "bad.yaml"
-    path.write_text(text)
+    path = edited_circle(tmp_path, "bad.yaml", "cycles: 3", "cycles: three")
     csv = tmp_path / "bad.csv"
     res = run("plan", path, "-o", csv)
     assert res.exit_code == 2
@@ -93,13 +102,11 @@ def test_check_catches_columns_that_disagree(tmp_path):
 
 def test_check_rejects_an_infeasible_csv(tmp_path):
     # A consistent CSV whose motion is too fast: written with --force.
-    text = Path("problems/circle_sec7.yaml").read_text().replace("frequency: natural ", "frequency: 4.0     ")
     from planner import load_problem
     from planner.export import export_csv
     from planner.motions.transitions import SwingEllipse
     from planner.motions.periodic import Ellipse
-    path = tmp_path / "fast.yaml"
-    path.write_text(text)
+    path = edited_circle(tmp_path, "fast.yaml", *FAST)
     prob = load_problem(path)
     swing = SwingEllipse(Ellipse.of([0, 0, -1.2], [0.6, 0, 0], [0, 0.6, 0]), 4.0, 1, 2, 2)
     csv = tmp_path / "fast.csv"
@@ -109,9 +116,7 @@ def test_check_rejects_an_infeasible_csv(tmp_path):
 
 
 def test_force_writes_an_infeasible_plan_marked_and_exits_1(tmp_path):
-    text = Path("problems/circle_sec7.yaml").read_text().replace("frequency: natural ", "frequency: 4.0     ")
-    path = tmp_path / "fast.yaml"
-    path.write_text(text)
+    path = edited_circle(tmp_path, "fast.yaml", *FAST)
     res = run("plan", path, "-o", tmp_path / "f.csv", "--force")
     # No trajectory exists for a frequency outside the band: nothing to force.
     assert res.exit_code == 1 and not (tmp_path / "f.csv").exists()
