@@ -81,11 +81,14 @@ class Stagewise:
         outputs, jac_r, jac_c = [], [], []
         hess_r, hess_c = [], []
         self._jac, self._hess = [], []
-        for s in self.stages:
+        # each stage's inputs gathered from z once, (n_w, S), for g and its derivatives
+        self._inputs = [ca.reshape(z[s.inputs.ravel("F").tolist()], *s.inputs.shape)
+                        for s in self.stages]
+        for s, inputs in zip(self.stages, self._inputs):
             f, count = s.function, s.inputs.shape[1]
             w = ca.SX.sym("w", f.size1_in(0))
             y = f(w)
-            outputs.append(ca.vec(f.map(count)(self._take(s.inputs))))
+            outputs.append(ca.vec(f.map(count)(inputs)))
             jac = ca.jacobian(y, w)
             jr, jc = jac.sparsity().get_triplet()
             self._jac.append(ca.Function("stage_jac", [w], [_nonzeros(jac)]))
@@ -105,16 +108,11 @@ class Stagewise:
         self.hessian_sparsity, self._hess_scatter = _scatter(
             np.concatenate(hess_r), np.concatenate(hess_c), (n, n))
 
-    def _take(self, index):
-        """z[index] as an (n_w, S) MX matrix."""
-        import casadi as ca
-        return ca.reshape(self.z[index.ravel("F").tolist()], index.shape[0], index.shape[1])
-
     def jacobian(self):
         """d values / dz, MX of shape (m_c, n) with :attr:`jacobian_sparsity`."""
         import casadi as ca
-        vals = [ca.vec(fj.map(s.inputs.shape[1])(self._take(s.inputs)))
-                for s, fj in zip(self.stages, self._jac)]
+        vals = [ca.vec(fj.map(s.inputs.shape[1])(inputs))
+                for s, fj, inputs in zip(self.stages, self._jac, self._inputs)]
         return ca.MX(self.jacobian_sparsity, ca.mtimes(self._jac_scatter, ca.vertcat(*vals)))
 
     def hessian(self, mu):
@@ -127,9 +125,9 @@ class Stagewise:
         """
         import casadi as ca
         vals = []
-        for s, fh in zip(self.stages, self._hess):
+        for s, fh, inputs in zip(self.stages, self._hess, self._inputs):
             weights = ca.reshape(mu[s.rows.ravel("F").tolist()], s.rows.shape[0], s.rows.shape[1])
-            vals.append(ca.vec(fh.map(s.inputs.shape[1])(self._take(s.inputs), weights)))
+            vals.append(ca.vec(fh.map(s.inputs.shape[1])(inputs, weights)))
         return ca.MX(self.hessian_sparsity, ca.mtimes(self._hess_scatter, ca.vertcat(*vals)))
 
     def nlp(self, f, g, placeholders):
@@ -162,9 +160,9 @@ class Stagewise:
         import casadi as ca
         z, m = self.z, self.size
         syms = [p for p, _ in placeholders]
+        rows = [np.asarray(r, int).ravel("F") for _, r in placeholders]
         C = ca.vertcat(*[ca.vec(p) for p in syms]) if syms else ca.MX(0, 1)
-        crow = (np.concatenate([np.asarray(r, int).ravel("F") for _, r in placeholders])
-                if syms else np.zeros(0, int))
+        crow = np.concatenate(rows) if syms else np.zeros(0, int)
         try:
             slopes = ca.Function("slopes", [], [ca.jacobian(g, C), ca.jacobian(f, C)])()
         except RuntimeError as err:
@@ -173,9 +171,10 @@ class Stagewise:
         A, fC = slopes["o0"], slopes["o1"]               # DM (m_u, nC), (1, nC)
 
         def bind(*exprs):
-            return ca.graph_substitute(list(exprs), syms, [ca.reshape(self.values[
-                np.asarray(r, int).ravel("F").tolist()], p.shape[0], p.shape[1])
-                for p, r in placeholders]) if syms else list(exprs)
+            """The expressions with each placeholder replaced by its stage rows."""
+            return ca.graph_substitute(list(exprs), syms, [
+                ca.reshape(self.values[r.tolist()], *p.shape) for p, r in zip(syms, rows)]) \
+                if syms else list(exprs)
 
         jc = self.jacobian()
         jc_c = jc[crow.tolist(), :]
