@@ -126,6 +126,35 @@ def test_program_leaves_boundary_conditions_to_the_planner(sec7):
     assert np.allclose(sol.x[-1], sol.x[0], atol=1e-8)   # closed orbit (here: rest)
 
 
+def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7):
+    """The rows IPOPT sees are |c rho'| / limit; violations() reports rad/s at
+    the motor, against numpy's cable rates of the same nodes."""
+    import copy
+    robot = copy.copy(sec7)
+    robot.winch = replace(sec7.winch, max_speed=40.0, max_acceleration=200.0)
+    tr = JerkTranscription(nodes_per_segment=10, samples_per_interval=1,
+                           constraints=("tension", "winch_speed", "winch_acceleration"))
+    prog = tr.transcribe(robot, 2)
+    assert np.allclose(prog.path.scale[-6:], [40.0] * 3 + [200.0] * 3)
+    assert np.allclose(prog.path.upper[-6:], 1.0 - tr.winch_backoff)
+    guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2], START]), 1)
+    z = prog.guess_from(guess, legs)
+    viol = prog.violations(z)
+    s = guess.evaluate(node_times(legs, 10))
+    _, rho_d, rho_dd, _ = cable_rates(robot, s.p, s.v, s.a, s.j)
+    c = robot.winch.gear_ratio / robot.winch.effective_radius
+    keep = 1.0 - tr.winch_backoff
+    want = np.hstack([np.maximum(0.0, np.abs(c * rho_d) - keep * 40.0),
+                      np.maximum(0.0, np.abs(c * rho_dd) - keep * 200.0)])   # (K + 1, 6)
+    per = prog.path.size
+    path = viol[9 * 20:9 * 20 + per * 20].reshape(20, per)
+    got = np.vstack([path, viol[9 * 20 + per * 20:][None, :per]])[:, -6:]
+    assert want[:, :3].max() > 10.0 and want[:, 3:].max() > 10.0     # the limits bind
+    assert np.allclose(got, want, rtol=1e-9, atol=1e-9)
+    worst = int(np.argmax(viol))
+    assert prog.describe_row(worst, legs).startswith("winch_")
+
+
 # --------------------------------------------------------- point-to-point
 def test_single_target_outside_the_sew_plans_and_verifies(sec7, single, tmp_path):
     problem, res = single
