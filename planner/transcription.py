@@ -115,8 +115,15 @@ IPOPT_OPTIONS = {
     "print_time": False,
     "ipopt.max_iter": 800,
     "ipopt.tol": 1e-8,
-    "ipopt.constr_viol_tol": 1e-9,
+    "ipopt.constr_viol_tol": 1e-8,
     "ipopt.mu_strategy": "adaptive",
+    # MUMPS on IPOPT's KKT matrices of these programs (rows and variables
+    # scaled to order one): without MC64 permutation and scaling, in AMD
+    # order, a factorisation costs 10-20 % less (IPOPT's own default with
+    # MA27 scales nothing either).
+    "ipopt.mumps_permuting_scaling": 0,
+    "ipopt.mumps_scaling": 0,
+    "ipopt.mumps_pivot_order": 0,
 }
 
 #: IPOPT options for a re-solve that starts from a previous solution (its
