@@ -76,9 +76,9 @@ one interval are one SX function of its 22 scaled variables (the two nodes,
 the jerk, the segment duration), applied at every interval; its Jacobian and
 weighted Hessian are derived once and scattered into the program's sparse
 matrices (:mod:`planner.stagewise`).  Building a program takes 0.05-0.1 s
-and each IPOPT iteration evaluates compiled SX code: 6-10 ms for 100
-intervals on a 2-core x86_64, most of it in IPOPT's sparse linear solver
-(MUMPS).
+and an IPOPT iteration costs 7.5-8.5 ms for 100 intervals on a 2-core
+x86_64: 1.7 ms evaluating the derivatives (SX code), the rest in IPOPT and
+its sparse linear solver (MUMPS).
 
 Cost.  Per check point the rows cost, in Hessian operations: tensions ~600
 (special layout, 3 rows), plane 0, cable lengths ~140, Sigma ~400, winch

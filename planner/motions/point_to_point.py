@@ -34,8 +34,8 @@ transcription) and solves, in this order:
    Each swing guess is solved first on a coarse grid
    (``COARSE_NODES_PER_SEGMENT`` = 12 intervals per leg, each IPOPT
    iteration about a third of the cost), and the fine program starts from
-   that motion and its multipliers; from there IPOPT needs 11-18 iterations
-   for one target instead of 30-57 from the guess.
+   that motion and its multipliers; from there IPOPT needs 15-16 iterations
+   for one target on 100 intervals instead of 26 from the guess.
 
 2. **Verification and refinement.**  The result is checked by the verifier
    at the output rate (:func:`planner.solve.check`).  The program starts
