@@ -156,7 +156,7 @@ def workspace(problem, plot, out):
         out.say(line)
     if plot:
         from .plots import plot_workspace
-        _atomic_figure(plot, lambda path: plot_workspace(robot, path))
+        _write_figure(plot, lambda fh: plot_workspace(robot, fh))
         out.say(f"wrote {plot}")
         info["plot"] = plot
     return info
@@ -226,8 +226,8 @@ def plan(problem, csv, plot, force, out):
         from .plots import plot_plan
         samples = result.trajectory.sample(prob.output.rate)
         Path(plot).parent.mkdir(parents=True, exist_ok=True)
-        _atomic_figure(plot, lambda path: plot_plan(prob.robot, samples, path,
-                                                    title=Path(problem).name))
+        _write_figure(plot, lambda fh: plot_plan(prob.robot, samples, fh,
+                                                 title=Path(problem).name))
         out.say(f"wrote {plot}")
         payload["plot"] = plot
     if not report.feasible:
@@ -369,7 +369,7 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, to
         raise InputError((), str(exc)) from None
     payload = result.summary()
     if plot:
-        _atomic_figure(plot, lambda path: sim.plot_simulation(result, path))
+        _write_figure(plot, lambda fh: sim.plot_simulation(result, fh))
         payload["plot"] = plot
     if not result.ok:
         raise Infeasible(result.message, payload)
@@ -406,24 +406,14 @@ class _working:
         return False
 
 
-def _atomic_figure(path, draw):
-    """Draw a figure to a temporary file beside ``path`` and rename it."""
+def _write_figure(path, draw) -> None:
+    """Write a PNG all at once (:func:`planner.export._atomic_write`):
+    ``draw(fh)`` draws into a binary file beside ``path``, renamed when done."""
     import os
-    import tempfile
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
+    from .export import _atomic_write
+    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
         raise InputError(("--plot",), "the folder does not exist", path)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=directory)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        draw(tmp)
-        os.chmod(tmp, 0o666 & ~umask)          # mkstemp makes it private
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    _atomic_write([(path, draw)], binary=True)
 
 
 if __name__ == "__main__":   # pragma: no cover

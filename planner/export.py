@@ -217,29 +217,33 @@ def _write_table(fh, names, table) -> None:
         _write_chunk(fh, table[start:start + WRITE_CHUNK])
 
 
-def _open_temp(path: Path):
+def _open_temp(path: Path, binary: bool = False):
     """A new, empty temporary file next to ``path``: (file object, its path).
 
     Created with mode 0666 less the umask, the permissions the final file
-    would get from a plain ``open``."""
+    would get from a plain ``open``; text (UTF-8, ``\\n`` line ends) unless
+    ``binary``."""
     for _ in range(100):
         tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
         try:
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except FileExistsError:
             continue
+        if binary:
+            return os.fdopen(fd, "wb"), tmp
         return os.fdopen(fd, "w", encoding="utf-8", newline="\n"), tmp
     raise FileExistsError(f"could not create a temporary file next to {path}")
 
 
-def _atomic_write(items) -> None:
+def _atomic_write(items, binary: bool = False) -> None:
     """Write several files so that none is left partial.
 
     Each ``write(fh)`` of ``items`` (a sequence of ``(path, write)``) fills a
-    temporary file next to its ``path``; only when all are written, flushed
-    and synced are they moved into place with :func:`os.replace`, in order.
-    On any exception (KeyboardInterrupt included) the temporary files are
-    removed, and every ``path`` not yet replaced is left as it was.
+    temporary file next to its ``path`` (a text file, or a binary one if
+    ``binary``); only when all are written, flushed and synced are they
+    moved into place with :func:`os.replace`, in order.  On any exception
+    (KeyboardInterrupt included) the temporary files are removed, and every
+    ``path`` not yet replaced is left as it was.
     """
     for path, _ in items:               # a rename onto a folder fails only after the others
         if Path(path).is_dir():
@@ -247,7 +251,7 @@ def _atomic_write(items) -> None:
     temps = []
     try:
         for path, write in items:
-            fh, tmp = _open_temp(Path(path))
+            fh, tmp = _open_temp(Path(path), binary)
             temps.append(tmp)
             with fh:
                 write(fh)

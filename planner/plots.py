@@ -13,6 +13,7 @@ backend of a caller who uses pyplot interactively.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -45,6 +46,19 @@ def _figure(size):
     fig = Figure(figsize=size, dpi=110)
     FigureCanvasAgg(fig)
     return fig
+
+
+def _save(fig, path):
+    """Write ``fig`` to ``path``: a file name (its folder made; the format
+    from its suffix) or a binary file object (PNG).  Returns a Path for a
+    name, else the file object."""
+    if hasattr(path, "write"):
+        fig.savefig(path, format="png")
+        return path
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    return out
 
 
 def _sphere_patch(centre, radius, keep, n=90):
@@ -224,8 +238,8 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     Parameters
     ----------
     robot : Robot
-    path : str or path-like
-        PNG file to write.
+    path : str, path-like or binary file
+        PNG file to write (its folder is created).
     path_points : array_like, shape (N, 3), optional
         A trajectory of P to draw, m.
     bottom : float, optional
@@ -240,10 +254,9 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
 
     Returns
     -------
-    pathlib.Path
-        The file written.
+    pathlib.Path or file
+        The file written (``path`` itself when it is a file object).
     """
-    from pathlib import Path
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -365,10 +378,7 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     fig.suptitle(f"Workspaces of the six-cable translational robot ({kind}): "
                  "static equilibrium, reachable, singular plane Pi", fontsize=13)
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=9.5, framealpha=0.9)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    return out
+    return _save(fig, path)
 
 
 # ===================================================================== plans
@@ -741,7 +751,7 @@ def plot_plan(robot, samples, path, title=None):
     samples : planner.trajectory.Samples
         N samples of the motion: t (N,) s, p, v, a, j (N, 3); ``j`` may be
         absent or None (no winch-jerk margin).
-    path : str or path-like
+    path : str, path-like or binary file
         PNG file to write; its folder is created.
     title : str, optional
         Heading of the figure (e.g. the problem file's name); a line with
@@ -749,8 +759,8 @@ def plot_plan(robot, samples, path, title=None):
 
     Returns
     -------
-    pathlib.Path
-        The file written.
+    pathlib.Path or file
+        The file written (``path`` itself when it is a file object).
 
     Raises
     ------
@@ -758,8 +768,6 @@ def plot_plan(robot, samples, path, title=None):
         For no samples, mismatched shapes or non-finite values (from
         :func:`planner.verify`).
     """
-    from pathlib import Path
-
     from .export import winch_columns
     from .verify import verify
     from .winch import cable_rates
@@ -995,7 +1003,4 @@ def plot_plan(robot, samples, path, title=None):
     fig.text(0.5, 0.945, verdict, ha="center", va="top", fontsize=11.5, color=colour,
              weight="bold")
 
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    return out
+    return _save(fig, path)

@@ -1169,7 +1169,7 @@ def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> Non
     Parameters
     ----------
     result : SimResult
-    path : str or os.PathLike
+    path : str, os.PathLike or binary file
         The PNG to write.
     title : str, optional
         Default: the verdict and the model parameters.

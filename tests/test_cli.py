@@ -1,6 +1,7 @@
 """The planner command: exit codes, files written or not, every example planned."""
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -159,6 +160,22 @@ def test_plan_plot_is_written_readable(tmp_path):
     assert res.exit_code == 0, res.output
     assert png.stat().st_size > 100_000
     assert png.stat().st_mode & 0o044                    # not private to the writer
+
+
+def test_a_figure_that_fails_half_drawn_leaves_the_old_file(tmp_path):
+    from planner.cli import _write_figure
+    png = tmp_path / "plan.png"
+    png.write_bytes(b"old")
+
+    def draw(fh):
+        fh.write(b"\x89PNG half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _write_figure(png, draw)
+    assert png.read_bytes() == b"old" and sorted(os.listdir(tmp_path)) == ["plan.png"]
+    _write_figure(png, lambda fh: fh.write(b"new"))
+    assert png.read_bytes() == b"new" and sorted(os.listdir(tmp_path)) == ["plan.png"]
 
 
 def test_simulate_tracks_a_plan_and_rejects_bad_options(tmp_path):

@@ -315,8 +315,8 @@ def test_failed_sidecar_write_leaves_neither_file(robot, tmp_path, monkeypatch):
     path = tmp_path / "traj.csv"
     real = export._open_temp
 
-    def opener(target):
-        fh, tmp = real(target)
+    def opener(target, *args):
+        fh, tmp = real(target, *args)
         if str(target).endswith(".json"):
             def broken(text):
                 fh.__class__.write(fh, text[:10])

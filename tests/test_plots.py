@@ -67,6 +67,14 @@ def test_plot_plan_writes_a_png(layout, tmp_path):
     assert matplotlib.get_backend() == backend
 
 
+def test_plot_plan_writes_into_a_binary_file():
+    import io
+    from planner.plots import plot_plan
+    fh = io.BytesIO()
+    assert plot_plan(sec7(), circle(periods=0.5, rate=200.0), fh) is fh
+    assert fh.getvalue()[:8] == PNG
+
+
 def test_plot_plan_of_an_infeasible_motion_without_winch_or_limits(tmp_path):
     from planner.plots import plot_plan
     frame, platform = planner.triangle_hexagon_layout(1.2, 0.7)
