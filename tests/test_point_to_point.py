@@ -127,30 +127,45 @@ def test_program_leaves_boundary_conditions_to_the_planner(sec7):
 
 
 def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7):
-    """The rows IPOPT sees are |c rho'| / limit; violations() reports rad/s at
-    the motor, against numpy's cable rates of the same nodes."""
+    """The rows IPOPT sees are |c rho^(i)| / limit; violations() reports them at
+    the motor (rad/s, rad/s^2, rad/s^3), against numpy's cable rates of the
+    same nodes and jerks (a winch-jerk row also at each interval's end)."""
     import copy
     robot = copy.copy(sec7)
-    robot.winch = replace(sec7.winch, max_speed=40.0, max_acceleration=200.0)
-    tr = JerkTranscription(nodes_per_segment=10, samples_per_interval=1,
-                           constraints=("tension", "winch_speed", "winch_acceleration"))
+    limits = np.array([40.0, 200.0, 300.0])
+    robot.winch = replace(sec7.winch, max_speed=limits[0], max_acceleration=limits[1],
+                          max_jerk=limits[2])
+    n, K = 10, 20
+    tr = JerkTranscription(nodes_per_segment=n, samples_per_interval=1,
+                           constraints=("tension", "winch_speed", "winch_acceleration",
+                                        "winch_jerk"))
     prog = tr.transcribe(robot, 2)
-    assert np.allclose(prog.path.scale[-6:], [40.0] * 3 + [200.0] * 3)
-    assert np.allclose(prog.path.upper[-6:], 1.0 - tr.winch_backoff)
+    assert np.allclose(prog.path.scale[-9:], np.repeat(limits, 3))
+    assert np.allclose(prog.path.upper[-9:], 1.0 - tr.winch_backoff)
     guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2], START]), 1)
     z = prog.guess_from(guess, legs)
     viol = prog.violations(z)
-    s = guess.evaluate(node_times(legs, 10))
-    _, rho_d, rho_dd, _ = cable_rates(robot, s.p, s.v, s.a, s.j)
+
+    t = node_times(legs, n)
+    s = guess.evaluate(t)
+    jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]        # the program's j_k
     c = robot.winch.gear_ratio / robot.winch.effective_radius
-    keep = 1.0 - tr.winch_backoff
-    want = np.hstack([np.maximum(0.0, np.abs(c * rho_d) - keep * 40.0),
-                      np.maximum(0.0, np.abs(c * rho_dd) - keep * 200.0)])   # (K + 1, 6)
-    per = prog.path.size
-    path = viol[9 * 20:9 * 20 + per * 20].reshape(20, per)
-    got = np.vstack([path, viol[9 * 20 + per * 20:][None, :per]])[:, -6:]
-    assert want[:, :3].max() > 10.0 and want[:, 3:].max() > 10.0     # the limits bind
-    assert np.allclose(got, want, rtol=1e-9, atol=1e-9)
+    keep = (1.0 - tr.winch_backoff) * limits
+
+    def excess(p, v, a, j):
+        """(N, 9): speed, acceleration, jerk rows' violations at the motor."""
+        rates = cable_rates(robot, p, v, a, j)[1:]
+        return np.hstack([np.maximum(0.0, np.abs(c * r) - k) for r, k in zip(rates, keep)])
+
+    at_nodes = excess(s.p, s.v, s.a, np.vstack([jerk, jerk[-1:]]))        # (K + 1, 9)
+    at_ends = excess(s.p[1:], s.v[1:], s.a[1:], jerk)[:, 6:]               # (K, 3)
+    per = prog.path.size + 3
+    path = viol[9 * K:9 * K + per * K].reshape(K, per)
+    last = viol[9 * K + per * K:9 * K + per * K + prog.path.size]
+    assert at_nodes.reshape(-1, 3, 3).max(axis=(0, 2)).min() > 10.0     # each limit binds
+    assert np.allclose(path[:, prog.path.size - 9:prog.path.size], at_nodes[:-1], atol=1e-9)
+    assert np.allclose(last[-9:], at_nodes[-1], atol=1e-9)
+    assert np.allclose(path[:, -3:], at_ends, rtol=1e-9, atol=1e-9)
     worst = int(np.argmax(viol))
     assert prog.describe_row(worst, legs).startswith("winch_")
 
