@@ -116,6 +116,7 @@ IPOPT_OPTIONS = {
     "ipopt.max_iter": 800,
     "ipopt.tol": 1e-8,
     "ipopt.constr_viol_tol": 1e-8,
+    "ipopt.acceptable_constr_viol_tol": 1e-4,     # a winch row: 1e-4 of its limit
     "ipopt.mu_strategy": "adaptive",
     # MUMPS on IPOPT's KKT matrices of these programs (rows and variables
     # scaled to order one): without MC64 permutation and scaling, in AMD
@@ -379,11 +380,11 @@ class Solution:
     solve_time : float
         Wall time of the IPOPT call, s.
     max_violation : float
-        Largest violation of any constraint at the returned point, in the
-        constraint's unit (dynamics defects in scaled units).
+        Violation of the most violated constraint at the returned point, as
+        IPOPT sees the rows (a winch row as a fraction of its limit), given
+        in the constraint's unit (dynamics defects in scaled units).
     worst : str
-        The constraint with the largest violation, where and when (empty if
-        none is violated).
+        That constraint, where and when (empty if none is violated).
     z, lam_x, lam_g : ndarray
         Scaled primal vector and multipliers (for warm starts).
     """
@@ -829,7 +830,8 @@ class JerkProgram:
         stats = solver.stats()
         z = np.array(res["x"]).ravel()
         vals = self.unpack(z)
-        viol = self.violations(z)
+        seen = self._violations(z)                       # the rows as IPOPT sees them
+        worst = int(np.argmax(seen)) if seen.size else -1
         status = stats.get("return_status", "unknown")
         return Solution(
             success=bool(stats.get("success", False))
@@ -837,9 +839,9 @@ class JerkProgram:
             status=status, x=vals["X"].T, jerk=vals["J"].T, durations=vals["T"].ravel(),
             extras={k: vals[k].ravel() for k in self._extras}, objective=float(res["f"]),
             iterations=int(stats.get("iter_count", -1)), solve_time=elapsed,
-            max_violation=float(viol.max()) if viol.size else 0.0,
-            worst=self.describe_row(int(np.argmax(viol)), vals["T"].ravel())
-            if viol.size and viol.max() > 0 else "",
+            max_violation=float(seen[worst] * self._row_units()[worst]) if seen.size else 0.0,
+            worst=self.describe_row(worst, vals["T"].ravel())
+            if seen.size and seen[worst] > 0 else "",
             z=z, lam_x=np.array(res["lam_x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel())
 
     def constraint_count(self) -> int:
@@ -859,10 +861,14 @@ class JerkProgram:
         """How far each constraint row is violated at a scaled vector (0 where
         it holds), in the row's units (a winch row's in rad/s, rad/s^2 or
         rad/s^3 at the motor, not as a fraction of its limit)."""
+        return self._violations(z) * self._row_units()
+
+    def _violations(self, z) -> np.ndarray:
+        """:meth:`violations` as IPOPT sees the rows (winch rows over their limits)."""
         self._ensure_nlp()
         g = np.array(self._gfun(z)).ravel()
         lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
-        return np.maximum(0.0, np.maximum(lbg - g, g - ubg)) * self._row_units()
+        return np.maximum(0.0, np.maximum(lbg - g, g - ubg))
 
     def _row_units(self) -> np.ndarray:
         """What each constraint row was divided by (:attr:`PathRows.scale`), shape (rows,)."""

@@ -126,48 +126,69 @@ def test_program_leaves_boundary_conditions_to_the_planner(sec7):
     assert np.allclose(sol.x[-1], sol.x[0], atol=1e-8)   # closed orbit (here: rest)
 
 
-def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7):
+@pytest.mark.parametrize("m", [1, 2])
+def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7, m):
     """The rows IPOPT sees are |c rho^(i)| / limit; violations() reports them at
-    the motor (rad/s, rad/s^2, rad/s^3), against numpy's cable rates of the
-    same nodes and jerks (a winch-jerk row also at each interval's end)."""
+    the motor (rad/s, rad/s^2, rad/s^3) and the tension rows in N, against
+    numpy's cable rates and tensions at every check point (the flow of each
+    interval's jerk), at each interval's end (winch jerk) and at the last node.
+    One leg from rest to a target outside the SEW, which it reaches moving."""
     import copy
     robot = copy.copy(sec7)
     limits = np.array([40.0, 200.0, 300.0])
     robot.winch = replace(sec7.winch, max_speed=limits[0], max_acceleration=limits[1],
                           max_jerk=limits[2])
-    n, K = 10, 20
-    tr = JerkTranscription(nodes_per_segment=n, samples_per_interval=1,
+    robot.limits = replace(sec7.limits, tension=(20.0, sec7.limits.tension[1]))
+    K = 10
+    tr = JerkTranscription(nodes_per_segment=K, samples_per_interval=m,
                            constraints=("tension", "winch_speed", "winch_acceleration",
                                         "winch_jerk"))
-    prog = tr.transcribe(robot, 2)
-    assert np.allclose(prog.path.scale[-9:], np.repeat(limits, 3))
-    assert np.allclose(prog.path.upper[-9:], 1.0 - tr.winch_backoff)
-    guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2], START]), 1)
-    z = prog.guess_from(guess, legs)
-    viol = prog.violations(z)
+    prog = tr.transcribe(robot, 1)
+    size = prog.path.size                               # 3 tension rows, then 9 winch rows
+    assert np.array_equal(prog.path.scale, np.r_[np.ones(3), np.repeat(limits, 3)])
+    assert np.allclose(prog.path.upper[3:], 1.0 - tr.winch_backoff)
+    guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2]]), 1)
+    viol = prog.violations(prog.guess_from(guess, legs))
 
-    t = node_times(legs, n)
+    t = node_times(legs, K)
     s = guess.evaluate(t)
+    x = np.hstack([s.p, s.v, s.a])
     jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]        # the program's j_k
     c = robot.winch.gear_ratio / robot.winch.effective_radius
+    lo, hi = robot.limits.tension[0] + tr.tension_backoff, robot.limits.tension[1]
     keep = (1.0 - tr.winch_backoff) * limits
 
-    def excess(p, v, a, j):
-        """(N, 9): speed, acceleration, jerk rows' violations at the motor."""
+    def excess(x, j):
+        """(N, 12): violations of the tension rows (N), then the winch rows."""
+        p, v, a = x[:, 0:3], x[:, 3:6], x[:, 6:9]
+        tau = evaluate(robot, p, a).tensions[:, ::2]             # sigma = 1/2: a pair's
         rates = cable_rates(robot, p, v, a, j)[1:]
-        return np.hstack([np.maximum(0.0, np.abs(c * r) - k) for r, k in zip(rates, keep)])
+        return np.hstack([np.maximum(0.0, np.maximum(lo - tau, tau - hi))]
+                         + [np.maximum(0.0, np.abs(c * r) - k) for r, k in zip(rates, keep)])
 
-    at_nodes = excess(s.p, s.v, s.a, np.vstack([jerk, jerk[-1:]]))        # (K + 1, 9)
-    at_ends = excess(s.p[1:], s.v[1:], s.a[1:], jerk)[:, 6:]               # (K, 3)
-    per = prog.path.size + 3
-    path = viol[9 * K:9 * K + per * K].reshape(K, per)
-    last = viol[9 * K + per * K:9 * K + per * K + prog.path.size]
-    assert at_nodes.reshape(-1, 3, 3).max(axis=(0, 2)).min() > 10.0     # each limit binds
-    assert np.allclose(path[:, prog.path.size - 9:prog.path.size], at_nodes[:-1], atol=1e-9)
-    assert np.allclose(last[-9:], at_nodes[-1], atol=1e-9)
-    assert np.allclose(path[:, -3:], at_ends, rtol=1e-9, atol=1e-9)
-    worst = int(np.argmax(viol))
-    assert prog.describe_row(worst, legs).startswith("winch_")
+    points = np.stack([excess(np.vstack(flow(x[:-1].T, jerk.T, q * np.diff(t) / m)).T, jerk)
+                       for q in range(m)], axis=1)               # (K, m, 12)
+    ends = excess(x[1:], jerk)[:, 9:]                            # winch jerk, (K, 3)
+    last = excess(x[-1:], jerk[-1:])[0]
+    h = np.diff(t)
+    defects = (np.vstack(flow(x[:-1].T, jerk.T, h)).T - x[1:]) / np.repeat([1, 1, robot.gravity], 3)
+    assert np.abs(defects).max() > 1e-6                        # in scaled units, as IPOPT's
+    assert np.allclose(viol[:9 * K], np.abs(defects).ravel(), rtol=1e-9, atol=1e-12)
+    path = viol[9 * K:9 * K + (size * m + 3) * K].reshape(K, size * m + 3)
+    assert all(points[..., g].max() > 1.0 for g in (slice(0, 3), slice(3, 6), slice(6, 9),
+                                                     slice(9, 12)))   # each group binds
+    assert last[6:9].max() > 1.0                                 # reached moving
+    assert np.allclose(path[:, :size * m].reshape(K, m, size), points, rtol=1e-9, atol=1e-9)
+    assert np.allclose(path[:, size * m:], ends, rtol=1e-9, atol=1e-9)
+    assert np.allclose(viol[9 * K + (size * m + 3) * K:], last, rtol=1e-9, atol=1e-9)
+    # a solution names the row most violated as IPOPT sees it (winch rows over their limits)
+    per = np.r_[np.tile(prog.path.scale, m), np.full(3, limits[2])]
+    units = np.r_[np.ones(9 * K), np.tile(per, K), prog.path.scale]
+    worst = int(np.argmax(viol / units))
+    assert worst != int(np.argmax(viol))                      # not the same as in motor units
+    sol = prog.solve(prog.guess_from(guess, legs), options={"ipopt.max_iter": 0})
+    assert sol.max_violation == pytest.approx(viol[worst], rel=1e-9)
+    assert sol.worst == prog.describe_row(worst, legs)
 
 
 # --------------------------------------------------------- point-to-point
