@@ -3,10 +3,13 @@
 Prints, on the Sec. 7 robot (problems/ layout, start at rest at the centre
 of the static workspace, 1.2 m below Pi):
 
-1. Durations of the min-time optimum (:mod:`planner.motions.point_to_point`)
-   and of the polynomial baseline after Jiang & Gosselin
-   (:mod:`planner.motions.baseline`) for the same targets and limits, both
-   verified at 1 kHz; "-" where the baseline finds no feasible duration.
+1. Durations of the min-time optimum (:mod:`planner.motions.point_to_point`),
+   of the time-optimal timing of the straight path through the same stops
+   (TOPP-RA, :mod:`planner.motions.path`, stopping at every target, smoothed
+   to C2) and of the polynomial baseline after Jiang & Gosselin
+   (:mod:`planner.motions.baseline`), for the same targets and limits, each
+   verified at 1 kHz; "-" where the straight path cannot be timed or the
+   baseline finds no feasible duration.
 2. Solve times against the grid: min-time IPOPT solves of a single target
    (0.7 m, outside the SEW) for 24 .. 200 intervals in all (two legs), from
    the pendulum-swing guess and from the coarse solve the planner makes
@@ -29,6 +32,7 @@ import numpy as np
 
 from planner import Robot
 from planner.motions.baseline import baseline_with_backswing
+from planner.motions.path import plan_path
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, WARM_NEAR_OPTIMUM,
                                             PointToPointProblem, swing_guess)
 from planner.solve import check
@@ -55,27 +59,39 @@ def robot():
 
 
 def compare(r, quick):
-    print("\n1. durations, optimum (min-time) vs polynomial baseline, verified at 1 kHz")
+    print("\n1. durations, optimum (min-time) vs TOPP-RA on the straight path through the "
+          "same stops vs polynomial baseline, each verified at 1 kHz; ratios: the "
+          "optimum's duration over theirs")
     print(f"{'targets':32s} {'outside SEW':>11s} {'optimum s':>10s} {'plan s':>7s} "
-          f"{'baseline s':>11s} {'search s':>9s} {'ratio':>6s}")
+          f"{'TOPP-RA s':>10s} {'plan s':>7s} {'baseline s':>11s} {'search s':>9s} "
+          f"{'ratios':>11s}")
     for name, targets in CASES.items():
         outside = int(np.sum(~in_static_workspace(r, targets)))
         t0 = time.perf_counter()
         opt = PointToPointProblem(r, START, targets).solve()
         t_opt = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        path = plan_path(r, {"waypoints": [START] + targets + [START],
+                             "stops": list(range(1, len(targets) + 1))})
+        t_path = time.perf_counter() - t0
         base = None
         if not (quick and len(targets) > 1 and "tour" in name):
             base = baseline_with_backswing(r, START, targets)
         ok = opt.success and check(r, opt.trajectory, 1000.0).feasible
         d_opt = f"{opt.trajectory.duration:10.3f}" if ok else f"{'fail':>10s}"
-        if base is not None and base.success:
-            d_base = f"{base.trajectory.duration:11.3f}"
-            ratio = f"{opt.trajectory.duration / base.trajectory.duration:6.2f}" if ok else ""
-        else:
-            d_base, ratio = f"{'-':>11s}", ""
+        ratios = []
+        cells = []
+        for other, width in ((path, 10), (base, 11)):
+            if other is not None and other.success and check(r, other.trajectory, 1000.0).feasible:
+                cells.append(f"{other.trajectory.duration:{width}.3f}")
+                ratios.append(f"{opt.trajectory.duration / other.trajectory.duration:5.2f}"
+                              if ok else "  -  ")
+            else:
+                cells.append(f"{'-':>{width}s}")
+                ratios.append("  -  ")
         t_base = f"{base.search_time:9.2f}" if base is not None else f"{'skipped':>9s}"
         print(f"{name:32s} {outside:>5d} of {len(targets):<3d} {d_opt} {t_opt:7.2f} "
-              f"{d_base} {t_base} {ratio}")
+              f"{cells[0]} {t_path:7.2f} {cells[1]} {t_base} {' '.join(ratios)}")
 
 
 def grid(r, quick):
