@@ -311,7 +311,8 @@ class Robot:
             frame = [c.frame for c in spec.cables]
             platform = [c.platform for c in spec.cables]
         lim = spec.limits
-        limits = Limits(tension=tuple(lim.tension),
+        limits = Limits(tension=(lim.tension[0], np.inf if lim.tension[1] is None
+                                 else lim.tension[1]),
                         cable_length=None if lim.cable_length is None else tuple(lim.cable_length),
                         singularity_margin=lim.singularity_margin,
                         constraint_margin=lim.constraint_margin,

@@ -19,6 +19,8 @@ from .errors import InputError
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Range = Annotated[list[float], Field(min_length=2, max_length=2)]
+#: [min, max] whose max may be null: no upper limit.
+OpenRange = Annotated[list[Optional[float]], Field(min_length=2, max_length=2)]
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 
@@ -45,7 +47,7 @@ class LayoutSpec(Spec):
 
 
 class LimitsSpec(Spec):
-    tension: Range
+    tension: OpenRange
     cable_length: Optional[Range] = None
     singularity_margin: NonNegative = 0.05
     constraint_margin: Annotated[float, Field(ge=0, lt=1)] = 0.02
@@ -55,9 +57,12 @@ class LimitsSpec(Spec):
     @classmethod
     def _ordered(cls, rng):
         if rng is not None:
+            if rng[0] is None:
+                raise ValueError("the minimum must be a number (only the maximum may be "
+                                 "null, for no upper limit)")
             if rng[0] < 0:
                 raise ValueError("the minimum must be >= 0")
-            if rng[0] >= rng[1]:
+            if rng[1] is not None and rng[0] >= rng[1]:
                 raise ValueError("must be [min, max] with min < max")
         return rng
 

@@ -123,6 +123,31 @@ def test_force_writes_an_infeasible_plan_marked_and_exits_1(tmp_path):
     assert res.exit_code == 1 and not (tmp_path / "f.csv").exists()
 
 
+@pytest.mark.parametrize("problem", ["problems/circle_sec7.yaml", "problems/p2p_single_sec7.yaml"])
+def test_no_upper_tension_limit_plans_and_writes_strict_json(tmp_path, problem):
+    """tension: [1.0, null]: planned, verified and checked; null in the sidecar
+    and no Infinity in any JSON written."""
+    text = Path(problem).read_text()
+    old = "tension: [1.0, 150.0]"
+    assert old in text
+    path = tmp_path / "open.yaml"
+    path.write_text(text.replace(old, "tension: [1.0, null]"))
+    csv = tmp_path / "open.csv"
+
+    def strict(text):
+        def refuse(name):
+            raise ValueError(f"{name} in JSON")
+        return json.loads(text, parse_constant=refuse)
+
+    res = run("plan", path, "-o", csv, "--json")
+    assert res.exit_code == 0, res.output
+    assert strict(res.output)["exit"] == 0
+    side = strict(Path(str(csv) + ".json").read_text())
+    assert side["robot"]["limits"]["tension"] == [1.0, None]
+    res = run("check", path, csv, "--json")
+    assert res.exit_code == 0 and strict(res.output)["exit"] == 0, res.output
+
+
 def test_workspace_prints_and_plots(tmp_path):
     png = tmp_path / "ws.png"
     res = run("workspace", "problems/circle_sec7.yaml", "--plot", png)

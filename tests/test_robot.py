@@ -76,6 +76,8 @@ def test_always_crossing_layout_rejected():
     (lambda d: d.update(mass=-1.0), ("robot", "mass"), "greater than 0"),
     (lambda d: d["limits"].update(tension=[150.0, 1.0]), ("robot", "limits", "tension"), "min < max"),
     (lambda d: d["limits"].update(tension=[-1.0, 1.0]), ("robot", "limits", "tension"), ">= 0"),
+    (lambda d: d["limits"].update(tension=[None, 150.0]), ("robot", "limits", "tension"), "only the maximum may be null"),
+    (lambda d: d["limits"].update(cable_length=[0.5, None]), ("robot", "limits", "cable_length", 1), "valid number"),
     (lambda d: d["limits"].update(cable_length=[4.0, 0.5]), ("robot", "limits", "cable_length"), "min < max"),
     (lambda d: d["limits"].update(singularity_margin=-0.1), ("robot", "limits", "singularity_margin"), "greater than or equal"),
     (lambda d: d.update(colour="red"), ("robot", "colour"), "unknown key"),
@@ -90,6 +92,13 @@ def test_bad_robot_inputs(mutate, key, words):
     assert err.key == key, str(err)
     assert words in str(err)
     assert "\n" not in str(err)
+
+
+def test_no_upper_tension_limit():
+    """tension: [min, null] is the paper's model: taut cables, no maximum."""
+    d = robot_dict()
+    d["limits"]["tension"] = [1.0, None]
+    assert Robot.from_dict(d).limits.tension == (1.0, np.inf)
 
 
 def test_collinear_astar_rejected():
