@@ -243,6 +243,26 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     assert options is None and multipliers is None and len(problem.attempts) == count
 
 
+@pytest.mark.parametrize("factor, enters", [(1.5, True), (3.0, False)])
+def test_screen_adds_a_group_the_guess_brings_within_half_its_limit(sec7, factor, enters):
+    """winch_jerk and cable_length enter the first program only when the guess
+    (numpy's rates and lengths at 2 kHz) comes near them."""
+    import copy
+    stops = np.array([START, [0.7, 0.0, -1.2], START])
+    guess, _ = swing_guess(sec7, stops, 1)
+    s = guess.sample(2000.0)
+    c = sec7.winch.gear_ratio / sec7.winch.effective_radius
+    peak = np.abs(c * cable_rates(sec7, s.p, s.v, s.a, s.j)[3]).max()     # rad/s^3
+    rho = sec7.cable_lengths(s.p).max()
+    robot = copy.copy(sec7)
+    robot.winch = replace(sec7.winch, max_jerk=factor * peak)
+    # rho_max - rho within max(0.5 m, 20 % of the range) when factor = 1.5
+    robot.limits = replace(sec7.limits, cable_length=(0.01, rho + (0.3 if enters else 5.0)))
+    groups = PointToPointProblem(robot, START, [[0.7, 0.0, -1.2]]).screen(guess)
+    assert ("winch_jerk" in groups) == enters and ("cable_length" in groups) == enters
+    assert set(groups) >= {"tension", "singularity_plane", "winch_speed", "winch_acceleration"}
+
+
 def test_resample_carries_a_solution_and_its_multipliers_to_another_grid(sec7):
     problem = PointToPointProblem(sec7, START, [[0.45, 0.0, -1.2]])
     guess, legs = swing_guess(sec7, problem.stops, 1)

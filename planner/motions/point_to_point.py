@@ -148,15 +148,14 @@ class SwingGuess(Trajectory):
     """
 
     def __init__(self, turns, durations):
-        self.turns = [np.asarray(q, dtype=float) for q in turns]
+        self.turns = np.asarray(turns, dtype=float).reshape(-1, 3)
         self.half = np.asarray(durations, dtype=float)
         self.starts = np.concatenate([[0.0], np.cumsum(self.half)])
         super().__init__(self.starts[-1], self._eval)
 
     def _eval(self, t):
         k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.half) - 1)
-        q0 = np.array([self.turns[i] for i in k])
-        q1 = np.array([self.turns[i + 1] for i in k])
+        q0, q1 = self.turns[k], self.turns[k + 1]
         w = (np.pi / self.half[k])[:, None]
         tau = (t - self.starts[k])[:, None]
         amp = q0 - 0.5 * (q0 + q1)
@@ -382,22 +381,21 @@ class PointToPointProblem:
         plane rows imply rho >= rho_min otherwise).  The verifier adds any
         group that the motion then violates.
         """
-        from ..solve import check
-        rep = check(self.robot, trajectory, min(self.rate, 200.0))
+        from ..verify import margins
+        s = trajectory.sample(min(self.rate, 200.0))
+        rows = margins(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
         groups = set(BASE_GROUPS)
         w = self.robot.winch
         limits = {"winch_jerk": getattr(w, "max_jerk", None),
                   "constraint_singularity": 1.0}
         for name, limit in limits.items():
-            c = rep.constraints.get(name)
-            if c is not None and limit and c.margin < 0.5 * limit:
+            if name in rows and limit and rows[name].min() < 0.5 * limit:
                 groups.add(name)
         lengths = self.robot.limits.cable_length
         if lengths is not None:
             lo, hi = lengths
-            rho = self.robot.cable_lengths(trajectory.sample(min(self.rate, 200.0)).p)
             if lo > self.robot.limits.singularity_margin or \
-                    hi - rho.max() < max(0.5, 0.2 * (hi - lo)):
+                    hi - self.robot.cable_lengths(s.p).max() < max(0.5, 0.2 * (hi - lo)):
                 groups.add("cable_length")
         return tuple(g for g in GROUPS if g in groups)
 
