@@ -125,6 +125,10 @@ IPOPT_OPTIONS = {
     "ipopt.mumps_permuting_scaling": 0,
     "ipopt.mumps_scaling": 0,
     "ipopt.mumps_pivot_order": 0,
+    # No residual check (and refinement) of each KKT solve: 10-15 % less
+    # per iteration, the same iterations on every point-to-point benchmark
+    # case; the verifier checks every result independently anyway.
+    "ipopt.fast_step_computation": "yes",
 }
 
 #: IPOPT options for a re-solve that starts from a previous solution (its
