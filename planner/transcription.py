@@ -76,7 +76,7 @@ one interval are one SX function of its 22 scaled variables (the two nodes,
 the jerk, the segment duration), applied at every interval; its Jacobian and
 weighted Hessian are derived once and scattered into the program's sparse
 matrices (:mod:`planner.stagewise`).  Building a program takes 0.05-0.1 s
-and an IPOPT iteration costs 7.5-9 ms for 100 intervals on a 2-core
+and an IPOPT iteration costs 7.5-8 ms for 100 intervals on a 2-core
 x86_64: 1.7 ms evaluating the derivatives (SX code), the rest in IPOPT and
 its sparse linear solver (MUMPS).
 
