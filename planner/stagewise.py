@@ -17,10 +17,11 @@ summed there).
 
 The rest of the program -- the planner's objective and extra constraints --
 are ordinary MX expressions of the decision vector z and of placeholders C
-that stand for the stage outputs (:attr:`Stagewise.placeholders`).  They may
-be nonlinear in z but must be affine in C (a margin below a tension, a
-periodicity, a total time are), so that their second derivatives through C
-reduce to the stage Hessians with combined multipliers:
+that stand for the stage outputs (the ``placeholders`` of
+:meth:`Stagewise.nlp`).  They may be nonlinear in z but must be affine in C
+(a margin below a tension, a periodicity, a total time are), so that their
+second derivatives through C reduce to the stage Hessians with combined
+multipliers:
 
     nabla^2 L = sigma f_zz + lam_u . u_zz + sum_stages nabla^2 (mu . c),
     mu = lam_c + (df/dC)^T sigma + (du/dC)^T lam_u.

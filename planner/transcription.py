@@ -280,7 +280,7 @@ class PathRows:
         p, v, a, j = (ca.SX.sym(s, 3) for s in "pvaj")
         kin = symbolic(robot, p, a)
         rows, labels, scale = [], [], []
-        self._rules = []          # per row: (kind, data) turned into bounds by _bound
+        self._rules = []          # per row: (kind, data) turned into bounds by bounds()
         self.tension_rows = []
 
         def add(expr, rule, names, divisor=1.0):
@@ -463,7 +463,7 @@ class JerkProgram:
         self._lbz, self._ubz, self._z0 = [], [], []
         self._g, self._lbg, self._ubg, self._gblocks = [], [], [], []
         self._objective = ca.MX(0)
-        self._solver, self._solver_opts, self._gfun, self._solvers = None, None, None, {}
+        self._nlp, self._gfun, self._solvers = None, None, {}
 
         g = robot.gravity
         self._xscale = np.concatenate([np.ones(6), np.full(3, g)])
@@ -514,12 +514,17 @@ class JerkProgram:
         self._last_block = self._add_g(None, 0.0, 0.0, ("last", path.size), size=path.size)
         self._set_path_bounds(tr)
 
+    def _path_block_values(self, point, jerk):
+        """A value per row of the path block, shape (per K,): ``point`` (R,)
+        at each of the m check points of every interval, then ``jerk`` (3,)
+        when the winch-jerk rows are there."""
+        per = [np.tile(point, self.m)] + ([jerk] if self.path.jerk is not None else [])
+        return np.tile(np.concatenate(per), self.intervals)
+
     def _set_path_bounds(self, tr):
         lower, upper, jlo, jhi = self.path.bounds(tr)
-        per_lo = np.concatenate([np.tile(lower, self.m)] + ([jlo] if jlo is not None else []))
-        per_hi = np.concatenate([np.tile(upper, self.m)] + ([jhi] if jhi is not None else []))
-        self.set_bounds(self._path_block, np.tile(per_lo, self.intervals),
-                        np.tile(per_hi, self.intervals))
+        self.set_bounds(self._path_block, self._path_block_values(lower, jlo),
+                        self._path_block_values(upper, jhi))
         self.set_bounds(self._last_block, lower, upper)
 
     def retune(self, transcription: JerkTranscription):
@@ -552,7 +557,7 @@ class JerkProgram:
 
         self._vars.append((name, z, shape, scale))
         self._lbz.append(flat(lb)), self._ubz.append(flat(ub)), self._z0.append(flat(init))
-        self._solver = None
+        self._nlp = None                                 # the program changed
         return ca.reshape(z, shape[0], shape[1]) * ca.DM(scale)
 
     def _add_g(self, expr, lb, ub, block, size=None) -> int:
@@ -566,7 +571,7 @@ class JerkProgram:
         self._g.append((expr, size))
         self._lbg.append(np.broadcast_to(np.asarray(lb, dtype=float), (size,)).astype(float))
         self._ubg.append(np.broadcast_to(np.asarray(ub, dtype=float), (size,)).astype(float))
-        self._solver = None
+        self._nlp = None                                 # the program changed
         return len(self._g) - 1
 
     def set_bounds(self, handle: int, lb, ub):
@@ -593,7 +598,7 @@ class JerkProgram:
     def minimize(self, expr):
         """Set the objective: a scalar MX of X, J, T and the added variables."""
         self._objective = expr
-        self._solver = None
+        self._nlp = None                                 # the program changed
 
     # ------------------------------------------------ boundary conditions
     def node(self, segment: int, i: int = 0) -> int:
@@ -631,7 +636,6 @@ class JerkProgram:
         return out
 
     def bound_durations(self, lower, upper):
-
         """Bounds on the segment durations, s (scalars or shape (S,); equal
         bounds fix them)."""
         self._lbz[2][:] = np.broadcast_to(lower, (self.segments,))
@@ -680,14 +684,12 @@ class JerkProgram:
         if key not in self._solvers:
             self._solvers[key] = ca.nlpsol("jerk_program", "ipopt", self._nlp,
                                            dict(merged, **self._derivatives))
-        self._solver_opts = merged
         return self._solvers[key]
-
 
     def _ensure_nlp(self):
         """The NLP, its derivative functions and the constraint function, after any change."""
         import casadi as ca
-        if self._solver is None:                         # the program changed
+        if self._nlp is None:
             self._solvers = {}
             z = ca.vertcat(*[v[1] for v in self._vars])
             user = [e for e, _ in self._g if e is not None]
@@ -695,7 +697,6 @@ class JerkProgram:
             self._nlp, self._derivatives = core.nlp(
                 self._objective, ca.vertcat(*user) if user else ca.MX(0, 1), self._placeholders)
             self._gfun = ca.Function("g", [z], [self._nlp["g"]])
-            self._solver = True
 
     def initial(self, x=None, jerk=None, durations=None, **extras) -> np.ndarray:
         """A scaled initial vector.
@@ -816,8 +817,8 @@ class JerkProgram:
             Multipliers that start this solve, e.g. a previous solution's
             (use with ``{"ipopt.warm_start_init_point": "yes"}``).
         options : dict, optional
-            IPOPT options replacing :data:`IPOPT_OPTIONS` (a change rebuilds
-            the solver).
+            IPOPT options replacing :data:`IPOPT_OPTIONS` (each set of options
+            has its own solver, built once and kept until the program changes).
 
         Returns
         -------
@@ -834,7 +835,7 @@ class JerkProgram:
         stats = solver.stats()
         z = np.array(res["x"]).ravel()
         vals = self.unpack(z)
-        seen = self._violations(z)                       # the rows as IPOPT sees them
+        seen = self._excess(np.array(res["g"]).ravel())  # the rows as IPOPT sees them
         worst = int(np.argmax(seen)) if seen.size else -1
         status = stats.get("return_status", "unknown")
         return Solution(
@@ -854,33 +855,29 @@ class JerkProgram:
 
     def unpack(self, z) -> dict:
         """Unscaled values of every variable of a scaled vector, by name, in its shape."""
-        out, off = {}, 0
-        for name, _, shape, scale in self._vars:
-            size = shape[0] * shape[1]
-            out[name] = np.asarray(z[off:off + size]).reshape(shape, order="F") * scale
-            off += size
-        return out
+        parts = self._split(z)
+        return {name: parts[name].reshape(shape, order="F") * scale
+                for name, _, shape, scale in self._vars}
 
     def violations(self, z) -> np.ndarray:
         """How far each constraint row is violated at a scaled vector (0 where
         it holds), in the row's units (a winch row's in rad/s, rad/s^2 or
         rad/s^3 at the motor, not as a fraction of its limit)."""
-        return self._violations(z) * self._row_units()
-
-    def _violations(self, z) -> np.ndarray:
-        """:meth:`violations` as IPOPT sees the rows (winch rows over their limits)."""
         self._ensure_nlp()
-        g = np.array(self._gfun(z)).ravel()
+        return self._excess(np.array(self._gfun(z)).ravel()) * self._row_units()
+
+    def _excess(self, g) -> np.ndarray:
+        """How far constraint values ``g`` (rows as IPOPT sees them, winch rows
+        over their limits) lie outside their bounds."""
         lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
         return np.maximum(0.0, np.maximum(lbg - g, g - ubg))
 
     def _row_units(self) -> np.ndarray:
         """What each constraint row was divided by (:attr:`PathRows.scale`), shape (rows,)."""
         path = self.path
-        per = np.concatenate([np.tile(path.scale, self.m)]
-                             + ([path.jerk_scale] if path.jerk is not None else []))
         units = np.ones(self.constraint_count())
-        for handle, rows in ((self._path_block, np.tile(per, self.intervals)),
+        for handle, rows in ((self._path_block,
+                              self._path_block_values(path.scale, path.jerk_scale)),
                              (self._last_block, path.scale)):
             offset, size, _ = self._gblocks[handle]
             units[offset:offset + size] = rows
