@@ -107,6 +107,12 @@ from .winch import motor_scale, symbolic_rates
 #: The path-constraint groups, in row order (see the module docstring).
 GROUPS = ("tension", "singularity_plane", "cable_length", "constraint_singularity",
           "winch_speed", "winch_acceleration", "winch_jerk")
+#: The groups the planners always impose: cheap rows that bind on swinging
+#: motions.  The others enter when a guess comes near them or the verifier
+#: finds them violated; leaving out the cable-length, constraint-singularity
+#: and winch-jerk rows halves the solve time of a periodic circle and cuts a
+#: figure-eight's by five (benchmarks/periodic.py).
+BASE_GROUPS = ("tension", "singularity_plane", "winch_speed", "winch_acceleration")
 
 #: Default IPOPT options of :meth:`JerkProgram.solve` (overridable per call).
 IPOPT_OPTIONS = {

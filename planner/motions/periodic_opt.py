@@ -37,14 +37,6 @@ HARMONICS = 12
 JERK_WEIGHT = 1e-6
 
 
-#: The constraint groups the optimiser imposes at first: the cheap ones that
-#: bind on swinging motions.  The verifier checks everything; a group it finds
-#: violated is added for the next solve (:func:`_tighten`).  Leaving out the
-#: cable-length, constraint-singularity and winch-jerk rows halves the solve
-#: time of a circle and cuts a figure-eight's by five (benchmarks/periodic.py).
-SCREENED = ("tension", "singularity_plane", "winch_speed", "winch_acceleration")
-
-
 def _tighten(tr, report):
     """The transcription for the next try after the verifier rejected a
     solution: add the violated constraint groups it left out, else double the
@@ -179,18 +171,20 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     rate : float
         Verification rate, Hz.
     transcription : JerkTranscription, optional
-        Default ``JerkTranscription(nodes_per_segment=nodes)``.
+        Default ``JerkTranscription(nodes_per_segment=nodes,
+        constraints=BASE_GROUPS)``; a group the verifier finds violated is
+        added for the next solve (:func:`_tighten`).
 
     Returns
     -------
     PeriodicSolution
     """
     import casadi as ca
-    from ..transcription import JerkTranscription
+    from ..transcription import BASE_GROUPS, JerkTranscription
 
     lo, hi = (float(period), float(period)) if np.isscalar(period) else map(float, period)
     t_guess = 0.5 * (lo + hi)
-    tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=SCREENED)
+    tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     guess = FourierOrbit(reference, t_guess)
     best = None
     for attempt in range(4):
@@ -211,9 +205,7 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
         # One period, [0, T): the trajectory object rests after its end.
         s = traj.evaluate(np.arange(int(np.ceil(t_per * rate))) / rate)
         report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
-        p_nodes = sol.x[:n, 0:3]
-        ref_nodes = np.asarray(reference(2 * np.pi * np.arange(n) / n), dtype=float)
-        d = np.linalg.norm(p_nodes - ref_nodes, axis=1)
+        d = np.linalg.norm(sol.x[:n, 0:3] - ref, axis=1)
         best = PeriodicSolution(bool(sol.success and report.feasible), t_per, traj,
                                 float(d.max()), float(np.sqrt(np.mean(d ** 2))),
                                 _binding(report, robot), report, sol.iterations,
@@ -281,12 +273,12 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
     message : str
         What failed, when it did.
     """
-    from ..transcription import JerkTranscription
+    import casadi as ca
+    from ..transcription import BASE_GROUPS, JerkTranscription
 
-    tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=SCREENED)
+    tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     d = guess.duration
     for attempt in range(3):
-        import casadi as ca
         prog = tr.transcribe(robot, 1)
         prog.bound_durations(d, d)
         ends = (0, prog.intervals) if to_orbit else (prog.intervals, 0)

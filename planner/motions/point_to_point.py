@@ -75,7 +75,7 @@ from typing import Optional
 import numpy as np
 
 from ..trajectory import Trajectory
-from ..transcription import GROUPS, WARM_OPTIONS, JerkTranscription
+from ..transcription import BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTranscription
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
@@ -101,8 +101,6 @@ CONTINUATION = (0.5, 0.75, 1.0)
 #: Programs kept for reuse (by robot, legs, structure and objective).
 PROGRAM_CACHE = 12
 _PROGRAMS: "OrderedDict" = OrderedDict()
-#: Groups always in the program (the others when the guess comes near them).
-BASE_GROUPS = ("tension", "singularity_plane", "winch_speed", "winch_acceleration")
 
 #: Constraints that depend on the position only (checked at each target first).
 POSITION_CONSTRAINTS = ("cable_length", "singularity_plane", "constraint_singularity",
