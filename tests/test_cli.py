@@ -18,9 +18,10 @@ def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
-def edited_circle(tmp_path, name, old, new):
-    """problems/circle_sec7.yaml with ``old`` replaced by ``new``, written to tmp_path/name."""
-    text = Path("problems/circle_sec7.yaml").read_text()
+def edited_problem(tmp_path, name, old, new, problem="problems/circle_sec7.yaml"):
+    """A problem file (default problems/circle_sec7.yaml) with ``old``
+    replaced by ``new``, written to tmp_path/name."""
+    text = Path(problem).read_text()
     assert old in text
     path = tmp_path / name
     path.write_text(text.replace(old, new))
@@ -65,7 +66,7 @@ def test_init_plans_as_it_is(tmp_path, layout, motion):
 
 
 def test_frequency_outside_band_exits_1_and_writes_nothing(tmp_path):
-    path = edited_circle(tmp_path, "fast.yaml", *FAST)
+    path = edited_problem(tmp_path, "fast.yaml", *FAST)
     csv = tmp_path / "fast.csv"
     res = run("plan", path, "-o", csv)
     assert res.exit_code == 1
@@ -74,7 +75,7 @@ def test_frequency_outside_band_exits_1_and_writes_nothing(tmp_path):
 
 
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path):
-    path = edited_circle(tmp_path, "bad.yaml", "cycles: 3", "cycles: three")
+    path = edited_problem(tmp_path, "bad.yaml", "cycles: 3", "cycles: three")
     csv = tmp_path / "bad.csv"
     res = run("plan", path, "-o", csv)
     assert res.exit_code == 2
@@ -107,7 +108,7 @@ def test_check_rejects_an_infeasible_csv(tmp_path):
     from planner.export import export_csv
     from planner.motions.transitions import SwingEllipse
     from planner.motions.periodic import Ellipse
-    path = edited_circle(tmp_path, "fast.yaml", *FAST)
+    path = edited_problem(tmp_path, "fast.yaml", *FAST)
     prob = load_problem(path)
     swing = SwingEllipse(Ellipse.of([0, 0, -1.2], [0.6, 0, 0], [0, 0.6, 0]), 4.0, 1, 2, 2)
     csv = tmp_path / "fast.csv"
@@ -117,7 +118,7 @@ def test_check_rejects_an_infeasible_csv(tmp_path):
 
 
 def test_force_writes_an_infeasible_plan_marked_and_exits_1(tmp_path):
-    path = edited_circle(tmp_path, "fast.yaml", *FAST)
+    path = edited_problem(tmp_path, "fast.yaml", *FAST)
     res = run("plan", path, "-o", tmp_path / "f.csv", "--force")
     # No trajectory exists for a frequency outside the band: nothing to force.
     assert res.exit_code == 1 and not (tmp_path / "f.csv").exists()
@@ -127,11 +128,8 @@ def test_force_writes_an_infeasible_plan_marked_and_exits_1(tmp_path):
 def test_no_upper_tension_limit_plans_and_writes_strict_json(tmp_path, problem):
     """tension: [1.0, null]: planned, verified and checked; null in the sidecar
     and no Infinity in any JSON written."""
-    text = Path(problem).read_text()
-    old = "tension: [1.0, 150.0]"
-    assert old in text
-    path = tmp_path / "open.yaml"
-    path.write_text(text.replace(old, "tension: [1.0, null]"))
+    path = edited_problem(tmp_path, "open.yaml", "tension: [1.0, 150.0]",
+                         "tension: [1.0, null]", problem)
     csv = tmp_path / "open.csv"
 
     def strict(text):
