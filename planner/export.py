@@ -8,9 +8,14 @@ unit of every column, the resolved robot, the problem file's hash, the toolkit
 version, the rate and the verification report.
 
 Per pair k (12, 34, 56) the cable length rho_k = |a*_k - p| is wound by one
-winch; its drum turns by theta_k = (rho_k - rho_k,home) / r_eff (positive
-when the cable pays out), with r_eff = sqrt(r^2 + (pitch / 2 pi)^2), and the
-motor by gear_ratio * theta_k.
+winch.  The winch commands the unstretched length (the stretch fed
+forward, :mod:`planner.elastic`): l_k = rho_k - e_k, e_k the pair's mean
+stretch at the planned tensions; its drum turns by theta_k = (l_k -
+l_k,home) / r_eff (positive when the cable pays out), with r_eff =
+sqrt(r^2 + (pitch / 2 pi)^2), and the motor by gear_ratio * theta_k.  The
+robot is assembled at its static equilibrium at home: cable i's
+unstretched length there is L0_i(home) = rho_i(home) / (1 + tau_i(home) /
+EA_i), and L0_i(t) = L0_i(home) + r_eff theta_k(t).
 
 Both files are written atomically: each into a temporary file in the target
 directory, flushed and synced; only when both are complete are they moved
@@ -33,7 +38,8 @@ import numpy as np
 from .errors import InputError
 from .robot import PAIR_NAMES
 from .verify import verify
-from .winch import cable_rates, drum_angles, home_lengths, motor_scale
+from .elastic import command, home_state, pair_mean, stiffness, stretch
+from .winch import home_lengths, motor_scale
 
 #: The columns the controller relies on, in this order (DESIGN.md).
 COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
@@ -107,29 +113,42 @@ def _require_winch(robot):
     return robot.winch
 
 
+def home_command(robot) -> np.ndarray:
+    """The commanded pair lengths at the home pose (encoders zero), m, (3,):
+    rho_k(home) less the pair's mean static stretch there."""
+    rho, tau, _ = home_state(robot)
+    return rho - pair_mean(stretch(robot, rho[None], tau[None]))[0]
+
+
 def winch_columns(robot, samples) -> dict:
     """Cable lengths, drum and motor angles, their rates, and the six tensions.
+
+    The drum columns command the unstretched length (:mod:`planner.elastic`):
+    drum k pays out l_k = rho_k - e_k, the pair's geometric length less its
+    mean stretch e_k = (e_i + e_j) / 2, e_i = rho_k tau_i / (EA_i + tau_i).
 
     Parameters
     ----------
     robot : Robot
         Must have a :class:`~planner.robot.Winch` (``robot.winch``).
     samples : planner.trajectory.Samples
-        N samples: ``p`` (N, 3) m, ``v`` (N, 3) m/s, ``a`` (N, 3) m/s^2.
+        N samples: ``t`` (N,) s, ``p`` (N, 3) m, ``v`` (N, 3) m/s, ``a``
+        (N, 3) m/s^2, ``j`` (N, 3) m/s^3.
 
     Returns
     -------
     dict of str -> ndarray, shape (N,)
         In this order, for the pairs ij = 12, 34, 56:
 
-        - ``rho_ij``: pair cable length |a*_ij - p|, m;
-        - ``theta_ij``: drum angle (rho_ij - rho_ij,home) / r_eff, rad (zero at
+        - ``rho_ij``: pair cable length |a*_ij - p|, m (geometric);
+        - ``theta_ij``: drum angle (l_ij - l_ij,home) / r_eff, rad (zero at
           ``robot.home``, positive when the cable pays out);
         - ``omega_ij``: drum speed d theta_ij / dt, rad/s;
         - ``tau_1`` .. ``tau_6``: cable tensions (``robot.cable_tensions``), N;
         - ``motor_angle_ij`` = gear_ratio * theta_ij, rad;
         - ``motor_speed_ij`` = gear_ratio * omega_ij, rad/s;
-        - ``motor_acceleration_ij`` = gear_ratio * d omega_ij / dt, rad/s^2.
+        - ``motor_acceleration_ij`` = gear_ratio * d omega_ij / dt, rad/s^2
+          (the stretch's part by centred differences over the samples).
 
     Raises
     ------
@@ -137,15 +156,18 @@ def winch_columns(robot, samples) -> dict:
         When the robot has no winch (key ``robot.winch``).
     """
     winch = _require_winch(robot)
+    t = np.asarray(samples.t, dtype=float).reshape(-1)
     p = np.asarray(samples.p, dtype=float).reshape(-1, 3)
     v = np.asarray(samples.v, dtype=float).reshape(-1, 3)
     a = np.asarray(samples.a, dtype=float).reshape(-1, 3)
-    rho, rho_d, rho_dd, _ = cable_rates(robot, p, v, a)
+    j = np.asarray(samples.j, dtype=float).reshape(-1, 3)
+    cmd = command(robot, p, v, a, j, t)
+    rho = cmd["length"] + cmd["stretch"]
     r_eff = winch.effective_radius
-    theta = drum_angles(robot, rho)
-    omega = rho_d / r_eff
-    alpha = rho_dd / r_eff
-    tau = robot.cable_tensions(p, a)
+    theta = (cmd["length"] - home_command(robot)) / r_eff
+    omega = cmd["rate"] / r_eff
+    alpha = cmd["acceleration"] / r_eff
+    tau = cmd["tensions"]
     g = winch.gear_ratio
     out = {}
     for name, block in (("rho", rho), ("theta", theta), ("omega", omega)):
@@ -386,7 +408,13 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         "robot": robot.to_dict(),
         "winch": {"effective_radius": winch.effective_radius,
                   "motor_radians_per_metre": motor_scale(winch),
-                  "home_cable_lengths": home_lengths(robot).tolist()},
+                  "home_cable_lengths": home_lengths(robot).tolist(),
+                  "home_commanded_lengths": home_command(robot).tolist()},
+        "elasticity": {"stiffness": stiffness(robot).tolist(),
+                       "damping": robot.elasticity.damping,
+                       "stretch_compensated": True,
+                       "home_tensions": home_state(robot)[1].tolist(),
+                       "home_unstretched_lengths": home_state(robot)[2].tolist()},
         "verification": report.to_dict(),
         "summary": report.summary(),
     }

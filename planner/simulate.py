@@ -11,7 +11,7 @@ The model
 ---------
 - **Platform**: a rigid body of mass m (``robot.mass``) and inertia tensor I
   about its real centre of mass G (body frame; default
-  :func:`plate_inertia`).  G may sit off P: ``com_offset`` delta (body frame,
+  :func:`planner.robot.plate_inertia`).  G may sit off P: ``com_offset`` delta (body frame,
   m) puts it at G = P + R delta, R the platform's rotation; the attachment
   points stay at P + R b_i.  State: G (world), its velocity, the attitude as
   a unit quaternion q (scalar first, body to world) and the body angular
@@ -26,21 +26,28 @@ The model
   damping ratio of the platform's axial (vertical bounce) mode
   omega_ax = sqrt(k_z / m): beta = 2 zeta / omega_ax (stiffness-proportional
   damping, so a mode of frequency omega gets zeta omega / omega_ax).
-- **Winches**: each winch pays out its pair's length rho_12, rho_34, rho_56
-  from the CSV (cubic Hermite between rows, with rho' = omega r_eff from the
-  omega columns), both cables of a pair by the same amount, optionally
-  through a first-order lag T_lag l_w' = rho_cmd - l_w (integrated exactly
-  for the Hermite command sampled at the integration step).
-- **Pretension**: the cables are installed so that the CSV's first row (at
-  rest, inside the static workspace) is a static equilibrium of the nominal
-  robot: l0_i = l_w,k - c_i + e_i with c_i = rho_k(0) tau_i(0) / (EA + tau_i(0))
-  (then EA (rho - l0) / l0 = tau_i(0), the CSV's tension) and e_i the
-  per-cable ``length_error``.  The winches then play the CSV's lengths with
-  no stretch compensation.  With a CoM offset or a length error the
-  nominal pose is no longer an equilibrium: the platform starts at rest in
-  its own static equilibrium under the same cable set-up (found by
-  Levenberg-Marquardt), as a real platform would hang before the motion
-  starts.
+- **Winches**: each winch pays out its pair's commanded length
+  l_k = l_k(home) + r_eff theta_k from the CSV's drum columns (cubic
+  Hermite between rows, with l' = r_eff omega_k from the omega columns),
+  both cables of a pair by the same amount, optionally through a
+  first-order lag T_lag l_w' = l_cmd - l_w (integrated exactly for the
+  Hermite command sampled at the integration step).  A CSV of
+  ``planner plan`` has the stretch fed forward (:mod:`planner.elastic`);
+  one whose drum columns follow the geometric lengths plays them as they
+  are.
+- **Assembly**: the robot is assembled at its static equilibrium at home
+  with the robot's (planned) stiffness: cable i's unstretched length there
+  is L0_i(home) = rho_i(home) / (1 + tau_i(home) / EA_i); then
+  L0_i(t) = L0_i(home) + (l_k(t) - l_k(home)) + e_i, e_i the per-cable
+  ``length_error``.
+- **Start**: when the CSV's first row is at rest, the platform starts at
+  rest in its own static equilibrium under those lengths (found by
+  Levenberg-Marquardt; with a CoM offset, a length error or another
+  stiffness it is not exactly the planned pose), as a real platform hangs
+  before the motion starts.  A moving first row starts the platform at
+  that row's position and velocity, at the planned attitude, its cables
+  stretched by the lengths the CSV commands there (which match its
+  acceleration when the stretch was fed forward).
 
 The integrator
 --------------
@@ -81,17 +88,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .elastic import damping_time, home_state
+from .export import home_command
 from .robot import PAIR_NAMES
-
-#: Default axial stiffness EA of every cable, N: a 2 mm braided Dyneema
-#: (UHMWPE, SK78-type) line, ~3.5 kN breaking load at ~3.5 % elongation,
-#: i.e. an effective modulus of ~32 GPa on its 3.14 mm^2 nominal section.
-#: An assumption, not a measurement: pass ``stiffness`` for your cable.
-DEFAULT_EA = 1.0e5
-
-#: Default damping ratio of the axial mode (a few per cent, typical of
-#: synthetic fibre ropes; an assumption).
-DEFAULT_DAMPING = 0.05
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
 #: largest tracking error the paper's prototype showed (12 mm, Sec. 7).
@@ -114,7 +113,8 @@ GEOMETRY_TOL = 1e-6
 _CHUNK = 2048
 
 _COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
-            *(f"rho_{k}" for k in PAIR_NAMES), *(f"omega_{k}" for k in PAIR_NAMES),
+            *(f"rho_{k}" for k in PAIR_NAMES), *(f"theta_{k}" for k in PAIR_NAMES),
+            *(f"omega_{k}" for k in PAIR_NAMES),
             *(f"tau_{i}" for i in range(1, 7)))
 
 
@@ -195,33 +195,6 @@ def roll_pitch_yaw(q) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- parameters
-def plate_inertia(robot, mass: Optional[float] = None) -> np.ndarray:
-    """Default inertia tensor: a uniform regular hexagonal plate.
-
-    The plate lies in the body xy plane (normal along z, the nominal
-    vertical), has the robot's mass and the platform's size: its
-    circumradius R is the largest horizontal distance of an attachment
-    point b_i from P.  For a thin uniform regular hexagon of circumradius R,
-    I_zz = 5 m R^2 / 12 and I_xx = I_yy = 5 m R^2 / 24 (a disc of radius R
-    would give m R^2 / 2 and m R^2 / 4).
-
-    Parameters
-    ----------
-    robot : Robot
-    mass : float, optional
-        kg; default ``robot.mass``.
-
-    Returns
-    -------
-    ndarray, shape (3, 3)
-        kg m^2, about the centre of mass, body axes.
-    """
-    m = robot.mass if mass is None else float(mass)
-    radius = float(np.max(np.linalg.norm(robot.platform[:, :2], axis=1)))
-    return np.diag([5 * m * radius ** 2 / 24, 5 * m * radius ** 2 / 24,
-                    5 * m * radius ** 2 / 12])
-
-
 @dataclass
 class Case:
     """One set of model parameters (see :func:`simulate` for the meaning).
@@ -248,10 +221,11 @@ class Case:
     initial_angular_velocity: np.ndarray
 
     @classmethod
-    def of(cls, robot, com_offset=(0.0, 0.0, 0.0), stiffness=None, length_error=None,
-           damping=DEFAULT_DAMPING, lag=None, inertia=None, initial_velocity=(0.0, 0.0, 0.0),
+    def of(cls, robot, com_offset=None, stiffness=None, length_error=None,
+           damping=None, lag=None, inertia=None, initial_velocity=(0.0, 0.0, 0.0),
            initial_angular_velocity=(0.0, 0.0, 0.0)) -> "Case":
-        """Check and complete the parameters (defaults as in :func:`simulate`).
+        """Check and complete the parameters (defaults as in :func:`simulate`:
+        the robot's ``elasticity``, ``inertia`` and ``com_offset``).
 
         Raises
         ------
@@ -266,10 +240,10 @@ class Case:
                 raise ValueError(f"{name} must be {n} finite numbers, got {x!r}")
             return a
 
-        ea = vec(DEFAULT_EA if stiffness is None else stiffness, 6, "stiffness")
+        ea = vec(robot.elasticity.stiffness if stiffness is None else stiffness, 6, "stiffness")
         if np.any(ea <= 0):
             raise ValueError(f"stiffness (EA, N) must be > 0, got {stiffness!r}")
-        zeta = float(damping)
+        zeta = float(robot.elasticity.damping if damping is None else damping)
         if not (np.isfinite(zeta) and zeta >= 0):
             raise ValueError(f"damping (a damping ratio) must be >= 0, got {damping!r}")
         if lag is not None:
@@ -277,11 +251,12 @@ class Case:
             if not (np.isfinite(lag) and lag >= 0):
                 raise ValueError(f"lag (a time constant, s) must be >= 0 or None, got {lag!r}")
             lag = lag if lag > 0 else None
-        inertia = plate_inertia(robot) if inertia is None else np.array(inertia, dtype=float)
+        inertia = np.array(robot.inertia if inertia is None else inertia, dtype=float)
         if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T) or \
                 np.any(np.linalg.eigvalsh(0.5 * (inertia + inertia.T)) <= 0):
             raise ValueError("inertia must be a symmetric positive-definite (3, 3) tensor, kg m^2")
-        return cls(vec(com_offset, 3, "com_offset"), ea,
+        return cls(vec(robot.com_offset if com_offset is None else com_offset, 3, "com_offset"),
+                   ea,
                    vec(0.0 if length_error is None else length_error, 6, "length_error"),
                    zeta, lag, inertia, vec(initial_velocity, 3, "initial_velocity"),
                    vec(initial_angular_velocity, 3, "initial_angular_velocity"))
@@ -574,10 +549,14 @@ def _advance(q, w, dt):
 
 # ---------------------------------------------------------------- commands
 def _plan_columns(robot, rows):
-    """Check the CSV columns against the robot; return t, p, v, rho, rho_dot, tau."""
+    """Check the CSV columns against the robot; return t, h, p, v, a, the
+    commanded pair lengths l (m, (N, 3)) with their rates (m/s) and tau."""
     missing = [c for c in _COLUMNS if c not in rows]
     if missing:
         raise ValueError(f"the CSV lacks the column(s) {', '.join(missing)}")
+    if robot.winch is None:
+        raise ValueError("the robot has no winch (robot.winch): the drum columns theta_* "
+                         "and omega_* cannot be turned into cable lengths")
     t = np.asarray(rows["t"], dtype=float)
     if len(t) < 2:
         raise ValueError("the CSV needs at least two rows")
@@ -589,23 +568,16 @@ def _plan_columns(robot, rows):
     v = np.column_stack([rows[c] for c in ("vx", "vy", "vz")])
     a = np.column_stack([rows[c] for c in ("ax", "ay", "az")])
     rho = np.column_stack([rows[f"rho_{k}"] for k in PAIR_NAMES])
+    theta = np.column_stack([rows[f"theta_{k}"] for k in PAIR_NAMES])
     omega = np.column_stack([rows[f"omega_{k}"] for k in PAIR_NAMES])
     tau = np.column_stack([rows[f"tau_{i}"] for i in range(1, 7)])
-    if max(np.abs(v[0]).max(), np.abs(a[0]).max()) > REST_TOL:
-        raise ValueError("the CSV's first row must be at rest (v = a = 0): the simulation "
-                         "starts from the static equilibrium there")
-    if np.any(tau[0] <= 0):
-        raise ValueError("the CSV's first row needs positive tensions (a rest pose inside "
-                         "the static workspace) to pretension the cables")
     gap = np.abs(np.linalg.norm(robot.astar[None] - p[:, None], axis=2) - rho).max()
     if gap > GEOMETRY_TOL:
         raise ValueError(f"the CSV's rho columns differ from |a*_k - p| of the problem's robot "
                          f"by up to {gap:.3g} m: the CSV was planned for another robot")
-    if robot.winch is not None:
-        rho_dot = omega * robot.winch.effective_radius
-    else:
-        rho_dot = np.gradient(rho, h, axis=0)
-    return t, h, p, v, rho, rho_dot, tau
+    r_eff = robot.winch.effective_radius
+    home = home_command(robot)
+    return t, h, p, v, a, home + r_eff * theta, r_eff * omega, tau
 
 
 def _hermite(t, h, y, dy, n_sub):
@@ -805,29 +777,34 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
         For a CSV that does not fit the robot or does not start at rest,
         or a step at which the integrator would be unstable.
     """
-    t, h, p_plan, v_plan, rho, rho_dot, tau_plan = _plan_columns(robot, rows)
+    t, h, p_plan, v_plan, a_plan, cmd, cmd_dot, tau_plan = _plan_columns(robot, rows)
     model = _Model(robot, cases)
     nb = model.shape
-    # Pretension: the nominal rest pose is an equilibrium (module docstring).
-    ea = model.ea
-    rho0 = rho[0][np.arange(6) // 2]                                     # (6,)
-    allowance = rho0 * tau_plan[0] / (ea + tau_plan[0])                  # (B, 6)
-    offset = -allowance + np.array([c.length_error for c in model.cases])  # (B, 6)
+    # Assembly: cable i is cut so that the robot rests at home in static
+    # equilibrium with the planned stiffness, L0_i(home) = rho(home) /
+    # (1 + tau_i(home) / EA_i); the drum then moves both cables of its pair
+    # by r_eff theta from there (module docstring).
+    pair_of = np.arange(6) // 2
+    _, _, l0_home = home_state(robot)
+    offset = (l0_home - home_command(robot)[pair_of])[None, :] \
+        + np.array([c.length_error for c in model.cases])               # (B, 6)
+    at_rest = max(np.abs(v_plan[0]).max(), np.abs(a_plan[0]).max()) <= REST_TOL
 
     # Start states and modes at the row rate, then the step.
     x0 = np.empty((nb, 3))
     q0 = np.empty((nb, 4))
     residuals, omega_max, omega_ax = [], np.empty(nb), np.empty(nb)
-    pair_of = np.arange(6) // 2
     for k in range(nb):
-        l0_start = rho[0][pair_of] + offset[k]
-        guess = p_plan[0] + model.delta[k]
-        x0[k], q0[k], res = _equilibrium(model, k, guess, l0_start)
+        l0_start = cmd[0][pair_of] + offset[k]
+        if at_rest:             # hanging still in its own static equilibrium
+            x0[k], q0[k], res = _equilibrium(model, k, p_plan[0] + model.delta[k], l0_start)
+        else:                   # moving as the first row says, the plan's attitude
+            x0[k], q0[k], res = p_plan[0] + model.delta[k], np.array([1.0, 0, 0, 0]), 0.0
         residuals.append(res)
         freq, omega_ax[k] = _modes(model, k, x0[k], q0[k], l0_start)
         omega_max[k] = freq[-1]
-        model.beta[k, 0] = 2 * model.cases[k].damping / omega_ax[k]
-    shrink = float(np.max(rho[0] / rho.min(axis=0)))
+        model.beta[k, 0] = damping_time(robot, model.cases[k].stiffness, model.cases[k].damping)
+    shrink = float(np.max(cmd[0] / cmd.min(axis=0)))
     omega_bound = float(np.max(omega_max) * math.sqrt(shrink))
     if dt is None:
         dt = STEP_FACTOR / omega_bound
@@ -839,7 +816,7 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
                          f"use dt <= {STEP_FACTOR / omega_bound:.3g} s")
 
     # Winch lengths at every step: Hermite, then each case's lag.
-    cmd, cmd_dot = _hermite(t, h, rho, rho_dot, n_sub)                   # (M, 3)
+    cmd, cmd_dot = _hermite(t, h, cmd, cmd_dot, n_sub)                   # (M, 3)
     n_steps = len(cmd) - 1
     l0_all = np.empty((n_steps + 1, nb, 6))
     l0_dot_all = np.empty((n_steps + 1, nb, 6))
@@ -850,7 +827,9 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
     if np.any(l0_all <= 0):
         raise ValueError("an unstretched cable length reaches zero: check length_error")
 
-    nu0 = np.array([np.r_[c.initial_velocity, c.initial_angular_velocity] for c in model.cases])
+    v_start = np.zeros(3) if at_rest else v_plan[0]
+    nu0 = np.array([np.r_[v_start + c.initial_velocity, c.initial_angular_velocity]
+                    for c in model.cases])
     rec_x, rec_q, rec_nu, tension_steps = _integrate(model, x0, q0, nu0, l0_all, l0_dot_all,
                                                      dt, n_sub)
     rec_v, rec_w = rec_nu[..., :3], rec_nu[..., 3:]
@@ -929,8 +908,8 @@ def _verdict(t, err, tolerance, slack, tension, times, tension_limit=np.inf):
                   f"t = {times[j[0]]:.4f} s" + peak)
 
 
-def simulate(robot, rows, com_offset=(0.0, 0.0, 0.0), stiffness=None, length_error=None,
-             damping: float = DEFAULT_DAMPING, lag: Optional[float] = None,
+def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
+             damping: Optional[float] = None, lag: Optional[float] = None,
              tolerance: float = DEFAULT_TOLERANCE, inertia=None, dt: Optional[float] = None,
              initial_velocity=(0.0, 0.0, 0.0), initial_angular_velocity=(0.0, 0.0, 0.0),
              slack_tension: float = 0.0) -> SimResult:
@@ -942,22 +921,24 @@ def simulate(robot, rows, com_offset=(0.0, 0.0, 0.0), stiffness=None, length_err
         The robot the CSV was planned for.
     rows : dict of str -> ndarray, shape (N,)
         The CSV's columns (:func:`planner.read_csv`): rows at t_k = k / rate
-        from t = 0, the first at rest; t, x..az, rho_*, omega_*, tau_* used.
-    com_offset : array_like, shape (3,)
+        from t = 0; t, x..az, rho_*, theta_*, omega_*, tau_* used.
+    com_offset : array_like, shape (3,), optional
         Real centre of mass minus P, body frame (= world at the planned
-        orientation), m.
+        orientation), m.  Default ``robot.com_offset``.
     stiffness : float or array_like, shape (6,), optional
-        Axial stiffness EA of each cable, N; a cable of unstretched length
-        l0 has stiffness EA / l0.  Default :data:`DEFAULT_EA` (100 kN, a
-        2 mm Dyneema line).
+        Axial stiffness EA of each simulated cable, N; a cable of
+        unstretched length l0 has stiffness EA / l0.  Default
+        ``robot.elasticity.stiffness``.  The cables are assembled (and the
+        CSV compensated) for the robot's stiffness: another value here is a
+        model error.
     length_error : array_like, shape (6,), optional
         Added to each cable's unstretched length, m (positive: longer, i.e.
         slacker); e.g. ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside
         pair 12.  Default zeros.
-    damping : float
+    damping : float, optional
         Damping ratio zeta of the axial mode (stiffness-proportional cable
         damping, beta = 2 zeta / omega_ax); 0 for none.  Default
-        :data:`DEFAULT_DAMPING`.
+        ``robot.elasticity.damping``.
     lag : float, optional
         Time constant of a first-order winch tracking lag, s; None (or 0)
         for winches that follow the CSV exactly.
@@ -966,7 +947,7 @@ def simulate(robot, rows, com_offset=(0.0, 0.0, 0.0), stiffness=None, length_err
         :data:`DEFAULT_TOLERANCE`.
     inertia : array_like, shape (3, 3), optional
         About the real centre of mass, body axes, kg m^2; default
-        :func:`plate_inertia`.
+        ``robot.inertia``.
     dt : float, optional
         Integration step, s; default from the cable modes (module
         docstring).
@@ -985,8 +966,8 @@ def simulate(robot, rows, com_offset=(0.0, 0.0, 0.0), stiffness=None, length_err
     return simulate_cases(robot, rows, [case], tolerance, dt, slack_tension)[0]
 
 
-def simulate_csv(problem_path, csv_path, com_offset=(0.0, 0.0, 0.0), stiffness=None,
-                 length_error=None, damping: float = DEFAULT_DAMPING,
+def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
+                 length_error=None, damping: Optional[float] = None,
                  lag: Optional[float] = None, tolerance: float = DEFAULT_TOLERANCE,
                  **options) -> SimResult:
     """Simulate a controller CSV on the robot of a problem file.

@@ -47,7 +47,7 @@ class Result:
 CHECK_RATE = 2000.0
 
 
-def check(robot, trajectory: Trajectory, rate: float) -> Report:
+def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -> Report:
     """Verify a trajectory with velocity and jerk, at the output rate or finer.
 
     The samples are t = k / (m rate), with m the smallest integer that makes
@@ -60,14 +60,31 @@ def check(robot, trajectory: Trajectory, rate: float) -> Report:
     trajectory : Trajectory
     rate : float
         The output rate, Hz.
+    commanded : bool
+        Check the winch limits on the stretch-compensated command
+        (:func:`planner.verify`), as for an export; False (the planners'
+        own checks of a rigid-cable motion) checks the geometric rates.
     """
     fine = rate * max(1, int(np.ceil(CHECK_RATE / rate - 1e-9)))
     s = trajectory.sample(fine)
-    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
+    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
+
+
+#: Plans tried with a growing tension back-off when the smoothed motion
+#: loses the rigid tension margin.
+SMOOTHING_ATTEMPTS = 4
 
 
 def solve(problem, progress: bool = False) -> Result:
-    """Plan the motion of a problem.
+    """Plan the motion of a problem, smoothed for elastic cables.
+
+    The planner's rigid-cable motion (with the lead-in moves, if asked) is
+    smoothed (:func:`playable`) so that its stretch-compensated winch
+    command is continuous enough to play; the smoothed motion is verified
+    on the robot's limits, winch limits on the command.  Smoothing averages
+    the tensions over a few milliseconds, so where a plan rides tau_min the
+    margin may shrink: then the motion is planned again with tau_min raised
+    by the loss (times 1.5), at most :data:`SMOOTHING_ATTEMPTS` times.
 
     Parameters
     ----------
@@ -79,6 +96,8 @@ def solve(problem, progress: bool = False) -> Result:
     Returns
     -------
     Result
+        ``details`` gains ``smoothing_width_s``, ``smoothing_shift_m`` and,
+        when it was needed, ``tension_backoff_N``.
 
     Raises
     ------
@@ -95,10 +114,83 @@ def solve(problem, progress: bool = False) -> Result:
     else:
         raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
                          kind)
-    result = plan(problem.robot, problem.motion, problem.output.rate, progress)
-    if problem.output.lead_in and result.success:
-        result = with_lead_in(problem.robot, result, problem.output.rate)
-    return result
+    robot, rate = problem.robot, problem.output.rate
+    backoff = 0.0
+    for attempt in range(SMOOTHING_ATTEMPTS):
+        planning = robot if backoff == 0 else _with_tension_backoff(robot, backoff)
+        result = plan(planning, problem.motion, rate, progress)
+        if problem.output.lead_in and result.success:
+            result = with_lead_in(planning, result, rate)
+        if not result.success:
+            if backoff:
+                result.message += (f" (planned with tau_min raised by {backoff:.3g} N, to keep "
+                                   "the rigid tension margin after smoothing)")
+            return result
+        smoothed = playable(robot, result, rate)
+        if backoff:
+            smoothed.details["smoothing_tension_backoff_N"] = backoff
+        bad = smoothed.report.violations if smoothed.report is not None else []
+        if smoothed.success or [c.name for c in bad] != ["tension"] \
+                or attempt == SMOOTHING_ATTEMPTS - 1:
+            return smoothed
+        backoff += 1.5 * -bad[0].margin + 0.01
+    return smoothed      # pragma: no cover (the loop returns)
+
+
+def _with_tension_backoff(robot, backoff: float):
+    """A copy of ``robot`` whose tension limits are narrowed by ``backoff``, N."""
+    import copy
+    from dataclasses import replace
+    lo, hi = robot.limits.tension
+    out = copy.copy(robot)
+    out.limits = replace(robot.limits, tension=(lo + backoff, hi - backoff))
+    return out
+
+
+def playable(robot, result: Result, rate: float) -> Result:
+    """Smooth a planner's rest-to-rest motion for elastic cables and verify it.
+
+    The motion is convolved with a triangular kernel two bounce-mode periods
+    wide (:func:`planner.smoothing.smooth`,
+    :func:`planner.elastic.smoothing_width`): its jerk becomes continuous
+    and its snap bounded, so the stretch-compensated command has a
+    continuous speed and a bounded acceleration.  The smoothed motion is
+    checked with :func:`check` at the output rate or finer, the winch rows
+    on the command.  A motion that does not rest at both ends (a periodic
+    motion without transitions) is returned as it is.
+
+    Parameters
+    ----------
+    robot : Robot
+    result : Result
+        A successful plan.
+    rate : float
+        Output rate, Hz.
+
+    Returns
+    -------
+    Result
+    """
+    from .elastic import smoothing_width
+    from .smoothing import smooth
+    traj = result.trajectory
+    ends = traj.evaluate(np.array([0.0, traj.duration]))
+    if np.abs(ends.v).max() > 1e-6 or np.abs(ends.a).max() > 1e-6:
+        return result
+    width = smoothing_width(robot)
+    smoothed = smooth(traj, width)
+    report = check(robot, smoothed, rate, commanded=True)
+    t = np.linspace(0.0, traj.duration, max(2, int(np.ceil(traj.duration * rate)) + 1))
+    shift = float(np.max(np.linalg.norm(smoothed.evaluate(t + 0.5 * width).p
+                                        - traj.evaluate(t).p, axis=1)))
+    details = dict(result.details, smoothing_width_s=width, smoothing_shift_m=shift,
+                   unsmoothed_duration_s=traj.duration)
+    message = (result.message + f"; smoothed over {1e3 * width:.3g} ms (two periods of the "
+               f"cable bounce mode) for the stretch-compensated winch command: "
+               f"{smoothed.duration:.3f} s, within {1e3 * shift:.2g} mm of the plan")
+    if not report.feasible:
+        message += f"; the smoothed motion fails: {report.violations[0].describe()}"
+    return Result(report.feasible, smoothed, report, message, details)
 
 
 def with_lead_in(robot, result: Result, rate: float) -> Result:

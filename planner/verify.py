@@ -18,6 +18,11 @@ name                       margin                                      unit
 ``winch_jerk``             max_jerk - |motor jerk|  (if v, jerk given)  rad/s3
 =========================  ==========================================  =====
 
+The winch rows check the command the winch plays: the pair's length less
+its mean cable stretch (:mod:`planner.elastic`), when the jerk is given
+(the stretch's rate needs the tension's, hence the jerk); the geometric
+rates otherwise.
+
 Samples are processed in chunks, so memory stays flat in N.
 """
 
@@ -30,12 +35,16 @@ from typing import Optional
 
 import numpy as np
 
+from .elastic import command
 from .kinetostatics import evaluate_rows
 from .robot import PAIRS, PAIR_NAMES
 from .winch import cable_rates, motor_scale
 
 #: Samples per chunk: small enough for the temporaries to stay in cache.
 CHUNK = 16384
+#: Samples a chunk borrows from each neighbour: the command's stretch part
+#: takes three centred differences (:func:`planner.elastic.command`).
+_OVERLAP = 4
 #: Threads that check chunks in parallel.
 WORKERS = min(4, os.cpu_count() or 1)
 
@@ -196,7 +205,7 @@ def _segment_distances(robot, p, rho_pairs):
     return np.sqrt(dist2).reshape(12, -1)
 
 
-def verify(robot, t, p, pdd, v=None, jerk=None) -> Report:
+def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Report:
     """Check a sampled trajectory against every constraint.
 
     Parameters
@@ -213,6 +222,10 @@ def verify(robot, t, p, pdd, v=None, jerk=None) -> Report:
         enables the winch checks.
     jerk : array_like, shape (N, 3), optional
         Jerks, m/s^3; enables the winch jerk check (needs ``v``).
+    commanded : bool
+        Check the winch rows on the stretch-compensated command (with
+        ``jerk``), as the winch plays it; False checks the geometric rates
+        of a rigid-cable plan (what the planners optimise before smoothing).
 
     Returns
     -------
@@ -248,11 +261,15 @@ def verify(robot, t, p, pdd, v=None, jerk=None) -> Report:
                       [f"winch {nm}" for nm in PAIR_NAMES])
 
     def check(start):
-        sl = slice(start, min(start + CHUNK, n))
-        chunk = _chunk_margins(robot, p[sl], pdd[sl],
-                               None if v is None else v[sl],
-                               None if jerk is None else jerk[sl], rates)
-        return {k: _reduce(m, start) for k, m in chunk.items()}
+        stop = min(start + CHUNK, n)
+        # Samples more on each side for the command's centred differences.
+        lo, hi = max(0, start - _OVERLAP), min(n, stop + _OVERLAP)
+        chunk = _chunk_margins(robot, p[lo:hi], pdd[lo:hi],
+                               None if v is None else v[lo:hi],
+                               None if jerk is None else jerk[lo:hi], rates,
+                               t[lo:hi] if commanded else None)
+        keep = slice(start - lo, start - lo + stop - start)
+        return {k: _reduce(m[:, keep], start) for k, m in chunk.items()}
 
     starts = range(0, n, CHUNK)
     if len(starts) > 1 and WORKERS > 1:
@@ -269,7 +286,7 @@ def verify(robot, t, p, pdd, v=None, jerk=None) -> Report:
     return Report(results, n)
 
 
-def margins(robot, t, p, pdd, v=None, jerk=None) -> dict:
+def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict:
     """Every constraint's margin at every sample (for plots), unreduced.
 
     Parameters are those of :func:`verify`.
@@ -284,7 +301,9 @@ def margins(robot, t, p, pdd, v=None, jerk=None) -> dict:
     pdd = np.asarray(pdd, dtype=float).reshape(-1, 3)
     v = None if v is None else np.asarray(v, dtype=float).reshape(-1, 3)
     jerk = None if jerk is None else np.asarray(jerk, dtype=float).reshape(-1, 3)
-    rows = _chunk_margins(robot, p, pdd, v, jerk, _winch_checks(robot.winch, v, jerk))
+    t = np.asarray(t, dtype=float).reshape(-1)
+    rows = _chunk_margins(robot, p, pdd, v, jerk, _winch_checks(robot.winch, v, jerk),
+                          t if commanded else None)
     return {name: m.T for name, m in rows.items()}
 
 
@@ -302,8 +321,13 @@ def _winch_checks(winch, v, jerk) -> list:
             if limit is not None and (order < 3 or jerk is not None)]
 
 
-def _chunk_margins(robot, p, pdd, v, jerk, rates) -> dict:
-    """Margin arrays (columns, n) of every constraint for one chunk of samples."""
+def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
+    """Margin arrays (columns, n) of every constraint for one chunk of samples.
+
+    The winch rows check what the winch is commanded: with the jerk given,
+    the geometric rates less those of the pair's mean stretch
+    (:func:`planner.elastic.command`; its second and third derivatives need
+    the times ``t`` of at least three samples)."""
     lim = robot.limits
     st = evaluate_rows(robot, p, pdd)
     t_lo, t_hi = lim.tension
@@ -317,7 +341,11 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates) -> dict:
     out["interference"] = _segment_distances(robot, p, st.rho) - lim.cable_clearance
     if rates:
         scale = motor_scale(robot.winch)
-        derivs = cable_rates(robot, p, v, pdd, jerk)
+        if jerk is not None and t is not None and len(t) >= 2:
+            cmd = command(robot, p, v, pdd, jerk, t)
+            derivs = (None, cmd["rate"], cmd["acceleration"], cmd["jerk"])
+        else:
+            derivs = cable_rates(robot, p, v, pdd, jerk)
         for key, order, limit in rates:
             out[key] = limit - scale * np.abs(derivs[order].T)
     return out

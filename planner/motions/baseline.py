@@ -245,7 +245,7 @@ def check_leg(robot, leg: Trajectory, rate: float):
     t = np.arange(0.0, leg.duration, 1.0 / rate)
     t = np.append(t, leg.duration)
     s = leg.evaluate(t)
-    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
+    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
 
 
 def _unit_scale(robot, name):

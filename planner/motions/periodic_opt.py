@@ -204,7 +204,7 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
         t_per = float(sol.durations[0])
         # One period, [0, T): the trajectory object rests after its end.
         s = traj.evaluate(np.arange(int(np.ceil(t_per * rate))) / rate)
-        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
+        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         d = np.linalg.norm(sol.x[:n, 0:3] - ref, axis=1)
         best = PeriodicSolution(bool(sol.success and report.feasible), t_per, traj,
                                 float(d.max()), float(np.sqrt(np.mean(d ** 2))),
@@ -297,7 +297,7 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
         # Samples inside [0, duration] only: a move that ends on the orbit
         # does not rest after its end.
         s = traj.evaluate(np.arange(int(np.floor(traj.duration * rate)) + 1) / rate)
-        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
+        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         if report.feasible:
             return traj, ""
         tr = _tighten(tr, report)

@@ -381,7 +381,7 @@ class PointToPointProblem:
         """
         from ..verify import margins
         s = trajectory.sample(min(self.rate, 200.0))
-        rows = margins(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
+        rows = margins(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         groups = set(BASE_GROUPS)
         w = self.robot.winch
         limits = {"winch_jerk": getattr(w, "max_jerk", None),

@@ -1,0 +1,104 @@
+"""Smoothing a motion so that its stretch-compensated command is playable.
+
+Every planner returns a C2 motion whose jerk may jump (Ruckig moves,
+piecewise-constant jerk of the transcriptions, TOPP-RA's smoothed paths).
+On elastic cables that is not enough (:mod:`planner.elastic`): the tensions
+then have kinks, the stretch fed forward inherits them, and the winch would
+be commanded a jump of speed at every jerk jump.
+
+:func:`smooth` convolves the motion with a triangular kernel of width
+w = 2 h, the convolution of two moving averages of length h:
+
+    p_s(t) = int_0^{2h} k(s) p(t - s) ds,   k = box_h * box_h.
+
+Derivatives commute with the convolution, and each moving average adds one
+order of smoothness: the jerk of p_s is C1 and its snap is continuous and
+piecewise linear, its crackle bounded by 4 max|jerk| / h^2.  With
+h = 2 pi / omega_ax, one period of the bounce mode
+(:func:`planner.elastic.smoothing_width`), each moving average is also the
+classic input shaper of that mode: its transfer function
+sin(omega h / 2) / (omega h / 2) vanishes at omega_ax, so the smoothed
+motion does not excite the undamped bounce mode at all (residual vibration
+zero, and zero slope of it in omega: a "ZVD"-like robust shaper).
+
+What the convolution keeps and changes:
+
+- a motion at rest before 0 and after T becomes one at rest before 0 and
+  after T + 2 h (the trajectory is longer by w);
+- since box_h f (t) = (F(t) - F(t - h)) / h, the smoothed acceleration and
+  jerk are exact second differences, a_s = (p(t) - 2 p(t - h) + p(t - 2h)) /
+  h^2 and j_s = (v(t) - 2 v(t - h) + v(t - 2 h)) / h^2; position and
+  velocity are integrals of p (v_s = (box_h p (t) - box_h p (t - h)) / h),
+  computed by Gauss-Legendre quadrature on the two halves of the kernel
+  (:data:`NODES` nodes each);
+- the tensions (affine in the acceleration at a given position) are
+  averaged over the window, so the rigid tension margin can shrink a little
+  where the motion rides tau_min: :func:`planner.solve.solve` verifies the
+  smoothed motion and re-plans with a tension back-off when it must;
+- a rest-to-rest target reached with zero velocity is reached by the
+  smoothed motion within a fraction of a millimetre (reported by solve).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .trajectory import Trajectory
+
+#: Gauss-Legendre nodes on each half of the kernel.
+NODES = 12
+
+
+class Smoothed(Trajectory):
+    """A trajectory convolved with the triangular kernel of width ``2 h``.
+
+    Parameters
+    ----------
+    base : Trajectory
+        At rest at both ends.
+    width : float
+        Kernel width w = 2 h, s (> 0).
+
+    Attributes
+    ----------
+    base : Trajectory
+    half : float
+        h, s.
+    """
+
+    def __init__(self, base: Trajectory, width: float):
+        if not width > 0:
+            raise ValueError(f"the smoothing width must be > 0, got {width}")
+        self.base = base
+        self.half = 0.5 * float(width)
+        x, w = np.polynomial.legendre.leggauss(NODES)
+        s = 0.5 * (x + 1.0)                                   # nodes on [0, 1]
+        w = 0.5 * w
+        h = self.half
+        # k(s) = s / h^2 on [0, h], (2h - s) / h^2 on [h, 2h]; integral 1.
+        self._lag = np.concatenate([h * s, h + h * s])        # (2 NODES,)
+        self._weight = np.concatenate([w * s, w * (1.0 - s)])  # k ds, sums to 1
+        # v_s = (box_h p (t) - box_h p (t - h)) / h: the same nodes, weights
+        # +-w / h on the two halves (an integral of p, smoother than one of v).
+        self._slope = np.concatenate([w, -w]) / h
+        super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
+
+    def _evaluate_smoothed(self, t):
+        h = self.half
+        n = len(t)
+        lags = (t[:, None] - self._lag[None, :]).reshape(-1)
+        q = self.base.evaluate(lags)
+        p = np.einsum("nkc,k->nc", q.p.reshape(n, -1, 3), self._weight)
+        v = np.einsum("nkc,k->nc", q.p.reshape(n, -1, 3), self._slope)
+        e = self.base.evaluate(np.concatenate([t, t - h, t - 2 * h]))
+        p0, p1, p2 = e.p[:n], e.p[n:2 * n], e.p[2 * n:]
+        v0, v1, v2 = e.v[:n], e.v[n:2 * n], e.v[2 * n:]
+        a = (p0 - 2 * p1 + p2) / (h * h)
+        j = (v0 - 2 * v1 + v2) / (h * h)
+        return p, v, a, j
+
+
+def smooth(trajectory: Trajectory, width: float) -> Smoothed:
+    """Convolve a rest-to-rest motion with a triangular kernel of width
+    ``width`` (s); see the module docstring."""
+    return Smoothed(trajectory, width)
