@@ -170,21 +170,26 @@ def workspace(problem, plot, out):
 @click.option("--plot", type=click.Path(), default=None,
               help="Also write a picture of the plan to this PNG.")
 @click.option("--force", is_flag=True,
-              help="Write the CSV even when the verifier rejects it (marked infeasible "
-                   "in the sidecar). Never play such a file on a robot.")
+              help="Write the CSV even when the verifier or the elastic simulation rejects "
+                   "it (marked infeasible in the sidecar). Never play such a file on a robot.")
+@click.option("--no-simulate", "no_simulate", is_flag=True,
+              help="Skip the elastic simulation before writing (the sidecar says the plan "
+                   "is not proven on elastic cables).")
 @_options
-def plan(problem, csv, plot, force, out):
+def plan(problem, csv, plot, force, no_simulate, out):
     """Plan the motion of a problem, verify it, export the winch angles.
 
     \b
     Writes the CSV the controller plays (rows at t = k / rate) and its JSON
-    sidecar; exit 1, writing nothing, when the motion is infeasible.
+    sidecar; exit 1, writing nothing, when the motion is infeasible: on
+    rigid cables (the verifier) or on elastic ones (the nominal elastic
+    simulation drops a tension below half of tau_min or strays 2 mm).
     Example:
       planner plan problems/circle_sec7.yaml -o circle.csv --plot circle.png
     """
     import os
     from pathlib import Path
-    from .export import InfeasibleError, export_csv
+    from .export import InfeasibleError, SimulationError, export_csv
     from .problem import load_problem
     from .solve import solve
     prob = load_problem(problem)
@@ -210,18 +215,29 @@ def plan(problem, csv, plot, force, out):
     Path(csv).parent.mkdir(parents=True, exist_ok=True)
     try:
         report = export_csv(prob.robot, result.trajectory, csv, rate=prob.output.rate,
-                            problem_hash=f"sha256:{prob.sha256}", force=force, source=problem)
+                            problem_hash=f"sha256:{prob.sha256}", force=force, source=problem,
+                            simulate=not no_simulate)
     except InfeasibleError as exc:
         raise Infeasible(f"the exporter's check rejects the trajectory: "
                          f"{exc.report.violations[0].describe()}", payload) from None
+    except SimulationError as exc:
+        payload["simulation"] = exc.gate.summary
+        raise Infeasible(str(exc), payload) from None
     except ValueError as exc:                # not at rest at the ends, or outside the SEW
         raise Infeasible(f"the exporter refuses the trajectory: {exc}", payload) from None
+    simulated = report.simulation
     if not report.feasible:
         out.say("WARNING: written with --force although infeasible:\n" + report.summary())
     else:
         out.say(report.summary())
+    if simulated is None:
+        out.say("not simulated on elastic cables (--no-simulate)")
+    else:
+        out.say(("" if simulated["ok"] else "WARNING: written with --force although the ")
+                + simulated["message"])
     out.say(f"wrote {csv} and {csv}.json")
-    payload.update(csv=csv, sidecar=csv + ".json", report=report.to_dict())
+    payload.update(csv=csv, sidecar=csv + ".json", report=report.to_dict(),
+                   simulation=simulated)
     if plot:
         from .plots import plot_plan
         samples = result.trajectory.sample(prob.output.rate)
@@ -233,6 +249,8 @@ def plan(problem, csv, plot, force, out):
     if not report.feasible:
         raise Infeasible("written with --force, but infeasible: "
                          + report.violations[0].describe(), payload)
+    if simulated is not None and not simulated["ok"]:
+        raise Infeasible("written with --force, but " + simulated["message"], payload)
     return payload
 
 
@@ -269,15 +287,19 @@ def _infeasible_text(result) -> str:
 @main.command()
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("csv", type=click.Path(dir_okay=False))
+@click.option("--no-simulate", "no_simulate", is_flag=True,
+              help="Skip the elastic simulation of the CSV.")
 @_options
-def check(problem, csv, out):
+def check(problem, csv, no_simulate, out):
     """Check a controller CSV against a problem's robot.
 
     \b
     The columns must agree with each other (velocity and acceleration are the
     derivatives of position; cable lengths, drum angles and tensions follow
     from them; forward kinematics of the lengths gives back the positions)
-    and the verifier must pass the motion. Exit 1 says what fails.
+    and the verifier must pass the motion, and the nominal elastic
+    simulation must keep every tension above half of tau_min and track the
+    plan within 2 mm. Exit 1 says what fails.
     Example:
       planner check problems/circle_sec7.yaml out/circle_sec7.csv
     """
@@ -285,20 +307,25 @@ def check(problem, csv, out):
     from .problem import load_problem
     robot = load_problem(problem).robot
     try:
-        result = check_csv(robot, csv)
+        result = check_csv(robot, csv, simulate=not no_simulate)
     except InputError:
         raise
     except ValueError as exc:
         raise InputError((), str(exc)) from None
     payload = {"csv": csv, "consistent": not result.disagreements,
                "disagreements": result.disagreements,
-               "report": None if result.report is None else result.report.to_dict()}
+               "report": None if result.report is None else result.report.to_dict(),
+               "simulation": None if result.simulation is None else result.simulation.summary}
     if not result.ok:
         lines = [f"{csv}: rejected"] + [f"  column mismatch: {d}" for d in result.disagreements]
         if result.report is not None and not result.report.feasible:
             lines += ["  " + c.describe() for c in result.report.violations]
+        if result.simulation is not None and not result.simulation.ok:
+            lines.append("  " + result.simulation.message)
         raise Infeasible("\n".join(lines), payload)
     out.say(f"{csv}: columns consistent; " + result.report.summary())
+    out.say(result.simulation.message if result.simulation is not None
+            else "not simulated on elastic cables (--no-simulate)")
     return payload
 
 

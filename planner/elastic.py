@@ -126,6 +126,13 @@ def home_state(robot):
     return rho, tau, l0
 
 
+def home_command(robot) -> np.ndarray:
+    """The commanded pair lengths at the home pose (encoders zero), m, (3,):
+    rho_k(home) less the pair's mean static stretch there."""
+    rho, tau, _ = home_state(robot)
+    return rho - pair_mean(stretch(robot, rho[None], tau[None]))[0]
+
+
 def axial_frequency(robot, p=None, stiffness_=None) -> float:
     """Frequency of the platform's vertical bounce mode at rest at ``p``, rad/s.
 

@@ -36,9 +36,10 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .gate import elastic_gate
 from .robot import PAIR_NAMES
 from .verify import verify
-from .elastic import command, home_state, pair_mean, stiffness, stretch
+from .elastic import command, home_command, home_state, stiffness
 from .winch import home_lengths, motor_scale
 
 #: The columns the controller relies on, in this order (DESIGN.md).
@@ -105,19 +106,28 @@ class InfeasibleError(Exception):
 
 
 # ------------------------------------------------------------------ columns
+class SimulationError(Exception):
+    """The elastic simulation of the columns fails the gate
+    (:func:`planner.gate.elastic_gate`); :func:`export_csv` refused to write.
+
+    Parameters
+    ----------
+    gate : planner.gate.GateResult
+        Kept as ``.gate``.
+    """
+
+    def __init__(self, gate):
+        self.gate = gate
+        super().__init__(f"the plan does not hold on elastic cables, not written: "
+                         f"{gate.message}")
+
+
 def _require_winch(robot):
     if robot.winch is None:
         raise InputError(("robot", "winch"),
                          "is required to compute winch angles: give at least drum_radius "
                          "(and pitch, gear_ratio when they are not 0 and 1)")
     return robot.winch
-
-
-def home_command(robot) -> np.ndarray:
-    """The commanded pair lengths at the home pose (encoders zero), m, (3,):
-    rho_k(home) less the pair's mean static stretch there."""
-    rho, tau, _ = home_state(robot)
-    return rho - pair_mean(stretch(robot, rho[None], tau[None]))[0]
 
 
 def winch_columns(robot, samples) -> dict:
@@ -322,7 +332,7 @@ def _check_rest_ends(robot, trajectory) -> None:
 
 
 def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
-               force: bool = False, source=None):
+               force: bool = False, source=None, simulate: bool = True):
     """Verify a trajectory and write the controller CSV and its JSON sidecar.
 
     Parameters
@@ -350,6 +360,11 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     source : str or os.PathLike, optional
         Where the motion came from (normally the problem file), recorded in
         the sidecar as a string.
+    simulate : bool
+        Play the columns on the nominal elastic robot first
+        (:func:`planner.gate.elastic_gate`) and refuse them when it fails;
+        the sidecar's ``simulation`` block holds what it found, or
+        ``{"skipped": true}``.
 
     Returns
     -------
@@ -367,6 +382,9 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     InfeasibleError
         When the motion violates a constraint and ``force`` is False; nothing
         is written.
+    SimulationError
+        When the elastic simulation fails the gate and ``force`` is False;
+        nothing is written.
     """
     winch = _require_winch(robot)
     rate = float(rate)
@@ -387,6 +405,14 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     if not np.all(np.isfinite(table)):
         bad = [c for c in ALL_COLUMNS if not np.all(np.isfinite(columns[c]))]
         raise ValueError(f"non-finite values in the columns {', '.join(bad)}: not written")
+    if simulate:
+        gate = elastic_gate(robot, columns)
+        if not gate.ok and not force:
+            raise SimulationError(gate)
+        simulation = dict(gate.summary, message=gate.message)
+    else:
+        simulation = {"skipped": True, "ok": None,
+                      "reason": "not simulated (--no-simulate): not proven on elastic cables"}
 
     if problem_hash is None and source is not None and Path(source).is_file():
         problem_hash = file_hash(source)
@@ -400,8 +426,8 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         "duration": trajectory.duration,
         "number_format": NUMBER_FORMAT,
         "time_format": "shortest round-trip (t is exactly k / rate)",
-        "feasible": report.feasible,
-        "forced": bool(force and not report.feasible),
+        "feasible": report.feasible and simulation["ok"] is not False,
+        "forced": bool(force and not (report.feasible and simulation["ok"] is not False)),
         "problem_hash": problem_hash,
         "source": None if source is None else str(source),
         "planner_version": _version(),
@@ -416,12 +442,14 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
                        "home_tensions": home_state(robot)[1].tolist(),
                        "home_unstretched_lengths": home_state(robot)[2].tolist()},
         "verification": report.to_dict(),
+        "simulation": simulation,
         "summary": report.summary(),
     }
     text = json.dumps(_json_safe(sidecar), indent=2, allow_nan=False) + "\n"
 
     _atomic_write([(path, lambda fh: _write_table(fh, ALL_COLUMNS, table)),
                    (Path(str(path) + ".json"), lambda fh: fh.write(text))])
+    report.simulation = simulation if simulate else None
     return report
 
 

@@ -88,8 +88,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .elastic import damping_time, home_state
-from .export import home_command
+from .elastic import damping_time, home_command, home_state
 from .robot import PAIR_NAMES
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the

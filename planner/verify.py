@@ -107,10 +107,14 @@ class Report:
     ----------
     constraints : dict of str -> ConstraintResult
     samples : int
+    simulation : dict or None
+        Set by :func:`planner.export_csv`: the elastic gate's summary
+        (:class:`planner.gate.GateResult`), None when not simulated.
     """
 
     constraints: dict = field(default_factory=dict)
     samples: int = 0
+    simulation: Optional[dict] = None
 
     @property
     def feasible(self) -> bool:
