@@ -16,7 +16,8 @@ from planner.export import csv_columns
 from planner.motions.periodic import Ellipse
 from planner.motions.transitions import SwingEllipse
 from planner.problem import problem_from_dict
-from planner.simulate import (DEFAULT_EA, Case, SimResult, plate_inertia, plot_sensitivity,
+from planner.robot import DEFAULT_STIFFNESS as DEFAULT_EA, plate_inertia
+from planner.simulate import (Case, SimResult, plot_sensitivity,
                               plot_simulation, quat_to_matrix, roll_pitch_yaw, simulate,
                               simulate_cases, simulate_csv, tilt_sensitivity)
 from planner.yamlio import load_yaml
@@ -166,7 +167,7 @@ def test_energy_is_conserved_without_damping(robot):
     v0, w0 = np.array([0.002, 0.0015, 0.004]), np.array([0.002, 0.0015, 0.003])
     r = simulate(robot, rows, damping=0.0, initial_velocity=v0, initial_angular_velocity=w0)
     assert r.slack == [] and r.min_tension.min() > 0.5
-    inertia = plate_inertia(robot)
+    inertia = plate_inertia(robot.platform, robot.mass)
     e_osc = 0.5 * robot.mass * v0 @ v0 + 0.5 * w0 @ inertia @ w0
     assert np.max(np.abs(r.energy - r.energy[0])) < 0.03 * e_osc
     drift = r.energy[-1000:].mean() - r.energy[:1000].mean()
@@ -317,7 +318,7 @@ def test_bad_inputs_are_refused(robot, batch):
         simulate(robot, short, length_error=np.full(6, 0.05))
     with pytest.raises(ValueError, match="too long"):
         simulate(robot, short, stiffness=1e8, dt=1e-3)
-    np.testing.assert_allclose(np.diag(plate_inertia(robot)),
+    np.testing.assert_allclose(np.diag(plate_inertia(robot.platform, robot.mass)),
                                [5 * 2.0 * 0.81 / 24, 5 * 2.0 * 0.81 / 24, 5 * 2.0 * 0.81 / 12])
 
 

@@ -1,0 +1,119 @@
+"""Do the plans hold on elastic cables?  Every example and every template.
+
+For each problem file in problems/ and each ``planner init`` template:
+
+- *rigid*: the planner's own motion (no smoothing), exported the way
+  versions before the stretch compensation did (drum columns following the
+  geometric lengths), played on the nominal elastic simulation;
+- *elastic*: what ``planner plan`` exports now (smoothed, stretch and damping
+  fed forward), played on the same simulation (the gate of ``plan``).
+
+Prints one markdown table: durations, simulated minimum tension (and the
+threshold tau_min / 2), tracking error, tilt, and the time the gate adds to
+the plan.  Run: ``python benchmarks/elastic.py`` (a few minutes).
+"""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import planner
+from planner.export import csv_columns
+from planner.gate import elastic_gate
+from planner.robot import PAIR_NAMES
+from planner.simulate import simulate
+from planner.solve import solve
+from planner.winch import home_lengths
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _planner(kind):
+    if kind == "periodic":
+        from planner.motions.periodic import plan_periodic
+        return plan_periodic
+    if kind == "path":
+        from planner.motions.path import plan_path
+        return plan_path
+    from planner.motions.point_to_point import plan_point_to_point
+    return plan_point_to_point
+
+
+def geometric_columns(robot, samples) -> dict:
+    """CSV columns whose drum columns follow the geometric lengths (the
+    export before the stretch was fed forward)."""
+    cols = csv_columns(robot, samples)
+    r_eff = robot.winch.effective_radius
+    home = home_lengths(robot)
+    from planner.winch import cable_rates
+    rho, rho_d, _, _ = cable_rates(robot, samples.p, samples.v)
+    for k, name in enumerate(PAIR_NAMES):
+        cols[f"theta_{name}"] = (rho[:, k] - home[k]) / r_eff
+        cols[f"omega_{name}"] = rho_d[:, k] / r_eff
+    return cols
+
+
+def problems():
+    for path in sorted((ROOT / "problems").glob("*.yaml")):
+        yield path.stem, path
+    tmp = Path(tempfile.mkdtemp())
+    for layout in ("sec7", "general"):
+        for motion in ("periodic", "point-to-point", "path"):
+            text = subprocess.run([sys.executable, "-m", "planner.cli", "init", "--layout",
+                                   layout, "--motion", motion], capture_output=True, text=True,
+                                  check=True).stdout
+            path = tmp / f"init_{layout}_{motion}.yaml"
+            path.write_text(text)
+            yield path.stem, path
+
+
+def main() -> None:
+    print(f"# {platform.platform()}, {platform.processor() or platform.machine()}, "
+          f"Python {platform.python_version()}, numpy {np.__version__}\n")
+    print("| problem | rigid duration (s) | rigid on elastic cables | elastic duration (s) "
+          "| +% | min tension (N) | threshold (N) | tracking (mm) | tilt (deg) "
+          "| plan (s) | gate (s) |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, path in problems():
+        prob = planner.load_problem(path)
+        robot, rate = prob.robot, prob.output.rate
+        rigid = _planner(prob.motion.type)(robot, prob.motion, rate)
+        before = "-"
+        if rigid.success:
+            try:
+                old = simulate(robot, geometric_columns(robot, rigid.trajectory.sample(rate)))
+                before = ("holds" if old.ok and not old.slack else
+                          f"slack at {old.slack[0].start:.3f} s" if old.slack else
+                          f"strays {1e3 * old.max_error:.3g} mm")
+            except ValueError as exc:       # e.g. not at rest at the ends
+                before = f"not playable ({str(exc)[:40]})"
+        t0 = time.perf_counter()
+        res = solve(prob)
+        t_plan = time.perf_counter() - t0
+        if not res.success:
+            print(f"| {name} | {rigid.trajectory.duration if rigid.success else float('nan'):.3f} "
+                  f"| {before} | FAILED: {res.message[-80:]} | | | | | | | |")
+            continue
+        cols = csv_columns(robot, res.trajectory.sample(rate))
+        t0 = time.perf_counter()
+        gate = elastic_gate(robot, cols)
+        t_gate = time.perf_counter() - t0
+        s = gate.summary
+        d0 = rigid.trajectory.duration
+        d1 = res.trajectory.duration
+        print(f"| {name} | {d0:.3f} | {before} | {d1:.3f} | {100 * (d1 / d0 - 1):.1f} "
+              f"| {s['min_tension']['value']:.3f} | {s['tension_threshold']:g} "
+              f"| {1e3 * s['max_tracking_error']['value']:.3g} | {s['max_tilt_deg']:.2g} "
+              f"| {t_plan:.2f} | {t_gate:.2f} |" + ("" if gate.ok else " GATE FAILS"))
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()

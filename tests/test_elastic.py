@@ -1,0 +1,202 @@
+"""Elastic cables: tension rates, the stretch fed forward, smoothing, the gate."""
+
+import copy
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import planner
+from planner.elastic import (axial_frequency, command, damping_time, home_command, home_state,
+                             smoothing_width, stretch, tension_rates)
+from planner.export import SimulationError, csv_columns, export_csv
+from planner.gate import elastic_gate
+from planner.motions.transitions import RuckigMove
+from planner.robot import PAIR_NAMES
+from planner.simulate import simulate
+from planner.smoothing import smooth
+from planner.solve import solve
+from planner.winch import cable_rates, home_lengths
+
+SEC7 = "problems/p2p_single_sec7.yaml"
+GENERAL = "problems/p2p_general.yaml"
+
+
+@pytest.fixture(scope="module")
+def single():
+    """The p2p_single plan: the problem, the rigid plan and the smoothed one."""
+    prob = planner.load_problem(SEC7)
+    from planner.motions.point_to_point import plan_point_to_point
+    rigid = plan_point_to_point(prob.robot, prob.motion, prob.output.rate)
+    return prob, rigid, solve(prob)
+
+
+def _geometric(robot, samples):
+    """Columns whose drums follow the geometric lengths (no stretch fed forward)."""
+    cols = csv_columns(robot, samples)
+    rho, rho_d, _, _ = cable_rates(robot, samples.p, samples.v)
+    for k, name in enumerate(PAIR_NAMES):
+        cols[f"theta_{name}"] = (rho[:, k] - home_lengths(robot)[k]) / robot.winch.effective_radius
+        cols[f"omega_{name}"] = rho_d[:, k] / robot.winch.effective_radius
+    return cols
+
+
+@pytest.mark.parametrize("path", [SEC7, GENERAL])
+def test_tension_rates_match_finite_differences(path):
+    robot = planner.load_problem(path).robot
+    move = RuckigMove(robot.home, robot.home + np.array([0.1, -0.05, 0.02]), 0.5, 2.5, 25.0)
+    traj = smooth(move, 0.02)
+    t = np.linspace(0.01, traj.duration - 0.01, 40)
+    s = traj.evaluate(t)
+    rate = tension_rates(robot, s.p, s.v, s.a, s.j)
+    h = 1e-5
+    hi, lo = traj.evaluate(t + h), traj.evaluate(t - h)
+    fd = (robot.cable_tensions(hi.p, hi.a) - robot.cable_tensions(lo.p, lo.a)) / (2 * h)
+    assert np.abs(rate).max() > 1.0
+    np.testing.assert_allclose(rate, fd, atol=1e-4 * np.abs(rate).max())
+
+
+def test_home_assembly_is_a_static_equilibrium():
+    robot = planner.load_problem(GENERAL).robot
+    rho, tau, l0 = home_state(robot)
+    ea = robot.elasticity.stiffness
+    # EA (L - L0) / L0 gives back the static tensions at home.
+    np.testing.assert_allclose(ea * (np.repeat(rho, 2) - l0) / l0, tau, rtol=1e-9)
+    np.testing.assert_allclose(home_command(robot),
+                               rho - 0.5 * (stretch(robot, rho[None], tau[None])[0, 0::2]
+                                            + stretch(robot, rho[None], tau[None])[0, 1::2]))
+
+
+def test_axial_frequency_and_smoothing_width():
+    robot = planner.load_problem(SEC7).robot
+    w = axial_frequency(robot)
+    # k_zz = sum EA / L0 uz^2 computed directly from the cables.
+    p = robot.home
+    u = robot.frame - (p + robot.platform)
+    length = np.linalg.norm(u, axis=1)
+    l0 = home_state(robot)[2]
+    kzz = np.sum(robot.elasticity.stiffness / l0 * (u[:, 2] / length) ** 2)
+    assert w == pytest.approx(np.sqrt(kzz / robot.mass), rel=1e-12)
+    assert smoothing_width(robot) == pytest.approx(4 * np.pi / w)
+    assert damping_time(robot) == pytest.approx(2 * robot.elasticity.damping / w)
+
+
+def test_smoothing_keeps_rest_ends_and_makes_jerk_continuous():
+    robot = planner.load_problem(SEC7).robot
+    move = RuckigMove(robot.home, robot.home + np.array([0.2, 0.1, 0.0]), 0.5, 2.5, 25.0)
+    width = 0.03
+    traj = smooth(move, width)
+    assert traj.duration == pytest.approx(move.duration + width)
+    ends = traj.evaluate([0.0, traj.duration])
+    assert np.abs(ends.v).max() < 1e-12 and np.abs(ends.a).max() < 1e-9
+    np.testing.assert_allclose(ends.p, move.evaluate([0.0, move.duration]).p, atol=1e-12)
+    # Consistent derivatives: finite differences of p, v, a give v, a, j.
+    t = np.linspace(0.0, traj.duration, 301)
+    h = 1e-5
+    s, hi, lo = traj.evaluate(t), traj.evaluate(t + h), traj.evaluate(t - h)
+    for f, d, scale in (("p", "v", 1.0), ("v", "a", 1.0), ("a", "j", 1.0)):
+        fd = (getattr(hi, f) - getattr(lo, f)) / (2 * h)
+        err = np.abs(fd - getattr(s, d)).max()
+        assert err < 1e-4 * max(scale, np.abs(getattr(s, d)).max()), (f, d, err)
+    # The jerk of the Ruckig move jumps; the smoothed one moves by at most
+    # max snap * dt between samples, max snap <= 2 max|jerk| / h.
+    dt = 1e-4
+    j = traj.evaluate(np.arange(0.0, traj.duration, dt)).j
+    jmax = np.abs(move.evaluate(np.arange(0.0, move.duration, dt)).j).max()
+    assert np.abs(np.diff(j, axis=0)).max() <= 2 * jmax / (width / 2) * dt * 1.01
+    assert np.abs(np.diff(move.evaluate(np.arange(0.0, move.duration, dt)).j, axis=0)).max() \
+        > 10 * np.abs(np.diff(j, axis=0)).max()
+
+
+def test_the_plan_is_an_exact_motion_of_the_undamped_elastic_robot(single):
+    prob, _, res = single
+    undamped = copy.copy(prob.robot)
+    undamped.elasticity = dataclasses.replace(prob.robot.elasticity, damping=0.0)
+    samples = res.trajectory.sample(prob.output.rate)
+    sim = simulate(undamped, csv_columns(undamped, samples))
+    assert sim.max_error < 1e-5
+    assert np.abs(sim.tensions - sim.tensions_plan).max() < 0.02
+    damped = simulate(prob.robot, csv_columns(prob.robot, samples))   # damping fed forward
+    assert damped.max_error < 1e-4
+    assert np.abs(damped.tensions - damped.tensions_plan).max() < 0.05
+    # Without the damping fed forward the same cables lose accuracy.
+    unfed = simulate(prob.robot, csv_columns(undamped, samples))
+    assert np.abs(unfed.tensions - unfed.tensions_plan).max() > \
+        3 * np.abs(damped.tensions - damped.tensions_plan).max()
+
+
+def test_geometric_drums_go_slack_and_the_gate_says_where(single):
+    prob, rigid, _ = single
+    robot = prob.robot
+    gate = elastic_gate(robot, _geometric(robot, rigid.trajectory.sample(1000.0)))
+    assert not gate.ok
+    assert "cable" in gate.message and "below half of tau_min" in gate.message
+    assert gate.summary["low_tension_events"] > 0
+    assert gate.summary["min_tension"]["value"] < 0.5 * robot.limits.tension[0]
+
+
+def test_smoothed_plan_passes_the_gate_and_the_sidecar_says_so(single, tmp_path):
+    prob, rigid, res = single
+    assert res.success
+    assert res.trajectory.duration == pytest.approx(rigid.trajectory.duration
+                                                    + smoothing_width(prob.robot))
+    assert res.details["smoothing_shift_m"] < 2e-3
+    path = tmp_path / "p.csv"
+    report = export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate)
+    side = json.loads((tmp_path / "p.csv.json").read_text())
+    sim = side["simulation"]
+    assert sim["ok"] and report.simulation["ok"]
+    assert sim["min_tension"]["value"] >= 0.5 * prob.robot.limits.tension[0]
+    assert sim["max_tracking_error"]["value"] <= 2e-3
+    assert side["elasticity"]["stiffness"] == prob.robot.elasticity.stiffness.tolist()
+    np.testing.assert_allclose(side["elasticity"]["home_unstretched_lengths"],
+                               home_state(prob.robot)[2])
+
+
+def test_export_refuses_what_the_gate_rejects_and_writes_nothing(single, tmp_path,
+                                                                 monkeypatch):
+    prob, _, res = single
+    import planner.export as export
+    monkeypatch.setattr(export, "csv_columns", lambda robot, samples:
+                        _geometric(robot, samples))
+    path = tmp_path / "p.csv"
+    with pytest.raises(SimulationError, match="cable"):
+        export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate)
+    assert list(tmp_path.iterdir()) == []
+    export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate, simulate=False)
+    side = json.loads((tmp_path / "p.csv.json").read_text())
+    assert side["simulation"]["skipped"] is True
+
+
+def test_command_rates_are_the_derivatives_of_the_command(single):
+    prob, _, res = single
+    t = np.arange(0.0, res.trajectory.duration, 2e-4)
+    s = res.trajectory.evaluate(t)
+    cmd = command(prob.robot, s.p, s.v, s.a, s.j, t)
+    for f, d in (("length", "rate"), ("rate", "acceleration")):
+        fd = np.gradient(cmd[f], t, axis=0)
+        err = np.abs(fd - cmd[d])[5:-5].max()
+        assert err < 2e-3 * np.abs(cmd[d]).max(), (f, d, err)
+
+
+def test_simulate_starts_from_a_moving_first_row(single):
+    prob, _, res = single
+    cols = csv_columns(prob.robot, res.trajectory.sample(prob.output.rate))
+    k = 1200                                       # mid-swing
+    moving = {name: col[k:] - (col[k] if name == "t" else 0.0) for name, col in cols.items()}
+    assert np.abs(moving["vx"][0]) + np.abs(moving["vy"][0]) > 0.1
+    sim = simulate(prob.robot, moving)
+    assert sim.ok and sim.max_error < 1e-4
+    assert sim.min_tension.min() > 0.5 * prob.robot.limits.tension[0]
+
+
+@settings(max_examples=25, deadline=None)
+@given(ea=st.floats(1e3, 1e7), tau=st.floats(0.0, 1e4), rho=st.floats(0.1, 10.0))
+def test_unstretched_length_gives_back_the_tension(ea, tau, rho):
+    robot = planner.load_problem(SEC7).robot
+    object.__setattr__(robot.elasticity, "stiffness", np.full(6, ea))
+    e = stretch(robot, np.full((1, 3), rho), np.full((1, 6), tau))[0]
+    l0 = rho - e
+    np.testing.assert_allclose(ea * (rho - l0) / l0, tau, rtol=1e-9, atol=1e-9)
