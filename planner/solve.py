@@ -82,9 +82,11 @@ def solve(problem, progress: bool = False) -> Result:
     smoothed (:func:`playable`) so that its stretch-compensated winch
     command is continuous enough to play; the smoothed motion is verified
     on the robot's limits, winch limits on the command.  Smoothing averages
-    the tensions over a few milliseconds, so where a plan rides tau_min the
-    margin may shrink: then the motion is planned again with tau_min raised
-    by the loss (times 1.5), at most :data:`SMOOTHING_ATTEMPTS` times.
+    the tensions over a few milliseconds and adds the stretch's rates to the
+    winch's, so where a plan rides tau_min or a winch limit the margin may
+    shrink: then the motion is planned again with that limit narrowed by
+    1.5 times the loss (:class:`Backoff`), at most
+    :data:`SMOOTHING_ATTEMPTS` times.
 
     Parameters
     ----------
@@ -96,8 +98,9 @@ def solve(problem, progress: bool = False) -> Result:
     Returns
     -------
     Result
-        ``details`` gains ``smoothing_width_s``, ``smoothing_shift_m`` and,
-        when it was needed, ``tension_backoff_N``.
+        ``details`` gains ``smoothing_width_s``, ``smoothing_shift_m``,
+        ``unsmoothed_duration_s`` and, when it was needed,
+        ``smoothing_backoff`` (:class:`Backoff`).
 
     Raises
     ------
@@ -115,36 +118,81 @@ def solve(problem, progress: bool = False) -> Result:
         raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
                          kind)
     robot, rate = problem.robot, problem.output.rate
-    backoff = 0.0
+    backoff = Backoff()
     for attempt in range(SMOOTHING_ATTEMPTS):
-        planning = robot if backoff == 0 else _with_tension_backoff(robot, backoff)
+        planning = backoff.apply(robot)
         result = plan(planning, problem.motion, rate, progress)
         if problem.output.lead_in and result.success:
             result = with_lead_in(planning, result, rate)
         if not result.success:
-            if backoff:
-                result.message += (f" (planned with tau_min raised by {backoff:.3g} N, to keep "
-                                   "the rigid tension margin after smoothing)")
+            if attempt:
+                result.message += f" (planned with {backoff.describe()}, to keep the margins " \
+                                  "after smoothing)"
             return result
         smoothed = playable(robot, result, rate)
-        if backoff:
-            smoothed.details["smoothing_tension_backoff_N"] = backoff
+        if attempt:
+            smoothed.details["smoothing_backoff"] = backoff.to_dict()
         bad = smoothed.report.violations if smoothed.report is not None else []
-        if smoothed.success or [c.name for c in bad] != ["tension"] \
-                or attempt == SMOOTHING_ATTEMPTS - 1:
+        if smoothed.success or attempt == SMOOTHING_ATTEMPTS - 1 \
+                or not backoff.widen(robot, bad):
             return smoothed
-        backoff += 1.5 * -bad[0].margin + 0.01
     return smoothed      # pragma: no cover (the loop returns)
 
 
-def _with_tension_backoff(robot, backoff: float):
-    """A copy of ``robot`` whose tension limits are narrowed by ``backoff``, N."""
-    import copy
-    from dataclasses import replace
-    lo, hi = robot.limits.tension
-    out = copy.copy(robot)
-    out.limits = replace(robot.limits, tension=(lo + backoff, hi - backoff))
-    return out
+@dataclass
+class Backoff:
+    """How much a plan is tightened so that its smoothed motion keeps the
+    limits: tau_min raised (and tau_max lowered) by ``tension`` N, the winch
+    limits scaled by 1 - ``winch``.
+
+    Attributes
+    ----------
+    tension : float
+        N.
+    winch : float
+        Fraction of each winch limit, in [0, 0.5].
+    """
+
+    tension: float = 0.0
+    winch: float = 0.0
+
+    def apply(self, robot):
+        """``robot`` itself, or a copy with the narrowed limits."""
+        import copy
+        from dataclasses import replace
+        if not (self.tension or self.winch):
+            return robot
+        out = copy.copy(robot)
+        lo, hi = robot.limits.tension
+        out.limits = replace(robot.limits, tension=(lo + self.tension, hi - self.tension))
+        if robot.winch is not None and self.winch:
+            w, f = robot.winch, 1.0 - self.winch
+            out.winch = replace(w, **{k: None if getattr(w, k) is None else f * getattr(w, k)
+                                      for k in ("max_speed", "max_acceleration", "max_jerk")})
+        return out
+
+    def widen(self, robot, violations) -> bool:
+        """Raise the back-offs by 1.5 times what the smoothed motion lost;
+        False when a violation is of another kind (then re-planning would
+        not help)."""
+        limits = {"winch_speed": "max_speed", "winch_acceleration": "max_acceleration",
+                  "winch_jerk": "max_jerk"}
+        if not violations or any(c.name != "tension" and c.name not in limits
+                                 for c in violations):
+            return False
+        for c in violations:
+            if c.name == "tension":
+                self.tension += 1.5 * -c.margin + 0.01
+            else:
+                excess = -c.margin / getattr(robot.winch, limits[c.name])
+                self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)
+        return True
+
+    def describe(self) -> str:
+        return f"tau_min raised by {self.tension:.3g} N, winch limits {100 * self.winch:.3g} % lower"
+
+    def to_dict(self) -> dict:
+        return {"tension_N": self.tension, "winch_fraction": self.winch}
 
 
 def playable(robot, result: Result, rate: float) -> Result:
