@@ -17,6 +17,12 @@ Derived quantities (all constant for a given robot):
 - ``special``: P lies on all three segments B_iB_j (Sec. 4); then the tension
   ratios ``sigma`` (3,) of Eq. 18 are constant.
 
+Beyond the paper's rigid model the robot also carries what the elastic
+simulation and the stretch-compensated export need: ``elasticity``
+(:class:`Elasticity`: EA of each cable and the damping ratio of the bounce
+mode), ``inertia`` (3, 3) about the real centre of mass, and ``com_offset``
+(3,), the real centre of mass minus P in the body frame.
+
 About the numbering convention: with P below Pi and the platform at rest,
 Eq. 9 gives mu_ij > 0 exactly when A*_12, A*_34, A*_56 run counter-clockwise
 seen from above, i.e. clockwise when one looks along +z (from below).  That is
@@ -41,6 +47,19 @@ PARALLELOGRAM_TOL = 1e-5
 SEGMENT_TOL = 1e-5
 #: Relative size below which a cross product counts as zero (parallel vectors).
 PARALLEL_TOL = 1e-9
+
+#: Default axial stiffness EA of every cable, N: a 2 mm braided Dyneema
+#: (UHMWPE, SK78-type) line, ~3.5 kN breaking load at ~3.5 % elongation,
+#: i.e. an effective modulus of ~32 GPa on its 3.14 mm^2 nominal section.
+#: An assumption, not a measurement: give ``robot.elasticity.stiffness`` for
+#: your cable.
+DEFAULT_STIFFNESS = 1.0e5
+#: Default damping ratio of the cable (axial, bounce) mode: a few per cent,
+#: typical of synthetic fibre ropes.  An assumption, not a measurement.
+DEFAULT_DAMPING = 0.05
+#: Relative asymmetry |I - I^T| / max|I| up to which a 3x3 inertia counts as
+#: symmetric (numbers typed to 6 significant digits pass).
+INERTIA_SYMMETRY_TOL = 1e-6
 
 PAIRS = ((0, 1), (2, 3), (4, 5))
 PAIR_NAMES = ("12", "34", "56")
@@ -100,6 +119,161 @@ class Winch:
     def effective_radius(self) -> float:
         """Cable length per drum radian, r_eff = sqrt(r^2 + (pitch / 2 pi)^2), m."""
         return float(np.hypot(self.drum_radius, self.pitch / (2 * np.pi)))
+
+
+@dataclass(frozen=True, eq=False)
+class Elasticity:
+    """Elastic cables: what the elastic simulation and the stretch-compensated
+    export use (the planner itself keeps the paper's rigid cables).
+
+    Cable i of unstretched length l0_i is a spring of stiffness EA_i / l0_i
+    that only pulls.
+
+    Parameters
+    ----------
+    stiffness : float or array_like, shape (6,)
+        Axial stiffness EA of each cable (cables 1..6), N; one number for all
+        six.  Finite and > 0.  Default :data:`DEFAULT_STIFFNESS` for every
+        cable.
+    damping : float
+        Damping ratio zeta (dimensionless, >= 0) of the platform's axial
+        (vertical bounce) mode on its cables; 0 for none.  Default
+        :data:`DEFAULT_DAMPING`.
+
+    Attributes
+    ----------
+    stiffness : ndarray, shape (6,)
+        EA per cable, N (read-only).
+    damping : float
+        Damping ratio of the bounce mode.
+
+    Raises
+    ------
+    InputError
+        For a stiffness that is not finite and > 0 (key
+        ``robot.elasticity.stiffness``, with the cable's index when six are
+        given), a damping that is not finite and >= 0, or a wrong length.
+    """
+
+    stiffness: np.ndarray = DEFAULT_STIFFNESS
+    damping: float = DEFAULT_DAMPING
+
+    def __post_init__(self):
+        key = ("robot", "elasticity", "stiffness")
+        raw = self.stiffness
+        try:
+            ea = np.array(raw, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(key, "must be a number > 0 (N) or a list of six", raw) from None
+        if ea.ndim == 0:
+            ea = np.full(6, float(ea))
+            index = lambda i: key                       # noqa: E731 (one value for all)
+        elif ea.shape == (6,):
+            index = lambda i: key + (int(i),)           # noqa: E731
+        else:
+            raise InputError(key, f"must be one number or six (one per cable), got shape "
+                             f"{ea.shape}", np.asarray(raw).tolist())
+        bad = np.flatnonzero(~(np.isfinite(ea) & (ea > 0)))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(index(i), "must be a finite number > 0 (EA, N)",
+                             float(ea[i]))
+        ea.flags.writeable = False
+        zeta = self.damping
+        if isinstance(zeta, bool) or not isinstance(zeta, (int, float, np.floating, np.integer)) \
+                or not (np.isfinite(zeta) and zeta >= 0):
+            raise InputError(("robot", "elasticity", "damping"),
+                             "must be a finite number >= 0 (a damping ratio)", zeta)
+        object.__setattr__(self, "stiffness", ea)
+        object.__setattr__(self, "damping", float(zeta))
+
+    def __eq__(self, other):
+        if not isinstance(other, Elasticity):
+            return NotImplemented
+        return bool(np.array_equal(self.stiffness, other.stiffness)
+                    and self.damping == other.damping)
+
+    def __hash__(self):
+        return hash((tuple(self.stiffness.tolist()), self.damping))
+
+    def __repr__(self) -> str:
+        ea = self.stiffness
+        ea = f"{ea[0]:g}" if np.all(ea == ea[0]) else str(ea.tolist())
+        return f"Elasticity(stiffness={ea}, damping={self.damping:g})"
+
+    def to_dict(self) -> dict:
+        """``{"stiffness": [6 floats], "damping": zeta}``, as in a problem file."""
+        return {"stiffness": self.stiffness.tolist(), "damping": self.damping}
+
+
+def plate_inertia(platform, mass: float) -> np.ndarray:
+    """Default inertia tensor: a uniform thin regular hexagonal plate.
+
+    The plate lies in the body xy plane (normal along z, the nominal
+    vertical), has the given mass and the platform's size: its circumradius R
+    is the largest horizontal distance of a platform point b_i from P.  For a
+    thin uniform regular hexagon of circumradius R, I_xx = I_yy = 5 m R^2 / 24
+    and I_zz = 5 m R^2 / 12 (a disc of radius R would give m R^2 / 4 and
+    m R^2 / 2).
+
+    Parameters
+    ----------
+    platform : array_like, shape (n, 3)
+        Platform points b_i relative to P, m (body frame).
+    mass : float
+        Platform mass m, kg.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        kg m^2, about the centre of mass, body axes.
+    """
+    b = np.asarray(platform, dtype=float).reshape(-1, 3)
+    m = float(mass)
+    radius = float(np.max(np.linalg.norm(b[:, :2], axis=1)))
+    return np.diag([5 * m * radius ** 2 / 24, 5 * m * radius ** 2 / 24,
+                    5 * m * radius ** 2 / 12])
+
+
+def _inertia_tensor(inertia, key=("robot", "inertia")) -> np.ndarray:
+    """An inertia given as 3 principal values or a 3x3 matrix, as a checked
+    symmetric positive definite (3, 3) array; InputError under ``key``."""
+    try:
+        value = np.array(inertia, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(key, "must be three principal values or a 3x3 matrix, kg m^2",
+                         inertia) from None
+    shown = value.tolist()
+    if value.shape == (3,):
+        bad = np.flatnonzero(~(np.isfinite(value) & (value > 0)))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(tuple(key) + (i,), "a principal moment of inertia must be a "
+                             "finite number > 0 (kg m^2)", float(value[i]))
+        return np.diag(value)
+    if value.shape != (3, 3):
+        raise InputError(key, "must be three principal values or a 3x3 matrix, kg m^2",
+                         shown)
+    if not np.all(np.isfinite(value)):
+        raise InputError(key, "must hold finite numbers", shown)
+    scale = np.abs(value).max()
+    asym = np.abs(value - value.T).max()
+    if asym > INERTIA_SYMMETRY_TOL * scale:
+        i, j = np.unravel_index(np.argmax(np.abs(value - value.T)), (3, 3))
+        raise InputError(key, f"the inertia matrix must be symmetric: I[{i}][{j}] = "
+                         f"{value[i, j]:g} but I[{j}][{i}] = {value[j, i]:g}", shown)
+    value = np.where(value == value.T, value, 0.5 * value + 0.5 * value.T)
+    try:
+        np.linalg.cholesky(value)
+        positive = True
+    except np.linalg.LinAlgError:
+        positive = False
+    if not positive:
+        eig = np.linalg.eigvalsh(value)
+        raise InputError(key, "the inertia matrix must be positive definite: its principal "
+                         "moments are " + ", ".join(f"{x:.4g}" for x in eig) + " kg m^2",
+                         shown)
+    return value
 
 
 def triangle_hexagon_layout(frame_side: float, platform_radius: float,
@@ -167,24 +341,66 @@ class Robot:
     winch : Winch or None
     home : array_like, shape (3,), optional
         Pose where the winch encoders read zero; default :meth:`default_home`.
+    elasticity : Elasticity, optional
+        EA per cable and the damping ratio of the bounce mode; default
+        ``Elasticity()``: :data:`DEFAULT_STIFFNESS` for every cable,
+        :data:`DEFAULT_DAMPING`.
+    inertia : array_like, shape (3,) or (3, 3), optional
+        Inertia about the real centre of mass in the body axes, kg m^2: the
+        principal values [Ixx, Iyy, Izz] or a symmetric positive definite
+        matrix.  Default :func:`plate_inertia` ``(platform, mass)``.
+    com_offset : array_like, shape (3,), optional
+        Real centre of mass minus P in the body frame, m; default zero.
+
+    Attributes
+    ----------
+    elasticity : Elasticity
+    inertia : ndarray, shape (3, 3)
+        kg m^2, about the centre of mass, body axes.
+    com_offset : ndarray, shape (3,)
+        m, body frame.
+
+    The planner and the verifier use the paper's rigid model (cables that do
+    not stretch, the centre of mass at P); ``elasticity``, ``inertia`` and
+    ``com_offset`` are for the elastic simulation and the stretch-compensated
+    export.
 
     Raises
     ------
     InputError
         For a geometry that is not three parallelograms, collinear A*, a
         vertical plane Pi, or an architecturally singular design; the key
-        path names the entry (``cables[i].frame`` ...).
+        path names the entry (``cables[i].frame`` ...).  Likewise for an
+        inertia that is not symmetric positive definite (``inertia``) and a
+        non-finite ``com_offset``.
     """
 
     def __init__(self, frame, platform, mass: float, gravity: float = 9.81,
                  limits: Limits = Limits(), winch: Optional[Winch] = None,
-                 home=None):
+                 home=None, *, elasticity: Optional[Elasticity] = None,
+                 inertia=None, com_offset=None):
         self.frame = np.array(frame, dtype=float).reshape(6, 3)
         self.platform = np.array(platform, dtype=float).reshape(6, 3)
         self.mass = float(mass)
         self.gravity = float(gravity)
         self.limits = limits
         self.winch = winch
+        if elasticity is None:
+            elasticity = Elasticity()
+        elif not isinstance(elasticity, Elasticity):
+            raise TypeError(f"elasticity must be an Elasticity or None, not "
+                            f"{type(elasticity).__name__}")
+        self.elasticity = elasticity
+        self.inertia = plate_inertia(self.platform, self.mass) if inertia is None \
+            else _inertia_tensor(inertia)
+        if com_offset is None:
+            self.com_offset = np.zeros(3)
+        else:
+            offset = np.array(com_offset, dtype=float)
+            if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+                raise InputError(("robot", "com_offset"), "must be three finite numbers "
+                                 "[x, y, z], m", np.asarray(com_offset).tolist())
+            self.com_offset = offset
         self._derive()
         self.home = self.default_home() if home is None else np.array(home, dtype=float)
 
@@ -282,7 +498,8 @@ class Robot:
         ----------
         data : dict
             Keys as in the problem-file reference (``mass``, ``gravity``,
-            ``cables`` or ``layout``, ``limits``, ``winch``, ``home``).
+            ``cables`` or ``layout``, ``limits``, ``winch``, ``home``,
+            ``elasticity``, ``inertia``, ``com_offset``).
         prefix : tuple
             Key path of ``data`` in its file, for error messages.
 
@@ -319,7 +536,10 @@ class Robot:
                         cable_clearance=lim.cable_clearance)
         winch = None if spec.winch is None else Winch(**spec.winch.model_dump())
         try:
-            robot = cls(frame, platform, spec.mass, spec.gravity, limits, winch, spec.home)
+            elasticity = Elasticity(spec.elasticity.stiffness, spec.elasticity.damping)
+            robot = cls(frame, platform, spec.mass, spec.gravity, limits, winch, spec.home,
+                        elasticity=elasticity, inertia=spec.inertia,
+                        com_offset=spec.com_offset)
         except InputError as err:
             # Robot() names keys from "robot"; re-root them under prefix.
             raise InputError(tuple(prefix) + err.key[1:], err.message, err.value) from None
@@ -463,6 +683,9 @@ class Robot:
                        "constraint_margin": lim.constraint_margin,
                        "cable_clearance": lim.cable_clearance},
             "home": self.home.tolist(),
+            "elasticity": self.elasticity.to_dict(),
+            "inertia": self.inertia.tolist(),
+            "com_offset": self.com_offset.tolist(),
         }
         if self.winch is not None:
             out["winch"] = {k: getattr(self.winch, k) for k in

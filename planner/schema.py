@@ -13,7 +13,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+import yaml
+from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError,
+                      field_validator, model_validator)
 
 from .errors import InputError
 
@@ -76,6 +78,60 @@ class WinchSpec(Spec):
     max_jerk: Optional[Positive] = None
 
 
+#: Tags of the forms a key may take (one number or six; three principal
+#: values or a 3x3 matrix).  A key's form is picked from the shape of its
+#: value, so an error speaks of that form only; the tags are left out of key
+#: paths (see :func:`_key_path`).
+_FORM_TAGS = ("one-value", "six-values", "principal-values", "3x3-matrix")
+
+
+def _stiffness_form(value):
+    if isinstance(value, list):
+        return "six-values"
+    if isinstance(value, (int, float)):                  # a bool fails as a number
+        return "one-value"
+    return None
+
+
+def _inertia_form(value):
+    if isinstance(value, list):
+        return "3x3-matrix" if any(isinstance(row, list) for row in value) \
+            else "principal-values"
+    return None
+
+
+#: EA of the cables, N: one value for all six, or one per cable (1..6).
+Stiffness = Annotated[
+    Union[Annotated[Positive, Tag("one-value")],
+          Annotated[Annotated[list[Positive], Field(min_length=6, max_length=6)],
+                    Tag("six-values")]],
+    Discriminator(_stiffness_form, custom_error_type="stiffness_form",
+                  custom_error_message="must be a number > 0 (EA of every cable, N) "
+                  "or a list of six, one per cable")]
+
+#: Inertia about the centre of mass, kg m^2: the principal values
+#: [Ixx, Iyy, Izz] (body axes), or the full 3x3 matrix.
+Inertia = Annotated[
+    Union[Annotated[Annotated[list[Positive], Field(min_length=3, max_length=3)],
+                    Tag("principal-values")],
+          Annotated[Annotated[list[Vec3], Field(min_length=3, max_length=3)],
+                    Tag("3x3-matrix")]],
+    Discriminator(_inertia_form, custom_error_type="inertia_form",
+                  custom_error_message="must be three principal values [Ixx, Iyy, Izz] "
+                  "or a 3x3 matrix, kg m^2")]
+
+
+class ElasticitySpec(Spec):
+    """Elastic cables: EA per cable (N) and the damping ratio of the bounce mode.
+
+    The defaults are :data:`planner.robot.DEFAULT_STIFFNESS` and
+    :data:`planner.robot.DEFAULT_DAMPING` (a test keeps them equal).
+    """
+
+    stiffness: Stiffness = 1.0e5
+    damping: NonNegative = 0.05
+
+
 class RobotSpec(Spec):
     mass: Positive
     gravity: Positive = 9.81
@@ -84,6 +140,17 @@ class RobotSpec(Spec):
     limits: LimitsSpec
     winch: Optional[WinchSpec] = None
     home: Optional[Vec3] = None
+    elasticity: ElasticitySpec = Field(default_factory=ElasticitySpec)
+    #: None: the thin hexagonal plate of :func:`planner.robot.plate_inertia`.
+    #: Symmetry and positive definiteness are checked by :class:`planner.Robot`.
+    inertia: Optional[Inertia] = None
+    com_offset: Vec3 = [0.0, 0.0, 0.0]
+
+    @field_validator("elasticity", mode="before")
+    @classmethod
+    def _empty_elasticity(cls, value):
+        # ``elasticity:`` with every entry commented out parses as null.
+        return {} if value is None else value
 
     @model_validator(mode="after")
     def _one_geometry(self):
@@ -94,9 +161,35 @@ class RobotSpec(Spec):
 
 def _key_path(loc) -> tuple:
     """A pydantic error location without the tags it adds for union members
-    (``constrained-float``, ``literal['natural']``, ``list[...]``)."""
+    (``constrained-float``, ``literal['natural']``, ``list[...]``) and
+    without the form tags of :data:`_FORM_TAGS`."""
     return tuple(x for x in loc if isinstance(x, int)
-                 or not ("-" in x or "[" in x or x in ("float", "int", "str", "bool")))
+                 or not ("-" in x or "[" in x or x in ("float", "int", "str", "bool")
+                         or x in _FORM_TAGS))
+
+
+def _exponent_hint(value) -> str:
+    """A hint for a number in exponent notation that YAML read as text.
+
+    The YAML 1.1 reader takes ``1.0e+5`` for a number but ``1e5`` and
+    ``1.0e5`` for strings (it wants the dot and the exponent's sign).
+    """
+    if not isinstance(value, str) or "e" not in value.lower():
+        return ""
+    try:
+        float(value)
+    except ValueError:
+        return ""
+    try:
+        if not isinstance(yaml.safe_load(value), str):
+            return ""                           # a number to YAML: it was quoted
+    except yaml.YAMLError:
+        return ""
+    mantissa, exponent = value.lower().replace("_", "").split("e", 1)
+    mantissa = mantissa if "." in mantissa else mantissa + ".0"
+    exponent = exponent if exponent[:1] in "+-" else "+" + exponent
+    return (f" (YAML reads {value} as text: write {mantissa}e{exponent}, with the dot "
+            "and the exponent's sign)")
 
 
 def validate(model: type[Spec], data, prefix=()) -> Spec:
@@ -118,7 +211,8 @@ def validate(model: type[Spec], data, prefix=()) -> Spec:
         err = errors[0]
         loc = tuple(prefix) + _key_path(err["loc"])
         msg = err["msg"]
-        if len(_key_path(err["loc"])) < len(err["loc"]):
+        if len(_key_path(err["loc"])) < len(err["loc"]) \
+                and not any(x in _FORM_TAGS for x in err["loc"]):
             # A union (e.g. a number or 'natural'): name every form it accepts.
             same = [e["msg"] for e in errors if _key_path(e["loc"]) == _key_path(err["loc"])]
             msg = "must match one of: " + "; ".join(dict.fromkeys(
@@ -126,6 +220,7 @@ def validate(model: type[Spec], data, prefix=()) -> Spec:
                 for m in same))
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
+        msg += _exponent_hint(err.get("input"))
         if err["type"] == "missing":
             raise InputError(loc, "required key is missing") from None
         if err["type"] == "extra_forbidden":

@@ -22,3 +22,15 @@ robot:
     gear_ratio: 8.0
     max_speed: 800.0
     max_acceleration: 30000.0
+  # The real platform, beyond the paper's rigid model: used by the
+  # stretch-compensated export and by the elastic simulation (the gate of
+  # `planner plan`, `planner simulate`, `planner check`).
+  elasticity:
+    stiffness: 1.0e+5          # N, EA per cable: one value or a list of six (default
+                               # 1.0e+5, a 2 mm braided Dyneema line: an assumption)
+    damping: 0.05              # damping ratio of the cable bounce mode (default 0.05)
+  # Inertia about the centre of mass, kg m^2, body axes: [Ixx, Iyy, Izz] or a
+  # 3x3 matrix. Default: a thin hexagonal plate of this mass and platform
+  # size, the values shown here.
+  # inertia: [0.5595, 0.5595, 1.119]
+  com_offset: [0.0, 0.0, 0.0]  # m, real centre of mass minus P, body frame (default 0)
