@@ -82,6 +82,7 @@ at once, vectorised), :func:`tilt_sensitivity`, :func:`plot_simulation`.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
@@ -108,8 +109,24 @@ REST_TOL = 1e-6
 #: Largest mismatch between a CSV's rho columns and |a*_k - p|, m.
 GEOMETRY_TOL = 1e-6
 
-#: Steps whose tension-law constants are computed at once.
+#: Steps whose tension-law constants are computed at once (numpy reference
+#: integrator).
 _CHUNK = 2048
+
+#: Rows between two renormalisations of the quaternions, which are also the
+#: points where a diverged simulation is caught.
+_RENORM_ROWS = 256
+
+#: Steps unrolled into one call of the compiled step map (:func:`_step_block`):
+#: long enough to hide the call (~1 us), short enough to build in ~30 ms and
+#: stay in cache (128 and more run slower); divides ``_RENORM_ROWS``, so a
+#: block never straddles a renormalisation.
+_BLOCK = 32
+
+#: Private switch: True runs the numpy reference integrator
+#: (:func:`_reference_steps`) instead of the compiled CasADi step map
+#: (:func:`_kernel_steps`); the tests compare the two.
+_REFERENCE = False
 
 _COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
             *(f"rho_{k}" for k in PAIR_NAMES), *(f"theta_{k}" for k in PAIR_NAMES),
@@ -462,6 +479,23 @@ class _Model:
         self.beta = np.zeros((b, 1))
         self.shape = b
 
+    def kernel_parameters(self, dt) -> np.ndarray:
+        """The (B, :data:`_N_PARAM`) parameter vectors of the compiled step
+        map (layout :data:`_PARAM`), one row per case, with the step dt (s)."""
+        out = np.empty((self.shape, _N_PARAM))
+        out[:, _PARAM["frame"]] = self.frame.ravel()
+        out[:, _PARAM["bc"]] = self.bc.reshape(self.shape, 18)
+        out[:, _PARAM["ea"]] = self.ea
+        out[:, _PARAM["beta"]] = self.beta[:, 0]
+        # Column-major, as casadi.reshape reads them.
+        out[:, _PARAM["inertia"]] = self.inertia.transpose(0, 2, 1).reshape(self.shape, 9)
+        out[:, _PARAM["inertia_inv"]] = \
+            self.mass_inv[:, 3:, 3:].transpose(0, 2, 1).reshape(self.shape, 9)
+        out[:, _PARAM["mass_inv"]] = self.mass_inv[:, 0, 0]
+        out[:, _PARAM["weight"]] = self.gravity[2]
+        out[:, _PARAM["dt"]] = dt
+        return out
+
     def _sub(self, k) -> "_Model":
         """A one-case model with case k's parameters."""
         return _Model(self.robot, [self.cases[k]])._with_beta(self.beta[k:k + 1])
@@ -527,7 +561,7 @@ class _Model:
         """Kinetic + gravitational + elastic energy, J, states with leading
         axes (..., B)."""
         rot = quat_to_matrix(q)
-        r = np.einsum("...bij,bkj->...bki", rot, self.bc)
+        r = self.bc @ np.swapaxes(rot, -1, -2)                          # R b_i, (..., B, 6, 3)
         u = self.frame - x[..., None, :] - r
         stretch = np.linalg.norm(u, axis=-1) - l0
         elastic = 0.5 * np.sum((self.ea / l0) * np.maximum(stretch, 0.0) ** 2, axis=-1)
@@ -676,8 +710,117 @@ def _modes(model, k, x, q, l0):
 
 
 # ---------------------------------------------------------------- integration
+#: Layout of one case's parameter vector of the compiled step map: the frame
+#: exit points a_i and the attachment points b_i - delta (body frame, about G)
+#: as 6 x 3 row-major, EA (N), beta (s), the inertia tensor and its inverse
+#: (column-major), 1 / m, the weight -m g (N, along z) and the step dt (s).
+_PARAM = {"frame": slice(0, 18), "bc": slice(18, 36), "ea": slice(36, 42), "beta": 42,
+          "inertia": slice(43, 52), "inertia_inv": slice(52, 61), "mass_inv": 61,
+          "weight": 62, "dt": 63}
+_N_PARAM = 64
+
+#: The compiled step's state: x (3), q (4), the half-step velocities nu_half
+#: (6) and the accelerations (6) of the step; its output at every step adds
+#: the tensions (6) and the velocities at the step nu_half + dt acc / 2 (6).
+_N_STATE, _N_OUT = 19, 31
+
+
+def _step_expressions(s, c, p):
+    """One velocity-Verlet step as CasADi SX expressions: the formulas of
+    :func:`_reference_steps` (:func:`_advance`, :meth:`_Model.coefficients`,
+    :meth:`_Model.forces`, :meth:`_Model.acceleration`) for one case.
+
+    Parameters
+    ----------
+    s : SX (19,)
+        State before the step (:data:`_N_STATE`).
+    c : SX (12,)
+        The unstretched lengths l0 (m) and their rates (m/s) at the new step.
+    p : SX (64,)
+        The case's parameters (:data:`_PARAM`).
+
+    Returns
+    -------
+    SX (31,)
+        The state after the step, its tensions (N) and velocities.
+    """
+    import casadi as ca
+    x, q, nu_half, acc = s[0:3], s[3:7], s[7:13], s[13:19]
+    l0, l0_dot = c[0:6], c[6:12]
+    frame = ca.reshape(p[_PARAM["frame"]], 3, 6)                     # columns a_i
+    bc = ca.reshape(p[_PARAM["bc"]], 3, 6)
+    ea, beta = p[_PARAM["ea"]], p[_PARAM["beta"]]
+    inertia = ca.reshape(p[_PARAM["inertia"]], 3, 3)
+    inertia_inv = ca.reshape(p[_PARAM["inertia_inv"]], 3, 3)
+    mass_inv, weight, dt = p[_PARAM["mass_inv"]], p[_PARAM["weight"]], p[_PARAM["dt"]]
+    half = 0.5 * dt
+    # Drift and the exponential-map attitude (_advance).
+    x = x + dt * nu_half[0:3]
+    phi = nu_half[3:6] * dt
+    angle = 0.5 * ca.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
+    scale = ca.sin(angle) / ca.fmax(2.0 * angle, 1e-300)
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    p1, p2, p3 = phi[0], phi[1], phi[2]
+    q_phi = ca.vertcat(-qx * p1 - qy * p2 - qz * p3, qw * p1 + qy * p3 - qz * p2,
+                       qw * p2 - qx * p3 + qz * p1, qw * p3 + qx * p2 - qy * p1)
+    q = ca.cos(angle) * q + scale * q_phi
+    nu_pred = nu_half + half * acc
+    # Tension-law constants (_Model.coefficients).
+    k = ea / l0
+    kb = beta * k
+    c0 = -k * l0 - kb * l0_dot
+    # Cable wrench (_Model.forces): R from q q^T, exact for |q| = 1.
+    w, a, b, d = q[0], q[1], q[2], q[3]
+    rot = ca.vertcat(
+        ca.horzcat(w * w + a * a - b * b - d * d, 2 * (a * b - w * d), 2 * (a * d + w * b)),
+        ca.horzcat(2 * (a * b + w * d), w * w - a * a + b * b - d * d, 2 * (b * d - w * a)),
+        ca.horzcat(2 * (a * d - w * b), 2 * (b * d + w * a), w * w - a * a - b * b + d * d))
+    u = ca.mtimes(rot.T, frame - ca.repmat(x, 1, 6)) - bc           # B_i -> A_i, body
+    length = ca.sqrt(ca.sum1(u * u)).T
+    u = u / ca.repmat(length.T, 3, 1)
+    moment = ca.cross(bc, u, 1)                                       # b_i x u_i
+    v_body = ca.mtimes(rot.T, nu_pred[0:3])
+    l_dot = -(ca.mtimes(u.T, v_body) + ca.mtimes(moment.T, nu_pred[3:6]))
+    tension = ca.fmax(k * length + kb * l_dot + c0, 0.0) * (length > l0)
+    force = ca.mtimes(rot, ca.mtimes(u, tension)) + ca.vertcat(0.0, 0.0, weight)
+    torque = ca.mtimes(moment, tension)
+    # Newton-Euler (_Model.acceleration).
+    omega = nu_pred[3:6]
+    gyro = ca.cross(omega, ca.mtimes(inertia, omega))
+    acc = ca.vertcat(mass_inv * force, ca.mtimes(inertia_inv, torque - gyro))
+    nu = nu_half + half * acc
+    nu_half = nu_half + dt * acc
+    return ca.vertcat(x, q, nu_half, acc, tension, nu)
+
+
+@functools.lru_cache(maxsize=None)
+def _step_block(n: int):
+    """The compiled map of n steps (CasADi SX function, unrolled): (state
+    (19,), commands (12 n,), parameters (64,)) -> the 31 outputs of every
+    step, (31 n,).  Built once per process and n."""
+    import casadi as ca
+    s = ca.SX.sym("s", _N_STATE)
+    c = ca.SX.sym("c", 12 * n)
+    p = ca.SX.sym("p", _N_PARAM)
+    if n == 1:
+        return ca.Function("sim_step", [s, c, p], [_step_expressions(s, c, p)])
+    one = _step_block(1)
+    out, state = [], s
+    for j in range(n):
+        y = one(state, c[12 * j:12 * j + 12], p)
+        out.append(y)
+        state = y[:_N_STATE]
+    return ca.Function(f"sim_block_{n}", [s, c, p], [ca.vertcat(*out)])
+
+
 def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
     """Velocity Verlet (leapfrog form) with the exponential-map attitude.
+
+    The steps run in the compiled CasADi step map (:func:`_kernel_steps`,
+    :data:`_BLOCK` steps a call), or in numpy (:func:`_reference_steps`,
+    the reference) when :data:`_REFERENCE` is set; both evaluate the same
+    formulas and agree to rounding.  The quaternions are renormalised, and
+    a diverged state refused, every :data:`_RENORM_ROWS` rows.
 
     Parameters
     ----------
@@ -699,6 +842,11 @@ def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
         The state at every n_sub-th step.
     tension_steps : (M + 1, B, 6)
         N, at every step.
+
+    Raises
+    ------
+    FloatingPointError
+        When the state is not finite at a renormalisation.
     """
     nb, n_steps = len(x0), len(l0_all) - 1
     n_rows = n_steps // n_sub + 1
@@ -711,10 +859,27 @@ def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
     acc = model.acceleration(wrench, nu)
     tension_steps[0] = tension
     rec_x[0], rec_q[0], rec_nu[0] = x, q, nu
+    nu_half = nu + 0.5 * dt * acc
+    steps = _reference_steps if _REFERENCE else _kernel_steps
+    steps(model, x, q, nu_half, acc, l0_all, l0_dot_all, dt, n_sub,
+          (rec_x, rec_q, rec_nu, tension_steps))
+    return rec_x, rec_q, rec_nu, tension_steps
+
+
+def _diverged(x, time):
+    """Raise FloatingPointError unless every position x is finite."""
+    if not np.all(np.isfinite(x)):
+        raise FloatingPointError(f"the simulation diverged before t = {time:.4f} s")
+
+
+def _reference_steps(model, x, q, nu_half, acc, l0_all, l0_dot_all, dt, n_sub, out):
+    """The steps of :func:`_integrate` in numpy, all cases at once, from the
+    start state (x, q, nu_half, acc), filling ``out`` = (rec_x, rec_q,
+    rec_nu, tension_steps) from index 1 on."""
+    rec_x, rec_q, rec_nu, tension_steps = out
     half = 0.5 * dt
-    nu_half = nu + half * acc
     chunk = _CHUNK
-    for n in range(n_steps):
+    for n in range(len(l0_all) - 1):
         if n % chunk == 0:                  # tension-law constants of the next steps
             k_all, kb_all, c0_all = model.coefficients(l0_all[n + 1:n + 1 + chunk],
                                                        l0_dot_all[n + 1:n + 1 + chunk])
@@ -730,13 +895,66 @@ def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
         if (n + 1) % n_sub == 0:
             r = (n + 1) // n_sub
             rec_x[r], rec_q[r], rec_nu[r] = x, q, nu_half + half * acc
-            if r % 256 == 0:
+            if r % _RENORM_ROWS == 0:
                 q /= np.sqrt((q * q).sum(axis=1))[:, None]
-                if not np.all(np.isfinite(x)):
-                    raise FloatingPointError(f"the simulation diverged before "
-                                             f"t = {(n + 1) * dt:.4f} s")
+                _diverged(x, (n + 1) * dt)
         nu_half = nu_half + dt * acc
-    return rec_x, rec_q, rec_nu, tension_steps
+
+
+def _kernel_steps(model, x, q, nu_half, acc, l0_all, l0_dot_all, dt, n_sub, out):
+    """The steps of :func:`_integrate` in the compiled CasADi step map: as
+    :func:`_reference_steps`, a case at a time over each stretch of
+    :data:`_RENORM_ROWS` rows (the cases are independent), :data:`_BLOCK`
+    steps a call through a :meth:`casadi.Function.buffer` on numpy memory."""
+    rec_x, rec_q, rec_nu, tension_steps = out
+    nb, n_steps = len(x), len(l0_all) - 1
+    period = _RENORM_ROWS * n_sub           # steps between two renormalisations
+    params = model.kernel_parameters(dt)
+    state = np.concatenate([x, q, nu_half, acc], axis=1)             # (B, 19)
+    block = _step_block(_BLOCK).buffer()
+    single = _step_block(1).buffer()
+    for start in range(0, n_steps, period):
+        size = min(period, n_steps - start)
+        steps = slice(start + 1, start + 1 + size)
+        cmd = np.empty((nb, size, 12))
+        cmd[:, :, :6] = l0_all[steps].transpose(1, 0, 2)
+        cmd[:, :, 6:] = l0_dot_all[steps].transpose(1, 0, 2)
+        res = np.empty((nb, size, _N_OUT))
+        for k in range(nb):
+            _run_case(block, single, state[k], cmd[k].reshape(-1), params[k],
+                      res[k].reshape(-1), size)
+        tension_steps[steps] = res[:, :, 19:25].transpose(1, 0, 2)
+        rows = res[:, n_sub - 1::n_sub].transpose(1, 0, 2)           # (size / n_sub, B, 31)
+        r = slice(start // n_sub + 1, start // n_sub + 1 + len(rows))
+        rec_x[r], rec_q[r], rec_nu[r] = rows[..., 0:3], rows[..., 3:7], rows[..., 25:31]
+        state = np.ascontiguousarray(res[:, -1, :_N_STATE])
+        if size == period:                  # at a multiple of _RENORM_ROWS rows
+            q = state[:, 3:7]
+            q /= np.sqrt((q * q).sum(axis=1))[:, None]
+            _diverged(state[:, :3], (start + size) * dt)
+
+
+def _run_case(block, single, state, cmd, param, res, size):
+    """``size`` steps of one case from ``state`` (19,) with the commands
+    ``cmd`` (12 size,) and parameters ``param`` (64,), the outputs into
+    ``res`` (31 size,): blocks of :data:`_BLOCK` steps, then single steps.
+    ``block`` and ``single`` are (FunctionBuffer, evaluate) pairs of
+    :func:`_step_block`; the buffers point into these arrays, which stay
+    alive for the call."""
+    src, done = state, 0
+    for (buf, run), n in ((block, _BLOCK), (single, 1)):
+        if size - done < n:
+            continue
+        buf.set_arg(2, memoryview(param))
+        while size - done >= n:
+            buf.set_arg(0, memoryview(src))
+            buf.set_arg(1, memoryview(cmd[12 * done:12 * (done + n)]))
+            buf.set_res(0, memoryview(res[_N_OUT * done:_N_OUT * (done + n)]))
+            run()
+            done += n
+            src = res[_N_OUT * (done - 1):_N_OUT * (done - 1) + _N_STATE]
+        if buf.ret():                       # set by the evaluations above
+            raise RuntimeError("the compiled step map failed")
 
 
 # ---------------------------------------------------------------- the driver
