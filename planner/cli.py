@@ -347,13 +347,15 @@ def _numbers(text, counts, option, unit):
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("csv", type=click.Path(dir_okay=False))
 @click.option("--com-offset", default=None, metavar="DX,DY,DZ",
-              help="Real centre of mass minus P, m (default 0,0,0).")
+              help="Real centre of mass minus P, m (default: the robot file's com_offset).")
 @click.option("--stiffness", default=None, metavar="EA[,EA2..EA6]",
-              help="Cable axial stiffness EA, N: one value or six (default 1e5).")
+              help="Cable axial stiffness EA, N: one value or six (default: the robot "
+                   "file's elasticity.stiffness; another value is a model error).")
 @click.option("--length-error", default=None, metavar="E1,..,E6",
               help="Per-cable length error added to the commanded lengths, m.")
 @click.option("--damping", type=float, default=None,
-              help="Damping ratio of the cable bounce mode (default 0.05).")
+              help="Damping ratio of the cable bounce mode (default: the robot file's "
+                   "elasticity.damping).")
 @click.option("--lag", type=float, default=None,
               help="First-order winch tracking lag, s (default none).")
 @click.option("--tolerance", type=float, default=None,
@@ -366,8 +368,9 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, to
     """Play a CSV on a simulated robot: rigid platform, elastic unilateral cables.
 
     \b
-    The winches follow the CSV's cable lengths; the platform (6 DOF, centre of
-    mass possibly off P) hangs on six springs that pull only when stretched.
+    The winches follow the CSV's drum columns from the home assembly; the
+    platform (6 DOF, centre of mass possibly off P) hangs on six springs that
+    pull only when stretched. The first row may be at rest or moving.
     Exit 0 when every cable stays taut and the platform tracks the plan
     within the tolerance, 1 (saying when and which cable) otherwise.
     Example:

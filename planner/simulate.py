@@ -587,9 +587,6 @@ def _plan_columns(robot, rows):
     missing = [c for c in _COLUMNS if c not in rows]
     if missing:
         raise ValueError(f"the CSV lacks the column(s) {', '.join(missing)}")
-    if robot.winch is None:
-        raise ValueError("the robot has no winch (robot.winch): the drum columns theta_* "
-                         "and omega_* cannot be turned into cable lengths")
     t = np.asarray(rows["t"], dtype=float)
     if len(t) < 2:
         raise ValueError("the CSV needs at least two rows")
@@ -608,6 +605,9 @@ def _plan_columns(robot, rows):
     if gap > GEOMETRY_TOL:
         raise ValueError(f"the CSV's rho columns differ from |a*_k - p| of the problem's robot "
                          f"by up to {gap:.3g} m: the CSV was planned for another robot")
+    if robot.winch is None:
+        raise ValueError("the robot has no winch (robot.winch): the drum columns theta_* "
+                         "and omega_* cannot be turned into cable lengths")
     r_eff = robot.winch.effective_radius
     home = home_command(robot)
     return t, h, p, v, a, home + r_eff * theta, r_eff * omega, tau

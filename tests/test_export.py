@@ -7,6 +7,8 @@ import os
 import numpy as np
 import pytest
 
+from planner import elastic
+from planner.elastic import home_command, pair_mean
 from planner import InputError, Limits, Robot, Trajectory, Winch, triangle_hexagon_layout
 from planner import export
 from planner.export import (ALL_COLUMNS, COLUMNS, MOTOR_COLUMNS, UNITS, InfeasibleError,
@@ -116,9 +118,11 @@ def test_theta_zero_at_home_and_sign(robot):
     for k in ("12", "34", "56"):
         assert abs(cols[f"theta_{k}"][0]) < 1e-13
         assert abs(cols[f"motor_angle_{k}"][0]) < 1e-12
-        # Positive when the cable pays out.
+        # Positive when the cable pays out; the geometric length less the
+        # fed-forward stretch, which is below 1e-4 of the length here.
         rho = cols[f"rho_{k}"]
-        np.testing.assert_allclose(cols[f"theta_{k}"], (rho - rho[0]) / 0.05, atol=1e-12)
+        np.testing.assert_allclose(cols[f"theta_{k}"], (rho - rho[0]) / 0.05,
+                                   atol=1e-4 * rho.max() / 0.05)
     # The move goes down: every cable pays out.
     assert all(cols[f"theta_{k}"][-1] > 0 for k in ("12", "34", "56"))
 
@@ -180,8 +184,8 @@ def test_helical_pitch_effective_radius():
     s = small_move(plain).sample(100.0)
     a, b = winch_columns(plain, s), winch_columns(helix, s)
     for k in ("12", "34", "56"):
-        rho = a[f"rho_{k}"]
-        np.testing.assert_allclose(b[f"theta_{k}"] * r_eff, rho - rho[0], atol=1e-14)
+        # The same commanded length, whatever the groove.
+        np.testing.assert_allclose(b[f"theta_{k}"] * r_eff, a[f"theta_{k}"] * r_drum, atol=1e-14)
         np.testing.assert_allclose(b[f"theta_{k}"][1:] / a[f"theta_{k}"][1:], r_drum / r_eff,
                                    rtol=1e-10)
         np.testing.assert_allclose(b[f"omega_{k}"] * r_eff, a[f"omega_{k}"] * r_drum, atol=1e-14)
@@ -452,10 +456,16 @@ def test_forward_kinematics_round_trip_through_csv(robot, tmp_path):
     rho = np.column_stack([data["rho_12"], data["rho_34"], data["rho_56"]])
     p = np.column_stack([data["x"], data["y"], data["z"]])
     np.testing.assert_allclose(forward_kinematics(robot, rho), p, atol=1e-9)
-    # and from the drum angles back to lengths
-    home = np.linalg.norm(robot.astar - robot.home, axis=1)
+    # and from the drum angles back to lengths: the commanded lengths plus the
+    # pair's mean stretch at the CSV's tensions (damping term: at rest at the
+    # ends, and below 1e-7 m in between).
     theta = np.column_stack([data["theta_12"], data["theta_34"], data["theta_56"]])
-    np.testing.assert_allclose(forward_kinematics(robot, home + theta * 0.05), p, atol=1e-9)
+    tau = np.column_stack([data[f"tau_{i}"] for i in range(1, 7)])
+    stretch = pair_mean(elastic.stretch(robot, rho, tau))
+    lengths = home_command(robot) + theta * 0.05 + stretch
+    np.testing.assert_allclose(forward_kinematics(robot, lengths), p, atol=2e-7)
+    np.testing.assert_allclose(forward_kinematics(robot, lengths[[0, -1]]), p[[0, -1]],
+                               atol=1e-9)
 
 
 def test_units_cover_every_column():

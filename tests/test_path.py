@@ -106,7 +106,7 @@ def test_out_and_back_plans_and_verifies(sec7, out_and_back):
     traj = res.trajectory
     # Independent re-check on a grid ten times finer than the output rate.
     s = dense(traj, 10000.0)
-    rep = verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j)
+    rep = verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
     assert rep.feasible, rep.summary()
     # At rest at both ends, at the first and last waypoints.
     ends = traj.evaluate([0.0, traj.duration])
@@ -167,7 +167,7 @@ def test_time_optimal_ish(sec7, out_and_back):
         margins = []
         for speed in (1.0, 1.01, 1.05):
             s = dense(P.ToppraTrajectory(seg, timing, speed), 2000.0)
-            margins.append(verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j)["tension"].margin)
+            margins.append(verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)["tension"].margin)
         assert margins[0] > -1e-3          # feasible up to the grid's discretisation
         assert margins[1] < -0.05 and margins[2] < margins[1]
 
@@ -182,7 +182,7 @@ def test_curved_path_and_rest_stop(sec7):
     np.testing.assert_allclose(mid.p[0], [0.1, 0.0, -1.2], atol=1e-12)
     np.testing.assert_allclose(np.r_[mid.v[0], mid.a[0]], 0.0, atol=1e-12)
     s = dense(traj)
-    assert verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j).feasible
+    assert verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
 
 
 def test_two_turns_in_a_row(sec7):
@@ -201,7 +201,7 @@ def test_general_layout(sec7):
     res = plan_path(robot, {"waypoints": [HOME, [0.3, 0, -1.2], HOME], "stops": [1]})
     assert res.success, res.message
     s = dense(res.trajectory)
-    assert verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j).feasible
+    assert verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
 
 
 # ---------------------------------------------------------------- failures

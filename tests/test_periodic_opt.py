@@ -39,7 +39,7 @@ def test_infeasible_reference_is_pulled_to_a_feasible_orbit(sec7):
     assert sol.deviation_max > 0.01 and sol.binding
     t = np.arange(int(sol.period * 4000)) / 4000
     p, pv, pa, pj = sol.orbit(t)
-    assert verify(sec7, t, p, pa, v=pv, jerk=pj).feasible
+    assert verify(sec7, t, p, pa, v=pv, jerk=pj, commanded=False).feasible
     ends = sol.trajectory.evaluate(np.array([0.0, sol.period - 1e-12]))
     for x in (ends.p, ends.v, ends.a):
         assert np.allclose(x[0], x[1], atol=1e-6)
@@ -54,7 +54,7 @@ def test_figure_eight_problem_plans_with_transitions():
     ends = traj.evaluate([0.0, traj.duration])
     assert np.allclose(np.r_[ends.v.ravel(), ends.a.ravel()], 0, atol=1e-9)
     s = traj.sample(2500.0)
-    assert verify(prob.robot, s.t, s.p, s.a, v=s.v, jerk=s.j).feasible
+    assert verify(prob.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
     # acceleration continuous: no jump bigger than the jerk limit allows
     da = np.abs(np.diff(s.a, axis=0)).max()
     assert da < 1.01 * np.abs(s.j).max() / 2500.0 + 1e-9

@@ -14,7 +14,8 @@ from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
 from planner.schema import PointToPointSpec
-from planner.solve import check
+from planner.export import InfeasibleError
+from planner.solve import check, playable
 from planner.transcription import JerkTrajectory, JerkTranscription, flow, node_times
 from planner.winch import cable_rates, symbolic_rates
 from planner.workspace import in_static_workspace
@@ -43,10 +44,12 @@ def spec(start, targets, objective="min-time", end=None):
 
 
 def fine_check(robot, traj, rate=4000.0):
-    """Verify on a grid of its own: offset half a step from every k / rate."""
+    """Verify a planner's rigid-cable motion (winch rows on the geometric
+    rates: it is smoothed for elastic cables in planner.solve) on a grid of
+    its own, offset half a step from every k / rate."""
     t = (np.arange(int(traj.duration * rate)) + 0.5) / rate
     s = traj.evaluate(t)
-    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
+    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
 
 
 def assert_c2_and_rest(traj, joints, tol=1e-7):
@@ -209,7 +212,10 @@ def test_single_target_outside_the_sew_plans_and_verifies(sec7, single, tmp_path
     assert res.details["ipopt_iterations"] > 0 and res.details["solve_time_s"] > 0
     assert len(res.details["durations_s"]) == 2
     out = tmp_path / "p2p.csv"
-    export_csv(sec7, traj, out, rate=1000.0)              # starts and ends at rest
+    # Its jerk jumps: the stretch-compensated command could not be played.
+    with pytest.raises(InfeasibleError, match="winch_jerk"):
+        export_csv(sec7, traj, out, rate=1000.0)
+    export_csv(sec7, playable(sec7, res, 1000.0).trajectory, out, rate=1000.0)
     assert out.exists()
 
 

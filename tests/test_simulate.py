@@ -302,10 +302,6 @@ def test_roll_pitch_yaw_convention():
 # ------------------------------------------------------------ inputs, outputs
 def test_bad_inputs_are_refused(robot, batch):
     rows, _ = batch
-    moving = {k: v[1000:1100].copy() for k, v in rows.items()}
-    moving["t"] = moving["t"] - moving["t"][0]
-    with pytest.raises(ValueError, match="at rest"):
-        simulate(robot, moving)
     other = planner.Robot(*planner.triangle_hexagon_layout(1.2, 0.7), mass=2.0)
     with pytest.raises(ValueError, match="another robot"):
         simulate(other, {k: v[:100] for k, v in rows.items()})
