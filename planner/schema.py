@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Optional, Union
 
-import yaml
 from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError,
                       field_validator, model_validator)
 
@@ -168,30 +167,6 @@ def _key_path(loc) -> tuple:
                          or x in _FORM_TAGS))
 
 
-def _exponent_hint(value) -> str:
-    """A hint for a number in exponent notation that YAML read as text.
-
-    The YAML 1.1 reader takes ``1.0e+5`` for a number but ``1e5`` and
-    ``1.0e5`` for strings (it wants the dot and the exponent's sign).
-    """
-    if not isinstance(value, str) or "e" not in value.lower():
-        return ""
-    try:
-        float(value)
-    except ValueError:
-        return ""
-    try:
-        if not isinstance(yaml.safe_load(value), str):
-            return ""                           # a number to YAML: it was quoted
-    except yaml.YAMLError:
-        return ""
-    mantissa, exponent = value.lower().replace("_", "").split("e", 1)
-    mantissa = mantissa if "." in mantissa else mantissa + ".0"
-    exponent = exponent if exponent[:1] in "+-" else "+" + exponent
-    return (f" (YAML reads {value} as text: write {mantissa}e{exponent}, with the dot "
-            "and the exponent's sign)")
-
-
 def validate(model: type[Spec], data, prefix=()) -> Spec:
     """Validate ``data`` against ``model``; the first error becomes an InputError.
 
@@ -220,7 +195,6 @@ def validate(model: type[Spec], data, prefix=()) -> Spec:
                 for m in same))
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
-        msg += _exponent_hint(err.get("input"))
         if err["type"] == "missing":
             raise InputError(loc, "required key is missing") from None
         if err["type"] == "extra_forbidden":

@@ -11,9 +11,25 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import re
+
 import yaml
 
 from .errors import InputError
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading ``1e5`` and ``1.0e5`` as numbers.
+
+    YAML 1.1 (PyYAML's) wants a dot and a signed exponent (``1.0e+5``) and
+    takes ``1e5`` for text; YAML 1.2 and every engineer read it as 1e5.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
 
 
 @dataclass
@@ -94,7 +110,7 @@ def _walk(loader, node, path, lines, budget=None, active=None):
 
 def parse_yaml(text: str, path: str = "<string>") -> YamlDocument:
     """Parse YAML text; syntax errors become an :class:`InputError` with the line."""
-    loader = yaml.SafeLoader(text)
+    loader = _Loader(text)
     try:
         node = loader.get_single_node()
         lines: dict = {}

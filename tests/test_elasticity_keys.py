@@ -131,7 +131,6 @@ def _with(index, value, base=SIX):
     ({"elasticity": {"stiffness": math.inf}}, ("elasticity", "stiffness"), math.inf, "finite"),
     ({"elasticity": {"stiffness": _with(1, math.nan)}}, ("elasticity", "stiffness", 1), None, "finite"),
     ({"elasticity": {"stiffness": "stiff"}}, ("elasticity", "stiffness"), "stiff", "list of six"),
-    ({"elasticity": {"stiffness": "1.0e5"}}, ("elasticity", "stiffness"), "1.0e5", "write 1.0e+5"),
     ({"elasticity": {"stiffness": True}}, ("elasticity", "stiffness"), True, "valid number"),
     ({"elasticity": {"damping": -0.01}}, ("elasticity", "damping"), -0.01, "greater than or equal to 0"),
     ({"elasticity": {"damping": math.nan}}, ("elasticity", "damping"), None, "finite"),
@@ -260,3 +259,11 @@ def test_any_non_positive_stiffness_is_rejected_by_its_index(stiffness, index, b
     with pytest.raises(InputError) as info:                 # and direct construction
         Elasticity(stiffness)
     assert info.value.key == ("robot", "elasticity", "stiffness", index)
+
+
+def test_exponent_numbers_read_as_numbers():
+    from planner.yamlio import parse_yaml
+    doc = parse_yaml("a: 1e5\nb: 1.0e5\nc: -2.5E-3\nd: 1.0e+5\ne: '1e5'\nf: .5e1\ng: 1_000\n")
+    assert doc.data == {"a": 1e5, "b": 1e5, "c": -2.5e-3, "d": 1e5, "e": "1e5", "f": 5.0,
+                        "g": 1000}
+    assert all(isinstance(doc.data[k], float) for k in "abcdf")
