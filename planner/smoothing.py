@@ -46,7 +46,7 @@ import numpy as np
 from .trajectory import Trajectory
 
 #: Gauss-Legendre nodes on each half of the kernel.
-NODES = 12
+NODES = 8
 
 
 class Smoothed(Trajectory):

@@ -70,6 +70,9 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
     return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
 
 
+#: Rate at which the smoothing's change of the path is measured, Hz.
+SHIFT_RATE = 250.0
+
 #: Plans tried with a growing tension back-off when the smoothed motion
 #: loses the rigid tension margin.
 SMOOTHING_ATTEMPTS = 4
@@ -204,8 +207,10 @@ def playable(robot, result: Result, rate: float) -> Result:
     and its snap bounded, so the stretch-compensated command has a
     continuous speed and a bounded acceleration.  The smoothed motion is
     checked with :func:`check` at the output rate or finer, the winch rows
-    on the command.  A motion that does not rest at both ends (a periodic
-    motion without transitions) is returned as it is.
+    on the command.  A motion whose jerk is already continuous
+    (``trajectory.jerk_continuous``: the closed-form swings) is only
+    checked; one that does not rest at both ends (a periodic motion without
+    transitions) is returned as it is.
 
     Parameters
     ----------
@@ -225,10 +230,19 @@ def playable(robot, result: Result, rate: float) -> Result:
     ends = traj.evaluate(np.array([0.0, traj.duration]))
     if np.abs(ends.v).max() > 1e-6 or np.abs(ends.a).max() > 1e-6:
         return result
+    if traj.jerk_continuous:
+        report = check(robot, traj, rate, commanded=True)
+        message = result.message
+        if not report.feasible:
+            message += f"; its winch command fails: {report.violations[0].describe()}"
+        return Result(report.feasible, traj, report, message,
+                      dict(result.details, smoothing_width_s=0.0))
     width = smoothing_width(robot)
     smoothed = smooth(traj, width)
     report = check(robot, smoothed, rate, commanded=True)
-    t = np.linspace(0.0, traj.duration, max(2, int(np.ceil(traj.duration * rate)) + 1))
+    # How far smoothing moved the path (against the plan delayed by half the
+    # kernel), sampled at SHIFT_RATE.
+    t = np.linspace(0.0, traj.duration, max(2, int(np.ceil(traj.duration * SHIFT_RATE)) + 1))
     shift = float(np.max(np.linalg.norm(smoothed.evaluate(t + 0.5 * width).p
                                         - traj.evaluate(t).p, axis=1)))
     details = dict(result.details, smoothing_width_s=width, smoothing_shift_m=shift,

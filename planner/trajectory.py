@@ -47,7 +47,16 @@ class Trajectory:
     func : callable
         ``func(t) -> (p, v, a, j)`` for t of shape (N,) inside [0, duration],
         each result of shape (N, 3).
+
+    Attributes
+    ----------
+    jerk_continuous : bool
+        The jerk is continuous and the snap bounded (a class that knows it
+        says so); then :func:`planner.solve.playable` need not smooth it for
+        the stretch-compensated command.  False unless a subclass says so.
     """
+
+    jerk_continuous = False
 
     def __init__(self, duration: float, func: Callable):
         if not duration > 0:
@@ -104,6 +113,9 @@ class Piecewise(Trajectory):
                 if gap > tol:
                     raise ValueError(f"pieces {k} and {k + 1} do not join: {name} jumps by {gap:.3g}")
         self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
+        self.jerk_continuous = all(p.jerk_continuous for p in self.pieces) and all(
+            np.max(np.abs(left.evaluate([left.duration]).j - right.evaluate([0.0]).j)) <= tol
+            for left, right in zip(self.pieces, self.pieces[1:]))
         super().__init__(self.starts[-1], self._evaluate_pieces)
 
     def _evaluate_pieces(self, t):

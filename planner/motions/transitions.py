@@ -55,6 +55,9 @@ class Swing(Trajectory):
         Full-amplitude periods; periods of growth and of decay.
     """
 
+    #: lambda is C3 and the orbit smooth: the jerk is continuous, the snap bounded.
+    jerk_continuous = True
+
     def __init__(self, orbit, center, period: float, cycles: int, up_cycles: int,
                  down_cycles: int):
         self.orbit, self.center, self.period = orbit, np.asarray(center, dtype=float), float(period)
