@@ -200,7 +200,8 @@ def plan(problem, csv, plot, force, no_simulate, out):
                          "least drum_radius", file=problem)
     for target, key in ((csv, "--output"), (csv + ".json", "--output"), (plot, "--plot")):
         _check_target(target, key)
-    result = solve(prob, progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
+    result = solve(prob, progress=not (out.quiet or out.as_json) and sys.stderr.isatty(),
+                   simulate=not no_simulate)
     if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:
         raise InputError(("output", "rate"), f"the motion lasts {result.trajectory.duration:.1f} s: "
                          f"at this rate the CSV would have more than {MAX_ROWS:.0e} rows",

@@ -16,6 +16,9 @@ the sidecar says so); ``planner check`` runs it on the CSV.
 
 from __future__ import annotations
 
+import hashlib
+import json
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,8 +56,26 @@ class GateResult:
     summary: dict
 
 
+#: Verdicts kept, keyed by a digest of the robot and the columns:
+#: :func:`planner.solve` gates a plan that the exporter then gates again.
+_CACHE: "OrderedDict[str, GateResult]" = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def _digest(robot, rows) -> str:
+    h = hashlib.sha256(json.dumps(robot.to_dict(), sort_keys=True, default=str).encode())
+    for name in sorted(rows):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(rows[name], dtype=float).tobytes())
+    return h.hexdigest()
+
+
 def elastic_gate(robot, rows) -> GateResult:
     """Play CSV columns on the nominal elastic robot and judge them.
+
+    The verdict of the same robot and columns is remembered (the last
+    :data:`_CACHE_SIZE`), so a plan gated by :func:`planner.solve` is not
+    simulated again when it is exported.
 
     Parameters
     ----------
@@ -73,6 +94,19 @@ def elastic_gate(robot, rows) -> GateResult:
     ValueError
         For columns that do not fit the robot (see :func:`planner.simulate`).
     """
+    key = _digest(robot, rows)
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    result = _judge(robot, rows)
+    _CACHE[key] = result
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return result
+
+
+def _judge(robot, rows) -> GateResult:
+    """:func:`elastic_gate` without the memory."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     res = simulate(robot, rows, tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
     steps = res.settings["dt"]

@@ -78,7 +78,7 @@ SHIFT_RATE = 250.0
 SMOOTHING_ATTEMPTS = 4
 
 
-def solve(problem, progress: bool = False) -> Result:
+def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
     """Plan the motion of a problem, smoothed for elastic cables.
 
     The planner's rigid-cable motion (with the lead-in moves, if asked) is
@@ -97,11 +97,17 @@ def solve(problem, progress: bool = False) -> Result:
         From :func:`planner.load_problem`.
     progress : bool
         Show a progress bar on the terminal for the searches that take time.
+    simulate : bool
+        Play the smoothed motion on the nominal elastic robot
+        (:func:`planner.gate.elastic_gate`, at the output rate, for a robot
+        with a winch) and count it a success only when it holds; a tension
+        that drops below tau_min / 2 there is answered like a lost rigid
+        margin, by planning again with tau_min raised.
 
     Returns
     -------
     Result
-        ``details`` gains ``smoothing_width_s``, ``smoothing_shift_m``,
+        ``details`` gains ``simulation`` (the gate's summary), ``smoothing_width_s``, ``smoothing_shift_m``,
         ``unsmoothed_duration_s`` and, when it was needed,
         ``smoothing_backoff`` (:class:`Backoff`).
 
@@ -133,11 +139,14 @@ def solve(problem, progress: bool = False) -> Result:
                                   "after smoothing)"
             return result
         smoothed = playable(robot, result, rate)
+        gate = None
+        if smoothed.success and simulate and robot.winch is not None:
+            smoothed, gate = _gated(robot, smoothed, rate)
         if attempt:
             smoothed.details["smoothing_backoff"] = backoff.to_dict()
         bad = smoothed.report.violations if smoothed.report is not None else []
         if smoothed.success or attempt == SMOOTHING_ATTEMPTS - 1 \
-                or not backoff.widen(robot, bad):
+                or not backoff.widen(robot, bad, gate):
             return smoothed
     return smoothed      # pragma: no cover (the loop returns)
 
@@ -174,12 +183,20 @@ class Backoff:
                                       for k in ("max_speed", "max_acceleration", "max_jerk")})
         return out
 
-    def widen(self, robot, violations) -> bool:
-        """Raise the back-offs by 1.5 times what the smoothed motion lost;
-        False when a violation is of another kind (then re-planning would
-        not help)."""
+    def widen(self, robot, violations, gate=None) -> bool:
+        """Raise the back-offs by 1.5 times what the smoothed motion lost, on
+        rigid cables (the verifier's ``violations``) or on elastic ones (a
+        failed :class:`planner.gate.GateResult` whose tension dropped);
+        False when something else failed (re-planning would not help)."""
         limits = {"winch_speed": "max_speed", "winch_acceleration": "max_acceleration",
                   "winch_jerk": "max_jerk"}
+        if not violations and gate is not None and not gate.ok:
+            s = gate.summary
+            lost = s["tension_threshold"] - s["min_tension"]["value"]
+            if s["low_tension_events"] == 0 or lost <= 0:
+                return False                     # it strayed from the plan instead
+            self.tension += 1.5 * lost + 0.01
+            return True
         if not violations or any(c.name != "tension" and c.name not in limits
                                  for c in violations):
             return False
@@ -196,6 +213,18 @@ class Backoff:
 
     def to_dict(self) -> dict:
         return {"tension_N": self.tension, "winch_fraction": self.winch}
+
+
+def _gated(robot, result: Result, rate: float):
+    """The elastic gate on the columns ``result``'s trajectory exports at
+    ``rate``: (result, with the verdict in its success, message and
+    ``details["simulation"]``; the GateResult)."""
+    from .export import csv_columns
+    from .gate import elastic_gate
+    gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
+    details = dict(result.details, simulation=gate.summary)
+    message = result.message + "; " + gate.message
+    return Result(gate.ok, result.trajectory, result.report, message, details), gate
 
 
 def playable(robot, result: Result, rate: float) -> Result:
