@@ -10,7 +10,9 @@ For each problem file in problems/ and each ``planner init`` template:
 
 Prints one markdown table: durations, simulated minimum tension (and the
 threshold tau_min / 2), tracking error, tilt, and the time the gate adds to
-the plan.  Run: ``python benchmarks/elastic.py`` (a few minutes).
+the plan.  Run: ``python benchmarks/elastic.py`` (a few minutes);
+``--docs docs/img`` also draws p2p_single before and after (rigid vs
+simulated tensions) into that folder.
 """
 
 from __future__ import annotations
@@ -74,7 +76,26 @@ def problems():
             yield path.stem, path
 
 
+def figures(folder: Path) -> None:
+    """p2p_single on elastic cables: the rigid plan with geometric drums, and
+    the exported plan."""
+    from planner.motions.point_to_point import plan_point_to_point
+    from planner.simulate import plot_simulation
+    prob = planner.load_problem(ROOT / "problems" / "p2p_single_sec7.yaml")
+    robot, rate = prob.robot, prob.output.rate
+    rigid = plan_point_to_point(robot, prob.motion, rate)
+    before = simulate(robot, geometric_columns(robot, rigid.trajectory.sample(rate)))
+    plot_simulation(before, folder / "elastic_p2p_single_before.png",
+                    title="before: the rigid plan, drums on the geometric lengths")
+    after = simulate(robot, csv_columns(robot, solve(prob).trajectory.sample(rate)))
+    plot_simulation(after, folder / "elastic_p2p_single_after.png",
+                    title="after: smoothed, stretch and damping fed forward")
+    print(f"wrote {folder}/elastic_p2p_single_before.png and _after.png\n")
+
+
 def main() -> None:
+    if "--docs" in sys.argv:
+        figures(Path(sys.argv[sys.argv.index("--docs") + 1]))
     print(f"# {platform.platform()}, {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}, numpy {np.__version__}\n")
     print("| problem | rigid duration (s) | rigid on elastic cables | elastic duration (s) "
