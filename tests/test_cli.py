@@ -41,6 +41,12 @@ def test_every_problem_file_plans_exports_and_checks(tmp_path):
         assert csv.exists() and Path(str(csv) + ".json").exists()
         side = json.loads(Path(str(csv) + ".json").read_text())
         assert side["verification"]["feasible"] is True
+        # It holds on the elastic robot too (the gate of plan).
+        sim = side["simulation"]
+        tau_min = side["robot"]["limits"]["tension"][0]
+        assert sim["ok"] and sim["low_tension_events"] == 0, (problem, sim)
+        assert sim["min_tension"]["value"] >= 0.5 * tau_min
+        assert sim["max_tracking_error"]["value"] <= 2e-3
         res = run("check", problem, csv)
         assert res.exit_code == 0, (problem, res.output)
 

@@ -200,3 +200,37 @@ def test_unstretched_length_gives_back_the_tension(ea, tau, rho):
     e = stretch(robot, np.full((1, 3), rho), np.full((1, 6), tau))[0]
     l0 = rho - e
     np.testing.assert_allclose(ea * (rho - l0) / l0, tau, rtol=1e-9, atol=1e-9)
+
+
+def test_cli_plan_without_the_gate_says_so_and_check_refuses_geometric_drums(tmp_path):
+    from click.testing import CliRunner
+    from planner.cli import main
+    from planner.export import ALL_COLUMNS, _write_table, read_csv
+    csv = tmp_path / "p.csv"
+    res = CliRunner().invoke(main, ["plan", SEC7, "-o", str(csv), "--no-simulate"])
+    assert res.exit_code == 0, res.output
+    assert "not simulated on elastic cables" in res.output
+    side = json.loads((tmp_path / "p.csv.json").read_text())
+    assert side["simulation"]["skipped"] is True
+    res = CliRunner().invoke(main, ["check", SEC7, str(csv)])
+    assert res.exit_code == 0, res.output
+    assert "elastic simulation" in res.output
+    # The same motion with drums on the geometric lengths: check rejects it.
+    robot = planner.load_problem(SEC7).robot
+    cols = read_csv(csv)
+    rho = np.column_stack([cols[f"rho_{k}"] for k in PAIR_NAMES])
+    v = np.column_stack([cols[c] for c in ("vx", "vy", "vz")])
+    p = np.column_stack([cols[c] for c in ("x", "y", "z")])
+    _, rho_d, _, _ = cable_rates(robot, p, v)
+    r_eff, gear = robot.winch.effective_radius, robot.winch.gear_ratio
+    for k, name in enumerate(PAIR_NAMES):
+        cols[f"theta_{name}"] = (rho[:, k] - home_lengths(robot)[k]) / r_eff
+        cols[f"omega_{name}"] = rho_d[:, k] / r_eff
+        cols[f"motor_angle_{name}"] = gear * cols[f"theta_{name}"]
+        cols[f"motor_speed_{name}"] = gear * cols[f"omega_{name}"]
+    bad = tmp_path / "geometric.csv"
+    with open(bad, "w") as fh:
+        _write_table(fh, ALL_COLUMNS, np.column_stack([cols[c] for c in ALL_COLUMNS]))
+    res = CliRunner().invoke(main, ["check", SEC7, str(bad)])
+    assert res.exit_code == 1
+    assert "theta (drum) vs cable lengths" in res.output
