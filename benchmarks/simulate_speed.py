@@ -32,6 +32,7 @@ import planner.simulate as simulate_module
 from planner.export import export_csv, read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.solve import solve
+from simulate import best_of          # benchmarks/simulate.py, beside this script
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
@@ -44,15 +45,6 @@ def rows_of_the_experiment():
         path = os.path.join(tmp, "circle.csv")
         export_csv(problem.robot, result.trajectory, path, rate=1000.0)
         return problem.robot, read_csv(path)
-
-
-def best_of(repeat, func):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        out = func()
-        best = min(best, time.perf_counter() - start)
-    return best, out
 
 
 def machine() -> str:
