@@ -66,6 +66,9 @@ class Smoothed(Trajectory):
         h, s.
     """
 
+    #: The convolution's jerk is continuous, its snap bounded.
+    jerk_continuous = True
+
     def __init__(self, base: Trajectory, width: float):
         if not width > 0:
             raise ValueError(f"the smoothing width must be > 0, got {width}")

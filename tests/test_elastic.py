@@ -17,7 +17,7 @@ from planner.motions.transitions import RuckigMove
 from planner.robot import PAIR_NAMES
 from planner.simulate import simulate
 from planner.smoothing import smooth
-from planner.solve import solve
+from planner.solve import playable, solve
 from planner.winch import cable_rates, home_lengths
 
 SEC7 = "problems/p2p_single_sec7.yaml"
@@ -234,3 +234,12 @@ def test_cli_plan_without_the_gate_says_so_and_check_refuses_geometric_drums(tmp
     res = CliRunner().invoke(main, ["check", SEC7, str(bad)])
     assert res.exit_code == 1
     assert "theta (drum) vs cable lengths" in res.output
+
+
+def test_jerk_continuous_motions_are_not_smoothed_again(single):
+    prob, _, res = single
+    assert res.trajectory.jerk_continuous
+    again = playable(prob.robot, res, prob.output.rate)
+    assert again.trajectory is res.trajectory and again.success
+    circle = solve(planner.load_problem("problems/circle_sec7.yaml"), simulate=False)
+    assert circle.trajectory.jerk_continuous and circle.details["smoothing_width_s"] == 0.0
