@@ -6,7 +6,10 @@ For each problem file in problems/ and each ``planner init`` template:
   versions before the stretch compensation did (drum columns following the
   geometric lengths), played on the nominal elastic simulation;
 - *elastic*: what ``planner plan`` exports now (smoothed, stretch and damping
-  fed forward), played on the same simulation (the gate of ``plan``).
+  fed forward, re-planned with a back-off where the gate asked for it),
+  played on the same simulation (the gate of ``plan``).
+
+"plan" is ``solve`` without the gate, "gate" the simulation on its own.
 
 Prints one markdown table: durations, simulated minimum tension (and the
 threshold tau_min / 2), tracking error, tilt, and the time the gate adds to
@@ -28,7 +31,7 @@ import numpy as np
 
 import planner
 from planner.export import csv_columns
-from planner.gate import elastic_gate
+from planner.gate import _CACHE, elastic_gate
 from planner.robot import PAIR_NAMES
 from planner.simulate import simulate
 from planner.solve import solve
@@ -100,8 +103,8 @@ def main() -> None:
           f"Python {platform.python_version()}, numpy {np.__version__}\n")
     print("| problem | rigid duration (s) | rigid on elastic cables | elastic duration (s) "
           "| +% | min tension (N) | threshold (N) | tracking (mm) | tilt (deg) "
-          "| plan (s) | gate (s) |")
-    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| plan (s) | gate (s) | gate / plan |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, path in problems():
         prob = planner.load_problem(path)
         robot, rate = prob.robot, prob.output.rate
@@ -116,13 +119,17 @@ def main() -> None:
             except ValueError as exc:       # e.g. not at rest at the ends
                 before = f"not playable ({str(exc)[:40]})"
         t0 = time.perf_counter()
-        res = solve(prob)
+        res = solve(prob, simulate=False)
         t_plan = time.perf_counter() - t0
         if not res.success:
             print(f"| {name} | {rigid.trajectory.duration if rigid.success else float('nan'):.3f} "
                   f"| {before} | FAILED: {res.message[-80:]} | | | | | | | |")
             continue
+        if res.success:                     # the gated plan (re-planned if it must be)
+            gated = solve(prob)
+            res = gated if gated.success else res
         cols = csv_columns(robot, res.trajectory.sample(rate))
+        _CACHE.clear()                      # time the simulation itself
         t0 = time.perf_counter()
         gate = elastic_gate(robot, cols)
         t_gate = time.perf_counter() - t0
@@ -132,7 +139,10 @@ def main() -> None:
         print(f"| {name} | {d0:.3f} | {before} | {d1:.3f} | {100 * (d1 / d0 - 1):.1f} "
               f"| {s['min_tension']['value']:.3f} | {s['tension_threshold']:g} "
               f"| {1e3 * s['max_tracking_error']['value']:.3g} | {s['max_tilt_deg']:.2g} "
-              f"| {t_plan:.2f} | {t_gate:.2f} |" + ("" if gate.ok else " GATE FAILS"))
+              f"| {t_plan:.2f} | {t_gate:.2f} | {100 * t_gate / t_plan:.0f} % |"
+              + ("" if gate.ok else " GATE FAILS")
+              + (f" re-planned: {res.details['smoothing_backoff']}"
+                 if "smoothing_backoff" in res.details else ""))
         sys.stdout.flush()
 
 
