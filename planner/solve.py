@@ -7,12 +7,17 @@ success when :func:`planner.verify` passes it at the output rate or finer
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import copy
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
 
+from .elastic import smoothing_width
 from .errors import InputError
+from .export import csv_columns
+from .gate import elastic_gate
+from .smoothing import smooth
 from .trajectory import Trajectory
 from .verify import Report, verify
 
@@ -73,8 +78,8 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
 #: Rate at which the smoothing's change of the path is measured, Hz.
 SHIFT_RATE = 250.0
 
-#: Plans tried with a growing tension back-off when the smoothed motion
-#: loses the rigid tension margin.
+#: Plans tried with growing back-offs (:class:`Backoff`) when the smoothed
+#: motion loses a margin.
 SMOOTHING_ATTEMPTS = 4
 
 
@@ -107,7 +112,8 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
     Returns
     -------
     Result
-        ``details`` gains ``simulation`` (the gate's summary), ``smoothing_width_s``, ``smoothing_shift_m``,
+        ``details`` gains ``simulation`` (the gate's summary),
+        ``smoothing_width_s``, ``smoothing_shift_m``,
         ``unsmoothed_duration_s`` and, when it was needed,
         ``smoothing_backoff`` (:class:`Backoff`).
 
@@ -170,8 +176,6 @@ class Backoff:
 
     def apply(self, robot):
         """``robot`` itself, or a copy with the narrowed limits."""
-        import copy
-        from dataclasses import replace
         if not (self.tension or self.winch):
             return robot
         out = copy.copy(robot)
@@ -219,8 +223,6 @@ def _gated(robot, result: Result, rate: float):
     """The elastic gate on the columns ``result``'s trajectory exports at
     ``rate``: (result, with the verdict in its success, message and
     ``details["simulation"]``; the GateResult)."""
-    from .export import csv_columns
-    from .gate import elastic_gate
     gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
     details = dict(result.details, simulation=gate.summary)
     message = result.message + "; " + gate.message
@@ -253,8 +255,6 @@ def playable(robot, result: Result, rate: float) -> Result:
     -------
     Result
     """
-    from .elastic import smoothing_width
-    from .smoothing import smooth
     traj = result.trajectory
     ends = traj.evaluate(np.array([0.0, traj.duration]))
     if np.abs(ends.v).max() > 1e-6 or np.abs(ends.a).max() > 1e-6:
