@@ -9,8 +9,8 @@ version, the rate and the verification report.
 
 Per pair k (12, 34, 56) the cable length rho_k = |a*_k - p| is wound by one
 winch.  The winch commands the unstretched length (the stretch fed
-forward, :mod:`planner.elastic`): l_k = rho_k - e_k, e_k the pair's mean
-stretch at the planned tensions; its drum turns by theta_k = (l_k -
+forward, :mod:`planner.elastic`): l_k = rho_k - s_k, s_k the pair's mean
+stretch at the planned tensions (with the damping's share); its drum turns by theta_k = (l_k -
 l_k,home) / r_eff (positive when the cable pays out), with r_eff =
 sqrt(r^2 + (pitch / 2 pi)^2), and the motor by gear_ratio * theta_k.  The
 robot is assembled at its static equilibrium at home: cable i's
@@ -134,8 +134,9 @@ def winch_columns(robot, samples) -> dict:
     """Cable lengths, drum and motor angles, their rates, and the six tensions.
 
     The drum columns command the unstretched length (:mod:`planner.elastic`):
-    drum k pays out l_k = rho_k - e_k, the pair's geometric length less its
-    mean stretch e_k = (e_i + e_j) / 2, e_i = rho_k tau_i / (EA_i + tau_i).
+    drum k pays out l_k = rho_k - s_k, the pair's geometric length less its
+    mean fed-forward stretch s_k = e_k - beta e_k', e_k = (e_i + e_j) / 2,
+    e_i = rho_k tau_i / (EA_i + tau_i) (:func:`planner.elastic.command`).
 
     Parameters
     ----------

@@ -9,8 +9,9 @@ v_perp = v - (e.v) e, q = |v_perp|^2:
 - rho''' = (q' + v_perp.a) / rho + q (e.v) / rho^2 - e.j,
   with q' = 2 v.a + 2 (e.v) (q / rho - e.a)
 
-The drum turns by theta = (rho - rho_home) / r_eff, r_eff = sqrt(r^2 +
-(pitch / 2 pi)^2); the motor by gear_ratio * theta.
+A drum pays out r_eff = sqrt(r^2 + (pitch / 2 pi)^2) of cable per radian,
+the motor turns gear_ratio times the drum; the drum commands the geometric
+length less the fed-forward stretch (:mod:`planner.elastic`).
 
 One definition, two evaluations (as in :mod:`planner.kinetostatics`): the
 formulas are written once, in :func:`_pair_rates`, on vectors given as
@@ -125,11 +126,3 @@ def motor_scale(winch) -> float:
 def home_lengths(robot) -> np.ndarray:
     """Pair cable lengths rho_k,home at the home pose (encoders zero), m, shape (3,)."""
     return np.linalg.norm(robot.astar - robot.home, axis=1)
-
-
-def drum_angles(robot, rho) -> np.ndarray:
-    """Drum angles theta_k = (rho_k - rho_k,home) / r_eff, rad, shape (N, 3).
-
-    Positive when the cable pays out (the platform moves away from A*_k).
-    """
-    return (np.asarray(rho) - home_lengths(robot)) / robot.winch.effective_radius
