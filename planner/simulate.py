@@ -23,9 +23,11 @@ The model
       T_i = max(0, k_i (s_i + beta s_i'))  if s_i = L_i - l0_i > 0,  else 0,
 
   with L_i = |a_i - B_i| the geometric length.  ``damping`` zeta is the
-  damping ratio of the platform's axial (vertical bounce) mode
-  omega_ax = sqrt(k_z / m): beta = 2 zeta / omega_ax (stiffness-proportional
-  damping, so a mode of frequency omega gets zeta omega / omega_ax).
+  damping ratio of the platform's axial (vertical bounce) mode at home,
+  omega_ax = sqrt(k_z / m): beta = 2 zeta / omega_ax
+  (:func:`planner.elastic.damping_time`, the beta the exporter feeds
+  forward; stiffness-proportional damping, so a mode of frequency omega gets
+  zeta omega / omega_ax).
 - **Winches**: each winch pays out its pair's commanded length
   l_k = l_k(home) + r_eff theta_k from the CSV's drum columns (cubic
   Hermite between rows, with l' = r_eff omega_k from the omega columns),
