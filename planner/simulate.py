@@ -227,6 +227,7 @@ class Case:
     inertia : (3, 3) kg m^2
     initial_velocity : (3,) m/s, added to the rest state (of G)
     initial_angular_velocity : (3,) rad/s, body frame
+    mass : float, kg (the real payload; the plan was made for robot.mass)
     """
 
     com_offset: np.ndarray
@@ -237,13 +238,15 @@ class Case:
     inertia: np.ndarray
     initial_velocity: np.ndarray
     initial_angular_velocity: np.ndarray
+    mass: float = 0.0
 
     @classmethod
     def of(cls, robot, com_offset=None, stiffness=None, length_error=None,
            damping=None, lag=None, inertia=None, initial_velocity=(0.0, 0.0, 0.0),
-           initial_angular_velocity=(0.0, 0.0, 0.0)) -> "Case":
+           initial_angular_velocity=(0.0, 0.0, 0.0), mass=None) -> "Case":
         """Check and complete the parameters (defaults as in :func:`simulate`:
-        the robot's ``elasticity``, ``inertia`` and ``com_offset``).
+        the robot's ``elasticity``, ``inertia``, ``com_offset`` and ``mass``;
+        an inertia left at None is scaled with a mass given here).
 
         Raises
         ------
@@ -269,7 +272,11 @@ class Case:
             if not (np.isfinite(lag) and lag >= 0):
                 raise ValueError(f"lag (a time constant, s) must be >= 0 or None, got {lag!r}")
             lag = lag if lag > 0 else None
-        inertia = np.array(robot.inertia if inertia is None else inertia, dtype=float)
+        m = float(robot.mass if mass is None else mass)
+        if not (np.isfinite(m) and m > 0):
+            raise ValueError(f"mass (kg) must be > 0, got {mass!r}")
+        inertia = np.array(robot.inertia * (m / robot.mass) if inertia is None else inertia,
+                           dtype=float)
         if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T) or \
                 np.any(np.linalg.eigvalsh(0.5 * (inertia + inertia.T)) <= 0):
             raise ValueError("inertia must be a symmetric positive-definite (3, 3) tensor, kg m^2")
@@ -277,11 +284,13 @@ class Case:
                    ea,
                    vec(0.0 if length_error is None else length_error, 6, "length_error"),
                    zeta, lag, inertia, vec(initial_velocity, 3, "initial_velocity"),
-                   vec(initial_angular_velocity, 3, "initial_angular_velocity"))
+                   vec(initial_angular_velocity, 3, "initial_angular_velocity"), m)
 
     def describe(self) -> str:
         """One line: the parameters that differ from the nominal robot."""
         parts = [f"EA {_fmt_list(self.stiffness / 1e3)} kN", f"damping {self.damping:g}"]
+        if self.mass:
+            parts.append(f"mass {self.mass:.4g} kg")
         if np.any(self.com_offset):
             parts.append(f"CoM offset {_fmt_list(self.com_offset * 1e3)} mm")
         if np.any(self.length_error):
@@ -466,8 +475,10 @@ class _Model:
         self.robot = robot
         self.cases = list(cases)
         b = len(self.cases)
-        self.m = robot.mass
-        self.gravity = np.array([0.0, 0.0, -robot.mass * robot.gravity])
+        # Each case's mass (a Case made without one has the robot's).
+        self.masses = np.array([c.mass or robot.mass for c in self.cases])   # (B,)
+        self.gravity = np.zeros((b, 3))
+        self.gravity[:, 2] = -self.masses * robot.gravity                     # (B, 3)
         self.frame = robot.frame.copy()                                  # (6, 3)
         self.delta = np.array([c.com_offset for c in self.cases])        # (B, 3)
         # Attachment points relative to the real centre of mass, body frame.
@@ -476,7 +487,7 @@ class _Model:
         self.ea = np.array([c.stiffness for c in self.cases])            # (B, 6)
         self.inertia = np.array([c.inertia for c in self.cases])         # (B, 3, 3)
         self.mass_inv = np.zeros((b, 6, 6))
-        self.mass_inv[:, :3, :3] = np.eye(3) / robot.mass
+        self.mass_inv[:, :3, :3] = np.eye(3) / self.masses[:, None, None]
         self.mass_inv[:, 3:, 3:] = np.linalg.inv(self.inertia)
         self.beta = np.zeros((b, 1))
         self.shape = b
@@ -494,7 +505,7 @@ class _Model:
         out[:, _PARAM["inertia_inv"]] = \
             self.mass_inv[:, 3:, 3:].transpose(0, 2, 1).reshape(self.shape, 9)
         out[:, _PARAM["mass_inv"]] = self.mass_inv[:, 0, 0]
-        out[:, _PARAM["weight"]] = self.gravity[2]
+        out[:, _PARAM["weight"]] = self.gravity[:, 2]
         out[:, _PARAM["dt"]] = dt
         return out
 
@@ -568,8 +579,8 @@ class _Model:
         stretch = np.linalg.norm(u, axis=-1) - l0
         elastic = 0.5 * np.sum((self.ea / l0) * np.maximum(stretch, 0.0) ** 2, axis=-1)
         iw = np.einsum("bij,...bj->...bi", self.inertia, w)
-        kinetic = 0.5 * self.m * np.sum(v * v, axis=-1) + 0.5 * np.sum(w * iw, axis=-1)
-        return kinetic + self.m * self.robot.gravity * x[..., 2] + elastic
+        kinetic = 0.5 * self.masses * np.sum(v * v, axis=-1) + 0.5 * np.sum(w * iw, axis=-1)
+        return kinetic + self.masses * self.robot.gravity * x[..., 2] + elastic
 
 
 def _advance(q, w, dt):
@@ -658,7 +669,7 @@ def _equilibrium(model, k, x0, l0):
     unstretched lengths l0 (6,) fixed.  Returns x (3,), q (4,) and the
     residual norm (N)."""
     from scipy.optimize import least_squares
-    scale = model.m * model.robot.gravity
+    scale = model.masses[k] * model.robot.gravity
     lever = max(model.robot.scale, 1e-3)
     one = model._sub(k)
     coef = one.coefficients(l0[None], np.zeros((1, 6)))
@@ -672,6 +683,14 @@ def _equilibrium(model, k, x0, l0):
     z0 = np.concatenate([x0, np.zeros(3)])
     if np.max(np.abs(residual(z0))) < 1e-12:
         return x0.copy(), np.array([1.0, 0, 0, 0]), 0.0
+    # Cables longer than their distance at the guess hold nothing there (and
+    # give LM no gradient): lower the guess until every cable is stretched.
+    u = model.frame - (x0 + one.bc[0])
+    length = np.linalg.norm(u, axis=1)
+    slack = l0 - length
+    if np.any(slack > 0):
+        z0[2] -= float(np.max(np.maximum(slack, 0.0) * length / np.maximum(u[:, 2], 1e-9)))
+        z0[2] -= 1e-6
     sol = least_squares(residual, z0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15,
                         max_nfev=2000, x_scale=np.r_[np.full(3, 1e-3), np.full(3, 1e-3)])
     res = float(np.linalg.norm(residual(sol.x)) * scale)
@@ -702,11 +721,11 @@ def _modes(model, k, x, q, l0):
         dz[j] = eps
         stiff[:, j] = -(gen(dz) - gen(-dz)) / (2 * eps)
     mass = np.zeros((6, 6))
-    mass[:3, :3] = model.m * np.eye(3)
+    mass[:3, :3] = model.masses[k] * np.eye(3)
     mass[3:, 3:] = model.inertia[k]
     lam = np.linalg.eigvals(np.linalg.solve(mass, stiff))
     freq = np.sort(np.sqrt(np.maximum(lam.real, 0.0)))
-    return freq, math.sqrt(max(stiff[2, 2], 0.0) / model.m)
+    return freq, math.sqrt(max(stiff[2, 2], 0.0) / model.masses[k])
 
 
 
@@ -1131,7 +1150,7 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
              damping: Optional[float] = None, lag: Optional[float] = None,
              tolerance: float = DEFAULT_TOLERANCE, inertia=None, dt: Optional[float] = None,
              initial_velocity=(0.0, 0.0, 0.0), initial_angular_velocity=(0.0, 0.0, 0.0),
-             slack_tension: float = 0.0) -> SimResult:
+             slack_tension: float = 0.0, mass: Optional[float] = None) -> SimResult:
     """Play CSV rows on the elastic-cable model of the module docstring.
 
     Parameters
@@ -1175,13 +1194,16 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
         angular velocity (rad/s) -- to excite free vibrations.
     slack_tension : float
         A cable is slack while its tension is <= this, N.
+    mass : float, optional
+        The real platform mass, kg (the plan was made for ``robot.mass``);
+        the default inertia scales with it.
 
     Returns
     -------
     SimResult
     """
     case = Case.of(robot, com_offset, stiffness, length_error, damping, lag, inertia,
-                   initial_velocity, initial_angular_velocity)
+                   initial_velocity, initial_angular_velocity, mass)
     return simulate_cases(robot, rows, [case], tolerance, dt, slack_tension)[0]
 
 

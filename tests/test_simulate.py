@@ -310,8 +310,9 @@ def test_bad_inputs_are_refused(robot, batch):
         simulate(robot, short, stiffness=-1.0)
     with pytest.raises(ValueError, match="length_error"):
         simulate(robot, short, length_error=(0.001, 0.0))
-    with pytest.raises(ValueError, match="no static equilibrium"):
-        simulate(robot, short, length_error=np.full(6, 0.05))
+    # Every cable 50 mm too long: the platform hangs lower (and off the plan).
+    low = simulate(robot, short, length_error=np.full(6, 0.05))
+    assert low.p[0, 2] < rows["z"][0] - 0.04 and not low.ok
     with pytest.raises(ValueError, match="too long"):
         simulate(robot, short, stiffness=1e8, dt=1e-3)
     np.testing.assert_allclose(np.diag(plate_inertia(robot.platform, robot.mass)),

@@ -1,0 +1,96 @@
+"""Monte-Carlo certificates: seeded draws within the set, the bound, Dask runs."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import planner
+from planner.export import csv_columns
+from planner.robust import Uncertainty, certify, simulate_draws, slack_upper_bound
+from planner.simulate import simulate
+from planner.solve import solve
+
+SEC7 = "problems/p2p_single_sec7.yaml"
+
+
+@pytest.fixture(scope="module")
+def plan():
+    prob = planner.load_problem(SEC7)
+    res = solve(prob)
+    return prob.robot, csv_columns(prob.robot, res.trajectory.sample(prob.output.rate))
+
+
+@settings(max_examples=60, deadline=None)
+@given(mass=st.floats(0, 0.9), com=st.floats(0, 0.05), length=st.floats(0, 0.01),
+       stiff=st.floats(0, 0.9), lag=st.floats(0, 0.05), run=st.integers(0, 10**6),
+       seed=st.integers(0, 2**31))
+def test_draws_lie_in_the_set_and_depend_only_on_seed_and_run(mass, com, length, stiff, lag,
+                                                               run, seed):
+    robot = planner.load_problem(SEC7).robot
+    u = Uncertainty(mass, com, length, stiff, lag)
+    d = u.draw(robot, run, seed)
+    assert d == u.draw(robot, run, seed)
+    assert abs(d["mass"] / robot.mass - 1) <= mass + 1e-12
+    assert np.linalg.norm(np.array(d["com_offset"]) - robot.com_offset) <= com + 1e-12
+    assert np.all(np.abs(d["length_error"]) <= length + 1e-15)
+    ratio = np.array(d["stiffness"]) / robot.elasticity.stiffness
+    assert np.all(np.abs(ratio - 1) <= stiff + 1e-12)
+    assert 0 <= d["lag"] <= lag
+
+
+def test_bad_uncertainty_is_refused():
+    for kwargs in ({"mass": -0.1}, {"stiffness": 1.0}, {"winch_lag": math.inf},
+                   {"com_offset": math.nan}):
+        with pytest.raises(ValueError, match="uncertainty"):
+            Uncertainty(**kwargs)
+
+
+def test_clopper_pearson_bound():
+    # No event in n runs: the bound solves (1 - p)^n = 0.05.
+    for n in (10, 100, 1000):
+        assert slack_upper_bound(0, n) == pytest.approx(1 - 0.05 ** (1 / n), rel=1e-9)
+    assert slack_upper_bound(5, 5) == 1.0
+    assert 0.5 < slack_upper_bound(5, 10) < 1.0
+
+
+def test_a_batch_is_the_runs_simulated_one_by_one(plan):
+    robot, cols = plan
+    u = Uncertainty(mass=0.05, com_offset=0.005, stiffness=0.2, winch_lag=0.002)
+    draws = [u.draw(robot, r, 7) for r in range(3)]
+    batch = simulate_draws(robot, cols, draws)
+    for d, s in zip(draws, batch):
+        one = simulate(robot, cols, com_offset=d["com_offset"], stiffness=d["stiffness"],
+                       length_error=d["length_error"], lag=d["lag"] or None, mass=d["mass"])
+        assert s["slack"] == bool(one.slack)
+        assert s["min_tension"] == pytest.approx(one.min_tension.min(), abs=1e-9)
+
+
+def test_a_run_that_cannot_start_counts_as_slack(plan):
+    robot, cols = plan
+    draw = Uncertainty().draw(robot, 0, 0)
+    draw["length_error"] = [-10.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # no cable left
+    good = Uncertainty().draw(robot, 1, 0)
+    out = simulate_draws(robot, cols, [draw, good])
+    assert out[0]["slack"] and out[0]["min_tension"] == 0.0 and "zero" in out[0]["note"]
+    assert not out[1]["slack"] and out[1]["min_tension"] > 0.5
+
+
+def test_longer_cables_hang_the_platform_lower_and_it_still_holds(plan):
+    robot, cols = plan
+    sim = simulate(robot, cols, length_error=np.full(6, 1e-3))     # 30 times the home stretch
+    assert not sim.slack and sim.min_tension.min() > 0.5
+
+
+def test_certificate_is_the_same_on_one_or_two_workers(plan):
+    robot, cols = plan
+    u = Uncertainty(mass=0.05, com_offset=0.005, stiffness=0.2, winch_lag=0.002)
+    one = certify(robot, cols, u, runs=6, seed=3, workers=1)
+    two = certify(robot, cols, u, runs=6, seed=3, workers=2)
+    assert one.to_dict() == two.to_dict()
+    assert one.runs == 6 and one.seed == 3
+    assert one.worst["run"] in range(6)
+    assert one.min_tension["min"] <= one.min_tension["p50"]
+    nominal = certify(robot, cols, Uncertainty(), runs=2, seed=0, workers=1)
+    assert nominal.slack_runs == 0 and nominal.min_tension["min"] > 0.5
