@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .constraints import CATALOGUE, CONSTRAINTS
 from .robot import PAIR_NAMES
 
 #: Colours of the three pairs 12, 34, 56 (colour-blind safe).
@@ -460,36 +461,14 @@ def _envelope(y, size: int) -> np.ndarray:
 
 
 def _margin_scales(robot) -> dict:
-    """name -> (scale, text): the divisor of each margin in the margin panel.
+    """name -> (scale, text): the divisor of each margin in the margin panel
+    (``plot_scale`` of each checked constraint of :mod:`planner.constraints`).
 
     A two-sided limit is divided by half its range (1 in the middle of
     the range, 0 at a limit); a winch limit by the limit (1 at rest); a
     distance without a natural range by L, the size of the A* triangle.
     """
-    lim, w = robot.limits, robot.winch
-    L = robot.scale
-    lo, hi = lim.tension
-    if np.isfinite(hi) and hi > lo:
-        tension = ((hi - lo) / 2, f"½(τmax−τmin) = {(hi - lo) / 2:.3g} N")
-    else:
-        mg = robot.mass * robot.gravity
-        tension = (mg, f"m g = {mg:.3g} N")
-    out = {"tension": tension, "tension_ratio": (0.5, "½ (σ in [0, 1])")}
-    if lim.cable_length is not None:
-        r_lo, r_hi = lim.cable_length
-        out["cable_length"] = (((r_hi - r_lo) / 2, f"½(ρmax−ρmin) = {(r_hi - r_lo) / 2:.3g} m")
-                               if np.isfinite(r_hi) and r_hi > r_lo else (L, f"L = {L:.3g} m"))
-    out["singularity_plane"] = (L, f"L = {L:.3g} m")
-    k = 1.0 - lim.constraint_margin
-    out["constraint_singularity"] = ((k, f"1−κmin = {k:.3g}") if k > 0 else (1.0, "1"))
-    out["interference"] = (L, f"L = {L:.3g} m")
-    if w is not None:
-        for key, limit, unit in (("winch_speed", w.max_speed, "rad/s"),
-                                 ("winch_acceleration", w.max_acceleration, "rad/s²"),
-                                 ("winch_jerk", w.max_jerk, "rad/s³")):
-            if limit is not None:
-                out[key] = (float(limit), f"limit {limit:.3g} {unit}")
-    return out
+    return {c.name: c.plot_scale(robot) for c in CATALOGUE if c.limit(robot) is not None}
 
 
 def _samples_arrays(samples):
@@ -538,15 +517,13 @@ def plan_margins(robot, samples, points: int = PLAN_POINTS) -> dict:
     raw = margins(robot, t, p, a, v=v, jerk=j)
     scales = _margin_scales(robot)
     size = _bin_size(len(t), points)
-    units = {"tension": "N", "tension_ratio": "-", "cable_length": "m",
-             "singularity_plane": "m", "constraint_singularity": "-", "interference": "m",
-             "winch_speed": "rad/s", "winch_acceleration": "rad/s^2", "winch_jerk": "rad/s^3"}
     out = {}
     for name, m in raw.items():
         scale, text = scales.get(name, (1.0, "1 (unscaled)"))
         per_sample = np.min(np.where(np.isnan(m), -np.inf, m), axis=1) / scale
         idx = _bin_argmin(per_sample, size)
-        out[name] = MarginCurve(name, float(scale), text, units.get(name, ""), t[idx],
+        unit = CONSTRAINTS[name].unit if name in CONSTRAINTS else ""
+        out[name] = MarginCurve(name, float(scale), text, unit, t[idx],
                                 per_sample[idx])
     return out
 
@@ -922,8 +899,9 @@ def plot_plan(robot, samples, path, title=None):
         ax_om.set_ylabel("drum speed\nω [rad/s]")
         ax_th.set_title("winch drums (zero at home; > 0: paying out)", fontsize=10, loc="left")
         winch = robot.winch
-        if winch.max_speed is not None:
-            lim = winch.max_speed / winch.gear_ratio
+        max_speed = CONSTRAINTS["winch_speed"].limit(robot)
+        if max_speed is not None:
+            lim = max_speed / winch.gear_ratio
             for s in (-1, 1):
                 ax_om.axhline(s * lim, color="black", linewidth=1.0, linestyle="--")
             ax_om.annotate(f"± max speed {lim:.3g} rad/s (drum)", xy=(0.005, lim),

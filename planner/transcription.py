@@ -98,6 +98,7 @@ from typing import Optional
 
 import numpy as np
 
+from .constraints import CONSTRAINTS, WINCH_ROWS
 from .kinetostatics import symbolic
 from .robot import PAIR_NAMES
 from .stagewise import Stage, Stagewise
@@ -282,11 +283,10 @@ class PathRows:
         if unknown:
             raise ValueError(f"unknown constraint groups {sorted(unknown)}; known: {GROUPS}")
         want = set(tr.constraints)
-        lim = robot.limits
         p, v, a, j = (ca.SX.sym(s, 3) for s in "pvaj")
         kin = symbolic(robot, p, a)
         rows, labels, scale = [], [], []
-        self._rules = []          # per row: (kind, data) turned into bounds by bounds()
+        self._rules = []          # per row: (constraint name, data), bounds() makes bounds
         self.tension_rows = []
 
         def add(expr, rule, names, divisor=1.0):
@@ -312,28 +312,27 @@ class PathRows:
                 add(kin["tensions"], ("tension", 1.0),
                     [("tension", f"cable {i + 1}") for i in range(6)])
         if "singularity_plane" in want:
-            add(kin["h"], ("plane", None), [("singularity_plane", "plane Pi")])
-        if "cable_length" in want and lim.cable_length is not None:
-            add(kin["rho"], ("length", None),
+            add(kin["h"], ("singularity_plane", None), [("singularity_plane", "plane Pi")])
+        if "cable_length" in want and CONSTRAINTS["cable_length"].limit(robot) is not None:
+            add(kin["rho"], ("cable_length", None),
                 [("cable_length", f"pair {k}") for k in PAIR_NAMES])
         if "constraint_singularity" in want:
-            add(kin["kappa_sq"], ("kappa", None), [("constraint_singularity", "quadric Sigma")])
+            add(kin["kappa_sq"], ("constraint_singularity", None), [("constraint_singularity", "quadric Sigma")])
         self.jerk, self.jerk_labels, self.jerk_scale = None, [], None
         winch = robot.winch
         if winch is not None:
             c = motor_scale(winch)
             rates = symbolic_rates(robot, p, v, a, j)
-            for key, name, limit in (("rho_d", "winch_speed", winch.max_speed),
-                                     ("rho_dd", "winch_acceleration", winch.max_acceleration),
-                                     ("rho_ddd", "winch_jerk", winch.max_jerk)):
-                if limit is None or name not in want:
+            for row in WINCH_ROWS:
+                name, top = row.name, row.limit(robot)
+                if top is None or name not in want:
                     continue
                 names = [(name, f"winch {k}") for k in PAIR_NAMES]
-                motor = c * rates[key]
-                add(motor, ("winch", None), names, divisor=limit)
-                if name == "winch_jerk":
-                    self.jerk = ca.Function("path_jerk", [p, v, a, j], [motor / limit])
-                    self.jerk_labels, self.jerk_scale = names, np.full(3, float(limit))
+                motor = c * rates["rho_" + "d" * row.order]
+                add(motor, (name, None), names, divisor=top)
+                if row.order == 3:
+                    self.jerk = ca.Function("path_jerk", [p, v, a, j], [motor / top])
+                    self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
         if not rows:
             rows.append(ca.SX.zeros(0, 1))
         self.point = ca.Function("path_point", [p, v, a, j], [ca.vertcat(*rows)])
@@ -344,25 +343,29 @@ class PathRows:
 
     def bounds(self, tr: JerkTranscription):
         """(lower, upper, jerk_lower, jerk_upper) of the rows under the back-offs of ``tr``."""
-        lim = self.robot.limits
+        robot = self.robot
         lo, hi = np.empty(self.size), np.empty(self.size)
         for i, (kind, data) in enumerate(self._rules):
+            row = CONSTRAINTS[kind]
+            b = getattr(tr, row.backoff)
             if kind == "tension":
-                lo[i] = lim.tension[0] + tr.tension_backoff
-                hi[i] = (lim.tension[1] - tr.tension_backoff) * data
-            elif kind == "plane":
-                lo[i], hi[i] = lim.singularity_margin + tr.length_backoff, np.inf
-            elif kind == "length":
-                lo[i] = lim.cable_length[0] + tr.length_backoff
-                hi[i] = lim.cable_length[1] - tr.length_backoff
-            elif kind == "kappa":
-                lo[i], hi[i] = (lim.constraint_margin + tr.kappa_backoff) ** 2, np.inf
+                t_lo, t_hi = row.limit(robot)
+                lo[i] = t_lo + b
+                hi[i] = (t_hi - b) * data
+            elif kind == "singularity_plane":
+                lo[i], hi[i] = row.limit(robot) + b, np.inf
+            elif kind == "cable_length":
+                r_lo, r_hi = row.limit(robot)
+                lo[i] = r_lo + b
+                hi[i] = r_hi - b
+            elif kind == "constraint_singularity":
+                lo[i], hi[i] = (row.limit(robot) + b) ** 2, np.inf
             else:                                        # a winch row, over its limit
-                hi[i] = 1.0 - tr.winch_backoff
+                hi[i] = 1.0 - b
                 lo[i] = -hi[i]
         if self.jerk is None:
             return lo, hi, None, None
-        keep = 1.0 - tr.winch_backoff
+        keep = 1.0 - getattr(tr, CONSTRAINTS["winch_jerk"].backoff)
         return lo, hi, np.full(3, -keep), np.full(3, keep)
 
 
@@ -667,15 +670,16 @@ class JerkProgram:
         them is the max-margin objective.
         """
         import casadi as ca
-        path, lim = self.path, self.robot.limits
+        path = self.path
+        t_lo, t_hi = CONSTRAINTS["tension"].limit(self.robot)
         if not path.tension_rows:
             raise ValueError("the program has no tension rows")
         out = []
         for values in [self._path_values[q * path.size:(q + 1) * path.size, :]
                        for q in range(self.m)] + [self._last_values]:
             for row, low, high in path.tension_rows:
-                out += [ca.vec(values[row, :] * low - lim.tension[0]),
-                        ca.vec(lim.tension[1] - values[row, :] * high)]
+                out += [ca.vec(values[row, :] * low - t_lo),
+                        ca.vec(t_hi - values[row, :] * high)]
         return ca.vertcat(*out)
 
     # ------------------------------------------------------------ solving

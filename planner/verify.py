@@ -21,7 +21,8 @@ name                       margin                                      unit
 The winch rows check the command the winch plays: the pair's length less
 its mean cable stretch (:mod:`planner.elastic`), when the jerk is given
 (the stretch's rate needs the tension's, hence the jerk); the geometric
-rates otherwise.
+rates otherwise.  Names, units, limits and ``where`` labels come from the
+catalogue, :mod:`planner.constraints`.
 
 Samples are processed in chunks, so memory stays flat in N.
 """
@@ -35,9 +36,9 @@ from typing import Optional
 
 import numpy as np
 
+from .constraints import CABLE_PAIRS, PAIR_COMBOS, checked, limit
 from .elastic import command
 from .kinetostatics import evaluate_rows
-from .robot import PAIRS, PAIR_NAMES
 from .winch import cable_rates, motor_scale
 
 #: Samples per chunk: small enough for the temporaries to stay in cache.
@@ -50,8 +51,8 @@ WORKERS = min(4, os.cpu_count() or 1)
 
 # The 12 pairs of cables from different parallelograms (0-based cable indices),
 # grouped by the two parallelograms: (12, 34), (12, 56), (34, 56).
-_COMBOS = np.array([(0, 1), (0, 2), (1, 2)])
-_CROSS = [(i, k) for k1, k2 in _COMBOS for i in (2 * k1, 2 * k1 + 1) for k in (2 * k2, 2 * k2 + 1)]
+_COMBOS = np.array(PAIR_COMBOS)
+_CROSS = list(CABLE_PAIRS)
 _CI = np.array([c[0] for c in _CROSS])
 _CK = np.array([c[1] for c in _CROSS])
 
@@ -250,19 +251,8 @@ def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Repor
         if x is not None and not np.all(np.isfinite(x)):
             raise ValueError(f"{name} holds non-finite values")
 
-    lim = robot.limits
-    cables = [f"cable {i + 1}" for i in range(6)]
-    pairs = [f"pair {name} (cables {i + 1}, {j + 1})" for name, (i, j) in zip(PAIR_NAMES, PAIRS)]
-    specs = {"tension": ("N", cables), "tension_ratio": ("-", pairs)}
-    if lim.cable_length is not None:
-        specs["cable_length"] = ("m", pairs)
-    specs["singularity_plane"] = ("m", ["plane Pi"])
-    specs["constraint_singularity"] = ("-", ["quadric Sigma"])
-    specs["interference"] = ("m", [f"cables {i + 1} and {k + 1}" for i, k in _CROSS])
-    rates = _winch_checks(robot.winch, v, jerk)
-    for key, order, _ in rates:
-        specs[key] = ("rad/s" if order == 1 else f"rad/s^{order}",
-                      [f"winch {nm}" for nm in PAIR_NAMES])
+    specs = checked(robot, v is not None, jerk is not None)
+    rates = _winch_checks(robot, specs)
 
     def check(start):
         stop = min(start + CHUNK, n)
@@ -283,9 +273,10 @@ def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Repor
     else:
         parts = [check(s) for s in starts]
     results = {}
-    for key, (unit, labels) in specs.items():
+    for spec in specs:
+        key = spec.name
         margin, index, col, first = _merge([part[key] for part in parts])
-        results[key] = ConstraintResult(key, margin, unit, labels[col], float(t[index]),
+        results[key] = ConstraintResult(key, margin, spec.unit, spec.labels[col], float(t[index]),
                                         int(index), None if first is None else float(t[first]))
     return Report(results, n)
 
@@ -306,23 +297,14 @@ def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict
     v = None if v is None else np.asarray(v, dtype=float).reshape(-1, 3)
     jerk = None if jerk is None else np.asarray(jerk, dtype=float).reshape(-1, 3)
     t = np.asarray(t, dtype=float).reshape(-1)
-    rows = _chunk_margins(robot, p, pdd, v, jerk, _winch_checks(robot.winch, v, jerk),
-                          t if commanded else None)
+    rates = _winch_checks(robot, checked(robot, v is not None, jerk is not None))
+    rows = _chunk_margins(robot, p, pdd, v, jerk, rates, t if commanded else None)
     return {name: m.T for name, m in rows.items()}
 
 
-def _winch_checks(winch, v, jerk) -> list:
-    """The winch checks that apply: (name, derivative order, motor limit).
-
-    Speed and acceleration need the velocity, jerk needs the jerk too.
-    """
-    if v is None or winch is None:
-        return []
-    return [(key, order, limit) for key, order, limit in
-            (("winch_speed", 1, winch.max_speed),
-             ("winch_acceleration", 2, winch.max_acceleration),
-             ("winch_jerk", 3, winch.max_jerk))
-            if limit is not None and (order < 3 or jerk is not None)]
+def _winch_checks(robot, specs) -> list:
+    """The winch checks among ``specs``: (name, derivative order, motor limit)."""
+    return [(c.name, c.order, c.limit(robot)) for c in specs if c.order is not None]
 
 
 def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
@@ -332,17 +314,18 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
     the geometric rates less those of the pair's mean stretch
     (:func:`planner.elastic.command`; its second and third derivatives need
     the times ``t`` of at least three samples)."""
-    lim = robot.limits
     st = evaluate_rows(robot, p, pdd)
-    t_lo, t_hi = lim.tension
+    t_lo, t_hi = limit(robot, "tension")
+    s_lo, s_hi = limit(robot, "tension_ratio")
     out = {"tension": np.minimum(st.tensions - t_lo, t_hi - st.tensions),
-           "tension_ratio": np.minimum(st.sigma, 1 - st.sigma)}
-    if lim.cable_length is not None:
-        lo, hi = lim.cable_length
+           "tension_ratio": np.minimum(st.sigma - s_lo, s_hi - st.sigma)}
+    lengths = limit(robot, "cable_length")
+    if lengths is not None:
+        lo, hi = lengths
         out["cable_length"] = np.minimum(st.rho - lo, hi - st.rho)
-    out["singularity_plane"] = (st.h - lim.singularity_margin)[None, :]
-    out["constraint_singularity"] = (st.kappa - lim.constraint_margin)[None, :]
-    out["interference"] = _segment_distances(robot, p, st.rho) - lim.cable_clearance
+    out["singularity_plane"] = (st.h - limit(robot, "singularity_plane"))[None, :]
+    out["constraint_singularity"] = (st.kappa - limit(robot, "constraint_singularity"))[None, :]
+    out["interference"] = _segment_distances(robot, p, st.rho) - limit(robot, "interference")
     if rates:
         scale = motor_scale(robot.winch)
         if jerk is not None and t is not None and len(t) >= 2:
@@ -350,6 +333,6 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
             derivs = (None, cmd["rate"], cmd["acceleration"], cmd["jerk"])
         else:
             derivs = cable_rates(robot, p, v, pdd, jerk)
-        for key, order, limit in rates:
-            out[key] = limit - scale * np.abs(derivs[order].T)
+        for key, order, motor_limit in rates:
+            out[key] = motor_limit - scale * np.abs(derivs[order].T)
     return out

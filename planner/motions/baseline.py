@@ -51,6 +51,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..constraints import CONSTRAINTS
 from ..trajectory import Piecewise, Trajectory
 
 
@@ -231,7 +232,7 @@ def shortest_feasible_duration(robot, make_leg, rate: float = 1000.0, t_min: flo
                     lo = mid
             return hi, check_leg(robot, make_leg(hi), rate)
         prev = T
-        score = min(c.margin / _unit_scale(robot, c.name) for c in rep.violations)
+        score = min(c.margin / CONSTRAINTS[c.name].leg_scale(robot) for c in rep.violations)
         if best_bad is None or score > best_bad[0]:
             best_bad = (score, T, rep)
     return None, (check_leg(robot, make_leg(best_bad[1]), rate) if best_bad else None)
@@ -246,15 +247,6 @@ def check_leg(robot, leg: Trajectory, rate: float):
     t = np.append(t, leg.duration)
     s = leg.evaluate(t)
     return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
-
-
-def _unit_scale(robot, name):
-    """A typical size of a constraint's margin, to compare violations."""
-    lim, w = robot.limits, robot.winch
-    return {"tension": max(lim.tension[0], 1.0),
-            "winch_speed": getattr(w, "max_speed", None) or 1.0,
-            "winch_acceleration": getattr(w, "max_acceleration", None) or 1.0,
-            "winch_jerk": getattr(w, "max_jerk", None) or 1.0}.get(name, 0.01)
 
 
 def _legs(robot, pts, acc, rate, search):

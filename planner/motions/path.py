@@ -72,6 +72,7 @@ from typing import Optional
 import numpy as np
 from scipy.interpolate import BSpline, PPoly, make_interp_spline
 
+from ..constraints import CONSTRAINTS, POSITION_ONLY
 from ..kinetostatics import evaluate_rows
 from ..robot import PAIR_NAMES
 from ..trajectory import Piecewise, Trajectory
@@ -93,8 +94,7 @@ MAX_TRIES = 12
 FINE_FACTOR = 4
 #: Samples per metre (at least 200 per segment) for the position-only checks.
 POSITION_SAMPLES_PER_M = 2000
-_POSITION_CONSTRAINTS = ("cable_length", "singularity_plane", "constraint_singularity",
-                         "interference")
+_POSITION_CONSTRAINTS = POSITION_ONLY
 
 
 # ---------------------------------------------------------------- geometry
@@ -282,40 +282,41 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
     -------
     Rows
     """
-    lim = robot.limits
     L = tension_matrix(robot, p)
     g = np.array([0.0, 0.0, -robot.gravity])
     A = [np.einsum("nij,nj->ni", L, d1)]
     B = [np.einsum("nij,nj->ni", L, d2)]
     C = [np.einsum("nij,j->ni", L, -g)]
     delta = mu * robot.mass * robot.gravity / 3
-    t_lo, t_hi = lim.tension
+    tension, speed, accel = (CONSTRAINTS[k] for k in
+                             ("tension", "winch_speed", "winch_acceleration"))
+    t_lo, t_hi = tension.limit(robot)
     lo = [np.full(6, t_lo + delta)]
     hi = [np.full(6, t_hi - delta)]
     labels = [f"tension of cable {i + 1}" for i in range(6)]
-    units = ["N"] * 6
+    units = [tension.unit] * 6
     n = len(p)
     xmax, xarg, vlim = np.full(n, np.inf), np.zeros(n, dtype=int), None
-    winch = robot.winch
-    if winch is not None and (winch.max_speed is not None or winch.max_acceleration is not None):
-        scale = motor_scale(winch)
+    max_speed, max_acceleration = speed.limit(robot), accel.limit(robot)
+    if max_speed is not None or max_acceleration is not None:
+        scale = motor_scale(robot.winch)
         u = robot.astar[None, :, :] - p[:, None, :]
         rho = np.linalg.norm(u, axis=2)
         e = u / rho[..., None]
         ep = np.einsum("nkc,nc->nk", e, d1)
-        if winch.max_acceleration is not None:
+        if max_acceleration is not None:
             epp = np.einsum("nkc,nc->nk", e, d2)
             perp2 = np.einsum("nc,nc->n", d1, d1)[:, None] - ep ** 2
-            amax = winch.max_acceleration * (1 - mu)
+            amax = max_acceleration * (1 - mu)
             A.append(-scale * ep)
             B.append(scale * (perp2 / rho - epp))
             C.append(np.zeros_like(ep))
             lo.append(np.full(3, -amax))
             hi.append(np.full(3, amax))
             labels += [f"acceleration of winch {nm}" for nm in PAIR_NAMES]
-            units += ["rad/s^2"] * 3
-        if winch.max_speed is not None:
-            vlim = winch.max_speed * (1 - mu)
+            units += [accel.unit] * 3
+        if max_speed is not None:
+            vlim = max_speed * (1 - mu)
             with np.errstate(divide="ignore"):
                 per = (vlim / (scale * np.abs(ep))) ** 2
             xarg = np.argmin(per, axis=1)
@@ -533,16 +534,18 @@ def _describe_rows(rows: Rows, picks, k, robot) -> str:
     kind = picks[0][2]
     if kind == "speed":
         w = PAIR_NAMES[rows.xmax_winch[k]]
-        return f"the speed limit of winch {w} ({robot.winch.max_speed:g} rad/s)"
+        speed = CONSTRAINTS["winch_speed"]
+        return f"the speed limit of winch {w} ({speed.limit(robot):g} {speed.unit})"
     idx = [r for _, r, _ in picks]
     if all(r < 6 for r in idx):
         cables = " and ".join(str(r + 1) for r in idx)
-        bound = robot.limits.tension[0] if kind == "lo" else robot.limits.tension[1]
+        bound = CONSTRAINTS["tension"].limit(robot)[0 if kind == "lo" else 1]
         sign = ">=" if kind == "lo" else "<="
         noun = "cables" if len(idx) > 1 else "cable"
         return f"tension {sign} {bound:g} N on {noun} {cables}"
     r = idx[0]
-    return f"the {rows.labels[r]} limit ({robot.winch.max_acceleration:g} rad/s^2)"
+    accel = CONSTRAINTS["winch_acceleration"]
+    return f"the {rows.labels[r]} limit ({accel.limit(robot):g} {accel.unit})"
 
 
 def _conflict_at_zero_speed(rows: Rows, k: int, robot) -> str:
@@ -871,8 +874,8 @@ def _jerk_bound_h(robot, timings, segments) -> float:
     With the triangle kernel the path jerk is about the jump of s-ddot over
     h; through the winch it is at most |p'| motor_scale times that.
     """
-    winch = robot.winch
-    if winch is None or winch.max_jerk is None:
+    max_jerk = CONSTRAINTS["winch_jerk"].limit(robot)
+    if max_jerk is None:
         return 0.0
     worst = 0.0
     for seg, tm in zip(segments, timings):
@@ -880,7 +883,7 @@ def _jerk_bound_h(robot, timings, segments) -> float:
         jumps = np.abs(np.diff(np.concatenate([[0.0], u, [0.0]])))
         speed = np.max(np.linalg.norm(seg.spline(tm.grid, 1), axis=1))
         worst = max(worst, float(np.max(jumps)) * speed)
-    return worst * motor_scale(winch) / winch.max_jerk
+    return worst * motor_scale(robot.winch) / max_jerk
 
 
 # ---------------------------------------------------------------- planner
@@ -1009,7 +1012,7 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
         changed = False
         jerk = [c for c in failed if c.name == "winch_jerk"]
         if jerk and h < SMOOTH_H_MAX:
-            limit = robot.winch.max_jerk
+            limit = CONSTRAINTS["winch_jerk"].limit(robot)
             h = min(SMOOTH_H_MAX, h * 1.15 * (limit - jerk[0].margin) / limit)
             changed = True
         if any(c.name != "winch_jerk" for c in failed):

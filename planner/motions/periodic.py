@@ -24,14 +24,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import numpy as np
 
+from ..constraints import POSITION_ONLY, WINCH_ROWS
 from ..kinetostatics import evaluate
 from ..verify import verify
 from ..winch import cable_rates, motor_scale
 
 #: Phase samples of the dense grid (then refined near the binding phases).
 PHASES = 3600
-_POSITION_CONSTRAINTS = ("cable_length", "singularity_plane", "constraint_singularity",
-                         "interference")
+_POSITION_CONSTRAINTS = POSITION_ONLY
 
 
 @dataclass(frozen=True)
@@ -179,9 +179,8 @@ def _winch_w_limits(robot, ellipse, theta):
     rates = cable_rates(robot, p, d1, d2, d3)   # theta-derivatives = time ones at w = 1
     scale = motor_scale(winch)
     out = []
-    for order, limit, name in ((1, winch.max_speed, "winch speed"),
-                               (2, winch.max_acceleration, "winch acceleration"),
-                               (3, winch.max_jerk, "winch jerk")):
+    for row in WINCH_ROWS:
+        order, limit, name = row.order, row.limit(robot), row.label
         if limit is None:
             continue
         peak = scale * np.abs(rates[order])

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..constraints import CONSTRAINTS
 from ..trajectory import Trajectory
 from ..verify import verify
 
@@ -139,19 +140,10 @@ def _binding(report, robot) -> list:
     """Constraints whose worst margin is small: within the transcription's
     back-off plus 1 % of the constraint's scale (half the tension range, 2 cm
     for lengths, 0.02 for kappa and sigma, 1 % of a winch limit)."""
-    lim = robot.limits
-    t_range = (lim.tension[1] - lim.tension[0]) if np.isfinite(lim.tension[1]) else 100.0
-    near = {"tension": 0.1 + 0.005 * t_range, "tension_ratio": 0.02, "cable_length": 0.02,
-            "singularity_plane": 0.02, "constraint_singularity": 0.02, "interference": 0.02}
-    if robot.winch is not None:
-        for name, limit in (("winch_speed", robot.winch.max_speed),
-                            ("winch_acceleration", robot.winch.max_acceleration),
-                            ("winch_jerk", robot.winch.max_jerk)):
-            if limit is not None:
-                near[name] = 0.05 * limit
+    near = {name: CONSTRAINTS[name].near(robot) for name in report.constraints}
     return [f"{name} at {c.where}, t = {c.time:.4f} s (margin {c.margin:.3g} {c.unit})"
             for name, c in report.constraints.items()
-            if name in near and c.margin < near[name]]
+            if near[name] is not None and c.margin < near[name]]
 
 
 def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 1000.0,

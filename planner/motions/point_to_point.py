@@ -74,6 +74,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..constraints import CONSTRAINTS, POSITION_ONLY
 from ..trajectory import Trajectory
 from ..transcription import BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTranscription
 
@@ -103,8 +104,7 @@ PROGRAM_CACHE = 12
 _PROGRAMS: "OrderedDict" = OrderedDict()
 
 #: Constraints that depend on the position only (checked at each target first).
-POSITION_CONSTRAINTS = ("cable_length", "singularity_plane", "constraint_singularity",
-                        "interference")
+POSITION_CONSTRAINTS = POSITION_ONLY
 
 
 def default_transcription(robot) -> JerkTranscription:
@@ -121,8 +121,9 @@ def default_transcription(robot) -> JerkTranscription:
     from ..winch import motor_scale
     w = robot.winch
     jl = None
-    if w is not None and w.max_jerk is not None:
-        jl = 0.5 * w.max_jerk / (motor_scale(w) * np.sqrt(3.0))
+    max_jerk = CONSTRAINTS["winch_jerk"].limit(robot)
+    if max_jerk is not None:
+        jl = 0.5 * max_jerk / (motor_scale(w) * np.sqrt(3.0))
     return JerkTranscription(nodes_per_segment=NODES_PER_SEGMENT, samples_per_interval=1,
                              tension_backoff=0.1, jerk_limit=jl)
 
@@ -383,8 +384,7 @@ class PointToPointProblem:
         s = trajectory.sample(min(self.rate, 200.0))
         rows = margins(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         groups = set(BASE_GROUPS)
-        w = self.robot.winch
-        limits = {"winch_jerk": getattr(w, "max_jerk", None),
+        limits = {"winch_jerk": CONSTRAINTS["winch_jerk"].limit(self.robot),
                   "constraint_singularity": 1.0}
         for name, limit in limits.items():
             if name in rows and limit and rows[name].min() < 0.5 * limit:
@@ -630,13 +630,8 @@ def _fingerprint(robot) -> str:
 
 def _badness(robot, report) -> float:
     """The worst violation of a report relative to its constraint's scale."""
-    lim, w = robot.limits, robot.winch
-    scale = {"tension": max(lim.tension[0], 1.0), "singularity_plane": 0.01,
-             "cable_length": 0.01, "constraint_singularity": 0.01, "interference": 0.001,
-             "tension_ratio": 0.01, "winch_speed": getattr(w, "max_speed", 1.0) or 1.0,
-             "winch_acceleration": getattr(w, "max_acceleration", 1.0) or 1.0,
-             "winch_jerk": getattr(w, "max_jerk", 1.0) or 1.0}
-    return max([0.0] + [-c.margin / scale.get(c.name, 1.0) for c in report.violations])
+    return max([0.0] + [-c.margin / CONSTRAINTS[c.name].scale(robot)
+                        for c in report.violations])
 
 
 def _trajectory(attempt):
@@ -661,33 +656,26 @@ def _refined(tr: JerkTranscription, report, robot, raised=None) -> Optional[Jerk
     raised = set() if raised is None else raised
     groups = set(tr.constraints)
     changes, regrid = {}, False
-    w = robot.winch
-    backoff = {"tension": ("tension_backoff", 1.0),
-               "singularity_plane": ("length_backoff", 1.0),
-               "cable_length": ("length_backoff", 1.0),
-               "constraint_singularity": ("kappa_backoff", 1.0)}
     for c in report.violations:
         if c.name not in GROUPS:
             return None
         if c.name not in groups:
             groups.add(c.name)
             continue
-        if c.name in backoff:
-            key, _ = backoff[c.name]
+        row = CONSTRAINTS[c.name]
+        key = row.backoff
+        if row.order is None:                            # margin in the row's unit
             current = changes.get(key, getattr(tr, key))
             if -c.margin > 3 * getattr(tr, key) or c.name in raised:
                 regrid = True
             changes[key] = current - 1.5 * c.margin
             raised.add(c.name)
         else:                                            # winch rows: margin in rad/s^k
-            limit = {"winch_speed": w.max_speed, "winch_acceleration": w.max_acceleration,
-                     "winch_jerk": w.max_jerk}[c.name]
-            excess = -c.margin / limit
-            if excess > 3 * tr.winch_backoff or c.name in raised:
+            excess = -c.margin / row.limit(robot)
+            if excess > 3 * getattr(tr, key) or c.name in raised:
                 regrid = True
             raised.add(c.name)
-            changes["winch_backoff"] = min(0.3, max(changes.get("winch_backoff", 0.0),
-                                                    tr.winch_backoff + 1.5 * excess))
+            changes[key] = min(0.3, max(changes.get(key, 0.0), getattr(tr, key) + 1.5 * excess))
     if regrid:
         if tr.nodes_per_segment * 2 > MAX_NODES_PER_SEGMENT:
             if not changes:
