@@ -2,7 +2,10 @@
 
 Exit codes: 0 done and feasible; 1 the motion (or CSV) is infeasible, with
 the constraint, cable and time; 2 bad input, one line naming the file, key
-and value.  Built with click (maintained, composable commands, ``--help``
+and value; 130 interrupted (SIGINT or SIGTERM: one line, no temporary file
+left, nothing half-written).  Output paths are checked before any work
+(:func:`_check_outputs`), and a run's files are put in place together
+(:class:`planner.export._Outputs`).  Built with click (maintained, composable commands, ``--help``
 for free, the same exit code 2 for usage errors).
 """
 
@@ -20,6 +23,7 @@ from .errors import InputError
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
 
 
 class Infeasible(Exception):
@@ -38,31 +42,59 @@ def _options(func):
     @functools.wraps(func)
     def wrapper(*args, quiet=False, as_json=False, **kwargs):
         out = _Output(quiet, as_json)
-        try:
-            payload = func(*args, out=out, **kwargs) or {}
-        except InputError as err:
-            out.fail(str(err), EXIT_BAD_INPUT, {"error": str(err), "exit": EXIT_BAD_INPUT})
-        except OSError as exc:               # a file we could not read or write
-            name = f"{exc.filename}: " if exc.filename else ""
-            text = f"{name}{exc.strerror or exc}"
-            out.fail(text, EXIT_BAD_INPUT, {"error": text, "exit": EXIT_BAD_INPUT})
-        except Infeasible as exc:
-            out.fail(str(exc), EXIT_INFEASIBLE,
-                     {"error": str(exc), "exit": EXIT_INFEASIBLE, **exc.payload})
-        out.done(payload)
+        with _Interrupts(out) as interrupts:
+            try:
+                payload = func(*args, out=out, **kwargs) or {}
+            except InputError as err:
+                out.fail(str(err), EXIT_BAD_INPUT, {"error": str(err), "exit": EXIT_BAD_INPUT})
+            except OSError as exc:           # a file we could not read or write
+                text = _os_error_text(exc)
+                out.fail(text, EXIT_BAD_INPUT, {"error": text, "exit": EXIT_BAD_INPUT})
+            except Infeasible as exc:
+                out.fail(str(exc), EXIT_INFEASIBLE,
+                         {"error": str(exc), "exit": EXIT_INFEASIBLE, **exc.payload})
+            except KeyboardInterrupt:        # raised by hand, or SIGINT with another handler
+                text = interrupts.text("SIGINT")
+                out.fail(text, EXIT_INTERRUPTED, {"error": text, "exit": EXIT_INTERRUPTED})
+            out.done(payload)
 
     return wrapper
 
 
+def _os_error_text(exc: OSError) -> str:
+    """One line for an OSError: the file it names, then what went wrong."""
+    import errno
+    if exc.errno == errno.EPIPE and not exc.filename:
+        _quiet_stdout()
+        return "stdout was closed before everything was written (broken pipe)"
+    name = f"{exc.filename}: " if exc.filename else ""
+    return f"{name}{exc.strerror or exc}"
+
+
+def _quiet_stdout() -> None:
+    """Point a broken stdout at /dev/null, so that the interpreter's last
+    flush does not print a second error."""
+    import os
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, fd)
+    os.close(null)
+
+
 class _Output:
-    """Where a command's words go: text on stdout, JSON, or nothing."""
+    """Where a command's words go: text on stdout (on stderr when stdout
+    carries the CSV, ``to_stderr``), JSON, or nothing."""
 
     def __init__(self, quiet: bool, as_json: bool):
         self.quiet, self.as_json = quiet, as_json
+        self.to_stderr = False
 
     def say(self, text: str) -> None:
         if not self.quiet and not self.as_json:
-            click.echo(text)
+            click.echo(text, err=self.to_stderr)
 
     def done(self, payload: dict) -> None:
         if self.as_json:
@@ -73,6 +105,84 @@ class _Output:
             click.echo(json.dumps(payload, indent=2, default=_jsonable))
         click.echo(f"planner: {message}", err=True)
         sys.exit(code)
+
+
+class _Interrupts:
+    """SIGINT and SIGTERM while a command runs: exit 130 at once, with one line.
+
+    The handler removes this process's temporary files and the folders it
+    made for them (:data:`planner.export._GUARD`), prints
+    ``planner: interrupted (SIGTERM): nothing written`` on stderr (and the
+    JSON error with ``--json``) and ends the process with
+    :func:`os._exit` -- not through an exception, which a library (CasADi's
+    IPOPT loop) may catch and turn into a failed solve.  While the renames
+    of a run's files are under way the signal waits until they are done.
+    A signal that was ignored when the command started (``nohup``, a
+    background job of a non-interactive shell) stays ignored.  Only in the
+    main thread; the previous handlers come back afterwards.
+    """
+
+    SIGNALS = ("SIGINT", "SIGTERM")
+
+    def __init__(self, out: _Output):
+        self.out = out
+        self.saved = {}
+        self.exiting = False
+
+    def __enter__(self):
+        import signal
+        import threading
+        from .export import _GUARD
+        self.guard, self.commits = _GUARD, _GUARD.commits
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        for name in self.SIGNALS:
+            sig = getattr(signal, name, None)
+            if sig is None:
+                continue
+            old = signal.getsignal(sig)
+            if old == signal.SIG_IGN:
+                continue
+            self.saved[sig] = signal.SIG_DFL if old is None else old
+            signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, old in self.saved.items():
+            signal.signal(sig, old)
+        self.saved.clear()
+        return False
+
+    def text(self, name: str) -> str:
+        written = self.guard.commits > self.commits
+        return f"interrupted ({name})" + ("" if written else ": nothing written")
+
+    def _handle(self, signum, frame):
+        import os
+        import signal
+        if self.guard.depth:             # renames under way: after them
+            self.guard.pending.append(signum)
+            return
+        if self.exiting:
+            return
+        self.exiting = True
+        text = "interrupted"
+        try:
+            self.guard.discard()
+            text = self.text(signal.Signals(signum).name)
+            if self.out.as_json:
+                sys.stdout.write(json.dumps({"error": text, "exit": EXIT_INTERRUPTED}) + "\n")
+            sys.stdout.flush()
+        except BaseException:            # noqa: BLE001 -- exiting whatever happens
+            pass
+        try:
+            clear = "\r\x1b[K" if sys.stderr.isatty() else ""
+            sys.stderr.write(f"{clear}planner: {text}\n")
+            sys.stderr.flush()
+        except BaseException:            # noqa: BLE001
+            pass
+        os._exit(EXIT_INTERRUPTED)
 
 
 def _jsonable(x):
@@ -134,9 +244,21 @@ def init(layout, motion):
     click.echo(robot.rstrip("\n") + "\n\n" + motion_text, nl=False)
 
 
+class _OutPath(click.Path):
+    """A file to write, taken as given: :func:`_check_outputs` judges it
+    (click's own checks would stop at a NUL byte with a traceback and
+    answer a folder with a usage message of several lines)."""
+
+    def __init__(self):
+        super().__init__(dir_okay=False, allow_dash=True)
+
+    def convert(self, value, param, ctx):
+        return value
+
+
 @main.command()
 @click.argument("problem", type=click.Path(dir_okay=False))
-@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", type=_OutPath(), default=None,
               help="Write a 3D picture of the workspaces to this PNG.")
 @_options
 def workspace(problem, plot, out):
@@ -151,12 +273,15 @@ def workspace(problem, plot, out):
     from .problem import load_problem
     from . import workspace as ws
     robot = load_problem(problem).robot
+    if plot is not None:
+        _check_outputs([_Target(plot, ("--plot",), explicit=True)],
+                       inputs={"the problem file": problem})
     info = ws.describe(robot)
     for line in ws.describe_lines(info):
         out.say(line)
-    if plot:
+    if plot is not None:
         from .plots import plot_workspace
-        _write_figure(plot, lambda fh: plot_workspace(robot, fh))
+        _write_plot(plot, lambda fh: plot_workspace(robot, fh))
         out.say(f"wrote {plot}")
         info["plot"] = plot
     return info
@@ -164,10 +289,11 @@ def workspace(problem, plot, out):
 
 @main.command()
 @click.argument("problem", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "csv", type=click.Path(), default=None,
-              help="Where to write the CSV (default: output.csv of the problem file, "
-                   "else out/<problem name>.csv).")
-@click.option("--plot", type=click.Path(), default=None,
+@click.option("-o", "--output", "csv", type=_OutPath(), default=None,
+              help="Where to write the CSV, '-' for stdout (then no sidecar and the "
+                   "report goes to stderr). Default: output.csv of the problem file, "
+                   "else out/<problem name>.csv.")
+@click.option("--plot", type=_OutPath(), default=None,
               help="Also write a picture of the plan to this PNG.")
 @click.option("--force", is_flag=True,
               help="Write the CSV even when the verifier or the elastic simulation rejects "
@@ -181,25 +307,47 @@ def plan(problem, csv, plot, force, no_simulate, out):
 
     \b
     Writes the CSV the controller plays (rows at t = k / rate) and its JSON
-    sidecar; exit 1, writing nothing, when the motion is infeasible: on
-    rigid cables (the verifier) or on elastic ones (the nominal elastic
-    simulation drops a tension below half of tau_min or strays 2 mm).
+    sidecar, and the picture if asked, all put in place together; exit 1,
+    writing nothing, when the motion is infeasible: on rigid cables (the
+    verifier) or on elastic ones (the nominal elastic simulation drops a
+    tension below half of tau_min or strays 2 mm). Output paths are checked
+    before planning: not the problem file, not each other, not a folder, a
+    device, a FIFO, a socket or a symbolic link; a missing last folder
+    (out/) is made.
     Example:
       planner plan problems/circle_sec7.yaml -o circle.csv --plot circle.png
     """
     import os
     from pathlib import Path
-    from .export import InfeasibleError, SimulationError, export_csv
+    from .export import InfeasibleError, SimulationError, _Outputs, export_csv
     from .problem import load_problem
     from .solve import solve
     prob = load_problem(problem)
-    csv = csv or prob.output.csv or os.path.join("out", Path(problem).stem + ".csv")
-    plot = plot or prob.output.plot
+    to_stdout = csv == "-"
+    if csv is not None:
+        csv_target = _Target(csv, ("--output",), explicit=True)
+    elif prob.output.csv is not None:
+        csv_target = _Target(prob.output.csv, ("output", "csv"), file=problem)
+    else:
+        csv_target = _Target(os.path.join("out", Path(problem).stem + ".csv"), ("--output",),
+                             note="the default")
+    csv = csv_target.path
+    if plot is not None:
+        plot_target = _Target(plot, ("--plot",), explicit=True)
+    elif prob.output.plot is not None:
+        plot_target = _Target(prob.output.plot, ("output", "plot"), file=problem)
+    else:
+        plot_target = None
+    plot = plot_target.path if plot_target else None
     if prob.robot.winch is None:
         raise InputError(("robot", "winch"), "is required to export winch angles: give at "
                          "least drum_radius", file=problem)
-    for target, key in ((csv, "--output"), (csv + ".json", "--output"), (plot, "--plot")):
-        _check_target(target, key)
+    if to_stdout and out.as_json:
+        raise InputError(("--output",), "the CSV goes to stdout, which --json uses too: "
+                         "give -o FILE, or leave out --json", csv)
+    targets = [plot_target] if to_stdout else [csv_target, csv_target.sidecar(), plot_target]
+    _check_outputs([t for t in targets if t is not None], inputs={"the problem file": problem})
+    out.to_stderr = to_stdout
     result = solve(prob, progress=not (out.quiet or out.as_json) and sys.stderr.isatty(),
                    simulate=not no_simulate)
     if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:
@@ -213,17 +361,28 @@ def plan(problem, csv, plot, force, no_simulate, out):
     if not result.success and not (force and result.trajectory is not None):
         raise Infeasible(_infeasible_text(result), payload)
     out.say(result.message)
-    Path(csv).parent.mkdir(parents=True, exist_ok=True)
     try:
-        report = export_csv(prob.robot, result.trajectory, csv, rate=prob.output.rate,
-                            problem_hash=f"sha256:{prob.sha256}", force=force, source=problem,
-                            simulate=not no_simulate)
+        with _Outputs() as outputs:      # every file renamed at the end, or none
+            if plot:                     # first: a failing picture writes nothing
+                from .plots import plot_plan
+                samples = result.trajectory.sample(prob.output.rate)
+                outputs.folder(plot)
+                _write_figure(plot, lambda fh: plot_plan(prob.robot, samples, fh,
+                                                         title=Path(problem).name))
+            if not to_stdout:
+                outputs.folder(csv)
+            report = export_csv(prob.robot, result.trajectory,
+                                sys.stdout if to_stdout else csv, rate=prob.output.rate,
+                                problem_hash=f"sha256:{prob.sha256}", force=force,
+                                source=problem, simulate=not no_simulate)
     except InfeasibleError as exc:
         raise Infeasible(f"the exporter's check rejects the trajectory: "
                          f"{exc.report.violations[0].describe()}", payload) from None
     except SimulationError as exc:
         payload["simulation"] = exc.gate.summary
         raise Infeasible(str(exc), payload) from None
+    except InputError:
+        raise
     except ValueError as exc:                # not at rest at the ends, or outside the SEW
         raise Infeasible(f"the exporter refuses the trajectory: {exc}", payload) from None
     simulated = report.simulation
@@ -236,15 +395,14 @@ def plan(problem, csv, plot, force, no_simulate, out):
     else:
         out.say(("" if simulated["ok"] else "WARNING: written with --force although the ")
                 + simulated["message"])
-    out.say(f"wrote {csv} and {csv}.json")
-    payload.update(csv=csv, sidecar=csv + ".json", report=report.to_dict(),
-                   simulation=simulated)
+    if to_stdout:
+        out.say("wrote the CSV to stdout; no sidecar (it needs a file: -o FILE)")
+        payload.update(csv="-", sidecar=None)
+    else:
+        out.say(f"wrote {csv} and {csv}.json")
+        payload.update(csv=csv, sidecar=csv + ".json")
+    payload.update(report=report.to_dict(), simulation=simulated)
     if plot:
-        from .plots import plot_plan
-        samples = result.trajectory.sample(prob.output.rate)
-        Path(plot).parent.mkdir(parents=True, exist_ok=True)
-        _write_figure(plot, lambda fh: plot_plan(prob.robot, samples, fh,
-                                                 title=Path(problem).name))
         out.say(f"wrote {plot}")
         payload["plot"] = plot
     if not report.feasible:
@@ -259,20 +417,142 @@ def plan(problem, csv, plot, force, no_simulate, out):
 MAX_ROWS = 2e7
 
 
-def _check_target(path, key) -> None:
-    """Bad input (exit 2) when a file cannot be written at ``path``: it is a
-    folder, or its folder is a file.  Checked before planning, so that
-    nothing is half-written afterwards."""
+class _Target:
+    """A file a command will write, and how to name it in an error.
+
+    ``key`` is the option (``--output``) or the problem file's key
+    (``output.csv``, with ``file``); ``explicit`` paths (given on the
+    command line) may lack one folder level, which is then made (``-o
+    out/x.csv``), defaults from the problem file or the command any
+    number; ``label`` names a file derived from the path (the sidecar)."""
+
+    def __init__(self, path, key, file=None, explicit=False, note=None, label=None):
+        self.path, self.key, self.file = path, tuple(key), file
+        self.explicit, self.note, self.label = explicit, note, label
+        self.value = path
+
+    def sidecar(self) -> "_Target":
+        side = _Target(self.path + ".json", self.key, self.file, self.explicit, self.note,
+                       label=f"its sidecar {self.path + '.json'!r}")
+        side.value = self.path
+        return side
+
+    def error(self, message: str) -> InputError:
+        if self.label:
+            message = f"{self.label} {message}"
+        if self.note:
+            message += f" ({self.note})"
+        return _PathError(self.key, message, self.value, file=self.file)
+
+
+class _PathError(InputError):
+    """An :class:`InputError` about a path, printed whole (not cut at 60
+    characters like other values), escaped onto one line by ``repr``."""
+
+    def __str__(self) -> str:
+        from .errors import format_key
+        where = f"{self.file}: " if self.file else ""
+        return f"{where}{format_key(self.key)} = {self.value!r}: {self.message}"
+
+
+def _check_outputs(targets, inputs=None) -> None:
+    """Bad input (:class:`InputError`, exit 2) unless every target can be
+    written as a new regular file without harm, checked before any work
+    so that nothing is half-done afterwards.
+
+    Refused: an empty name, a NUL byte, a name that ends in ``/`` (or is
+    ``.`` / ``..``), ``-`` for a picture, a path that exists and is a
+    folder, a device, a FIFO, a socket or a symbolic link (a rename would
+    replace the link itself), a folder above it that is a file, missing
+    (beyond the one level an explicit path may lack) or not writable, and a
+    path that is one of ``inputs`` (a mapping from words such as "the
+    problem file" to paths; the same file also through symbolic or hard
+    links) or another target."""
+    for target in targets:
+        _check_output(target)
+    inputs = inputs or {}
+    for k, target in enumerate(targets):
+        for words, path in inputs.items():
+            if path is not None and _same_file(target.path, path):
+                raise target.error(f"is {words}: it would be overwritten")
+        for other in targets[:k]:
+            if _same_file(target.path, other.path):
+                what = "the sidecar of" if other.label else "the same file as"
+                raise target.error(f"is {what} {_key_text(other)} = {other.value!r}")
+
+
+def _key_text(target) -> str:
+    from .errors import format_key
+    return format_key(target.key)
+
+
+def _check_output(target) -> None:
     import os
-    if path is None:
-        return
-    if os.path.isdir(path):
-        raise InputError((key,), "is a folder, not a file", path)
+    import stat
+    path = target.path
+    if path == "":
+        raise target.error("is an empty file name")
+    if "\0" in path:
+        raise target.error("contains a NUL byte")
+    if target.key == ("--plot",) and path == "-":
+        raise target.error("a picture cannot go to stdout: give a file name "
+                           "(./- for a file named -)")
+    if path.endswith(("/", os.sep)) or os.path.basename(path) in (".", ".."):
+        raise target.error("names a folder, not a file")
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        st = None
+    except NotADirectoryError:
+        st = None                        # a file above it: said below
+    except OSError as exc:               # too long, a loop of links, no access...
+        raise target.error(f"cannot be used: {exc.strerror or exc}") from None
+    if st is not None:
+        mode = st.st_mode
+        if stat.S_ISLNK(mode):
+            raise target.error(f"is a symbolic link (to {os.readlink(path)!r}): writing "
+                               "would replace the link; give the file it points to")
+        if stat.S_ISDIR(mode):
+            raise target.error("is a folder, not a file")
+        if not stat.S_ISREG(mode):
+            kind = ("a character device" if stat.S_ISCHR(mode) else
+                    "a block device" if stat.S_ISBLK(mode) else
+                    "a FIFO" if stat.S_ISFIFO(mode) else
+                    "a socket" if stat.S_ISSOCK(mode) else "a special file")
+            raise target.error(f"is {kind}, not a regular file")
     parent = os.path.dirname(os.path.abspath(path))
-    while parent and not os.path.exists(parent):
+    missing = []
+    while not os.path.lexists(parent) and parent != os.path.dirname(parent):
+        missing.append(parent)
         parent = os.path.dirname(parent)
-    if parent and not os.path.isdir(parent):
-        raise InputError((key,), f"{parent} is a file, not a folder", path)
+    if not os.path.isdir(parent):
+        raise target.error(f"{_shown(parent)!r} is a file, not a folder")
+    if target.explicit and len(missing) > 1:
+        raise target.error(f"the folder {_shown(missing[-1])!r} does not exist (only a "
+                           "missing last folder, such as out/, is made)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise target.error(f"the folder {_shown(parent)!r} is not writable")
+
+
+def _shown(path) -> str:
+    """``path`` relative to the working folder when it lies below it."""
+    import os
+    rel = os.path.relpath(path)
+    return path if rel.startswith("..") else rel
+
+
+def _same_file(a, b) -> bool:
+    """Whether paths ``a`` and ``b`` are one file: the same inode when both
+    exist (symbolic and hard links included), else the same resolved path."""
+    import os
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        pass
+    try:
+        return os.path.normcase(os.path.realpath(a)) == os.path.normcase(os.path.realpath(b))
+    except (OSError, ValueError):
+        return False
 
 
 def _infeasible_text(result) -> str:
@@ -361,7 +641,7 @@ def _numbers(text, counts, option, unit):
               help="First-order winch tracking lag, s (default none).")
 @click.option("--tolerance", type=float, default=None,
               help="Largest tracking error accepted, m (default 0.01).")
-@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", type=_OutPath(), default=None,
               help="Write tracking error and roll/pitch/yaw over time to this PNG.")
 @_options
 def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, tolerance,
@@ -391,6 +671,9 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, to
     for name, value in (("damping", damping), ("lag", lag), ("tolerance", tolerance)):
         if value is not None:
             kwargs[name] = value
+    if plot is not None:
+        _check_outputs([_Target(plot, ("--plot",), explicit=True)],
+                       inputs={"the problem file": problem, "the CSV file": csv})
     try:
         with _working("simulating", not (out.quiet or out.as_json) and sys.stderr.isatty()):
             result = sim.simulate_csv(problem, csv, **kwargs)
@@ -399,8 +682,8 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, to
     except ValueError as exc:
         raise InputError((), str(exc)) from None
     payload = result.summary()
-    if plot:
-        _write_figure(plot, lambda fh: sim.plot_simulation(result, fh))
+    if plot is not None:
+        _write_plot(plot, lambda fh: sim.plot_simulation(result, fh))
         payload["plot"] = plot
     if not result.ok:
         raise Infeasible(result.message, payload)
@@ -439,12 +722,36 @@ class _working:
 
 def _write_figure(path, draw) -> None:
     """Write a PNG all at once (:func:`planner.export._atomic_write`):
-    ``draw(fh)`` draws into a binary file beside ``path``, renamed when done."""
+    ``draw(fh)`` draws into a binary file beside ``path``, renamed when done
+    (inside ``with _Outputs():``, when the block ends).  A drawing that
+    fails (not for want of disk or rights: that OSError names the file) is
+    bad input naming ``--plot``, and writes nothing."""
     import os
     from .export import _atomic_write
     if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
         raise InputError(("--plot",), "the folder does not exist", path)
-    _atomic_write([(path, draw)], binary=True)
+
+    def guarded(fh):
+        try:
+            draw(fh)
+        except (OSError, InputError):
+            raise
+        except Exception as exc:         # noqa: BLE001 -- matplotlib's many errors
+            text = str(exc).strip().splitlines()
+            raise InputError(("--plot",), f"the picture could not be drawn: "
+                             f"{type(exc).__name__}" + (f": {text[0]}" if text else "")
+                             + "; nothing written", path) from None
+
+    _atomic_write([(path, guarded)], binary=True)
+
+
+def _write_plot(path, draw) -> None:
+    """:func:`_write_figure` for a command whose only output is the picture:
+    its missing last folder made (and removed again if the drawing fails)."""
+    from .export import _Outputs
+    with _Outputs() as outputs:
+        outputs.folder(path)
+        _write_figure(path, draw)
 
 
 if __name__ == "__main__":   # pragma: no cover
