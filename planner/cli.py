@@ -201,7 +201,7 @@ def main():
     robots with three cable parallelograms (Mottola, Gosselin, Carricato 2019).
 
     \b
-    Exit codes: 0 done and feasible, 1 infeasible, 2 bad input.
+    Exit codes: 0 done and feasible, 1 infeasible, 2 bad input, 130 interrupted.
     Start with:  planner init > problem.yaml && planner validate problem.yaml
     """
 
