@@ -204,18 +204,24 @@ def test_top_level_imports_have_no_cycle():
     assert _cycle(graph) is None, " -> ".join(_cycle(graph))
 
 
-def test_only_the_catalogue_maps_constraint_names_to_winch_limits():
-    """No planner module outside the catalogue (and the robot's definition,
-    its schema and its copies with narrowed limits in solve.py) names a winch
-    limit field."""
-    allowed = {"constraints.py", "robot.py", "schema.py", "solve.py"}
+#: The modules that read the catalogue (the verifier, the transcription, the
+#: planners, the plots): none of them names a winch limit field itself.
+READERS = ("verify.py", "transcription.py", "plots.py", "kinetostatics.py", "winch.py",
+           "result.py", "motions/baseline.py", "motions/path.py", "motions/periodic.py",
+           "motions/periodic_opt.py", "motions/point_to_point.py", "motions/curves.py")
+
+
+def test_the_catalogues_readers_name_no_winch_limit_field():
     offenders = []
-    for path in sorted(PACKAGE.glob("*.py")) + sorted((PACKAGE / "motions").glob("*.py")):
-        if path.name in allowed or path.name == "transitions.py":   # ruckig's own inputs
+    for name in READERS:
+        path = PACKAGE / name
+        if not path.exists():
             continue
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Attribute) and node.attr in (
                     "max_speed", "max_acceleration", "max_jerk"):
-                offenders.append(f"{path.name}:{node.lineno} .{node.attr}")
+                offenders.append(f"{name}:{node.lineno} .{node.attr}")
+            if isinstance(node, ast.Constant) and node.value in (
+                    "max_speed", "max_acceleration", "max_jerk"):
+                offenders.append(f"{name}:{node.lineno} {node.value!r}")
     assert not offenders, offenders

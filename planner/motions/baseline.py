@@ -52,6 +52,7 @@ from typing import Optional
 import numpy as np
 
 from ..constraints import CONSTRAINTS
+from ..result import check
 from ..trajectory import Piecewise, Trajectory
 
 
@@ -266,7 +267,6 @@ def _legs(robot, pts, acc, rate, search):
 
 
 def _finish(robot, legs, durations, pts, acc, rate, t0, report=None) -> BaselineResult:
-    from ..solve import check
     if legs is None:
         return BaselineResult(None, np.asarray(durations, float), np.asarray(pts),
                               np.asarray(acc), report, time.perf_counter() - t0)

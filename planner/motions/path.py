@@ -74,6 +74,7 @@ from scipy.interpolate import BSpline, PPoly, make_interp_spline
 
 from ..constraints import CONSTRAINTS, POSITION_ONLY
 from ..kinetostatics import evaluate_rows
+from ..result import Result, check
 from ..robot import PAIR_NAMES
 from ..trajectory import Piecewise, Trajectory
 from ..winch import motor_scale
@@ -921,7 +922,6 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
         length in m, end kind, toppra duration in s), ``tries`` and
         ``solve_time`` (s).
     """
-    from ..solve import Result, check
     from ..workspace import in_static_workspace
 
     clock = time.perf_counter()

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..constraints import POSITION_ONLY, WINCH_ROWS
 from ..kinetostatics import evaluate
+from ..result import Result, check
 from ..verify import verify
 from ..winch import cable_rates, motor_scale
 
@@ -302,7 +303,6 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
         ``details`` holds the band or the optimisation figures, the
         frequency or period used, the swing-up length.
     """
-    from ..solve import Result
     from ..workspace import in_static_workspace
 
     center = np.asarray(spec.center, dtype=float)
@@ -373,7 +373,6 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
     the growth and decay phases of a 4-cycle swing seed optimised C2 moves
     between rest and the orbit (:func:`planner.motions.periodic_opt.optimise_transition`).
     """
-    from ..solve import Result, check
     from ..trajectory import Piecewise, Trajectory
     from .transitions import Swing, verified_rest_move
 

@@ -75,6 +75,7 @@ from typing import Optional
 import numpy as np
 
 from ..constraints import CONSTRAINTS, POSITION_ONLY
+from ..result import Result, check
 from ..trajectory import Trajectory
 from ..transcription import BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTranscription
 
@@ -408,7 +409,6 @@ class PointToPointProblem:
         refined (same duration to 1e-6 s, same transcription) returns that
         outcome instead of repeating it.
         """
-        from ..solve import check
         attempt, first, raised = None, None, set()
 
         for _ in range(self.refinements + 1):
@@ -478,7 +478,6 @@ class PointToPointProblem:
 
     def solve(self, progress: bool = False):
         """Plan: min-time, then the objective; returns a :class:`planner.solve.Result`."""
-        from ..solve import Result
         t_start = time.perf_counter()
         self.attempts, self._seen = [], {}
         self._deadline = t_start + self.time_budget

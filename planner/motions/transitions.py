@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..result import check
 from ..trajectory import Trajectory
 
 
@@ -174,7 +175,6 @@ def verified_rest_move(robot, start, end, rate: float):
     report : planner.verify.Report
         The report of the returned move, or of the last (slowest) try.
     """
-    from ..solve import check
     vmax, amax, jmax = 0.5, robot.gravity / 4, 2.5 * robot.gravity
     report = None
     for _ in range(8):

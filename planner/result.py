@@ -1,0 +1,72 @@
+"""``planner.result``: the contract every planner returns.
+
+:class:`Result` is what a planner found; a trajectory is only called a
+success when :func:`planner.verify` passes it at the output rate or finer
+(:func:`check`, at :data:`CHECK_RATE` at least), with the winch limits
+(velocity and jerk are checked too).  This module sits under the planners
+(:mod:`planner.motions`) and the dispatcher (:mod:`planner.solve`), so that
+they import it at the top of their files without a cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .trajectory import Trajectory
+from .verify import Report, verify
+
+
+@dataclass
+class Result:
+    """What a planner found.
+
+    Attributes
+    ----------
+    success : bool
+        A trajectory was found and the verifier passes it.
+    trajectory : Trajectory or None
+    report : Report or None
+        The verifier's report on ``trajectory`` at the output rate.
+    message : str
+        One paragraph for the user: what was planned, or why it failed
+        (which constraint, which cable, at what time or phase).
+    details : dict
+        Planner-specific figures (e.g. the frequency band), JSON-ready.
+    """
+
+    success: bool
+    trajectory: Optional[Trajectory]
+    report: Optional[Report]
+    message: str
+    details: dict = field(default_factory=dict)
+
+
+#: Planners verify at no less than this rate, Hz, whatever the output rate:
+#: a coarse export rate must not hide a violation between its samples.
+CHECK_RATE = 2000.0
+
+
+def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -> Report:
+    """Verify a trajectory with velocity and jerk, at the output rate or finer.
+
+    The samples are t = k / (m rate), with m the smallest integer that makes
+    m rate >= :data:`CHECK_RATE`, so they include every exported sample
+    t = k / rate and more between them.
+
+    Parameters
+    ----------
+    robot : Robot
+    trajectory : Trajectory
+    rate : float
+        The output rate, Hz.
+    commanded : bool
+        Check the winch limits on the stretch-compensated command
+        (:func:`planner.verify`), as for an export; False (the planners'
+        own checks of a rigid-cable motion) checks the geometric rates.
+    """
+    fine = rate * max(1, int(np.ceil(CHECK_RATE / rate - 1e-9)))
+    s = trajectory.sample(fine)
+    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
