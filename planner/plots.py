@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .constraints import CATALOGUE, CONSTRAINTS
+from .constraints import CATALOGUE, CONSTRAINTS, limit
 from .robot import PAIR_NAMES
 
 #: Colours of the three pairs 12, 34, 56 (colour-blind safe).
@@ -85,7 +85,7 @@ def _plot_bottom(robot, path_points=None) -> float:
     to include the path."""
     from .workspace import default_bottom
     c = robot.astar.mean(axis=0)
-    limits = robot.limits.cable_length
+    limits = limit(robot, "cable_length")
     if limits is not None and np.isfinite(limits[1]):
         reach = np.linalg.norm((robot.astar - c)[:, :2], axis=1)
         dz = c[2] - robot.astar[:, 2]
@@ -265,7 +265,7 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
 
     astar, frame = robot.astar, robot.frame
     c = astar.mean(axis=0)
-    limits = robot.limits.cable_length
+    limits = limit(robot, "cable_length")
     has_rw = limits is not None and np.isfinite(limits[1])
     pp = None if path_points is None else np.asarray(path_points, dtype=float).reshape(-1, 3)
     if bottom is None:
@@ -761,7 +761,7 @@ def plot_plan(robot, samples, path, title=None):
     outside = ~in_static_workspace(robot, p)
     tensions = robot.cable_tensions(p, a)
 
-    lo_t, hi_t = robot.limits.tension
+    lo_t, hi_t = limit(robot, "tension")
     finite = tensions[np.isfinite(tensions)]
     t_lo = min(float(finite.min()) if finite.size else 0.0, lo_t)
     t_hi = float(finite.max()) if finite.size else lo_t + 1.0

@@ -51,9 +51,11 @@ from typing import Optional
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS
+from ..constraints import CONSTRAINTS, limit
 from ..result import check
 from ..trajectory import Piecewise, Trajectory
+from ..verify import verify
+from ..workspace import in_static_workspace
 
 
 class Quintic(Trajectory):
@@ -147,10 +149,9 @@ def point_accelerations(robot, points, anchor_shift: float = 0.0) -> np.ndarray:
     workspace (every tension at least the minimum) are at rest too; the
     others get :func:`pendulum_acceleration`.
     """
-    from ..workspace import in_static_workspace
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     acc = np.zeros_like(pts)
-    inside = in_static_workspace(robot, pts, robot.limits.tension[0])
+    inside = in_static_workspace(robot, pts, limit(robot, "tension")[0])
     for i in range(1, len(pts) - 1):
         if not inside[i]:
             acc[i] = pendulum_acceleration(robot, pts[i], anchor_shift)
@@ -243,7 +244,6 @@ def check_leg(robot, leg: Trajectory, rate: float):
     """:func:`planner.solve.check` of a leg that may end moving: sampled at
     k / rate inside [0, T] and at T itself (``Trajectory.sample`` would add
     a sample past the end, where a trajectory is taken to rest)."""
-    from ..verify import verify
     t = np.arange(0.0, leg.duration, 1.0 / rate)
     t = np.append(t, leg.duration)
     s = leg.evaluate(t)
@@ -344,12 +344,11 @@ def baseline_with_backswing(robot, start, targets, end=None, rate: float = 1000.
         ``points`` includes the via points used; on failure ``report`` is
         the verifier's on the first failing variant of the failing leg.
     """
-    from ..workspace import in_static_workspace
     t0 = time.perf_counter()
     start = np.asarray(start, float)
     end = start if end is None else np.asarray(end, float)
     stops = [start] + [np.asarray(t, float) for t in targets] + [end]
-    t_min = robot.limits.tension[0]
+    t_min = limit(robot, "tension")[0]
     variants = [(amount, ts, vs) for amount in amounts for ts in target_shifts
                 for vs in (via_shifts if amount else (None,))]
     first_report = []

@@ -72,12 +72,14 @@ from typing import Optional
 import numpy as np
 from scipy.interpolate import BSpline, PPoly, make_interp_spline
 
-from ..constraints import CONSTRAINTS, POSITION_ONLY
+from ..constraints import CONSTRAINTS, POSITION_ONLY, limit
 from ..kinetostatics import evaluate_rows
 from ..result import Result, check
 from ..robot import PAIR_NAMES
 from ..trajectory import Piecewise, Trajectory
+from ..verify import verify
 from ..winch import motor_scale
+from ..workspace import in_static_workspace
 from .transitions import smoothstep7
 
 #: Grid spacing of TOPP-RA along a segment, m, and the bounds on its points.
@@ -173,7 +175,6 @@ def build_segments(robot, waypoints, stops) -> list:
         When two consecutive waypoints coincide or a stop index is out of
         range.
     """
-    from ..workspace import in_static_workspace
 
     pts = np.asarray(waypoints, dtype=float).reshape(-1, 3)
     n = len(pts)
@@ -188,7 +189,7 @@ def build_segments(robot, waypoints, stops) -> list:
         if c <= 1e-9:
             raise ValueError(f"waypoints {k} and {k + 1} coincide: a path cannot pass the "
                              "same point twice in a row")
-    turning = {k: not bool(in_static_workspace(robot, pts[k], robot.limits.tension[0])[0])
+    turning = {k: not bool(in_static_workspace(robot, pts[k], limit(robot, "tension")[0])[0])
                for k in marks[1:-1]}
     segments = []
     tangent = None
@@ -708,7 +709,6 @@ def position_violation(robot, segments) -> Optional[str]:
     depend on the timing; they are checked on a dense sampling of each
     segment with :func:`planner.verify`.
     """
-    from ..verify import verify
     for seg in segments:
         n = max(200, int(np.ceil(seg.length * POSITION_SAMPLES_PER_M)))
         s = np.linspace(0.0, seg.length, n)
@@ -922,7 +922,6 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
         length in m, end kind, toppra duration in s), ``tries`` and
         ``solve_time`` (s).
     """
-    from ..workspace import in_static_workspace
 
     clock = time.perf_counter()
     waypoints = np.asarray(_field(spec, "waypoints"), dtype=float).reshape(-1, 3)
@@ -930,7 +929,7 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
     details = {"waypoints": len(waypoints)}
     n = len(waypoints)
     for k in (0, n - 1):
-        if not in_static_workspace(robot, waypoints[k], robot.limits.tension[0])[0]:
+        if not in_static_workspace(robot, waypoints[k], limit(robot, "tension")[0])[0]:
             return Result(False, None, None,
                           f"waypoint {k} {_fmt(waypoints[k])} is where the platform "
                           f"{'starts' if k == 0 else 'ends'} at rest, so it must lie inside the "
@@ -1012,8 +1011,8 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
         changed = False
         jerk = [c for c in failed if c.name == "winch_jerk"]
         if jerk and h < SMOOTH_H_MAX:
-            limit = CONSTRAINTS["winch_jerk"].limit(robot)
-            h = min(SMOOTH_H_MAX, h * 1.15 * (limit - jerk[0].margin) / limit)
+            max_jerk = CONSTRAINTS["winch_jerk"].limit(robot)
+            h = min(SMOOTH_H_MAX, h * 1.15 * (max_jerk - jerk[0].margin) / max_jerk)
             changed = True
         if any(c.name != "winch_jerk" for c in failed):
             bigger = [m for m in MARGINS if m > mu]

@@ -24,11 +24,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import numpy as np
 
-from ..constraints import POSITION_ONLY, WINCH_ROWS
+from ..constraints import POSITION_ONLY, WINCH_ROWS, limit
 from ..kinetostatics import evaluate
 from ..result import Result, check
+from ..trajectory import Piecewise, Trajectory
 from ..verify import verify
 from ..winch import cable_rates, motor_scale
+from ..workspace import in_static_workspace
+from . import curves
+from .periodic_opt import _Segment, optimise_periodic, optimise_transition
+from .transitions import Swing, verified_rest_move
 
 #: Phase samples of the dense grid (then refined near the binding phases).
 PHASES = 3600
@@ -136,7 +141,7 @@ def _tension_terms(robot, ellipse, theta):
 def _w2_bounds(robot, ellipse, theta):
     """Lower and upper bounds on W = w^2 from the tension limits, each (N, 6)."""
     alpha, beta = _tension_terms(robot, ellipse, theta)
-    t_lo, t_hi = robot.limits.tension
+    t_lo, t_hi = limit(robot, "tension")
     with np.errstate(divide="ignore", invalid="ignore"):
         a = (t_lo - beta) / alpha          # W bound from tau >= t_lo
         b = (t_hi - beta) / alpha          # W bound from tau <= t_hi
@@ -152,7 +157,7 @@ def _which_tension(robot, ellipse, theta, w2, cable):
     """Name the tension limit that binds at (theta, W): the nearer of min and max."""
     alpha, beta = _tension_terms(robot, ellipse, np.array([theta]))
     tau = w2 * alpha[0, cable] + beta[0, cable]
-    t_lo, t_hi = robot.limits.tension
+    t_lo, t_hi = limit(robot, "tension")
     bound = f">= {t_lo:g} N" if abs(tau - t_lo) <= abs(tau - t_hi) else f"<= {t_hi:g} N"
     return f"tension {bound}, cable {cable + 1}, phase {theta % (2 * np.pi):.4f} rad"
 
@@ -181,14 +186,14 @@ def _winch_w_limits(robot, ellipse, theta):
     scale = motor_scale(winch)
     out = []
     for row in WINCH_ROWS:
-        order, limit, name = row.order, row.limit(robot), row.label
-        if limit is None:
+        order, top, name = row.order, row.limit(robot), row.label
+        if top is None:
             continue
         peak = scale * np.abs(rates[order])
         k = np.unravel_index(np.argmax(peak), peak.shape)
         if peak[k] > 0:
-            out.append(((limit / peak[k]) ** (1.0 / order),
-                        f"{name} <= {limit:g}, winch {('12', '34', '56')[k[1]]}, "
+            out.append(((top / peak[k]) ** (1.0 / order),
+                        f"{name} <= {top:g}, winch {('12', '34', '56')[k[1]]}, "
                         f"phase {theta[k[0]]:.4f} rad"))
     return out
 
@@ -222,7 +227,7 @@ def frequency_band(robot, ellipse: Ellipse, phases: int = PHASES) -> Band:
     natural = special_frequency(robot, ellipse.center)
     blocked = position_violations(robot, ellipse, phases)
     lower, upper = _w2_bounds(robot, ellipse, theta)
-    t_lo, t_hi = robot.limits.tension
+    t_lo, t_hi = limit(robot, "tension")
 
     k_lo = np.unravel_index(np.argmax(lower), lower.shape)
     k_hi = np.unravel_index(np.argmin(upper), upper.shape)
@@ -303,10 +308,9 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
         ``details`` holds the band or the optimisation figures, the
         frequency or period used, the swing-up length.
     """
-    from ..workspace import in_static_workspace
 
     center = np.asarray(spec.center, dtype=float)
-    if not in_static_workspace(robot, center, robot.limits.tension[0])[0]:
+    if not in_static_workspace(robot, center, limit(robot, "tension")[0])[0]:
         return Result(False, None, None,
                       "the swing-up starts at rest at the centre, which must lie in the "
                       "static workspace (every tension >= the minimum at rest)", {})
@@ -329,7 +333,6 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
         what = f"periodic ellipse at w = {w:.6g} rad/s"
         summary = band.describe()
     else:
-        from .periodic_opt import optimise_periodic
         bar = None
         if progress:
             from tqdm import tqdm
@@ -354,7 +357,6 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
 
 def reference_curve(spec):
     """The reference closed curve of a non-ellipse periodic spec, r(phi) -> (N, 3)."""
-    from . import curves
     if spec.shape == "figure-eight":
         return curves.figure_eight(spec.center, spec.u, spec.v)
     if spec.shape == "rounded-square":
@@ -373,8 +375,6 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
     the growth and decay phases of a 4-cycle swing seed optimised C2 moves
     between rest and the orbit (:func:`planner.motions.periodic_opt.optimise_transition`).
     """
-    from ..trajectory import Piecewise, Trajectory
-    from .transitions import Swing, verified_rest_move
 
     center = np.asarray(spec.center, dtype=float)
     swing, report = None, None
@@ -391,7 +391,6 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
         details["swing_cycles"] = swing.up_cycles
         core, how = swing, (f"swing-up and swing-down of {swing.up_cycles} cycles each")
     elif optimise_moves:
-        from .periodic_opt import _Segment, optimise_transition
         seed = Swing(orbit, center, period, spec.cycles, 4, 4)
         start = tuple(x[0] for x in orbit(np.array([0.0])))
         nodes = spec.nodes

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..constraints import CONSTRAINTS
 from ..trajectory import Trajectory
+from ..transcription import BASE_GROUPS, GROUPS, JerkTranscription
 from ..verify import verify
 
 #: A cap on each IPOPT call, s: on an infeasible program IPOPT (with MUMPS)
@@ -42,7 +43,6 @@ def _tighten(tr, report):
     """The transcription for the next try after the verifier rejected a
     solution: add the violated constraint groups it left out, else double the
     back-offs (the violation fell between check points)."""
-    from ..transcription import GROUPS
     missing = [c.name for c in report.violations
                if c.name in GROUPS and c.name not in tr.constraints]
     if missing:
@@ -172,7 +172,6 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     PeriodicSolution
     """
     import casadi as ca
-    from ..transcription import BASE_GROUPS, JerkTranscription
 
     lo, hi = (float(period), float(period)) if np.isscalar(period) else map(float, period)
     t_guess = 0.5 * (lo + hi)
@@ -266,7 +265,6 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
         What failed, when it did.
     """
     import casadi as ca
-    from ..transcription import BASE_GROUPS, JerkTranscription
 
     tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     d = guess.duration

@@ -74,10 +74,15 @@ from typing import Optional
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS, POSITION_ONLY
+from ..constraints import CONSTRAINTS, POSITION_ONLY, limit
+from ..kinetostatics import evaluate
 from ..result import Result, check
 from ..trajectory import Trajectory
 from ..transcription import BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTranscription
+from ..verify import margins, verify
+from ..winch import motor_scale
+from ..workspace import in_static_workspace
+from .baseline import pendulum_acceleration
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
@@ -119,7 +124,6 @@ def default_transcription(robot) -> JerkTranscription:
     jerk limit, so the costly winch-jerk rows rarely need to enter the
     program.
     """
-    from ..winch import motor_scale
     w = robot.winch
     jl = None
     max_jerk = CONSTRAINTS["winch_jerk"].limit(robot)
@@ -347,11 +351,7 @@ class PointToPointProblem:
     # ------------------------------------------------------------ checks
     def check_stops(self) -> Optional[str]:
         """None when the stops can be used, else the reason (one line)."""
-        from ..kinetostatics import evaluate
-        from ..verify import verify
-        from ..workspace import in_static_workspace
-        from .baseline import pendulum_acceleration
-        lo = self.robot.limits.tension[0]
+        lo = limit(self.robot, "tension")[0]
         for name, p in (("start", self.start), ("end", self.end)):
             if not in_static_workspace(self.robot, p, lo)[0]:
                 worst = evaluate(self.robot, p, np.zeros(3)).tensions[0]
@@ -381,19 +381,18 @@ class PointToPointProblem:
         plane rows imply rho >= rho_min otherwise).  The verifier adds any
         group that the motion then violates.
         """
-        from ..verify import margins
         s = trajectory.sample(min(self.rate, 200.0))
         rows = margins(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         groups = set(BASE_GROUPS)
         limits = {"winch_jerk": CONSTRAINTS["winch_jerk"].limit(self.robot),
                   "constraint_singularity": 1.0}
-        for name, limit in limits.items():
-            if name in rows and limit and rows[name].min() < 0.5 * limit:
+        for name, top in limits.items():
+            if name in rows and top and rows[name].min() < 0.5 * top:
                 groups.add(name)
-        lengths = self.robot.limits.cable_length
+        lengths = limit(self.robot, "cable_length")
         if lengths is not None:
             lo, hi = lengths
-            if lo > self.robot.limits.singularity_margin or \
+            if lo > limit(self.robot, "singularity_plane") or \
                     hi - self.robot.cable_lengths(s.p).max() < max(0.5, 0.2 * (hi - lo)):
                 groups.add("cable_length")
         return tuple(g for g in GROUPS if g in groups)
