@@ -8,19 +8,17 @@ success when :func:`planner.verify` passes it at the output rate or finer
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .constraints import WINCH_ROWS, limit
 from .elastic import smoothing_width
 from .errors import InputError
 from .export import csv_columns
 from .gate import elastic_gate
 from .result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
 from .smoothing import smooth
-from .trajectory import Trajectory
-from .verify import Report, verify
 
 
 #: Rate at which the smoothing's change of the path is measured, Hz.
@@ -140,8 +138,7 @@ class Backoff:
         rigid cables (the verifier's ``violations``) or on elastic ones (a
         failed :class:`planner.gate.GateResult` whose tension dropped);
         False when something else failed (re-planning would not help)."""
-        limits = {"winch_speed": "max_speed", "winch_acceleration": "max_acceleration",
-                  "winch_jerk": "max_jerk"}
+        winch_rows = {c.name for c in WINCH_ROWS}
         if not violations and gate is not None and not gate.ok:
             s = gate.summary
             lost = s["tension_threshold"] - s["min_tension"]["value"]
@@ -149,14 +146,14 @@ class Backoff:
                 return False                     # it strayed from the plan instead
             self.tension += 1.5 * lost + 0.01
             return True
-        if not violations or any(c.name != "tension" and c.name not in limits
+        if not violations or any(c.name != "tension" and c.name not in winch_rows
                                  for c in violations):
             return False
         for c in violations:
             if c.name == "tension":
                 self.tension += 1.5 * -c.margin + 0.01
             else:
-                excess = -c.margin / getattr(robot.winch, limits[c.name])
+                excess = -c.margin / limit(robot, c.name)
                 self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)
         return True
 
