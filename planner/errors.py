@@ -7,28 +7,88 @@ parser knows it) the line.  The CLI prints ``str(error)`` and exits with 2.
 
 from __future__ import annotations
 
+import unicodedata
 from typing import Any, Sequence
 
 _MAX_VALUE_CHARS = 60
+
+#: Names of the C0 controls people meet (the others are shown by code only).
+_CONTROL_NAMES = {0x00: "NUL", 0x07: "BEL", 0x08: "BS", 0x09: "TAB", 0x0A: "LF", 0x0B: "VT",
+                  0x0C: "FF", 0x0D: "CR", 0x1B: "ESC", 0x7F: "DEL", 0x85: "NEL"}
+
+
+def is_unprintable(ch: str) -> bool:
+    """Whether ``ch`` is a character a problem file must not hold anywhere.
+
+    Refused: the C0 controls but tab, newline and carriage return; DEL and
+    the C1 controls (U+0080..U+009F); surrogates; the noncharacters
+    (U+FDD0..U+FDEF and U+xxFFFE/U+xxFFFF, e.g. U+FFFE); invisible format
+    characters (zero-width spaces, bidirectional overrides, a byte-order
+    mark inside the text) and the Unicode line and paragraph separators.
+    """
+    o = ord(ch)
+    if o < 0x20:
+        return ch not in "\t\n\r"
+    if o < 0x7F:
+        return False
+    if o <= 0x9F or 0xD800 <= o <= 0xDFFF or 0xFDD0 <= o <= 0xFDEF or (o & 0xFFFE) == 0xFFFE:
+        return True
+    return unicodedata.category(ch) in ("Cf", "Zl", "Zp")
+
+
+_SHORT_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def escape_char(ch: str) -> str:
+    """``ch`` as an escape, e.g. ``\\x1b``, ``\\ufffe``."""
+    o = ord(ch)
+    if ch in _SHORT_ESCAPES:
+        return _SHORT_ESCAPES[ch]
+    if o < 0x100:
+        return f"\\x{o:02x}"
+    return f"\\u{o:04x}" if o < 0x10000 else f"\\U{o:08x}"
+
+
+def describe_char(ch: str) -> str:
+    """``\\x1b (ESC)``: the escape of a character and its name."""
+    name = _CONTROL_NAMES.get(ord(ch)) or unicodedata.name(ch, "")
+    return escape_char(ch) + (f" ({name})" if name else "")
+
+
+def one_line(text: str) -> str:
+    """``text`` with newlines and other unprintable characters escaped."""
+    if text.isprintable():
+        return text
+    return "".join(escape_char(c) if c != "\t" and (is_unprintable(c) or c in "\n\r")
+                   else c for c in text)
 
 
 def format_key(path: Sequence[Any]) -> str:
     """Render a key path such as ``("robot", "cables", 2, "frame")``.
 
     Returns ``robot.cables[2].frame``; the empty path renders as ``<top>``.
+    A key that is empty, has spaces at either end or holds a control
+    character (a newline...) is quoted with its characters escaped, so that
+    the path stays on one line.
     """
     out = ""
     for part in path:
-        if isinstance(part, int):
+        if isinstance(part, int) and not isinstance(part, bool):
             out += f"[{part}]"
         else:
-            out += ("." if out else "") + str(part)
+            text = str(part)
+            if not text or text != text.strip() or not text.isprintable():
+                text = repr(text)
+            out += ("." if out else "") + text
     return out or "<top>"
 
 
 def format_value(value: Any) -> str:
     """A short ``repr`` of a value, cut to fit on one line."""
-    text = repr(value)
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):     # e.g. an int too long to print
+        text = f"<{type(value).__name__}>"
     if len(text) > _MAX_VALUE_CHARS:
         text = text[: _MAX_VALUE_CHARS - 3] + "..."
     return text.replace("\n", " ")
@@ -75,4 +135,5 @@ class InputError(ValueError):
             where = self.file + (f":{self.line}" if self.line else "") + ": "
         value = "" if self.value is self._UNSET else f" = {format_value(self.value)}"
         key = format_key(self.key) if self.key else ("<document>" if value else "")
-        return f"{where}{key}{value}: {self.message}" if key else f"{where}{self.message}"
+        text = f"{where}{key}{value}: {self.message}" if key else f"{where}{self.message}"
+        return one_line(text)
