@@ -639,12 +639,15 @@ def _numbers(text, counts, option, unit):
                    "elasticity.damping).")
 @click.option("--lag", type=float, default=None,
               help="First-order winch tracking lag, s (default none).")
+@click.option("--mass", type=float, default=None,
+              help="The real platform mass, kg (default: the robot file's; the plan was "
+                   "made for that).")
 @click.option("--tolerance", type=float, default=None,
               help="Largest tracking error accepted, m (default 0.01).")
 @click.option("--plot", type=_OutPath(), default=None,
               help="Write tracking error and roll/pitch/yaw over time to this PNG.")
 @_options
-def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, tolerance,
+def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, mass, tolerance,
              plot, out):
     """Play a CSV on a simulated robot: rigid platform, elastic unilateral cables.
 
@@ -668,7 +671,8 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, to
     err = _numbers(length_error, (6,), "--length-error", "m")
     if err is not None:
         kwargs["length_error"] = err
-    for name, value in (("damping", damping), ("lag", lag), ("tolerance", tolerance)):
+    for name, value in (("damping", damping), ("lag", lag), ("mass", mass),
+                        ("tolerance", tolerance)):
         if value is not None:
             kwargs[name] = value
     if plot is not None:
@@ -688,6 +692,94 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, to
     if not result.ok:
         raise Infeasible(result.message, payload)
     out.say(result.message)
+    return payload
+
+
+#: Most simulations one ``certify`` may ask for.
+MAX_RUNS = 100_000
+
+
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("csv", type=click.Path(dir_okay=False))
+@click.option("--runs", type=click.IntRange(1, MAX_RUNS), default=200, show_default=True,
+              help="Elastic simulations, each with errors drawn from the problem's "
+                   "uncertainty set.")
+@click.option("--seed", type=click.IntRange(0, 2 ** 63 - 1), default=0, show_default=True,
+              help="Seed of the draws: the same seed gives the same result on any cluster.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="An existing Dask scheduler, e.g. tcp://host:8786 (default: a local "
+                   "cluster of this machine's cores).")
+@click.option("--workers", type=click.IntRange(1, 1024), default=None,
+              help="Workers of the local cluster (default: the machine's cores).")
+@click.option("--max-slack-probability", type=click.FloatRange(0, 1, min_open=True),
+              default=0.01, show_default=True,
+              help="Exit 0 only when no run goes slack and the 95 % upper bound on the "
+                   "slack probability is below this.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Write histograms of the smallest tension, tracking error and tilt.")
+@_options
+def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability, plot, out):
+    """Monte-Carlo certificate of a CSV over the problem's uncertainty set.
+
+    \b
+    Plays the CSV on --runs elastic simulations whose mass, CoM offset, cable
+    lengths, stiffness and winch lag are drawn from the problem file's
+    uncertainty: block, in parallel on Dask, and reports how many went
+    slack, a 95 % upper bound on the slack probability, quantiles of the
+    smallest tension, tracking error and tilt, and the worst run's draw
+    (replay it with planner simulate). The result goes into the CSV's
+    sidecar as a certificate block. Exit 0 when no run went slack and the
+    bound is below --max-slack-probability, 1 otherwise.
+    Example:
+      planner certify problems/circle_sec7.yaml out/circle_sec7.csv --runs 200 --seed 1
+    """
+    import json
+    import os
+    from .export import _atomic_write, _json_safe, read_csv
+    from .problem import load_problem
+    from .robust import Uncertainty, certify as run_certify, plot_certificate, simulate_draws
+    prob = load_problem(problem)
+    robot = prob.robot
+    uncertainty = prob.uncertainty or Uncertainty()
+    try:
+        rows = read_csv(csv)
+        nominal = simulate_draws(robot, rows, [Uncertainty().draw(robot, 0, seed)])[0]
+    except ValueError as exc:
+        raise InputError((), str(exc)) from None
+    sidecar = csv + ".json"
+    targets = [_Target(plot, ("--plot",), explicit=True)] if plot is not None else []
+    if targets:
+        _check_outputs(targets, inputs={"the problem file": problem, "the CSV file": csv})
+    cert = run_certify(robot, rows, uncertainty, runs, seed=seed, scheduler=scheduler,
+                       workers=workers,
+                       progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
+    payload = cert.to_dict()
+    payload["passed"] = cert.passed(max_slack_probability)
+    payload["max_slack_probability"] = max_slack_probability
+    if plot is not None:
+        _write_plot(plot, lambda fh: plot_certificate(cert, fh))
+        payload["plot"] = plot
+    if os.path.isfile(sidecar):
+        try:
+            with open(sidecar, encoding="utf-8") as fh:
+                data = json.load(fh)
+        except (OSError, ValueError):
+            data = None
+        if isinstance(data, dict):
+            data["certificate"] = dict(payload, problem_hash=f"sha256:{prob.sha256}")
+            text = json.dumps(_json_safe(data), indent=2, allow_nan=False) + "\n"
+            _atomic_write([(sidecar, lambda fh: fh.write(text))])
+            payload["sidecar"] = sidecar
+    low = cert.min_tension["min"]
+    text = (f"{cert.runs} runs over {uncertainty.describe()}: {cert.slack_runs} with a slack "
+            f"cable; slack probability <= {cert.slack_probability_upper95:.3g} (95 %); "
+            f"smallest tension {'-' if low is None else format(low, '.3g')} N "
+            f"(nominal {nominal['min_tension']:.3g} N); worst run {cert.worst['run']}")
+    if not payload["passed"]:
+        raise Infeasible(text + f": not certified (needs no slack run and a bound below "
+                         f"{max_slack_probability:g})", payload)
+    out.say(text + ": certified")
     return payload
 
 

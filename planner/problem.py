@@ -1,9 +1,11 @@
-"""Problem files: a robot, a motion and the output settings, from YAML.
+"""Problem files: a robot, a motion, the output settings and what is
+uncertain, from YAML.
 
-A problem file has three top-level keys: ``robot`` (see
+A problem file has up to four top-level keys: ``robot`` (see
 :meth:`planner.Robot.from_dict`), ``motion`` (its ``type`` picks the schema
-of :data:`planner.schema.MOTIONS`) and ``output`` (optional).  Every error
-names the file, the line, the key path and the value.
+of :data:`planner.schema.MOTIONS`), ``output`` (optional) and
+``uncertainty`` (optional, :class:`planner.robust.Uncertainty`).  Every
+error names the file, the line, the key path and the value.
 """
 
 from __future__ import annotations
@@ -17,9 +19,10 @@ from typing import Optional
 from . import schema
 from .errors import InputError
 from .robot import Robot
+from .robust import Uncertainty
 from .yamlio import decode, parse_yaml, read_file
 
-_TOP_KEYS = ("robot", "motion", "output")
+_TOP_KEYS = ("robot", "motion", "output", "uncertainty")
 
 
 @dataclass
@@ -35,6 +38,9 @@ class Problem:
         The file it came from.
     sha256 : str or None
         Hash of the file's bytes (recorded in the export sidecar).
+    uncertainty : planner.robust.Uncertainty or None
+        The ``uncertainty:`` block (what ``planner certify`` draws from);
+        None when the file has none.
     """
 
     robot: Robot
@@ -42,6 +48,7 @@ class Problem:
     output: schema.OutputSpec
     path: Optional[str] = None
     sha256: Optional[str] = None
+    uncertainty: Optional[Uncertainty] = None
 
 
 def problem_from_dict(data, name: str = "<dict>") -> Problem:
@@ -94,7 +101,10 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
                                  ("output",))
         _check_motion(robot, spec)
         _check_work(robot, spec, output)
-    return Problem(robot, spec, output, name)
+        block = data.get("uncertainty")
+        uncertainty = None if block is None else Uncertainty(**schema.validate(
+            schema.UncertaintySpec, block, ("uncertainty",)).model_dump())
+    return Problem(robot, spec, output, name, uncertainty=uncertainty)
 
 
 def _describe_type(value) -> str:

@@ -74,6 +74,15 @@ class Uncertainty:
             raise ValueError("uncertainty.mass and uncertainty.stiffness are relative and "
                              "must be below 1")
 
+    def describe(self) -> str:
+        """One line, e.g. "mass +-10 %, CoM within 10 mm, EA +-30 %"."""
+        parts = [f"mass +-{100 * self.mass:g} %" if self.mass else "",
+                 f"CoM within {1e3 * self.com_offset:g} mm" if self.com_offset else "",
+                 f"lengths +-{1e3 * self.length_error:g} mm" if self.length_error else "",
+                 f"EA +-{100 * self.stiffness:g} %" if self.stiffness else "",
+                 f"winch lag up to {1e3 * self.winch_lag:g} ms" if self.winch_lag else ""]
+        return ", ".join(p for p in parts if p) or "no uncertainty (the nominal robot)"
+
     def draw(self, robot, run: int, seed: int) -> dict:
         """The errors of run ``run``: plain data (mass kg, com_offset (3,) m,
         length_error (6,) m, stiffness (6,) N, lag s)."""

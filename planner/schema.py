@@ -419,6 +419,16 @@ class PathSpec(Spec):
 MOTIONS = {"periodic": PeriodicSpec, "point-to-point": PointToPointSpec, "path": PathSpec}
 
 
+class UncertaintySpec(Spec):
+    """What is not known exactly about the robot (:class:`planner.robust.Uncertainty`)."""
+
+    mass: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    com_offset: Annotated[float, Field(ge=0, le=1.0)] = 0.0
+    length_error: Annotated[float, Field(ge=0, le=1.0)] = 0.0
+    stiffness: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    winch_lag: Annotated[float, Field(ge=0, le=10.0)] = 0.0
+
+
 class OutputSpec(Spec):
     rate: Annotated[float, Field(ge=10, le=100_000)] = 1000.0
     lead_in: bool = False

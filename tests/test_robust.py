@@ -94,3 +94,30 @@ def test_certificate_is_the_same_on_one_or_two_workers(plan):
     assert one.min_tension["min"] <= one.min_tension["p50"]
     nominal = certify(robot, cols, Uncertainty(), runs=2, seed=0, workers=1)
     assert nominal.slack_runs == 0 and nominal.min_tension["min"] > 0.5
+
+
+def test_cli_certify_writes_the_certificate_into_the_sidecar(tmp_path):
+    import json
+    from click.testing import CliRunner
+    from planner.cli import main
+    problem = "problems/circle_sec7_uncertain.yaml"
+    csv = tmp_path / "c.csv"
+    runner = CliRunner()
+    assert runner.invoke(main, ["plan", problem, "-o", str(csv), "-q"]).exit_code == 0
+    res = runner.invoke(main, ["certify", problem, str(csv), "--runs", "4", "--seed", "2",
+                               "--workers", "2", "--max-slack-probability", "0.6", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    for key in ("runs", "slack_runs", "slack_probability_upper95", "seed", "min_tension",
+                "max_tracking_error", "max_tilt_deg", "worst"):
+        assert key in out
+    assert out["runs"] == 4 and out["seed"] == 2 and out["slack_runs"] == 0
+    assert out["slack_probability_upper95"] == pytest.approx(1 - 0.05 ** 0.25)
+    side = json.loads((tmp_path / "c.csv.json").read_text())
+    assert side["certificate"]["min_tension"] == out["min_tension"]
+    # The default threshold (1 %) cannot be met by 4 runs: exit 1, said why.
+    res = runner.invoke(main, ["certify", problem, str(csv), "--runs", "4", "--workers", "1"])
+    assert res.exit_code == 1 and "not certified" in res.output
+    # Bad input: exit 2.
+    assert runner.invoke(main, ["certify", problem, str(csv), "--runs", "0"]).exit_code == 2
+    assert runner.invoke(main, ["certify", problem, str(tmp_path / "none.csv")]).exit_code == 2
