@@ -168,7 +168,12 @@ def _gated(robot, result: Result, rate: float):
     """The elastic gate on the columns ``result``'s trajectory exports at
     ``rate``: (result, with the verdict in its success, message and
     ``details["simulation"]``; the GateResult)."""
-    gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
+    try:
+        gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
+    except ValueError as exc:        # e.g. cables too stiff for the simulator's step
+        return Result(False, result.trajectory, result.report,
+                      result.message + f"; the elastic simulation cannot run: {exc}",
+                      result.details), None
     details = dict(result.details, simulation=gate.summary)
     message = result.message + "; " + gate.message
     return Result(gate.ok, result.trajectory, result.report, message, details), gate

@@ -75,7 +75,8 @@ def _fields(model, seen=None):
 
 def test_every_problem_file_key_is_documented():
     text = (ROOT / "docs" / "problem-files.md").read_text()
-    models = [schema.RobotSpec, schema.OutputSpec, *schema.MOTIONS.values()]
+    models = [schema.RobotSpec, schema.OutputSpec, schema.UncertaintySpec,
+              *schema.MOTIONS.values()]
     keys = set().union(*(_fields(m) for m in models))
     missing = sorted(k for k in keys if f"`{k}`" not in text)
     assert not missing, missing
