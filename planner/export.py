@@ -297,11 +297,7 @@ class _Guard:
         for tmp in list(self.temps):
             _unlink(tmp)
             self.temps.discard(tmp)
-        for folder in reversed(self.dirs):
-            try:
-                os.rmdir(folder)
-            except OSError:
-                pass
+        _remove_folders(self.dirs)
         self.dirs.clear()
 
 
@@ -309,6 +305,16 @@ _GUARD = _Guard()
 
 #: Seconds a commit waits for another process's lock on one of its targets.
 LOCK_TIMEOUT = 60.0
+
+
+def _remove_folders(folders) -> None:
+    """Remove the folders a run made, innermost first; one that is not
+    empty (or already gone) stays as it is."""
+    for folder in reversed(list(folders)):
+        try:
+            os.rmdir(folder)
+        except OSError:
+            pass
 
 
 def _unlink(path) -> None:
@@ -445,11 +451,7 @@ class _Outputs:
                 for tmp, _ in staged:
                     _unlink(tmp)
                     _GUARD.temps.discard(tmp)
-                for folder in reversed(self.dirs):
-                    try:
-                        os.rmdir(folder)
-                    except OSError:
-                        pass
+                _remove_folders(self.dirs)
             for folder in self.dirs:
                 if folder in _GUARD.dirs:
                     _GUARD.dirs.remove(folder)
