@@ -133,7 +133,7 @@ def home_command(robot) -> np.ndarray:
     return rho - pair_mean(stretch(robot, rho[None], tau[None]))[0]
 
 
-def axial_frequency(robot, p=None, stiffness_=None) -> float:
+def axial_frequency(robot, p=None, ea=None) -> float:
     """Frequency of the platform's vertical bounce mode at rest at ``p``, rad/s.
 
     omega_ax = sqrt(K_zz / m), K = sum_i (EA_i / L0_i) u_i u_i^T the
@@ -146,26 +146,26 @@ def axial_frequency(robot, p=None, stiffness_=None) -> float:
     robot : Robot
     p : array_like, shape (3,), optional
         m; default the home pose.
-    stiffness_ : array_like, shape (6,), optional
+    ea : array_like, shape (6,), optional
         EA of the cables, N; default the robot's.
     """
     p = np.asarray(robot.home if p is None else p, dtype=float).reshape(1, 3)
     rho = np.linalg.norm(robot.astar - p, axis=1)
     tau = robot.cable_tensions(p, np.zeros((1, 3)))[0]
-    ea = stiffness(robot) if stiffness_ is None else \
-        np.broadcast_to(np.asarray(stiffness_, dtype=float), (6,))
+    ea = stiffness(robot) if ea is None else np.broadcast_to(np.asarray(ea, dtype=float), (6,))
     l0 = np.repeat(rho, 2) / (1.0 + np.maximum(tau, 0.0) / ea)
     u = (robot.astar - p) / rho[:, None]
     uz = np.repeat(u[:, 2], 2)
     return math.sqrt(float(np.sum(ea / l0 * uz * uz)) / robot.mass)
 
 
-def damping_time(robot, stiffness_=None, damping=None) -> float:
+def damping_time(robot, ea=None, damping=None) -> float:
     """beta = 2 zeta / omega_ax(home), s: the Kelvin-Voigt time constant of
     the cables, T = (EA / L0) (s + beta s'), that gives the bounce mode at
-    home the damping ratio zeta (``robot.elasticity.damping`` unless given)."""
+    home the damping ratio zeta (``robot.elasticity.damping`` unless given),
+    for cables of stiffness ``ea`` (N, (6,); default the robot's)."""
     zeta = robot.elasticity.damping if damping is None else float(damping)
-    return 2.0 * zeta / axial_frequency(robot, stiffness_=stiffness_)
+    return 2.0 * zeta / axial_frequency(robot, ea=ea)
 
 
 def smoothing_width(robot) -> float:
