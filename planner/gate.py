@@ -109,7 +109,6 @@ def _judge(robot, rows) -> GateResult:
     """:func:`elastic_gate` without the memory."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     res = simulate(robot, rows, tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
-    steps = res.settings["dt"]
     i_row = int(np.argmin(res.min_tension))
     cable = int(np.argmin(res.tensions[i_row])) + 1
     k_err = int(np.argmax(res.error))
@@ -125,7 +124,7 @@ def _judge(robot, rows) -> GateResult:
         "tension_threshold": threshold,
         "tracking_tolerance": TRACKING_TOLERANCE,
         "model": res.case.describe(),
-        "dt": steps,
+        "dt": res.settings["dt"],
     }
     if low:
         first = low[0]
