@@ -174,7 +174,7 @@ def smoothing_width(robot) -> float:
     return 2.0 * 2.0 * math.pi / axial_frequency(robot)
 
 
-def command(robot, p, v, pdd, jerk, t) -> dict:
+def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     """The pair lengths a winch is commanded, with the stretch fed forward.
 
     Cable i pulls tau_i while the platform follows the plan when its
@@ -193,6 +193,9 @@ def command(robot, p, v, pdd, jerk, t) -> dict:
     t : array_like, shape (N,)
         Sample times, s, increasing; N >= 2 (the stretch's higher
         derivatives are centred differences over the samples).
+    tau : array_like, shape (N, 6), optional
+        The rigid tensions at these samples, N, when the caller has them
+        already (``robot.cable_tensions(p, pdd)``).
 
     Returns
     -------
@@ -207,7 +210,7 @@ def command(robot, p, v, pdd, jerk, t) -> dict:
     pdd, jerk = as_points(pdd, "pdd"), as_points(jerk, "jerk")
     t = np.asarray(t, dtype=float).reshape(-1)
     rho, rho_d, rho_dd, rho_ddd = cable_rates(robot, p, v, pdd, jerk)
-    tau = robot.cable_tensions(p, pdd)
+    tau = robot.cable_tensions(p, pdd) if tau is None else np.asarray(tau, dtype=float)
     tau_d = tension_rates(robot, p, v, pdd, jerk)
     beta = damping_time(robot)
     e = [pair_mean(stretch(robot, rho, tau)),

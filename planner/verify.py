@@ -313,7 +313,7 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
     The winch rows check what the winch is commanded: with the jerk given,
     the geometric rates less those of the pair's mean stretch
     (:func:`planner.elastic.command`; its second and third derivatives need
-    the times ``t`` of at least three samples)."""
+    the times ``t`` of at least two samples)."""
     st = evaluate_rows(robot, p, pdd)
     t_lo, t_hi = limit(robot, "tension")
     s_lo, s_hi = limit(robot, "tension_ratio")
@@ -329,7 +329,7 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
     if rates:
         scale = motor_scale(robot.winch)
         if jerk is not None and t is not None and len(t) >= 2:
-            cmd = command(robot, p, v, pdd, jerk, t)
+            cmd = command(robot, p, v, pdd, jerk, t, tau=st.tensions.T)
             derivs = (None, cmd["rate"], cmd["acceleration"], cmd["jerk"])
         else:
             derivs = cable_rates(robot, p, v, pdd, jerk)
