@@ -79,25 +79,26 @@ class Smoothed(Trajectory):
         w = 0.5 * w
         h = self.half
         # k(s) = s / h^2 on [0, h], (2h - s) / h^2 on [h, 2h]; integral 1.
-        self._lag = np.concatenate([h * s, h + h * s])        # (2 NODES,)
-        self._weight = np.concatenate([w * s, w * (1.0 - s)])  # k ds, sums to 1
+        # The lags: the quadrature nodes, then 0, h, 2h for the second
+        # differences (one evaluation of the base for all).
+        self._lag = np.concatenate([h * s, h + h * s, [0.0, h, 2 * h]])   # (2 NODES + 3,)
+        zero = np.zeros(3)
+        self._weight = np.concatenate([w * s, w * (1.0 - s), zero])       # k ds, sums to 1
         # v_s = (box_h p (t) - box_h p (t - h)) / h: the same nodes, weights
         # +-w / h on the two halves (an integral of p, smoother than one of v).
-        self._slope = np.concatenate([w, -w]) / h
+        self._slope = np.concatenate([w, -w, zero]) / h
+        # a_s, j_s: second differences of p and v at lags 0, h, 2h.
+        self._second = np.concatenate([np.zeros(2 * NODES), [1.0, -2.0, 1.0]]) / (h * h)
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
 
     def _evaluate_smoothed(self, t):
-        h = self.half
         n = len(t)
-        lags = (t[:, None] - self._lag[None, :]).reshape(-1)
-        q = self.base.evaluate(lags)
-        p = np.einsum("nkc,k->nc", q.p.reshape(n, -1, 3), self._weight)
-        v = np.einsum("nkc,k->nc", q.p.reshape(n, -1, 3), self._slope)
-        e = self.base.evaluate(np.concatenate([t, t - h, t - 2 * h]))
-        p0, p1, p2 = e.p[:n], e.p[n:2 * n], e.p[2 * n:]
-        v0, v1, v2 = e.v[:n], e.v[n:2 * n], e.v[2 * n:]
-        a = (p0 - 2 * p1 + p2) / (h * h)
-        j = (v0 - 2 * v1 + v2) / (h * h)
+        q = self.base.evaluate((t[:, None] - self._lag[None, :]).reshape(-1))
+        qp, qv = q.p.reshape(n, -1, 3), q.v.reshape(n, -1, 3)
+        p = np.einsum("nkc,k->nc", qp, self._weight)
+        v = np.einsum("nkc,k->nc", qp, self._slope)
+        a = np.einsum("nkc,k->nc", qp, self._second)
+        j = np.einsum("nkc,k->nc", qv, self._second)
         return p, v, a, j
 
 
