@@ -35,11 +35,20 @@ def single():
 
 def _geometric(robot, samples):
     """Columns whose drums follow the geometric lengths (no stretch fed forward)."""
-    cols = csv_columns(robot, samples)
-    rho, rho_d, _, _ = cable_rates(robot, samples.p, samples.v)
+    return _geometric_drums(robot, csv_columns(robot, samples))
+
+
+def _geometric_drums(robot, cols):
+    """``cols`` with the drum and motor columns on the geometric lengths."""
+    p = np.column_stack([cols[c] for c in ("x", "y", "z")])
+    v = np.column_stack([cols[c] for c in ("vx", "vy", "vz")])
+    rho, rho_d, _, _ = cable_rates(robot, p, v)
+    r_eff, gear = robot.winch.effective_radius, robot.winch.gear_ratio
     for k, name in enumerate(PAIR_NAMES):
-        cols[f"theta_{name}"] = (rho[:, k] - home_lengths(robot)[k]) / robot.winch.effective_radius
-        cols[f"omega_{name}"] = rho_d[:, k] / robot.winch.effective_radius
+        cols[f"theta_{name}"] = (rho[:, k] - home_lengths(robot)[k]) / r_eff
+        cols[f"omega_{name}"] = rho_d[:, k] / r_eff
+        cols[f"motor_angle_{name}"] = gear * cols[f"theta_{name}"]
+        cols[f"motor_speed_{name}"] = gear * cols[f"omega_{name}"]
     return cols
 
 
@@ -216,18 +225,7 @@ def test_cli_plan_without_the_gate_says_so_and_check_refuses_geometric_drums(tmp
     assert res.exit_code == 0, res.output
     assert "elastic simulation" in res.output
     # The same motion with drums on the geometric lengths: check rejects it.
-    robot = planner.load_problem(SEC7).robot
-    cols = read_csv(csv)
-    rho = np.column_stack([cols[f"rho_{k}"] for k in PAIR_NAMES])
-    v = np.column_stack([cols[c] for c in ("vx", "vy", "vz")])
-    p = np.column_stack([cols[c] for c in ("x", "y", "z")])
-    _, rho_d, _, _ = cable_rates(robot, p, v)
-    r_eff, gear = robot.winch.effective_radius, robot.winch.gear_ratio
-    for k, name in enumerate(PAIR_NAMES):
-        cols[f"theta_{name}"] = (rho[:, k] - home_lengths(robot)[k]) / r_eff
-        cols[f"omega_{name}"] = rho_d[:, k] / r_eff
-        cols[f"motor_angle_{name}"] = gear * cols[f"theta_{name}"]
-        cols[f"motor_speed_{name}"] = gear * cols[f"omega_{name}"]
+    cols = _geometric_drums(planner.load_problem(SEC7).robot, read_csv(csv))
     bad = tmp_path / "geometric.csv"
     with open(bad, "w") as fh:
         _write_table(fh, ALL_COLUMNS, np.column_stack([cols[c] for c in ALL_COLUMNS]))
