@@ -91,17 +91,55 @@ def _state(robot, p, pdd, sqrt):
     dd = [float(np.dot(robot.d[k], robot.d[k])) for k in range(3)]
     kappa_sq = det_a * det_a / (dd[0] * dd[1] * dd[2] * rho2[0] * rho2[1] * rho2[2])
 
+    cof = (c12, c20, c01)                                     # Cramer's rule on A'
     if robot.special:
         first = [float(robot.sigma[k]) * tau_tot[k] for k in range(3)]     # Eq. 18
     else:
         bj = [_const(robot.platform[2 * k + 1]) for k in range(3)]
         rhs = _scale(-scale, _add(*[_scale(mu[k], _cross(bj[k], u[k])) for k in range(3)]))
-        first = [rho[k] * _dot(rhs, ck) / det_a for k, ck in enumerate((c12, c20, c01))]
+        first = [rho[k] * _dot(rhs, ck) / det_a for k, ck in enumerate(cof)]
+    if np.any(robot.com_offset):
+        # The moment m c x w of a centre of mass at P + c (c = com_offset).
+        moment = _scale(robot.mass, _cross(_const(robot.com_offset), w))
+        first = [first[k] + rho[k] * _dot(moment, ck) / det_a for k, ck in enumerate(cof)]
     tensions = []
     for k in range(3):
         tensions += [first[k], tau_tot[k] - first[k]]
+    low, high = _tension_bounds(robot, tensions, w, rho, cof, det_a, sqrt)
     return dict(rho=rho, mu=mu, h=h, tau_tot=tau_tot, tensions=tensions,
+                tension_low=low, tension_high=high,
                 first=first, det_a=det_a, kappa_sq=kappa_sq)
+
+
+def _tension_bounds(robot, tensions, w, rho, cof, det_a, sqrt):
+    """The least and the greatest tension of each cable over the robot's
+    uncertainty set of mass and centre of mass (:attr:`Robot.uncertainty`).
+
+    A CoM at P + c + delta adds rho_k m delta . (w x C_k) / det A' to the first
+    cable of pair k and takes it from the second (C_k the cofactor column
+    of Cramer's rule); over the ball |delta| <= r that is at most
+    g_k = r rho_k m |w x C_k| / |det A'|.  Every tension is proportional to
+    the mass, so over m' in m (1 +- a) the bounds are (1 - a)(tau - g) and
+    (1 + a)(tau + g), exact wherever tau - g >= 0 (and tau + g >= 0), which
+    holds wherever the lower bound meets tau_min > 0.  Without uncertainty
+    both are the tensions themselves.
+    """
+    unc = robot.uncertainty
+    if unc is None or not (unc.mass or unc.com_offset):
+        return tensions, tensions
+    a, r = float(unc.mass), float(unc.com_offset)
+    if r:
+        gain = r * robot.mass
+        shift = []
+        for k, ck in enumerate(cof):
+            x = _cross(w, ck)
+            g = gain * rho[k] * sqrt(_dot(x, x) + 1e-30) / sqrt(det_a * det_a + 1e-300)
+            shift += [g, g]
+    else:
+        shift = [0.0] * 6
+    low = [(1.0 - a) * (t - g) for t, g in zip(tensions, shift)]
+    high = [(1.0 + a) * (t + g) for t, g in zip(tensions, shift)]
+    return low, high
 
 
 # ------------------------------------------------------------ numpy evaluation
@@ -118,6 +156,9 @@ class State:
     tensions : (N, 6) cable tensions tau_1..tau_6, N
     sigma : (N, 3)    tension ratios sigma_1, sigma_3, sigma_5 (Eq. 3)
     kappa : (N,)      constraint-singularity index in [0, 1]
+    tension_low, tension_high : (N, 6)
+        Least and greatest cable tensions over the robot's uncertainty set
+        of mass and centre of mass (the tensions themselves without one), N.
     """
 
     rho: np.ndarray
@@ -127,6 +168,8 @@ class State:
     tensions: np.ndarray
     sigma: np.ndarray
     kappa: np.ndarray
+    tension_low: np.ndarray
+    tension_high: np.ndarray
 
 
 def as_points(x, name="p"):
@@ -162,7 +205,8 @@ def evaluate(robot, p, pdd) -> State:
     """
     rows = evaluate_rows(robot, p, pdd)
     return State(rho=rows.rho.T, mu=rows.mu.T, h=rows.h, tau_tot=rows.tau_tot.T,
-                 tensions=rows.tensions.T, sigma=rows.sigma.T, kappa=rows.kappa)
+                 tensions=rows.tensions.T, sigma=rows.sigma.T, kappa=rows.kappa,
+                 tension_low=rows.tension_low.T, tension_high=rows.tension_high.T)
 
 
 def evaluate_rows(robot, p, pdd) -> State:
@@ -180,7 +224,9 @@ def evaluate_rows(robot, p, pdd) -> State:
         sigma = np.array(s["first"]) / tau_tot
         kappa = np.sqrt(np.nan_to_num(s["kappa_sq"], nan=0.0))
     return State(rho=np.array(s["rho"]), mu=np.array(s["mu"]), h=np.asarray(s["h"]),
-                 tau_tot=tau_tot, tensions=np.array(s["tensions"]), sigma=sigma, kappa=kappa)
+                 tau_tot=tau_tot, tensions=np.array(s["tensions"]), sigma=sigma, kappa=kappa,
+                 tension_low=np.array(s["tension_low"]),
+                 tension_high=np.array(s["tension_high"]))
 
 
 def total_tensions(robot, p, pdd) -> np.ndarray:
@@ -243,7 +289,7 @@ def symbolic(robot, p, pdd) -> dict:
     -------
     dict of casadi expressions
         ``rho`` (3,1), ``mu`` (3,1), ``h`` (1,1), ``tau_tot`` (3,1),
-        ``tensions`` (6,1), ``kappa_sq`` (1,1).
+        ``tensions``, ``tension_low``, ``tension_high`` (6,1), ``kappa_sq`` (1,1).
     """
     import casadi as ca
     s = _state(robot, (p[0], p[1], p[2]), (pdd[0], pdd[1], pdd[2]), ca.sqrt)

@@ -19,7 +19,7 @@ from typing import Optional
 from . import schema
 from .errors import InputError
 from .robot import Robot
-from .robust import Uncertainty
+from .uncertainty import Uncertainty
 from .yamlio import decode, parse_yaml, read_file
 
 _TOP_KEYS = ("robot", "motion", "output", "uncertainty")
@@ -104,6 +104,7 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
         block = data.get("uncertainty")
         uncertainty = None if block is None else Uncertainty(**schema.validate(
             schema.UncertaintySpec, block, ("uncertainty",)).model_dump())
+        robot.uncertainty = uncertainty
     return Problem(robot, spec, output, name, uncertainty=uncertainty)
 
 

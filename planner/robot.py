@@ -351,6 +351,9 @@ class Robot:
         matrix.  Default :func:`plate_inertia` ``(platform, mass)``.
     com_offset : array_like, shape (3,), optional
         Real centre of mass minus P in the body frame, m; default zero.
+    uncertainty : planner.uncertainty.Uncertainty, optional
+        What is not known exactly (a problem file's ``uncertainty:``); None
+        for a robot known exactly.
 
     Attributes
     ----------
@@ -359,11 +362,14 @@ class Robot:
         kg m^2, about the centre of mass, body axes.
     com_offset : ndarray, shape (3,)
         m, body frame.
+    uncertainty : Uncertainty or None
 
     The planner and the verifier use the paper's rigid model (cables that do
-    not stretch, the centre of mass at P); ``elasticity``, ``inertia`` and
-    ``com_offset`` are for the elastic simulation and the stretch-compensated
-    export.
+    not stretch), with the centre of mass at P + ``com_offset`` (the moment
+    m c x (pdd - g) it adds moves tension inside each pair) and every
+    tension bounded over ``uncertainty``'s mass and centre-of-mass errors
+    (:mod:`planner.kinetostatics`); ``elasticity`` and ``inertia`` are for
+    the elastic simulation and the stretch-compensated export.
 
     Raises
     ------
@@ -378,7 +384,7 @@ class Robot:
     def __init__(self, frame, platform, mass: float, gravity: float = 9.81,
                  limits: Limits = Limits(), winch: Optional[Winch] = None,
                  home=None, *, elasticity: Optional[Elasticity] = None,
-                 inertia=None, com_offset=None):
+                 inertia=None, com_offset=None, uncertainty=None):
         self.frame = np.array(frame, dtype=float).reshape(6, 3)
         self.platform = np.array(platform, dtype=float).reshape(6, 3)
         self.mass = float(mass)
@@ -401,6 +407,7 @@ class Robot:
                 raise InputError(("robot", "com_offset"), "must be three finite numbers "
                                  "[x, y, z], m", np.asarray(com_offset).tolist())
             self.com_offset = offset
+        self.uncertainty = uncertainty
         self._derive()
         self.home = self.default_home() if home is None else np.array(home, dtype=float)
 
@@ -687,6 +694,8 @@ class Robot:
             "inertia": self.inertia.tolist(),
             "com_offset": self.com_offset.tolist(),
         }
+        if self.uncertainty is not None:
+            out["uncertainty"] = self.uncertainty.to_dict()
         if self.winch is not None:
             out["winch"] = {k: getattr(self.winch, k) for k in
                             ("drum_radius", "pitch", "gear_ratio", "max_speed",

@@ -35,69 +35,10 @@ from typing import Optional
 import numpy as np
 
 from .simulate import Case, simulate_cases
+from .uncertainty import Uncertainty
 
 #: Runs simulated together in one task (one vectorised batch).
 BATCH = 8
-
-
-@dataclass(frozen=True)
-class Uncertainty:
-    """What is not known exactly about the robot (every entry >= 0).
-
-    Attributes
-    ----------
-    mass : float
-        Relative: the real mass lies in m (1 +- mass).
-    com_offset : float
-        m: the real centre of mass lies in a ball of this radius around P.
-    length_error : float
-        m: each cable's length error lies in +- this.
-    stiffness : float
-        Relative: each cable's EA lies in EA (1 +- stiffness).
-    winch_lag : float
-        s: each winch follows its command through a first-order lag of up
-        to this.
-    """
-
-    mass: float = 0.0
-    com_offset: float = 0.0
-    length_error: float = 0.0
-    stiffness: float = 0.0
-    winch_lag: float = 0.0
-
-    def __post_init__(self):
-        for name, value in asdict(self).items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"uncertainty.{name} must be a finite number >= 0, "
-                                 f"got {value!r}")
-        if self.mass >= 1 or self.stiffness >= 1:
-            raise ValueError("uncertainty.mass and uncertainty.stiffness are relative and "
-                             "must be below 1")
-
-    def describe(self) -> str:
-        """One line, e.g. "mass +-10 %, CoM within 10 mm, EA +-30 %"."""
-        parts = [f"mass +-{100 * self.mass:g} %" if self.mass else "",
-                 f"CoM within {1e3 * self.com_offset:g} mm" if self.com_offset else "",
-                 f"lengths +-{1e3 * self.length_error:g} mm" if self.length_error else "",
-                 f"EA +-{100 * self.stiffness:g} %" if self.stiffness else "",
-                 f"winch lag up to {1e3 * self.winch_lag:g} ms" if self.winch_lag else ""]
-        return ", ".join(p for p in parts if p) or "no uncertainty (the nominal robot)"
-
-    def draw(self, robot, run: int, seed: int) -> dict:
-        """The errors of run ``run``: plain data (mass kg, com_offset (3,) m,
-        length_error (6,) m, stiffness (6,) N, lag s)."""
-        rng = np.random.default_rng([int(seed), int(run)])
-        u = rng.uniform(-1.0, 1.0, 14)
-        direction = rng.normal(size=3)
-        direction /= max(np.linalg.norm(direction), 1e-300)
-        radius = self.com_offset * rng.uniform() ** (1.0 / 3.0)
-        return {"run": int(run),
-                "mass": float(robot.mass * (1.0 + self.mass * u[0])),
-                "com_offset": (np.asarray(robot.com_offset) + radius * direction).tolist(),
-                "length_error": (self.length_error * u[1:7]).tolist(),
-                "stiffness": (np.asarray(robot.elasticity.stiffness)
-                              * (1.0 + self.stiffness * u[7:13])).tolist(),
-                "lag": float(self.winch_lag * 0.5 * (u[13] + 1.0))}
 
 
 def _case(robot, draw: dict) -> Case:

@@ -54,7 +54,9 @@ special layout (Sec. 4) the two cables of a pair carry sigma tau_tot and
 (1 - sigma) tau_tot with a constant sigma, so one row per pair (the smaller
 of the two tensions, with the upper bound scaled by their ratio) states both
 cables' limits exactly; two identical rows would make the constraint
-Jacobian rank-deficient.
+Jacobian rank-deficient.  With an uncertainty set on the robot the rows are
+the least tensions over it (>= tau_min + b_tau) and the greatest (<= tau_max
+- b_tau), six each (:func:`planner.kinetostatics.symbolic`).
 
 Back-offs.  The verifier samples the motion at the output rate, between the
 check points too.  Every quantity above is smooth on an interval (p is a
@@ -273,7 +275,10 @@ class PathRows:
         and the values of ``point`` and ``jerk`` are scaled alike.
     tension_rows : list of (row, low_weight, high_weight)
         For each tension row q the cable tensions it stands for are
-        q * low_weight (the smaller) and q * high_weight (the larger).
+        q * low_weight (the smaller) and q * high_weight (the larger); None
+        where the row bounds one side only (with an uncertainty set on the
+        robot: rows of the least tensions over the set, held above tau_min,
+        and rows of the greatest, held below tau_max).
     """
 
     def __init__(self, robot, tr: JerkTranscription):
@@ -296,7 +301,18 @@ class PathRows:
             scale.extend([divisor] * expr.shape[0])
 
         if "tension" in want:
-            if robot.special:
+            unc = robot.uncertainty
+            if unc is not None and (unc.mass or unc.com_offset):
+                # the least and greatest tensions over the uncertainty set
+                for i in range(6):
+                    self.tension_rows.append((len(self._rules) + i, 1.0, None))
+                add(kin["tension_low"], ("tension", "low"),
+                    [("tension", f"cable {i + 1}") for i in range(6)])
+                for i in range(6):
+                    self.tension_rows.append((len(self._rules) + i, None, 1.0))
+                add(kin["tension_high"], ("tension", "high"),
+                    [("tension", f"cable {i + 1}") for i in range(6)])
+            elif robot.special and not np.any(robot.com_offset):
                 # cables 2k, 2k+1 carry sigma tau_tot and (1 - sigma) tau_tot (Eq. 18)
                 sig = np.asarray(robot.sigma, dtype=float)
                 small, large = np.minimum(sig, 1 - sig), np.maximum(sig, 1 - sig)
@@ -350,8 +366,8 @@ class PathRows:
             b = getattr(tr, row.backoff)
             if kind == "tension":
                 t_lo, t_hi = row.limit(robot)
-                lo[i] = t_lo + b
-                hi[i] = (t_hi - b) * data
+                lo[i] = -np.inf if data == "high" else t_lo + b
+                hi[i] = np.inf if data == "low" else (t_hi - b) * (1.0 if data == "high" else data)
             elif kind == "singularity_plane":
                 lo[i], hi[i] = row.limit(robot) + b, np.inf
             elif kind == "cable_length":
@@ -678,8 +694,10 @@ class JerkProgram:
         for values in [self._path_values[q * path.size:(q + 1) * path.size, :]
                        for q in range(self.m)] + [self._last_values]:
             for row, low, high in path.tension_rows:
-                out += [ca.vec(values[row, :] * low - t_lo),
-                        ca.vec(t_hi - values[row, :] * high)]
+                if low is not None:
+                    out.append(ca.vec(values[row, :] * low - t_lo))
+                if high is not None:
+                    out.append(ca.vec(t_hi - values[row, :] * high))
         return ca.vertcat(*out)
 
     # ------------------------------------------------------------ solving

@@ -21,7 +21,10 @@ name                       margin                                      unit
 The winch rows check the command the winch plays: the pair's length less
 its mean cable stretch (:mod:`planner.elastic`), when the jerk is given
 (the stretch's rate needs the tension's, hence the jerk); the geometric
-rates otherwise.  Names, units, limits and ``where`` labels come from the
+rates otherwise.  With an uncertainty set on the robot the tension margin
+takes the least and greatest tension over its mass and centre-of-mass
+errors (:func:`planner.kinetostatics.evaluate`, ``tension_low`` and
+``tension_high``): exact bounds for rigid cables.  Names, units, limits and ``where`` labels come from the
 catalogue, :mod:`planner.constraints`.
 
 Samples are processed in chunks, so memory stays flat in N.
@@ -317,7 +320,7 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
     st = evaluate_rows(robot, p, pdd)
     t_lo, t_hi = limit(robot, "tension")
     s_lo, s_hi = limit(robot, "tension_ratio")
-    out = {"tension": np.minimum(st.tensions - t_lo, t_hi - st.tensions),
+    out = {"tension": np.minimum(st.tension_low - t_lo, t_hi - st.tension_high),
            "tension_ratio": np.minimum(st.sigma - s_lo, s_hi - st.sigma)}
     lengths = limit(robot, "cable_length")
     if lengths is not None:

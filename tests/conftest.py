@@ -40,12 +40,15 @@ def general():
     return general_robot()
 
 
-def direct_tensions(robot, p, pdd):
-    """The six tensions from the full 6x6 system of paper Eq. 4, one sample."""
+def direct_tensions(robot, p, pdd, com=(0.0, 0.0, 0.0), mass=None):
+    """The six tensions from the full 6x6 system of paper Eq. 4, one sample,
+    with the centre of mass at P + ``com`` (the moments about P then equal
+    m com x (pdd - g)) and the mass ``mass`` (default the robot's)."""
     u = robot.frame - p - robot.platform
     e = u / np.linalg.norm(u, axis=1)[:, None]
     m = np.vstack([e.T, np.cross(robot.platform, e).T])
-    rhs = np.concatenate([robot.mass * (pdd - np.array([0.0, 0.0, -robot.gravity])), np.zeros(3)])
+    force = (robot.mass if mass is None else mass) * (pdd - np.array([0.0, 0.0, -robot.gravity]))
+    rhs = np.concatenate([force, np.cross(com, force)])
     return np.linalg.solve(m, rhs)
 
 

@@ -164,3 +164,71 @@ def test_shapes_accept_single_samples(special):
     assert special.total_tensions(np.zeros((4, 3)) - [0, 0, 1], np.zeros((4, 3))).shape == (4, 3)
     with pytest.raises(ValueError):
         special.cable_tensions(np.zeros((4, 2)), np.zeros((4, 2)))
+
+
+@pytest.mark.parametrize("make", ["special", "general"])
+def test_com_offset_matches_direct_6x6_solve(make, special):
+    """A centre of mass off P moves tension inside each pair exactly as the
+    full 6x6 system with the moment m c x (pdd - g) says."""
+    base = special if make == "special" else general_robot(1)
+    com = np.array([0.012, -0.007, 0.02])
+    robot = Robot(base.frame, base.platform, base.mass, com_offset=com)
+    p, pdd = random_motion(robot, 200, 11)
+    got = robot.cable_tensions(p, pdd)
+    want = np.array([direct_tensions(robot, p[k], pdd[k], com) for k in range(len(p))])
+    assert np.max(np.abs(got - want) / np.abs(want).max(axis=1, keepdims=True)) < 1e-9
+    assert np.max(np.abs(got - base.cable_tensions(p, pdd))) > 1e-3      # it did move
+
+
+@pytest.mark.parametrize("make", ["special", "general"])
+def test_tension_bounds_over_the_uncertainty_set(make, special):
+    """tension_low / tension_high bound the 6x6 tensions over every mass in
+    m (1 +- a) and every CoM in the ball of radius r, and are attained."""
+    from planner.uncertainty import Uncertainty
+    base = special if make == "special" else general_robot(1)
+    c0 = np.array([0.005, 0.0, -0.004])
+    robot = Robot(base.frame, base.platform, base.mass, com_offset=c0,
+                  uncertainty=Uncertainty(mass=0.1, com_offset=0.02))
+    rng = np.random.default_rng(3)
+    p, pdd = random_motion(robot, 40, 5)
+    st = evaluate(robot, p, pdd)
+    # exact where the bound is >= 0 (then tau - g, tau + g keep their sign)
+    low_ok, high_ok = st.tension_low >= 0, st.tension_high >= 0
+    lo_seen = np.full((len(p), 6), np.inf)
+    hi_seen = np.full((len(p), 6), -np.inf)
+    for _ in range(120):
+        d = rng.normal(size=3)
+        d *= 0.02 * rng.uniform() ** (1 / 3) / np.linalg.norm(d)
+        m = robot.mass * (1 + rng.uniform(-0.1, 0.1))
+        tau = np.array([direct_tensions(robot, p[k], pdd[k], c0 + d, m) for k in range(len(p))])
+        lo_seen, hi_seen = np.minimum(lo_seen, tau), np.maximum(hi_seen, tau)
+    scale = np.abs(st.tensions).max()
+    assert low_ok.sum() >= 40 and high_ok.sum() >= 40
+    assert np.all(lo_seen[low_ok] >= st.tension_low[low_ok] - 1e-9 * scale)
+    assert np.all(hi_seen[high_ok] <= st.tension_high[high_ok] + 1e-9 * scale)
+    # attained: the extreme mass with the CoM on the sphere along the gradient
+    k, i = np.argwhere(low_ok)[0]
+    eps = 1e-6
+    grad = np.array([(direct_tensions(robot, p[k], pdd[k], c0 + eps * e)[i]
+                      - direct_tensions(robot, p[k], pdd[k], c0 - eps * e)[i]) / (2 * eps)
+                     for e in np.eye(3)])
+    worst = direct_tensions(robot, p[k], pdd[k], c0 - 0.02 * grad / np.linalg.norm(grad),
+                            robot.mass * 0.9)[i]
+    assert worst == pytest.approx(st.tension_low[k, i], rel=1e-7, abs=1e-9 * scale)
+
+
+def test_tension_bounds_casadi_twin_agrees():
+    from planner.uncertainty import Uncertainty
+    base = general_robot(1)
+    robot = Robot(base.frame, base.platform, base.mass, com_offset=[0.01, 0, 0],
+                  uncertainty=Uncertainty(mass=0.05, com_offset=0.01))
+    p, pdd = random_motion(robot, 5, 2)
+    P, A = ca.SX.sym("p", 3), ca.SX.sym("a", 3)
+    from planner.kinetostatics import symbolic
+    e = symbolic(robot, P, A)
+    f = ca.Function("f", [P, A], [e["tension_low"], e["tension_high"]])
+    st = evaluate(robot, p, pdd)
+    for k in range(len(p)):
+        lo, hi = f(p[k], pdd[k])
+        assert np.allclose(np.array(lo).ravel(), st.tension_low[k], rtol=1e-12, atol=1e-12)
+        assert np.allclose(np.array(hi).ravel(), st.tension_high[k], rtol=1e-12, atol=1e-12)

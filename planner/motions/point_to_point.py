@@ -620,9 +620,9 @@ def _fingerprint(robot) -> str:
     """A key of everything about a robot that shapes its programs."""
     import hashlib
     h = hashlib.sha1()
-    for x in (robot.frame, robot.platform, [robot.mass, robot.gravity]):
+    for x in (robot.frame, robot.platform, [robot.mass, robot.gravity], robot.com_offset):
         h.update(np.ascontiguousarray(x, dtype=float).tobytes())
-    h.update(repr((robot.limits, robot.winch)).encode())
+    h.update(repr((robot.limits, robot.winch, robot.uncertainty)).encode())
     return h.hexdigest()
 
 
