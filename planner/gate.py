@@ -10,6 +10,14 @@ inertia and CoM offset) and refuses them when
   (:data:`TENSION_FRACTION`), at any integration step, or
 - the platform strays from the plan by more than :data:`TRACKING_TOLERANCE`.
 
+With an uncertainty set on the robot (:attr:`planner.Robot.uncertainty`)
+whose errors the rigid bounds cannot see (stiffness, cable lengths, winch
+lag; the mass too, which detunes the stretch compensation), the columns
+are also played on its worst-case corners (:func:`scenarios`) in the same
+vectorised run, and each must keep every tension above the same threshold
+(their tracking is reported, not judged: a winch lag shifts the platform
+along the path by design).
+
 ``planner plan`` runs it before writing (``--no-simulate`` skips it, and
 the sidecar says so); ``planner check`` runs it on the CSV.
 """
@@ -23,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .simulate import simulate
+from .simulate import Case, simulate, simulate_cases
 
 #: Smallest simulated tension accepted, as a fraction of tau_min.
 TENSION_FRACTION = 0.5
@@ -48,7 +56,9 @@ class GateResult:
         ``max_tracking_error`` {``value`` m, ``time`` s}, ``max_tilt_deg``,
         ``slack_events`` (tension 0), ``low_tension_events`` (below the
         threshold), ``tension_threshold`` N, ``tracking_tolerance`` m,
-        ``model`` (the parameters), ``dt`` s.
+        ``model`` (the parameters), ``dt`` s; with worst cases of an
+        uncertainty set, ``scenarios``: per case its ``model``, ``ok``,
+        ``min_tension``, ``max_tracking_error`` m and ``max_tilt_deg``.
     """
 
     ok: bool
@@ -105,18 +115,65 @@ def elastic_gate(robot, rows) -> GateResult:
     return result
 
 
+def scenarios(robot) -> list:
+    """The worst-case corners of the robot's elastic uncertainty.
+
+    A stretch compensation computed for mass m and stiffness EA, played on
+    mass m' and stiffness EA', drives each cable's bounce mode with a force
+    (m'/m - EA'/EA) tau(t) (one cable, quasi-static: a tension error of
+    that factor times tau'' / omega'^2), largest at m (1 + a), EA (1 - s) and
+    at m (1 - a), EA (1 + s).  Each is taken with the longest winch lag and
+    a length mismatch of +-length_error inside every pair (which tilts the
+    platform), and without them.
+
+    Returns
+    -------
+    list of planner.simulate.Case
+        Empty without an uncertainty set or without elastic errors in it.
+    """
+    unc = robot.uncertainty
+    if unc is None or not unc.elastic:
+        return []
+    ea = np.broadcast_to(np.asarray(robot.elasticity.stiffness, dtype=float), (6,))
+    mismatch = unc.length_error * np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+    out, seen = [], set()
+    for sign in (1.0, -1.0):
+        for worst in (True, False):
+            case = Case.of(robot, mass=robot.mass * (1.0 + sign * unc.mass),
+                           stiffness=ea * (1.0 - sign * unc.stiffness),
+                           lag=unc.winch_lag if worst else None,
+                           length_error=sign * mismatch if worst else None)
+            if case.describe() not in seen:
+                seen.add(case.describe())
+                out.append(case)
+    return out
+
+
+def _lowest(res) -> dict:
+    """Smallest simulated tension of a run: value N, cable (1..6), time s."""
+    i_row = int(np.argmin(res.min_tension))
+    return {"value": float(res.min_tension[i_row]),
+            "cable": int(np.argmin(res.tensions[i_row])) + 1, "time": float(res.t[i_row])}
+
+
 def _judge(robot, rows) -> GateResult:
     """:func:`elastic_gate` without the memory."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
-    res = simulate(robot, rows, tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
-    i_row = int(np.argmin(res.min_tension))
-    cable = int(np.argmin(res.tensions[i_row])) + 1
+    corners = scenarios(robot)
+    if corners:
+        runs = simulate_cases(robot, rows, [Case.of(robot)] + corners,
+                              tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
+        res, worst = runs[0], runs[1:]
+    else:
+        res, worst = simulate(robot, rows, tolerance=TRACKING_TOLERANCE,
+                              slack_tension=threshold), []
+    lowest = _lowest(res)
     k_err = int(np.argmax(res.error))
     low = res.slack
+    failed = [r for r in worst if r.slack]
     summary = {
-        "ok": res.ok,
-        "min_tension": {"value": float(res.min_tension[i_row]), "cable": cable,
-                        "time": float(res.t[i_row])},
+        "ok": bool(res.ok) and not failed,
+        "min_tension": lowest,
         "max_tracking_error": {"value": res.max_error, "time": float(res.t[k_err])},
         "max_tilt_deg": float(np.degrees(res.max_tilt)),
         "slack_events": _count_slack(res),
@@ -126,6 +183,11 @@ def _judge(robot, rows) -> GateResult:
         "model": res.case.describe(),
         "dt": res.settings["dt"],
     }
+    if worst:
+        summary["scenarios"] = [
+            {"model": r.case.describe(), "ok": not r.slack, "min_tension": _lowest(r),
+             "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
+            for r in worst]
     if low:
         first = low[0]
         tens = _tension_at(res, first.cable, first.start)
@@ -136,12 +198,23 @@ def _judge(robot, rows) -> GateResult:
         message = (f"elastic simulation: the platform leaves the plan by "
                    f"{1e3 * res.max_error:.3g} mm at t = {res.t[k_err]:.4f} s "
                    f"(tolerance {1e3 * TRACKING_TOLERANCE:g} mm)")
+    elif failed:
+        r = min(failed, key=lambda r: float(r.min_tension.min()))
+        first = r.slack[0]
+        message = (f"elastic simulation, worst case of the uncertainty ({r.case.describe()}): "
+                   f"cable {first.cable}'s tension drops to {_tension_at(r, first.cable, first.start):.3g} N "
+                   f"at t = {first.start:.4f} s, below half of tau_min ({threshold:g} N) "
+                   f"({len(failed)} of {len(worst)} worst cases fail)")
     else:
         message = (f"elastic simulation ({res.case.describe()}): smallest tension "
-                   f"{res.min_tension[i_row]:.3g} N on cable {cable} at t = {res.t[i_row]:.3f} s "
+                   f"{lowest['value']:.3g} N on cable {lowest['cable']} at t = {lowest['time']:.3f} s "
                    f"(threshold {threshold:g} N), tracking within {1e3 * res.max_error:.3g} mm, "
                    f"tilt at most {np.degrees(res.max_tilt):.3g} deg")
-    return GateResult(bool(res.ok), message, summary)
+        if worst:
+            low_w = min(_lowest(r)["value"] for r in worst)
+            message += (f"; its {len(worst)} worst cases of the uncertainty keep every tension "
+                        f"above {low_w:.3g} N")
+    return GateResult(summary["ok"], message, summary)
 
 
 def _tension_at(res, cable, time) -> float:

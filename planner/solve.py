@@ -16,7 +16,7 @@ from .constraints import WINCH_ROWS, limit
 from .elastic import smoothing_width
 from .errors import InputError
 from .export import csv_columns
-from .gate import elastic_gate
+from .gate import elastic_gate, scenarios
 from .result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
 from .smoothing import smooth
 
@@ -27,6 +27,10 @@ SHIFT_RATE = 250.0
 #: Plans tried with growing back-offs (:class:`Backoff`) when the smoothed
 #: motion loses a margin.
 SMOOTHING_ATTEMPTS = 4
+
+#: The same when the elastic gate also plays an uncertainty set's worst
+#: cases (each failure lowers the winch jerk limit).
+ROBUST_ATTEMPTS = 7
 
 
 def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
@@ -80,7 +84,8 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
                          kind)
     robot, rate = problem.robot, problem.output.rate
     backoff = Backoff()
-    for attempt in range(SMOOTHING_ATTEMPTS):
+    attempts = ROBUST_ATTEMPTS if simulate and scenarios(robot) else SMOOTHING_ATTEMPTS
+    for attempt in range(attempts):
         planning = backoff.apply(robot)
         result = plan(planning, problem.motion, rate, progress)
         if problem.output.lead_in and result.success:
@@ -97,7 +102,7 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
         if attempt:
             smoothed.details["smoothing_backoff"] = backoff.to_dict()
         bad = smoothed.report.violations if smoothed.report is not None else []
-        if smoothed.success or attempt == SMOOTHING_ATTEMPTS - 1 \
+        if smoothed.success or attempt == attempts - 1 \
                 or not backoff.widen(robot, bad, gate):
             return smoothed
     return smoothed      # pragma: no cover (the loop returns)
@@ -115,22 +120,29 @@ class Backoff:
         N.
     winch : float
         Fraction of each winch limit, in [0, 0.5].
+    jerk : float
+        Fraction of the winch jerk limit kept on top of that, in (0, 1]: the
+        answer to a worst case of the uncertainty going slack, whose tension
+        error grows with the tension's second derivative, i.e. with the jerk
+        of the smoothed motion (see :func:`planner.gate.scenarios`).
     """
 
     tension: float = 0.0
     winch: float = 0.0
+    jerk: float = 1.0
 
     def apply(self, robot):
         """``robot`` itself, or a copy with the narrowed limits."""
-        if not (self.tension or self.winch):
+        if not (self.tension or self.winch or self.jerk < 1.0):
             return robot
         out = copy.copy(robot)
         lo, hi = robot.limits.tension
         out.limits = replace(robot.limits, tension=(lo + self.tension, hi - self.tension))
-        if robot.winch is not None and self.winch:
+        if robot.winch is not None and (self.winch or self.jerk < 1.0):
             w, f = robot.winch, 1.0 - self.winch
-            out.winch = replace(w, **{k: None if getattr(w, k) is None else f * getattr(w, k)
-                                      for k in ("max_speed", "max_acceleration", "max_jerk")})
+            keep = {"max_speed": f, "max_acceleration": f, "max_jerk": f * self.jerk}
+            out.winch = replace(w, **{k: None if getattr(w, k) is None else keep[k] * getattr(w, k)
+                                      for k in keep})
         return out
 
     def widen(self, robot, violations, gate=None) -> bool:
@@ -142,6 +154,9 @@ class Backoff:
         if not violations and gate is not None and not gate.ok:
             s = gate.summary
             lost = s["tension_threshold"] - s["min_tension"]["value"]
+            if s["low_tension_events"] == 0 and s["max_tracking_error"]["value"] \
+                    <= s["tracking_tolerance"]:
+                return self._soften(robot, s)
             if s["low_tension_events"] == 0 or lost <= 0:
                 return False                     # it strayed from the plan instead
             self.tension += 1.5 * lost + 0.01
@@ -157,11 +172,32 @@ class Backoff:
                 self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)
         return True
 
+    def _soften(self, robot, summary) -> bool:
+        """Lower the jerk limit after the nominal run held and a worst case
+        of the uncertainty did not: by the ratio of the tension the worst
+        case may lose (nominal smallest tension less the threshold) to what
+        it lost, times 0.7 (an unknown loss, when it went slack, counted as
+        twice the nominal smallest tension); False without a jerk limit."""
+        if robot.winch is None or robot.winch.max_jerk is None or "scenarios" not in summary:
+            return False
+        nominal = summary["min_tension"]["value"]
+        worst = min(c["min_tension"]["value"] for c in summary["scenarios"])
+        loss = nominal - worst if worst > 0 else 2.0 * nominal
+        room = nominal - summary["tension_threshold"]
+        if room <= 0 or loss <= 0:
+            return False
+        self.jerk *= float(np.clip(0.7 * room / loss, 0.05, 0.7))
+        return True
+
     def describe(self) -> str:
-        return f"tau_min raised by {self.tension:.3g} N, winch limits {100 * self.winch:.3g} % lower"
+        text = f"tau_min raised by {self.tension:.3g} N, winch limits {100 * self.winch:.3g} % lower"
+        if self.jerk < 1.0:
+            text += f", the jerk limit at {100 * self.jerk:.3g} % of that"
+        return text
 
     def to_dict(self) -> dict:
-        return {"tension_N": self.tension, "winch_fraction": self.winch}
+        return {"tension_N": self.tension, "winch_fraction": self.winch,
+                "jerk_fraction_kept": self.jerk}
 
 
 def _gated(robot, result: Result, rate: float):

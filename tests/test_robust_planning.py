@@ -1,0 +1,107 @@
+"""Robust plans: exact tension bounds over mass and CoM in the planners, the
+elastic gate's worst cases of the uncertainty, and the jerk back-off."""
+
+import copy
+
+import numpy as np
+import pytest
+
+import planner
+from planner.export import csv_columns
+from planner.gate import elastic_gate, scenarios
+from planner.solve import Backoff, solve
+from planner.uncertainty import Uncertainty
+
+from conftest import direct_tensions
+
+SEC7 = "problems/p2p_single_sec7.yaml"
+
+
+def _problem(uncertainty):
+    prob = planner.load_problem(SEC7)
+    prob.robot.uncertainty = uncertainty
+    prob.uncertainty = uncertainty
+    return prob
+
+
+def test_scenarios_are_the_corners_of_the_elastic_errors():
+    robot = planner.load_problem(SEC7).robot
+    assert scenarios(robot) == []
+    robot.uncertainty = Uncertainty(mass=0.1, com_offset=0.01)
+    assert len(scenarios(robot)) == 2            # the mass detunes the compensation
+    robot.uncertainty = Uncertainty(com_offset=0.01)
+    assert scenarios(robot) == []                # the rigid bounds see all of it
+    robot.uncertainty = Uncertainty(mass=0.1, stiffness=0.3, length_error=0.001, winch_lag=0.005)
+    cases = scenarios(robot)
+    assert len(cases) == 4
+    ea = robot.elasticity.stiffness
+    heavy_soft = [c for c in cases if c.mass > robot.mass]
+    assert all(np.allclose(c.stiffness, 0.7 * ea) and c.mass == pytest.approx(2.2)
+               for c in heavy_soft)
+    assert sorted(c.lag or 0.0 for c in cases) == [0.0, 0.0, 0.005, 0.005]
+    lagged = [c for c in cases if c.lag]
+    assert all(np.allclose(np.abs(c.length_error), 0.001) for c in lagged)
+    assert np.allclose(lagged[0].length_error[0::2], -lagged[0].length_error[1::2])
+
+
+def test_a_rigid_plan_holds_at_every_mass_and_centre_of_mass_of_the_set():
+    """Independent check on the 6x6 system: at the corners of the set (the
+    lightest and heaviest mass, the CoM 1 cm off along +-x, +-y, +-z and the
+    worst direction of each sample) every tension of the plan stays in
+    [tau_min, tau_max]; the nominal plan of the same motion does not."""
+    unc = Uncertainty(mass=0.1, com_offset=0.01)
+    robust = solve(_problem(unc), simulate=False)
+    nominal = solve(_problem(None), simulate=False)
+    assert robust.success and nominal.success
+    assert robust.trajectory.duration > nominal.trajectory.duration
+    robot = planner.load_problem(SEC7).robot
+    lo, hi = robot.limits.tension
+
+    def worst(traj):
+        s = traj.sample(100)
+        out = np.inf
+        for m in (0.9 * robot.mass, 1.1 * robot.mass):
+            for c in np.vstack([np.eye(3), -np.eye(3)]) * 0.01:
+                tau = np.array([direct_tensions(robot, p, a, c, m) for p, a in zip(s.p, s.a)])
+                out = min(out, (tau - lo).min(), (hi - tau).min())
+        return out
+
+    assert worst(robust.trajectory) >= -1e-3
+    assert worst(nominal.trajectory) < -0.05
+
+
+@pytest.mark.slow
+def test_the_gate_plays_the_worst_cases_and_names_the_failing_one():
+    prob = _problem(None)
+    res = solve(prob, simulate=False)
+    robot = prob.robot
+    rows = csv_columns(robot, res.trajectory.sample(prob.output.rate))
+    assert elastic_gate(robot, rows).ok
+    shaky = copy.copy(robot)
+    shaky.uncertainty = Uncertainty(stiffness=0.3)
+    gate = elastic_gate(shaky, rows)
+    assert not gate.ok
+    assert "worst case of the uncertainty" in gate.message and "EA 70 kN" in gate.message
+    assert len(gate.summary["scenarios"]) == 2
+    assert gate.summary["low_tension_events"] == 0       # the nominal run held
+    backoff = Backoff()
+    assert backoff.widen(shaky, [], gate)
+    assert 0.05 <= backoff.jerk <= 0.7 and backoff.tension == 0.0
+    planning = backoff.apply(shaky)
+    assert planning.winch.max_jerk == pytest.approx(backoff.jerk * robot.winch.max_jerk)
+    assert planning.winch.max_speed == robot.winch.max_speed
+
+
+def test_soften_scales_the_jerk_by_the_room_over_the_loss():
+    robot = planner.load_problem(SEC7).robot
+    summary = {"min_tension": {"value": 1.2}, "tension_threshold": 0.5,
+               "scenarios": [{"min_tension": {"value": 0.9}}, {"min_tension": {"value": 0.4}}]}
+    b = Backoff()
+    assert b._soften(robot, summary)
+    assert b.jerk == pytest.approx(0.7 * 0.7 / 0.8)
+    summary["scenarios"][1]["min_tension"]["value"] = 0.0          # slack: loss unknown
+    b = Backoff()
+    assert b._soften(robot, summary)
+    assert b.jerk == pytest.approx(0.7 * 0.7 / 2.4)
+    robot.winch = None
+    assert not Backoff()._soften(robot, summary)
