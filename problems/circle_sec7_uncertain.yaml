@@ -1,7 +1,10 @@
 # The paper's experiment (circle_sec7.yaml) with what is not known exactly
-# about the real robot: `planner certify` plays the exported CSV on elastic
-# simulations with errors drawn from the uncertainty: block at the end and
-# says how likely a cable is to go slack (docs/certify.md).
+# about the real robot (the uncertainty: block at the end). The plan holds for
+# all of it: every tension stays within the limits at every mass and CoM of
+# the set, and the worst corners of the elastic errors keep every cable taut
+# (docs/theory.md, Robust plans). `planner certify` plays the exported CSV on
+# elastic simulations with errors drawn from the set and says how likely a
+# cable is to go slack (docs/certify.md).
 #
 #   planner plan problems/circle_sec7_uncertain.yaml
 #   planner certify problems/circle_sec7_uncertain.yaml out/circle_sec7_uncertain.csv --runs 300
@@ -48,11 +51,11 @@ output:
   rate: 1000                   # Hz, rows of the CSV at t = k / rate
   csv: out/circle_sec7_uncertain.csv
 
-# What is not known exactly (every key optional, 0 = exact). The planners do
-# not use it yet: it is what `planner certify` draws its errors from.
+# What is not known exactly (every key optional, 0 = exact): what the plan
+# must hold for, and what `planner certify` draws its errors from.
 uncertainty:
-  mass: 0.02                   # relative: the real mass lies in m (1 +- 0.02)
-  com_offset: 0.005            # m: the real centre of mass within this of P
-  length_error: 0.0005         # m: each cable's length error within +- this
-  stiffness: 0.05              # relative: each cable's EA within EA (1 +- 0.05)
-  winch_lag: 0.002             # s: each winch lags its command by up to this (first order)
+  mass: 0.10                   # relative: the real mass lies in m (1 +- 0.10)
+  com_offset: 0.01             # m: the real centre of mass within this of P
+  length_error: 0.001          # m: each cable's length error within +- this
+  stiffness: 0.3               # relative: each cable's EA within EA (1 +- 0.3)
+  winch_lag: 0.005             # s: each winch lags its command by up to this (first order)

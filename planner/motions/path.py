@@ -63,6 +63,7 @@ moves whose jerk the winch limit binds, which TOPP-RA does not model.
 from __future__ import annotations
 
 import contextlib
+import copy
 import logging
 import time
 import warnings
@@ -268,6 +269,33 @@ def tension_matrix(robot, p) -> np.ndarray:
     return np.stack(cols, axis=2)
 
 
+def _tension_sets(robot, p) -> list:
+    """The tension matrices the timing must keep within the limits:
+    [(L (N, 6, 3), bounds tau_min, bounds tau_max)].
+
+    Without an uncertainty set, L(p) itself.  With one, its mass and CoM
+    errors in linear rows (TOPP-RA's constraints are linear in the timing):
+    the CoM at the eight corners c0 + r (+-1, +-1, +-1) of the cube around
+    the ball |c - c0| <= r, the least mass m (1 - a) against tau_min and the
+    greatest m (1 + a) against tau_max.  Every tension is linear in the CoM,
+    so the cube's corners bound it over the cube: conservative by at most
+    sqrt(3) in the CoM's share, exact in the mass.
+    """
+    unc = robot.uncertainty
+    if unc is None or not (unc.mass or unc.com_offset):
+        return [(tension_matrix(robot, p), True, True)]
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) \
+        if unc.com_offset else np.zeros((1, 3))
+    out = []
+    for c in corners:
+        shifted = copy.copy(robot)
+        shifted.com_offset = robot.com_offset + unc.com_offset * c
+        shifted.uncertainty = None
+        L = tension_matrix(shifted, p)
+        out += [((1.0 - unc.mass) * L, True, False), ((1.0 + unc.mass) * L, False, True)]
+    return out
+
+
 def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
     """The tension and winch rows along a path, limits tightened by ``mu``.
 
@@ -284,19 +312,20 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
     -------
     Rows
     """
-    L = tension_matrix(robot, p)
     g = np.array([0.0, 0.0, -robot.gravity])
-    A = [np.einsum("nij,nj->ni", L, d1)]
-    B = [np.einsum("nij,nj->ni", L, d2)]
-    C = [np.einsum("nij,j->ni", L, -g)]
     delta = mu * robot.mass * robot.gravity / 3
     tension, speed, accel = (CONSTRAINTS[k] for k in
                              ("tension", "winch_speed", "winch_acceleration"))
     t_lo, t_hi = tension.limit(robot)
-    lo = [np.full(6, t_lo + delta)]
-    hi = [np.full(6, t_hi - delta)]
-    labels = [f"tension of cable {i + 1}" for i in range(6)]
-    units = [tension.unit] * 6
+    A, B, C, lo, hi = [], [], [], [], []
+    for L, low, high in _tension_sets(robot, p):
+        A.append(np.einsum("nij,nj->ni", L, d1))
+        B.append(np.einsum("nij,nj->ni", L, d2))
+        C.append(np.einsum("nij,j->ni", L, -g))
+        lo.append(np.full(6, t_lo + delta if low else -np.inf))
+        hi.append(np.full(6, t_hi - delta if high else np.inf))
+    labels = [f"tension of cable {i + 1}" for i in range(6)] * len(A)
+    units = [tension.unit] * len(labels)
     n = len(p)
     xmax, xarg, vlim = np.full(n, np.inf), np.zeros(n, dtype=int), None
     max_speed, max_acceleration = speed.limit(robot), accel.limit(robot)
@@ -517,7 +546,8 @@ def _fmt(p) -> str:
 def _binding(rows: Rows, k: int, u: float, x: float, robot) -> str:
     """The constraint(s) with the least normalised slack at grid point k for (u, x)."""
     val = rows.A[k] * u + rows.B[k] * x + rows.C[k]
-    width = np.where(np.isfinite(rows.hi - rows.lo), rows.hi - rows.lo, np.abs(rows.lo) + 1.0)
+    finite = np.where(np.isfinite(rows.lo), rows.lo, np.where(np.isfinite(rows.hi), rows.hi, 0.0))
+    width = np.where(np.isfinite(rows.hi - rows.lo), rows.hi - rows.lo, np.abs(finite) + 1.0)
     slack_lo = (val - rows.lo) / width
     slack_hi = (rows.hi - val) / width
     cands = []
@@ -539,8 +569,8 @@ def _describe_rows(rows: Rows, picks, k, robot) -> str:
         speed = CONSTRAINTS["winch_speed"]
         return f"the speed limit of winch {w} ({speed.limit(robot):g} {speed.unit})"
     idx = [r for _, r, _ in picks]
-    if all(r < 6 for r in idx):
-        cables = " and ".join(str(r + 1) for r in idx)
+    if all(rows.labels[r].startswith("tension") for r in idx):
+        cables = " and ".join(sorted({str(r % 6 + 1) for r in idx}))
         bound = CONSTRAINTS["tension"].limit(robot)[0 if kind == "lo" else 1]
         sign = ">=" if kind == "lo" else "<="
         noun = "cables" if len(idx) > 1 else "cable"
