@@ -247,3 +247,31 @@ def test_rest_pose_outside_the_workspace_fails(sec7):
     assert not res.success and "waypoint 0" in res.message
     res = plan_path(sec7, {"waypoints": [HOME, HOME, [0.1, 0, -1.2]], "stops": []})
     assert not res.success and "coincide" in res.message
+
+
+def test_robust_rows_bound_the_least_and_greatest_tension(sec7):
+    """With an uncertainty set the TOPP-RA rows (the CoM cube's corners at the
+    extreme masses) are conservative against the exact bounds over the ball:
+    their least tension is at most tension_low, their greatest at least
+    tension_high, and within sqrt(3) of them in the CoM's share."""
+    import copy
+    from planner.uncertainty import Uncertainty
+    robot = copy.copy(sec7)
+    robot.uncertainty = Uncertainty(mass=0.1, com_offset=0.01)
+    rng = np.random.default_rng(4)
+    p = np.array(HOME) + rng.uniform(-0.2, 0.2, (30, 3))
+    pdd = rng.normal(0, 2.0, (30, 3))
+    w = pdd - np.array([0.0, 0.0, -robot.gravity])
+    sets = P._tension_sets(robot, p)
+    assert len(sets) == 16
+    low = np.min([np.einsum("nij,nj->ni", L, w) for L, lo, _ in sets if lo], axis=0)
+    high = np.max([np.einsum("nij,nj->ni", L, w) for L, _, hi in sets if hi], axis=0)
+    st = evaluate(robot, p, pdd)
+    ok = st.tension_low > 0
+    assert ok.sum() > 60
+    assert np.all(low[ok] <= st.tension_low[ok] + 1e-9)
+    assert np.all(high[ok] >= st.tension_high[ok] - 1e-9)
+    share = 0.9 * st.tensions - st.tension_low               # (1 - a) g
+    assert np.all(0.9 * st.tensions[ok] - low[ok] <= np.sqrt(3) * share[ok] + 1e-9)
+    nominal = copy.copy(sec7)
+    assert len(P._tension_sets(nominal, p)) == 1
