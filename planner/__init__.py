@@ -6,11 +6,11 @@ from .export import InfeasibleError, export_csv, forward_kinematics, read_csv
 from .problem import Problem, load_problem
 from .robot import Limits, Robot, Winch, triangle_hexagon_layout
 from .solve import Result, solve
-from .trajectory import Samples, Trajectory
+from .trajectory import Sampled, Samples, Trajectory, read_trajectory
 from .verify import ConstraintResult, Report, verify
 
 __version__ = "0.1.0"
 
 __all__ = ["InputError", "InfeasibleError", "export_csv", "forward_kinematics", "read_csv",
            "Problem", "load_problem", "Result", "solve", "Limits", "Robot", "Winch", "triangle_hexagon_layout",
-           "Samples", "Trajectory", "ConstraintResult", "Report", "verify", "__version__"]
+           "Sampled", "Samples", "Trajectory", "read_trajectory", "ConstraintResult", "Report", "verify", "__version__"]

@@ -1,5 +1,9 @@
 """Figures (matplotlib, imported only when a plot is asked for).
 
+Every plot function of the package takes ``path=None`` and returns the
+matplotlib Figure when no path is given (a notebook shows it), or writes
+the picture to ``path`` and returns the file written (:func:`finish`).
+
 - :func:`plot_workspace`: the static and reachable workspaces, plane Pi.
 - :func:`plot_plan`: a planned motion: its path against the static
   workspace, the cable tensions, the winches and every constraint margin
@@ -40,19 +44,46 @@ def _frame_3d(ax, lo, hi, zoom, elev, azim):
     ax.view_init(elev=elev, azim=azim)
 
 
-def _figure(size):
+def new_figure(size, dpi: float = 110):
+    """A matplotlib Figure on its own Agg canvas: never registered with
+    pyplot, so a script's pyplot state and backend are left alone; a
+    notebook shows it when it is the value of a cell.
+
+    Parameters
+    ----------
+    size : (float, float)
+        Width and height, inches.
+    dpi : float
+        Dots per inch of the canvas (and of a PNG written from it).
+    """
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
-    fig = Figure(figsize=size, dpi=110)
+    fig = Figure(figsize=size, dpi=dpi)
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig, path):
-    """Write ``fig`` to ``path``: a file name (its folder made; the format
-    from its suffix) or a binary file object (PNG).  Returns a Path for a
-    name, else the file object."""
+def finish(fig, path=None):
+    """What every plot function of the package returns.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str, path-like, binary file or None
+        None: ``fig`` is returned (to show in a notebook, or to change and
+        save).  A file name: the figure is written there, its folder made
+        and the format taken from the suffix (``.png``, ``.pdf``, ``.svg``,
+        ...).  A binary file object: a PNG is written into it.
+
+    Returns
+    -------
+    Figure, pathlib.Path or file
+        ``fig`` without a path, else the file written (``path`` itself for
+        a file object).
+    """
+    if path is None:
+        return fig
     if hasattr(path, "write"):
         fig.savefig(path, format="png")
         return path
@@ -222,9 +253,9 @@ def _draw_frame_points(ax, robot, top=None, zorder=4):
                          va="bottom" if dy > 3 else "top" if dy < -3 else "center")
 
 
-def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60_000,
+def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int = 60_000,
                    seed: int = 0):
-    """Write a PNG of the robot's workspaces: a 3D view and a top view.
+    """The robot's workspaces: a 3D view and a top view.
 
     The 3D view shows the static workspace (the prism under A*_12 A*_34
     A*_56 for a special layout, a sampled point cloud of
@@ -239,8 +270,8 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     Parameters
     ----------
     robot : Robot
-    path : str, path-like or binary file
-        PNG file to write (its folder is created).
+    path : str, path-like, binary file or None
+        Where to write the picture (:func:`finish`); None returns the Figure.
     path_points : array_like, shape (N, 3), optional
         A trajectory of P to draw, m.
     bottom : float, optional
@@ -255,8 +286,9 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
 
     Returns
     -------
-    pathlib.Path or file
-        The file written (``path`` itself when it is a file object).
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure when ``path`` is None, else the file written (``path``
+        itself when it is a file object).
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -271,7 +303,7 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     if bottom is None:
         bottom = _plot_bottom(robot, pp)
 
-    fig = _figure((15.0, 8.0))
+    fig = new_figure((15.0, 8.0))
     ax = fig.add_axes([0.0, 0.11, 0.58, 0.84], projection="3d")
     top = fig.add_axes([0.655, 0.19, 0.33, 0.70])
     handles = []
@@ -379,7 +411,7 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     fig.suptitle(f"Workspaces of the six-cable translational robot ({kind}): "
                  "static equilibrium, reachable, singular plane Pi", fontsize=13)
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=9.5, framealpha=0.9)
-    return _save(fig, path)
+    return finish(fig, path)
 
 
 # ===================================================================== plans
@@ -694,8 +726,8 @@ def _draw_path(ax, p, outside, zorder, dims=3):
     ax.plot(*outer.T, color=OUTSIDE_COLOUR, linewidth=2.6, zorder=zorder + 1)
 
 
-def plot_plan(robot, samples, path, title=None):
-    """Write a PNG of a planned motion: path, tensions, winches, margins.
+def plot_plan(robot, samples, path=None, title=None):
+    """A planned motion: path, tensions, winches, margins.
 
     One figure meant to be read without a legend: every curve is labelled
     at its end.
@@ -728,16 +760,17 @@ def plot_plan(robot, samples, path, title=None):
     samples : planner.trajectory.Samples
         N samples of the motion: t (N,) s, p, v, a, j (N, 3); ``j`` may be
         absent or None (no winch-jerk margin).
-    path : str, path-like or binary file
-        PNG file to write; its folder is created.
+    path : str, path-like, binary file or None
+        Where to write the picture (:func:`finish`); None returns the Figure.
     title : str, optional
         Heading of the figure (e.g. the problem file's name); a line with
         the verifier's verdict follows it.
 
     Returns
     -------
-    pathlib.Path or file
-        The file written (``path`` itself when it is a file object).
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure when ``path`` is None, else the file written (``path``
+        itself when it is a file object).
 
     Raises
     ------
@@ -768,7 +801,7 @@ def plot_plan(robot, samples, path, title=None):
     # tau_max far above every tension: draw it on a strip above a broken axis.
     broken = bool(np.isfinite(hi_t) and (t_hi - t_lo) < 0.4 * (hi_t - t_lo))
 
-    fig = _figure((17.0, 10.5))
+    fig = new_figure((17.0, 10.5))
     ax = fig.add_axes([0.0, 0.29, 0.47, 0.56], projection="3d", computed_zorder=False)
     ax_top = fig.add_axes([0.03, 0.045, 0.15, 0.225])
     x0, w = 0.54, 0.275
@@ -981,4 +1014,4 @@ def plot_plan(robot, samples, path, title=None):
     fig.text(0.5, 0.945, verdict, ha="center", va="top", fontsize=11.5, color=colour,
              weight="bold")
 
-    return _save(fig, path)
+    return finish(fig, path)

@@ -10,11 +10,14 @@ they import it at the top of their files without a cycle.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
 
+from .errors import InputError
+from .plots import plot_plan
 from .trajectory import Trajectory
 from .verify import Report, verify
 
@@ -42,6 +45,46 @@ class Result:
     report: Optional[Report]
     message: str
     details: dict = field(default_factory=dict)
+
+    def plot(self, robot, path=None, rate=None, title=None):
+        """The figure of the plan (:func:`planner.plots.plot_plan`).
+
+        Parameters
+        ----------
+        robot : Robot or Problem
+            The robot it was planned for, or the problem (its robot, output
+            rate and file name are used).
+        path : str, path-like, binary file or None
+            Where to write the picture; None returns the Figure (a notebook
+            shows it).
+        rate : float, optional
+            Samples per second drawn, Hz; default the problem's output rate,
+            else 1000.
+        title : str, optional
+            Default: the problem file's name, if any.
+
+        Returns
+        -------
+        matplotlib.figure.Figure, pathlib.Path or file
+            As :func:`planner.plots.finish`.
+
+        Raises
+        ------
+        InputError
+            When there is no trajectory to draw (the planner found none).
+        """
+        if self.trajectory is None:
+            raise InputError(("trajectory",), "there is no trajectory to plot: "
+                             + self.message)
+        output = getattr(robot, "output", None)
+        if output is not None:                      # a Problem
+            rate = output.rate if rate is None else rate
+            name = getattr(robot, "path", None)
+            if title is None and name:
+                title = os.path.basename(name)
+            robot = robot.robot
+        samples = self.trajectory.sample(1000.0 if rate is None else float(rate))
+        return plot_plan(robot, samples, path, title=title)
 
 
 #: Planners verify at no less than this rate, Hz, whatever the output rate:

@@ -34,6 +34,7 @@ from typing import Optional
 
 import numpy as np
 
+from .plots import finish, new_figure
 from .simulate import Case, simulate_cases
 
 #: Runs simulated together in one task (one vectorised batch).
@@ -250,18 +251,24 @@ def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
         uncertainty=asdict(uncertainty), samples=samples)
 
 
-def plot_certificate(cert: Certificate, path, title: Optional[str] = None) -> None:
-    """Write a PNG: histograms of the smallest tension, the tracking error
+def plot_certificate(cert: Certificate, path=None, title: Optional[str] = None):
+    """Histograms of the smallest tension, the tracking error
     and the tilt over the runs.
 
     Parameters
     ----------
     cert : Certificate
-    path : str, os.PathLike or binary file
+    path : str, os.PathLike, binary file or None
+        Where to write the picture (:func:`planner.plots.finish`); None
+        returns the Figure.
     title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure without ``path``, else the file written.
     """
-    from .simulate import _figure
-    fig = _figure((11.0, 3.6))
+    fig = new_figure((11.0, 3.6))
     axes = fig.subplots(1, 3)
     series = (("min_tension", "smallest tension (N)", 1.0),
               ("max_tracking_error", "largest tracking error (mm)", 1e3),
@@ -277,4 +284,4 @@ def plot_certificate(cert: Certificate, path, title: Optional[str] = None) -> No
                            f"<= {cert.slack_probability_upper95:.3g} (95 %), seed {cert.seed}"),
                  fontsize=10, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.92))
-    fig.savefig(path, format="png")
+    return finish(fig, path)

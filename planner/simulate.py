@@ -92,6 +92,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .elastic import damping_time, home_command, home_state
+from .plots import finish, new_figure
 from .robot import PAIR_NAMES
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
@@ -1361,14 +1362,6 @@ def tilt_sensitivity(robot, rows, com_offsets=(0.005, 0.01, 0.015, 0.02),
 
 
 # ---------------------------------------------------------------- plots
-def _figure(size):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=size, dpi=110)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _angle_unit(largest_deg: float):
     """(scale from degrees, label) so that the largest angle reads well."""
     if largest_deg >= 0.1 or largest_deg == 0:
@@ -1378,8 +1371,8 @@ def _angle_unit(largest_deg: float):
     return 1e6, "microdegrees"
 
 
-def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> None:
-    """Write a PNG like the paper's Figs. 8c and 9: tracking error, attitude
+def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
+    """A figure like the paper's Figs. 8c and 9: tracking error, attitude
     and cable tensions over time.
 
     Three panels sharing the time axis: |p_sim - p_plan| (mm) with the
@@ -1391,13 +1384,19 @@ def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> Non
     Parameters
     ----------
     result : SimResult
-    path : str, os.PathLike or binary file
-        The PNG to write.
+    path : str, os.PathLike, binary file or None
+        Where to write the picture (:func:`planner.plots.finish`); None
+        returns the Figure.
     title : str, optional
         Default: the verdict and the model parameters.
+
+    Returns
+    -------
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure without ``path``, else the file written.
     """
     colours = ("#d55e00", "#e69f00", "#009e73", "#56b4e9", "#0072b2", "#cc79a7")
-    fig = _figure((11.0, 8.6))
+    fig = new_figure((11.0, 8.6))
     axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.25]})
     t = result.t
 
@@ -1462,7 +1461,7 @@ def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> Non
     head = title or (("OK: " if result.ok else "NOT OK: ") + result.case.describe())
     fig.suptitle(head, fontsize=11, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    fig.savefig(path, format="png")
+    return finish(fig, path)
 
 
 def _union(events):
@@ -1477,17 +1476,24 @@ def _union(events):
     return out
 
 
-def plot_sensitivity(sensitivity: Sensitivity, path, title: Optional[str] = None) -> None:
-    """Write a PNG of :func:`tilt_sensitivity`: maximum tilt (and tilt at
+def plot_sensitivity(sensitivity: Sensitivity, path=None, title: Optional[str] = None):
+    """A figure of :func:`tilt_sensitivity`: maximum tilt (and tilt at
     rest) against the CoM offset, and against the length mismatch.
 
     Parameters
     ----------
     sensitivity : Sensitivity
-    path : str or os.PathLike
+    path : str, os.PathLike, binary file or None
+        Where to write the picture (:func:`planner.plots.finish`); None
+        returns the Figure.
     title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure without ``path``, else the file written.
     """
-    fig = _figure((10.0, 4.2))
+    fig = new_figure((10.0, 4.2))
     left, right = fig.subplots(1, 2)
     com_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("com_")})
     mis_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("mismatch")})
@@ -1531,4 +1537,4 @@ def plot_sensitivity(sensitivity: Sensitivity, path, title: Optional[str] = None
     fig.suptitle(title or (f"{s['case']}; {s['duration']:.3g} s simulated, "
                            f"dt = {1e3 * s['dt']:.3g} ms"), fontsize=10, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    fig.savefig(path, format="png")
+    return finish(fig, path)

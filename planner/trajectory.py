@@ -1,9 +1,11 @@
 """The trajectory type every planner returns.
 
 A :class:`Trajectory` is a C2 motion of P on [0, duration] that can be
-evaluated at any times; before 0 and after ``duration`` it holds the end
-states (a trajectory starts and ends at rest).  :class:`Samples` holds the
-evaluation at N times.
+evaluated at any times (``traj(t)`` or ``traj.evaluate(t)``); before 0 and
+after ``duration`` it holds the end states (a trajectory starts and ends at
+rest).  :class:`Samples` holds the evaluation at N times.
+:class:`Sampled` is a motion given by samples (numpy arrays), and
+:func:`read_trajectory` reads one back from a controller CSV.
 """
 
 from __future__ import annotations
@@ -12,6 +14,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from .errors import InputError
+from .export import read_csv
 
 
 @dataclass
@@ -76,6 +81,11 @@ class Trajectory:
             x[outside] = 0.0
         return Samples(t, p, v, a, j)
 
+    def __call__(self, t) -> Samples:
+        """``traj(t)``: the same as :meth:`evaluate` (t in s, shape (N,) or a
+        number)."""
+        return self.evaluate(t)
+
     def sample(self, rate: float) -> Samples:
         """Evaluate at t_k = k / rate, k = 0 .. ceil(duration * rate).
 
@@ -127,3 +137,149 @@ class Piecewise(Trajectory):
             for o, x in zip(out, (s.p, s.v, s.a, s.j)):
                 o[sel] = x
         return tuple(out)
+
+
+# Quintic Hermite basis on s in [0, 1]: rows p0, h v0, h^2 a0, p1, h v1,
+# h^2 a1; columns the coefficients of s^0 .. s^5.
+_QUINTIC = np.array([[1, 0, 0, -10, 15, -6], [0, 1, 0, -6, 8, -3],
+                     [0, 0, 0.5, -1.5, 1.5, -0.5], [0, 0, 0, 10, -15, 6],
+                     [0, 0, 0, -4, 7, -3], [0, 0, 0, 0.5, -1, 0.5]], dtype=float)
+# Cubic Hermite basis: rows p0, h v0, p1, h v1 (coefficients of s^0 .. s^3).
+_CUBIC = np.array([[1, 0, -3, 2], [0, 1, -2, 1], [0, 0, 3, -2], [0, 0, -1, 1]], dtype=float)
+
+
+def _array(name, x, shape):
+    """``x`` as a float array of ``shape`` (-1 for any length), finite, or
+    InputError naming the argument."""
+    if x is None:
+        raise InputError((name,), "is required", None)
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError((name,), "must be an array of numbers", type(x).__name__) from None
+    if a.ndim != len(shape) or any(want not in (-1, got) for want, got in zip(shape, a.shape)):
+        want = "(N,)" if len(shape) == 1 else "(N, 3)"
+        raise InputError((name,), f"must have shape {want}", f"shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError((name,), "must hold finite numbers only")
+    return a
+
+
+class Sampled(Trajectory):
+    """A motion given by its samples, interpolated piecewise between them.
+
+    With accelerations, each interval [t_k, t_k+1] is the quintic Hermite
+    polynomial that matches p, v and a at both ends: the motion is C2 and
+    its position, velocity and acceleration at every t_k are the samples'
+    exactly (to rounding); the jerk is the interpolant's (a piecewise
+    quadratic, not continuous at the samples).  Without accelerations, the
+    cubic Hermite polynomial on p and v: C1, p and v exact at the samples,
+    the acceleration piecewise linear and discontinuous at them (a
+    verifier then sees the interpolant's accelerations, not yours).
+    Between samples either is an interpolation, not the motion that made
+    the samples: a controller that plays the samples at their rate plays
+    what the samples say, whatever happens between them.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Times, s, strictly increasing, N >= 2.  The trajectory's time 0
+        is ``t[0]`` (``duration = t[-1] - t[0]``); for a CSV, ``t[0] = 0``.
+    p : array_like, shape (N, 3)
+        Positions of P, m.
+    v : array_like, shape (N, 3)
+        Velocities, m/s.
+    a : array_like, shape (N, 3), optional
+        Accelerations, m/s^2.
+
+    Raises
+    ------
+    InputError
+        A ValueError naming the argument: a missing array, a wrong shape,
+        a non-finite value, fewer than two samples, times not strictly
+        increasing.
+    """
+
+    def __init__(self, t, p, v, a=None):
+        t = _array("t", t, (-1,))
+        n = len(t)
+        if n < 2:
+            raise InputError(("t",), "needs at least two samples", f"{n} sample(s)")
+        arrays = [_array(name, x, (n, 3)) for name, x in (("p", p), ("v", v))]
+        if a is not None:
+            arrays.append(_array("a", a, (n, 3)))
+        steps = np.diff(t)
+        if not np.all(steps > 0):
+            k = int(np.argmax(~(steps > 0)))
+            raise InputError(("t",), f"must increase strictly: t[{k + 1}] = {t[k + 1]!r} "
+                             f"after t[{k}] = {t[k]!r}")
+        self.t0 = float(t[0])
+        self.knots = t - t[0]
+        self.p, self.v = arrays[0], arrays[1]
+        self.a = arrays[2] if a is not None else None
+        super().__init__(float(self.knots[-1]), self._interpolate)
+
+    def _interpolate(self, t):
+        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
+        h = (self.knots[k + 1] - self.knots[k])[:, None]
+        s = (t - self.knots[k])[:, None] / h
+        if self.a is None:
+            basis = _CUBIC
+            ends = [self.p[k], h * self.v[k], self.p[k + 1], h * self.v[k + 1]]
+        else:
+            basis = _QUINTIC
+            ends = [self.p[k], h * self.v[k], h * h * self.a[k],
+                    self.p[k + 1], h * self.v[k + 1], h * h * self.a[k + 1]]
+        coef = np.einsum("bc,bnd->ncd", basis, np.stack(ends))     # (N, powers, 3)
+        out = []
+        for order in range(4):                                      # p, v, a, j
+            powers = np.arange(coef.shape[1])
+            factor = np.ones(len(powers))
+            for m in range(order):
+                factor *= np.clip(powers - m, 0, None)
+            exps = np.clip(powers - order, 0, None)
+            terms = factor * s ** exps                              # (N, powers)
+            out.append(np.einsum("nc,ncd->nd", terms, coef) / h ** order)
+        return tuple(out)
+
+
+#: The columns :func:`read_trajectory` needs.
+TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+
+
+def read_trajectory(csv_path) -> Sampled:
+    """The motion of a controller CSV (:func:`planner.export_csv`'s
+    format, or any CSV with the columns :data:`TRAJECTORY_COLUMNS`).
+
+    A :class:`Sampled` trajectory on the rows' t, p, v and a: at every row's
+    time it gives that row's position, velocity and acceleration back
+    exactly (to rounding); between rows the quintic Hermite interpolant
+    (C2).  The cable, drum and tension columns are not read: they follow
+    from the motion and the robot.
+
+    Parameters
+    ----------
+    csv_path : str or os.PathLike
+
+    Returns
+    -------
+    Sampled
+        Time 0 at the first row (the CSV's t = 0).
+
+    Raises
+    ------
+    ValueError
+        Naming the file (and line and column): from
+        :func:`planner.read_csv`, or an :class:`InputError` naming the
+        file for times that do not increase or fewer than two rows.
+    """
+    cols = read_csv(csv_path, required=TRAJECTORY_COLUMNS)
+
+    def xyz(*names):
+        return np.column_stack([cols[n] for n in names])
+
+    try:
+        return Sampled(cols["t"], xyz("x", "y", "z"), xyz("vx", "vy", "vz"),
+                       xyz("ax", "ay", "az"))
+    except InputError as err:
+        raise err.located(file=str(csv_path)) from None
