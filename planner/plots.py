@@ -218,9 +218,17 @@ def _draw_plane_pi(ax, robot, span, zorder=None):
 
 def _draw_frame_points(ax, robot, top=None, zorder=4):
     """Frame exit points a_i (squares, one colour per parallelogram, the two
-    of a pair joined) and the A* (black triangles), labelled, on a 3D axes
-    and optionally on a top view."""
+    of a pair joined) and the A* (black triangles) on a 3D axes and
+    optionally on a top view.
+
+    Returns
+    -------
+    list
+        Their labels, for :func:`_place_labels` once the view is final:
+        (point (3,), preferred direction (3,), text, colour).
+    """
     astar, frame = robot.astar, robot.frame
+    labels = []
     c = astar.mean(axis=0)
     offs = _label_offsets(robot)
     views = ((ax, 3),) if top is None else ((ax, 3), (top, 2))
@@ -234,23 +242,103 @@ def _draw_frame_points(ax, robot, top=None, zorder=4):
                          zorder=zorder + 1, **({"depthshade": False} if dims == 3 else {}))
             axis.scatter(*astar[k][:dims], color="black", s=45, marker="^", zorder=zorder + 2,
                          **({"depthshade": False} if dims == 3 else {}))
-        for m in (i, j):
-            ax.text(*(frame[m] + offs[m]), f"a{m + 1}", color=col, fontsize=10,
-                    ha="center", va="center", weight="bold")
-            if top is not None:
-                top.annotate(f"a{m + 1}", frame[m, :2], xytext=_points_offset(offs[m, :2], 13),
-                             textcoords="offset points", color=col, fontsize=10, ha="center",
-                             va="center", weight="bold", zorder=7)
-        lift = np.array([0.0, 0.0, 0.12 * robot.scale])
-        ax.text(*(astar[k] + lift), f"A*{name}", color="black", fontsize=10,
-                ha="center", weight="bold")
-        if top is not None:
-            # Outward from the centroid of the A*: away from the SEW triangle.
-            dx, dy = _points_offset((astar[k] - c)[:2], 9)
-            top.annotate(f"A*{name}", astar[k, :2], xytext=(dx, dy),
-                         textcoords="offset points", fontsize=10, weight="bold", zorder=7,
-                         ha="left" if dx > 3 else "right" if dx < -3 else "center",
-                         va="bottom" if dy > 3 else "top" if dy < -3 else "center")
+        labels += [(frame[m], offs[m], f"a{m + 1}", col) for m in (i, j)]
+        # The A*: above them in 3D; outward from their centroid on a top view.
+        labels.append((astar[k], np.array([0.0, 0.0, 1.0]), f"A*{name}", "black"))
+    return labels, [(p[:2], d[:2] if d[2] == 0 else (p - c)[:2], text, col)
+                    for p, d, text, col in labels]
+
+
+def _place_labels(ax, labels, fontsize=10, radius=10.0):
+    """Label points of a 2D or 3D axes so that no two labels (nor a label
+    and another labelled point, nor a text already on the axes) overlap on
+    the picture.  Call once the limits and the view are final.
+
+    Each label goes ``radius`` points from its point, in the first of 16
+    directions around it (tried from the one closest to its preferred
+    direction on the screen) where its box is free; when none is, where it
+    overlaps least.  On a 3D axes the labels are 2D annotations at the
+    points' projections: right for this view (a figure that is rotated
+    interactively keeps them where they were drawn).
+
+    Parameters
+    ----------
+    labels : list of (point (3,) or (2,), direction (3,) or (2,), text, colour)
+    """
+    from matplotlib.text import Text
+    if not labels:
+        return
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    pts = np.array([lab[0] for lab in labels], dtype=float)
+    dirs = np.array([lab[1] for lab in labels], dtype=float)
+    dirs /= np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-12)
+    ends = pts + 1e-3 * max(float(np.ptp(pts, axis=0).max()), 1e-9) * dirs
+    xy, xy_end = _screen(ax, pts), _screen(ax, ends)
+    anchor = ax.transData.transform(xy)
+    toward = ax.transData.transform(xy_end) - anchor
+    px = fig.dpi / 72.0
+    taken = [np.r_[a - 4 * px, a + 4 * px] for a in anchor]            # the markers
+    for t in ax.texts:
+        box = _text_box(t, renderer)
+        taken.append(np.array([box.x0, box.y0, box.x1, box.y1]))
+    angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    for k, (_, _, text, colour) in enumerate(labels):
+        box = Text(0, 0, text, fontsize=fontsize, weight="bold",
+                   figure=fig).get_window_extent(renderer)
+        half = np.array([box.width, box.height]) / 2
+        start = np.arctan2(toward[k, 1], toward[k, 0]) if np.any(toward[k]) else np.pi / 2
+        order = np.argsort(np.abs(np.angle(np.exp(1j * (angles - start)))))
+        best, best_cost = None, np.inf
+        for a in angles[order]:
+            d = np.array([np.cos(a), np.sin(a)])
+            # the box's centre far enough out along d that its edge is radius away
+            reach = radius * px + min(half[0] / max(abs(d[0]), 1e-9),
+                                      half[1] / max(abs(d[1]), 1e-9))
+            centre = anchor[k] + reach * d
+            rect = np.r_[centre - half, centre + half]
+            cost = sum(_overlap(rect, other) for j, other in enumerate(taken) if j != k)
+            if cost < best_cost:
+                best, best_cost = (centre, rect), cost
+            if cost == 0:
+                break
+        centre, rect = best
+        taken.append(rect)
+        ax.annotate(text, tuple(xy[k]), xytext=tuple((centre - anchor[k]) / px),
+                    textcoords="offset points", ha="center", va="center", fontsize=fontsize,
+                    weight="bold", color=colour, annotation_clip=False, zorder=12)
+
+
+def _screen(ax, points):
+    """The data coordinates (N, 2) the points (N, 3) of a 3D axes are drawn
+    at (its projection), or the points (N, 2) of a 2D axes."""
+    if not hasattr(ax, "get_proj"):
+        return points[:, :2]
+    from mpl_toolkits.mplot3d import proj3d
+    x, y, _ = proj3d.proj_transform(*points.T, ax.get_proj())
+    return np.c_[x, y]
+
+
+def _text_box(t, renderer):
+    """The box of a text's words, pixels (a 3D text where the view puts it;
+    an annotation without its leader)."""
+    from matplotlib.text import Text
+    if not hasattr(t, "_z"):
+        return Text.get_window_extent(t, renderer)
+    x, y = _screen(t.axes, np.array([[t._x, t._y, t._z]]))[0]
+    saved = (t._x, t._y)
+    t._x, t._y = x, y
+    try:
+        return Text.get_window_extent(t, renderer)
+    finally:
+        t._x, t._y = saved
+
+
+def _overlap(a, b) -> float:
+    """Area shared by two boxes (x0, y0, x1, y1), pixels^2."""
+    dx = min(a[2], b[2]) - max(a[0], b[0])
+    dy = min(a[3], b[3]) - max(a[1], b[1])
+    return float(dx * dy) if dx > 0 and dy > 0 else 0.0
 
 
 def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int = 60_000,
@@ -362,7 +450,7 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
                          label="plane Pi through the A* (singular: P stays below)"))
 
     # ------------------------------------------------- frame points and A*
-    _draw_frame_points(ax, robot, top)
+    labels3d, labels_top = _draw_frame_points(ax, robot, top)
     handles.append(Line2D([], [], marker="s", linestyle="-", color="#555555",
                           label="frame exit points a_i (one colour per parallelogram)"))
     handles.append(Line2D([], [], marker="^", linestyle="", color="black",
@@ -407,6 +495,8 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
     lo_a[2] = min(lo_a[2], bottom)
     hi_a[2] += 0.15 * robot.scale
     _frame_3d(ax, lo_a, hi_a, zoom=1.2, elev=20, azim=-60)
+    _place_labels(ax, labels3d)
+    _place_labels(top, labels_top)
     kind = "special layout" if robot.special else "general layout"
     fig.suptitle(f"Workspaces of the six-cable translational robot ({kind}): "
                  "static equilibrium, reachable, singular plane Pi", fontsize=13)
@@ -591,7 +681,7 @@ def _direct_labels(ax, items, fontsize=8.5, x=1.012):
     frac = np.clip(frac, 0.0, 1.0)
     height = ax.get_window_extent().height or 1.0
     gap = 1.25 * fontsize * ax.figure.dpi / 72.0 / height
-    placed = _spread(frac, gap, 0.0, 1.0)
+    placed = _spread(frac, gap, 0.5 * gap, 1.0 - 0.5 * gap)     # inside the panel's height
     for item, f, g in zip(items, frac, placed):
         text, col = item[1], item[2]
         weight = item[3] if len(item) > 3 else "normal"
@@ -599,7 +689,7 @@ def _direct_labels(ax, items, fontsize=8.5, x=1.012):
                     textcoords="axes fraction", color=col, fontsize=fontsize, va="center",
                     ha="left", annotation_clip=False, weight=weight,
                     arrowprops=dict(arrowstyle="-", color=col, linewidth=0.6,
-                                    shrinkA=0, shrinkB=0))
+                                    shrinkA=0, shrinkB=0, relpos=(0.0, 0.5)))
 
 
 #: Names of the constraints on the plan figure.
@@ -827,7 +917,7 @@ def plot_plan(robot, samples, path=None, title=None):
     shadow = np.c_[p[::max(1, n // PATH_POINTS), :2],
                    np.full(len(p[::max(1, n // PATH_POINTS)]), bottom)]
     ax.plot(*shadow.T, color="#aaaaaa", linewidth=1.0, zorder=3)
-    _draw_frame_points(ax, robot, zorder=4)
+    labels3d, _ = _draw_frame_points(ax, robot, zorder=4)
     _draw_path(ax, p, outside, zorder=8)
     ax.scatter(*p[0], s=90, color="#2ca02c", edgecolor="black", zorder=10, depthshade=False)
     ax.scatter(*p[-1], s=90, marker="s", color="white", edgecolor="black", zorder=10,
@@ -858,6 +948,7 @@ def plot_plan(robot, samples, path=None, title=None):
     pad = 0.04 * (hi_a - lo_a).max()
     lo_a, hi_a = lo_a - pad, hi_a + pad
     _frame_3d(ax, lo_a, hi_a, zoom=1.0, elev=22, azim=-62)
+    _place_labels(ax, labels3d)
     frac_out = float(np.mean(outside))
     fig.text(0.23, 0.885, "path of P", ha="center", fontsize=12, weight="bold")
     fig.text(0.23, 0.862, "— dark: inside the static workspace", ha="center",
@@ -900,9 +991,11 @@ def plot_plan(robot, samples, path=None, title=None):
         if np.isfinite(value):
             axis = ax_cap if broken and name == "τmax" else ax_tau
             axis.axhline(value, color="black", linewidth=1.2, linestyle="--")
+            under = name == "τmax" and not broken     # the top of the panel: below its line
             axis.annotate(f"{name} = {value:g} N", xy=(0.005, value),
-                          xycoords=("axes fraction", "data"), xytext=(0, 2),
-                          textcoords="offset points", fontsize=8.5, va="bottom")
+                          xycoords=("axes fraction", "data"), xytext=(0, -2 if under else 2),
+                          textcoords="offset points", fontsize=8.5,
+                          va="top" if under else "bottom")
     pad = 0.08 * max(t_hi - t_lo, 1e-9)
     if broken:
         ax_tau.set_ylim(t_lo - pad, t_hi + pad)
