@@ -341,6 +341,45 @@ def _overlap(a, b) -> float:
     return float(dx * dy) if dx > 0 and dy > 0 else 0.0
 
 
+def draw_scene(ax, robot, points):
+    """The static scene of a 3D view of the robot around a set of positions:
+    plane Pi, the static workspace (the prism under the A*, dotted for a
+    general layout, where it only bounds the static workspace), the frame
+    exit points a_i and the A*, labelled, framed and viewed like
+    :func:`plot_plan` (the animation draws the moving parts over it).
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        Made with ``computed_zorder=False``.
+    robot : Robot
+    points : array_like, shape (N, 3)
+        Positions of P the view must hold, m (the platform around them
+        is added).
+
+    Returns
+    -------
+    float
+        The floor z of the view, m.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    astar, frame = robot.astar, robot.frame
+    c = astar.mean(axis=0)
+    extent = max(robot.scale, float(np.ptp(p, axis=0).max()))
+    body = (p[:, None, :] + robot.platform[None]).reshape(-1, 3)
+    bottom = float(min(body[:, 2].min(), astar[:, 2].min())) - 0.2 * extent
+    reach = np.abs(np.vstack([body, frame])[:, :2] - c[:2]).max()
+    square = _draw_plane_pi(ax, robot, 1.05 * reach, zorder=1)
+    _draw_prism(ax, robot, bottom, outline=not robot.special, zorder=2)
+    labels, _ = _draw_frame_points(ax, robot, zorder=4)
+    shown = np.vstack([body, frame, astar, square, [[c[0], c[1], bottom]]])
+    lo, hi = shown.min(axis=0), shown.max(axis=0)
+    pad = 0.04 * (hi - lo).max()
+    _frame_3d(ax, lo - pad, hi + pad, zoom=1.0, elev=22, azim=-62)
+    _place_labels(ax, labels, fontsize=9)
+    return bottom
+
+
 def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int = 60_000,
                    seed: int = 0):
     """The robot's workspaces: a 3D view and a top view.

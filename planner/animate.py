@@ -1,0 +1,311 @@
+"""An animation of a controller CSV: the platform and its six cables over
+the static workspace (``planner animate``).
+
+:func:`animation` builds a :class:`Movie` of the CSV's rows (a notebook
+shows it as a player; ``.funcanimation()`` gives matplotlib's
+:class:`~matplotlib.animation.FuncAnimation`), :func:`save`
+writes one as a GIF (Pillow, which comes with matplotlib), an MP4 (needs
+the ``ffmpeg`` program) or an HTML page (the frames embedded, a player with
+buttons), and :func:`animate_csv` does both from a problem file and a CSV.
+
+Real time by default: one frame every ``speed / fps`` seconds of the motion
+(from t = 0, and the last row), each frame the CSV row nearest to its time,
+played at ``fps`` frames per second.  The work is bounded before anything
+is drawn: at most :data:`MAX_FRAMES` frames.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .export import _atomic_write, read_csv
+from .plots import PAIR_COLOURS, PATH_COLOUR, draw_scene, new_figure
+from .problem import load_problem
+
+#: Most frames of one animation (80 s of motion at 25 frames per second in
+#: real time; a longer motion needs ``speed`` > 1 or fewer ``fps``).
+MAX_FRAMES = 2000
+#: Frames per second unless told.
+DEFAULT_FPS = 25
+#: Largest ``fps`` accepted (a GIF counts time in 1/100 s).
+MAX_FPS = 100
+#: What :func:`save` writes, by the file's suffix.
+FORMATS = (".gif", ".mp4", ".html")
+#: Columns read from the CSV (the tensions ``tau_1`` .. ``tau_6`` too, when
+#: present; else they are computed from the robot).
+ROW_COLUMNS = ("t", "x", "y", "z", "ax", "ay", "az")
+
+
+def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
+    """The row shown in each frame.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        The CSV's times, s, increasing, from 0.
+    fps : float
+        Frames per second of the animation, 0 < fps <= :data:`MAX_FPS`.
+    speed : float
+        Seconds of motion per second of animation (1: real time), > 0.
+
+    Returns
+    -------
+    ndarray of int, shape (F,)
+        Index of the row nearest to each frame's time k speed / fps, and
+        the last row; F <= :data:`MAX_FRAMES`.
+
+    Raises
+    ------
+    InputError
+        For a bad ``fps`` or ``speed``, or more than :data:`MAX_FRAMES`
+        frames (checked before any frame is made).
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= MAX_FPS):
+        raise InputError(("fps",), f"must be a number of frames per second in (0, {MAX_FPS}]",
+                         fps)
+    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+        raise InputError(("speed",), "must be a finite number > 0 (1: real time)", speed)
+    step = speed / fps                                      # s of motion per frame
+    duration = float(t[-1] - t[0]) if len(t) else 0.0
+    count = math.floor(duration / step + 1e-9) + 1
+    count += (count - 1) * step < duration - 1e-9           # the last row
+    if count > MAX_FRAMES:
+        raise InputError(("fps",), f"{duration:.4g} s of motion at speed {speed:g} would take "
+                         f"{count} frames, more than {MAX_FRAMES}: raise the speed or lower "
+                         "the frames per second", fps)
+    times = np.minimum(t[0] + step * np.arange(count), t[-1])
+    idx = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
+    nearer_left = times - t[idx - 1] <= t[idx] - times
+    idx = np.where(nearer_left, idx - 1, idx) if len(t) > 1 else np.zeros(count, dtype=int)
+    idx[-1] = len(t) - 1
+    return idx
+
+
+def animation(robot, rows, fps: float = DEFAULT_FPS, speed: float = 1.0, dpi: float = 80):
+    """The animation of a CSV's motion.
+
+    Over the static scene of :func:`planner.plots.draw_scene` and the path
+    (faint), each frame draws the six cables from a_i to B_i = P + b_i (the
+    colour of their parallelogram, the even cable dashed; the slackest
+    cable thicker), the platform through the B_i, and writes the time and
+    the smallest and largest tension, naming their cables.  The scene is
+    drawn once in 3D and kept as a picture; the moving parts are drawn over
+    it where the same view puts them (always in front of the scene), which
+    makes a frame some ten times cheaper than a 3D redraw.
+
+    Parameters
+    ----------
+    robot : Robot
+    rows : dict of str -> ndarray, shape (N,)
+        Columns of the CSV (:func:`planner.read_csv`): t, x, y, z, ax, ay,
+        az, and the tensions tau_1 .. tau_6 if present.
+    fps, speed : float
+        As :func:`frame_rows`.
+    dpi : float
+        Dots per inch: the frames are 8 x 6 inches (640 x 480 pixels at 80).
+
+    Returns
+    -------
+    Movie
+    """
+    missing = [c for c in ROW_COLUMNS if c not in rows]
+    if missing:
+        raise InputError((missing[0],), "column missing from the CSV rows")
+    idx = frame_rows(rows["t"], fps, speed)
+    t = np.asarray(rows["t"], dtype=float)[idx]
+    p_all = np.column_stack([rows[c] for c in ("x", "y", "z")])
+    p = p_all[idx]
+    if all(f"tau_{i}" in rows for i in range(1, 7)):
+        tau = np.column_stack([rows[f"tau_{i}"] for i in range(1, 7)])[idx]
+    else:
+        tau = robot.cable_tensions(p, np.column_stack([rows[c] for c in ("ax", "ay", "az")])[idx])
+    scene, to_pixels = _scene(robot, p_all, dpi, f"speed x{speed:g}"
+                              + (" (real time)" if speed == 1 else "") + f", {fps:g} frames/s")
+    height, width = scene.shape[:2]
+    fig = new_figure((8.0, 6.0), dpi=dpi)
+    fig.figimage(scene, 0, 0, origin="upper", zorder=-1)    # pixel for pixel, not resampled
+    ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
+    ax.patch.set_alpha(0.0)
+    ax.set_xlim(0, width)
+    ax.set_ylim(0, height)
+    ax.set_axis_off()
+    frames = len(idx)
+    body = to_pixels((p[:, None, :] + robot.platform[None]).reshape(-1, 3)).reshape(frames, 6, 2)
+    exits = to_pixels(robot.frame)
+    centre = to_pixels(p)
+    cables = [ax.plot([], [], color=PAIR_COLOURS[i // 2], linewidth=1.4,
+                      linestyle="-" if i % 2 == 0 else (0, (4, 2)))[0] for i in range(6)]
+    order = np.argsort(np.arctan2(robot.platform[:, 1], robot.platform[:, 0]))
+    ring = np.r_[order, order[:1]]
+    plate = ax.plot([], [], color="black", linewidth=2.0)[0]
+    dot = ax.plot([], [], marker="o", color="black", markersize=4)[0]
+    clock = fig.text(0.02, 0.96, "", fontsize=12, weight="bold", va="top", family="monospace")
+    tension = fig.text(0.98, 0.96, "", fontsize=11, va="top", ha="right", family="monospace")
+
+    def draw(k):
+        lo, hi = int(np.argmin(tau[k])), int(np.argmax(tau[k]))
+        for i, line in enumerate(cables):
+            line.set_data(*np.array([exits[i], body[k, i]]).T)
+            line.set_linewidth(2.8 if i == lo else 1.4)
+        plate.set_data(*body[k, ring].T)
+        dot.set_data([centre[k, 0]], [centre[k, 1]])
+        clock.set_text(f"t = {t[k]:7.3f} s")
+        tension.set_text(f"min tension τ{lo + 1} = {tau[k, lo]:.3g} N\n"
+                         f"max tension τ{hi + 1} = {tau[k, hi]:.3g} N")
+        return cables + [plate, dot, clock, tension]
+
+    return Movie(fig, draw, frames, fps)
+
+
+class Movie:
+    """The frames of an animation: a figure and the function that draws
+    frame k on it.  A notebook shows it as a player (HTML).
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+    draw : callable
+        ``draw(k)`` puts frame k (0 <= k < ``frames``) on the figure.
+    frames : int
+    fps : float
+    """
+
+    def __init__(self, figure, draw, frames: int, fps: float):
+        self.figure, self.draw, self.frames, self.fps = figure, draw, frames, fps
+
+    def funcanimation(self):
+        """A :class:`matplotlib.animation.FuncAnimation` of the frames."""
+        from matplotlib.animation import FuncAnimation
+        return FuncAnimation(self.figure, self.draw, frames=self.frames,
+                             interval=1000.0 / self.fps, blit=False, repeat=True)
+
+    def to_jshtml(self) -> str:
+        """An HTML player with every frame embedded (matplotlib's)."""
+        import matplotlib
+        with matplotlib.rc_context({"animation.embed_limit": 4096.0}):   # MB; frames bounded
+            return self.funcanimation().to_jshtml(fps=self.fps)
+
+    def _repr_html_(self) -> str:
+        return self.to_jshtml()
+
+    def save(self, path):
+        """:func:`save` of this movie."""
+        return save(self, path)
+
+
+def _scene(robot, p, dpi, note):
+    """The static scene drawn once, with ``note`` under the clock: (RGBA
+    picture (H, W, 4), a function that maps points (M, 3) to their pixels
+    (M, 2) on it, origin bottom left)."""
+    from mpl_toolkits.mplot3d import proj3d
+    fig = new_figure((8.0, 6.0), dpi=dpi)
+    fig.text(0.02, 0.91, note, fontsize=9, va="top", color="#555555")
+    ax = fig.add_axes([0.0, 0.0, 1.0, 0.9], projection="3d", computed_zorder=False)
+    draw_scene(ax, robot, p)
+    step = max(1, len(p) // 4000)
+    ax.plot(*p[::step].T, color=PATH_COLOUR, linewidth=1.0, alpha=0.6, zorder=6)
+    fig.canvas.draw()
+    picture = np.asarray(fig.canvas.buffer_rgba()).copy()
+
+    def to_pixels(points):
+        x, y, _ = proj3d.proj_transform(*np.asarray(points, dtype=float).T, ax.get_proj())
+        return ax.transData.transform(np.c_[x, y])
+
+    return picture, to_pixels
+
+
+def save(movie, path):
+    """Write a :class:`Movie` to ``path``, as its suffix says
+    (:data:`FORMATS`): ``.gif`` (Pillow), ``.mp4`` (ffmpeg) or ``.html`` (a
+    page with the frames embedded and a player).  Each frame is drawn once.
+    The file appears whole or not at all (written beside, then renamed;
+    inside ``with planner.export._Outputs()`` with the run's other files).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    InputError
+        For another suffix, or ``.mp4`` without the ``ffmpeg`` program
+        (before any frame is drawn).
+    """
+    from matplotlib.animation import FFMpegWriter, PillowWriter
+    path = Path(path)
+    check_format(path)
+    suffix = path.suffix.lower()
+    if suffix == ".html":
+        text = ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>"
+                f"{html.escape(path.stem)}</title></head><body>\n{movie.to_jshtml()}\n"
+                "</body></html>\n")
+        _atomic_write([(path, lambda fh: fh.write(text))])
+        return path
+    writer = PillowWriter(fps=movie.fps) if suffix == ".gif" else FFMpegWriter(fps=movie.fps)
+    with tempfile.TemporaryDirectory(prefix="planner-animate-") as folder:
+        scratch = os.path.join(folder, "animation" + suffix)
+        with writer.saving(movie.figure, scratch, movie.figure.dpi):
+            for k in range(movie.frames):
+                movie.draw(k)
+                writer.grab_frame()
+
+        def copy(fh):
+            with open(scratch, "rb") as src:
+                shutil.copyfileobj(src, fh)
+
+        _atomic_write([(path, copy)], binary=True)
+    return path
+
+
+def check_format(path) -> None:
+    """InputError unless :func:`save` can write ``path`` here: a suffix of
+    :data:`FORMATS`, and for ``.mp4`` the ``ffmpeg`` program installed."""
+    from matplotlib.animation import writers
+    suffix = Path(path).suffix.lower()
+    if suffix not in FORMATS:
+        raise InputError(("path",), "the animation's file name must end in "
+                         + ", ".join(FORMATS), str(path))
+    if suffix == ".mp4" and not writers.is_available("ffmpeg"):
+        raise InputError(("path",), "an .mp4 needs the ffmpeg program, which is not "
+                         "installed: write a .gif or .html instead", str(path))
+
+
+def animate_csv(problem, csv, path=None, fps: float = DEFAULT_FPS, speed: float = 1.0):
+    """Animate a CSV on a problem's robot (:func:`animation`), and write it
+    (:func:`save`) when ``path`` is given.
+
+    Parameters
+    ----------
+    problem : str, path-like, Problem or Robot
+        A problem file, a loaded problem or its robot.
+    csv : str or path-like
+        A controller CSV (:func:`planner.export_csv`'s format; the columns
+        :data:`ROW_COLUMNS` at least).
+    path : str, path-like or None
+        The file to write (.gif, .mp4 or .html); None returns the animation.
+    fps, speed : float
+        As :func:`frame_rows`.
+
+    Returns
+    -------
+    Movie or pathlib.Path
+        The movie without ``path`` (a notebook shows it), else the file.
+    """
+    if path is not None:
+        check_format(path)
+    robot = problem
+    if isinstance(problem, (str, os.PathLike)):
+        robot = load_problem(problem).robot
+    robot = getattr(robot, "robot", robot)
+    rows = read_csv(csv, required=ROW_COLUMNS)
+    movie = animation(robot, rows, fps=fps, speed=speed)
+    return movie if path is None else save(movie, path)
