@@ -783,6 +783,58 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     return payload
 
 
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("csv", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "movie", type=_OutPath(), required=True,
+              help="The animation to write: .gif, .mp4 (needs ffmpeg) or .html.")
+@click.option("--speed", type=float, default=1.0, show_default=True,
+              help="Seconds of motion per second of animation (1: real time).")
+@click.option("--fps", type=float, default=25.0, show_default=True,
+              help="Frames per second; a frame every speed/fps seconds of motion.")
+@_options
+def animate(problem, csv, movie, speed, fps, out):
+    """Animate a CSV: the platform and its six cables over the static workspace.
+
+    \b
+    Each frame shows the CSV row nearest to its time, the time and the
+    smallest and largest cable tension; real time by default. At most 2000
+    frames: raise --speed or lower --fps for a longer motion. The output is
+    checked like plan -o (not an input, not a folder, a device or a link)
+    and written whole or not at all.
+    Example:
+      planner animate problems/circle_sec7.yaml out/circle_sec7.csv -o circle.gif
+    """
+    from . import animate as anim
+    from .export import _Outputs, read_csv
+    from .problem import load_problem
+    target = _Target(movie, ("--output",), explicit=True)
+    if movie == "-":
+        raise target.error("an animation cannot go to stdout: give a file name")
+    try:
+        anim.check_format(movie)
+    except InputError as err:
+        raise target.error(err.message) from None
+    _check_outputs([target], inputs={"the problem file": problem, "the CSV file": csv})
+    robot = load_problem(problem).robot
+    try:
+        rows = read_csv(csv, required=anim.ROW_COLUMNS)
+    except InputError:
+        raise
+    except ValueError as exc:
+        raise InputError((), str(exc)) from None
+    try:
+        frames = len(anim.frame_rows(rows["t"], fps=fps, speed=speed))
+    except InputError as err:
+        raise InputError((f"--{err.key[0]}",), err.message, err.value) from None
+    with _working("animating", not (out.quiet or out.as_json) and sys.stderr.isatty()):
+        with _Outputs() as outputs:
+            outputs.folder(movie)
+            anim.save(anim.animation(robot, rows, fps=fps, speed=speed), movie)
+    out.say(f"wrote {movie}: {frames} frames at {fps:g} frames/s, speed x{speed:g}")
+    return {"animation": movie, "frames": frames, "fps": fps, "speed": speed}
+
+
 class _working:
     """An elapsed-time bar on the terminal while a long call runs (tqdm,
     refreshed from a background thread); nothing when ``enabled`` is False."""

@@ -380,6 +380,101 @@ def draw_scene(ax, robot, points):
     return bottom
 
 
+#: Colour of the constraint-singularity quadric Sigma and of the
+#: interference planes on the workspace figure.
+SIGMA_COLOUR = "#cc79a7"
+INTERFERENCE_COLOUR = "#555555"
+
+
+def _sigma_is_plane_pi(robot) -> bool:
+    """Whether Sigma is plane Pi counted twice: Q of rank one and zero on
+    the A* (the special layouts of Sec. 4: det A' = k h^2, h the height
+    below Pi)."""
+    from .workspace import constraint_quadric, quadric_scale, quadric_value
+    eig = np.sort(np.abs(np.linalg.eigvalsh(constraint_quadric(robot))))
+    on_pi = np.abs(quadric_value(robot, robot.astar)).max() / quadric_scale(robot)
+    return bool(eig[-2] <= 1e-9 * eig[-1] and on_pi <= 1e-9)
+
+
+def _draw_sigma(ax, top, robot, centre, half, bottom, z_cut, slices=6, n=120):
+    """The quadric Sigma (det A' = 0) below plane Pi: on the 3D axes its
+    horizontal sections at up to ``slices`` heights, spread over the heights
+    between ``bottom`` and the highest A* where it is found (on a coarse
+    search of 60 heights), and at ``z_cut`` on the top view.  Returns
+    whether any of it was drawn."""
+    from .workspace import quadric_value
+
+    def section(z, n=n):
+        gx, gy = np.meshgrid(np.linspace(centre[0] - half, centre[0] + half, n),
+                             np.linspace(centre[1] - half, centre[1] + half, n))
+        q = np.c_[gx.ravel(), gy.ravel(), np.full(gx.size, z)]
+        v = quadric_value(robot, q)
+        v[robot.height_below_plane(q) <= 0] = np.nan             # P stays below Pi
+        v = v.reshape(gx.shape)
+        crosses = np.nanmin(v) < 0 < np.nanmax(v) if np.isfinite(v).any() else False
+        return gx, gy, v, crosses
+
+    heights = np.linspace(bottom, robot.astar[:, 2].max(), 60)
+    found = [z for z in heights if section(z, n=40)[3]]
+    picks = [found[k] for k in np.unique(np.linspace(0, len(found) - 1, slices).round()
+                                         .astype(int))] if found else []
+    for z in picks:
+        gx, gy, v, crosses = section(z)
+        if crosses:
+            ax.contour(gx, gy, v, levels=[0.0], zdir="z", offset=z, colors=[SIGMA_COLOUR],
+                       linewidths=1.4)
+    gx, gy, v, crosses = section(z_cut)
+    if crosses:
+        top.contour(gx, gy, v, levels=[0.0], colors=[SIGMA_COLOUR], linewidths=1.4, zorder=6)
+    return bool(picks) or bool(crosses)
+
+
+def _plane_trace(plane, z, centre, half):
+    """The segment where an interference plane cuts the horizontal plane at
+    height z inside the square of half-side ``half`` about ``centre`` (x, y),
+    shape (2, 3), or None."""
+    normal, point = plane.normal, plane.point
+    direction = np.array([-normal[1], normal[0], 0.0])
+    if np.linalg.norm(direction) <= 1e-9:
+        return None                                          # a horizontal plane
+    direction /= np.linalg.norm(direction)
+    # the point of the line nearest the centre: n . (x - point) = 0 with x_z = z
+    nxy = normal[:2]
+    offset = (normal @ point - normal[2] * z - nxy @ centre[:2]) / (nxy @ nxy)
+    base = np.r_[centre[:2] + offset * nxy, z]
+    lo, hi = -np.inf, np.inf
+    for k in range(2):                                       # clip to the square
+        if abs(direction[k]) > 1e-12:
+            a = (centre[k] - half - base[k]) / direction[k]
+            b = (centre[k] + half - base[k]) / direction[k]
+            lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+        elif abs(base[k] - centre[k]) > half:
+            return None
+    if not lo < hi:
+        return None
+    return np.array([base + lo * direction, base + hi * direction])
+
+
+def _draw_interference(ax, top, robot, centre, half, bottom, z_cut):
+    """The interference planes Omega_ik of Eq. 29 (cables i and k coplanar):
+    their traces on the floor of the 3D view and on the top view's
+    section.  Returns the legend text."""
+    from .workspace import interference_planes
+    planes = interference_planes(robot)
+    shown = [pl for pl in planes if pl.is_plane]
+    for pl in shown:
+        for axis, z, dims in ((ax, bottom, 3), (top, z_cut, 2)):
+            seg = _plane_trace(pl, z, centre, half)
+            if seg is not None:
+                axis.plot(*seg[:, :dims].T, color=INTERFERENCE_COLOUR, linewidth=0.7,
+                          linestyle=(0, (5, 3)), alpha=0.8, zorder=5)
+    text = f"interference planes Ω_ik (Eq. 29, cables i, k coplanar): {len(shown)} traces"
+    other = len(planes) - len(shown)
+    if other:
+        text += f"; {other} pairs coplanar at every pose (no plane)"
+    return text
+
+
 def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int = 60_000,
                    seed: int = 0):
     """The robot's workspaces: a 3D view and a top view.
@@ -514,14 +609,27 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
                          zorder=1)
             top.contour(gx, gy, rw.astype(float), levels=[0.5], colors=["#777777"],
                         linewidths=1.0, zorder=2)
+    # ------------------------------- quadric Sigma and interference planes
+    if _sigma_is_plane_pi(robot):
+        sigma_text = "quadric Σ (constraint singularity): plane Π, counted twice"
+    elif _draw_sigma(ax, top, robot, c, half, bottom, z_cut):
+        sigma_text = ("quadric Σ (constraint singularity, det A' = 0): horizontal sections "
+                      "below Π")
+    else:
+        sigma_text = "quadric Σ (constraint singularity): no point below Π in view"
+    handles.append(Line2D([], [], color=SIGMA_COLOUR, linewidth=1.4, label=sigma_text))
+    handles.append(Line2D([], [], color=INTERFERENCE_COLOUR, linewidth=0.7,
+                          linestyle=(0, (5, 3)),
+                          label=_draw_interference(ax, top, robot, c, half, bottom, z_cut)
+                          + " on the floor and the top view"))
     top.set_xlim(c[0] - half, c[0] + half)
     top.set_ylim(c[1] - half, c[1] + half)
     top.set_aspect("equal")
     top.grid(True, alpha=0.3)
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
-    top.set_title(f"top view; grey: reachable section at z = {z_cut:.2f} m"
-                  if has_rw else "top view", fontsize=11)
+    top.set_title(f"top view at z = {z_cut:.2f} m" + ("; grey: reachable section"
+                                                       if has_rw else ""), fontsize=11)
 
     # -------------------------------------------------- 3D framing, labels
     shown = [astar, frame, np.array([[c[0], c[1], bottom]])]
