@@ -813,9 +813,11 @@ def _spread(y, gap, lo, hi):
     return out
 
 
-def _direct_labels(ax, items, fontsize=8.5, x=1.012):
+def direct_labels(ax, items, fontsize=8.5, x=1.012):
     """Labels in the right margin of ``ax``, one per curve, next to its last
-    value and pushed apart so they never overlap, each with a thin leader.
+    value and pushed apart so they never overlap, each with a thin leader
+    (:func:`plot_plan`'s, and the tension panel of
+    :func:`planner.simulate.plot_simulation`).
 
     ``items``: (y in data units, text, colour[, font weight]).  Call after
     the y limits are final.
@@ -1230,11 +1232,11 @@ def plot_plan(robot, samples, path=None, title=None):
             axis.tick_params(labelbottom=False)
     ax_m.set_xlim(t[0], t[-1] if n > 1 else t[0] + 1.0)
     # Direct labels once the limits are final.
-    _direct_labels(ax_tau, labels)
+    direct_labels(ax_tau, labels)
     for axis, data in ((ax_th, ang), (ax_om, spd)):
-        _direct_labels(axis, [(data[-1, k], f"pair {name}", PAIR_COLOURS[k])
+        direct_labels(axis, [(data[-1, k], f"pair {name}", PAIR_COLOURS[k])
                               for k, name in enumerate(PAIR_NAMES)])
-    _direct_labels(ax_m, m_labels, fontsize=8)
+    direct_labels(ax_m, m_labels, fontsize=8)
 
     # ------------------------------------------------------------- title
     kind = "special layout" if robot.special else "general layout"

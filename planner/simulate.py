@@ -92,7 +92,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .elastic import damping_time, home_command, home_state
-from .plots import finish, new_figure
+from .plots import direct_labels, finish, new_figure
 from .robot import PAIR_NAMES
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
@@ -1362,6 +1362,13 @@ def tilt_sensitivity(robot, rows, com_offsets=(0.005, 0.01, 0.015, 0.02),
 
 
 # ---------------------------------------------------------------- plots
+#: Colour (colour-blind safe) and line style of each cable's simulated
+#: tension in :func:`plot_simulation`: six colours, the even cable of each
+#: pair dash-dotted, so that cables of equal tension stay apart.
+CABLE_COLOURS = ("#d55e00", "#e69f00", "#009e73", "#56b4e9", "#0072b2", "#cc79a7")
+CABLE_STYLES = ("-", "-.", "-", "-.", "-", "-.")
+
+
 def _angle_unit(largest_deg: float):
     """(scale from degrees, label) so that the largest angle reads well."""
     if largest_deg >= 0.1 or largest_deg == 0:
@@ -1378,8 +1385,9 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     Three panels sharing the time axis: |p_sim - p_plan| (mm) with the
     tolerance; roll, pitch, yaw w.r.t. the planned orientation (unit chosen
     to fit, the paper's Fig. 9 in degrees); the six simulated tensions
-    (solid) over the planned rigid-cable ones (dashed), slack intervals
-    shaded.  Built on an Agg canvas, no pyplot.
+    (:data:`CABLE_COLOURS`, :data:`CABLE_STYLES`, a legend entry each) over
+    the planned rigid-cable ones (dotted), slack intervals shaded.  Built
+    on an Agg canvas, no pyplot.
 
     Parameters
     ----------
@@ -1395,7 +1403,7 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     matplotlib.figure.Figure, pathlib.Path or file
         The Figure without ``path``, else the file written.
     """
-    colours = ("#d55e00", "#e69f00", "#009e73", "#56b4e9", "#0072b2", "#cc79a7")
+    colours = CABLE_COLOURS
     fig = new_figure((11.0, 8.6))
     axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.25]})
     t = result.t
@@ -1433,15 +1441,14 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     ax.legend(**legend)
 
     ax = axes[2]
-    for i in range(6):
-        ax.plot(t, result.tensions_plan[:, i], color=colours[i], lw=0.8, ls="--", alpha=0.8)
-        ax.plot(t, result.tensions[:, i], color=colours[i], lw=1.0, label=f"cable {i + 1}")
-    ax.plot([], [], color="0.4", lw=0.8, ls="--", label="planned\n(rigid cables)")
+    for i in range(6):        # a colour each; the even cable of a pair dash-dotted
+        ax.plot(t, result.tensions_plan[:, i], color=colours[i], lw=0.8, ls=":", alpha=0.7)
+        ax.plot(t, result.tensions[:, i], color=colours[i], lw=1.2, ls=CABLE_STYLES[i],
+                label=f"cable {i + 1} (pair {PAIR_NAMES[i // 2]})")
     for start, end in _union(result.slack):
         ax.axvspan(start, max(end, start + 0.002), color="#d55e00", alpha=0.15, lw=0)
     if result.slack:
         ax.axvline(result.slack[0].start, color="#d55e00", lw=1.0)
-        ax.plot([], [], color="#d55e00", lw=6, alpha=0.15, label="some cable\nslack")
     ax.axhline(0, color="0.3", lw=0.6)
     peak, planned = float(result.tensions.max()), float(result.tensions_plan.max())
     note = ""
@@ -1452,16 +1459,33 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     ax.set_xlabel("t (s)")
     slack = (f"{len(result.slack)} slack event(s), the first: {result.slack[0].describe()}"
              if result.slack else "no cable went slack")
-    ax.set_title(f"cable tensions: min {result.min_tension.min():.3g} N; {slack}{note}",
+    ax.set_title(f"cable tensions: min {result.min_tension.min():.3g} N; {slack}{note}"
+                 + ("\n(dotted: planned on rigid cables; shaded: a cable slack)"
+                    if result.slack else "\n(dotted: planned on rigid cables)"),
                  fontsize=10, loc="left")
-    ax.legend(**legend)
     for a in axes:
         a.grid(True, color="0.9", lw=0.6)
         a.set_xlim(t[0], t[-1])
     head = title or (("OK: " if result.ok else "NOT OK: ") + result.case.describe())
     fig.suptitle(head, fontsize=11, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
+    direct_labels(axes[2], _tension_labels(result.tensions), fontsize=8.5)
     return finish(fig, path)
+
+
+def _tension_labels(tensions) -> list:
+    """Direct labels of the six tension curves (N, 6) at their last values:
+    one label for the two cables of a pair that carry the same tension."""
+    items = []
+    for k, name in enumerate(PAIR_NAMES):
+        i, j = 2 * k, 2 * k + 1
+        a, b = tensions[:, i], tensions[:, j]
+        if np.allclose(a, b, rtol=1e-6, atol=1e-6 * max(1.0, float(np.abs(a).max()))):
+            items.append((a[-1], f"cables {i + 1} = {j + 1}", CABLE_COLOURS[i]))
+        else:
+            items += [(a[-1], f"cable {i + 1}", CABLE_COLOURS[i]),
+                      (b[-1], f"cable {j + 1}", CABLE_COLOURS[j])]
+    return items
 
 
 def _union(events):

@@ -201,7 +201,7 @@ def test_the_path_is_red_exactly_where_it_leaves_the_static_workspace():
     assert max(far) <= step
 
 
-def test_direct_labels_are_spread_apart():
+def testdirect_labels_are_spread_apart():
     from planner.plots import _spread
     y = np.array([0.5, 0.51, 0.52, 0.99, 1.0, 0.0])
     out = _spread(y, 0.05, 0.0, 1.0)
