@@ -240,6 +240,10 @@ class Sampled(Trajectory):
             exps = np.clip(powers - order, 0, None)
             terms = factor * s ** exps                              # (N, powers)
             out.append(np.einsum("nc,ncd->nd", terms, coef) / h ** order)
+        last = t >= self.knots[-1]                 # the last sample exactly (s = 1 rounds)
+        for x, given in zip(out, (self.p, self.v, self.a)):
+            if given is not None:
+                x[last] = given[-1]
         return tuple(out)
 
 
