@@ -400,8 +400,8 @@ def _draw_sigma(ax, top, robot, centre, half, bottom, z_cut, slices=6, n=120):
     """The quadric Sigma (det A' = 0) below plane Pi: on the 3D axes its
     horizontal sections at up to ``slices`` heights, spread over the heights
     between ``bottom`` and the highest A* where it is found (on a coarse
-    search of 60 heights), and at ``z_cut`` on the top view.  Returns
-    whether any of it was drawn."""
+    search of 60 heights), and at ``z_cut`` on the top view.  Returns the
+    heights of the sections drawn, in order (the top view's last), m."""
     from .workspace import quadric_value
 
     def section(z, n=n):
@@ -418,15 +418,18 @@ def _draw_sigma(ax, top, robot, centre, half, bottom, z_cut, slices=6, n=120):
     found = [z for z in heights if section(z, n=40)[3]]
     picks = [found[k] for k in np.unique(np.linspace(0, len(found) - 1, slices).round()
                                          .astype(int))] if found else []
+    drawn = []
     for z in picks:
         gx, gy, v, crosses = section(z)
         if crosses:
             ax.contour(gx, gy, v, levels=[0.0], zdir="z", offset=z, colors=[SIGMA_COLOUR],
                        linewidths=1.4)
+            drawn.append(float(z))
     gx, gy, v, crosses = section(z_cut)
     if crosses:
         top.contour(gx, gy, v, levels=[0.0], colors=[SIGMA_COLOUR], linewidths=1.4, zorder=6)
-    return bool(picks) or bool(crosses)
+        drawn.append(float(z_cut))
+    return drawn
 
 
 def _plane_trace(plane, z, centre, half):

@@ -8,34 +8,31 @@ from mpl_toolkits.mplot3d.art3d import Text3D
 
 
 def text_boxes(fig):
-    """(text, Bbox in pixels) of every visible, non-empty text of ``fig``
-    that is not a tick label: the figure's texts, axes titles and labels,
-    ``text`` and ``annotate`` texts (their words only, not the leader), the
-    texts of a 3D axes where the view puts them, and legend entries."""
-    fig.canvas.draw()
+    """(text, Bbox in pixels) of every visible, non-empty text the package
+    puts on ``fig``: the figure's texts, axes titles, ``text`` and
+    ``annotate`` texts (their words only, not the leader), the texts of a 3D
+    axes where the view puts them -- not the tick and axis labels and the
+    legends, which matplotlib lays out itself when it draws.
+
+    Measured without drawing the figure (its words only need the renderer's
+    fonts), so checking a figure costs little more than building it."""
     renderer = fig.canvas.get_renderer()
     found = list(fig.texts)
     for ax in fig.axes:
-        found += list(ax.texts) + [ax.title, ax._left_title, ax._right_title,
-                                   ax.xaxis.label, ax.yaxis.label]
-        if hasattr(ax, "zaxis"):
-            found.append(ax.zaxis.label)
-        legend = ax.get_legend()
-        if legend is not None:
-            found += legend.get_texts()
-    for legend in fig.legends:
-        found += legend.get_texts()
+        found += list(ax.texts) + [ax.title, ax._left_title, ax._right_title]
     out = []
     for t in found:
         if not t.get_visible() or not t.get_text().strip():
             continue
         if isinstance(t, Text3D):
-            x, y, _ = proj3d.proj_transform(t._x, t._y, t._z, t.axes.M)
+            x, y, _ = proj3d.proj_transform(t._x, t._y, t._z, t.axes.get_proj())
             saved = (t._x, t._y)
             t._x, t._y = x, y
             box = Text.get_window_extent(t, renderer)
             t._x, t._y = saved
         else:
+            if hasattr(t, "update_positions"):   # an annotation: its text where drawn
+                t.update_positions(renderer)
             box = Text.get_window_extent(t, renderer)
         out.append((t.get_text(), box))
     return out
