@@ -1385,9 +1385,10 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     Three panels sharing the time axis: |p_sim - p_plan| (mm) with the
     tolerance; roll, pitch, yaw w.r.t. the planned orientation (unit chosen
     to fit, the paper's Fig. 9 in degrees); the six simulated tensions
-    (:data:`CABLE_COLOURS`, :data:`CABLE_STYLES`, a legend entry each) over
-    the planned rigid-cable ones (dotted), slack intervals shaded.  Built
-    on an Agg canvas, no pyplot.
+    (:data:`CABLE_COLOURS`, :data:`CABLE_STYLES`, a label at the end of
+    each curve, one for two cables of equal tension) over the planned
+    rigid-cable ones (dotted), slack intervals shaded.  Built on an Agg
+    canvas, no pyplot.
 
     Parameters
     ----------

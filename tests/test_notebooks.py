@@ -12,7 +12,7 @@ from planner.errors import InputError
 from planner.result import Result
 from planner.trajectory import Sampled
 
-from test_plots import PNG, circle, general, sec7
+from test_plots import PNG, general
 
 PROBLEM = "problems/circle_sec7.yaml"
 
@@ -39,8 +39,6 @@ def rest_to_rest(duration=0.6, d=(0.08, 0.04, -0.03), home=(0.0, 0.0, -0.6)):
 def test_every_plot_function_returns_its_figure_without_a_path(tmp_path):
     from planner.robust import Certificate, plot_certificate
     from planner.simulate import Sensitivity, plot_sensitivity
-    from planner.plots import plot_plan, plot_workspace
-    s = circle(periods=0.3, rate=100.0)
     cert = Certificate(3, 0, 0.6, 0, {}, {}, {}, {}, {},
                        [{"min_tension": 2.0 + k, "max_tracking_error": 1e-4 * k,
                          "max_tilt_deg": 0.1 * k} for k in range(3)])
@@ -48,8 +46,8 @@ def test_every_plot_function_returns_its_figure_without_a_path(tmp_path):
              "max_tilt": 0.002 * value, "max_rotation": 0.003 * value}
             for kind, value in (("none", 0.0), ("com_x", 0.01), ("mismatch_12", 0.002))]
     sens = Sensitivity(rows, {"case": "test", "duration": 1.0, "dt": 5e-4}, 0.0)
-    for fig in (plot_plan(sec7(), s), plot_workspace(sec7(), samples=500),
-                plot_certificate(cert), plot_sensitivity(sens)):
+    # (plot_plan and plot_workspace without a path: tests/test_pictures.py)
+    for fig in (plot_certificate(cert), plot_sensitivity(sens)):
         assert isinstance(fig, Figure)
         assert fig.canvas.__class__.__name__ == "FigureCanvasAgg"     # not pyplot's
     # with a path they write it (plot_plan's and plot_workspace's own tests too)

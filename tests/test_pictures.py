@@ -3,6 +3,7 @@ each other; the workspace figure draws Sigma and the interference planes."""
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 from planner.plots import plot_plan, plot_workspace
 from planner.workspace import interference_planes
@@ -16,6 +17,7 @@ def test_no_words_overlap_on_the_plan_figure(layout):
     robot = sec7() if layout == "sec7" else general()
     s = circle(periods=1.0, rate=100.0)
     fig = plot_plan(robot, with_spike(s, 50))          # violated rows and labels too
+    assert isinstance(fig, Figure)                     # no path: the figure
     words = [w for w, _ in text_boxes(fig)]
     assert {"a1", "a4", "A*12", "start = end"} <= set(words)     # 3D labels are counted
     assert overlapping_texts(fig) == []
@@ -27,6 +29,7 @@ def test_no_words_overlap_on_the_plan_figure(layout):
 def test_the_workspace_figure_names_sigma_and_the_interference_planes(layout, sigma):
     robot = sec7() if layout == "sec7" else general()
     fig = plot_workspace(robot, samples=2000)
+    assert isinstance(fig, Figure)
     assert overlapping_texts(fig) == []
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert sigma in legend
