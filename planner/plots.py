@@ -324,6 +324,8 @@ def _text_box(t, renderer):
     an annotation without its leader)."""
     from matplotlib.text import Text
     if not hasattr(t, "_z"):
+        if hasattr(t, "update_positions"):         # an annotation: where it will be drawn
+            t.update_positions(renderer)
         return Text.get_window_extent(t, renderer)
     x, y = _screen(t.axes, np.array([[t._x, t._y, t._z]]))[0]
     saved = (t._x, t._y)
