@@ -1,5 +1,9 @@
 """Figures (matplotlib, imported only when a plot is asked for).
 
+Every plot function of the package takes ``path=None`` and returns the
+matplotlib Figure when no path is given (a notebook shows it), or writes
+the picture to ``path`` and returns the file written (:func:`finish`).
+
 - :func:`plot_workspace`: the static and reachable workspaces, plane Pi.
 - :func:`plot_plan`: a planned motion: its path against the static
   workspace, the cable tensions, the winches and every constraint margin
@@ -40,19 +44,46 @@ def _frame_3d(ax, lo, hi, zoom, elev, azim):
     ax.view_init(elev=elev, azim=azim)
 
 
-def _figure(size):
+def new_figure(size, dpi: float = 110):
+    """A matplotlib Figure on its own Agg canvas: never registered with
+    pyplot, so a script's pyplot state and backend are left alone; a
+    notebook shows it when it is the value of a cell.
+
+    Parameters
+    ----------
+    size : (float, float)
+        Width and height, inches.
+    dpi : float
+        Dots per inch of the canvas (and of a PNG written from it).
+    """
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
-    fig = Figure(figsize=size, dpi=110)
+    fig = Figure(figsize=size, dpi=dpi)
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig, path):
-    """Write ``fig`` to ``path``: a file name (its folder made; the format
-    from its suffix) or a binary file object (PNG).  Returns a Path for a
-    name, else the file object."""
+def finish(fig, path=None):
+    """What every plot function of the package returns.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str, path-like, binary file or None
+        None: ``fig`` is returned (to show in a notebook, or to change and
+        save).  A file name: the figure is written there, its folder made
+        and the format taken from the suffix (``.png``, ``.pdf``, ``.svg``,
+        ...).  A binary file object: a PNG is written into it.
+
+    Returns
+    -------
+    Figure, pathlib.Path or file
+        ``fig`` without a path, else the file written (``path`` itself for
+        a file object).
+    """
+    if path is None:
+        return fig
     if hasattr(path, "write"):
         fig.savefig(path, format="png")
         return path
@@ -187,9 +218,17 @@ def _draw_plane_pi(ax, robot, span, zorder=None):
 
 def _draw_frame_points(ax, robot, top=None, zorder=4):
     """Frame exit points a_i (squares, one colour per parallelogram, the two
-    of a pair joined) and the A* (black triangles), labelled, on a 3D axes
-    and optionally on a top view."""
+    of a pair joined) and the A* (black triangles) on a 3D axes and
+    optionally on a top view.
+
+    Returns
+    -------
+    list
+        Their labels, for :func:`_place_labels` once the view is final:
+        (point (3,), preferred direction (3,), text, colour).
+    """
     astar, frame = robot.astar, robot.frame
+    labels = []
     c = astar.mean(axis=0)
     offs = _label_offsets(robot)
     views = ((ax, 3),) if top is None else ((ax, 3), (top, 2))
@@ -203,28 +242,247 @@ def _draw_frame_points(ax, robot, top=None, zorder=4):
                          zorder=zorder + 1, **({"depthshade": False} if dims == 3 else {}))
             axis.scatter(*astar[k][:dims], color="black", s=45, marker="^", zorder=zorder + 2,
                          **({"depthshade": False} if dims == 3 else {}))
-        for m in (i, j):
-            ax.text(*(frame[m] + offs[m]), f"a{m + 1}", color=col, fontsize=10,
-                    ha="center", va="center", weight="bold")
-            if top is not None:
-                top.annotate(f"a{m + 1}", frame[m, :2], xytext=_points_offset(offs[m, :2], 13),
-                             textcoords="offset points", color=col, fontsize=10, ha="center",
-                             va="center", weight="bold", zorder=7)
-        lift = np.array([0.0, 0.0, 0.12 * robot.scale])
-        ax.text(*(astar[k] + lift), f"A*{name}", color="black", fontsize=10,
-                ha="center", weight="bold")
-        if top is not None:
-            # Outward from the centroid of the A*: away from the SEW triangle.
-            dx, dy = _points_offset((astar[k] - c)[:2], 9)
-            top.annotate(f"A*{name}", astar[k, :2], xytext=(dx, dy),
-                         textcoords="offset points", fontsize=10, weight="bold", zorder=7,
-                         ha="left" if dx > 3 else "right" if dx < -3 else "center",
-                         va="bottom" if dy > 3 else "top" if dy < -3 else "center")
+        labels += [(frame[m], offs[m], f"a{m + 1}", col) for m in (i, j)]
+        # The A*: above them in 3D; outward from their centroid on a top view.
+        labels.append((astar[k], np.array([0.0, 0.0, 1.0]), f"A*{name}", "black"))
+    return labels, [(p[:2], d[:2] if d[2] == 0 else (p - c)[:2], text, col)
+                    for p, d, text, col in labels]
 
 
-def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60_000,
+def _place_labels(ax, labels, fontsize=10, radius=10.0):
+    """Label points of a 2D or 3D axes so that no two labels (nor a label
+    and another labelled point, nor a text already on the axes) overlap on
+    the picture.  Call once the limits and the view are final.
+
+    Each label goes ``radius`` points from its point, in the first of 16
+    directions around it (tried from the one closest to its preferred
+    direction on the screen) where its box is free; when none is, where it
+    overlaps least.  On a 3D axes the labels are 2D annotations at the
+    points' projections: right for this view (a figure that is rotated
+    interactively keeps them where they were drawn).
+
+    Parameters
+    ----------
+    labels : list of (point (3,) or (2,), direction (3,) or (2,), text, colour)
+    """
+    from matplotlib.text import Text
+    if not labels:
+        return
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    pts = np.array([lab[0] for lab in labels], dtype=float)
+    dirs = np.array([lab[1] for lab in labels], dtype=float)
+    dirs /= np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-12)
+    ends = pts + 1e-3 * max(float(np.ptp(pts, axis=0).max()), 1e-9) * dirs
+    xy, xy_end = _screen(ax, pts), _screen(ax, ends)
+    anchor = ax.transData.transform(xy)
+    toward = ax.transData.transform(xy_end) - anchor
+    px = fig.dpi / 72.0
+    taken = [np.r_[a - 4 * px, a + 4 * px] for a in anchor]            # the markers
+    for t in ax.texts:
+        box = _text_box(t, renderer)
+        taken.append(np.array([box.x0, box.y0, box.x1, box.y1]))
+    angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    for k, (_, _, text, colour) in enumerate(labels):
+        box = Text(0, 0, text, fontsize=fontsize, weight="bold",
+                   figure=fig).get_window_extent(renderer)
+        half = np.array([box.width, box.height]) / 2
+        start = np.arctan2(toward[k, 1], toward[k, 0]) if np.any(toward[k]) else np.pi / 2
+        order = np.argsort(np.abs(np.angle(np.exp(1j * (angles - start)))))
+        best, best_cost = None, np.inf
+        for a in angles[order]:
+            d = np.array([np.cos(a), np.sin(a)])
+            # the box's centre far enough out along d that its edge is radius away
+            reach = radius * px + min(half[0] / max(abs(d[0]), 1e-9),
+                                      half[1] / max(abs(d[1]), 1e-9))
+            centre = anchor[k] + reach * d
+            rect = np.r_[centre - half, centre + half]
+            cost = sum(_overlap(rect, other) for j, other in enumerate(taken) if j != k)
+            if cost < best_cost:
+                best, best_cost = (centre, rect), cost
+            if cost == 0:
+                break
+        centre, rect = best
+        taken.append(rect)
+        ax.annotate(text, tuple(xy[k]), xytext=tuple((centre - anchor[k]) / px),
+                    textcoords="offset points", ha="center", va="center", fontsize=fontsize,
+                    weight="bold", color=colour, annotation_clip=False, zorder=12)
+
+
+def _screen(ax, points):
+    """The data coordinates (N, 2) the points (N, 3) of a 3D axes are drawn
+    at (its projection), or the points (N, 2) of a 2D axes."""
+    if not hasattr(ax, "get_proj"):
+        return points[:, :2]
+    from mpl_toolkits.mplot3d import proj3d
+    x, y, _ = proj3d.proj_transform(*points.T, ax.get_proj())
+    return np.c_[x, y]
+
+
+def _text_box(t, renderer):
+    """The box of a text's words, pixels (a 3D text where the view puts it;
+    an annotation without its leader)."""
+    from matplotlib.text import Text
+    if not hasattr(t, "_z"):
+        if hasattr(t, "update_positions"):         # an annotation: where it will be drawn
+            t.update_positions(renderer)
+        return Text.get_window_extent(t, renderer)
+    x, y = _screen(t.axes, np.array([[t._x, t._y, t._z]]))[0]
+    saved = (t._x, t._y)
+    t._x, t._y = x, y
+    try:
+        return Text.get_window_extent(t, renderer)
+    finally:
+        t._x, t._y = saved
+
+
+def _overlap(a, b) -> float:
+    """Area shared by two boxes (x0, y0, x1, y1), pixels^2."""
+    dx = min(a[2], b[2]) - max(a[0], b[0])
+    dy = min(a[3], b[3]) - max(a[1], b[1])
+    return float(dx * dy) if dx > 0 and dy > 0 else 0.0
+
+
+def draw_scene(ax, robot, points):
+    """The static scene of a 3D view of the robot around a set of positions:
+    plane Pi, the static workspace (the prism under the A*, dotted for a
+    general layout, where it only bounds the static workspace), the frame
+    exit points a_i and the A*, labelled, framed and viewed like
+    :func:`plot_plan` (the animation draws the moving parts over it).
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        Made with ``computed_zorder=False``.
+    robot : Robot
+    points : array_like, shape (N, 3)
+        Positions of P the view must hold, m (the platform around them
+        is added).
+
+    Returns
+    -------
+    float
+        The floor z of the view, m.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    astar, frame = robot.astar, robot.frame
+    c = astar.mean(axis=0)
+    extent = max(robot.scale, float(np.ptp(p, axis=0).max()))
+    body = (p[:, None, :] + robot.platform[None]).reshape(-1, 3)
+    bottom = float(min(body[:, 2].min(), astar[:, 2].min())) - 0.2 * extent
+    reach = np.abs(np.vstack([body, frame])[:, :2] - c[:2]).max()
+    square = _draw_plane_pi(ax, robot, 1.05 * reach, zorder=1)
+    _draw_prism(ax, robot, bottom, outline=not robot.special, zorder=2)
+    labels, _ = _draw_frame_points(ax, robot, zorder=4)
+    shown = np.vstack([body, frame, astar, square, [[c[0], c[1], bottom]]])
+    lo, hi = shown.min(axis=0), shown.max(axis=0)
+    pad = 0.04 * (hi - lo).max()
+    _frame_3d(ax, lo - pad, hi + pad, zoom=1.0, elev=22, azim=-62)
+    _place_labels(ax, labels, fontsize=9)
+    return bottom
+
+
+#: Colour of the constraint-singularity quadric Sigma and of the
+#: interference planes on the workspace figure.
+SIGMA_COLOUR = "#cc79a7"
+INTERFERENCE_COLOUR = "#555555"
+
+
+def _sigma_is_plane_pi(robot) -> bool:
+    """Whether Sigma is plane Pi counted twice: Q of rank one and zero on
+    the A* (the special layouts of Sec. 4: det A' = k h^2, h the height
+    below Pi)."""
+    from .workspace import constraint_quadric, quadric_scale, quadric_value
+    eig = np.sort(np.abs(np.linalg.eigvalsh(constraint_quadric(robot))))
+    on_pi = np.abs(quadric_value(robot, robot.astar)).max() / quadric_scale(robot)
+    return bool(eig[-2] <= 1e-9 * eig[-1] and on_pi <= 1e-9)
+
+
+def _draw_sigma(ax, top, robot, centre, half, bottom, z_cut, slices=6, n=120):
+    """The quadric Sigma (det A' = 0) below plane Pi: on the 3D axes its
+    horizontal sections at up to ``slices`` heights, spread over the heights
+    between ``bottom`` and the highest A* where it is found (on a coarse
+    search of 60 heights), and at ``z_cut`` on the top view.  Returns the
+    heights of the sections drawn, in order (the top view's last), m."""
+    from .workspace import quadric_value
+
+    def section(z, n=n):
+        gx, gy = np.meshgrid(np.linspace(centre[0] - half, centre[0] + half, n),
+                             np.linspace(centre[1] - half, centre[1] + half, n))
+        q = np.c_[gx.ravel(), gy.ravel(), np.full(gx.size, z)]
+        v = quadric_value(robot, q)
+        v[robot.height_below_plane(q) <= 0] = np.nan             # P stays below Pi
+        v = v.reshape(gx.shape)
+        crosses = np.nanmin(v) < 0 < np.nanmax(v) if np.isfinite(v).any() else False
+        return gx, gy, v, crosses
+
+    heights = np.linspace(bottom, robot.astar[:, 2].max(), 60)
+    found = [z for z in heights if section(z, n=40)[3]]
+    picks = [found[k] for k in np.unique(np.linspace(0, len(found) - 1, slices).round()
+                                         .astype(int))] if found else []
+    drawn = []
+    for z in picks:
+        gx, gy, v, crosses = section(z)
+        if crosses:
+            ax.contour(gx, gy, v, levels=[0.0], zdir="z", offset=z, colors=[SIGMA_COLOUR],
+                       linewidths=1.4)
+            drawn.append(float(z))
+    gx, gy, v, crosses = section(z_cut)
+    if crosses:
+        top.contour(gx, gy, v, levels=[0.0], colors=[SIGMA_COLOUR], linewidths=1.4, zorder=6)
+        drawn.append(float(z_cut))
+    return drawn
+
+
+def _plane_trace(plane, z, centre, half):
+    """The segment where an interference plane cuts the horizontal plane at
+    height z inside the square of half-side ``half`` about ``centre`` (x, y),
+    shape (2, 3), or None."""
+    normal, point = plane.normal, plane.point
+    direction = np.array([-normal[1], normal[0], 0.0])
+    if np.linalg.norm(direction) <= 1e-9:
+        return None                                          # a horizontal plane
+    direction /= np.linalg.norm(direction)
+    # the point of the line nearest the centre: n . (x - point) = 0 with x_z = z
+    nxy = normal[:2]
+    offset = (normal @ point - normal[2] * z - nxy @ centre[:2]) / (nxy @ nxy)
+    base = np.r_[centre[:2] + offset * nxy, z]
+    lo, hi = -np.inf, np.inf
+    for k in range(2):                                       # clip to the square
+        if abs(direction[k]) > 1e-12:
+            a = (centre[k] - half - base[k]) / direction[k]
+            b = (centre[k] + half - base[k]) / direction[k]
+            lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+        elif abs(base[k] - centre[k]) > half:
+            return None
+    if not lo < hi:
+        return None
+    return np.array([base + lo * direction, base + hi * direction])
+
+
+def _draw_interference(ax, top, robot, centre, half, bottom, z_cut):
+    """The interference planes Omega_ik of Eq. 29 (cables i and k coplanar):
+    their traces on the floor of the 3D view and on the top view's
+    section.  Returns the legend text."""
+    from .workspace import interference_planes
+    planes = interference_planes(robot)
+    shown = [pl for pl in planes if pl.is_plane]
+    for pl in shown:
+        for axis, z, dims in ((ax, bottom, 3), (top, z_cut, 2)):
+            seg = _plane_trace(pl, z, centre, half)
+            if seg is not None:
+                axis.plot(*seg[:, :dims].T, color=INTERFERENCE_COLOUR, linewidth=0.7,
+                          linestyle=(0, (5, 3)), alpha=0.8, zorder=5)
+    text = f"interference planes Ω_ik (Eq. 29, cables i, k coplanar): {len(shown)} traces"
+    other = len(planes) - len(shown)
+    if other:
+        text += f"; {other} pairs coplanar at every pose (no plane)"
+    return text
+
+
+def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int = 60_000,
                    seed: int = 0):
-    """Write a PNG of the robot's workspaces: a 3D view and a top view.
+    """The robot's workspaces: a 3D view and a top view.
 
     The 3D view shows the static workspace (the prism under A*_12 A*_34
     A*_56 for a special layout, a sampled point cloud of
@@ -239,8 +497,8 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     Parameters
     ----------
     robot : Robot
-    path : str, path-like or binary file
-        PNG file to write (its folder is created).
+    path : str, path-like, binary file or None
+        Where to write the picture (:func:`finish`); None returns the Figure.
     path_points : array_like, shape (N, 3), optional
         A trajectory of P to draw, m.
     bottom : float, optional
@@ -255,8 +513,9 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
 
     Returns
     -------
-    pathlib.Path or file
-        The file written (``path`` itself when it is a file object).
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure when ``path`` is None, else the file written (``path``
+        itself when it is a file object).
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -271,7 +530,7 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     if bottom is None:
         bottom = _plot_bottom(robot, pp)
 
-    fig = _figure((15.0, 8.0))
+    fig = new_figure((15.0, 8.0))
     ax = fig.add_axes([0.0, 0.11, 0.58, 0.84], projection="3d")
     top = fig.add_axes([0.655, 0.19, 0.33, 0.70])
     handles = []
@@ -330,7 +589,7 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
                          label="plane Pi through the A* (singular: P stays below)"))
 
     # ------------------------------------------------- frame points and A*
-    _draw_frame_points(ax, robot, top)
+    labels3d, labels_top = _draw_frame_points(ax, robot, top)
     handles.append(Line2D([], [], marker="s", linestyle="-", color="#555555",
                           label="frame exit points a_i (one colour per parallelogram)"))
     handles.append(Line2D([], [], marker="^", linestyle="", color="black",
@@ -355,14 +614,27 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
                          zorder=1)
             top.contour(gx, gy, rw.astype(float), levels=[0.5], colors=["#777777"],
                         linewidths=1.0, zorder=2)
+    # ------------------------------- quadric Sigma and interference planes
+    if _sigma_is_plane_pi(robot):
+        sigma_text = "quadric Σ (constraint singularity): plane Π, counted twice"
+    elif _draw_sigma(ax, top, robot, c, half, bottom, z_cut):
+        sigma_text = ("quadric Σ (constraint singularity, det A' = 0): horizontal sections "
+                      "below Π")
+    else:
+        sigma_text = "quadric Σ (constraint singularity): no point below Π in view"
+    handles.append(Line2D([], [], color=SIGMA_COLOUR, linewidth=1.4, label=sigma_text))
+    handles.append(Line2D([], [], color=INTERFERENCE_COLOUR, linewidth=0.7,
+                          linestyle=(0, (5, 3)),
+                          label=_draw_interference(ax, top, robot, c, half, bottom, z_cut)
+                          + " on the floor and the top view"))
     top.set_xlim(c[0] - half, c[0] + half)
     top.set_ylim(c[1] - half, c[1] + half)
     top.set_aspect("equal")
     top.grid(True, alpha=0.3)
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
-    top.set_title(f"top view; grey: reachable section at z = {z_cut:.2f} m"
-                  if has_rw else "top view", fontsize=11)
+    top.set_title(f"top view at z = {z_cut:.2f} m" + ("; grey: reachable section"
+                                                       if has_rw else ""), fontsize=11)
 
     # -------------------------------------------------- 3D framing, labels
     shown = [astar, frame, np.array([[c[0], c[1], bottom]])]
@@ -375,11 +647,13 @@ def plot_workspace(robot, path, path_points=None, bottom=None, samples: int = 60
     lo_a[2] = min(lo_a[2], bottom)
     hi_a[2] += 0.15 * robot.scale
     _frame_3d(ax, lo_a, hi_a, zoom=1.2, elev=20, azim=-60)
+    _place_labels(ax, labels3d)
+    _place_labels(top, labels_top)
     kind = "special layout" if robot.special else "general layout"
     fig.suptitle(f"Workspaces of the six-cable translational robot ({kind}): "
                  "static equilibrium, reachable, singular plane Pi", fontsize=13)
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=9.5, framealpha=0.9)
-    return _save(fig, path)
+    return finish(fig, path)
 
 
 # ===================================================================== plans
@@ -544,9 +818,11 @@ def _spread(y, gap, lo, hi):
     return out
 
 
-def _direct_labels(ax, items, fontsize=8.5, x=1.012):
+def direct_labels(ax, items, fontsize=8.5, x=1.012):
     """Labels in the right margin of ``ax``, one per curve, next to its last
-    value and pushed apart so they never overlap, each with a thin leader.
+    value and pushed apart so they never overlap, each with a thin leader
+    (:func:`plot_plan`'s, and the tension panel of
+    :func:`planner.simulate.plot_simulation`).
 
     ``items``: (y in data units, text, colour[, font weight]).  Call after
     the y limits are final.
@@ -559,7 +835,7 @@ def _direct_labels(ax, items, fontsize=8.5, x=1.012):
     frac = np.clip(frac, 0.0, 1.0)
     height = ax.get_window_extent().height or 1.0
     gap = 1.25 * fontsize * ax.figure.dpi / 72.0 / height
-    placed = _spread(frac, gap, 0.0, 1.0)
+    placed = _spread(frac, gap, 0.5 * gap, 1.0 - 0.5 * gap)     # inside the panel's height
     for item, f, g in zip(items, frac, placed):
         text, col = item[1], item[2]
         weight = item[3] if len(item) > 3 else "normal"
@@ -567,7 +843,7 @@ def _direct_labels(ax, items, fontsize=8.5, x=1.012):
                     textcoords="axes fraction", color=col, fontsize=fontsize, va="center",
                     ha="left", annotation_clip=False, weight=weight,
                     arrowprops=dict(arrowstyle="-", color=col, linewidth=0.6,
-                                    shrinkA=0, shrinkB=0))
+                                    shrinkA=0, shrinkB=0, relpos=(0.0, 0.5)))
 
 
 #: Names of the constraints on the plan figure.
@@ -694,8 +970,8 @@ def _draw_path(ax, p, outside, zorder, dims=3):
     ax.plot(*outer.T, color=OUTSIDE_COLOUR, linewidth=2.6, zorder=zorder + 1)
 
 
-def plot_plan(robot, samples, path, title=None):
-    """Write a PNG of a planned motion: path, tensions, winches, margins.
+def plot_plan(robot, samples, path=None, title=None):
+    """A planned motion: path, tensions, winches, margins.
 
     One figure meant to be read without a legend: every curve is labelled
     at its end.
@@ -728,16 +1004,17 @@ def plot_plan(robot, samples, path, title=None):
     samples : planner.trajectory.Samples
         N samples of the motion: t (N,) s, p, v, a, j (N, 3); ``j`` may be
         absent or None (no winch-jerk margin).
-    path : str, path-like or binary file
-        PNG file to write; its folder is created.
+    path : str, path-like, binary file or None
+        Where to write the picture (:func:`finish`); None returns the Figure.
     title : str, optional
         Heading of the figure (e.g. the problem file's name); a line with
         the verifier's verdict follows it.
 
     Returns
     -------
-    pathlib.Path or file
-        The file written (``path`` itself when it is a file object).
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure when ``path`` is None, else the file written (``path``
+        itself when it is a file object).
 
     Raises
     ------
@@ -768,7 +1045,7 @@ def plot_plan(robot, samples, path, title=None):
     # tau_max far above every tension: draw it on a strip above a broken axis.
     broken = bool(np.isfinite(hi_t) and (t_hi - t_lo) < 0.4 * (hi_t - t_lo))
 
-    fig = _figure((17.0, 10.5))
+    fig = new_figure((17.0, 10.5))
     ax = fig.add_axes([0.0, 0.29, 0.47, 0.56], projection="3d", computed_zorder=False)
     ax_top = fig.add_axes([0.03, 0.045, 0.15, 0.225])
     x0, w = 0.54, 0.275
@@ -794,7 +1071,7 @@ def plot_plan(robot, samples, path, title=None):
     shadow = np.c_[p[::max(1, n // PATH_POINTS), :2],
                    np.full(len(p[::max(1, n // PATH_POINTS)]), bottom)]
     ax.plot(*shadow.T, color="#aaaaaa", linewidth=1.0, zorder=3)
-    _draw_frame_points(ax, robot, zorder=4)
+    labels3d, _ = _draw_frame_points(ax, robot, zorder=4)
     _draw_path(ax, p, outside, zorder=8)
     ax.scatter(*p[0], s=90, color="#2ca02c", edgecolor="black", zorder=10, depthshade=False)
     ax.scatter(*p[-1], s=90, marker="s", color="white", edgecolor="black", zorder=10,
@@ -825,6 +1102,7 @@ def plot_plan(robot, samples, path, title=None):
     pad = 0.04 * (hi_a - lo_a).max()
     lo_a, hi_a = lo_a - pad, hi_a + pad
     _frame_3d(ax, lo_a, hi_a, zoom=1.0, elev=22, azim=-62)
+    _place_labels(ax, labels3d)
     frac_out = float(np.mean(outside))
     fig.text(0.23, 0.885, "path of P", ha="center", fontsize=12, weight="bold")
     fig.text(0.23, 0.862, "— dark: inside the static workspace", ha="center",
@@ -867,9 +1145,11 @@ def plot_plan(robot, samples, path, title=None):
         if np.isfinite(value):
             axis = ax_cap if broken and name == "τmax" else ax_tau
             axis.axhline(value, color="black", linewidth=1.2, linestyle="--")
+            under = name == "τmax" and not broken     # the top of the panel: below its line
             axis.annotate(f"{name} = {value:g} N", xy=(0.005, value),
-                          xycoords=("axes fraction", "data"), xytext=(0, 2),
-                          textcoords="offset points", fontsize=8.5, va="bottom")
+                          xycoords=("axes fraction", "data"), xytext=(0, -2 if under else 2),
+                          textcoords="offset points", fontsize=8.5,
+                          va="top" if under else "bottom")
     pad = 0.08 * max(t_hi - t_lo, 1e-9)
     if broken:
         ax_tau.set_ylim(t_lo - pad, t_hi + pad)
@@ -957,11 +1237,11 @@ def plot_plan(robot, samples, path, title=None):
             axis.tick_params(labelbottom=False)
     ax_m.set_xlim(t[0], t[-1] if n > 1 else t[0] + 1.0)
     # Direct labels once the limits are final.
-    _direct_labels(ax_tau, labels)
+    direct_labels(ax_tau, labels)
     for axis, data in ((ax_th, ang), (ax_om, spd)):
-        _direct_labels(axis, [(data[-1, k], f"pair {name}", PAIR_COLOURS[k])
+        direct_labels(axis, [(data[-1, k], f"pair {name}", PAIR_COLOURS[k])
                               for k, name in enumerate(PAIR_NAMES)])
-    _direct_labels(ax_m, m_labels, fontsize=8)
+    direct_labels(ax_m, m_labels, fontsize=8)
 
     # ------------------------------------------------------------- title
     kind = "special layout" if robot.special else "general layout"
@@ -981,4 +1261,4 @@ def plot_plan(robot, samples, path, title=None):
     fig.text(0.5, 0.945, verdict, ha="center", va="top", fontsize=11.5, color=colour,
              weight="bold")
 
-    return _save(fig, path)
+    return finish(fig, path)

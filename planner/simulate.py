@@ -92,6 +92,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .elastic import damping_time, home_command, home_state
+from .plots import direct_labels, finish, new_figure
 from .robot import PAIR_NAMES
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
@@ -1361,12 +1362,11 @@ def tilt_sensitivity(robot, rows, com_offsets=(0.005, 0.01, 0.015, 0.02),
 
 
 # ---------------------------------------------------------------- plots
-def _figure(size):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=size, dpi=110)
-    FigureCanvasAgg(fig)
-    return fig
+#: Colour (colour-blind safe) and line style of each cable's simulated
+#: tension in :func:`plot_simulation`: six colours, the even cable of each
+#: pair dash-dotted, so that cables of equal tension stay apart.
+CABLE_COLOURS = ("#d55e00", "#e69f00", "#009e73", "#56b4e9", "#0072b2", "#cc79a7")
+CABLE_STYLES = ("-", "-.", "-", "-.", "-", "-.")
 
 
 def _angle_unit(largest_deg: float):
@@ -1378,26 +1378,34 @@ def _angle_unit(largest_deg: float):
     return 1e6, "microdegrees"
 
 
-def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> None:
-    """Write a PNG like the paper's Figs. 8c and 9: tracking error, attitude
+def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
+    """A figure like the paper's Figs. 8c and 9: tracking error, attitude
     and cable tensions over time.
 
     Three panels sharing the time axis: |p_sim - p_plan| (mm) with the
     tolerance; roll, pitch, yaw w.r.t. the planned orientation (unit chosen
     to fit, the paper's Fig. 9 in degrees); the six simulated tensions
-    (solid) over the planned rigid-cable ones (dashed), slack intervals
-    shaded.  Built on an Agg canvas, no pyplot.
+    (:data:`CABLE_COLOURS`, :data:`CABLE_STYLES`, a label at the end of
+    each curve, one for two cables of equal tension) over the planned
+    rigid-cable ones (dotted), slack intervals shaded.  Built on an Agg
+    canvas, no pyplot.
 
     Parameters
     ----------
     result : SimResult
-    path : str, os.PathLike or binary file
-        The PNG to write.
+    path : str, os.PathLike, binary file or None
+        Where to write the picture (:func:`planner.plots.finish`); None
+        returns the Figure.
     title : str, optional
         Default: the verdict and the model parameters.
+
+    Returns
+    -------
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure without ``path``, else the file written.
     """
-    colours = ("#d55e00", "#e69f00", "#009e73", "#56b4e9", "#0072b2", "#cc79a7")
-    fig = _figure((11.0, 8.6))
+    colours = CABLE_COLOURS
+    fig = new_figure((11.0, 8.6))
     axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.25]})
     t = result.t
 
@@ -1434,15 +1442,14 @@ def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> Non
     ax.legend(**legend)
 
     ax = axes[2]
-    for i in range(6):
-        ax.plot(t, result.tensions_plan[:, i], color=colours[i], lw=0.8, ls="--", alpha=0.8)
-        ax.plot(t, result.tensions[:, i], color=colours[i], lw=1.0, label=f"cable {i + 1}")
-    ax.plot([], [], color="0.4", lw=0.8, ls="--", label="planned\n(rigid cables)")
+    for i in range(6):        # a colour each; the even cable of a pair dash-dotted
+        ax.plot(t, result.tensions_plan[:, i], color=colours[i], lw=0.8, ls=":", alpha=0.7)
+        ax.plot(t, result.tensions[:, i], color=colours[i], lw=1.2, ls=CABLE_STYLES[i],
+                label=f"cable {i + 1} (pair {PAIR_NAMES[i // 2]})")
     for start, end in _union(result.slack):
         ax.axvspan(start, max(end, start + 0.002), color="#d55e00", alpha=0.15, lw=0)
     if result.slack:
         ax.axvline(result.slack[0].start, color="#d55e00", lw=1.0)
-        ax.plot([], [], color="#d55e00", lw=6, alpha=0.15, label="some cable\nslack")
     ax.axhline(0, color="0.3", lw=0.6)
     peak, planned = float(result.tensions.max()), float(result.tensions_plan.max())
     note = ""
@@ -1453,16 +1460,33 @@ def plot_simulation(result: SimResult, path, title: Optional[str] = None) -> Non
     ax.set_xlabel("t (s)")
     slack = (f"{len(result.slack)} slack event(s), the first: {result.slack[0].describe()}"
              if result.slack else "no cable went slack")
-    ax.set_title(f"cable tensions: min {result.min_tension.min():.3g} N; {slack}{note}",
+    ax.set_title(f"cable tensions: min {result.min_tension.min():.3g} N; {slack}{note}"
+                 + ("\n(dotted: planned on rigid cables; shaded: a cable slack)"
+                    if result.slack else "\n(dotted: planned on rigid cables)"),
                  fontsize=10, loc="left")
-    ax.legend(**legend)
     for a in axes:
         a.grid(True, color="0.9", lw=0.6)
         a.set_xlim(t[0], t[-1])
     head = title or (("OK: " if result.ok else "NOT OK: ") + result.case.describe())
     fig.suptitle(head, fontsize=11, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    fig.savefig(path, format="png")
+    direct_labels(axes[2], _tension_labels(result.tensions), fontsize=8.5)
+    return finish(fig, path)
+
+
+def _tension_labels(tensions) -> list:
+    """Direct labels of the six tension curves (N, 6) at their last values:
+    one label for the two cables of a pair that carry the same tension."""
+    items = []
+    for k, name in enumerate(PAIR_NAMES):
+        i, j = 2 * k, 2 * k + 1
+        a, b = tensions[:, i], tensions[:, j]
+        if np.allclose(a, b, rtol=1e-6, atol=1e-6 * max(1.0, float(np.abs(a).max()))):
+            items.append((a[-1], f"cables {i + 1} = {j + 1}", CABLE_COLOURS[i]))
+        else:
+            items += [(a[-1], f"cable {i + 1}", CABLE_COLOURS[i]),
+                      (b[-1], f"cable {j + 1}", CABLE_COLOURS[j])]
+    return items
 
 
 def _union(events):
@@ -1477,17 +1501,24 @@ def _union(events):
     return out
 
 
-def plot_sensitivity(sensitivity: Sensitivity, path, title: Optional[str] = None) -> None:
-    """Write a PNG of :func:`tilt_sensitivity`: maximum tilt (and tilt at
+def plot_sensitivity(sensitivity: Sensitivity, path=None, title: Optional[str] = None):
+    """A figure of :func:`tilt_sensitivity`: maximum tilt (and tilt at
     rest) against the CoM offset, and against the length mismatch.
 
     Parameters
     ----------
     sensitivity : Sensitivity
-    path : str or os.PathLike
+    path : str, os.PathLike, binary file or None
+        Where to write the picture (:func:`planner.plots.finish`); None
+        returns the Figure.
     title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure, pathlib.Path or file
+        The Figure without ``path``, else the file written.
     """
-    fig = _figure((10.0, 4.2))
+    fig = new_figure((10.0, 4.2))
     left, right = fig.subplots(1, 2)
     com_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("com_")})
     mis_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("mismatch")})
@@ -1531,4 +1562,4 @@ def plot_sensitivity(sensitivity: Sensitivity, path, title: Optional[str] = None
     fig.suptitle(title or (f"{s['case']}; {s['duration']:.3g} s simulated, "
                            f"dt = {1e3 * s['dt']:.3g} ms"), fontsize=10, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    fig.savefig(path, format="png")
+    return finish(fig, path)
