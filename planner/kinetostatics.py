@@ -20,6 +20,11 @@ parallelograms 12, 34, 56) and w = pdd - g:
   tau_tot,k - tau_i; sigma_k = tau_i / tau_tot,k (Eq. 3).  Solving for the
   tensions rather than sigma avoids dividing by a vanishing total tension.
 - For the special architecture (Sec. 4) sigma is the constant of Eq. 18.
+- A centre of mass at P + c (``robot.com_offset``; the paper has c = 0) adds
+  the moment m c x w to the right-hand side of A' y = ..., which moves
+  tension inside each pair; over an uncertainty set of mass and CoM
+  (``robot.uncertainty``) ``tension_low`` and ``tension_high`` bound every
+  tension (:func:`_tension_bounds`).
 - The constraint-singularity index
   kappa = |det[c_0 c_1 c_2]| / (|d_0||d_1||d_2| rho_0 rho_1 rho_2)
   = |det[n_12 n_34 n_56]| * sin(phi_12) sin(phi_34) sin(phi_56),
