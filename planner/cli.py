@@ -19,6 +19,7 @@ from importlib import resources
 
 import click
 
+from . import __version__
 from .errors import InputError
 
 EXIT_INFEASIBLE = 1
@@ -195,7 +196,8 @@ def _jsonable(x):
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(package_name="planner")
+@click.version_option(__version__, package_name="cspr-planner",
+                      message="%(prog)s %(version)s (distribution %(package)s)")
 def main():
     """Plan dynamically feasible trajectories for cable-suspended parallel
     robots with three cable parallelograms (Mottola, Gosselin, Carricato 2019).
@@ -231,13 +233,41 @@ def validate(problem, out):
               show_default=True, help="The robot: the Sec. 7 layout or a general one.")
 @click.option("--motion", type=click.Choice(["periodic", "point-to-point", "path"]),
               default="periodic", show_default=True, help="The kind of motion.")
-def init(layout, motion):
-    """Print a commented starting problem file.
+@click.option("--example", metavar="NAME", default=None,
+              help="Print the example problem file NAME instead (see --list).")
+@click.option("--list", "list_examples", is_flag=True,
+              help="List the example problem files, one name a line with what it shows.")
+@click.pass_context
+def init(ctx, layout, motion, example, list_examples):
+    """Print a commented starting problem file, or one of the examples.
 
     \b
     Example:
       planner init --layout sec7 --motion periodic > circle.yaml
+      planner init --list
+      planner init --example p2p_single_sec7 > p2p.yaml
     """
+    from .shipped import example_names, example_summary, example_text
+    try:
+        if example is not None or list_examples:
+            given = [f"--{name}" for name in ("layout", "motion")
+                     if ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT]
+            if example is not None and list_examples:
+                given.append("--example")
+            if given:
+                option = "--list" if list_examples else "--example"
+                raise InputError((option,), f"takes no {' or '.join(given)}: the examples "
+                                 "are whole problem files")
+        if list_examples:
+            names = example_names()
+            width = max(map(len, names))
+            click.echo("\n".join(f"{n:<{width}}  {example_summary(n)}" for n in names))
+            return
+        if example is not None:
+            click.echo(example_text(example), nl=False)
+            return
+    except InputError as err:
+        _Output(False, False).fail(str(err), EXIT_BAD_INPUT, {})
     base = resources.files("planner") / "templates"
     robot = (base / f"robot_{layout}.yaml").read_text(encoding="utf-8")
     motion_text = (base / f"motion_{motion.replace('-', '_')}_{layout}.yaml").read_text(encoding="utf-8")
