@@ -20,7 +20,7 @@ from importlib import resources
 import click
 
 from . import __version__
-from .errors import InputError
+from .errors import InputError, one_line
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -35,31 +35,60 @@ class Infeasible(Exception):
         self.payload = payload or {}
 
 
+#: Version of the ``--json`` output's layout (docs/json.md).
+JSON_SCHEMA = 1
+
+#: Files a command names in its JSON output whenever it takes them.
+_FILE_KEYS = ("problem", "csv", "plot")
+
+
 def _options(func):
     """--quiet and --json for every command, and the error-to-exit-code mapping."""
 
     @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
-    @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+    @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout "
+                  "(docs/json.md).")
     @functools.wraps(func)
     def wrapper(*args, quiet=False, as_json=False, **kwargs):
-        out = _Output(quiet, as_json)
+        ctx = click.get_current_context()
+        out = _Output(quiet, as_json, _json_head(ctx.command, ctx.info_name, kwargs))
         with _Interrupts(out) as interrupts:
             try:
                 payload = func(*args, out=out, **kwargs) or {}
             except InputError as err:
-                out.fail(str(err), EXIT_BAD_INPUT, {"error": str(err), "exit": EXIT_BAD_INPUT})
+                out.fail(str(err), EXIT_BAD_INPUT, {}, err.to_dict())
             except OSError as exc:           # a file we could not read or write
                 text = _os_error_text(exc)
-                out.fail(text, EXIT_BAD_INPUT, {"error": text, "exit": EXIT_BAD_INPUT})
+                out.fail(text, EXIT_BAD_INPUT, {},
+                         _error_object(text, file=exc.filename,
+                                       message=exc.strerror or str(exc)))
             except Infeasible as exc:
-                out.fail(str(exc), EXIT_INFEASIBLE,
-                         {"error": str(exc), "exit": EXIT_INFEASIBLE, **exc.payload})
+                out.fail(str(exc), EXIT_INFEASIBLE, exc.payload)
             except KeyboardInterrupt:        # raised by hand, or SIGINT with another handler
-                text = interrupts.text("SIGINT")
-                out.fail(text, EXIT_INTERRUPTED, {"error": text, "exit": EXIT_INTERRUPTED})
+                out.fail(interrupts.text("SIGINT"), EXIT_INTERRUPTED, {})
             out.done(payload)
 
     return wrapper
+
+
+def _json_head(command, name, values) -> dict:
+    """The keys every JSON output of a command starts with: the schema, the
+    command's ``name``, the exit code (set at the end) and the files the
+    command takes (an input as given in ``values``, else null; an output
+    null until written)."""
+    head = {"schema": JSON_SCHEMA, "command": name, "exit": None}
+    for param in command.params:
+        if param.name in _FILE_KEYS:
+            given = values.get(param.name)
+            head[param.name] = given if isinstance(param, click.Argument) else None
+    return head
+
+
+def _error_object(text: str, file=None, line=None, key=None, value=None, message=None) -> dict:
+    """The JSON ``error`` object of a failure that is not an InputError
+    (the same keys as :meth:`planner.errors.InputError.to_dict`)."""
+    return {"file": None if file is None else str(file), "line": line, "key": key,
+            "value": value, "message": message if message is not None else text, "text": text}
 
 
 def _os_error_text(exc: OSError) -> str:
@@ -87,23 +116,32 @@ def _quiet_stdout() -> None:
 
 class _Output:
     """Where a command's words go: text on stdout (on stderr when stdout
-    carries the CSV, ``to_stderr``), JSON, or nothing."""
+    carries the CSV, ``to_stderr``), JSON, or nothing.  ``head`` starts
+    every JSON object (:func:`_json_head`)."""
 
-    def __init__(self, quiet: bool, as_json: bool):
+    def __init__(self, quiet: bool, as_json: bool, head: dict | None = None):
         self.quiet, self.as_json = quiet, as_json
+        self.head = head or {"schema": JSON_SCHEMA, "command": None, "exit": None}
         self.to_stderr = False
 
     def say(self, text: str) -> None:
         if not self.quiet and not self.as_json:
             click.echo(text, err=self.to_stderr)
 
+    def json_text(self, code: int, payload: dict, error: dict | None, indent=2) -> str:
+        """The JSON object of a run that ends with exit ``code``."""
+        data = {**self.head, **payload, "exit": code, "error": error}
+        return json.dumps(data, indent=indent, default=_jsonable)
+
     def done(self, payload: dict) -> None:
         if self.as_json:
-            click.echo(json.dumps({"exit": 0, **payload}, indent=2, default=_jsonable))
+            click.echo(self.json_text(0, payload, None))
 
-    def fail(self, message: str, code: int, payload: dict) -> None:
+    def fail(self, message: str, code: int, payload: dict, error: dict | None = None) -> None:
+        """Exit ``code`` after ``planner: message`` on stderr (and the JSON
+        object, its ``error`` built from ``message`` unless given)."""
         if self.as_json:
-            click.echo(json.dumps(payload, indent=2, default=_jsonable))
+            click.echo(self.json_text(code, payload, error or _error_object(message)))
         click.echo(f"planner: {message}", err=True)
         sys.exit(code)
 
@@ -173,7 +211,8 @@ class _Interrupts:
             self.guard.discard()
             text = self.text(signal.Signals(signum).name)
             if self.out.as_json:
-                sys.stdout.write(json.dumps({"error": text, "exit": EXIT_INTERRUPTED}) + "\n")
+                sys.stdout.write(self.out.json_text(EXIT_INTERRUPTED, {}, _error_object(text),
+                                                    indent=None) + "\n")
             sys.stdout.flush()
         except BaseException:            # noqa: BLE001 -- exiting whatever happens
             pass
@@ -195,7 +234,36 @@ def _jsonable(x):
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Command(click.Command):
+    """A command whose usage errors (a bad option value, a missing argument,
+    an unknown option: exit 2 by click) also print the JSON error object
+    when ``--json`` is among its arguments."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        as_json = "--json" in args and any("--json" in p.opts for p in self.params)
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.UsageError as exc:
+            if as_json:
+                param = getattr(exc, "param", None)
+                key = getattr(exc, "option_name", None)
+                if param is not None:
+                    key = (max(param.opts, key=len) if isinstance(param, click.Option)
+                           else param.human_readable_name)
+                text = one_line(exc.format_message())
+                head = _json_head(self, info_name, {})
+                click.echo(_Output(False, True, head).json_text(
+                    exc.exit_code, {}, _error_object(text, key=key)))
+            raise
+
+
+class _Group(click.Group):
+    """The ``planner`` group: its commands are :class:`_Command`."""
+
+    command_class = _Command
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, package_name="cspr-planner",
                       message="%(prog)s %(version)s (distribution %(package)s)")
 def main():
@@ -224,8 +292,7 @@ def validate(problem, out):
     kind = "special (constant tension ratios, Sec. 4)" if robot.special else "general"
     out.say(f"{problem}: valid. Robot: {kind} layout, {robot.mass:g} kg; "
             f"motion: {prob.motion.type}.")
-    return {"file": problem, "valid": True, "special": robot.special,
-            "motion": prob.motion.type}
+    return {"valid": True, "special": robot.special, "motion": prob.motion.type}
 
 
 @main.command()

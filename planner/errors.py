@@ -7,10 +7,13 @@ parser knows it) the line.  The CLI prints ``str(error)`` and exits with 2.
 
 from __future__ import annotations
 
+import math
+import numbers
 import unicodedata
 from typing import Any, Sequence
 
 _MAX_VALUE_CHARS = 60
+_MAX_JSON_TEXT = 1000
 
 #: Names of the C0 controls people meet (the others are shown by code only).
 _CONTROL_NAMES = {0x00: "NUL", 0x07: "BEL", 0x08: "BS", 0x09: "TAB", 0x0A: "LF", 0x0B: "VT",
@@ -94,6 +97,34 @@ def format_value(value: Any) -> str:
     return text.replace("\n", " ")
 
 
+def plain_value(value: Any) -> Any:
+    """``value`` as JSON can hold it (:meth:`InputError.to_dict`).
+
+    Text (cut to 1000 characters), booleans, None, integers below 2**53 in
+    size, finite floats and lists of up to 20 of these (two levels deep)
+    are kept; anything else (a mapping, NaN, a huge integer, an object)
+    becomes its short ``repr`` (:func:`format_value`).
+    """
+    def plain(x, depth):
+        if x is None or isinstance(x, bool):
+            return x
+        if isinstance(x, str):
+            return x if len(x) <= _MAX_JSON_TEXT else x[: _MAX_JSON_TEXT - 3] + "..."
+        if isinstance(x, numbers.Integral):
+            if abs(x) < 2 ** 53:
+                return int(x)
+            raise TypeError
+        if isinstance(x, numbers.Real) and math.isfinite(x):
+            return float(x)
+        if isinstance(x, (list, tuple)) and depth < 2 and len(x) <= 20:
+            return [plain(v, depth + 1) for v in x]
+        raise TypeError
+    try:
+        return plain(value, 0)
+    except (TypeError, ValueError):
+        return format_value(value)
+
+
 class InputError(ValueError):
     """Bad input: a malformed robot, motion or file.
 
@@ -128,6 +159,22 @@ class InputError(ValueError):
         return InputError(tuple(prefix) + self.key, self.message, self.value,
                           file if file is not None else self.file,
                           line if line is not None else self.line)
+
+    def to_dict(self) -> dict:
+        """The error as the JSON output's ``error`` object (docs/json.md).
+
+        Returns
+        -------
+        dict
+            ``file``, ``line``, ``key`` (rendered by :func:`format_key`),
+            ``value`` (:func:`plain_value`), ``message`` (what is wrong)
+            and ``text`` (``str(self)``, the one line printed); None where
+            unknown (``value`` also when the value was null).
+        """
+        return {"file": None if self.file is None else str(self.file), "line": self.line,
+                "key": format_key(self.key) if self.key else None,
+                "value": None if self.value is self._UNSET else plain_value(self.value),
+                "message": one_line(self.message), "text": str(self)}
 
     def __str__(self) -> str:
         where = ""

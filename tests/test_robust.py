@@ -108,6 +108,8 @@ def test_cli_certify_writes_the_certificate_into_the_sidecar(tmp_path):
                                "--workers", "2", "--max-slack-probability", "0.6", "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
+    assert out["schema"] == 1 and out["command"] == "certify" and out["error"] is None
+    assert out["problem"] == problem and out["csv"] == str(csv) and out["passed"] is True
     for key in ("runs", "slack_runs", "slack_probability_upper95", "seed", "min_tension",
                 "max_tracking_error", "max_tilt_deg", "worst"):
         assert key in out

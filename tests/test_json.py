@@ -1,0 +1,159 @@
+"""The --json output (docs/json.md): schema 1, the same head keys for every
+command, errors as objects, for a success and a failure of each command."""
+
+import json
+import os
+import signal
+
+import pytest
+from click.testing import CliRunner
+
+from planner.cli import JSON_SCHEMA, _Interrupts, _Output, main
+from planner.errors import InputError, plain_value
+
+QUICK = "problems/p2p_single_sec7.yaml"        # ~3 s to plan
+ERROR_KEYS = {"file", "line", "key", "value", "message", "text"}
+
+
+def run(*args):
+    res = CliRunner().invoke(main, [str(a) for a in args])
+    return res, json.loads(res.stdout)
+
+
+def head(data, command, code, files=("problem",)):
+    """The keys every output starts with, in order; ``error`` last."""
+    keys = list(data)
+    assert keys[:3 + len(files)] == ["schema", "command", "exit", *files]
+    assert data["schema"] == JSON_SCHEMA == 1 and data["command"] == command
+    assert data["exit"] == code and keys[-1] == "error"
+    for name in files:
+        assert name in data, name
+    if code == 0:
+        assert data["error"] is None
+    else:
+        assert set(data["error"]) == ERROR_KEYS and data["error"]["message"]
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    csv = tmp_path_factory.mktemp("json") / "q.csv"
+    res, data = run("plan", QUICK, "-o", csv, "--json")
+    assert res.exit_code == 0, res.output
+    return csv, data
+
+
+def test_validate(tmp_path):
+    res, data = run("validate", QUICK, "--json")
+    head(data, "validate", 0)
+    assert data["problem"] == QUICK and data["valid"] is True
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(open(QUICK).read().replace("mass: 2.0", "mass: -2.0", 1))
+    res, data = run("validate", bad, "--json")
+    assert res.exit_code == 2
+    head(data, "validate", 2)
+    err = data["error"]
+    assert err["file"] == str(bad) and err["key"] == "robot.mass" and err["value"] == -2.0
+    assert isinstance(err["line"], int) and err["line"] > 0
+    assert res.stderr == f"planner: {err['text']}\n"
+    assert err["text"].startswith(f"{bad}:{err['line']}: robot.mass = -2.0: ")
+
+
+def test_workspace(tmp_path):
+    res, data = run("workspace", QUICK, "--json")
+    head(data, "workspace", 0, ("problem", "plot"))
+    assert data["plot"] is None and data["special"] is True
+    res, data = run("workspace", QUICK, "--plot", tmp_path, "--json")
+    head(data, "workspace", 2, ("problem", "plot"))
+    assert data["error"]["key"] == "--plot" and data["error"]["value"] == str(tmp_path)
+    assert data["plot"] is None
+
+
+def test_plan(planned, tmp_path):
+    csv, data = planned
+    head(data, "plan", 0, ("problem", "csv", "plot"))
+    assert data["problem"] == QUICK and data["csv"] == str(csv)
+    assert data["sidecar"] == f"{csv}.json" and data["success"] is True
+    res, data = run("plan", QUICK, "-o", QUICK, "--json")
+    head(data, "plan", 2, ("problem", "csv", "plot"))
+    assert data["error"]["key"] == "--output" and data["error"]["value"] == QUICK
+    assert data["csv"] is None
+
+
+def test_plan_infeasible(tmp_path):
+    """Exit 1: the error object carries the message; the plan's keys stay."""
+    text = open("problems/circle_sec7.yaml").read().replace("frequency: natural ",
+                                                            "frequency: 4.0     ")
+    fast = tmp_path / "fast.yaml"
+    fast.write_text(text)
+    res, data = run("plan", fast, "-o", tmp_path / "f.csv", "--json")
+    assert res.exit_code == 1
+    head(data, "plan", 1, ("problem", "csv", "plot"))
+    assert data["success"] is False and "band" in data["error"]["message"]
+    assert data["error"]["key"] is None and data["csv"] is None
+
+
+def test_check(planned, tmp_path):
+    csv, _ = planned
+    res, data = run("check", QUICK, csv, "--no-simulate", "--json")
+    head(data, "check", 0, ("problem", "csv"))
+    assert data["csv"] == str(csv) and data["consistent"] is True
+    res, data = run("check", QUICK, tmp_path / "none.csv", "--json")
+    head(data, "check", 2, ("problem", "csv"))
+    assert data["csv"] == str(tmp_path / "none.csv")
+
+
+def test_simulate(planned):
+    csv, _ = planned
+    res, data = run("simulate", QUICK, csv, "--json")
+    head(data, "simulate", 0, ("problem", "csv", "plot"))
+    assert data["ok"] is True
+    res, data = run("simulate", QUICK, csv, "--com-offset", "0.01,0", "--json")
+    head(data, "simulate", 2, ("problem", "csv", "plot"))
+    assert data["error"]["key"] == "--com-offset" and data["error"]["value"] == "0.01,0"
+
+
+def test_certify(planned, tmp_path):
+    """Errors only: the success (a Dask cluster, ~20 s) is parsed in
+    tests/test_robust.py."""
+    csv, _ = planned
+    res, data = run("certify", QUICK, tmp_path / "none.csv", "--json")
+    assert res.exit_code == 2
+    head(data, "certify", 2, ("problem", "csv", "plot"))
+    assert data["csv"] == str(tmp_path / "none.csv") and str(tmp_path) in data["error"]["text"]
+    # A usage error (click's own, exit 2) is an error object too.
+    res, data = run("certify", QUICK, csv, "--runs", "0", "--json")
+    assert res.exit_code == 2
+    head(data, "certify", 2, ("problem", "csv", "plot"))
+    assert data["error"]["key"] == "--runs" and "range" in data["error"]["message"]
+    assert data["problem"] is None            # not read: the arguments did not parse
+
+
+def test_unknown_option_and_missing_argument():
+    res, data = run("workspace", QUICK, "--bogus", "--json")
+    head(data, "workspace", 2, ("problem", "plot"))
+    assert data["error"]["key"] == "--bogus"
+    res, data = run("check", QUICK, "--json")
+    head(data, "check", 2, ("problem", "csv"))
+    assert data["error"]["key"] == "CSV"
+
+
+def test_interrupt_prints_the_error_object(monkeypatch, capsys):
+    exits = []
+    monkeypatch.setattr(os, "_exit", lambda code: exits.append(code))
+    out = _Output(False, True, {"schema": 1, "command": "plan", "exit": None, "problem": "p"})
+    with _Interrupts(out) as interrupts:
+        interrupts._handle(signal.SIGTERM, None)
+    data = json.loads(capsys.readouterr().out)
+    assert exits == [130] and data["exit"] == 130 and data["problem"] == "p"
+    assert data["error"]["message"] == "interrupted (SIGTERM): nothing written"
+
+
+def test_error_values_are_json():
+    assert plain_value([1, 2.5, "a", None, True]) == [1, 2.5, "a", None, True]
+    assert plain_value(float("nan")) == "nan" and plain_value(10 ** 400).endswith("...")
+    assert plain_value({"a": 1}) == "{'a': 1}" and len(plain_value("x" * 5000)) == 1000
+    err = InputError(("robot", "cables", 2), "is bad", [0.0, 1e308], file="f.yaml", line=3)
+    assert err.to_dict() == {"file": "f.yaml", "line": 3, "key": "robot.cables[2]",
+                             "value": [0.0, 1e308], "message": "is bad",
+                             "text": "f.yaml:3: robot.cables[2] = [0.0, 1e+308]: is bad"}
+    assert InputError((), "no key").to_dict()["key"] is None
