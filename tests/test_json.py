@@ -3,7 +3,9 @@ command, errors as objects, for a success and a failure of each command."""
 
 import json
 import os
+import re
 import signal
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -157,3 +159,20 @@ def test_error_values_are_json():
                              "value": [0.0, 1e308], "message": "is bad",
                              "text": "f.yaml:3: robot.cables[2] = [0.0, 1e+308]: is bad"}
     assert InputError((), "no key").to_dict()["key"] is None
+
+
+def test_the_docs_show_every_command_in_schema_1():
+    """docs/json.md: each example parses, has the head keys of its command
+    in order, and every command with --json has a success and an error."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "json.md").read_text()
+    files = {"validate": ("problem",), "workspace": ("problem", "plot"),
+             "plan": ("problem", "csv", "plot"), "check": ("problem", "csv"),
+             "simulate": ("problem", "csv", "plot"), "certify": ("problem", "csv", "plot")}
+    seen = set()
+    for block in re.findall(r"```json\n(.*?)```", text, flags=re.S):
+        data = json.loads(block)
+        head(data, data["command"], data["exit"], files[data["command"]])
+        seen.add((data["command"], data["exit"] == 0))
+    assert seen == {(c, ok) for c in files for ok in (True, False)}
+    res = CliRunner().invoke(main, ["validate", "--help"])
+    assert "--json" in res.output and "docs/json.md" in res.output
