@@ -3,6 +3,7 @@
 import os
 import re
 import shlex
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -49,6 +50,48 @@ def test_console_commands_work(doc, tmp_path, monkeypatch):
                     Path(target).write_text(result.output)
                 ran += 1
     assert ran > 0
+
+
+def sessions(path):
+    """Console blocks written as a terminal session: ``$ command`` lines,
+    each followed by what it prints; a list of (command, lines) per block."""
+    out = []
+    for block in blocks(path, "console"):
+        if not block.startswith("$ "):
+            continue
+        steps = []
+        for line in block.splitlines():
+            if line.startswith("$ "):
+                steps.append((line[2:], []))
+            else:
+                steps[-1][1].append(line)
+        out.append(steps)
+    return out
+
+
+@pytest.mark.parametrize("doc", [d for d in DOCS if sessions(d)], ids=lambda d: d.name)
+def test_refusals_shown_are_what_the_tool_prints(doc, tmp_path, monkeypatch):
+    """Every session block (a refusal the docs promise) prints exactly what
+    it shows and ends with the exit code it shows (``echo $?``), not 0.
+    Other commands (``sed`` making a bad file) run in a shell and print
+    nothing."""
+    monkeypatch.chdir(tmp_path)
+    os.symlink(ROOT / "problems", tmp_path / "problems")
+    runner = CliRunner()
+    for steps in sessions(doc):
+        code = None
+        for command, shown in steps:
+            if command == "echo $?":
+                assert shown == [str(code)], (command, code)
+            elif command.startswith("planner "):
+                res = runner.invoke(main, shlex.split(command)[1:])
+                code = res.exit_code
+                assert res.output.splitlines() == shown, (command, res.output)
+            else:
+                done = subprocess.run(command, shell=True, cwd=tmp_path, capture_output=True,
+                                      text=True)
+                assert done.returncode == 0 and done.stdout.splitlines() == shown, command
+        assert steps[-1][0] == "echo $?" and code not in (None, 0), steps
 
 
 def test_readme_gives_the_install_and_test_commands():
