@@ -28,14 +28,19 @@ def test_python_blocks_run(doc, monkeypatch):
         exec(compile(code, str(doc), "exec"), namespace)
 
 
-@pytest.mark.parametrize("doc", [d for d in DOCS if blocks(d, "console")], ids=lambda d: d.name)
+def commands(path):
+    """Console blocks of commands (not sessions: see :func:`sessions`)."""
+    return [b for b in blocks(path, "console") if not b.startswith("$ ")]
+
+
+@pytest.mark.parametrize("doc", [d for d in DOCS if commands(d)], ids=lambda d: d.name)
 def test_console_commands_work(doc, tmp_path, monkeypatch):
     """Every `planner ...` line of the doc's console blocks exits 0, in order."""
     monkeypatch.chdir(tmp_path)
     os.symlink(ROOT / "problems", tmp_path / "problems")
     runner = CliRunner()
     ran = 0
-    for block in blocks(doc, "console"):
+    for block in commands(doc):
         for line in block.splitlines():
             for command in line.split("&&"):
                 command = command.strip()
