@@ -101,3 +101,30 @@ def test_shape_keys_are_checked(tmp_path, change, key):
     with pytest.raises(InputError) as info:
         load_problem(path)
     assert info.value.key == key, str(info.value)
+
+
+def test_the_orbit_wraps_on_the_trajectory_it_repeats():
+    """Regression (issue 13): the solver's period exceeded the trajectory's
+    duration by a few ulps, so a whole number of periods (5 T, 9 T, 10 T of
+    the figure-eight) wrapped just after the end, read at rest: v = 0 there
+    and "pieces 1 and 2 do not join" for figure_eight with cycles >= 5."""
+    from planner.motions.periodic_opt import PeriodicSolution
+    from planner.trajectory import Trajectory
+
+    duration = 2.876590165020522              # the figure-eight's measured pair
+    period = 2.8765901650205246
+    w = 2 * np.pi / duration
+
+    def circle(t):
+        c, s = np.cos(w * t)[:, None], np.sin(w * t)[:, None]
+        z = np.zeros_like(c)
+        return (np.hstack([c, s, z]), w * np.hstack([-s, c, z]),
+                w ** 2 * np.hstack([-c, -s, z]), w ** 3 * np.hstack([s, -c, z]))
+
+    sol = PeriodicSolution(True, period, Trajectory(duration, circle), 0.0, 0.0)
+    n = np.arange(1, 40)
+    assert np.any(np.mod(n * period, period) > duration)   # the case that broke
+    p, v, a, _ = sol.orbit(n * period)
+    p0, v0, a0, _ = sol.orbit(np.array([0.0]))
+    for x, x0 in ((p, p0), (v, v0), (a, a0)):
+        assert np.max(np.abs(x - x0)) < 1e-9

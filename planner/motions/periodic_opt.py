@@ -131,8 +131,13 @@ class PeriodicSolution:
     message: str = ""
 
     def orbit(self, t):
-        """The periodic extension: (p, v, a, j) at any t, each (N, 3)."""
-        s = self.trajectory.evaluate(np.mod(np.asarray(t, dtype=float), self.period))
+        """The periodic extension: (p, v, a, j) at any t, each (N, 3).
+
+        Wrapped with the trajectory's own duration: ``period`` (the solver's
+        T) may exceed it by a few ulps, and a phase that falls between the
+        two would be read after the end, at rest (zero velocity)."""
+        s = self.trajectory.evaluate(np.mod(np.asarray(t, dtype=float),
+                                            self.trajectory.duration))
         return s.p, s.v, s.a, s.j
 
 
