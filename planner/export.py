@@ -42,8 +42,9 @@ import numpy as np
 
 from .errors import InputError
 from .gate import elastic_gate
-from .robot import PAIR_NAMES
-from .verify import verify
+from .result import check
+from .robot import PAIR_NAMES, Robot
+from .trajectory import Trajectory, sample_rate
 from .elastic import command, home_command, home_state, stiffness
 from .winch import home_lengths, motor_scale
 
@@ -713,10 +714,15 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     Returns
     -------
     planner.verify.Report
-        The verification of the written samples (checked with v and jerk).
+        The verification of the motion with v and jerk, winch limits on the
+        command, at the rate or finer: at m x rate >=
+        :data:`planner.result.CHECK_RATE` (:func:`planner.result.check`),
+        which samples every written row and more between them.
 
     Raises
     ------
+    TypeError
+        When ``robot``, ``trajectory``, ``path`` or ``rate`` is not of its type.
     InputError
         When the robot has no winch (key ``robot.winch``).
     ValueError
@@ -730,10 +736,15 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         When the elastic simulation fails the gate and ``force`` is False;
         nothing is written.
     """
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot must be a planner.Robot, got {type(robot).__name__}")
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(f"trajectory must be a planner.Trajectory, got {type(trajectory).__name__}")
+    if not (hasattr(path, "write") or isinstance(path, (str, os.PathLike))):
+        raise TypeError(f"path must be a file name or a text file object, got "
+                        f"{type(path).__name__}")
     winch = _require_winch(robot)
-    rate = float(rate)
-    if not (math.isfinite(rate) and rate > 0):
-        raise ValueError(f"rate must be a positive number of samples per second, got {rate}")
+    rate = sample_rate(rate)
     stream = path if hasattr(path, "write") else None
     path = Path("-" if stream is not None else path)
     if stream is None and not path.parent.is_dir():
@@ -741,7 +752,8 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     _check_rest_ends(robot, trajectory)
 
     samples = trajectory.sample(rate)
-    report = verify(robot, samples.t, samples.p, samples.a, v=samples.v, jerk=samples.j)
+    # At CHECK_RATE or finer, whatever the rate: a violation between the rows counts.
+    report = check(robot, trajectory, rate, commanded=True)
     if not report.feasible and not force:
         raise InfeasibleError(report)
 

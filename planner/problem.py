@@ -107,6 +107,42 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
     return Problem(robot, spec, output, name, uncertainty=uncertainty)
 
 
+def check_problem(problem) -> None:
+    """Check a :class:`Problem` as :func:`load_problem` checks a file, for
+    one built or changed in code (:func:`planner.solve` calls it first): the
+    motion and output keys against the schema (their bounds), the checks of
+    the motion against the robot (targets off plane Pi, rest poses in the
+    static workspace) and the work bound.
+
+    Raises
+    ------
+    TypeError
+        When ``problem`` is not a Problem, or its robot, motion or output is
+        not of its type.
+    InputError
+        As :func:`load_problem` for the same keys in a file (at the file of
+        ``problem.path``, if any).
+    """
+    import numpy as np
+
+    if not isinstance(problem, Problem):
+        raise TypeError(f"problem must be a planner.Problem (from planner.load_problem), got "
+                        f"{type(problem).__name__}")
+    for name, kinds in (("robot", (Robot,)), ("motion", tuple(schema.MOTIONS.values())),
+                        ("output", (schema.OutputSpec,))):
+        if not isinstance(getattr(problem, name), kinds):
+            raise TypeError(f"problem.{name} must be a {' or '.join(k.__name__ for k in kinds)}, "
+                            f"got {type(getattr(problem, name)).__name__}")
+    try:
+        with np.errstate(all="ignore"):
+            spec = schema.validate(type(problem.motion), problem.motion.model_dump(), ("motion",))
+            output = schema.validate(schema.OutputSpec, problem.output.model_dump(), ("output",))
+            _check_motion(problem.robot, spec)
+            _check_work(problem.robot, spec, output)
+    except InputError as err:
+        raise err.located(problem.path if problem.path != "<dict>" else None) from None
+
+
 def _describe_type(value) -> str:
     if isinstance(value, list):
         return "a list"

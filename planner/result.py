@@ -10,12 +10,15 @@ they import it at the top of their files without a cycle.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
 
-from .trajectory import Trajectory
+from . import schema
+from .errors import InputError
+from .trajectory import Trajectory, sample_rate
 from .verify import Report, verify
 
 
@@ -66,7 +69,39 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
         Check the winch limits on the stretch-compensated command
         (:func:`planner.verify`), as for an export; False (the planners'
         own checks of a rigid-cable motion) checks the geometric rates.
+
+    Raises
+    ------
+    InputError
+        When the samples would pass :data:`planner.schema.MAX_SAMPLES`
+        (:func:`check_samples`), before any is made.
     """
-    fine = rate * max(1, int(np.ceil(CHECK_RATE / rate - 1e-9)))
+    fine = check_rate(rate)
+    check_samples(trajectory.duration, fine)
     s = trajectory.sample(fine)
     return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
+
+
+def check_rate(rate: float) -> float:
+    """The rate :func:`check` samples at, Hz: m x ``rate``, m the smallest
+    integer that makes it >= :data:`CHECK_RATE`."""
+    rate = sample_rate(rate)
+    return rate * max(1, int(np.ceil(CHECK_RATE / rate - 1e-9)))
+
+
+def check_samples(duration: float, rate: float) -> int:
+    """The samples of a verification of ``duration`` s at ``rate`` Hz, refused
+    past :data:`planner.schema.MAX_SAMPLES` (the work bound of a problem file).
+
+    Raises
+    ------
+    InputError
+        Naming the duration, the rate, the samples and the limit.
+    """
+    count = math.ceil(duration * rate - 1e-9) + 1 if duration * rate < 2.0 ** 53 else math.inf
+    if count > schema.MAX_SAMPLES:
+        raise InputError((), f"too much work: verifying {duration:.6g} s of motion at "
+                         f"{rate:g} Hz takes {count:.3g} samples, more than "
+                         f"{schema.MAX_SAMPLES:.3g} (planner.schema.MAX_SAMPLES); a shorter "
+                         "motion or a lower rate")
+    return count

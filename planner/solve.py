@@ -17,6 +17,7 @@ from .elastic import smoothing_width
 from .errors import InputError
 from .export import csv_columns
 from .gate import elastic_gate
+from .problem import check_problem
 from .result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
 from .smoothing import smooth
 
@@ -65,9 +66,15 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
 
     Raises
     ------
+    TypeError
+        When ``problem`` is not a :class:`planner.Problem` (or holds a part of
+        the wrong type).
     InputError
-        For a motion type this version cannot plan yet.
+        For a problem whose keys :func:`planner.load_problem` would refuse
+        (:func:`planner.problem.check_problem`: a problem changed in code is
+        checked like a file), or a motion type this version cannot plan yet.
     """
+    check_problem(problem)
     kind = problem.motion.type
     if kind == "periodic":
         from .motions.periodic import plan_periodic as plan

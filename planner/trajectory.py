@@ -8,10 +8,31 @@ evaluation at N times.
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+
+#: Most samples :meth:`Trajectory.sample` makes: 1e8 samples of
+#: :class:`Samples` are 10.4 GB (13 floats each), beyond a workstation's
+#: memory, so it refuses them instead of failing an allocation.
+MAX_SAMPLE_COUNT = 1e8
+
+
+def sample_rate(rate) -> float:
+    """``rate`` (Hz) as a float: TypeError unless a real number, ValueError
+    unless positive and finite."""
+    if isinstance(rate, bool) or not isinstance(rate, numbers.Real):
+        raise TypeError(f"rate must be a number of samples per second (Hz), got "
+                        f"{type(rate).__name__} {rate!r:.40}")
+    rate = float(rate)
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(f"rate must be a positive finite number of samples per second (Hz), "
+                         f"got {rate}")
+    return rate
 
 
 @dataclass
@@ -80,8 +101,22 @@ class Trajectory:
         """Evaluate at t_k = k / rate, k = 0 .. ceil(duration * rate).
 
         The last sample lies at or just after the end, where the motion rests.
+
+        Raises
+        ------
+        TypeError
+            When ``rate`` is not a real number (None, text, a list...).
+        ValueError
+            When it is not positive and finite, or the samples would be more
+            than :data:`MAX_SAMPLE_COUNT`.
         """
-        n = int(np.ceil(self.duration * rate - 1e-9)) + 1
+        rate = sample_rate(rate)
+        count = self.duration * rate
+        if not count < MAX_SAMPLE_COUNT:
+            raise ValueError(f"{self.duration:g} s at {rate:g} Hz is {count:.3g} samples, "
+                             f"more than {MAX_SAMPLE_COUNT:.3g}: a lower rate or a shorter "
+                             "motion")
+        n = int(np.ceil(count - 1e-9)) + 1
         return self.evaluate(np.arange(n) / rate)
 
 

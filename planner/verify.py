@@ -38,7 +38,9 @@ import numpy as np
 
 from .constraints import CABLE_PAIRS, PAIR_COMBOS, checked, limit
 from .elastic import command
+from .errors import InputError
 from .kinetostatics import evaluate_rows
+from .robot import Robot
 from .winch import cable_rates, motor_scale
 
 #: Samples per chunk: small enough for the temporaries to stay in cache.
@@ -235,22 +237,19 @@ def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Repor
     Returns
     -------
     Report
-    """
-    t = np.asarray(t, dtype=float).reshape(-1)
-    p = np.asarray(p, dtype=float).reshape(-1, 3)
-    pdd = np.asarray(pdd, dtype=float).reshape(-1, 3)
-    v = None if v is None else np.asarray(v, dtype=float).reshape(-1, 3)
-    jerk = None if jerk is None else np.asarray(jerk, dtype=float).reshape(-1, 3)
-    n = len(t)
-    if len(p) != n or len(pdd) != n or (v is not None and len(v) != n) \
-            or (jerk is not None and len(jerk) != n):
-        raise ValueError("t, p, pdd (and v, jerk) must have the same number of samples")
-    if n == 0:
-        raise ValueError("verify needs at least one sample")
-    for name, x in (("t", t), ("p", p), ("pdd", pdd), ("v", v), ("jerk", jerk)):
-        if x is not None and not np.all(np.isfinite(x)):
-            raise ValueError(f"{name} holds non-finite values")
 
+    Raises
+    ------
+    TypeError
+        When ``robot`` is not a Robot, or ``t``, ``p`` or ``pdd`` is None.
+    InputError
+        (a ValueError) for arrays of the wrong shape (``t`` not (N,), the
+        others not (N, 3) with the N of ``t``, e.g. (3, N)), no sample, values
+        that are not numbers or not finite; the message names the argument
+        and the shapes (:func:`samples_of`).
+    """
+    t, p, pdd, v, jerk = samples_of(robot, t, p, pdd, v, jerk)
+    n = len(t)
     specs = checked(robot, v is not None, jerk is not None)
     rates = _winch_checks(robot, specs)
 
@@ -281,6 +280,64 @@ def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Repor
     return Report(results, n)
 
 
+def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
+    """The arguments of :func:`verify` as float arrays, checked.
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+    p, pdd : ndarray, shape (N, 3)
+    v, jerk : ndarray, shape (N, 3), or None
+
+    Raises
+    ------
+    TypeError
+        When ``robot`` is not a :class:`planner.Robot` or a required array is None.
+    InputError
+        (a ValueError) naming the argument: not numbers, ``t`` not 1-D, an
+        array not (N, 3), lengths that disagree, no sample, a non-finite value.
+    """
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot must be a planner.Robot, got {type(robot).__name__}")
+    t = _array("t", t)
+    if t.ndim != 1:
+        raise InputError(("t",), f"must be 1-D, shape (N,), got shape {t.shape}")
+    n = len(t)
+    if n == 0:
+        raise InputError(("t",), "holds no sample: verify needs at least one")
+    out = [t]
+    for name, x in (("p", p), ("pdd", pdd), ("v", v), ("jerk", jerk)):
+        if x is None and name in ("v", "jerk"):
+            out.append(None)
+            continue
+        x = _array(name, x)
+        if x.shape != (n, 3):
+            raise InputError((name,), f"must have shape (N, 3) = ({n}, 3), one row per "
+                             f"sample of t (shape {t.shape}), got shape {x.shape}")
+        out.append(x)
+    for name, x in zip(("t", "p", "pdd", "v", "jerk"), out):
+        if x is not None and not np.all(np.isfinite(x)):
+            k = int(np.flatnonzero(~np.isfinite(x).reshape(n, -1).all(axis=1))[0])
+            raise InputError((name,), f"holds a non-finite value at sample {k}",
+                             x[k].tolist())
+    return tuple(out)
+
+
+def _array(name, x) -> np.ndarray:
+    """``x`` as a float array; InputError (or TypeError for None) naming ``name``."""
+    if x is None:
+        raise TypeError(f"{name} is required: an array of numbers, got None")
+    try:
+        raw = np.asarray(x)
+        if raw.dtype.kind not in "biufO":        # text, complex, dates...
+            raise TypeError(f"not {raw.dtype}")
+        return raw.astype(float)
+    except (TypeError, ValueError) as exc:
+        why = str(exc).split(". ")[0]
+        raise InputError((name,), f"must be an array of real numbers, got a "
+                         f"{type(x).__name__} ({why})") from None
+
+
 def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict:
     """Every constraint's margin at every sample (for plots), unreduced.
 
@@ -292,11 +349,7 @@ def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict
         Keyed like :attr:`Report.constraints`; columns as in its ``where``
         labels (six cables, three pairs, one, or twelve cable pairs).
     """
-    p = np.asarray(p, dtype=float).reshape(-1, 3)
-    pdd = np.asarray(pdd, dtype=float).reshape(-1, 3)
-    v = None if v is None else np.asarray(v, dtype=float).reshape(-1, 3)
-    jerk = None if jerk is None else np.asarray(jerk, dtype=float).reshape(-1, 3)
-    t = np.asarray(t, dtype=float).reshape(-1)
+    t, p, pdd, v, jerk = samples_of(robot, t, p, pdd, v, jerk)
     rates = _winch_checks(robot, checked(robot, v is not None, jerk is not None))
     rows = _chunk_margins(robot, p, pdd, v, jerk, rates, t if commanded else None)
     return {name: m.T for name, m in rows.items()}

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..result import check
+from .. import schema
+from ..result import check, check_rate
 from ..trajectory import Trajectory
 
 
@@ -173,12 +174,23 @@ def verified_rest_move(robot, start, end, rate: float):
     -------
     move : RuckigMove or None
     report : planner.verify.Report
-        The report of the returned move, or of the last (slowest) try.
+        The report of the returned move, or of the last (slowest) try.  The
+        halving stops early when the next move's check would pass
+        :data:`planner.schema.MAX_SAMPLES` (:func:`planner.result.check_samples`).
+
+    Raises
+    ------
+    InputError
+        When even the first (fastest) move is too long to verify within
+        :data:`planner.schema.MAX_SAMPLES`, before its samples are made.
     """
     vmax, amax, jmax = 0.5, robot.gravity / 4, 2.5 * robot.gravity
     report = None
     for _ in range(8):
         move = RuckigMove(start, end, vmax, amax, jmax)
+        if report is not None and \
+                move.duration * check_rate(rate) >= schema.MAX_SAMPLES:
+            break                          # slower still is past the work bound
         report = check(robot, move, rate)
         if report.feasible:
             return move, report
