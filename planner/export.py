@@ -751,9 +751,10 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         raise ValueError(f"{path}: the directory {str(path.parent)!r} does not exist")
     _check_rest_ends(robot, trajectory)
 
-    samples = trajectory.sample(rate)
-    # At CHECK_RATE or finer, whatever the rate: a violation between the rows counts.
+    # At CHECK_RATE or finer, whatever the rate: a violation between the rows
+    # counts.  Bounded before any sample is made (then so are the rows).
     report = check(robot, trajectory, rate, commanded=True)
+    samples = trajectory.sample(rate)
     if not report.feasible and not force:
         raise InfeasibleError(report)
 

@@ -84,9 +84,12 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
 
 def check_rate(rate: float) -> float:
     """The rate :func:`check` samples at, Hz: m x ``rate``, m the smallest
-    integer that makes it >= :data:`CHECK_RATE`."""
+    integer that makes it >= :data:`CHECK_RATE` (:data:`CHECK_RATE` itself
+    for a rate so low that m passes 2^53: then one period of ``rate`` holds
+    the whole motion and there is no grid of rows to keep)."""
     rate = sample_rate(rate)
-    return rate * max(1, int(np.ceil(CHECK_RATE / rate - 1e-9)))
+    m = CHECK_RATE / rate
+    return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else CHECK_RATE
 
 
 def check_samples(duration: float, rate: float) -> int:

@@ -16,10 +16,11 @@ from typing import Callable
 import numpy as np
 
 
-#: Most samples :meth:`Trajectory.sample` makes: 1e8 samples of
-#: :class:`Samples` are 10.4 GB (13 floats each), beyond a workstation's
-#: memory, so it refuses them instead of failing an allocation.
-MAX_SAMPLE_COUNT = 1e8
+#: Most samples :meth:`Trajectory.sample` makes: 1e7 samples of
+#: :class:`Samples` are 1.04 GB (13 floats each), and evaluating them takes
+#: as much again in temporaries; past it, it refuses them instead of taking
+#: a workstation's memory (1e8 took the 23 GB of the test machine).
+MAX_SAMPLE_COUNT = 1e7
 
 
 def sample_rate(rate) -> float:
@@ -28,7 +29,10 @@ def sample_rate(rate) -> float:
     if isinstance(rate, bool) or not isinstance(rate, numbers.Real):
         raise TypeError(f"rate must be a number of samples per second (Hz), got "
                         f"{type(rate).__name__} {rate!r:.40}")
-    rate = float(rate)
+    try:
+        rate = float(rate)
+    except OverflowError:                   # an int past 1e308
+        rate = math.inf
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate must be a positive finite number of samples per second (Hz), "
                          f"got {rate}")
@@ -116,7 +120,7 @@ class Trajectory:
             raise ValueError(f"{self.duration:g} s at {rate:g} Hz is {count:.3g} samples, "
                              f"more than {MAX_SAMPLE_COUNT:.3g}: a lower rate or a shorter "
                              "motion")
-        n = int(np.ceil(count - 1e-9)) + 1
+        n = max(1, int(np.ceil(count - 1e-9))) + 1       # at least one row at the end
         return self.evaluate(np.arange(n) / rate)
 
 

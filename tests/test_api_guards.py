@@ -199,7 +199,7 @@ def test_sample_refuses_a_bad_rate(robot, rate, kind):
 def test_sample_refuses_too_many_samples_before_making_them():
     def never(t):
         raise AssertionError("evaluated")
-    with pytest.raises(ValueError, match="more than 1e\\+08"):
+    with pytest.raises(ValueError, match="more than 1e\\+07"):
         Trajectory(MAX_SAMPLE_COUNT / 100, never).sample(100.0)
     assert len(Trajectory(1.0, lambda t: (np.zeros((len(t), 3)),) * 4).sample(np.int64(7))) == 8
 
