@@ -10,6 +10,8 @@ rest).  :class:`Samples` holds the evaluation at N times.
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 from typing import Callable
 
@@ -17,6 +19,29 @@ import numpy as np
 
 from .errors import InputError
 from .export import read_csv
+
+
+#: Most samples :meth:`Trajectory.sample` makes: 1e7 samples of
+#: :class:`Samples` are 1.04 GB (13 floats each), and evaluating them takes
+#: as much again in temporaries; past it, it refuses them instead of taking
+#: a workstation's memory (1e8 took the 23 GB of the test machine).
+MAX_SAMPLE_COUNT = 1e7
+
+
+def sample_rate(rate) -> float:
+    """``rate`` (Hz) as a float: TypeError unless a real number, ValueError
+    unless positive and finite."""
+    if isinstance(rate, bool) or not isinstance(rate, numbers.Real):
+        raise TypeError(f"rate must be a number of samples per second (Hz), got "
+                        f"{type(rate).__name__} {rate!r:.40}")
+    try:
+        rate = float(rate)
+    except OverflowError:                   # an int past 1e308
+        rate = math.inf
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(f"rate must be a positive finite number of samples per second (Hz), "
+                         f"got {rate}")
+    return rate
 
 
 @dataclass
@@ -90,8 +115,22 @@ class Trajectory:
         """Evaluate at t_k = k / rate, k = 0 .. ceil(duration * rate).
 
         The last sample lies at or just after the end, where the motion rests.
+
+        Raises
+        ------
+        TypeError
+            When ``rate`` is not a real number (None, text, a list...).
+        ValueError
+            When it is not positive and finite, or the samples would be more
+            than :data:`MAX_SAMPLE_COUNT`.
         """
-        n = int(np.ceil(self.duration * rate - 1e-9)) + 1
+        rate = sample_rate(rate)
+        count = self.duration * rate
+        if not count < MAX_SAMPLE_COUNT:
+            raise ValueError(f"{self.duration:g} s at {rate:g} Hz is {count:.3g} samples, "
+                             f"more than {MAX_SAMPLE_COUNT:.3g}: a lower rate or a shorter "
+                             "motion")
+        n = max(1, int(np.ceil(count - 1e-9))) + 1       # at least one row at the end
         return self.evaluate(np.arange(n) / rate)
 
 
