@@ -23,13 +23,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .csvread import READ_CHUNK, iter_csv, windows
 from .gate import GateResult, elastic_gate
 from .export import (COLUMNS, REST_ACCELERATION_TOL, REST_VELOCITY_TOL, forward_kinematics,
                      read_csv, winch_columns)
 from .robot import PAIR_NAMES
+from .simulate import refuse_long_csv
 from .winch import cable_rates, home_lengths
 from .trajectory import Samples
-from .verify import Report, verify
+from .verify import Report, VerifyStream
 from .workspace import in_static_workspace
 
 #: Absolute tolerance on lengths and positions, m.
@@ -67,24 +69,153 @@ class CsvCheck:
                 and (self.simulation is None or self.simulation.ok))
 
 
+#: Rows of context a window of the CSV needs on each side: the jerk is a
+#: centred difference of the acceleration, and the verifier's command takes
+#: :attr:`planner.verify.VerifyStream.CONTEXT` more.
+CONTEXT = VerifyStream.CONTEXT + 1
+
+#: The column comparisons, in the order they are reported.
+_DRUM_GROUPS = ("theta", "omega", "motor_angle", "motor_speed", "motor_acceleration")
+
+
 def _centred(x, t):
     """Centred difference dx/dt at the interior samples, shape (N - 2, ...)."""
     dt = (t[2:] - t[:-2]).reshape((-1,) + (1,) * (x.ndim - 1))
     return (x[2:] - x[:-2]) / dt
 
 
-def _compare(name, got, want, tol, t, out):
-    """Append a line to ``out`` when |got - want| exceeds ``tol`` anywhere."""
-    err = np.abs(np.asarray(got) - np.asarray(want))
-    if err.ndim > 1:
-        err = err.max(axis=1)
-    k = int(np.argmax(err))
-    if err[k] > tol:
-        out.append(f"{name}: off by {err[k]:.3g} (tolerance {tol:.3g}) at t = {t[k]:.6g} s")
+class _Scan:
+    """What the check keeps while it reads the CSV window by window: the
+    largest error of every comparison with its time, the peaks its
+    tolerances are scaled by, the two end rows, and the verifier's stream."""
+
+    def __init__(self, robot, names):
+        self.robot = robot
+        self.groups = [g for g in _DRUM_GROUPS if all(f"{g}_{k}" in names for k in PAIR_NAMES)]
+        self.worst = {}                 # comparison -> (error, time)
+        self.peak = {}                  # quantity -> largest value
+        self.ends = []                  # (p, v, a) of the first and the last row
+        self.rows = 0
+        self.verifier = VerifyStream(robot, True, True)
+
+    def error(self, name, got, want, t) -> None:
+        """Keep the largest |got - want| (rows of ``t``) of comparison ``name``."""
+        err = np.abs(np.asarray(got) - np.asarray(want))
+        if err.ndim > 1:
+            err = err.max(axis=1)
+        if len(err) == 0:
+            return
+        k = int(np.argmax(err))
+        if name not in self.worst or err[k] > self.worst[name][0]:
+            self.worst[name] = (float(err[k]), float(t[k]))
+
+    def top(self, name, values) -> None:
+        """Keep the largest |value| of ``name``."""
+        if np.size(values):
+            self.peak[name] = max(self.peak.get(name, 0.0), float(np.abs(values).max()))
+
+    def window(self, cols, keep, last) -> None:
+        """Compare the columns at the rows ``keep`` of one window (the
+        others are context), and feed them to the verifier."""
+        robot, (lo, hi) = self.robot, (keep.start, keep.stop)
+        t = cols["t"]
+        p = np.column_stack([cols["x"], cols["y"], cols["z"]])
+        v = np.column_stack([cols["vx"], cols["vy"], cols["vz"]])
+        a = np.column_stack([cols["ax"], cols["ay"], cols["az"]])
+        jerk = np.gradient(a, t, axis=0, edge_order=2)
+        inner = slice(max(lo, 1) - 1, min(hi, len(t) - 1) - 1)   # of the centred arrays
+        tc = t[1:-1][inner]
+        self.error("velocity", _centred(p, t)[inner], v[1:-1][inner], tc)
+        self.error("acceleration", _centred(v, t)[inner], a[1:-1][inner], tc)
+        self.top("snap", _centred(jerk, t)[inner])
+        self.top("dt", np.diff(t[max(lo - 1, 0):hi]))
+        self.top("jerk", jerk[keep])
+        self.top("a", a[keep])
+        want = winch_columns(robot, Samples(t, p, v, a, jerk))
+        tk = t[keep]
+        rho = np.column_stack([cols[f"rho_{k}"] for k in PAIR_NAMES])[keep]
+        self.error("rho", rho, np.column_stack([want[f"rho_{k}"] for k in PAIR_NAMES])[keep], tk)
+        with np.errstate(invalid="ignore"):
+            p_fk = forward_kinematics(robot, rho)
+        self.error("fk", np.nan_to_num(p_fk, nan=np.inf), p[keep], tk)
+        rates = cable_rates(robot, p[keep], v[keep], a[keep])
+        r_eff, gear = robot.winch.effective_radius, robot.winch.gear_ratio
+        geometric = {"theta": (rates[0] - home_lengths(robot)) / r_eff,
+                     "omega": rates[1] / r_eff, "motor_acceleration": gear * rates[2] / r_eff}
+        geometric["motor_angle"], geometric["motor_speed"] = (gear * geometric["theta"],
+                                                              gear * geometric["omega"])
+        for group in self.groups:
+            names = [f"{group}_{k}" for k in PAIR_NAMES]
+            ref = np.column_stack([want[n] for n in names])[keep]
+            self.top(f"{group} ref", ref)
+            self.top(f"{group} stretch", ref - geometric[group])
+            self.error(group, np.column_stack([cols[n] for n in names])[keep], ref, tk)
+        tau_ref = np.column_stack([want[f"tau_{i}"] for i in range(1, 7)])[keep]
+        self.top("tau", tau_ref)
+        self.error("tau", np.column_stack([cols[f"tau_{i}"] for i in range(1, 7)])[keep],
+                   tau_ref, tk)
+        if lo == 0:
+            self.ends.append((p[0], v[0], a[0]))
+        if last:
+            self.ends.append((p[-1], v[-1], a[-1]))
+        self.verifier.add(t, p, a, v, jerk, keep)
+        self.rows += hi - lo
+
+    def disagreements(self) -> list:
+        """One line per comparison whose largest error exceeds its tolerance."""
+        peak, out = self.peak, []
+        dt, j_peak = peak["dt"], peak["jerk"]
+        snap = peak.get("snap", 0.0) if self.rows > 4 else 0.0
+        gear = self.robot.winch.gear_ratio
+        checks = [("velocity vs d(position)/dt", "velocity",
+                   1e-6 + dt ** 2 * j_peak + 1e-4 * dt * peak["a"]),
+                  ("acceleration vs d(velocity)/dt", "acceleration",
+                   1e-6 + dt ** 2 * snap + dt * j_peak),
+                  ("cable lengths vs positions", "rho", LENGTH_TOL),
+                  ("positions vs forward kinematics of the cable lengths", "fk", LENGTH_TOL)]
+        for group in self.groups:
+            exact = ANGLE_TOL * (gear if group == "motor_angle" else 1.0) \
+                if group in ("theta", "motor_angle") else 1e-6 * max(1.0, peak[f"{group} ref"])
+            what = "(drum) vs cable lengths" if group in ("theta", "omega") \
+                else "vs gear ratio x drum"
+            checks.append((f"{group} {what}", group,
+                           exact + STRETCH_TOL * peak[f"{group} stretch"]))
+        checks.append(("tensions vs position and acceleration", "tau",
+                       1e-6 * max(1.0, peak["tau"])))
+        for label, name, tol in checks:
+            if name == "tau":
+                out += self._rest()
+            err, time = self.worst.get(name, (0.0, 0.0))
+            if err > tol:
+                out.append(f"{label}: off by {err:.3g} (tolerance {tol:.3g}) at t = {time:.6g} s")
+        return out
+
+    def _rest(self) -> list:
+        """The first and last rows: at rest, inside the static workspace."""
+        out = []
+        p = np.array([e[0] for e in self.ends])
+        inside = in_static_workspace(self.robot, p)
+        for k, when in enumerate(("first", "last")):
+            ends_v, ends_a = np.abs(self.ends[k][1]).max(), np.abs(self.ends[k][2]).max()
+            if not (ends_v <= REST_VELOCITY_TOL and ends_a <= REST_ACCELERATION_TOL):
+                out.append(f"the {when} row is not at rest (|v| = {ends_v:.3g} m/s, "
+                           f"|a| = {ends_a:.3g} m/s^2): a controller holds the platform still "
+                           "before the first and after the last row")
+            elif not inside[k]:
+                out.append(f"the {when} row rests outside the static workspace at "
+                           f"{np.round(p[k], 6).tolist()} m")
+        return out
 
 
-def check_csv(robot, path, simulate: bool = True) -> CsvCheck:
+def check_csv(robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) -> CsvCheck:
     """Check that a CSV's columns agree and that its motion is feasible.
+
+    The file is read and checked :data:`~planner.csvread.READ_CHUNK` rows at
+    a time (with :data:`CONTEXT` rows of each neighbour), so memory stays
+    flat in its length; only the elastic gate reads it whole, and a CSV
+    whose simulation would take more than
+    :data:`~planner.schema.MAX_SIMULATION_STEPS` steps is refused before
+    (:func:`planner.simulate.refuse_long_csv`).
 
     Parameters
     ----------
@@ -93,6 +224,8 @@ def check_csv(robot, path, simulate: bool = True) -> CsvCheck:
     path : str or Path
     simulate : bool
         Run the elastic gate when the columns agree and the verifier passes.
+    chunk_rows : int
+        Rows read at a time.
 
     Returns
     -------
@@ -101,80 +234,23 @@ def check_csv(robot, path, simulate: bool = True) -> CsvCheck:
     Raises
     ------
     ValueError
-        When the file is not a CSV with the agreed columns (see
-        :func:`planner.export.read_csv`), or has fewer than three rows.
+        One line naming the file and the line, when the file is not a CSV
+        with the agreed columns on the time grid (see
+        :mod:`planner.csvread`), has fewer than three rows, or would take
+        too long to simulate.
     """
-    cols = read_csv(path, required=COLUMNS)
-    t = cols["t"]
-    if len(t) < 3:
-        raise ValueError(f"{path}: needs at least 3 rows to check derivatives, has {len(t)}")
-    out: list = []
-    if not np.all(np.diff(t) > 0):
-        k = int(np.argmin(np.diff(t)))
-        out.append(f"t: not strictly increasing at row {k + 2} (t = {t[k + 1]:.6g} s)")
-        return CsvCheck(out, None)
-    p = np.column_stack([cols["x"], cols["y"], cols["z"]])
-    v = np.column_stack([cols["vx"], cols["vy"], cols["vz"]])
-    a = np.column_stack([cols["ax"], cols["ay"], cols["az"]])
-    jerk = np.gradient(a, t, axis=0, edge_order=2)
-
-    # Centred differences are exact for quadratics: the error is at most
-    # dt^2 / 6 times the next derivative, which we bound from the data itself.
-    dt = float(np.max(np.diff(t)))
-    inner = t[1:-1]
-    j_peak = float(np.abs(jerk).max())
-    _compare("velocity vs d(position)/dt", _centred(p, t), v[1:-1],
-             1e-6 + dt ** 2 * j_peak + 1e-4 * dt * np.abs(a).max(), inner, out)
-    snap = np.abs(_centred(jerk, t)).max() if len(t) > 4 else 0.0
-    _compare("acceleration vs d(velocity)/dt", _centred(v, t), a[1:-1],
-             1e-6 + dt ** 2 * snap + dt * j_peak, inner, out)
-
-    samples = Samples(t, p, v, a, jerk)
-    want = winch_columns(robot, samples)
-    rho = np.column_stack([cols[f"rho_{k}"] for k in PAIR_NAMES])
-    _compare("cable lengths vs positions", rho,
-             np.column_stack([want[f"rho_{k}"] for k in PAIR_NAMES]), LENGTH_TOL, t, out)
-    with np.errstate(invalid="ignore"):
-        p_fk = forward_kinematics(robot, rho)
-    _compare("positions vs forward kinematics of the cable lengths",
-             np.nan_to_num(p_fk, nan=np.inf), p, LENGTH_TOL, t, out)
-    # The drum columns command the length less the fed-forward stretch, whose
-    # rates follow the tension rates, which need the jerk: here a centred
-    # difference of the acceleration column.  The stretch part is compared
-    # to STRETCH_TOL of its largest value; the geometric part exactly.
-    rates = cable_rates(robot, p, v, a)
-    r_eff, gear = robot.winch.effective_radius, robot.winch.gear_ratio
-    geometric = {"theta": (rates[0] - home_lengths(robot)) / r_eff, "omega": rates[1] / r_eff,
-                 "motor_acceleration": gear * rates[2] / r_eff}
-    geometric["motor_angle"], geometric["motor_speed"] = (gear * geometric["theta"],
-                                                          gear * geometric["omega"])
-    for group in ("theta", "omega", "motor_angle", "motor_speed", "motor_acceleration"):
-        names = [f"{group}_{k}" for k in PAIR_NAMES]
-        if not all(n in cols for n in names):
-            continue
-        ref = np.column_stack([want[n] for n in names])
-        exact = ANGLE_TOL * (gear if group == "motor_angle" else 1.0) \
-            if group in ("theta", "motor_angle") else 1e-6 * max(1.0, np.abs(ref).max())
-        tol = exact + STRETCH_TOL * np.abs(ref - geometric[group]).max()
-        what = "(drum) vs cable lengths" if group in ("theta", "omega") else "vs gear ratio x drum"
-        _compare(f"{group} {what}", np.column_stack([cols[n] for n in names]), ref, tol, t,
-                 out)
-    ends_v = np.abs(v[[0, -1]]).max(axis=1)
-    ends_a = np.abs(a[[0, -1]]).max(axis=1)
-    rest_ok = (ends_v <= REST_VELOCITY_TOL) & (ends_a <= REST_ACCELERATION_TOL)
-    inside = in_static_workspace(robot, p[[0, -1]])
-    for k, when in enumerate(("first", "last")):
-        if not rest_ok[k]:
-            out.append(f"the {when} row is not at rest (|v| = {ends_v[k]:.3g} m/s, "
-                       f"|a| = {ends_a[k]:.3g} m/s^2): a controller holds the platform still "
-                       "before the first and after the last row")
-        elif not inside[k]:
-            out.append(f"the {when} row rests outside the static workspace at "
-                       f"{np.round(p[[0, -1]][k], 6).tolist()} m")
-    tau = np.column_stack([cols[f"tau_{i}"] for i in range(1, 7)])
-    tau_ref = np.column_stack([want[f"tau_{i}"] for i in range(1, 7)])
-    _compare("tensions vs position and acceleration", tau, tau_ref,
-             1e-6 * max(1.0, np.abs(tau_ref).max()), t, out)
-    report = verify(robot, t, p, a, v=v, jerk=jerk)
-    gate = elastic_gate(robot, cols) if simulate and not out and report.feasible else None
+    if simulate:
+        refuse_long_csv(robot, path)
+    reader = iter_csv(path, COLUMNS, chunk_rows)
+    names = next(reader)
+    scan = _Scan(robot, names)
+    for data, lines, keep, last in windows(reader, CONTEXT):
+        if last and len(data) < 3:          # then the whole file is this window
+            raise ValueError(f"{path}:{lines[-1]}: needs at least 3 rows to check derivatives, "
+                             f"has {len(data)}")
+        scan.window({name: data[:, c] for c, name in enumerate(names)}, keep, last)
+    out = scan.disagreements()
+    report = scan.verifier.report()
+    gate = elastic_gate(robot, read_csv(path, COLUMNS)) \
+        if simulate and not out and report.feasible else None
     return CsvCheck(out, report, gate)

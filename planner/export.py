@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .csvread import read_columns
 from .errors import InputError
 from .gate import elastic_gate
 from .robot import PAIR_NAMES
@@ -826,69 +827,15 @@ def read_csv(path, required=COLUMNS) -> dict:
     Raises
     ------
     ValueError
-        Naming the file and, where it applies, the line and column: a file
-        that cannot be read or is not UTF-8, an empty file or one without data rows, a missing or repeated column, a row
-        with the wrong number of fields, a non-numeric or non-finite value.
+        One line naming the file and, where it applies, the line and column:
+        a file that cannot be read, bytes that are not UTF-8 or a control
+        character, an empty file or one without data rows, a missing or
+        repeated column, a row with the wrong number of fields, a
+        non-numeric or non-finite value; with ``t`` required, a time column
+        off the grid t_k = k h from t = 0 (:mod:`planner.csvread`, which
+        also reads a file chunk by chunk in flat memory).
     """
-    path = Path(path)
-    try:
-        with open(path, "r", encoding="utf-8-sig") as fh:   # a byte-order mark is tolerated
-            header = fh.readline()
-            lines = fh.read().splitlines()
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not UTF-8 text") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
-    names = [h.strip() for h in header.strip().split(",")] if header.strip() else []
-    if not names:
-        raise ValueError(f"{path}: empty file, expected a header row")
-    seen = set()
-    for name in names:
-        if name in seen or not name:
-            raise ValueError(f"{path}:1: {'repeated' if name else 'empty'} column name "
-                             f"{name!r} in the header")
-        seen.add(name)
-    missing = [c for c in required if c not in seen]
-    if missing:
-        raise ValueError(f"{path}:1: missing column(s) {', '.join(missing)} "
-                         f"(the header has {', '.join(names)})")
-    rows = [(n, line) for n, line in enumerate(lines, start=2) if line.strip()]
-    if not rows:
-        raise ValueError(f"{path}: no data rows after the header")
-    try:                                       # fast path: numpy's C parser
-        data = np.loadtxt([line for _, line in rows], delimiter=",", dtype=float,
-                          comments=None, ndmin=2).reshape(len(rows), -1)
-        if data.shape[1] != len(names):
-            raise ValueError
-    except ValueError:                         # find the line to blame
-        data = _parse_rows(path, names, rows)
-    bad = ~np.isfinite(data)
-    if bad.any():
-        r, c = np.argwhere(bad)[0]
-        raise ValueError(f"{path}:{rows[r][0]}: column {names[c]}: non-finite value "
-                         f"{float(data[r, c])!r}")
-    return {name: data[:, c].copy() for c, name in enumerate(names)}
-
-
-def _parse_rows(path, names, rows) -> np.ndarray:
-    """Parse (line number, text) rows one by one, raising ValueError at the
-    first bad one."""
-    data = np.empty((len(rows), len(names)))
-    for r, (lineno, line) in enumerate(rows):
-        fields = line.split(",")
-        if len(fields) != len(names):
-            raise ValueError(f"{path}:{lineno}: {len(fields)} fields, the header has "
-                             f"{len(names)}")
-        try:
-            data[r] = [float(f) for f in fields]
-        except ValueError:
-            for c, f in enumerate(fields):
-                try:
-                    float(f)
-                except ValueError:
-                    raise ValueError(f"{path}:{lineno}: column {names[c]}: non-numeric "
-                                     f"value {f.strip()!r}") from None
-    return data
+    return read_columns(path, required)
 
 
 # -------------------------------------------------------- forward kinematics

@@ -91,7 +91,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from . import schema
 from .elastic import damping_time, home_command, home_state
+from .errors import InputError
 from .robot import PAIR_NAMES
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
@@ -1048,6 +1050,8 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
         dt = STEP_FACTOR / omega_bound
     n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
     dt = h / n_sub
+    if (len(t) - 1) * n_sub > schema.MAX_SIMULATION_STEPS:
+        raise ValueError(_too_long(len(t), n_sub))
     if omega_bound * dt > STABILITY_LIMIT:
         raise ValueError(f"dt = {dt:.3g} s is too long for cable modes up to {omega_bound:.4g} "
                          f"rad/s (omega dt = {omega_bound * dt:.3g} > {STABILITY_LIMIT}); "
@@ -1243,10 +1247,62 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
     from .export import read_csv
     from .problem import load_problem
     robot = load_problem(problem_path).robot
+    refuse_long_csv(robot, csv_path)
     rows = read_csv(csv_path)
-    return simulate(robot, rows, com_offset=com_offset, stiffness=stiffness,
-                    length_error=length_error, damping=damping, lag=lag,
-                    tolerance=tolerance, **options)
+    try:
+        return simulate(robot, rows, com_offset=com_offset, stiffness=stiffness,
+                        length_error=length_error, damping=damping, lag=lag,
+                        tolerance=tolerance, **options)
+    except ValueError as exc:
+        if isinstance(exc, InputError) or str(exc).startswith(f"{csv_path}:"):
+            raise
+        raise ValueError(f"{csv_path}: {exc}") from None
+
+
+def _too_long(rows, substeps) -> str:
+    """The refusal of a CSV whose simulation exceeds the step limit."""
+    return (f"{rows} rows x {substeps} integration steps per row: the elastic simulation "
+            f"would take {(rows - 1) * substeps:.3g} steps, more than the limit "
+            f"{schema.MAX_SIMULATION_STEPS:.0e} (planner.schema.MAX_SIMULATION_STEPS); "
+            "shorten the motion or lower output.rate (planner check --no-simulate checks "
+            "it without simulating)")
+
+
+def refuse_long_csv(robot, path) -> None:
+    """Refuse, before reading it, a CSV too long to simulate.
+
+    The rows are the file's lines less the header; the steps per row those
+    that keep :func:`planner.problem.highest_mode_bound` x step <= 0.5 at the
+    step between the first two rows.  A file whose first rows cannot be read
+    is left to the reader, which says why.
+
+    Raises
+    ------
+    ValueError
+        ``path: ...`` when rows x steps per row exceeds
+        :data:`~planner.schema.MAX_SIMULATION_STEPS`.
+    """
+    from .problem import highest_mode_bound
+    try:
+        with open(path, "rb") as fh:
+            head = [fh.readline() for _ in range(3)]
+            lines = sum(line.endswith(b"\n") for line in head)
+            tail = head[-1]
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                lines += block.count(b"\n")
+                tail = block
+        names = [n.strip() for n in head[0].decode("utf-8-sig").split(",")]
+        k = names.index("t")
+        step = float(head[2].split(b",")[k]) - float(head[1].split(b",")[k])
+    except (OSError, UnicodeDecodeError, ValueError, IndexError):
+        return
+    rows = lines + (0 if tail.endswith(b"\n") else 1) - 1     # less the header
+    if not (step > 0 and math.isfinite(step)) or rows < 2:
+        return
+    ratio = highest_mode_bound(robot) * step / schema.SIMULATION_STEP_FACTOR
+    substeps = max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else math.inf
+    if (rows - 1) * substeps > schema.MAX_SIMULATION_STEPS:
+        raise ValueError(f"{path}: {_too_long(rows, substeps)}")
 
 
 # ---------------------------------------------------------------- sensitivity

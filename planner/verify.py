@@ -160,10 +160,11 @@ def _reduce(margins, offset):
 
 
 def _merge(parts):
-    """Combine chunk reductions in sample order (earliest worst sample wins ties)."""
+    """Combine timed chunk reductions in sample order (earliest worst sample wins ties)."""
     worst = min(parts, key=lambda r: r[0])            # min() keeps the first of equals
-    first = next((r[3] for r in parts if r[3] is not None), None)
-    return worst[0], worst[1], worst[2], first
+    first = next((r for r in parts if r[3] is not None), None)
+    return (*worst[:3], None if first is None else first[3], worst[4],
+            None if first is None else first[5])
 
 
 def _segment_distances(robot, p, rho_pairs):
@@ -247,38 +248,101 @@ def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Repor
         raise ValueError("t, p, pdd (and v, jerk) must have the same number of samples")
     if n == 0:
         raise ValueError("verify needs at least one sample")
-    for name, x in (("t", t), ("p", p), ("pdd", pdd), ("v", v), ("jerk", jerk)):
-        if x is not None and not np.all(np.isfinite(x)):
-            raise ValueError(f"{name} holds non-finite values")
+    stream = VerifyStream(robot, v is not None, jerk is not None, commanded)
+    stream.add(t, p, pdd, v, jerk)
+    return stream.report()
 
-    specs = checked(robot, v is not None, jerk is not None)
-    rates = _winch_checks(robot, specs)
 
-    def check(start):
-        stop = min(start + CHUNK, n)
-        # Samples more on each side for the command's centred differences.
-        lo, hi = max(0, start - _OVERLAP), min(n, stop + _OVERLAP)
-        chunk = _chunk_margins(robot, p[lo:hi], pdd[lo:hi],
-                               None if v is None else v[lo:hi],
-                               None if jerk is None else jerk[lo:hi], rates,
-                               t[lo:hi] if commanded else None)
-        keep = slice(start - lo, start - lo + stop - start)
-        return {k: _reduce(m[:, keep], start) for k, m in chunk.items()}
+class VerifyStream:
+    """:func:`verify` over a trajectory given piece by piece, in flat memory.
 
-    starts = range(0, n, CHUNK)
-    if len(starts) > 1 and WORKERS > 1:
-        # numpy releases the GIL inside its loops: chunks run in parallel.
-        with ThreadPoolExecutor(WORKERS) as pool:
-            parts = list(pool.map(check, starts))
-    else:
-        parts = [check(s) for s in starts]
-    results = {}
-    for spec in specs:
-        key = spec.name
-        margin, index, col, first = _merge([part[key] for part in parts])
-        results[key] = ConstraintResult(key, margin, spec.unit, spec.labels[col], float(t[index]),
-                                        int(index), None if first is None else float(t[first]))
-    return Report(results, n)
+    Feed consecutive pieces with :meth:`add` (each with the samples around
+    it that the command's centred differences need, :data:`_OVERLAP` on
+    each side), then :meth:`report` gives the report :func:`verify` gives
+    on the whole.
+
+    Parameters
+    ----------
+    robot : Robot
+    velocities, jerks : bool
+        Whether the pieces come with velocities and jerks (see :func:`verify`).
+    commanded : bool
+        As in :func:`verify`.
+    """
+
+    #: Samples of context a piece needs on each side (fewer at the ends).
+    CONTEXT = _OVERLAP
+
+    def __init__(self, robot, velocities: bool, jerks: bool, commanded: bool = True):
+        self.robot = robot
+        self.specs = checked(robot, velocities, jerks)
+        self.rates = _winch_checks(robot, self.specs)
+        self.commanded = commanded
+        self.samples = 0
+        self.parts = []
+
+    def add(self, t, p, pdd, v=None, jerk=None, keep=slice(None)) -> None:
+        """Check the samples ``keep`` of a piece, the next after those added.
+
+        Parameters
+        ----------
+        t : ndarray, shape (n,); p, pdd, v, jerk : ndarray, shape (n, 3)
+            As in :func:`verify`, for the piece and its context.
+        keep : slice
+            The piece's own samples (contiguous); the others are context.
+        """
+        n = len(t)
+        for name, x in (("t", t), ("p", p), ("pdd", pdd), ("v", v), ("jerk", jerk)):
+            if x is not None and not np.all(np.isfinite(x)):
+                raise ValueError(f"{name} holds non-finite values")
+        start, stop, _ = keep.indices(n)
+        offset = self.samples - start          # piece index + offset = global index
+
+        def check(lo_keep):
+            hi_keep = min(lo_keep + CHUNK, stop)
+            # Samples more on each side for the command's centred differences.
+            lo, hi = max(0, lo_keep - _OVERLAP), min(n, hi_keep + _OVERLAP)
+            chunk = _chunk_margins(self.robot, p[lo:hi], pdd[lo:hi],
+                                   None if v is None else v[lo:hi],
+                                   None if jerk is None else jerk[lo:hi], self.rates,
+                                   t[lo:hi] if self.commanded else None)
+            part = slice(lo_keep - lo, hi_keep - lo)
+            return {k: _timed(_reduce(m[:, part], lo_keep), t, offset)
+                    for k, m in chunk.items()}
+
+        starts = range(start, stop, CHUNK)
+        if len(starts) > 1 and WORKERS > 1:
+            # numpy releases the GIL inside its loops: chunks run in parallel.
+            with ThreadPoolExecutor(WORKERS) as pool:
+                parts = list(pool.map(check, starts))
+        else:
+            parts = [check(s) for s in starts]
+        self.parts.extend(_merge_all(parts, self.specs) if parts else [])   # one per piece
+        self.samples += max(0, stop - start)
+
+    def report(self) -> Report:
+        """The report on every sample added."""
+        if not self.parts:
+            raise ValueError("verify needs at least one sample")
+        results = {}
+        merged = _merge_all(self.parts, self.specs)[0]
+        for spec in self.specs:
+            margin, index, col, first, time, first_time = merged[spec.name]
+            results[spec.name] = ConstraintResult(spec.name, margin, spec.unit, spec.labels[col],
+                                                  time, index, first_time)
+        return Report(results, self.samples)
+
+
+def _timed(reduction, t, offset):
+    """A chunk reduction with global indices and the times they point at."""
+    margin, k, col, first = reduction
+    return (margin, k + offset, col, None if first is None else first + offset,
+            float(t[k]), None if first is None else float(t[first]))
+
+
+def _merge_all(parts, specs) -> list:
+    """One part that is the merge of ``parts`` (dicts of reductions by name)."""
+    return [{spec.name: _merge([part[spec.name] for part in parts]) for spec in specs}]
 
 
 def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict:
