@@ -41,7 +41,7 @@ FIRST_TIME_TOL = 1e-12
 
 #: Characters no row may hold: the C0 controls but tab and line feed (a
 #: carriage return only before the line feed), and DEL.
-_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f]")
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]|\r(?!\n|\\Z)")
 
 _BOM = b"\xef\xbb\xbf"
 
@@ -92,11 +92,12 @@ def _header(path, fh, required) -> list:
     raw = fh.readline()
     if raw.startswith(_BOM):                 # a byte-order mark is tolerated
         raw = raw[len(_BOM):]
-    text = _decode(path, [raw], 1)[0].rstrip("\r\n")
+    text = _decode(path, [raw], 1)
+    _refuse_controls(path, text, 1)
+    text = text.rstrip("\r\n")
     names = [h.strip() for h in text.split(",")] if text.strip() else []
     if not names:
         raise ValueError(f"{path}: empty file, expected a header row")
-    _refuse_controls(path, text, 1)
     seen = set()
     for name in names:
         if name in seen or not name:
@@ -110,11 +111,11 @@ def _header(path, fh, required) -> list:
     return names
 
 
-def _decode(path, raw_lines, first_line) -> list:
+def _decode(path, raw_lines, first_line) -> str:
     """UTF-8 text of byte lines, or ValueError naming the line and byte."""
     blob = b"".join(raw_lines)
     try:
-        return blob.decode("utf-8").split("\n")[:len(raw_lines)]
+        return blob.decode("utf-8")
     except UnicodeDecodeError as exc:
         ends = np.cumsum([len(raw) for raw in raw_lines])
         n = int(np.searchsorted(ends, exc.start, side="right"))
@@ -123,17 +124,18 @@ def _decode(path, raw_lines, first_line) -> list:
                          f"0x{blob[exc.start]:02x} at byte {column + 1} of the line)") from None
 
 
-def _refuse_controls(path, text, line) -> None:
-    """ValueError when ``text`` (one line, its line feed removed) holds a control."""
-    text = text[:-1] if text.endswith("\r") else text
+def _refuse_controls(path, text, first_line) -> None:
+    """ValueError when ``text`` (lines from ``first_line`` on) holds a control."""
     bad = _CONTROL.search(text)
     if bad:
-        raise ValueError(f"{path}:{line}: control character {describe_char(bad.group())} at "
-                         f"character {bad.start() + 1} of the line")
+        line_start = text.rfind("\n", 0, bad.start()) + 1
+        raise ValueError(f"{path}:{first_line + text.count(chr(10), 0, bad.start())}: control "
+                         f"character {describe_char(bad.group())} at character "
+                         f"{bad.start() - line_start + 1} of the line")
 
 
-def _blame(path, names, rows) -> None:
-    """Raise ValueError at the first (line, text) row numpy cannot parse."""
+def _blame(path, names, rows) -> tuple:
+    """(index, message) of the first (line, text) row numpy cannot parse."""
     lo, hi = 0, len(rows)                  # the first bad row lies in [lo, hi)
     while hi - lo > 1:
         mid = (lo + hi) // 2
@@ -145,14 +147,13 @@ def _blame(path, names, rows) -> None:
     lineno, text = rows[lo]
     fields = text.split(",")
     if len(fields) != len(names):
-        raise ValueError(f"{path}:{lineno}: {len(fields)} fields, the header has {len(names)}")
+        return lo, f"{path}:{lineno}: {len(fields)} fields, the header has {len(names)}"
     for name, f in zip(names, fields):
         try:
             _parse([f], 1)
         except ValueError:
-            raise ValueError(f"{path}:{lineno}: column {name}: non-numeric value "
-                             f"{f.strip()!r}") from None
-    raise ValueError(f"{path}:{lineno}: not a row of numbers")
+            return lo, f"{path}:{lineno}: column {name}: non-numeric value {f.strip()!r}"
+    return lo, f"{path}:{lineno}: not a row of numbers"
 
 
 def _parse(texts, width) -> np.ndarray:
@@ -165,29 +166,43 @@ def _parse(texts, width) -> np.ndarray:
 
 def _chunk(path, names, raw_lines, first_line, grid):
     """Parse one chunk of byte lines: (data (n, columns), file line of each row)."""
-    texts = _decode(path, raw_lines, first_line)
-    rows = []
-    for n, text in enumerate(texts):
-        if text.strip():
-            rows.append((first_line + n, text))
-    for lineno, text in rows:
-        if _CONTROL.search(text.rstrip("\r")):
-            _refuse_controls(path, text, lineno)
+    text = _decode(path, raw_lines, first_line)
+    _refuse_controls(path, text, first_line)
+    texts = text.split("\n")[:len(raw_lines)]
+    if all(x and not x.isspace() for x in texts):        # no blank line: the fast way
+        rows = None
+        lines = first_line + np.arange(len(texts), dtype=np.int64)
+    else:
+        rows = [(first_line + n, x) for n, x in enumerate(texts) if x.strip()]
+        texts = [x for _, x in rows]
+        lines = np.array([n for n, _ in rows], dtype=np.int64)
+        if not rows:
+            return np.empty((0, len(names))), lines
     try:
-        data = _parse([text for _, text in rows], len(names))
+        data = _parse(texts, len(names))
     except ValueError:
-        _blame(path, names, rows)
-    lines = np.array([n for n, _ in rows], dtype=np.int64)
+        rows = rows or list(zip(lines.tolist(), texts))
+        r, message = _blame(path, names, rows)
+        if r:                               # the rows before it may be wrong already
+            _check_values(path, names, _parse([x for _, x in rows[:r]], len(names)),
+                          lines[:r], grid)
+        raise ValueError(message) from None
+    _check_values(path, names, data, lines, grid)
+    return data, lines
+
+
+def _check_values(path, names, data, lines, grid) -> None:
+    """ValueError at the first row with a value that is not finite or a t
+    off the grid (``grid`` None: no time grid)."""
     finite = np.isfinite(data)
     bad_rows = np.flatnonzero(~finite.all(axis=1))
-    r = int(bad_rows[0]) if len(bad_rows) else len(rows)
+    r = int(bad_rows[0]) if len(bad_rows) else len(data)
     if grid is not None:                    # an earlier bad t is blamed first
         grid.feed(data[:r, names.index("t")], lines[:r])
-    if r < len(rows):
+    if r < len(data):
         c = int(np.flatnonzero(~finite[r])[0])
         raise ValueError(f"{path}:{lines[r]}: column {names[c]}: non-finite value "
                          f"{float(data[r, c])!r}")
-    return data, lines
 
 
 def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
