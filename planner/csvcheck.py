@@ -101,6 +101,7 @@ class _Scan:
     def error(self, name, got, want, t) -> None:
         """Keep the largest |got - want| (rows of ``t``) of comparison ``name``."""
         err = np.abs(np.asarray(got) - np.asarray(want))
+        err = np.where(np.isnan(err), np.inf, err)       # NaN: no agreement at all
         if err.ndim > 1:
             err = err.max(axis=1)
         if len(err) == 0:
@@ -135,8 +136,7 @@ class _Scan:
         tk = t[keep]
         rho = np.column_stack([cols[f"rho_{k}"] for k in PAIR_NAMES])[keep]
         self.error("rho", rho, np.column_stack([want[f"rho_{k}"] for k in PAIR_NAMES])[keep], tk)
-        with np.errstate(invalid="ignore"):
-            p_fk = forward_kinematics(robot, rho)
+        p_fk = forward_kinematics(robot, rho)
         self.error("fk", np.nan_to_num(p_fk, nan=np.inf), p[keep], tk)
         rates = cable_rates(robot, p[keep], v[keep], a[keep])
         r_eff, gear = robot.winch.effective_radius, robot.winch.gear_ratio
@@ -244,13 +244,16 @@ def check_csv(robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) 
     reader = iter_csv(path, COLUMNS, chunk_rows)
     names = next(reader)
     scan = _Scan(robot, names)
-    for data, lines, keep, last in windows(reader, CONTEXT):
-        if last and len(data) < 3:          # then the whole file is this window
-            raise ValueError(f"{path}:{lines[-1]}: needs at least 3 rows to check derivatives, "
-                             f"has {len(data)}")
-        scan.window({name: data[:, c] for c, name in enumerate(names)}, keep, last)
-    out = scan.disagreements()
-    report = scan.verifier.report()
-    gate = elastic_gate(robot, read_csv(path, COLUMNS)) \
-        if simulate and not out and report.feasible else None
+    # Values far off (1e308 m) make infinities and NaN, judged as disagreements
+    # or violations: numpy's warnings about them would only be noise.
+    with np.errstate(all="ignore"):
+        for data, lines, keep, last in windows(reader, CONTEXT):
+            if last and len(data) < 3:          # then the whole file is this window
+                raise ValueError(f"{path}:{lines[-1]}: needs at least 3 rows to check "
+                                 f"derivatives, has {len(data)}")
+            scan.window({name: data[:, c] for c, name in enumerate(names)}, keep, last)
+        out = scan.disagreements()
+        report = scan.verifier.report()
+        gate = elastic_gate(robot, read_csv(path, COLUMNS)) \
+            if simulate and not out and report.feasible else None
     return CsvCheck(out, report, gate)

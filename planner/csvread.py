@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -158,7 +159,9 @@ def _blame(path, names, rows) -> tuple:
 
 def _parse(texts, width) -> np.ndarray:
     """numpy's C parser on rows of text, shape (rows, width); ValueError if not."""
-    data = np.loadtxt(texts, delimiter=",", dtype=float, comments=None, ndmin=2)
+    with warnings.catch_warnings():         # "input contained no data": a blank field
+        warnings.simplefilter("ignore")
+        data = np.loadtxt(texts, delimiter=",", dtype=float, comments=None, ndmin=2)
     if data.shape != (len(texts), width):
         raise ValueError("wrong number of fields")
     return data

@@ -1250,9 +1250,10 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
     refuse_long_csv(robot, csv_path)
     rows = read_csv(csv_path)
     try:
-        return simulate(robot, rows, com_offset=com_offset, stiffness=stiffness,
-                        length_error=length_error, damping=damping, lag=lag,
-                        tolerance=tolerance, **options)
+        with np.errstate(all="ignore"):     # values far off are judged, not warned about
+            return simulate(robot, rows, com_offset=com_offset, stiffness=stiffness,
+                            length_error=length_error, damping=damping, lag=lag,
+                            tolerance=tolerance, **options)
     except ValueError as exc:
         if isinstance(exc, InputError) or str(exc).startswith(f"{csv_path}:"):
             raise

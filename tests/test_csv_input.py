@@ -4,6 +4,7 @@ line) from both commands alike; the reader works in flat memory."""
 
 import os
 import tracemalloc
+import warnings
 
 import numpy as np
 import pytest
@@ -278,16 +279,29 @@ def _mutate(lines, data):
     return b"\n".join(out) + data.draw(st.sampled_from([b"\n", b"", b"\r\n"]), label="end")
 
 
-@settings(max_examples=330, derandomize=True, deadline=None,
+@pytest.fixture
+def cached_problem(monkeypatch):
+    """load_problem remembers its result: the problem file is not under
+    test here, and parsing it would take most of each case's time."""
+    import functools
+    import planner.problem
+    monkeypatch.setattr(planner.problem, "load_problem",
+                        functools.lru_cache(maxsize=4)(planner.problem.load_problem))
+
+
+@settings(max_examples=600, derandomize=True, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
-def test_mutated_csvs_hold_the_contract(tmp_path_factory, valid, data):
+def test_mutated_csvs_hold_the_contract(tmp_path_factory, valid, cached_problem, data):
     folder = tmp_path_factory.mktemp("m")
     path = folder / "m.csv"
     path.write_bytes(_mutate(valid, data))
     before = sorted(os.listdir(folder))
-    results = [run("check", PROBLEM, path, "--no-simulate"),
-               run("simulate", PROBLEM, path)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        results = [run("check", PROBLEM, path, "--no-simulate"),
+                   run("simulate", PROBLEM, path)]
+    assert not caught, [str(w.message) for w in caught]     # no numpy warning printed
     codes = []
     for res in results:
         assert res.exit_code in (0, 1, 2), (res.exit_code, res.output, res.exception)
