@@ -44,6 +44,10 @@ FIRST_TIME_TOL = 1e-12
 #: carriage return only before the line feed), and DEL.
 _CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]|\r(?!\n|\\Z)")
 
+#: Every byte but those of :data:`_CONTROL` and the carriage return: what
+#: :meth:`bytes.translate` deletes to find the others fast.
+_PLAIN = bytes(b for b in range(256) if b == 0x09 or b == 0x0A or 0x20 <= b < 0x7F or b > 0x7F)
+
 _BOM = b"\xef\xbb\xbf"
 
 
@@ -93,7 +97,7 @@ def _header(path, fh, required) -> list:
     raw = fh.readline()
     if raw.startswith(_BOM):                 # a byte-order mark is tolerated
         raw = raw[len(_BOM):]
-    text = _decode(path, [raw], 1)
+    text = _decode(path, raw, [raw], 1)
     _refuse_controls(path, text, 1)
     text = text.rstrip("\r\n")
     names = [h.strip() for h in text.split(",")] if text.strip() else []
@@ -112,9 +116,9 @@ def _header(path, fh, required) -> list:
     return names
 
 
-def _decode(path, raw_lines, first_line) -> str:
-    """UTF-8 text of byte lines, or ValueError naming the line and byte."""
-    blob = b"".join(raw_lines)
+def _decode(path, blob, raw_lines, first_line) -> str:
+    """UTF-8 text of ``blob``, the byte lines ``raw_lines`` joined, or
+    ValueError naming the line and byte."""
     try:
         return blob.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -125,8 +129,14 @@ def _decode(path, raw_lines, first_line) -> str:
                          f"0x{blob[exc.start]:02x} at byte {column + 1} of the line)") from None
 
 
-def _refuse_controls(path, text, first_line) -> None:
-    """ValueError when ``text`` (lines from ``first_line`` on) holds a control."""
+def _refuse_controls(path, text, first_line, blob=None) -> None:
+    """ValueError when ``text`` (lines from ``first_line`` on; ``blob``, its
+    bytes, to look fast) holds a control."""
+    if blob is not None:
+        rest = blob.translate(None, _PLAIN)
+        if not rest or (rest.count(b"\r") == len(rest) and len(rest) ==
+                        blob.count(b"\r\n") + blob.endswith(b"\r")):
+            return                          # nothing, or line ends CR LF
     bad = _CONTROL.search(text)
     if bad:
         line_start = text.rfind("\n", 0, bad.start()) + 1
@@ -169,8 +179,9 @@ def _parse(texts, width) -> np.ndarray:
 
 def _chunk(path, names, raw_lines, first_line, grid):
     """Parse one chunk of byte lines: (data (n, columns), file line of each row)."""
-    text = _decode(path, raw_lines, first_line)
-    _refuse_controls(path, text, first_line)
+    blob = b"".join(raw_lines)
+    text = _decode(path, blob, raw_lines, first_line)
+    _refuse_controls(path, text, first_line, blob)
     texts = text.split("\n")[:len(raw_lines)]
     if all(x and not x.isspace() for x in texts):        # no blank line: the fast way
         rows = None
