@@ -74,6 +74,9 @@ class CsvCheck:
 #: :attr:`planner.verify.VerifyStream.CONTEXT` more.
 CONTEXT = VerifyStream.CONTEXT + 1
 
+#: The jerk put where the centred difference of the acceleration overflows, m/s^3.
+_HUGE = float(np.finfo(float).max)
+
 #: The column comparisons, in the order they are reported.
 _DRUM_GROUPS = ("theta", "omega", "motor_angle", "motor_speed", "motor_acceleration")
 
@@ -124,6 +127,8 @@ class _Scan:
         v = np.column_stack([cols["vx"], cols["vy"], cols["vz"]])
         a = np.column_stack([cols["ax"], cols["ay"], cols["az"]])
         jerk = np.gradient(a, t, axis=0, edge_order=2)
+        if not np.isfinite(jerk).all():     # accelerations near 1e308: judged, as huge
+            jerk = np.nan_to_num(jerk, nan=_HUGE, posinf=_HUGE, neginf=-_HUGE)
         inner = slice(max(lo, 1) - 1, min(hi, len(t) - 1) - 1)   # of the centred arrays
         tc = t[1:-1][inner]
         self.error("velocity", _centred(p, t)[inner], v[1:-1][inner], tc)

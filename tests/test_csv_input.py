@@ -324,3 +324,18 @@ def read_ok(path) -> bool:
         return True
     except ValueError:
         return False
+
+
+def test_far_off_values_are_judged_not_refused(tmp_path, valid):
+    # A well-formed file with accelerations of 1e308: the columns disagree
+    # and the verifier rejects the motion (exit 1), without a numpy warning.
+    rows = [line.split(",") for line in valid]
+    rows[5][7], rows[6][7] = "1e308", "-1e308"               # ax
+    path = write(tmp_path, "huge.csv", [",".join(r) for r in rows])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = run("check", PROBLEM, path)
+    assert not caught, [str(w.message) for w in caught]
+    assert res.exit_code == 1 and f"{path}: rejected" in res.stderr
+    assert "column mismatch: tensions vs position and acceleration" in res.stderr
+    assert "tension: VIOLATED" in res.stderr
