@@ -82,9 +82,8 @@ class _TimeGrid:
             self._fail(lines[first], t[first], f"t must increase row by row: it {what}")
         if first < len(t):
             self._fail(lines[first], t[first],
-                       f"off the time grid t_k = k / rate of the first step h = "
-                       f"{self.step!r} s: row {k[first]} should be at t = "
-                       f"{k[first] * self.step!r}")
+                       f"off the time grid t_k = k h (h = {self.step!r} s, the first step): "
+                       f"t_{k[first]} = {float(k[first] * self.step)!r}")
         self.count += len(t)
         self.last = float(t[-1])
 
