@@ -71,12 +71,13 @@ def main() -> None:
                                "check", args.problem, str(path), "--no-simulate"],
                               capture_output=True, text=True)
         wall = time.perf_counter() - start
-        peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        peak_kb, cpu = usage.ru_maxrss, usage.ru_utime + usage.ru_stime
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}")
     print(f"CSV: {n} rows, {size / 1e9:.2f} GB, written in {written:.0f} s")
     print(f"planner check --no-simulate: exit {proc.returncode}, wall {wall:.0f} s "
-          f"({n / wall:.3g} rows/s), peak RSS {peak_kb / 1024:.0f} MB")
+          f"({n / wall:.3g} rows/s), CPU {cpu:.0f} s, peak RSS {peak_kb / 1024:.0f} MB")
     if proc.returncode != 0:
         print(proc.stdout + proc.stderr)
     else:
