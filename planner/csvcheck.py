@@ -77,7 +77,7 @@ CONTEXT = VerifyStream.CONTEXT + 1
 #: The jerk put where the centred difference of the acceleration overflows, m/s^3.
 _HUGE = float(np.finfo(float).max)
 
-#: The column comparisons, in the order they are reported.
+#: The drum and motor column groups, in the order they are reported.
 _DRUM_GROUPS = ("theta", "omega", "motor_angle", "motor_speed", "motor_acceleration")
 
 
