@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import InputError
-from .export import read_csv
+from .csvread import read_columns
 
 
 #: Most samples :meth:`Trajectory.sample` makes: 1e7 samples of
@@ -316,7 +316,7 @@ def read_trajectory(csv_path) -> Sampled:
         :func:`planner.read_csv`, or an :class:`InputError` naming the
         file for times that do not increase or fewer than two rows.
     """
-    cols = read_csv(csv_path, required=TRAJECTORY_COLUMNS)
+    cols = read_columns(csv_path, required=TRAJECTORY_COLUMNS)
 
     def xyz(*names):
         return np.column_stack([cols[n] for n in names])
