@@ -158,7 +158,7 @@ def test_read_trajectory_reproduces_the_csv_and_the_motion_between_rows(tmp_path
 def test_read_trajectory_names_the_file_of_a_bad_csv(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("t,x,y,z,vx,vy,vz,ax,ay,az\n0,0,0,-1,0,0,0,0,0,0\n0,0,0,-1,0,0,0,0,0,0\n")
-    with pytest.raises(InputError, match=rf"^{bad}: t: must increase strictly"):
+    with pytest.raises(ValueError, match=rf"^{bad}:3: column t = 0.0: t must increase"):
         planner.read_trajectory(bad)
     bad.write_text("t,x,y,z\n0,0,0,-1\n")
     with pytest.raises(ValueError, match=rf"^{bad}:1: missing column\(s\) vx"):

@@ -399,7 +399,7 @@ def test_verify_passes_what_is_well_formed_and_names_what_is_not(robot, n, seed,
         assert "\n" not in str(exc)
     else:
         assert ok, kinds
-        assert report.samples == n
+        assert report.samples == length.get(kinds[0], n)       # as many as t holds
         assert set(report.constraints) >= {"tension", "interference"}
 
 
