@@ -323,7 +323,6 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
     import numpy as np
     rate = float(output.rate if rate is None else rate)
     check_rate = rate * max(1, math.ceil(schema.VERIFY_RATE / rate - 1e-9))
-    rests = []
     if isinstance(spec, schema.PeriodicSpec):
         key = ("motion", "cycles")
         if spec.shape == "ellipse":

@@ -20,7 +20,6 @@ are text: ``3:`` or ``yes:`` is the key ``"3"`` or ``"yes"``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import re
 

@@ -9,9 +9,7 @@ contract of ``validate`` on all of them.
 """
 
 import math
-import os
 import re
-import tempfile
 from pathlib import Path
 
 import pytest
