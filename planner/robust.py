@@ -28,12 +28,12 @@ existing one by the address of its scheduler (``tcp://host:8786``).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import asdict, dataclass
 from typing import Optional
 
 import numpy as np
 
+from .cluster import dask_client
 from .simulate import Case, simulate_cases
 
 #: Runs simulated together in one task (one vectorised batch).
@@ -206,18 +206,12 @@ def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
     -------
     Certificate
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
     if int(runs) < 1:
         raise ValueError(f"runs must be >= 1, got {runs}")
     draws = [uncertainty.draw(robot, r, seed) for r in range(int(runs))]
     batches = [draws[k:k + BATCH] for k in range(0, len(draws), BATCH)]
-    if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
-        cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1),
-                               threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
-    try:
+    with dask_client(scheduler, workers) as client:
         shared = client.scatter([robot, rows], broadcast=True)
         futures = [client.submit(simulate_draws, shared[0], shared[1], b, pure=False)
                    for b in batches]
@@ -233,10 +227,6 @@ def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
                 bar.update(len(part))
         if bar is not None:
             bar.close()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     samples.sort(key=lambda s: s["run"])
     slack = sum(s["slack"] for s in samples)
     worst = min(samples, key=lambda s: (not s["slack"], s["min_tension"]))

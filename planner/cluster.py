@@ -1,0 +1,45 @@
+"""The Dask cluster a parallel command runs on.
+
+:func:`dask_client` gives a client of an existing cluster, by the address
+of its scheduler (``tcp://host:8786``), or of a local cluster of this
+machine's cores: one process per worker, one thread each (the solvers and
+the simulator are single-threaded numpy and CasADi code, and a process per
+worker keeps each one's compiled programs to itself).  The local cluster is
+closed when the block ends; an existing one is left running.
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import contextmanager
+from typing import Optional
+
+
+@contextmanager
+def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None):
+    """A :class:`dask.distributed.Client` for the duration of a ``with`` block.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of an existing Dask scheduler; default a local cluster.
+    workers : int, optional
+        Workers of the local cluster (default: the machine's cores).
+
+    Yields
+    ------
+    dask.distributed.Client
+    """
+    from dask.distributed import Client, LocalCluster
+    if scheduler:
+        client, cluster = Client(scheduler), None
+    else:
+        cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1),
+                               threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,131 @@
+"""Dynamic reach maps: where a rest-to-rest swing can take the platform.
+
+For every point of a horizontal grid, :func:`reach_cases` makes the
+point-to-point problem "from the start (at rest) to the point (zero
+velocity there) and back to the start (at rest), in minimum time" on the
+problem's robot; the cases run like a sweep's (:func:`planner.sweep.run_cases`:
+on Dask, cached, resumable), nearest the start first.  A point is reachable
+when ``planner.solve`` finds that motion feasible (verified at 2 kHz,
+smoothed for elastic cables and gated on the elastic simulation).
+
+The table (:func:`reach_table`): ``x, y, z`` (m), ``reachable`` (0/1),
+``duration`` (s, of the whole swing out and back; empty when unreachable),
+``binding`` (the tightest constraint of a reachable point's plan, by its
+margin over the constraint's scale) and ``blocking`` (what stops an
+unreachable point: the verifier's first violation of the closest attempt,
+the position constraint that refuses the target, ``elastic gate`` or
+``bad input``).
+
+The planner takes no initial guess from outside
+(:func:`planner.motions.point_to_point.plan_point_to_point` builds its own
+from pendulum swings), so neighbouring points do not seed each other: each
+worker only keeps its compiled programs between points.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from .errors import InputError
+from .sweep import BAD_INPUT, FEASIBLE, MAX_CASES, Case, resolve_case
+
+#: Columns of a reach table.
+COLUMNS = ("x", "y", "z", "reachable", "duration", "binding", "blocking")
+
+
+def parse_plane(text: str) -> float:
+    """The height of ``z=H`` (m)."""
+    name, _, value = str(text).partition("=")
+    try:
+        z = float(value)
+    except ValueError:
+        z = math.nan
+    if name.strip() != "z" or not math.isfinite(z):
+        raise InputError(("--plane",), "must be z=HEIGHT in m, e.g. z=-1.2", text)
+    return z
+
+
+def parse_extent(text: str, start) -> tuple:
+    """``X0,X1,Y0,Y1`` (m), or ``R`` for start +- R in x and y."""
+    try:
+        values = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        values = []
+    if len(values) == 1 and values[0] > 0:
+        r = values[0]
+        values = [start[0] - r, start[0] + r, start[1] - r, start[1] + r]
+    if len(values) != 4 or not all(map(math.isfinite, values)) \
+            or not (values[0] <= values[1] and values[2] <= values[3]):
+        raise InputError(("--extent",), "must be X0,X1,Y0,Y1 in m with X0 <= X1 and "
+                         "Y0 <= Y1, or one half-width R > 0 around the start", text)
+    return tuple(values)
+
+
+def grid_points(extent, step: float, z: float) -> np.ndarray:
+    """Grid points, y slowest then x, rounded to 1e-9 m: shape (N, 3)."""
+    x0, x1, y0, y1 = extent
+    if not (math.isfinite(step) and step > 0):
+        raise InputError(("--step",), "must be a length > 0 in m", step)
+    nx, ny = (int(math.floor((b - a) / step + 1e-9)) + 1 for a, b in ((x0, x1), (y0, y1)))
+    if nx * ny > MAX_CASES:
+        raise InputError(("--step",), f"the grid has {nx} x {ny} = {nx * ny} points, over "
+                         f"the limit of {MAX_CASES}: a larger step or a smaller extent", step)
+    xs, ys = x0 + step * np.arange(nx), y0 + step * np.arange(ny)
+    gx, gy = np.meshgrid(xs, ys)
+    pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, float(z))])
+    return np.round(pts, 9) + 0.0                             # no -0.0
+
+
+def reach_start(problem) -> np.ndarray:
+    """Where the swings start: a point-to-point motion's start, else home."""
+    motion = problem.motion
+    start = getattr(motion, "start", None) if motion.type == "point-to-point" else None
+    return np.asarray(problem.robot.home if start is None else start, dtype=float)
+
+
+def reach_cases(data: dict, start, points) -> list:
+    """The cases of a reach map, one per point (in the points' order).
+
+    Parameters
+    ----------
+    data : dict
+        The problem mapping (its robot and output are kept, its motion replaced).
+    start : array_like, shape (3,)
+    points : ndarray, shape (N, 3)
+
+    Returns
+    -------
+    list of planner.sweep.Case
+        ``values`` is the point (x, y, z).
+    """
+    start = [float(v) for v in start]
+    base = json.loads(json.dumps({k: v for k, v in data.items() if k != "uncertainty"}))
+    base["motion"] = {"type": "point-to-point", "start": start, "targets": [start],
+                      "end": start, "objective": "min-time"}
+    out = []
+    for p in points:
+        case = resolve_case(base, {"motion.targets.0": [float(v) for v in p]})
+        out.append(Case(case.key, tuple(float(v) for v in p), case.data, case.rejected))
+    return out
+
+
+def outward(cases, start) -> list:
+    """The cases sorted by the distance of their point from ``start``."""
+    d = [math.dist(c.values, start) for c in cases]
+    return [cases[k] for k in np.argsort(d, kind="stable")]
+
+
+def reach_table(cases, rows: dict) -> dict:
+    """The reach table: :data:`COLUMNS` -> list, one entry per case."""
+    picked = [rows[c.key] for c in cases]
+    return {"x": [c.values[0] for c in cases], "y": [c.values[1] for c in cases],
+            "z": [c.values[2] for c in cases],
+            "reachable": [int(r["status"] == FEASIBLE) for r in picked],
+            "duration": [r["duration"] for r in picked],
+            "binding": [r["binding"] if r["status"] == FEASIBLE else "" for r in picked],
+            "blocking": ["" if r["status"] == FEASIBLE else
+                         BAD_INPUT if r["status"] == BAD_INPUT else r["blocking"] or r["status"]
+                         for r in picked]}
