@@ -73,12 +73,15 @@ class Case:
         The resolved problem mapping.
     rejected : str or None
         The problem's own checks refused it: the one-line message.
+    rejected_at : tuple or None
+        The key path of that refusal.
     """
 
     key: str
     values: tuple
     data: dict
     rejected: str | None = None
+    rejected_at: tuple | None = None
 
 
 @dataclass
@@ -148,11 +151,16 @@ def _sweep_from(data, name: str) -> Sweep:
     if count > MAX_CASES:
         raise InputError(("vary",), f"the grid has {count} cases, over the limit of "
                          f"{MAX_CASES}", " x ".join(str(len(g)) for g in grids))
-    for k, grid in zip(names, grids):
-        for value in grid:
-            _check_kind(problem, k, value)
+    absent = {k for k, grid in zip(names, grids) if not all(
+        [_check_kind(problem, k, value) for value in grid])}
     cases = [resolve_case(problem, dict(zip(names, values)))
              for values in itertools.product(*grids)]
+    for case in cases:                  # a new key: the schema judges its name and kind
+        for k, value in zip(names, case.values):
+            if k in absent and case.rejected_at[:len(_parts(k))] == tuple(_parts(k)):
+                words = case.rejected.split(": ", 1)[-1]
+                raise InputError(("vary", k), ("unknown path: " if "unknown key" in words
+                                               else "") + words, value)
     return Sweep(name, base_path, names, cases)
 
 
@@ -188,8 +196,8 @@ def _parts(path: str) -> list:
 
 def _check_kind(problem: dict, path: str, value) -> None:
     """Bad input unless ``path`` leads into ``problem`` and ``value`` has the
-    kind of the value there (an absent last key of a mapping takes any
-    value: the schema judges it)."""
+    kind of the value there; False when the last key of a mapping is absent
+    (a key the base leaves out: the schema judges it), else True."""
     key = ("vary", path)
     node, parts = problem, _parts(path)
     for depth, part in enumerate(parts):
@@ -197,7 +205,7 @@ def _check_kind(problem: dict, path: str, value) -> None:
         if isinstance(node, dict) and not isinstance(part, int):
             if part not in node:
                 if last:
-                    return
+                    return False
                 raise InputError(key, f"unknown path: there is no key `{part}` under "
                                  f"`{'.'.join(map(str, parts[:depth])) or 'the top'}` "
                                  "of the base problem")
@@ -214,6 +222,7 @@ def _check_kind(problem: dict, path: str, value) -> None:
     if not _same_kind(node, value):
         raise InputError(key, f"has the wrong type for this key: the base problem has "
                          f"{json.dumps(node)} there", value)
+    return True
 
 
 def _same_kind(old, new) -> bool:
@@ -239,10 +248,9 @@ def resolve_case(problem: dict, values: dict) -> Case:
         node[parts[-1]] = json.loads(json.dumps(value))
     try:
         problem_from_dict(data, "<case>")
-        rejected = None
     except InputError as err:
-        rejected = str(err)
-    return Case(case_key(data), tuple(values.values()), data, rejected)
+        return Case(case_key(data), tuple(values.values()), data, str(err), err.key)
+    return Case(case_key(data), tuple(values.values()), data)
 
 
 # ------------------------------------------------------------------ running
