@@ -1,0 +1,106 @@
+"""planner reach: the grid, its options, and a small map checked against
+the verifier and the cable-length limit."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from planner.cli import main
+from planner.problem import load_problem, problem_from_dict
+from planner.reach import COLUMNS, grid_points, outward, parse_extent, reach_cases, reach_table
+from planner.solve import solve
+from planner.sweep import read_table
+from planner.verify import verify
+from planner.yamlio import load_yaml
+
+PROBLEM = Path("problems/p2p_single_sec7.yaml")
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from dask.distributed import LocalCluster
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, host="127.0.0.1",
+                      protocol="tcp://", dashboard_address=None) as c:
+        yield c.scheduler_address
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--plane", "x=1"], "--plane = 'x=1': must be z=HEIGHT"),
+    (["--plane", "z=abc"], "--plane = 'z=abc'"),
+    (["--extent", "1,0,0,1"], "--extent = '1,0,0,1': must be X0,X1,Y0,Y1"),
+    (["--extent", "-1"], "--extent = '-1'"),
+    (["--step", "0"], "--step = 0.0: must be a length > 0"),
+    (["--step", "nan"], "--step = nan"),
+    (["--step", "0.001"], "over the limit of 20000"),
+    (["-o", "-"], "--output = '-'"),
+])
+def test_bad_options_exit_2_in_one_line_before_any_point(tmp_path, args, words):
+    res = run("reach", PROBLEM, "-o", tmp_path / "r.csv", *args)
+    assert res.exit_code == 2, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], res.output
+    assert not (tmp_path / "r.csv").exists() and not (tmp_path / "r.csv.cache").exists()
+
+
+def test_the_grid_and_its_order():
+    pts = grid_points((-0.2, 0.2, 0.0, 0.3), 0.1, -1.2)
+    assert pts.shape == (20, 3)
+    assert pts[:5, 0].tolist() == [-0.2, -0.1, 0.0, 0.1, 0.2] and pts[5, 1] == 0.1
+    assert not np.signbit(pts[2, 0]) and set(pts[:, 2]) == {-1.2}      # 0.0, not -0.0
+    assert parse_extent("2", [0.5, 0.0, -1.2]) == (-1.5, 2.5, -2.0, 2.0)
+    data = load_yaml(PROBLEM).data
+    cases = reach_cases(data, [0.0, 0.0, -1.2], pts)
+    order = outward(cases, (0.0, 0.0, -1.2))
+    assert order[0].values == (0.0, 0.0, -1.2)
+    d = [math.dist(c.values, (0, 0, -1.2)) for c in order]
+    assert d == sorted(d)
+    motion = cases[7].data["motion"]
+    assert motion == {"type": "point-to-point", "start": [0.0, 0.0, -1.2],
+                      "targets": [list(cases[7].values)], "end": [0.0, 0.0, -1.2],
+                      "objective": "min-time"}
+
+
+def test_a_small_map_is_verified_and_blocked_where_the_cables_are_too_short(tmp_path,
+                                                                           cluster):
+    """Two points on y = 0: 0.3 m out (reachable) and 5.7 m out, where a
+    cable would be longer than its 4.5 m limit."""
+    plot = tmp_path / "reach.png"
+    res = run("reach", PROBLEM, "--extent", "0.3,5.7,0,0", "--step", "5.4",
+              "-o", tmp_path / "r.csv", "--scheduler", cluster, "--plot", plot)
+    assert res.exit_code == 0, res.output
+    assert "1 of 2 points reachable" in res.output
+    table = read_table(tmp_path / "r.csv")
+    assert tuple(table) == COLUMNS
+    assert table["x"] == [0.3, 5.7] and table["reachable"] == [1.0, 0.0]
+    robot = load_problem(PROBLEM).robot
+    far = np.array([[5.7, 0.0, -1.2]])
+    assert robot.cable_lengths(far).max() > robot.limits.cable_length[1]
+    assert table["blocking"] == ["", "cable_length"] and math.isnan(table["duration"][1])
+    assert table["binding"][0] == "tension"
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The reachable point's plan, made again here, passes the verifier at 2 kHz.
+    cases = reach_cases(load_yaml(PROBLEM).data, [0.0, 0.0, -1.2], [[0.3, 0.0, -1.2]])
+    result = solve(problem_from_dict(cases[0].data), simulate=True)
+    s = result.trajectory.sample(2000.0)
+    assert verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True).feasible
+    assert table["duration"][0] == result.trajectory.duration
+
+
+def test_the_table_of_rows():
+    class C:
+        def __init__(self, key, values):
+            self.key, self.values = key, values
+    rows = {"a": {"status": "feasible", "duration": 1.5, "binding": "tension", "blocking": ""},
+            "b": {"status": "infeasible", "duration": math.nan, "binding": "tension",
+                  "blocking": "winch_speed"},
+            "c": {"status": "bad input", "duration": math.nan, "binding": "", "blocking": ""}}
+    t = reach_table([C("a", (0, 0, -1)), C("b", (1, 0, -1)), C("c", (2, 0, -1))], rows)
+    assert t["reachable"] == [1, 0, 0] and t["binding"] == ["tension", "", ""]
+    assert t["blocking"] == ["", "winch_speed", "bad input"]
