@@ -6,6 +6,7 @@ from .export import InfeasibleError, export_csv, forward_kinematics, read_csv
 from .problem import Problem, load_problem
 from .robot import Limits, Robot, Winch, triangle_hexagon_layout
 from .solve import Result, solve
+from .sweep import Sweep, load_sweep
 from .trajectory import Samples, Trajectory
 from .verify import ConstraintResult, Report, verify
 
@@ -13,4 +14,4 @@ __version__ = "0.1.0"
 
 __all__ = ["InputError", "InfeasibleError", "export_csv", "forward_kinematics", "read_csv",
            "Problem", "load_problem", "Result", "solve", "Limits", "Robot", "Winch", "triangle_hexagon_layout",
-           "Samples", "Trajectory", "ConstraintResult", "Report", "verify", "__version__"]
+           "Sweep", "load_sweep", "Samples", "Trajectory", "ConstraintResult", "Report", "verify", "__version__"]

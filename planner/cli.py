@@ -796,11 +796,10 @@ def _study_output(path, inputs, plot=None) -> str:
     _check_outputs(targets, inputs=inputs)
     fmt = table_format(path)
     if fmt == "parquet":
-        try:
-            import pyarrow  # noqa: F401
-        except ImportError:
+        from importlib.util import find_spec
+        if find_spec("pyarrow") is None:
             raise InputError(("--output",), "writing Parquet needs pyarrow (pip install "
-                             "'planner[studies]'); or give a .csv name", path) from None
+                             "'planner[studies]'); or give a .csv name", path)
     return fmt
 
 

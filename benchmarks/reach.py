@@ -1,0 +1,125 @@
+"""Reach map of the Sec. 7 robot on Dask: wall time against workers, and a cross-check.
+
+For each worker count (a fresh local cluster and a fresh cache each time)
+the map of problems/p2p_single_sec7.yaml (start at rest at the SEW centre,
+z = -1.2 m) is computed over a square grid; the wall times and the
+speed-up over the first count are printed, and the maps must agree.
+Then, on a cluster of the largest count, every point is checked
+independently of the map:
+
+- a reachable point's plan is made again and passes ``planner.verify`` at
+  2 kHz on the stretch-compensated command (velocity and jerk too), with
+  the map's duration;
+- an unreachable point has no straight-line timing either: TOPP-RA
+  (:func:`planner.motions.path.plan_path`) of start -> point (stop) ->
+  start must fail.
+
+Usage:  python benchmarks/reach.py [--step 0.1] [--extent 2] [--workers 1 2]
+                                  [--plot out/reach_sec7.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import tempfile
+import time
+
+from planner.casecache import CaseCache
+from planner.cluster import dask_client
+from planner.motions.path import plan_path
+from planner.problem import load_problem, problem_from_dict
+from planner.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
+    reach_table
+from planner.result import CHECK_RATE
+from planner.solve import solve
+from planner.studyplots import plot_reach
+from planner.sweep import run_cases
+from planner.verify import verify
+from planner.yamlio import load_yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PROBLEM = os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml")
+
+
+def cross_check(data: dict, reachable: bool, duration: float) -> str:
+    """'' when the point passes its independent check, else what failed (a Dask task)."""
+    problem = problem_from_dict(data)
+    robot, target = problem.robot, data["motion"]["targets"][0]
+    if reachable:
+        result = solve(problem, simulate=True)
+        if not result.success:
+            return f"{target}: planned again, infeasible: {result.message[:120]}"
+        s = result.trajectory.sample(CHECK_RATE)
+        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True)
+        if not report.feasible:
+            return f"{target}: fails verify at 2 kHz: {report.violations[0].describe()}"
+        if result.trajectory.duration != duration:
+            return f"{target}: duration {result.trajectory.duration!r} != map {duration!r}"
+        return ""
+    start = data["motion"]["start"]
+    straight = plan_path(robot, {"waypoints": [start, target, start], "stops": [1]},
+                         problem.output.rate)
+    return f"{target}: unreachable, but TOPP-RA times the straight path" \
+        if straight.success else ""
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--step", type=float, default=0.1)
+    ap.add_argument("--extent", default="2")
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--plot", default=None)
+    args = ap.parse_args()
+    prob = load_problem(PROBLEM)
+    start = reach_start(prob)
+    points = grid_points(parse_extent(args.extent, start), args.step, float(start[2]))
+    cases = reach_cases(load_yaml(PROBLEM).data, start, points)
+    print(f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}; "
+          f"{len(cases)} points, step {args.step} m, extent {args.extent} m, z = {start[2]} m")
+    tables, walls = {}, {}
+    for k in args.workers:
+        with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache:
+            t0 = time.perf_counter()
+            with dask_client(workers=k) as client:
+                rows = run_cases(outward(cases, start), cache, client)
+            walls[k] = time.perf_counter() - t0
+        tables[k] = reach_table(cases, rows)
+        t = tables[k]
+        print(f"{k} worker(s): {walls[k]:.1f} s wall (cluster start included), "
+              f"{sum(t['reachable'])} reachable of {len(cases)}, "
+              f"{walls[k] / len(cases):.2f} s per point")
+    first = args.workers[0]
+    for k in args.workers[1:]:
+        same = all(x == y or (x != x and y != y) for c in tables[first]
+                   for x, y in zip(tables[k][c], tables[first][c]))
+        print(f"speed-up {first} -> {k} workers: {walls[first] / walls[k]:.2f}x; "
+              f"maps {'identical' if same else 'DIFFER'}")
+    table = tables[args.workers[-1]]
+    by_case = dict(zip([c.key for c in cases], range(len(cases))))
+    t0 = time.perf_counter()
+    with dask_client(workers=args.workers[-1]) as client:
+        futures = [client.submit(cross_check, c.data, bool(table["reachable"][by_case[c.key]]),
+                                 table["duration"][by_case[c.key]], pure=False)
+                   for c in outward(cases, start)]
+        problems = [p for p in client.gather(futures) if p]
+    print(f"cross-check ({time.perf_counter() - t0:.1f} s): "
+          f"{sum(table['reachable'])} reachable points verified at 2 kHz, "
+          f"{len(cases) - sum(table['reachable'])} unreachable points without a straight-line "
+          f"TOPP-RA timing: {len(problems)} failures")
+    for p in problems[:20]:
+        print("  " + p)
+    blocks = {}
+    for b in table["blocking"]:
+        if b:
+            blocks[b] = blocks.get(b, 0) + 1
+    print("blocking:", ", ".join(f"{b} {n}" for b, n in sorted(blocks.items())) or "none")
+    if args.plot:
+        with open(args.plot, "wb") as fh:
+            plot_reach(prob.robot, table, start, fh)
+        print(f"wrote {args.plot}")
+
+
+if __name__ == "__main__":
+    main()
