@@ -108,8 +108,7 @@ def reach_cases(data: dict, start, points) -> list:
     out = []
     for p in points:
         case = resolve_case(base, {"motion.targets.0": [float(v) for v in p]})
-        out.append(Case(case.key, tuple(float(v) for v in p), case.data, case.rejected,
-                        case.rejected_at))
+        out.append(Case(case.key, tuple(float(v) for v in p), case.data))
     return out
 
 

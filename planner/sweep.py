@@ -15,8 +15,9 @@ included).  The cases are the Cartesian product, the last key varying
 fastest, at most :data:`MAX_CASES`.  Everything is checked before any case
 runs (:func:`load_sweep`): an unknown path, a value of another kind than
 the base's (a number for a number, a list of as many entries for a list,
-true/false for a flag, text for text), an empty list or range, a grid over
-the row limit -- each is bad input naming its key.  A case whose values
+true/false for a flag, text for text; a key the base leaves out is judged
+by the schema), an empty list or range, a grid over the row limit -- each
+is bad input naming its key.  A case whose values
 have the right kinds but that the problem's own checks refuse (a platform
 radius that makes cables cross, a target outside the frame) is a row with
 status ``bad input`` and the message, and the sweep goes on.
@@ -70,18 +71,13 @@ class Case:
     values : tuple
         The value of each varied parameter (the table's parameter columns).
     data : dict
-        The resolved problem mapping.
-    rejected : str or None
-        The problem's own checks refused it: the one-line message.
-    rejected_at : tuple or None
-        The key path of that refusal.
+        The resolved problem mapping (checked by the problem's own checks
+        only where it runs: :func:`run_case`).
     """
 
     key: str
     values: tuple
     data: dict
-    rejected: str | None = None
-    rejected_at: tuple | None = None
 
 
 @dataclass
@@ -151,17 +147,25 @@ def _sweep_from(data, name: str) -> Sweep:
     if count > MAX_CASES:
         raise InputError(("vary",), f"the grid has {count} cases, over the limit of "
                          f"{MAX_CASES}", " x ".join(str(len(g)) for g in grids))
-    absent = {k for k, grid in zip(names, grids) if not all(
-        [_check_kind(problem, k, value) for value in grid])}
+    for k, grid in zip(names, grids):
+        for value in grid:
+            if not _check_kind(problem, k, value):
+                _check_new_key(problem, k, value)
     cases = [resolve_case(problem, dict(zip(names, values)))
              for values in itertools.product(*grids)]
-    for case in cases:                  # a new key: the schema judges its name and kind
-        for k, value in zip(names, case.values):
-            if k in absent and case.rejected_at[:len(_parts(k))] == tuple(_parts(k)):
-                words = case.rejected.split(": ", 1)[-1]
-                raise InputError(("vary", k), ("unknown path: " if "unknown key" in words
-                                               else "") + words, value)
     return Sweep(name, base_path, names, cases)
+
+
+def _check_new_key(problem: dict, path: str, value) -> None:
+    """A key the base leaves out: the schema judges its name and its value
+    (an error elsewhere is the case's own, a row ``bad input``)."""
+    parts = tuple(_parts(path))
+    try:
+        problem_from_dict(resolve_case(problem, {path: value}).data, "<case>")
+    except InputError as err:
+        if err.key[:len(parts)] == parts:
+            raise InputError(("vary", path), ("unknown path: " if "unknown key" in err.message
+                                              else "") + err.message, value) from None
 
 
 def _values(key, spec) -> list:
@@ -237,8 +241,7 @@ def _same_kind(old, new) -> bool:
 
 
 def resolve_case(problem: dict, values: dict) -> Case:
-    """The case of ``problem`` with ``values`` (dotted path -> value) set,
-    checked by :func:`planner.problem.problem_from_dict`."""
+    """The case of ``problem`` with ``values`` (dotted path -> value) set."""
     data = json.loads(json.dumps(problem))                  # a deep copy, plain data
     for path, value in values.items():
         parts = _parts(path)
@@ -246,10 +249,6 @@ def resolve_case(problem: dict, values: dict) -> Case:
         for part in parts[:-1]:
             node = node[part]
         node[parts[-1]] = json.loads(json.dumps(value))
-    try:
-        problem_from_dict(data, "<case>")
-    except InputError as err:
-        return Case(case_key(data), tuple(values.values()), data, str(err), err.key)
     return Case(case_key(data), tuple(values.values()), data)
 
 
@@ -307,13 +306,6 @@ def blocking(result) -> str:
     return "elastic gate" if "simulation" in text else "unknown"
 
 
-def rejected_row(case: Case) -> dict:
-    """The row of a case the problem's checks refused."""
-    return {"case": case.key, "status": BAD_INPUT, "reason": case.rejected,
-            "duration": math.nan, "binding": "", "blocking": "", "margins": {},
-            "solve_time": 0.0}
-
-
 def run_cases(cases, cache: CaseCache, client, progress: bool = False,
               desc: str = "cases") -> dict:
     """Run the cases that ``cache`` does not hold yet on a Dask client.
@@ -343,9 +335,6 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
         if case.key in rows or case.key in todo:
             continue
         row = cache.get(case.key)
-        if row is None and case.rejected is not None:
-            row = rejected_row(case)
-            cache.put(row)
         if row is None:
             todo[case.key] = case
         else:
@@ -360,8 +349,9 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
         key = futures[future]
         if future.status == "error":
             exc = future.exception()
-            rows[key] = dict(rejected_row(todo[key]), status=ERROR,
-                             reason=" ".join(f"{type(exc).__name__}: {exc}".split()))
+            rows[key] = {"case": key, "status": ERROR, "duration": math.nan, "binding": "",
+                         "blocking": "", "margins": {}, "solve_time": math.nan,
+                         "reason": " ".join(f"{type(exc).__name__}: {exc}".split())}
         else:
             rows[key] = future.result()
             cache.put(rows[key])

@@ -94,6 +94,14 @@ def test_bad_sweep_files_exit_2_naming_the_key_before_any_case(tmp_path, vary, w
     assert not (tmp_path / "r.csv").exists() and not (tmp_path / "r.csv.cache").exists()
 
 
+def test_a_key_the_base_leaves_out_is_judged_by_the_schema(tmp_path):
+    spec = load_sweep(write(tmp_path, f"base: {BASE}\nvary:\n  output.lead_in: [false, true]\n"))
+    assert [c.data["output"]["lead_in"] for c in spec.cases] == [False, True]
+    res = run("sweep", write(tmp_path, f"base: {BASE}\nvary:\n  output.lead_in: [maybe]\n"),
+              "-o", tmp_path / "r.csv")
+    assert res.exit_code == 2 and "vary.output.lead_in = 'maybe'" in res.output, res.output
+
+
 @pytest.mark.parametrize("text, words", [
     ("vary: {robot.mass: [1.0]}\n", "base: required key is missing"),
     ("base: nowhere.yaml\nvary: {robot.mass: [1.0]}\n", "base = 'nowhere.yaml': the base"),
@@ -124,7 +132,7 @@ def test_the_grid_is_the_product_in_file_order_with_ranges_and_base_relative(tmp
                                              for t in ([0.6, 0, -1.2], [0.8, 0, -1.2])]
     case = spec.cases[3]
     assert case.data["robot"]["mass"] == 2.0 and case.data["motion"]["targets"] == [[0.8, 0, -1.2]]
-    assert case.key == case_key(case.data) and case.rejected is None
+    assert case.key == case_key(case.data)
     assert len({c.key for c in spec.cases}) == 8
 
 
