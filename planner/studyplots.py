@@ -13,7 +13,7 @@ import numpy as np
 
 from .plots import PAIR_COLOURS, SEW_COLOUR, SEW_EDGE
 from .robot import PAIR_NAMES
-from .workspace import in_static_workspace
+from .workspace import in_reachable_workspace, in_static_workspace
 
 #: Colours of the blocking constraints of unreachable points, in turn.
 BLOCK_COLOURS = ("#d55e00", "#cc79a7", "#e69f00", "#56b4e9", "#999999", "#000000")
@@ -33,7 +33,8 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
     Reachable points are squares coloured by the swing's duration,
     unreachable ones crosses coloured by what blocks them; the static
     workspace's section at the grid's height (tensions >= tau_min at rest)
-    is shaded green, the A* are black triangles, the frame exit points
+    is shaded green, the reachable workspace's (cable lengths within their
+    limits) bounded by a dashed line, the A* are black triangles, the frame exit points
     squares in the colour of their parallelogram, the start a star.
 
     Parameters
@@ -61,6 +62,11 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
                     alpha=0.35, zorder=1)
         ax.contour(gx, gy, inside.astype(float), levels=[0.5], colors=[SEW_EDGE],
                    linewidths=1.0, zorder=1)
+    if robot.limits.cable_length is not None:
+        rw = in_reachable_workspace(robot, pts).reshape(gx.shape).astype(float)
+        if 0 < rw.mean() < 1:
+            ax.contour(gx, gy, rw, levels=[0.5], colors=["0.35"], linestyles="--",
+                       linewidths=1.0, zorder=1)
     size = 2200.0 / max(1.0, math.sqrt(len(x)))
     if ok.any():
         dur = np.asarray(columns["duration"], float)[ok]
@@ -89,7 +95,8 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"reach at z = {z:g} m: {int(ok.sum())} of {len(x)} points by a rest-to-rest "
-                 f"swing and back; green: static workspace", fontsize=9.5, loc="left")
+                 "swing and back\ngreen: static workspace; dashed: cable-length limits",
+                 fontsize=9.5, loc="left")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 0.36), fontsize=8, frameon=False)
     ax.grid(True, color="0.92", lw=0.6, zorder=0)
     fig.savefig(fh, format="png")
