@@ -198,7 +198,7 @@ def _parts(path: str) -> list:
     return [int(p) if re.fullmatch(r"\d+", p) else p for p in path.split(".")]
 
 
-def _check_kind(problem: dict, path: str, value) -> None:
+def _check_kind(problem: dict, path: str, value) -> bool:
     """Bad input unless ``path`` leads into ``problem`` and ``value`` has the
     kind of the value there; False when the last key of a mapping is absent
     (a key the base leaves out: the schema judges it), else True."""
