@@ -47,8 +47,8 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
     """
     x, y = np.asarray(columns["x"], float), np.asarray(columns["y"], float)
     ok = np.asarray(columns["reachable"], bool)
-    fig = _figure((8.6, 7.0))
-    ax = fig.add_axes([0.09, 0.08, 0.70, 0.84])
+    fig = _figure((8.6, 7.6))
+    ax = fig.add_axes([0.09, 0.17, 0.70, 0.76])
     pad = max(0.1, 0.05 * max(np.ptp(x), np.ptp(y), 1e-9))
     lo = np.array([min(x.min(), robot.frame[:, 0].min()), min(y.min(), robot.frame[:, 1].min())])
     hi = np.array([max(x.max(), robot.frame[:, 0].max()), max(y.max(), robot.frame[:, 1].max())])
@@ -72,7 +72,7 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
         dur = np.asarray(columns["duration"], float)[ok]
         art = ax.scatter(x[ok], y[ok], c=dur, cmap="viridis", marker="s", s=size,
                          linewidths=0, zorder=2)
-        bar = fig.colorbar(art, cax=fig.add_axes([0.82, 0.40, 0.025, 0.52]))
+        bar = fig.colorbar(art, cax=fig.add_axes([0.83, 0.17, 0.025, 0.76]))
         bar.set_label("swing out and back (s)")
     blocks = [b for b in dict.fromkeys(np.asarray(columns["blocking"], object)[~ok])]
     for k, name in enumerate(blocks):
@@ -97,7 +97,8 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
     ax.set_title(f"reach at z = {z:g} m: {int(ok.sum())} of {len(x)} points by a rest-to-rest "
                  "swing and back\ngreen: static workspace; dashed: cable-length limits",
                  fontsize=9.5, loc="left")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 0.36), fontsize=8, frameon=False)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.08), fontsize=8, frameon=False,
+              ncol=2)
     ax.grid(True, color="0.92", lw=0.6, zorder=0)
     fig.savefig(fh, format="png")
 
