@@ -14,6 +14,11 @@ import os
 from contextlib import contextmanager
 from typing import Optional
 
+from .errors import InputError
+
+#: Seconds to wait for an existing scheduler before giving up.
+CONNECT_TIMEOUT = 10.0
+
 
 @contextmanager
 def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None):
@@ -29,10 +34,22 @@ def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None):
     Yields
     ------
     dask.distributed.Client
+
+    Raises
+    ------
+    InputError
+        Key ``--scheduler``, when no scheduler answers at that address within
+        :data:`CONNECT_TIMEOUT` or the address is not one.
     """
     from dask.distributed import Client, LocalCluster
     if scheduler:
-        client, cluster = Client(scheduler), None
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise InputError(("--scheduler",), f"cannot reach the Dask scheduler: {reason}",
+                             scheduler) from None
+        cluster = None
     else:
         cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1),
                                threads_per_worker=1, processes=True, dashboard_address=None)

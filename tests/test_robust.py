@@ -83,11 +83,18 @@ def test_longer_cables_hang_the_platform_lower_and_it_still_holds(plan):
     assert not sim.slack and sim.min_tension.min() > 0.5
 
 
-def test_certificate_is_the_same_on_one_or_two_workers(plan):
+def test_certificate_is_the_same_locally_and_on_a_loopback_cluster(plan):
+    """One local worker, and a Dask scheduler with two worker processes on
+    127.0.0.1 reached by its address (as --scheduler does): the same
+    certificate for the same seed."""
+    from dask.distributed import LocalCluster
     robot, cols = plan
     u = Uncertainty(mass=0.05, com_offset=0.005, stiffness=0.2, winch_lag=0.002)
     one = certify(robot, cols, u, runs=6, seed=3, workers=1)
-    two = certify(robot, cols, u, runs=6, seed=3, workers=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        two = certify(robot, cols, u, runs=6, seed=3, scheduler=cluster.scheduler_address)
     assert one.to_dict() == two.to_dict()
     assert one.runs == 6 and one.seed == 3
     assert one.worst["run"] in range(6)
@@ -123,3 +130,15 @@ def test_cli_certify_writes_the_certificate_into_the_sidecar(tmp_path):
     # Bad input: exit 2.
     assert runner.invoke(main, ["certify", problem, str(csv), "--runs", "0"]).exit_code == 2
     assert runner.invoke(main, ["certify", problem, str(tmp_path / "none.csv")]).exit_code == 2
+
+
+def test_an_unreachable_scheduler_is_bad_input(monkeypatch):
+    from planner import cluster
+    from planner.errors import InputError
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 1.0)
+    with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
+        with cluster.dask_client("tcp://127.0.0.1:9"):
+            pass
+    with pytest.raises(InputError, match="--scheduler"):
+        with cluster.dask_client("no-such-protocol://x"):
+            pass
