@@ -174,6 +174,19 @@ def smoothing_width(robot) -> float:
     return 2.0 * 2.0 * math.pi / axial_frequency(robot)
 
 
+def winch_lead(robot) -> float:
+    """How far ahead the command is fed for an uncertain winch lag, s.
+
+    A winch that follows its command u through a first-order lag
+    T_l y' + y = u plays y = l exactly when u = l + T_l l'.  With T_l known
+    only to lie in [0, T] (``robot.uncertainty.winch_lag``) the command is
+    u = l + (T / 2) l', which halves the worst tracking error: y - l is
+    about (T / 2 - T_l) l'.  0 without an uncertain lag.
+    """
+    unc = robot.uncertainty
+    return 0.5 * float(unc.winch_lag) if unc is not None and unc.winch_lag else 0.0
+
+
 def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     """The pair lengths a winch is commanded, with the stretch fed forward.
 
@@ -183,7 +196,9 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     :func:`damping_time`), i.e. to first order in beta (the next term,
     beta^2 e'', is below 1e-7 m here) s_i = e_i - beta e_i'.  The drum of
     pair k pays out the pair's geometric length less the mean of its two
-    cables: l_k = rho_k - (e_k - beta e_k'), e_k = (e_i + e_j) / 2.
+    cables: l_k = rho_k - (e_k - beta e_k'), e_k = (e_i + e_j) / 2.  With an
+    uncertain winch lag the command leads by :func:`winch_lead`:
+    u_k = l_k + T_lead l_k' (its jerk takes a centred difference more).
 
     Parameters
     ----------
@@ -202,7 +217,7 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     dict of ndarray, shape (N, 3) each
         ``length`` (m), ``rate`` (m/s), ``acceleration`` (m/s^2), ``jerk``
         (m/s^3) of the command; ``stretch`` (m), the commanded mean stretch
-        e_k - beta e_k'; ``tensions`` (N, 6) and ``tension_rates``
+        e_k - beta e_k'; ``geometric`` (m), the pair lengths rho_k; ``tensions`` (N, 6) and ``tension_rates``
         (N/s, (N, 6)).
     """
     from .winch import cable_rates
@@ -218,6 +233,10 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     for _ in range(3):
         e.append(np.gradient(e[-1], t, axis=0) if len(t) >= 2 else np.zeros_like(e[-1]))
     fed = [e[k] - beta * e[k + 1] for k in range(4)]          # commanded stretch, rates
-    return {"length": rho - fed[0], "rate": rho_d - fed[1], "acceleration": rho_dd - fed[2],
-            "jerk": rho_ddd - fed[3], "stretch": fed[0], "tensions": tau,
-            "tension_rates": tau_d}
+    out = [rho - fed[0], rho_d - fed[1], rho_dd - fed[2], rho_ddd - fed[3]]
+    lead = winch_lead(robot)
+    if lead:                                 # u = l + T_lead l', and its rates
+        snap = np.gradient(out[3], t, axis=0) if len(t) >= 2 else np.zeros_like(out[3])
+        out = [x + lead * dx for x, dx in zip(out, out[1:] + [snap])]
+    return {"length": out[0], "rate": out[1], "acceleration": out[2], "jerk": out[3],
+            "stretch": fed[0], "geometric": rho, "tensions": tau, "tension_rates": tau_d}

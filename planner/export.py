@@ -180,7 +180,7 @@ def winch_columns(robot, samples) -> dict:
     a = np.asarray(samples.a, dtype=float).reshape(-1, 3)
     j = np.asarray(samples.j, dtype=float).reshape(-1, 3)
     cmd = command(robot, p, v, a, j, t)
-    rho = cmd["length"] + cmd["stretch"]
+    rho = cmd["geometric"]
     r_eff = winch.effective_radius
     theta = (cmd["length"] - home_command(robot)) / r_eff
     omega = cmd["rate"] / r_eff

@@ -16,7 +16,8 @@ lag; the mass too, which detunes the stretch compensation), the columns
 are also played on its worst-case corners (:func:`scenarios`) in the same
 vectorised run, and each must keep every tension above the same threshold
 (their tracking is reported, not judged: a winch lag shifts the platform
-along the path by design).
+along the path by design).  With an uncertain winch lag the nominal run lags
+by :func:`planner.elastic.winch_lead`, the lag the command is fed for.
 
 ``planner plan`` runs it before writing (``--no-simulate`` skips it, and
 the sidecar says so); ``planner check`` runs it on the CSV.
@@ -31,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .elastic import winch_lead
 from .simulate import Case, simulate, simulate_cases
 
 #: Smallest simulated tension accepted, as a fraction of tau_min.
@@ -161,7 +163,9 @@ def _judge(robot, rows) -> GateResult:
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     corners = scenarios(robot)
     if corners:
-        runs = simulate_cases(robot, rows, [Case.of(robot)] + corners,
+        # the nominal winch lags by the lead the command is fed for
+        nominal = Case.of(robot, lag=winch_lead(robot) or None)
+        runs = simulate_cases(robot, rows, [nominal] + corners,
                               tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
         res, worst = runs[0], runs[1:]
     else:

@@ -92,7 +92,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import schema
-from .elastic import damping_time, home_command, home_state
+from .elastic import damping_time, home_command, home_state, winch_lead
 from .errors import InputError
 from .plots import direct_labels, finish, new_figure
 from .robot import PAIR_NAMES
@@ -1225,7 +1225,9 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
     csv_path : str or os.PathLike
         A CSV written by ``planner plan`` / :func:`planner.export_csv`.
     com_offset, stiffness, length_error, damping, lag, tolerance
-        As in :func:`simulate`.
+        As in :func:`simulate`; for a problem whose ``uncertainty`` has a
+        winch lag, ``lag`` defaults to half of it (the lag its CSVs are
+        commanded for, :func:`planner.elastic.winch_lead`; 0 for none).
     **options
         ``inertia``, ``dt``, ``initial_velocity``, ``initial_angular_velocity``,
         ``slack_tension`` of :func:`simulate`.
@@ -1248,6 +1250,8 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
     from .export import read_csv
     from .problem import load_problem
     robot = load_problem(problem_path).robot
+    if lag is None and winch_lead(robot):
+        lag = winch_lead(robot)           # the lag the command was fed forward for
     refuse_long_csv(robot, csv_path)
     rows = read_csv(csv_path)
     try:

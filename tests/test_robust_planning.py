@@ -105,3 +105,26 @@ def test_soften_scales_the_jerk_by_the_room_over_the_loss():
     assert b.jerk == pytest.approx(0.7 * 0.7 / 2.4)
     robot.winch = None
     assert not Backoff()._soften(robot, summary)
+
+
+def test_the_command_leads_an_uncertain_winch_lag():
+    """With winch lags in [0, T] the drums are commanded l + (T/2) l': a winch
+    lagging T/2 plays the plan (a first-order lag inverted exactly), one
+    lagging 0 or T strays by (T/2) |l'|, half of what an unled command
+    strays at T."""
+    from planner import elastic
+    from planner.simulate import simulate
+    prob = _problem(Uncertainty(winch_lag=0.005))
+    res = solve(prob, simulate=False)
+    robot = prob.robot
+    s = res.trajectory.sample(prob.output.rate)
+    led = elastic.command(robot, s.p, s.v, s.a, s.j, s.t)
+    plain = elastic.command(planner.load_problem(SEC7).robot, s.p, s.v, s.a, s.j, s.t)
+    assert elastic.winch_lead(robot) == 0.0025
+    assert np.allclose(led["length"], plain["length"] + 0.0025 * plain["rate"], atol=1e-12)
+    assert np.allclose(led["geometric"], plain["geometric"])
+    rows = csv_columns(robot, s)
+    speed = np.linalg.norm(s.v, axis=1).max()
+    assert simulate(robot, rows, lag=0.0025).max_error < 5e-5
+    for lag in (None, 0.005):
+        assert simulate(robot, rows, lag=lag).max_error == pytest.approx(0.0025 * speed, rel=0.05)
