@@ -15,7 +15,7 @@ Each plan is certified (``planner.robust.certify``, seed 1, two local Dask
 workers) over the set.  ``--scaling`` also times one certificate of the
 robust p2p plan with one and with two workers.
 
-Run: ``python benchmarks/robust.py [--runs 1000] [--circle-runs 200] [--scaling 200]``
+Run: ``python benchmarks/robust.py [--runs 1000] [--circle-runs 1000] [--scaling 200]``
 (tens of minutes at 1000 runs).  Prints markdown tables.
 """
 
@@ -36,7 +36,9 @@ EXAMPLES = ("p2p_single_sec7_uncertain", "circle_sec7_uncertain")
 
 
 def plan(name: str, robust: bool):
-    """(problem, result, planning wall time s) of one example."""
+    """(problem, result, CSV columns, planning wall time s) of one example:
+    the columns as ``planner plan`` writes them (the nominal plan's without
+    the winch lead, which only an uncertain lag asks for)."""
     prob = planner.load_problem(ROOT / "problems" / f"{name}.yaml")
     unc = prob.robot.uncertainty
     if not robust:
@@ -44,14 +46,15 @@ def plan(name: str, robust: bool):
     t0 = time.perf_counter()
     res = solve(prob)
     wall = time.perf_counter() - t0
+    rows = csv_columns(prob.robot, res.trajectory.sample(prob.output.rate)) \
+        if res.success else None
     prob.robot.uncertainty = unc
-    return prob, res, wall
+    return prob, res, rows, wall
 
 
-def certified(prob, res, runs: int, workers: int = 2):
-    """(Certificate, wall time s) of a plan over its problem's set."""
+def certified(prob, rows, runs: int, workers: int = 2):
+    """(Certificate, wall time s) of CSV columns over the problem's set."""
     robot = prob.robot
-    rows = csv_columns(robot, res.trajectory.sample(prob.output.rate))
     t0 = time.perf_counter()
     cert = certify(robot, rows, robot.uncertainty, runs, seed=1, workers=workers)
     return cert, time.perf_counter() - t0
@@ -60,7 +63,7 @@ def certified(prob, res, runs: int, workers: int = 2):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000, help="runs per p2p certificate")
-    ap.add_argument("--circle-runs", type=int, default=200, help="runs per circle certificate")
+    ap.add_argument("--circle-runs", type=int, default=1000, help="runs per circle certificate")
     ap.add_argument("--scaling", type=int, default=0,
                     help="runs of the 1- and 2-worker timing (0: skip)")
     args = ap.parse_args()
@@ -74,14 +77,14 @@ def main() -> None:
     for name in EXAMPLES:
         runs = args.runs if name.startswith("p2p") else args.circle_runs
         for robust in (False, True):
-            prob, res, wall = plan(name, robust)
+            prob, res, rows, wall = plan(name, robust)
             if not res.success:
                 print(f"| {name} | {'robust' if robust else 'nominal'} | failed: {res.message} |")
                 continue
             if robust and name.startswith("p2p"):
-                robust_p2p = (prob, res)
+                robust_p2p = (prob, rows)
             keep = res.details.get("smoothing_backoff", {}).get("jerk_fraction_kept", 1.0)
-            cert, cwall = certified(prob, res, runs)
+            cert, cwall = certified(prob, rows, runs)
             print(f"| {name} | {'robust' if robust else 'nominal'} | {res.trajectory.duration:.3f} "
                   f"| {wall:.1f} | {keep:.3g} | {cert.runs} | {cert.slack_runs} "
                   f"| {cert.slack_probability_upper95:.2g} "
