@@ -58,7 +58,12 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
         (:func:`planner.gate.elastic_gate`, at the output rate, for a robot
         with a winch) and count it a success only when it holds; a tension
         that drops below tau_min / 2 there is answered like a lost rigid
-        margin, by planning again with tau_min raised.
+        margin, by planning again with tau_min raised.  With an uncertainty
+        set on the robot the gate also plays its worst corners
+        (:func:`planner.gate.scenarios`); a corner that goes slack while the
+        nominal run holds is answered by planning again with a lower winch
+        jerk limit (:attr:`Backoff.jerk`), at most :data:`ROBUST_ATTEMPTS`
+        plans.
 
     Returns
     -------
