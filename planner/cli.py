@@ -836,10 +836,12 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     from .export import _atomic_write, _json_safe, read_csv
     from .problem import load_problem
     from .robust import Uncertainty, certify as run_certify, plot_certificate, simulate_draws
+    from .simulate import refuse_long_csv
     prob = load_problem(problem)
     robot = prob.robot
     uncertainty = prob.uncertainty or Uncertainty()
     try:
+        refuse_long_csv(robot, csv)
         rows = read_csv(csv)
         nominal = simulate_draws(robot, rows, [Uncertainty().draw(robot, 0, seed)])[0]
     except ValueError as exc:

@@ -1286,7 +1286,8 @@ def refuse_long_csv(robot, path) -> None:
     ------
     ValueError
         ``path: ...`` when rows x steps per row exceeds
-        :data:`~planner.schema.MAX_SIMULATION_STEPS`.
+        :data:`~planner.schema.MAX_SIMULATION_STEPS`, or the rows
+        :data:`~planner.schema.MAX_SIMULATION_ROWS`.
     """
     from .problem import highest_mode_bound
     try:
@@ -1309,6 +1310,12 @@ def refuse_long_csv(robot, path) -> None:
     substeps = max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else math.inf
     if (rows - 1) * substeps > schema.MAX_SIMULATION_STEPS:
         raise ValueError(f"{path}: {_too_long(rows, substeps)}")
+    if rows > schema.MAX_SIMULATION_ROWS:
+        raise ValueError(f"{path}: {rows} rows, more than the elastic simulation plays "
+                         f"({schema.MAX_SIMULATION_ROWS} rows, "
+                         "planner.schema.MAX_SIMULATION_ROWS, about 1.2 kB of memory each); "
+                         "split the motion or lower output.rate (planner check --no-simulate "
+                         "checks it without simulating)")
 
 
 # ---------------------------------------------------------------- sensitivity

@@ -145,6 +145,18 @@ def test_a_csv_too_long_to_simulate_is_refused_before_it_is_read(tmp_path, robot
     assert run("check", PROBLEM, path, "--no-simulate").exit_code == 0
 
 
+def test_a_csv_with_more_rows_than_the_simulation_keeps_is_refused(tmp_path, valid,
+                                                                     monkeypatch):
+    from planner import schema
+    monkeypatch.setattr(schema, "MAX_SIMULATION_ROWS", ROWS - 1)
+    path = write(tmp_path, "rows.csv", valid)
+    for args in (("check", PROBLEM, path), ("simulate", PROBLEM, path)):
+        res = run(*args)
+        assert_bad_input(res, path, f"{ROWS} rows, more than the elastic simulation plays", None)
+        assert "--no-simulate" in res.stderr
+    assert run("check", PROBLEM, path, "--no-simulate").exit_code == 0
+
+
 def test_the_reader_blames_the_first_bad_line(tmp_path, valid):
     bad = with_t(with_t(valid, 9, "x"), 6, "0.07")      # off grid at line 7, text at 10
     path = write(tmp_path, "two.csv", bad)
