@@ -71,6 +71,17 @@ def _options(func):
     return wrapper
 
 
+def _cluster_options(func):
+    """``--scheduler`` and ``--workers``: where a Dask command runs
+    (:func:`planner.cluster.dask_client`)."""
+    func = click.option("--workers", type=click.IntRange(1, 1024), default=None,
+                        help="Workers of the local cluster (default: the machine's "
+                             "cores).")(func)
+    return click.option("--scheduler", default=None, metavar="ADDRESS",
+                        help="An existing Dask scheduler, e.g. tcp://host:8786 (default: a "
+                             "local cluster of this machine's cores).")(func)
+
+
 def _json_head(command, name, values) -> dict:
     """The keys every JSON output of a command starts with: the schema, the
     command's ``name``, the exit code (set at the end) and the files the
@@ -804,11 +815,7 @@ MAX_RUNS = 100_000
                    "uncertainty set.")
 @click.option("--seed", type=click.IntRange(0, 2 ** 63 - 1), default=0, show_default=True,
               help="Seed of the draws: the same seed gives the same result on any cluster.")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="An existing Dask scheduler, e.g. tcp://host:8786 (default: a local "
-                   "cluster of this machine's cores).")
-@click.option("--workers", type=click.IntRange(1, 1024), default=None,
-              help="Workers of the local cluster (default: the machine's cores).")
+@_cluster_options
 @click.option("--max-slack-probability", type=click.FloatRange(0, 1, min_open=True),
               default=0.01, show_default=True,
               help="Exit 0 only when no run goes slack and the 95 % upper bound on the "
@@ -966,8 +973,6 @@ def _write_study(path, fmt, columns, plot, draw) -> None:
         _atomic_write([(path, lambda fh: write_table(columns, fh, fmt))], binary=True)
 
 
-_SCHEDULER_HELP = ("An existing Dask scheduler, e.g. tcp://host:8786 (default: a local "
-                   "cluster of this machine's cores).")
 
 
 @main.command()
@@ -975,9 +980,7 @@ _SCHEDULER_HELP = ("An existing Dask scheduler, e.g. tcp://host:8786 (default: a
 @click.option("-o", "--output", required=True, type=_OutPath(),
               help="The results table: .parquet (needs pyarrow) or .csv. Finished cases "
                    "are kept in OUTPUT.cache/, so a rerun resumes.")
-@click.option("--scheduler", default=None, metavar="ADDRESS", help=_SCHEDULER_HELP)
-@click.option("--workers", type=click.IntRange(1, 1024), default=None,
-              help="Workers of the local cluster (default: the machine's cores).")
+@_cluster_options
 @click.option("--plot", type=_OutPath(), default=None,
               help="Write a summary PNG: duration against each numeric parameter.")
 @_options
@@ -1025,9 +1028,7 @@ def sweep(sweep_file, output, scheduler, workers, plot, out):
 @click.option("-o", "--output", default="reach.csv", show_default=True, type=_OutPath(),
               help="The table: x, y, z, reachable, duration, binding, blocking (.csv or "
                    ".parquet). Finished points are kept in OUTPUT.cache/.")
-@click.option("--scheduler", default=None, metavar="ADDRESS", help=_SCHEDULER_HELP)
-@click.option("--workers", type=click.IntRange(1, 1024), default=None,
-              help="Workers of the local cluster (default: the machine's cores).")
+@_cluster_options
 @click.option("--plot", type=_OutPath(), default=None,
               help="Write the map over the static workspace and the frame to this PNG.")
 @_options

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .elastic import winch_lead
-from .simulate import Case, simulate, simulate_cases
+from .simulate import Case, simulate_cases
 
 #: Smallest simulated tension accepted, as a fraction of tau_min.
 TENSION_FRACTION = 0.5
@@ -161,16 +161,11 @@ def _lowest(res) -> dict:
 def _judge(robot, rows) -> GateResult:
     """:func:`elastic_gate` without the memory."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
-    corners = scenarios(robot)
-    if corners:
-        # the nominal winch lags by the lead the command is fed for
-        nominal = Case.of(robot, lag=winch_lead(robot) or None)
-        runs = simulate_cases(robot, rows, [nominal] + corners,
-                              tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
-        res, worst = runs[0], runs[1:]
-    else:
-        res, worst = simulate(robot, rows, tolerance=TRACKING_TOLERANCE,
-                              slack_tension=threshold), []
+    # the nominal winch lags by the lead the command is fed for (none without
+    # an uncertain lag); the worst corners, if any, run in the same batch
+    nominal = Case.of(robot, lag=winch_lead(robot) or None)
+    res, *worst = simulate_cases(robot, rows, [nominal] + scenarios(robot),
+                                 tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
     lowest = _lowest(res)
     k_err = int(np.argmax(res.error))
     low = res.slack
