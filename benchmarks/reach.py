@@ -7,9 +7,9 @@ speed-up over the first count are printed, and the maps must agree.
 Then, on a cluster of the largest count, every point is checked
 independently of the map:
 
-- a reachable point's plan is made again and passes ``planner.verify`` at
-  2 kHz on the stretch-compensated command (velocity and jerk too), with
-  the map's duration;
+- a reachable point's plan is made again (from the seed the map gave it)
+  and passes ``planner.verify`` at 2 kHz on the stretch-compensated command
+  (velocity and jerk too), with the map's duration;
 - an unreachable point has no straight-line timing either: TOPP-RA
   (:func:`planner.motions.path.plan_path`) of start -> point (stop) ->
   start must fail.
@@ -29,6 +29,7 @@ import time
 from planner.casecache import CaseCache
 from planner.cluster import dask_client
 from planner.motions.path import plan_path
+from planner.motions.seed import Seed
 from planner.problem import load_problem, problem_from_dict
 from planner.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
     reach_table
@@ -43,12 +44,16 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 PROBLEM = os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml")
 
 
-def cross_check(data: dict, reachable: bool, duration: float) -> str:
-    """'' when the point passes its independent check, else what failed (a Dask task)."""
+def cross_check(data: dict, reachable: bool, duration: float, seed) -> str:
+    """'' when the point passes its independent check, else what failed (a Dask task).
+
+    ``seed`` is what the map seeded the point with (its parent row's, a dict or None).
+    """
     problem = problem_from_dict(data)
     robot, target = problem.robot, data["motion"]["targets"][0]
     if reachable:
-        result = solve(problem, simulate=True)
+        result = solve(problem, simulate=True,
+                       seed=None if seed is None else Seed.from_dict(seed))
         if not result.success:
             return f"{target}: planned again, infeasible: {result.message[:120]}"
         s = result.trajectory.sample(CHECK_RATE)
@@ -75,7 +80,7 @@ def main():
     prob = load_problem(PROBLEM)
     start = reach_start(prob)
     points = grid_points(parse_extent(args.extent, start), args.step, float(start[2]))
-    cases = reach_cases(load_yaml(PROBLEM).data, start, points)
+    cases = reach_cases(load_yaml(PROBLEM).data, start, points, args.step)
     print(f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}; "
           f"{len(cases)} points, step {args.step} m, extent {args.extent} m, z = {start[2]} m")
     tables, walls = {}, {}
@@ -83,9 +88,10 @@ def main():
         with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache:
             t0 = time.perf_counter()
             with dask_client(workers=k) as client:
-                rows = run_cases(outward(cases, start), cache, client)
+                rows = run_cases(outward(cases, start), cache, client, seeded=True)
             walls[k] = time.perf_counter() - t0
         tables[k] = reach_table(cases, rows)
+        seeds = {c.key: rows[c.key].get("seed") for c in cases}
         t = tables[k]
         print(f"{k} worker(s): {walls[k]:.1f} s wall (cluster start included), "
               f"{sum(t['reachable'])} reachable of {len(cases)}, "
@@ -101,7 +107,8 @@ def main():
     t0 = time.perf_counter()
     with dask_client(workers=args.workers[-1]) as client:
         futures = [client.submit(cross_check, c.data, bool(table["reachable"][by_case[c.key]]),
-                                 table["duration"][by_case[c.key]], pure=False)
+                                 table["duration"][by_case[c.key]],
+                                 None if c.parent is None else seeds[c.parent], pure=False)
                    for c in outward(cases, start)]
         problems = [p for p in client.gather(futures) if p]
     print(f"cross-check ({time.perf_counter() - t0:.1f} s): "

@@ -32,14 +32,15 @@ def main():
     prob = load_problem(PROBLEM)
     start = reach_start(prob)
     data = load_yaml(PROBLEM).data
-    cases = reach_cases(data, start, grid_points((-0.6, 0.6, -0.6, 0.6), 0.3, float(start[2])))
-    warm = reach_cases(data, start, [[0.05, 0.0, start[2]], [0.0, 0.05, start[2]]])
+    cases = reach_cases(data, start, grid_points((-0.6, 0.6, -0.6, 0.6), 0.3, float(start[2])),
+                        0.3)
+    warm = reach_cases(data, start, [[0.05, 0.0, start[2]], [0.0, 0.05, start[2]]], 0.05)
     for k in (1, 2, 1, 2):
         with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache, \
                 dask_client(workers=k) as client:
-            run_cases(warm, cache, client)
+            run_cases(outward(warm, start), cache, client, seeded=True)
             t0 = time.perf_counter()
-            rows = run_cases(outward(cases, start), cache, client)
+            rows = run_cases(outward(cases, start), cache, client, seeded=True)
             wall = time.perf_counter() - t0
         busy = sum(rows[c.key]["solve_time"] for c in cases)
         print(f"{k} worker(s): {len(cases)} points in {wall:.1f} s after warm-up; "

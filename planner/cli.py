@@ -1039,8 +1039,9 @@ def reach(problem, plane, step, extent, output, scheduler, workers, plot, out):
     For each grid point: a point-to-point motion from the problem's start
     (a point-to-point motion's start, else home) to the point, reached with
     zero velocity, and back to rest at the start, planned as planner plan
-    would; the point is reachable when that motion is feasible. Runs on Dask
-    like planner sweep, nearest points first, resumable.
+    would; the point is reachable when that motion is feasible. Each point
+    starts from the plan of its neighbour one step nearer the start. Runs on
+    Dask like planner sweep, outward from the start, resumable.
     Example:
       planner reach problems/p2p_single_sec7.yaml --step 0.2 -o out/reach.csv --plot out/reach.png
     """
@@ -1057,10 +1058,10 @@ def reach(problem, plane, step, extent, output, scheduler, workers, plot, out):
     z = float(start[2]) if plane is None else parse_plane(plane)
     points = grid_points(parse_extent(extent, start), step, z)
     fmt = _study_output(output, {"the problem file": problem}, plot)
-    cases = reach_cases(load_yaml(problem).data, start, points)
+    cases = reach_cases(load_yaml(problem).data, start, points, step)
     with CaseCache(output + ".cache", ("--output",)) as cache:
         with dask_client(scheduler, workers) as client:
-            rows = run_cases(outward(cases, start), cache, client, desc="reach",
+            rows = run_cases(outward(cases, start), cache, client, desc="reach", seeded=True,
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
     columns = reach_table(cases, rows)
     _write_study(output, fmt, columns, plot,

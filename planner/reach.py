@@ -16,10 +16,12 @@ unreachable point: the verifier's first violation of the closest attempt,
 the position constraint that refuses the target, ``elastic gate`` or
 ``bad input``).
 
-The planner takes no initial guess from outside
-(:func:`planner.motions.point_to_point.plan_point_to_point` builds its own
-from pendulum swings), so neighbouring points do not seed each other: each
-worker only keeps its compiled programs between points.
+Neighbouring points seed each other: a point's search starts from the
+min-time motion of its neighbour one step nearer the start
+(:func:`grid_parents`, :mod:`planner.motions.seed`), so the points run as a
+tree of Dask tasks growing outward from the start, each after its parent;
+each worker keeps its compiled programs between points.  The planner's
+budgets count IPOPT iterations, so a map is the same on a busy machine.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import math
 import numpy as np
 
 from .errors import InputError
+from .casecache import case_key
 from .sweep import BAD_INPUT, FEASIBLE, MAX_CASES, Case, resolve_case
 
 #: Columns of a reach table.
@@ -86,8 +89,45 @@ def reach_start(problem) -> np.ndarray:
     return np.asarray(problem.robot.home if start is None else start, dtype=float)
 
 
-def reach_cases(data: dict, start, points) -> list:
+def grid_parents(points, start, step: float) -> list:
+    """The neighbour one step nearer the start of each grid point.
+
+    Parameters
+    ----------
+    points : ndarray, shape (N, 3)
+        A grid of spacing ``step`` (:func:`grid_points`).
+    start : array_like, shape (3,)
+    step : float
+        m.
+
+    Returns
+    -------
+    list of int or None
+        For each point, the index of the one of its eight grid neighbours
+        nearest the start if that one is nearer than the point itself (the
+        first such in grid order on a tie), else None.
+    """
+    points = np.asarray(points, dtype=float)
+    cells = np.rint((points[:, :2] - points[:, :2].min(axis=0)) / step).astype(int)
+    index = {tuple(c): k for k, c in enumerate(cells.tolist())}
+    dist = np.linalg.norm(points - np.asarray(start, dtype=float), axis=1)
+    out = []
+    for k, (i, j) in enumerate(cells.tolist()):
+        near = [index[c] for c in ((i + a, j + b) for b in (-1, 0, 1) for a in (-1, 0, 1))
+                if c in index and index[c] != k]
+        best = min(near, key=lambda n: (dist[n], n), default=None)
+        out.append(best if best is not None and dist[best] < dist[k] - 1e-12 else None)
+    return out
+
+
+def reach_cases(data: dict, start, points, step: float) -> list:
     """The cases of a reach map, one per point (in the points' order).
+
+    Each point is seeded by the plan of its :func:`grid_parents` neighbour
+    (that neighbour's min-time motion carried onto it, or, when the
+    neighbour is unreachable, the seed the neighbour was given); its key is
+    that of its problem and of its parent's key, so a map on another grid
+    never reuses a row seeded otherwise.
 
     Parameters
     ----------
@@ -95,20 +135,27 @@ def reach_cases(data: dict, start, points) -> list:
         The problem mapping (its robot and output are kept, its motion replaced).
     start : array_like, shape (3,)
     points : ndarray, shape (N, 3)
+        A grid of spacing ``step`` (:func:`grid_points`).
+    step : float
+        m.
 
     Returns
     -------
     list of planner.sweep.Case
-        ``values`` is the point (x, y, z).
+        ``values`` is the point (x, y, z); ``parent`` the key of the case
+        that seeds it, or None.
     """
     start = [float(v) for v in start]
     base = json.loads(json.dumps({k: v for k, v in data.items() if k != "uncertainty"}))
     base["motion"] = {"type": "point-to-point", "start": start, "targets": [start],
                       "end": start, "objective": "min-time"}
-    out = []
-    for p in points:
-        case = resolve_case(base, {"motion.targets.0": [float(v) for v in p]})
-        out.append(Case(case.key, tuple(float(v) for v in p), case.data))
+    parents = grid_parents(points, start, step)
+    out = [None] * len(points)
+    for k in np.argsort(np.linalg.norm(np.asarray(points) - start, axis=1), kind="stable"):
+        case = resolve_case(base, {"motion.targets.0": [float(v) for v in points[k]]})
+        parent = None if parents[k] is None else out[parents[k]].key
+        out[k] = Case(case_key({"reach": case.data, "parent": parent}),
+                      tuple(float(v) for v in points[k]), case.data, parent)
     return out
 
 

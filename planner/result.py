@@ -40,6 +40,9 @@ class Result:
         (which constraint, which cable, at what time or phase).
     details : dict
         Planner-specific figures (e.g. the frequency band), JSON-ready.
+    seed : planner.motions.seed.Seed or None
+        A warm start for a neighbouring problem: the min-time motion of a
+        successful point-to-point plan (None for the other planners).
     """
 
     success: bool
@@ -47,6 +50,7 @@ class Result:
     report: Optional[Report]
     message: str
     details: dict = field(default_factory=dict)
+    seed: Optional[object] = field(default=None, repr=False, compare=False)
 
     def plot(self, robot, path=None, rate=None, title=None):
         """The figure of the plan (:func:`planner.plots.plot_plan`).

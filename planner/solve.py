@@ -34,7 +34,7 @@ SMOOTHING_ATTEMPTS = 4
 ROBUST_ATTEMPTS = 7
 
 
-def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
+def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> Result:
     """Plan the motion of a problem, smoothed for elastic cables.
 
     The planner's rigid-cable motion (with the lead-in moves, if asked) is
@@ -64,10 +64,16 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
         nominal run holds is answered by planning again with a lower winch
         jerk limit (:attr:`Backoff.jerk`), at most :data:`ROBUST_ATTEMPTS`
         plans.
+    seed : planner.motions.seed.Seed, optional
+        Point-to-point motions only: a neighbouring plan's min-time motion
+        (``Result.seed`` of an earlier solve) that starts the search
+        (:class:`planner.motions.point_to_point.PointToPointProblem`).  A
+        re-plan with narrowed limits starts from the plan it narrows.
 
     Returns
     -------
     Result
+        ``seed`` is the planner's (the min-time motion, before smoothing);
         ``details`` gains ``simulation`` (the gate's summary),
         ``smoothing_width_s``, ``smoothing_shift_m``,
         ``unsmoothed_duration_s`` and, when it was needed,
@@ -94,12 +100,16 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
     else:
         raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
                          kind)
+    if seed is not None and kind != "point-to-point":
+        raise ValueError(f"a seed starts point-to-point plans only, not {kind} ones")
     robot, rate = problem.robot, problem.output.rate
     backoff = Backoff()
     attempts = ROBUST_ATTEMPTS if simulate and scenarios(robot) else SMOOTHING_ATTEMPTS
     for attempt in range(attempts):
         planning = backoff.apply(robot)
-        result = plan(planning, problem.motion, rate, progress)
+        result = plan(planning, problem.motion, rate, progress,
+                      **({} if seed is None else {"seed": seed}))
+        planned, seed = result.seed, result.seed or seed    # a re-plan starts from it
         if problem.output.lead_in and result.success:
             result = with_lead_in(planning, result, rate)
         if not result.success:
@@ -111,6 +121,7 @@ def solve(problem, progress: bool = False, simulate: bool = True) -> Result:
         gate = None
         if smoothed.success and simulate and robot.winch is not None:
             smoothed, gate = _gated(robot, smoothed, rate)
+        smoothed.seed = planned
         if attempt:
             smoothed.details["smoothing_backoff"] = backoff.to_dict()
         bad = smoothed.report.violations if smoothed.report is not None else []

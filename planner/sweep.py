@@ -39,12 +39,14 @@ import os
 import re
 import time
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
 from .casecache import CaseCache, case_key
 from .constraints import CATALOGUE, CONSTRAINTS
 from .errors import InputError
+from .motions.seed import Seed
 from .problem import problem_from_dict
 from .yamlio import load_yaml
 
@@ -73,11 +75,15 @@ class Case:
     data : dict
         The resolved problem mapping (checked by the problem's own checks
         only where it runs: :func:`run_case`).
+    parent : str or None
+        In a seeded study (a reach map): the key of the case whose plan
+        starts this one's search (:func:`run_case`); None for a root.
     """
 
     key: str
     values: tuple
     data: dict
+    parent: Optional[str] = None
 
 
 @dataclass
@@ -253,8 +259,19 @@ def resolve_case(problem: dict, values: dict) -> Case:
 
 
 # ------------------------------------------------------------------ running
-def run_case(data: dict) -> dict:
+def run_case(data: dict, parent: Optional[dict] = None, seeded: bool = False) -> dict:
     """Plan one case (a Dask task): its row, without the parameter values.
+
+    Parameters
+    ----------
+    data : dict
+        The resolved problem mapping.
+    parent : dict, optional
+        The row of the case that seeds this one (its ``seed``, if any,
+        starts the search: :class:`planner.motions.seed.Seed`).
+    seeded : bool
+        Give the row a ``seed`` for the cases this one seeds: the plan's own
+        min-time motion when feasible, else the seed it was given (or None).
 
     Returns
     -------
@@ -268,14 +285,20 @@ def run_case(data: dict) -> dict:
     """
     from .solve import solve
     start = time.perf_counter()
+    given = None if parent is None else parent.get("seed")
     row = {"case": case_key(data), "status": BAD_INPUT, "reason": "", "duration": math.nan,
            "binding": "", "blocking": "", "margins": {}}
+    if seeded:
+        row["seed"] = given
     try:
         problem = problem_from_dict(data, "<case>")
-        result = solve(problem, progress=False, simulate=True)
+        result = solve(problem, progress=False, simulate=True,
+                       seed=None if given is None else Seed.from_dict(given))
     except InputError as err:
         row.update(reason=str(err), solve_time=time.perf_counter() - start)
         return row
+    if seeded and result.success and result.seed is not None:
+        row["seed"] = result.seed.to_dict()
     report = result.report
     if report is not None:
         margins = {n: float(c.margin) for n, c in report.constraints.items()}
@@ -307,22 +330,28 @@ def blocking(result) -> str:
 
 
 def run_cases(cases, cache: CaseCache, client, progress: bool = False,
-              desc: str = "cases") -> dict:
+              desc: str = "cases", seeded: bool = False) -> dict:
     """Run the cases that ``cache`` does not hold yet on a Dask client.
 
     Each distinct case runs once (in the order given, so a caller can put
     the first wanted first); each finished row is stored in ``cache`` as
     it arrives.  Rows of status ``error`` (an exception of the planner) are
-    not stored, so that a rerun tries them again.
+    not stored, so that a rerun tries them again.  A case with a
+    ``parent`` runs after it, on its row (a Dask dependency, or the stored
+    row of a finished parent), so a resumed study seeds every case as an
+    uninterrupted one does.
 
     Parameters
     ----------
     cases : list of Case
+        Every parent before its children.
     cache : CaseCache
         Open (inside its ``with`` block).
     client : dask.distributed.Client
     progress : bool
         A tqdm bar over the cases to run.
+    seeded : bool
+        Rows carry a ``seed`` for their children (:func:`run_case`).
 
     Returns
     -------
@@ -343,8 +372,14 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
     if progress and todo:
         from tqdm import tqdm
         bar = tqdm(total=len(todo), desc=desc, unit="case", leave=False)
-    futures = {client.submit(run_case, c.data, key=f"case-{k}", pure=False): k
-               for k, c in todo.items()}
+    futures, submitted = {}, {}
+    for k, c in todo.items():
+        if c.parent is not None and c.parent not in submitted and c.parent not in rows:
+            raise ValueError(f"case {k} comes before its parent {c.parent}")
+        parent = None if c.parent is None else submitted.get(c.parent, rows.get(c.parent))
+        submitted[k] = client.submit(run_case, c.data, parent, seeded, key=f"case-{k}",
+                                     pure=False)
+        futures[submitted[k]] = k
     for future in as_completed(futures):
         key = futures[future]
         if future.status == "error":
@@ -353,7 +388,7 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
                          "blocking": "", "margins": {}, "solve_time": math.nan,
                          "reason": " ".join(f"{type(exc).__name__}: {exc}".split())}
         else:
-            rows[key] = future.result()
+            rows[key] = dict(future.result(), case=key)
             cache.put(rows[key])
         if bar is not None:
             bar.update(1)

@@ -395,8 +395,7 @@ def test_dynamically_unreachable_target_names_constraint_cable_and_time(sec7):
     """A winch too slow to swing: the closest attempt is blocked by its speed."""
     slow = Robot(sec7.frame, sec7.platform, sec7.mass, sec7.gravity, sec7.limits,
                  replace(sec7.winch, max_speed=60.0), sec7.home)
-    res = PointToPointProblem(slow, START, [[0.7, 0.0, -1.2]], time_budget=30.0,
-                              solve_time_limit=5.0).solve()
+    res = PointToPointProblem(slow, START, [[0.7, 0.0, -1.2]], iteration_budget=1000).solve()
     assert not res.success
     assert "winch_speed" in res.message and "winch" in res.message and "t = " in res.message
     assert "Solve_" not in res.message and "Infeasible" not in res.message

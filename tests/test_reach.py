@@ -10,9 +10,12 @@ from click.testing import CliRunner
 
 from planner.cli import main
 from planner.problem import load_problem, problem_from_dict
-from planner.reach import COLUMNS, grid_points, outward, parse_extent, reach_cases, reach_table
+from planner.casecache import CaseCache
+from planner.motions.seed import Seed
+from planner.reach import (COLUMNS, grid_parents, grid_points, outward, parse_extent, reach_cases,
+                           reach_table)
 from planner.solve import solve
-from planner.sweep import read_table
+from planner.sweep import read_table, run_cases
 from planner.verify import verify
 from planner.yamlio import load_yaml
 
@@ -56,7 +59,7 @@ def test_the_grid_and_its_order():
     assert not np.signbit(pts[2, 0]) and set(pts[:, 2]) == {-1.2}      # 0.0, not -0.0
     assert parse_extent("2", [0.5, 0.0, -1.2]) == (-1.5, 2.5, -2.0, 2.0)
     data = load_yaml(PROBLEM).data
-    cases = reach_cases(data, [0.0, 0.0, -1.2], pts)
+    cases = reach_cases(data, [0.0, 0.0, -1.2], pts, 0.1)
     order = outward(cases, (0.0, 0.0, -1.2))
     assert order[0].values == (0.0, 0.0, -1.2)
     d = [math.dist(c.values, (0, 0, -1.2)) for c in order]
@@ -86,7 +89,7 @@ def test_a_small_map_is_verified_and_blocked_where_the_cables_are_too_short(tmp_
     assert table["binding"][0] == "tension"
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # The reachable point's plan, made again here, passes the verifier at 2 kHz.
-    cases = reach_cases(load_yaml(PROBLEM).data, [0.0, 0.0, -1.2], [[0.3, 0.0, -1.2]])
+    cases = reach_cases(load_yaml(PROBLEM).data, [0.0, 0.0, -1.2], [[0.3, 0.0, -1.2]], 5.4)
     result = solve(problem_from_dict(cases[0].data), simulate=True)
     s = result.trajectory.sample(2000.0)
     assert verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True).feasible
@@ -104,3 +107,59 @@ def test_the_table_of_rows():
     t = reach_table([C("a", (0, 0, -1)), C("b", (1, 0, -1)), C("c", (2, 0, -1))], rows)
     assert t["reachable"] == [1, 0, 0] and t["binding"] == ["tension", "", ""]
     assert t["blocking"] == ["", "winch_speed", "bad input"]
+
+
+def test_each_point_is_seeded_by_its_neighbour_nearer_the_start():
+    start = np.array([0.05, 0.0, -1.2])
+    pts = grid_points((-0.3, 0.3, -0.2, 0.2), 0.1, -1.2)
+    parents = grid_parents(pts, start, 0.1)
+    d = np.linalg.norm(pts - start, axis=1)
+    roots = [k for k, p in enumerate(parents) if p is None]
+    # The roots are the points nearest the start: (0, 0) and (0.1, 0), at 0.05 m.
+    assert sorted(pts[roots, 0].tolist()) == [0.0, 0.1] and np.allclose(d[roots], 0.05)
+    for k, p in enumerate(parents):
+        if p is not None:
+            assert d[p] < d[k] and np.abs(pts[p] - pts[k]).max() <= 0.1 + 1e-9
+            assert d[p] == min(d[q] for q in range(len(pts))
+                               if q != k and np.abs(pts[q] - pts[k]).max() <= 0.1 + 1e-9)
+    cases = reach_cases(load_yaml(PROBLEM).data, start, pts, 0.1)
+    keys = {c.key for c in cases}
+    assert len(keys) == len(cases)
+    assert all(c.parent is None if p is None else c.parent == cases[p].key
+               for c, p in zip(cases, parents))
+    order = [c.key for c in outward(cases, start)]
+    assert all(order.index(c.parent) < order.index(c.key) for c in cases if c.parent)
+    # Another grid seeds (0.3, 0) otherwise: its key differs, its problem not.
+    other = reach_cases(load_yaml(PROBLEM).data, start, grid_points((0.1, 0.3, 0, 0), 0.2,
+                                                                     -1.2), 0.2)
+    mine = [c for c in cases if c.values == (0.3, 0.0, -1.2)][0]
+    theirs = [c for c in other if c.values == (0.3, 0.0, -1.2)][0]
+    assert mine.data == theirs.data and mine.key != theirs.key
+
+
+def test_a_resumed_map_is_the_uninterrupted_one(tmp_path, cluster):
+    """A 3 x 2 map, then the same map with its outer points' rows removed
+    (a killed run): the rerun seeds them from the stored rows of their
+    parents and gives bit-identical rows."""
+    from dask.distributed import Client
+    start = [0.0, 0.0, -1.2]
+    pts = grid_points((0.0, 0.4, 0.0, 0.2), 0.2, -1.2)
+    cases = outward(reach_cases(load_yaml(PROBLEM).data, start, pts, 0.2), start)
+    with Client(cluster) as client:
+        with CaseCache(tmp_path / "a") as cache:
+            first = run_cases(cases, cache, client, seeded=True)
+        assert all(first[c.key]["status"] == "feasible" for c in cases)
+        assert all(first[c.key]["seed"] is not None for c in cases)
+        # The children's seeds are their parents' plans.
+        child = [c for c in cases if c.parent][0]
+        parent_seed = Seed.from_dict(first[child.parent]["seed"])
+        assert np.array_equal(parent_seed.stops[1], [c.values for c in cases
+                                                      if c.key == child.parent][0])
+        for c in cases[3:]:
+            (tmp_path / "a" / f"{c.key}.json").unlink()
+        with CaseCache(tmp_path / "a") as cache:
+            again = run_cases(cases, cache, client, seeded=True)
+    for c in cases:
+        a, b = dict(first[c.key]), dict(again[c.key])
+        a.pop("solve_time"), b.pop("solve_time")
+        assert a == b, c.values

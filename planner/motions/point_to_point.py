@@ -78,11 +78,13 @@ from ..constraints import CONSTRAINTS, POSITION_ONLY, limit
 from ..kinetostatics import evaluate
 from ..result import Result, check
 from ..trajectory import Trajectory
-from ..transcription import BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTranscription
+from ..transcription import (BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTrajectory,
+                             JerkTranscription, node_times)
 from ..verify import margins, verify
 from ..winch import motor_scale
 from ..workspace import in_static_workspace
 from .baseline import pendulum_acceleration
+from .seed import Seed
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
@@ -255,19 +257,24 @@ class PointToPointProblem:
         Verification rounds (re-solves) allowed per start.
     max_iter : int
         IPOPT iterations allowed per solve.
-    solve_time_limit : float
-        Wall time allowed per IPOPT solve, s (a solve that stalls -- IPOPT
-        can spend long in restoration on an infeasible program -- is cut).
-    time_budget : float
-        Wall time after which no new start or refinement begins, s; the
-        planner then reports the closest attempt.
+    iteration_budget : int
+        IPOPT iterations (of all solves together) after which no new start
+        or refinement begins; the planner then reports the closest attempt.
+        The budgets count iterations, not seconds, so that a plan is the
+        same on a busy machine as on an idle one.
+    seed : planner.motions.seed.Seed, optional
+        A neighbouring min-time motion (e.g. ``Result.seed`` of an earlier
+        plan) carried onto these stops (:meth:`~planner.motions.seed.Seed.moved`)
+        and solved from first, on its grid and with its constraint groups;
+        ignored when it cannot be carried (another number of legs, or stops
+        that no rotation and scaling about the start relates).
     """
 
     def __init__(self, robot, start, targets, end=None, objective: str = "min-time",
                  rate: float = 1000.0, transcription: Optional[JerkTranscription] = None,
                  jerk_weight: float = JERK_WEIGHT, time_factor: float = TIME_FACTOR,
-                 refinements: int = 4, max_iter: int = 400, solve_time_limit: float = 10.0,
-                 time_budget: float = 60.0):
+                 refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
+                 seed: Optional[Seed] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -282,9 +289,8 @@ class PointToPointProblem:
         self.time_factor = float(time_factor)
         self.refinements = int(refinements)
         self.max_iter = int(max_iter)
-        self.solve_time_limit = float(solve_time_limit)
-        self.time_budget = float(time_budget)
-        self._deadline = np.inf
+        self.iteration_budget = int(iteration_budget)
+        self.seed = seed
         self.attempts: list[Attempt] = []
         self._seen = {}
 
@@ -415,8 +421,8 @@ class PointToPointProblem:
             if z0 is None:                               # a new grid: resample the last solution
                 z0, warm = prog.resample(attempt.program, attempt.solution)
             same = warm is not None and prog.constraint_count() == len(warm.lam_g)
-            if attempt is not None and time.perf_counter() > self._deadline:
-                break                                    # out of time: keep the last one
+            if attempt is not None and self._spent():
+                break                                    # out of budget: keep the last one
             if attempt is None:
                 ipopt = options
             else:                                        # from the last solution
@@ -445,9 +451,12 @@ class PointToPointProblem:
         return attempt
 
     def _options(self, options=None) -> dict:
-        """IPOPT options of one solve: ``options`` and the iteration and time limits."""
-        return dict(options or {}, **{"ipopt.max_iter": self.max_iter,
-                                      "ipopt.max_wall_time": self.solve_time_limit})
+        """IPOPT options of one solve: ``options`` and the iteration limit."""
+        return dict(options or {}, **{"ipopt.max_iter": self.max_iter})
+
+    def _spent(self) -> bool:
+        """True when the solves so far used up ``iteration_budget``."""
+        return sum(max(a.iterations, 0) for a in self.attempts) >= self.iteration_budget
 
     def _seed(self, tr, guess, legs, label):
         """How a start's first solve on the grid of ``tr`` begins: (scaled z0,
@@ -479,7 +488,6 @@ class PointToPointProblem:
         """Plan: min-time, then the objective; returns a :class:`planner.solve.Result`."""
         t_start = time.perf_counter()
         self.attempts, self._seen = [], {}
-        self._deadline = t_start + self.time_budget
         problem = self.check_stops()
         if problem is not None:
             return Result(False, None, None, problem, {"objective": self.objective})
@@ -516,7 +524,9 @@ class PointToPointProblem:
         if self.objective != "min-time":
             message += (f"; total time fixed at {self.time_factor:g} x the min-time "
                         f"{best.duration:.3f} s")
-        return Result(True, traj, rep, message, details)
+        sol = best.solution
+        seed = Seed(self.stops, sol.durations, sol.x, sol.jerk, best.transcription.constraints)
+        return Result(True, traj, rep, message, details, seed=seed)
 
     def _min_time(self, progress):
         """The first verified min-time attempt over the starts, else the best one."""
@@ -526,8 +536,12 @@ class PointToPointProblem:
         if progress:
             from tqdm import tqdm
             starts = tqdm(starts, desc="point-to-point starts", unit="start", leave=False)
+        if self.seed is not None:
+            attempt = self._seeded(self.seed.moved(self.stops))
+            if attempt is not None and attempt.verified:
+                return attempt
         for label, k in starts:
-            if time.perf_counter() > self._deadline:
+            if self._spent():
                 break
             if k is not None:
                 guess, legs = swing_guess(self.robot, self.stops, k)
@@ -540,6 +554,21 @@ class PointToPointProblem:
             if attempt is not None and attempt.verified:
                 return attempt
         return self._closest()
+
+    def _seeded(self, seed):
+        """The start from a seed carried onto the stops (None without one):
+        solved on the seed's grid, with its constraint groups and those the
+        motion brings near their limits (:meth:`screen`)."""
+        if seed is None:
+            return None
+        n = seed.nodes_per_segment
+        guess = JerkTrajectory(node_times(seed.durations, n), seed.states, seed.jerks)
+        groups = set(seed.constraints) | set(self.screen(guess))
+        tr = self.transcription.with_options(
+            nodes_per_segment=n, constraints=tuple(g for g in GROUPS if g in groups))
+        z0, options, multipliers = self._seed(tr, guess, seed.durations, "seed")
+        return self._verified(tr, z0, "min-time", None, "seed", warm=multipliers,
+                              options=options)
 
     def _closest(self):
         """The attempt closest to a feasible motion of the real problem: a
@@ -557,8 +586,10 @@ class PointToPointProblem:
         """Targets pulled towards the start, then pushed back out (warm starts)."""
         guess, legs = swing_guess(self.robot, self.stops, 1)
         tr = tr0.with_options(constraints=self.screen(guess))
-        z0 = None
+        z0, attempt = None, None
         for lam in CONTINUATION:
+            if attempt is not None and self._spent():
+                return attempt
             stops = self.stops.copy()
             stops[1:-1] = self.start + lam * (self.targets - self.start)
             if z0 is None:
@@ -686,7 +717,8 @@ def _refined(tr: JerkTranscription, report, robot, raised=None) -> Optional[Jerk
 
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
-                        transcription: Optional[JerkTranscription] = None):
+                        transcription: Optional[JerkTranscription] = None,
+                        seed: Optional[Seed] = None):
     """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
 
     Parameters
@@ -700,6 +732,8 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         Show a progress bar over the initial guesses.
     transcription : JerkTranscription, optional
         Replaces the default transcription.
+    seed : planner.motions.seed.Seed, optional
+        A neighbouring min-time motion to start from (``Result.seed``).
 
     Returns
     -------
@@ -710,5 +744,5 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         the final solve) and every solve tried.
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
-                                  rate, transcription)
+                                  rate, transcription, seed=seed)
     return problem.solve(progress)

@@ -1,0 +1,130 @@
+"""Warm starts: a solved point-to-point motion that starts a neighbouring search.
+
+A :class:`Seed` is the min-time motion a point-to-point plan found (its
+stops, leg durations, node states and jerks, and the grid and constraint
+groups it needed).  :meth:`Seed.moved` carries it onto other stops by the
+map p' = s' + M (p - s), v' = M v, a' = M a, j' = M j, with s, s' the two
+starts and M a rotation about the vertical and a scaling of the horizontal
+components (and a scaling of the vertical one): a linear map of a motion
+of piecewise-constant jerk is one again, so the carried motion obeys the
+triple integrator exactly, starts and ends at rest and stops at the new
+stops with zero velocity.  The planner
+(:class:`planner.motions.point_to_point.PointToPointProblem`) solves from
+it first, before its own pendulum-swing guesses.
+
+A reach map (:mod:`planner.reach`) seeds each point by the plan of the
+neighbour one step nearer the start: a swing 0.1 m further is a slightly
+larger swing of the same shape.
+"""
+
+from __future__ import annotations
+
+import base64
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+#: Distance below which two stop displacements count as equal, m.
+SAME = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Seed:
+    """A min-time point-to-point motion of piecewise-constant jerk.
+
+    Attributes
+    ----------
+    stops : ndarray, shape (S + 1, 3)
+        Start, targets and end, m.
+    durations : ndarray, shape (S,)
+        Leg durations, s.
+    states : ndarray, shape (S n + 1, 9)
+        Node states (p, v, a), m, m/s, m/s^2, on n intervals per leg.
+    jerks : ndarray, shape (S n, 3)
+        Interval jerks, m/s^3.
+    constraints : tuple of str
+        The constraint groups of the program that found it.
+    """
+
+    stops: np.ndarray
+    durations: np.ndarray
+    states: np.ndarray
+    jerks: np.ndarray
+    constraints: tuple
+
+    def __post_init__(self):
+        stops = np.asarray(self.stops, dtype=float).reshape(-1, 3)
+        durations = np.asarray(self.durations, dtype=float).reshape(-1)
+        states = np.asarray(self.states, dtype=float).reshape(-1, 9)
+        jerks = np.asarray(self.jerks, dtype=float).reshape(-1, 3)
+        legs = len(stops) - 1
+        if legs < 1 or len(durations) != legs or len(jerks) % legs \
+                or len(states) != len(jerks) + 1 or not len(jerks):
+            raise ValueError(f"a seed of {legs} legs needs {legs} durations and "
+                             "a multiple of them of intervals, with one more node state")
+        for name, value in (("stops", stops), ("durations", durations), ("states", states),
+                            ("jerks", jerks)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "constraints", tuple(str(c) for c in self.constraints))
+
+    @property
+    def nodes_per_segment(self) -> int:
+        """Intervals per leg."""
+        return len(self.jerks) // len(self.durations)
+
+    def mapping(self, stops) -> Optional[np.ndarray]:
+        """The map M (3, 3) that carries this seed's stops onto ``stops``
+        (shape (S + 1, 3), m) about the starts, or None when there is none
+        (another leg count, or stops that no such M relates)."""
+        stops = np.asarray(stops, dtype=float).reshape(-1, 3)
+        if stops.shape != self.stops.shape:
+            return None
+        d, e = self.stops[1] - self.stops[0], stops[1] - stops[0]
+        m = np.eye(3)
+        rd, re = np.hypot(d[0], d[1]), np.hypot(e[0], e[1])
+        if rd > SAME:
+            turn = np.arctan2(e[1], e[0]) - np.arctan2(d[1], d[0])
+            c, s = np.cos(turn), np.sin(turn)
+            m[:2, :2] = re / rd * np.array([[c, -s], [s, c]])
+        elif re > SAME:
+            return None
+        if abs(d[2]) > SAME:
+            m[2, 2] = e[2] / d[2]
+        elif abs(e[2]) > SAME:
+            return None
+        carried = stops[0] + (self.stops - self.stops[0]) @ m.T
+        scale = max(1.0, float(np.abs(stops).max()))
+        return m if np.abs(carried - stops).max() <= SAME * scale else None
+
+    def moved(self, stops) -> Optional["Seed"]:
+        """This motion carried onto ``stops`` (:meth:`mapping`), or None."""
+        m = self.mapping(stops)
+        if m is None:
+            return None
+        stops = np.asarray(stops, dtype=float).reshape(-1, 3)
+        states = self.states.reshape(-1, 3, 3) @ m.T                 # p, v, a rows by M
+        states[:, 0] += stops[0] - self.stops[0] @ m.T
+        return Seed(stops, self.durations, states.reshape(-1, 9), self.jerks @ m.T,
+                    self.constraints)
+
+    # ------------------------------------------------------------ storage
+    def to_dict(self) -> dict:
+        """JSON-ready and exact: each array as base64 of its little-endian doubles."""
+        def pack(a):
+            return base64.b64encode(np.ascontiguousarray(a, dtype="<f8").tobytes()).decode()
+        return {"legs": len(self.durations), "nodes_per_segment": self.nodes_per_segment,
+                "stops": pack(self.stops), "durations": pack(self.durations),
+                "states": pack(self.states), "jerks": pack(self.jerks),
+                "constraints": list(self.constraints)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Seed":
+        """The seed of :meth:`to_dict` (ValueError for anything else)."""
+        try:
+            def unpack(name):
+                return np.frombuffer(base64.b64decode(data[name], validate=True), dtype="<f8")
+            return cls(unpack("stops"), unpack("durations"), unpack("states"),
+                       unpack("jerks"), tuple(data["constraints"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"not a stored seed: {exc}") from None

@@ -1,0 +1,161 @@
+"""Warm starts (planner.motions.seed): the map that carries a motion onto
+other stops, its storage, and plans started from a neighbour's."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner import Robot, load_problem, verify
+from planner.motions.point_to_point import PointToPointProblem
+from planner.motions.seed import Seed
+from planner.solve import solve
+from planner.transcription import JerkTrajectory, flow, node_times
+
+TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
+START = np.array([0.0, 0.0, -1.2])
+
+
+@pytest.fixture(scope="module")
+def sec7():
+    return Robot.from_yaml(TEMPLATES / "robot_sec7.yaml")
+
+
+@pytest.fixture(scope="module")
+def planned(sec7):
+    """The min-time swing to (0.5, 0, -1.2) and back: (problem, result)."""
+    problem = PointToPointProblem(sec7, START, [[0.5, 0.0, -1.2]])
+    return problem, problem.solve()
+
+
+def random_seed(rng, legs=2, n=5):
+    """A seed whose nodes obey the triple integrator exactly (built by flow)."""
+    durations = rng.uniform(0.3, 1.0, legs)
+    t = node_times(durations, n)
+    jerks = rng.normal(0.0, 3.0, (legs * n, 3))
+    states = [np.concatenate([START + rng.normal(0, 0.1, 3), rng.normal(0, 1, 6)])]
+    for k, h in enumerate(np.diff(t)):
+        p, v, a = flow(states[-1], jerks[k], h)
+        states.append(np.concatenate([p, v, a]))
+    states = np.array(states)
+    stops = np.vstack([states[0, :3], states[n, :3], states[-1, :3]])
+    return Seed(stops, durations, states, jerks, ("tension",))
+
+
+def defects(seed):
+    """Largest |node k+1 - flow(node k, jerk k, h)| over the intervals."""
+    t = node_times(seed.durations, seed.nodes_per_segment)
+    x = seed.states
+    p, v, a = flow(x[:-1].T, seed.jerks.T, np.diff(t))
+    return np.abs(np.vstack([p, v, a]).T - x[1:]).max()
+
+
+def test_a_carried_motion_obeys_the_integrator_and_stops_at_the_new_stops():
+    rng = np.random.default_rng(3)
+    seed = random_seed(rng)
+    d = seed.stops[1] - seed.stops[0]
+    turn, scale = 0.4, 1.3
+    c, s = np.cos(turn), np.sin(turn)
+    e = np.array([scale * (c * d[0] - s * d[1]), scale * (s * d[0] + c * d[1]), 0.7 * d[2]])
+    start = np.array([0.2, -0.1, -1.0])
+    e_end = seed.stops[2] - seed.stops[0]
+    m = np.diag([scale, scale, 0.7])
+    m[:2, :2] = scale * np.array([[c, -s], [s, c]])
+    stops = np.vstack([start, start + e, start + m @ e_end])
+    moved = seed.moved(stops)
+    assert moved is not None
+    assert np.allclose(moved.stops, stops, atol=1e-12)
+    n = seed.nodes_per_segment
+    assert np.allclose(moved.states[[0, n, 2 * n], :3], stops, atol=1e-12)
+    assert defects(moved) < 1e-12 and defects(seed) < 1e-12
+    # v, a and j are carried by the same linear map (rest stays rest).
+    assert np.allclose(moved.states[:, 3:6], seed.states[:, 3:6] @ m.T)
+    assert np.allclose(moved.jerks, seed.jerks @ m.T)
+    assert moved.durations is not None and np.array_equal(moved.durations, seed.durations)
+
+
+def test_stops_no_rotation_relates_are_refused():
+    rng = np.random.default_rng(4)
+    seed = random_seed(rng)
+    stops = seed.stops.copy()
+    stops[2] += [0.05, 0.0, 0.0]                     # the end moved, the target not
+    assert seed.mapping(stops) is None
+    assert seed.mapping(np.vstack([stops, stops[-1]])) is None      # another leg count
+    assert seed.mapping(seed.stops) is not None
+    assert np.allclose(seed.mapping(seed.stops), np.eye(3))
+
+
+def test_storage_is_exact():
+    seed = random_seed(np.random.default_rng(5))
+    back = Seed.from_dict(seed.to_dict())
+    for name in ("stops", "durations", "states", "jerks"):
+        assert np.array_equal(getattr(back, name), getattr(seed, name))
+    assert back.constraints == seed.constraints
+    with pytest.raises(ValueError, match="not a stored seed"):
+        Seed.from_dict({"stops": "!!"})
+    with pytest.raises(ValueError, match="legs"):
+        Seed(seed.stops, seed.durations[:1], seed.states, seed.jerks, ())
+
+
+def test_the_result_seed_is_the_min_time_motion(planned):
+    problem, result = planned
+    assert result.success and result.seed is not None
+    seed = result.seed
+    traj = JerkTrajectory(node_times(seed.durations, seed.nodes_per_segment),
+                          seed.states, seed.jerks)
+    t = np.linspace(0.0, result.trajectory.duration, 57)
+    assert np.allclose(traj.evaluate(t).p, result.trajectory.evaluate(t).p, atol=1e-12)
+    assert np.array_equal(seed.stops, problem.stops)
+
+
+def test_a_neighbours_plan_starts_the_search_and_the_plan_holds(sec7, planned):
+    """From the swing to (0.5, 0, -1.2), the swing to (0.6, 0.1, -1.2): the
+    seeded start is the first solve, it needs fewer IPOPT iterations than
+    the planner's own guesses, and its plan passes the verifier at 2 kHz."""
+    _, result = planned
+    target = [[0.6, 0.1, -1.2]]
+    seeded = PointToPointProblem(sec7, START, target, seed=result.seed)
+    res = seeded.solve()
+    alone = PointToPointProblem(sec7, START, target)
+    ref = alone.solve()
+    assert res.success and ref.success
+    assert seeded.attempts[0].guess.startswith("seed") and res.details["start"] == "seed"
+    assert res.details["ipopt_iterations"] < ref.details["ipopt_iterations"]
+    s = res.trajectory.sample(2000.0)
+    assert verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
+    assert np.allclose(res.trajectory.evaluate([res.trajectory.duration / 2]).p, target,
+                       atol=1e-9)
+    # The same seed gives the same plan again.
+    again = PointToPointProblem(sec7, START, target, seed=result.seed).solve()
+    assert again.trajectory.duration == res.trajectory.duration
+
+
+def test_a_seed_that_cannot_be_carried_is_ignored(sec7, planned):
+    _, result = planned
+    two = PointToPointProblem(sec7, START, [[0.5, 0.0, -1.2], [0.0, 0.5, -1.2]],
+                              seed=result.seed)
+    two.solve()
+    assert not any(a.guess.startswith("seed") for a in two.attempts)
+
+
+def test_solve_passes_the_seed_and_refuses_it_for_other_motions(planned):
+    _, result = planned
+    problem = load_problem("problems/p2p_single_sec7.yaml")
+    out = solve(problem, simulate=False, seed=result.seed)
+    assert out.success and out.details["start"] == "seed" and out.seed is not None
+    with pytest.raises(ValueError, match="point-to-point plans only"):
+        solve(load_problem("problems/circle_sec7.yaml"), seed=result.seed)
+
+
+def test_the_iteration_budget_ends_the_search(sec7):
+    """A target too far for a 60 rad/s winch: the search stops once its
+    solves used the budget (a start that began under it may finish its
+    coarse and fine solve, each within max_iter)."""
+    from dataclasses import replace
+    slow = Robot(sec7.frame, sec7.platform, sec7.mass, sec7.gravity, sec7.limits,
+                 replace(sec7.winch, max_speed=60.0), sec7.home)
+    problem = PointToPointProblem(slow, START, [[0.7, 0.0, -1.2]], iteration_budget=150,
+                                  max_iter=100)
+    assert not problem.solve().success
+    used = sum(max(a.iterations, 0) for a in problem.attempts)
+    assert 150 <= used <= 150 + 2 * 100
