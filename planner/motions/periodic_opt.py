@@ -28,9 +28,9 @@ from ..trajectory import Trajectory
 from ..transcription import BASE_GROUPS, GROUPS, JerkTranscription
 from ..verify import verify
 
-#: A cap on each IPOPT call, s: on an infeasible program IPOPT (with MUMPS)
-#: can slow down by orders of magnitude per iteration.
-WALL_TIME = {"ipopt.max_wall_time": 60.0}
+#: A cap on each IPOPT call, in iterations rather than seconds, so that a
+#: plan is the same on a busy machine as on an idle one.
+ITERATION_LIMIT = {"ipopt.max_iter": 800}
 #: Harmonics of the Fourier fit that seeds the optimiser.
 HARMONICS = 12
 #: Weight eps of the jerk energy, scaled by T0^5 / (2 pi)^6 (T0 the guessed
@@ -195,7 +195,7 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
         smooth = prog.jerk_energy() * t_guess ** 5 / (2 * np.pi) ** 6
         prog.minimize(tracking + JERK_WEIGHT * smooth)
         z0 = prog.guess_from(guess, [t_guess])
-        sol = prog.solve(z0, options=WALL_TIME)
+        sol = prog.solve(z0, options=ITERATION_LIMIT)
         traj = prog.trajectory(sol)
         t_per = float(sol.durations[0])
         # One period, [0, T): the trajectory object rests after its end.
@@ -285,7 +285,7 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
         seed = guess.evaluate(np.linspace(0.0, d, n + 1)).p
         prog.minimize(ca.sumsqr(prog.X[0:3, :] - ca.DM(seed.T)) / (n + 1)
                       + JERK_WEIGHT * prog.jerk_energy() * d ** 5 / (2 * np.pi) ** 6)
-        sol = prog.solve(prog.guess_from(guess, [d]), options=WALL_TIME)
+        sol = prog.solve(prog.guess_from(guess, [d]), options=ITERATION_LIMIT)
         if not sol.success:
             return None, f"IPOPT did not converge ({sol.status}): {sol.worst}"
         traj = prog.trajectory(sol)
