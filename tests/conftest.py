@@ -1,9 +1,28 @@
 """Shared robots for the tests."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from planner import Limits, Robot, Winch, triangle_hexagon_layout
+from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
+from planner.schema import PointToPointSpec
+
+TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
+#: The start at rest of the Sec. 7 point-to-point examples (the SEW centre), m.
+START = [0.0, 0.0, -1.2]
+
+
+@pytest.fixture(scope="module")
+def sec7():
+    """The robot of paper Sec. 7 (planner/templates/robot_sec7.yaml)."""
+    return Robot.from_yaml(TEMPLATES / "robot_sec7.yaml")
+
+
+def p2p_spec(start, targets, objective="min-time", end=None):
+    """A point-to-point motion spec, as a problem file's ``motion:`` gives it."""
+    return PointToPointSpec(type="point-to-point", start=list(start),
+                            targets=[list(t) for t in targets], end=end, objective=objective)
 
 
 def general_geometry(seed=0, tilt=0.0):
@@ -58,3 +77,25 @@ def below_plane(robot, n, rng, depth=(0.3, 2.0), spread=1.0):
     h = robot.height_below_plane(pts)
     want = rng.uniform(*depth, n)
     return pts - ((want - h) / robot.plane_normal[2])[:, None] * np.array([0, 0, 1.0])
+
+
+def fine_check(robot, traj, rate=4000.0):
+    """Verify a planner's rigid-cable motion (winch rows on the geometric
+    rates: it is smoothed for elastic cables in planner.solve) on a grid of
+    its own, offset half a step from every k / rate."""
+    t = (np.arange(int(traj.duration * rate)) + 0.5) / rate
+    s = traj.evaluate(t)
+    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
+
+
+def assert_c2_and_rest(traj, joints, tol=1e-7):
+    """p, v, a continuous (finite differences through every joint), rest at the ends."""
+    ends = traj.evaluate([0.0, traj.duration])
+    assert np.abs(ends.v).max() < 1e-9 and np.abs(ends.a).max() < 1e-9
+    d = 1e-6
+    for tj in list(joints) + list(np.linspace(0.01, traj.duration - 0.01, 37)):
+        s = traj.evaluate([tj - d, tj, tj + d])
+        jmax = np.abs(s.j).max() + 1.0
+        assert np.abs(s.a[2] - s.a[0]).max() < 2 * d * jmax + tol           # a continuous
+        assert np.allclose((s.v[2] - s.v[0]) / (2 * d), s.a[1], rtol=0, atol=2 * d * jmax + 1e-6)
+        assert np.allclose((s.p[2] - s.p[0]) / (2 * d), s.v[1], rtol=0, atol=1e-6)

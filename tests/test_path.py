@@ -27,11 +27,6 @@ CURVE = {"waypoints": [HOME, [0.1, 0.1, -1.1], [0.0, 0.15, -1.3], [-0.1, 0.0, -1
 
 
 @pytest.fixture(scope="module")
-def sec7():
-    return Robot.from_yaml(SEC7)
-
-
-@pytest.fixture(scope="module")
 def out_and_back(sec7):
     return plan_path(sec7, OUT_AND_BACK)
 

@@ -4,17 +4,11 @@ reference curves."""
 import numpy as np
 import pytest
 
-from planner import InputError, Robot, load_problem, solve, verify
+from planner import InputError, load_problem, solve, verify
 from planner.motions import curves
 from planner.motions.periodic import Ellipse, frequency_band
 from planner.motions.periodic_opt import FourierOrbit, optimise_periodic
 
-SEC7 = "planner/templates/robot_sec7.yaml"
-
-
-@pytest.fixture(scope="module")
-def sec7():
-    return Robot.from_yaml(SEC7)
 
 
 def test_reproduces_a_feasible_closed_form_ellipse(sec7):

@@ -1,5 +1,6 @@
-"""Point-to-point motions: the C2 jerk transcription, the optimal planner, the
-polynomial baseline, and the symbolic winch rates."""
+"""The optimal point-to-point planner: min-time swings beyond the static
+workspace, its starts and refinement, the other objectives, and failures
+that name their constraint."""
 
 from dataclasses import replace
 from pathlib import Path
@@ -7,28 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner import Robot, export_csv, load_problem, verify
-from planner.kinetostatics import evaluate
-from planner.motions.baseline import Quintic, baseline_with_backswing, polynomial_point_to_point
+from planner import Robot, export_csv, load_problem
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_SEGMENT,
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
-from planner.schema import PointToPointSpec
 from planner.export import InfeasibleError
 from planner.solve import check, playable
-from planner.transcription import JerkTrajectory, JerkTranscription, flow, node_times
-from planner.winch import cable_rates, symbolic_rates
+from planner.winch import cable_rates
 from planner.workspace import in_static_workspace
 
-from conftest import general_robot
-
-TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
-START = [0.0, 0.0, -1.2]
-
-
-@pytest.fixture(scope="module")
-def sec7():
-    return Robot.from_yaml(TEMPLATES / "robot_sec7.yaml")
+from conftest import START, TEMPLATES, assert_c2_and_rest, fine_check, p2p_spec as spec
 
 
 @pytest.fixture(scope="module")
@@ -36,162 +25,6 @@ def single(sec7):
     """The min-time motion to one target outside the SEW and back."""
     problem = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]])
     return problem, problem.solve()
-
-
-def spec(start, targets, objective="min-time", end=None):
-    return PointToPointSpec(type="point-to-point", start=list(start),
-                            targets=[list(t) for t in targets], end=end, objective=objective)
-
-
-def fine_check(robot, traj, rate=4000.0):
-    """Verify a planner's rigid-cable motion (winch rows on the geometric
-    rates: it is smoothed for elastic cables in planner.solve) on a grid of
-    its own, offset half a step from every k / rate."""
-    t = (np.arange(int(traj.duration * rate)) + 0.5) / rate
-    s = traj.evaluate(t)
-    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
-
-
-def assert_c2_and_rest(traj, joints, tol=1e-7):
-    """p, v, a continuous (finite differences through every joint), rest at the ends."""
-    ends = traj.evaluate([0.0, traj.duration])
-    assert np.abs(ends.v).max() < 1e-9 and np.abs(ends.a).max() < 1e-9
-    d = 1e-6
-    for tj in list(joints) + list(np.linspace(0.01, traj.duration - 0.01, 37)):
-        s = traj.evaluate([tj - d, tj, tj + d])
-        jmax = np.abs(s.j).max() + 1.0
-        assert np.abs(s.a[2] - s.a[0]).max() < 2 * d * jmax + tol           # a continuous
-        assert np.allclose((s.v[2] - s.v[0]) / (2 * d), s.a[1], rtol=0, atol=2 * d * jmax + 1e-6)
-        assert np.allclose((s.p[2] - s.p[0]) / (2 * d), s.v[1], rtol=0, atol=1e-6)
-
-
-# ------------------------------------------------------------- winch rates
-@pytest.mark.parametrize("layout", ["special", "general"])
-def test_symbolic_winch_rates_agree_with_numpy(layout, sec7):
-    import casadi as ca
-    robot = sec7 if layout == "special" else general_robot(3)
-    rng = np.random.default_rng(11)
-    n = 200
-    p = robot.plane_point + rng.uniform(-1, 1, (n, 3)) - [0, 0, 1.5]
-    v, a, j = (rng.normal(0, s, (n, 3)) for s in (1.0, 5.0, 50.0))
-    syms = [ca.SX.sym(c, 3) for c in "pvaj"]
-    e = symbolic_rates(robot, *syms)
-    f = ca.Function("rates", syms, [e["rho"], e["rho_d"], e["rho_dd"], e["rho_ddd"]])
-    got = [np.array(x).T for x in f.map(n)(p.T, v.T, a.T, j.T)]
-    want = cable_rates(robot, p, v, a, j)
-    for g, w in zip(got, want):
-        assert np.allclose(g, w, rtol=1e-12, atol=1e-12)
-    assert set(symbolic_rates(robot, syms[0], syms[1])) == {"rho", "rho_d"}
-
-
-# ------------------------------------------------------------ transcription
-def test_flow_is_the_exact_triple_integrator():
-    rng = np.random.default_rng(2)
-    x, j = rng.normal(size=9), rng.normal(size=3)
-    p1, v1, a1 = flow(x, j, 0.3)
-    p2, v2, a2 = flow(np.concatenate([p1, v1, a1]), j, 0.2)
-    p, v, a = flow(x, j, 0.5)
-    assert np.allclose(p2, p) and np.allclose(v2, v) and np.allclose(a2, a)
-
-
-def test_jerk_trajectory_is_exact_and_c2():
-    rng = np.random.default_rng(4)
-    times = node_times([0.4, 0.6], 5)
-    jerks = rng.normal(0, 10, (10, 3))
-    states = [np.concatenate([[0.1, 0.2, -1.0], np.zeros(6)])]
-    for k, jk in enumerate(jerks):
-        states.append(np.concatenate(flow(states[-1], jk, times[k + 1] - times[k])))
-    traj = JerkTrajectory(times, np.array(states), jerks)
-    s = traj.evaluate(times)
-    assert np.allclose(np.hstack([s.p, s.v, s.a]), np.array(states), atol=1e-14)
-    t = np.linspace(0, traj.duration, 4001)
-    s = traj.evaluate(t)
-    h = t[1] - t[0]
-    assert np.allclose(np.gradient(s.p, h, axis=0)[1:-1], s.v[1:-1], atol=1e-4)
-    assert np.allclose(np.gradient(s.v, h, axis=0)[1:-1], s.a[1:-1], atol=5e-3)
-
-
-def test_program_leaves_boundary_conditions_to_the_planner(sec7):
-    """Dynamics and path rows only: a periodic planner adds its own closure."""
-    tr = JerkTranscription(nodes_per_segment=8, constraints=("tension", "singularity_plane"))
-    prog = tr.transcribe(sec7, 2)
-    assert prog.X.shape == (9, 17) and prog.J.shape == (3, 16) and prog.T.shape == (2, 1)
-    lo, hi = prog.variable_bounds()["X"]
-    assert np.all(np.isinf(lo)) and np.all(np.isinf(hi))  # no state fixed by the transcription
-    prog.subject_to(prog.X[:, -1] - prog.X[:, 0], 0.0, 0.0, "periodicity")
-    prog.fix(0, "p", START)
-    assert np.allclose(prog.variable_bounds()["X"][0][0:3, 0], START)
-    prog.minimize(prog.jerk_energy())
-    prog.bound_durations(0.5, 0.5)
-    guess, legs = swing_guess(sec7, np.array([START, [0.1, 0, -1.2], START]), 1)
-    sol = prog.solve(prog.guess_from(guess, [0.5, 0.5]))
-    assert sol.success
-    assert np.allclose(sol.x[-1], sol.x[0], atol=1e-8)   # closed orbit (here: rest)
-
-
-@pytest.mark.parametrize("m", [1, 2])
-def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7, m):
-    """The rows IPOPT sees are |c rho^(i)| / limit; violations() reports them at
-    the motor (rad/s, rad/s^2, rad/s^3) and the tension rows in N, against
-    numpy's cable rates and tensions at every check point (the flow of each
-    interval's jerk), at each interval's end (winch jerk) and at the last node.
-    One leg from rest to a target outside the SEW, which it reaches moving."""
-    import copy
-    robot = copy.copy(sec7)
-    limits = np.array([40.0, 200.0, 300.0])
-    robot.winch = replace(sec7.winch, max_speed=limits[0], max_acceleration=limits[1],
-                          max_jerk=limits[2])
-    robot.limits = replace(sec7.limits, tension=(20.0, sec7.limits.tension[1]))
-    K = 10
-    tr = JerkTranscription(nodes_per_segment=K, samples_per_interval=m,
-                           constraints=("tension", "winch_speed", "winch_acceleration",
-                                        "winch_jerk"))
-    prog = tr.transcribe(robot, 1)
-    size = prog.path.size                               # 3 tension rows, then 9 winch rows
-    assert np.array_equal(prog.path.scale, np.r_[np.ones(3), np.repeat(limits, 3)])
-    assert np.allclose(prog.path.upper[3:], 1.0 - tr.winch_backoff)
-    guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2]]), 1)
-    viol = prog.violations(prog.guess_from(guess, legs))
-
-    t = node_times(legs, K)
-    s = guess.evaluate(t)
-    x = np.hstack([s.p, s.v, s.a])
-    jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]        # the program's j_k
-    c = robot.winch.gear_ratio / robot.winch.effective_radius
-    lo, hi = robot.limits.tension[0] + tr.tension_backoff, robot.limits.tension[1]
-    keep = (1.0 - tr.winch_backoff) * limits
-
-    def excess(x, j):
-        """(N, 12): violations of the tension rows (N), then the winch rows."""
-        p, v, a = x[:, 0:3], x[:, 3:6], x[:, 6:9]
-        tau = evaluate(robot, p, a).tensions[:, ::2]             # sigma = 1/2: a pair's
-        rates = cable_rates(robot, p, v, a, j)[1:]
-        return np.hstack([np.maximum(0.0, np.maximum(lo - tau, tau - hi))]
-                         + [np.maximum(0.0, np.abs(c * r) - k) for r, k in zip(rates, keep)])
-
-    points = np.stack([excess(np.vstack(flow(x[:-1].T, jerk.T, q * np.diff(t) / m)).T, jerk)
-                       for q in range(m)], axis=1)               # (K, m, 12)
-    ends = excess(x[1:], jerk)[:, 9:]                            # winch jerk, (K, 3)
-    last = excess(x[-1:], jerk[-1:])[0]
-    h = np.diff(t)
-    defects = (np.vstack(flow(x[:-1].T, jerk.T, h)).T - x[1:]) / np.repeat([1, 1, robot.gravity], 3)
-    assert np.abs(defects).max() > 1e-6                        # in scaled units, as IPOPT's
-    assert np.allclose(viol[:9 * K], np.abs(defects).ravel(), rtol=1e-9, atol=1e-12)
-    path = viol[9 * K:9 * K + (size * m + 3) * K].reshape(K, size * m + 3)
-    assert all(points[..., g].max() > 1.0 for g in (slice(0, 3), slice(3, 6), slice(6, 9),
-                                                     slice(9, 12)))   # each group binds
-    assert last[6:9].max() > 1.0                                 # reached moving
-    assert np.allclose(path[:, :size * m].reshape(K, m, size), points, rtol=1e-9, atol=1e-9)
-    assert np.allclose(path[:, size * m:], ends, rtol=1e-9, atol=1e-9)
-    assert np.allclose(viol[9 * K + (size * m + 3) * K:], last, rtol=1e-9, atol=1e-9)
-    # a solution names the row most violated as IPOPT sees it (winch rows over their limits)
-    per = np.r_[np.tile(prog.path.scale, m), np.full(3, limits[2])]
-    units = np.r_[np.ones(9 * K), np.tile(per, K), prog.path.scale]
-    worst = int(np.argmax(viol / units))
-    assert worst != int(np.argmax(viol))                      # not the same as in motor units
-    sol = prog.solve(prog.guess_from(guess, legs), options={"ipopt.max_iter": 0})
-    assert sol.max_violation == pytest.approx(viol[worst], rel=1e-9)
-    assert sol.worst == prog.describe_row(worst, legs)
 
 
 # --------------------------------------------------------- point-to-point
@@ -399,37 +232,6 @@ def test_dynamically_unreachable_target_names_constraint_cable_and_time(sec7):
     assert not res.success
     assert "winch_speed" in res.message and "winch" in res.message and "t = " in res.message
     assert "Solve_" not in res.message and "Infeasible" not in res.message
-
-
-# --------------------------------------------------------------- baseline
-def test_quintic_leg_meets_its_boundary_states():
-    leg = Quintic([0, 0, -1], [0.5, 0.1, -1.1], [0, 0, 0], [-3.0, 0.5, 0.2], 1.3)
-    s = leg.evaluate([0.0, 1.3])
-    assert np.allclose(s.p, [[0, 0, -1], [0.5, 0.1, -1.1]])
-    assert np.allclose(s.v, 0, atol=1e-12)
-    assert np.allclose(s.a, [[0, 0, 0], [-3.0, 0.5, 0.2]])
-
-
-def test_baseline_and_optimum_both_verify_and_the_optimum_is_faster(sec7):
-    target = [0.45, 0.0, -1.2]
-    assert not in_static_workspace(sec7, target)[0]
-    base = polynomial_point_to_point(sec7, [START, target, START], anchor_shift=-0.6)
-    assert base.success
-    assert fine_check(sec7, base.trajectory).feasible
-    assert_c2_and_rest(base.trajectory, [base.durations[0]])
-    # the target is held by the pendulum acceleration: cables taut, no rest
-    st = evaluate(sec7, target, base.accelerations[1])
-    assert st.tensions.min() > sec7.limits.tension[0]
-    opt = plan_point_to_point(sec7, spec(START, [target]))
-    assert opt.success
-    assert opt.trajectory.duration < 0.8 * base.trajectory.duration
-
-
-def test_baseline_reports_a_leg_it_cannot_time(sec7):
-    base = baseline_with_backswing(sec7, START, [[0.9, 0.0, -1.2]], amounts=(0.0,),
-                                   target_shifts=(-0.6,), via_shifts=())
-    assert not base.success and base.trajectory is None
-    assert not base.report.feasible
 
 
 @pytest.mark.slow

@@ -1,8 +1,6 @@
 """Warm starts (planner.motions.seed): the map that carries a motion onto
 other stops, its storage, and plans started from a neighbour's."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -12,13 +10,9 @@ from planner.motions.seed import Seed
 from planner.solve import solve
 from planner.transcription import JerkTrajectory, flow, node_times
 
-TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
-START = np.array([0.0, 0.0, -1.2])
+from conftest import START as REST
 
-
-@pytest.fixture(scope="module")
-def sec7():
-    return Robot.from_yaml(TEMPLATES / "robot_sec7.yaml")
+START = np.array(REST)
 
 
 @pytest.fixture(scope="module")

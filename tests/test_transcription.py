@@ -1,0 +1,123 @@
+"""The C2 jerk transcription: the exact triple integrator, its trajectory,
+and the rows IPOPT sees against numpy's tensions and cable rates."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planner.kinetostatics import evaluate
+from planner.motions.point_to_point import swing_guess
+from planner.transcription import JerkTrajectory, JerkTranscription, flow, node_times
+from planner.winch import cable_rates
+
+from conftest import START
+
+
+def test_flow_is_the_exact_triple_integrator():
+    rng = np.random.default_rng(2)
+    x, j = rng.normal(size=9), rng.normal(size=3)
+    p1, v1, a1 = flow(x, j, 0.3)
+    p2, v2, a2 = flow(np.concatenate([p1, v1, a1]), j, 0.2)
+    p, v, a = flow(x, j, 0.5)
+    assert np.allclose(p2, p) and np.allclose(v2, v) and np.allclose(a2, a)
+
+
+def test_jerk_trajectory_is_exact_and_c2():
+    rng = np.random.default_rng(4)
+    times = node_times([0.4, 0.6], 5)
+    jerks = rng.normal(0, 10, (10, 3))
+    states = [np.concatenate([[0.1, 0.2, -1.0], np.zeros(6)])]
+    for k, jk in enumerate(jerks):
+        states.append(np.concatenate(flow(states[-1], jk, times[k + 1] - times[k])))
+    traj = JerkTrajectory(times, np.array(states), jerks)
+    s = traj.evaluate(times)
+    assert np.allclose(np.hstack([s.p, s.v, s.a]), np.array(states), atol=1e-14)
+    t = np.linspace(0, traj.duration, 4001)
+    s = traj.evaluate(t)
+    h = t[1] - t[0]
+    assert np.allclose(np.gradient(s.p, h, axis=0)[1:-1], s.v[1:-1], atol=1e-4)
+    assert np.allclose(np.gradient(s.v, h, axis=0)[1:-1], s.a[1:-1], atol=5e-3)
+
+
+def test_program_leaves_boundary_conditions_to_the_planner(sec7):
+    """Dynamics and path rows only: a periodic planner adds its own closure."""
+    tr = JerkTranscription(nodes_per_segment=8, constraints=("tension", "singularity_plane"))
+    prog = tr.transcribe(sec7, 2)
+    assert prog.X.shape == (9, 17) and prog.J.shape == (3, 16) and prog.T.shape == (2, 1)
+    lo, hi = prog.variable_bounds()["X"]
+    assert np.all(np.isinf(lo)) and np.all(np.isinf(hi))  # no state fixed by the transcription
+    prog.subject_to(prog.X[:, -1] - prog.X[:, 0], 0.0, 0.0, "periodicity")
+    prog.fix(0, "p", START)
+    assert np.allclose(prog.variable_bounds()["X"][0][0:3, 0], START)
+    prog.minimize(prog.jerk_energy())
+    prog.bound_durations(0.5, 0.5)
+    guess, legs = swing_guess(sec7, np.array([START, [0.1, 0, -1.2], START]), 1)
+    sol = prog.solve(prog.guess_from(guess, [0.5, 0.5]))
+    assert sol.success
+    assert np.allclose(sol.x[-1], sol.x[0], atol=1e-8)   # closed orbit (here: rest)
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7, m):
+    """The rows IPOPT sees are |c rho^(i)| / limit; violations() reports them at
+    the motor (rad/s, rad/s^2, rad/s^3) and the tension rows in N, against
+    numpy's cable rates and tensions at every check point (the flow of each
+    interval's jerk), at each interval's end (winch jerk) and at the last node.
+    One leg from rest to a target outside the SEW, which it reaches moving."""
+    import copy
+    robot = copy.copy(sec7)
+    limits = np.array([40.0, 200.0, 300.0])
+    robot.winch = replace(sec7.winch, max_speed=limits[0], max_acceleration=limits[1],
+                          max_jerk=limits[2])
+    robot.limits = replace(sec7.limits, tension=(20.0, sec7.limits.tension[1]))
+    K = 10
+    tr = JerkTranscription(nodes_per_segment=K, samples_per_interval=m,
+                           constraints=("tension", "winch_speed", "winch_acceleration",
+                                        "winch_jerk"))
+    prog = tr.transcribe(robot, 1)
+    size = prog.path.size                               # 3 tension rows, then 9 winch rows
+    assert np.array_equal(prog.path.scale, np.r_[np.ones(3), np.repeat(limits, 3)])
+    assert np.allclose(prog.path.upper[3:], 1.0 - tr.winch_backoff)
+    guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2]]), 1)
+    viol = prog.violations(prog.guess_from(guess, legs))
+
+    t = node_times(legs, K)
+    s = guess.evaluate(t)
+    x = np.hstack([s.p, s.v, s.a])
+    jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]        # the program's j_k
+    c = robot.winch.gear_ratio / robot.winch.effective_radius
+    lo, hi = robot.limits.tension[0] + tr.tension_backoff, robot.limits.tension[1]
+    keep = (1.0 - tr.winch_backoff) * limits
+
+    def excess(x, j):
+        """(N, 12): violations of the tension rows (N), then the winch rows."""
+        p, v, a = x[:, 0:3], x[:, 3:6], x[:, 6:9]
+        tau = evaluate(robot, p, a).tensions[:, ::2]             # sigma = 1/2: a pair's
+        rates = cable_rates(robot, p, v, a, j)[1:]
+        return np.hstack([np.maximum(0.0, np.maximum(lo - tau, tau - hi))]
+                         + [np.maximum(0.0, np.abs(c * r) - k) for r, k in zip(rates, keep)])
+
+    points = np.stack([excess(np.vstack(flow(x[:-1].T, jerk.T, q * np.diff(t) / m)).T, jerk)
+                       for q in range(m)], axis=1)               # (K, m, 12)
+    ends = excess(x[1:], jerk)[:, 9:]                            # winch jerk, (K, 3)
+    last = excess(x[-1:], jerk[-1:])[0]
+    h = np.diff(t)
+    defects = (np.vstack(flow(x[:-1].T, jerk.T, h)).T - x[1:]) / np.repeat([1, 1, robot.gravity], 3)
+    assert np.abs(defects).max() > 1e-6                        # in scaled units, as IPOPT's
+    assert np.allclose(viol[:9 * K], np.abs(defects).ravel(), rtol=1e-9, atol=1e-12)
+    path = viol[9 * K:9 * K + (size * m + 3) * K].reshape(K, size * m + 3)
+    assert all(points[..., g].max() > 1.0 for g in (slice(0, 3), slice(3, 6), slice(6, 9),
+                                                     slice(9, 12)))   # each group binds
+    assert last[6:9].max() > 1.0                                 # reached moving
+    assert np.allclose(path[:, :size * m].reshape(K, m, size), points, rtol=1e-9, atol=1e-9)
+    assert np.allclose(path[:, size * m:], ends, rtol=1e-9, atol=1e-9)
+    assert np.allclose(viol[9 * K + (size * m + 3) * K:], last, rtol=1e-9, atol=1e-9)
+    # a solution names the row most violated as IPOPT sees it (winch rows over their limits)
+    per = np.r_[np.tile(prog.path.scale, m), np.full(3, limits[2])]
+    units = np.r_[np.ones(9 * K), np.tile(per, K), prog.path.scale]
+    worst = int(np.argmax(viol / units))
+    assert worst != int(np.argmax(viol))                      # not the same as in motor units
+    sol = prog.solve(prog.guess_from(guess, legs), options={"ipopt.max_iter": 0})
+    assert sol.max_violation == pytest.approx(viol[worst], rel=1e-9)
+    assert sol.worst == prog.describe_row(worst, legs)
