@@ -697,10 +697,8 @@ def check(problem, csv, no_simulate, out):
     robot = load_problem(problem).robot
     try:
         result = check_csv(robot, csv, simulate=not no_simulate)
-    except InputError:
-        raise
     except ValueError as exc:
-        raise InputError((), str(exc)) from None
+        raise _csv_error(exc, csv) from None
     payload = {"csv": csv, "consistent": not result.disagreements,
                "disagreements": result.disagreements,
                "report": None if result.report is None else result.report.to_dict(),
@@ -716,6 +714,25 @@ def check(problem, csv, no_simulate, out):
     out.say(result.simulation.message if result.simulation is not None
             else "not simulated on elastic cables (--no-simulate)")
     return payload
+
+
+def _csv_error(exc: ValueError, csv) -> InputError:
+    """The bad input of a CSV that ``check``, ``simulate`` or ``certify``
+    refuses, placed in it: the reader's and the simulator's one line
+    ``CSV:LINE: what`` (or ``CSV: what``) becomes an InputError with that
+    file and line (the ``file`` and ``line`` of the JSON error object), the
+    words unchanged; a line that does not name the file gets it in front."""
+    if isinstance(exc, InputError):
+        return exc
+    import re
+    text, head = str(exc), f"{csv}:"
+    if not text.startswith(head):
+        return InputError((), text, file=str(csv))
+    found = re.match(r"(\d+): ", text[len(head):])
+    if found:
+        return InputError((), text[len(head) + found.end():], file=str(csv),
+                          line=int(found.group(1)))
+    return InputError((), text[len(head):].lstrip(), file=str(csv))
 
 
 def _numbers(text, counts, option, unit):
@@ -789,10 +806,8 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
     try:
         with _working("simulating", not (out.quiet or out.as_json) and sys.stderr.isatty()):
             result = sim.simulate_csv(problem, csv, **kwargs)
-    except InputError:
-        raise
     except ValueError as exc:
-        raise InputError((), str(exc)) from None
+        raise _csv_error(exc, csv) from None
     payload = result.summary()
     if plot is not None:
         _write_plot(plot, lambda fh: sim.plot_simulation(result, fh))
@@ -843,16 +858,17 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     from .export import _atomic_write, _json_safe, read_csv
     from .problem import load_problem
     from .robust import Uncertainty, certify as run_certify, plot_certificate, simulate_draws
+    from .schema import MAX_SIMULATION_ROWS
     from .simulate import refuse_long_csv
     prob = load_problem(problem)
     robot = prob.robot
     uncertainty = prob.uncertainty or Uncertainty()
     try:
-        refuse_long_csv(robot, csv)
+        refuse_long_csv(robot, csv, max_rows=MAX_SIMULATION_ROWS)
         rows = read_csv(csv)
         nominal = simulate_draws(robot, rows, [Uncertainty().draw(robot, 0, seed)])[0]
     except ValueError as exc:
-        raise InputError((), str(exc)) from None
+        raise _csv_error(exc, csv) from None
     sidecar = csv + ".json"
     targets = [_Target(plot, ("--plot",), explicit=True)] if plot is not None else []
     if targets:

@@ -14,7 +14,7 @@ Two questions, both must be yes:
    centred difference of the acceleration)?
 3. Does the motion hold on elastic cables: does the nominal elastic
    simulation of the CSV keep every tension above half of tau_min and track
-   the plan (:func:`planner.gate.elastic_gate`)?
+   the plan (:func:`planner.gate.elastic_gate_csv`, streamed)?
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .csvread import READ_CHUNK, iter_csv, windows
-from .gate import GateResult, elastic_gate
+from .gate import GateResult, elastic_gate_csv
 from .export import (COLUMNS, REST_ACCELERATION_TOL, REST_VELOCITY_TOL, forward_kinematics,
-                     read_csv, winch_columns)
+                     winch_columns)
 from .robot import PAIR_NAMES
 from .simulate import refuse_long_csv
 from .winch import cable_rates, home_lengths
@@ -217,8 +217,9 @@ def check_csv(robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) 
 
     The file is read and checked :data:`~planner.csvread.READ_CHUNK` rows at
     a time (with :data:`CONTEXT` rows of each neighbour), so memory stays
-    flat in its length; only the elastic gate reads it whole, and a CSV
-    whose simulation would take more than
+    flat in its length; the elastic gate reads it again the same way and
+    simulates it window by window (:func:`planner.gate.elastic_gate_csv`).
+    A CSV whose simulation would take more than
     :data:`~planner.schema.MAX_SIMULATION_STEPS` steps is refused before
     (:func:`planner.simulate.refuse_long_csv`).
 
@@ -259,6 +260,6 @@ def check_csv(robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) 
             scan.window({name: data[:, c] for c, name in enumerate(names)}, keep, last)
         out = scan.disagreements()
         report = scan.verifier.report()
-        gate = elastic_gate(robot, read_csv(path, COLUMNS)) \
+        gate = elastic_gate_csv(robot, path) \
             if simulate and not out and report.feasible else None
     return CsvCheck(out, report, gate)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .elastic import winch_lead
-from .simulate import Case, simulate_cases
+from .simulate import Case, array_source, csv_source, simulate_stream
 
 #: Smallest simulated tension accepted, as a fraction of tau_min.
 TENSION_FRACTION = 0.5
@@ -152,28 +152,43 @@ def scenarios(robot) -> list:
 
 
 def _lowest(res) -> dict:
-    """Smallest simulated tension of a run: value N, cable (1..6), time s."""
-    i_row = int(np.argmin(res.min_tension))
-    return {"value": float(res.min_tension[i_row]),
-            "cable": int(np.argmin(res.tensions[i_row])) + 1, "time": float(res.t[i_row])}
+    """Smallest simulated tension of a run at a row: value N, cable (1..6), time s."""
+    return {"value": res.figures["min_tension"], "cable": res.figures["min_tension_cable"],
+            "time": res.figures["min_tension_time"]}
+
+
+def elastic_gate_csv(robot, path) -> GateResult:
+    """:func:`elastic_gate` of a CSV file, read in chunks and simulated
+    window by window (:func:`planner.simulate.csv_source`): flat memory in
+    its rows, not remembered.
+
+    Raises
+    ------
+    ValueError
+        For a malformed file (one line naming it and the line) or columns
+        that do not fit the robot.
+    """
+    return _judge(robot, csv_source(path))
 
 
 def _judge(robot, rows) -> GateResult:
-    """:func:`elastic_gate` without the memory."""
+    """:func:`elastic_gate` without the memory; ``rows`` columns or a source
+    of :func:`planner.simulate.simulate_stream`."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     # the nominal winch lags by the lead the command is fed for (none without
     # an uncertain lag); the worst corners, if any, run in the same batch
     nominal = Case.of(robot, lag=winch_lead(robot) or None)
-    res, *worst = simulate_cases(robot, rows, [nominal] + scenarios(robot),
-                                 tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
+    source = rows if callable(rows) else array_source(rows)
+    res, *worst = simulate_stream(robot, source, [nominal] + scenarios(robot),
+                                  tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
     lowest = _lowest(res)
-    k_err = int(np.argmax(res.error))
+    error_time = res.figures["max_error_time"]
     low = res.slack
     failed = [r for r in worst if r.slack]
     summary = {
         "ok": bool(res.ok) and not failed,
         "min_tension": lowest,
-        "max_tracking_error": {"value": res.max_error, "time": float(res.t[k_err])},
+        "max_tracking_error": {"value": res.max_error, "time": error_time},
         "max_tilt_deg": float(np.degrees(res.max_tilt)),
         "slack_events": _count_slack(res),
         "low_tension_events": len(low),
@@ -195,10 +210,10 @@ def _judge(robot, rows) -> GateResult:
                    f"({len(low)} such event(s))")
     elif not res.ok:
         message = (f"elastic simulation: the platform leaves the plan by "
-                   f"{1e3 * res.max_error:.3g} mm at t = {res.t[k_err]:.4f} s "
+                   f"{1e3 * res.max_error:.3g} mm at t = {error_time:.4f} s "
                    f"(tolerance {1e3 * TRACKING_TOLERANCE:g} mm)")
     elif failed:
-        r = min(failed, key=lambda r: float(r.min_tension.min()))
+        r = min(failed, key=lambda r: r.figures["min_tension"])
         first = r.slack[0]
         message = (f"elastic simulation, worst case of the uncertainty ({r.case.describe()}): "
                    f"cable {first.cable}'s tension drops to {_tension_at(r, first.cable, first.start):.3g} N "
@@ -226,6 +241,8 @@ def _tension_at(res, cable, time) -> float:
 
 def _count_slack(res) -> int:
     """Events with no tension at all among the low-tension ones: a row of the
-    recorded tensions at 0 N starts one."""
+    recorded tensions at 0 N starts one (a point of the min/max envelopes of
+    a long run, :class:`planner.simulate.SimResult`: there a count of the
+    bins that start such a stretch)."""
     zero = (res.tensions <= 0.0).any(axis=1).astype(np.int8)
     return int(np.sum(np.diff(np.concatenate([[0], zero])) == 1))

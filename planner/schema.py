@@ -80,11 +80,11 @@ WORK_FACTOR = {"ellipse": 1.0, "optimised shape": 3.0, "point-to-point": 1.5, "p
 #: duration x steps per second, max(rate, omega_max / 0.5) with omega_max
 #: bounded from the cable stiffness (:func:`planner.problem.work_estimate`).
 MAX_SIMULATION_STEPS = 1.0e7
-#: Longest CSV the elastic simulation plays (``planner simulate``, ``check``
-#: without ``--no-simulate``, ``certify``): it keeps about 1.2 kB a row
-#: (measured: 319 MB peak for 145,040 rows, 849 MB for 514,229), so this
-#: keeps it near 1 GB (a plan within the work limit exports fewer rows by its
-#: estimate: samples = duration x (rate + verification rate) >= 2 x rows).
+#: Longest CSV ``planner certify`` plays: it holds the CSV's columns whole
+#: (0.2 kB a row) for its runs.  ``planner simulate`` and ``check`` stream
+#: the simulation window by window in flat memory
+#: (:func:`planner.simulate.simulate_stream`): only MAX_SIMULATION_STEPS
+#: bounds them, and with it their rows (at least one step a row).
 MAX_SIMULATION_ROWS = 500_000
 #: omega_max * dt of the simulation's step (:data:`planner.simulate.STEP_FACTOR`).
 SIMULATION_STEP_FACTOR = 0.5

@@ -92,10 +92,12 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import schema
+from .csvread import READ_CHUNK, iter_csv
 from .elastic import damping_time, home_command, home_state, winch_lead
 from .errors import InputError
 from .plots import direct_labels, finish, new_figure
 from .robot import PAIR_NAMES
+from .simrecord import Figures, Series, SlackRuns
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
 #: largest tracking error the paper's prototype showed (12 mm, Sec. 7).
@@ -346,6 +348,15 @@ class SlackEvent:
 class SimResult:
     """What :func:`simulate` found, sampled at the CSV's rows.
 
+    The series (``t`` to ``energy``) hold every row of a run of up to
+    :data:`planner.simrecord.SERIES_ROWS` rows; a longer run keeps per-bin
+    min/max envelopes of them instead (``bin_rows`` rows a bin, two points
+    a bin: each column's minimum at the bin's first row time, its maximum at
+    its last, :class:`planner.simrecord.Series`), so N is then about
+    2 x :data:`~planner.simrecord.SERIES_BINS`.  ``figures``, the
+    verdict and :meth:`summary` are exact either way (computed while the
+    run streams).
+
     Attributes
     ----------
     t : (N,) s
@@ -371,6 +382,13 @@ class SimResult:
     settings : dict, the integration settings: ``dt`` (s), ``substeps``
         (steps per row), ``omega_axial``, ``omega_max`` (rad/s, at the start),
         ``omega_bound`` (rad/s, used for dt), ``beta`` (s), ``steps``
+    figures : dict, exact over every row: ``max_error`` (m) and
+        ``max_error_time`` (s), ``mean_error``, ``max_tilt``, ``start_tilt``,
+        ``max_rotation`` (rad), ``max_abs_rpy`` (3, rad), ``min_tension``
+        (N, the smallest at a row), ``min_tension_time``,
+        ``min_tension_cable`` (1..6), ``max_tension``,
+        ``max_tension_deviation`` (N, from the planned tensions)
+    bin_rows : int, rows per point of the series (1: every row)
     """
 
     t: np.ndarray
@@ -391,37 +409,34 @@ class SimResult:
     message: str
     case: Case
     settings: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)
+    bin_rows: int = 1
 
     @property
     def max_error(self) -> float:
         """Largest |p - p_plan|, m."""
-        return float(np.max(self.error))
+        return self.figures["max_error"]
 
     @property
     def max_tilt(self) -> float:
         """Largest tilt from the vertical, rad."""
-        return float(np.max(self.tilt))
+        return self.figures["max_tilt"]
 
     @property
     def max_rotation(self) -> float:
         """Largest rotation angle from the planned orientation, rad."""
-        return float(np.max(2 * np.arccos(np.clip(np.abs(self.quaternion[:, 0]), 0, 1))))
+        return self.figures["max_rotation"]
 
     def summary(self) -> dict:
-        """The headline figures, JSON-ready (SI units, rad)."""
-        k = int(np.argmax(self.error))
-        i = int(np.argmin(self.min_tension))
-        return {"ok": self.ok, "message": self.message,
-                "max_error": self.max_error, "max_error_time": float(self.t[k]),
-                "mean_error": float(np.mean(self.error)),
-                "max_tilt": self.max_tilt, "start_tilt": float(self.tilt[0]),
-                "max_abs_rpy": np.max(np.abs(self.rpy), axis=0).tolist(),
-                "min_tension": float(self.min_tension[i]), "min_tension_time": float(self.t[i]),
-                "max_tension": float(self.tensions.max()),
-                "max_tension_deviation": float(np.max(np.abs(self.tensions - self.tensions_plan))),
+        """The headline figures, JSON-ready (SI units, rad): ``figures``
+        less ``min_tension_cable``, with ``ok``, ``message``, the slack
+        events, the case, the settings and ``bin_rows``."""
+        figures = {k: v for k, v in self.figures.items() if k != "min_tension_cable"}
+        return {"ok": self.ok, "message": self.message, **figures,
                 "slack_events": [{"cable": e.cable, "start": e.start, "end": e.end}
                                  for e in self.slack],
-                "case": self.case.describe(), "settings": dict(self.settings)}
+                "case": self.case.describe(), "settings": dict(self.settings),
+                "bin_rows": self.bin_rows}
 
 
 # ---------------------------------------------------------------- the model
@@ -597,39 +612,140 @@ def _advance(q, w, dt):
 
 
 # ---------------------------------------------------------------- commands
-def _plan_columns(robot, rows):
-    """Check the CSV columns against the robot; return t, h, p, v, a, the
-    commanded pair lengths l (m, (N, 3)) with their rates (m/s) and tau."""
-    missing = [c for c in _COLUMNS if c not in rows]
-    if missing:
-        raise ValueError(f"the CSV lacks the column(s) {', '.join(missing)}")
-    t = np.asarray(rows["t"], dtype=float)
-    if len(t) < 2:
-        raise ValueError("the CSV needs at least two rows")
-    step = np.diff(t)
-    h = float(step.mean())
-    if not (h > 0 and np.allclose(step, h, rtol=1e-6, atol=1e-9) and abs(t[0]) < 1e-12):
-        raise ValueError("the CSV's rows must be at t_k = k / rate from t = 0 (uniform steps)")
-    p = np.column_stack([rows[c] for c in ("x", "y", "z")])
-    v = np.column_stack([rows[c] for c in ("vx", "vy", "vz")])
-    a = np.column_stack([rows[c] for c in ("ax", "ay", "az")])
-    rho = np.column_stack([rows[f"rho_{k}"] for k in PAIR_NAMES])
-    theta = np.column_stack([rows[f"theta_{k}"] for k in PAIR_NAMES])
-    omega = np.column_stack([rows[f"omega_{k}"] for k in PAIR_NAMES])
-    tau = np.column_stack([rows[f"tau_{i}"] for i in range(1, 7)])
-    gap = np.abs(np.linalg.norm(robot.astar[None] - p[:, None], axis=2) - rho).max()
-    if gap > GEOMETRY_TOL:
-        raise ValueError(f"the CSV's rho columns differ from |a*_k - p| of the problem's robot "
-                         f"by up to {gap:.3g} m: the CSV was planned for another robot")
-    if robot.winch is None:
-        raise ValueError("the robot has no winch (robot.winch): the drum columns theta_* "
-                         "and omega_* cannot be turned into cable lengths")
-    r_eff = robot.winch.effective_radius
-    home = home_command(robot)
-    return t, h, p, v, a, home + r_eff * theta, r_eff * omega, tau
+def _stack(cols, names) -> np.ndarray:
+    """The columns ``names`` of a window side by side, (R, len(names))."""
+    return np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
 
 
-def _hermite(t, h, y, dy, n_sub):
+class _Overview:
+    """The first pass over a CSV's rows: what the simulation must know before
+    its first step (the rows, the row interval, the first row, the shortest
+    commanded length of each pair, which sets the step) and the checks of the
+    columns against the robot, fed window by window (:meth:`feed`)."""
+
+    def __init__(self, robot):
+        self.robot, self.rows, self.first = robot, 0, None
+        self.t0 = self.t_last = None
+        self.step_lo, self.step_hi, self.gap = math.inf, -math.inf, 0.0
+        self.cmd_min = np.full(3, np.inf)
+
+    def feed(self, cols) -> None:
+        """The next rows: a dict of columns, each (R,)."""
+        if self.first is None:
+            missing = [c for c in _COLUMNS if c not in cols]
+            if missing:
+                raise ValueError(f"the CSV lacks the column(s) {', '.join(missing)}")
+        t = np.asarray(cols["t"], dtype=float)
+        if not len(t):
+            return
+        step = np.diff(t if self.t_last is None else np.r_[self.t_last, t])
+        if len(step):
+            self.step_lo = min(self.step_lo, float(step.min()))
+            self.step_hi = max(self.step_hi, float(step.max()))
+        p = _stack(cols, ("x", "y", "z"))
+        rho = _stack(cols, [f"rho_{k}" for k in PAIR_NAMES])
+        gap = np.abs(np.linalg.norm(self.robot.astar[None] - p[:, None], axis=2) - rho).max()
+        self.gap = max(self.gap, float(gap))
+        cmd = None
+        if self.robot.winch is not None:
+            cmd = home_command(self.robot) + self.robot.winch.effective_radius * _stack(
+                cols, [f"theta_{k}" for k in PAIR_NAMES])
+            self.cmd_min = np.minimum(self.cmd_min, cmd.min(axis=0))
+        if self.first is None:
+            self.t0 = float(t[0])
+            self.first = {"p": p[0], "v": _stack(cols, ("vx", "vy", "vz"))[0],
+                          "a": _stack(cols, ("ax", "ay", "az"))[0],
+                          "cmd": None if cmd is None else cmd[0]}
+        self.rows += len(t)
+        self.t_last = float(t[-1])
+
+    def finish(self) -> float:
+        """The row interval h, s, once every row was fed.
+
+        Raises
+        ------
+        ValueError
+            Fewer than two rows, rows off t_k = k h from t = 0, rho columns
+            of another robot, or a robot without a winch.
+        """
+        if self.rows < 2:
+            raise ValueError("the CSV needs at least two rows")
+        h = (self.t_last - self.t0) / (self.rows - 1)
+        tol = 1e-9 + 1e-6 * abs(h)
+        if not (h > 0 and abs(self.step_lo - h) <= tol and abs(self.step_hi - h) <= tol
+                and abs(self.t0) < 1e-12):
+            raise ValueError("the CSV's rows must be at t_k = k / rate from t = 0 "
+                             "(uniform steps)")
+        if self.gap > GEOMETRY_TOL:
+            raise ValueError(f"the CSV's rho columns differ from |a*_k - p| of the problem's "
+                             f"robot by up to {self.gap:.3g} m: the CSV was planned for "
+                             "another robot")
+        if self.robot.winch is None:
+            raise ValueError("the robot has no winch (robot.winch): the drum columns theta_* "
+                             "and omega_* cannot be turned into cable lengths")
+        return h
+
+
+def _windows(chunks, size: int):
+    """Windows of ``size`` + 1 rows from consecutive chunks of rows (dicts of
+    columns): rows [0, size], [size, 2 size], ... -- each starts at the row
+    the one before ended at -- the last one shorter.  Only the columns the
+    simulation reads are kept."""
+    buf = None
+    for cols in chunks:
+        cols = {c: np.asarray(cols[c], dtype=float) for c in _COLUMNS}
+        buf = cols if buf is None else {c: np.concatenate([buf[c], cols[c]]) for c in buf}
+        start, n = 0, len(buf["t"])
+        while n - start > size:
+            yield {c: v[start:start + size + 1] for c, v in buf.items()}
+            start += size
+        buf = {c: v[start:] for c, v in buf.items()}
+    if buf is not None and len(buf["t"]) > 1:
+        yield buf
+
+
+def array_source(rows):
+    """A source of :func:`simulate_stream` for CSV columns in memory.
+
+    Parameters
+    ----------
+    rows : dict of str -> ndarray, shape (N,)
+
+    Returns
+    -------
+    callable
+        Each call gives an iterator of dicts of columns (here one: ``rows``).
+    """
+    return lambda: iter([rows])
+
+
+def csv_source(path, chunk_rows: int = READ_CHUNK):
+    """A source of :func:`simulate_stream` that reads a CSV file in chunks.
+
+    Each pass reads the file again through :func:`planner.csvread.iter_csv`
+    (checked as it goes: a malformed file raises its one-line ValueError
+    naming the file and line), ``chunk_rows`` rows at a time, so the
+    simulation never holds the whole file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    chunk_rows : int
+
+    Returns
+    -------
+    callable
+        Each call gives an iterator of dicts of columns (R,).
+    """
+    def chunks():
+        reader = iter_csv(path, _COLUMNS, chunk_rows)
+        names = next(reader)
+        for data, _ in reader:
+            yield {name: data[:, c] for c, name in enumerate(names)}
+    return chunks
+
+
+def _hermite(h, y, dy, n_sub):
     """Cubic Hermite interpolation of rows (y, dy at t_k = k h) at the
     n_sub equal substeps of every row interval.  Returns values and
     derivatives at t = j h / n_sub, j = 0 .. (N-1) n_sub, shape (M, ...)."""
@@ -648,23 +764,26 @@ def _hermite(t, h, y, dy, n_sub):
     return val, der
 
 
-def _lagged(cmd, dt, lag):
+class _Lag:
     """First-order lag T y' = u - y of a command u sampled every dt (piecewise
-    linear between samples, integrated exactly), starting at rest (y_0 = u_0).
-    Returns y and y' = (u - y) / T, shape of ``cmd`` (M, ...)."""
-    from scipy.signal import lfilter
-    a = math.exp(-dt / lag)
-    c = lag / dt * (1 - a)
-    b0, b1 = 1 - c, c - a
-    flat = cmd.reshape(len(cmd), -1)
-    y = np.empty_like(flat)
-    for j in range(flat.shape[1]):
-        u = flat[:, j]
-        # Offset by u_0 so the filter starts at rest.
-        y[:, j] = lfilter([b0, b1], [1.0, -a], u - u[0]) + u[0]
-    y = y.reshape(cmd.shape)
-    return y, (cmd - y) / lag
+    linear between samples, integrated exactly), starting at rest (y_0 =
+    u_0), fed window by window: the filter's state carries over, so the
+    output is that of one pass over all samples."""
 
+    def __init__(self, dt: float, lag: float):
+        a = math.exp(-dt / lag)
+        c = lag / dt * (1 - a)
+        self.b, self.a, self.lag = [1 - c, c - a], [1.0, -a], lag
+        self.u0 = self.zi = None
+
+    def __call__(self, cmd):
+        """y and y' = (u - y) / T of the next samples ``cmd`` (M, k)."""
+        from scipy.signal import lfilter
+        if self.u0 is None:                 # offset by u_0 so the filter starts at rest
+            self.u0, self.zi = cmd[0].copy(), np.zeros((1, cmd.shape[1]))
+        y, self.zi = lfilter(self.b, self.a, cmd - self.u0, axis=0, zi=self.zi)
+        y += self.u0
+        return y, (cmd - y) / self.lag
 
 # ---------------------------------------------------------------- start state
 def _equilibrium(model, k, x0, l0):
@@ -837,14 +956,77 @@ def _step_block(n: int):
     return ca.Function(f"sim_block_{n}", [s, c, p], [ca.vertcat(*out)])
 
 
-def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
-    """Velocity Verlet (leapfrog form) with the exponential-map attitude.
+class _Integrator:
+    """Velocity Verlet (leapfrog form) with the exponential-map attitude, run
+    window by window: the state (G, q, the half-step velocities and the
+    accelerations of every case) carries over from one :meth:`advance` to
+    the next, so any split of the steps gives the same run.
 
     The steps run in the compiled CasADi step map (:func:`_kernel_steps`,
     :data:`_BLOCK` steps a call), or in numpy (:func:`_reference_steps`,
     the reference) when :data:`_REFERENCE` is set; both evaluate the same
     formulas and agree to rounding.  The quaternions are renormalised, and
-    a diverged state refused, every :data:`_RENORM_ROWS` rows.
+    a diverged state refused, every :data:`_RENORM_ROWS` rows (counted from
+    the start, so a window of a multiple of that many rows does not move
+    them).
+
+    Parameters
+    ----------
+    model : _Model
+        B cases.
+    dt : float
+        s.
+    n_sub : int
+        Steps per recorded row.
+    """
+
+    def __init__(self, model, dt: float, n_sub: int):
+        self.model, self.dt, self.n_sub = model, dt, n_sub
+        self.state, self.step = None, 0
+
+    def start(self, x0, q0, nu0, l0, l0_dot) -> np.ndarray:
+        """Set the state at step 0: G x0 (B, 3) m, attitude q0 (B, 4),
+        velocities nu0 (B, 6) (of G, m/s, world; body rate, rad/s) under
+        the unstretched lengths l0 (B, 6), m, and their rates l0_dot (m/s).
+        Returns the tensions (B, 6), N."""
+        model = self.model
+        x, q, nu = (np.array(a, dtype=float) for a in (x0, q0, nu0))
+        coef = model.coefficients(l0[None], l0_dot[None])
+        wrench, tension = model.forces(x, q, nu, l0, *(c[0] for c in coef))
+        acc = model.acceleration(wrench, nu)
+        self.state = np.concatenate([x, q, nu + 0.5 * self.dt * acc, acc], axis=1)
+        self.step = 0
+        return tension
+
+    def advance(self, l0, l0_dot) -> tuple:
+        """The next M steps (M a multiple of n_sub), under the unstretched
+        lengths l0 (M, B, 6), m, and their rates (m/s) at those steps.
+
+        Returns
+        -------
+        rec_x : (M / n_sub, B, 3); rec_q : (..., B, 4); rec_nu : (..., B, 6)
+            The state at every n_sub-th of these steps.
+        tension_steps : (M, B, 6)
+            N, at every step.
+
+        Raises
+        ------
+        FloatingPointError
+            When the state is not finite at a renormalisation.
+        """
+        nb, n_steps = self.model.shape, len(l0)
+        n_rows = n_steps // self.n_sub
+        out = (np.empty((n_rows, nb, 3)), np.empty((n_rows, nb, 4)), np.empty((n_rows, nb, 6)),
+               np.empty((n_steps, nb, 6)))
+        steps = _reference_steps if _REFERENCE else _kernel_steps
+        self.state = steps(self.model, self.state, l0, l0_dot, self.dt, self.n_sub,
+                           self.step, out)
+        self.step += n_steps
+        return out
+
+
+def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
+    """One :class:`_Integrator` run over every step at once.
 
     Parameters
     ----------
@@ -866,28 +1048,12 @@ def _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
         The state at every n_sub-th step.
     tension_steps : (M + 1, B, 6)
         N, at every step.
-
-    Raises
-    ------
-    FloatingPointError
-        When the state is not finite at a renormalisation.
     """
-    nb, n_steps = len(x0), len(l0_all) - 1
-    n_rows = n_steps // n_sub + 1
-    x, q, nu = np.array(x0, dtype=float), np.array(q0, dtype=float), np.array(nu0, dtype=float)
-    rec_x, rec_q = np.empty((n_rows, nb, 3)), np.empty((n_rows, nb, 4))
-    rec_nu = np.empty((n_rows, nb, 6))
-    tension_steps = np.empty((n_steps + 1, nb, 6))
-    coef = model.coefficients(l0_all[:1], l0_dot_all[:1])
-    wrench, tension = model.forces(x, q, nu, l0_all[0], *(c[0] for c in coef))
-    acc = model.acceleration(wrench, nu)
-    tension_steps[0] = tension
-    rec_x[0], rec_q[0], rec_nu[0] = x, q, nu
-    nu_half = nu + 0.5 * dt * acc
-    steps = _reference_steps if _REFERENCE else _kernel_steps
-    steps(model, x, q, nu_half, acc, l0_all, l0_dot_all, dt, n_sub,
-          (rec_x, rec_q, rec_nu, tension_steps))
-    return rec_x, rec_q, rec_nu, tension_steps
+    run = _Integrator(model, dt, n_sub)
+    tension = run.start(x0, q0, nu0, l0_all[0], l0_dot_all[0])
+    rec = run.advance(l0_all[1:], l0_dot_all[1:])
+    return tuple(np.concatenate([np.asarray(a, dtype=float)[None], r])
+                 for a, r in zip((x0, q0, nu0, tension), rec))
 
 
 def _diverged(x, time):
@@ -896,66 +1062,71 @@ def _diverged(x, time):
         raise FloatingPointError(f"the simulation diverged before t = {time:.4f} s")
 
 
-def _reference_steps(model, x, q, nu_half, acc, l0_all, l0_dot_all, dt, n_sub, out):
-    """The steps of :func:`_integrate` in numpy, all cases at once, from the
-    start state (x, q, nu_half, acc), filling ``out`` = (rec_x, rec_q,
-    rec_nu, tension_steps) from index 1 on."""
+def _reference_steps(model, state, l0, l0_dot, dt, n_sub, step0, out):
+    """The steps of :meth:`_Integrator.advance` in numpy, all cases at once,
+    from ``state`` (B, 19) at step ``step0``, filling ``out`` = (rec_x,
+    rec_q, rec_nu, tension_steps); returns the state after them."""
     rec_x, rec_q, rec_nu, tension_steps = out
+    x, q, nu_half, acc = state[:, 0:3], state[:, 3:7], state[:, 7:13], state[:, 13:19]
     half = 0.5 * dt
     chunk = _CHUNK
-    for n in range(len(l0_all) - 1):
+    for n in range(len(l0)):
         if n % chunk == 0:                  # tension-law constants of the next steps
-            k_all, kb_all, c0_all = model.coefficients(l0_all[n + 1:n + 1 + chunk],
-                                                       l0_dot_all[n + 1:n + 1 + chunk])
+            k_all, kb_all, c0_all = model.coefficients(l0[n:n + chunk], l0_dot[n:n + chunk])
         j = n % chunk
         x = x + dt * nu_half[:, :3]
         q = _advance(q, nu_half[:, 3:], dt)
         # Damping and the gyroscopic term see the velocities predicted at the new step.
         nu_pred = nu_half + half * acc
-        wrench, tension = model.forces(x, q, nu_pred, l0_all[n + 1], k_all[j], kb_all[j],
-                                       c0_all[j])
+        wrench, tension = model.forces(x, q, nu_pred, l0[n], k_all[j], kb_all[j], c0_all[j])
         acc = model.acceleration(wrench, nu_pred)
-        tension_steps[n + 1] = tension
+        tension_steps[n] = tension
         if (n + 1) % n_sub == 0:
             r = (n + 1) // n_sub
-            rec_x[r], rec_q[r], rec_nu[r] = x, q, nu_half + half * acc
-            if r % _RENORM_ROWS == 0:
+            rec_x[r - 1], rec_q[r - 1], rec_nu[r - 1] = x, q, nu_half + half * acc
+            if (step0 // n_sub + r) % _RENORM_ROWS == 0:
                 q /= np.sqrt((q * q).sum(axis=1))[:, None]
-                _diverged(x, (n + 1) * dt)
+                _diverged(x, (step0 + n + 1) * dt)
         nu_half = nu_half + dt * acc
+    return np.concatenate([x, q, nu_half, acc], axis=1)
 
 
-def _kernel_steps(model, x, q, nu_half, acc, l0_all, l0_dot_all, dt, n_sub, out):
-    """The steps of :func:`_integrate` in the compiled CasADi step map: as
-    :func:`_reference_steps`, a case at a time over each stretch of
+def _kernel_steps(model, state, l0, l0_dot, dt, n_sub, step0, out):
+    """The steps of :meth:`_Integrator.advance` in the compiled CasADi step
+    map: as :func:`_reference_steps`, a case at a time over each stretch of
     :data:`_RENORM_ROWS` rows (the cases are independent), :data:`_BLOCK`
     steps a call through a :meth:`casadi.Function.buffer` on numpy memory."""
     rec_x, rec_q, rec_nu, tension_steps = out
-    nb, n_steps = len(x), len(l0_all) - 1
+    nb, n_steps = len(state), len(l0)
     period = _RENORM_ROWS * n_sub           # steps between two renormalisations
     params = model.kernel_parameters(dt)
-    state = np.concatenate([x, q, nu_half, acc], axis=1)             # (B, 19)
+    state = np.array(state, dtype=float)
     block = _step_block(_BLOCK).buffer()
     single = _step_block(1).buffer()
-    for start in range(0, n_steps, period):
-        size = min(period, n_steps - start)
-        steps = slice(start + 1, start + 1 + size)
+    # The first stretch ends at the next renormalisation of the whole run.
+    first = period - step0 % period
+    for start in [0, *range(first, n_steps, period)]:
+        size = min(first if start == 0 else period, n_steps - start)
+        if size <= 0:
+            continue
+        steps = slice(start, start + size)
         cmd = np.empty((nb, size, 12))
-        cmd[:, :, :6] = l0_all[steps].transpose(1, 0, 2)
-        cmd[:, :, 6:] = l0_dot_all[steps].transpose(1, 0, 2)
+        cmd[:, :, :6] = l0[steps].transpose(1, 0, 2)
+        cmd[:, :, 6:] = l0_dot[steps].transpose(1, 0, 2)
         res = np.empty((nb, size, _N_OUT))
         for k in range(nb):
             _run_case(block, single, state[k], cmd[k].reshape(-1), params[k],
                       res[k].reshape(-1), size)
         tension_steps[steps] = res[:, :, 19:25].transpose(1, 0, 2)
         rows = res[:, n_sub - 1::n_sub].transpose(1, 0, 2)           # (size / n_sub, B, 31)
-        r = slice(start // n_sub + 1, start // n_sub + 1 + len(rows))
+        r = slice(start // n_sub, start // n_sub + len(rows))
         rec_x[r], rec_q[r], rec_nu[r] = rows[..., 0:3], rows[..., 3:7], rows[..., 25:31]
         state = np.ascontiguousarray(res[:, -1, :_N_STATE])
-        if size == period:                  # at a multiple of _RENORM_ROWS rows
+        if (step0 + start + size) % period == 0:     # at a multiple of _RENORM_ROWS rows
             q = state[:, 3:7]
             q /= np.sqrt((q * q).sum(axis=1))[:, None]
-            _diverged(state[:, :3], (start + size) * dt)
+            _diverged(state[:, :3], (step0 + start + size) * dt)
+    return state
 
 
 def _run_case(block, single, state, cmd, param, res, size):
@@ -982,12 +1153,248 @@ def _run_case(block, single, state, cmd, param, res, size):
 
 
 # ---------------------------------------------------------------- the driver
+#: Integration steps x cases of one window of a streamed simulation (its
+#: rows: a multiple of :data:`_RENORM_ROWS`); about 0.4 kB a step and case
+#: while the window is integrated.
+WINDOW_STEPS = 1 << 16
+
+
+def _window_rows(n_sub: int, cases: int) -> int:
+    """Rows of a window: :data:`WINDOW_STEPS` steps over every case, a
+    multiple of :data:`_RENORM_ROWS` rows."""
+    return _RENORM_ROWS * max(1, WINDOW_STEPS // (_RENORM_ROWS * n_sub * cases))
+
+
+def _start_states(robot, model, first):
+    """Start state of every case from the CSV's first row ``first`` (p, v, a,
+    cmd of :class:`_Overview`): (x0 (B, 3), q0 (B, 4), nu0 (B, 6), the
+    assembly offsets of the unstretched lengths (B, 6), m, the equilibrium
+    residuals, omega_max and omega_axial (B,), rad/s); sets ``model.beta``."""
+    # Assembly: cable i is cut so that the robot rests at home in static
+    # equilibrium with the planned stiffness, L0_i(home) = rho(home) /
+    # (1 + tau_i(home) / EA_i); the drum then moves both cables of its pair
+    # by r_eff theta from there (module docstring).
+    nb = model.shape
+    _, _, l0_home = home_state(robot)
+    offset = (l0_home - home_command(robot)[_PAIR_OF])[None, :] \
+        + np.array([c.length_error for c in model.cases])               # (B, 6)
+    at_rest = max(np.abs(first["v"]).max(), np.abs(first["a"]).max()) <= REST_TOL
+    x0, q0 = np.empty((nb, 3)), np.empty((nb, 4))
+    residuals, omega_max, omega_ax = [], np.empty(nb), np.empty(nb)
+    for k in range(nb):
+        l0_start = first["cmd"][_PAIR_OF] + offset[k]
+        if at_rest:             # hanging still in its own static equilibrium
+            x0[k], q0[k], res = _equilibrium(model, k, first["p"] + model.delta[k], l0_start)
+        else:                   # moving as the first row says, the plan's attitude
+            x0[k], q0[k], res = first["p"] + model.delta[k], np.array([1.0, 0, 0, 0]), 0.0
+        residuals.append(res)
+        freq, omega_ax[k] = _modes(model, k, x0[k], q0[k], l0_start)
+        omega_max[k] = freq[-1]
+        model.beta[k, 0] = damping_time(robot, model.cases[k].stiffness, model.cases[k].damping)
+    v_start = np.zeros(3) if at_rest else first["v"]
+    nu0 = np.array([np.r_[v_start + c.initial_velocity, c.initial_angular_velocity]
+                    for c in model.cases])
+    return x0, q0, nu0, offset, residuals, omega_max, omega_ax
+
+
+def _step_size(overview, h, omega_max, dt):
+    """(dt, steps per row, omega_bound): the step from the cable modes
+    (module docstring), a divisor of the row interval h; ValueError when the
+    run would exceed the step limit or be unstable."""
+    shrink = float(np.max(overview.first["cmd"] / overview.cmd_min))
+    omega_bound = float(np.max(omega_max) * math.sqrt(shrink))
+    if dt is None:
+        dt = STEP_FACTOR / omega_bound
+    n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
+    dt = h / n_sub
+    if (overview.rows - 1) * n_sub > schema.MAX_SIMULATION_STEPS:
+        raise ValueError(_too_long(overview.rows, n_sub))
+    if omega_bound * dt > STABILITY_LIMIT:
+        raise ValueError(f"dt = {dt:.3g} s is too long for cable modes up to {omega_bound:.4g} "
+                         f"rad/s (omega dt = {omega_bound * dt:.3g} > {STABILITY_LIMIT}); "
+                         f"use dt <= {STEP_FACTOR / omega_bound:.3g} s")
+    return dt, n_sub, omega_bound
+
+
+_PAIR_OF = np.arange(6) // 2
+
+
+class _Records:
+    """What a streamed run keeps of every case (:mod:`planner.simrecord`):
+    the plan's and each case's series, figures and slack runs."""
+
+    #: Columns of a case's series: p (3), error, quaternion (4), rpy (3),
+    #: tilt, angular velocity (3), tensions (6), min tension, energy.
+    LAYOUT = {"p": slice(0, 3), "error": 3, "quaternion": slice(4, 8), "rpy": slice(8, 11),
+              "tilt": 11, "angular_velocity": slice(12, 15), "tensions": slice(15, 21),
+              "min_tension": 21, "energy": 22}
+
+    def __init__(self, model, rows, tolerance, slack_tension):
+        self.model = model
+        self.plan = Series(rows, 9)                     # p_plan (3), tau_plan (6)
+        self.series = [Series(rows, 23) for _ in model.cases]
+        self.figures = [Figures(tolerance) for _ in model.cases]
+        self.slack = [SlackRuns(slack_tension) for _ in model.cases]
+
+    def add_steps(self, times, tension) -> None:
+        """Tensions (S, B, 6), N, at the steps ``times`` (S,), s."""
+        for k in range(self.model.shape):
+            self.figures[k].add_steps(times, tension[:, k])
+            self.slack[k].add(times, tension[:, k])
+
+    def add_rows(self, cols, x, q, nu, tension, l0) -> None:
+        """The next rows: the CSV's columns ``cols`` (R,), the state x (R, B,
+        3), q (R, B, 4), nu (R, B, 6), tensions (R, B, 6) N and unstretched
+        lengths l0 (R, B, 6) m there."""
+        t = cols["t"]
+        p_plan = _stack(cols, ("x", "y", "z"))
+        tau_plan = _stack(cols, [f"tau_{i}" for i in range(1, 7)])
+        self.plan.add(t, np.concatenate([p_plan, tau_plan], axis=1))
+        energy = self.model.energy(x, q, nu[..., :3], nu[..., 3:], l0)
+        block = np.empty((len(t), 23))
+        for k in range(self.model.shape):
+            rot = quat_to_matrix(q[:, k])
+            block[:, 0:3] = x[:, k] - rot @ self.model.delta[k]
+            block[:, 3] = np.linalg.norm(block[:, 0:3] - p_plan, axis=1)
+            block[:, 4:8] = q[:, k]
+            block[:, 8:11] = roll_pitch_yaw(q[:, k])
+            block[:, 11] = np.arccos(np.clip(rot[:, 2, 2], -1, 1))
+            block[:, 12:15] = nu[:, k, 3:]
+            block[:, 15:21] = tension[:, k]
+            block[:, 21] = tension[:, k].min(axis=1)
+            block[:, 22] = energy[:, k]
+            rotation = 2 * np.arccos(np.clip(np.abs(q[:, k, 0]), 0, 1))
+            self.figures[k].add_rows(t, block[:, 3], block[:, 11], rotation, block[:, 8:11],
+                                     tension[:, k], tau_plan)
+            self.series[k].add(t, block)
+
+    def results(self, robot, settings, tolerance) -> list:
+        """One :class:`SimResult` per case."""
+        t, plan = self.plan.finish()
+        out = []
+        for k, case in enumerate(self.model.cases):
+            _, s = self.series[k].finish()
+            cols = {name: s[:, where] for name, where in self.LAYOUT.items()}
+            fig = self.figures[k]
+            slack = [SlackEvent(*e) for e in self.slack[k].finish()]
+            ok, message = _verdict(fig, slack, robot.limits.tension[1])
+            out.append(SimResult(t=t, p_plan=plan[:, 0:3], tensions_plan=plan[:, 3:9],
+                                 slack=slack, tolerance=float(tolerance), ok=ok,
+                                 message=message, case=case, settings=settings[k],
+                                 figures=dict(fig.values), bin_rows=self.plan.bin, **cols))
+        return out
+
+
+def _run_windows(robot, model, source, overview, start, rows_w, records):
+    """Integrate the CSV window by window (``rows_w`` rows each) from the
+    start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
+    ``records``."""
+    x0, q0, nu0, offset, dt, n_sub = start
+    h = dt * n_sub
+    lags = [None if c.lag is None else _Lag(dt, c.lag) for c in model.cases]
+    run = _Integrator(model, dt, n_sub)
+    nb = model.shape
+    for cols in _windows(source(), rows_w):
+        cmd = home_command(robot) + robot.winch.effective_radius * _stack(
+            cols, [f"theta_{k}" for k in PAIR_NAMES])
+        cmd_dot = robot.winch.effective_radius * _stack(cols, [f"omega_{k}" for k in PAIR_NAMES])
+        cmd, cmd_dot = _hermite(h, cmd, cmd_dot, n_sub)                 # (M + 1, 3)
+        new = slice(0 if run.state is None else 1, None)                # steps not run yet
+        l0, l0_dot = np.empty((len(cmd[new]), nb, 6)), np.empty((len(cmd[new]), nb, 6))
+        for k, lag in enumerate(lags):
+            lw, lw_dot = (cmd[new], cmd_dot[new]) if lag is None else lag(cmd[new])
+            l0[:, k] = lw[:, _PAIR_OF] + offset[k]
+            l0_dot[:, k] = lw_dot[:, _PAIR_OF]
+        if np.any(l0 <= 0):
+            raise ValueError("an unstretched cable length reaches zero: check length_error")
+        if run.state is None:
+            tension = run.start(x0, q0, nu0, l0[0], l0_dot[0])
+            records.add_steps(np.zeros(1), tension[None])
+            records.add_rows({c: v[:1] for c, v in cols.items()}, x0[None], q0[None],
+                             nu0[None], tension[None], l0[:1])
+            l0, l0_dot = l0[1:], l0_dot[1:]
+        step0 = run.step
+        rec_x, rec_q, rec_nu, tension = run.advance(l0, l0_dot)
+        records.add_steps((step0 + 1 + np.arange(len(tension))) * dt, tension)
+        records.add_rows({c: v[1:] for c, v in cols.items()}, rec_x, rec_q, rec_nu,
+                         tension[n_sub - 1::n_sub], l0[n_sub - 1::n_sub])
+
+
+def simulate_stream(robot, source, cases: Sequence[Case],
+                    tolerance: float = DEFAULT_TOLERANCE, dt: Optional[float] = None,
+                    slack_tension: float = 0.0, window_rows: Optional[int] = None) -> list:
+    """Simulate a CSV for several parameter sets, window by window.
+
+    Two passes over ``source``: the first reads every row to check the
+    columns against the robot and find what the step needs (the row
+    interval, the first row, the shortest commanded length); the second
+    integrates ``window_rows`` rows at a time, carrying the integrator's
+    state (positions, attitudes, velocities, accelerations), the winch
+    lag filters and the slack runs from one window to the next, so the
+    memory does not grow with the rows (but for the series of a run up to
+    :data:`planner.simrecord.SERIES_ROWS` rows, kept row by row) and any
+    window gives the same run.  :func:`simulate_cases` is this with the
+    columns in memory.
+
+    Parameters
+    ----------
+    robot : Robot
+    source : callable
+        Each call returns an iterator of dicts of CSV columns (R,), the rows
+        in order (:func:`array_source`, :func:`csv_source`).
+    cases : sequence of Case
+    tolerance, dt, slack_tension
+        As in :func:`simulate_cases`.
+    window_rows : int, optional
+        Rows integrated at a time, a multiple of :data:`_RENORM_ROWS`;
+        default :data:`WINDOW_STEPS` steps over every case.
+
+    Returns
+    -------
+    list of SimResult
+        One per case, in order.  A run longer than
+        :data:`~planner.simrecord.SERIES_ROWS` rows keeps min/max envelopes
+        of its series (``bin_rows`` > 1); its ``figures`` are exact.
+
+    Raises
+    ------
+    ValueError
+        As :func:`simulate_cases`; from a file source, its reader's errors.
+    """
+    if window_rows is not None and (window_rows <= 0 or window_rows % _RENORM_ROWS):
+        raise ValueError(f"window_rows must be a positive multiple of {_RENORM_ROWS}, "
+                         f"got {window_rows!r}")
+    overview = _Overview(robot)
+    for cols in source():
+        overview.feed(cols)
+    h = overview.finish()
+    model = _Model(robot, cases)
+    x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
+        _start_states(robot, model, overview.first)
+    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt)
+    if np.any(overview.cmd_min[_PAIR_OF] + offset <= 0):
+        raise ValueError("an unstretched cable length reaches zero: check length_error")
+    common = {"dt": dt, "substeps": n_sub, "steps": (overview.rows - 1) * n_sub,
+              "row_interval": h, "omega_bound": omega_bound,
+              "step_factor": omega_bound * dt,
+              "integrator": "velocity Verlet, exponential-map attitude"}
+    settings = [dict(common, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
+                     beta=float(model.beta[k, 0]), start_residual=residuals[k],
+                     slack_tension=slack_tension) for k in range(model.shape)]
+    records = _Records(model, overview.rows, tolerance, slack_tension)
+    _run_windows(robot, model, source, overview, (x0, q0, nu0, offset, dt, n_sub),
+                 window_rows or _window_rows(n_sub, model.shape), records)
+    return records.results(robot, settings, tolerance)
+
+
 def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAULT_TOLERANCE,
-                   dt: Optional[float] = None, slack_tension: float = 0.0) -> list:
+                   dt: Optional[float] = None, slack_tension: float = 0.0,
+                   window_rows: Optional[int] = None) -> list:
     """Simulate one CSV for several parameter sets at once (vectorised).
 
     Every case gets the same time step (the smallest any case needs), so a
-    batch of B cases costs little more than one.
+    batch of B cases costs little more than one.  The run streams
+    (:func:`simulate_stream`) over the columns in memory.
 
     Parameters
     ----------
@@ -1006,6 +1413,8 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
     slack_tension : float
         A cable counts as slack while its tension is <= this, N (default 0:
         no tension at all).
+    window_rows : int, optional
+        Rows integrated at a time (:func:`simulate_stream`).
 
     Returns
     -------
@@ -1018,137 +1427,37 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
         For a CSV that does not fit the robot or does not start at rest,
         or a step at which the integrator would be unstable.
     """
-    t, h, p_plan, v_plan, a_plan, cmd, cmd_dot, tau_plan = _plan_columns(robot, rows)
-    model = _Model(robot, cases)
-    nb = model.shape
-    # Assembly: cable i is cut so that the robot rests at home in static
-    # equilibrium with the planned stiffness, L0_i(home) = rho(home) /
-    # (1 + tau_i(home) / EA_i); the drum then moves both cables of its pair
-    # by r_eff theta from there (module docstring).
-    pair_of = np.arange(6) // 2
-    _, _, l0_home = home_state(robot)
-    offset = (l0_home - home_command(robot)[pair_of])[None, :] \
-        + np.array([c.length_error for c in model.cases])               # (B, 6)
-    at_rest = max(np.abs(v_plan[0]).max(), np.abs(a_plan[0]).max()) <= REST_TOL
-
-    # Start states and modes at the row rate, then the step.
-    x0 = np.empty((nb, 3))
-    q0 = np.empty((nb, 4))
-    residuals, omega_max, omega_ax = [], np.empty(nb), np.empty(nb)
-    for k in range(nb):
-        l0_start = cmd[0][pair_of] + offset[k]
-        if at_rest:             # hanging still in its own static equilibrium
-            x0[k], q0[k], res = _equilibrium(model, k, p_plan[0] + model.delta[k], l0_start)
-        else:                   # moving as the first row says, the plan's attitude
-            x0[k], q0[k], res = p_plan[0] + model.delta[k], np.array([1.0, 0, 0, 0]), 0.0
-        residuals.append(res)
-        freq, omega_ax[k] = _modes(model, k, x0[k], q0[k], l0_start)
-        omega_max[k] = freq[-1]
-        model.beta[k, 0] = damping_time(robot, model.cases[k].stiffness, model.cases[k].damping)
-    shrink = float(np.max(cmd[0] / cmd.min(axis=0)))
-    omega_bound = float(np.max(omega_max) * math.sqrt(shrink))
-    if dt is None:
-        dt = STEP_FACTOR / omega_bound
-    n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
-    dt = h / n_sub
-    if (len(t) - 1) * n_sub > schema.MAX_SIMULATION_STEPS:
-        raise ValueError(_too_long(len(t), n_sub))
-    if omega_bound * dt > STABILITY_LIMIT:
-        raise ValueError(f"dt = {dt:.3g} s is too long for cable modes up to {omega_bound:.4g} "
-                         f"rad/s (omega dt = {omega_bound * dt:.3g} > {STABILITY_LIMIT}); "
-                         f"use dt <= {STEP_FACTOR / omega_bound:.3g} s")
-
-    # Winch lengths at every step: Hermite, then each case's lag.
-    cmd, cmd_dot = _hermite(t, h, cmd, cmd_dot, n_sub)                   # (M, 3)
-    n_steps = len(cmd) - 1
-    l0_all = np.empty((n_steps + 1, nb, 6))
-    l0_dot_all = np.empty((n_steps + 1, nb, 6))
-    for k, case in enumerate(model.cases):
-        lw, lw_dot = (cmd, cmd_dot) if case.lag is None else _lagged(cmd, dt, case.lag)
-        l0_all[:, k] = lw[:, pair_of] + offset[k]
-        l0_dot_all[:, k] = lw_dot[:, pair_of]
-    if np.any(l0_all <= 0):
-        raise ValueError("an unstretched cable length reaches zero: check length_error")
-
-    v_start = np.zeros(3) if at_rest else v_plan[0]
-    nu0 = np.array([np.r_[v_start + c.initial_velocity, c.initial_angular_velocity]
-                    for c in model.cases])
-    rec_x, rec_q, rec_nu, tension_steps = _integrate(model, x0, q0, nu0, l0_all, l0_dot_all,
-                                                     dt, n_sub)
-    rec_v, rec_w = rec_nu[..., :3], rec_nu[..., 3:]
-
-    settings = {"dt": dt, "substeps": n_sub, "steps": n_steps, "row_interval": h,
-                "omega_bound": omega_bound, "step_factor": omega_bound * dt,
-                "integrator": "velocity Verlet, exponential-map attitude"}
-    l0_rows = l0_all[::n_sub]
-    energy = model.energy(rec_x, rec_q, rec_v, rec_w, l0_rows)
-    step_times = np.arange(n_steps + 1) * dt
-    results = []
-    for k, case in enumerate(model.cases):
-        rot = quat_to_matrix(rec_q[:, k])
-        p = rec_x[:, k] - rot @ model.delta[k]
-        err = np.linalg.norm(p - p_plan, axis=1)
-        tens = tension_steps[::n_sub, k]
-        slack = _slack_events(tension_steps[:, k], step_times, slack_tension)
-        extra = dict(settings, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
-                     beta=float(model.beta[k, 0]), start_residual=residuals[k],
-                     slack_tension=slack_tension)
-        ok, message = _verdict(t, err, tolerance, slack, tension_steps[:, k], step_times,
-                               robot.limits.tension[1])
-        results.append(SimResult(
-            t=t, p=p, p_plan=p_plan, error=err, quaternion=rec_q[:, k].copy(),
-            rpy=roll_pitch_yaw(rec_q[:, k]), tilt=np.arccos(np.clip(rot[:, 2, 2], -1, 1)),
-            angular_velocity=rec_w[:, k].copy(), tensions=tens.copy(),
-            tensions_plan=tau_plan, min_tension=tens.min(axis=1), energy=energy[:, k].copy(),
-            slack=slack, tolerance=float(tolerance), ok=ok, message=message, case=case,
-            settings=extra))
-    return results
+    return simulate_stream(robot, array_source(rows), cases, tolerance, dt, slack_tension,
+                           window_rows)
 
 
-def _slack_events(tension, times, threshold) -> list:
-    """Runs of steps where a cable's tension is <= threshold, in time order."""
-    events = []
-    slack = tension <= threshold                                      # (M, 6)
-    for i in range(6):
-        s = slack[:, i].astype(np.int8)
-        if not s.any():
-            continue
-        edges = np.diff(np.concatenate([[0], s, [0]]))
-        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-        for a, b in zip(starts, ends):
-            end = times[b] if b < len(times) else times[-1]
-            events.append(SlackEvent(i + 1, float(times[a]), float(end)))
-    events.sort(key=lambda e: (e.start, e.cable))
-    return events
-
-
-def _verdict(t, err, tolerance, slack, tension, times, tension_limit=np.inf):
-    """(ok, message) of one case; a peak tension above the robot's limit is
-    reported in the message (it does not change ``ok``)."""
+def _verdict(figures, slack, tension_limit=np.inf):
+    """(ok, message) of one case from its :class:`~planner.simrecord.Figures`
+    and slack events; a peak tension above the robot's limit is reported in
+    the message (it does not change ``ok``)."""
     parts = []
-    j = np.unravel_index(np.argmax(tension), tension.shape)
-    peak = (f"; peak tension {tension[j]:.4g} N on cable {j[1] + 1} at t = {times[j[0]]:.4f} s "
-            f"exceeds the limit {tension_limit:g} N" if tension[j] > tension_limit else "")
+    v, tolerance = figures.values, figures.tolerance
+    high, low = figures.step_high, figures.step_low
+    peak = (f"; peak tension {high[0]:.4g} N on cable {high[1]} at t = {high[2]:.4f} s "
+            f"exceeds the limit {tension_limit:g} N" if high[0] > tension_limit else "")
     if slack:
         first = slack[0]
         cables = sorted({e.cable for e in slack})
         total = sum(e.duration for e in slack)
         parts.append(f"{first.describe()} ({len(slack)} slack event(s) on cable(s) "
                      f"{', '.join(map(str, cables))}, {_duration(total)} in all)")
-    out = np.flatnonzero(err > tolerance)
-    if len(out):
-        k = int(np.argmax(err))
-        parts.append(f"the platform left the plan at t = {t[out[0]]:.4f} s: |p_sim - p_plan| "
-                     f"= {1e3 * err[out[0]]:.4g} mm > {1e3 * tolerance:g} mm "
-                     f"(largest {1e3 * err[k]:.3g} mm at t = {t[k]:.4f} s)")
+    if figures.first_out is not None:
+        t_out, e_out = figures.first_out
+        parts.append(f"the platform left the plan at t = {t_out:.4f} s: |p_sim - p_plan| "
+                     f"= {1e3 * e_out:.4g} mm > {1e3 * tolerance:g} mm "
+                     f"(largest {1e3 * v['max_error']:.3g} mm at t = "
+                     f"{v['max_error_time']:.4f} s)")
     if parts:
         return False, "; ".join(parts) + peak
-    k = int(np.argmax(err))
-    j = np.unravel_index(np.argmin(tension), tension.shape)
-    return True, (f"tracked the plan: largest |p_sim - p_plan| {1e3 * err[k]:.3g} mm at "
-                  f"t = {t[k]:.4f} s (tolerance {1e3 * tolerance:g} mm); every cable taut, "
-                  f"smallest tension {tension[j]:.3g} N on cable {j[1] + 1} at "
-                  f"t = {times[j[0]]:.4f} s" + peak)
+    return True, (f"tracked the plan: largest |p_sim - p_plan| {1e3 * v['max_error']:.3g} mm "
+                  f"at t = {v['max_error_time']:.4f} s (tolerance {1e3 * tolerance:g} mm); "
+                  f"every cable taut, smallest tension {low[0]:.3g} N on cable {low[1]} at "
+                  f"t = {low[2]:.4f} s" + peak)
 
 
 def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
@@ -1162,9 +1471,11 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
     ----------
     robot : Robot
         The robot the CSV was planned for.
-    rows : dict of str -> ndarray, shape (N,)
+    rows : dict of str -> ndarray, shape (N,), or callable
         The CSV's columns (:func:`planner.read_csv`): rows at t_k = k / rate
-        from t = 0; t, x..az, rho_*, theta_*, omega_*, tau_* used.
+        from t = 0; t, x..az, rho_*, theta_*, omega_*, tau_* used.  Or a
+        source of :func:`simulate_stream` (:func:`csv_source`: the file
+        read in chunks, in flat memory).
     com_offset : array_like, shape (3,), optional
         Real centre of mass minus P, body frame (= world at the planned
         orientation), m.  Default ``robot.com_offset``.
@@ -1209,7 +1520,8 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
     """
     case = Case.of(robot, com_offset, stiffness, length_error, damping, lag, inertia,
                    initial_velocity, initial_angular_velocity, mass)
-    return simulate_cases(robot, rows, [case], tolerance, dt, slack_tension)[0]
+    source = rows if callable(rows) else array_source(rows)
+    return simulate_stream(robot, source, [case], tolerance, dt, slack_tension)[0]
 
 
 def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
@@ -1217,6 +1529,12 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
                  lag: Optional[float] = None, tolerance: float = DEFAULT_TOLERANCE,
                  **options) -> SimResult:
     """Simulate a controller CSV on the robot of a problem file.
+
+    The file is read twice, in chunks (:func:`csv_source`), and simulated
+    window by window (:func:`simulate_stream`): the memory stays flat in its
+    rows (measured: ``benchmarks/simulate_stream.py``); its work is bounded
+    by :data:`~planner.schema.MAX_SIMULATION_STEPS`
+    (:func:`refuse_long_csv`).
 
     Parameters
     ----------
@@ -1247,16 +1565,15 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
         For an unreadable CSV, one planned for another robot, or one that
         does not start at rest; or a bad parameter.
     """
-    from .export import read_csv
     from .problem import load_problem
     robot = load_problem(problem_path).robot
     if lag is None and winch_lead(robot):
         lag = winch_lead(robot)           # the lag the command was fed forward for
     refuse_long_csv(robot, csv_path)
-    rows = read_csv(csv_path)
     try:
         with np.errstate(all="ignore"):     # values far off are judged, not warned about
-            return simulate(robot, rows, com_offset=com_offset, stiffness=stiffness,
+            return simulate(robot, csv_source(csv_path), com_offset=com_offset,
+                            stiffness=stiffness,
                             length_error=length_error, damping=damping, lag=lag,
                             tolerance=tolerance, **options)
     except ValueError as exc:
@@ -1274,8 +1591,12 @@ def _too_long(rows, substeps) -> str:
             "it without simulating)")
 
 
-def refuse_long_csv(robot, path) -> None:
+def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
     """Refuse, before reading it, a CSV too long to simulate.
+
+    The simulation streams (:func:`simulate_csv`), so only its work is
+    bounded; ``max_rows`` bounds the rows too, for a caller that holds the
+    CSV whole (``planner certify``: its runs share the columns in memory).
 
     The rows are the file's lines less the header; the steps per row those
     that keep :func:`planner.problem.highest_mode_bound` x step <= 0.5 at the
@@ -1286,8 +1607,8 @@ def refuse_long_csv(robot, path) -> None:
     ------
     ValueError
         ``path: ...`` when rows x steps per row exceeds
-        :data:`~planner.schema.MAX_SIMULATION_STEPS`, or the rows
-        :data:`~planner.schema.MAX_SIMULATION_ROWS`.
+        :data:`~planner.schema.MAX_SIMULATION_STEPS` (which also bounds the
+        rows: at least one step a row), or the rows ``max_rows``.
     """
     from .problem import highest_mode_bound
     try:
@@ -1310,12 +1631,10 @@ def refuse_long_csv(robot, path) -> None:
     substeps = max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else math.inf
     if (rows - 1) * substeps > schema.MAX_SIMULATION_STEPS:
         raise ValueError(f"{path}: {_too_long(rows, substeps)}")
-    if rows > schema.MAX_SIMULATION_ROWS:
-        raise ValueError(f"{path}: {rows} rows, more than the elastic simulation plays "
-                         f"({schema.MAX_SIMULATION_ROWS} rows, "
-                         "planner.schema.MAX_SIMULATION_ROWS, about 1.2 kB of memory each); "
-                         "split the motion or lower output.rate (planner check --no-simulate "
-                         "checks it without simulating)")
+    if max_rows is not None and rows > max_rows:
+        raise ValueError(f"{path}: {rows} rows, more than certify holds in memory for its "
+                         f"runs ({max_rows} rows, planner.schema.MAX_SIMULATION_ROWS); "
+                         "planner simulate and planner check stream it")
 
 
 # ---------------------------------------------------------------- sensitivity
@@ -1419,10 +1738,10 @@ def tilt_sensitivity(robot, rows, com_offsets=(0.005, 0.01, 0.015, 0.02),
     wall = time.perf_counter() - start
     table = []
     for (kind, value), res in zip(labels, results):
-        table.append({"kind": kind, "value": value, "start_tilt": float(res.tilt[0]),
+        table.append({"kind": kind, "value": value, "start_tilt": res.figures["start_tilt"],
                       "max_tilt": res.max_tilt, "max_rotation": res.max_rotation,
-                      "max_yaw": float(np.max(np.abs(res.rpy[:, 2]))),
-                      "max_error": res.max_error, "min_tension": float(res.min_tension.min()),
+                      "max_yaw": res.figures["max_abs_rpy"][2],
+                      "max_error": res.max_error, "min_tension": res.figures["min_tension"],
                       "slack_events": len(res.slack), "ok": res.ok})
     settings = dict(results[0].settings, case=cases[0].describe(), cases=len(cases),
                     duration=float(results[0].t[-1]))
@@ -1456,7 +1775,10 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     (:data:`CABLE_COLOURS`, :data:`CABLE_STYLES`, a label at the end of
     each curve, one for two cables of equal tension) over the planned
     rigid-cable ones (dotted), slack intervals shaded.  Built on an Agg
-    canvas, no pyplot.
+    canvas, no pyplot.  A long run's series are per-bin min/max envelopes
+    (:class:`SimResult`): the curves then draw the band each bin spans, and
+    the title says how many rows a bin holds; the figures in the titles are
+    exact either way.
 
     Parameters
     ----------
@@ -1490,10 +1812,10 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
         ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)
         ax.plot([], [], " ", label=f"tolerance\n{1e3 * result.tolerance:g} mm\n(off scale)")
     ax.set_ylabel("position error (mm)")
-    k = int(np.argmax(result.error))
-    ax.set_title(f"position error |p_sim - p_plan|: max {1e3 * result.error[k]:.3g} mm at "
-                 f"t = {t[k]:.2f} s, mean {1e3 * np.mean(result.error):.3g} mm",
-                 fontsize=10, loc="left")
+    fig_values = result.figures
+    ax.set_title(f"position error |p_sim - p_plan|: max {1e3 * result.max_error:.3g} mm at "
+                 f"t = {fig_values['max_error_time']:.2f} s, mean "
+                 f"{1e3 * fig_values['mean_error']:.3g} mm", fontsize=10, loc="left")
     ax.legend(**legend)
 
     ax = axes[1]
@@ -1528,7 +1850,7 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
     ax.set_xlabel("t (s)")
     slack = (f"{len(result.slack)} slack event(s), the first: {result.slack[0].describe()}"
              if result.slack else "no cable went slack")
-    ax.set_title(f"cable tensions: min {result.min_tension.min():.3g} N; {slack}{note}"
+    ax.set_title(f"cable tensions: min {fig_values['min_tension']:.3g} N; {slack}{note}"
                  + ("\n(dotted: planned on rigid cables; shaded: a cable slack)"
                     if result.slack else "\n(dotted: planned on rigid cables)"),
                  fontsize=10, loc="left")
@@ -1536,8 +1858,11 @@ def plot_simulation(result: SimResult, path=None, title: Optional[str] = None):
         a.grid(True, color="0.9", lw=0.6)
         a.set_xlim(t[0], t[-1])
     head = title or (("OK: " if result.ok else "NOT OK: ") + result.case.describe())
+    if result.bin_rows > 1:
+        head += (f"\n(curves: min/max envelopes of {result.bin_rows} rows a point, "
+                 f"{len(t) // 2} bins)")
     fig.suptitle(head, fontsize=11, x=0.01, ha="left")
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.tight_layout(rect=(0, 0, 1, 0.97 if result.bin_rows == 1 else 0.945))
     direct_labels(axes[2], _tension_labels(result.tensions), fontsize=8.5)
     return finish(fig, path)
 

@@ -145,16 +145,43 @@ def test_a_csv_too_long_to_simulate_is_refused_before_it_is_read(tmp_path, robot
     assert run("check", PROBLEM, path, "--no-simulate").exit_code == 0
 
 
-def test_a_csv_with_more_rows_than_the_simulation_keeps_is_refused(tmp_path, valid,
-                                                                     monkeypatch):
+def test_only_certify_refuses_a_csv_with_more_rows_than_it_holds(tmp_path, valid,
+                                                                   monkeypatch):
+    """check and simulate stream the simulation (no row limit but the step
+    limit); certify holds the CSV whole and refuses it before reading it."""
     from planner import schema
     monkeypatch.setattr(schema, "MAX_SIMULATION_ROWS", ROWS - 1)
     path = write(tmp_path, "rows.csv", valid)
-    for args in (("check", PROBLEM, path), ("simulate", PROBLEM, path)):
-        res = run(*args)
-        assert_bad_input(res, path, f"{ROWS} rows, more than the elastic simulation plays", None)
-        assert "--no-simulate" in res.stderr
-    assert run("check", PROBLEM, path, "--no-simulate").exit_code == 0
+    res = run("certify", PROBLEM, path, "--runs", 1)
+    assert_bad_input(res, path, f"{ROWS} rows, more than certify holds in memory", None)
+    assert run("check", PROBLEM, path).exit_code == 0
+    assert run("simulate", PROBLEM, path).exit_code == 0
+
+
+T_CASES = {"duplicated": (4, None, "repeats the previous"), "backwards": (4, "0.015", "goes back"),
+           "off_grid": (4, "0.0351", "off the time grid"),
+           "overflowing": (3, "1e400", "non-finite value inf")}
+
+
+@pytest.mark.parametrize("name", sorted(T_CASES))
+def test_a_malformed_t_is_the_same_json_error_naming_file_and_row(tmp_path, valid, name):
+    """check and simulate, --json: exit 2 from both, one error object with
+    the file and the line of the bad row, the same words."""
+    import json
+    row, value, text = T_CASES[name]
+    content = with_t(valid, row, valid[row - 1].split(",")[0] if value is None else value)
+    path = write(tmp_path, name + ".csv", content)
+    errors = []
+    for command in ("check", "simulate"):
+        res = run(command, PROBLEM, path, "--json")
+        assert res.exit_code == 2, res.output
+        data = json.loads(res.stdout)
+        assert data["exit"] == 2
+        err = data["error"]
+        assert err["file"] == str(path) and err["line"] == row + 1, err
+        assert text in err["message"] and err["text"].startswith(f"{path}:{row + 1}: "), err
+        errors.append(err)
+    assert errors[0] == errors[1]
 
 
 def test_the_reader_blames_the_first_bad_line(tmp_path, valid):
