@@ -77,9 +77,26 @@ omega_ax = 450.8 rad/s (71.7 Hz), omega_max = 698.4 rad/s, bound 722.9 rad/s,
 dt = 0.5 ms (omega dt = 0.36); a step four times shorter changes the
 positions by < 1e-9 m and the tensions by < 1e-5 N.
 
+Streaming
+---------
+Every run streams (:func:`simulate_stream`): a first pass over the rows
+checks them and finds the step; the second integrates them a window of
+rows at a time (:data:`WINDOW_STEPS` steps over the cases; a multiple of
+:data:`_RENORM_ROWS` rows, so the renormalisations fall where they would
+in one pass), carrying the integrator's state, the winch lag filters and
+the open slack runs over, so that any window gives the same run, bit for
+bit (up to the order of one sum, the mean error).  The figures of the
+verdict and the summary are taken while it streams
+(:mod:`planner.simrecord`); the per-row series are kept whole up to
+:data:`planner.simrecord.SERIES_ROWS` rows, as min/max envelopes beyond.
+:func:`simulate_csv` reads the file in chunks (:func:`csv_source`), so its
+memory does not grow with the rows; the work is bounded by
+:data:`planner.schema.MAX_SIMULATION_STEPS` (:func:`refuse_long_csv`).
+
 Main entries: :func:`simulate_csv` (problem file + CSV), :func:`simulate`
 (a robot and CSV columns), :func:`simulate_cases` (several parameter sets
-at once, vectorised), :func:`tilt_sensitivity`, :func:`plot_simulation`.
+at once, vectorised), :func:`simulate_stream` (the same from a source of
+row chunks), :func:`tilt_sensitivity`, :func:`plot_simulation`.
 """
 
 from __future__ import annotations
@@ -719,7 +736,13 @@ def array_source(rows):
     return lambda: iter([rows])
 
 
-def csv_source(path, chunk_rows: int = READ_CHUNK):
+#: Rows :func:`csv_source` reads at a time: a quarter of the checker's
+#: :data:`~planner.csvread.READ_CHUNK`, whose text buffers (about 2 kB a row
+#: while a chunk is parsed) would otherwise set the peak memory.
+STREAM_CHUNK = READ_CHUNK // 4
+
+
+def csv_source(path, chunk_rows: int = STREAM_CHUNK):
     """A source of :func:`simulate_stream` that reads a CSV file in chunks.
 
     Each pass reads the file again through :func:`planner.csvread.iter_csv`
@@ -1285,7 +1308,7 @@ class _Records:
         return out
 
 
-def _run_windows(robot, model, source, overview, start, rows_w, records):
+def _run_windows(robot, model, source, start, rows_w, records):
     """Integrate the CSV window by window (``rows_w`` rows each) from the
     start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
     ``records``."""
@@ -1382,7 +1405,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
                      beta=float(model.beta[k, 0]), start_residual=residuals[k],
                      slack_tension=slack_tension) for k in range(model.shape)]
     records = _Records(model, overview.rows, tolerance, slack_tension)
-    _run_windows(robot, model, source, overview, (x0, q0, nu0, offset, dt, n_sub),
+    _run_windows(robot, model, source, (x0, q0, nu0, offset, dt, n_sub),
                  window_rows or _window_rows(n_sub, model.shape), records)
     return records.results(robot, settings, tolerance)
 
