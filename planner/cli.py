@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import re
 import sys
 from importlib import resources
 
@@ -724,7 +725,6 @@ def _csv_error(exc: ValueError, csv) -> InputError:
     words unchanged; a line that does not name the file gets it in front."""
     if isinstance(exc, InputError):
         return exc
-    import re
     text, head = str(exc), f"{csv}:"
     if not text.startswith(head):
         return InputError((), text, file=str(csv))

@@ -1181,6 +1181,9 @@ def _run_case(block, single, state, cmd, param, res, size):
 #: while the window is integrated.
 WINDOW_STEPS = 1 << 16
 
+#: The pair (0, 1, 2) of each cable.
+_PAIR_OF = np.arange(6) // 2
+
 
 def _window_rows(n_sub: int, cases: int) -> int:
     """Rows of a window: :data:`WINDOW_STEPS` steps over every case, a
@@ -1238,8 +1241,6 @@ def _step_size(overview, h, omega_max, dt):
                          f"use dt <= {STEP_FACTOR / omega_bound:.3g} s")
     return dt, n_sub, omega_bound
 
-
-_PAIR_OF = np.arange(6) // 2
 
 
 class _Records:
