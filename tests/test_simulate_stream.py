@@ -71,11 +71,7 @@ def test_a_window_must_be_a_multiple_of_the_renormalisation(robot, cases, whole)
 
 def test_a_file_read_in_chunks_gives_the_run_of_its_columns(tmp_path, robot, whole):
     rows, _ = whole
-    path = tmp_path / "rest.csv"
-    with open(path, "w") as fh:
-        fh.write(",".join(ALL_COLUMNS) + "\n")
-        for k in range(len(rows["t"])):
-            fh.write(",".join(repr(float(rows[c][k])) for c in ALL_COLUMNS) + "\n")
+    path = write_csv(tmp_path / "rest.csv", rows)
     from planner.export import read_csv
     back = read_csv(path)
     ref = sim.simulate(robot, back, initial_velocity=(0.0, 0.0, 0.4))
@@ -176,3 +172,32 @@ def test_series_keep_every_row_or_envelopes(monkeypatch):
     for k, (a, b) in enumerate(((0, 7), (7, 14), (14, 20))):
         assert np.array_equal(got[2 * k], data[a:b].min(axis=0))
         assert np.array_equal(got[2 * k + 1], data[a:b].max(axis=0))
+
+
+def write_csv(path, rows):
+    with open(path, "w") as fh:
+        fh.write(",".join(ALL_COLUMNS) + "\n")
+        for k in range(len(rows["t"])):
+            fh.write(",".join(repr(float(rows[c][k])) for c in ALL_COLUMNS) + "\n")
+    return path
+
+
+def test_the_memory_of_a_streamed_file_does_not_grow_with_its_rows(tmp_path, robot,
+                                                                    monkeypatch):
+    """Peak traced memory of the simulation of a file 4 times longer: about
+    the same (the rows in memory would add 0.4 kB a row, 2.4 MB here)."""
+    import tracemalloc
+    monkeypatch.setattr(simrecord, "SERIES_ROWS", 500)
+    monkeypatch.setattr(simrecord, "SERIES_BINS", 50)
+    case = [sim.Case.of(robot)]
+    peaks = []
+    for n in (2000, 8000):
+        path = write_csv(tmp_path / f"r{n}.csv", bounce_rows(robot, n))
+        if not peaks:                   # warm up: imports, the compiled step map
+            sim.simulate_stream(robot, sim.csv_source(path, 512), case, window_rows=256)
+        tracemalloc.start()
+        res = sim.simulate_stream(robot, sim.csv_source(path, 512), case, window_rows=256)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        assert res[0].ok and len(res[0].t) <= 100
+    assert peaks[1] < 1.3 * peaks[0] + 2e5, peaks
