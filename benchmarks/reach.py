@@ -15,7 +15,7 @@ independently of the map:
   start must fail.
 
 Usage:  python benchmarks/reach.py [--step 0.1] [--extent 2] [--workers 1 2]
-                                  [--plot out/reach_sec7.png]
+                                  [--plot out/reach_sec7.png] [--no-cross-check]
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ import os
 import platform
 import tempfile
 import time
+
+import numpy as np
 
 from planner.casecache import CaseCache
 from planner.cluster import dask_client
@@ -76,6 +78,8 @@ def main():
     ap.add_argument("--extent", default="2")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--plot", default=None)
+    ap.add_argument("--no-cross-check", action="store_true",
+                    help="skip the independent check of every point")
     args = ap.parse_args()
     prob = load_problem(PROBLEM)
     start = reach_start(prob)
@@ -93,9 +97,13 @@ def main():
         tables[k] = reach_table(cases, rows)
         seeds = {c.key: rows[c.key].get("seed") for c in cases}
         t = tables[k]
+        times = np.sort([rows[c.key]["solve_time"] for c in cases])
         print(f"{k} worker(s): {walls[k]:.1f} s wall (cluster start included), "
               f"{sum(t['reachable'])} reachable of {len(cases)}, "
-              f"{walls[k] / len(cases):.2f} s per point")
+              f"{walls[k] / len(cases):.2f} s wall per point; per-point time median "
+              f"{np.median(times):.2f} s, p90 {np.quantile(times, 0.9):.2f} s, max "
+              f"{times[-1]:.1f} s, sum {times.sum():.0f} s; load average "
+              f"{os.getloadavg()[0]:.1f}", flush=True)
     first = args.workers[0]
     for k in args.workers[1:]:
         same = all(x == y or (x != x and y != y) for c in tables[first]
@@ -103,9 +111,30 @@ def main():
         print(f"speed-up {first} -> {k} workers: {walls[first] / walls[k]:.2f}x; "
               f"maps {'identical' if same else 'DIFFER'}")
     table = tables[args.workers[-1]]
+    report_blocking(table)
+    if args.plot:
+        with open(args.plot, "wb") as fh:
+            plot_reach(prob.robot, table, start, fh)
+        print(f"wrote {args.plot}")
+    if not args.no_cross_check:
+        cross_check_all(cases, table, seeds, start, args.workers[-1])
+
+
+def report_blocking(table):
+    """Print the unreachable points and what blocks them."""
+    blocks = {}
+    for x, y, b in zip(table["x"], table["y"], table["blocking"]):
+        if b:
+            blocks.setdefault(b, []).append(f"({x:g}, {y:g})")
+    print("blocking:", "; ".join(f"{b} {len(p)}: {' '.join(p)}" for b, p in sorted(blocks.items()))
+          or "none")
+
+
+def cross_check_all(cases, table, seeds, start, workers):
+    """Check every point of the map independently, on Dask, and print the failures."""
     by_case = dict(zip([c.key for c in cases], range(len(cases))))
     t0 = time.perf_counter()
-    with dask_client(workers=args.workers[-1]) as client:
+    with dask_client(workers=workers) as client:
         futures = [client.submit(cross_check, c.data, bool(table["reachable"][by_case[c.key]]),
                                  table["duration"][by_case[c.key]],
                                  None if c.parent is None else seeds[c.parent], pure=False)
@@ -117,15 +146,6 @@ def main():
           f"TOPP-RA timing: {len(problems)} failures")
     for p in problems[:20]:
         print("  " + p)
-    blocks = {}
-    for b in table["blocking"]:
-        if b:
-            blocks[b] = blocks.get(b, 0) + 1
-    print("blocking:", ", ".join(f"{b} {n}" for b, n in sorted(blocks.items())) or "none")
-    if args.plot:
-        with open(args.plot, "wb") as fh:
-            plot_reach(prob.robot, table, start, fh)
-        print(f"wrote {args.plot}")
 
 
 if __name__ == "__main__":
