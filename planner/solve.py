@@ -17,10 +17,20 @@ from .elastic import smoothing_width
 from .errors import InputError
 from .export import csv_columns
 from .gate import elastic_gate, scenarios
+from .motions.path import plan_path
+from .motions.periodic import plan_periodic
+from .motions.point_to_point import plan_point_to_point
+from .motions.transitions import verified_rest_move
 from .problem import check_problem
 from .result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
 from .smoothing import smooth
+from .trajectory import Piecewise
 
+
+#: The planner of each ``motion.type``: ``plan(robot, spec, rate, progress)``
+#: returning a :class:`Result` (point-to-point also takes ``seed``).
+PLANNERS = {"periodic": plan_periodic, "path": plan_path,
+            "point-to-point": plan_point_to_point}
 
 #: Rate at which the smoothing's change of the path is measured, Hz.
 SHIFT_RATE = 250.0
@@ -91,13 +101,8 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     """
     check_problem(problem)
     kind = problem.motion.type
-    if kind == "periodic":
-        from .motions.periodic import plan_periodic as plan
-    elif kind == "path":
-        from .motions.path import plan_path as plan
-    elif kind == "point-to-point":
-        from .motions.point_to_point import plan_point_to_point as plan
-    else:
+    plan = PLANNERS.get(kind)
+    if plan is None:
         raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
                          kind)
     if seed is not None and kind != "point-to-point":
@@ -305,9 +310,6 @@ def with_lead_in(robot, result: Result, rate: float) -> Result:
     rate : float
         Verification rate, Hz.
     """
-    from .motions.transitions import verified_rest_move
-    from .trajectory import Piecewise
-
     traj = result.trajectory
     ends = traj.evaluate([0.0, traj.duration]).p
     pieces = [traj]
