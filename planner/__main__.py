@@ -1,5 +1,26 @@
-"""``python -m planner``: the ``planner`` command (:func:`planner.cli.main`)."""
+"""``python -m planner``: the ``planner`` command (:func:`planner.cli.main`).
 
-from .cli import main
+SIGINT and SIGTERM are handled from the first moment, before the command's
+imports (a second or more): exit 130 with one line, nothing written
+(:class:`planner.cli._Interrupts` takes over once the command runs).  A
+signal that was ignored when the process started stays ignored.
+"""
+
+import os
+import signal
+import sys
+
+
+def _interrupted(signum, frame):
+    sys.stderr.write(f"planner: interrupted ({signal.Signals(signum).name}): nothing written\n")
+    sys.stderr.flush()
+    os._exit(130)
+
+
+for _sig in (signal.SIGINT, signal.SIGTERM):
+    if signal.getsignal(_sig) is not signal.SIG_IGN:
+        signal.signal(_sig, _interrupted)
+
+from .cli import main  # noqa: E402  (after the handlers, on purpose)
 
 main(prog_name="planner")

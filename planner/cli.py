@@ -245,10 +245,27 @@ def _jsonable(x):
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
+class _UsageError(click.UsageError):
+    """A usage error shown as one line, ``planner: plan: Missing argument
+    'PROBLEM' (see planner plan --help)``: the contract of exit 2, where
+    click prints the usage, a hint and the error on four."""
+
+    def __init__(self, exc: click.UsageError):
+        super().__init__(exc.format_message(), exc.ctx)
+        self.exit_code = exc.exit_code
+
+    def show(self, file=None) -> None:
+        path = self.ctx.command_path if self.ctx is not None else "planner"
+        where = path.split(" ", 1)[1] + ": " if " " in path else ""
+        text = one_line(self.format_message()).rstrip(".")
+        click.echo(f"planner: {where}{text} (see {path} --help)", err=True)
+
+
 class _Command(click.Command):
     """A command whose usage errors (a bad option value, a missing argument,
-    an unknown option: exit 2 by click) also print the JSON error object
-    when ``--json`` is among its arguments."""
+    an unknown option: exit 2 by click) are one line on stderr
+    (:class:`_UsageError`), and also print the JSON error object when
+    ``--json`` is among its arguments."""
 
     def make_context(self, info_name, args, parent=None, **extra):
         as_json = "--json" in args and any("--json" in p.opts for p in self.params)
@@ -265,13 +282,30 @@ class _Command(click.Command):
                 head = _json_head(self, info_name, {})
                 click.echo(_Output(False, True, head).json_text(
                     exc.exit_code, {}, _error_object(text, key=key)))
-            raise
+            if exc.ctx is None:              # e.g. an option's missing value
+                exc.ctx = click.Context(self, info_name=info_name, parent=parent)
+            raise _UsageError(exc) from None
 
 
 class _Group(click.Group):
-    """The ``planner`` group: its commands are :class:`_Command`."""
+    """The ``planner`` group: its commands are :class:`_Command`; its own
+    usage errors (an unknown command or option) are one line too."""
 
     command_class = _Command
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.exceptions.NoArgsIsHelpError:
+            raise                        # `planner` alone: the help, as click shows it
+        except click.UsageError as exc:
+            raise _UsageError(exc) from None
+
+    def resolve_command(self, ctx, args):
+        try:
+            return super().resolve_command(ctx, args)
+        except click.UsageError as exc:
+            raise _UsageError(exc) from None
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

@@ -252,3 +252,25 @@ def test_unwritable_targets_are_bad_input_before_planning(tmp_path, target):
 def test_missing_csv_is_one_line_exit_2(tmp_path):
     res = run("check", "problems/circle_sec7.yaml", tmp_path / "none.csv")
     assert res.exit_code == 2 and "none.csv" in res.output and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("args, words", [
+    ([], "plan: Missing argument 'PROBLEM'"),
+    (["problems/p2p_single_sec7.yaml", "--bogus"], "plan: No such option '--bogus'"),
+    (["problems/p2p_single_sec7.yaml", "--plot"], "plan: Option '--plot' requires an argument"),
+], ids=["missing", "unknown", "no-value"])
+def test_usage_errors_are_one_line(args, words):
+    """click prints usage, hint and error on four lines; the contract is one."""
+    res = CliRunner().invoke(main, ["plan", *args], prog_name="planner")
+    assert res.exit_code == 2
+    assert res.stderr.splitlines() == [f"planner: {words} (see planner plan --help)"]
+
+
+def test_usage_errors_of_the_group_are_one_line_and_no_command_shows_the_help():
+    res = CliRunner().invoke(main, ["nothing"], prog_name="planner")
+    assert (res.exit_code, res.stderr.splitlines()) == (
+        2, ["planner: No such command 'nothing' (see planner --help)"])
+    res = CliRunner().invoke(main, ["reach", "problems/p2p_single_sec7.yaml", "--step", "abc"])
+    assert res.exit_code == 2 and len(res.stderr.splitlines()) == 1
+    assert "--step" in res.stderr and "'abc'" in res.stderr
+    assert "Commands:" in CliRunner().invoke(main, []).output

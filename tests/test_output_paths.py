@@ -2,6 +2,7 @@
 ``-o -``, a run's files put in place together or not at all, SIGINT and
 SIGTERM, two runs writing the same pair, a full disk."""
 
+import importlib
 import errno
 import hashlib
 import json
@@ -24,7 +25,7 @@ from planner import export, load_problem
 from planner.cli import main
 from planner.export import ALL_COLUMNS, _atomic_write, read_csv
 
-solving = sys.modules["planner.solve"]      # planner.solve is also the function
+solving = importlib.import_module("planner.solve")      # planner.solve is also the function
 
 ROOT = Path(__file__).resolve().parent.parent
 QUICK = ROOT / "problems" / "p2p_single_sec7.yaml"       # ~5 s to plan
@@ -518,6 +519,31 @@ def test_a_signal_while_planning_exits_130_with_one_line(tmp_path, sig):
     assert lines(stderr) == [f"planner: interrupted ({sig.name}): nothing written"]
     assert listing(tmp_path) == []
 
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_starting_exits_130_with_one_line(tmp_path, sig):
+    """0.3 s after the start, ``python -m planner`` is still importing (a
+    second or more under load): the handler is already there."""
+    proc = _start([sys.executable, "-m", "planner", "plan", str(SLOW), "-o", "x.csv"],
+                  tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130, (stdout, stderr)
+    assert lines(stderr) == [f"planner: interrupted ({sig.name}): nothing written"]
+    assert listing(tmp_path) == []
+
+
+def test_importing_planner_imports_nothing_heavy():
+    """What makes the start quick: the package's names are imported when used."""
+    code = ("import sys, planner; heavy = [m for m in ('numpy', 'planner.solve', "
+            "'planner.cli', 'casadi') if m in sys.modules]; print(heavy); "
+            "assert planner.verify.__module__ == 'planner.verify'; print(planner.schema.MAX_CYCLES)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[0] == "[]"
 
 SLOW_WRITE = """
 import pathlib, sys, time

@@ -17,6 +17,7 @@ Seeded (``derandomize``), 1,750 generated cases (450 + 180 + 600 + 400 + 120):
 """
 
 import copy
+import importlib
 import json
 import math
 import os
@@ -196,7 +197,7 @@ class Planned(Exception):
 
 @pytest.fixture(scope="module")
 def no_planning():
-    solving = sys.modules["planner.solve"]          # planner.solve is also the function
+    solving = importlib.import_module("planner.solve")          # planner.solve is also the function
 
     def solve(*args, **kwargs):
         raise Planned()
