@@ -23,7 +23,6 @@ import math
 import os
 import shutil
 import string
-import sys
 from pathlib import Path
 
 import numpy as np
