@@ -676,6 +676,19 @@ def _check_rest_ends(robot, trajectory) -> None:
                 f"{np.round(ends.p[k], 6).tolist()} m, t = {ends.t[k]:.6g} s, outside it")
 
 
+def _check_path_name(path) -> None:
+    """ValueError for a file name that cannot be a new regular file: empty,
+    with a NUL byte, ending in a separator, or an existing folder."""
+    name = os.fspath(path)
+    if isinstance(name, bytes):
+        raise TypeError(f"path must be a str or os.PathLike of str, got bytes {name!r:.40}")
+    if name == "" or "\0" in name:
+        raise ValueError(f"path {name!r:.60} is " + ("empty" if name == "" else
+                                                     "a name with a NUL byte"))
+    if name.endswith(("/", os.sep)) or os.path.isdir(name):
+        raise ValueError(f"path {name!r:.60} names a folder, not a file")
+
+
 def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
                force: bool = False, source=None, simulate: bool = True):
     """Verify a trajectory and write the controller CSV and its JSON sidecar.
@@ -744,6 +757,12 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     if not (hasattr(path, "write") or isinstance(path, (str, os.PathLike))):
         raise TypeError(f"path must be a file name or a text file object, got "
                         f"{type(path).__name__}")
+    for name, flag in (("force", force), ("simulate", simulate)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise TypeError(f"{name} must be True or False, got {type(flag).__name__} "
+                            f"{flag!r:.40}")
+    if not hasattr(path, "write"):
+        _check_path_name(path)
     winch = _require_winch(robot)
     rate = sample_rate(rate)
     stream = path if hasattr(path, "write") else None

@@ -41,7 +41,29 @@ def sample_rate(rate) -> float:
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate must be a positive finite number of samples per second (Hz), "
                          f"got {rate}")
+    if not math.isfinite(1.0 / rate):
+        raise ValueError(f"rate must be a positive finite number of samples per second (Hz) "
+                         f"whose sample period 1 / rate is finite, got {rate}")
     return rate
+
+
+def times(t) -> np.ndarray:
+    """``t`` (s, a number or shape (N,)) as a 1-D float array: TypeError for
+    None or what is not numbers, ValueError for a non-finite time or more
+    than one dimension."""
+    if t is None:
+        raise TypeError("t must be a time or an array of times, s, got None")
+    try:
+        arr = np.atleast_1d(np.asarray(t, dtype=float))
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"t must be a time or an array of times, s, got "
+                        f"{type(t).__name__} {t!r:.40} ({exc})") from None
+    if arr.ndim != 1:
+        raise ValueError(f"t must be a time or a 1-D array of times, s, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        k = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise ValueError(f"t must hold finite times, s: t[{k}] = {arr[k]}")
+    return arr
 
 
 @dataclass
@@ -97,8 +119,9 @@ class Trajectory:
     def evaluate(self, t) -> Samples:
         """Evaluate at times ``t`` (s, shape (N,)); times outside [0, duration]
         are clamped to the end states, with zero velocity, acceleration and jerk
-        beyond the ends."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        beyond the ends.  TypeError for None or what is not numbers,
+        ValueError for a non-finite time (:func:`times`)."""
+        t = times(t)
         inside = np.clip(t, 0.0, self.duration)
         p, v, a, j = (np.array(x, dtype=float).reshape(-1, 3) for x in self._func(inside))
         outside = (t < 0) | (t > self.duration)

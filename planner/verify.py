@@ -249,13 +249,15 @@ def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Repor
     InputError
         (a ValueError) for arrays of the wrong shape (``t`` not (N,), the
         others not (N, 3) with the N of ``t``, e.g. (3, N)), no sample, values
-        that are not numbers or not finite; the message names the argument
-        and the shapes (:func:`samples_of`).
+        that are not numbers or not finite, times that do not increase
+        strictly; the message names the argument and the shapes
+        (:func:`samples_of`).
     """
     t, p, pdd, v, jerk = samples_of(robot, t, p, pdd, v, jerk)
     stream = VerifyStream(robot, v is not None, jerk is not None, commanded)
-    stream.add(t, p, pdd, v, jerk)
-    return stream.report()
+    with np.errstate(over="ignore", invalid="ignore"):   # huge values: margins of -inf
+        stream.add(t, p, pdd, v, jerk)
+        return stream.report()
 
 
 class VerifyStream:
@@ -364,8 +366,9 @@ def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
     TypeError
         When ``robot`` is not a :class:`planner.Robot` or a required array is None.
     InputError
-        (a ValueError) naming the argument: not numbers, ``t`` not 1-D, an
-        array not (N, 3), lengths that disagree, no sample, a non-finite value.
+        (a ValueError) naming the argument: not numbers, ``t`` not 1-D or not
+        strictly increasing, an array not (N, 3), lengths that disagree, no
+        sample, a non-finite value.
     """
     if not isinstance(robot, Robot):
         raise TypeError(f"robot must be a planner.Robot, got {type(robot).__name__}")
@@ -390,6 +393,11 @@ def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
             k = int(np.flatnonzero(~np.isfinite(x).reshape(n, -1).all(axis=1))[0])
             raise InputError((name,), f"holds a non-finite value at sample {k}",
                              x[k].tolist())
+    back = np.flatnonzero(~(np.diff(t) > 0))
+    if len(back):
+        k = int(back[0])
+        raise InputError(("t",), f"must increase strictly: t[{k + 1}] = {t[k + 1]!r} after "
+                         f"t[{k}] = {t[k]!r}")
     return tuple(out)
 
 

@@ -175,6 +175,8 @@ def test_export_at_a_fine_rate_checks_at_that_rate(robot, tmp_path):
     ("path", None, TypeError), ("path", 3, TypeError),
     ("rate", None, TypeError), ("rate", "1000", TypeError), ("rate", [1000], TypeError),
     ("rate", True, TypeError), ("rate", 0, ValueError), ("rate", float("nan"), ValueError),
+    ("rate", 5e-324, ValueError), ("path", "", ValueError), ("path", "x\0.csv", ValueError),
+    ("path", b"x.csv", TypeError),
 ])
 def test_export_refuses_wrong_arguments(robot, tmp_path, arg, value, kind):
     args = dict(robot=robot, trajectory=smooth_bump(robot, depth=1e-6), path=tmp_path / "x.csv",
@@ -185,15 +187,49 @@ def test_export_refuses_wrong_arguments(robot, tmp_path, arg, value, kind):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("arg, value", [("force", "no"), ("simulate", "yes"), ("force", None)])
+def test_export_refuses_a_flag_that_is_not_a_bool(robot, tmp_path, arg, value):
+    args = {"force": False, "simulate": False, arg: value}
+    with pytest.raises(TypeError, match=arg):
+        export_csv(robot, smooth_bump(robot, depth=1e-6), tmp_path / "x.csv", rate=100.0,
+                   **args)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("folder", ["", "/"])
+def test_export_refuses_a_folder_before_verifying(robot, tmp_path, folder):
+    with pytest.raises(ValueError, match="folder"):
+        export_csv(robot, smooth_bump(robot, depth=1e-6), str(tmp_path) + folder, rate=100.0,
+                   simulate=False)
+    assert list(tmp_path.iterdir()) == []
+
+
 # ------------------------------------------------------------------ Trajectory.sample
 @pytest.mark.parametrize("rate, kind", [
     (None, TypeError), ("100", TypeError), ([100], TypeError), (True, TypeError),
     (1j, TypeError), (np.array([100.0]), TypeError), (0, ValueError), (-1.0, ValueError),
     (float("nan"), ValueError), (float("inf"), ValueError), (1e300, ValueError),
+    (5e-324, ValueError),
 ])
 def test_sample_refuses_a_bad_rate(robot, rate, kind):
     with pytest.raises(kind, match="rate|samples"):
         smooth_bump(robot).sample(rate)
+
+
+@pytest.mark.parametrize("t, kind", [
+    (None, TypeError), ("x", TypeError), (float("nan"), ValueError),
+    ([0.1, float("inf")], ValueError), ([[0.1, 0.2]], ValueError), (np.zeros((2, 2)), ValueError),
+])
+def test_evaluate_refuses_times_that_are_not_finite_numbers(robot, t, kind):
+    with pytest.raises(kind, match="t "):
+        smooth_bump(robot)(t)
+
+
+@pytest.mark.parametrize("t", [[0.0, 0.5, 0.5, 1.0], [1.0, 0.5, 0.0]])
+def test_verify_refuses_times_that_do_not_increase(robot, t):
+    n = len(t)
+    with pytest.raises(InputError, match="t: must increase strictly"):
+        verify(robot, t, np.tile(robot.home, (n, 1)), np.zeros((n, 3)))
 
 
 def test_sample_refuses_too_many_samples_before_making_them():
