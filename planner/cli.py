@@ -636,6 +636,11 @@ def _check_output(target) -> None:
         raise target.error("is an empty file name")
     if "\0" in path:
         raise target.error("contains a NUL byte")
+    try:
+        os.fsencode(path)
+    except UnicodeError:
+        raise target.error("cannot be a file name here: it holds a character the file "
+                           "system cannot store (an unpaired surrogate)") from None
     if target.key == ("--plot",) and path == "-":
         raise target.error("a picture cannot go to stdout: give a file name "
                            "(./- for a file named -)")

@@ -228,6 +228,20 @@ def test_a_default_from_the_problem_file_is_checked_and_named(tmp_path, monkeypa
     assert Path("self.yaml").read_text() == text
 
 
+def test_a_name_the_file_system_cannot_store_is_bad_input(tmp_path, monkeypatch, no_planning):
+    """``csv: "\\ud800.csv"`` (a YAML escape) is a str with an unpaired
+    surrogate: no file can have that name."""
+    monkeypatch.chdir(tmp_path)
+    text = QUICK.read_text().replace("csv: out/p2p_single_sec7.csv", 'csv: "\\ud800.csv"')
+    Path("s.yaml").write_text(text)
+    res = run("plan", "s.yaml")
+    assert res.exit_code == 2
+    assert lines(res.output) == ["planner: s.yaml: output.csv = '\\ud800.csv': cannot be a file "
+                                 "name here: it holds a character the file system cannot store "
+                                 "(an unpaired surrogate)"]
+    assert sorted(os.listdir()) == ["s.yaml"]
+
+
 PLOT_CASES = ["problem", "fifo", "symlink", "trailing_slash", "nul", "dash", "missing_folders"]
 
 
