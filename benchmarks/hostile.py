@@ -251,7 +251,12 @@ def table(results) -> str:
 
 
 def describe(r) -> str:
-    argv = r["argv"] if isinstance(r["argv"], str) else shlex.join(map(str, r["argv"]))
+    if isinstance(r["argv"], str):               # a snippet: its call
+        argv = "python -c: " + " | ".join(line.strip() for line in r["argv"].splitlines()
+                                          if line.startswith("    ") and "=" in line
+                                          and "msg" not in line)
+    else:
+        argv = shlex.join(map(str, r["argv"]))
     argv = argv if len(argv) < 300 else argv[:300] + "..."
     return (f"[{r['kind']}] exit {r['code']}: {'; '.join(r['broken'])}\n    $ {argv}\n"
             f"    stderr: {r['stderr'][:200]!r}")

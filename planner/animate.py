@@ -37,6 +37,10 @@ MAX_FRAMES = 2000
 DEFAULT_FPS = 25
 #: Largest ``fps`` accepted (a GIF counts time in 1/100 s).
 MAX_FPS = 100
+#: Smallest ``fps`` accepted (a frame every 100 s at most).
+MIN_FPS = 0.01
+#: Range of ``speed``, seconds of motion per second of animation.
+MIN_SPEED, MAX_SPEED = 1e-3, 1e6
 #: What :func:`save` writes, by the file's suffix.
 FORMATS = (".gif", ".mp4", ".html")
 #: Columns read from the CSV (the tensions ``tau_1`` .. ``tau_6`` too, when
@@ -52,9 +56,10 @@ def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
     t : array_like, shape (N,)
         The CSV's times, s, increasing, from 0.
     fps : float
-        Frames per second of the animation, 0 < fps <= :data:`MAX_FPS`.
+        Frames per second of the animation, :data:`MIN_FPS` <= fps <= :data:`MAX_FPS`.
     speed : float
-        Seconds of motion per second of animation (1: real time), > 0.
+        Seconds of motion per second of animation (1: real time), from
+        :data:`MIN_SPEED` to :data:`MAX_SPEED`.
 
     Returns
     -------
@@ -69,11 +74,12 @@ def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
         frames (checked before any frame is made).
     """
     t = np.asarray(t, dtype=float).reshape(-1)
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= MAX_FPS):
-        raise InputError(("fps",), f"must be a number of frames per second in (0, {MAX_FPS}]",
-                         fps)
-    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
-        raise InputError(("speed",), "must be a finite number > 0 (1: real time)", speed)
+    if not (isinstance(fps, (int, float)) and MIN_FPS <= fps <= MAX_FPS):
+        raise InputError(("fps",), f"must be a number of frames per second in [{MIN_FPS:g}, "
+                         f"{MAX_FPS}]", fps)
+    if not (isinstance(speed, (int, float)) and MIN_SPEED <= speed <= MAX_SPEED):
+        raise InputError(("speed",), f"must be a number in [{MIN_SPEED:g}, {MAX_SPEED:g}] "
+                         "(seconds of motion per second of animation; 1: real time)", speed)
     step = speed / fps                                      # s of motion per frame
     duration = float(t[-1] - t[0]) if len(t) else 0.0
     count = math.floor(duration / step + 1e-9) + 1

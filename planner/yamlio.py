@@ -19,9 +19,11 @@ are text: ``3:`` or ``yes:`` is the key ``"3"`` or ``"yes"``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
+import os
 import re
+import select
+import stat
+from dataclasses import dataclass, field
 
 import yaml
 
@@ -289,11 +291,35 @@ def parse_yaml(text: str, path: str = "<string>") -> YamlDocument:
     return _parse(text, path)
 
 
+#: Seconds a FIFO (a named pipe) given as a file may stay silent before it
+#: is refused: without a writer, opening it would wait forever.
+FIFO_WAIT = 5.0
+
+
+def _open_waiting(path) -> int:
+    """A descriptor of ``path`` open for blocking reads; a FIFO that nothing
+    writes to within :data:`FIFO_WAIT` seconds is an :class:`InputError`."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        if stat.S_ISFIFO(os.fstat(fd).st_mode) and hasattr(select, "poll"):
+            poll = select.poll()
+            poll.register(fd, select.POLLIN)
+            if not poll.poll(FIFO_WAIT * 1000):
+                raise InputError((), f"a FIFO that nothing was written to within "
+                                 f"{FIFO_WAIT:g} s: not a problem file", file=str(path))
+        os.set_blocking(fd, True)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
 def read_file(path) -> bytes:
     """The bytes of a file; an unreadable one, or one larger than
-    :data:`MAX_FILE_BYTES`, is an :class:`InputError` naming it."""
+    :data:`MAX_FILE_BYTES`, is an :class:`InputError` naming it, and so is
+    a FIFO that nothing writes to (:func:`_open_waiting`)."""
     try:
-        with open(path, "rb") as fh:
+        with os.fdopen(_open_waiting(path), "rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise InputError((), f"cannot read the file: {exc.strerror or exc}",

@@ -48,7 +48,8 @@ def test_the_frame_count_is_bounded_before_any_frame_is_made():
     with pytest.raises(InputError, match=f"2501 frames, more than {MAX_FRAMES}"):
         frame_rows(t, fps=25)
     assert len(frame_rows(t, fps=25, speed=2.0)) == 1251
-    for fps, speed in ((0, 1), (float("nan"), 1), (500, 1), (25, 0), (25, float("inf"))):
+    for fps, speed in ((0, 1), (float("nan"), 1), (500, 1), (25, 0), (25, float("inf")),
+                       (1e-308, 1), (25, 1e-308), (25, 1e308), (25, float("nan"))):
         with pytest.raises(InputError):
             frame_rows(t, fps=fps, speed=speed)
 

@@ -441,3 +441,35 @@ def test_validate_keeps_its_contract_on_mutated_files(scratch, raw):
         assert len(lines) == 1, res.stderr
         assert lines[0].startswith("planner: ") and str(path) in lines[0], lines[0]
         assert lines[0].isprintable(), repr(lines[0])
+
+
+def test_a_fifo_nobody_writes_to_is_refused(tmp_path):
+    """After yamlio.FIFO_WAIT s (a blocking open would wait for a writer forever)."""
+    import os
+    import subprocess
+    import sys
+    fifo = tmp_path / "problem.yaml"
+    os.mkfifo(fifo)
+    res = subprocess.run([sys.executable, "-m", "planner", "validate", str(fifo)],
+                         capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert res.returncode == 2
+    assert len(res.stderr.splitlines()) == 1 and str(fifo) in res.stderr
+    assert "nothing was written" in res.stderr
+
+
+def test_a_fifo_being_written_is_read_whole(tmp_path):
+    import os
+    import threading
+    fifo = tmp_path / "problem.yaml"
+    os.mkfifo(fifo)
+
+    def write():
+        with open(fifo, "w") as fh:
+            fh.write(P2P)
+    writer = threading.Thread(target=write)
+    writer.start()
+    try:
+        assert load_problem(fifo).motion.type == "point-to-point"
+    finally:
+        writer.join(timeout=10)
