@@ -828,6 +828,8 @@ API_CALL = """
 try:
 {setup}
     value = {call}
+except (planner.InfeasibleError, planner.export.SimulationError) as exc:
+    print('infeasible:', exc); sys.exit(0)     # a well-formed call, a motion refused
 except (TypeError, ValueError) as exc:
     msg = str(exc).strip()
     if not msg or len(msg.splitlines()) != 1:

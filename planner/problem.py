@@ -136,8 +136,12 @@ def check_problem(problem) -> None:
                             f"got {type(getattr(problem, name)).__name__}")
     try:
         with np.errstate(all="ignore"):
-            spec = schema.validate(type(problem.motion), problem.motion.model_dump(), ("motion",))
-            output = schema.validate(schema.OutputSpec, problem.output.model_dump(), ("output",))
+            # Fields set in code to a wrong type are the schema's to refuse,
+            # without pydantic's serializer warnings on the way.
+            spec = schema.validate(type(problem.motion), problem.motion.model_dump(
+                warnings=False), ("motion",))
+            output = schema.validate(schema.OutputSpec, problem.output.model_dump(
+                warnings=False), ("output",))
             _check_motion(problem.robot, spec)
             _check_work(problem.robot, spec, output)
     except InputError as err:

@@ -272,6 +272,20 @@ def test_solve_checks_a_problem_changed_in_code(target, key, words):
     assert str(err.value).startswith(str(P2P))
 
 
+@pytest.mark.parametrize("key, value", [("start", "x"), ("targets", np.zeros((1, 3))),
+                                        ("objective", 3)])
+def test_a_field_of_the_wrong_type_set_in_code_is_refused_without_warnings(key, value):
+    """pydantic warned (UserWarning, "serialized value may not be as
+    expected") on its way to the schema's refusal."""
+    import warnings
+    prob = load_problem(P2P)
+    setattr(prob.motion, key, value)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InputError, match=key):
+            solve(prob)
+
+
 def test_solve_checks_the_work_of_a_problem_changed_in_code():
     prob = load_problem(CIRCLE)
     busy = dataclasses.replace(prob, motion=prob.motion.model_copy(update={"cycles": 1000}),
