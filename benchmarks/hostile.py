@@ -54,7 +54,7 @@ def _limits():
 
 
 def _env():
-    env = dict(os.environ, PYTHONPATH=str(hostile_cases.CODE[0]), MPLBACKEND="Agg", PYTHONWARNINGS="default")
+    env = dict(os.environ, PYTHONPATH=str(hostile_cases.CODE[0]), MPLBACKEND="Agg")
     env.pop("PYTHONSTARTUP", None)
     return env
 

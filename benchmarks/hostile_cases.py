@@ -227,9 +227,12 @@ def parser_shape(ctx):
         path, node = pick(rng, named if i % 2 and named else found)
         new = pick(rng, [f"[{node.value}]", f"{{{node.value}: 1}}", "[]", "{}",
                          f"[[{node.value}]]", f"- {node.value}"])
-        if new.startswith("- "):
+        key = key_text(path)
+        if new.startswith("- "):                 # a block list: a syntax error in a flow one
+            key = None if text[:node.start_mark.index].count("[") > \
+                text[:node.start_mark.index].count("]") else key
             new = "\n" + " " * (node.start_mark.column + 2) + new
-        yield validate_case("parser-shape", splice(text, node, new), key=key_text(path))
+        yield validate_case("parser-shape", splice(text, node, new), key=key)
 
 
 def parser_newline_keys(ctx):
@@ -369,7 +372,9 @@ def work_limits(ctx):
         specs.append(("figure_eight_sec7", _both(_set(("motion", "shape"), "points"),
                      _set(("motion", "points"), pts)), "points"))
     for seed, change, key in specs:
-        yield validate_case("work-limits", edited(ctx, seed, change), key=key)
+        text = edited(ctx, seed, change)
+        big = len(text.encode()) > 1 << 20               # refused as a file too large
+        yield validate_case("work-limits", text, key=None if big else key)
 
 
 def _at_load(ctx, seed, path, values_, load=0.98):
@@ -439,10 +444,8 @@ def work_sweep(ctx):
         "vary: {robot.mass: {from: 1, to: 4, num: 2.5}}",
         "vary: {robot.mass: {from: 1, to: 4}}",
         "vary: {robot.mass: [" + ", ".join(["2.0"] * 30000) + "]}",
-        "vary: {robot.mass: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10], robot.gravity: [9, 9.1, 9.2, 9.3, "
-        "9.4, 9.5, 9.6, 9.7, 9.8, 9.9], robot.limits.singularity_margin: [0.1, 0.11, 0.12, "
-        "0.13, 0.14, 0.15, 0.16, 0.17, 0.18, 0.19, 0.2, 0.21, 0.22, 0.23, 0.24, 0.25, 0.26, "
-        "0.27, 0.28, 0.29, 0.3]}",
+        "vary: {robot.mass: {from: 1, to: 4, num: 30}, robot.gravity: {from: 9, to: 10, "
+        "num: 30}, robot.limits.singularity_margin: {from: 0.1, to: 0.3, num: 30}}",
         "vary: {robot.mas: [1]}",
         "vary: {robot.mass: []}",
         "vary: {}",

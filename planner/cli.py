@@ -18,6 +18,7 @@ import sys
 from importlib import resources
 
 import click
+import numpy as np
 
 from . import __version__
 from .errors import InputError, one_line
@@ -52,7 +53,9 @@ def _options(func):
     def wrapper(*args, quiet=False, as_json=False, **kwargs):
         ctx = click.get_current_context()
         out = _Output(quiet, as_json, _json_head(ctx.command, ctx.info_name, kwargs))
-        with _Interrupts(out) as interrupts:
+        # numpy's overflow and invalid-value warnings say nothing to a user of the
+        # command: a bad number is refused at its key, an infeasible motion says why.
+        with _Interrupts(out) as interrupts, np.errstate(all="ignore"):
             try:
                 payload = func(*args, out=out, **kwargs) or {}
             except InputError as err:

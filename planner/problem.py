@@ -84,8 +84,7 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
         if not isinstance(motion, dict):
             raise InputError(("motion",), "must be a mapping with a 'type' key", motion)
         if "type" not in motion:
-            raise InputError(("motion", "type"), "required key is missing: one of "
-                             + ", ".join(schema.MOTIONS))
+            _refuse_untyped(motion)
         kind = motion["type"]
         if not isinstance(kind, str) or kind not in schema.MOTIONS:
             what = "" if isinstance(kind, str) else \
@@ -106,6 +105,21 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
             schema.UncertaintySpec, block, ("uncertainty",)).model_dump())
         robot.uncertainty = uncertainty
     return Problem(robot, spec, output, name, uncertainty=uncertainty)
+
+
+def _refuse_untyped(motion: dict) -> None:
+    """The error of a motion without ``type``: at a misspelt key beside it
+    (none of the motions takes it), naming both, else at ``motion.type``."""
+    known = sorted(set().union(*(spec.model_fields for spec in schema.MOTIONS.values())))
+    kinds = ", ".join(schema.MOTIONS)
+    for key in motion:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.75)
+            hint = f" (did you mean `{close[0]}`?)" if close else \
+                " (check its spelling in the problem-file reference)"
+            raise InputError(("motion", key), f"unknown key `{key}`{hint}; and the required "
+                             f"key `motion.type` ({kinds}) is missing")
+    raise InputError(("motion", "type"), f"required key is missing: one of {kinds}")
 
 
 def check_problem(problem) -> None:

@@ -473,3 +473,18 @@ def test_a_fifo_being_written_is_read_whole(tmp_path):
         assert load_problem(fifo).motion.type == "point-to-point"
     finally:
         writer.join(timeout=10)
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("  type: point-to-point", "  Type: point-to-point", "Type"),
+    ("  objective: min-time", "  objectiv: min-time", "objectiv"),
+])
+def test_a_misspelt_key_beside_a_missing_type_names_both(tmp_path, old, new, key):
+    text = P2P.replace("  type: point-to-point", "", 1) if key != "Type" else P2P
+    path = tmp_path / "p.yaml"
+    path.write_text(text.replace(old, new, 1))
+    res = run("validate", path)
+    assert res.exit_code == 2
+    line, = res.output.splitlines()
+    assert f"motion.{key}: unknown key `{key}`" in line and "`motion.type`" in line, line
+    assert f"(did you mean `{key.lower() if key == 'Type' else 'objective'}`?)" in line
