@@ -274,3 +274,17 @@ def test_usage_errors_of_the_group_are_one_line_and_no_command_shows_the_help():
     assert res.exit_code == 2 and len(res.stderr.splitlines()) == 1
     assert "--step" in res.stderr and "'abc'" in res.stderr
     assert "Commands:" in CliRunner().invoke(main, []).output
+
+
+def test_an_ellipse_through_plane_pi_is_infeasible_without_numpy_warnings(tmp_path):
+    """Its first point is A*_12, on plane Pi: zero cable lengths divided by
+    in the winch rates printed RuntimeWarnings before the exit-1 line."""
+    import warnings
+    problem = edited_problem(tmp_path, "pi.yaml", "  u: [0.6, 0.0, 0.0]",
+                             "  u: [0.0, -0.46188021535170065, 1.2]")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = run("plan", problem, "-o", tmp_path / "x.csv", "-q")
+    assert res.exit_code == 1 and "no frequency is feasible" in res.output
+    assert [w for w in caught if issubclass(w.category, RuntimeWarning)] == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pi.yaml"]
