@@ -40,7 +40,7 @@ MAX_FPS = 100
 #: Smallest ``fps`` accepted (a frame every 100 s at most).
 MIN_FPS = 0.01
 #: Range of ``speed``, seconds of motion per second of animation.
-MIN_SPEED, MAX_SPEED = 1e-3, 1e6
+MIN_SPEED, MAX_SPEED = 1e-6, 1e6
 #: What :func:`save` writes, by the file's suffix.
 FORMATS = (".gif", ".mp4", ".html")
 #: Columns read from the CSV (the tensions ``tau_1`` .. ``tau_6`` too, when

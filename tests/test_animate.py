@@ -88,7 +88,7 @@ def test_the_command_writes_a_gif_and_an_html_page(tmp_path, csv):
     (["-o", "-"], "--output = '-': an animation cannot go to stdout"),
     (["-o", "{tmp}/a.gif", "--fps", "0"], "--fps = 0.0: must be a number of frames"),
     (["-o", "{tmp}/a.gif", "--speed", "1e-4"], "more than 2000: raise the speed"),
-    (["-o", "{tmp}/a.gif", "--speed", "nan"], "--speed = nan: must be a finite number"),
+    (["-o", "{tmp}/a.gif", "--speed", "nan"], "--speed = nan: must be a number in"),
     (["-o", "{tmp}/no/such/a.gif"], "does not exist"),
     (["-o", "{csv}"], "must end in .gif, .mp4, .html"),
 ])

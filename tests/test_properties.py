@@ -387,7 +387,7 @@ def test_verify_passes_what_is_well_formed_and_names_what_is_not(robot, n, seed,
     length = {"short": n - 1, "long": n + 1}
     ok = all(args[name] is None and name in ("v", "jerk")
              or (ARRAY_KINDS[k] or k in length) and length.get(k, n) == length.get(kinds[0], n)
-             for name, k in zip(names, kinds))
+             for name, k in zip(names, kinds)) and _increasing(args["t"])
     try:
         report = verify(robot, **args)
     except TypeError as exc:
@@ -401,6 +401,15 @@ def test_verify_passes_what_is_well_formed_and_names_what_is_not(robot, n, seed,
         assert ok, kinds
         assert report.samples == length.get(kinds[0], n)       # as many as t holds
         assert set(report.constraints) >= {"tension", "interference"}
+
+
+def _increasing(t) -> bool:
+    """Whether times ``t`` increase strictly (verify refuses them otherwise:
+    rounded to integers, booleans, or one appended at the end)."""
+    try:
+        return bool(np.all(np.diff(np.asarray(t, dtype=float).reshape(-1)) > 0))
+    except (TypeError, ValueError):
+        return False
 
 
 def _still(t):
