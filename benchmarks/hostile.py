@@ -120,7 +120,8 @@ def _contract(case, code, out, err, folder, before, problem_hash) -> list:
     temps = sorted(p for p in after if p.endswith(".tmp"))
     if temps:
         broken.append(f"temporary files left: {temps[:3]}")
-    if code not in (0, None) and case.runner not in ("api", "race"):
+    done = code == 130 and "nothing written" not in text_err   # interrupted after its renames
+    if code not in (0, None) and case.runner not in ("api", "race") and not done:
         new = sorted(after - before)
         if new:
             broken.append(f"new files after exit {code}: {new[:3]}")

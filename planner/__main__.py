@@ -17,6 +17,10 @@ def _interrupted(signum, frame):
     os._exit(130)
 
 
+#: Marks the handler as this one: once the command is over, signals are ignored
+#: (:class:`planner.cli._Interrupts`).
+_interrupted.planner_startup = True
+
 for _sig in (signal.SIGINT, signal.SIGTERM):
     if signal.getsignal(_sig) is not signal.SIG_IGN:
         signal.signal(_sig, _interrupted)

@@ -203,7 +203,11 @@ class _Interrupts:
     def __exit__(self, *exc):
         import signal
         for sig, old in self.saved.items():
-            signal.signal(sig, old)
+            # Under ``python -m planner`` the command is over: a signal during
+            # the interpreter's teardown must not turn its exit code into 130
+            # or a kill (the teardown resets handlers but not SIG_IGN).
+            signal.signal(sig, signal.SIG_IGN if getattr(old, "planner_startup", False)
+                          else old)
         self.saved.clear()
         return False
 

@@ -559,6 +559,21 @@ def test_importing_planner_imports_nothing_heavy():
     assert res.returncode == 0, res.stderr
     assert res.stdout.splitlines()[0] == "[]"
 
+
+def test_after_the_command_signals_are_ignored_under_python_m_planner(tmp_path):
+    """The interpreter's teardown resets Python handlers to the default (a
+    SIGTERM then killed a finished run, -15); SIG_IGN it keeps."""
+    code = ("import atexit, runpy, signal, sys; atexit.register(lambda: print("
+            "signal.getsignal(signal.SIGTERM) == signal.getsignal(signal.SIGINT) "
+            "== signal.SIG_IGN)); "
+            f"sys.argv = ['planner', 'validate', {str(QUICK)!r}]; "
+            "runpy.run_module('planner', run_name='__main__', alter_sys=True)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[-1] == "True"
+
+
 SLOW_WRITE = """
 import pathlib, sys, time
 import planner.export as ex
