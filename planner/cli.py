@@ -19,6 +19,7 @@ import sys
 from importlib import resources
 
 import click
+import numpy as np
 
 from . import __version__
 from .errors import InputError, one_line
@@ -53,7 +54,9 @@ def _options(func):
     def wrapper(*args, quiet=False, as_json=False, **kwargs):
         ctx = click.get_current_context()
         out = _Output(quiet, as_json, _json_head(ctx.command, ctx.info_name, kwargs))
-        with _Interrupts(out) as interrupts:
+        # numpy's overflow and invalid-value warnings say nothing to a user of the
+        # command: a bad number is refused at its key, an infeasible motion says why.
+        with _Interrupts(out) as interrupts, np.errstate(all="ignore"):
             try:
                 payload = func(*args, out=out, **kwargs) or {}
             except InputError as err:
@@ -201,7 +204,11 @@ class _Interrupts:
     def __exit__(self, *exc):
         import signal
         for sig, old in self.saved.items():
-            signal.signal(sig, old)
+            # Under ``python -m planner`` the command is over: a signal during
+            # the interpreter's teardown must not turn its exit code into 130
+            # or a kill (the teardown resets handlers but not SIG_IGN).
+            signal.signal(sig, signal.SIG_IGN if getattr(old, "planner_startup", False)
+                          else old)
         self.saved.clear()
         return False
 
@@ -246,10 +253,27 @@ def _jsonable(x):
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
+class _UsageError(click.UsageError):
+    """A usage error shown as one line, ``planner: plan: Missing argument
+    'PROBLEM' (see planner plan --help)``: the contract of exit 2, where
+    click prints the usage, a hint and the error on four."""
+
+    def __init__(self, exc: click.UsageError):
+        super().__init__(exc.format_message(), exc.ctx)
+        self.exit_code = exc.exit_code
+
+    def show(self, file=None) -> None:
+        path = self.ctx.command_path if self.ctx is not None else "planner"
+        where = path.split(" ", 1)[1] + ": " if " " in path else ""
+        text = one_line(self.format_message()).rstrip(".")
+        click.echo(f"planner: {where}{text} (see {path} --help)", err=True)
+
+
 class _Command(click.Command):
     """A command whose usage errors (a bad option value, a missing argument,
-    an unknown option: exit 2 by click) also print the JSON error object
-    when ``--json`` is among its arguments."""
+    an unknown option: exit 2 by click) are one line on stderr
+    (:class:`_UsageError`), and also print the JSON error object when
+    ``--json`` is among its arguments."""
 
     def make_context(self, info_name, args, parent=None, **extra):
         as_json = "--json" in args and any("--json" in p.opts for p in self.params)
@@ -266,13 +290,30 @@ class _Command(click.Command):
                 head = _json_head(self, info_name, {})
                 click.echo(_Output(False, True, head).json_text(
                     exc.exit_code, {}, _error_object(text, key=key)))
-            raise
+            if exc.ctx is None:              # e.g. an option's missing value
+                exc.ctx = click.Context(self, info_name=info_name, parent=parent)
+            raise _UsageError(exc) from None
 
 
 class _Group(click.Group):
-    """The ``planner`` group: its commands are :class:`_Command`."""
+    """The ``planner`` group: its commands are :class:`_Command`; its own
+    usage errors (an unknown command or option) are one line too."""
 
     command_class = _Command
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.exceptions.NoArgsIsHelpError:
+            raise                        # `planner` alone: the help, as click shows it
+        except click.UsageError as exc:
+            raise _UsageError(exc) from None
+
+    def resolve_command(self, ctx, args):
+        try:
+            return super().resolve_command(ctx, args)
+        except click.UsageError as exc:
+            raise _UsageError(exc) from None
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -603,6 +644,11 @@ def _check_output(target) -> None:
         raise target.error("is an empty file name")
     if "\0" in path:
         raise target.error("contains a NUL byte")
+    try:
+        os.fsencode(path)
+    except UnicodeError:
+        raise target.error("cannot be a file name here: it holds a character the file "
+                           "system cannot store (an unpaired surrogate)") from None
     if target.key == ("--plot",) and path == "-":
         raise target.error("a picture cannot go to stdout: give a file name "
                            "(./- for a file named -)")

@@ -2,6 +2,7 @@
 ``-o -``, a run's files put in place together or not at all, SIGINT and
 SIGTERM, two runs writing the same pair, a full disk."""
 
+import importlib
 import errno
 import hashlib
 import json
@@ -24,7 +25,7 @@ from planner import export, load_problem
 from planner.cli import main
 from planner.export import ALL_COLUMNS, _atomic_write, read_csv
 
-solving = sys.modules["planner.solve"]      # planner.solve is also the function
+solving = importlib.import_module("planner.solve")      # planner.solve is also the function
 
 ROOT = Path(__file__).resolve().parent.parent
 QUICK = ROOT / "problems" / "p2p_single_sec7.yaml"       # ~5 s to plan
@@ -225,6 +226,20 @@ def test_a_default_from_the_problem_file_is_checked_and_named(tmp_path, monkeypa
     assert lines(res.output) == ["planner: self.yaml: output.csv = 'self.yaml': is the problem "
                                  "file: it would be overwritten"]
     assert Path("self.yaml").read_text() == text
+
+
+def test_a_name_the_file_system_cannot_store_is_bad_input(tmp_path, monkeypatch, no_planning):
+    """``csv: "\\ud800.csv"`` (a YAML escape) is a str with an unpaired
+    surrogate: no file can have that name."""
+    monkeypatch.chdir(tmp_path)
+    text = QUICK.read_text().replace("csv: out/p2p_single_sec7.csv", 'csv: "\\ud800.csv"')
+    Path("s.yaml").write_text(text)
+    res = run("plan", "s.yaml")
+    assert res.exit_code == 2
+    assert lines(res.output) == ["planner: s.yaml: output.csv = '\\ud800.csv': cannot be a file "
+                                 "name here: it holds a character the file system cannot store "
+                                 "(an unpaired surrogate)"]
+    assert sorted(os.listdir()) == ["s.yaml"]
 
 
 PLOT_CASES = ["problem", "fifo", "symlink", "trailing_slash", "nul", "dash", "missing_folders"]
@@ -517,6 +532,46 @@ def test_a_signal_while_planning_exits_130_with_one_line(tmp_path, sig):
     assert proc.returncode == 130, (stdout, stderr)
     assert lines(stderr) == [f"planner: interrupted ({sig.name}): nothing written"]
     assert listing(tmp_path) == []
+
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_starting_exits_130_with_one_line(tmp_path, sig):
+    """0.3 s after the start, ``python -m planner`` is still importing (a
+    second or more under load): the handler is already there."""
+    proc = _start([sys.executable, "-m", "planner", "plan", str(SLOW), "-o", "x.csv"],
+                  tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130, (stdout, stderr)
+    assert lines(stderr) == [f"planner: interrupted ({sig.name}): nothing written"]
+    assert listing(tmp_path) == []
+
+
+def test_importing_planner_imports_nothing_heavy():
+    """What makes the start quick: the package's names are imported when used."""
+    code = ("import sys, planner; heavy = [m for m in ('numpy', 'planner.solve', "
+            "'planner.cli', 'casadi') if m in sys.modules]; print(heavy); "
+            "assert planner.verify.__module__ == 'planner.verify'; print(planner.schema.MAX_CYCLES)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[0] == "[]"
+
+
+def test_after_the_command_signals_are_ignored_under_python_m_planner(tmp_path):
+    """The interpreter's teardown resets Python handlers to the default (a
+    SIGTERM then killed a finished run, -15); SIG_IGN it keeps."""
+    code = ("import atexit, runpy, signal, sys; atexit.register(lambda: print("
+            "signal.getsignal(signal.SIGTERM) == signal.getsignal(signal.SIGINT) "
+            "== signal.SIG_IGN)); "
+            f"sys.argv = ['planner', 'validate', {str(QUICK)!r}]; "
+            "runpy.run_module('planner', run_name='__main__', alter_sys=True)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[-1] == "True"
 
 
 SLOW_WRITE = """
