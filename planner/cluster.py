@@ -52,7 +52,10 @@ def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None):
         cluster = None
     else:
         cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1),
-                               threads_per_worker=1, processes=True, dashboard_address=None)
+                               threads_per_worker=1, processes=True,
+                               # The scheduler serves HTTP whatever the dashboard: on a
+                               # free port, so two clusters at once print no warning.
+                               dashboard_address=":0", scheduler_kwargs={"dashboard": False})
         client = Client(cluster)
     try:
         yield client

@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from .errors import InputError
+from .schema import MAX_LENGTH
 from .casecache import case_key
 from .sweep import BAD_INPUT, FEASIBLE, MAX_CASES, Case, resolve_case
 
@@ -40,14 +41,15 @@ COLUMNS = ("x", "y", "z", "reachable", "duration", "binding", "blocking")
 
 
 def parse_plane(text: str) -> float:
-    """The height of ``z=H`` (m)."""
+    """The height of ``z=H`` (m), |H| <= :data:`planner.schema.MAX_LENGTH`."""
     name, _, value = str(text).partition("=")
     try:
         z = float(value)
     except ValueError:
         z = math.nan
-    if name.strip() != "z" or not math.isfinite(z):
-        raise InputError(("--plane",), "must be z=HEIGHT in m, e.g. z=-1.2", text)
+    if name.strip() != "z" or not abs(z) <= MAX_LENGTH:
+        raise InputError(("--plane",), "must be z=HEIGHT in m, e.g. z=-1.2, with |HEIGHT| <= "
+                         f"{MAX_LENGTH:g}", text)
     return z
 
 
@@ -60,10 +62,11 @@ def parse_extent(text: str, start) -> tuple:
     if len(values) == 1 and values[0] > 0:
         r = values[0]
         values = [start[0] - r, start[0] + r, start[1] - r, start[1] + r]
-    if len(values) != 4 or not all(map(math.isfinite, values)) \
+    if len(values) != 4 or not all(abs(v) <= MAX_LENGTH for v in values) \
             or not (values[0] <= values[1] and values[2] <= values[3]):
         raise InputError(("--extent",), "must be X0,X1,Y0,Y1 in m with X0 <= X1 and "
-                         "Y0 <= Y1, or one half-width R > 0 around the start", text)
+                         "Y0 <= Y1, or one half-width R > 0 around the start, every "
+                         f"bound within +-{MAX_LENGTH:g} m", text)
     return tuple(values)
 
 
@@ -72,10 +75,12 @@ def grid_points(extent, step: float, z: float) -> np.ndarray:
     x0, x1, y0, y1 = extent
     if not (math.isfinite(step) and step > 0):
         raise InputError(("--step",), "must be a length > 0 in m", step)
-    nx, ny = (int(math.floor((b - a) / step + 1e-9)) + 1 for a, b in ((x0, x1), (y0, y1)))
-    if nx * ny > MAX_CASES:
-        raise InputError(("--step",), f"the grid has {nx} x {ny} = {nx * ny} points, over "
-                         f"the limit of {MAX_CASES}: a larger step or a smaller extent", step)
+    nx, ny = (float(np.floor((b - a) / step + 1e-9)) + 1.0 for a, b in ((x0, x1), (y0, y1)))
+    if not nx * ny <= MAX_CASES:                    # also an overflow to inf
+        raise InputError(("--step",), f"the grid has {nx:.3g} x {ny:.3g} = {nx * ny:.3g} "
+                         f"points, over the limit of {MAX_CASES}: a larger step or a "
+                         "smaller extent", step)
+    nx, ny = int(nx), int(ny)
     xs, ys = x0 + step * np.arange(nx), y0 + step * np.arange(ny)
     gx, gy = np.meshgrid(xs, ys)
     pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, float(z))])

@@ -42,6 +42,10 @@ def cluster():
     (["--step", "0"], "--step = 0.0: must be a length > 0"),
     (["--step", "nan"], "--step = nan"),
     (["--step", "0.001"], "over the limit of 20000"),
+    (["--step", "5e-324", "--extent", "0.1"], "over the limit of 20000"),
+    (["--extent", "1e308"], "--extent = '1e308'"),
+    (["--extent", "0,1e308,0,1"], "--extent = '0,1e308,0,1'"),
+    (["--plane", "z=1e308", "--step", "1", "--extent", "0.1"], "--plane = 'z=1e308'"),
     (["-o", "-"], "--output = '-'"),
 ])
 def test_bad_options_exit_2_in_one_line_before_any_point(tmp_path, args, words):
