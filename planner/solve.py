@@ -20,6 +20,7 @@ from .gate import elastic_gate, scenarios
 from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
+from .motions.seed import Seed
 from .motions.transitions import verified_rest_move
 from .problem import check_problem
 from .result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
@@ -105,6 +106,9 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     if plan is None:
         raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
                          kind)
+    if seed is not None and not isinstance(seed, Seed):
+        raise TypeError(f"seed must be a planner.motions.seed.Seed (Result.seed), not "
+                        f"{type(seed).__name__}")
     if seed is not None and kind != "point-to-point":
         raise ValueError(f"a seed starts point-to-point plans only, not {kind} ones")
     robot, rate = problem.robot, problem.output.rate

@@ -139,6 +139,8 @@ def test_solve_passes_the_seed_and_refuses_it_for_other_motions(planned):
     assert out.success and out.details["start"] == "seed" and out.seed is not None
     with pytest.raises(ValueError, match="point-to-point plans only"):
         solve(load_problem("problems/circle_sec7.yaml"), seed=result.seed)
+    with pytest.raises(TypeError, match="seed must be a planner.motions.seed.Seed"):
+        solve(problem, seed={"stops": []})
 
 
 def test_the_iteration_budget_ends_the_search(sec7):
