@@ -47,6 +47,9 @@ from .trajectory import Trajectory
 
 #: Gauss-Legendre nodes on each half of the kernel.
 NODES = 8
+#: Samples evaluated together: the base is evaluated at (2 NODES + 3) lags
+#: of each, so the memory of an evaluation does not grow with its samples.
+CHUNK = 16384
 
 
 class Smoothed(Trajectory):
@@ -92,6 +95,12 @@ class Smoothed(Trajectory):
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
 
     def _evaluate_smoothed(self, t):
+        parts = [self._smoothed_chunk(t[k:k + CHUNK]) for k in range(0, max(len(t), 1), CHUNK)]
+        return tuple(np.concatenate(c) for c in zip(*parts))
+
+    def _smoothed_chunk(self, t):
+        """p, v, a, j at the times ``t`` (each (n, 3)); the base is evaluated
+        at n x (2 NODES + 3) lagged times at once."""
         n = len(t)
         q = self.base.evaluate((t[:, None] - self._lag[None, :]).reshape(-1))
         qp, qv = q.p.reshape(n, -1, 3), q.v.reshape(n, -1, 3)

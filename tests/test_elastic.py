@@ -119,6 +119,21 @@ def test_smoothing_keeps_rest_ends_and_makes_jerk_continuous():
         > 10 * np.abs(np.diff(j, axis=0)).max()
 
 
+def test_a_long_smoothed_evaluation_runs_in_chunks_with_the_same_numbers(monkeypatch):
+    """Many samples are evaluated CHUNK at a time (flat memory): the same
+    numbers as one evaluation of them all."""
+    import planner.smoothing as smoothing
+    robot = planner.load_problem(SEC7).robot
+    move = RuckigMove(robot.home, robot.home + np.array([0.2, 0.1, 0.0]), 0.5, 2.5, 25.0)
+    traj = smooth(move, 0.03)
+    t = np.linspace(0.0, traj.duration, 1001)
+    whole = traj.evaluate(t)
+    monkeypatch.setattr(smoothing, "CHUNK", 64)
+    parts = traj.evaluate(t)
+    for name in "pvaj":
+        assert np.array_equal(getattr(parts, name), getattr(whole, name))
+
+
 def test_the_plan_is_an_exact_motion_of_the_undamped_elastic_robot(single):
     prob, _, res = single
     undamped = copy.copy(prob.robot)
