@@ -31,9 +31,9 @@ import math
 
 import numpy as np
 
+from .casecache import case_key
 from .errors import InputError
 from .schema import MAX_LENGTH
-from .casecache import case_key
 from .sweep import BAD_INPUT, FEASIBLE, MAX_CASES, Case, resolve_case
 
 #: Columns of a reach table.
