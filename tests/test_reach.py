@@ -30,7 +30,8 @@ def run(*args):
 def cluster():
     from dask.distributed import LocalCluster
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, host="127.0.0.1",
-                      protocol="tcp://", dashboard_address=None) as c:
+                      protocol="tcp://", dashboard_address=":0",
+                      scheduler_kwargs={"dashboard": False}) as c:
         yield c.scheduler_address
 
 

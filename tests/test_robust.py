@@ -92,7 +92,7 @@ def test_certificate_is_the_same_locally_and_on_a_loopback_cluster(plan):
     u = Uncertainty(mass=0.05, com_offset=0.005, stiffness=0.2, winch_lag=0.002)
     one = certify(robot, cols, u, runs=6, seed=3, workers=1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
+                      dashboard_address=":0", scheduler_kwargs={"dashboard": False}) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         two = certify(robot, cols, u, runs=6, seed=3, scheduler=cluster.scheduler_address)
     assert one.to_dict() == two.to_dict()

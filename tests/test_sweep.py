@@ -46,7 +46,8 @@ def cluster():
     thread keeps the compiled programs between the tests)."""
     from dask.distributed import LocalCluster
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, host="127.0.0.1",
-                      protocol="tcp://", dashboard_address=None) as c:
+                      protocol="tcp://", dashboard_address=":0",
+                      scheduler_kwargs={"dashboard": False}) as c:
         yield c.scheduler_address
 
 
@@ -236,7 +237,7 @@ def test_a_real_cluster_on_loopback_gives_the_same_table(tiny_table):
     from dask.distributed import LocalCluster
     tmp, sweep, table = tiny_table
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as c:
+                      dashboard_address=":0", scheduler_kwargs={"dashboard": False}) as c:
         res = run("sweep", sweep, "-o", tmp / "remote.csv", "--scheduler", c.scheduler_address)
     assert res.exit_code == 0, res.output
     same_except_solve_time(table, read_table(tmp / "remote.csv"))
