@@ -372,14 +372,14 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
     if progress and todo:
         from tqdm import tqdm
         bar = tqdm(total=len(todo), desc=desc, unit="case", leave=False)
-    futures, submitted = {}, {}
+    submitted = {}
     for k, c in todo.items():
         if c.parent is not None and c.parent not in submitted and c.parent not in rows:
             raise ValueError(f"case {k} comes before its parent {c.parent}")
         parent = None if c.parent is None else submitted.get(c.parent, rows.get(c.parent))
         submitted[k] = client.submit(run_case, c.data, parent, seeded, key=f"case-{k}",
                                      pure=False)
-        futures[submitted[k]] = k
+    futures = {future: k for k, future in submitted.items()}
     for future in as_completed(futures):
         key = futures[future]
         if future.status == "error":
