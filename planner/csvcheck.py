@@ -25,8 +25,8 @@ import numpy as np
 
 from .csvread import READ_CHUNK, iter_csv, windows
 from .gate import GateResult, elastic_gate_csv
-from .export import (COLUMNS, REST_ACCELERATION_TOL, REST_VELOCITY_TOL, forward_kinematics,
-                     winch_columns)
+from .columns import winch_columns
+from .export import COLUMNS, REST_ACCELERATION_TOL, REST_VELOCITY_TOL, forward_kinematics
 from .robot import PAIR_NAMES
 from .simulate import refuse_long_csv
 from .winch import cable_rates, home_lengths

@@ -1022,7 +1022,7 @@ def plot_plan(robot, samples, path=None, title=None):
         For no samples, mismatched shapes or non-finite values (from
         :func:`planner.verify`).
     """
-    from .export import winch_columns
+    from .columns import winch_columns
     from .verify import verify
     from .winch import cable_rates
     from .workspace import in_static_workspace

@@ -1,12 +1,23 @@
 """docs/architecture.md's layers against the code: every module is in one
-layer, and its top-of-file imports come from its own layer or below."""
+layer, its top-of-file imports come from its own layer or below, and the
+package's import graph (every import, at the top of a file or inside a
+function) has no cycle."""
 
 import ast
 import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+PKG = ROOT / "planner"
 DOC = ROOT / "docs" / "architecture.md"
+
+
+def module_name(path: Path) -> str:
+    """``planner/motions/seed.py`` -> ``motions.seed``; a package's
+    ``__init__.py`` is the package (``planner/plots/__init__.py`` -> ``plots``,
+    the top one ``""``)."""
+    parts = list(path.relative_to(PKG).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
 def layers() -> dict:
@@ -14,29 +25,92 @@ def layers() -> dict:
     out = {}
     rows = [line for line in DOC.read_text().splitlines() if line.startswith("| ")]
     for k, line in enumerate(rows[1:]):                     # below the header
-        cells = line.split("|")
-        for name in re.findall(r"`([\w/]+)\.py`", cells[2]):
-            out[name.replace("/", ".")] = k
+        for name in re.findall(r"`([\w/]+\.py)`", line.split("|")[2]):
+            out[module_name(PKG / name)] = k
     return out
 
 
 def modules() -> dict:
-    """Module name -> its file, for every module of the package."""
-    pkg = ROOT / "planner"
-    return {str(f.relative_to(pkg).with_suffix("")).replace("/", "."): f
-            for f in pkg.rglob("*.py") if f.name != "__init__.py"}
+    """Module name -> its file, for every module of the package but its top."""
+    return {module_name(f): f for f in PKG.rglob("*.py") if f != PKG / "__init__.py"}
+
+
+def imported(name: str, path: Path, nodes) -> set:
+    """The package's modules that the ``from . import`` statements among
+    ``nodes`` of module ``name`` (file ``path``) import."""
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    package = [p for p in package if p]
+    found = set()
+    for node in nodes:
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = package[:len(package) - node.level + 1]
+            base = ".".join(base + ([node.module] if node.module else []))
+            if node.module:
+                found.add(base)
+            else:
+                found.update(".".join(filter(None, [base, a.name])) for a in node.names)
+    return found
 
 
 def top_imports(name: str, path: Path) -> set:
     """The package's modules that ``name`` imports at the top of its file."""
-    found = set()
-    for node in ast.parse(path.read_text()).body:
-        if isinstance(node, ast.ImportFrom) and node.level:
-            parts = name.split(".")[:len(name.split(".")) - node.level]
-            base = ".".join(parts + ([node.module] if node.module else []))
-            found.update([base] if node.module else
-                         [".".join(filter(None, [base, a.name])) for a in node.names])
-    return found
+    return imported(name, path, ast.parse(path.read_text()).body)
+
+
+def all_imports(name: str, path: Path) -> set:
+    """Every package module that ``name`` imports, anywhere in its file but
+    under ``if TYPE_CHECKING:``."""
+    tree = ast.parse(path.read_text())
+    hidden = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If)
+              and "TYPE_CHECKING" in ast.unparse(node.test) for n in ast.walk(node)}
+    return imported(name, path, [n for n in ast.walk(tree) if id(n) not in hidden])
+
+
+def graph() -> dict:
+    """Module -> the package modules it imports (a name that is an attribute
+    of a package, such as ``from . import __version__``, is the package)."""
+    files = dict(modules(), **{"": PKG / "__init__.py"})
+    edges = {}
+    for name, path in files.items():
+        deps = set()
+        for dep in all_imports(name, path):
+            while dep not in files:
+                dep = dep.rpartition(".")[0]
+            if dep != name:
+                deps.add(dep)
+        edges[name] = deps
+    return edges
+
+
+def cycles(edges: dict) -> list:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return out
 
 
 def test_every_module_is_in_a_layer():
@@ -48,3 +122,13 @@ def test_imports_go_down_the_layers():
     up = [f"{name} -> {dep}" for name, path in modules().items()
           for dep in top_imports(name, path) if dep in layer and layer[dep] > layer[name]]
     assert not up
+
+
+def test_cycles_are_found():
+    """The cycle finder on a graph with a known cycle and a tail."""
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_package_has_no_import_cycle():
+    assert cycles(graph()) == []
