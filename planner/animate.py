@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .export import _atomic_write, read_csv
+from .atomic import atomic_write
+from .export import read_csv
 from .plots import PAIR_COLOURS, PATH_COLOUR, draw_scene, new_figure
 from .problem import load_problem
 
@@ -234,7 +235,7 @@ def save(movie, path):
     (:data:`FORMATS`): ``.gif`` (Pillow), ``.mp4`` (ffmpeg) or ``.html`` (a
     page with the frames embedded and a player).  Each frame is drawn once.
     The file appears whole or not at all (written beside, then renamed;
-    inside ``with planner.export._Outputs()`` with the run's other files).
+    inside ``with planner.atomic.Outputs()`` with the run's other files).
 
     Returns
     -------
@@ -254,7 +255,7 @@ def save(movie, path):
         text = ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>"
                 f"{html.escape(path.stem)}</title></head><body>\n{movie.to_jshtml()}\n"
                 "</body></html>\n")
-        _atomic_write([(path, lambda fh: fh.write(text))])
+        atomic_write([(path, lambda fh: fh.write(text))])
         return path
     writer = PillowWriter(fps=movie.fps) if suffix == ".gif" else FFMpegWriter(fps=movie.fps)
     with tempfile.TemporaryDirectory(prefix="planner-animate-") as folder:
@@ -268,7 +269,7 @@ def save(movie, path):
             with open(scratch, "rb") as src:
                 shutil.copyfileobj(src, fh)
 
-        _atomic_write([(path, copy)], binary=True)
+        atomic_write([(path, copy)], binary=True)
     return path
 
 

@@ -5,7 +5,7 @@ the constraint, cable and time; 2 bad input, one line naming the file, key
 and value; 130 interrupted (SIGINT or SIGTERM: one line, no temporary file
 left, nothing half-written).  Output paths are checked before any work
 (:func:`_check_outputs`), and a run's files are put in place together
-(:class:`planner.export._Outputs`).  Built with click (maintained, composable commands, ``--help``
+(:class:`planner.atomic.Outputs`).  Built with click (maintained, composable commands, ``--help``
 for free, the same exit code 2 for usage errors).
 """
 
@@ -165,7 +165,7 @@ class _Interrupts:
     """SIGINT and SIGTERM while a command runs: exit 130 at once, with one line.
 
     The handler removes this process's temporary files and the folders it
-    made for them (:data:`planner.export._GUARD`), prints
+    made for them (:data:`planner.atomic.GUARD`), prints
     ``planner: interrupted (SIGTERM): nothing written`` on stderr (and the
     JSON error with ``--json``) and ends the process with
     :func:`os._exit` -- not through an exception, which a library (CasADi's
@@ -186,8 +186,8 @@ class _Interrupts:
     def __enter__(self):
         import signal
         import threading
-        from .export import _GUARD
-        self.guard, self.commits = _GUARD, _GUARD.commits
+        from .atomic import GUARD
+        self.guard, self.commits = GUARD, GUARD.commits
         if threading.current_thread() is not threading.main_thread():
             return self
         for name in self.SIGNALS:
@@ -469,7 +469,8 @@ def plan(problem, csv, plot, force, no_simulate, out):
     """
     import os
     from pathlib import Path
-    from .export import InfeasibleError, SimulationError, _Outputs, export_csv
+    from .atomic import Outputs
+    from .export import InfeasibleError, SimulationError, export_csv
     from .problem import load_problem
     from .solve import solve
     prob = load_problem(problem)
@@ -512,7 +513,7 @@ def plan(problem, csv, plot, force, no_simulate, out):
         raise Infeasible(_infeasible_text(result), payload)
     out.say(result.message)
     try:
-        with _Outputs() as outputs:      # every file renamed at the end, or none
+        with Outputs() as outputs:      # every file renamed at the end, or none
             if plot:                     # first: a failing picture writes nothing
                 from .plots import plot_plan
                 samples = result.trajectory.sample(prob.output.rate)
@@ -901,7 +902,8 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     """
     import json
     import os
-    from .export import _atomic_write, _json_safe, read_csv
+    from .atomic import atomic_write
+    from .export import json_safe, read_csv
     from .problem import load_problem
     from .robust import Uncertainty, certify as run_certify, plot_certificate, simulate_draws
     from .schema import MAX_SIMULATION_ROWS
@@ -936,8 +938,8 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
             data = None
         if isinstance(data, dict):
             data["certificate"] = dict(payload, problem_hash=f"sha256:{prob.sha256}")
-            text = json.dumps(_json_safe(data), indent=2, allow_nan=False) + "\n"
-            _atomic_write([(sidecar, lambda fh: fh.write(text))])
+            text = json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
+            atomic_write([(sidecar, lambda fh: fh.write(text))])
             payload["sidecar"] = sidecar
     low = cert.min_tension["min"]
     text = (f"{cert.runs} runs over {uncertainty.describe()}: {cert.slack_runs} with a slack "
@@ -974,7 +976,8 @@ def animate(problem, csv, movie, speed, fps, out):
       planner animate problems/circle_sec7.yaml out/circle_sec7.csv -o circle.gif
     """
     from . import animate as anim
-    from .export import _Outputs, read_csv
+    from .atomic import Outputs
+    from .export import read_csv
     from .problem import load_problem
     target = _Target(movie, ("--output",), explicit=True)
     if movie == "-":
@@ -996,7 +999,7 @@ def animate(problem, csv, movie, speed, fps, out):
     except InputError as err:
         raise InputError((f"--{err.key[0]}",), err.message, err.value) from None
     with _working("animating", not (out.quiet or out.as_json) and sys.stderr.isatty()):
-        with _Outputs() as outputs:
+        with Outputs() as outputs:
             outputs.folder(movie)
             anim.save(anim.animation(robot, rows, fps=fps, speed=speed), movie)
     out.say(f"wrote {movie}: {frames} frames at {fps:g} frames/s, speed x{speed:g}")
@@ -1025,14 +1028,14 @@ def _study_output(path, inputs, plot=None) -> str:
 
 def _write_study(path, fmt, columns, plot, draw) -> None:
     """The table and its picture, put in place together."""
-    from .export import _Outputs, _atomic_write
+    from .atomic import Outputs, atomic_write
     from .sweep import write_table
-    with _Outputs() as outputs:
+    with Outputs() as outputs:
         if plot is not None:
             outputs.folder(plot)
             _write_figure(plot, draw)
         outputs.folder(path)
-        _atomic_write([(path, lambda fh: write_table(columns, fh, fmt))], binary=True)
+        atomic_write([(path, lambda fh: write_table(columns, fh, fmt))], binary=True)
 
 
 
@@ -1166,13 +1169,13 @@ class _working:
 
 
 def _write_figure(path, draw) -> None:
-    """Write a PNG all at once (:func:`planner.export._atomic_write`):
+    """Write a PNG all at once (:func:`planner.atomic.atomic_write`):
     ``draw(fh)`` draws into a binary file beside ``path``, renamed when done
-    (inside ``with _Outputs():``, when the block ends).  A drawing that
+    (inside ``with Outputs():``, when the block ends).  A drawing that
     fails (not for want of disk or rights: that OSError names the file) is
     bad input naming ``--plot``, and writes nothing."""
     import os
-    from .export import _atomic_write
+    from .atomic import atomic_write
     if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
         raise InputError(("--plot",), "the folder does not exist", path)
 
@@ -1187,14 +1190,14 @@ def _write_figure(path, draw) -> None:
                              f"{type(exc).__name__}" + (f": {text[0]}" if text else "")
                              + "; nothing written", path) from None
 
-    _atomic_write([(path, guarded)], binary=True)
+    atomic_write([(path, guarded)], binary=True)
 
 
 def _write_plot(path, draw) -> None:
     """:func:`_write_figure` for a command whose only output is the picture:
     its missing last folder made (and removed again if the drawing fails)."""
-    from .export import _Outputs
-    with _Outputs() as outputs:
+    from .atomic import Outputs
+    with Outputs() as outputs:
         outputs.folder(path)
         _write_figure(path, draw)
 

@@ -17,29 +17,23 @@ robot is assembled at its static equilibrium at home: cable i's
 unstretched length there is L0_i(home) = rho_i(home) / (1 + tau_i(home) /
 EA_i), and L0_i(t) = L0_i(home) + r_eff theta_k(t).
 
-Both files are written atomically: each into a temporary file in the target
-directory, flushed and synced; only when both are complete are they moved
-into place with :func:`os.replace` (CSV first, then sidecar), under a lock
-on each target so that two processes writing the same pair leave one of
-them whole.  An error or a ``KeyboardInterrupt`` while writing leaves the
-previous files (if any) untouched and no partial or temporary file behind.
-Inside ``with _Outputs():`` the renames wait for the end of the block, so
-that a run's CSV, sidecar and picture are put in place together or not at
-all.  A text file object instead of a path gets the CSV alone (no sidecar).
+Both files are written atomically (:func:`planner.atomic.atomic_write`):
+put in place together or not at all, never half-written; inside ``with
+planner.atomic.Outputs():`` together with the run's other files.  A text
+file object instead of a path gets the CSV alone (no sidecar).
 """
 
 from __future__ import annotations
 
-import errno
 import hashlib
 import json
 import math
 import os
-import secrets
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
 from .csvread import read_columns
 from .gate import elastic_gate
 from .result import check
@@ -48,6 +42,7 @@ from .trajectory import Trajectory, sample_rate
 from .columns import require_winch, winch_columns
 from .elastic import home_command, home_state, stiffness
 from .winch import home_lengths, motor_scale
+from .workspace import in_static_workspace
 
 #: The columns the controller relies on, in this order (DESIGN.md).
 COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
@@ -155,14 +150,14 @@ def csv_columns(robot, samples) -> dict:
 
 
 # ------------------------------------------------------------------ writing
-def _json_safe(obj):
+def json_safe(obj):
     """Plain data for strict JSON: non-finite floats become None (no limit)."""
     if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
+        return {str(k): json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
+        return [json_safe(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _json_safe(obj.tolist())
+        return json_safe(obj.tolist())
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):
@@ -186,394 +181,6 @@ def _write_table(fh, names, table) -> None:
         _write_chunk(fh, table[start:start + WRITE_CHUNK])
 
 
-class _Guard:
-    """This process's files in flight, and the sections a signal must not cut.
-
-    ``temps`` holds the temporary files (:func:`_open_temp`) not yet renamed
-    into place or removed; ``dirs`` the folders a command created for its
-    outputs and will remove again if it fails.  Inside ``with _GUARD:`` (the
-    creation and registration of a temporary file, the lock and the renames
-    of :func:`_commit`) a signal handler that knows this guard (the CLI's)
-    only appends the signal to ``pending`` and returns; the signal is raised
-    again when the outermost section ends.  :meth:`discard` removes every
-    file in flight: what such a handler calls before the process exits.
-    """
-
-    def __init__(self):
-        import threading
-        self.depth = 0
-        self.pending = []
-        self.temps = set()
-        self.dirs = []
-        self.commits = 0
-        self._lock = threading.Lock()
-
-    def __enter__(self):
-        with self._lock:
-            self.depth += 1
-        return self
-
-    def __exit__(self, *exc):
-        with self._lock:
-            self.depth -= 1
-        if self.depth == 0 and self.pending:
-            signum = self.pending[-1]
-            self.pending.clear()
-            import signal
-            signal.raise_signal(signum)
-        return False
-
-    def discard(self) -> None:
-        """Remove every temporary file in flight, then the folders made for them."""
-        for tmp in list(self.temps):
-            _unlink(tmp)
-            self.temps.discard(tmp)
-        _remove_folders(self.dirs)
-        self.dirs.clear()
-
-
-_GUARD = _Guard()
-
-#: Seconds a commit waits for another process's lock on one of its targets.
-LOCK_TIMEOUT = 60.0
-
-
-def _remove_folders(folders) -> None:
-    """Remove the folders a run made, innermost first; one that is not
-    empty (or already gone) stays as it is."""
-    for folder in reversed(list(folders)):
-        try:
-            os.rmdir(folder)
-        except OSError:
-            pass
-
-
-def _unlink(path) -> None:
-    try:
-        os.unlink(path)
-    except FileNotFoundError:
-        pass
-
-
-def _named(exc: OSError, path, unless_named=None) -> OSError:
-    """``exc`` about ``path`` (the file the user named, not a temporary one):
-    "[Errno 28] No space left on device: 'out/x.csv'".  With
-    ``unless_named``, an error that names another file than that one (say a
-    font a plot could not read) is left as it is."""
-    if exc.errno is None or (exc.filename == str(path) and exc.filename2 is None):
-        return exc
-    if unless_named is not None and exc.filename not in (None, str(unless_named)):
-        return exc
-    new = type(exc)(exc.errno, exc.strerror or os.strerror(exc.errno), str(path))
-    new.__cause__ = exc
-    return new
-
-
-def _open_temp(path: Path, binary: bool = False):
-    """A new, empty temporary file next to ``path``: (file object, its path).
-
-    Named ``.<name>.<12 hex digits>.tmp``, registered in ``_GUARD.temps``
-    (created and registered as one step a signal does not cut).  Created
-    with mode 0666 less the umask, the permissions the final file would get
-    from a plain ``open``; text (UTF-8, ``\\n`` line ends) unless
-    ``binary``."""
-    for _ in range(100):
-        tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-        with _GUARD:
-            try:
-                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            except FileExistsError:
-                continue
-            except OSError as exc:
-                raise _named(exc, path) from None
-            _GUARD.temps.add(tmp)
-        if binary:
-            return os.fdopen(fd, "wb"), tmp
-        return os.fdopen(fd, "w", encoding="utf-8", newline="\n"), tmp
-    raise FileExistsError(f"could not create a temporary file next to {path}")
-
-
-def _refuse_target(path: Path) -> None:
-    """OSError unless ``path`` is absent or a regular file (not a link): a
-    rename onto it must not replace a folder, a device, a FIFO, a socket or
-    a symbolic link (the link, not its target, would be replaced)."""
-    import stat
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        return
-    if stat.S_ISDIR(st.st_mode):
-        raise IsADirectoryError(21, "is a folder, not a file", str(path))
-    if stat.S_ISLNK(st.st_mode):
-        raise OSError(errno.ELOOP, "is a symbolic link: refusing to replace the link "
-                          "(give the file it points to)", str(path))
-    if not stat.S_ISREG(st.st_mode):
-        kind = ("a character device" if stat.S_ISCHR(st.st_mode) else
-                "a block device" if stat.S_ISBLK(st.st_mode) else
-                "a FIFO" if stat.S_ISFIFO(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-        raise OSError(errno.EINVAL, f"is {kind}, not a regular file: refusing to replace it", str(path))
-
-
-class _Outputs:
-    """The files of one run, renamed into place together or not at all.
-
-    Inside ``with _Outputs():`` every :func:`_atomic_write` writes its
-    temporary files but leaves the renames to the end of the block: when the
-    block ends normally they are all done (:func:`_commit`), when it raises
-    (KeyboardInterrupt included) the temporary files are removed and no
-    target is touched::
-
-        with _Outputs():
-            export_csv(robot, trajectory, "x.csv")      # CSV and sidecar
-            _atomic_write([("x.png", draw)], binary=True)
-    """
-
-    _local = None
-
-    def __init__(self):
-        self.staged = []                # (temporary file, target) in order
-        self.dirs = []                  # folders made for the targets, outermost first
-
-    @classmethod
-    def active(cls) -> list:
-        """The blocks open in this thread, innermost last."""
-        if cls._local is None:
-            import threading
-            cls._local = threading.local()
-        if not hasattr(cls._local, "stack"):
-            cls._local.stack = []
-        return cls._local.stack
-
-    def folder(self, path) -> None:
-        """Make the missing folders above ``path`` (removed again, if still
-        empty, when the block fails)."""
-        missing = []
-        parent = Path(os.path.abspath(path)).parent
-        while not parent.exists() and parent != parent.parent:
-            missing.append(parent)
-            parent = parent.parent
-        for folder in reversed(missing):
-            with _GUARD:
-                try:
-                    os.mkdir(folder)
-                except FileExistsError:
-                    continue
-                except OSError as exc:
-                    raise _named(exc, folder) from None
-                self.dirs.append(folder)
-                _GUARD.dirs.append(folder)
-
-    def __enter__(self):
-        _Outputs.active().append(self)
-        return self
-
-    def __exit__(self, exc_type, *exc):
-        _Outputs.active().remove(self)
-        staged, self.staged = self.staged, []
-        try:
-            if exc_type is None:
-                _commit(staged)
-        except BaseException:
-            exc_type = True
-            raise
-        finally:
-            if exc_type is not None:
-                for tmp, _ in staged:
-                    _unlink(tmp)
-                    _GUARD.temps.discard(tmp)
-                _remove_folders(self.dirs)
-            for folder in self.dirs:
-                if folder in _GUARD.dirs:
-                    _GUARD.dirs.remove(folder)
-        return False
-
-
-def _atomic_write(items, binary: bool = False) -> None:
-    """Write several files so that none is left partial.
-
-    Each ``write(fh)`` of ``items`` (a sequence of ``(path, write)``) fills a
-    temporary file next to its ``path`` (a text file, or a binary one if
-    ``binary``); only when all are written, flushed and synced are they
-    moved into place with :func:`os.replace`, in order, under a lock on each
-    target (:func:`_commit`) -- or, inside ``with _Outputs():``, at the end
-    of that block together with the run's other files.  On any exception
-    (KeyboardInterrupt included) the temporary files are removed, and every
-    ``path`` not yet replaced is left as it was.  An ``OSError`` while
-    writing (a full disk: ENOSPC) names ``path``.  A target that exists and
-    is not a regular file (a folder, a device, a FIFO, a socket, a symbolic
-    link) is refused before anything is written.
-    """
-    items = [(Path(path), write) for path, write in items]
-    for path, _ in items:               # a rename onto a folder fails only after the others
-        _refuse_target(path)
-    temps = []
-    try:
-        for path, write in items:
-            fh, tmp = _open_temp(path, binary)
-            temps.append(tmp)
-            try:
-                with fh:
-                    write(fh)
-                    fh.flush()
-                    os.fsync(fh.fileno())
-            except OSError as exc:      # ENOSPC, EIO, EDQUOT...: about the target
-                raise _named(exc, path, unless_named=tmp) from None
-        staged = list(zip(temps, (path for path, _ in items)))
-        active = _Outputs.active()
-        if active:
-            active[-1].staged.extend(staged)
-            return
-        _commit(staged)
-    except BaseException:
-        for tmp in temps:
-            _unlink(tmp)
-            _GUARD.temps.discard(tmp)
-        raise
-
-
-def _commit(staged) -> None:
-    """Rename each (temporary file, target) of ``staged`` into place, all
-    under an exclusive lock on every target (:func:`_locked`), so that two
-    runs writing the same files leave one run's set, never a mix.  If a
-    rename fails, the targets already replaced get their previous content
-    back (kept by hard links while the renames run) or are removed if they
-    are new.  Signals wait until it is done (``_GUARD``)."""
-    if not staged:
-        return
-    with _GUARD:
-        try:
-            if _GUARD.pending:          # interrupted just before: commit nothing
-                raise KeyboardInterrupt
-            with _locked([path for _, path in staged]):
-                backups = []
-                try:
-                    for tmp, path in staged:
-                        backups.append(_backup(path))
-                    done = []
-                    for tmp, path in staged:
-                        try:
-                            os.replace(tmp, path)
-                        except OSError as exc:
-                            _undo(done, backups)
-                            raise _named(exc, path) from None
-                        _GUARD.temps.discard(tmp)
-                        done.append(path)
-                finally:
-                    for backup in backups:
-                        if backup is not None:
-                            _unlink(backup)
-                            _GUARD.temps.discard(backup)
-        except BaseException:
-            for tmp, _ in staged:       # the ones not renamed (the others are gone)
-                if tmp in _GUARD.temps:
-                    _unlink(tmp)
-                    _GUARD.temps.discard(tmp)
-            raise
-        _GUARD.commits += 1
-
-
-def _backup(path: Path):
-    """A hard link to the current ``path`` (None when absent or when links
-    are not possible here), registered as a temporary file."""
-    if not path.exists():
-        return None
-    for _ in range(100):
-        backup = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-        with _GUARD:
-            try:
-                os.link(path, backup)
-            except FileExistsError:
-                continue
-            except OSError:
-                return None
-            _GUARD.temps.add(backup)
-        return backup
-    return None
-
-
-def _undo(done, backups) -> None:
-    """Put back the targets in ``done`` (best effort)."""
-    for path, backup in reversed(list(zip(done, backups))):
-        try:
-            if backup is None:
-                os.unlink(path)
-            else:
-                os.replace(backup, path)
-                _GUARD.temps.discard(backup)
-        except OSError:
-            pass
-
-
-class _locked:
-    """Exclusive :func:`fcntl.flock` locks on ``.<name>.lock`` beside each
-    target, taken in a fixed order (no deadlock between two runs), removed
-    when released.  A lock file another process removed while this one
-    waited is opened again.  A target held longer than
-    :data:`LOCK_TIMEOUT` by another process is an error (``TimeoutError``
-    naming it); a signal that arrives while waiting ends the wait
-    (``KeyboardInterrupt``)."""
-
-    def __init__(self, paths):
-        self.paths = sorted({os.path.realpath(p) for p in paths})
-        self.held = []
-
-    def __enter__(self):
-        try:
-            import fcntl
-        except ImportError:             # pragma: no cover (not POSIX)
-            return self
-        try:
-            for path in self.paths:
-                self.held.append(self._lock(fcntl, Path(path)))
-        except BaseException:
-            self.__exit__()
-            raise
-        return self
-
-    @staticmethod
-    def _lock(fcntl, path: Path):
-        import time
-        lock = path.parent / f".{path.name}.lock"
-        deadline = time.monotonic() + LOCK_TIMEOUT
-        while True:
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
-            except OSError as exc:
-                raise _named(exc, path) from None
-            try:
-                while True:
-                    try:
-                        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                        break
-                    except BlockingIOError:
-                        if _GUARD.pending:
-                            raise KeyboardInterrupt from None
-                        if time.monotonic() > deadline:
-                            raise TimeoutError(
-                                errno.ETIMEDOUT, f"another process has held its lock {lock.name} for "
-                                    f"{LOCK_TIMEOUT:g} s", str(path)) from None
-                        time.sleep(0.005)
-                mine = os.fstat(fd)
-                try:
-                    now = os.stat(lock)
-                except FileNotFoundError:
-                    now = None
-            except BaseException:
-                os.close(fd)
-                raise
-            if now is not None and (now.st_dev, now.st_ino) == (mine.st_dev, mine.st_ino):
-                return fd, lock
-            os.close(fd)                # removed by its last holder: take the new one
-
-    def __exit__(self, *exc):
-        while self.held:
-            fd, lock = self.held.pop()
-            _unlink(lock)
-            os.close(fd)
-        return False
-
-
 def file_hash(path) -> str:
     """SHA-256 of a file's bytes, as ``"sha256:<hex>"``."""
     h = hashlib.sha256()
@@ -585,7 +192,6 @@ def file_hash(path) -> str:
 
 def _check_rest_ends(robot, trajectory) -> None:
     """ValueError unless the motion starts and ends at rest inside the SEW."""
-    from .workspace import in_static_workspace
     ends = trajectory.evaluate(np.array([0.0, trajectory.duration]))
     for k, when in enumerate(("starts", "ends")):
         t = ends.t[k]
@@ -679,6 +285,28 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         When the elastic simulation fails the gate and ``force`` is False;
         nothing is written.
     """
+    stream, path, rate = _arguments(robot, trajectory, path, rate, force, simulate)
+    _check_rest_ends(robot, trajectory)
+    # At CHECK_RATE or finer, whatever the rate: a violation between the rows
+    # counts.  Bounded before any sample is made (then so are the rows).
+    report = check(robot, trajectory, rate, commanded=True)
+    samples = trajectory.sample(rate)
+    if not report.feasible and not force:
+        raise InfeasibleError(report)
+    columns, table = _table(robot, samples)
+    simulation = _simulation(robot, columns, simulate, force)
+    if problem_hash is None and source is not None and Path(source).is_file():
+        problem_hash = file_hash(source)
+    text = _sidecar_text(robot, trajectory, path.name, rate, len(samples), report, simulation,
+                         force, problem_hash, source)
+    _write(stream, path, table, text)
+    report.simulation = simulation if simulate else None
+    return report
+
+
+def _arguments(robot, trajectory, path, rate, force, simulate):
+    """:func:`export_csv`'s arguments checked: (the text stream or None, the
+    CSV's Path (``-`` for a stream), the rate in Hz)."""
     if not isinstance(robot, Robot):
         raise TypeError(f"robot must be a planner.Robot, got {type(robot).__name__}")
     if not isinstance(trajectory, Trajectory):
@@ -692,49 +320,55 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
                             f"{flag!r:.40}")
     if not hasattr(path, "write"):
         _check_path_name(path)
-    winch = require_winch(robot)
+    require_winch(robot)
     rate = sample_rate(rate)
     stream = path if hasattr(path, "write") else None
     path = Path("-" if stream is not None else path)
     if stream is None and not path.parent.is_dir():
         raise ValueError(f"{path}: the directory {str(path.parent)!r} does not exist")
-    _check_rest_ends(robot, trajectory)
+    return stream, path, rate
 
-    # At CHECK_RATE or finer, whatever the rate: a violation between the rows
-    # counts.  Bounded before any sample is made (then so are the rows).
-    report = check(robot, trajectory, rate, commanded=True)
-    samples = trajectory.sample(rate)
-    if not report.feasible and not force:
-        raise InfeasibleError(report)
 
+def _table(robot, samples):
+    """The columns (name -> (N,)) and the table (N, columns) of the CSV;
+    ValueError naming the columns with a non-finite value."""
     columns = csv_columns(robot, samples)
     table = np.column_stack([columns[c] for c in ALL_COLUMNS]) + 0.0   # no "-0"
     if not np.all(np.isfinite(table)):
         bad = [c for c in ALL_COLUMNS if not np.all(np.isfinite(columns[c]))]
         raise ValueError(f"non-finite values in the columns {', '.join(bad)}: not written")
-    if simulate:
-        gate = elastic_gate(robot, columns)
-        if not gate.ok and not force:
-            raise SimulationError(gate)
-        simulation = dict(gate.summary, message=gate.message)
-    else:
-        simulation = {"skipped": True, "ok": None,
-                      "reason": "not simulated (--no-simulate): not proven on elastic cables"}
+    return columns, table
 
-    if problem_hash is None and source is not None and Path(source).is_file():
-        problem_hash = file_hash(source)
+
+def _simulation(robot, columns, simulate: bool, force: bool) -> dict:
+    """The sidecar's ``simulation`` block: the elastic gate's summary
+    (:class:`SimulationError` when it fails without ``force``), or skipped."""
+    if not simulate:
+        return {"skipped": True, "ok": None,
+                "reason": "not simulated (--no-simulate): not proven on elastic cables"}
+    gate = elastic_gate(robot, columns)
+    if not gate.ok and not force:
+        raise SimulationError(gate)
+    return dict(gate.summary, message=gate.message)
+
+
+def _sidecar_text(robot, trajectory, name, rate, samples, report, simulation, force,
+                  problem_hash, source) -> str:
+    """The JSON sidecar of a CSV named ``name`` with ``samples`` rows."""
+    winch = robot.winch
+    feasible = report.feasible and simulation["ok"] is not False
     sidecar = {
         "format": SIDECAR_FORMAT,
-        "csv": path.name,
+        "csv": name,
         "columns": list(ALL_COLUMNS),
         "units": dict(UNITS),
         "rate": rate,
-        "samples": len(samples),
+        "samples": samples,
         "duration": trajectory.duration,
         "number_format": NUMBER_FORMAT,
         "time_format": "shortest round-trip (t is exactly k / rate)",
-        "feasible": report.feasible and simulation["ok"] is not False,
-        "forced": bool(force and not (report.feasible and simulation["ok"] is not False)),
+        "feasible": feasible,
+        "forced": bool(force and not feasible),
         "problem_hash": problem_hash,
         "source": None if source is None else str(source),
         "planner_version": _version(),
@@ -752,16 +386,18 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         "simulation": simulation,
         "summary": report.summary(),
     }
-    text = json.dumps(_json_safe(sidecar), indent=2, allow_nan=False) + "\n"
+    return json.dumps(json_safe(sidecar), indent=2, allow_nan=False) + "\n"
 
+
+def _write(stream, path: Path, table, text: str) -> None:
+    """The table to ``stream`` (no sidecar), or the CSV and its sidecar
+    ``text`` atomically to ``path`` and ``<path>.json``."""
     if stream is not None:
         _write_table(stream, ALL_COLUMNS, table)
         stream.flush()
     else:
-        _atomic_write([(path, lambda fh: _write_table(fh, ALL_COLUMNS, table)),
-                       (Path(str(path) + ".json"), lambda fh: fh.write(text))])
-    report.simulation = simulation if simulate else None
-    return report
+        atomic_write([(path, lambda fh: _write_table(fh, ALL_COLUMNS, table)),
+                      (Path(str(path) + ".json"), lambda fh: fh.write(text))])
 
 
 def _version() -> str:

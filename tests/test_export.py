@@ -10,7 +10,7 @@ import pytest
 from planner import elastic
 from planner.elastic import home_command, pair_mean
 from planner import InputError, Limits, Robot, Trajectory, Winch, triangle_hexagon_layout
-from planner import export
+from planner import atomic, export
 from planner.export import (ALL_COLUMNS, COLUMNS, MOTOR_COLUMNS, UNITS, InfeasibleError,
                             export_csv, forward_kinematics, read_csv, winch_columns)
 from planner.workspace import in_static_workspace
@@ -317,7 +317,7 @@ def test_failed_write_leaves_no_partial_file(robot, tmp_path, monkeypatch, exc):
 
 def test_failed_sidecar_write_leaves_neither_file(robot, tmp_path, monkeypatch):
     path = tmp_path / "traj.csv"
-    real = export._open_temp
+    real = atomic._open_temp
 
     def opener(target, *args):
         fh, tmp = real(target, *args)
@@ -328,7 +328,7 @@ def test_failed_sidecar_write_leaves_neither_file(robot, tmp_path, monkeypatch):
             fh.write = broken
         return fh, tmp
 
-    monkeypatch.setattr(export, "_open_temp", opener)
+    monkeypatch.setattr(atomic, "_open_temp", opener)
     with pytest.raises(KeyboardInterrupt):
         export_csv(robot, small_move(robot), path, rate=100.0)
     assert list(tmp_path.iterdir()) == []
@@ -340,7 +340,7 @@ def test_failed_replace_cleans_up(robot, tmp_path, monkeypatch):
     def no_replace(src, dst):
         raise PermissionError("read-only target")
 
-    monkeypatch.setattr(export.os, "replace", no_replace)
+    monkeypatch.setattr(atomic.os, "replace", no_replace)
     with pytest.raises(PermissionError):
         export_csv(robot, small_move(robot), path, rate=100.0)
     assert list(tmp_path.iterdir()) == []
@@ -471,16 +471,3 @@ def test_forward_kinematics_round_trip_through_csv(robot, tmp_path):
 def test_units_cover_every_column():
     assert set(UNITS) == set(ALL_COLUMNS)
     assert list(COLUMNS) == EXPECTED_COLUMNS
-
-
-def test_sidecar_target_folder_leaves_the_old_csv(tmp_path):
-    """A folder where the sidecar goes is refused before anything is replaced."""
-    import planner.export as ex
-    target = tmp_path / "x.csv"
-    target.write_text("old\n")
-    (tmp_path / "x.csv.json").mkdir()
-    with pytest.raises(IsADirectoryError):
-        ex._atomic_write([(target, lambda fh: fh.write("new\n")),
-                          (tmp_path / "x.csv.json", lambda fh: fh.write("{}\n"))])
-    assert target.read_text() == "old\n"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.csv", "x.csv.json"]

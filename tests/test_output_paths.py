@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from planner import export, load_problem
+from planner import atomic, export, load_problem
 from planner.cli import main
-from planner.export import ALL_COLUMNS, _atomic_write, read_csv
+from planner.atomic import atomic_write
+from planner.export import ALL_COLUMNS, read_csv
 
 solving = importlib.import_module("planner.solve")      # planner.solve is also the function
 
@@ -338,7 +339,7 @@ def _old_files(folder):
 @pytest.mark.parametrize("failure", ["matplotlib", "disk_full", "late_folder", "interrupt"])
 def test_a_failing_plot_leaves_nothing_new(planned, monkeypatch, failure):
     import planner.plots
-    real_open = export._open_temp
+    real_open = atomic._open_temp
 
     def broken_plot(*args, **kwargs):
         if failure == "interrupt":
@@ -353,7 +354,7 @@ def test_a_failing_plot_leaves_nothing_new(planned, monkeypatch, failure):
         return real_open(path, *args)
 
     if failure == "late_folder":
-        monkeypatch.setattr(export, "_open_temp", no_folder)
+        monkeypatch.setattr(atomic, "_open_temp", no_folder)
     else:
         monkeypatch.setattr(planner.plots, "plot_plan", broken_plot)
     for old in (False, True):
@@ -405,14 +406,14 @@ def test_the_three_files_are_renamed_together(planned, monkeypatch, quick_plot):
         real(src, dst)
 
     made = []
-    real_open = export._open_temp
+    real_open = atomic._open_temp
 
     def opener(path, *args):
         made.append((time.monotonic(), Path(path).name))
         return real_open(path, *args)
 
-    monkeypatch.setattr(export.os, "replace", replace)
-    monkeypatch.setattr(export, "_open_temp", opener)
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    monkeypatch.setattr(atomic, "_open_temp", opener)
     res = run("plan", planned, "-o", "x.csv", "--plot", "x.png", "--no-simulate", "-q")
     assert res.exit_code == 0, res.output
     assert sorted(n for _, n in renamed) == ["x.csv", "x.csv.json", "x.png"]
@@ -430,9 +431,9 @@ def test_a_failed_rename_puts_the_earlier_targets_back(tmp_path, monkeypatch):
                                   str(dst))
         real(src, dst)
 
-    monkeypatch.setattr(export.os, "replace", replace)
+    monkeypatch.setattr(atomic.os, "replace", replace)
     with pytest.raises(PermissionError) as info:
-        _atomic_write([(tmp_path / "x.csv", lambda fh: fh.write("new csv\n")),
+        atomic_write([(tmp_path / "x.csv", lambda fh: fh.write("new csv\n")),
                        (tmp_path / "x.csv.json", lambda fh: fh.write("{}\n"))])
     assert info.value.filename == str(tmp_path / "x.csv.json")
     assert (tmp_path / "x.csv").read_text() == "old csv\n"
@@ -444,10 +445,10 @@ def test_the_library_refuses_special_targets(tmp_path):
     os.symlink(tmp_path / "fifo", tmp_path / "link")
     for name, kind in (("fifo", "FIFO"), ("link", "symbolic link")):
         with pytest.raises(OSError, match=kind) as info:
-            _atomic_write([(tmp_path / name, lambda fh: fh.write("x"))])
+            atomic_write([(tmp_path / name, lambda fh: fh.write("x"))])
         assert info.value.filename == str(tmp_path / name)
     with pytest.raises(OSError, match="character device"):
-        _atomic_write([("/dev/null", lambda fh: fh.write("x"))])
+        atomic_write([("/dev/null", lambda fh: fh.write("x"))])
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
     assert listing(tmp_path) == ["fifo", "link"]
 
@@ -467,11 +468,11 @@ def test_disk_full_names_the_file_and_leaves_no_temporary(tmp_path, monkeypatch,
     if where == "fsync":
         def fsync(fd):
             raise OSError(errno.ENOSPC, "No space left on device")
-        monkeypatch.setattr(export.os, "fsync", fsync)
+        monkeypatch.setattr(atomic.os, "fsync", fsync)
     if where == "dev_full":                 # the kernel's own ENOSPC, on the sidecar
         if not os.path.exists("/dev/full"):
             pytest.skip("no /dev/full")
-        real_open = export._open_temp
+        real_open = atomic._open_temp
 
         def opener(path, *args):
             fh, tmp = real_open(path, *args)
@@ -479,10 +480,10 @@ def test_disk_full_names_the_file_and_leaves_no_temporary(tmp_path, monkeypatch,
                 fh.close()
                 return open("/dev/full", "w"), tmp
             return fh, tmp
-        monkeypatch.setattr(export, "_open_temp", opener)
-        monkeypatch.setattr(export.os, "fsync", lambda fd: None)
+        monkeypatch.setattr(atomic, "_open_temp", opener)
+        monkeypatch.setattr(atomic.os, "fsync", lambda fd: None)
     with pytest.raises(OSError) as info:
-        _atomic_write([(target, write), (side, lambda fh: fh.write("{}\n" * 10000))])
+        atomic_write([(target, write), (side, lambda fh: fh.write("{}\n" * 10000))])
     assert info.value.errno == errno.ENOSPC
     named = side if where == "dev_full" else target
     assert info.value.filename == str(named) and str(named) in str(info.value)
@@ -492,7 +493,7 @@ def test_disk_full_names_the_file_and_leaves_no_temporary(tmp_path, monkeypatch,
 def test_disk_full_through_the_command_is_one_line(planned, monkeypatch):
     def fsync(fd):
         raise OSError(errno.ENOSPC, "No space left on device")
-    monkeypatch.setattr(export.os, "fsync", fsync)
+    monkeypatch.setattr(atomic.os, "fsync", fsync)
     res = run("plan", planned, "-o", "x.csv", "--no-simulate", "-q")
     assert res.exit_code == 2
     assert lines(res.output) == ["planner: x.csv: No space left on device"]
@@ -617,16 +618,16 @@ def test_a_signal_while_writing_leaves_no_temporary_file(tmp_path, sig):
 
 COMMIT_SIGNAL = """
 import os, signal, sys
-import planner.export as ex
+import planner.atomic as at
 from planner.cli import _Interrupts, _Output
 real = os.replace
 def replace(src, dst):
     real(src, dst)
     if str(dst).endswith(".csv"):
         os.kill(os.getpid(), signal.SIGTERM)     # between the two renames
-ex.os.replace = replace
+at.os.replace = replace
 with _Interrupts(_Output(False, False)):
-    ex._atomic_write([("x.csv", lambda fh: fh.write("new csv\\n")),
+    at.atomic_write([("x.csv", lambda fh: fh.write("new csv\\n")),
                       ("x.csv.json", lambda fh: fh.write("{}\\n"))])
     print("after the commit", flush=True)
     for _ in range(10 ** 8):
@@ -658,10 +659,10 @@ def test_the_lock_keeps_the_pair_whole(tmp_path, monkeypatch):
             time.sleep(0.3)
 
     started = threading.Event()
-    monkeypatch.setattr(export.os, "replace", replace)
+    monkeypatch.setattr(atomic.os, "replace", replace)
 
     def write(who):
-        _atomic_write([(csv, lambda fh: fh.write(who)), (side, lambda fh: fh.write(who))])
+        atomic_write([(csv, lambda fh: fh.write(who)), (side, lambda fh: fh.write(who))])
 
     a = threading.Thread(target=write, args=("A",), name="A")
     a.start()

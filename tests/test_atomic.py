@@ -1,0 +1,96 @@
+"""The atomic writer (planner.atomic): all files or none, never a half-written
+one, the refusals, and a run's files put in place together."""
+
+import os
+
+import pytest
+
+from planner import atomic
+from planner.atomic import GUARD, Outputs, atomic_write
+
+
+def names(folder) -> list:
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_writes_every_file_and_leaves_no_temporary_one(tmp_path):
+    atomic_write([(tmp_path / "a.txt", lambda fh: fh.write("a\n")),
+                  (tmp_path / "b.txt", lambda fh: fh.write("b\n"))])
+    assert names(tmp_path) == ["a.txt", "b.txt"]
+    assert (tmp_path / "a.txt").read_text() == "a\n" and (tmp_path / "b.txt").read_text() == "b\n"
+    atomic_write([(tmp_path / "c.bin", lambda fh: fh.write(b"\x00\x01"))], binary=True)
+    assert (tmp_path / "c.bin").read_bytes() == b"\x00\x01"
+    assert not GUARD.temps
+
+
+def test_a_failing_writer_leaves_the_old_files_and_nothing_else(tmp_path):
+    (tmp_path / "a.txt").write_text("old a\n")
+
+    def half(fh):
+        fh.write("half of b")
+        raise RuntimeError("the writer failed")
+
+    with pytest.raises(RuntimeError, match="the writer failed"):
+        atomic_write([(tmp_path / "a.txt", lambda fh: fh.write("new a\n")),
+                      (tmp_path / "b.txt", half)])
+    assert names(tmp_path) == ["a.txt"] and (tmp_path / "a.txt").read_text() == "old a\n"
+
+
+def test_a_failed_rename_puts_back_the_files_already_replaced(tmp_path, monkeypatch):
+    (tmp_path / "a.txt").write_text("old a\n")
+    real = os.replace
+
+    def replace(src, dst):
+        if str(dst).endswith("b.txt"):
+            raise PermissionError(13, "Permission denied")
+        real(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    with pytest.raises(PermissionError) as info:
+        atomic_write([(tmp_path / "a.txt", lambda fh: fh.write("new a\n")),
+                      (tmp_path / "b.txt", lambda fh: fh.write("b\n"))])
+    assert info.value.filename == str(tmp_path / "b.txt")      # the target, not a temp
+    assert names(tmp_path) == ["a.txt"] and (tmp_path / "a.txt").read_text() == "old a\n"
+
+
+def test_refuses_a_folder_a_link_and_a_fifo_before_writing_anything(tmp_path):
+    (tmp_path / "a.txt").write_text("old\n")
+    (tmp_path / "dir").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "a.txt")
+    os.mkfifo(tmp_path / "fifo")
+    for name, error in (("dir", IsADirectoryError), ("link", OSError), ("fifo", OSError)):
+        with pytest.raises(error) as info:
+            atomic_write([(tmp_path / "a.txt", lambda fh: fh.write("new\n")),
+                          (tmp_path / name, lambda fh: fh.write("x"))])
+        assert info.value.filename == str(tmp_path / name)
+    assert (tmp_path / "a.txt").read_text() == "old\n"
+    assert names(tmp_path) == ["a.txt", "dir", "fifo", "link"]
+
+
+def test_inside_outputs_the_renames_wait_for_the_end_of_the_block(tmp_path):
+    with Outputs() as outputs:
+        outputs.folder(tmp_path / "new" / "x.txt")
+        atomic_write([(tmp_path / "new" / "x.txt", lambda fh: fh.write("x\n"))])
+        assert names(tmp_path / "new") != ["x.txt"]             # still a temporary file
+    assert names(tmp_path / "new") == ["x.txt"]
+
+
+def test_an_error_in_the_block_writes_nothing_and_removes_the_folders_made(tmp_path):
+    with pytest.raises(KeyboardInterrupt):
+        with Outputs() as outputs:
+            outputs.folder(tmp_path / "new" / "x.txt")
+            atomic_write([(tmp_path / "new" / "x.txt", lambda fh: fh.write("x\n"))])
+            raise KeyboardInterrupt
+    assert names(tmp_path) == [] and not GUARD.temps and not GUARD.dirs
+
+
+def test_sidecar_target_folder_leaves_the_old_csv(tmp_path):
+    """A folder where the sidecar goes is refused before anything is replaced."""
+    target = tmp_path / "x.csv"
+    target.write_text("old\n")
+    (tmp_path / "x.csv.json").mkdir()
+    with pytest.raises(IsADirectoryError):
+        atomic_write([(target, lambda fh: fh.write("new\n")),
+                      (tmp_path / "x.csv.json", lambda fh: fh.write("{}\n"))])
+    assert target.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.csv", "x.csv.json"]
