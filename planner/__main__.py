@@ -2,7 +2,7 @@
 
 SIGINT and SIGTERM are handled from the first moment, before the command's
 imports (a second or more): exit 130 with one line, nothing written
-(:class:`planner.cli._Interrupts` takes over once the command runs).  A
+(:class:`planner.cli.Interrupts` takes over once the command runs).  A
 signal that was ignored when the process started stays ignored.
 """
 
@@ -18,7 +18,7 @@ def _interrupted(signum, frame):
 
 
 #: Marks the handler as this one: once the command is over, signals are ignored
-#: (:class:`planner.cli._Interrupts`).
+#: (:class:`planner.cli.Interrupts`).
 _interrupted.planner_startup = True
 
 for _sig in (signal.SIGINT, signal.SIGTERM):

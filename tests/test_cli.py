@@ -192,7 +192,7 @@ def test_plan_plot_is_written_readable(tmp_path):
 
 
 def test_a_figure_that_fails_half_drawn_leaves_the_old_file(tmp_path):
-    from planner.cli import _write_figure
+    from planner.targets import write_figure
     png = tmp_path / "plan.png"
     png.write_bytes(b"old")
 
@@ -201,9 +201,9 @@ def test_a_figure_that_fails_half_drawn_leaves_the_old_file(tmp_path):
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        _write_figure(png, draw)
+        write_figure(png, draw)
     assert png.read_bytes() == b"old" and sorted(os.listdir(tmp_path)) == ["plan.png"]
-    _write_figure(png, lambda fh: fh.write(b"new"))
+    write_figure(png, lambda fh: fh.write(b"new"))
     assert png.read_bytes() == b"new" and sorted(os.listdir(tmp_path)) == ["plan.png"]
 
 

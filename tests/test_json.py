@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from planner.cli import JSON_SCHEMA, _Interrupts, _Output, main
+from planner.cli import JSON_SCHEMA, Interrupts, Output, main
 from planner.errors import InputError, plain_value
 
 QUICK = "problems/p2p_single_sec7.yaml"        # ~3 s to plan
@@ -142,8 +142,8 @@ def test_unknown_option_and_missing_argument():
 def test_interrupt_prints_the_error_object(monkeypatch, capsys):
     exits = []
     monkeypatch.setattr(os, "_exit", lambda code: exits.append(code))
-    out = _Output(False, True, {"schema": 1, "command": "plan", "exit": None, "problem": "p"})
-    with _Interrupts(out) as interrupts:
+    out = Output(False, True, {"schema": 1, "command": "plan", "exit": None, "problem": "p"})
+    with Interrupts(out) as interrupts:
         interrupts._handle(signal.SIGTERM, None)
     data = json.loads(capsys.readouterr().out)
     assert exits == [130] and data["exit"] == 130 and data["problem"] == "p"

@@ -619,14 +619,14 @@ def test_a_signal_while_writing_leaves_no_temporary_file(tmp_path, sig):
 COMMIT_SIGNAL = """
 import os, signal, sys
 import planner.atomic as at
-from planner.cli import _Interrupts, _Output
+from planner.cli import Interrupts, Output
 real = os.replace
 def replace(src, dst):
     real(src, dst)
     if str(dst).endswith(".csv"):
         os.kill(os.getpid(), signal.SIGTERM)     # between the two renames
 at.os.replace = replace
-with _Interrupts(_Output(False, False)):
+with Interrupts(Output(False, False)):
     at.atomic_write([("x.csv", lambda fh: fh.write("new csv\\n")),
                       ("x.csv.json", lambda fh: fh.write("{}\\n"))])
     print("after the commit", flush=True)

@@ -257,7 +257,7 @@ def test_robust_rows_bound_the_least_and_greatest_tension(sec7):
     p = np.array(HOME) + rng.uniform(-0.2, 0.2, (30, 3))
     pdd = rng.normal(0, 2.0, (30, 3))
     w = pdd - np.array([0.0, 0.0, -robot.gravity])
-    sets = P._tension_sets(robot, p)
+    sets = P.tension_sets(robot, p)
     assert len(sets) == 16
     low = np.min([np.einsum("nij,nj->ni", L, w) for L, lo, _ in sets if lo], axis=0)
     high = np.max([np.einsum("nij,nj->ni", L, w) for L, _, hi in sets if hi], axis=0)
@@ -269,4 +269,4 @@ def test_robust_rows_bound_the_least_and_greatest_tension(sec7):
     share = 0.9 * st.tensions - st.tension_low               # (1 - a) g
     assert np.all(0.9 * st.tensions[ok] - low[ok] <= np.sqrt(3) * share[ok] + 1e-9)
     nominal = copy.copy(sec7)
-    assert len(P._tension_sets(nominal, p)) == 1
+    assert len(P.tension_sets(nominal, p)) == 1

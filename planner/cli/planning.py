@@ -1,0 +1,234 @@
+"""The commands about one problem file: ``validate``, ``init``,
+``workspace``, ``plan`` (over :func:`planner.planfiles.plan_to_files`) and
+``check`` (a CSV against the problem's robot)."""
+
+from __future__ import annotations
+
+import sys
+from importlib import resources
+
+import click
+
+from ..errors import InputError
+from ..targets import Target, check_outputs, write_plot
+from .group import EXIT_BAD_INPUT, Infeasible, Output, OutPath, csv_error, main, options
+
+
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@options
+def validate(problem, out):
+    """Check a problem file without planning.
+
+    \b
+    Example:
+      planner validate problems/circle_sec7.yaml
+    """
+    from ..problem import load_problem
+    prob = load_problem(problem)
+    robot = prob.robot
+    kind = "special (constant tension ratios, Sec. 4)" if robot.special else "general"
+    out.say(f"{problem}: valid. Robot: {kind} layout, {robot.mass:g} kg; "
+            f"motion: {prob.motion.type}.")
+    return {"valid": True, "special": robot.special, "motion": prob.motion.type}
+
+
+@main.command()
+@click.option("--layout", type=click.Choice(["sec7", "general"]), default="sec7",
+              show_default=True, help="The robot: the Sec. 7 layout or a general one.")
+@click.option("--motion", type=click.Choice(["periodic", "point-to-point", "path"]),
+              default="periodic", show_default=True, help="The kind of motion.")
+@click.option("--example", metavar="NAME", default=None,
+              help="Print the example problem file NAME instead (see --list).")
+@click.option("--list", "list_examples", is_flag=True,
+              help="List the example problem files, one name a line with what it shows.")
+@click.pass_context
+def init(ctx, layout, motion, example, list_examples):
+    """Print a commented starting problem file, or one of the examples.
+
+    \b
+    Example:
+      planner init --layout sec7 --motion periodic > circle.yaml
+      planner init --list
+      planner init --example p2p_single_sec7 > p2p.yaml
+    """
+    from ..shipped import example_names, example_summary, example_text
+    try:
+        if example is not None or list_examples:
+            given = [f"--{name}" for name in ("layout", "motion")
+                     if ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT]
+            if example is not None and list_examples:
+                given.append("--example")
+            if given:
+                option = "--list" if list_examples else "--example"
+                raise InputError((option,), f"takes no {' or '.join(given)}: the examples "
+                                 "are whole problem files")
+        if list_examples:
+            names = example_names()
+            width = max(map(len, names))
+            click.echo("\n".join(f"{n:<{width}}  {example_summary(n)}" for n in names))
+            return
+        if example is not None:
+            click.echo(example_text(example), nl=False)
+            return
+    except InputError as err:
+        Output(False, False).fail(str(err), EXIT_BAD_INPUT, {})
+    base = resources.files("planner") / "templates"
+    robot = (base / f"robot_{layout}.yaml").read_text(encoding="utf-8")
+    motion_text = (base / f"motion_{motion.replace('-', '_')}_{layout}.yaml").read_text(encoding="utf-8")
+    click.echo(robot.rstrip("\n") + "\n\n" + motion_text, nl=False)
+
+
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.option("--plot", type=OutPath(), default=None,
+              help="Write a 3D picture of the workspaces to this PNG.")
+@options
+def workspace(problem, plot, out):
+    """Describe the workspaces and singularity loci of a problem's robot.
+
+    \b
+    Prints plane Pi, the static workspace (the prism of Sec. 4 for a special
+    layout, a sampled volume otherwise), the quadric Sigma and the home pose.
+    Example:
+      planner workspace problems/circle_sec7.yaml --plot ws.png
+    """
+    from ..problem import load_problem
+    from .. import workspace as ws
+    robot = load_problem(problem).robot
+    if plot is not None:
+        check_outputs([Target(plot, ("--plot",), explicit=True)],
+                      inputs={"the problem file": problem})
+    info = ws.describe(robot)
+    for line in ws.describe_lines(info):
+        out.say(line)
+    if plot is not None:
+        from ..plots import plot_workspace
+        write_plot(plot, lambda fh: plot_workspace(robot, fh))
+        out.say(f"wrote {plot}")
+        info["plot"] = plot
+    return info
+
+
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "csv", type=OutPath(), default=None,
+              help="Where to write the CSV, '-' for stdout (then no sidecar and the "
+                   "report goes to stderr). Default: output.csv of the problem file, "
+                   "else out/<problem name>.csv.")
+@click.option("--plot", type=OutPath(), default=None,
+              help="Also write a picture of the plan to this PNG.")
+@click.option("--force", is_flag=True,
+              help="Write the CSV even when the verifier or the elastic simulation rejects "
+                   "it (marked infeasible in the sidecar). Never play such a file on a robot.")
+@click.option("--no-simulate", "no_simulate", is_flag=True,
+              help="Skip the elastic simulation before writing (the sidecar says the plan "
+                   "is not proven on elastic cables).")
+@options
+def plan(problem, csv, plot, force, no_simulate, out):
+    """Plan the motion of a problem, verify it, export the winch angles.
+
+    \b
+    Writes the CSV the controller plays (rows at t = k / rate) and its JSON
+    sidecar, and the picture if asked, all put in place together; exit 1,
+    writing nothing, when the motion is infeasible: on rigid cables (the
+    verifier) or on elastic ones (the nominal elastic simulation drops a
+    tension below half of tau_min or strays 2 mm). Output paths are checked
+    before planning: not the problem file, not each other, not a folder, a
+    device, a FIFO, a socket or a symbolic link; a missing last folder
+    (out/) is made.
+    Example:
+      planner plan problems/circle_sec7.yaml -o circle.csv --plot circle.png
+    """
+    from ..planfiles import NotWritten, plan_to_files
+    if csv == "-" and out.as_json:
+        raise InputError(("--output",), "the CSV goes to stdout, which --json uses too: "
+                         "give -o FILE, or leave out --json", csv)
+    out.to_stderr = csv == "-"
+    try:
+        files = plan_to_files(problem, csv, plot, force, simulate=not no_simulate,
+                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty(),
+                              on_solved=lambda result: out.say(result.message))
+    except NotWritten as exc:
+        payload = _plan_payload(problem, exc.result)
+        if exc.simulation is not None:
+            payload["simulation"] = exc.simulation
+        raise Infeasible(str(exc), payload) from None
+    report, simulated = files.report, files.report.simulation
+    if not report.feasible:
+        out.say("WARNING: written with --force although infeasible:\n" + report.summary())
+    else:
+        out.say(report.summary())
+    if simulated is None:
+        out.say("not simulated on elastic cables (--no-simulate)")
+    else:
+        out.say(("" if simulated["ok"] else "WARNING: written with --force although the ")
+                + simulated["message"])
+    if files.sidecar is None:
+        out.say("wrote the CSV to stdout; no sidecar (it needs a file: -o FILE)")
+    else:
+        out.say(f"wrote {files.csv} and {files.sidecar}")
+    payload = _plan_payload(problem, files.result)
+    payload.update(csv=files.csv, sidecar=files.sidecar)
+    payload.update(report=report.to_dict(), simulation=simulated)
+    if files.plot:
+        out.say(f"wrote {files.plot}")
+        payload["plot"] = files.plot
+    if not report.feasible:
+        raise Infeasible("written with --force, but infeasible: "
+                         + report.violations[0].describe(), payload)
+    if simulated is not None and not simulated["ok"]:
+        raise Infeasible("written with --force, but " + simulated["message"], payload)
+    return payload
+
+
+def _plan_payload(problem, result) -> dict:
+    """The JSON keys of ``plan`` that the plan alone gives."""
+    payload = {"problem": problem, "success": result.success, "message": result.message,
+               "details": result.details}
+    if result.report is not None:
+        payload["report"] = result.report.to_dict()
+    return payload
+
+
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("csv", type=click.Path(dir_okay=False))
+@click.option("--no-simulate", "no_simulate", is_flag=True,
+              help="Skip the elastic simulation of the CSV.")
+@options
+def check(problem, csv, no_simulate, out):
+    """Check a controller CSV against a problem's robot.
+
+    \b
+    The columns must agree with each other (velocity and acceleration are the
+    derivatives of position; cable lengths, drum angles and tensions follow
+    from them; forward kinematics of the lengths gives back the positions)
+    and the verifier must pass the motion, and the nominal elastic
+    simulation must keep every tension above half of tau_min and track the
+    plan within 2 mm. Exit 1 says what fails.
+    Example:
+      planner check problems/circle_sec7.yaml out/circle_sec7.csv
+    """
+    from ..csvcheck import check_csv
+    from ..problem import load_problem
+    robot = load_problem(problem).robot
+    try:
+        result = check_csv(robot, csv, simulate=not no_simulate)
+    except ValueError as exc:
+        raise csv_error(exc, csv) from None
+    payload = {"csv": csv, "consistent": not result.disagreements,
+               "disagreements": result.disagreements,
+               "report": None if result.report is None else result.report.to_dict(),
+               "simulation": None if result.simulation is None else result.simulation.summary}
+    if not result.ok:
+        lines = [f"{csv}: rejected"] + [f"  column mismatch: {d}" for d in result.disagreements]
+        if result.report is not None and not result.report.feasible:
+            lines += ["  " + c.describe() for c in result.report.violations]
+        if result.simulation is not None and not result.simulation.ok:
+            lines.append("  " + result.simulation.message)
+        raise Infeasible("\n".join(lines), payload)
+    out.say(f"{csv}: columns consistent; " + result.report.summary())
+    out.say(result.simulation.message if result.simulation is not None
+            else "not simulated on elastic cables (--no-simulate)")
+    return payload
