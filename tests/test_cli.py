@@ -2,6 +2,8 @@
 
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -288,3 +290,16 @@ def test_an_ellipse_through_plane_pi_is_infeasible_without_numpy_warnings(tmp_pa
     assert res.exit_code == 1 and "no frequency is feasible" in res.output
     assert [w for w in caught if issubclass(w.category, RuntimeWarning)] == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pi.yaml"]
+
+
+@pytest.mark.parametrize("module", ["planner", "planner.cli"])
+def test_python_m_runs_the_command(module):
+    """``python -m planner`` and ``python -m planner.cli`` (the benchmarks use
+    it) are the same command as the console script ``planner.cli:main``."""
+    root = Path(__file__).resolve().parent.parent
+    res = subprocess.run([sys.executable, "-m", module, "validate",
+                          str(root / "problems" / "circle_sec7.yaml")],
+                         capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "PYTHONPATH": str(root)})
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith(f"{root / 'problems' / 'circle_sec7.yaml'}: valid.")
