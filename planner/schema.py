@@ -223,8 +223,8 @@ Inertia = Annotated[
 class ElasticitySpec(Spec):
     """Elastic cables: EA per cable (N) and the damping ratio of the bounce mode.
 
-    The defaults are :data:`planner.robot.DEFAULT_STIFFNESS` and
-    :data:`planner.robot.DEFAULT_DAMPING` (a test keeps them equal).
+    The defaults are :data:`planner.hardware.DEFAULT_STIFFNESS` and
+    :data:`planner.hardware.DEFAULT_DAMPING` (a test keeps them equal).
     """
 
     stiffness: Stiffness = 1.0e5
@@ -240,7 +240,7 @@ class RobotSpec(Spec):
     winch: Optional[WinchSpec] = None
     home: Optional[Vec3] = None
     elasticity: ElasticitySpec = Field(default_factory=ElasticitySpec)
-    #: None: the thin hexagonal plate of :func:`planner.robot.plate_inertia`.
+    #: None: the thin hexagonal plate of :func:`planner.hardware.plate_inertia`.
     #: Symmetry and positive definiteness are checked by :class:`planner.Robot`.
     inertia: Optional[Inertia] = None
     com_offset: Vec3 = [0.0, 0.0, 0.0]

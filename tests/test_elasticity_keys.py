@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from planner import InputError, Robot, schema
-from planner.robot import (DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, plate_inertia,
-                           triangle_hexagon_layout)
+from planner.hardware import DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, plate_inertia
+from planner.robot import triangle_hexagon_layout
 
 BASE = {"mass": 2.0, "layout": {"frame_side": 1.2, "platform_radius": 0.7},
         "limits": {"tension": [1.0, 150.0]}}
