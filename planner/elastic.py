@@ -36,7 +36,8 @@ import math
 
 import numpy as np
 
-from .kinetostatics import _state, as_points
+from .kinetostatics import as_points, state_components
+from .winch import cable_rates
 
 #: Complex-step size for the exact directional derivatives of the tensions.
 _COMPLEX_STEP = 1e-20
@@ -66,7 +67,7 @@ def tension_rates(robot, p, v, pdd, jerk) -> np.ndarray:
     h = _COMPLEX_STEP
     pc = p + 1j * h * v
     ac = pdd + 1j * h * jerk
-    s = _state(robot, tuple(pc.T), tuple(ac.T), np.sqrt)
+    s = state_components(robot, tuple(pc.T), tuple(ac.T), np.sqrt)
     return np.array(s["tensions"]).imag.T / h
 
 
@@ -220,7 +221,6 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
         e_k - beta e_k'; ``geometric`` (m), the pair lengths rho_k; ``tensions`` (N, 6) and ``tension_rates``
         (N/s, (N, 6)).
     """
-    from .winch import cable_rates
     p, v = as_points(p, "p"), as_points(v, "v")
     pdd, jerk = as_points(pdd, "pdd"), as_points(jerk, "jerk")
     t = np.asarray(t, dtype=float).reshape(-1)

@@ -1,8 +1,8 @@
 """Kinetostatics (paper Secs. 3-4): total tensions, mu, tension ratios, cable tensions.
 
 One definition, two evaluations.  Every formula below is written once, in
-:func:`_state`, on vectors represented as 3-tuples of components.  Given
-numpy arrays of shape (N,) as components it evaluates N samples at once;
+:func:`state_components`, on vectors represented as 3-tuples of components
+(:mod:`planner.vec3`).  Given numpy arrays of shape (N,) as components it evaluates N samples at once;
 given CasADi scalars it builds the symbolic expressions the optimisers use
 (:func:`symbolic`, :func:`casadi_function`).  The two cannot drift apart.
 
@@ -40,59 +40,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-# ------------------------------------------------------------ vector algebra
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0])
-
-
-def _scale(s, a):
-    return (s * a[0], s * a[1], s * a[2])
-
-
-def _add(*vs):
-    return tuple(sum(v[i] for v in vs) for i in range(3))
-
-
-def _const(v):
-    return tuple(float(x) for x in v)
+from . import vec3
 
 
 # ------------------------------------------------------------ the definition
-def _state(robot, p, pdd, sqrt):
+def state_components(robot, p, pdd, sqrt):
     """All kinetostatic quantities for position p and acceleration pdd.
 
     ``p`` and ``pdd`` are 3-tuples of components (numpy arrays of one shape,
     or CasADi scalars); ``sqrt`` is the matching square root.  Returns a dict
     of lists (one entry per pair or cable) of components.
     """
-    astar = [_const(a) for a in robot.astar]
+    astar = [vec3.const(a) for a in robot.astar]
     w = (pdd[0], pdd[1], pdd[2] + robot.gravity)            # pdd - g, g = (0, 0, -g)
-    u = [_sub(a, p) for a in astar]
-    rho2 = [_dot(uk, uk) for uk in u]
+    u = [vec3.sub(a, p) for a in astar]
+    rho2 = [vec3.dot(uk, uk) for uk in u]
     rho = [sqrt(r) for r in rho2]
     s = float(robot.orientation)
-    mu = [s * _dot(_cross(u[1], u[2]), w),
-          s * _dot(_cross(u[2], u[0]), w),
-          s * _dot(_cross(u[0], u[1]), w)]
-    h = _dot(_const(robot.plane_normal), _sub(_const(robot.plane_point), p))
+    mu = [s * vec3.dot(vec3.cross(u[1], u[2]), w),
+          s * vec3.dot(vec3.cross(u[2], u[0]), w),
+          s * vec3.dot(vec3.cross(u[0], u[1]), w)]
+    h = vec3.dot(vec3.const(robot.plane_normal), vec3.sub(vec3.const(robot.plane_point), p))
     scale = robot.mass / (float(np.linalg.norm(
         np.cross(robot.astar[1] - robot.astar[0], robot.astar[2] - robot.astar[0]))) * h)
     tau_tot = [scale * mu[k] * rho[k] for k in range(3)]
 
-    c = [_cross(_const(robot.d[k]), u[k]) for k in range(3)]
-    c12, c20, c01 = _cross(c[1], c[2]), _cross(c[2], c[0]), _cross(c[0], c[1])
-    det_a = _dot(c[0], c12)                                   # det A' (Eq. 21)
+    c = [vec3.cross(vec3.const(robot.d[k]), u[k]) for k in range(3)]
+    c12, c20, c01 = vec3.cross(c[1], c[2]), vec3.cross(c[2], c[0]), vec3.cross(c[0], c[1])
+    det_a = vec3.dot(c[0], c12)                                   # det A' (Eq. 21)
     dd = [float(np.dot(robot.d[k], robot.d[k])) for k in range(3)]
     kappa_sq = det_a * det_a / (dd[0] * dd[1] * dd[2] * rho2[0] * rho2[1] * rho2[2])
 
@@ -100,13 +75,13 @@ def _state(robot, p, pdd, sqrt):
     if robot.special:
         first = [float(robot.sigma[k]) * tau_tot[k] for k in range(3)]     # Eq. 18
     else:
-        bj = [_const(robot.platform[2 * k + 1]) for k in range(3)]
-        rhs = _scale(-scale, _add(*[_scale(mu[k], _cross(bj[k], u[k])) for k in range(3)]))
-        first = [rho[k] * _dot(rhs, ck) / det_a for k, ck in enumerate(cof)]
+        bj = [vec3.const(robot.platform[2 * k + 1]) for k in range(3)]
+        rhs = vec3.scale(-scale, vec3.add(*[vec3.scale(mu[k], vec3.cross(bj[k], u[k])) for k in range(3)]))
+        first = [rho[k] * vec3.dot(rhs, ck) / det_a for k, ck in enumerate(cof)]
     if np.any(robot.com_offset):
         # The moment m c x w of a centre of mass at P + c (c = com_offset).
-        moment = _scale(robot.mass, _cross(_const(robot.com_offset), w))
-        first = [first[k] + rho[k] * _dot(moment, ck) / det_a for k, ck in enumerate(cof)]
+        moment = vec3.scale(robot.mass, vec3.cross(vec3.const(robot.com_offset), w))
+        first = [first[k] + rho[k] * vec3.dot(moment, ck) / det_a for k, ck in enumerate(cof)]
     tensions = []
     for k in range(3):
         tensions += [first[k], tau_tot[k] - first[k]]
@@ -137,8 +112,8 @@ def _tension_bounds(robot, tensions, w, rho, cof, det_a, sqrt):
         gain = r * robot.mass
         shift = []
         for k, ck in enumerate(cof):
-            x = _cross(w, ck)
-            g = gain * rho[k] * sqrt(_dot(x, x) + 1e-30) / sqrt(det_a * det_a + 1e-300)
+            x = vec3.cross(w, ck)
+            g = gain * rho[k] * sqrt(vec3.dot(x, x) + 1e-30) / sqrt(det_a * det_a + 1e-300)
             shift += [g, g]
     else:
         shift = [0.0] * 6
@@ -224,7 +199,7 @@ def evaluate_rows(robot, p, pdd) -> State:
     p = as_points(p, "p")
     pdd = np.broadcast_to(as_points(pdd, "pdd"), p.shape)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = _state(robot, tuple(p.T), tuple(pdd.T), np.sqrt)
+        s = state_components(robot, tuple(p.T), tuple(pdd.T), np.sqrt)
         tau_tot = np.array(s["tau_tot"])
         sigma = np.array(s["first"]) / tau_tot
         kappa = np.sqrt(np.nan_to_num(s["kappa_sq"], nan=0.0))
@@ -297,7 +272,7 @@ def symbolic(robot, p, pdd) -> dict:
         ``tensions``, ``tension_low``, ``tension_high`` (6,1), ``kappa_sq`` (1,1).
     """
     import casadi as ca
-    s = _state(robot, (p[0], p[1], p[2]), (pdd[0], pdd[1], pdd[2]), ca.sqrt)
+    s = state_components(robot, (p[0], p[1], p[2]), (pdd[0], pdd[1], pdd[2]), ca.sqrt)
     return {k: ca.vertcat(*v) if isinstance(v, list) else v
             for k, v in s.items() if k not in ("first", "det_a")}
 

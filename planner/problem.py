@@ -16,10 +16,13 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
+import numpy as np
+
 from . import schema
 from .errors import InputError
 from .robot import Robot
 from .uncertainty import Uncertainty
+from .workspace import in_static_workspace
 from .yamlio import decode, parse_yaml, read_file
 
 _TOP_KEYS = ("robot", "motion", "output", "uncertainty")
@@ -179,9 +182,6 @@ def _check_motion(robot: Robot, spec) -> None:
     poses inside the SEW, the keys of each periodic shape, waypoints that
     do not coincide, stop indices inside the waypoint list, targets off
     plane Pi (the planner cannot even evaluate a target on it)."""
-    import numpy as np
-    from .workspace import in_static_workspace
-
     if isinstance(spec, schema.PeriodicSpec):
         _check_periodic(spec)
         rests = [("center", spec.center)]

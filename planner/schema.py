@@ -17,7 +17,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, field_validator, model_validator)
 
-from .errors import InputError
+from .errors import InputError, format_key
 
 # ------------------------------------------------------------------ limits
 # Finite upper bounds of the numbers, far beyond any cable robot, so that no
@@ -302,7 +302,6 @@ def _kind(value) -> str:
 def _unknown_key_message(model, err, errors, prefix) -> str:
     """``unknown key `mas` (did you mean `mass`?)``, and the required keys
     missing next to it."""
-    from .errors import format_key
     parent, key = err["loc"][:-1], err["loc"][-1]
     close = difflib.get_close_matches(str(key), _fields_at(model, parent), n=1, cutoff=0.75)
     msg = f"unknown key `{key}`" + (f" (did you mean `{close[0]}`?)" if close else

@@ -48,6 +48,7 @@ from .constraints import CATALOGUE, CONSTRAINTS
 from .errors import InputError
 from .motions.seed import Seed
 from .problem import problem_from_dict
+from .solve import solve
 from .yamlio import load_yaml
 
 #: Largest number of cases (rows) of a sweep or a reach map.
@@ -283,7 +284,6 @@ def run_case(data: dict, parent: Optional[dict] = None, seeded: bool = False) ->
         ``elastic gate``), ``margins`` (constraint -> worst margin, in its
         unit) and ``solve_time`` (s, wall time of this case).
     """
-    from .solve import solve
     start = time.perf_counter()
     given = None if parent is None else parent.get("seed")
     row = {"case": case_key(data), "status": BAD_INPUT, "reason": "", "duration": math.nan,

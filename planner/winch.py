@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinetostatics import _const, _dot, _sub
+from . import vec3
 
 
 def _rows(x):
@@ -45,16 +45,16 @@ def _pair_rates(astar_k, p, v, a, j, sqrt):
     rho''' = (R''' - 6 rho' rho'') / (2 rho): the formulas of the module
     docstring rearranged, short expressions for the optimisers.
     """
-    u = _sub(astar_k, p)
-    rho = sqrt(_dot(u, u))
+    u = vec3.sub(astar_k, p)
+    rho = sqrt(vec3.dot(u, u))
     half = 0.5 / rho
-    rho_d = -2.0 * _dot(u, v) * half
+    rho_d = -2.0 * vec3.dot(u, v) * half
     if a is None:
         return rho, rho_d, None, None
-    rho_dd = (2.0 * _dot(v, v) - 2.0 * _dot(u, a) - 2.0 * rho_d * rho_d) * half
+    rho_dd = (2.0 * vec3.dot(v, v) - 2.0 * vec3.dot(u, a) - 2.0 * rho_d * rho_d) * half
     if j is None:
         return rho, rho_d, rho_dd, None
-    rho_ddd = (6.0 * _dot(v, a) - 2.0 * _dot(u, j) - 6.0 * rho_d * rho_dd) * half
+    rho_ddd = (6.0 * vec3.dot(v, a) - 2.0 * vec3.dot(u, j) - 6.0 * rho_d * rho_dd) * half
     return rho, rho_d, rho_dd, rho_ddd
 
 
@@ -78,7 +78,7 @@ def cable_rates(robot, p, v, a=None, j=None):
     p, v = _rows(p), _rows(v)
     a = None if a is None else _rows(a)
     j = None if j is None or a is None else _rows(j)
-    cols = [_pair_rates(_const(ak), tuple(p.T), tuple(v.T),
+    cols = [_pair_rates(vec3.const(ak), tuple(p.T), tuple(v.T),
                         None if a is None else tuple(a.T),
                         None if j is None else tuple(j.T), np.sqrt)
             for ak in robot.astar]
@@ -111,7 +111,7 @@ def symbolic_rates(robot, p, v, a=None, j=None) -> dict:
     def split(x):
         return None if x is None else (x[0], x[1], x[2])
 
-    cols = [_pair_rates(_const(ak), split(p), split(v), split(a),
+    cols = [_pair_rates(vec3.const(ak), split(p), split(v), split(a),
                         None if a is None else split(j), ca.sqrt) for ak in robot.astar]
     names = ("rho", "rho_d", "rho_dd", "rho_ddd")
     return {name: ca.vertcat(*[c[order] for c in cols])
