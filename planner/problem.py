@@ -338,44 +338,14 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
         ``key`` (the key that sets the length of the motion), ``period`` (s,
         periodic motions).
     """
-    import numpy as np
     rate = float(output.rate if rate is None else rate)
     check_rate = rate * max(1, math.ceil(schema.VERIFY_RATE / rate - 1e-9))
+    period = None
     if isinstance(spec, schema.PeriodicSpec):
         key = ("motion", "cycles")
-        if spec.shape == "ellipse":
-            if spec.frequency == "natural":
-                depth = float(robot.height_below_plane(np.asarray(spec.center, float))[0])
-                period = 2 * math.pi * math.sqrt(depth / robot.gravity) if depth > 0 else 0.0
-            else:
-                period = 2 * math.pi / float(spec.frequency)
-        else:
-            period = float(max(spec.period) if isinstance(spec.period, list) else spec.period)
-        duration = (spec.cycles + 2 * schema.SWING_CYCLES_ESTIMATE) * period
-        first = last = spec.center
-        if spec.transition is not None:
-            for point in (spec.transition.from_rest, spec.transition.to_rest):
-                if point is not None:
-                    duration += _rest_move_seconds(point, spec.center, robot.gravity)
-            first = spec.transition.from_rest or spec.center
-            last = spec.transition.to_rest or spec.center
+        duration, period, first, last = _periodic_seconds(robot, spec)
     else:
-        if isinstance(spec, schema.PointToPointSpec):
-            stops = [spec.start, *spec.targets, spec.end or spec.start]
-            runs = list(zip(stops, stops[1:]))
-            passes, key = [], ("motion", "targets")
-        else:
-            ends = sorted({0, len(spec.waypoints) - 1, *spec.stops})
-            stops = [spec.waypoints[i] for i in ends]
-            runs = list(zip(stops, stops[1:]))
-            passes = [spec.waypoints[i] for i in range(len(spec.waypoints)) if i not in ends]
-            key = ("motion", "waypoints")
-        duration = 0.0
-        for a, b in runs:
-            swing = schema.HALF_SWINGS_ESTIMATE * _half_swing(robot, a, b)
-            duration += min(schema.MAX_LEG_SECONDS, max(swing, _winch_seconds(robot, a, b)))
-        duration += sum(_half_swing(robot, p, p) for p in passes)
-        first, last = stops[0], stops[-1]
+        duration, first, last, key = _stopping_seconds(robot, spec)
     if output.lead_in:
         duration += _rest_move_seconds(robot.home, first, robot.gravity) \
             + _rest_move_seconds(last, robot.home, robot.gravity)
@@ -390,8 +360,49 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
             "load": samples / schema.MAX_SAMPLES + steps / schema.MAX_SIMULATION_STEPS,
             "limit": schema.MAX_SAMPLES,
             "steps_limit": schema.MAX_SIMULATION_STEPS,
-            "period": period if isinstance(spec, schema.PeriodicSpec) else None,
-            "key": key}
+            "period": period, "key": key}
+
+
+def _periodic_seconds(robot, spec) -> tuple:
+    """A periodic motion's estimated duration (s), its period (s) and its
+    first and last points (:func:`work_estimate`)."""
+    if spec.shape == "ellipse":
+        if spec.frequency == "natural":
+            depth = float(robot.height_below_plane(np.asarray(spec.center, float))[0])
+            period = 2 * math.pi * math.sqrt(depth / robot.gravity) if depth > 0 else 0.0
+        else:
+            period = 2 * math.pi / float(spec.frequency)
+    else:
+        period = float(max(spec.period) if isinstance(spec.period, list) else spec.period)
+    duration = (spec.cycles + 2 * schema.SWING_CYCLES_ESTIMATE) * period
+    first = last = spec.center
+    if spec.transition is not None:
+        for point in (spec.transition.from_rest, spec.transition.to_rest):
+            if point is not None:
+                duration += _rest_move_seconds(point, spec.center, robot.gravity)
+        first = spec.transition.from_rest or spec.center
+        last = spec.transition.to_rest or spec.center
+    return duration, period, first, last
+
+
+def _stopping_seconds(robot, spec) -> tuple:
+    """A point-to-point motion's or a path's estimated duration (s), its
+    first and last points and the key that sets its length
+    (:func:`work_estimate`)."""
+    if isinstance(spec, schema.PointToPointSpec):
+        stops = [spec.start, *spec.targets, spec.end or spec.start]
+        passes, key = [], ("motion", "targets")
+    else:
+        ends = sorted({0, len(spec.waypoints) - 1, *spec.stops})
+        stops = [spec.waypoints[i] for i in ends]
+        passes = [spec.waypoints[i] for i in range(len(spec.waypoints)) if i not in ends]
+        key = ("motion", "waypoints")
+    duration = 0.0
+    for a, b in zip(stops, stops[1:]):
+        swing = schema.HALF_SWINGS_ESTIMATE * _half_swing(robot, a, b)
+        duration += min(schema.MAX_LEG_SECONDS, max(swing, _winch_seconds(robot, a, b)))
+    duration += sum(_half_swing(robot, p, p) for p in passes)
+    return duration, stops[0], stops[-1], key
 
 
 def _check_work(robot, spec, output) -> None:

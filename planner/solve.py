@@ -100,17 +100,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
         (:func:`planner.problem.check_problem`: a problem changed in code is
         checked like a file), or a motion type this version cannot plan yet.
     """
-    check_problem(problem)
-    kind = problem.motion.type
-    plan = PLANNERS.get(kind)
-    if plan is None:
-        raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
-                         kind)
-    if seed is not None and not isinstance(seed, Seed):
-        raise TypeError(f"seed must be a planner.motions.seed.Seed (Result.seed), not "
-                        f"{type(seed).__name__}")
-    if seed is not None and kind != "point-to-point":
-        raise ValueError(f"a seed starts point-to-point plans only, not {kind} ones")
+    plan = _planner(problem, seed)
     robot, rate = problem.robot, problem.output.rate
     backoff = Backoff()
     attempts = ROBUST_ATTEMPTS if simulate and scenarios(robot) else SMOOTHING_ATTEMPTS
@@ -126,10 +116,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
                 result.message += f" (planned with {backoff.describe()}, to keep the margins " \
                                   "after smoothing)"
             return result
-        smoothed = playable(robot, result, rate)
-        gate = None
-        if smoothed.success and simulate and robot.winch is not None:
-            smoothed, gate = _gated(robot, smoothed, rate)
+        smoothed, gate = _playable_and_gated(robot, result, rate, simulate)
         smoothed.seed = planned
         if attempt:
             smoothed.details["smoothing_backoff"] = backoff.to_dict()
@@ -138,6 +125,33 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
                 or not backoff.widen(robot, bad, gate):
             return smoothed
     return smoothed      # pragma: no cover (the loop returns)
+
+
+def _planner(problem, seed):
+    """The planner of the problem's ``motion.type``, once the problem and the
+    seed are checked (the errors :func:`solve` documents)."""
+    check_problem(problem)
+    kind = problem.motion.type
+    plan = PLANNERS.get(kind)
+    if plan is None:
+        raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
+                         kind)
+    if seed is not None and not isinstance(seed, Seed):
+        raise TypeError(f"seed must be a planner.motions.seed.Seed (Result.seed), not "
+                        f"{type(seed).__name__}")
+    if seed is not None and kind != "point-to-point":
+        raise ValueError(f"a seed starts point-to-point plans only, not {kind} ones")
+    return plan
+
+
+def _playable_and_gated(robot, result, rate, simulate):
+    """The smoothed plan (:func:`playable`) and, when it holds on the rigid
+    model, ``simulate`` is set and the robot has a winch, its elastic gate
+    (else None)."""
+    smoothed = playable(robot, result, rate)
+    if smoothed.success and simulate and robot.winch is not None:
+        return _gated(robot, smoothed, rate)
+    return smoothed, None
 
 
 @dataclass
