@@ -10,7 +10,7 @@ first run of a process also builds the compiled step map; its time is
 printed apart.
 
 ``--reference`` times the numpy reference integrator as well (the private
-switch ``planner.simulate._REFERENCE``; ~8 s a run) and prints the largest
+switch ``planner.simulate.kernel._REFERENCE``; ~8 s a run) and prints the largest
 differences of the two runs.
 
 Usage:  python benchmarks/simulate_speed.py [--repeat 3] [--batch 8] [--reference]
@@ -28,7 +28,7 @@ import casadi
 import numpy as np
 
 import planner
-import planner.simulate as simulate_module
+import planner.simulate.kernel as simulate_module
 from planner.export import export_csv, read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.solve import solve

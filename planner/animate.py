@@ -27,7 +27,8 @@ import numpy as np
 
 from .errors import InputError
 from .export import _atomic_write, read_csv
-from .plots import PAIR_COLOURS, PATH_COLOUR, draw_scene, new_figure
+from .plots.common import PAIR_COLOURS, PATH_COLOUR, new_figure
+from .plots.scene import draw_scene
 from .problem import load_problem
 
 #: Most frames of one animation (80 s of motion at 25 frames per second in

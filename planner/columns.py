@@ -13,6 +13,14 @@ from .elastic import command, home_command
 from .errors import InputError
 from .robot import PAIR_NAMES
 
+#: The columns the controller relies on, in this order (DESIGN.md); the CSV
+#: (:mod:`planner.export`) writes them, the checker and the simulation read them.
+COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
+           *(f"rho_{k}" for k in PAIR_NAMES),
+           *(f"theta_{k}" for k in PAIR_NAMES),
+           *(f"omega_{k}" for k in PAIR_NAMES),
+           *(f"tau_{i}" for i in range(1, 7)))
+
 
 def require_winch(robot):
     """The robot's :class:`~planner.robot.Winch`; an InputError at ``robot.winch`` without one."""

@@ -45,16 +45,9 @@ from .gate import elastic_gate
 from .result import check
 from .robot import PAIR_NAMES, Robot
 from .trajectory import Trajectory, sample_rate
-from .columns import require_winch, winch_columns
+from .columns import COLUMNS, require_winch, winch_columns
 from .elastic import home_command, home_state, stiffness
 from .winch import home_lengths, motor_scale
-
-#: The columns the controller relies on, in this order (DESIGN.md).
-COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
-           *(f"rho_{k}" for k in PAIR_NAMES),
-           *(f"theta_{k}" for k in PAIR_NAMES),
-           *(f"omega_{k}" for k in PAIR_NAMES),
-           *(f"tau_{i}" for i in range(1, 7)))
 
 #: Extra columns after :data:`COLUMNS`: the motor side of each winch.
 MOTOR_COLUMNS = (*(f"motor_angle_{k}" for k in PAIR_NAMES),

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import schema
 from .errors import InputError
-from .plots import plot_plan
+from .plots.plan import plot_plan
 from .trajectory import Trajectory, sample_rate
 from .verify import Report, verify
 

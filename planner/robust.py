@@ -34,7 +34,7 @@ from typing import Optional
 import numpy as np
 
 from .cluster import dask_client
-from .plots import finish, new_figure
+from .plots.common import finish, new_figure
 from .simulate import Case, simulate_cases
 from .uncertainty import Uncertainty
 

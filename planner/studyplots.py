@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .plots import PAIR_COLOURS, SEW_COLOUR, SEW_EDGE
+from .plots.common import PAIR_COLOURS, SEW_COLOUR, SEW_EDGE
 from .robot import PAIR_NAMES
 from .workspace import in_reachable_workspace, in_static_workspace
 

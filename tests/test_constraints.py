@@ -206,9 +206,10 @@ def test_top_level_imports_have_no_cycle():
 
 #: The modules that read the catalogue (the verifier, the transcription, the
 #: planners, the plots): none of them names a winch limit field itself.
-READERS = ("verify.py", "transcription.py", "plots.py", "kinetostatics.py", "winch.py",
-           "result.py", "motions/baseline.py", "motions/path.py", "motions/periodic.py",
-           "motions/periodic_opt.py", "motions/point_to_point.py", "motions/curves.py")
+READERS = ("verify.py", "transcription.py", "plots/plan.py", "plots/margins.py",
+           "kinetostatics.py", "winch.py", "result.py", "motions/baseline.py", "motions/path.py",
+           "motions/periodic.py", "motions/periodic_opt.py", "motions/point_to_point.py",
+           "motions/curves.py")
 
 
 def test_the_catalogues_readers_name_no_winch_limit_field():

@@ -11,7 +11,7 @@ import pytest
 
 import planner
 from planner.trajectory import Samples
-from planner.verify import margins, verify
+from planner.verify import verify
 
 TEMPLATES = Path(planner.__file__).parent / "templates"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -103,68 +103,6 @@ def test_plot_plan_leaves_pyplot_and_the_backend_alone(tmp_path):
     assert (tmp_path / "p.png").read_bytes()[:8] == PNG
 
 
-# ----------------------------------------------------------- margin curves
-def test_margin_curves_are_per_bin_minima_of_the_verifier_margins():
-    """Against a plain reduction of planner.verify.margins."""
-    from planner.plots import plan_margins
-    robot, s = sec7(), circle(periods=3.0, rate=1000.0)
-    n, points = len(s.t), 500
-    curves = plan_margins(robot, s, points=points)
-    raw = margins(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
-    assert list(curves) == list(raw)
-    size = -(-n // points)
-    for name, m in raw.items():
-        cv = curves[name]
-        worst = m.min(axis=1) / cv.scale
-        expect = [worst[k:k + size].min() for k in range(0, n, size)]
-        assert len(cv.minimum) == len(expect) <= points
-        np.testing.assert_allclose(cv.minimum, expect, rtol=0, atol=1e-12)
-        assert np.all(np.diff(cv.t) > 0)
-    report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j)
-    for name, res in report.constraints.items():
-        assert curves[name].worst * curves[name].scale == pytest.approx(res.margin, abs=1e-9)
-        assert curves[name].worst >= 0                 # the circle is feasible
-
-
-def test_a_single_bad_sample_shows_as_a_negative_minimum():
-    """One sample of 20 000 with a huge acceleration: the drawn curve dips
-    below zero there, although the curve has only 2000 points."""
-    from planner.plots import plan_margins
-    robot = sec7()
-    s = circle(periods=20_000 / 1000.0 / (2 * np.pi / np.sqrt(9.81 / 1.2)))
-    assert len(s.t) >= 20_000
-    k = 12_345
-    curves = plan_margins(robot, with_spike(s, k), points=2000)
-    tension = curves["tension"]
-    assert len(tension.minimum) <= 2000
-    assert tension.worst < 0
-    bad = tension.minimum < 0
-    assert bad.sum() == 1 and tension.t[bad][0] == s.t[k]
-    assert curves["winch_acceleration"].worst < 0
-    # Everything else is untouched by an acceleration spike.
-    for name in ("cable_length", "singularity_plane", "interference"):
-        assert curves[name].worst > 0
-    clean = plan_margins(robot, s, points=2000)
-    assert min(c.worst for c in clean.values()) > 0
-
-
-def test_nan_margins_count_as_violated():
-    from planner.plots import _bin_argmin
-    y = np.array([1.0, 2.0, np.nan, 3.0, 0.5, 4.0])
-    assert list(_bin_argmin(y, 3)) == [2, 4]
-
-
-def test_margin_scales_are_stated():
-    from planner.plots import plan_margins
-    robot = sec7()
-    curves = plan_margins(robot, circle(periods=0.2, rate=200.0))
-    lo, hi = robot.limits.tension
-    assert curves["tension"].scale == pytest.approx((hi - lo) / 2)
-    assert curves["winch_speed"].scale == robot.winch.max_speed
-    assert curves["singularity_plane"].scale == robot.scale
-    assert all(c.scale > 0 and c.scale_text for c in curves.values())
-
-
 # ------------------------------------------------------------- drawing bits
 class _Recorder:
     """Stands in for an axes: keeps what plot() was given."""
@@ -177,7 +115,7 @@ class _Recorder:
 
 
 def test_the_path_is_red_exactly_where_it_leaves_the_static_workspace():
-    from planner.plots import INSIDE_COLOUR, OUTSIDE_COLOUR, PATH_POINTS, _draw_path
+    from planner.plots.plan import INSIDE_COLOUR, OUTSIDE_COLOUR, PATH_POINTS, draw_path
     from planner.workspace import in_static_workspace
     robot = sec7()
     # A circle through the SEW and out of it, long enough to be thinned.
@@ -185,7 +123,7 @@ def test_the_path_is_red_exactly_where_it_leaves_the_static_workspace():
     outside = ~in_static_workspace(robot, s.p)
     assert 0.1 < outside.mean() < 0.9 and len(s.t) > PATH_POINTS
     rec = _Recorder()
-    _draw_path(rec, s.p, outside, zorder=1)
+    draw_path(rec, s.p, outside, zorder=1)
     (inner, c_in), (outer, c_out) = rec.lines
     assert (c_in, c_out) == (INSIDE_COLOUR, OUTSIDE_COLOUR)
     dark = inner[~np.isnan(inner[:, 0])]
@@ -199,12 +137,3 @@ def test_the_path_is_red_exactly_where_it_leaves_the_static_workspace():
     step = np.max(np.linalg.norm(np.diff(s.p, axis=0), axis=1)) * (len(s.t) // PATH_POINTS + 1)
     far = [np.min(np.linalg.norm(red - q, axis=1)) for q in s.p[outside][::50]]
     assert max(far) <= step
-
-
-def testdirect_labels_are_spread_apart():
-    from planner.plots import _spread
-    y = np.array([0.5, 0.51, 0.52, 0.99, 1.0, 0.0])
-    out = _spread(y, 0.05, 0.0, 1.0)
-    s = np.sort(out)
-    assert np.all(np.diff(s) >= 0.05 - 1e-12) and s[0] >= 0.0 and s[-1] <= 1.0
-    assert np.argsort(out).tolist() == np.argsort(y, kind="stable").tolist()

@@ -20,6 +20,9 @@ from planner.robot import DEFAULT_STIFFNESS as DEFAULT_EA, plate_inertia
 from planner.simulate import (Case, SimResult, plot_sensitivity,
                               plot_simulation, quat_to_matrix, roll_pitch_yaw, simulate,
                               simulate_cases, simulate_csv, tilt_sensitivity)
+from planner.simulate.kernel import integrate
+from planner.simulate.model import Model
+from planner.simulate.rotation import quat_exp
 from planner.yamlio import load_yaml
 
 PROBLEM = "problems/circle_sec7.yaml"
@@ -246,13 +249,11 @@ def test_length_mismatch_tilt_matches_rigid_forward_kinematics(robot):
     target = rho + error * (1 + tau / DEFAULT_EA)
 
     def lengths(z):
-        from planner.simulate import _quat_exp
-        rot = quat_to_matrix(_quat_exp(z[3:]))
+        rot = quat_to_matrix(quat_exp(z[3:]))
         return np.linalg.norm(robot.frame - z[:3] - robot.platform @ rot.T, axis=1) - target
 
     z = least_squares(lengths, np.r_[p0, 0, 0, 0], xtol=1e-15, ftol=1e-15).x
-    from planner.simulate import _quat_exp
-    angle_fk = 2 * np.arccos(min(1.0, abs(_quat_exp(z[3:])[0])))
+    angle_fk = 2 * np.arccos(min(1.0, abs(quat_exp(z[3:])[0])))
     angle_sim = 2 * np.arccos(min(1.0, abs(r.quaternion[0, 0])))
     assert angle_sim == pytest.approx(angle_fk, rel=0.02)
     assert np.degrees(angle_sim) > 0.05          # ~e / platform size: visible
@@ -264,13 +265,12 @@ def test_free_tumbling_body_conserves_momentum(robot):
     for constant gravity; the world angular momentum R I w and the rotational
     energy stay constant to the integrator's accuracy (the gyroscopic term
     w x I w and the body-rate attitude update are both needed for that)."""
-    from planner.simulate import _Model, _integrate
     inertia = np.diag([0.3, 0.5, 0.7])
-    model = _Model(robot, [Case.of(robot, inertia=inertia)])
+    model = Model(robot, [Case.of(robot, inertia=inertia)])
     dt, n = 5e-4, 4000
     l0 = np.full((n + 1, 1, 6), 100.0)
     w0 = np.array([0.5, 3.0, 0.5])
-    x, q, nu, tension = _integrate(model, np.array([[0, 0, -1.2]]), np.array([[1.0, 0, 0, 0]]),
+    x, q, nu, tension = integrate(model, np.array([[0, 0, -1.2]]), np.array([[1.0, 0, 0, 0]]),
                                    np.r_[0, 0, 0, w0][None], l0, np.zeros_like(l0), dt, 1)
     assert np.all(tension == 0)
     t = np.arange(n + 1) * dt

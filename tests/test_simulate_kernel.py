@@ -1,6 +1,6 @@
 """The compiled step map of planner.simulate (CasADi SX, :func:`_kernel_steps`)
 against the numpy reference integrator (:func:`_reference_steps`, selected
-by the private switch ``planner.simulate._REFERENCE``): the same run to
+by the private switch ``planner.simulate.kernel._REFERENCE``): the same run to
 rounding, positions within 1e-9 m and tensions within 1e-6 N, at every
 recorded row and at every integration step.
 
@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 import planner
-import planner.simulate as simulate_module
+import planner.simulate.kernel as simulate_module
 from planner.export import export_csv, read_csv
-from planner.simulate import Case, _integrate, _Model, simulate, simulate_cases
+from planner.simulate import Case, simulate, simulate_cases
+from planner.simulate.kernel import integrate
+from planner.simulate.model import Model
 from planner.solve import solve
 
 #: Largest position difference kernel - reference, m.
@@ -62,7 +64,7 @@ def test_one_case_matches_the_reference(p2p, monkeypatch):
     # Substeps, several renormalisation stretches and a tail shorter than a block.
     n_sub, steps = kernel.settings["substeps"], kernel.settings["steps"]
     assert n_sub > 1
-    assert steps > 2 * simulate_module._RENORM_ROWS * n_sub and steps % simulate_module._BLOCK
+    assert steps > 2 * simulate_module.RENORM_ROWS * n_sub and steps % simulate_module.BLOCK
     assert_same_result(kernel, reference)
     # (The messages may name different cables where two tie for the smallest
     # tension, as on this symmetric motion: rounding picks one.)
@@ -85,7 +87,7 @@ def loose_start(robot, cases, slack=0.01):
     """A model of ``cases`` hanging at (0, 0, -1.2) on cables ``slack`` m
     shorter than their lengths, so the platform bounces and the cables
     lose and regain tension; the lengths swing by +-slack."""
-    model = _Model(robot, cases)
+    model = Model(robot, cases)
     model.beta[:] = 1e-4
     x0 = np.array([[0.0, 0.0, -1.2]] * len(cases)) + model.delta
     length = np.linalg.norm(robot.frame - robot.platform - [0.0, 0.0, -1.2], axis=1)
@@ -93,7 +95,7 @@ def loose_start(robot, cases, slack=0.01):
 
 
 def test_every_step_matches_with_slack_and_substeps(monkeypatch):
-    """_integrate itself on two cases: per-step tensions (slack included)
+    """integrate itself on two cases: per-step tensions (slack included)
     and the recorded rows at 3 steps a row, over a run whose steps are not a
     multiple of the block."""
     robot = planner.load_problem("problems/circle_sec7.yaml").robot
@@ -109,7 +111,7 @@ def test_every_step_matches_with_slack_and_substeps(monkeypatch):
     l0_dot_all = 0.004 * omega * np.cos(omega * t)[:, None, None] * np.ones((1, 2, 6))
     q0 = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
     nu0 = np.array([[0.0, 0.3, -0.5, 2.0, -1.0, 0.5], [0.1, 0.0, 0.4, 0.0, 1.5, -2.0]])
-    run = lambda: _integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub)  # noqa: E731
+    run = lambda: integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub)  # noqa: E731
     (x, q, nu, tension), (x_ref, q_ref, nu_ref, tension_ref) = both(run, monkeypatch)
     assert x.shape == (rows + 1, 2, 3) and tension.shape == (n + 1, 2, 6)
     np.testing.assert_allclose(x, x_ref, rtol=0, atol=POSITION_TOL)
@@ -119,7 +121,7 @@ def test_every_step_matches_with_slack_and_substeps(monkeypatch):
     slack = tension == 0
     assert np.array_equal(slack, tension_ref == 0)
     assert slack.any() and (~slack).any()               # cables went slack and taut again
-    # |q| = 1 to rounding: renormalised every _RENORM_ROWS rows.
+    # |q| = 1 to rounding: renormalised every RENORM_ROWS rows.
     assert np.abs(np.linalg.norm(q, axis=-1) - 1).max() < 1e-13
 
 
@@ -128,7 +130,7 @@ def test_divergence_is_caught_at_the_same_renormalisation(monkeypatch):
     integrators refuse it at the first renormalisation after that."""
     robot = planner.load_problem("problems/circle_sec7.yaml").robot
     model, x0, l0 = loose_start(robot, [Case.of(robot)], slack=1e-3)
-    n = 3 * simulate_module._RENORM_ROWS
+    n = 3 * simulate_module.RENORM_ROWS
     dt = 0.01                                           # omega_max dt ~ 7
     l0_all = np.broadcast_to(l0, (n + 1, 1, 6)).copy()
     q0, nu0 = np.array([[1.0, 0.0, 0.0, 0.0]]), np.zeros((1, 6))
@@ -136,7 +138,7 @@ def test_divergence_is_caught_at_the_same_renormalisation(monkeypatch):
 
     def run():
         with np.errstate(all="ignore"), pytest.raises(FloatingPointError) as err:
-            _integrate(model, x0, q0, nu0, l0_all, np.zeros_like(l0_all), dt, 1)
+            integrate(model, x0, q0, nu0, l0_all, np.zeros_like(l0_all), dt, 1)
         messages.append(str(err.value))
 
     both(run, monkeypatch)

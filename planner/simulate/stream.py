@@ -1,0 +1,387 @@
+"""The streamed simulation: the start state and the step of a run, the
+records it keeps, and :func:`simulate_stream` with its in-memory forms
+:func:`simulate_cases` and :func:`simulate`."""
+
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .. import schema
+from ..elastic import damping_time, home_command, home_state
+from ..robot import PAIR_NAMES
+from ..simrecord import Figures, Series, SlackRuns
+from .case import Case
+from .kernel import RENORM_ROWS, Integrator
+from .model import Model, equilibrium, modes
+from .outcome import SimResult, SlackEvent, verdict
+from .rotation import quat_to_matrix, roll_pitch_yaw
+from .rows import Lag, Overview, array_source, hermite, stack_columns, windows
+
+#: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
+#: largest tracking error the paper's prototype showed (12 mm, Sec. 7).
+DEFAULT_TOLERANCE = 0.01
+
+#: omega_max * dt of the default step (see :mod:`planner.simulate`).
+STEP_FACTOR = 0.5
+
+#: The step is refused above this omega_max * dt (velocity Verlet is stable
+#: below 2).
+STABILITY_LIMIT = 1.8
+
+#: Largest |v| (m/s) and |a| (m/s^2) component of the CSV's first row.
+REST_TOL = 1e-6
+
+#: Integration steps x cases of one window of a streamed simulation (its
+#: rows: a multiple of :data:`RENORM_ROWS`); about 0.4 kB a step and case
+#: while the window is integrated.
+WINDOW_STEPS = 1 << 16
+
+#: The pair (0, 1, 2) of each cable.
+_PAIR_OF = np.arange(6) // 2
+
+
+def _window_rows(n_sub: int, cases: int) -> int:
+    """Rows of a window: :data:`WINDOW_STEPS` steps over every case, a
+    multiple of :data:`RENORM_ROWS` rows."""
+    return RENORM_ROWS * max(1, WINDOW_STEPS // (RENORM_ROWS * n_sub * cases))
+
+
+def too_long(rows, substeps) -> str:
+    """The refusal of a CSV whose simulation exceeds the step limit."""
+    return (f"{rows} rows x {substeps} integration steps per row: the elastic simulation "
+            f"would take {(rows - 1) * substeps:.3g} steps, more than the limit "
+            f"{schema.MAX_SIMULATION_STEPS:.0e} (planner.schema.MAX_SIMULATION_STEPS); "
+            "shorten the motion or lower output.rate (planner check --no-simulate checks "
+            "it without simulating)")
+
+
+def _start_states(robot, model, first):
+    """Start state of every case from the CSV's first row ``first`` (p, v, a,
+    cmd of :class:`Overview`): (x0 (B, 3), q0 (B, 4), nu0 (B, 6), the
+    assembly offsets of the unstretched lengths (B, 6), m, the equilibrium
+    residuals, omega_max and omega_axial (B,), rad/s); sets ``model.beta``."""
+    # Assembly: cable i is cut so that the robot rests at home in static
+    # equilibrium with the planned stiffness, L0_i(home) = rho(home) /
+    # (1 + tau_i(home) / EA_i); the drum then moves both cables of its pair
+    # by r_eff theta from there (:mod:`planner.simulate`).
+    nb = model.shape
+    _, _, l0_home = home_state(robot)
+    offset = (l0_home - home_command(robot)[_PAIR_OF])[None, :] \
+        + np.array([c.length_error for c in model.cases])               # (B, 6)
+    at_rest = max(np.abs(first["v"]).max(), np.abs(first["a"]).max()) <= REST_TOL
+    x0, q0 = np.empty((nb, 3)), np.empty((nb, 4))
+    residuals, omega_max, omega_ax = [], np.empty(nb), np.empty(nb)
+    for k in range(nb):
+        l0_start = first["cmd"][_PAIR_OF] + offset[k]
+        if at_rest:             # hanging still in its own static equilibrium
+            x0[k], q0[k], res = equilibrium(model, k, first["p"] + model.delta[k], l0_start)
+        else:                   # moving as the first row says, the plan's attitude
+            x0[k], q0[k], res = first["p"] + model.delta[k], np.array([1.0, 0, 0, 0]), 0.0
+        residuals.append(res)
+        freq, omega_ax[k] = modes(model, k, x0[k], q0[k], l0_start)
+        omega_max[k] = freq[-1]
+        model.beta[k, 0] = damping_time(robot, model.cases[k].stiffness, model.cases[k].damping)
+    v_start = np.zeros(3) if at_rest else first["v"]
+    nu0 = np.array([np.r_[v_start + c.initial_velocity, c.initial_angular_velocity]
+                    for c in model.cases])
+    return x0, q0, nu0, offset, residuals, omega_max, omega_ax
+
+
+def _step_size(overview, h, omega_max, dt):
+    """(dt, steps per row, omega_bound): the step from the cable modes
+    (:mod:`planner.simulate`), a divisor of the row interval h; ValueError when the
+    run would exceed the step limit or be unstable."""
+    shrink = float(np.max(overview.first["cmd"] / overview.cmd_min))
+    omega_bound = float(np.max(omega_max) * math.sqrt(shrink))
+    if dt is None:
+        dt = STEP_FACTOR / omega_bound
+    n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
+    dt = h / n_sub
+    if (overview.rows - 1) * n_sub > schema.MAX_SIMULATION_STEPS:
+        raise ValueError(too_long(overview.rows, n_sub))
+    if omega_bound * dt > STABILITY_LIMIT:
+        raise ValueError(f"dt = {dt:.3g} s is too long for cable modes up to {omega_bound:.4g} "
+                         f"rad/s (omega dt = {omega_bound * dt:.3g} > {STABILITY_LIMIT}); "
+                         f"use dt <= {STEP_FACTOR / omega_bound:.3g} s")
+    return dt, n_sub, omega_bound
+
+
+
+class _Records:
+    """What a streamed run keeps of every case (:mod:`planner.simrecord`):
+    the plan's and each case's series, figures and slack runs."""
+
+    #: Columns of a case's series: p (3), error, quaternion (4), rpy (3),
+    #: tilt, angular velocity (3), tensions (6), min tension, energy.
+    LAYOUT = {"p": slice(0, 3), "error": 3, "quaternion": slice(4, 8), "rpy": slice(8, 11),
+              "tilt": 11, "angular_velocity": slice(12, 15), "tensions": slice(15, 21),
+              "min_tension": 21, "energy": 22}
+
+    def __init__(self, model, rows, tolerance, slack_tension):
+        self.model = model
+        self.plan = Series(rows, 9)                     # p_plan (3), tau_plan (6)
+        self.series = [Series(rows, 23) for _ in model.cases]
+        self.figures = [Figures(tolerance) for _ in model.cases]
+        self.slack = [SlackRuns(slack_tension) for _ in model.cases]
+
+    def add_steps(self, times, tension) -> None:
+        """Tensions (S, B, 6), N, at the steps ``times`` (S,), s."""
+        for k in range(self.model.shape):
+            self.figures[k].add_steps(times, tension[:, k])
+            self.slack[k].add(times, tension[:, k])
+
+    def add_rows(self, cols, x, q, nu, tension, l0) -> None:
+        """The next rows: the CSV's columns ``cols`` (R,), the state x (R, B,
+        3), q (R, B, 4), nu (R, B, 6), tensions (R, B, 6) N and unstretched
+        lengths l0 (R, B, 6) m there."""
+        t = cols["t"]
+        p_plan = stack_columns(cols, ("x", "y", "z"))
+        tau_plan = stack_columns(cols, [f"tau_{i}" for i in range(1, 7)])
+        self.plan.add(t, np.concatenate([p_plan, tau_plan], axis=1))
+        energy = self.model.energy(x, q, nu[..., :3], nu[..., 3:], l0)
+        block = np.empty((len(t), 23))
+        for k in range(self.model.shape):
+            rot = quat_to_matrix(q[:, k])
+            block[:, 0:3] = x[:, k] - rot @ self.model.delta[k]
+            block[:, 3] = np.linalg.norm(block[:, 0:3] - p_plan, axis=1)
+            block[:, 4:8] = q[:, k]
+            block[:, 8:11] = roll_pitch_yaw(q[:, k])
+            block[:, 11] = np.arccos(np.clip(rot[:, 2, 2], -1, 1))
+            block[:, 12:15] = nu[:, k, 3:]
+            block[:, 15:21] = tension[:, k]
+            block[:, 21] = tension[:, k].min(axis=1)
+            block[:, 22] = energy[:, k]
+            rotation = 2 * np.arccos(np.clip(np.abs(q[:, k, 0]), 0, 1))
+            self.figures[k].add_rows(t, block[:, 3], block[:, 11], rotation, block[:, 8:11],
+                                     tension[:, k], tau_plan)
+            self.series[k].add(t, block)
+
+    def results(self, robot, settings, tolerance) -> list:
+        """One :class:`SimResult` per case."""
+        t, plan = self.plan.finish()
+        out = []
+        for k, case in enumerate(self.model.cases):
+            _, s = self.series[k].finish()
+            cols = {name: s[:, where] for name, where in self.LAYOUT.items()}
+            fig = self.figures[k]
+            slack = [SlackEvent(*e) for e in self.slack[k].finish()]
+            ok, message = verdict(fig, slack, robot.limits.tension[1])
+            out.append(SimResult(t=t, p_plan=plan[:, 0:3], tensions_plan=plan[:, 3:9],
+                                 slack=slack, tolerance=float(tolerance), ok=ok,
+                                 message=message, case=case, settings=settings[k],
+                                 figures=dict(fig.values), bin_rows=self.plan.bin, **cols))
+        return out
+
+
+def _run_windows(robot, model, source, start, rows_w, records):
+    """Integrate the CSV window by window (``rows_w`` rows each) from the
+    start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
+    ``records``."""
+    x0, q0, nu0, offset, dt, n_sub = start
+    h = dt * n_sub
+    lags = [None if c.lag is None else Lag(dt, c.lag) for c in model.cases]
+    run = Integrator(model, dt, n_sub)
+    nb = model.shape
+    for cols in windows(source(), rows_w):
+        cmd = home_command(robot) + robot.winch.effective_radius * stack_columns(
+            cols, [f"theta_{k}" for k in PAIR_NAMES])
+        cmd_dot = robot.winch.effective_radius * stack_columns(
+            cols, [f"omega_{k}" for k in PAIR_NAMES])
+        cmd, cmd_dot = hermite(h, cmd, cmd_dot, n_sub)                 # (M + 1, 3)
+        new = slice(0 if run.state is None else 1, None)                # steps not run yet
+        l0, l0_dot = np.empty((len(cmd[new]), nb, 6)), np.empty((len(cmd[new]), nb, 6))
+        for k, lag in enumerate(lags):
+            lw, lw_dot = (cmd[new], cmd_dot[new]) if lag is None else lag(cmd[new])
+            l0[:, k] = lw[:, _PAIR_OF] + offset[k]
+            l0_dot[:, k] = lw_dot[:, _PAIR_OF]
+        if np.any(l0 <= 0):
+            raise ValueError("an unstretched cable length reaches zero: check length_error")
+        if run.state is None:
+            tension = run.start(x0, q0, nu0, l0[0], l0_dot[0])
+            records.add_steps(np.zeros(1), tension[None])
+            records.add_rows({c: v[:1] for c, v in cols.items()}, x0[None], q0[None],
+                             nu0[None], tension[None], l0[:1])
+            l0, l0_dot = l0[1:], l0_dot[1:]
+        step0 = run.step
+        rec_x, rec_q, rec_nu, tension = run.advance(l0, l0_dot)
+        records.add_steps((step0 + 1 + np.arange(len(tension))) * dt, tension)
+        records.add_rows({c: v[1:] for c, v in cols.items()}, rec_x, rec_q, rec_nu,
+                         tension[n_sub - 1::n_sub], l0[n_sub - 1::n_sub])
+
+
+def simulate_stream(robot, source, cases: Sequence[Case],
+                    tolerance: float = DEFAULT_TOLERANCE, dt: Optional[float] = None,
+                    slack_tension: float = 0.0, window_rows: Optional[int] = None) -> list:
+    """Simulate a CSV for several parameter sets, window by window.
+
+    Two passes over ``source``: the first reads every row to check the
+    columns against the robot and find what the step needs (the row
+    interval, the first row, the shortest commanded length); the second
+    integrates ``window_rows`` rows at a time, carrying the integrator's
+    state (positions, attitudes, velocities, accelerations), the winch
+    lag filters and the slack runs from one window to the next, so the
+    memory does not grow with the rows (but for the series of a run up to
+    :data:`planner.simrecord.SERIES_ROWS` rows, kept row by row) and any
+    window gives the same run.  :func:`simulate_cases` is this with the
+    columns in memory.
+
+    Parameters
+    ----------
+    robot : Robot
+    source : callable
+        Each call returns an iterator of dicts of CSV columns (R,), the rows
+        in order (:func:`array_source`, :func:`csv_source`).
+    cases : sequence of Case
+    tolerance, dt, slack_tension
+        As in :func:`simulate_cases`.
+    window_rows : int, optional
+        Rows integrated at a time, a multiple of :data:`RENORM_ROWS`;
+        default :data:`WINDOW_STEPS` steps over every case.
+
+    Returns
+    -------
+    list of SimResult
+        One per case, in order.  A run longer than
+        :data:`~planner.simrecord.SERIES_ROWS` rows keeps min/max envelopes
+        of its series (``bin_rows`` > 1); its ``figures`` are exact.
+
+    Raises
+    ------
+    ValueError
+        As :func:`simulate_cases`; from a file source, its reader's errors.
+    """
+    if window_rows is not None and (window_rows <= 0 or window_rows % RENORM_ROWS):
+        raise ValueError(f"window_rows must be a positive multiple of {RENORM_ROWS}, "
+                         f"got {window_rows!r}")
+    overview = Overview(robot)
+    for cols in source():
+        overview.feed(cols)
+    h = overview.finish()
+    model = Model(robot, cases)
+    x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
+        _start_states(robot, model, overview.first)
+    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt)
+    if np.any(overview.cmd_min[_PAIR_OF] + offset <= 0):
+        raise ValueError("an unstretched cable length reaches zero: check length_error")
+    common = {"dt": dt, "substeps": n_sub, "steps": (overview.rows - 1) * n_sub,
+              "row_interval": h, "omega_bound": omega_bound,
+              "step_factor": omega_bound * dt,
+              "integrator": "velocity Verlet, exponential-map attitude"}
+    settings = [dict(common, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
+                     beta=float(model.beta[k, 0]), start_residual=residuals[k],
+                     slack_tension=slack_tension) for k in range(model.shape)]
+    records = _Records(model, overview.rows, tolerance, slack_tension)
+    _run_windows(robot, model, source, (x0, q0, nu0, offset, dt, n_sub),
+                 window_rows or _window_rows(n_sub, model.shape), records)
+    return records.results(robot, settings, tolerance)
+
+
+def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAULT_TOLERANCE,
+                   dt: Optional[float] = None, slack_tension: float = 0.0,
+                   window_rows: Optional[int] = None) -> list:
+    """Simulate one CSV for several parameter sets at once (vectorised).
+
+    Every case gets the same time step (the smallest any case needs), so a
+    batch of B cases costs little more than one.  The run streams
+    (:func:`simulate_stream`) over the columns in memory.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the CSV was planned for (its geometry and mass).
+    rows : dict of str -> ndarray, shape (N,)
+        CSV columns (:func:`planner.read_csv`); rows at t_k = k / rate, the
+        first at rest.
+    cases : sequence of Case
+        From :meth:`Case.of`.
+    tolerance : float
+        Largest |p_sim - p_plan| still called on the plan, m.
+    dt : float, optional
+        Integration step, s; default from the cable modes
+        (:mod:`planner.simulate`).  Rounded down to divide the row interval.
+    slack_tension : float
+        A cable counts as slack while its tension is <= this, N (default 0:
+        no tension at all).
+    window_rows : int, optional
+        Rows integrated at a time (:func:`simulate_stream`).
+
+    Returns
+    -------
+    list of SimResult
+        One per case, in order.
+
+    Raises
+    ------
+    ValueError
+        For a CSV that does not fit the robot or does not start at rest,
+        or a step at which the integrator would be unstable.
+    """
+    return simulate_stream(robot, array_source(rows), cases, tolerance, dt, slack_tension,
+                           window_rows)
+
+
+def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
+             damping: Optional[float] = None, lag: Optional[float] = None,
+             tolerance: float = DEFAULT_TOLERANCE, inertia=None, dt: Optional[float] = None,
+             initial_velocity=(0.0, 0.0, 0.0), initial_angular_velocity=(0.0, 0.0, 0.0),
+             slack_tension: float = 0.0, mass: Optional[float] = None) -> SimResult:
+    """Play CSV rows on the elastic-cable model of :mod:`planner.simulate`.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the CSV was planned for.
+    rows : dict of str -> ndarray, shape (N,), or callable
+        The CSV's columns (:func:`planner.read_csv`): rows at t_k = k / rate
+        from t = 0; t, x..az, rho_*, theta_*, omega_*, tau_* used.  Or a
+        source of :func:`simulate_stream` (:func:`csv_source`: the file
+        read in chunks, in flat memory).
+    com_offset : array_like, shape (3,), optional
+        Real centre of mass minus P, body frame (= world at the planned
+        orientation), m.  Default ``robot.com_offset``.
+    stiffness : float or array_like, shape (6,), optional
+        Axial stiffness EA of each simulated cable, N; a cable of
+        unstretched length l0 has stiffness EA / l0.  Default
+        ``robot.elasticity.stiffness``.  The cables are assembled (and the
+        CSV compensated) for the robot's stiffness: another value here is a
+        model error.
+    length_error : array_like, shape (6,), optional
+        Added to each cable's unstretched length, m (positive: longer, i.e.
+        slacker); e.g. ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside
+        pair 12.  Default zeros.
+    damping : float, optional
+        Damping ratio zeta of the axial mode (stiffness-proportional cable
+        damping, beta = 2 zeta / omega_ax); 0 for none.  Default
+        ``robot.elasticity.damping``.
+    lag : float, optional
+        Time constant of a first-order winch tracking lag, s; None (or 0)
+        for winches that follow the CSV exactly.
+    tolerance : float
+        Largest |p_sim - p_plan| still on the plan, m.  Default
+        :data:`DEFAULT_TOLERANCE`.
+    inertia : array_like, shape (3, 3), optional
+        About the real centre of mass, body axes, kg m^2; default
+        ``robot.inertia``.
+    dt : float, optional
+        Integration step, s; default from the cable modes
+        (:mod:`planner.simulate`).
+    initial_velocity, initial_angular_velocity : array_like, shape (3,)
+        Added to the rest start state: velocity of G (m/s, world) and body
+        angular velocity (rad/s) -- to excite free vibrations.
+    slack_tension : float
+        A cable is slack while its tension is <= this, N.
+    mass : float, optional
+        The real platform mass, kg (the plan was made for ``robot.mass``);
+        the default inertia scales with it.
+
+    Returns
+    -------
+    SimResult
+    """
+    case = Case.of(robot, com_offset, stiffness, length_error, damping, lag, inertia,
+                   initial_velocity, initial_angular_velocity, mass)
+    source = rows if callable(rows) else array_source(rows)
+    return simulate_stream(robot, source, [case], tolerance, dt, slack_tension)[0]
