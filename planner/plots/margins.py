@@ -17,7 +17,6 @@ from ..verify import margins
 PLAN_POINTS = 2000
 
 
-
 @dataclass(frozen=True)
 class MarginCurve:
     """One constraint's margin as :func:`plot_plan` draws it.
@@ -55,6 +54,7 @@ class MarginCurve:
 
 
 def bin_size(n: int, points: int) -> int:
+    """Samples a bin holds so that ``n`` samples make at most ``points`` bins."""
     return max(1, -(-n // max(1, int(points))))
 
 
@@ -90,6 +90,7 @@ def _margin_scales(robot) -> dict:
 
 
 def samples_arrays(samples):
+    """t (N,), p, v, a (N, 3) and j (N, 3) or None of ``samples``, as float arrays."""
     t = np.asarray(samples.t, dtype=float).reshape(-1)
     p = np.asarray(samples.p, dtype=float).reshape(-1, 3)
     v = np.asarray(samples.v, dtype=float).reshape(-1, 3)

@@ -39,14 +39,12 @@ SHORT_NAMES = {"tension": "tension", "tension_ratio": "tension ratio σ",
                "winch_acceleration": "winch accel.", "winch_jerk": "winch jerk"}
 
 
-
 def _points_offset(direction, size):
     """An offset of ``size`` typographic points along a 2D ``direction``."""
     norm = np.linalg.norm(direction)
     if norm == 0:
         return (0.0, size)
     return (float(size * direction[0] / norm), float(size * direction[1] / norm))
-
 
 
 def _short_where(where: str) -> str:

@@ -109,7 +109,6 @@ def _step_size(overview, h, omega_max, dt):
     return dt, n_sub, omega_bound
 
 
-
 class _Records:
     """What a streamed run keeps of every case (:mod:`planner.simrecord`):
     the plan's and each case's series, figures and slack runs."""
