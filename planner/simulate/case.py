@@ -10,7 +10,7 @@ import numpy as np
 
 @dataclass
 class Case:
-    """One set of model parameters (see :func:`simulate` for the meaning).
+    """One set of model parameters (see :func:`planner.simulate.simulate` for the meaning).
 
     Attributes
     ----------
@@ -39,7 +39,7 @@ class Case:
     def of(cls, robot, com_offset=None, stiffness=None, length_error=None,
            damping=None, lag=None, inertia=None, initial_velocity=(0.0, 0.0, 0.0),
            initial_angular_velocity=(0.0, 0.0, 0.0), mass=None) -> "Case":
-        """Check and complete the parameters (defaults as in :func:`simulate`:
+        """Check and complete the parameters (defaults as in :func:`~planner.simulate.simulate`:
         the robot's ``elasticity``, ``inertia``, ``com_offset`` and ``mass``;
         an inertia left at None is scaled with a mass given here).
 
