@@ -17,7 +17,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, field_validator, model_validator)
 
-from .errors import InputError
+from .errors import InputError, format_key
 
 # ------------------------------------------------------------------ limits
 # Finite upper bounds of the numbers, far beyond any cable robot, so that no
@@ -223,8 +223,8 @@ Inertia = Annotated[
 class ElasticitySpec(Spec):
     """Elastic cables: EA per cable (N) and the damping ratio of the bounce mode.
 
-    The defaults are :data:`planner.robot.DEFAULT_STIFFNESS` and
-    :data:`planner.robot.DEFAULT_DAMPING` (a test keeps them equal).
+    The defaults are :data:`planner.hardware.DEFAULT_STIFFNESS` and
+    :data:`planner.hardware.DEFAULT_DAMPING` (a test keeps them equal).
     """
 
     stiffness: Stiffness = 1.0e5
@@ -240,7 +240,7 @@ class RobotSpec(Spec):
     winch: Optional[WinchSpec] = None
     home: Optional[Vec3] = None
     elasticity: ElasticitySpec = Field(default_factory=ElasticitySpec)
-    #: None: the thin hexagonal plate of :func:`planner.robot.plate_inertia`.
+    #: None: the thin hexagonal plate of :func:`planner.hardware.plate_inertia`.
     #: Symmetry and positive definiteness are checked by :class:`planner.Robot`.
     inertia: Optional[Inertia] = None
     com_offset: Vec3 = [0.0, 0.0, 0.0]
@@ -302,7 +302,6 @@ def _kind(value) -> str:
 def _unknown_key_message(model, err, errors, prefix) -> str:
     """``unknown key `mas` (did you mean `mass`?)``, and the required keys
     missing next to it."""
-    from .errors import format_key
     parent, key = err["loc"][:-1], err["loc"][-1]
     close = difflib.get_close_matches(str(key), _fields_at(model, parent), n=1, cutoff=0.75)
     msg = f"unknown key `{key}`" + (f" (did you mean `{close[0]}`?)" if close else
