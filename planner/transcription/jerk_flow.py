@@ -1,0 +1,77 @@
+"""The motion of piecewise-constant jerk: the exact flow of the triple
+integrator, the node times of a grid, and the trajectory of a solution."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..trajectory import Trajectory
+
+
+def flow(x, j, tau):
+    """State after a time tau under constant jerk (exact).
+
+    Parameters
+    ----------
+    x : (9, ...) p, v, a stacked (numpy or CasADi)
+    j : (3, ...) jerk, m/s^3
+    tau : scalar or (1, ...), s
+
+    Returns
+    -------
+    p, v, a : (3, ...) each
+    """
+    p, v, a = x[0:3], x[3:6], x[6:9]
+    return (p + v * tau + a * (tau ** 2 / 2) + j * (tau ** 3 / 6),
+            v + a * tau + j * (tau ** 2 / 2),
+            a + j * tau)
+
+
+def node_times(durations, nodes_per_segment: int) -> np.ndarray:
+    """Node times, s, shape (S n + 1,), of segments of the given durations
+    (s, shape (S,)) cut into ``nodes_per_segment`` equal intervals each."""
+    durations = np.asarray(durations, dtype=float).reshape(-1)
+    steps = np.repeat(durations / nodes_per_segment, nodes_per_segment)
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+class JerkTrajectory(Trajectory):
+    """A motion of piecewise-constant jerk, evaluated exactly.
+
+    On interval k, t in [t_k, t_{k+1}), tau = t - t_k:
+    p = p_k + v_k tau + a_k tau^2 / 2 + j_k tau^3 / 6, v = v_k + a_k tau +
+    j_k tau^2 / 2, a = a_k + j_k tau, j = j_k.  Each interval starts from its
+    own node, so the joints carry the solver's dynamics defects (about 1e-10
+    after a converged solve); at t = duration the last node is returned
+    exactly (a motion that ends at rest ends exactly at rest).
+
+    Parameters
+    ----------
+    times : array_like, shape (K + 1,)
+        Node times, s, increasing from 0.
+    states : array_like, shape (K + 1, 9)
+        Node states (p, v, a): m, m/s, m/s^2.
+    jerks : array_like, shape (K, 3)
+        Interval jerks, m/s^3.
+    """
+
+    def __init__(self, times, states, jerks):
+        self.times = np.asarray(times, dtype=float).reshape(-1)
+        self.states = np.asarray(states, dtype=float).reshape(-1, 9)
+        self.jerks = np.asarray(jerks, dtype=float).reshape(-1, 3)
+        if not (len(self.times) == len(self.states) == len(self.jerks) + 1):
+            raise ValueError("times (K+1,), states (K+1, 9) and jerks (K, 3) do not match")
+        if self.times[0] != 0.0 or np.any(np.diff(self.times) <= 0):
+            raise ValueError("node times must start at 0 and increase")
+        super().__init__(self.times[-1], self._eval)
+
+    def _eval(self, t):
+        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.jerks) - 1)
+        tau = t - self.times[k]
+        j = self.jerks[k]
+        p, v, a = flow(self.states[k].T, j.T, tau)
+        p, v, a = p.T, v.T, a.T
+        end = t >= self.times[-1]
+        if np.any(end):
+            p[end], v[end], a[end] = self.states[-1, 0:3], self.states[-1, 3:6], self.states[-1, 6:9]
+        return p, v, a, j.copy()
