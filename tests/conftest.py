@@ -7,10 +7,20 @@ import pytest
 
 from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
 from planner.schema import PointToPointSpec
+from planner.transcription.cache import clear_programs
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
 #: The start at rest of the Sec. 7 point-to-point examples (the SEW centre), m.
 START = [0.0, 0.0, -1.2]
+
+
+@pytest.fixture(autouse=True)
+def fresh_programs():
+    """Every test builds its programs anew: the kept programs of an earlier
+    test (planner.transcription.cache) would make its timing depend on the
+    order of the tests."""
+    clear_programs()
+    yield
 
 
 @pytest.fixture(scope="module")

@@ -32,7 +32,7 @@ from ..verify import verify
 from ..winch import cable_rates, motor_scale
 from ..workspace import in_static_workspace
 from . import curves
-from .periodic_opt import _Segment, optimise_periodic, optimise_transition
+from .periodic_opt import Window, optimise_periodic, optimise_transition
 from .transitions import Swing, verified_rest_move
 
 #: Phase samples of the dense grid (then refined near the binding phases).
@@ -394,10 +394,10 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
         seed = Swing(orbit, center, period, spec.cycles, 4, 4)
         start = tuple(x[0] for x in orbit(np.array([0.0])))
         nodes = spec.nodes
-        up, why = optimise_transition(robot, _Segment(seed, 0.0, seed.t_up), center, start,
+        up, why = optimise_transition(robot, Window(seed, 0.0, seed.t_up), center, start,
                                       True, nodes, rate)
         down, why_down = (None, "") if up is None else optimise_transition(
-            robot, _Segment(seed, seed.t_up + seed.t_steady, seed.t_down), center, start,
+            robot, Window(seed, seed.t_up + seed.t_steady, seed.t_down), center, start,
             False, nodes, rate)
         if up is None or down is None:
             worst = report.violations[0]

@@ -14,18 +14,20 @@ only the periodicity, the period and the objective.  The initial guess is a
 smooth Fourier fit of the reference (so a non-smooth reference such as a
 rounded square still starts from a C-infinity curve).  The optimum is
 verified at the output rate; while the check fails (the transcription
-constrains check points, the verifier every sample), the back-offs grow.
+constrains check points, the verifier every sample), a left-out group is
+added or the back-offs grow (:data:`planner.transcription.refine.PERIODIC`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..constraints import CONSTRAINTS
 from ..trajectory import Trajectory
-from ..transcription import BASE_GROUPS, GROUPS, JerkTranscription
+from ..transcription import BASE_GROUPS, JerkTranscription
+from ..transcription.refine import PERIODIC, solve_refined
 from ..verify import verify
 
 #: A cap on each IPOPT call, in iterations rather than seconds, so that a
@@ -37,20 +39,6 @@ HARMONICS = 12
 #: period) so that for a sinusoid of amplitude A both terms are of order A^2:
 #: a light regularisation that picks the smoothest of equally close motions.
 JERK_WEIGHT = 1e-6
-
-
-def _tighten(tr, report):
-    """The transcription for the next try after the verifier rejected a
-    solution: add the violated constraint groups it left out, else double the
-    back-offs (the violation fell between check points)."""
-    missing = [c.name for c in report.violations
-               if c.name in GROUPS and c.name not in tr.constraints]
-    if missing:
-        return replace(tr, constraints=tuple(g for g in GROUPS
-                                             if g in tr.constraints or g in missing))
-    return replace(tr, tension_backoff=2 * tr.tension_backoff + 0.05,
-                   length_backoff=2 * tr.length_backoff + 0.005,
-                   winch_backoff=min(2 * tr.winch_backoff + 0.01, 0.2))
 
 
 class FourierOrbit(Trajectory):
@@ -170,7 +158,8 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     transcription : JerkTranscription, optional
         Default ``JerkTranscription(nodes_per_segment=nodes,
         constraints=BASE_GROUPS)``; a group the verifier finds violated is
-        added for the next solve (:func:`_tighten`).
+        added for the next solve, else the back-offs grow
+        (:data:`planner.transcription.refine.PERIODIC`).
 
     Returns
     -------
@@ -182,8 +171,9 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     t_guess = 0.5 * (lo + hi)
     tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     guess = FourierOrbit(reference, t_guess)
-    best = None
-    for attempt in range(4):
+
+    def solve(tr, _):
+        """One round: the orbit on ``tr``, verified over one period."""
         prog = tr.transcribe(robot, 1)
         prog.bound_durations(lo, hi)
         prog.subject_to(prog.X[:, -1] - prog.X[:, 0], 0.0, 0.0, "periodicity")
@@ -202,17 +192,16 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
         s = traj.evaluate(np.arange(int(np.ceil(t_per * rate))) / rate)
         report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         d = np.linalg.norm(sol.x[:n, 0:3] - ref, axis=1)
-        best = PeriodicSolution(bool(sol.success and report.feasible), t_per, traj,
-                                float(d.max()), float(np.sqrt(np.mean(d ** 2))),
-                                _binding(report, robot), report, sol.iterations,
-                                sol.solve_time)
-        if best.success:
-            break
+        out = PeriodicSolution(bool(sol.success and report.feasible), t_per, traj,
+                               float(d.max()), float(np.sqrt(np.mean(d ** 2))),
+                               _binding(report, robot), report, sol.iterations,
+                               sol.solve_time)
         if not sol.success:
-            best.message = (f"IPOPT did not converge ({sol.status}); the largest violation: "
-                            f"{sol.worst}")
-            break
-        tr = _tighten(tr, report)
+            out.message = (f"IPOPT did not converge ({sol.status}); the largest violation: "
+                           f"{sol.worst}")
+        return out, None if out.success or not sol.success else report
+
+    best = solve_refined(solve, tr, robot, PERIODIC, 4)
     if best.success:
         best.message = (f"periodic motion of period {best.period:.4f} s, "
                         f"{best.deviation_max * 1e3:.1f} mm at most from the reference "
@@ -224,7 +213,7 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     return best
 
 
-class _Segment(Trajectory):
+class Window(Trajectory):
     """A window [start, start + duration] of another trajectory, re-timed from 0."""
 
     def __init__(self, source, start: float, duration: float):
@@ -273,7 +262,9 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
 
     tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     d = guess.duration
-    for attempt in range(3):
+
+    def solve(tr, _):
+        """One round: the move on ``tr``, verified; ((trajectory or None, message), report)."""
         prog = tr.transcribe(robot, 1)
         prog.bound_durations(d, d)
         ends = (0, prog.intervals) if to_orbit else (prog.intervals, 0)
@@ -287,13 +278,14 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
                       + JERK_WEIGHT * prog.jerk_energy() * d ** 5 / (2 * np.pi) ** 6)
         sol = prog.solve(prog.guess_from(guess, [d]), options=ITERATION_LIMIT)
         if not sol.success:
-            return None, f"IPOPT did not converge ({sol.status}): {sol.worst}"
+            return (None, f"IPOPT did not converge ({sol.status}): {sol.worst}"), None
         traj = prog.trajectory(sol)
         # Samples inside [0, duration] only: a move that ends on the orbit
         # does not rest after its end.
         s = traj.evaluate(np.arange(int(np.floor(traj.duration * rate)) + 1) / rate)
         report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
         if report.feasible:
-            return traj, ""
-        tr = _tighten(tr, report)
-    return None, report.violations[0].describe()
+            return (traj, ""), None
+        return (None, report.violations[0].describe()), report
+
+    return solve_refined(solve, tr, robot, PERIODIC, 3)

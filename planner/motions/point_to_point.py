@@ -44,7 +44,8 @@ transcription) and solves, in this order:
    (:meth:`PointToPointProblem.screen`: their rows cost the most, and
    rarely bind); a group the motion violates is added.  A group violated
    between the grid nodes gets a larger back-off, or, for a large
-   violation, a grid twice as fine (:func:`_refined`).  The program is then
+   violation, a grid twice as fine
+   (:data:`planner.transcription.refine.POINT_TO_POINT`).  The program is then
    solved again from the previous solution, up to ``refinements`` times.
 
 
@@ -67,9 +68,6 @@ interference) are rejected before any solve.
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
-from dataclasses import dataclass, field
-
 from typing import Optional
 
 import numpy as np
@@ -77,14 +75,17 @@ import numpy as np
 from ..constraints import CONSTRAINTS, POSITION_ONLY, limit
 from ..kinetostatics import evaluate
 from ..result import Result, check
-from ..trajectory import Trajectory
 from ..transcription import (BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTrajectory,
                              JerkTranscription, node_times)
+from ..transcription.cache import cached, fingerprint
+from ..transcription.refine import POINT_TO_POINT, solve_refined
 from ..verify import margins, verify
 from ..winch import motor_scale
 from ..workspace import in_static_workspace
+from .attempts import Attempt, closest, failure, solve_details, why
 from .baseline import pendulum_acceleration
 from .seed import Seed
+from .swings import stretched, swing_guess
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
@@ -97,8 +98,6 @@ COARSE_NODES_PER_SEGMENT = 12
 NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
 #: ... and with multipliers given (from the coarse solve, or the last solve).
 WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS)
-#: Finest grid the refinement goes to, intervals per leg.
-MAX_NODES_PER_SEGMENT = 160
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8
 #: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.
@@ -107,9 +106,6 @@ TIME_FACTOR = 1.2
 HALF_SWINGS = (1, 2, 3)
 #: Target fractions of the continuation.
 CONTINUATION = (0.5, 0.75, 1.0)
-#: Programs kept for reuse (by robot, legs, structure and objective).
-PROGRAM_CACHE = 12
-_PROGRAMS: "OrderedDict" = OrderedDict()
 
 #: Constraints that depend on the position only (checked at each target first).
 POSITION_CONSTRAINTS = POSITION_ONLY
@@ -135,101 +131,7 @@ def default_transcription(robot) -> JerkTranscription:
                              tension_backoff=0.1, jerk_limit=jl)
 
 
-# ------------------------------------------------------------------ guesses
-
-class SwingGuess(Trajectory):
-    """Chains of linear-pendulum half-swings through given turning points.
-
-    Each half-swing from q_0 to q_1 (both at zero velocity) is
-    p = c + (q_0 - c) cos(pi tau / D), c = (q_0 + q_1) / 2, over D seconds.
-    Used as an initial guess only: the acceleration jumps where two
-    half-swings meet, and is not zero at the rest ends.
-
-    Parameters
-    ----------
-    turns : list of ndarray, shape (3,)
-        Turning points, m.
-    durations : list of float
-        Duration of each half-swing, s (one fewer than ``turns``).
-    """
-
-    def __init__(self, turns, durations):
-        self.turns = np.asarray(turns, dtype=float).reshape(-1, 3)
-        self.half = np.asarray(durations, dtype=float)
-        self.starts = np.concatenate([[0.0], np.cumsum(self.half)])
-        super().__init__(self.starts[-1], self._eval)
-
-    def _eval(self, t):
-        k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.half) - 1)
-        q0, q1 = self.turns[k], self.turns[k + 1]
-        w = (np.pi / self.half[k])[:, None]
-        tau = (t - self.starts[k])[:, None]
-        amp = q0 - 0.5 * (q0 + q1)
-        cos, sin = np.cos(w * tau), np.sin(w * tau)
-        return (0.5 * (q0 + q1) + amp * cos, -amp * w * sin, -amp * w ** 2 * cos,
-                amp * w ** 3 * sin)
-
-
-def half_swing_time(robot, p0, p1) -> float:
-    """Half a period pi / omega of the linear pendulum hinged on Pi above the
-    midpoint of p0 and p1 (omega^2 = g / depth), s."""
-    mid = 0.5 * (np.asarray(p0, float) + np.asarray(p1, float))
-    depth = max(float(robot.height_below_plane(mid)[0]), 1e-3)
-    return float(np.pi * np.sqrt(depth / robot.gravity))
-
-
-def swing_guess(robot, stops, half_swings: int):
-    """Pendulum-swing guess through the stops: (trajectory, leg durations).
-
-    Leg i from stop a to stop b makes ``k`` half-swings (``k`` =
-    ``half_swings`` on legs towards a target, 1 on the last leg back to
-    rest) with turning points a + f_m (b - a), f_m = (-1)^(k - m) m / k:
-    k = 1 swings straight over, k = 2 swings back by half the distance
-    first, k = 3 pumps twice.
-    """
-    turns, halves, legs = [np.asarray(stops[0], float)], [], []
-    for i in range(len(stops) - 1):
-        a, b = np.asarray(stops[i], float), np.asarray(stops[i + 1], float)
-        k = 1 if i == len(stops) - 2 else int(half_swings)
-        leg = 0.0
-        for m in range(1, k + 1):
-            q = a + (-1) ** (k - m) * (m / k) * (b - a)
-            halves.append(half_swing_time(robot, turns[-1], q))
-            turns.append(q)
-            leg += halves[-1]
-        legs.append(leg)
-    return SwingGuess(turns, halves), np.array(legs)
-
-
-def stretched(trajectory: Trajectory, factor: float) -> Trajectory:
-    """The same path ``factor`` times slower: p(t / f), v / f, a / f^2, j / f^3."""
-    def func(t):
-        s = trajectory.evaluate(t / factor)
-        return s.p, s.v / factor, s.a / factor ** 2, s.j / factor ** 3
-    return Trajectory(trajectory.duration * factor, func)
-
-
 # ------------------------------------------------------------------ problem
-@dataclass
-class Attempt:
-    """One solve: what was tried and how it ended (for the details and the
-    diagnosis of a failure)."""
-
-    guess: str
-    success: bool
-    verified: bool
-    status: str
-    iterations: int
-    solve_time: float
-    max_violation: float
-    duration: float
-    solution: object = field(repr=False, default=None)
-    program: object = field(repr=False, default=None)
-    report: object = field(repr=False, default=None)
-    intermediate: bool = False          # a continuation step (other stops)
-    transcription: object = field(repr=False, default=None)
-
-
 class PointToPointProblem:
     """The point-to-point problem: robot, stops, objective and solver settings.
 
@@ -324,20 +226,21 @@ class PointToPointProblem:
         the same structure was built before (for this robot and leg count, in
         this process): its bounds are retuned and the stops fixed anew, its
         IPOPT solvers kept."""
-        key = (_fingerprint(self.robot), self.legs, tr.structure(), kind, self.jerk_weight)
-        prog = _PROGRAMS.pop(key, None)
-        if prog is None:
+        key = (fingerprint(self.robot), self.legs, tr.structure(), kind, self.jerk_weight)
+        stops = self.stops if stops is None else stops
+
+        def build():
             prog = self.program(tr, stops)
             self.set_objective(prog, kind, total_time)
-        else:
+            return prog
+
+        def reuse(prog):
             prog.retune(tr)
-            self.fix_stops(prog, self.stops if stops is None else stops)
+            self.fix_stops(prog, stops)
             if kind != "min-time":
                 prog.set_bounds(prog.total_time_handle, total_time, total_time)
-        _PROGRAMS[key] = prog
-        while len(_PROGRAMS) > PROGRAM_CACHE:
-            _PROGRAMS.popitem(last=False)
-        return prog
+
+        return cached(key, build, reuse)
 
     def set_objective(self, prog, kind: str, total_time: Optional[float] = None):
         """Objective of ``kind`` on a program (fixed total time for the
@@ -405,7 +308,8 @@ class PointToPointProblem:
 
     # ------------------------------------------------------------ solving
     def _verified(self, tr, z0, kind, total_time, label, stops=None, warm=None, options=None):
-        """Solve, verify, refine (see :func:`_refined`): the last :class:`Attempt`.
+        """Solve, verify, refine (:data:`~planner.transcription.refine.POINT_TO_POINT`):
+        the last :class:`Attempt`.
 
         ``options`` are IPOPT options of the first solve (the re-solves use
         ``NEAR_OPTIMUM_OPTIONS``).  ``stops`` other than the problem's (a
@@ -414,40 +318,41 @@ class PointToPointProblem:
         refined (same duration to 1e-6 s, same transcription) returns that
         outcome instead of repeating it.
         """
-        attempt, first, raised = None, None, set()
+        first = []                                       # the first solve's key
 
-        for _ in range(self.refinements + 1):
+        def solve(tr, last):
+            """One round on ``tr`` from the last attempt: (attempt, report to refine on)."""
+            nonlocal z0, warm
             prog = self.cached_program(tr, kind, total_time, stops)
-            if z0 is None:                               # a new grid: resample the last solution
-                z0, warm = prog.resample(attempt.program, attempt.solution)
+            if last is not None and tr.nodes_per_segment != last.transcription.nodes_per_segment:
+                z0, warm = prog.resample(last.program, last.solution)   # a new grid
+            elif last is not None:
+                z0, warm = last.solution.z, last.solution
             same = warm is not None and prog.constraint_count() == len(warm.lam_g)
-            if attempt is not None and self._spent():
-                break                                    # out of budget: keep the last one
-            if attempt is None:
+            if last is not None and self._spent():
+                return None, None                        # out of budget: keep the last one
+            if last is None:
                 ipopt = options
             else:                                        # from the last solution
                 ipopt = WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS
             sol = prog.solve(z0, warm=warm if same else None, options=self._options(ipopt))
-            traj = prog.trajectory(sol)
-            report = check(self.robot, traj, self.rate)
+            report = check(self.robot, prog.trajectory(sol), self.rate)
             attempt = Attempt(label, sol.success, bool(sol.success and report.feasible),
                               sol.status, sol.iterations, sol.solve_time, sol.max_violation,
                               float(np.sum(sol.durations)), sol, prog, report,
                               intermediate=stops is not None, transcription=tr)
             self.attempts.append(attempt)
             if not sol.success or attempt.verified or stops is not None:
-                break
-            if first is None:
-                first = (kind, round(attempt.duration, 6), tr)
-                if first in self._seen:
-                    return self._seen[first]
-            new = _refined(tr, report, self.robot, raised)
-            if new is None:
-                break
-            regrid = new.nodes_per_segment != tr.nodes_per_segment
-            tr, z0, warm = new, None if regrid else sol.z, None if regrid else sol
-        if first is not None:
-            self._seen[first] = attempt
+                return attempt, None
+            if not first:
+                first.append((kind, round(attempt.duration, 6), tr))
+                if first[0] in self._seen:
+                    return self._seen[first[0]], None
+            return attempt, report
+
+        attempt = solve_refined(solve, tr, self.robot, POINT_TO_POINT, self.refinements + 1)
+        if first:
+            self._seen[first[0]] = attempt
         return attempt
 
     def _options(self, options=None) -> dict:
@@ -492,10 +397,10 @@ class PointToPointProblem:
         if problem is not None:
             return Result(False, None, None, problem, {"objective": self.objective})
         best = self._min_time(progress)
-        details = self._details(best, t_start)
+        details = solve_details(self.objective, self.attempts, best, t_start)
         if best is None or not best.verified:
             return Result(False, None if best is None else _trajectory(best),
-                          None if best is None else best.report, self._failure(best), details)
+                          None if best is None else best.report, failure(self.attempts, len(self.targets), best), details)
         final = best
         if self.objective != "min-time":
             target = self.time_factor * best.duration
@@ -506,12 +411,12 @@ class PointToPointProblem:
             z0 = prog.guess_from(guess, sol.durations * self.time_factor,
                                  **({"margin": 0.0} if self.objective == "max-margin" else {}))
             second = self._verified(tr, z0, self.objective, target, self.objective)
-            details = self._details(second, t_start, min_time=best)
+            details = solve_details(self.objective, self.attempts, second, t_start, min_time=best)
             if not second.verified:
                 return Result(False, _trajectory(second), second.report,
                               f"the {self.objective} motion at {target:.3f} s "
                               f"({self.time_factor:g} x the min-time {best.duration:.3f} s) "
-                              "failed: " + self._why(second), details)
+                              "failed: " + why(second), details)
             final = second
         traj = final.program.trajectory(final.solution)
         rep = final.report
@@ -553,7 +458,7 @@ class PointToPointProblem:
                 attempt = self._continuation(tr0)
             if attempt is not None and attempt.verified:
                 return attempt
-        return self._closest()
+        return closest(self.robot, self.attempts)
 
     def _seeded(self, seed):
         """The start from a seed carried onto the stops (None without one):
@@ -569,18 +474,6 @@ class PointToPointProblem:
         z0, options, multipliers = self._seed(tr, guess, seed.durations, "seed")
         return self._verified(tr, z0, "min-time", None, "seed", warm=multipliers,
                               options=options)
-
-    def _closest(self):
-        """The attempt closest to a feasible motion of the real problem: a
-        converged one with the smallest normalised verifier violation, else
-        the one with the smallest constraint violation."""
-        tried = [a for a in self.attempts if a.solution is not None and not a.intermediate]
-        if not tried:
-            return None
-        converged = [a for a in tried if a.success and a.report is not None]
-        if converged:
-            return min(converged, key=lambda a: _badness(self.robot, a.report))
-        return min(tried, key=lambda a: (a.max_violation, a.duration))
 
     def _continuation(self, tr0):
         """Targets pulled towards the start, then pushed back out (warm starts)."""
@@ -603,117 +496,11 @@ class PointToPointProblem:
             z0 = attempt.solution.z
         return attempt
 
-    # ------------------------------------------------------------ reporting
-    def _why(self, attempt) -> str:
-        if attempt.report is not None and not attempt.report.feasible:
-            return attempt.report.violations[0].describe()
-        return (f"the optimiser stopped ({attempt.status}) with "
-                f"{attempt.solution.worst or 'no named constraint'} "
-                f"violated by {attempt.max_violation:.3g}")
-
-    def _failure(self, best) -> str:
-        starts = len({a.guess.split()[0] for a in self.attempts})
-        head = (f"no motion through the {len(self.targets)} target(s) was found "
-                f"({len(self.attempts)} solves from {starts} initial guesses)")
-
-        if best is None:
-            return head
-        return f"{head}; the closest attempt ({best.guess}) is blocked by " + self._why(best)
-
-    def _details(self, final, t_start, min_time=None) -> dict:
-        out = {"objective": self.objective, "plan_time_s": time.perf_counter() - t_start,
-               "solve_time_s": float(sum(a.solve_time for a in self.attempts)),
-               "ipopt_iterations": int(sum(max(a.iterations, 0) for a in self.attempts)),
-               "solves": [{"guess": a.guess, "status": a.status, "verified": a.verified,
-                           "iterations": a.iterations, "solve_time_s": a.solve_time,
-                           "duration_s": a.duration,
-                           "nodes_per_segment": a.transcription.nodes_per_segment,
-                           "constraints": len(a.transcription.constraints)}
-                          for a in self.attempts]}
-        if final is not None:
-            tr = final.transcription
-            out.update(durations_s=final.solution.durations.tolist(),
-                       duration_s=float(np.sum(final.solution.durations)),
-                       final_iterations=final.iterations, final_solve_time_s=final.solve_time,
-                       nodes_per_segment=tr.nodes_per_segment,
-                       samples_per_interval=tr.samples_per_interval,
-                       tension_backoff_N=tr.tension_backoff, constraints=list(tr.constraints),
-                       start=final.guess)
-        if min_time is not None:
-            out["min_time_duration_s"] = min_time.duration
-            out["min_time_durations_s"] = min_time.solution.durations.tolist()
-            if "margin" in final.solution.extras:
-                out["margin_N"] = float(final.solution.extras["margin"][0])
-        return out
-
-
-def _fingerprint(robot) -> str:
-    """A key of everything about a robot that shapes its programs."""
-    import hashlib
-    h = hashlib.sha1()
-    for x in (robot.frame, robot.platform, [robot.mass, robot.gravity], robot.com_offset):
-        h.update(np.ascontiguousarray(x, dtype=float).tobytes())
-    h.update(repr((robot.limits, robot.winch, robot.uncertainty)).encode())
-    return h.hexdigest()
-
-
-def _badness(robot, report) -> float:
-    """The worst violation of a report relative to its constraint's scale."""
-    return max([0.0] + [-c.margin / CONSTRAINTS[c.name].scale(robot)
-                        for c in report.violations])
-
-
 def _trajectory(attempt):
     try:
         return attempt.program.trajectory(attempt.solution)
     except ValueError:
         return None
-
-
-def _refined(tr: JerkTranscription, report, robot, raised=None) -> Optional[JerkTranscription]:
-    """The transcription for the next round after a failed verification.
-
-    A violated group that the program left out is added.  A group that was
-    in the program was violated between the check points: by little (up to
-    three back-offs) its back-off grows by 1.5 times the violation; by more,
-    or a second time (``raised``, a set updated here, holds the groups whose
-    back-off was raised before), the grid is refined instead (twice the
-    intervals, up to ``MAX_NODES_PER_SEGMENT``).  None when the violation
-    cannot be cured by the program (interference, or the finest grid with
-    large dips).
-    """
-    raised = set() if raised is None else raised
-    groups = set(tr.constraints)
-    changes, regrid = {}, False
-    for c in report.violations:
-        if c.name not in GROUPS:
-            return None
-        if c.name not in groups:
-            groups.add(c.name)
-            continue
-        row = CONSTRAINTS[c.name]
-        key = row.backoff
-        if row.order is None:                            # margin in the row's unit
-            current = changes.get(key, getattr(tr, key))
-            if -c.margin > 3 * getattr(tr, key) or c.name in raised:
-                regrid = True
-            changes[key] = current - 1.5 * c.margin
-            raised.add(c.name)
-        else:                                            # winch rows: margin in rad/s^k
-            excess = -c.margin / row.limit(robot)
-            if excess > 3 * getattr(tr, key) or c.name in raised:
-                regrid = True
-            raised.add(c.name)
-            changes[key] = min(0.3, max(changes.get(key, 0.0), getattr(tr, key) + 1.5 * excess))
-    if regrid:
-        if tr.nodes_per_segment * 2 > MAX_NODES_PER_SEGMENT:
-            if not changes:
-                return None
-        else:
-            changes = {"nodes_per_segment": tr.nodes_per_segment * 2}
-            raised.clear()                       # the finer grid starts afresh
-
-    return tr.with_options(constraints=tuple(g for g in GROUPS if g in groups), **changes)
 
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,

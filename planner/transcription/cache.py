@@ -1,0 +1,61 @@
+"""Programs kept for reuse within a process.
+
+Building a program and its IPOPT solver costs 0.1-0.2 s; a planner that
+solves the same structure again (another start, another target of a sweep)
+takes the program kept under its key, moves it to the new bounds, and keeps
+its solvers.  The cache is module-global: :func:`clear_programs` empties it
+(the tests do before each test, so that their timings do not depend on
+their order).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from typing import Callable
+
+import numpy as np
+
+#: Programs kept for reuse (the least recently used is dropped first).
+PROGRAM_CACHE = 12
+_PROGRAMS: "OrderedDict" = OrderedDict()
+
+
+def fingerprint(robot) -> str:
+    """A key of everything about a robot that shapes its programs."""
+    h = hashlib.sha1()
+    for x in (robot.frame, robot.platform, [robot.mass, robot.gravity], robot.com_offset):
+        h.update(np.ascontiguousarray(x, dtype=float).tobytes())
+    h.update(repr((robot.limits, robot.winch, robot.uncertainty)).encode())
+    return h.hexdigest()
+
+
+def cached(key, build: Callable, reuse: Callable):
+    """The program kept under ``key``, moved on by ``reuse(program)``, or a new
+    one from ``build()``; kept under ``key`` as the most recently used.
+
+    Parameters
+    ----------
+    key : hashable
+        Everything that shapes the program (e.g. :func:`fingerprint` of the
+        robot, the segments, :meth:`JerkTranscription.structure`, the
+        objective).
+    build : callable
+        ``build() -> JerkProgram``.
+    reuse : callable
+        ``reuse(program)``: its new bounds (those not in ``key``).
+    """
+    prog = _PROGRAMS.pop(key, None)
+    if prog is None:
+        prog = build()
+    else:
+        reuse(prog)
+    _PROGRAMS[key] = prog
+    while len(_PROGRAMS) > PROGRAM_CACHE:
+        _PROGRAMS.popitem(last=False)
+    return prog
+
+
+def clear_programs() -> None:
+    """Forget every kept program (the next plan builds its programs anew)."""
+    _PROGRAMS.clear()
