@@ -85,7 +85,15 @@ from ..workspace import in_static_workspace
 from .attempts import Attempt, closest, failure, solve_details, why
 from .baseline import pendulum_acceleration
 from .seed import Seed
-from .swings import stretched, swing_guess
+from .swings import SwingGuess, half_swing_time, stretched, swing_guess
+
+# The guesses and the attempts live in their own modules; their public names
+# stay importable from here, where they were first.
+__all__ = ["Attempt", "COARSE_NODES_PER_SEGMENT", "CONTINUATION", "HALF_SWINGS", "JERK_WEIGHT",
+           "NEAR_OPTIMUM_OPTIONS", "NODES_PER_SEGMENT", "POSITION_CONSTRAINTS",
+           "PointToPointProblem", "SwingGuess", "TIME_FACTOR", "WARM_NEAR_OPTIMUM",
+           "default_transcription", "half_swing_time", "plan_point_to_point", "stretched",
+           "swing_guess"]
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
