@@ -408,7 +408,8 @@ class PointToPointProblem:
         details = solve_details(self.objective, self.attempts, best, t_start)
         if best is None or not best.verified:
             return Result(False, None if best is None else _trajectory(best),
-                          None if best is None else best.report, failure(self.attempts, len(self.targets), best), details)
+                          None if best is None else best.report,
+                          failure(self.attempts, len(self.targets), best), details)
         final = best
         if self.objective != "min-time":
             target = self.time_factor * best.duration

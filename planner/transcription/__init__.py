@@ -10,6 +10,15 @@ planner that uses the program: a point-to-point motion fixes states with
 :meth:`JerkProgram.fix`; a periodic optimiser would add
 ``prog.subject_to(prog.X[:, -1] - prog.X[:, 0])`` and leave the ends free.
 
+The modules: ``options`` (:class:`JerkTranscription`), ``program``
+(:class:`JerkProgram`: variables, stage functions, the planner's rows,
+boundary conditions), ``solving`` (its IPOPT solvers, the solve, what a
+solution violates), ``warm_start`` (initial vectors, a solution carried to
+another grid), ``rows`` (:class:`PathRows`, one check point's constraints),
+``jerk_flow`` (the exact flow, :class:`JerkTrajectory`), ``solution``
+(:class:`Solution`, :class:`Multipliers`), ``cache`` (programs kept for
+reuse) and ``refine`` (the verify-and-refine loop and its two presets).
+
 The C2 jerk transcription
 -------------------------
 State x = (p, v, a) in R^9 (m, m/s, m/s^2), control the jerk j (m/s^3),
