@@ -20,7 +20,6 @@ def fresh_programs():
     test (planner.transcription.cache) would make its timing depend on the
     order of the tests."""
     clear_programs()
-    yield
 
 
 @pytest.fixture(scope="module")
