@@ -205,24 +205,26 @@ def test_top_level_imports_have_no_cycle():
 
 
 #: The modules that read the catalogue (the verifier, the transcription, the
-#: planners, the plots): none of them names a winch limit field itself.
-READERS = ("verify.py", "transcription.py", "plots/plan.py", "plots/margins.py",
-           "kinetostatics.py", "winch.py", "result.py", "motions/baseline.py", "motions/path.py",
-           "motions/periodic.py", "motions/periodic_opt.py", "motions/point_to_point.py",
-           "motions/curves.py")
+#: planners, the plots), as patterns under planner/: none of them names a
+#: winch limit field itself.
+READERS = ("verify.py", "transcription/*.py", "plots/plan.py", "plots/margins.py",
+           "kinetostatics.py", "winch.py", "result.py", "motions/baseline.py",
+           "motions/path/*.py", "motions/periodic.py", "motions/periodic_opt.py",
+           "motions/point_to_point.py", "motions/swings.py", "motions/curves.py")
 
 
 def test_the_catalogues_readers_name_no_winch_limit_field():
     offenders = []
-    for name in READERS:
-        path = PACKAGE / name
-        if not path.exists():
-            continue
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Attribute) and node.attr in (
-                    "max_speed", "max_acceleration", "max_jerk"):
-                offenders.append(f"{name}:{node.lineno} .{node.attr}")
-            if isinstance(node, ast.Constant) and node.value in (
-                    "max_speed", "max_acceleration", "max_jerk"):
-                offenders.append(f"{name}:{node.lineno} {node.value!r}")
+    for pattern in READERS:
+        paths = sorted(PACKAGE.glob(pattern))
+        assert paths, f"no module matches {pattern}: the list is out of date"
+        for path in paths:
+            name = path.relative_to(PACKAGE)
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.Attribute) and node.attr in (
+                        "max_speed", "max_acceleration", "max_jerk"):
+                    offenders.append(f"{name}:{node.lineno} .{node.attr}")
+                if isinstance(node, ast.Constant) and node.value in (
+                        "max_speed", "max_acceleration", "max_jerk"):
+                    offenders.append(f"{name}:{node.lineno} {node.value!r}")
     assert not offenders, offenders
