@@ -10,13 +10,14 @@ import importlib
 import sys
 import types
 
-__version__ = "0.1.0"
+from .version import __version__
 
 #: Public name -> the module that defines it.
 _EXPORTS = {
     "InputError": "errors",
     "InfeasibleError": "export", "export_csv": "export", "forward_kinematics": "export",
     "read_csv": "export",
+    "PlanFiles": "planfiles", "plan_to_files": "planfiles",
     "Problem": "problem", "load_problem": "problem",
     "Limits": "robot", "Robot": "robot", "Winch": "robot",
     "triangle_hexagon_layout": "robot",

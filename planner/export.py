@@ -43,6 +43,7 @@ from .columns import COLUMNS, require_winch, winch_columns
 from .elastic import home_command, home_state, stiffness
 from .winch import home_lengths, motor_scale
 from .workspace import in_static_workspace
+from .version import __version__
 
 #: Extra columns after :data:`COLUMNS`: the motor side of each winch.
 MOTOR_COLUMNS = (*(f"motor_angle_{k}" for k in PAIR_NAMES),
@@ -364,7 +365,7 @@ def _sidecar_text(robot, trajectory, name, rate, samples, report, simulation, fo
         "forced": bool(force and not feasible),
         "problem_hash": problem_hash,
         "source": None if source is None else str(source),
-        "planner_version": _version(),
+        "planner_version": __version__,
         "robot": robot.to_dict(),
         "winch": {"effective_radius": winch.effective_radius,
                   "motor_radians_per_metre": motor_scale(winch),
@@ -391,11 +392,6 @@ def _write(stream, path: Path, table, text: str) -> None:
     else:
         atomic_write([(path, lambda fh: _write_table(fh, ALL_COLUMNS, table)),
                       (Path(str(path) + ".json"), lambda fh: fh.write(text))])
-
-
-def _version() -> str:
-    from . import __version__
-    return __version__
 
 
 # ------------------------------------------------------------------ reading

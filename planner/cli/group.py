@@ -17,7 +17,7 @@ import threading
 import click
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from ..atomic import GUARD
 from ..errors import InputError, one_line
 
