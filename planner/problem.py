@@ -60,7 +60,6 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
     Beyond the schema, the work the file asks for is bounded here, before
     anything is planned (:func:`work_estimate`).
     """
-    import numpy as np
 
     if not isinstance(data, dict):
         raise InputError((), "a problem file must be a mapping with keys "
@@ -141,7 +140,6 @@ def check_problem(problem) -> None:
         As :func:`load_problem` for the same keys in a file (at the file of
         ``problem.path``, if any).
     """
-    import numpy as np
 
     if not isinstance(problem, Problem):
         raise TypeError(f"problem must be a planner.Problem (from planner.load_problem), got "
@@ -261,7 +259,6 @@ def _rest_move_seconds(a, b, gravity: float) -> float:
 def _half_swing(robot, a, b) -> float:
     """Half a period of the pendulum hinged on plane Pi above the middle of a
     and b, s (:func:`planner.motions.point_to_point.half_swing_time`)."""
-    import numpy as np
     mid = 0.5 * (np.asarray(a, float) + np.asarray(b, float))
     depth = max(float(robot.height_below_plane(mid)[0]), 1e-3)
     return math.pi * math.sqrt(depth / robot.gravity)
@@ -270,7 +267,6 @@ def _half_swing(robot, a, b) -> float:
 def _winch_seconds(robot, a, b) -> float:
     """Least time a move from ``a`` to ``b`` takes at the winch speed limit, s
     (the largest change of a cable length over the cable speed limit)."""
-    import numpy as np
     winch = robot.winch
     if winch is None or winch.max_speed is None:
         return 0.0
@@ -292,7 +288,6 @@ def highest_mode_bound(robot) -> float:
 def _mode_terms(robot) -> tuple:
     """The translational and rotational terms of :func:`highest_mode_bound`'s
     sum, rad^2/s^2."""
-    import numpy as np
     ea = np.asarray(robot.elasticity.stiffness, dtype=float)
     length = robot.cable_lengths(np.asarray(robot.home, float)[None])[0]
     arm = np.sum((robot.platform - robot.com_offset) ** 2, axis=1)

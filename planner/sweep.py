@@ -32,6 +32,8 @@ in grid order.
 
 from __future__ import annotations
 
+import csv
+import io
 import itertools
 import json
 import math
@@ -441,8 +443,6 @@ def write_table(columns: dict, fh, fmt: str) -> None:
                   for k, v in columns.items()}
         pq.write_table(pa.table(arrays), fh)
         return
-    import csv
-    import io
     text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(list(columns))
@@ -459,7 +459,6 @@ def read_table(path) -> dict:
     if str(path).endswith(".parquet"):
         import pyarrow.parquet as pq
         return pq.read_table(path).to_pydict()
-    import csv
     with open(path, encoding="utf-8", newline="") as fh:
         lines = list(csv.reader(fh))
     head, body = lines[0], lines[1:]

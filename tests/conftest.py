@@ -1,5 +1,6 @@
-"""Shared robots for the tests."""
+"""Shared robots and settings for the tests."""
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,11 @@ from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
 from planner.schema import PointToPointSpec
 from planner.transcription.cache import clear_programs
 
-TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
+#: The repository's root.  The tests name its files (problems/*.yaml, docs/)
+#: relative to it, and run there whatever the directory pytest starts in.
+ROOT = Path(__file__).resolve().parent.parent
+os.chdir(ROOT)
+TEMPLATES = ROOT / "planner" / "templates"
 #: The start at rest of the Sec. 7 point-to-point examples (the SEW centre), m.
 START = [0.0, 0.0, -1.2]
 
