@@ -35,6 +35,17 @@ def test_a_back_swing_turns_at_minus_half_the_leg_first(sec7):
     assert np.isclose(legs[1], half_swing_time(sec7, b, a))
 
 
+def test_a_half_swing_to_a_target_backs_up_too(sec7):
+    """With ``rest_end`` False the last stop is a target: its leg makes the
+    back-swing as well (the half swing of a mirrored plan)."""
+    stops = np.array([START, [0.6, 0.0, -1.2]])
+    guess, legs = swing_guess(sec7, stops, 2, rest_end=False)
+    a, b = stops
+    assert np.allclose(guess.turns, [a, a - 0.5 * (b - a), b]) and len(legs) == 1
+    rest, _ = swing_guess(sec7, stops, 2)
+    assert np.allclose(rest.turns, [a, b])                   # a last leg to rest: one swing
+
+
 def test_stretched_is_the_same_path_slower(sec7):
     guess, _ = swing_guess(sec7, np.array([START, [0.5, 0.0, -1.2], START]), 1)
     slow = stretched(guess, 1.5)

@@ -61,7 +61,7 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     assert res.details["nodes_per_segment"] == NODES_PER_SEGMENT  # the result is the fine one
     # the fine program starts from the coarse motion, not from the guess
     problem = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]])
-    guess, legs = swing_guess(sec7, problem.stops, 1)
+    guess, legs = swing_guess(sec7, problem.plan_stops, 1, not problem.mirrored)
     tr = problem.transcription.with_options(constraints=problem.screen(guess))
     problem.attempts = []
     z0, options, multipliers = problem._seed(tr, guess, legs, "swing")
@@ -103,7 +103,7 @@ def test_screen_adds_a_group_the_guess_brings_within_half_its_limit(sec7, factor
 
 
 def test_resample_carries_a_solution_and_its_multipliers_to_another_grid(sec7):
-    problem = PointToPointProblem(sec7, START, [[0.45, 0.0, -1.2]])
+    problem = PointToPointProblem(sec7, START, [[0.45, 0.0, -1.2]], mirror=False)
     guess, legs = swing_guess(sec7, problem.stops, 1)
     tr = problem.transcription.with_options(constraints=problem.screen(guess))
     coarse = problem.program(tr.with_options(nodes_per_segment=10))
@@ -152,8 +152,9 @@ def test_target_beyond_one_swing_is_reached_with_a_back_swing(sec7):
 
 @pytest.mark.slow
 def test_the_back_swing_is_needed(sec7):
-    """With x >= 0 on the way out (no back-swing) no motion reaches 1 m."""
-    problem = PointToPointProblem(sec7, START, [[1.0, 0.0, -1.2]])
+    """With x >= 0 on the way out (no back-swing) no motion reaches 1 m
+    (both legs in one program)."""
+    problem = PointToPointProblem(sec7, START, [[1.0, 0.0, -1.2]], mirror=False)
     tr = problem.transcription.with_options(
         constraints=("tension", "singularity_plane", "cable_length", "winch_speed",
                      "winch_acceleration"))
@@ -259,3 +260,38 @@ def test_min_time_is_never_slower_than_toppra_on_the_straight_path(target):
     straight = plan_path(robot, PathSpec(type="path", waypoints=[home, target, home], stops=[1]))
     assert free.success and straight.success, (free.message, straight.message)
     assert free.trajectory.duration <= straight.trajectory.duration
+
+
+# --------------------------------------------------------- mirrored swings
+def test_a_swing_out_and_back_is_a_half_swing_and_its_reverse(sec7, single):
+    """Out to one target and back, min-time: the half swing's program (one
+    leg, acceleration free at the target) and its time reverse give the
+    optimum of the two-leg program, from a program of half the size."""
+    problem, res = single
+    assert problem.mirrored and problem.legs == 1
+    assert res.details["mirrored"] and len(res.details["durations_s"]) == 2
+    both = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]], mirror=False)
+    ref = both.solve()
+    assert not both.mirrored and both.legs == 2 and "mirrored" not in ref.details
+    assert ref.success
+    assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-5)
+    # the two legs of the two-leg optimum are equal too (the split at the target)
+    assert ref.details["durations_s"][0] == pytest.approx(ref.details["durations_s"][1],
+                                                          rel=1e-5)
+    T = res.trajectory.duration
+    t = np.linspace(0.0, T / 2, 301)
+    out, back = res.trajectory.evaluate(t), res.trajectory.evaluate(T - t)
+    assert np.allclose(back.p, out.p, atol=1e-9) and np.allclose(back.v, -out.v, atol=1e-9)
+    assert np.allclose(back.a, out.a, atol=1e-9)
+    assert fine_check(sec7, res.trajectory).feasible
+    # the seed it passes on is the whole motion, two legs
+    assert len(res.seed.durations) == 2 and np.array_equal(res.seed.stops, problem.stops)
+
+
+def test_only_a_min_time_swing_to_one_target_and_back_is_mirrored(sec7):
+    one = [[0.7, 0.0, -1.2]]
+    assert PointToPointProblem(sec7, START, one).mirrored
+    assert not PointToPointProblem(sec7, START, one, mirror=False).mirrored
+    assert not PointToPointProblem(sec7, START, one, objective="min-jerk").mirrored
+    assert not PointToPointProblem(sec7, START, one, end=[0.1, 0.0, -1.2]).mirrored
+    assert not PointToPointProblem(sec7, START, one + [[0.0, 0.5, -1.2]]).mirrored

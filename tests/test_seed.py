@@ -68,6 +68,16 @@ def test_a_carried_motion_obeys_the_integrator_and_stops_at_the_new_stops():
     assert moved.durations is not None and np.array_equal(moved.durations, seed.durations)
 
 
+def test_the_leading_legs_of_a_seed():
+    seed = random_seed(np.random.default_rng(6), n=4)
+    first = seed.leading(1)
+    assert first.nodes_per_segment == 4 and np.array_equal(first.stops, seed.stops[:2])
+    assert np.array_equal(first.durations, seed.durations[:1])
+    assert np.array_equal(first.states, seed.states[:5])
+    assert np.array_equal(first.jerks, seed.jerks[:4]) and first.constraints == seed.constraints
+    assert np.array_equal(seed.leading(2).states, seed.states)
+
+
 def test_stops_no_rotation_relates_are_refused():
     rng = np.random.default_rng(4)
     seed = random_seed(rng)

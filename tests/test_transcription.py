@@ -40,6 +40,36 @@ def test_jerk_trajectory_is_exact_and_c2():
     assert np.allclose(np.gradient(s.v, h, axis=0)[1:-1], s.a[1:-1], atol=5e-3)
 
 
+def test_a_motion_and_back_is_its_time_reverse_joined_c2():
+    """JerkTrajectory.and_back against the reverse evaluated directly:
+    q(t) = p(2T - t), with q' = -p', q'' = p'' and q''' = -p'''."""
+    rng = np.random.default_rng(8)
+    times = node_times([0.7], 6)
+    jerks = rng.normal(0, 10, (6, 3))
+    states = [np.concatenate([[0.1, 0.2, -1.0], np.zeros(6)])]
+    for k, jk in enumerate(jerks):
+        h = times[k + 1] - times[k]
+        if k == len(jerks) - 1:               # the last jerk brings the velocity to zero
+            jk[:] = -2 * (states[-1][3:6] + states[-1][6:9] * h) / h ** 2
+        states.append(np.concatenate(flow(states[-1], jk, h)))
+    states = np.array(states)
+    with pytest.raises(ValueError, match="zero velocity"):
+        JerkTrajectory(times, states + 1e-3, jerks).and_back()
+    states[-1, 3:6] = 0.0                     # exactly (it is, to rounding)
+    half = JerkTrajectory(times, states, jerks)
+    whole = half.and_back()
+    T = half.duration
+    assert whole.duration == 2 * T and len(whole.jerks) == 12
+    t = np.sort(rng.uniform(0, T, 200))
+    out, back = half.evaluate(t), whole.evaluate(2 * T - t)
+    assert np.allclose(back.p, out.p, atol=1e-12) and np.allclose(back.v, -out.v, atol=1e-12)
+    assert np.allclose(back.a, out.a, atol=1e-12) and np.allclose(back.j, -out.j, atol=1e-12)
+    assert np.array_equal(whole.evaluate(t).p, out.p)             # the first half unchanged
+    joint = whole.evaluate([T - 1e-9, T + 1e-9])                   # continuous at the joint
+    assert np.allclose(joint.p[0], joint.p[1], atol=1e-8)
+    assert np.allclose(joint.a[0], joint.a[1], atol=1e-6)
+
+
 def test_program_leaves_boundary_conditions_to_the_planner(sec7):
     """Dynamics and path rows only: a periodic planner adds its own closure."""
     tr = JerkTranscription(nodes_per_segment=8, constraints=("tension", "singularity_plane"))

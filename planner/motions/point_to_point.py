@@ -178,13 +178,17 @@ class PointToPointProblem:
         and solved from first, on its grid and with its constraint groups;
         ignored when it cannot be carried (another number of legs, or stops
         that no rotation and scaling about the start relates).
+    mirror : bool
+        Plan a min-time swing out to one target and back to the start as a
+        half swing and its time reverse (:attr:`mirrored`); False plans both
+        legs in one program.
     """
 
     def __init__(self, robot, start, targets, end=None, objective: str = "min-time",
                  rate: float = 1000.0, transcription: Optional[JerkTranscription] = None,
                  jerk_weight: float = JERK_WEIGHT, time_factor: float = TIME_FACTOR,
                  refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
-                 seed: Optional[Seed] = None):
+                 seed: Optional[Seed] = None, mirror: bool = True):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -192,6 +196,17 @@ class PointToPointProblem:
         self.targets = np.asarray(targets, dtype=float).reshape(-1, 3)
         self.end = self.start.copy() if end is None else np.asarray(end, dtype=float).reshape(3)
         self.stops = np.vstack([self.start, self.targets, self.end])
+        #: A min-time swing out to one target and back: planned as the half
+        #: swing to the target (velocity zero there, acceleration free) and
+        #: its time reverse (:meth:`JerkTrajectory.and_back`).  The reverse
+        #: meets every limit the half swing meets, and the out-and-back
+        #: problem splits at the target into two problems with the same
+        #: optimum (the back leg's is the out leg's reversed), so this is the
+        #: same optimum from a program of half the size.
+        self.mirrored = bool(mirror and objective == "min-time" and len(self.targets) == 1
+                             and np.array_equal(self.end, self.start))
+        #: The stops of the programs: start and target for a mirrored plan.
+        self.plan_stops = self.stops[:2] if self.mirrored else self.stops
         self.objective = objective
         self.rate = float(rate)
         self.transcription = transcription or default_transcription(robot)
@@ -206,36 +221,44 @@ class PointToPointProblem:
 
     @property
     def legs(self) -> int:
-        return len(self.stops) - 1
+        """Legs of the programs (one for a mirrored plan)."""
+        return len(self.plan_stops) - 1
 
     # ------------------------------------------------------------ programs
     def program(self, transcription: JerkTranscription, stops=None):
         """The transcribed program with the boundary conditions fixed.
 
         Rest (v = a = 0) at the first and last node, p = stop and v = 0 at
-        every leg joint; the accelerations at the targets are free.
+        every leg joint; the accelerations at the targets are free (and at
+        the last node of a mirrored plan, its target).
         """
         prog = transcription.transcribe(self.robot, self.legs)
-        self.fix_stops(prog, self.stops if stops is None else stops)
+        self.fix_stops(prog, self.plan_stops if stops is None else stops, not self.mirrored)
         return prog
 
     @staticmethod
-    def fix_stops(prog, stops):
-        """Fix the stop positions (m, shape (legs + 1, 3)) and the velocities."""
+    def fix_stops(prog, stops, rest_end: bool = True):
+        """Fix the stop positions (m, shape (legs + 1, 3)) and the velocities,
+        the acceleration at the start, and at the last stop when
+        ``rest_end`` (else free it there)."""
         for i, p in enumerate(stops):
             node = prog.node(i)
             prog.fix(node, "p", p)
             prog.fix(node, "v", 0.0)
         prog.fix(0, "a", 0.0)
-        prog.fix(prog.node(len(stops) - 1), "a", 0.0)
+        if rest_end:
+            prog.fix(prog.node(len(stops) - 1), "a", 0.0)
+        else:
+            prog.free(prog.node(len(stops) - 1), "a")
 
     def cached_program(self, tr: JerkTranscription, kind: str, total_time=None, stops=None):
         """A program for ``tr`` with the objective ``kind``, reused when one of
         the same structure was built before (for this robot and leg count, in
         this process): its bounds are retuned and the stops fixed anew, its
         IPOPT solvers kept."""
-        key = (fingerprint(self.robot), self.legs, tr.structure(), kind, self.jerk_weight)
-        stops = self.stops if stops is None else stops
+        key = (fingerprint(self.robot), self.legs, self.mirrored, tr.structure(), kind,
+               self.jerk_weight)
+        stops = self.plan_stops if stops is None else stops
 
         def build():
             prog = self.program(tr, stops)
@@ -244,7 +267,7 @@ class PointToPointProblem:
 
         def reuse(prog):
             prog.retune(tr)
-            self.fix_stops(prog, stops)
+            self.fix_stops(prog, stops, not self.mirrored)
             if kind != "min-time":
                 prog.set_bounds(prog.total_time_handle, total_time, total_time)
 
@@ -344,7 +367,7 @@ class PointToPointProblem:
             else:                                        # from the last solution
                 ipopt = WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS
             sol = prog.solve(z0, warm=warm if same else None, options=self._options(ipopt))
-            report = check(self.robot, prog.trajectory(sol), self.rate)
+            report = check(self.robot, self._whole(prog.trajectory(sol)), self.rate)
             attempt = Attempt(label, sol.success, bool(sol.success and report.feasible),
                               sol.status, sol.iterations, sol.solve_time, sol.max_violation,
                               float(np.sum(sol.durations)), sol, prog, report,
@@ -407,7 +430,7 @@ class PointToPointProblem:
         best = self._min_time(progress)
         details = solve_details(self.objective, self.attempts, best, t_start)
         if best is None or not best.verified:
-            return Result(False, None if best is None else _trajectory(best),
+            return Result(False, None if best is None else self._trajectory(best),
                           None if best is None else best.report,
                           failure(self.attempts, len(self.targets), best), details)
         final = best
@@ -422,25 +445,41 @@ class PointToPointProblem:
             second = self._verified(tr, z0, self.objective, target, self.objective)
             details = solve_details(self.objective, self.attempts, second, t_start, min_time=best)
             if not second.verified:
-                return Result(False, _trajectory(second), second.report,
+                return Result(False, self._trajectory(second), second.report,
                               f"the {self.objective} motion at {target:.3f} s "
                               f"({self.time_factor:g} x the min-time {best.duration:.3f} s) "
                               "failed: " + why(second), details)
             final = second
-        traj = final.program.trajectory(final.solution)
-        rep = final.report
+        traj, rep = self._whole(final.program.trajectory(final.solution)), final.report
+        durations = np.tile(final.solution.durations, 2 if self.mirrored else 1)
+        if self.mirrored:
+            details.update(mirrored=True, durations_s=durations.tolist(),
+                           duration_s=traj.duration)
         tension = rep["tension"]
         message = (f"point-to-point, {self.objective}: {len(self.targets)} target(s) reached "
                    f"with zero velocity, duration {traj.duration:.3f} s (legs "
-                   + ", ".join(f"{d:.3f}" for d in final.solution.durations)
+                   + ", ".join(f"{d:.3f}" for d in durations)
                    + f" s), verified at {self.rate:g} Hz; smallest tension margin "
                    f"{tension.margin:.3g} N at {tension.where}, t = {tension.time:.3f} s")
         if self.objective != "min-time":
             message += (f"; total time fixed at {self.time_factor:g} x the min-time "
                         f"{best.duration:.3f} s")
-        sol = best.solution
-        seed = Seed(self.stops, sol.durations, sol.x, sol.jerk, best.transcription.constraints)
+        seed = Seed(self.stops, durations, traj.states, traj.jerks,
+                    best.transcription.constraints)
         return Result(True, traj, rep, message, details, seed=seed)
+
+    def _trajectory(self, attempt):
+        """The whole motion of an attempt, or None when its solution makes none."""
+        try:
+            return self._whole(attempt.program.trajectory(attempt.solution))
+        except ValueError:
+            return None
+
+    def _whole(self, trajectory):
+        """The whole motion of a program's trajectory: a mirrored plan's half
+        swing joined to its reverse (:meth:`JerkTrajectory.and_back`), which
+        is what the verifier checks and the plan returns."""
+        return trajectory.and_back() if self.mirrored else trajectory
 
     def _min_time(self, progress):
         """The first verified min-time attempt over the starts, else the best one."""
@@ -458,7 +497,7 @@ class PointToPointProblem:
             if self._spent():
                 break
             if k is not None:
-                guess, legs = swing_guess(self.robot, self.stops, k)
+                guess, legs = swing_guess(self.robot, self.plan_stops, k, not self.mirrored)
                 tr = tr0.with_options(constraints=self.screen(guess))
                 z0, options, multipliers = self._seed(tr, guess, legs, label)
                 attempt = self._verified(tr, z0, "min-time", None, label, warm=multipliers,
@@ -475,6 +514,8 @@ class PointToPointProblem:
         motion brings near their limits (:meth:`screen`)."""
         if seed is None:
             return None
+        if self.mirrored:
+            seed = seed.leading(1)
         n = seed.nodes_per_segment
         guess = JerkTrajectory(node_times(seed.durations, n), seed.states, seed.jerks)
         groups = set(seed.constraints) | set(self.screen(guess))
@@ -486,16 +527,16 @@ class PointToPointProblem:
 
     def _continuation(self, tr0):
         """Targets pulled towards the start, then pushed back out (warm starts)."""
-        guess, legs = swing_guess(self.robot, self.stops, 1)
+        guess, legs = swing_guess(self.robot, self.plan_stops, 1, not self.mirrored)
         tr = tr0.with_options(constraints=self.screen(guess))
         z0, attempt = None, None
         for lam in CONTINUATION:
             if attempt is not None and self._spent():
                 return attempt
-            stops = self.stops.copy()
-            stops[1:-1] = self.start + lam * (self.targets - self.start)
+            stops = self.plan_stops.copy()
+            stops[1:1 + len(self.targets)] = self.start + lam * (self.targets - self.start)
             if z0 is None:
-                g, lg = swing_guess(self.robot, stops, 1)
+                g, lg = swing_guess(self.robot, stops, 1, not self.mirrored)
                 z0 = self.cached_program(tr, "min-time", None, stops).guess_from(g, lg)
             last = lam == CONTINUATION[-1]
             attempt = self._verified(tr, z0, "min-time", None, f"continuation {lam:g}",
@@ -505,11 +546,6 @@ class PointToPointProblem:
             z0 = attempt.solution.z
         return attempt
 
-def _trajectory(attempt):
-    try:
-        return attempt.program.trajectory(attempt.solution)
-    except ValueError:
-        return None
 
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,

@@ -97,6 +97,12 @@ class Seed:
         scale = max(1.0, float(np.abs(stops).max()))
         return m if np.abs(carried - stops).max() <= SAME * scale else None
 
+    def leading(self, legs: int) -> "Seed":
+        """The motion's first ``legs`` legs (up to the stop they end at)."""
+        n = self.nodes_per_segment
+        return Seed(self.stops[:legs + 1], self.durations[:legs], self.states[:legs * n + 1],
+                    self.jerks[:legs * n], self.constraints)
+
     def moved(self, stops) -> Optional["Seed"]:
         """This motion carried onto ``stops`` (:meth:`mapping`), or None."""
         m = self.mapping(stops)

@@ -50,19 +50,20 @@ def half_swing_time(robot, p0, p1) -> float:
     return float(np.pi * np.sqrt(depth / robot.gravity))
 
 
-def swing_guess(robot, stops, half_swings: int):
+def swing_guess(robot, stops, half_swings: int, rest_end: bool = True):
     """Pendulum-swing guess through the stops: (trajectory, leg durations).
 
     Leg i from stop a to stop b makes ``k`` half-swings (``k`` =
     ``half_swings`` on legs towards a target, 1 on the last leg back to
-    rest) with turning points a + f_m (b - a), f_m = (-1)^(k - m) m / k:
+    rest; with ``rest_end`` False the last stop is a target too) with
+    turning points a + f_m (b - a), f_m = (-1)^(k - m) m / k:
     k = 1 swings straight over, k = 2 swings back by half the distance
     first, k = 3 pumps twice.
     """
     turns, halves, legs = [np.asarray(stops[0], float)], [], []
     for i in range(len(stops) - 1):
         a, b = np.asarray(stops[i], float), np.asarray(stops[i + 1], float)
-        k = 1 if i == len(stops) - 2 else int(half_swings)
+        k = 1 if rest_end and i == len(stops) - 2 else int(half_swings)
         leg = 0.0
         for m in range(1, k + 1):
             q = a + (-1) ** (k - m) * (m / k) * (b - a)

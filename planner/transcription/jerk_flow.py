@@ -75,3 +75,33 @@ class JerkTrajectory(Trajectory):
         if np.any(end):
             p[end], v[end], a[end] = self.states[-1, 0:3], self.states[-1, 3:6], self.states[-1, 6:9]
         return p, v, a, j.copy()
+
+    def and_back(self) -> "JerkTrajectory":
+        """This motion followed by its time reverse: out and back, twice as long.
+
+        Where the motion ends with zero velocity (a half swing to a target),
+        its reverse q(t) = p(2T - t), with q' = -p', q'' = p'' and q''' = -p''',
+        starts there, so the two join with continuous p, v and a.  The reverse
+        passes the same positions with the same accelerations, hence the same
+        cable tensions, and the same winch speeds, accelerations and jerks up
+        to their sign: it meets every limit the motion meets.
+
+        Returns
+        -------
+        JerkTrajectory
+            2K intervals over 2T: the K + 1 nodes of this motion, then its
+            nodes in reverse order with the velocity negated, and its jerks
+            in reverse order, negated.
+
+        Raises
+        ------
+        ValueError
+            When the motion does not end with zero velocity.
+        """
+        if np.abs(self.states[-1, 3:6]).max() > 0:
+            raise ValueError("only a motion that ends with zero velocity joins its reverse")
+        back = self.states[-2::-1].copy()
+        back[:, 3:6] *= -1
+        times = np.concatenate([self.times, 2 * self.times[-1] - self.times[-2::-1]])
+        return JerkTrajectory(times, np.vstack([self.states, back]),
+                              np.vstack([self.jerks, -self.jerks[::-1]]))
