@@ -34,6 +34,7 @@ def edited_problem(tmp_path, name, old, new, problem="problems/circle_sec7.yaml"
 FAST = ("frequency: natural ", "frequency: 4.0     ")
 
 
+@pytest.mark.slow
 def test_every_problem_file_plans_exports_and_checks(tmp_path):
     assert PROBLEMS, "problems/ holds no example"
     for problem in PROBLEMS:

@@ -39,6 +39,7 @@ def test_infeasible_reference_is_pulled_to_a_feasible_orbit(sec7):
         assert np.allclose(x[0], x[1], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_figure_eight_problem_plans_with_transitions():
     prob = load_problem("problems/figure_eight_sec7.yaml")
     result = solve(prob)

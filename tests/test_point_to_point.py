@@ -202,6 +202,8 @@ def test_min_jerk_and_max_margin_at_fixed_time(sec7, single):
         assert res.success, res.message
         assert res.trajectory.duration == pytest.approx(1.2 * t_min, rel=2e-3)
         assert fine_check(sec7, res.trajectory).feasible
+        # the seed it passes on is its min-time motion, not the slower one
+        assert np.sum(res.seed.durations) == pytest.approx(t_min, rel=1e-5)
 
     def energy(traj):
         t = np.linspace(0, traj.duration, 20001)

@@ -83,6 +83,7 @@ def test_longer_cables_hang_the_platform_lower_and_it_still_holds(plan):
     assert not sim.slack and sim.min_tension.min() > 0.5
 
 
+@pytest.mark.slow
 def test_certificate_is_the_same_locally_and_on_a_loopback_cluster(plan):
     """One local worker, and a Dask scheduler with two worker processes on
     127.0.0.1 reached by its address (as --scheduler does): the same
@@ -103,6 +104,7 @@ def test_certificate_is_the_same_locally_and_on_a_loopback_cluster(plan):
     assert nominal.slack_runs == 0 and nominal.min_tension["min"] > 0.5
 
 
+@pytest.mark.slow
 def test_cli_certify_writes_the_certificate_into_the_sidecar(tmp_path):
     import json
     from click.testing import CliRunner

@@ -19,7 +19,7 @@ NONE = ca.DM(0, 1)
 
 
 def program(robot, kind, target, **options):
-    problem = PointToPointProblem(robot, START, [target])
+    problem = PointToPointProblem(robot, START, [target], mirror=False)    # two legs
     tr = problem.transcription.with_options(nodes_per_segment=5, **options)
     prog = problem.program(tr)
     problem.set_objective(prog, kind, 2.5)

@@ -464,9 +464,15 @@ class PointToPointProblem:
         if self.objective != "min-time":
             message += (f"; total time fixed at {self.time_factor:g} x the min-time "
                         f"{best.duration:.3f} s")
-        seed = Seed(self.stops, durations, traj.states, traj.jerks,
-                    best.transcription.constraints)
-        return Result(True, traj, rep, message, details, seed=seed)
+        return Result(True, traj, rep, message, details, seed=self._seed_of(best))
+
+    def _seed_of(self, attempt) -> Seed:
+        """The min-time motion of a verified attempt as a :class:`Seed` of the
+        whole motion (both legs of a mirrored plan)."""
+        whole = self._whole(attempt.program.trajectory(attempt.solution))
+        durations = np.tile(attempt.solution.durations, 2 if self.mirrored else 1)
+        return Seed(self.stops, durations, whole.states, whole.jerks,
+                    attempt.transcription.constraints)
 
     def _trajectory(self, attempt):
         """The whole motion of an attempt, or None when its solution makes none."""
