@@ -66,14 +66,16 @@ def all_imports(name: str, path: Path) -> set:
     return imported(name, path, [n for n in ast.walk(tree) if id(n) not in hidden])
 
 
-def graph() -> dict:
-    """Module -> the package modules it imports (a name that is an attribute
-    of a package, such as ``from . import __version__``, is the package)."""
+def graph(imports=all_imports) -> dict:
+    """Module -> the package modules it imports, by ``imports(name, path)``
+    (:func:`all_imports`, or :func:`top_imports`); a name that is an
+    attribute of a package, such as ``from . import __version__``, is the
+    package."""
     files = dict(modules(), **{"": PKG / "__init__.py"})
     edges = {}
     for name, path in files.items():
         deps = set()
-        for dep in all_imports(name, path):
+        for dep in imports(name, path):
             while dep not in files:
                 dep = dep.rpartition(".")[0]
             if dep != name:
@@ -130,5 +132,16 @@ def test_cycles_are_found():
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
+def test_the_graph_sees_every_kind_of_import():
+    top = graph(top_imports)
+    assert "verify" in top["motions.periodic"]
+    assert "schema" in top["robot"]                         # from . import schema
+    assert "transcription.rows" in top["transcription.program"]     # a sibling
+    assert "transcription.options" not in graph()["transcription.program"]  # TYPE_CHECKING
+    assert "motions.point_to_point" in top and "constraints" in top
+    assert "solve" in graph()["planfiles"] and "solve" not in top["planfiles"]   # in a function
+
+
 def test_package_has_no_import_cycle():
+    assert cycles(graph(top_imports)) == []
     assert cycles(graph()) == []

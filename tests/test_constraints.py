@@ -1,5 +1,6 @@
 """The constraint catalogue names the verifier's constraints, reads the right
-limits and units; the package's top-level imports have no cycle."""
+limits and units, and is the only place that names a winch limit (the
+package's import graph is checked in test_architecture.py)."""
 
 import ast
 import dataclasses
@@ -129,79 +130,6 @@ def test_scales_are_positive_and_keep_each_callers_numbers(full):
     assert CONSTRAINTS["winch_speed"].scale(full) == 500.0
     assert CONSTRAINTS["winch_jerk"].near(full) == pytest.approx(0.05 * 3e6)
     assert CONSTRAINTS["tension"].plot_scale(full)[0] == pytest.approx(99.75)
-
-
-# ------------------------------------------------------------ import graph
-def _module_name(path: Path) -> str:
-    rel = path.relative_to(PACKAGE.parent).with_suffix("")
-    parts = list(rel.parts)
-    if parts[-1] == "__init__":
-        parts = parts[:-1]
-    return ".".join(parts)
-
-
-def _modules() -> dict:
-    files = sorted(PACKAGE.glob("*.py")) + sorted((PACKAGE / "motions").glob("*.py"))
-    return {_module_name(f): f for f in files}
-
-
-def _top_level_edges(name: str, path: Path, known) -> set:
-    """Modules of the package that ``name`` imports at its top level."""
-    is_package = path.name == "__init__.py"
-    package = name.split(".") if is_package else name.split(".")[:-1]
-    out = set()
-    for node in ast.parse(path.read_text(encoding="utf-8")).body:
-        if not isinstance(node, ast.ImportFrom) or node.level == 0:
-            continue
-        base = package[:len(package) - (node.level - 1)]
-        target = ".".join(base + (node.module.split(".") if node.module else []))
-        if node.module is None:                  # from . import x: x may be a module
-            for alias in node.names:
-                sub = f"{target}.{alias.name}"
-                out.add(sub if sub in known else target)
-        else:
-            out.add(target)
-    return {m for m in out if m in known and m != name}
-
-
-def _cycle(graph):
-    """One cycle of the graph as a list of modules, or None."""
-    state, stack = {}, []
-
-    def visit(node):
-        state[node] = 1
-        stack.append(node)
-        for nxt in sorted(graph.get(node, ())):
-            if state.get(nxt) == 1:
-                return stack[stack.index(nxt):] + [nxt]
-            if nxt not in state:
-                found = visit(nxt)
-                if found:
-                    return found
-        stack.pop()
-        state[node] = 2
-        return None
-
-    for node in sorted(graph):
-        if node not in state:
-            found = visit(node)
-            if found:
-                return found
-    return None
-
-
-def test_the_import_graph_builder_finds_a_cycle():
-    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
-    assert _cycle({"a": {"b"}, "b": set()}) is None
-
-
-def test_top_level_imports_have_no_cycle():
-    modules = _modules()
-    assert "planner.motions.point_to_point" in modules and "planner.constraints" in modules
-    graph = {m: _top_level_edges(m, f, modules) for m, f in modules.items()}
-    assert "planner.verify" in graph["planner.motions.periodic"]
-    assert "planner.schema" in graph["planner.robot"]          # from . import schema
-    assert _cycle(graph) is None, " -> ".join(_cycle(graph))
 
 
 #: The modules that read the catalogue (the verifier, the transcription, the
