@@ -450,8 +450,7 @@ class PointToPointProblem:
                               f"({self.time_factor:g} x the min-time {best.duration:.3f} s) "
                               "failed: " + why(second), details)
             final = second
-        traj, rep = self._whole(final.program.trajectory(final.solution)), final.report
-        durations = np.tile(final.solution.durations, 2 if self.mirrored else 1)
+        (traj, durations), rep = self._motion(final), final.report
         if self.mirrored:
             details.update(mirrored=True, durations_s=durations.tolist(),
                            duration_s=traj.duration)
@@ -469,10 +468,15 @@ class PointToPointProblem:
     def _seed_of(self, attempt) -> Seed:
         """The min-time motion of a verified attempt as a :class:`Seed` of the
         whole motion (both legs of a mirrored plan)."""
-        whole = self._whole(attempt.program.trajectory(attempt.solution))
-        durations = np.tile(attempt.solution.durations, 2 if self.mirrored else 1)
+        whole, durations = self._motion(attempt)
         return Seed(self.stops, durations, whole.states, whole.jerks,
                     attempt.transcription.constraints)
+
+    def _motion(self, attempt) -> tuple:
+        """The whole motion of an attempt (:meth:`_whole`) and its leg
+        durations, s (each of a mirrored plan's half swing twice)."""
+        whole = self._whole(attempt.program.trajectory(attempt.solution))
+        return whole, np.tile(attempt.solution.durations, 2 if self.mirrored else 1)
 
     def _trajectory(self, attempt):
         """The whole motion of an attempt, or None when its solution makes none."""
