@@ -9,13 +9,18 @@ independently of the map:
 
 - a reachable point's plan is made again (from the seed the map gave it)
   and passes ``planner.verify`` at 2 kHz on the stretch-compensated command
-  (velocity and jerk too), with the map's duration;
+  (velocity and jerk too), with the map's duration; a point that the map
+  took from its mirror image (:mod:`planner.symmetry`) is checked on that
+  plan reflected across the plane, sample by sample;
 - an unreachable point has no straight-line timing either: TOPP-RA
   (:func:`planner.motions.path.plan_path`) of start -> point (stop) ->
   start must fail.
 
+``--no-symmetry`` plans every point (the mirror images too).
+
 Usage:  python benchmarks/reach.py [--step 0.1] [--extent 2] [--workers 1 2]
                                   [--plot out/reach_sec7.png] [--no-cross-check]
+                                  [--no-symmetry]
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ from planner.result import CHECK_RATE
 from planner.solve import solve
 from planner.studyplots import plot_reach
 from planner.sweep import run_cases
+from planner.symmetry import reflect
 from planner.verify import verify
 from planner.yamlio import load_yaml
 
@@ -46,10 +52,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 PROBLEM = os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml")
 
 
-def cross_check(data: dict, reachable: bool, duration: float, seed) -> str:
+def cross_check(data: dict, reachable: bool, duration: float, seed, mirror=None) -> str:
     """'' when the point passes its independent check, else what failed (a Dask task).
 
-    ``seed`` is what the map seeded the point with (its parent row's, a dict or None).
+    ``seed`` is what the map seeded the point with (its parent row's, a dict
+    or None); ``mirror`` (normal, start), for a reachable point whose mirror
+    image the map took from it: the plan reflected must pass too.
     """
     problem = problem_from_dict(data)
     robot, target = problem.robot, data["motion"]["targets"][0]
@@ -59,9 +67,17 @@ def cross_check(data: dict, reachable: bool, duration: float, seed) -> str:
         if not result.success:
             return f"{target}: planned again, infeasible: {result.message[:120]}"
         s = result.trajectory.sample(CHECK_RATE)
-        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True)
-        if not report.feasible:
-            return f"{target}: fails verify at 2 kHz: {report.violations[0].describe()}"
+        samples = [("", s.p, s.v, s.a, s.j)]
+        if mirror is not None:
+            normal, start = mirror
+            r = np.eye(3) - 2.0 * np.outer(normal, normal)
+            samples.append((" (its mirror image)", reflect(s.p, normal, start), s.v @ r,
+                            s.a @ r, s.j @ r))
+        for what, p, v, a, j in samples:
+            report = verify(robot, s.t, p, a, v=v, jerk=j, commanded=True)
+            if not report.feasible:
+                return f"{target}{what}: fails verify at 2 kHz: " \
+                    f"{report.violations[0].describe()}"
         if result.trajectory.duration != duration:
             return f"{target}: duration {result.trajectory.duration!r} != map {duration!r}"
         return ""
@@ -80,27 +96,31 @@ def main():
     ap.add_argument("--plot", default=None)
     ap.add_argument("--no-cross-check", action="store_true",
                     help="skip the independent check of every point")
+    ap.add_argument("--no-symmetry", action="store_true",
+                    help="plan every point, the mirror images too")
     args = ap.parse_args()
     prob = load_problem(PROBLEM)
     start = reach_start(prob)
     points = grid_points(parse_extent(args.extent, start), args.step, float(start[2]))
-    cases = reach_cases(load_yaml(PROBLEM).data, start, points, args.step)
+    grid = reach_cases(load_yaml(PROBLEM).data, start, points, args.step, not args.no_symmetry)
+    cases, planned = grid.cases, grid.to_run(start)
     print(f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}; "
-          f"{len(cases)} points, step {args.step} m, extent {args.extent} m, z = {start[2]} m")
+          f"{len(cases)} points, step {args.step} m, extent {args.extent} m, z = {start[2]} m; "
+          f"{len(planned)} planned, {len(grid.mirrors)} mirror images")
     tables, walls = {}, {}
     for k in args.workers:
         with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache:
             t0 = time.perf_counter()
             with dask_client(workers=k) as client:
-                rows = run_cases(outward(cases, start), cache, client, seeded=True)
+                rows = run_cases(planned, cache, client, seeded=True)
             walls[k] = time.perf_counter() - t0
-        tables[k] = reach_table(cases, rows)
-        seeds = {c.key: rows[c.key].get("seed") for c in cases}
+        tables[k] = reach_table(cases, rows, grid.mirrors)
+        seeds = {c.key: rows[c.key].get("seed") for c in planned}
         t = tables[k]
-        times = np.sort([rows[c.key]["solve_time"] for c in cases])
+        times = np.sort([rows[c.key]["solve_time"] for c in planned])
         print(f"{k} worker(s): {walls[k]:.1f} s wall (cluster start included), "
               f"{sum(t['reachable'])} reachable of {len(cases)}, "
-              f"{walls[k] / len(cases):.2f} s wall per point; per-point time median "
+              f"{walls[k] / len(cases):.2f} s wall per point; per planned point: time median "
               f"{np.median(times):.2f} s, p90 {np.quantile(times, 0.9):.2f} s, max "
               f"{times[-1]:.1f} s, sum {times.sum():.0f} s; load average "
               f"{os.getloadavg()[0]:.1f}", flush=True)
@@ -117,7 +137,7 @@ def main():
             plot_reach(prob.robot, table, start, fh)
         print(f"wrote {args.plot}")
     if not args.no_cross_check:
-        cross_check_all(cases, table, seeds, start, args.workers[-1])
+        cross_check_all(grid, table, seeds, start, args.workers[-1])
 
 
 def report_blocking(table):
@@ -130,15 +150,26 @@ def report_blocking(table):
           or "none")
 
 
-def cross_check_all(cases, table, seeds, start, workers):
-    """Check every point of the map independently, on Dask, and print the failures."""
+def cross_check_all(grid, table, seeds, start, workers):
+    """Check every point of the map independently, on Dask, and print the failures.
+
+    A reachable mirror image is checked on its image's plan reflected (in
+    the image's task); an unreachable one on its own straight line."""
+    cases = grid.cases
     by_case = dict(zip([c.key for c in cases], range(len(cases))))
+    images = set(grid.mirrors.values())
     t0 = time.perf_counter()
     with dask_client(workers=workers) as client:
-        futures = [client.submit(cross_check, c.data, bool(table["reachable"][by_case[c.key]]),
-                                 table["duration"][by_case[c.key]],
-                                 None if c.parent is None else seeds[c.parent], pure=False)
-                   for c in outward(cases, start)]
+        futures = []
+        for c in outward(cases, start):
+            k = by_case[c.key]
+            reachable = bool(table["reachable"][k])
+            if reachable and c.key in grid.mirrors:
+                continue
+            mirror = (grid.normal, start) if reachable and c.key in images else None
+            seed = None if c.parent is None else seeds[c.parent]
+            futures.append(client.submit(cross_check, c.data, reachable,
+                                         table["duration"][k], seed, mirror, pure=False))
         problems = [p for p in client.gather(futures) if p]
     print(f"cross-check ({time.perf_counter() - t0:.1f} s): "
           f"{sum(table['reachable'])} reachable points verified at 2 kHz, "

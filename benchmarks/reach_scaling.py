@@ -32,9 +32,11 @@ def main():
     prob = load_problem(PROBLEM)
     start = reach_start(prob)
     data = load_yaml(PROBLEM).data
+    # Every point planned (no mirror images): this measures throughput.
     cases = reach_cases(data, start, grid_points((-0.6, 0.6, -0.6, 0.6), 0.3, float(start[2])),
-                        0.3)
-    warm = reach_cases(data, start, [[0.05, 0.0, start[2]], [0.0, 0.05, start[2]]], 0.05)
+                        0.3, symmetry=False).cases
+    warm = reach_cases(data, start, [[0.05, 0.0, start[2]], [0.0, 0.05, start[2]]], 0.05,
+                       symmetry=False).cases
     for k in (1, 2, 1, 2):
         with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache, \
                 dask_client(workers=k) as client:

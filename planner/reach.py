@@ -16,6 +16,11 @@ unreachable point: the verifier's first violation of the closest attempt,
 the position constraint that refuses the target, ``elastic gate`` or
 ``bad input``).
 
+A robot symmetric about a vertical plane through the start (the Sec. 7
+robot is, about x = 0) has a symmetric map: the points on one side whose
+mirror images are grid points take their images' rows and are not planned
+(:class:`ReachGrid`, :mod:`planner.symmetry`).
+
 Neighbouring points seed each other: a point's search starts from the
 min-time motion of its neighbour one step nearer the start
 (:func:`grid_parents`, :mod:`planner.motions.seed`), so the points run as a
@@ -28,12 +33,16 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
 from .casecache import case_key
 from .errors import InputError
+from .problem import problem_from_dict
 from .schema import MAX_LENGTH
+from .symmetry import mirror_plane, reflect
 from .sweep import BAD_INPUT, FEASIBLE, MAX_CASES, Case, resolve_case
 
 #: Columns of a reach table.
@@ -125,43 +134,125 @@ def grid_parents(points, start, step: float) -> list:
     return out
 
 
-def reach_cases(data: dict, start, points, step: float) -> list:
-    """The cases of a reach map, one per point (in the points' order).
+@dataclass(frozen=True)
+class ReachGrid:
+    """The cases of a reach map (:func:`reach_cases`).
 
-    Each point is seeded by the plan of its :func:`grid_parents` neighbour
-    (that neighbour's min-time motion carried onto it, or, when the
-    neighbour is unreachable, the seed the neighbour was given); its key is
-    that of its problem and of its parent's key, so a map on another grid
-    never reuses a row seeded otherwise.
+    Attributes
+    ----------
+    cases : list of planner.sweep.Case
+        One per point, in the points' order.
+    mirrors : dict
+        Key of a mirrored point's case -> key of the case across the robot's
+        plane of symmetry whose row it takes (:mod:`planner.symmetry`); such
+        a case is never run.
+    normal : ndarray, shape (3,), or None
+        The unit normal of that plane (through the start), None when the
+        robot has none that maps the grid onto itself.
+    """
+
+    cases: list
+    mirrors: dict
+    normal: Optional[np.ndarray] = None
+
+    def to_run(self, start) -> list:
+        """The cases that are planned (not mirrored), nearest the start first."""
+        return outward([c for c in self.cases if c.key not in self.mirrors], start)
+
+
+def mirrored_points(points, normal, start, step: float) -> dict:
+    """Which grid points are the mirror images of others.
 
     Parameters
     ----------
-    data : dict
-        The problem mapping (its robot and output are kept, its motion replaced).
-    start : array_like, shape (3,)
     points : ndarray, shape (N, 3)
         A grid of spacing ``step`` (:func:`grid_points`).
+    normal : array_like, shape (3,)
+        Unit normal of a vertical plane through ``start``.
+    start : array_like, shape (3,)
     step : float
         m.
 
     Returns
     -------
-    list of planner.sweep.Case
-        ``values`` is the point (x, y, z); ``parent`` the key of the case
-        that seeds it, or None.
+    dict
+        Index of a point on the negative side of the plane whose mirror image
+        is a grid point -> the index of that point (on the positive side).
+    """
+    points = np.asarray(points, dtype=float)
+    low = points[:, :2].min(axis=0)
+    cells = np.rint((points[:, :2] - low) / step).astype(int)
+    index = {tuple(c): k for k, c in enumerate(cells.tolist())}
+    images = reflect(points, normal, start)
+    side = (points - np.asarray(start, dtype=float)) @ np.asarray(normal, dtype=float)
+    out = {}
+    for k, c in enumerate(np.rint((images[:, :2] - low) / step).astype(int).tolist()):
+        j = index.get(tuple(c))
+        if side[k] < -1e-9 * step and j is not None \
+                and np.abs(points[j] - images[k]).max() <= 1e-6 * step:
+            out[k] = j
+    return out
+
+
+def reach_cases(data: dict, start, points, step: float, symmetry: bool = True) -> ReachGrid:
+    """The cases of a reach map, one per point (in the points' order).
+
+    Each planned point is seeded by the plan of its :func:`grid_parents`
+    neighbour among the planned points (that neighbour's min-time motion
+    carried onto it, or, when the neighbour is unreachable, the seed the
+    neighbour was given); its key is that of its problem and of its
+    parent's key, so a map on another grid never reuses a row seeded
+    otherwise.  When the robot is symmetric about a vertical plane through
+    the start that maps grid points onto grid points
+    (:func:`planner.symmetry.mirror_plane`), the points on one side of it
+    whose images are on the grid are not planned: each takes its image's
+    row (the same duration, binding and blocking constraint; the module
+    docstring of :mod:`planner.symmetry` gives the argument).
+
+    Parameters
+    ----------
+    data : dict
+        The problem mapping (its robot and output are kept, its motion
+        replaced, its uncertainty set dropped).
+    start : array_like, shape (3,)
+    points : ndarray, shape (N, 3)
+        A grid of spacing ``step`` (:func:`grid_points`).
+    step : float
+        m.
+    symmetry : bool
+        Use the robot's plane of symmetry (False: plan every point).
+
+    Returns
+    -------
+    ReachGrid
+        Each case's ``values`` is its point (x, y, z); ``parent`` the key of
+        the case that seeds it, or None.
     """
     start = [float(v) for v in start]
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
     base = json.loads(json.dumps({k: v for k, v in data.items() if k != "uncertainty"}))
     base["motion"] = {"type": "point-to-point", "start": start, "targets": [start],
                       "end": start, "objective": "min-time"}
-    parents = grid_parents(points, start, step)
+    normal = mirror_plane(problem_from_dict(base).robot, start) if symmetry else None
+    images = {} if normal is None else mirrored_points(points, normal, start, step)
+    planned = [k for k in range(len(points)) if k not in images]
+    parents = dict(zip(planned, [None if p is None else planned[p]
+                                 for p in grid_parents(points[planned], start, step)]))
     out = [None] * len(points)
-    for k in np.argsort(np.linalg.norm(np.asarray(points) - start, axis=1), kind="stable"):
+    for k in np.argsort(np.linalg.norm(points - start, axis=1), kind="stable"):
+        if k in images:
+            continue
         case = resolve_case(base, {"motion.targets.0": [float(v) for v in points[k]]})
         parent = None if parents[k] is None else out[parents[k]].key
         out[k] = Case(case_key({"reach": case.data, "parent": parent}),
                       tuple(float(v) for v in points[k]), case.data, parent)
-    return out
+    mirrors = {}
+    for k, j in images.items():
+        case = resolve_case(base, {"motion.targets.0": [float(v) for v in points[k]]})
+        out[k] = Case(case_key({"reach": case.data, "mirror": out[j].key}),
+                      tuple(float(v) for v in points[k]), case.data)
+        mirrors[out[k].key] = out[j].key
+    return ReachGrid(out, mirrors, normal)
 
 
 def outward(cases, start) -> list:
@@ -170,9 +261,11 @@ def outward(cases, start) -> list:
     return [cases[k] for k in np.argsort(d, kind="stable")]
 
 
-def reach_table(cases, rows: dict) -> dict:
-    """The reach table: :data:`COLUMNS` -> list, one entry per case."""
-    picked = [rows[c.key] for c in cases]
+def reach_table(cases, rows: dict, mirrors: Optional[dict] = None) -> dict:
+    """The reach table: :data:`COLUMNS` -> list, one entry per case (a
+    mirrored case, a key of ``mirrors``, takes its image's row)."""
+    mirrors = mirrors or {}
+    picked = [rows[mirrors.get(c.key, c.key)] for c in cases]
     return {"x": [c.values[0] for c in cases], "y": [c.values[1] for c in cases],
             "z": [c.values[2] for c in cases],
             "reachable": [int(r["status"] == FEASIBLE) for r in picked],

@@ -1,6 +1,7 @@
 """planner reach: the grid, its options, and a small map checked against
 the verifier and the cable-length limit."""
 
+import json
 import math
 from pathlib import Path
 
@@ -12,8 +13,8 @@ from planner.cli import main
 from planner.problem import load_problem, problem_from_dict
 from planner.casecache import CaseCache
 from planner.motions.seed import Seed
-from planner.reach import (COLUMNS, grid_parents, grid_points, outward, parse_extent, reach_cases,
-                           reach_table)
+from planner.reach import (COLUMNS, grid_parents, grid_points, mirrored_points, outward,
+                           parse_extent, reach_cases, reach_table)
 from planner.solve import solve
 from planner.sweep import read_table, run_cases
 from planner.verify import verify
@@ -64,7 +65,7 @@ def test_the_grid_and_its_order():
     assert not np.signbit(pts[2, 0]) and set(pts[:, 2]) == {-1.2}      # 0.0, not -0.0
     assert parse_extent("2", [0.5, 0.0, -1.2]) == (-1.5, 2.5, -2.0, 2.0)
     data = load_yaml(PROBLEM).data
-    cases = reach_cases(data, [0.0, 0.0, -1.2], pts, 0.1)
+    cases = reach_cases(data, [0.0, 0.0, -1.2], pts, 0.1).cases
     order = outward(cases, (0.0, 0.0, -1.2))
     assert order[0].values == (0.0, 0.0, -1.2)
     d = [math.dist(c.values, (0, 0, -1.2)) for c in order]
@@ -94,7 +95,8 @@ def test_a_small_map_is_verified_and_blocked_where_the_cables_are_too_short(tmp_
     assert table["binding"][0] == "tension"
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # The reachable point's plan, made again here, passes the verifier at 2 kHz.
-    cases = reach_cases(load_yaml(PROBLEM).data, [0.0, 0.0, -1.2], [[0.3, 0.0, -1.2]], 5.4)
+    cases = reach_cases(load_yaml(PROBLEM).data, [0.0, 0.0, -1.2], [[0.3, 0.0, -1.2]],
+                        5.4).cases
     result = solve(problem_from_dict(cases[0].data), simulate=True)
     s = result.trajectory.sample(2000.0)
     assert verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True).feasible
@@ -127,7 +129,7 @@ def test_each_point_is_seeded_by_its_neighbour_nearer_the_start():
             assert d[p] < d[k] and np.abs(pts[p] - pts[k]).max() <= 0.1 + 1e-9
             assert d[p] == min(d[q] for q in range(len(pts))
                                if q != k and np.abs(pts[q] - pts[k]).max() <= 0.1 + 1e-9)
-    cases = reach_cases(load_yaml(PROBLEM).data, start, pts, 0.1)
+    cases = reach_cases(load_yaml(PROBLEM).data, start, pts, 0.1, symmetry=False).cases
     keys = {c.key for c in cases}
     assert len(keys) == len(cases)
     assert all(c.parent is None if p is None else c.parent == cases[p].key
@@ -136,7 +138,7 @@ def test_each_point_is_seeded_by_its_neighbour_nearer_the_start():
     assert all(order.index(c.parent) < order.index(c.key) for c in cases if c.parent)
     # Another grid seeds (0.3, 0) otherwise: its key differs, its problem not.
     other = reach_cases(load_yaml(PROBLEM).data, start, grid_points((0.1, 0.3, 0, 0), 0.2,
-                                                                     -1.2), 0.2)
+                                                                     -1.2), 0.2).cases
     mine = [c for c in cases if c.values == (0.3, 0.0, -1.2)][0]
     theirs = [c for c in other if c.values == (0.3, 0.0, -1.2)][0]
     assert mine.data == theirs.data and mine.key != theirs.key
@@ -149,7 +151,7 @@ def test_a_resumed_map_is_the_uninterrupted_one(tmp_path, cluster):
     from dask.distributed import Client
     start = [0.0, 0.0, -1.2]
     pts = grid_points((0.0, 0.4, 0.0, 0.2), 0.2, -1.2)
-    cases = outward(reach_cases(load_yaml(PROBLEM).data, start, pts, 0.2), start)
+    cases = outward(reach_cases(load_yaml(PROBLEM).data, start, pts, 0.2).cases, start)
     with Client(cluster) as client:
         with CaseCache(tmp_path / "a") as cache:
             first = run_cases(cases, cache, client, seeded=True)
@@ -168,3 +170,67 @@ def test_a_resumed_map_is_the_uninterrupted_one(tmp_path, cluster):
         a, b = dict(first[c.key]), dict(again[c.key])
         a.pop("solve_time"), b.pop("solve_time")
         assert a == b, c.values
+
+
+def test_the_mirror_images_of_a_symmetric_robot_are_not_planned():
+    """The Sec. 7 robot is symmetric about x = 0 (tests/test_symmetry.py):
+    the points x < 0 take the rows of their images x > 0; the planned points
+    are seeded among themselves, with the keys they have when every point is
+    planned (so both runs share a cache)."""
+    start = np.array([0.0, 0.0, -1.2])
+    pts = grid_points((-0.3, 0.3, -0.2, 0.2), 0.1, -1.2)
+    data = load_yaml(PROBLEM).data
+    grid = reach_cases(data, start, pts, 0.1)
+    assert np.array_equal(grid.normal, [1.0, 0.0, 0.0])
+    by_key = {c.key: c for c in grid.cases}
+    assert len(by_key) == len(pts) and len(grid.mirrors) == 3 * 5
+    for k, j in grid.mirrors.items():
+        (x, y, z), (xi, yi, zi) = by_key[k].values, by_key[j].values
+        assert x < 0 and (xi, yi, zi) == (-x, y, z) and j not in grid.mirrors
+    planned = grid.to_run(start)
+    assert {c.key for c in planned} == set(by_key) - set(grid.mirrors)
+    assert all(c.parent is None or c.parent in {p.key for p in planned} for c in planned)
+    order = [c.key for c in planned]
+    assert all(order.index(c.parent) < order.index(c.key) for c in planned if c.parent)
+    every = reach_cases(data, start, pts, 0.1, symmetry=False)
+    assert every.mirrors == {} and every.normal is None
+    assert {c.key for c in planned} <= {c.key for c in every.cases}
+    # A table takes the image's row.
+    rows = {c.key: {"status": "feasible", "duration": c.values[0] + 2 * c.values[1],
+                    "binding": "tension", "blocking": ""} for c in planned}
+    t = reach_table(grid.cases, rows, grid.mirrors)
+    for x, y, d in zip(t["x"], t["y"], t["duration"]):
+        assert d == abs(x) + 2 * y
+
+
+def test_only_points_whose_image_is_on_the_grid_are_mirrored():
+    pts = grid_points((-0.1, 0.3, 0.0, 0.1), 0.1, -1.2)           # x = -0.1 .. 0.3
+    images = mirrored_points(pts, [1.0, 0.0, 0.0], [0.0, 0.0, -1.2], 0.1)
+    assert {tuple(pts[k][:2]): tuple(pts[j][:2]) for k, j in images.items()} == \
+        {(-0.1, 0.0): (0.1, 0.0), (-0.1, 0.1): (0.1, 0.1)}
+    # A plane between two columns: the grid x = -0.15 .. 0.15 about x = 0.
+    pts = grid_points((-0.15, 0.15, 0.0, 0.0), 0.1, -1.2)
+    images = mirrored_points(pts, [1.0, 0.0, 0.0], [0.0, 0.0, -1.2], 0.1)
+    assert sorted((pts[k][0], pts[j][0]) for k, j in images.items()) == \
+        [(-0.15, 0.15), (-0.05, 0.05)]
+
+
+def test_a_symmetric_map_is_the_map_with_every_point_planned(tmp_path, cluster):
+    """y = 0.2, x = -0.3, 0, 0.3: with symmetry (-0.3, 0.2) takes the row of
+    (0.3, 0.2); planned on its own it has the same duration to IPOPT's
+    tolerance, and the mirror image of the plan passes the verifier."""
+    args = ("--extent", "-0.3,0.3,0.2,0.2", "--step", "0.3", "--scheduler", cluster, "--json")
+    res = run("reach", PROBLEM, "-o", tmp_path / "sym.csv", *args)
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["mirrored"] == 1 and out["mirror_normal"] == [1.0, 0.0, 0.0]
+    res = run("reach", PROBLEM, "-o", tmp_path / "all.csv", "--no-symmetry", *args)
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["mirrored"] == 0
+    sym, every = read_table(tmp_path / "sym.csv"), read_table(tmp_path / "all.csv")
+    assert sym["x"] == every["x"] == [-0.3, 0.0, 0.3]
+    assert sym["reachable"] == every["reachable"] == [1.0, 1.0, 1.0]
+    assert sym["duration"][0] == sym["duration"][2]
+    assert sym["duration"][1:] == every["duration"][1:]
+    assert abs(every["duration"][0] - sym["duration"][0]) < 1e-6 * sym["duration"][0]
+    assert sym["binding"] == every["binding"]

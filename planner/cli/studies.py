@@ -100,8 +100,11 @@ def sweep(sweep_file, output, scheduler, workers, plot, out):
 @cluster_options
 @click.option("--plot", type=OutPath(), default=None,
               help="Write the map over the static workspace and the frame to this PNG.")
+@click.option("--no-symmetry", is_flag=True,
+              help="Plan every point, also the mirror images of planned ones across "
+                   "the robot's plane of symmetry through the start.")
 @options
-def reach(problem, plane, step, extent, output, scheduler, workers, plot, out):
+def reach(problem, plane, step, extent, output, scheduler, workers, plot, no_symmetry, out):
     """Map where a rest-to-rest min-time swing from the start can go and come back.
 
     \b
@@ -110,15 +113,18 @@ def reach(problem, plane, step, extent, output, scheduler, workers, plot, out):
     zero velocity, and back to rest at the start, planned as planner plan
     would; the point is reachable when that motion is feasible. Each point
     starts from the plan of its neighbour one step nearer the start. Runs on
-    Dask like planner sweep, outward from the start, resumable.
+    Dask like planner sweep, outward from the start, resumable. A robot
+    symmetric about a vertical plane through the start (x, y or a diagonal)
+    has a symmetric map: the points on one side take their mirror images'
+    rows.
     Example:
       planner reach problems/p2p_single_sec7.yaml --step 0.2 -o out/reach.csv --plot out/reach.png
     """
     from ..casecache import CaseCache
     from ..cluster import dask_client
     from ..problem import load_problem
-    from ..reach import (grid_points, outward, parse_extent, parse_plane, reach_cases,
-                        reach_start, reach_table)
+    from ..reach import grid_points, parse_extent, parse_plane, reach_cases, reach_start, \
+        reach_table
     from ..studyplots import plot_reach
     from ..sweep import run_cases
     from ..yamlio import load_yaml
@@ -127,17 +133,20 @@ def reach(problem, plane, step, extent, output, scheduler, workers, plot, out):
     z = float(start[2]) if plane is None else parse_plane(plane)
     points = grid_points(parse_extent(extent, start), step, z)
     fmt = _study_output(output, {"the problem file": problem}, plot)
-    cases = reach_cases(load_yaml(problem).data, start, points, step)
+    grid = reach_cases(load_yaml(problem).data, start, points, step, not no_symmetry)
     with CaseCache(output + ".cache", ("--output",)) as cache:
         with dask_client(scheduler, workers) as client:
-            rows = run_cases(outward(cases, start), cache, client, desc="reach", seeded=True,
+            rows = run_cases(grid.to_run(start), cache, client, desc="reach", seeded=True,
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
-    columns = reach_table(cases, rows)
+    columns = reach_table(grid.cases, rows, grid.mirrors)
     _write_study(output, fmt, columns, plot,
                  lambda fh: plot_reach(prob.robot, columns, start, fh))
     count = sum(columns["reachable"])
     area = count * step * step
-    out.say(f"{count} of {len(cases)} points reachable (about {area:.3g} m^2 at z = {z:g} m); "
-            f"wrote {output}" + (f" and {plot}" if plot else ""))
-    return {"problem": problem, "output": output, "points": len(cases), "reachable": count,
+    mirrored = f", {len(grid.mirrors)} of them mirror images" if grid.mirrors else ""
+    out.say(f"{count} of {len(points)} points reachable (about {area:.3g} m^2 at z = {z:g} m"
+            f"{mirrored}); wrote {output}" + (f" and {plot}" if plot else ""))
+    return {"problem": problem, "output": output, "points": len(points), "reachable": count,
+            "mirrored": len(grid.mirrors),
+            "mirror_normal": None if grid.normal is None else grid.normal.tolist(),
             "area_m2": area, "plot": plot}
