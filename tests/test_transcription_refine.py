@@ -7,7 +7,8 @@ import pytest
 
 from planner.constraints import CONSTRAINTS
 from planner.transcription import BASE_GROUPS, GROUPS, JerkTranscription
-from planner.transcription.refine import PERIODIC, POINT_TO_POINT, Refinement, solve_refined
+from planner.transcription.refine import (MIN_RAISE, PERIODIC, POINT_TO_POINT, Refinement,
+                                         solve_refined)
 
 
 def report(**margins):
@@ -59,8 +60,13 @@ def test_point_to_point_refines_the_grid_on_a_large_violation_up_to_its_finest(s
     kept = POINT_TO_POINT.next(finest, big, sec7)
     assert kept.nodes_per_segment == finest.nodes_per_segment
     assert kept.tension_backoff == pytest.approx(0.1 + 1.5)       # the back-off instead
-    assert POINT_TO_POINT.next(finest, report(tension=-0.01), sec7, {"tension"}) \
-        .tension_backoff == pytest.approx(0.1 + 0.015)
+    assert POINT_TO_POINT.next(finest, report(tension=-0.1), sec7, {"tension"}) \
+        .tension_backoff == pytest.approx(0.1 + 0.15)
+    # A dip far smaller than the back-off still raises it by a quarter of
+    # itself (MIN_RAISE), not by 1.5 times the dip (the Sec. 7 reach map had
+    # points left "blocked" by dips of 1e-5 N, round after round).
+    assert POINT_TO_POINT.next(finest, report(tension=-1e-5), sec7, {"tension"}) \
+        .tension_backoff == pytest.approx(0.1 * (1 + MIN_RAISE))
 
 
 def test_point_to_point_gives_up_on_what_no_group_cures(sec7):

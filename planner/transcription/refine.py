@@ -122,15 +122,25 @@ def doubled(tr: JerkTranscription) -> dict:
             "winch_backoff": min(2 * tr.winch_backoff + 0.01, 0.2)}
 
 
+#: Smallest raise of a violated group's ``"measured"`` back-off (margins in
+#: the row's unit), as a fraction of the back-off.
+MIN_RAISE = 0.25
+
+
 def measured(tr: JerkTranscription, violated, robot, raised: set):
     """The ``"measured"`` back-offs of the violated groups of the program:
     (changes, regrid).
 
-    A group's back-off grows by 1.5 times its violation (margins in the
-    row's unit add up over the groups that share a back-off; a winch row's,
-    relative to its limit, take the largest, at most 0.3).  ``regrid`` when
-    a violation exceeds three back-offs or its group is in ``raised``
-    (updated here).
+    A group's back-off grows by 1.5 times its violation, and by at least
+    :data:`MIN_RAISE` of itself (margins in the row's unit add up over the
+    groups that share a back-off; a winch row's, relative to its limit,
+    take the largest, at most 0.3).  ``regrid`` when a violation exceeds
+    three back-offs or its group is in ``raised`` (updated here).
+
+    The floor matters on the finest grid, where a violation is answered by
+    the back-off alone: a motion that rides tau_min dips below it by a few
+    micronewtons between its nodes again and again when each round raises
+    the back-off by no more than that dip.
     """
     changes, regrid = {}, False
     for c in violated:
@@ -140,7 +150,7 @@ def measured(tr: JerkTranscription, violated, robot, raised: set):
             current = changes.get(key, getattr(tr, key))
             if -c.margin > 3 * getattr(tr, key) or c.name in raised:
                 regrid = True
-            changes[key] = current - 1.5 * c.margin
+            changes[key] = current + max(-1.5 * c.margin, MIN_RAISE * getattr(tr, key))
         else:                                            # winch rows: margin in rad/s^k
             excess = -c.margin / row.limit(robot)
             if excess > 3 * getattr(tr, key) or c.name in raised:
