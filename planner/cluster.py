@@ -6,6 +6,14 @@ machine's cores: one process per worker, one thread each (the solvers and
 the simulator are single-threaded numpy and CasADi code, and a process per
 worker keeps each one's compiled programs to itself).  The local cluster is
 closed when the block ends; an existing one is left running.
+
+The local workers run without the ``MALLOC_TRIM_THRESHOLD_`` that Dask's
+nannies set by default (:data:`WORKER_ENVIRON`): with any fixed trim
+threshold glibc also stops raising its mmap threshold, so every array over
+128 kB (a verification's samples, a smoothing's lags) is mapped, faulted in
+and unmapped anew.  On the reach map's points that cost 26 % more CPU time
+per point (2-core Xeon, 45 seeded points planned one after another on one
+worker: 37-38 s with it, 27.3-27.4 s without, twice each).
 """
 
 from __future__ import annotations
@@ -18,6 +26,10 @@ from .errors import InputError
 
 #: Seconds to wait for an existing scheduler before giving up.
 CONNECT_TIMEOUT = 10.0
+
+#: Dask configuration of the local cluster's nannies: None unsets a variable
+#: of Dask's default worker environment.
+WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
 
 @contextmanager
@@ -41,6 +53,7 @@ def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None):
         Key ``--scheduler``, when no scheduler answers at that address within
         :data:`CONNECT_TIMEOUT` or the address is not one.
     """
+    import dask
     from dask.distributed import Client, LocalCluster
     if scheduler:
         try:
@@ -51,11 +64,13 @@ def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None):
                              scheduler) from None
         cluster = None
     else:
-        cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1),
-                               threads_per_worker=1, processes=True,
-                               # The scheduler serves HTTP whatever the dashboard: on a
-                               # free port, so two clusters at once print no warning.
-                               dashboard_address=":0", scheduler_kwargs={"dashboard": False})
+        with dask.config.set(WORKER_ENVIRON):
+            cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1),
+                                   threads_per_worker=1, processes=True,
+                                   # The scheduler serves HTTP whatever the dashboard: on
+                                   # a free port, so two clusters at once print no warning.
+                                   dashboard_address=":0",
+                                   scheduler_kwargs={"dashboard": False})
         client = Client(cluster)
     try:
         yield client
