@@ -43,6 +43,11 @@ class Result:
     seed : planner.motions.seed.Seed or None
         A warm start for a neighbouring problem: the min-time motion of a
         successful point-to-point plan (None for the other planners).
+    restart : planner.motions.seed.Restart or None
+        An in-process warm start of a re-plan of the same stops: the final
+        min-time program of a successful point-to-point plan with its
+        solution and multipliers (None for the other planners; never
+        stored or sent between processes).
     """
 
     success: bool
@@ -51,6 +56,7 @@ class Result:
     message: str
     details: dict = field(default_factory=dict)
     seed: Optional[object] = field(default=None, repr=False, compare=False)
+    restart: Optional[object] = field(default=None, repr=False, compare=False)
 
     def plot(self, robot, path=None, rate=None, title=None):
         """The figure of the plan (:func:`planner.plots.plot_plan`).

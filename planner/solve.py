@@ -102,13 +102,14 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     """
     plan = _planner(problem, seed)
     robot, rate = problem.robot, problem.output.rate
-    backoff = Backoff()
+    backoff, restart = Backoff(), None
     attempts = ROBUST_ATTEMPTS if simulate and scenarios(robot) else SMOOTHING_ATTEMPTS
     for attempt in range(attempts):
         planning = backoff.apply(robot)
-        result = plan(planning, problem.motion, rate, progress,
-                      **({} if seed is None else {"seed": seed}))
+        warm = {k: v for k, v in (("seed", seed), ("restart", restart)) if v is not None}
+        result = plan(planning, problem.motion, rate, progress, **warm)
         planned, seed = result.seed, result.seed or seed    # a re-plan starts from it
+        restart = result.restart or restart
         if problem.output.lead_in and result.success:
             result = with_lead_in(planning, result, rate)
         if not result.success:

@@ -4,10 +4,13 @@ other stops, its storage, and plans started from a neighbour's."""
 import numpy as np
 import pytest
 
+import yaml
+
 from planner import Robot, load_problem, verify
 from planner.motions.point_to_point import PointToPointProblem
 from planner.motions.seed import Seed
-from planner.solve import solve
+from planner.problem import problem_from_dict
+from planner.solve import Backoff, solve
 from planner.transcription import JerkTrajectory, flow, node_times
 
 from conftest import START as REST
@@ -165,3 +168,43 @@ def test_the_iteration_budget_ends_the_search(sec7):
     assert not problem.solve().success
     used = sum(max(a.iterations, 0) for a in problem.attempts)
     assert 150 <= used <= 150 + 2 * 100
+
+
+def test_a_restart_replans_the_same_stops_from_the_last_solve(sec7, planned):
+    """The swing to (0.5, 0, -1.2) planned again with tau_min raised by 0.3 N
+    from the plan's final solve: the restart is the first solve (no coarse
+    solve before it), it passes the verifier on the narrowed limits at
+    2 kHz, and it lands where the re-plan from the plan's seed lands, in
+    fewer IPOPT iterations."""
+    _, result = planned
+    narrowed = Backoff(tension=0.3).apply(sec7)
+    target = [[0.5, 0.0, -1.2]]
+    again = PointToPointProblem(narrowed, START, target, restart=result.restart)
+    res = again.solve()
+    ref = PointToPointProblem(narrowed, START, target, seed=result.seed).solve()
+    assert res.success and ref.success and res.details["start"] == "restart"
+    assert again.attempts[0].guess == "restart" and again.attempts[0].verified
+    assert res.details["ipopt_iterations"] < ref.details["ipopt_iterations"]
+    assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-4)
+    s = res.trajectory.sample(2000.0)
+    assert verify(narrowed, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
+
+
+def test_a_restart_of_other_stops_is_ignored(sec7, planned):
+    _, result = planned
+    assert result.restart.fits(START[None, :] + [[0, 0, 0], [0.5, 0, 0]])
+    other = PointToPointProblem(sec7, START, [[0.6, 0.0, -1.2]], restart=result.restart)
+    assert not result.restart.fits(other.plan_stops)
+    assert other.solve().success
+    assert not any(a.guess == "restart" for a in other.attempts)
+
+
+def test_a_smoothing_replan_starts_from_the_plan_it_narrows():
+    """The swing to (1.1, 1.1, -1.2) loses a tension margin when smoothed:
+    solve plans it again with tau_min raised, from the first plan's final
+    solve; the result holds and the restart is not passed on."""
+    data = yaml.safe_load(open("problems/p2p_single_sec7.yaml"))
+    data["motion"]["targets"] = [[1.1, 1.1, -1.2]]
+    out = solve(problem_from_dict(data))
+    assert out.success and out.details["smoothing_backoff"]["tension_N"] > 0
+    assert out.details["start"] == "restart" and out.restart is None

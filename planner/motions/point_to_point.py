@@ -84,7 +84,7 @@ from ..winch import motor_scale
 from ..workspace import in_static_workspace
 from .attempts import Attempt, closest, failure, solve_details, why
 from .baseline import pendulum_acceleration
-from .seed import Seed
+from .seed import Restart, Seed
 from .swings import SwingGuess, half_swing_time, stretched, swing_guess
 
 # The guesses and the attempts live in their own modules; their public names
@@ -178,6 +178,11 @@ class PointToPointProblem:
         and solved from first, on its grid and with its constraint groups;
         ignored when it cannot be carried (another number of legs, or stops
         that no rotation and scaling about the start relates).
+    restart : planner.motions.seed.Restart, optional
+        The final min-time solve of an earlier plan of the same stops
+        (``Result.restart``, e.g. before the limits were narrowed): solved
+        from first, on its grid with its groups, from its solution and
+        multipliers (no coarse solve); ignored for other stops.
     mirror : bool
         Plan a min-time swing out to one target and back to the start as a
         half swing and its time reverse (:attr:`mirrored`); False plans both
@@ -188,7 +193,8 @@ class PointToPointProblem:
                  rate: float = 1000.0, transcription: Optional[JerkTranscription] = None,
                  jerk_weight: float = JERK_WEIGHT, time_factor: float = TIME_FACTOR,
                  refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
-                 seed: Optional[Seed] = None, mirror: bool = True):
+                 seed: Optional[Seed] = None, mirror: bool = True,
+                 restart: Optional[Restart] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -216,6 +222,7 @@ class PointToPointProblem:
         self.max_iter = int(max_iter)
         self.iteration_budget = int(iteration_budget)
         self.seed = seed
+        self.restart = restart
         self.attempts: list[Attempt] = []
         self._seen = {}
 
@@ -463,7 +470,8 @@ class PointToPointProblem:
         if self.objective != "min-time":
             message += (f"; total time fixed at {self.time_factor:g} x the min-time "
                         f"{best.duration:.3f} s")
-        return Result(True, traj, rep, message, details, seed=self._seed_of(best))
+        return Result(True, traj, rep, message, details, seed=self._seed_of(best),
+                      restart=Restart(self.plan_stops, best.transcription, best.solution))
 
     def _seed_of(self, attempt) -> Seed:
         """The min-time motion of a verified attempt as a :class:`Seed` of the
@@ -499,6 +507,10 @@ class PointToPointProblem:
         if progress:
             from tqdm import tqdm
             starts = tqdm(starts, desc="point-to-point starts", unit="start", leave=False)
+        if self.restart is not None and self.restart.fits(self.plan_stops):
+            attempt = self._restarted(self.restart)
+            if attempt.verified:
+                return attempt
         if self.seed is not None:
             attempt = self._seeded(self.seed.moved(self.stops))
             if attempt is not None and attempt.verified:
@@ -535,6 +547,26 @@ class PointToPointProblem:
         return self._verified(tr, z0, "min-time", None, "seed", warm=multipliers,
                               options=options)
 
+    def _restarted(self, restart):
+        """The start from an earlier plan's final solve of the same stops: from
+        its solution with its multipliers, on its grid with its groups and
+        this problem's back-offs, with no coarse solve.
+
+        It lands where a start from the plan's :class:`Seed` lands (the
+        re-plan before), in fewer iterations: on the 28-point seeded chain
+        of ``problems/p2p_single_sec7.yaml`` the 12 points that needed a
+        smoothing re-plan took 1242 IPOPT iterations instead of 1631, with
+        the same durations to 2e-5 relative.  Keeping the plan's raised
+        back-offs too (fewer refinement rounds: 1007 iterations) moved the
+        durations by up to 1 % (a shorter or a longer local optimum).
+        """
+        last = restart.transcription
+        tr = self.transcription.with_options(nodes_per_segment=last.nodes_per_segment,
+                                             constraints=last.constraints)
+        sol = restart.solution
+        return self._verified(tr, sol.z, "min-time", None, "restart",
+                              warm=sol, options=WARM_NEAR_OPTIMUM)
+
     def _continuation(self, tr0):
         """Targets pulled towards the start, then pushed back out (warm starts)."""
         guess, legs = swing_guess(self.robot, self.plan_stops, 1, not self.mirrored)
@@ -560,7 +592,7 @@ class PointToPointProblem:
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
                         transcription: Optional[JerkTranscription] = None,
-                        seed: Optional[Seed] = None):
+                        seed: Optional[Seed] = None, restart: Optional[Restart] = None):
     """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
 
     Parameters
@@ -576,6 +608,8 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         Replaces the default transcription.
     seed : planner.motions.seed.Seed, optional
         A neighbouring min-time motion to start from (``Result.seed``).
+    restart : planner.motions.seed.Restart, optional
+        An earlier plan's final solve of the same stops (``Result.restart``).
 
     Returns
     -------
@@ -586,5 +620,5 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         the final solve) and every solve tried.
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
-                                  rate, transcription, seed=seed)
+                                  rate, transcription, seed=seed, restart=restart)
     return problem.solve(progress)

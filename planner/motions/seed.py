@@ -12,6 +12,12 @@ stops with zero velocity.  The planner
 (:class:`planner.motions.point_to_point.PointToPointProblem`) solves from
 it first, before its own pendulum-swing guesses.
 
+A :class:`Restart` is the in-process counterpart for a re-plan of the same
+stops (:func:`planner.solve.solve` plans again with narrowed limits when the
+smoothed motion loses a margin): the last plan's final program, its solution
+with multipliers and its transcription, from which the re-plan's first solve
+starts, without a coarse solve.
+
 A reach map (:mod:`planner.reach`) seeds each point by the plan of the
 neighbour one step nearer the start: a swing 0.1 m further is a slightly
 larger swing of the same shape.
@@ -134,3 +140,29 @@ class Seed:
                        unpack("jerks"), tuple(data["constraints"]))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"not a stored seed: {exc}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class Restart:
+    """The final min-time solve of a point-to-point plan, to start a re-plan
+    of the same stops with narrowed limits from (kept within one
+    :func:`planner.solve.solve` call, never stored).
+
+    Attributes
+    ----------
+    stops : ndarray, shape (S + 1, 3)
+        The stops of the program (start and target of a mirrored plan), m.
+    transcription : planner.transcription.JerkTranscription
+        The transcription of the final solve (grid, groups, back-offs).
+    solution : planner.transcription.Solution
+        Its solution: scaled vector ``z`` and multipliers.
+    """
+
+    stops: np.ndarray
+    transcription: object
+    solution: object
+
+    def fits(self, stops) -> bool:
+        """True when ``stops`` (shape (S + 1, 3), m) are this plan's stops."""
+        stops = np.asarray(stops, dtype=float).reshape(-1, 3)
+        return stops.shape == self.stops.shape and bool(np.array_equal(stops, self.stops))
