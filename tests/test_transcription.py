@@ -40,6 +40,24 @@ def test_jerk_trajectory_is_exact_and_c2():
     assert np.allclose(np.gradient(s.v, h, axis=0)[1:-1], s.a[1:-1], atol=5e-3)
 
 
+def test_jerk_trajectory_is_flow_from_its_node_bit_for_bit():
+    """Each sample is flow() of its interval's node (the (9, N) form on the
+    node states), to the last bit, and the last node exactly at the end;
+    on a random grid of unequal intervals with states off the integrator."""
+    rng = np.random.default_rng(11)
+    times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 0.2, 40))])
+    states, jerks = rng.normal(0, 2, (41, 9)), rng.normal(0, 30, (40, 3))
+    traj = JerkTrajectory(times, states, jerks)
+    t = np.concatenate([rng.uniform(0, times[-1], 3000), times, [times[-1]]])
+    s = traj.evaluate(t)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, 39)
+    p, v, a = flow(states[k].T, jerks[k].T, t - times[k])
+    end = t >= times[-1]
+    p[:, end], v[:, end], a[:, end] = (states[-1, i:i + 3, None] for i in (0, 3, 6))
+    for got, want in ((s.p, p.T), (s.v, v.T), (s.a, a.T), (s.j, jerks[k])):
+        assert np.array_equal(got, want)
+
+
 def test_a_motion_and_back_is_its_time_reverse_joined_c2():
     """JerkTrajectory.and_back against the reverse evaluated directly:
     q(t) = p(2T - t), with q' = -p', q'' = p'' and q''' = -p'''."""

@@ -63,18 +63,36 @@ class JerkTrajectory(Trajectory):
             raise ValueError("times (K+1,), states (K+1, 9) and jerks (K, 3) do not match")
         if self.times[0] != 0.0 or np.any(np.diff(self.times) <= 0):
             raise ValueError("node times must start at 0 and increase")
+        # The node p, v, a as contiguous (K + 1, 3) arrays, for _eval.
+        self._pva = tuple(np.ascontiguousarray(self.states[:, i:i + 3]) for i in (0, 3, 6))
         super().__init__(self.times[-1], self._eval)
 
     def _eval(self, t):
-        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.jerks) - 1)
+        # flow() on rows (N, 3) gathered from contiguous copies of p, v, a,
+        # summed in the same order: the same numbers, in about half the time.
+        k = np.searchsorted(self.times, t, side="right") - 1
+        np.clip(k, 0, len(self.jerks) - 1, out=k)
         tau = t - self.times[k]
-        j = self.jerks[k]
-        p, v, a = flow(self.states[k].T, j.T, tau)
-        p, v, a = p.T, v.T, a.T
+        h2, h3 = tau * tau, tau ** 3
+        h2 /= 2
+        h3 /= 6
+        tau, h2, h3 = tau[:, None], h2[:, None], h3[:, None]
+        nodes = self._pva
+        p0, v0, a0 = (x.take(k, axis=0) for x in nodes)
+        j = self.jerks.take(k, axis=0)
+        p = v0 * tau
+        p += p0
+        p += a0 * h2
+        p += j * h3
+        v = a0 * tau
+        v += v0
+        v += j * h2
+        a = j * tau
+        a += a0
         end = t >= self.times[-1]
         if np.any(end):
-            p[end], v[end], a[end] = self.states[-1, 0:3], self.states[-1, 3:6], self.states[-1, 6:9]
-        return p, v, a, j.copy()
+            p[end], v[end], a[end] = (x[-1] for x in nodes)
+        return p, v, a, j
 
     def and_back(self) -> "JerkTrajectory":
         """This motion followed by its time reverse: out and back, twice as long.
