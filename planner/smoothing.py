@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .trajectory import Trajectory
+from .trajectory import Samples, Trajectory, times
 
 #: Gauss-Legendre nodes on each half of the kernel.
 NODES = 8
@@ -67,6 +67,14 @@ class Smoothed(Trajectory):
     base : Trajectory
     half : float
         h, s.
+
+    Notes
+    -----
+    The finest :meth:`sample` is kept, and :meth:`evaluate` takes the rows
+    of its times from it: the export's rows t = k / rate are those of the
+    check at m rate (:func:`planner.solve.check`), each row is the same
+    number however it was evaluated (row by row, in any chunk), and each
+    costs 19 evaluations of the base.
     """
 
     #: The convolution's jerk is continuous, its snap bounded.
@@ -92,7 +100,32 @@ class Smoothed(Trajectory):
         self._slope = np.concatenate([w, -w, zero]) / h
         # a_s, j_s: second differences of p and v at lags 0, h, 2h.
         self._second = np.concatenate([np.zeros(2 * NODES), [1.0, -2.0, 1.0]]) / (h * h)
+        self._kept = None
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
+
+    def evaluate(self, t) -> Samples:
+        """:meth:`Trajectory.evaluate`, the times of the kept sample taken from it."""
+        t, kept = times(t), self._kept
+        if kept is None:
+            return super().evaluate(t)
+        at = np.minimum(np.searchsorted(kept.t, t), len(kept.t) - 1)
+        hit = kept.t[at] == t
+        if not hit.any():
+            return super().evaluate(t)
+        rows = [np.empty((len(t), 3)) for _ in range(4)]
+        rest = super().evaluate(t[~hit]) if not hit.all() else None
+        for out, name in zip(rows, "pvaj"):
+            out[hit] = getattr(kept, name)[at[hit]]
+            if rest is not None:
+                out[~hit] = getattr(rest, name)
+        return Samples(t, *rows)
+
+    def sample(self, rate: float) -> Samples:
+        """:meth:`Trajectory.sample`; the finest sample so far is kept."""
+        s = super().sample(rate)
+        if self._kept is None or len(s) > len(self._kept):
+            self._kept = s
+        return s
 
     def _evaluate_smoothed(self, t):
         parts = [self._smoothed_chunk(t[k:k + CHUNK]) for k in range(0, max(len(t), 1), CHUNK)]

@@ -16,7 +16,7 @@ from planner.gate import elastic_gate
 from planner.motions.transitions import RuckigMove
 from planner.robot import PAIR_NAMES
 from planner.simulate import simulate
-from planner.smoothing import smooth
+from planner.smoothing import NODES, smooth
 from planner.solve import playable, solve
 from planner.winch import cable_rates, home_lengths
 
@@ -132,6 +132,25 @@ def test_a_long_smoothed_evaluation_runs_in_chunks_with_the_same_numbers(monkeyp
     parts = traj.evaluate(t)
     for name in "pvaj":
         assert np.array_equal(getattr(parts, name), getattr(whole, name))
+
+
+def test_rows_of_the_kept_check_sample_are_not_evaluated_again():
+    """After the check's 2 kHz sample, the export's 1 kHz rows come from it
+    (at most the row past the end is evaluated anew), with the numbers of
+    a fresh evaluation; times off the sample, and outside the motion, too."""
+    robot = planner.load_problem(SEC7).robot
+    move = RuckigMove(robot.home, robot.home + np.array([0.2, 0.1, 0.0]), 0.5, 2.5, 25.0)
+    traj, fresh = smooth(move, 0.0301), smooth(move, 0.0301)
+    traj.sample(2000.0)
+    evaluated = []
+    base = traj.base.evaluate
+    traj.base.evaluate = lambda t: evaluated.append(len(t)) or base(t)
+    rows = traj.sample(1000.0)
+    assert sum(evaluated) <= 2 * NODES + 3
+    t = np.concatenate([np.linspace(-0.1, traj.duration + 0.1, 333), rows.t[::7]])
+    for got, want in ((rows, fresh.sample(1000.0)), (traj.evaluate(t), fresh.evaluate(t))):
+        for name in "tpvaj":
+            assert np.array_equal(getattr(got, name), getattr(want, name))
 
 
 def test_the_plan_is_an_exact_motion_of_the_undamped_elastic_robot(single):
