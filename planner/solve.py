@@ -79,7 +79,8 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
         Point-to-point motions only: a neighbouring plan's min-time motion
         (``Result.seed`` of an earlier solve) that starts the search
         (:class:`planner.motions.point_to_point.PointToPointProblem`).  A
-        re-plan with narrowed limits starts from the plan it narrows.
+        re-plan with narrowed limits starts from the final solve of the plan
+        it narrows (``Result.restart``), then from its seed.
 
     Returns
     -------
