@@ -132,15 +132,23 @@ class Smoothed(Trajectory):
         return tuple(np.concatenate(c) for c in zip(*parts))
 
     def _smoothed_chunk(self, t):
-        """p, v, a, j at the times ``t`` (each (n, 3)); the base is evaluated
-        at n x (2 NODES + 3) lagged times at once."""
-        n = len(t)
-        q = self.base.evaluate((t[:, None] - self._lag[None, :]).reshape(-1))
-        qp, qv = q.p.reshape(n, -1, 3), q.v.reshape(n, -1, 3)
+        """p, v, a, j at the times ``t`` (each (n, 3)); the base positions are
+        evaluated at n x (2 NODES + 3) lagged times at once, its velocities
+        at the last three lags (0, h, 2h) only."""
+        n, quad = len(t), 2 * NODES
+        lagged = t[:, None] - self._lag[None, :]
+        ends = self.base.evaluate(lagged[:, quad:].reshape(-1))
+        qp = np.concatenate([self.base.positions(lagged[:, :quad].reshape(-1)).reshape(n, quad, 3),
+                             ends.p.reshape(n, 3, 3)], axis=1)
+        qv = ends.v.reshape(n, 3, 3)
         p = np.einsum("nkc,k->nc", qp, self._weight)
         v = np.einsum("nkc,k->nc", qp, self._slope)
-        a = np.einsum("nkc,k->nc", qp, self._second)
-        j = np.einsum("nkc,k->nc", qv, self._second)
+        c0, c1, c2 = self._second[quad:]
+        a, j = qp[:, quad] * c0, qv[:, 0] * c0          # second differences, in order
+        a += qp[:, quad + 1] * c1
+        a += qp[:, quad + 2] * c2
+        j += qv[:, 1] * c1
+        j += qv[:, 2] * c2
         return p, v, a, j
 
 

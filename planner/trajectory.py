@@ -129,6 +129,11 @@ class Trajectory:
             x[outside] = 0.0
         return Samples(t, p, v, a, j)
 
+    def positions(self, t) -> np.ndarray:
+        """The positions of :meth:`evaluate` alone, m, shape (N, 3) (a
+        subclass may skip the rest)."""
+        return self.evaluate(t).p
+
     def __call__(self, t) -> Samples:
         """``traj(t)``: the same as :meth:`evaluate` (t in s, shape (N,) or a
         number)."""

@@ -17,6 +17,7 @@ from planner.motions.transitions import RuckigMove
 from planner.robot import PAIR_NAMES
 from planner.simulate import simulate
 from planner.smoothing import NODES, smooth
+from planner.transcription import JerkTrajectory, flow, node_times
 from planner.solve import playable, solve
 from planner.winch import cable_rates, home_lengths
 
@@ -132,6 +133,30 @@ def test_a_long_smoothed_evaluation_runs_in_chunks_with_the_same_numbers(monkeyp
     parts = traj.evaluate(t)
     for name in "pvaj":
         assert np.array_equal(getattr(parts, name), getattr(whole, name))
+
+
+def test_a_smoothed_jerk_motion_is_the_quadrature_of_its_base_bit_for_bit():
+    """The smoothed p, v, a, j of a piecewise-constant-jerk motion (base
+    positions alone at the quadrature lags) are the weighted sums of the
+    base's full evaluation at all 2 NODES + 3 lags, to the last bit."""
+    rng = np.random.default_rng(5)
+    times = node_times([0.6, 0.9], 40)
+    states = [np.concatenate([[0.1, 0.0, -1.2], np.zeros(6)])]
+    jerks = rng.normal(0.0, 20.0, (80, 3))
+    for k, jk in enumerate(jerks):
+        states.append(np.concatenate(flow(states[-1], jk, times[k + 1] - times[k])))
+    traj = smooth(JerkTrajectory(times, np.array(states), jerks), 0.025)
+    t = np.linspace(-0.01, traj.duration + 0.01, 1501)
+    got = traj.evaluate(t)
+    q = traj.base.evaluate((t[:, None] - traj._lag[None, :]).reshape(-1))
+    qp, qv = q.p.reshape(len(t), -1, 3), q.v.reshape(len(t), -1, 3)
+    want = {"p": np.einsum("nkc,k->nc", qp, traj._weight),
+            "v": np.einsum("nkc,k->nc", qp, traj._slope),
+            "a": np.einsum("nkc,k->nc", qp, traj._second),
+            "j": np.einsum("nkc,k->nc", qv, traj._second)}
+    inside = (t >= 0) & (t <= traj.duration)
+    for name, value in want.items():
+        assert np.array_equal(getattr(got, name)[inside], value[inside]), name
 
 
 def test_rows_of_the_kept_check_sample_are_not_evaluated_again():

@@ -56,6 +56,8 @@ def test_jerk_trajectory_is_flow_from_its_node_bit_for_bit():
     p[:, end], v[:, end], a[:, end] = (states[-1, i:i + 3, None] for i in (0, 3, 6))
     for got, want in ((s.p, p.T), (s.v, v.T), (s.a, a.T), (s.j, jerks[k])):
         assert np.array_equal(got, want)
+    outside = np.concatenate([t, [-0.5, times[-1] + 0.5]])
+    assert np.array_equal(traj.positions(outside), traj.evaluate(outside).p)
 
 
 def test_a_motion_and_back_is_its_time_reverse_joined_c2():

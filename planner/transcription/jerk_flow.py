@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, times
 
 
 def flow(x, j, tau):
@@ -70,15 +70,8 @@ class JerkTrajectory(Trajectory):
     def _eval(self, t):
         # flow() on rows (N, 3) gathered from contiguous copies of p, v, a,
         # summed in the same order: the same numbers, in about half the time.
-        k = np.searchsorted(self.times, t, side="right") - 1
-        np.clip(k, 0, len(self.jerks) - 1, out=k)
-        tau = t - self.times[k]
-        h2, h3 = tau * tau, tau ** 3
-        h2 /= 2
-        h3 /= 6
-        tau, h2, h3 = tau[:, None], h2[:, None], h3[:, None]
-        nodes = self._pva
-        p0, v0, a0 = (x.take(k, axis=0) for x in nodes)
+        k, tau, h2, h3 = self._steps(t)
+        p0, v0, a0 = (x.take(k, axis=0) for x in self._pva)
         j = self.jerks.take(k, axis=0)
         p = v0 * tau
         p += p0
@@ -91,8 +84,31 @@ class JerkTrajectory(Trajectory):
         a += a0
         end = t >= self.times[-1]
         if np.any(end):
-            p[end], v[end], a[end] = (x[-1] for x in nodes)
+            p[end], v[end], a[end] = (x[-1] for x in self._pva)
         return p, v, a, j
+
+    def positions(self, t) -> np.ndarray:
+        """The positions of :meth:`evaluate` (the same numbers), m, shape
+        (N, 3), without the velocities, accelerations and jerks."""
+        t = np.clip(times(t), 0.0, self.duration)
+        k, tau, h2, h3 = self._steps(t)
+        p0, v0, a0 = (x.take(k, axis=0) for x in self._pva)
+        p = v0 * tau
+        p += p0
+        p += a0 * h2
+        p += self.jerks.take(k, axis=0) * h3
+        p[t >= self.times[-1]] = self._pva[0][-1]
+        return p
+
+    def _steps(self, t):
+        """Interval of each time and tau, tau^2 / 2, tau^3 / 6 (as columns)."""
+        k = np.searchsorted(self.times, t, side="right") - 1
+        np.clip(k, 0, len(self.jerks) - 1, out=k)
+        tau = t - self.times[k]
+        h2, h3 = tau * tau, tau ** 3
+        h2 /= 2
+        h3 /= 6
+        return k, tau[:, None], h2[:, None], h3[:, None]
 
     def and_back(self) -> "JerkTrajectory":
         """This motion followed by its time reverse: out and back, twice as long.
