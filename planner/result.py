@@ -45,9 +45,9 @@ class Result:
         successful point-to-point plan (None for the other planners).
     restart : planner.motions.seed.Restart or None
         An in-process warm start of a re-plan of the same stops: the final
-        min-time program of a successful point-to-point plan with its
-        solution and multipliers (None for the other planners; never
-        stored or sent between processes).
+        min-time solve of a successful point-to-point plan, its solution
+        with multipliers and its transcription (None for the other
+        planners; :func:`planner.solve.solve` does not return it).
     """
 
     success: bool

@@ -14,8 +14,8 @@ it first, before its own pendulum-swing guesses.
 
 A :class:`Restart` is the in-process counterpart for a re-plan of the same
 stops (:func:`planner.solve.solve` plans again with narrowed limits when the
-smoothed motion loses a margin): the last plan's final program, its solution
-with multipliers and its transcription, from which the re-plan's first solve
+smoothed motion loses a margin): the last plan's final solution with its
+multipliers and its transcription, from which the re-plan's first solve
 starts, without a coarse solve.
 
 A reach map (:mod:`planner.reach`) seeds each point by the plan of the

@@ -69,7 +69,7 @@ class JerkTrajectory(Trajectory):
 
     def _eval(self, t):
         # flow() on rows (N, 3) gathered from contiguous copies of p, v, a,
-        # summed in the same order: the same numbers, in about half the time.
+        # summed in the same order: the same numbers, about 1.5x faster.
         k, tau, h2, h3 = self._steps(t)
         p0, v0, a0 = (x.take(k, axis=0) for x in self._pva)
         j = self.jerks.take(k, axis=0)
