@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .trajectory import Trajectory
+from .trajectory import Samples, Trajectory, times
 
 #: Gauss-Legendre nodes on each half of the kernel.
 NODES = 8
@@ -67,6 +67,14 @@ class Smoothed(Trajectory):
     base : Trajectory
     half : float
         h, s.
+
+    Notes
+    -----
+    The finest :meth:`sample` is kept, and :meth:`evaluate` takes the rows
+    of its times from it: the export's rows t = k / rate are those of the
+    check at m rate (:func:`planner.solve.check`), each row is the same
+    number however it was evaluated (row by row, in any chunk), and each
+    costs 19 evaluations of the base.
     """
 
     #: The convolution's jerk is continuous, its snap bounded.
@@ -92,22 +100,55 @@ class Smoothed(Trajectory):
         self._slope = np.concatenate([w, -w, zero]) / h
         # a_s, j_s: second differences of p and v at lags 0, h, 2h.
         self._second = np.concatenate([np.zeros(2 * NODES), [1.0, -2.0, 1.0]]) / (h * h)
+        self._kept = None
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
+
+    def evaluate(self, t) -> Samples:
+        """:meth:`Trajectory.evaluate`, the times of the kept sample taken from it."""
+        t, kept = times(t), self._kept
+        if kept is None:
+            return super().evaluate(t)
+        at = np.minimum(np.searchsorted(kept.t, t), len(kept.t) - 1)
+        hit = kept.t[at] == t
+        if not hit.any():
+            return super().evaluate(t)
+        rows = [np.empty((len(t), 3)) for _ in range(4)]
+        rest = super().evaluate(t[~hit]) if not hit.all() else None
+        for out, name in zip(rows, "pvaj"):
+            out[hit] = getattr(kept, name)[at[hit]]
+            if rest is not None:
+                out[~hit] = getattr(rest, name)
+        return Samples(t, *rows)
+
+    def sample(self, rate: float) -> Samples:
+        """:meth:`Trajectory.sample`; the finest sample so far is kept."""
+        s = super().sample(rate)
+        if self._kept is None or len(s) > len(self._kept):
+            self._kept = s
+        return s
 
     def _evaluate_smoothed(self, t):
         parts = [self._smoothed_chunk(t[k:k + CHUNK]) for k in range(0, max(len(t), 1), CHUNK)]
         return tuple(np.concatenate(c) for c in zip(*parts))
 
     def _smoothed_chunk(self, t):
-        """p, v, a, j at the times ``t`` (each (n, 3)); the base is evaluated
-        at n x (2 NODES + 3) lagged times at once."""
-        n = len(t)
-        q = self.base.evaluate((t[:, None] - self._lag[None, :]).reshape(-1))
-        qp, qv = q.p.reshape(n, -1, 3), q.v.reshape(n, -1, 3)
+        """p, v, a, j at the times ``t`` (each (n, 3)); the base positions are
+        evaluated at n x (2 NODES + 3) lagged times at once, its velocities
+        at the last three lags (0, h, 2h) only."""
+        n, quad = len(t), 2 * NODES
+        lagged = t[:, None] - self._lag[None, :]
+        ends = self.base.evaluate(lagged[:, quad:].reshape(-1))
+        qp = np.concatenate([self.base.positions(lagged[:, :quad].reshape(-1)).reshape(n, quad, 3),
+                             ends.p.reshape(n, 3, 3)], axis=1)
+        qv = ends.v.reshape(n, 3, 3)
         p = np.einsum("nkc,k->nc", qp, self._weight)
         v = np.einsum("nkc,k->nc", qp, self._slope)
-        a = np.einsum("nkc,k->nc", qp, self._second)
-        j = np.einsum("nkc,k->nc", qv, self._second)
+        c0, c1, c2 = self._second[quad:]
+        a, j = qp[:, quad] * c0, qv[:, 0] * c0          # second differences, in order
+        a += qp[:, quad + 1] * c1
+        a += qp[:, quad + 2] * c2
+        j += qv[:, 1] * c1
+        j += qv[:, 2] * c2
         return p, v, a, j
 
 
