@@ -87,3 +87,26 @@ def test_a_general_robot_has_no_plane(sec7):
     assert mirror_plane(robot, robot.default_home()) is None
     # Not a vertical plane: refused, whatever the robot.
     assert cable_permutation(sec7, [0.0, 0.6, 0.8], SEW) is None
+
+
+def test_every_margin_of_a_mirrored_plan_is_the_plans(sec7):
+    """The verifier (every constraint of the catalogue, the winch rows on the
+    geometric rates and on the stretch-compensated command) on a planned
+    rigid-cable swing and on its mirror image."""
+    from planner.motions.point_to_point import PointToPointProblem
+    from planner.verify import verify
+    result = PointToPointProblem(sec7, SEW, [SEW + [0.5, 0.3, 0.0]]).solve()
+    assert result.success
+    s = result.trajectory.sample(2000.0)
+    n = np.array([1.0, 0.0, 0.0])
+    r = np.eye(3) - 2.0 * np.outer(n, n)
+    for commanded in (False, True):
+        plan = verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
+        image = verify(sec7, s.t, reflect(s.p, n, SEW), s.a @ r, v=s.v @ r, jerk=s.j @ r,
+                       commanded=commanded)
+        assert image.feasible == plan.feasible
+        assert set(plan.constraints) == set(image.constraints)
+        for name, c in plan.constraints.items():
+            assert image.constraints[name].margin == pytest.approx(c.margin, rel=1e-9,
+                                                                   abs=1e-9), name
+    assert plan.constraints["tension"].margin > 0
