@@ -44,7 +44,7 @@ from planner.result import CHECK_RATE
 from planner.solve import solve
 from planner.studyplots import plot_reach
 from planner.sweep import run_cases
-from planner.symmetry import reflect
+from planner.symmetry import reflect, reflection
 from planner.verify import verify
 from planner.yamlio import load_yaml
 
@@ -70,7 +70,7 @@ def cross_check(data: dict, reachable: bool, duration: float, seed, mirror=None)
         samples = [("", s.p, s.v, s.a, s.j)]
         if mirror is not None:
             normal, start = mirror
-            r = np.eye(3) - 2.0 * np.outer(normal, normal)
+            r = reflection(normal)
             samples.append((" (its mirror image)", reflect(s.p, normal, start), s.v @ r,
                             s.a @ r, s.j @ r))
         for what, p, v, a, j in samples:

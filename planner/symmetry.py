@@ -38,6 +38,14 @@ GRID_NORMALS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
                 (1.0 / np.sqrt(2.0), 1.0 / np.sqrt(2.0), 0.0))
 
 
+def reflection(normal) -> np.ndarray:
+    """R = I - 2 n n^T of a plane of unit normal ``normal`` (shape (3,)):
+    the map of vectors (velocities, accelerations, jerks, platform points),
+    shape (3, 3), symmetric."""
+    n = np.asarray(normal, dtype=float)
+    return np.eye(3) - 2.0 * np.outer(n, n)
+
+
 def reflect(points, normal, through) -> np.ndarray:
     """Mirror images of points across the plane of ``normal`` through ``through``.
 
@@ -80,7 +88,7 @@ def cable_permutation(robot, normal, through) -> Optional[np.ndarray]:
     n = np.asarray(normal, dtype=float)
     if abs(n[2]) > TOLERANCE or robot.uncertainty is not None:
         return None
-    r = np.eye(3) - 2.0 * np.outer(n, n)
+    r = reflection(n)
     scale = max(1.0, float(np.abs(robot.frame).max()), float(np.abs(robot.platform).max()))
     tol = TOLERANCE * scale
     frame = reflect(robot.frame, n, through)

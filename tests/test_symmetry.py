@@ -9,7 +9,8 @@ import pytest
 
 from conftest import direct_tensions, general_robot
 from planner.problem import load_problem
-from planner.symmetry import GRID_NORMALS, cable_permutation, mirror_plane, reflect
+from planner.symmetry import (GRID_NORMALS, cable_permutation, mirror_plane, reflect,
+                              reflection)
 
 SEW = np.array([0.0, 0.0, -1.2])
 
@@ -47,7 +48,7 @@ def test_the_tensions_of_a_mirrored_motion_are_the_relabelled_tensions(sec7):
     """Independent of the planner: the 6x6 system at random poses and
     accelerations and at their mirror images."""
     n = np.array([1.0, 0.0, 0.0])
-    r = np.eye(3) - 2.0 * np.outer(n, n)
+    r = reflection(n)
     pi = cable_permutation(sec7, n, SEW)
     rng = np.random.default_rng(7)
     for _ in range(20):
@@ -99,7 +100,7 @@ def test_every_margin_of_a_mirrored_plan_is_the_plans(sec7):
     assert result.success
     s = result.trajectory.sample(2000.0)
     n = np.array([1.0, 0.0, 0.0])
-    r = np.eye(3) - 2.0 * np.outer(n, n)
+    r = reflection(n)
     for commanded in (False, True):
         plan = verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
         image = verify(sec7, s.t, reflect(s.p, n, SEW), s.a @ r, v=s.v @ r, jerk=s.j @ r,
