@@ -103,6 +103,15 @@ def reach_start(problem) -> np.ndarray:
     return np.asarray(problem.robot.home if start is None else start, dtype=float)
 
 
+def grid_cells(points, low, step: float) -> tuple:
+    """The grid cells of points (x, y) on a grid of spacing ``step`` from
+    ``low`` (the grid's smallest x and y, m): (cells, index), a list of
+    (i, j) per point and a dict cell -> the index of its point."""
+    cells = [tuple(c) for c in np.rint((np.asarray(points)[:, :2] - low) / step)
+             .astype(int).tolist()]
+    return cells, {c: k for k, c in enumerate(cells)}
+
+
 def grid_parents(points, start, step: float) -> list:
     """The neighbour one step nearer the start of each grid point.
 
@@ -122,11 +131,11 @@ def grid_parents(points, start, step: float) -> list:
         first such in grid order on a tie), else None.
     """
     points = np.asarray(points, dtype=float)
-    cells = np.rint((points[:, :2] - points[:, :2].min(axis=0)) / step).astype(int)
-    index = {tuple(c): k for k, c in enumerate(cells.tolist())}
+    low = points[:, :2].min(axis=0)
+    cells, index = grid_cells(points, low, step)
     dist = np.linalg.norm(points - np.asarray(start, dtype=float), axis=1)
     out = []
-    for k, (i, j) in enumerate(cells.tolist()):
+    for k, (i, j) in enumerate(cells):
         near = [index[c] for c in ((i + a, j + b) for b in (-1, 0, 1) for a in (-1, 0, 1))
                 if c in index and index[c] != k]
         best = min(near, key=lambda n: (dist[n], n), default=None)
@@ -181,13 +190,12 @@ def mirrored_points(points, normal, start, step: float) -> dict:
     """
     points = np.asarray(points, dtype=float)
     low = points[:, :2].min(axis=0)
-    cells = np.rint((points[:, :2] - low) / step).astype(int)
-    index = {tuple(c): k for k, c in enumerate(cells.tolist())}
+    index = grid_cells(points, low, step)[1]
     images = reflect(points, normal, start)
     side = (points - np.asarray(start, dtype=float)) @ np.asarray(normal, dtype=float)
     out = {}
-    for k, c in enumerate(np.rint((images[:, :2] - low) / step).astype(int).tolist()):
-        j = index.get(tuple(c))
+    for k, c in enumerate(grid_cells(images, low, step)[0]):
+        j = index.get(c)
         if side[k] < -1e-9 * step and j is not None \
                 and np.abs(points[j] - images[k]).max() <= 1e-6 * step:
             out[k] = j
