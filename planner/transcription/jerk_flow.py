@@ -35,6 +35,16 @@ def node_times(durations, nodes_per_segment: int) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(steps)])
 
 
+def _position(p0, v0, a0, j, tau, h2, h3):
+    """p0 + v0 tau + a0 tau^2 / 2 + j tau^3 / 6 on rows (N, 3), summed in
+    :func:`flow`'s order (``h2``, ``h3``: tau^2 / 2, tau^3 / 6)."""
+    p = v0 * tau
+    p += p0
+    p += a0 * h2
+    p += j * h3
+    return p
+
+
 class JerkTrajectory(Trajectory):
     """A motion of piecewise-constant jerk, evaluated exactly.
 
@@ -73,10 +83,7 @@ class JerkTrajectory(Trajectory):
         k, tau, h2, h3 = self._steps(t)
         p0, v0, a0 = (x.take(k, axis=0) for x in self._pva)
         j = self.jerks.take(k, axis=0)
-        p = v0 * tau
-        p += p0
-        p += a0 * h2
-        p += j * h3
+        p = _position(p0, v0, a0, j, tau, h2, h3)
         v = a0 * tau
         v += v0
         v += j * h2
@@ -93,10 +100,7 @@ class JerkTrajectory(Trajectory):
         t = np.clip(times(t), 0.0, self.duration)
         k, tau, h2, h3 = self._steps(t)
         p0, v0, a0 = (x.take(k, axis=0) for x in self._pva)
-        p = v0 * tau
-        p += p0
-        p += a0 * h2
-        p += self.jerks.take(k, axis=0) * h3
+        p = _position(p0, v0, a0, self.jerks.take(k, axis=0), tau, h2, h3)
         p[t >= self.times[-1]] = self._pva[0][-1]
         return p
 
