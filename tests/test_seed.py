@@ -104,6 +104,20 @@ def test_storage_is_exact():
         Seed(seed.stops, seed.durations[:1], seed.states, seed.jerks, ())
 
 
+def test_the_check_points_per_interval_go_with_the_seed():
+    seed = random_seed(np.random.default_rng(6))
+    mid = Seed(seed.stops, seed.durations, seed.states, seed.jerks, seed.constraints, 2)
+    assert seed.samples_per_interval == 1
+    assert Seed.from_dict(mid.to_dict()).samples_per_interval == 2
+    stored = mid.to_dict()
+    del stored["samples_per_interval"]               # a seed stored before the key
+    assert Seed.from_dict(stored).samples_per_interval == 1
+    assert mid.leading(1).samples_per_interval == 2
+    assert mid.moved(mid.stops + [0.1, 0.0, 0.0]).samples_per_interval == 2
+    with pytest.raises(ValueError, match="check point"):
+        Seed(seed.stops, seed.durations, seed.states, seed.jerks, (), 0)
+
+
 def test_the_result_seed_is_the_min_time_motion(planned):
     problem, result = planned
     assert result.success and result.seed is not None

@@ -69,6 +69,24 @@ def test_point_to_point_refines_the_grid_on_a_large_violation_up_to_its_finest(s
         .tension_backoff == pytest.approx(0.1 * (1 + MIN_RAISE))
 
 
+def test_point_to_point_checks_the_midpoints_once_the_grid_is_the_finest(sec7):
+    nodes = TR.with_options(samples_per_interval=1)
+    assert POINT_TO_POINT.next(nodes, report(tension=-1.0), sec7).nodes_per_segment == 80
+    finest = nodes.with_options(nodes_per_segment=POINT_TO_POINT.max_nodes_per_segment)
+    raised = {"winch_speed"}
+    mid = POINT_TO_POINT.next(finest, report(tension=-1.0), sec7, raised)
+    assert (mid.nodes_per_segment, mid.samples_per_interval) == (finest.nodes_per_segment, 2)
+    assert mid.tension_backoff == finest.tension_backoff and raised == set()
+    # with the midpoints checked too the back-off is what is left to raise
+    again = POINT_TO_POINT.next(mid, report(tension=-1.0), sec7)
+    assert (again.nodes_per_segment, again.samples_per_interval) == (80, 2)
+    assert again.tension_backoff == pytest.approx(0.1 + 1.5)
+    # a refinement without the midpoint step stays at one check point
+    plain = Refinement(backoffs="measured", missing_alone=False, outside_ends=True,
+                       max_nodes_per_segment=80)
+    assert plain.next(finest, report(tension=-1.0), sec7).samples_per_interval == 1
+
+
 def test_point_to_point_gives_up_on_what_no_group_cures(sec7):
     assert POINT_TO_POINT.next(TR, report(tension=-0.2, interference=-0.01), sec7) is None
 

@@ -66,27 +66,48 @@ class WarmStart:
         The primal point samples the solution's motion (:meth:`guess_from`).
         The multipliers, when the two programs have the same path rows, are
         interpolated in time: those of the dynamics are discrete costates,
-        about the same on any grid; those of the path rows and of the jerk
-        bounds weigh an interval of length h, so they are scaled by
-        h_this / h_that.  The durations and added variables keep theirs; the
-        planner's constraint blocks of the same label and size keep theirs,
-        the others start at zero.
+        about the same on any grid; a path row's at a check point weighs the
+        h / m of the interval it stands for (h the interval, m the check
+        points per interval), so it is carried as a density: divided by
+        that, interpolated at this program's check points, multiplied by
+        this program's h / m (the winch-jerk rows at the interval ends and
+        the jerk bounds weigh h).  The durations and added variables keep
+        theirs; the planner's constraint blocks of the same label and size
+        keep theirs, the others start at zero.
         """
         if program.segments != self.segments:
             raise ValueError(f"resample needs a program of {self.segments} segments, "
                              f"not {program.segments}")
         z0 = self.guess_from(program.trajectory(solution), solution.durations, **solution.extras)
-        if (program.m, program.path.labels) != (self.m, self.path.labels):
+        if program.path.labels != self.path.labels:
             return z0, None
         t_from = node_times(solution.durations, program.n)
         t_to = node_times(solution.durations, self.n)
         ratio = program.n / self.n
 
-        def interp(values, width, at):
-            """Values (width per interval of ``program``) at the interval starts ``at``."""
+        def interp(values, width, at, since=t_from[:-1]):
+            """Values (width per time of ``since``, the interval starts of
+            ``program`` by default) at the times ``at``, shape (len(at) width,)."""
             v = np.asarray(values, dtype=float).reshape(-1, width)
-            return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
+            return np.stack([np.interp(at, since, v[:, i]) for i in range(width)],
                             axis=1).ravel()
+
+        def checks(t, m):
+            """The check times of a grid of node times t with m points an interval."""
+            return (t[:-1, None] + np.diff(t)[:, None] * (np.arange(m) / m)).ravel()
+
+        width, jerk = self.path.size, 3 if self.path.jerk is not None else 0
+
+        def path_rows(value):
+            """The path block of ``program`` carried onto this one's check points."""
+            v = np.asarray(value, dtype=float).reshape(program.intervals, -1)
+            point = v[:, :width * program.m].reshape(-1, width) * program.m  # density x h_from
+            at = interp(point, width, checks(t_to, self.m), checks(t_from, program.m))
+            out = at.reshape(self.intervals, self.m * width) * (ratio / self.m)
+            if not jerk:
+                return out.ravel()
+            ends = interp(v[:, width * program.m:], jerk, t_to[:-1]).reshape(-1, jerk) * ratio
+            return np.hstack([out, ends]).ravel()
 
         def key(block):
             """Blocks of the transcription by kind, a planner's by kind and label."""
@@ -101,7 +122,7 @@ class WarmStart:
             if block[0] == "dynamics":
                 lam_g.append(interp(value, 9, starts))
             elif block[0] == "path":
-                lam_g.append(interp(value, block[1], starts) * ratio)
+                lam_g.append(path_rows(value))
             elif value.size == size:                     # the last node, a planner's block
                 lam_g.append(value * (ratio if block[0] == "last" else 1.0))
             else:
