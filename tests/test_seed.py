@@ -104,18 +104,17 @@ def test_storage_is_exact():
         Seed(seed.stops, seed.durations[:1], seed.states, seed.jerks, ())
 
 
-def test_the_check_points_per_interval_go_with_the_seed():
+def test_the_groups_checked_half_way_go_with_the_seed():
     seed = random_seed(np.random.default_rng(6))
-    mid = Seed(seed.stops, seed.durations, seed.states, seed.jerks, seed.constraints, 2)
-    assert seed.samples_per_interval == 1
-    assert Seed.from_dict(mid.to_dict()).samples_per_interval == 2
-    stored = mid.to_dict()
-    del stored["samples_per_interval"]               # a seed stored before the key
-    assert Seed.from_dict(stored).samples_per_interval == 1
-    assert mid.leading(1).samples_per_interval == 2
-    assert mid.moved(mid.stops + [0.1, 0.0, 0.0]).samples_per_interval == 2
-    with pytest.raises(ValueError, match="check point"):
-        Seed(seed.stops, seed.durations, seed.states, seed.jerks, (), 0)
+    fine = Seed(seed.stops, seed.durations, seed.states, seed.jerks, seed.constraints,
+                ("tension",))
+    assert seed.fine_groups == ()
+    assert Seed.from_dict(fine.to_dict()).fine_groups == ("tension",)
+    stored = fine.to_dict()
+    del stored["fine_groups"]                        # a seed stored before the key
+    assert Seed.from_dict(stored).fine_groups == ()
+    assert fine.leading(1).fine_groups == ("tension",)
+    assert fine.moved(fine.stops + [0.1, 0.0, 0.0]).fine_groups == ("tension",)
 
 
 def test_the_result_seed_is_the_min_time_motion(planned):

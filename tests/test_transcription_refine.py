@@ -56,7 +56,8 @@ def test_point_to_point_adds_groups_and_measures_back_offs_in_one_round(sec7):
 def test_point_to_point_refines_the_grid_on_a_large_violation_up_to_its_finest(sec7):
     big = report(tension=-1.0)                                  # > 3 back-offs of 0.1 N
     assert POINT_TO_POINT.next(TR, big, sec7).nodes_per_segment == 80
-    finest = TR.with_options(nodes_per_segment=POINT_TO_POINT.max_nodes_per_segment)
+    finest = TR.with_options(nodes_per_segment=POINT_TO_POINT.max_nodes_per_segment,
+                             fine_groups=("tension",))       # nothing finer left
     kept = POINT_TO_POINT.next(finest, big, sec7)
     assert kept.nodes_per_segment == finest.nodes_per_segment
     assert kept.tension_backoff == pytest.approx(0.1 + 1.5)       # the back-off instead
@@ -69,22 +70,30 @@ def test_point_to_point_refines_the_grid_on_a_large_violation_up_to_its_finest(s
         .tension_backoff == pytest.approx(0.1 * (1 + MIN_RAISE))
 
 
-def test_point_to_point_checks_the_midpoints_once_the_grid_is_the_finest(sec7):
+def test_point_to_point_checks_a_violated_group_half_way_on_the_finest_grid(sec7):
     nodes = TR.with_options(samples_per_interval=1)
     assert POINT_TO_POINT.next(nodes, report(tension=-1.0), sec7).nodes_per_segment == 80
     finest = nodes.with_options(nodes_per_segment=POINT_TO_POINT.max_nodes_per_segment)
     raised = {"winch_speed"}
-    mid = POINT_TO_POINT.next(finest, report(tension=-1.0), sec7, raised)
-    assert (mid.nodes_per_segment, mid.samples_per_interval) == (finest.nodes_per_segment, 2)
-    assert mid.tension_backoff == finest.tension_backoff and raised == set()
-    # with the midpoints checked too the back-off is what is left to raise
-    again = POINT_TO_POINT.next(mid, report(tension=-1.0), sec7)
-    assert (again.nodes_per_segment, again.samples_per_interval) == (80, 2)
+    fine = POINT_TO_POINT.next(finest, report(tension=-1.0), sec7, raised)
+    assert fine.nodes_per_segment == finest.nodes_per_segment
+    assert fine.fine_groups == ("tension",) and fine.samples_per_interval == 1
+    assert fine.tension_backoff == finest.tension_backoff and raised == set()
+    # checked half-way already: the back-off is what is left to raise
+    again = POINT_TO_POINT.next(fine, report(tension=-1.0), sec7)
+    assert again.fine_groups == ("tension",)
     assert again.tension_backoff == pytest.approx(0.1 + 1.5)
-    # a refinement without the midpoint step stays at one check point
+    # another group joins, in row order; a left-out group is added, not fine
+    speed = CONSTRAINTS["winch_speed"].limit(sec7)
+    both = POINT_TO_POINT.next(fine, report(winch_speed=-0.5 * speed, cable_length=-0.01),
+                               sec7, {"winch_speed"})
+    assert both.fine_groups == ("tension", "winch_speed")
+    assert "cable_length" in both.constraints
+    # a refinement without that last step keeps to the back-offs
     plain = Refinement(backoffs="measured", missing_alone=False, outside_ends=True,
                        max_nodes_per_segment=80)
-    assert plain.next(finest, report(tension=-1.0), sec7).samples_per_interval == 1
+    kept = plain.next(finest, report(tension=-1.0), sec7)
+    assert kept.fine_groups == () and kept.tension_backoff == pytest.approx(0.1 + 1.5)
 
 
 def test_point_to_point_gives_up_on_what_no_group_cures(sec7):

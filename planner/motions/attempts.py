@@ -91,6 +91,7 @@ def solve_details(objective: str, attempts, final, t_start: float, min_time=None
                    final_iterations=final.iterations, final_solve_time_s=final.solve_time,
                    nodes_per_segment=tr.nodes_per_segment,
                    samples_per_interval=tr.samples_per_interval,
+                   fine_groups=list(tr.fine_groups),
                    tension_backoff_N=tr.tension_backoff, constraints=list(tr.constraints),
                    start=final.guess)
     if min_time is not None:

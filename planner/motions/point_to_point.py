@@ -45,7 +45,7 @@ transcription) and solves, in this order:
    rarely bind); a group the motion violates is added.  A group violated
    between the grid nodes gets a larger back-off, or, for a large
    violation, a grid twice as fine, and on the finest grid (80 intervals
-   per leg) check points at the interval midpoints too
+   per leg) the violated group checked at the interval midpoints too
    (:data:`planner.transcription.refine.POINT_TO_POINT`).  The program is then
    solved again from the previous solution, up to ``refinements`` times.
 
@@ -416,8 +416,7 @@ class PointToPointProblem:
         prog = self.cached_program(tr, "min-time")
         if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT:
             return prog.guess_from(guess, legs), None, None
-        coarse_tr = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT,
-                                    samples_per_interval=1)
+        coarse_tr = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT, fine_groups=())
         coarse = self.cached_program(coarse_tr, "min-time")
         sol = coarse.solve(coarse.guess_from(guess, legs), options=self._options())
         self.attempts.append(Attempt(f"{label} (coarse)", sol.success, False, sol.status,
@@ -480,7 +479,7 @@ class PointToPointProblem:
         whole motion (both legs of a mirrored plan)."""
         whole, durations = self._motion(attempt)
         return Seed(self.stops, durations, whole.states, whole.jerks,
-                    attempt.transcription.constraints, attempt.transcription.samples_per_interval)
+                    attempt.transcription.constraints, attempt.transcription.fine_groups)
 
     def _motion(self, attempt) -> tuple:
         """The whole motion of an attempt (:meth:`_whole`) and its leg
@@ -534,8 +533,9 @@ class PointToPointProblem:
 
     def _seeded(self, seed):
         """The start from a seed carried onto the stops (None without one):
-        solved on the seed's grid and check points, with its constraint
-        groups and those the motion brings near their limits (:meth:`screen`)."""
+        solved on the seed's grid, with its constraint groups (and those
+        checked half-way) and those the motion brings near their limits
+        (:meth:`screen`)."""
         if seed is None:
             return None
         if self.mirrored:
@@ -544,16 +544,17 @@ class PointToPointProblem:
         guess = JerkTrajectory(node_times(seed.durations, n), seed.states, seed.jerks)
         groups = set(seed.constraints) | set(self.screen(guess))
         tr = self.transcription.with_options(
-            nodes_per_segment=n, samples_per_interval=seed.samples_per_interval,
-            constraints=tuple(g for g in GROUPS if g in groups))
+            nodes_per_segment=n, constraints=tuple(g for g in GROUPS if g in groups),
+            fine_groups=tuple(g for g in seed.fine_groups if g in groups))
         z0, options, multipliers = self._seed(tr, guess, seed.durations, "seed")
         return self._verified(tr, z0, "min-time", None, "seed", warm=multipliers,
                               options=options)
 
     def _restarted(self, restart):
         """The start from an earlier plan's final solve of the same stops: from
-        its solution with its multipliers, on its grid and check points with
-        its groups and this problem's back-offs, with no coarse solve.
+        its solution with its multipliers, on its grid with its groups (and
+        those checked half-way) and this problem's back-offs, with no coarse
+        solve.
 
         It lands where a start from the plan's :class:`Seed` lands (the
         re-plan before), in fewer iterations: on the 28-point seeded chain
@@ -565,8 +566,8 @@ class PointToPointProblem:
         """
         last = restart.transcription
         tr = self.transcription.with_options(nodes_per_segment=last.nodes_per_segment,
-                                             samples_per_interval=last.samples_per_interval,
-                                             constraints=last.constraints)
+                                             constraints=last.constraints,
+                                             fine_groups=last.fine_groups)
         sol = restart.solution
         return self._verified(tr, sol.z, "min-time", None, "restart",
                               warm=sol, options=WARM_NEAR_OPTIMUM)
@@ -595,8 +596,9 @@ class PointToPointProblem:
 
 
 def grid(tr: JerkTranscription) -> tuple:
-    """The grid of a transcription: (intervals per leg, check points per interval)."""
-    return tr.nodes_per_segment, tr.samples_per_interval
+    """The grid of a transcription: intervals per leg, check points per
+    interval, the groups also checked half-way."""
+    return tr.nodes_per_segment, tr.samples_per_interval, tuple(tr.fine_groups)
 
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,

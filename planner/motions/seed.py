@@ -51,9 +51,9 @@ class Seed:
         Interval jerks, m/s^3.
     constraints : tuple of str
         The constraint groups of the program that found it.
-    samples_per_interval : int
-        Its check points per interval (2 when the interval midpoints were
-        checked too).
+    fine_groups : tuple of str
+        The groups its program also checked half-way between the nodes
+        (:class:`planner.transcription.JerkTranscription`).
     """
 
     stops: np.ndarray
@@ -61,7 +61,7 @@ class Seed:
     states: np.ndarray
     jerks: np.ndarray
     constraints: tuple
-    samples_per_interval: int = 1
+    fine_groups: tuple = ()
 
     def __post_init__(self):
         stops = np.asarray(self.stops, dtype=float).reshape(-1, 3)
@@ -77,9 +77,7 @@ class Seed:
                             ("jerks", jerks)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "constraints", tuple(str(c) for c in self.constraints))
-        if int(self.samples_per_interval) < 1:
-            raise ValueError("a seed needs at least one check point per interval")
-        object.__setattr__(self, "samples_per_interval", int(self.samples_per_interval))
+        object.__setattr__(self, "fine_groups", tuple(str(c) for c in self.fine_groups))
 
     @property
     def nodes_per_segment(self) -> int:
@@ -114,7 +112,7 @@ class Seed:
         """The motion's first ``legs`` legs (up to the stop they end at)."""
         n = self.nodes_per_segment
         return Seed(self.stops[:legs + 1], self.durations[:legs], self.states[:legs * n + 1],
-                    self.jerks[:legs * n], self.constraints, self.samples_per_interval)
+                    self.jerks[:legs * n], self.constraints, self.fine_groups)
 
     def moved(self, stops) -> Optional["Seed"]:
         """This motion carried onto ``stops`` (:meth:`mapping`), or None."""
@@ -125,7 +123,7 @@ class Seed:
         states = self.states.reshape(-1, 3, 3) @ m.T                 # p, v, a rows by M
         states[:, 0] += stops[0] - self.stops[0] @ m.T
         return Seed(stops, self.durations, states.reshape(-1, 9), self.jerks @ m.T,
-                    self.constraints, self.samples_per_interval)
+                    self.constraints, self.fine_groups)
 
     # ------------------------------------------------------------ storage
     def to_dict(self) -> dict:
@@ -136,18 +134,18 @@ class Seed:
                 "stops": pack(self.stops), "durations": pack(self.durations),
                 "states": pack(self.states), "jerks": pack(self.jerks),
                 "constraints": list(self.constraints),
-                "samples_per_interval": self.samples_per_interval}
+                "fine_groups": list(self.fine_groups)}
 
     @classmethod
     def from_dict(cls, data: dict) -> "Seed":
         """The seed of :meth:`to_dict` (ValueError for anything else; a dict
-        stored before ``samples_per_interval`` was kept reads as 1)."""
+        stored before ``fine_groups`` were kept has none)."""
         try:
             def unpack(name):
                 return np.frombuffer(base64.b64decode(data[name], validate=True), dtype="<f8")
             return cls(unpack("stops"), unpack("durations"), unpack("states"),
                        unpack("jerks"), tuple(data["constraints"]),
-                       int(data.get("samples_per_interval", 1)))
+                       tuple(data.get("fine_groups", ())))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"not a stored seed: {exc}") from None
 

@@ -21,6 +21,11 @@ class JerkTranscription:
     samples_per_interval : int
         Path-constraint points per interval, at t_k + i h / m for
         i = 0 .. m - 1 (and the last node): 1 = nodes, 2 = nodes and midpoints.
+    fine_groups : tuple of str
+        Groups (of ``constraints``) also checked half-way between those
+        points, at t_k + (i + 1/2) h / m: the rows a motion dips through
+        between the check points (e.g. the tensions of a far swing), without
+        the cost of checking every group there.
     tension_backoff : float
         b_tau, N, taken off both tension limits.
     length_backoff : float
@@ -45,6 +50,7 @@ class JerkTranscription:
 
     nodes_per_segment: int = 25
     samples_per_interval: int = 2
+    fine_groups: tuple = ()
     tension_backoff: float = 0.05
     length_backoff: float = 1e-3
     kappa_backoff: float = 1e-3
@@ -59,7 +65,8 @@ class JerkTranscription:
 
     def structure(self) -> tuple:
         """The options that shape the program (the others are bounds only)."""
-        return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints))
+        return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints),
+                tuple(self.fine_groups))
 
     def transcribe(self, robot, segments: int) -> "JerkProgram":
         """Build the program of ``segments`` segments for ``robot``.

@@ -83,13 +83,17 @@ class JerkProgram(Solving, WarmStart):
         for q in range(m):
             pq, vq, aq = flow(xk, jk, hk * (q / m)) if q else (xk[0:3], xk[3:6], xk[6:9])
             rows.append(path.point(pq, vq, aq, jk))
+        if path.fine is not None:
+            for q in range(m):
+                rows.append(path.fine(*flow(xk, jk, hk * ((q + 0.5) / m)), jk))
         if path.jerk is not None:
             rows.append(path.jerk(xk1[0:3], xk1[3:6], xk1[6:9], jk))   # = the flow at a solution
         interval = ca.Function("interval", [ca.vertcat(zx, zx1, zj, zt)],
                                [ca.vertcat(defect, *rows)])
         last = ca.Function("last", [ca.vertcat(zx, zj)],
                            [path.point(xk[0:3], xk[3:6], xk[6:9], jk)])
-        per = path.size * m + (3 if path.jerk is not None else 0)
+        self._layout(path, m)
+        per = self.check_row.size
         k = np.arange(K)
         i9, i3 = np.arange(9)[:, None], np.arange(3)[:, None]
         at = dict(zip(("X", "J", "T"), np.cumsum([0] + [v[2][0] * v[2][1] for v in self._vars])))
@@ -112,12 +116,33 @@ class JerkProgram(Solving, WarmStart):
         self._last_block = self._add_g(None, 0.0, 0.0, ("last", path.size), size=path.size)
         self._set_path_bounds(tr)
 
+    def _layout(self, path, m):
+        """The rows of one interval's path block (``per`` of them), in order:
+        every row of ``path.point`` at each of the m check points, the rows of
+        ``path.fine`` half-way between them, the winch-jerk rows at the
+        interval's end.  Sets, each shape (per,):
+
+        - ``check_row``: the row of ``path.point`` (R + i for winch-jerk row i);
+        - ``check_at``: where in the interval, as a fraction of h;
+        - ``check_share``: the fraction of h the point stands for (h / m, or
+          h / 2m for a row that is also checked half-way; h at the end).
+        """
+        size, fine = path.size, path.fine_rows
+        ends = size + np.arange(3 if path.jerk is not None else 0)
+        share = np.where(np.isin(np.arange(size), fine), 0.5 / m, 1.0 / m)
+        self.check_row = np.concatenate([np.tile(np.arange(size), m), np.tile(fine, m), ends])
+        self.check_at = np.concatenate([np.repeat(np.arange(m) / m, size),
+                                        np.repeat((np.arange(m) + 0.5) / m, fine.size),
+                                        np.ones(ends.size)])
+        self.check_share = np.concatenate([np.tile(share, m), np.full(m * fine.size, 0.5 / m),
+                                           np.ones(ends.size)])
+
     def _path_block_values(self, point, jerk):
         """A value per row of the path block, shape (per K,): ``point`` (R,)
-        at each of the m check points of every interval, then ``jerk`` (3,)
-        when the winch-jerk rows are there."""
-        per = [np.tile(point, self.m)] + ([jerk] if self.path.jerk is not None else [])
-        return np.tile(np.concatenate(per), self.intervals)
+        at each check point of every interval (:meth:`_layout`), ``jerk`` (3,)
+        at its end when the winch-jerk rows are there."""
+        values = np.concatenate([point] + ([jerk] if self.path.jerk is not None else []))
+        return np.tile(values[self.check_row], self.intervals)
 
     def _set_path_bounds(self, tr):
         lower, upper, jlo, jhi = self.path.bounds(tr)
@@ -263,14 +288,15 @@ class JerkProgram(Solving, WarmStart):
         t_lo, t_hi = CONSTRAINTS["tension"].limit(self.robot)
         if not path.tension_rows:
             raise ValueError("the program has no tension rows")
-        out = []
-        for values in [self._path_values[q * path.size:(q + 1) * path.size, :]
-                       for q in range(self.m)] + [self._last_values]:
-            for row, low, high in path.tension_rows:
-                if low is not None:
-                    out.append(ca.vec(values[row, :] * low - t_lo))
-                if high is not None:
-                    out.append(ca.vec(t_hi - values[row, :] * high))
+        out, kinds = [], {row: (low, high) for row, low, high in path.tension_rows}
+        checks = [(self._path_values[q, :], self.check_row[q])
+                  for q in range(self.check_row.size) if self.check_row[q] in kinds]
+        for values, row in checks + [(self._last_values[row, :], row) for row in kinds]:
+            low, high = kinds[row]
+            if low is not None:
+                out.append(ca.vec(values * low - t_lo))
+            if high is not None:
+                out.append(ca.vec(t_hi - values * high))
         return ca.vertcat(*out)
 
     # ------------------------------------------------ the decision vector

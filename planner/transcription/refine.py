@@ -21,9 +21,9 @@ number of rounds.  The presets reproduce the planners' two policies:
   each violated group of the program gets a back-off 1.5 times its
   violation larger; a large violation (over three back-offs) or a second
   one of the same group refines the grid instead, up to
-  ``max_nodes_per_segment``, and then checks the interval midpoints too
-  (``max_samples_per_interval``); interference (no group) ends the
-  refinement.
+  ``max_nodes_per_segment``, and then checks the violated groups half-way
+  between the check points too (``fine_groups``, when ``fine_last``);
+  interference (no group) ends the refinement.
 
 The two back-off rules differ in substance (one is blind to the size of the
 violation, the other measures it), so they stay two rules of one mechanism.
@@ -64,16 +64,17 @@ class Refinement:
         refinement (:meth:`next` returns None).
     max_nodes_per_segment : int or None
         Finest grid, intervals per segment (None: the grid is never refined).
-    max_samples_per_interval : int
-        Once the grid is the finest, a refinement doubles the check points
-        per interval (``samples_per_interval``) up to this number.
+    fine_last : bool
+        True: once the grid is the finest, a refinement checks the violated
+        groups half-way between the check points too (adds them to
+        ``fine_groups``) before it falls back on their back-offs.
     """
 
     backoffs: str
     missing_alone: bool
     outside_ends: bool
     max_nodes_per_segment: Optional[int] = None
-    max_samples_per_interval: int = 1
+    fine_last: bool = False
 
     def __post_init__(self):
         if self.backoffs not in BACKOFF_RULES:
@@ -110,7 +111,7 @@ class Refinement:
             changes, regrid = measured(tr, [c for c in violated if c.name not in missing],
                                        robot, raised)
         if regrid:
-            finer = self._finer(tr)
+            finer = self._finer(tr, {c.name for c in violated if c.name in groups})
             if finer:
                 changes = finer
                 raised.clear()                   # the finer grid starts afresh
@@ -118,15 +119,18 @@ class Refinement:
                 return None
         return tr.with_options(**added, **changes)
 
-    def _finer(self, tr: JerkTranscription) -> dict:
-        """The options of the next finer grid ({} when ``tr``'s is the finest):
-        twice the intervals per segment, or, on the finest grid, twice the
-        check points per interval."""
+    def _finer(self, tr: JerkTranscription, violated: set) -> dict:
+        """The options of the next finer grid for the ``violated`` groups of
+        the program ({} when there is none): twice the intervals per
+        segment, or, on the finest grid, those groups checked half-way too."""
         top = self.max_nodes_per_segment
-        if top is not None and tr.nodes_per_segment * 2 <= top:
+        if top is None:
+            return {}
+        if tr.nodes_per_segment * 2 <= top:
             return {"nodes_per_segment": tr.nodes_per_segment * 2}
-        if top is not None and tr.samples_per_interval * 2 <= self.max_samples_per_interval:
-            return {"samples_per_interval": tr.samples_per_interval * 2}
+        fine = set(tr.fine_groups) | violated
+        if self.fine_last and fine != set(tr.fine_groups):
+            return {"fine_groups": tuple(g for g in GROUPS if g in fine)}
         return {}
 
 
@@ -179,13 +183,10 @@ def measured(tr: JerkTranscription, violated, robot, raised: set):
 #: Periodic orbits and transitions (:mod:`planner.motions.periodic_opt`).
 PERIODIC = Refinement(backoffs="doubled", missing_alone=True, outside_ends=False)
 #: Point-to-point motions (:mod:`planner.motions.point_to_point`): grids up
-#: to 80 intervals per leg, then the interval midpoints checked too.  Far
-#: swings of the Sec. 7 robot need that finest grid; 80 intervals with
-#: midpoints cost about 14 ms an IPOPT iteration where 160 without cost 22
-#: (2-core Xeon, 2.0 GHz), and, their motion held between the nodes, they
-#: lose less margin to the smoothing (see docs/design-studies.md).
+#: to 80 intervals per leg, then the violated groups checked half-way
+#: between the nodes too (see docs/design-studies.md for what it saves).
 POINT_TO_POINT = Refinement(backoffs="measured", missing_alone=False, outside_ends=True,
-                            max_nodes_per_segment=80, max_samples_per_interval=2)
+                            max_nodes_per_segment=80, fine_last=True)
 
 
 def solve_refined(solve: Callable, tr: JerkTranscription, robot, refinement: Refinement,

@@ -42,6 +42,11 @@ class PathRows:
         Bounds for the transcription the rows were built with.
     labels : list of (group, where)
         e.g. ``("tension", "cable 3")``.
+    fine : casadi.Function or None
+        ``(p, v, a, j) -> rows`` of the groups in ``fine_groups`` alone (the
+        rows :attr:`fine_rows` of ``point``), None when there are none.
+    fine_rows : ndarray of int
+        Which rows of ``point`` ``fine`` gives, in order.
     jerk : casadi.Function or None
         The ``winch_jerk`` rows alone (checked at interval ends too).
     jerk_lower, jerk_upper : ndarray, shape (3,) or None
@@ -62,7 +67,7 @@ class PathRows:
     def __init__(self, robot, tr: JerkTranscription):
         import casadi as ca
         self.robot = robot
-        unknown = set(tr.constraints) - set(GROUPS)
+        unknown = (set(tr.constraints) | set(tr.fine_groups)) - set(GROUPS)
         if unknown:
             raise ValueError(f"unknown constraint groups {sorted(unknown)}; known: {GROUPS}")
         want = set(tr.constraints)
@@ -129,9 +134,14 @@ class PathRows:
                     self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
         if not rows:
             rows.append(ca.SX.zeros(0, 1))
-        self.point = ca.Function("path_point", [p, v, a, j], [ca.vertcat(*rows)])
+        every = ca.vertcat(*rows)
+        self.point = ca.Function("path_point", [p, v, a, j], [every])
         self.labels = labels
         self.size = len(labels)
+        self.fine_rows = np.array([i for i, (group, _) in enumerate(labels)
+                                   if group in tr.fine_groups], dtype=int)
+        self.fine = ca.Function("path_fine", [p, v, a, j], [every[self.fine_rows.tolist()]]) \
+            if self.fine_rows.size else None
         self.scale = np.array(scale, dtype=float)
         self.lower, self.upper, self.jerk_lower, self.jerk_upper = self.bounds(tr)
 

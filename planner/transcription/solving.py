@@ -160,15 +160,9 @@ class Solving:
                     k = r // 9
                     return f"dynamics defect at node {k + 1}, t = {t[k + 1]:.4f} s"
                 if kind == "path":
-                    per = block[1]
-                    k, q = divmod(r, per)
-                    if q < self.path.size * self.m:
-                        point, row = divmod(q, self.path.size)
-                        group, where = self.path.labels[row]
-                        frac = point / self.m
-                    else:
-                        group, where = self.path.jerk_labels[q - self.path.size * self.m]
-                        frac = 1.0
+                    k, q = divmod(r, block[1])
+                    row, frac = int(self.check_row[q]), float(self.check_at[q])
+                    group, where = (self.path.labels + self.path.jerk_labels)[row]
                     return f"{group} at {where}, t = {t[k] + frac * (t[k + 1] - t[k]):.4f} s"
                 if kind == "last":
                     group, where = self.path.labels[r]

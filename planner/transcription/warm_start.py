@@ -66,14 +66,15 @@ class WarmStart:
         The primal point samples the solution's motion (:meth:`guess_from`).
         The multipliers, when the two programs have the same path rows, are
         interpolated in time: those of the dynamics are discrete costates,
-        about the same on any grid; a path row's at a check point weighs the
-        h / m of the interval it stands for (h the interval, m the check
-        points per interval), so it is carried as a density: divided by
-        that, interpolated at this program's check points, multiplied by
-        this program's h / m (the winch-jerk rows at the interval ends and
-        the jerk bounds weigh h).  The durations and added variables keep
-        theirs; the planner's constraint blocks of the same label and size
-        keep theirs, the others start at zero.
+        about the same on any grid; a path row's multiplier at a check point
+        weighs the share of its interval that the point stands for (h / m,
+        or h / 2m for a row of ``fine_groups``; h for a winch-jerk row at
+        the interval's end), so it is carried as a density: divided by that
+        share, interpolated, row by row, at this program's check points,
+        multiplied by this program's share.  The jerk bounds' weigh h too.
+        The durations and added variables keep theirs; the planner's
+        constraint blocks of the same label and size keep theirs, the others
+        start at zero.
         """
         if program.segments != self.segments:
             raise ValueError(f"resample needs a program of {self.segments} segments, "
@@ -92,22 +93,21 @@ class WarmStart:
             return np.stack([np.interp(at, since, v[:, i]) for i in range(width)],
                             axis=1).ravel()
 
-        def checks(t, m):
-            """The check times of a grid of node times t with m points an interval."""
-            return (t[:-1, None] + np.diff(t)[:, None] * (np.arange(m) / m)).ravel()
-
-        width, jerk = self.path.size, 3 if self.path.jerk is not None else 0
-
         def path_rows(value):
-            """The path block of ``program`` carried onto this one's check points."""
+            """The path block of ``program`` carried onto this one's check points
+            (the layout of :meth:`JerkProgram._layout`), shape (per K,)."""
             v = np.asarray(value, dtype=float).reshape(program.intervals, -1)
-            point = v[:, :width * program.m].reshape(-1, width) * program.m  # density x h_from
-            at = interp(point, width, checks(t_to, self.m), checks(t_from, program.m))
-            out = at.reshape(self.intervals, self.m * width) * (ratio / self.m)
-            if not jerk:
-                return out.ravel()
-            ends = interp(v[:, width * program.m:], jerk, t_to[:-1]).reshape(-1, jerk) * ratio
-            return np.hstack([out, ends]).ravel()
+            out = np.empty((self.intervals, self.check_row.size))
+            for row in np.unique(self.check_row):
+                mine, theirs = self.check_row == row, program.check_row == row
+                since = (t_from[:-1, None] + np.diff(t_from)[:, None]
+                         * program.check_at[theirs]).ravel()
+                at = (t_to[:-1, None] + np.diff(t_to)[:, None] * self.check_at[mine]).ravel()
+                order = np.argsort(since, kind="stable")
+                density = (v[:, theirs] / program.check_share[theirs]).ravel()[order]
+                out[:, mine] = np.interp(at, since[order], density).reshape(self.intervals, -1) \
+                    * (self.check_share[mine] * ratio)
+            return out.ravel()
 
         def key(block):
             """Blocks of the transcription by kind, a planner's by kind and label."""
