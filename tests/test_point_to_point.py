@@ -130,6 +130,19 @@ def test_resample_carries_a_solution_and_its_multipliers_to_another_grid(sec7):
     assert warm.success and cold.success
     assert abs(np.sum(warm.durations) - np.sum(cold.durations)) < 1e-6  # the same optimum
     assert warm.iterations < cold.iterations
+    # onto a grid whose tensions are checked half-way too: their multipliers
+    # are spread over the extra rows, each row's total kept
+    half = problem.program(tr.with_options(nodes_per_segment=40, fine_groups=("tension",)))
+    problem.set_objective(half, "min-time")
+    z_half, mult_half = half.resample(coarse, sol)
+    assert np.array_equal(z_half, z0)
+    off, size, _ = half._gblocks[1]
+    lam = mult_half.lam_g[off:off + size].reshape(half.intervals, -1)
+    theirs = sol.lam_g[coarse_rows].reshape(coarse.intervals, -1)
+    for row in range(coarse.path.size):
+        total = theirs[:, coarse.check_row == row].sum()
+        assert np.isclose(lam[:, half.check_row == row].sum(), total, rtol=0.25, atol=1e-9)
+    assert (half.check_row == 0).sum() == 2 and (coarse.check_row == 0).sum() == 1
     # another structure of path rows: the motion, but no multipliers
     other = problem.program(tr.with_options(nodes_per_segment=40,
                                             constraints=("tension", "winch_speed")))

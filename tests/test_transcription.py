@@ -171,3 +171,45 @@ def test_winch_rows_are_over_their_limits_and_violations_in_motor_units(sec7, m)
     sol = prog.solve(prog.guess_from(guess, legs), options={"ipopt.max_iter": 0})
     assert sol.max_violation == pytest.approx(viol[worst], rel=1e-9)
     assert sol.worst == prog.describe_row(worst, legs)
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_fine_groups_add_their_rows_half_way_between_the_check_points(sec7, m):
+    """A group in ``fine_groups`` is checked at t_k + (q + 1/2) h / m too: those
+    rows follow the m check points' rows of each interval and equal numpy's
+    tensions at those times; the other rows are those of the program without
+    them, and a row there is described at its own time."""
+    import copy
+    robot = copy.copy(sec7)
+    robot.limits = replace(sec7.limits, tension=(20.0, sec7.limits.tension[1]))
+    K, groups = 10, ("tension", "winch_speed")
+    plain = JerkTranscription(nodes_per_segment=K, samples_per_interval=m, constraints=groups)
+    tr = plain.with_options(fine_groups=("tension",))
+    assert tr.structure() != plain.structure()
+    prog, ref = tr.transcribe(robot, 1), plain.transcribe(robot, 1)
+    assert np.array_equal(prog.path.fine_rows, [0, 1, 2]) and ref.path.fine is None
+    guess, legs = swing_guess(robot, np.array([START, [0.5, 0, -1.2]]), 1)
+    z = prog.guess_from(guess, legs)
+    viol, base = prog.violations(z), ref.violations(z)
+    size = prog.path.size
+    per, per0 = size * m + 3 * m, size * m
+    path = viol[9 * K:9 * K + per * K].reshape(K, per)
+    assert np.array_equal(path[:, :per0], base[9 * K:9 * K + per0 * K].reshape(K, per0))
+    assert np.array_equal(viol[:9 * K], base[:9 * K])
+    assert np.array_equal(viol[9 * K + per * K:], base[9 * K + per0 * K:])
+    t = node_times(legs, K)
+    s = guess.evaluate(t)
+    x = np.hstack([s.p, s.v, s.a])
+    jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]
+    lo = robot.limits.tension[0] + tr.tension_backoff
+    half = []
+    for q in range(m):
+        p, _, a = flow(x[:-1].T, jerk.T, (q + 0.5) * np.diff(t) / m)
+        half.append(np.maximum(0.0, lo - evaluate(robot, p.T, a.T).tensions[:, ::2]))
+    half = np.hstack(half)                                     # (K, 3 m)
+    assert half.max() > 1.0                                    # they bind half-way
+    assert np.allclose(path[:, per0:], half, rtol=1e-9, atol=1e-9)
+    k, q = 4, m - 1
+    row = 9 * K + k * per + per0 + 3 * q + 1
+    when = t[k] + (q + 0.5) / m * (t[k + 1] - t[k])
+    assert prog.describe_row(row, legs) == f"tension at cables 3, 4, t = {when:.4f} s"
