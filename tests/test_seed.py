@@ -150,6 +150,33 @@ def test_a_neighbours_plan_starts_the_search_and_the_plan_holds(sec7, planned):
     assert again.trajectory.duration == res.trajectory.duration
 
 
+def test_a_seed_starts_its_neighbour_from_its_multipliers_without_a_coarse_solve(sec7, planned):
+    """The seed of the mirrored swing carries the multipliers of its one-leg
+    program; the neighbour's first solve starts from them on the seed's grid
+    (no coarse solve); without them it starts from a coarse solve, and both
+    land on the same duration."""
+    _, result = planned
+    seed = result.seed
+    assert seed.multipliers is not None and seed.solved_legs == 1
+    back = Seed.from_dict(seed.to_dict())
+    assert np.array_equal(back.multipliers.lam_g, seed.multipliers.lam_g)
+    assert np.array_equal(back.multipliers.lam_x, seed.multipliers.lam_x)
+    assert back.solved_legs == 1 and seed.leading(1).multipliers is seed.multipliers
+    assert seed.leading(2).multipliers is None                  # not a 2-leg program's
+    target = [[0.6, 0.1, -1.2]]
+    warm = PointToPointProblem(sec7, START, target, seed=seed)
+    res = warm.solve()
+    bare = Seed(seed.stops, seed.durations, seed.states, seed.jerks, seed.constraints)
+    cold = PointToPointProblem(sec7, START, target, seed=bare)
+    ref = cold.solve()
+    assert res.success and ref.success
+    assert [a.guess for a in warm.attempts][:1] == ["seed"]
+    assert cold.attempts[0].guess == "seed (coarse)"
+    assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-4)
+    with pytest.raises(ValueError, match="multipliers"):
+        Seed(seed.stops, seed.durations, seed.states, seed.jerks, (), (), seed.multipliers)
+
+
 def test_a_seed_that_cannot_be_carried_is_ignored(sec7, planned):
     _, result = planned
     two = PointToPointProblem(sec7, START, [[0.5, 0.0, -1.2], [0.0, 0.5, -1.2]],
@@ -188,7 +215,7 @@ def test_a_restart_replans_the_same_stops_from_the_last_solve(sec7, planned):
     from the plan's final solve: the restart is the first solve (no coarse
     solve before it), it passes the verifier on the narrowed limits at
     2 kHz, and it lands where the re-plan from the plan's seed lands, in
-    fewer IPOPT iterations."""
+    no more IPOPT iterations (the seed carries the plan's multipliers too)."""
     _, result = planned
     narrowed = Backoff(tension=0.3).apply(sec7)
     target = [[0.5, 0.0, -1.2]]
@@ -197,7 +224,7 @@ def test_a_restart_replans_the_same_stops_from_the_last_solve(sec7, planned):
     ref = PointToPointProblem(narrowed, START, target, seed=result.seed).solve()
     assert res.success and ref.success and res.details["start"] == "restart"
     assert again.attempts[0].guess == "restart" and again.attempts[0].verified
-    assert res.details["ipopt_iterations"] < ref.details["ipopt_iterations"]
+    assert res.details["ipopt_iterations"] <= ref.details["ipopt_iterations"]
     assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-4)
     s = res.trajectory.sample(2000.0)
     assert verify(narrowed, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible

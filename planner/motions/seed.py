@@ -31,6 +31,8 @@ from typing import Optional
 
 import numpy as np
 
+from ..transcription.solution import Multipliers
+
 #: Distance below which two stop displacements count as equal, m.
 SAME = 1e-9
 
@@ -54,6 +56,14 @@ class Seed:
     fine_groups : tuple of str
         The groups its program also checked half-way between the nodes
         (:class:`planner.transcription.JerkTranscription`).
+    multipliers : planner.transcription.Multipliers or None
+        The multipliers of the solve that found it: of a program of
+        ``solved_legs`` segments (the first leg of a mirrored plan) on its
+        grid with its groups.  A neighbouring plan of that structure starts
+        from them and from the motion carried over, without a coarse solve
+        (they are not moved: a warm start, not a solution).
+    solved_legs : int
+        The segments of that program (0 without multipliers).
     """
 
     stops: np.ndarray
@@ -62,6 +72,8 @@ class Seed:
     jerks: np.ndarray
     constraints: tuple
     fine_groups: tuple = ()
+    multipliers: Optional[Multipliers] = None
+    solved_legs: int = 0
 
     def __post_init__(self):
         stops = np.asarray(self.stops, dtype=float).reshape(-1, 3)
@@ -78,6 +90,11 @@ class Seed:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "constraints", tuple(str(c) for c in self.constraints))
         object.__setattr__(self, "fine_groups", tuple(str(c) for c in self.fine_groups))
+        if (self.multipliers is None) != (int(self.solved_legs) == 0) \
+                or not 0 <= int(self.solved_legs) <= legs:
+            raise ValueError(f"a seed's multipliers need the legs of their program "
+                             f"(1 .. {legs}), and those legs the multipliers")
+        object.__setattr__(self, "solved_legs", int(self.solved_legs))
 
     @property
     def nodes_per_segment(self) -> int:
@@ -111,8 +128,10 @@ class Seed:
     def leading(self, legs: int) -> "Seed":
         """The motion's first ``legs`` legs (up to the stop they end at)."""
         n = self.nodes_per_segment
+        keep = self.solved_legs == legs
         return Seed(self.stops[:legs + 1], self.durations[:legs], self.states[:legs * n + 1],
-                    self.jerks[:legs * n], self.constraints, self.fine_groups)
+                    self.jerks[:legs * n], self.constraints, self.fine_groups,
+                    self.multipliers if keep else None, self.solved_legs if keep else 0)
 
     def moved(self, stops) -> Optional["Seed"]:
         """This motion carried onto ``stops`` (:meth:`mapping`), or None."""
@@ -123,7 +142,7 @@ class Seed:
         states = self.states.reshape(-1, 3, 3) @ m.T                 # p, v, a rows by M
         states[:, 0] += stops[0] - self.stops[0] @ m.T
         return Seed(stops, self.durations, states.reshape(-1, 9), self.jerks @ m.T,
-                    self.constraints, self.fine_groups)
+                    self.constraints, self.fine_groups, self.multipliers, self.solved_legs)
 
     # ------------------------------------------------------------ storage
     def to_dict(self) -> dict:
@@ -134,18 +153,23 @@ class Seed:
                 "stops": pack(self.stops), "durations": pack(self.durations),
                 "states": pack(self.states), "jerks": pack(self.jerks),
                 "constraints": list(self.constraints),
-                "fine_groups": list(self.fine_groups)}
+                "fine_groups": list(self.fine_groups), "solved_legs": self.solved_legs,
+                **({} if self.multipliers is None else
+                   {"lam_g": pack(self.multipliers.lam_g), "lam_x": pack(self.multipliers.lam_x)})}
 
     @classmethod
     def from_dict(cls, data: dict) -> "Seed":
         """The seed of :meth:`to_dict` (ValueError for anything else; a dict
-        stored before ``fine_groups`` were kept has none)."""
+        stored before ``fine_groups`` and the multipliers were kept has none)."""
         try:
             def unpack(name):
                 return np.frombuffer(base64.b64decode(data[name], validate=True), dtype="<f8")
+            multipliers = Multipliers(unpack("lam_g"), unpack("lam_x")) \
+                if "lam_g" in data else None
             return cls(unpack("stops"), unpack("durations"), unpack("states"),
                        unpack("jerks"), tuple(data["constraints"]),
-                       tuple(data.get("fine_groups", ())))
+                       tuple(data.get("fine_groups", ())), multipliers,
+                       int(data.get("solved_legs", 0)))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"not a stored seed: {exc}") from None
 

@@ -314,6 +314,10 @@ class JerkProgram(Solving, WarmStart):
         """Number of constraint rows (the length of a solution's ``lam_g``)."""
         return int(sum(size for _, size in self._g))
 
+    def variable_count(self) -> int:
+        """Number of decision variables (the length of a solution's ``lam_x``)."""
+        return int(sum(shape[0] * shape[1] for _, _, shape, _ in self._vars))
+
     def unpack(self, z) -> dict:
         """Unscaled values of every variable of a scaled vector, by name, in its shape."""
         parts = self._split(z)
