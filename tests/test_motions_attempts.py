@@ -18,7 +18,7 @@ def attempt(guess, success=True, violations=(), max_violation=0.0, iterations=10
     sol = SimpleNamespace(durations=np.array([0.5, 0.7]), worst="tension at cable 2",
                           extras={})
     tr = SimpleNamespace(nodes_per_segment=40, samples_per_interval=1, tension_backoff=0.1,
-                         constraints=("tension",))
+                         constraints=("tension",), fine_groups=("tension",))
     return Attempt(guess, success, success and not violations, "Solve_Succeeded", iterations,
                    0.25, max_violation, 1.2, sol, None, rep, intermediate, tr)
 
@@ -58,4 +58,5 @@ def test_details_count_every_solve_and_describe_the_final_one():
     assert [s["iterations"] for s in out["solves"]] == [12, -1]
     assert out["durations_s"] == [0.5, 0.7] and out["duration_s"] == 1.2
     assert out["nodes_per_segment"] == 40 and out["start"] == "swing"
+    assert out["fine_groups"] == ["tension"]
     assert "min_time_duration_s" not in out
