@@ -543,9 +543,10 @@ class PointToPointProblem:
         group added), the solve starts from the carried motion and those
         multipliers; else from a coarse solve first (:meth:`_seed`).  On
         seeded chains out along seven rays from the start of
-        ``problems/p2p_single_sec7.yaml`` the first saves the coarse solves
-        (11.7 of 101 s of CPU) for about as many fine iterations, and the
-        same durations to 1e-4 but for 2 of 140 points.
+        ``problems/p2p_single_sec7.yaml`` (140 points) the first saves the
+        coarse solves for about as many fine iterations: 74.6 s of CPU
+        instead of 101.1 s, the same durations to 1e-4 at 136 points, two
+        shorter and two longer by up to 1.6 % (other local optima).
         """
         if seed is None:
             return None

@@ -10,7 +10,8 @@ of piecewise-constant jerk is one again, so the carried motion obeys the
 triple integrator exactly, starts and ends at rest and stops at the new
 stops with zero velocity.  The planner
 (:class:`planner.motions.point_to_point.PointToPointProblem`) solves from
-it first, before its own pendulum-swing guesses.
+it first, before its own pendulum-swing guesses, and, when its program is
+the seed's, from the seed's multipliers too.
 
 A :class:`Restart` is the in-process counterpart for a re-plan of the same
 stops (:func:`planner.solve.solve` plans again with narrowed limits when the

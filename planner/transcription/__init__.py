@@ -98,6 +98,10 @@ speed ~420, acceleration ~1160, jerk ~2000; rows at the interval midpoints
 about three times more.  Planners therefore check at the nodes with a
 back-off and leave out the groups that cannot bind, and let the verifier
 tell them when to add a group, raise a back-off or refine the grid.
+``fine_groups`` checks chosen groups half-way between the check points as
+well, and only those: the point-to-point planner's last refinement, on its
+finest grid, for the group the motion dips through between the nodes
+(the tensions of a far swing).
 """
 
 from .jerk_flow import JerkTrajectory, flow, node_times

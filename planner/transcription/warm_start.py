@@ -71,7 +71,7 @@ class WarmStart:
         or h / 2m for a row of ``fine_groups``; h for a winch-jerk row at
         the interval's end), so it is carried as a density: divided by that
         share, interpolated, row by row, at this program's check points,
-        multiplied by this program's share.  The jerk bounds' weigh h too.
+        multiplied by this program's share (the jerk bounds' multipliers weigh h).
         The durations and added variables keep theirs; the planner's
         constraint blocks of the same label and size keep theirs, the others
         start at zero.
@@ -86,11 +86,10 @@ class WarmStart:
         t_to = node_times(solution.durations, self.n)
         ratio = program.n / self.n
 
-        def interp(values, width, at, since=t_from[:-1]):
-            """Values (width per time of ``since``, the interval starts of
-            ``program`` by default) at the times ``at``, shape (len(at) width,)."""
+        def interp(values, width, at):
+            """Values (width per interval of ``program``) at the interval starts ``at``."""
             v = np.asarray(values, dtype=float).reshape(-1, width)
-            return np.stack([np.interp(at, since, v[:, i]) for i in range(width)],
+            return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
                             axis=1).ravel()
 
         def path_rows(value):
