@@ -121,10 +121,6 @@ class Solving:
             if seen.size and seen[worst] > 0 else "",
             z=z, lam_x=np.array(res["lam_x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel())
 
-    def constraint_count(self) -> int:
-        """Number of constraint rows (the length of a solution's ``lam_g``)."""
-        return int(sum(size for _, size in self._g))
-
     def violations(self, z) -> np.ndarray:
         """How far each constraint row is violated at a scaled vector (0 where
         it holds), in the row's units (a winch row's in rad/s, rad/s^2 or
