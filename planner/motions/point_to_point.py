@@ -576,10 +576,13 @@ class PointToPointProblem:
         solve.
 
         It lands where a start from the plan's :class:`Seed` lands (the
-        re-plan before), in fewer iterations: on the 28-point seeded chain
-        of ``problems/p2p_single_sec7.yaml`` the 12 points that needed a
-        smoothing re-plan took 1242 IPOPT iterations instead of 1631, with
-        the same durations to 2e-5 relative.  Keeping the plan's raised
+        re-plan before).  Against a seed without multipliers (which starts
+        from a coarse solve) it took fewer iterations: on the 28-point seeded
+        chain of ``problems/p2p_single_sec7.yaml`` the 12 points that needed
+        a smoothing re-plan took 1242 IPOPT iterations instead of 1631, with
+        the same durations to 2e-5 relative; a seed that carries its
+        multipliers now starts the same way (as many iterations on the swing
+        to 0.5 m in ``tests/test_seed.py``).  Keeping the plan's raised
         back-offs too (fewer refinement rounds: 1007 iterations) moved the
         durations by up to 1 % (a shorter or a longer local optimum).
         """
