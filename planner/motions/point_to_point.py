@@ -105,8 +105,18 @@ COARSE_NODES_PER_SEGMENT = 12
 #: default (a switch to monotone mode when the barrier parameter's free mode
 #: stalls) takes up to twice the iterations.
 NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
-#: ... and with multipliers given (from the coarse solve, or the last solve).
-WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS)
+#: ... and with multipliers given (from the coarse solve, the last solve or
+#: a seed).  The slacks of the inequality rows start at least 1e-2 inside
+#: their bounds (the variables and multipliers at 1e-8, as
+#: :data:`planner.transcription.WARM_OPTIONS`): a carried seed violates
+#: some rows, and slacks pushed against their bounds cut IPOPT's steps short
+#: for tens of iterations.  On seeded chains out along seven rays from the
+#: start of ``problems/p2p_single_sec7.yaml`` (140 points) IPOPT took 3966
+#: iterations instead of 4764 and the plans 54.1 s of CPU instead of 61.8 s,
+#: the same durations to 1e-5 relative.
+WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
+                         **{"ipopt.warm_start_slack_bound_push": 1e-2,
+                            "ipopt.warm_start_slack_bound_frac": 1e-2})
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8
 #: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.
