@@ -62,6 +62,11 @@ class Stagewise:
         The decision vector (a vertcat of MX symbols), shape (n, 1).
     stages : list of Stage
         Their rows together must be 0 .. m_c - 1, each once.
+    compiled : bool
+        Compile the stage Jacobians and Hessians to C
+        (:func:`planner.compiled.compile_functions`; the same values, 3-5x
+        faster), else (or when that fails) evaluate them on CasADi's
+        virtual machine.
 
     Attributes
     ----------
@@ -69,9 +74,11 @@ class Stagewise:
         m_c, the number of stage rows.
     values : casadi.MX
         The stage rows as a function of z, shape (m_c, 1), in row order.
+    compiled : bool
+        Whether the derivatives were compiled.
     """
 
-    def __init__(self, z, stages):
+    def __init__(self, z, stages, compiled: bool = False):
         import casadi as ca
         self.z, self.stages = z, list(stages)
         n = z.shape[0]
@@ -102,12 +109,26 @@ class Stagewise:
             a = s.inputs[np.asarray(hr, int), :].ravel("F")
             b = s.inputs[np.asarray(hc, int), :].ravel("F")
             hess_r.append(np.minimum(a, b)), hess_c.append(np.maximum(a, b))
+        self.compiled = compiled and self._compile()
         order = np.argsort(rows)
         self.values = ca.vertcat(*outputs)[order.tolist()]
         self.jacobian_sparsity, self._jac_scatter = _scatter(
             np.concatenate(jac_r), np.concatenate(jac_c), (m, n))
         self.hessian_sparsity, self._hess_scatter = _scatter(
             np.concatenate(hess_r), np.concatenate(hess_c), (n, n))
+
+    def _compile(self) -> bool:
+        """Replace the stage derivatives by their compiled counterparts;
+        False when they cannot be compiled (they stay as they are)."""
+        from .compiled import compile_functions
+        names = [f"{kind}{i}" for kind in ("jac", "hess") for i in range(len(self.stages))]
+        done = compile_functions(dict(zip(names, self._jac + self._hess)))
+        if done is None:
+            return False
+        count = len(self.stages)
+        self._jac = [done[n] for n in names[:count]]
+        self._hess = [done[n] for n in names[count:]]
+        return True
 
     def jacobian(self):
         """d values / dz, MX of shape (m_c, n) with :attr:`jacobian_sparsity`."""

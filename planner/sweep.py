@@ -46,6 +46,7 @@ from typing import Optional
 import numpy as np
 
 from .casecache import CaseCache, case_key
+from .compiled import compiling
 from .constraints import CATALOGUE, CONSTRAINTS
 from .errors import InputError
 from .motions.seed import Seed
@@ -294,8 +295,9 @@ def run_case(data: dict, parent: Optional[dict] = None, seeded: bool = False) ->
         row["seed"] = given
     try:
         problem = problem_from_dict(data, "<case>")
-        result = solve(problem, progress=False, simulate=True,
-                       seed=None if given is None else Seed.from_dict(given))
+        with compiling():                # a worker solves its programs many times
+            result = solve(problem, progress=False, simulate=True,
+                           seed=None if given is None else Seed.from_dict(given))
     except InputError as err:
         row.update(reason=str(err), solve_time=time.perf_counter() - start)
         return row

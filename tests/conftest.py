@@ -1,6 +1,9 @@
 """Shared robots and settings for the tests."""
 
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +17,12 @@ from planner.transcription.cache import clear_programs
 #: relative to it, and run there whatever the directory pytest starts in.
 ROOT = Path(__file__).resolve().parent.parent
 os.chdir(ROOT)
+#: The libraries the tests' studies compile (planner.compiled) go to a
+#: directory of this run, removed at its end, not to the user's cache; the
+#: Dask workers the tests start inherit it.
+if "PLANNER_COMPILE_CACHE" not in os.environ:
+    os.environ["PLANNER_COMPILE_CACHE"] = tempfile.mkdtemp(prefix="planner-compiled-")
+    atexit.register(shutil.rmtree, os.environ["PLANNER_COMPILE_CACHE"], True)
 TEMPLATES = ROOT / "planner" / "templates"
 #: The start at rest of the Sec. 7 point-to-point examples (the SEW centre), m.
 START = [0.0, 0.0, -1.2]

@@ -62,6 +62,7 @@ class JerkProgram(Solving, WarmStart):
         self._g, self._lbg, self._ubg, self._gblocks = [], [], [], []
         self._objective = ca.MX(0)
         self._nlp, self._gfun, self._solvers = None, None, {}
+        self._solves, self._compiled, self.compiled = 0, False, False
 
         g = robot.gravity
         self._xscale = np.concatenate([np.ones(6), np.full(3, g)])

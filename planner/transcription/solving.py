@@ -8,6 +8,7 @@ from typing import Optional
 
 import numpy as np
 
+from .. import compiled
 from ..stagewise import Stagewise
 from .jerk_flow import node_times
 from .solution import Solution
@@ -51,7 +52,13 @@ WARM_OPTIONS = {
 class Solving:
     """The solving part of :class:`~planner.transcription.program.JerkProgram`
     (a base class of it; the program's variables, rows and blocks are
-    built there)."""
+    built there).
+
+    Inside :func:`planner.compiled.compiling`, a program's
+    :data:`~planner.compiled.COMPILE_AFTER`-th solve builds its NLP again
+    with compiled stage derivatives (the same values, fewer seconds);
+    ``compiled`` tells whether the current NLP has them.
+    """
 
     def _build(self, options=None):
         """The IPOPT solver for these options: built on first use, kept (one
@@ -73,7 +80,8 @@ class Solving:
             self._solvers = {}
             z = ca.vertcat(*[v[1] for v in self._vars])
             user = [e for e, _ in self._g if e is not None]
-            core = Stagewise(z, self._stages)
+            core = Stagewise(z, self._stages, compiled=self._compiled and compiled.wanted())
+            self.compiled = core.compiled
             self._nlp, self._derivatives = core.nlp(
                 self._objective, ca.vertcat(*user) if user else ca.MX(0, 1), self._placeholders)
             self._gfun = ca.Function("g", [z], [self._nlp["g"]])
@@ -96,6 +104,9 @@ class Solving:
         -------
         Solution
         """
+        self._solves += 1
+        if not self._compiled and self._solves >= compiled.COMPILE_AFTER and compiled.wanted():
+            self._compiled, self._nlp = True, None            # the next build compiles
         solver = self._build(options)
         args = dict(x0=z0, lbx=np.concatenate(self._lbz), ubx=np.concatenate(self._ubz),
                     lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))

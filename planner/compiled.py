@@ -1,0 +1,136 @@
+"""Stage derivatives compiled to C, for the long runs of a design study.
+
+CasADi evaluates an SX function on its virtual machine, about 10 ns an
+instruction: the weighted Hessian of one interval of a point-to-point
+program (80 intervals, tensions also checked half-way) has 5,370
+instructions, 5 ms an IPOPT iteration of about 12.  The same function
+generated as C (:class:`casadi.CodeGenerator`) and compiled by the system's
+C compiler at ``-O1`` takes 1 ms; its Jacobian 0.5 ms instead of 1.5 ms
+(the workplace's 2.0 GHz Xeon).  Compiling the two costs about 1 s, so it
+pays only for a program solved many times: :class:`planner.stagewise.Stagewise`
+compiles when asked, and :class:`planner.transcription.JerkProgram` asks
+from its :data:`COMPILE_AFTER`-th solve on, inside :func:`compiling` (the
+cases of a sweep or a reach map run there), never otherwise.
+
+The compiled code performs the virtual machine's operations in its order,
+with no contraction into fused multiply-adds (``-ffp-contract=off``), so
+its values are the same doubles: a plan does not depend on whether, or
+when, its program was compiled (``tests/test_compiled.py``).
+
+Libraries are kept on disk under :func:`cache_dir`, named by the SHA-256 of
+their C source and of the compiler command; each is written to a temporary
+name and renamed, so processes that compile the same source at once (two
+Dask workers) never load a half-written one.  Without a working compiler
+(``$CC``, else ``cc``), or when the cache cannot be written, the functions
+stay on the virtual machine (logged once per process); ``PLANNER_COMPILE=0``
+turns compiling off.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+#: An environment variable: ``0`` never compiles.
+SWITCH = "PLANNER_COMPILE"
+#: An environment variable: the directory of the compiled libraries.
+CACHE = "PLANNER_COMPILE_CACHE"
+#: Compiler flags (the compiler is ``$CC``, else ``cc``).
+FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
+#: A program's stage derivatives are compiled from its solve of this number
+#: on (within :func:`compiling`): a program solved once or twice (a re-plan
+#: with narrowed limits) never pays for a compilation.
+COMPILE_AFTER = 3
+#: Seconds a compilation may take.
+TIMEOUT = 300.0
+
+_log = logging.getLogger(__name__)
+_depth = 0
+_failed: Optional[str] = None
+
+
+@contextlib.contextmanager
+def compiling():
+    """Within this block, programs solved often compile their derivatives
+    (:data:`COMPILE_AFTER`); blocks may nest and overlap across threads."""
+    global _depth
+    _depth += 1
+    try:
+        yield
+    finally:
+        _depth -= 1
+
+
+def wanted() -> bool:
+    """True inside :func:`compiling`, unless ``PLANNER_COMPILE=0`` or a
+    compilation failed in this process."""
+    return _depth > 0 and os.environ.get(SWITCH, "1") != "0" and _failed is None
+
+
+def cache_dir() -> Path:
+    """``$PLANNER_COMPILE_CACHE``, else ``$XDG_CACHE_HOME/cspr-planner/compiled``
+    (``~/.cache`` without ``XDG_CACHE_HOME``)."""
+    given = os.environ.get(CACHE)
+    if given:
+        return Path(given)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "cspr-planner" / "compiled"
+
+
+def compile_functions(functions: dict) -> Optional[dict]:
+    """SX functions compiled into one shared library and loaded back.
+
+    Parameters
+    ----------
+    functions : dict
+        Name (a C identifier) -> :class:`casadi.Function` (SX).
+
+    Returns
+    -------
+    dict or None
+        Name -> the compiled function (same inputs and outputs), or None when
+        they cannot be compiled or loaded (the reason is logged once, and
+        :func:`wanted` is False from then on).
+    """
+    global _failed
+    import casadi as ca
+    gen = ca.CodeGenerator("stages.c", {"with_header": False})
+    for name, f in functions.items():
+        gen.add(ca.Function(name, f.sx_in(), f.call(f.sx_in())))
+    source = gen.dump()
+    compiler = os.environ.get("CC") or "cc"
+    command = [compiler, *FLAGS]
+    key = hashlib.sha256(repr(command).encode() + source.encode()).hexdigest()
+    try:
+        library = _built(source, command, cache_dir() / f"{key}.so")
+        return {name: ca.external(name, str(library)) for name in functions}
+    except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
+        _failed = f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+        _log.warning("stage derivatives stay uncompiled in this process (%s)", _failed)
+        return None
+
+
+def _built(source: str, command: list, library: Path) -> Path:
+    """``library``, compiled from ``source`` unless it is there already."""
+    if library.is_file():
+        return library
+    if shutil.which(command[0]) is None:
+        raise OSError(f"no C compiler {command[0]!r} on PATH")
+    library.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as tmp:
+        c_file, so_file = Path(tmp) / "stages.c", Path(tmp) / "stages.so"
+        c_file.write_text(source)
+        run = subprocess.run([*command, str(c_file), "-o", str(so_file)], capture_output=True,
+                             text=True, timeout=TIMEOUT)
+        if run.returncode != 0:
+            raise RuntimeError(f"{command[0]} exited {run.returncode}: "
+                               f"{(run.stderr or run.stdout).strip()[:200]}")
+        os.replace(so_file, library)
+    return library
