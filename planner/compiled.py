@@ -85,12 +85,13 @@ def cache_dir() -> Path:
 
 
 def compile_functions(functions: dict) -> Optional[dict]:
-    """SX functions compiled into one shared library and loaded back.
+    """Functions compiled into one shared library and loaded back.
 
     Parameters
     ----------
     functions : dict
-        Name (a C identifier) -> :class:`casadi.Function` (SX).
+        Name (a C identifier) -> :class:`casadi.Function` (SX, or MX of SX
+        functions).
 
     Returns
     -------
@@ -103,7 +104,8 @@ def compile_functions(functions: dict) -> Optional[dict]:
     import casadi as ca
     gen = ca.CodeGenerator("stages.c", {"with_header": False})
     for name, f in functions.items():
-        gen.add(ca.Function(name, f.sx_in(), f.call(f.sx_in())))
+        given = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+        gen.add(ca.Function(name, given, f.call(given)))
     source = gen.dump()
     compiler = os.environ.get("CC") or "cc"
     command = [compiler, *FLAGS]

@@ -9,11 +9,15 @@ Whole file: ~15 s on a 2-core x86_64 machine (the numpy reference runs
 for three).
 """
 
+import shutil
+
 import numpy as np
 import pytest
 
 import planner
 import planner.simulate.kernel as simulate_module
+from planner import compiled
+from planner.compiled import compiling
 from planner.export import export_csv, read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.simulate.kernel import integrate
@@ -144,3 +148,24 @@ def test_divergence_is_caught_at_the_same_renormalisation(monkeypatch):
     both(run, monkeypatch)
     assert messages[0] == messages[1]
     assert "diverged before t = 2.5600 s" in messages[0]
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_the_block_compiled_to_c_runs_the_same_doubles(p2p, monkeypatch, tmp_path):
+    """Inside planner.compiled.compiling the blocks run compiled: the whole
+    run (three cases, slack included) is bit for bit the virtual machine's."""
+    monkeypatch.setenv(compiled.CACHE, str(tmp_path))
+    monkeypatch.setattr(compiled, "_failed", None)
+    robot, rows = p2p
+    cases = [Case.of(robot), Case.of(robot, com_offset=(0.01, -0.004, 0.006)),
+             Case.of(robot, lag=0.02, damping=0.05)]
+    plain = simulate_cases(robot, rows, cases)
+    simulate_module._compiled_block.cache_clear()
+    with compiling():
+        fast = simulate_cases(robot, rows, cases)
+    assert simulate_module._compiled_block(simulate_module.BLOCK).class_name() == "External"
+    simulate_module._compiled_block.cache_clear()
+    for a, b in zip(plain, fast):
+        for name in ("p", "tensions", "quaternion", "angular_velocity", "energy"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        assert a.ok == b.ok and a.message == b.message

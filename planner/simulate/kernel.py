@@ -7,6 +7,7 @@ import functools
 
 import numpy as np
 
+from .. import compiled
 from .model import advance
 
 #: Steps whose tension-law constants are computed at once (numpy reference
@@ -150,6 +151,26 @@ def _step_block(n: int):
     return ca.Function(f"sim_block_{n}", [s, c, p], [ca.vertcat(*out)])
 
 
+@functools.lru_cache(maxsize=None)
+def _compiled_block(n: int):
+    """:func:`_step_block` (n) compiled to C (:mod:`planner.compiled`: the
+    same doubles), or None when it cannot be.  A loop over the compiled step
+    (a CasADi ``mapaccum``): it compiles in about 0.3 s, where the unrolled
+    block takes 4 s, and runs 32 steps in 16 us instead of 87 us on the
+    virtual machine (the workplace's 2.0 GHz Xeon)."""
+    import casadi as ca
+    from ..compiled import compile_functions
+    one = _step_block(1)
+    s, c, p = ca.SX.sym("s", _N_STATE), ca.SX.sym("c", 12), ca.SX.sym("p", _N_PARAM)
+    y = one(s, c, p)
+    loop = ca.Function("sim_step_state", [s, c, p], [y[:_N_STATE], y]).mapaccum("sim_steps", n)
+    s, c, p = ca.MX.sym("s", _N_STATE), ca.MX.sym("c", 12 * n), ca.MX.sym("p", _N_PARAM)
+    outputs = loop(s, ca.reshape(c, 12, n), ca.repmat(p, 1, n))[1]
+    name = f"sim_block_{n}"
+    done = compile_functions({name: ca.Function(name, [s, c, p], [ca.vec(outputs)])})
+    return None if done is None else done[name]
+
+
 class Integrator:
     """Velocity Verlet (leapfrog form) with the exponential-map attitude, run
     window by window: the state (G, q, the half-step velocities and the
@@ -289,13 +310,15 @@ def _kernel_steps(model, state, l0, l0_dot, dt, n_sub, step0, out):
     """The steps of :meth:`Integrator.advance` in the compiled CasADi step
     map: as :func:`_reference_steps`, a case at a time over each stretch of
     :data:`RENORM_ROWS` rows (the cases are independent), :data:`BLOCK`
-    steps a call through a :meth:`casadi.Function.buffer` on numpy memory."""
+    steps a call through a :meth:`casadi.Function.buffer` on numpy memory
+    (the blocks compiled to C inside :func:`planner.compiled.compiling`)."""
     rec_x, rec_q, rec_nu, tension_steps = out
     nb, n_steps = len(state), len(l0)
     period = RENORM_ROWS * n_sub           # steps between two renormalisations
     params = kernel_parameters(model, dt)
     state = np.array(state, dtype=float)
-    block = _step_block(BLOCK).buffer()
+    block = ((_compiled_block(BLOCK) if compiled.wanted() else None)
+             or _step_block(BLOCK)).buffer()
     single = _step_block(1).buffer()
     # The first stretch ends at the next renormalisation of the whole run.
     first = period - step0 % period
