@@ -1,6 +1,7 @@
 """Reach map of the Sec. 7 robot on Dask: wall time against workers, and a cross-check.
 
-For each worker count (a fresh local cluster and a fresh cache each time)
+For each worker count (a fresh local cluster, a fresh case cache and an
+empty cache of compiled programs each time, so every run compiles its own)
 the map of problems/p2p_single_sec7.yaml (start at rest at the SEW centre,
 z = -1.2 m) is computed over a square grid; the wall times and the
 speed-up over the first count are printed, and the maps must agree.
@@ -26,6 +27,7 @@ Usage:  python benchmarks/reach.py [--step 0.1] [--extent 2] [--workers 1 2]
 from __future__ import annotations
 
 import argparse
+import glob
 import os
 import platform
 import tempfile
@@ -33,6 +35,7 @@ import time
 
 import numpy as np
 
+from planner import compiled
 from planner.casecache import CaseCache
 from planner.cluster import dask_client
 from planner.motions.path import plan_path
@@ -109,11 +112,15 @@ def main():
           f"{len(planned)} planned, {len(grid.mirrors)} mirror images")
     tables, walls = {}, {}
     for k in args.workers:
-        with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache:
+        with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as built, \
+                CaseCache(tmp) as cache:
+            os.environ[compiled.CACHE] = built          # the workers inherit it
             t0 = time.perf_counter()
             with dask_client(workers=k) as client:
                 rows = run_cases(planned, cache, client, seeded=True)
             walls[k] = time.perf_counter() - t0
+            libraries = len(glob.glob(os.path.join(built, "*.so")))
+            del os.environ[compiled.CACHE]
         tables[k] = reach_table(cases, rows, grid.mirrors)
         seeds = {c.key: rows[c.key].get("seed") for c in planned}
         t = tables[k]
@@ -122,7 +129,7 @@ def main():
               f"{sum(t['reachable'])} reachable of {len(cases)}, "
               f"{walls[k] / len(cases):.2f} s wall per point; per planned point: time median "
               f"{np.median(times):.2f} s, p90 {np.quantile(times, 0.9):.2f} s, max "
-              f"{times[-1]:.1f} s, sum {times.sum():.0f} s; load average "
+              f"{times[-1]:.1f} s, sum {times.sum():.0f} s; {libraries} programs compiled; load average "
               f"{os.getloadavg()[0]:.1f}", flush=True)
     first = args.workers[0]
     for k in args.workers[1:]:
