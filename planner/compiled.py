@@ -20,8 +20,10 @@ when, its program was compiled (``tests/test_compiled.py``).
 Libraries are kept on disk under :func:`cache_dir`, named by the SHA-256 of
 their C source and of the compiler command; each is written to a temporary
 name and renamed, so processes that compile the same source at once (two
-Dask workers) never load a half-written one.  Without a working compiler
-(``$CC``, else ``cc``), or when the cache cannot be written, the functions
+Dask workers) never load a half-written one.  A library is loaded only from
+a folder of this user's that no one else may write in (a library loaded
+runs as this process).  Without a working compiler (``$CC``, else ``cc``),
+or when the cache cannot be written or is not private, the functions
 stay on the virtual machine (logged once per process); ``PLANNER_COMPILE=0``
 turns compiling off.
 """
@@ -121,11 +123,12 @@ def compile_functions(functions: dict) -> Optional[dict]:
 
 def _built(source: str, command: list, library: Path) -> Path:
     """``library``, compiled from ``source`` unless it is there already."""
+    library.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+    _private(library.parent)
     if library.is_file():
         return library
     if shutil.which(command[0]) is None:
         raise OSError(f"no C compiler {command[0]!r} on PATH")
-    library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as tmp:
         c_file, so_file = Path(tmp) / "stages.c", Path(tmp) / "stages.so"
         c_file.write_text(source)
@@ -136,3 +139,14 @@ def _built(source: str, command: list, library: Path) -> Path:
                                f"{(run.stderr or run.stdout).strip()[:200]}")
         os.replace(so_file, library)
     return library
+
+
+def _private(folder: Path) -> None:
+    """Raise OSError unless ``folder`` is this user's and no one else may
+    write in it: a library loaded from it runs as this process."""
+    info = folder.stat()
+    if hasattr(os, "getuid") and info.st_uid != os.getuid():
+        raise OSError(f"the cache {folder} belongs to another user")
+    if info.st_mode & 0o022:
+        raise OSError(f"others may write in the cache {folder} "
+                      f"(mode {info.st_mode & 0o777:o})")

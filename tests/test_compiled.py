@@ -113,16 +113,21 @@ def test_a_stored_library_is_loaded_without_a_compiler(monkeypatch, tmp_path):
     assert again is not None and float(again["sq"]([3.0, 1.0])[0]) == 9.0
 
 
-@pytest.mark.parametrize("how", ["no compiler", "compiler fails", "cache unwritable"])
+@pytest.mark.parametrize("how", ["no compiler", "compiler fails", "cache unwritable",
+                                 "cache writable by others"])
 def test_without_a_working_compiler_the_functions_stay_as_they_are(how, monkeypatch,
                                                                     tmp_path, caplog, sec7):
     if how == "no compiler":
         monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
     elif how == "compiler fails":
         monkeypatch.setenv("CC", shutil.which("false") or "false")
-    else:
+    elif how == "cache unwritable":
         (tmp_path / "file").write_text("")
         monkeypatch.setenv(compiled.CACHE, str(tmp_path / "file" / "compiled"))
+    else:
+        (tmp_path / "shared").mkdir()
+        (tmp_path / "shared").chmod(0o777)
+        monkeypatch.setenv(compiled.CACHE, str(tmp_path / "shared"))
     with compiling():
         assert compiled.wanted()
         assert compile_functions(square()) is None
