@@ -22,7 +22,8 @@ their C source and of the compiler command; each is written to a temporary
 name and renamed, so processes that compile the same source at once (two
 Dask workers) never load a half-written one.  A library is loaded only from
 a folder of this user's that no one else may write in (a library loaded
-runs as this process).  Without a working compiler (``$CC``, else ``cc``),
+runs as this process); past :data:`CACHE_BYTES` the libraries used longest
+ago are removed.  Without a working compiler (``$CC``, else ``cc``),
 or when the cache cannot be written or is not private, the functions
 stay on the virtual machine (logged once per process); ``PLANNER_COMPILE=0``
 turns compiling off.
@@ -52,6 +53,9 @@ FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
 COMPILE_AFTER = 3
 #: Seconds a compilation may take.
 TIMEOUT = 300.0
+#: Bytes the cache may hold (about 3,500 libraries of a point-to-point
+#: program); past it the libraries used longest ago are removed.
+CACHE_BYTES = 256 * 2**20
 
 _log = logging.getLogger(__name__)
 _depth = 0
@@ -126,6 +130,8 @@ def _built(source: str, command: list, library: Path) -> Path:
     library.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
     _private(library.parent)
     if library.is_file():
+        with contextlib.suppress(OSError):
+            os.utime(library)                       # used now: pruned last
         return library
     if shutil.which(command[0]) is None:
         raise OSError(f"no C compiler {command[0]!r} on PATH")
@@ -138,7 +144,27 @@ def _built(source: str, command: list, library: Path) -> Path:
             raise RuntimeError(f"{command[0]} exited {run.returncode}: "
                                f"{(run.stderr or run.stdout).strip()[:200]}")
         os.replace(so_file, library)
+    _prune(library.parent, library)
     return library
+
+
+def _prune(folder: Path, keep: Path) -> None:
+    """Remove the libraries of ``folder`` used longest ago (by modification
+    time) until they hold at most :data:`CACHE_BYTES`, ``keep`` aside.  A
+    process that has loaded a library removed here keeps running it."""
+    files = []
+    for path in folder.glob("*.so"):
+        with contextlib.suppress(OSError):
+            info = path.stat()
+            files.append((info.st_mtime_ns, info.st_size, path))
+    total = sum(size for _, size, _ in files)
+    for _, size, path in sorted(files):
+        if total <= CACHE_BYTES:
+            break
+        if path != keep:
+            with contextlib.suppress(OSError):
+                path.unlink()
+            total -= size
 
 
 def _private(folder: Path) -> None:

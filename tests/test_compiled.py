@@ -2,6 +2,7 @@
 virtual machine, compiled only when asked, cached on disk, and a plain
 fallback when there is no compiler."""
 
+import os
 import shutil
 
 import casadi as ca
@@ -111,6 +112,30 @@ def test_a_stored_library_is_loaded_without_a_compiler(monkeypatch, tmp_path):
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))      # no cc to be found
     again = compile_functions(square())
     assert again is not None and float(again["sq"]([3.0, 1.0])[0]) == 9.0
+
+
+def cube():
+    x = ca.SX.sym("x", 2)
+    return {"cube": ca.Function("cube", [x], [x * x * x])}
+
+
+@needs_cc
+def test_the_cache_keeps_its_size_by_removing_the_libraries_used_longest_ago(
+        monkeypatch, tmp_path):
+    folder = tmp_path / "compiled"
+    compile_functions(square())
+    (first,) = folder.glob("*.so")
+    monkeypatch.setattr(compiled, "CACHE_BYTES", first.stat().st_size + 1)
+    os.utime(first, (1e9, 1e9))                      # used long ago
+    compile_functions(cube())
+    (second,) = folder.glob("*.so")
+    assert second != first
+    os.utime(second, (1e9, 1e9))
+    assert compile_functions(cube()) is not None     # loaded from the cache: used now
+    assert second.stat().st_mtime > 1e9
+    again = compile_functions(square())              # compiled anew; the cube removed
+    assert again is not None and float(again["sq"]([3.0, 1.0])[0]) == 9.0
+    assert list(folder.glob("*.so")) == [first]
 
 
 @pytest.mark.parametrize("how", ["no compiler", "compiler fails", "cache unwritable",
