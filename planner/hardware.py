@@ -27,6 +27,10 @@ DEFAULT_DAMPING = 0.05
 #: Relative asymmetry |I - I^T| / max|I| up to which a 3x3 inertia counts as
 #: symmetric (numbers typed to 6 significant digits pass).
 INERTIA_SYMMETRY_TOL = 1e-6
+#: How a drive may interpolate between the rows of the CSV: ``cubic``, the
+#: cubic Hermite through (theta, omega) of each row pair; ``linear``, straight
+#: lines between the theta of successive rows.
+PLAYBACKS = ("cubic", "linear")
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,9 @@ class Winch:
         Motor turns per drum turn.
     max_speed, max_acceleration, max_jerk : float or None
         Limits at the motor, rad/s, rad/s^2, rad/s^3; None for no limit.
+    playback : str
+        How the drive interpolates between the CSV's rows, one of
+        :data:`PLAYBACKS` (default ``cubic``).
     """
 
     drum_radius: float
@@ -78,6 +85,12 @@ class Winch:
     max_speed: Optional[float] = None
     max_acceleration: Optional[float] = None
     max_jerk: Optional[float] = None
+    playback: str = "cubic"
+
+    def __post_init__(self):
+        if self.playback not in PLAYBACKS:
+            raise InputError(("robot", "winch", "playback"),
+                             f"must be one of {', '.join(PLAYBACKS)}", self.playback)
 
     @property
     def effective_radius(self) -> float:

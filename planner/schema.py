@@ -165,6 +165,8 @@ class WinchSpec(Spec):
     max_speed: Optional[Annotated[float, Field(gt=0, le=MAX_MOTOR_SPEED)]] = None
     max_acceleration: Optional[Annotated[float, Field(gt=0, le=MAX_MOTOR_ACCELERATION)]] = None
     max_jerk: Optional[Annotated[float, Field(gt=0, le=MAX_MOTOR_JERK)]] = None
+    #: How the drive interpolates between the CSV's rows (planner.hardware.PLAYBACKS).
+    playback: Literal["cubic", "linear"] = "cubic"
 
 
 #: Tags of the forms a key may take (one number or six; three principal
