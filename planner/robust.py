@@ -45,7 +45,7 @@ BATCH = 8
 def _case(robot, draw: dict) -> Case:
     return Case.of(robot, com_offset=draw["com_offset"], stiffness=draw["stiffness"],
                    length_error=draw["length_error"], lag=draw["lag"] or None,
-                   mass=draw["mass"])
+                   mass=draw["mass"], damping=draw.get("damping"))
 
 
 def simulate_draws(robot, rows, draws) -> list:

@@ -39,6 +39,8 @@ MAX_GRAVITY = 1e3
 MAX_TENSION = 1e9
 #: Largest damping ratio.
 MAX_DAMPING = 100.0
+#: Largest damping ratio of an ``uncertainty.damping`` range (critical damping).
+MAX_DAMPING_RATIO = 1.0
 #: Gear ratio, motor turns per drum turn: [MIN_GEAR_RATIO, MAX_GEAR_RATIO].
 MIN_GEAR_RATIO = 1e-3
 MAX_GEAR_RATIO = 1e6
@@ -434,6 +436,16 @@ class UncertaintySpec(Spec):
     length_error: Annotated[float, Field(ge=0, le=1.0)] = 0.0
     stiffness: Annotated[float, Field(ge=0, lt=1)] = 0.0
     winch_lag: Annotated[float, Field(ge=0, le=10.0)] = 0.0
+    #: [lo, hi] of the damping ratio (default: 0 to 4 x robot.elasticity.damping).
+    damping: Optional[Annotated[list[Annotated[float, Field(ge=0, le=MAX_DAMPING_RATIO)]],
+                                Field(min_length=2, max_length=2)]] = None
+
+    @field_validator("damping")
+    @classmethod
+    def _damping_ordered(cls, rng):
+        if rng is not None and rng[0] > rng[1]:
+            raise ValueError("must be [lo, hi] with lo <= hi (damping ratios)")
+        return rng
 
 
 class OutputSpec(Spec):
