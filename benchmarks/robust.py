@@ -9,7 +9,7 @@ EA +-30 %, winch lag up to 5 ms):
   elastic robot;
 - *robust*: what ``planner plan`` does with the block: tension bounds over
   the mass and CoM errors, the worst corners of the elastic errors in the
-  gate, the jerk lowered while one goes slack.
+  gate, the smoothing kernel widened while one goes slack.
 
 Each plan is certified (``planner.robust.certify``, seed 1, two local Dask
 workers) over the set.  ``--scaling`` also times one certificate of the
@@ -69,7 +69,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"# machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
           f"Python {platform.python_version()}\n")
-    print("| example | plan | duration (s) | planned in (s) | jerk limit kept | runs | slack runs "
+    print("| example | plan | duration (s) | planned in (s) | kernel widened | runs | slack runs "
           "| P(slack) 95 % bound | min tension min / p01 (N) | tracking p99 (mm) "
           "| tilt p99 (deg) | certified in (s) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
@@ -83,7 +83,7 @@ def main() -> None:
                 continue
             if robust and name.startswith("p2p"):
                 robust_p2p = (prob, rows)
-            keep = res.details.get("smoothing_backoff", {}).get("jerk_fraction_kept", 1.0)
+            keep = res.details.get("smoothing_backoff", {}).get("smoothing_factor", 1.0)
             cert, cwall = certified(prob, rows, runs)
             print(f"| {name} | {'robust' if robust else 'nominal'} | {res.trajectory.duration:.3f} "
                   f"| {wall:.1f} | {keep:.3g} | {cert.runs} | {cert.slack_runs} "

@@ -20,7 +20,12 @@ is not fed forward; its change from the home pose tilts the platform
 slightly (measured by ``planner simulate``).
 
 The cables' damping (Kelvin-Voigt, T = (EA / L0)(s + beta s')) is fed
-forward too: the commanded stretch is e - beta e' (:func:`command`).
+forward too: the commanded stretch is e - beta e' (:func:`command`), with
+beta of the least ratio of the range the damping is known to lie in
+(:func:`feedforward_damping`, :func:`planner.uncertainty.damping_range`);
+on a robot whose ratio is elsewhere in it the tension is off by
+(beta_real - beta_ff) tau', which :func:`planner.gate.elastic_gate` plays
+and the smoothing back-off of :func:`planner.solve.solve` starves.
 
 Rates of the stretch: with tau' from :func:`tension_rates`,
 e' = (rho' tau (EA + tau) + rho EA tau') / (EA + tau)^2.  The higher
@@ -37,6 +42,7 @@ import math
 import numpy as np
 
 from .kinetostatics import as_points, state_components
+from .uncertainty import damping_range
 from .winch import cable_rates
 
 #: Complex-step size for the exact directional derivatives of the tensions.
@@ -169,6 +175,19 @@ def damping_time(robot, ea=None, damping=None) -> float:
     return 2.0 * zeta / axial_frequency(robot, ea=ea)
 
 
+def feedforward_damping(robot) -> float:
+    """The damping ratio whose damper share the command feeds forward: the
+    least of :func:`planner.uncertainty.damping_range`.
+
+    On a robot of ratio zeta the command is off by (beta(zeta) - beta_ff)
+    tau' (docs/theory.md), which rings the cable modes.  Fed for the least
+    ratio, the error meets the robot's own damping, which grows with it:
+    measured on p2p_single_sec7 over zeta in [0, 0.2], smoothed over 3.4
+    times the default kernel, the smallest tension varies by 13 mN fed for
+    0, and by 0.45 N fed for the middle of the range (docs/simulation.md)."""
+    return float(damping_range(robot)[0])
+
+
 def smoothing_width(robot) -> float:
     """Width of the triangular smoothing kernel, s: two periods of the bounce
     mode at home, 2 x 2 pi / omega_ax (see :mod:`planner.smoothing`)."""
@@ -194,7 +213,7 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     Cable i pulls tau_i while the platform follows the plan when its
     unstretched length is L0_i = L - s_i with s_i + beta s_i' = e_i (the
     Kelvin-Voigt law T = (EA / L0)(s + beta s'), beta =
-    :func:`damping_time`), i.e. to first order in beta (the next term,
+    :func:`damping_time` of :func:`feedforward_damping`), i.e. to first order in beta (the next term,
     beta^2 e'', is below 1e-7 m here) s_i = e_i - beta e_i'.  The drum of
     pair k pays out the pair's geometric length less the mean of its two
     cables: l_k = rho_k - (e_k - beta e_k'), e_k = (e_i + e_j) / 2.  With an
@@ -227,7 +246,7 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     rho, rho_d, rho_dd, rho_ddd = cable_rates(robot, p, v, pdd, jerk)
     tau = robot.cable_tensions(p, pdd) if tau is None else np.asarray(tau, dtype=float)
     tau_d = tension_rates(robot, p, v, pdd, jerk)
-    beta = damping_time(robot)
+    beta = damping_time(robot, damping=feedforward_damping(robot))
     e = [pair_mean(stretch(robot, rho, tau)),
          pair_mean(stretch_rate(robot, rho, rho_d, tau, tau_d))]
     for _ in range(3):

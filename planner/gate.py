@@ -10,6 +10,12 @@ inertia and CoM offset) and refuses them when
   (:data:`TENSION_FRACTION`), at any integration step, or
 - the platform strays from the plan by more than :data:`TRACKING_TOLERANCE`.
 
+The damping ratio of a real cable is known only to lie in a range
+(:func:`planner.uncertainty.damping_range`: ``uncertainty.damping``, by
+default 0 to 4 times the nominal ratio), so the columns are also played at
+:data:`DAMPING_POINTS` ratios spread over it (:func:`damping_cases`), and
+every one must keep every tension above the same threshold.
+
 With an uncertainty set on the robot (:attr:`planner.Robot.uncertainty`)
 whose errors the rigid bounds cannot see (stiffness, cable lengths, winch
 lag; the mass too, which detunes the stretch compensation), the columns
@@ -32,14 +38,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .elastic import winch_lead
+from .elastic import feedforward_damping, winch_lead
 from .simulate import Case, array_source, csv_source, simulate_stream
+from .uncertainty import damping_range
 
 #: Smallest simulated tension accepted, as a fraction of tau_min.
 TENSION_FRACTION = 0.5
 
 #: Largest simulated |p_sim - p_plan| accepted, m.
 TRACKING_TOLERANCE = 0.002
+
+#: Damping ratios played over the range, evenly spaced, ends included.
+DAMPING_POINTS = 5
 
 
 @dataclass
@@ -58,8 +68,14 @@ class GateResult:
         ``max_tracking_error`` {``value`` m, ``time`` s}, ``max_tilt_deg``,
         ``slack_events`` (tension 0), ``low_tension_events`` (below the
         threshold), ``tension_threshold`` N, ``tracking_tolerance`` m,
-        ``model`` (the parameters), ``dt`` s; with worst cases of an
-        uncertainty set, ``scenarios``: per case its ``model``, ``ok``,
+        ``model`` (the parameters), ``dt`` s, ``damping_range`` [lo, hi]
+        (the damping ratios proven), ``damping_feedforward`` (the ratio the
+        command feeds forward), ``feedforward_min_tension`` (the smallest
+        tension of the nominal robot at that ratio, {``value``, ``cable``,
+        ``time``}), ``playback`` (the drive's interpolation);
+        ``scenarios``, the damping range's cases (:func:`damping_cases`)
+        and the worst cases of an uncertainty set: per case its ``model``,
+        ``damping``, ``ok``,
         ``min_tension``, ``max_tracking_error`` m and ``max_tilt_deg``.
     """
 
@@ -115,6 +131,22 @@ def elastic_gate(robot, rows) -> GateResult:
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return result
+
+
+def damping_cases(robot) -> list:
+    """The nominal robot at :data:`DAMPING_POINTS` damping ratios evenly
+    spread over :func:`planner.uncertainty.damping_range` (ends included),
+    less the nominal ratio, which the nominal run plays.
+
+    Returns
+    -------
+    list of planner.simulate.Case
+    """
+    lo, hi = damping_range(robot)
+    nominal = float(robot.elasticity.damping)
+    lead = winch_lead(robot) or None
+    zetas = sorted({float(z) for z in np.linspace(lo, hi, DAMPING_POINTS)} - {nominal})
+    return [Case.of(robot, damping=z, lag=lead) for z in zetas]
 
 
 def scenarios(robot) -> list:
@@ -179,8 +211,13 @@ def _judge(robot, rows) -> GateResult:
     # an uncertain lag); the worst corners, if any, run in the same batch
     nominal = Case.of(robot, lag=winch_lead(robot) or None)
     source = rows if callable(rows) else array_source(rows)
-    res, *worst = simulate_stream(robot, source, [nominal] + scenarios(robot),
+    ranged = damping_cases(robot)
+    res, *worst = simulate_stream(robot, source, [nominal] + ranged + scenarios(robot),
                                   tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
+    # the run whose damping the command feeds forward exactly: what it
+    # loses is the smoothing's and the playback's, not the damping's
+    fed = feedforward_damping(robot)
+    exact = next((r for r in [res] + worst[:len(ranged)] if r.case.damping == fed), res)
     lowest = _lowest(res)
     error_time = res.figures["max_error_time"]
     low = res.slack
@@ -196,10 +233,15 @@ def _judge(robot, rows) -> GateResult:
         "tracking_tolerance": TRACKING_TOLERANCE,
         "model": res.case.describe(),
         "dt": res.settings["dt"],
+        "damping_range": list(damping_range(robot)),
+        "damping_feedforward": fed,
+        "feedforward_min_tension": _lowest(exact),
+        "playback": robot.winch.playback if robot.winch is not None else None,
     }
     if worst:
         summary["scenarios"] = [
-            {"model": r.case.describe(), "ok": not r.slack, "min_tension": _lowest(r),
+            {"model": r.case.describe(), "damping": float(r.case.damping), "ok": not r.slack,
+             "min_tension": _lowest(r),
              "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
             for r in worst]
     if low:
@@ -215,7 +257,8 @@ def _judge(robot, rows) -> GateResult:
     elif failed:
         r = min(failed, key=lambda r: r.figures["min_tension"])
         first = r.slack[0]
-        message = (f"elastic simulation, worst case of the uncertainty ({r.case.describe()}): "
+        message = (f"elastic simulation, worst case of the damping range and the uncertainty "
+                   f"({r.case.describe()}): "
                    f"cable {first.cable}'s tension drops to {_tension_at(r, first.cable, first.start):.3g} N "
                    f"at t = {first.start:.4f} s, below half of tau_min ({threshold:g} N) "
                    f"({len(failed)} of {len(worst)} worst cases fail)")
@@ -226,8 +269,9 @@ def _judge(robot, rows) -> GateResult:
                    f"tilt at most {np.degrees(res.max_tilt):.3g} deg")
         if worst:
             low_w = min(_lowest(r)["value"] for r in worst)
-            message += (f"; its {len(worst)} worst cases of the uncertainty keep every tension "
-                        f"above {low_w:.3g} N")
+            lo, hi = damping_range(robot)
+            message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}, and "
+                        f"the uncertainty set) keep every tension above {low_w:.3g} N")
     return GateResult(summary["ok"], message, summary)
 
 

@@ -36,6 +36,7 @@ import numpy as np
 from .cluster import dask_client
 from .plots.common import finish, new_figure
 from .simulate import Case, simulate_cases
+from .simulate.rows import RowError
 from .uncertainty import Uncertainty
 
 #: Runs simulated together in one task (one vectorised batch).
@@ -55,10 +56,13 @@ def simulate_draws(robot, rows, draws) -> list:
 
     A draw that cannot even start (no static equilibrium holds the platform
     at rest, or a cable's unstretched length reaches zero) counts as slack,
-    with tension 0 and the simulator's reason as its note.
+    with tension 0 and the simulator's reason as its note; rows that the
+    simulation refuses (:class:`planner.simulate.rows.RowError`) raise.
     """
     try:
         results = simulate_cases(robot, rows, [_case(robot, d) for d in draws])
+    except RowError:
+        raise                               # the CSV is bad, not the draw
     except ValueError as exc:
         if len(draws) == 1:
             return [{"run": draws[0]["run"], "slack": True, "min_tension": 0.0,

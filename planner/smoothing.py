@@ -35,13 +35,33 @@ What the convolution keeps and changes:
   averaged over the window, so the rigid tension margin can shrink a little
   where the motion rides tau_min: :func:`planner.solve.solve` verifies the
   smoothed motion and re-plans with a tension back-off when it must;
-- a rest-to-rest target reached with zero velocity is reached by the
-  smoothed motion within a fraction of a millimetre (reported by solve).
+- a stop (``base.stop_times``: a target reached with zero velocity but
+  not zero acceleration, a path's turn or rest) is moved.  With the base
+  p(t0 + u) = p0 + a u^2 / 2 + j_+- u^3 / 6 about a stop at t0 (the jerk
+  may jump there), and the kernel symmetric about its centre h with second
+  moment h^2 / 6,
+
+      p_s(t0 + h + tau) = p0 + a (tau^2 + h^2 / 6) / 2 + O(j h^3),
+      v_s(t0 + h + tau) = a tau + (j_+ + j_-) (h^2 / 24) + O(j tau^2),
+
+  so the smoothed motion passes the stop a h^2 / 12 away (1.2 mm for
+  a = 90 m/s^2, h = 12.6 ms), and where the jerk jumps not quite at rest.
+
+:class:`StopCorrection` puts each stop back: a C4 correction c(t), zero
+with its first four derivatives at both ends, that adds
+c(t_k) = p(t0_k) - p_s(t_k) and c'(t_k) = v(t0_k) - v_s(t_k) at each
+t_k = t0_k + h.  Between two consecutive knots (0, the t_k, the end) it is
+the degree-9 Hermite interpolant of those values and slopes with zero
+second to fourth derivatives at the knots (:data:`STEP`, :data:`SLOPE`),
+so the corrected motion keeps a continuous snap, and over knots a second
+or more apart its acceleration is a few mm/s^2 (the tensions move by the
+mass times it, and by the change of position, at most the stop's shift).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from .trajectory import Samples, Trajectory, times
 
@@ -51,6 +71,89 @@ NODES = 8
 #: of each, so the memory of an evaluation does not grow with its samples.
 CHUNK = 16384
 
+#: The C4 smoothstep x^5 (126 - 420 x + 540 x^2 - 315 x^3 + 70 x^4) on
+#: [0, 1], coefficients of x^0 .. x^9: 0 at 0, 1 at 1, its derivatives one
+#: to four zero at both ends.
+STEP = np.polynomial.Polynomial([0, 0, 0, 0, 0, 126, -420, 540, -315, 70])
+#: x (1 - x)^5 (1 + 5 x + 15 x^2 + 35 x^3) on [0, 1]: slope 1 at 0, value
+#: and the other derivatives up to the fourth zero at both ends.
+SLOPE = (np.polynomial.Polynomial([0, 1]) * np.polynomial.Polynomial([1, -1]) ** 5
+         * np.polynomial.Polynomial([1, 5, 15, 35]))
+
+
+class StopCorrection:
+    """The C4 correction that puts the smoothed motion's stops back.
+
+    Each stop's correction lives between the midpoints to its neighbours
+    (the stops before and after it, or the motion's ends): it rises from
+    zero to ``values[k]``, with slope ``slopes[k]``, at the stop and falls
+    back to zero, so the middle of every leg is left as the convolution
+    made it.
+
+    Parameters
+    ----------
+    times : array_like, shape (S,)
+        The stops t_k, s, increasing inside (0, ``duration``) (S >= 0).
+    values : array_like, shape (S, 3)
+        c(t_k), m.
+    slopes : array_like, shape (S, 3)
+        c'(t_k), m/s.
+    duration : float
+        The motion's end, s: c is zero outside [0, duration].
+
+    Attributes
+    ----------
+    times : ndarray, shape (S,)
+    values, slopes : ndarray, shape (S, 3)
+    knots : ndarray, shape (2 S + 3,)
+        0, then the midpoints and the stops in turn, then ``duration``.
+
+    Raises
+    ------
+    ValueError
+        When the stops do not increase inside (0, duration) or do not match
+        the values and slopes.
+
+    Notes
+    -----
+    On a half-leg [t_a, t_b] of width w, x = (t - t_a) / w, with c_a, c'_a,
+    c_b, c'_b the values and slopes at its ends (zero at a midpoint or end),
+    c = c_a + (c_b - c_a) STEP(x) + w (c'_a SLOPE(x) - c'_b SLOPE(1 - x)):
+    the degree-9 Hermite interpolant with zero second to fourth derivatives
+    at both ends.
+    """
+
+    def __init__(self, times, values, slopes, duration: float):
+        self.times = np.asarray(times, dtype=float).reshape(-1)
+        self.values, self.slopes = (np.asarray(x, dtype=float).reshape(-1, 3)
+                                    for x in (values, slopes))
+        edges = np.concatenate([[0.0], self.times, [float(duration)]])
+        if np.any(np.diff(edges) <= 0) or not len(self.values) == len(self.slopes) \
+                == len(self.times):
+            raise ValueError(f"the stops must increase inside (0, {duration}) s, each with a "
+                             f"value and a slope: times {self.times}, values of shape "
+                             f"{self.values.shape}, slopes of shape {self.slopes.shape}")
+        self.knots = np.empty(2 * len(edges) - 1)
+        self.knots[0::2], self.knots[1::2] = edges, 0.5 * (edges[1:] + edges[:-1])
+        self._c, self._d = np.zeros((len(self.knots), 3)), np.zeros((len(self.knots), 3))
+        self._c[2:-1:2], self._d[2:-1:2] = self.values, self.slopes
+
+    def __call__(self, t) -> tuple:
+        """c, c', c'' and c''' at the times ``t`` (s, shape (N,)), each (N, 3),
+        in m, m/s, m/s^2, m/s^3; zero outside [0, duration]."""
+        t = np.asarray(t, dtype=float)
+        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
+        w = (self.knots[k + 1] - self.knots[k])[:, None]
+        x = np.clip((t - self.knots[k])[:, None] / w, 0.0, 1.0)
+        c0, c1 = self._c[k], self._c[k + 1]
+        d0, d1 = w * self._d[k], w * self._d[k + 1]
+        out = [c0 + (c1 - c0) * STEP(x) + d0 * SLOPE(x) - d1 * SLOPE(1.0 - x)]
+        for order in (1, 2, 3):
+            step, slope = STEP.deriv(order), SLOPE.deriv(order)
+            out.append(((c1 - c0) * step(x) + d0 * slope(x)
+                        - (-1) ** order * d1 * slope(1.0 - x)) / w ** order)
+        return tuple(out)
+
 
 class Smoothed(Trajectory):
     """A trajectory convolved with the triangular kernel of width ``2 h``.
@@ -58,7 +161,8 @@ class Smoothed(Trajectory):
     Parameters
     ----------
     base : Trajectory
-        At rest at both ends.
+        At rest at both ends; its ``stop_times`` t0_k are kept: the smoothed
+        motion is at p(t0_k) with velocity v(t0_k) at t0_k + h.
     width : float
         Kernel width w = 2 h, s (> 0).
 
@@ -67,6 +171,11 @@ class Smoothed(Trajectory):
     base : Trajectory
     half : float
         h, s.
+    stop_times : ndarray, shape (S,)
+        The base's stop times + h, s.
+    correction : StopCorrection
+        Added to the convolution; its ``values`` (S, 3) are how far the
+        convolution alone moved each stop, m.
 
     Notes
     -----
@@ -101,6 +210,13 @@ class Smoothed(Trajectory):
         # a_s, j_s: second differences of p and v at lags 0, h, 2h.
         self._second = np.concatenate([np.zeros(2 * NODES), [1.0, -2.0, 1.0]]) / (h * h)
         self._kept = None
+        stops = np.asarray(base.stop_times, dtype=float).reshape(-1)
+        self.stop_times = np.array([self._slowest(t0 + h) for t0 in stops])
+        values = slopes = np.zeros((0, 3))
+        if len(stops):
+            there, (p, v, _, _) = base.evaluate(stops), self._convolved(self.stop_times)
+            values, slopes = there.p - p, there.v - v
+        self.correction = StopCorrection(self.stop_times, values, slopes, base.duration + 2 * h)
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
 
     def evaluate(self, t) -> Samples:
@@ -128,13 +244,23 @@ class Smoothed(Trajectory):
         return s
 
     def _evaluate_smoothed(self, t):
-        parts = [self._smoothed_chunk(t[k:k + CHUNK]) for k in range(0, max(len(t), 1), CHUNK)]
-        return tuple(np.concatenate(c) for c in zip(*parts))
+        parts = [self._convolved(t[k:k + CHUNK]) for k in range(0, max(len(t), 1), CHUNK)]
+        return tuple(np.concatenate(c) + d for c, d in zip(zip(*parts), self.correction(t)))
 
-    def _smoothed_chunk(self, t):
-        """p, v, a, j at the times ``t`` (each (n, 3)); the base positions are
-        evaluated at n x (2 NODES + 3) lagged times at once, its velocities
-        at the last three lags (0, h, 2h) only."""
+    def _slowest(self, centre: float) -> float:
+        """The time within h / 2 of ``centre`` (s) where the convolution's speed
+        is least, s (to 1e-9 s)."""
+        h = self.half
+        found = minimize_scalar(lambda t: float(np.sum(self._convolved(np.array([t]))[1] ** 2)),
+                                bounds=(centre - h / 2, centre + h / 2), method="bounded",
+                                options={"xatol": 1e-9})
+        return float(found.x)
+
+    def _convolved(self, t):
+        """The convolution's p, v, a, j at the times ``t`` (each (n, 3)), without
+        the correction; the base positions are evaluated at n x (2 NODES + 3)
+        lagged times at once, its velocities at the last three lags (0, h, 2h)
+        only."""
         n, quad = len(t), 2 * NODES
         lagged = t[:, None] - self._lag[None, :]
         ends = self.base.evaluate(lagged[:, quad:].reshape(-1))

@@ -40,9 +40,14 @@ SHIFT_RATE = 250.0
 #: motion loses a margin.
 SMOOTHING_ATTEMPTS = 4
 
-#: The same when the elastic gate also plays an uncertainty set's worst
-#: cases (each failure lowers the winch jerk limit).
-ROBUST_ATTEMPTS = 7
+#: The same when the elastic gate plays the plan (over the damping range and
+#: an uncertainty set's worst cases: each failure there widens the kernel).
+ROBUST_ATTEMPTS = 10
+
+#: Each worst case that goes slack widens the smoothing kernel by this factor...
+SMOOTHING_GROWTH = 1.5
+#: ... up to this many times :func:`planner.elastic.smoothing_width`.
+MAX_SMOOTHING = 8.0
 
 
 def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> Result:
@@ -103,22 +108,24 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     """
     plan = _planner(problem, seed)
     robot, rate = problem.robot, problem.output.rate
-    backoff, restart = Backoff(), None
-    attempts = ROBUST_ATTEMPTS if simulate and scenarios(robot) else SMOOTHING_ATTEMPTS
+    backoff, restart, planned_for = Backoff(), None, None
+    attempts = ROBUST_ATTEMPTS if simulate else SMOOTHING_ATTEMPTS
     for attempt in range(attempts):
-        planning = backoff.apply(robot)
-        warm = {k: v for k, v in (("seed", seed), ("restart", restart)) if v is not None}
-        result = plan(planning, problem.motion, rate, progress, **warm)
-        planned, seed = result.seed, result.seed or seed    # a re-plan starts from it
-        restart = result.restart or restart
-        if problem.output.lead_in and result.success:
-            result = with_lead_in(planning, result, rate)
-        if not result.success:
-            if attempt:
-                result.message += f" (planned with {backoff.describe()}, to keep the margins " \
-                                  "after smoothing)"
-            return result
-        smoothed, gate = _playable_and_gated(robot, result, rate, simulate)
+        if backoff.planning() != planned_for:     # a wider kernel alone needs no new plan
+            planning, planned_for = backoff.apply(robot), backoff.planning()
+            warm = {k: v for k, v in (("seed", seed), ("restart", restart)) if v is not None}
+            result = plan(planning, problem.motion, rate, progress, **warm)
+            planned, seed = result.seed, result.seed or seed    # a re-plan starts from it
+            restart = result.restart or restart
+            if problem.output.lead_in and result.success:
+                result = with_lead_in(planning, result, rate)
+            if not result.success:
+                if attempt:
+                    result.message += f" (planned with {backoff.describe()}, to keep the " \
+                                      "margins after smoothing)"
+                return result
+        smoothed, gate = _playable_and_gated(robot, result, rate, simulate,
+                                             backoff.smoothing * smoothing_width(robot))
         smoothed.seed = planned
         if attempt:
             smoothed.details["smoothing_backoff"] = backoff.to_dict()
@@ -146,11 +153,11 @@ def _planner(problem, seed):
     return plan
 
 
-def _playable_and_gated(robot, result, rate, simulate):
-    """The smoothed plan (:func:`playable`) and, when it holds on the rigid
-    model, ``simulate`` is set and the robot has a winch, its elastic gate
-    (else None)."""
-    smoothed = playable(robot, result, rate)
+def _playable_and_gated(robot, result, rate, simulate, width):
+    """The plan smoothed over ``width`` s (:func:`playable`) and, when it
+    holds on the rigid model, ``simulate`` is set and the robot has a winch,
+    its elastic gate (else None)."""
+    smoothed = playable(robot, result, rate, width)
     if smoothed.success and simulate and robot.winch is not None:
         return _gated(robot, smoothed, rate)
     return smoothed, None
@@ -160,7 +167,8 @@ def _playable_and_gated(robot, result, rate, simulate):
 class Backoff:
     """How much a plan is tightened so that its smoothed motion keeps the
     limits: tau_min raised (and tau_max lowered) by ``tension`` N, the winch
-    limits scaled by 1 - ``winch``.
+    limits scaled by 1 - ``winch``, the smoothing kernel ``smoothing`` times
+    as wide as :func:`planner.elastic.smoothing_width`.
 
     Attributes
     ----------
@@ -168,84 +176,109 @@ class Backoff:
         N.
     winch : float
         Fraction of each winch limit, in [0, 0.5].
-    jerk : float
-        Fraction of the winch jerk limit kept on top of that, in (0, 1]: the
-        answer to a worst case of the uncertainty going slack, whose tension
-        error grows with the tension's second derivative, i.e. with the jerk
-        of the smoothed motion (see :func:`planner.gate.scenarios`).
+    smoothing : float
+        Width of the smoothing kernel over the default one, in [1,
+        :data:`MAX_SMOOTHING`]: the answer to a case of the damping range or
+        of the uncertainty going slack while the nominal robot holds.  Their
+        tension errors (beta_real - beta_ff) tau' and (m'/m - EA'/EA) tau
+        ring the platform's cable modes with what the tensions hold at those
+        frequencies; a box of width h passes sin(omega h / 2) / (omega h /
+        2) of it, so a wider kernel starves the lower modes too.  Every
+        problem has it, with or without winch limits.
     """
 
     tension: float = 0.0
     winch: float = 0.0
-    jerk: float = 1.0
+    smoothing: float = 1.0
+
+    def planning(self) -> tuple:
+        """What the planner sees of the back-off: (tension, winch)."""
+        return (self.tension, self.winch)
 
     def apply(self, robot):
         """``robot`` itself, or a copy with the narrowed limits."""
-        if not (self.tension or self.winch or self.jerk < 1.0):
+        if not (self.tension or self.winch):
             return robot
         out = copy.copy(robot)
         lo, hi = robot.limits.tension
         out.limits = replace(robot.limits, tension=(lo + self.tension, hi - self.tension))
-        if robot.winch is not None and (self.winch or self.jerk < 1.0):
+        if robot.winch is not None and self.winch:
             w, f = robot.winch, 1.0 - self.winch
-            keep = {"max_speed": f, "max_acceleration": f, "max_jerk": f * self.jerk}
-            out.winch = replace(w, **{k: None if getattr(w, k) is None else keep[k] * getattr(w, k)
+            keep = ("max_speed", "max_acceleration", "max_jerk")
+            out.winch = replace(w, **{k: None if getattr(w, k) is None else f * getattr(w, k)
                                       for k in keep})
         return out
 
     def widen(self, robot, violations, gate=None) -> bool:
-        """Raise the back-offs by 1.5 times what the smoothed motion lost, on
-        rigid cables (the verifier's ``violations``) or on elastic ones (a
-        failed :class:`planner.gate.GateResult` whose tension dropped);
-        False when something else failed (re-planning would not help)."""
+        """Tighten the plan after its smoothed motion failed.
+
+        - On rigid cables (the verifier's ``violations``): raise the tension
+          and winch back-offs by 1.5 times what was lost (a cable that
+          smoothing left near slack breaks its pair's ratio limit too).
+        - On elastic ones (a failed :class:`planner.gate.GateResult`): when
+          the run at the damping ratio fed forward dips below the threshold
+          (the smoothing or the playback lost it), raise the tension
+          back-off by 1.5 times that; when only other damping ratios or
+          worst cases of the uncertainty do (they ring), widen the kernel
+          by :data:`SMOOTHING_GROWTH`, and once it is at its widest, raise
+          the tension back-off by what the worst of them lost.
+
+        Returns
+        -------
+        bool
+            False when something else failed (the motion strayed from the
+            plan, another constraint): re-planning would not help.
+        """
         winch_rows = {c.name for c in WINCH_ROWS}
         if not violations and gate is not None and not gate.ok:
             s = gate.summary
-            lost = s["tension_threshold"] - s["min_tension"]["value"]
-            if s["low_tension_events"] == 0 and s["max_tracking_error"]["value"] \
-                    <= s["tracking_tolerance"]:
-                return self._soften(robot, s)
-            if s["low_tension_events"] == 0 or lost <= 0:
-                return False                     # it strayed from the plan instead
-            self.tension += 1.5 * lost + 0.01
+            if s["max_tracking_error"]["value"] > s["tracking_tolerance"]:
+                return False                     # it strayed from the plan
+            exact = s.get("feedforward_min_tension", s["min_tension"])["value"]
+            if exact < s["tension_threshold"]:
+                # the run fed forward exactly lost it: the smoothing or the
+                # playback did, not the damping; more margin
+                self.tension += 1.5 * (s["tension_threshold"] - exact) + 0.01
+                return True
+            if self._widen_kernel():             # a damping ratio or a worst case rang
+                return True
+            worst = min([c["min_tension"]["value"] for c in s.get("scenarios", [])]
+                        + [s["min_tension"]["value"]])
+            if worst >= s["tension_threshold"]:
+                return False
+            self.tension += 1.5 * (s["tension_threshold"] - worst) + 0.01
             return True
-        if not violations or any(c.name != "tension" and c.name not in winch_rows
-                                 for c in violations):
+        # a cable that smoothing left near slack also breaks its pair's ratio
+        # limit, which the tension back-off mends with it
+        names = {c.name for c in violations}
+        allowed = winch_rows | {"tension"} | ({"tension_ratio"} if "tension" in names else set())
+        if not violations or not names <= allowed:
             return False
         for c in violations:
             if c.name == "tension":
                 self.tension += 1.5 * -c.margin + 0.01
-            else:
+            elif c.name in winch_rows:
                 excess = -c.margin / limit(robot, c.name)
                 self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)
         return True
 
-    def _soften(self, robot, summary) -> bool:
-        """Lower the jerk limit after the nominal run held and a worst case
-        of the uncertainty did not: by the ratio of the tension the worst
-        case may lose (nominal smallest tension less the threshold) to what
-        it lost, times 0.7 (an unknown loss, when it went slack, counted as
-        twice the nominal smallest tension); False without a jerk limit."""
-        if robot.winch is None or robot.winch.max_jerk is None or "scenarios" not in summary:
+    def _widen_kernel(self) -> bool:
+        """The kernel :data:`SMOOTHING_GROWTH` times wider, up to
+        :data:`MAX_SMOOTHING`; False when it is at its widest already."""
+        if self.smoothing >= MAX_SMOOTHING:
             return False
-        nominal = summary["min_tension"]["value"]
-        worst = min(c["min_tension"]["value"] for c in summary["scenarios"])
-        loss = nominal - worst if worst > 0 else 2.0 * nominal
-        room = nominal - summary["tension_threshold"]
-        if room <= 0 or loss <= 0:
-            return False
-        self.jerk *= float(np.clip(0.7 * room / loss, 0.05, 0.7))
+        self.smoothing = min(MAX_SMOOTHING, self.smoothing * SMOOTHING_GROWTH)
         return True
 
     def describe(self) -> str:
         text = f"tau_min raised by {self.tension:.3g} N, winch limits {100 * self.winch:.3g} % lower"
-        if self.jerk < 1.0:
-            text += f", the jerk limit at {100 * self.jerk:.3g} % of that"
+        if self.smoothing > 1.0:
+            text += f", the smoothing kernel {self.smoothing:.3g} times as wide"
         return text
 
     def to_dict(self) -> dict:
         return {"tension_N": self.tension, "winch_fraction": self.winch,
-                "jerk_fraction_kept": self.jerk}
+                "smoothing_factor": self.smoothing}
 
 
 def _gated(robot, result: Result, rate: float):
@@ -263,7 +296,7 @@ def _gated(robot, result: Result, rate: float):
     return Result(gate.ok, result.trajectory, result.report, message, details), gate
 
 
-def playable(robot, result: Result, rate: float) -> Result:
+def playable(robot, result: Result, rate: float, width=None) -> Result:
     """Smooth a planner's rest-to-rest motion for elastic cables and verify it.
 
     The motion is convolved with a triangular kernel two bounce-mode periods
@@ -274,8 +307,9 @@ def playable(robot, result: Result, rate: float) -> Result:
     checked with :func:`check` at the output rate or finer, the winch rows
     on the command.  A motion whose jerk is already continuous
     (``trajectory.jerk_continuous``: the closed-form swings) is only
-    checked; one that does not rest at both ends (a periodic motion without
-    transitions) is returned as it is.
+    checked, unless a kernel wider than the default is asked for (to starve
+    the lower cable modes, :class:`Backoff`); one that does not rest at both
+    ends (a periodic motion without transitions) is returned as it is.
 
     Parameters
     ----------
@@ -284,6 +318,8 @@ def playable(robot, result: Result, rate: float) -> Result:
         A successful plan.
     rate : float
         Output rate, Hz.
+    width : float, optional
+        Kernel width, s; default :func:`planner.elastic.smoothing_width`.
 
     Returns
     -------
@@ -293,14 +329,15 @@ def playable(robot, result: Result, rate: float) -> Result:
     ends = traj.evaluate(np.array([0.0, traj.duration]))
     if np.abs(ends.v).max() > 1e-6 or np.abs(ends.a).max() > 1e-6:
         return result
-    if traj.jerk_continuous:
+    default = smoothing_width(robot)
+    if traj.jerk_continuous and (width is None or width <= default):
         report = check(robot, traj, rate, commanded=True)
         message = result.message
         if not report.feasible:
             message += f"; its winch command fails: {report.violations[0].describe()}"
         return Result(report.feasible, traj, report, message,
                       dict(result.details, smoothing_width_s=0.0))
-    width = smoothing_width(robot)
+    width = default if width is None else float(width)
     smoothed = smooth(traj, width)
     report = check(robot, smoothed, rate, commanded=True)
     # How far smoothing moved the path (against the plan delayed by half the

@@ -106,9 +106,15 @@ class Trajectory:
         The jerk is continuous and the snap bounded (a class that knows it
         says so); then :func:`planner.solve.playable` need not smooth it for
         the stretch-compensated command.  False unless a subclass says so.
+    stop_times : array_like, shape (S,)
+        s, increasing, inside (0, duration): the stops the problem fixes (a
+        point-to-point target reached with zero velocity, a path's stop),
+        whose position and velocity :func:`planner.smoothing.smooth` keeps.
+        Empty unless a planner sets them.
     """
 
     jerk_continuous = False
+    stop_times = ()
 
     def __init__(self, duration: float, func: Callable):
         if not duration > 0:
@@ -173,6 +179,12 @@ class Piecewise(Trajectory):
     tol : float
         Largest mismatch allowed at a joint, in SI units of each quantity.
 
+    Attributes
+    ----------
+    stop_times : ndarray, shape (S,)
+        s: the pieces' stops, and every joint at which the motion is at rest
+        (max |v| <= ``tol``: where a rest-to-rest piece meets the next).
+
     Raises
     ------
     ValueError
@@ -183,13 +195,18 @@ class Piecewise(Trajectory):
         self.pieces = list(pieces)
         if not self.pieces:
             raise ValueError("Piecewise needs at least one piece")
+        self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
+        stops = [start + np.asarray(p.stop_times, dtype=float)
+                 for start, p in zip(self.starts, self.pieces)]
         for k, (left, right) in enumerate(zip(self.pieces, self.pieces[1:])):
             end, start = left.evaluate([left.duration]), right.evaluate([0.0])
             for name in ("p", "v", "a"):
                 gap = np.max(np.abs(getattr(end, name) - getattr(start, name)))
                 if gap > tol:
                     raise ValueError(f"pieces {k} and {k + 1} do not join: {name} jumps by {gap:.3g}")
-        self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
+            if np.max(np.abs(end.v)) <= tol:
+                stops.append(self.starts[k + 1:k + 2])
+        self.stop_times = np.sort(np.concatenate(stops))
         self.jerk_continuous = all(p.jerk_continuous for p in self.pieces) and all(
             np.max(np.abs(left.evaluate([left.duration]).j - right.evaluate([0.0]).j)) <= tol
             for left, right in zip(self.pieces, self.pieces[1:]))

@@ -90,14 +90,18 @@ class Uncertainty:
         bounds (the mass also detunes the stretch compensation)."""
         return bool(self.mass or self.length_error or self.stiffness or self.winch_lag)
 
-    def describe(self) -> str:
-        """One line, e.g. "mass +-10 %, CoM within 10 mm, EA +-30 %"."""
+    def describe(self, robot=None) -> str:
+        """One line, e.g. "mass +-10 %, CoM within 10 mm, EA +-30 %"; with
+        ``robot``, the damping range it is given (the default one included)."""
+        damping = self.damping if robot is None else \
+            self.damping_range(robot.elasticity.damping)
+        default = " (default)" if robot is not None and self.damping is None else ""
         parts = [f"mass +-{100 * self.mass:g} %" if self.mass else "",
                  f"CoM within {1e3 * self.com_offset:g} mm" if self.com_offset else "",
                  f"lengths +-{1e3 * self.length_error:g} mm" if self.length_error else "",
                  f"EA +-{100 * self.stiffness:g} %" if self.stiffness else "",
                  f"winch lag up to {1e3 * self.winch_lag:g} ms" if self.winch_lag else "",
-                 "damping ratio in [{:g}, {:g}]".format(*self.damping) if self.damping else ""]
+                 "damping ratio in [{:g}, {:g}]".format(*damping) + default if damping else ""]
         return ", ".join(p for p in parts if p) or "no uncertainty (the nominal robot)"
 
     def draw(self, robot, run: int, seed: int) -> dict:

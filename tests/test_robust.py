@@ -38,6 +38,7 @@ def test_draws_lie_in_the_set_and_depend_only_on_seed_and_run(mass, com, length,
     ratio = np.array(d["stiffness"]) / robot.elasticity.stiffness
     assert np.all(np.abs(ratio - 1) <= stiff + 1e-12)
     assert 0 <= d["lag"] <= lag
+    assert 0.0 <= d["damping"] <= 4 * robot.elasticity.damping     # the default range
 
 
 def test_bad_uncertainty_is_refused():
@@ -62,7 +63,8 @@ def test_a_batch_is_the_runs_simulated_one_by_one(plan):
     batch = simulate_draws(robot, cols, draws)
     for d, s in zip(draws, batch):
         one = simulate(robot, cols, com_offset=d["com_offset"], stiffness=d["stiffness"],
-                       length_error=d["length_error"], lag=d["lag"] or None, mass=d["mass"])
+                       length_error=d["length_error"], lag=d["lag"] or None, mass=d["mass"],
+                       damping=d["damping"])
         assert s["slack"] == bool(one.slack)
         assert s["min_tension"] == pytest.approx(one.min_tension.min(), abs=1e-9)
 
@@ -71,7 +73,7 @@ def test_a_run_that_cannot_start_counts_as_slack(plan):
     robot, cols = plan
     draw = Uncertainty().draw(robot, 0, 0)
     draw["length_error"] = [-10.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # no cable left
-    good = Uncertainty().draw(robot, 1, 0)
+    good = dict(Uncertainty().draw(robot, 1, 0), damping=robot.elasticity.damping)
     out = simulate_draws(robot, cols, [draw, good])
     assert out[0]["slack"] and out[0]["min_tension"] == 0.0 and "zero" in out[0]["note"]
     assert not out[1]["slack"] and out[1]["min_tension"] > 0.5

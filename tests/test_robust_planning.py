@@ -1,7 +1,9 @@
 """Robust plans: exact tension bounds over mass and CoM in the planners, the
-elastic gate's worst cases of the uncertainty, and the jerk back-off."""
+elastic gate's worst cases of the uncertainty and the damping range, and the
+smoothing back-off."""
 
 import copy
+import dataclasses
 
 import numpy as np
 import pytest
@@ -9,7 +11,7 @@ import pytest
 import planner
 from planner.export import csv_columns
 from planner.gate import elastic_gate, scenarios
-from planner.solve import Backoff, solve
+from planner.solve import MAX_SMOOTHING, SMOOTHING_GROWTH, Backoff, solve
 from planner.uncertainty import Uncertainty
 
 from conftest import direct_tensions
@@ -73,7 +75,7 @@ def test_a_rigid_plan_holds_at_every_mass_and_centre_of_mass_of_the_set():
 @pytest.mark.slow
 def test_the_gate_plays_the_worst_cases_and_names_the_failing_one():
     prob = _problem(None)
-    res = solve(prob, simulate=False)
+    res = solve(prob)                # gated over the default damping range
     robot = prob.robot
     rows = csv_columns(robot, res.trajectory.sample(prob.output.rate))
     assert elastic_gate(robot, rows).ok
@@ -81,30 +83,39 @@ def test_the_gate_plays_the_worst_cases_and_names_the_failing_one():
     shaky.uncertainty = Uncertainty(stiffness=0.3)
     gate = elastic_gate(shaky, rows)
     assert not gate.ok
-    assert "worst case of the uncertainty" in gate.message and "EA 70 kN" in gate.message
-    assert len(gate.summary["scenarios"]) == 2
+    assert "worst case of the damping range and the uncertainty" in gate.message
+    assert "EA 70 kN" in gate.message
+    # two corners of the stiffness, four more damping ratios of the range
+    assert len(gate.summary["scenarios"]) == 2 + 4
     assert gate.summary["low_tension_events"] == 0       # the nominal run held
     backoff = Backoff()
     assert backoff.widen(shaky, [], gate)
-    assert 0.05 <= backoff.jerk <= 0.7 and backoff.tension == 0.0
-    planning = backoff.apply(shaky)
-    assert planning.winch.max_jerk == pytest.approx(backoff.jerk * robot.winch.max_jerk)
-    assert planning.winch.max_speed == robot.winch.max_speed
+    assert backoff.smoothing == SMOOTHING_GROWTH and backoff.tension == 0.0
+    assert backoff.apply(shaky) is shaky                 # no re-plan: a wider kernel only
 
 
-def test_soften_scales_the_jerk_by_the_room_over_the_loss():
+def test_a_worst_case_widens_the_kernel_up_to_its_widest_with_or_without_winch_limits():
+    """The back-off answers a worst case that goes slack (the nominal run
+    holding) by widening the smoothing kernel, which every problem has: a
+    robot without a winch jerk limit too."""
+    from types import SimpleNamespace
     robot = planner.load_problem(SEC7).robot
-    summary = {"min_tension": {"value": 1.2}, "tension_threshold": 0.5,
-               "scenarios": [{"min_tension": {"value": 0.9}}, {"min_tension": {"value": 0.4}}]}
+    robot.winch = dataclasses.replace(robot.winch, max_jerk=None)
+    gate = SimpleNamespace(ok=False, summary={
+        "tension_threshold": 0.5, "min_tension": {"value": 1.2}, "low_tension_events": 0,
+        "max_tracking_error": {"value": 1e-4}, "tracking_tolerance": 2e-3})
+    b, widths = Backoff(), []
+    while b.widen(robot, [], gate):
+        widths.append(b.smoothing)
+    assert widths[0] == SMOOTHING_GROWTH and widths[-1] == MAX_SMOOTHING
+    assert np.all(np.diff(widths) > 0) and b.tension == 0.0 and b.planning() == (0.0, 0.0)
+    assert "smoothing kernel 8 times as wide" in b.describe()
+    assert b.to_dict()["smoothing_factor"] == MAX_SMOOTHING
+    # a nominal run that dips below the threshold raises tau_min instead
+    gate.summary.update(min_tension={"value": 0.4}, low_tension_events=3)
     b = Backoff()
-    assert b._soften(robot, summary)
-    assert b.jerk == pytest.approx(0.7 * 0.7 / 0.8)
-    summary["scenarios"][1]["min_tension"]["value"] = 0.0          # slack: loss unknown
-    b = Backoff()
-    assert b._soften(robot, summary)
-    assert b.jerk == pytest.approx(0.7 * 0.7 / 2.4)
-    robot.winch = None
-    assert not Backoff()._soften(robot, summary)
+    assert b.widen(robot, [], gate)
+    assert b.tension == pytest.approx(1.5 * 0.1 + 0.01) and b.smoothing == 1.0
 
 
 def test_the_command_leads_an_uncertain_winch_lag():

@@ -336,7 +336,7 @@ def csv_error(exc: ValueError, csv) -> InputError:
     file and line (the ``file`` and ``line`` of the JSON error object), the
     words unchanged; a line that does not name the file gets it in front."""
     if isinstance(exc, InputError):
-        return exc
+        return exc if exc.file else exc.located(file=str(csv))
     text, head = str(exc), f"{csv}:"
     if not text.startswith(head):
         return InputError((), text, file=str(csv))

@@ -146,7 +146,8 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     try:
         refuse_long_csv(robot, csv, max_rows=MAX_SIMULATION_ROWS)
         rows = read_csv(csv)
-        nominal = simulate_draws(robot, rows, [Uncertainty().draw(robot, 0, seed)])[0]
+        draw = dict(Uncertainty().draw(robot, 0, seed), damping=robot.elasticity.damping)
+        nominal = simulate_draws(robot, rows, [draw])[0]
     except ValueError as exc:
         raise csv_error(exc, csv) from None
     sidecar = csv + ".json"
@@ -174,7 +175,7 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
             atomic_write([(sidecar, lambda fh: fh.write(text))])
             payload["sidecar"] = sidecar
     low = cert.min_tension["min"]
-    text = (f"{cert.runs} runs over {uncertainty.describe()}: {cert.slack_runs} with a slack "
+    text = (f"{cert.runs} runs over {uncertainty.describe(robot)}: {cert.slack_runs} with a slack "
             f"cable; slack probability <= {cert.slack_probability_upper95:.3g} (95 %); "
             f"smallest tension {'-' if low is None else format(low, '.3g')} N "
             f"(nominal {nominal['min_tension']:.3g} N); worst run {cert.worst['run']}")

@@ -494,10 +494,13 @@ class PointToPointProblem:
                     Multipliers(sol.lam_g, sol.lam_x), attempt.program.segments)
 
     def _motion(self, attempt) -> tuple:
-        """The whole motion of an attempt (:meth:`_whole`) and its leg
-        durations, s (each of a mirrored plan's half swing twice)."""
+        """The whole motion of an attempt (:meth:`_whole`), its ``stop_times``
+        set at the targets (the joints of the legs), and its leg durations, s
+        (each of a mirrored plan's half swing twice)."""
         whole = self._whole(attempt.program.trajectory(attempt.solution))
-        return whole, np.tile(attempt.solution.durations, 2 if self.mirrored else 1)
+        durations = np.tile(attempt.solution.durations, 2 if self.mirrored else 1)
+        whole.stop_times = np.cumsum(durations)[:-1]
+        return whole, durations
 
     def _trajectory(self, attempt):
         """The whole motion of an attempt, or None when its solution makes none."""

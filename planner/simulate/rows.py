@@ -1,7 +1,9 @@
 """The CSV rows a simulation reads: the sources (columns in memory, a file
 read in chunks), the first pass that checks them (:class:`Overview`), the
-windows of the second, and the winch command between rows (cubic Hermite,
-first-order lag)."""
+windows of the second, and the winch command between rows as the drive
+plays it (:func:`command`: cubic Hermite through (theta, omega), or straight
+lines between the thetas, ``robot.winch.playback``), and the first-order
+lag."""
 
 from __future__ import annotations
 
@@ -11,11 +13,22 @@ import numpy as np
 
 from ..columns import COLUMNS
 from ..csvread import READ_CHUNK, iter_csv
-from ..elastic import home_command
+from ..elastic import home_command, stiffness, winch_lead
+from ..errors import InputError
+from ..hardware import PLAYBACKS
 from ..robot import PAIR_NAMES
+from ..winch import cable_rates
 
 #: Largest mismatch between a CSV's rho columns and |a*_k - p|, m.
 GEOMETRY_TOL = 1e-6
+
+#: The floor of the tolerance on the drum columns, m (:class:`Overview`):
+#: the damper's share of the feed-forward and the rounding of the columns.
+WINCH_TOL = 1e-3
+
+#: How many times its largest feed-forward a pair's commanded length may
+#: differ from its geometric one (:class:`Overview`).
+WINCH_FACTOR = 2.0
 
 
 def stack_columns(cols, names) -> np.ndarray:
@@ -23,39 +36,76 @@ def stack_columns(cols, names) -> np.ndarray:
     return np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
 
 
+class RowError(InputError):
+    """A row of a CSV that the simulation refuses: an
+    :class:`~planner.errors.InputError` keyed by the column, with the row's
+    value and its file ``line`` when the source knows it
+    (:func:`csv_source`); the caller that knows the file places it there
+    (:meth:`~planner.errors.InputError.located`)."""
+
+
 class Overview:
     """The first pass over a CSV's rows: what the simulation must know before
     its first step (the rows, the row interval, the first row, the shortest
     commanded length of each pair, which sets the step) and the checks of the
-    columns against the robot, fed window by window (:meth:`feed`)."""
+    columns against the robot, fed window by window (:meth:`feed`).
+
+    Each row is checked as it comes, and the first bad one refused
+    (:class:`RowError`):
+
+    - ``rho_k`` against |a*_k - p| of the robot, within :data:`GEOMETRY_TOL`
+      (a CSV of another robot);
+    - ``theta_k`` against the positions: the pair length it commands,
+      l_k(home) + r_eff theta_k, may differ from rho_k by the stretch fed
+      forward (rho_k |tau| / EA of the pair's tauter cable, its softer EA)
+      and the winch lead (:func:`planner.elastic.winch_lead` x |rho_k'|),
+      :data:`WINCH_FACTOR` times over, plus :data:`WINCH_TOL`;
+    - with the ``cubic`` playback, ``omega_k`` against rho_k' (from the
+      positions and velocities): r_eff omega_k may differ from it by 27 / 4
+      x that tolerance / h, the error whose cubic alone would move the
+      command between two rows (by at most 4 / 27 h x the error) by the
+      tolerance.
+    """
 
     def __init__(self, robot):
         self.robot, self.rows, self.first = robot, 0, None
         self.t0 = self.t_last = None
-        self.step_lo, self.step_hi, self.gap = math.inf, -math.inf, 0.0
+        self.step_lo, self.step_hi = math.inf, -math.inf
         self.cmd_min = np.full(3, np.inf)
+        self.held = None                # a lone first row, until the row interval is known
+        self.h = None                   # the first row interval, s
 
     def feed(self, cols) -> None:
-        """The next rows: a dict of columns, each (R,)."""
+        """The next rows: a dict of columns, each (R,), with ``line``, the
+        file line of each row, when the source knows it.
+
+        Raises
+        ------
+        RowError
+            At the first row whose rho, theta or omega columns disagree with
+            its positions (see :class:`Overview`).
+        """
         if self.first is None:
             missing = [c for c in COLUMNS if c not in cols]
             if missing:
                 raise ValueError(f"the CSV lacks the column(s) {', '.join(missing)}")
+        if self.held is not None:
+            cols = {c: np.concatenate([self.held[c], np.asarray(cols[c])]) for c in self.held}
+            self.held = None
         t = np.asarray(cols["t"], dtype=float)
         if not len(t):
             return
+        if self.first is None and len(t) == 1:
+            self.held = cols
+            return
         step = np.diff(t if self.t_last is None else np.r_[self.t_last, t])
-        if len(step):
-            self.step_lo = min(self.step_lo, float(step.min()))
-            self.step_hi = max(self.step_hi, float(step.max()))
+        self.step_lo = min(self.step_lo, float(step.min()))
+        self.step_hi = max(self.step_hi, float(step.max()))
+        if self.h is None:
+            self.h = float(step[0])
         p = stack_columns(cols, ("x", "y", "z"))
-        rho = stack_columns(cols, [f"rho_{k}" for k in PAIR_NAMES])
-        gap = np.abs(np.linalg.norm(self.robot.astar[None] - p[:, None], axis=2) - rho).max()
-        self.gap = max(self.gap, float(gap))
-        cmd = None
-        if self.robot.winch is not None:
-            cmd = home_command(self.robot) + self.robot.winch.effective_radius * stack_columns(
-                cols, [f"theta_{k}" for k in PAIR_NAMES])
+        cmd = self._check(cols, t, p)
+        if cmd is not None:
             self.cmd_min = np.minimum(self.cmd_min, cmd.min(axis=0))
         if self.first is None:
             self.t0 = float(t[0])
@@ -65,14 +115,59 @@ class Overview:
         self.rows += len(t)
         self.t_last = float(t[-1])
 
+    def _check(self, cols, t, p):
+        """Check the rows (see :class:`Overview`); their commanded pair
+        lengths (R, 3), m, or None for a robot without a winch."""
+        robot = self.robot
+        rho = stack_columns(cols, [f"rho_{k}" for k in PAIR_NAMES])
+        geometric = np.linalg.norm(robot.astar[None] - p[:, None], axis=2)
+        found = [("rho", rho, rho - geometric, np.full_like(rho, GEOMETRY_TOL))]
+        cmd = None
+        if robot.winch is not None:
+            r_eff = robot.winch.effective_radius
+            theta = stack_columns(cols, [f"theta_{k}" for k in PAIR_NAMES])
+            cmd = home_command(robot) + r_eff * theta
+            rate = cable_rates(robot, p, stack_columns(cols, ("vx", "vy", "vz")))[1]
+            tau = np.abs(stack_columns(cols, [f"tau_{i}" for i in range(1, 7)]))
+            ea = stiffness(robot).reshape(3, 2).min(axis=1)
+            fed = rho * tau.reshape(-1, 3, 2).max(axis=2) / ea + winch_lead(robot) * np.abs(rate)
+            tol = WINCH_TOL + WINCH_FACTOR * fed
+            found.append(("theta", theta, cmd - rho, tol))
+            if robot.winch.playback == "cubic" and self.h > 0:     # else finish refuses t
+                omega = stack_columns(cols, [f"omega_{k}" for k in PAIR_NAMES])
+                found.append(("omega", omega, r_eff * omega - rate, 6.75 * tol / self.h))
+        bad = [~(np.abs(off) <= tol) for _, _, off, tol in found]        # NaN: bad too
+        rows = [int(np.argmax(b.any(axis=1))) if b.any() else len(t) for b in bad]
+        row = min(rows)
+        if row == len(t):
+            return cmd
+        which = rows.index(row)
+        name, value, off, tol = found[which]
+        k = int(np.argmax(bad[which][row]))
+        pair, off, tol = PAIR_NAMES[k], abs(off[row, k]), tol[row, k]
+        where = f"row {self.rows + row} (t = {t[row]:.6g} s): "
+        if name == "rho":
+            text = (f"{off:.3g} m off |a*_{pair} - p| = {geometric[row, k]:.6g} m of the "
+                    f"problem's robot (tolerance {tol:.3g} m): the CSV was planned for "
+                    "another robot")
+        elif name == "theta":
+            text = (f"it commands pair {pair} a length of {cmd[row, k]:.6g} m, {off:.3g} m "
+                    f"off rho_{pair} = {rho[row, k]:.6g} m (tolerance {tol:.3g} m)")
+        else:
+            text = (f"it pays pair {pair} out at {r_eff * value[row, k]:.6g} m/s, {off:.3g} "
+                    f"m/s off d rho_{pair}/dt = {rate[row, k]:.6g} m/s of the positions and "
+                    f"velocities (tolerance {tol:.3g} m/s)")
+        line = int(cols["line"][row]) if "line" in cols else None
+        raise RowError((f"{name}_{pair}",), where + text, float(value[row, k]), line=line)
+
     def finish(self) -> float:
         """The row interval h, s, once every row was fed.
 
         Raises
         ------
         ValueError
-            Fewer than two rows, rows off t_k = k h from t = 0, rho columns
-            of another robot, or a robot without a winch.
+            Fewer than two rows, rows off t_k = k h from t = 0, or a robot
+            without a winch.
         """
         if self.rows < 2:
             raise ValueError("the CSV needs at least two rows")
@@ -82,28 +177,26 @@ class Overview:
                 and abs(self.t0) < 1e-12):
             raise ValueError("the CSV's rows must be at t_k = k / rate from t = 0 "
                              "(uniform steps)")
-        if self.gap > GEOMETRY_TOL:
-            raise ValueError(f"the CSV's rho columns differ from |a*_k - p| of the problem's "
-                             f"robot by up to {self.gap:.3g} m: the CSV was planned for "
-                             "another robot")
         if self.robot.winch is None:
             raise ValueError("the robot has no winch (robot.winch): the drum columns theta_* "
                              "and omega_* cannot be turned into cable lengths")
         return h
 
 
-def windows(chunks, size: int):
+def windows(chunks, size: int, ahead: int = 0):
     """Windows of ``size`` + 1 rows from consecutive chunks of rows (dicts of
     columns): rows [0, size], [size, 2 size], ... -- each starts at the row
     the one before ended at -- the last one shorter.  Only the columns the
-    simulation reads are kept."""
+    simulation reads are kept.  With ``ahead`` > 0 every window but the last
+    also holds the ``ahead`` rows after it (size + 1 + ahead rows; the last
+    window, at most size + 1 rows, has none after it)."""
     buf = None
     for cols in chunks:
         cols = {c: np.asarray(cols[c], dtype=float) for c in COLUMNS}
         buf = cols if buf is None else {c: np.concatenate([buf[c], cols[c]]) for c in buf}
         start, n = 0, len(buf["t"])
-        while n - start > size:
-            yield {c: v[start:start + size + 1] for c, v in buf.items()}
+        while n - start > size + ahead:
+            yield {c: v[start:start + size + 1 + ahead] for c, v in buf.items()}
             start += size
         buf = {c: v[start:] for c, v in buf.items()}
     if buf is not None and len(buf["t"]) > 1:
@@ -147,13 +240,14 @@ def csv_source(path, chunk_rows: int = STREAM_CHUNK):
     Returns
     -------
     callable
-        Each call gives an iterator of dicts of columns (R,).
+        Each call gives an iterator of dicts of columns (R,), with
+        ``line``, the file line of each row (:class:`Overview` names it).
     """
     def chunks():
         reader = iter_csv(path, COLUMNS, chunk_rows)
         names = next(reader)
-        for data, _ in reader:
-            yield {name: data[:, c] for c, name in enumerate(names)}
+        for data, lines in reader:
+            yield {"line": lines, **{name: data[:, c] for c, name in enumerate(names)}}
     return chunks
 
 
@@ -176,11 +270,77 @@ def hermite(h, y, dy, n_sub):
     return val, der
 
 
+def linear(h, y, n_sub, after=None):
+    """Straight lines between rows (y at t_k = k h), as a drive that
+    interpolates the positions linearly plays them (the rows' rates are not
+    read): the values at the n_sub equal substeps of every row interval, the
+    rate, piecewise constant (y_{k+1} - y_k) / h, and its step at each row.
+
+    At a row inside the motion the rate steps from the interval before to the
+    one after; there the rate given is the mean of the two (the velocity
+    Verlet kick at that step spans half of each interval, so the mean keeps
+    the integrator second order) and ``jump`` is the step, after minus
+    before, for the caller to recover the two one-sided values (0 at every
+    other point).  The first row takes the first interval's rate (the motion
+    starts there), the last row the last interval's, unless ``after``, the
+    row after the last (a window of a longer CSV), is given.
+
+    Parameters
+    ----------
+    h : float
+        Row interval, s.
+    y : ndarray, shape (N, ...)
+        N >= 2 rows.
+    n_sub : int
+    after : ndarray, shape y.shape[1:], optional
+
+    Returns
+    -------
+    val, der, jump : ndarray, shape ((N - 1) n_sub + 1, ...)
+        At t = j h / n_sub, j = 0 .. (N - 1) n_sub.
+    """
+    slope = np.diff(y, axis=0) / h                                   # (N - 1, ...)
+    s = np.arange(n_sub) / n_sub
+    ex = (None, slice(None)) + (None,) * (y.ndim - 1)
+    val = y[:-1, None] + s[ex] * (y[1:, None] - y[:-1, None])
+    der = np.repeat(slope[:, None], n_sub, axis=1)
+    jump = np.zeros_like(der)
+    der[1:, 0] = 0.5 * (slope[:-1] + slope[1:])
+    jump[1:, 0] = slope[1:] - slope[:-1]
+    shape = (-1,) + y.shape[1:]
+    last_der, last_jump = slope[-1:], np.zeros_like(slope[-1:])
+    if after is not None:
+        next_slope = (np.asarray(after, dtype=float)[None] - y[-1:]) / h
+        last_der, last_jump = 0.5 * (slope[-1:] + next_slope), next_slope - slope[-1:]
+    return (np.concatenate([val.reshape(shape), y[-1:]]),
+            np.concatenate([der.reshape(shape), last_der]),
+            np.concatenate([jump.reshape(shape), last_jump]))
+
+
+def command(h, y, dy, n_sub, playback: str = "cubic", after=None):
+    """The winch command between rows as the drive plays it
+    (``robot.winch.playback``, :data:`planner.hardware.PLAYBACKS`).
+
+    ``cubic``: :func:`hermite` through (y, dy); ``linear``: :func:`linear`
+    through y (dy unused).  Returns (val, der, jump) at the substeps, jump
+    None for ``cubic`` (its rate is continuous); ``after`` as in
+    :func:`linear`.
+    """
+    if playback == "cubic":
+        return (*hermite(h, y, dy, n_sub), None)
+    if playback == "linear":
+        return linear(h, y, n_sub, after)
+    raise ValueError(f"playback must be one of {', '.join(PLAYBACKS)}, got {playback!r}")
+
+
 class Lag:
     """First-order lag T y' = u - y of a command u sampled every dt (piecewise
     linear between samples, integrated exactly), starting at rest (y_0 =
     u_0), fed window by window: the filter's state carries over, so the
-    output is that of one pass over all samples."""
+    output is that of one pass over all samples.  The ``linear`` playback's
+    command is piecewise linear between its samples (the rows are samples),
+    so its lag is exact; the ``cubic`` one's is exact for the Hermite
+    sampled at the step (an error O(dt^2) between the samples)."""
 
     def __init__(self, dt: float, lag: float):
         a = math.exp(-dt / lag)

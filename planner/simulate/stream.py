@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import schema
 from ..elastic import damping_time, home_command, home_state
+from ..hardware import PLAYBACKS
 from ..robot import PAIR_NAMES
 from ..simrecord import Figures, Series, SlackRuns
 from .case import Case
@@ -18,7 +19,7 @@ from .kernel import RENORM_ROWS, Integrator
 from .model import Model, equilibrium, modes
 from .outcome import SimResult, SlackEvent, verdict
 from .rotation import quat_to_matrix, roll_pitch_yaw
-from .rows import Lag, Overview, array_source, hermite, stack_columns, windows
+from .rows import Lag, Overview, array_source, command, stack_columns, windows
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
 #: largest tracking error the paper's prototype showed (12 mm, Sec. 7).
@@ -126,10 +127,14 @@ class _Records:
         self.figures = [Figures(tolerance) for _ in model.cases]
         self.slack = [SlackRuns(slack_tension) for _ in model.cases]
 
-    def add_steps(self, times, tension) -> None:
-        """Tensions (S, B, 6), N, at the steps ``times`` (S,), s."""
+    def add_steps(self, times, tension, upper=None) -> None:
+        """Tensions (S, B, 6), N, at the steps ``times`` (S,), s; ``upper``,
+        where the tension steps at a step (:func:`_one_sided`), the higher
+        side, for the peak (``tension`` is the lower)."""
         for k in range(self.model.shape):
             self.figures[k].add_steps(times, tension[:, k])
+            if upper is not None:
+                self.figures[k].add_steps(times, upper[:, k])
             self.slack[k].add(times, tension[:, k])
 
     def add_rows(self, cols, x, q, nu, tension, l0) -> None:
@@ -175,27 +180,65 @@ class _Records:
         return out
 
 
-def _run_windows(robot, model, source, start, rows_w, records):
+def _one_sided(model, tension, l0, shift, jump):
+    """The tensions (lower, upper), (M, B, 6), N, on either side of steps
+    where the unstretched length l0 (M, B, 6), m, has a kink: its rate steps
+    by ``jump`` (m/s) there (the ``linear`` playback at a row).
+
+    The steps ran on the command's mean over the step's Verlet cell, l0 +
+    ``shift`` (shift = dt jump / 8) and the mean rate, so that the impulse
+    of the cell is exact; ``tension`` is what they gave.  The tension law
+    T = k (L - l0) + beta k (L' - l0'), k = EA / l0, while T > 0, turns it
+    into the tension at the step itself on either side of the kink:
+    (l0 + shift) / l0 T + k shift -+ beta k |jump| / 2, clipped at 0.  Where
+    the steps gave 0 (slack) both sides are 0."""
+    k = model.ea[None] / l0
+    half = 0.5 * model.beta[None] * k * np.abs(jump)
+    base = (l0 + shift) / l0 * tension + k * shift
+    taut = tension > 0
+    return (np.where(taut, np.maximum(base - half, 0.0), 0.0),
+            np.where(taut, np.maximum(base + half, 0.0), 0.0))
+
+
+def _run_windows(robot, model, source, start, rows_w, records, playback="cubic"):
     """Integrate the CSV window by window (``rows_w`` rows each) from the
     start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
-    ``records``."""
+    ``records``; the winch command between rows as ``playback``
+    (:func:`planner.simulate.rows.command`).
+
+    With ``linear`` the command's rate steps at every row: each window is
+    read with the row after it (the rate at its last row is the mean of the
+    intervals on either side, whichever window holds the next one), and at
+    the rows of a case without a lag the length has a kink: the step there
+    runs on the command's mean over its Verlet cell, and records the lower
+    of the two one-sided tensions, the peak the higher (:func:`_one_sided`).
+    A lag's output is smooth enough (its rate is continuous)."""
     x0, q0, nu0, offset, dt, n_sub = start
     h = dt * n_sub
     lags = [None if c.lag is None else Lag(dt, c.lag) for c in model.cases]
     run = Integrator(model, dt, n_sub)
     nb = model.shape
-    for cols in windows(source(), rows_w):
-        cmd = home_command(robot) + robot.winch.effective_radius * stack_columns(
-            cols, [f"theta_{k}" for k in PAIR_NAMES])
+    ahead = 1 if playback == "linear" else 0
+    names = [f"theta_{k}" for k in PAIR_NAMES]
+    for cols in windows(source(), rows_w, ahead):
+        after = None
+        if ahead and len(cols["t"]) > rows_w + 1:      # the row after the window
+            after = home_command(robot) + robot.winch.effective_radius * np.array(
+                [cols[c][-1] for c in names])
+            cols = {c: v[:-1] for c, v in cols.items()}
+        cmd = home_command(robot) + robot.winch.effective_radius * stack_columns(cols, names)
         cmd_dot = robot.winch.effective_radius * stack_columns(
             cols, [f"omega_{k}" for k in PAIR_NAMES])
-        cmd, cmd_dot = hermite(h, cmd, cmd_dot, n_sub)                 # (M + 1, 3)
+        cmd, cmd_dot, jump = command(h, cmd, cmd_dot, n_sub, playback, after)  # (M + 1, 3)
         new = slice(0 if run.state is None else 1, None)                # steps not run yet
         l0, l0_dot = np.empty((len(cmd[new]), nb, 6)), np.empty((len(cmd[new]), nb, 6))
+        steps = np.zeros_like(l0) if jump is not None else None         # rate steps, m/s
         for k, lag in enumerate(lags):
             lw, lw_dot = (cmd[new], cmd_dot[new]) if lag is None else lag(cmd[new])
             l0[:, k] = lw[:, _PAIR_OF] + offset[k]
             l0_dot[:, k] = lw_dot[:, _PAIR_OF]
+            if steps is not None and lag is None:     # a lag's output rate is continuous
+                steps[:, k] = jump[new][:, _PAIR_OF]
         if np.any(l0 <= 0):
             raise ValueError("an unstretched cable length reaches zero: check length_error")
         if run.state is None:
@@ -204,16 +247,34 @@ def _run_windows(robot, model, source, start, rows_w, records):
             records.add_rows({c: v[:1] for c, v in cols.items()}, x0[None], q0[None],
                              nu0[None], tension[None], l0[:1])
             l0, l0_dot = l0[1:], l0_dot[1:]
+            steps = None if steps is None else steps[1:]
         step0 = run.step
-        rec_x, rec_q, rec_nu, tension = run.advance(l0, l0_dot)
-        records.add_steps((step0 + 1 + np.arange(len(tension))) * dt, tension)
+        upper = None
+        if steps is not None and np.any(steps):
+            shift = (0.125 * dt) * steps
+            rec_x, rec_q, rec_nu, tension = run.advance(l0 + shift, l0_dot)
+            tension, upper = _one_sided(model, tension, l0, shift, steps)
+        else:
+            rec_x, rec_q, rec_nu, tension = run.advance(l0, l0_dot)
+        records.add_steps((step0 + 1 + np.arange(len(tension))) * dt, tension, upper)
         records.add_rows({c: v[1:] for c, v in cols.items()}, rec_x, rec_q, rec_nu,
                          tension[n_sub - 1::n_sub], l0[n_sub - 1::n_sub])
 
 
+def resolve_playback(robot, playback=None) -> str:
+    """``playback``, else the robot's ``winch.playback`` (``cubic`` without
+    a winch); ValueError for a name not in :data:`planner.hardware.PLAYBACKS`."""
+    if playback is None:
+        playback = getattr(robot.winch, "playback", "cubic")
+    if playback not in PLAYBACKS:
+        raise ValueError(f"playback must be one of {', '.join(PLAYBACKS)}, got {playback!r}")
+    return playback
+
+
 def simulate_stream(robot, source, cases: Sequence[Case],
                     tolerance: float = DEFAULT_TOLERANCE, dt: Optional[float] = None,
-                    slack_tension: float = 0.0, window_rows: Optional[int] = None) -> list:
+                    slack_tension: float = 0.0, window_rows: Optional[int] = None,
+                    playback: Optional[str] = None) -> list:
     """Simulate a CSV for several parameter sets, window by window.
 
     Two passes over ``source``: the first reads every row to check the
@@ -239,6 +300,11 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     window_rows : int, optional
         Rows integrated at a time, a multiple of :data:`RENORM_ROWS`;
         default :data:`WINDOW_STEPS` steps over every case.
+    playback : str, optional
+        How the drive plays the rows (:data:`planner.hardware.PLAYBACKS`):
+        ``cubic``, a cubic Hermite through (theta, omega) of each row pair;
+        ``linear``, straight lines between the thetas (omega unread, the
+        speed piecewise constant).  Default the robot's ``winch.playback``.
 
     Returns
     -------
@@ -255,6 +321,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     if window_rows is not None and (window_rows <= 0 or window_rows % RENORM_ROWS):
         raise ValueError(f"window_rows must be a positive multiple of {RENORM_ROWS}, "
                          f"got {window_rows!r}")
+    playback = resolve_playback(robot, playback)
     overview = Overview(robot)
     for cols in source():
         overview.feed(cols)
@@ -268,19 +335,20 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     common = {"dt": dt, "substeps": n_sub, "steps": (overview.rows - 1) * n_sub,
               "row_interval": h, "omega_bound": omega_bound,
               "step_factor": omega_bound * dt,
-              "integrator": "velocity Verlet, exponential-map attitude"}
+              "integrator": "velocity Verlet, exponential-map attitude",
+              "playback": playback}
     settings = [dict(common, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
                      beta=float(model.beta[k, 0]), start_residual=residuals[k],
                      slack_tension=slack_tension) for k in range(model.shape)]
     records = _Records(model, overview.rows, tolerance, slack_tension)
     _run_windows(robot, model, source, (x0, q0, nu0, offset, dt, n_sub),
-                 window_rows or _window_rows(n_sub, model.shape), records)
+                 window_rows or _window_rows(n_sub, model.shape), records, playback)
     return records.results(robot, settings, tolerance)
 
 
 def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAULT_TOLERANCE,
                    dt: Optional[float] = None, slack_tension: float = 0.0,
-                   window_rows: Optional[int] = None) -> list:
+                   window_rows: Optional[int] = None, playback: Optional[str] = None) -> list:
     """Simulate one CSV for several parameter sets at once (vectorised).
 
     Every case gets the same time step (the smallest any case needs), so a
@@ -306,6 +374,9 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
         no tension at all).
     window_rows : int, optional
         Rows integrated at a time (:func:`simulate_stream`).
+    playback : str, optional
+        ``cubic`` or ``linear`` (:func:`simulate_stream`); default the
+        robot's ``winch.playback``.
 
     Returns
     -------
@@ -319,14 +390,15 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
         or a step at which the integrator would be unstable.
     """
     return simulate_stream(robot, array_source(rows), cases, tolerance, dt, slack_tension,
-                           window_rows)
+                           window_rows, playback)
 
 
 def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
              damping: Optional[float] = None, lag: Optional[float] = None,
              tolerance: float = DEFAULT_TOLERANCE, inertia=None, dt: Optional[float] = None,
              initial_velocity=(0.0, 0.0, 0.0), initial_angular_velocity=(0.0, 0.0, 0.0),
-             slack_tension: float = 0.0, mass: Optional[float] = None) -> SimResult:
+             slack_tension: float = 0.0, mass: Optional[float] = None,
+             playback: Optional[str] = None) -> SimResult:
     """Play CSV rows on the elastic-cable model of :mod:`planner.simulate`.
 
     Parameters
@@ -375,6 +447,9 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
     mass : float, optional
         The real platform mass, kg (the plan was made for ``robot.mass``);
         the default inertia scales with it.
+    playback : str, optional
+        How the drive interpolates between rows, ``cubic`` or ``linear``
+        (:func:`simulate_stream`); default the robot's ``winch.playback``.
 
     Returns
     -------
@@ -383,4 +458,5 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
     case = Case.of(robot, com_offset, stiffness, length_error, damping, lag, inertia,
                    initial_velocity, initial_angular_velocity, mass)
     source = rows if callable(rows) else array_source(rows)
-    return simulate_stream(robot, source, [case], tolerance, dt, slack_tension)[0]
+    return simulate_stream(robot, source, [case], tolerance, dt, slack_tension,
+                           playback=playback)[0]

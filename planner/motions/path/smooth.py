@@ -29,6 +29,11 @@ class SmoothRun(Trajectory):
         Half-width of the triangle kernel, s; the run lasts sum of the
         timings' durations + 2 h.
 
+    Attributes
+    ----------
+    stop_times : ndarray, shape (len(segments) - 1,)
+        The turns, s (where the path speed is zero on a waypoint).
+
     Notes
     -----
     sigma*(t) is the signed path coordinate of the TOPP-RA profile: on
@@ -71,6 +76,7 @@ class SmoothRun(Trajectory):
         self.knots = np.concatenate([[0.0], self.joints[1:-1] + self.h, [t0 + 2 * self.h]])
         super().__init__(t0 + 2 * self.h, self._eval)
         self._place_turns()
+        self.stop_times = self.knots[1:-1].copy()
 
     # smoothed sigma before the turn correction, on the run's own clock
     def _smoothed(self, t):

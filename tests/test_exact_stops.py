@@ -1,0 +1,68 @@
+"""Exact stops: the smoothing kernel moves a stop by a h^2 / 12 (a the
+acceleration there); the C4 stop correction puts every target of a
+point-to-point problem and every stop of a path back, at rest."""
+
+import numpy as np
+import pytest
+
+import planner
+from planner.motions.transitions import RuckigMove
+from planner.smoothing import SLOPE, STEP, StopCorrection, smooth
+from planner.solve import solve
+from planner.trajectory import Piecewise
+
+SEC7 = "problems/p2p_single_sec7.yaml"
+
+
+def test_the_hermite_pieces_have_the_values_slopes_and_flat_ends_they_claim():
+    for poly, value, slope in ((STEP, (0.0, 1.0), (0.0, 0.0)), (SLOPE, (0.0, 0.0), (1.0, 0.0))):
+        assert poly(0.0) == pytest.approx(value[0], abs=1e-12)
+        assert poly(1.0) == pytest.approx(value[1], abs=1e-12)
+        assert poly.deriv(1)(0.0) == pytest.approx(slope[0], abs=1e-12)
+        assert poly.deriv(1)(1.0) == pytest.approx(slope[1], abs=1e-12)
+        for order in (2, 3, 4):
+            assert abs(poly.deriv(order)(0.0)) < 1e-9 and abs(poly.deriv(order)(1.0)) < 1e-9
+
+
+def test_the_correction_takes_its_values_at_the_stops_and_is_zero_at_the_ends():
+    rng = np.random.default_rng(3)
+    times, values, slopes = [0.7, 1.9], rng.normal(size=(2, 3)) * 1e-3, rng.normal(size=(2, 3))
+    c = StopCorrection(times, values, slopes, 2.5)
+    p, v, a, j = c(np.array([0.0, 0.7, 1.9, 2.5, -1.0, 3.0]))
+    assert np.allclose(p[1:3], values) and np.allclose(v[1:3], slopes)
+    assert np.allclose(p[[0, 3, 4, 5]], 0.0) and np.allclose(v[[0, 3, 4, 5]], 0.0)
+    # its derivatives are those of its values (central differences)
+    t, e = np.linspace(0.05, 2.45, 97), 1e-6
+    for lo, hi in ((0, 1), (1, 2), (2, 3)):
+        fd = (c(t + e)[lo] - c(t - e)[lo]) / (2 * e)
+        assert np.allclose(fd, c(t)[hi], rtol=1e-5, atol=1e-6 * np.abs(c(t)[hi]).max())
+    with pytest.raises(ValueError, match="increase"):
+        StopCorrection([1.0, 0.5], values, slopes, 2.5)
+
+
+def test_a_smoothed_rest_to_rest_tour_stops_where_its_legs_do():
+    """Two jerk-limited legs meeting at rest: the plain convolution passes
+    the meeting point off it; the corrected one passes it exactly, at rest."""
+    a, b, c = np.array([0.0, 0.0, -1.2]), np.array([0.3, 0.1, -1.2]), np.array([0.0, 0.2, -1.1])
+    tour = Piecewise([RuckigMove(a, b, 1.0, 5.0, 100.0), RuckigMove(b, c, 1.0, 5.0, 100.0)])
+    assert len(tour.stop_times) == 1
+    smoothed = smooth(tour, 0.05)
+    assert np.abs(smoothed.correction.values).max() > 1e-5        # the kernel moved it
+    there = smoothed.evaluate(smoothed.stop_times)
+    assert np.abs(there.p[0] - b).max() < 1e-9 and np.abs(there.v).max() < 1e-9
+    ends = smoothed.evaluate([0.0, smoothed.duration])
+    assert np.allclose(ends.p, [a, c], atol=1e-12) and np.allclose(ends.v, 0.0, atol=1e-12)
+
+
+def test_the_exported_rows_reach_the_target_within_a_tenth_of_a_millimetre():
+    prob = planner.load_problem(SEC7)
+    res = solve(prob, simulate=False)
+    rows = res.trajectory.sample(prob.output.rate)
+    target = np.asarray(prob.motion.targets[0])
+    d = np.linalg.norm(rows.p - target, axis=1)
+    k = int(np.argmin(d))
+    assert d[k] < 1e-4
+    # at rest between its rows: the speed there is what the acceleration
+    # makes in half a row interval at most
+    a = np.linalg.norm(rows.a[k])
+    assert np.linalg.norm(rows.v[k]) <= 0.5 * a / prob.output.rate + 1e-6
