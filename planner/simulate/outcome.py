@@ -9,6 +9,10 @@ import numpy as np
 
 from .case import Case
 
+#: Slack events listed in :meth:`SimResult.summary` (``--json``), the first
+#: ones; ``slack_event_count`` gives them all.
+SUMMARY_SLACK_EVENTS = 100
+
 
 def _duration(seconds: float) -> str:
     return f"{1e3 * seconds:.3g} ms" if seconds < 1 else f"{seconds:.3g} s"
@@ -126,12 +130,14 @@ class SimResult:
 
     def summary(self) -> dict:
         """The headline figures, JSON-ready (SI units, rad): ``figures``
-        less ``min_tension_cable``, with ``ok``, ``message``, the slack
-        events, the case, the settings and ``bin_rows``."""
+        less ``min_tension_cable``, with ``ok``, ``message``, the first
+        :data:`SUMMARY_SLACK_EVENTS` slack events and ``slack_event_count``
+        (all of them), the case, the settings and ``bin_rows``."""
         figures = {k: v for k, v in self.figures.items() if k != "min_tension_cable"}
         return {"ok": self.ok, "message": self.message, **figures,
                 "slack_events": [{"cable": e.cable, "start": e.start, "end": e.end}
-                                 for e in self.slack],
+                                 for e in self.slack[:SUMMARY_SLACK_EVENTS]],
+                "slack_event_count": len(self.slack),
                 "case": self.case.describe(), "settings": dict(self.settings),
                 "bin_rows": self.bin_rows}
 
