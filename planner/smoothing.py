@@ -29,8 +29,13 @@ What the convolution keeps and changes:
   jerk are exact second differences, a_s = (p(t) - 2 p(t - h) + p(t - 2h)) /
   h^2 and j_s = (v(t) - 2 v(t - h) + v(t - 2 h)) / h^2; position and
   velocity are integrals of p (v_s = (box_h p (t) - box_h p (t - h)) / h),
-  computed by Gauss-Legendre quadrature on the two halves of the kernel
-  (:data:`NODES` nodes each);
+  computed by composite Gauss-Legendre quadrature on the two halves of
+  the kernel (:data:`PANELS` panels of :data:`NODES` nodes each).  The
+  base's jerk jumps inside the window, so one panel of 8 nodes leaves p_s
+  and v_s off the exact a_s: on p2p_single_sec7, with the kernel 3.4
+  times its default width, (p_s)'' differed from a_s by 0.42 m/s^2
+  (0.8 N on the 2 kg platform, against a stretch fed forward for a_s);
+  8 panels bring it under 0.01 m/s^2;
 - the tensions (affine in the acceleration at a given position) are
   averaged over the window, so the rigid tension margin can shrink a little
   where the motion rides tau_min: :func:`planner.solve.solve` verifies the
@@ -65,9 +70,11 @@ from scipy.optimize import minimize_scalar
 
 from .trajectory import Samples, Trajectory, times
 
-#: Gauss-Legendre nodes on each half of the kernel.
+#: Gauss-Legendre nodes on each panel of the kernel...
 NODES = 8
-#: Samples evaluated together: the base is evaluated at (2 NODES + 3) lags
+#: ... and panels on each half of it.
+PANELS = 8
+#: Samples evaluated together: the base is evaluated at (2 PANELS NODES + 3) lags
 #: of each, so the memory of an evaluation does not grow with its samples.
 CHUNK = 16384
 
@@ -183,7 +190,7 @@ class Smoothed(Trajectory):
     of its times from it: the export's rows t = k / rate are those of the
     check at m rate (:func:`planner.solve.check`), each row is the same
     number however it was evaluated (row by row, in any chunk), and each
-    costs 19 evaluations of the base.
+    costs 2 PANELS NODES + 3 = 131 evaluations of the base.
     """
 
     #: The convolution's jerk is continuous, its snap bounded.
@@ -195,20 +202,21 @@ class Smoothed(Trajectory):
         self.base = base
         self.half = 0.5 * float(width)
         x, w = np.polynomial.legendre.leggauss(NODES)
-        s = 0.5 * (x + 1.0)                                   # nodes on [0, 1]
-        w = 0.5 * w
+        # PANELS panels of NODES Gauss-Legendre nodes each on [0, 1]
+        s = ((np.arange(PANELS)[:, None] + 0.5 * (x + 1.0)) / PANELS).reshape(-1)
+        w = np.tile(0.5 * w / PANELS, PANELS)
         h = self.half
         # k(s) = s / h^2 on [0, h], (2h - s) / h^2 on [h, 2h]; integral 1.
         # The lags: the quadrature nodes, then 0, h, 2h for the second
         # differences (one evaluation of the base for all).
-        self._lag = np.concatenate([h * s, h + h * s, [0.0, h, 2 * h]])   # (2 NODES + 3,)
+        self._lag = np.concatenate([h * s, h + h * s, [0.0, h, 2 * h]])   # (2 PANELS NODES + 3,)
         zero = np.zeros(3)
         self._weight = np.concatenate([w * s, w * (1.0 - s), zero])       # k ds, sums to 1
         # v_s = (box_h p (t) - box_h p (t - h)) / h: the same nodes, weights
         # +-w / h on the two halves (an integral of p, smoother than one of v).
         self._slope = np.concatenate([w, -w, zero]) / h
         # a_s, j_s: second differences of p and v at lags 0, h, 2h.
-        self._second = np.concatenate([np.zeros(2 * NODES), [1.0, -2.0, 1.0]]) / (h * h)
+        self._second = np.concatenate([np.zeros(len(s) * 2), [1.0, -2.0, 1.0]]) / (h * h)
         self._kept = None
         stops = np.asarray(base.stop_times, dtype=float).reshape(-1)
         self.stop_times = np.array([self._slowest(t0 + h) for t0 in stops])
@@ -258,10 +266,10 @@ class Smoothed(Trajectory):
 
     def _convolved(self, t):
         """The convolution's p, v, a, j at the times ``t`` (each (n, 3)), without
-        the correction; the base positions are evaluated at n x (2 NODES + 3)
+        the correction; the base positions are evaluated at n x (2 PANELS NODES + 3)
         lagged times at once, its velocities at the last three lags (0, h, 2h)
         only."""
-        n, quad = len(t), 2 * NODES
+        n, quad = len(t), len(self._lag) - 3
         lagged = t[:, None] - self._lag[None, :]
         ends = self.base.evaluate(lagged[:, quad:].reshape(-1))
         qp = np.concatenate([self.base.positions(lagged[:, :quad].reshape(-1)).reshape(n, quad, 3),

@@ -16,9 +16,10 @@ from planner.gate import elastic_gate
 from planner.motions.transitions import RuckigMove
 from planner.robot import PAIR_NAMES
 from planner.simulate import simulate
-from planner.smoothing import NODES, smooth
+from planner.smoothing import NODES, PANELS, smooth
 from planner.transcription import JerkTrajectory, flow, node_times
 from planner.solve import playable, solve
+from planner.uncertainty import Uncertainty
 from planner.winch import cable_rates, home_lengths
 
 SEC7 = "problems/p2p_single_sec7.yaml"
@@ -171,7 +172,7 @@ def test_rows_of_the_kept_check_sample_are_not_evaluated_again():
     base = traj.base.evaluate
     traj.base.evaluate = lambda t: evaluated.append(len(t)) or base(t)
     rows = traj.sample(1000.0)
-    assert sum(evaluated) <= 2 * NODES + 3
+    assert sum(evaluated) <= 2 * PANELS * NODES + 3
     t = np.concatenate([np.linspace(-0.1, traj.duration + 0.1, 333), rows.t[::7]])
     for got, want in ((rows, fresh.sample(1000.0)), (traj.evaluate(t), fresh.evaluate(t))):
         for name in "tpvaj":
@@ -186,11 +187,16 @@ def test_the_plan_is_an_exact_motion_of_the_undamped_elastic_robot(single):
     sim = simulate(undamped, csv_columns(undamped, samples))
     assert sim.max_error < 1e-5
     assert np.abs(sim.tensions - sim.tensions_plan).max() < 0.02
-    damped = simulate(prob.robot, csv_columns(prob.robot, samples))   # damping fed forward
-    assert damped.max_error < 1e-4
-    assert np.abs(damped.tensions - damped.tensions_plan).max() < 0.05
-    # Without the damping fed forward the same cables lose accuracy.
-    unfed = simulate(prob.robot, csv_columns(undamped, samples))
+    # A robot whose damping is known (a range of one ratio) is fed its
+    # damper's share: it tracks as well.
+    known = copy.copy(prob.robot)
+    known.uncertainty = Uncertainty(damping=(prob.robot.elasticity.damping,) * 2)
+    damped = simulate(known, csv_columns(known, samples))
+    assert damped.max_error < 1e-5
+    assert np.abs(damped.tensions - damped.tensions_plan).max() < 0.02
+    # Fed for the least of the default range (0), the same cables are off
+    # by beta tau'.
+    unfed = simulate(prob.robot, csv_columns(prob.robot, samples))
     assert np.abs(unfed.tensions - unfed.tensions_plan).max() > \
         3 * np.abs(damped.tensions - damped.tensions_plan).max()
 
@@ -208,9 +214,13 @@ def test_geometric_drums_go_slack_and_the_gate_says_where(single):
 def test_smoothed_plan_passes_the_gate_and_the_sidecar_says_so(single, tmp_path):
     prob, rigid, res = single
     assert res.success
-    assert res.trajectory.duration == pytest.approx(rigid.trajectory.duration
-                                                    + smoothing_width(prob.robot))
-    assert res.details["smoothing_shift_m"] < 2e-3
+    width = res.details["smoothing_width_s"]
+    assert width >= smoothing_width(prob.robot)       # widened over the damping range
+    assert res.trajectory.duration == pytest.approx(res.details["unsmoothed_duration_s"] + width)
+    # the convolution moves the path by about a w^2 / 48 (the kernel's second
+    # moment; a of the plan before smoothing, larger than that after)
+    a = np.abs(res.trajectory.sample(prob.output.rate).a).max()
+    assert res.details["smoothing_shift_m"] < 1.5 * a * width ** 2 / 48
     path = tmp_path / "p.csv"
     report = export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate)
     side = json.loads((tmp_path / "p.csv.json").read_text())
@@ -274,13 +284,17 @@ def test_cli_plan_without_the_gate_says_so_and_check_refuses_geometric_drums(tmp
     from click.testing import CliRunner
     from planner.cli import main
     from planner.export import ALL_COLUMNS, _write_table, read_csv
+    # a robot whose damping is measured (the default range would reject the
+    # unwidened plan that --no-simulate keeps)
+    problem = tmp_path / "p.yaml"
+    problem.write_text(open(SEC7).read() + "\nuncertainty:\n  damping: [0.05, 0.05]\n")
     csv = tmp_path / "p.csv"
-    res = CliRunner().invoke(main, ["plan", SEC7, "-o", str(csv), "--no-simulate"])
+    res = CliRunner().invoke(main, ["plan", str(problem), "-o", str(csv), "--no-simulate"])
     assert res.exit_code == 0, res.output
     assert "not simulated on elastic cables" in res.output
     side = json.loads((tmp_path / "p.csv.json").read_text())
     assert side["simulation"]["skipped"] is True
-    res = CliRunner().invoke(main, ["check", SEC7, str(csv)])
+    res = CliRunner().invoke(main, ["check", str(problem), str(csv)])
     assert res.exit_code == 0, res.output
     assert "elastic simulation" in res.output
     # The same motion with drums on the geometric lengths: check rejects it.
@@ -288,7 +302,7 @@ def test_cli_plan_without_the_gate_says_so_and_check_refuses_geometric_drums(tmp
     bad = tmp_path / "geometric.csv"
     with open(bad, "w") as fh:
         _write_table(fh, ALL_COLUMNS, np.column_stack([cols[c] for c in ALL_COLUMNS]))
-    res = CliRunner().invoke(main, ["check", SEC7, str(bad)])
+    res = CliRunner().invoke(main, ["check", str(problem), str(bad)])
     assert res.exit_code == 1
     assert "theta (drum) vs cable lengths" in res.output
 

@@ -66,3 +66,18 @@ def test_the_exported_rows_reach_the_target_within_a_tenth_of_a_millimetre():
     # makes in half a row interval at most
     a = np.linalg.norm(rows.a[k])
     assert np.linalg.norm(rows.v[k]) <= 0.5 * a / prob.output.rate + 1e-6
+
+
+def test_the_smoothed_velocity_and_acceleration_are_those_of_its_positions():
+    """p_s and v_s are quadratures, a_s and j_s exact second differences:
+    they must agree (the platform follows p_s, the stretch fed forward is
+    that of a_s), even with a wide kernel over jerk jumps."""
+    a, b = np.array([0.0, 0.0, -1.2]), np.array([0.4, 0.1, -1.1])
+    base = RuckigMove(a, b, 1.0, 6.0, 400.0)
+    smoothed = smooth(base, 0.12)
+    t, e = np.linspace(0.01, smoothed.duration - 0.01, 401), 1e-4
+    at, up, down = (smoothed.evaluate(t + d) for d in (0.0, e, -e))
+    v_fd = (up.p - down.p) / (2 * e)
+    a_fd = (up.p - 2 * at.p + down.p) / e ** 2
+    assert np.abs(v_fd - at.v).max() < 1e-6 * np.abs(at.v).max()
+    assert np.abs(a_fd - at.a).max() < 1e-3 * np.abs(at.a).max()
