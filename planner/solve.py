@@ -42,7 +42,7 @@ SMOOTHING_ATTEMPTS = 4
 
 #: The same when the elastic gate plays the plan (over the damping range and
 #: an uncertainty set's worst cases: each failure there widens the kernel).
-ROBUST_ATTEMPTS = 10
+ROBUST_ATTEMPTS = 14
 
 #: Each worst case that goes slack widens the smoothing kernel by this factor...
 SMOOTHING_GROWTH = 1.5
@@ -70,16 +70,14 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     progress : bool
         Show a progress bar on the terminal for the searches that take time.
     simulate : bool
-        Play the smoothed motion on the nominal elastic robot
+        Play the smoothed motion on the elastic robot
         (:func:`planner.gate.elastic_gate`, at the output rate, for a robot
-        with a winch) and count it a success only when it holds; a tension
-        that drops below tau_min / 2 there is answered like a lost rigid
-        margin, by planning again with tau_min raised.  With an uncertainty
-        set on the robot the gate also plays its worst corners
-        (:func:`planner.gate.scenarios`); a corner that goes slack while the
-        nominal run holds is answered by planning again with a lower winch
-        jerk limit (:attr:`Backoff.jerk`), at most :data:`ROBUST_ATTEMPTS`
-        plans.
+        with a winch): at the nominal damping ratio, over the damping range
+        (:func:`planner.gate.damping_cases`) and, with an uncertainty set,
+        on its worst corners (:func:`planner.gate.scenarios`); count it a
+        success only when every run holds.  A run that goes below tau_min / 2
+        widens the smoothing kernel, then raises tau_min
+        (:meth:`Backoff.widen`), at most :data:`ROBUST_ATTEMPTS` tries.
     seed : planner.motions.seed.Seed, optional
         Point-to-point motions only: a neighbouring plan's min-time motion
         (``Result.seed`` of an earlier solve) that starts the search
@@ -215,13 +213,14 @@ class Backoff:
         - On rigid cables (the verifier's ``violations``): raise the tension
           and winch back-offs by 1.5 times what was lost (a cable that
           smoothing left near slack breaks its pair's ratio limit too).
-        - On elastic ones (a failed :class:`planner.gate.GateResult`): when
-          the run at the damping ratio fed forward dips below the threshold
-          (the smoothing or the playback lost it), raise the tension
-          back-off by 1.5 times that; when only other damping ratios or
-          worst cases of the uncertainty do (they ring), widen the kernel
-          by :data:`SMOOTHING_GROWTH`, and once it is at its widest, raise
-          the tension back-off by what the worst of them lost.
+        - On elastic ones (a failed :class:`planner.gate.GateResult`): a
+          run that dips below the threshold rings the cable modes (a damping
+          ratio other than the one fed forward, a worst case of the
+          uncertainty, a general layout's stretch difference inside a pair
+          that no winch can feed forward, the steps of a linear playback):
+          widen the kernel by :data:`SMOOTHING_GROWTH`, and once it is at
+          its widest, raise the tension back-off by 1.5 times what the worst
+          run lost.
 
         Returns
         -------
@@ -234,13 +233,7 @@ class Backoff:
             s = gate.summary
             if s["max_tracking_error"]["value"] > s["tracking_tolerance"]:
                 return False                     # it strayed from the plan
-            exact = s.get("feedforward_min_tension", s["min_tension"])["value"]
-            if exact < s["tension_threshold"]:
-                # the run fed forward exactly lost it: the smoothing or the
-                # playback did, not the damping; more margin
-                self.tension += 1.5 * (s["tension_threshold"] - exact) + 0.01
-                return True
-            if self._widen_kernel():             # a damping ratio or a worst case rang
+            if self._widen_kernel():             # a run rang
                 return True
             worst = min([c["min_tension"]["value"] for c in s.get("scenarios", [])]
                         + [s["min_tension"]["value"]])

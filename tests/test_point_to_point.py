@@ -2,6 +2,7 @@
 workspace, its starts and refinement, the other objectives, and failures
 that name their constraint."""
 
+import copy
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_
                                             plan_point_to_point, swing_guess)
 from planner.export import InfeasibleError
 from planner.solve import check, playable
+from planner.uncertainty import Uncertainty
 from planner.winch import cable_rates
 from planner.workspace import in_static_workspace
 
@@ -48,7 +50,11 @@ def test_single_target_outside_the_sew_plans_and_verifies(sec7, single, tmp_path
     # Its jerk jumps: the stretch-compensated command could not be played.
     with pytest.raises(InfeasibleError, match="winch_jerk"):
         export_csv(sec7, traj, out, rate=1000.0)
-    export_csv(sec7, playable(sec7, res, 1000.0).trajectory, out, rate=1000.0)
+    # Smoothed, it plays on a robot whose damping is measured (over the
+    # default range the kernel must be wider: planner.solve widens it).
+    known = copy.copy(sec7)
+    known.uncertainty = Uncertainty(damping=(sec7.elasticity.damping,) * 2)
+    export_csv(known, playable(known, res, 1000.0).trajectory, out, rate=1000.0)
     assert out.exists()
 
 

@@ -111,11 +111,12 @@ def test_a_worst_case_widens_the_kernel_up_to_its_widest_with_or_without_winch_l
     assert np.all(np.diff(widths) > 0) and b.tension == 0.0 and b.planning() == (0.0, 0.0)
     assert "smoothing kernel 8 times as wide" in b.describe()
     assert b.to_dict()["smoothing_factor"] == MAX_SMOOTHING
-    # a nominal run that dips below the threshold raises tau_min instead
+    # at its widest, a run below the threshold raises tau_min by 1.5 times
+    # the worst deficit; a run above it leaves nothing to widen
+    assert not b.widen(robot, [], gate) and b.tension == 0.0
     gate.summary.update(min_tension={"value": 0.4}, low_tension_events=3)
-    b = Backoff()
     assert b.widen(robot, [], gate)
-    assert b.tension == pytest.approx(1.5 * 0.1 + 0.01) and b.smoothing == 1.0
+    assert b.tension == pytest.approx(1.5 * 0.1 + 0.01) and b.smoothing == MAX_SMOOTHING
 
 
 def test_the_command_leads_an_uncertain_winch_lag():
