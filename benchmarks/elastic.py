@@ -16,6 +16,10 @@ threshold tau_min / 2), tracking error, tilt, and the time the gate adds to
 the plan.  Run: ``python benchmarks/elastic.py`` (a few minutes);
 ``--docs docs/img`` also draws p2p_single before and after (rigid vs
 simulated tensions) into that folder.
+
+``python benchmarks/elastic.py --range [cubic] [linear]`` prints the other
+table (:func:`damping_table`): every plan played over the damping ratios
+0 to 0.2 with the drive's playback (half an hour or so for both).
 """
 
 from __future__ import annotations
@@ -96,7 +100,53 @@ def figures(folder: Path) -> None:
     print(f"wrote {folder}/elastic_p2p_single_before.png and _after.png\n")
 
 
+#: The damping ratios every plan is played at (``--range``).
+ZETAS = (0.0, 0.01, 0.05, 0.1, 0.2)
+
+
+def damping_table(playbacks) -> None:
+    """Every example and template planned as ``planner plan`` does (the gate
+    over the default damping range), once per drive playback, then played
+    at each of :data:`ZETAS` with that playback: duration, plan time, the
+    back-off, the smallest tension and largest tracking error at each ratio,
+    and the default step's error on the nominal smallest tension against
+    dt / 4."""
+    import dataclasses
+    print("| problem | playback | duration (s) | plan (s) | kernel x | tau_min + (N) | "
+          + " | ".join(f"zeta {z:g}: min tension (N) / tracking (mm)" for z in ZETAS)
+          + " | step error (mN) |")
+    print("|---|---|---:|---:|---:|---:|" + "---|" * len(ZETAS) + "---:|")
+    for name, path in problems():
+        for playback in playbacks:
+            prob = planner.load_problem(path)
+            robot, rate = prob.robot, prob.output.rate
+            if robot.winch is not None:
+                robot.winch = dataclasses.replace(robot.winch, playback=playback)
+            t0 = time.perf_counter()
+            res = solve(prob)
+            t_plan = time.perf_counter() - t0
+            if not res.success:
+                print(f"| {name} | {playback} | FAILED | {t_plan:.1f} | {res.message[-120:]} |")
+                continue
+            cols = csv_columns(robot, res.trajectory.sample(rate))
+            runs = [simulate(robot, cols, damping=z, playback=playback) for z in ZETAS]
+            nominal = simulate(robot, cols, playback=playback)
+            fine = simulate(robot, cols, playback=playback, dt=nominal.settings["dt"] / 4)
+            step = nominal.figures["min_tension"] - fine.figures["min_tension"]
+            b = res.details.get("smoothing_backoff", {})
+            print(f"| {name} | {playback} | {res.trajectory.duration:.3f} | {t_plan:.1f} "
+                  f"| {b.get('smoothing_factor', 1.0):.3g} | {b.get('tension_N', 0.0):.2f} | "
+                  + " | ".join(f"{r.figures['min_tension']:.3f} / {1e3 * r.max_error:.2f}"
+                               for r in runs)
+                  + f" | {1e3 * step:+.2f} |")
+            sys.stdout.flush()
+
+
 def main() -> None:
+    if "--range" in sys.argv:
+        rest = sys.argv[sys.argv.index("--range") + 1:]
+        damping_table([p for p in rest if p in ("cubic", "linear")] or ["cubic", "linear"])
+        return
     if "--docs" in sys.argv:
         figures(Path(sys.argv[sys.argv.index("--docs") + 1]))
     print(f"# {platform.platform()}, {platform.processor() or platform.machine()}, "

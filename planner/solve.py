@@ -16,7 +16,7 @@ from .constraints import WINCH_ROWS, limit
 from .elastic import smoothing_width
 from .errors import InputError
 from .export import csv_columns
-from .gate import elastic_gate, scenarios
+from .gate import elastic_gate
 from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
@@ -264,7 +264,8 @@ class Backoff:
         return True
 
     def describe(self) -> str:
-        text = f"tau_min raised by {self.tension:.3g} N, winch limits {100 * self.winch:.3g} % lower"
+        text = (f"tau_min raised by {self.tension:.3g} N, winch limits "
+                f"{100 * self.winch:.3g} % lower")
         if self.smoothing > 1.0:
             text += f", the smoothing kernel {self.smoothing:.3g} times as wide"
         return text
