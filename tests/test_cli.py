@@ -52,6 +52,13 @@ def test_every_problem_file_plans_exports_and_checks(tmp_path):
         assert sim["max_tracking_error"]["value"] <= 2e-3
         res = run("check", problem, csv)
         assert res.exit_code == 0, (problem, res.output)
+        # ... at every damping ratio of the set, as a user plays it
+        for zeta in (0.0, 0.01, 0.05, 0.1, 0.2):
+            res = run("simulate", problem, csv, "--damping", zeta, "--json")
+            out = json.loads(res.output)
+            assert res.exit_code == 0 and out["ok"], (problem, zeta, out["message"])
+            assert out["min_tension"] >= 0.5 * tau_min and out["slack_event_count"] == 0
+            assert out["max_error"] <= 2e-3, (problem, zeta)
 
 
 @pytest.mark.parametrize("layout", ["sec7", "general"])

@@ -92,9 +92,9 @@ from .swings import SwingGuess, half_swing_time, stretched, swing_guess
 # stay importable from here, where they were first.
 __all__ = ["Attempt", "COARSE_NODES_PER_SEGMENT", "CONTINUATION", "HALF_SWINGS", "JERK_WEIGHT",
            "NEAR_OPTIMUM_OPTIONS", "NODES_PER_SEGMENT", "POSITION_CONSTRAINTS",
-           "PointToPointProblem", "SwingGuess", "TIME_FACTOR", "WARM_NEAR_OPTIMUM",
-           "default_transcription", "half_swing_time", "plan_point_to_point", "stretched",
-           "swing_guess"]
+           "PointToPointProblem", "RESTART_ITERATIONS", "SwingGuess", "TIME_FACTOR",
+           "WARM_NEAR_OPTIMUM", "default_transcription", "half_swing_time",
+           "plan_point_to_point", "stretched", "swing_guess"]
 
 #: Intervals per leg of the default transcription.
 NODES_PER_SEGMENT = 40
@@ -117,6 +117,11 @@ NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"
 WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
                          **{"ipopt.warm_start_slack_bound_push": 1e-2,
                             "ipopt.warm_start_slack_bound_frac": 1e-2})
+#: IPOPT iterations of a restart's first solve (:meth:`PointToPointProblem._restarted`):
+#: the restarts of the examples' smoothing re-plans that converged took 5 to
+#: 13; those that did not ran to 200 or 400 (24 s on p2p_general) before the
+#: cold starts.
+RESTART_ITERATIONS = 100
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8
 #: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.
@@ -405,14 +410,17 @@ class PointToPointProblem:
         return attempt
 
     def _options(self, options=None) -> dict:
-        """IPOPT options of one solve: ``options`` and the iteration limit."""
-        return dict(options or {}, **{"ipopt.max_iter": self.max_iter})
+        """IPOPT options of one solve: ``options`` and the iteration limit
+        (``max_iter``, or the lower one ``options`` asks for)."""
+        out = dict(options or {})
+        out["ipopt.max_iter"] = min(self.max_iter, out.get("ipopt.max_iter", self.max_iter))
+        return out
 
     def _spent(self) -> bool:
         """True when the solves so far used up ``iteration_budget``."""
         return sum(max(a.iterations, 0) for a in self.attempts) >= self.iteration_budget
 
-    def _seed(self, tr, guess, legs, label):
+    def _seed(self, tr, guess, legs, label, fallback: bool = True):
         """How a start's first solve on the grid of ``tr`` begins: (scaled z0,
         IPOPT options, multipliers or None).
 
@@ -421,7 +429,8 @@ class PointToPointProblem:
         fine program starts from that motion and its multipliers
         (:meth:`planner.transcription.JerkProgram.resample`), with
         ``NEAR_OPTIMUM_OPTIONS``; if the coarse solve fails, or the grid is
-        not much finer, from the guess itself with IPOPT's defaults.
+        not much finer, from the guess itself with IPOPT's defaults (None
+        instead when the coarse solve fails and not ``fallback``).
         """
         prog = self.cached_program(tr, "min-time")
         if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT:
@@ -434,7 +443,7 @@ class PointToPointProblem:
                                      float(np.sum(sol.durations)), sol, coarse,
                                      intermediate=True, transcription=coarse_tr))
         if not sol.success:
-            return prog.guess_from(guess, legs), None, None
+            return (prog.guess_from(guess, legs), None, None) if fallback else None
         z0, multipliers = prog.resample(coarse, sol)
         return z0, WARM_NEAR_OPTIMUM, multipliers
 
@@ -554,11 +563,11 @@ class PointToPointProblem:
 
         When the program is the one the seed's multipliers belong to (no
         group added), the solve starts from the carried motion and those
-        multipliers; else from a coarse solve first (:meth:`_seed`).  On
-        seeded chains out along seven rays from the start of
-        ``problems/p2p_single_sec7.yaml`` (140 points) the first saves the
-        coarse solves for about as many fine iterations: 74.6 s of CPU
-        instead of 101.1 s, the same durations to 1e-4 at 136 points, two
+        multipliers; else from a coarse solve first (:meth:`_seed`), and not
+        at all when that fails (None).  On seeded chains out along seven rays
+        from the start of ``problems/p2p_single_sec7.yaml`` (140 points) the
+        first saves the coarse solves for about as many fine iterations:
+        74.6 s of CPU instead of 101.1 s, the same durations to 1e-4 at 136 points, two
         shorter and two longer by up to 1.6 % (other local optima).
         """
         if seed is None:
@@ -579,7 +588,14 @@ class PointToPointProblem:
                                                            prog.variable_count()):
             z0, options = prog.guess_from(guess, seed.durations), WARM_NEAR_OPTIMUM
         else:
-            z0, options, warm = self._seed(tr, guess, seed.durations, "seed")
+            # a seed whose coarse solve fails is not refined on the fine grid:
+            # the cold starts follow (on p2p_general, re-planned with tau_min
+            # raised by 2.2 N, that fine solve ran 400 iterations, 70 s, and
+            # failed too)
+            start = self._seed(tr, guess, seed.durations, "seed", fallback=False)
+            if start is None:
+                return None
+            z0, options, warm = start
         return self._verified(tr, z0, "min-time", None, "seed", warm=warm, options=options)
 
     def _restarted(self, restart):
@@ -604,8 +620,9 @@ class PointToPointProblem:
                                              constraints=last.constraints,
                                              fine_groups=last.fine_groups)
         sol = restart.solution
-        return self._verified(tr, sol.z, "min-time", None, "restart",
-                              warm=sol, options=WARM_NEAR_OPTIMUM)
+        return self._verified(tr, sol.z, "min-time", None, "restart", warm=sol,
+                              options=dict(WARM_NEAR_OPTIMUM,
+                                           **{"ipopt.max_iter": RESTART_ITERATIONS}))
 
     def _continuation(self, tr0):
         """Targets pulled towards the start, then pushed back out (warm starts)."""
