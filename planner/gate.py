@@ -158,9 +158,7 @@ def scenarios(robot) -> list:
     that factor times tau'' / omega'^2), largest at m (1 + a), EA (1 - s) and
     at m (1 - a), EA (1 + s).  Each is taken with the longest winch lag and
     a length mismatch of +-length_error inside every pair (which tilts the
-    platform), and without them; each at both ends of the damping range
-    (:func:`planner.uncertainty.damping_range`): the least damped rings
-    longest, the most damped is the farthest from the ratio fed forward.
+    platform), and without them.
 
     Returns
     -------
@@ -173,17 +171,15 @@ def scenarios(robot) -> list:
     ea = np.broadcast_to(np.asarray(robot.elasticity.stiffness, dtype=float), (6,))
     mismatch = unc.length_error * np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
     out, seen = [], set()
-    for zeta in sorted(set(damping_range(robot))):
-        for sign in (1.0, -1.0):
-            for worst in (True, False):
-                case = Case.of(robot, mass=robot.mass * (1.0 + sign * unc.mass),
-                               stiffness=ea * (1.0 - sign * unc.stiffness),
-                               lag=unc.winch_lag if worst else None,
-                               length_error=sign * mismatch if worst else None,
-                               damping=zeta)
-                if case.describe() not in seen:
-                    seen.add(case.describe())
-                    out.append(case)
+    for sign in (1.0, -1.0):
+        for worst in (True, False):
+            case = Case.of(robot, mass=robot.mass * (1.0 + sign * unc.mass),
+                           stiffness=ea * (1.0 - sign * unc.stiffness),
+                           lag=unc.winch_lag if worst else None,
+                           length_error=sign * mismatch if worst else None)
+            if case.describe() not in seen:
+                seen.add(case.describe())
+                out.append(case)
     return out
 
 

@@ -30,15 +30,12 @@ def test_scenarios_are_the_corners_of_the_elastic_errors():
     robot = planner.load_problem(SEC7).robot
     assert scenarios(robot) == []
     robot.uncertainty = Uncertainty(mass=0.1, com_offset=0.01)
-    # the mass detunes the compensation: two corners, at both ends of the
-    # damping range
-    assert len(scenarios(robot)) == 4
-    assert sorted(c.damping for c in scenarios(robot)) == [0.0, 0.0, 0.2, 0.2]
+    assert len(scenarios(robot)) == 2            # the mass detunes the compensation
     robot.uncertainty = Uncertainty(com_offset=0.01)
     assert scenarios(robot) == []                # the rigid bounds see all of it
     robot.uncertainty = Uncertainty(mass=0.1, stiffness=0.3, length_error=0.001, winch_lag=0.005)
-    cases = [c for c in scenarios(robot) if c.damping == 0.0]
-    assert len(cases) == 4 and len(scenarios(robot)) == 8
+    cases = scenarios(robot)
+    assert len(cases) == 4
     ea = robot.elasticity.stiffness
     heavy_soft = [c for c in cases if c.mass > robot.mass]
     assert all(np.allclose(c.stiffness, 0.7 * ea) and c.mass == pytest.approx(2.2)
@@ -88,9 +85,8 @@ def test_the_gate_plays_the_worst_cases_and_names_the_failing_one():
     assert not gate.ok
     assert "worst case of the damping range and the uncertainty" in gate.message
     assert "EA 70 kN" in gate.message
-    # two corners of the stiffness at both ends of the damping range, four
-    # more damping ratios of it
-    assert len(gate.summary["scenarios"]) == 2 * 2 + 4
+    # two corners of the stiffness, four more damping ratios of the range
+    assert len(gate.summary["scenarios"]) == 2 + 4
     assert gate.summary["low_tension_events"] == 0       # the nominal run held
     backoff = Backoff()
     assert backoff.widen(shaky, [], gate)
