@@ -126,7 +126,8 @@ def damping_table(playbacks) -> None:
             res = solve(prob)
             t_plan = time.perf_counter() - t0
             if not res.success:
-                print(f"| {name} | {playback} | FAILED | {t_plan:.1f} | {res.message[-120:]} |")
+                print(f"| {name} | {playback} | FAILED | {t_plan:.1f} | {res.message[-120:]} |"
+                      + " |" * (len(ZETAS) + 2))
                 continue
             cols = csv_columns(robot, res.trajectory.sample(rate))
             runs = [simulate(robot, cols, damping=z, playback=playback) for z in ZETAS]

@@ -83,10 +83,10 @@ def main() -> None:
                 continue
             if robust and name.startswith("p2p"):
                 robust_p2p = (prob, rows)
-            keep = res.details.get("smoothing_backoff", {}).get("smoothing_factor", 1.0)
+            widened = res.details.get("smoothing_backoff", {}).get("smoothing_factor", 1.0)
             cert, cwall = certified(prob, rows, runs)
             print(f"| {name} | {'robust' if robust else 'nominal'} | {res.trajectory.duration:.3f} "
-                  f"| {wall:.1f} | {keep:.3g} | {cert.runs} | {cert.slack_runs} "
+                  f"| {wall:.1f} | {widened:.3g} | {cert.runs} | {cert.slack_runs} "
                   f"| {cert.slack_probability_upper95:.2g} "
                   f"| {cert.min_tension['min']:.3f} / {cert.min_tension['p01']:.3f} "
                   f"| {1e3 * cert.max_tracking_error['p99']:.2f} "

@@ -183,8 +183,9 @@ def feedforward_damping(robot) -> float:
     tau' (docs/theory.md), which rings the cable modes.  Fed for the least
     ratio, the error meets the robot's own damping, which grows with it:
     measured on p2p_single_sec7 over zeta in [0, 0.2], smoothed over 3.4
-    times the default kernel, the smallest tension varies by 13 mN fed for
-    0, and by 0.45 N fed for the middle of the range (docs/simulation.md)."""
+    times the default kernel, the smallest tension lies in 0.754 to 0.760 N
+    fed for 0, and in 0.307 to 0.761 N fed for the middle of the range
+    (docs/theory.md)."""
     return float(damping_range(robot)[0])
 
 
@@ -212,9 +213,9 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
 
     Cable i pulls tau_i while the platform follows the plan when its
     unstretched length is L0_i = L - s_i with s_i + beta s_i' = e_i (the
-    Kelvin-Voigt law T = (EA / L0)(s + beta s'), beta =
-    :func:`damping_time` of :func:`feedforward_damping`), i.e. to first order in beta (the next term,
-    beta^2 e'', is below 1e-7 m here) s_i = e_i - beta e_i'.  The drum of
+    Kelvin-Voigt law T = (EA / L0)(s + beta s'), beta = :func:`damping_time`
+    of :func:`feedforward_damping`), i.e. to first order in beta (the next
+    term, beta^2 e'', is below 1e-7 m here) s_i = e_i - beta e_i'.  The drum of
     pair k pays out the pair's geometric length less the mean of its two
     cables: l_k = rho_k - (e_k - beta e_k'), e_k = (e_i + e_j) / 2.  With an
     uncertain winch lag the command leads by :func:`winch_lead`:
@@ -237,8 +238,8 @@ def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
     dict of ndarray, shape (N, 3) each
         ``length`` (m), ``rate`` (m/s), ``acceleration`` (m/s^2), ``jerk``
         (m/s^3) of the command; ``stretch`` (m), the commanded mean stretch
-        e_k - beta e_k'; ``geometric`` (m), the pair lengths rho_k; ``tensions`` (N, 6) and ``tension_rates``
-        (N/s, (N, 6)).
+        e_k - beta e_k'; ``geometric`` (m), the pair lengths rho_k;
+        ``tensions`` (N, 6) and ``tension_rates`` (N/s, (N, 6)).
     """
     p, v = as_points(p, "p"), as_points(v, "v")
     pdd, jerk = as_points(pdd, "pdd"), as_points(jerk, "jerk")

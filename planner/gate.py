@@ -99,7 +99,9 @@ def _digest(robot, rows) -> str:
 
 
 def elastic_gate(robot, rows) -> GateResult:
-    """Play CSV columns on the nominal elastic robot and judge them.
+    """Play CSV columns on the elastic robot and judge them: the nominal one,
+    the damping range (:func:`damping_cases`) and the uncertainty's worst
+    cases (:func:`scenarios`).
 
     The verdict of the same robot and columns is remembered (the last
     :data:`_CACHE_SIZE`), so a plan gated by :func:`planner.solve` is not
@@ -244,6 +246,7 @@ def _judge(robot, rows) -> GateResult:
              "min_tension": _lowest(r),
              "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
             for r in worst]
+    uncertain = bool(scenarios(robot))
     if low:
         first = low[0]
         tens = _tension_at(res, first.cable, first.start)
@@ -257,21 +260,24 @@ def _judge(robot, rows) -> GateResult:
     elif failed:
         r = min(failed, key=lambda r: r.figures["min_tension"])
         first = r.slack[0]
-        message = (f"elastic simulation, worst case of the damping range and the uncertainty "
-                   f"({r.case.describe()}): "
-                   f"cable {first.cable}'s tension drops to {_tension_at(r, first.cable, first.start):.3g} N "
+        tens = _tension_at(r, first.cable, first.start)
+        message = (f"elastic simulation, worst case of the damping range"
+                   f"{' and the uncertainty' if uncertain else ''} ({r.case.describe()}): "
+                   f"cable {first.cable}'s tension drops to {tens:.3g} N "
                    f"at t = {first.start:.4f} s, below half of tau_min ({threshold:g} N) "
                    f"({len(failed)} of {len(worst)} worst cases fail)")
     else:
         message = (f"elastic simulation ({res.case.describe()}): smallest tension "
-                   f"{lowest['value']:.3g} N on cable {lowest['cable']} at t = {lowest['time']:.3f} s "
-                   f"(threshold {threshold:g} N), tracking within {1e3 * res.max_error:.3g} mm, "
+                   f"{lowest['value']:.3g} N on cable {lowest['cable']} at t = "
+                   f"{lowest['time']:.3f} s (threshold {threshold:g} N), tracking within "
+                   f"{1e3 * res.max_error:.3g} mm, "
                    f"tilt at most {np.degrees(res.max_tilt):.3g} deg")
         if worst:
             low_w = min(_lowest(r)["value"] for r in worst)
             lo, hi = damping_range(robot)
-            message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}, and "
-                        f"the uncertainty set) keep every tension above {low_w:.3g} N")
+            message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}"
+                        f"{', and the uncertainty set' if uncertain else ''}) keep every tension "
+                        f"above {low_w:.3g} N")
     return GateResult(summary["ok"], message, summary)
 
 

@@ -477,7 +477,7 @@ class Robot:
         if self.winch is not None:
             out["winch"] = {k: getattr(self.winch, k) for k in
                             ("drum_radius", "pitch", "gear_ratio", "max_speed",
-                             "max_acceleration", "max_jerk")}
+                             "max_acceleration", "max_jerk", "playback")}
         return out
 
     def __repr__(self) -> str:

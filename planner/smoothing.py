@@ -55,12 +55,16 @@ What the convolution keeps and changes:
 :class:`StopCorrection` puts each stop back: a C4 correction c(t), zero
 with its first four derivatives at both ends, that adds
 c(t_k) = p(t0_k) - p_s(t_k) and c'(t_k) = v(t0_k) - v_s(t_k) at each
-t_k = t0_k + h.  Between two consecutive knots (0, the t_k, the end) it is
-the degree-9 Hermite interpolant of those values and slopes with zero
-second to fourth derivatives at the knots (:data:`STEP`, :data:`SLOPE`),
-so the corrected motion keeps a continuous snap, and over knots a second
-or more apart its acceleration is a few mm/s^2 (the tensions move by the
-mass times it, and by the change of position, at most the stop's shift).
+t_k, the time within h / 2 of t0_k + h where the convolution is slowest.
+Between two consecutive knots (0, the midpoints and the t_k in turn, the
+end; c is zero at the midpoints) it is the degree-9 Hermite interpolant of
+those values and slopes with zero second to fourth derivatives at the
+knots (:data:`STEP`, :data:`SLOPE`), so the corrected motion keeps a
+continuous snap.  Its acceleration grows with the kernel: about 9.4 |c| /
+w^2 + 6.1 |c'| / w over a half-leg of width w, 0.2 m/s^2 at the default
+kernel and 2.5 m/s^2 at 3.4 times it on p2p_general (w = 0.55 s, |c| = 21
+mm, |c'| = 0.17 m/s), where it costs most of the rigid tension margin the
+smoothing loses (docs/simulation.md).
 """
 
 from __future__ import annotations
@@ -75,8 +79,9 @@ NODES = 8
 #: ... and panels on each half of it.
 PANELS = 8
 #: Samples evaluated together: the base is evaluated at (2 PANELS NODES + 3) lags
-#: of each, so the memory of an evaluation does not grow with its samples.
-CHUNK = 16384
+#: of each, so the memory of an evaluation does not grow with its samples
+#: (6.4 MB of base positions a chunk).
+CHUNK = 2048
 
 #: The C4 smoothstep x^5 (126 - 420 x + 540 x^2 - 315 x^3 + 70 x^4) on
 #: [0, 1], coefficients of x^0 .. x^9: 0 at 0, 1 at 1, its derivatives one
@@ -179,7 +184,8 @@ class Smoothed(Trajectory):
     half : float
         h, s.
     stop_times : ndarray, shape (S,)
-        The base's stop times + h, s.
+        The base's stop times + h, each moved by less than h / 2 to where
+        the convolution is slowest, s.
     correction : StopCorrection
         Added to the convolution; its ``values`` (S, 3) are how far the
         convolution alone moved each stop, m.
@@ -219,7 +225,10 @@ class Smoothed(Trajectory):
         self._second = np.concatenate([np.zeros(len(s) * 2), [1.0, -2.0, 1.0]]) / (h * h)
         self._kept = None
         stops = np.asarray(base.stop_times, dtype=float).reshape(-1)
-        self.stop_times = np.array([self._slowest(t0 + h) for t0 in stops])
+        edges = np.concatenate([[0.0], stops + h, [base.duration + 2 * h]])
+        mids = 0.5 * (edges[1:] + edges[:-1])           # keep the stops in order
+        self.stop_times = np.array([self._slowest(t0 + h, mids[k], mids[k + 1])
+                                    for k, t0 in enumerate(stops)])
         values = slopes = np.zeros((0, 3))
         if len(stops):
             there, (p, v, _, _) = base.evaluate(stops), self._convolved(self.stop_times)
@@ -255,13 +264,13 @@ class Smoothed(Trajectory):
         parts = [self._convolved(t[k:k + CHUNK]) for k in range(0, max(len(t), 1), CHUNK)]
         return tuple(np.concatenate(c) + d for c, d in zip(zip(*parts), self.correction(t)))
 
-    def _slowest(self, centre: float) -> float:
-        """The time within h / 2 of ``centre`` (s) where the convolution's speed
-        is least, s (to 1e-9 s)."""
+    def _slowest(self, centre: float, lo: float, hi: float) -> float:
+        """The time within h / 2 of ``centre`` and inside (``lo``, ``hi``) (s)
+        where the convolution's speed is least, s (to 1e-9 s)."""
         h = self.half
         found = minimize_scalar(lambda t: float(np.sum(self._convolved(np.array([t]))[1] ** 2)),
-                                bounds=(centre - h / 2, centre + h / 2), method="bounded",
-                                options={"xatol": 1e-9})
+                                bounds=(max(centre - h / 2, lo), min(centre + h / 2, hi)),
+                                method="bounded", options={"xatol": 1e-9})
         return float(found.x)
 
     def _convolved(self, t):

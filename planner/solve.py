@@ -44,7 +44,8 @@ SMOOTHING_ATTEMPTS = 4
 #: an uncertainty set's worst cases: each failure there widens the kernel).
 ROBUST_ATTEMPTS = 14
 
-#: Each worst case that goes slack widens the smoothing kernel by this factor...
+#: A gate that fails (any run below tau_min / 2) widens the smoothing kernel
+#: by this factor...
 SMOOTHING_GROWTH = 1.5
 #: ... up to this many times :func:`planner.elastic.smoothing_width`.
 MAX_SMOOTHING = 8.0
@@ -107,7 +108,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     plan = _planner(problem, seed)
     robot, rate = problem.robot, problem.output.rate
     backoff, restart, planned_for = Backoff(), None, None
-    attempts = ROBUST_ATTEMPTS if simulate else SMOOTHING_ATTEMPTS
+    attempts = ROBUST_ATTEMPTS if simulate and robot.winch is not None else SMOOTHING_ATTEMPTS
     for attempt in range(attempts):
         if backoff.planning() != planned_for:     # a wider kernel alone needs no new plan
             planning, planned_for = backoff.apply(robot), backoff.planning()
@@ -176,8 +177,9 @@ class Backoff:
         Fraction of each winch limit, in [0, 0.5].
     smoothing : float
         Width of the smoothing kernel over the default one, in [1,
-        :data:`MAX_SMOOTHING`]: the answer to a case of the damping range or
-        of the uncertainty going slack while the nominal robot holds.  Their
+        :data:`MAX_SMOOTHING`]: the answer to a run of the gate (the nominal
+        one, a ratio of the damping range, a worst case of the uncertainty)
+        that dips below tau_min / 2.  Their
         tension errors (beta_real - beta_ff) tau' and (m'/m - EA'/EA) tau
         ring the platform's cable modes with what the tensions hold at those
         frequencies; a box of width h passes sin(omega h / 2) / (omega h /
@@ -341,7 +343,8 @@ def playable(robot, result: Result, rate: float, width=None) -> Result:
                                         - traj.evaluate(t).p, axis=1)))
     details = dict(result.details, smoothing_width_s=width, smoothing_shift_m=shift,
                    unsmoothed_duration_s=traj.duration)
-    message = (result.message + f"; smoothed over {1e3 * width:.3g} ms (two periods of the "
+    periods = f"{2 * width / default:.3g} periods"
+    message = (result.message + f"; smoothed over {1e3 * width:.3g} ms ({periods} of the "
                f"cable bounce mode) for the stretch-compensated winch command: "
                f"{smoothed.duration:.3f} s, within {1e3 * shift:.2g} mm of the plan")
     if not report.feasible:

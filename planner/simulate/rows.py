@@ -60,15 +60,15 @@ class Overview:
       forward (rho_k |tau| / EA of the pair's tauter cable, its softer EA)
       and the winch lead (:func:`planner.elastic.winch_lead` x |rho_k'|),
       :data:`WINCH_FACTOR` times over, plus :data:`WINCH_TOL`;
-    - with the ``cubic`` playback, ``omega_k`` against rho_k' (from the
-      positions and velocities): r_eff omega_k may differ from it by 27 / 4
-      x that tolerance / h, the error whose cubic alone would move the
-      command between two rows (by at most 4 / 27 h x the error) by the
-      tolerance.
+    - with the ``cubic`` playback (``playback``, the one simulated),
+      ``omega_k`` against rho_k' (from the positions and velocities): r_eff
+      omega_k may differ from it by 27 / 4 x that tolerance / h, the error
+      whose cubic alone would move the command between two rows (by at most
+      4 / 27 h x the error) by the tolerance.
     """
 
-    def __init__(self, robot):
-        self.robot, self.rows, self.first = robot, 0, None
+    def __init__(self, robot, playback: str = "cubic"):
+        self.robot, self.playback, self.rows, self.first = robot, playback, 0, None
         self.t0 = self.t_last = None
         self.step_lo, self.step_hi = math.inf, -math.inf
         self.cmd_min = np.full(3, np.inf)
@@ -133,7 +133,7 @@ class Overview:
             fed = rho * tau.reshape(-1, 3, 2).max(axis=2) / ea + winch_lead(robot) * np.abs(rate)
             tol = WINCH_TOL + WINCH_FACTOR * fed
             found.append(("theta", theta, cmd - rho, tol))
-            if robot.winch.playback == "cubic" and self.h > 0:     # else finish refuses t
+            if self.playback == "cubic" and self.h > 0:      # else finish refuses t
                 omega = stack_columns(cols, [f"omega_{k}" for k in PAIR_NAMES])
                 found.append(("omega", omega, r_eff * omega - rate, 6.75 * tol / self.h))
         bad = [~(np.abs(off) <= tol) for _, _, off, tol in found]        # NaN: bad too

@@ -322,7 +322,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
         raise ValueError(f"window_rows must be a positive multiple of {RENORM_ROWS}, "
                          f"got {window_rows!r}")
     playback = resolve_playback(robot, playback)
-    overview = Overview(robot)
+    overview = Overview(robot, playback)
     for cols in source():
         overview.feed(cols)
     h = overview.finish()
