@@ -179,12 +179,12 @@ class Backoff:
         Width of the smoothing kernel over the default one, in [1,
         :data:`MAX_SMOOTHING`]: the answer to a run of the gate (the nominal
         one, a ratio of the damping range, a worst case of the uncertainty)
-        that dips below tau_min / 2.  Their
-        tension errors (beta_real - beta_ff) tau' and (m'/m - EA'/EA) tau
-        ring the platform's cable modes with what the tensions hold at those
-        frequencies; a box of width h passes sin(omega h / 2) / (omega h /
-        2) of it, so a wider kernel starves the lower modes too.  Every
-        problem has it, with or without winch limits.
+        that dips below tau_min / 2.  Their tension errors (beta_real -
+        beta_ff) tau' and (m'/m - EA'/EA) tau ring the platform's cable
+        modes with what the tensions hold at those frequencies; a box of
+        width h passes sin(omega h / 2) / (omega h / 2) of it, so a wider
+        kernel starves the lower modes too.  Every problem has it, with or
+        without winch limits.
     """
 
     tension: float = 0.0

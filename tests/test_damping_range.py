@@ -72,7 +72,8 @@ def test_without_the_key_the_range_is_zero_to_four_times_the_nominal_ratio(tmp_p
     # a block without the key: the same default
     robot = planner.load_problem(with_block(tmp_path, "\nuncertainty:\n  mass: 0.05\n")).robot
     assert damping_range(robot) == (0.0, DEFAULT_DAMPING_FACTOR * zeta)
-    robot = planner.load_problem(with_block(tmp_path, "\nuncertainty:\n  damping: [0.04, 0.06]\n")).robot
+    narrowed = with_block(tmp_path, "\nuncertainty:\n  damping: [0.04, 0.06]\n")
+    robot = planner.load_problem(narrowed).robot
     assert damping_range(robot) == (0.04, 0.06)
     # capped at critical damping, never below the nominal ratio
     assert default_damping_range(0.4) == (0.0, MAX_DAMPING_RATIO)
