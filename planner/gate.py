@@ -213,8 +213,8 @@ def _judge(robot, rows) -> GateResult:
     # an uncertain lag); the worst corners, if any, run in the same batch
     nominal = Case.of(robot, lag=winch_lead(robot) or None)
     source = rows if callable(rows) else array_source(rows)
-    ranged = damping_cases(robot)
-    res, *worst = simulate_stream(robot, source, [nominal] + ranged + scenarios(robot),
+    ranged, corners = damping_cases(robot), scenarios(robot)
+    res, *worst = simulate_stream(robot, source, [nominal] + ranged + corners,
                                   tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
     # the run whose damping the command feeds forward exactly: what it
     # loses is the smoothing's and the playback's, not the damping's
@@ -246,7 +246,6 @@ def _judge(robot, rows) -> GateResult:
              "min_tension": _lowest(r),
              "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
             for r in worst]
-    uncertain = bool(scenarios(robot))
     if low:
         first = low[0]
         tens = _tension_at(res, first.cable, first.start)
@@ -262,7 +261,7 @@ def _judge(robot, rows) -> GateResult:
         first = r.slack[0]
         tens = _tension_at(r, first.cable, first.start)
         message = (f"elastic simulation, worst case of the damping range"
-                   f"{' and the uncertainty' if uncertain else ''} ({r.case.describe()}): "
+                   f"{' and the uncertainty' if corners else ''} ({r.case.describe()}): "
                    f"cable {first.cable}'s tension drops to {tens:.3g} N "
                    f"at t = {first.start:.4f} s, below half of tau_min ({threshold:g} N) "
                    f"({len(failed)} of {len(worst)} worst cases fail)")
@@ -276,7 +275,7 @@ def _judge(robot, rows) -> GateResult:
             low_w = min(_lowest(r)["value"] for r in worst)
             lo, hi = damping_range(robot)
             message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}"
-                        f"{', and the uncertainty set' if uncertain else ''}) keep every tension "
+                        f"{', and the uncertainty set' if corners else ''}) keep every tension "
                         f"above {low_w:.3g} N")
     return GateResult(summary["ok"], message, summary)
 

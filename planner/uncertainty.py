@@ -15,12 +15,11 @@ from typing import Optional
 
 import numpy as np
 
+from .schema import MAX_DAMPING_RATIO
+
 #: Without ``uncertainty.damping``, the damping ratio of a real cable is
 #: taken to lie anywhere from 0 to this many times the nominal one.
 DEFAULT_DAMPING_FACTOR = 4.0
-#: Largest damping ratio a range may reach (critically damped bounce mode);
-#: :data:`planner.schema.MAX_DAMPING_RATIO` (a test keeps them equal).
-MAX_DAMPING_RATIO = 1.0
 
 
 @dataclass(frozen=True)
@@ -42,7 +41,7 @@ class Uncertainty:
         to this.
     damping : (float, float) or None
         The damping ratio of the cable bounce mode lies in [lo, hi]
-        (0 <= lo <= hi <= :data:`MAX_DAMPING_RATIO`); None: from 0 to
+        (0 <= lo <= hi <= :data:`planner.schema.MAX_DAMPING_RATIO`); None: from 0 to
         :data:`DEFAULT_DAMPING_FACTOR` times the nominal ratio
         (:func:`damping_range`).
     """
@@ -127,7 +126,8 @@ class Uncertainty:
 
 def default_damping_range(nominal: float) -> tuple:
     """(0, :data:`DEFAULT_DAMPING_FACTOR` x ``nominal``), capped at
-    :data:`MAX_DAMPING_RATIO` (and never below the nominal ratio)."""
+    :data:`planner.schema.MAX_DAMPING_RATIO`, critical damping (and never
+    below the nominal ratio)."""
     nominal = float(nominal)
     return (0.0, max(nominal, min(MAX_DAMPING_RATIO, DEFAULT_DAMPING_FACTOR * nominal)))
 

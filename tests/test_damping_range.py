@@ -19,7 +19,8 @@ from planner.export import csv_columns
 from planner.gate import DAMPING_POINTS, damping_cases, elastic_gate
 from planner.motions.transitions import RuckigMove
 from planner.smoothing import smooth
-from planner.uncertainty import (DEFAULT_DAMPING_FACTOR, MAX_DAMPING_RATIO, Uncertainty,
+from planner.schema import MAX_DAMPING_RATIO
+from planner.uncertainty import (DEFAULT_DAMPING_FACTOR, Uncertainty,
                                  damping_range, default_damping_range)
 
 SEC7 = "problems/p2p_single_sec7.yaml"

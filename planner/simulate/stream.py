@@ -220,15 +220,14 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
     nb = model.shape
     ahead = 1 if playback == "linear" else 0
     names = [f"theta_{k}" for k in PAIR_NAMES]
+    home, r_eff = home_command(robot), robot.winch.effective_radius
     for cols in windows(source(), rows_w, ahead):
         after = None
         if ahead and len(cols["t"]) > rows_w + 1:      # the row after the window
-            after = home_command(robot) + robot.winch.effective_radius * np.array(
-                [cols[c][-1] for c in names])
+            after = home + r_eff * np.array([cols[c][-1] for c in names])
             cols = {c: v[:-1] for c, v in cols.items()}
-        cmd = home_command(robot) + robot.winch.effective_radius * stack_columns(cols, names)
-        cmd_dot = robot.winch.effective_radius * stack_columns(
-            cols, [f"omega_{k}" for k in PAIR_NAMES])
+        cmd = home + r_eff * stack_columns(cols, names)
+        cmd_dot = r_eff * stack_columns(cols, [f"omega_{k}" for k in PAIR_NAMES])
         cmd, cmd_dot, jump = command(h, cmd, cmd_dot, n_sub, playback, after)  # (M + 1, 3)
         new = slice(0 if run.state is None else 1, None)                # steps not run yet
         l0, l0_dot = np.empty((len(cmd[new]), nb, 6)), np.empty((len(cmd[new]), nb, 6))
