@@ -23,7 +23,10 @@ name and renamed, so processes that compile the same source at once (two
 Dask workers) never load a half-written one.  A library is loaded only from
 a folder of this user's that no one else may write in (a library loaded
 runs as this process); past :data:`CACHE_BYTES` the libraries used longest
-ago are removed.  Without a working compiler (``$CC``, else ``cc``),
+ago are removed.  The cache removes only what it wrote: beside each library
+it writes a marker (:data:`MARKER`) holding the library's size and SHA-256,
+and it prunes a ``.so`` file only when its marker is there and still
+matches, so a user's own files in the folder are never touched.  Without a working compiler (``$CC``, else ``cc``),
 or when the cache cannot be written or is not private, the functions
 stay on the virtual machine (logged once per process); ``PLANNER_COMPILE=0``
 turns compiling off.
@@ -36,6 +39,7 @@ import hashlib
 import logging
 import os
 import shutil
+import stat
 import subprocess
 import tempfile
 from pathlib import Path
@@ -56,6 +60,13 @@ TIMEOUT = 300.0
 #: Bytes the cache may hold (about 3,500 libraries of a point-to-point
 #: program); past it the libraries used longest ago are removed.
 CACHE_BYTES = 256 * 2**20
+#: Suffix of the marker beside each library the cache wrote (``KEY.so`` and
+#: ``KEY.so.planner``): one line, ``cspr-planner compiled SIZE SHA256``.
+MARKER = ".planner"
+#: The marker's first words.
+MARKER_TAG = "cspr-planner compiled"
+#: Bytes a marker may hold (it is read before it is trusted).
+MARKER_BYTES = 256
 
 _log = logging.getLogger(__name__)
 _depth = 0
@@ -143,27 +154,72 @@ def _built(source: str, command: list, library: Path) -> Path:
         if run.returncode != 0:
             raise RuntimeError(f"{command[0]} exited {run.returncode}: "
                                f"{(run.stderr or run.stdout).strip()[:200]}")
-        os.replace(so_file, library)
+        marker = Path(tmp) / "marker"
+        marker.write_text(_marker_text(so_file.read_bytes()))
+        os.replace(marker, _marker(library))        # the marker first: a library
+        os.replace(so_file, library)                # without one is never pruned
     _prune(library.parent, library)
     return library
 
 
+def _marker(library: Path) -> Path:
+    """The marker of ``library``: ``KEY.so.planner`` beside it."""
+    return library.with_name(library.name + MARKER)
+
+
+def _marker_text(data: bytes) -> str:
+    """The marker of a library of bytes ``data``."""
+    return f"{MARKER_TAG} {len(data)} {hashlib.sha256(data).hexdigest()}\n"
+
+
+def _marked(path: Path, size: int) -> Optional[str]:
+    """The marker of ``path`` (a regular file of ``size`` bytes) when it is a
+    regular file naming that size, else None: a cheap first test of whether
+    this cache wrote ``path``."""
+    marker = _marker(path)
+    try:
+        if marker.is_symlink() or not marker.is_file():
+            return None
+        with open(marker, "rb") as fh:
+            text = fh.read(MARKER_BYTES).decode("ascii")
+    except (OSError, UnicodeDecodeError):
+        return None
+    words = text.split()
+    return text if words[:2] == MARKER_TAG.split() and words[2:3] == [str(size)] else None
+
+
+def _ours(path: Path, size: int, marker: str) -> bool:
+    """True when the bytes of ``path`` still have the SHA-256 its ``marker``
+    names: read before the file is removed."""
+    try:
+        with open(path, "rb") as fh:
+            return _marker_text(fh.read(size + 1)) == marker
+    except OSError:
+        return False
+
+
 def _prune(folder: Path, keep: Path) -> None:
     """Remove the libraries of ``folder`` used longest ago (by modification
-    time) until they hold at most :data:`CACHE_BYTES`, ``keep`` aside.  A
-    process that has loaded a library removed here keeps running it."""
+    time) until this cache's libraries hold at most :data:`CACHE_BYTES`,
+    ``keep`` aside.  Only files the cache wrote count, and only they are
+    removed: a ``.so`` with a marker naming its size (:func:`_marked`),
+    whose bytes still match the marker's SHA-256 (:func:`_ours`).  A process
+    that has loaded a library removed here keeps running it."""
     files = []
     for path in folder.glob("*.so"):
         with contextlib.suppress(OSError):
-            info = path.stat()
-            files.append((info.st_mtime_ns, info.st_size, path))
-    total = sum(size for _, size, _ in files)
-    for _, size, path in sorted(files):
+            info = path.lstat()
+            marker = _marked(path, info.st_size) if stat.S_ISREG(info.st_mode) else None
+            if marker is not None:
+                files.append((info.st_mtime_ns, info.st_size, path, marker))
+    total = sum(size for _, size, _, _ in files)
+    for _, size, path, marker in sorted(files):
         if total <= CACHE_BYTES:
             break
-        if path != keep:
+        if path != keep and _ours(path, size, marker):
             with contextlib.suppress(OSError):
                 path.unlink()
+                _marker(path).unlink()
             total -= size
 
 

@@ -138,6 +138,28 @@ def test_the_cache_keeps_its_size_by_removing_the_libraries_used_longest_ago(
     assert list(folder.glob("*.so")) == [first]
 
 
+@needs_cc
+def test_the_cache_removes_only_the_libraries_it_wrote(monkeypatch, tmp_path):
+    folder = tmp_path / "compiled"
+    folder.mkdir(mode=0o700)
+    foreign = folder / "libimportant.so"
+    foreign.write_bytes(b"\x7fELF user's own library" * 1000)
+    os.utime(foreign, (1e9, 1e9))                    # older than anything of the cache
+    named = folder / ("0" * 64 + ".so")              # our name, a marker that lies
+    named.write_bytes(b"not ours")
+    (folder / (named.name + compiled.MARKER)).write_text(
+        f"{compiled.MARKER_TAG} {len(b'not ours')} {'0' * 64}\n")
+    os.utime(named, (1e9, 1e9))
+    compile_functions(square())
+    (first,) = (p for p in folder.glob("*.so") if p not in (foreign, named))
+    assert (folder / (first.name + compiled.MARKER)).is_file()
+    monkeypatch.setattr(compiled, "CACHE_BYTES", 1)   # everything over budget
+    os.utime(first, (1e9, 1e9))
+    assert compile_functions(cube()) is not None
+    assert foreign.read_bytes().startswith(b"\x7fELF user's") and named.read_bytes() == b"not ours"
+    assert not first.exists() and not (folder / (first.name + compiled.MARKER)).exists()
+
+
 @pytest.mark.parametrize("how", ["no compiler", "compiler fails", "cache unwritable",
                                  "cache writable by others"])
 def test_without_a_working_compiler_the_functions_stay_as_they_are(how, monkeypatch,
