@@ -369,6 +369,27 @@ def _undo(done, backups) -> None:
             pass
 
 
+def _open_lock(lock: Path, path: Path) -> int:
+    """A descriptor of the lock file ``lock`` of target ``path``, created if
+    need be; never through a symbolic link (``O_NOFOLLOW``: a dangling link
+    would have the lock create its target, a file outside the folder) and
+    never a FIFO or a device (opened without blocking, then refused).  An
+    OSError names ``path``."""
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(lock, flags, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP or os.path.islink(lock):
+            raise OSError(errno.ELOOP, f"its lock {lock.name} is a symbolic link; remove it",
+                          str(path)) from None
+        raise _named(exc, path) from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise OSError(errno.EINVAL, f"its lock {lock.name} is not a regular file; remove it",
+                      str(path))
+    return fd
+
+
 class _locked:
     """Exclusive :func:`fcntl.flock` locks on ``.<name>.lock`` beside each
     target, taken in a fixed order (no deadlock between two runs), removed
@@ -400,10 +421,7 @@ class _locked:
         lock = path.parent / f".{path.name}.lock"
         deadline = time.monotonic() + LOCK_TIMEOUT
         while True:
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
-            except OSError as exc:
-                raise _named(exc, path) from None
+            fd = _open_lock(lock, path)
             try:
                 while True:
                     try:

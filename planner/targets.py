@@ -68,7 +68,9 @@ def check_outputs(targets, inputs=None) -> None:
     (beyond the one level an explicit path may lack) or not writable, and a
     path that is one of ``inputs`` (a mapping from words such as "the
     problem file" to paths; the same file also through symbolic or hard
-    links) or another target."""
+    links), lies inside one of them that is a folder (a study's cache), or
+    is another target.  :func:`csv_inputs` gives the inputs of a command
+    that reads a problem and a CSV: the CSV's sidecar among them."""
     for target in targets:
         _check_output(target)
     inputs = inputs or {}
@@ -76,10 +78,35 @@ def check_outputs(targets, inputs=None) -> None:
         for words, path in inputs.items():
             if path is not None and _same_file(target.path, path):
                 raise target.error(f"is {words}: it would be overwritten")
+            if path is not None and _inside(target.path, path):
+                raise target.error(f"lies inside {words} {path!r}: it would overwrite it")
         for other in targets[:k]:
             if _same_file(target.path, other.path):
                 what = "the sidecar of" if other.label else "the same file as"
                 raise target.error(f"is {what} {_key_text(other)} = {other.value!r}")
+
+
+def csv_inputs(problem, csv, sidecar: bool = True) -> dict:
+    """The inputs of a command that reads ``problem`` and ``csv``, for
+    :func:`check_outputs`: the CSV's sidecar (``CSV.json``, its plan's
+    record and certificate) too, unless ``sidecar`` is False."""
+    inputs = {"the problem file": problem, "the CSV file": csv}
+    if sidecar:
+        inputs["the CSV's sidecar"] = csv + ".json"
+    return inputs
+
+
+def _inside(path, folder) -> bool:
+    """Whether ``path`` lies below the existing folder ``folder`` (through
+    links too)."""
+    try:
+        if not os.path.isdir(folder):
+            return False
+        top = os.path.realpath(folder)
+        here = os.path.realpath(os.path.dirname(os.path.abspath(path)))
+    except (OSError, ValueError):
+        return False
+    return here == top or here.startswith(top.rstrip(os.sep) + os.sep)
 
 
 def _key_text(target) -> str:

@@ -94,3 +94,28 @@ def test_sidecar_target_folder_leaves_the_old_csv(tmp_path):
                       (tmp_path / "x.csv.json", lambda fh: fh.write("{}\n"))])
     assert target.read_text() == "old\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.csv", "x.csv.json"]
+
+
+@pytest.mark.parametrize("kind", ["dangling link", "link to a file", "fifo", "folder"])
+def test_a_lock_name_that_is_no_regular_file_is_refused_and_nothing_is_made(tmp_path, kind):
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    lock = out / ".x.csv.lock"
+    if kind == "dangling link":
+        lock.symlink_to(elsewhere / "made-by-the-lock")
+    elif kind == "link to a file":
+        (elsewhere / "user.txt").write_text("mine\n")
+        lock.symlink_to(elsewhere / "user.txt")
+    elif kind == "fifo":
+        os.mkfifo(lock)
+    else:
+        lock.mkdir()
+    with pytest.raises(OSError) as err:
+        atomic_write([(out / "x.csv", lambda fh: fh.write("t\n"))])
+    assert err.value.filename == str(out / "x.csv")
+    assert names(out) == [".x.csv.lock"] and not GUARD.temps
+    assert sorted(p.name for p in elsewhere.iterdir()) == (
+        ["user.txt"] if kind == "link to a file" else [])
+    if kind == "link to a file":
+        assert (elsewhere / "user.txt").read_text() == "mine\n"

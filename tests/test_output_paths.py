@@ -694,3 +694,35 @@ def test_two_runs_writing_the_same_pair_leave_a_matching_one(tmp_path):
     assert side["problem_hash"] == problems[int(side["rate"])]
     assert np.array_equal(t, np.arange(len(t)) / side["rate"])
     assert listing(out.parent) == ["same.csv", "same.csv.json"]      # no lock, no temporary
+
+
+@pytest.mark.parametrize("command", ["simulate", "certify"])
+@pytest.mark.parametrize("exists", [True, False])
+def test_no_output_may_land_on_the_csvs_sidecar(tmp_path, monkeypatch, command, exists):
+    """certify --plot x.csv.json wrote the PNG over the certificate (issue 25)."""
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(QUICK, "p.yaml")
+    Path("c.csv").write_text("t\n0\n")
+    if exists:
+        Path("c.csv.json").write_text('{"certificate": 1}\n')
+    before = listing(tmp_path)
+    name = "c.csv.json"
+    res = run(command, "p.yaml", "c.csv", "--plot", name)
+    assert res.exit_code == 2, res.output
+    (line,) = lines(res.output)
+    assert "sidecar" in line and repr(name) in line, line
+    assert listing(tmp_path) == before
+    if exists:
+        assert Path("c.csv.json").read_text() == '{"certificate": 1}\n'
+
+
+def test_a_study_plot_may_not_land_in_its_cache(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(QUICK, "p.yaml")
+    Path("s.csv.cache").mkdir()
+    Path("s.csv.cache", "row.json").write_text("{}\n")
+    res = run("reach", "p.yaml", "-o", "s.csv", "--plot", "s.csv.cache/row.json")
+    assert res.exit_code == 2, res.output
+    (line,) = lines(res.output)
+    assert "the study's cache" in line, line
+    assert Path("s.csv.cache", "row.json").read_text() == "{}\n"

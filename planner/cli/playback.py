@@ -13,7 +13,7 @@ import click
 
 from ..atomic import Outputs, atomic_write
 from ..errors import InputError
-from ..targets import Target, check_outputs, write_plot
+from ..targets import Target, check_outputs, csv_inputs, write_plot
 from .group import Infeasible, OutPath, cluster_options, csv_error, main, options, working
 
 
@@ -84,7 +84,7 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
             kwargs[name] = value
     if plot is not None:
         check_outputs([Target(plot, ("--plot",), explicit=True)],
-                      inputs={"the problem file": problem, "the CSV file": csv})
+                      inputs=csv_inputs(problem, csv))
     try:
         with working("simulating", not (out.quiet or out.as_json) and sys.stderr.isatty()):
             result = sim.simulate_csv(problem, csv, **kwargs)
@@ -143,6 +143,9 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     prob = load_problem(problem)
     robot = prob.robot
     uncertainty = prob.uncertainty or Uncertainty()
+    targets = [Target(plot, ("--plot",), explicit=True)] if plot is not None else []
+    if targets:
+        check_outputs(targets, inputs=csv_inputs(problem, csv))
     try:
         refuse_long_csv(robot, csv, max_rows=MAX_SIMULATION_ROWS)
         rows = read_csv(csv)
@@ -151,9 +154,6 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
     except ValueError as exc:
         raise csv_error(exc, csv) from None
     sidecar = csv + ".json"
-    targets = [Target(plot, ("--plot",), explicit=True)] if plot is not None else []
-    if targets:
-        check_outputs(targets, inputs={"the problem file": problem, "the CSV file": csv})
     cert = run_certify(robot, rows, uncertainty, runs, seed=seed, scheduler=scheduler,
                        workers=workers,
                        progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
@@ -218,7 +218,7 @@ def animate(problem, csv, movie, speed, fps, out):
         anim.check_format(movie)
     except InputError as err:
         raise target.error(err.message) from None
-    check_outputs([target], inputs={"the problem file": problem, "the CSV file": csv})
+    check_outputs([target], inputs=csv_inputs(problem, csv))
     robot = load_problem(problem).robot
     try:
         rows = read_csv(csv, required=anim.ROW_COLUMNS)

@@ -23,7 +23,7 @@ def _study_output(path, inputs, plot=None) -> str:
     if path == "-":
         raise InputError(("--output",), "a study's table needs a file name (its cache "
                          "folder sits next to it)", path)
-    check_outputs(targets, inputs=inputs)
+    check_outputs(targets, inputs={**inputs, "the study's cache": path + ".cache"})
     fmt = table_format(path)
     if fmt == "parquet":
         from importlib.util import find_spec
