@@ -3,6 +3,9 @@
 One class, :class:`InputError`, carries everything a one-line message needs:
 the file, the key path inside it, the offending value, and (when the YAML
 parser knows it) the line.  The CLI prints ``str(error)`` and exits with 2.
+
+:func:`real_array` and :func:`real_number` are the library's guard on the
+kind of numbers an argument holds (a TypeError naming the argument).
 """
 
 from __future__ import annotations
@@ -11,6 +14,12 @@ import math
 import numbers
 import unicodedata
 from typing import Any, Sequence
+
+import numpy as np
+
+#: The dtype kinds of arrays of real numbers: booleans, signed and unsigned
+#: integers, floats.  Not complex, object, text, bytes, dates or times.
+REAL_KINDS = "biuf"
 
 _MAX_VALUE_CHARS = 60
 _MAX_JSON_TEXT = 1000
@@ -184,3 +193,81 @@ class InputError(ValueError):
         key = format_key(self.key) if self.key else ("<document>" if value else "")
         text = f"{where}{key}{value}: {self.message}" if key else f"{where}{self.message}"
         return one_line(text)
+
+
+def real_array(x, name: str, caller: str, what: str = "an array of real numbers") -> np.ndarray:
+    """``x`` as a float array, refused unless it holds real numbers.
+
+    The guard of the public functions that take arrays: numpy casts complex
+    numbers to their real part with only a ``ComplexWarning``, and converts
+    text and Python objects one by one; this refuses them on the dtype of
+    ``np.asarray(x)`` alone (:data:`REAL_KINDS`), with no loop over the
+    elements.  Lists and tuples of floats, integers and booleans are
+    accepted; an object array is refused even when it holds floats.
+
+    Parameters
+    ----------
+    x : array_like
+        The argument.
+    name : str
+        Its name, e.g. ``"p"``.
+    caller : str
+        The function or class refusing it, e.g. ``"cable_tensions"``.
+    what : str
+        What ``x`` must be, in the message.
+
+    Returns
+    -------
+    ndarray of float
+        ``x`` itself when it is a float64 array already (no copy).
+
+    Raises
+    ------
+    TypeError
+        For an array that is not of real numbers, e.g.
+        ``cable_tensions: p must be an array of real numbers, got complex128``
+        (the dtype, or ``str``, ``bytes``, ``None`` for those).
+    ValueError
+        From numpy, for a ragged list that makes no array.
+    """
+    arr = np.asarray(x)
+    if arr.dtype.kind not in REAL_KINDS:
+        got = "None" if x is None else (type(x).__name__ if isinstance(x, (str, bytes))
+                                        else str(arr.dtype))
+        raise TypeError(f"{caller}: {name} must be {what}, got {got}")
+    return arr.astype(float, copy=False)
+
+
+def real_number(x, name: str, caller: str) -> float:
+    """``x`` as a float, refused unless it is one real number.
+
+    A :class:`numbers.Real` (int, float, bool, numpy's real scalars,
+    :class:`fractions.Fraction`) is taken as it is; anything else must make
+    a 0-d array of real numbers (:func:`real_array`).
+
+    Parameters
+    ----------
+    x : object
+        The argument.
+    name, caller : str
+        As for :func:`real_array`.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TypeError
+        ``Robot: mass must be a real number, got complex128``, or ``got a
+        list of shape (1,)`` for an array.
+    OverflowError
+        For an integer too large for a float.
+    """
+    if isinstance(x, numbers.Real):
+        return float(x)
+    arr = real_array(x, name, caller, "a real number")
+    if arr.ndim:
+        raise TypeError(f"{caller}: {name} must be a real number, got a {type(x).__name__} "
+                        f"of shape {arr.shape}")
+    return float(arr)

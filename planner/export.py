@@ -35,6 +35,7 @@ import numpy as np
 
 from .atomic import atomic_write
 from .csvread import read_columns
+from .errors import real_array
 from .gate import elastic_gate
 from .result import check
 from .robot import PAIR_NAMES, Robot
@@ -456,10 +457,13 @@ def forward_kinematics(robot, rho) -> np.ndarray:
 
     Raises
     ------
+    TypeError
+        For a ``rho`` that is not of real numbers (complex, object, text...:
+        :func:`planner.errors.real_array`).
     ValueError
         For a shape other than those above.
     """
-    rho = np.asarray(rho, dtype=float)
+    rho = real_array(rho, "rho", "forward_kinematics")
     if rho.ndim == 1:
         rho = rho[None, :]
     if rho.ndim != 2 or rho.shape[1] not in (3, 6):

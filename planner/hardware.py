@@ -12,7 +12,7 @@ from typing import Optional
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, real_array, real_number
 
 
 #: Default axial stiffness EA of every cable, N: a 2 mm braided Dyneema
@@ -51,6 +51,12 @@ class Limits:
         [0, 1]; see :func:`planner.kinetostatics.constraint_index`).
     cable_clearance : float
         Minimum distance between cables of different parallelograms, m.
+
+    Raises
+    ------
+    TypeError
+        For a limit that is not of real numbers (complex, object, text...:
+        :func:`planner.errors.real_array`).
     """
 
     tension: tuple[float, float] = (0.0, np.inf)
@@ -58,6 +64,13 @@ class Limits:
     singularity_margin: float = 0.05
     constraint_margin: float = 0.02
     cable_clearance: float = 0.005
+
+    def __post_init__(self):
+        real_array(self.tension, "tension", "Limits")
+        if self.cable_length is not None:
+            real_array(self.cable_length, "cable_length", "Limits")
+        for name in ("singularity_margin", "constraint_margin", "cable_clearance"):
+            real_number(getattr(self, name), name, "Limits")
 
 
 @dataclass(frozen=True)
@@ -77,6 +90,14 @@ class Winch:
     playback : str
         How the drive interpolates between the CSV's rows, one of
         :data:`PLAYBACKS` (default ``cubic``).
+
+    Raises
+    ------
+    TypeError
+        For a number that is not real (complex, text...:
+        :func:`planner.errors.real_number`).
+    InputError
+        For another ``playback``.
     """
 
     drum_radius: float
@@ -88,6 +109,11 @@ class Winch:
     playback: str = "cubic"
 
     def __post_init__(self):
+        for name in ("drum_radius", "pitch", "gear_ratio"):
+            real_number(getattr(self, name), name, "Winch")
+        for name in ("max_speed", "max_acceleration", "max_jerk"):
+            if getattr(self, name) is not None:                 # None: no limit
+                real_number(getattr(self, name), name, "Winch")
         if self.playback not in PLAYBACKS:
             raise InputError(("robot", "winch", "playback"),
                              f"must be one of {', '.join(PLAYBACKS)}", self.playback)
@@ -214,10 +240,11 @@ def plate_inertia(platform, mass: float) -> np.ndarray:
 
 def inertia_tensor(inertia, key=("robot", "inertia")) -> np.ndarray:
     """An inertia given as 3 principal values or a 3x3 matrix, as a checked
-    symmetric positive definite (3, 3) array; InputError under ``key``."""
+    symmetric positive definite (3, 3) array; InputError under ``key``, or
+    TypeError (naming :class:`planner.Robot`) when not of real numbers."""
     try:
-        value = np.array(inertia, dtype=float)
-    except (TypeError, ValueError):
+        value = np.array(real_array(inertia, key[-1], "Robot"))
+    except ValueError:                                  # a ragged list
         raise InputError(key, "must be three principal values or a 3x3 matrix, kg m^2",
                          inertia) from None
     shown = value.tolist()

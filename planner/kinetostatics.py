@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import vec3
+from .errors import real_array
 
 
 # ------------------------------------------------------------ the definition
@@ -152,15 +153,26 @@ class State:
     tension_high: np.ndarray
 
 
-def as_points(x, name="p"):
+def as_points(x, name="p", caller="as_points"):
     """``x`` as a float array of shape (N, 3); a single (3,) sample becomes N = 1.
+
+    Parameters
+    ----------
+    x : array_like, shape (N, 3) or (3,)
+    name : str
+        The argument, named in an error.
+    caller : str
+        The public function it was given to, named in an error.
 
     Raises
     ------
+    TypeError
+        Naming ``caller`` and ``name`` when ``x`` is not of real numbers
+        (complex, object, text...: :func:`planner.errors.real_array`).
     ValueError
         Naming ``name`` when the shape is neither (N, 3) nor (3,).
     """
-    x = np.asarray(x, dtype=float)
+    x = real_array(x, name, caller)
     if x.ndim == 1:
         x = x[None, :]
     if x.ndim != 2 or x.shape[1] != 3:
@@ -168,7 +180,7 @@ def as_points(x, name="p"):
     return x
 
 
-def evaluate(robot, p, pdd) -> State:
+def evaluate(robot, p, pdd, *, caller="evaluate") -> State:
     """Evaluate every kinetostatic quantity at N samples.
 
     Parameters
@@ -178,26 +190,29 @@ def evaluate(robot, p, pdd) -> State:
         Positions of P, m.
     pdd : array_like, shape (N, 3) or (3,)
         Accelerations of P, m/s^2.
+    caller : str
+        The public function named when ``p`` or ``pdd`` is refused
+        (:func:`as_points`).
 
     Returns
     -------
     State
     """
-    rows = evaluate_rows(robot, p, pdd)
+    rows = evaluate_rows(robot, p, pdd, caller=caller)
     return State(rho=rows.rho.T, mu=rows.mu.T, h=rows.h, tau_tot=rows.tau_tot.T,
                  tensions=rows.tensions.T, sigma=rows.sigma.T, kappa=rows.kappa,
                  tension_low=rows.tension_low.T, tension_high=rows.tension_high.T)
 
 
-def evaluate_rows(robot, p, pdd) -> State:
+def evaluate_rows(robot, p, pdd, *, caller="evaluate_rows") -> State:
     """:func:`evaluate` with the per-pair and per-cable arrays transposed.
 
     Same parameters; ``rho``, ``mu``, ``tau_tot``, ``sigma`` have shape
     (3, N) and ``tensions`` (6, N), each row contiguous (the verifier
     reduces along samples).
     """
-    p = as_points(p, "p")
-    pdd = np.broadcast_to(as_points(pdd, "pdd"), p.shape)
+    p = as_points(p, "p", caller)
+    pdd = np.broadcast_to(as_points(pdd, "pdd", caller), p.shape)
     with np.errstate(divide="ignore", invalid="ignore"):
         s = state_components(robot, tuple(p.T), tuple(pdd.T), np.sqrt)
         tau_tot = np.array(s["tau_tot"])
@@ -211,22 +226,22 @@ def evaluate_rows(robot, p, pdd) -> State:
 
 def total_tensions(robot, p, pdd) -> np.ndarray:
     """Total pair tensions tau_tot (Eq. 7), N, shape (N, 3)."""
-    return evaluate(robot, p, pdd).tau_tot
+    return evaluate(robot, p, pdd, caller="total_tensions").tau_tot
 
 
 def mu(robot, p, pdd) -> np.ndarray:
     """mu_ij of Eq. 9 (normalised to the A* numbering), shape (N, 3)."""
-    return evaluate(robot, p, pdd).mu
+    return evaluate(robot, p, pdd, caller="mu").mu
 
 
 def cable_tensions(robot, p, pdd) -> np.ndarray:
     """Cable tensions tau_1..tau_6, N, shape (N, 6)."""
-    return evaluate(robot, p, pdd).tensions
+    return evaluate(robot, p, pdd, caller="cable_tensions").tensions
 
 
 def tension_ratios(robot, p, pdd) -> np.ndarray:
     """Tension ratios sigma_1, sigma_3, sigma_5, shape (N, 3)."""
-    return evaluate(robot, p, pdd).sigma
+    return evaluate(robot, p, pdd, caller="tension_ratios").sigma
 
 
 def constraint_index(robot, p) -> np.ndarray:
@@ -237,7 +252,7 @@ def constraint_index(robot, p) -> np.ndarray:
     cables and d_ij (Sec. 5; see the module docstring): 0 on Sigma, at most 1.
     It does not depend on the acceleration.
     """
-    p = as_points(p, "p")
+    p = as_points(p, "p", "constraint_index")
     return evaluate(robot, p, np.zeros_like(p)).kappa
 
 

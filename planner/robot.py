@@ -36,7 +36,7 @@ from typing import Optional
 import numpy as np
 
 from . import kinetostatics, schema
-from .errors import InputError
+from .errors import InputError, real_array, real_number
 from .hardware import (DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, Limits, Winch,
                        inertia_tensor, plate_inertia)
 from .workspace import in_static_workspace
@@ -94,7 +94,16 @@ def triangle_hexagon_layout(frame_side: float, platform_radius: float,
     -------
     frame, platform : ndarray, shape (6, 3)
         a_i and b_i in the cable order 1..6.
+
+    Raises
+    ------
+    TypeError
+        For an argument that is not a real number.
     """
+    caller = "triangle_hexagon_layout"
+    frame_side = real_number(frame_side, "frame_side", caller)
+    platform_radius = real_number(platform_radius, "platform_radius", caller)
+    frame_height = real_number(frame_height, "frame_height", caller)
     inradius = frame_side / (2 * np.sqrt(3))
     frame = np.empty((6, 3))
     platform = np.empty((6, 3))
@@ -159,6 +168,10 @@ class Robot:
 
     Raises
     ------
+    TypeError
+        For a number or array argument that is not of real numbers
+        (complex, object, text...: :func:`planner.errors.real_array`), e.g.
+        ``Robot: frame must be an array of real numbers, got complex128``.
     InputError
         For a geometry that is not three parallelograms, collinear A*, a
         vertical plane Pi, or an architecturally singular design; the key
@@ -171,10 +184,10 @@ class Robot:
                  limits: Limits = Limits(), winch: Optional[Winch] = None,
                  home=None, *, elasticity: Optional[Elasticity] = None,
                  inertia=None, com_offset=None, uncertainty=None):
-        self.frame = np.array(frame, dtype=float).reshape(6, 3)
-        self.platform = np.array(platform, dtype=float).reshape(6, 3)
-        self.mass = float(mass)
-        self.gravity = float(gravity)
+        self.frame = np.array(real_array(frame, "frame", "Robot")).reshape(6, 3)
+        self.platform = np.array(real_array(platform, "platform", "Robot")).reshape(6, 3)
+        self.mass = real_number(mass, "mass", "Robot")
+        self.gravity = real_number(gravity, "gravity", "Robot")
         self.limits = limits
         self.winch = winch
         if elasticity is None:
@@ -188,14 +201,15 @@ class Robot:
         if com_offset is None:
             self.com_offset = np.zeros(3)
         else:
-            offset = np.array(com_offset, dtype=float)
+            offset = np.array(real_array(com_offset, "com_offset", "Robot"))
             if offset.shape != (3,) or not np.all(np.isfinite(offset)):
                 raise InputError(("robot", "com_offset"), "must be three finite numbers "
                                  "[x, y, z], m", np.asarray(com_offset).tolist())
             self.com_offset = offset
         self.uncertainty = uncertainty
         self._derive()
-        self.home = self.default_home() if home is None else np.array(home, dtype=float)
+        self.home = self.default_home() if home is None \
+            else np.array(real_array(home, "home", "Robot"))
 
     # ------------------------------------------------------------------ set-up
     def _derive(self) -> None:
@@ -415,8 +429,11 @@ class Robot:
                              "workspace (the platform rests there)", self.home.tolist())
 
     def height_below_plane(self, p) -> np.ndarray:
-        """Distance of P below plane Pi along its upward normal, m, shape (N,)."""
-        p = np.atleast_2d(np.asarray(p, dtype=float))
+        """Distance of P below plane Pi along its upward normal, m, shape (N,).
+
+        TypeError for a ``p`` that is not of real numbers
+        (:func:`planner.errors.real_array`)."""
+        p = np.atleast_2d(real_array(p, "p", "height_below_plane"))
         return (self.plane_point - p) @ self.plane_normal
 
     def cable_lengths(self, p) -> np.ndarray:
@@ -429,8 +446,14 @@ class Robot:
         Returns
         -------
         ndarray, shape (N, 6)
+
+        Raises
+        ------
+        TypeError
+            For a ``p`` that is not of real numbers (complex, object,
+            text...: :func:`planner.errors.real_array`).
         """
-        p = np.atleast_2d(np.asarray(p, dtype=float))
+        p = np.atleast_2d(real_array(p, "p", "cable_lengths"))
         return np.linalg.norm((self.frame - self.platform)[None, :, :] - p[:, None, :], axis=2)
 
     def total_tensions(self, p, pdd) -> np.ndarray:

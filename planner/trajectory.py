@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, real_array, real_number
 from .csvread import read_columns
 
 
@@ -49,13 +49,12 @@ def sample_rate(rate) -> float:
 
 def times(t) -> np.ndarray:
     """``t`` (s, a number or shape (N,)) as a 1-D float array: TypeError for
-    None or what is not numbers, ValueError for a non-finite time or more
-    than one dimension."""
-    if t is None:
-        raise TypeError("t must be a time or an array of times, s, got None")
+    None or what is not real numbers (:func:`planner.errors.real_array`),
+    ValueError for a non-finite time or more than one dimension."""
     try:
-        arr = np.atleast_1d(np.asarray(t, dtype=float))
-    except (TypeError, ValueError) as exc:
+        arr = np.atleast_1d(real_array(t, "t", "Trajectory.evaluate",
+                                       "a time or an array of times, s"))
+    except ValueError as exc:                           # a ragged list
         raise TypeError(f"t must be a time or an array of times, s, got "
                         f"{type(t).__name__} {t!r:.40} ({exc})") from None
     if arr.ndim != 1:
@@ -111,15 +110,23 @@ class Trajectory:
         point-to-point target reached with zero velocity, a path's stop),
         whose position and velocity :func:`planner.smoothing.smooth` keeps.
         Empty unless a planner sets them.
+
+    Raises
+    ------
+    TypeError
+        When ``duration`` is not a real number.
+    ValueError
+        When it is not > 0.
     """
 
     jerk_continuous = False
     stop_times = ()
 
     def __init__(self, duration: float, func: Callable):
+        duration = real_number(duration, "duration", "Trajectory")
         if not duration > 0:
             raise ValueError(f"duration must be > 0, got {duration}")
-        self.duration = float(duration)
+        self.duration = duration
         self._func = func
 
     def evaluate(self, t) -> Samples:
@@ -234,12 +241,13 @@ _CUBIC = np.array([[1, 0, -3, 2], [0, 1, -2, 1], [0, 0, 3, -2], [0, 0, -1, 1]], 
 
 def _array(name, x, shape):
     """``x`` as a float array of ``shape`` (-1 for any length), finite, or
-    InputError naming the argument."""
+    InputError naming the argument; TypeError when not of real numbers
+    (:func:`planner.errors.real_array`)."""
     if x is None:
         raise InputError((name,), "is required", None)
     try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
+        a = real_array(x, name, "Sampled")
+    except ValueError:                                  # a ragged list
         raise InputError((name,), "must be an array of numbers", type(x).__name__) from None
     if a.ndim != len(shape) or any(want not in (-1, got) for want, got in zip(shape, a.shape)):
         want = "(N,)" if len(shape) == 1 else "(N, 3)"
@@ -278,6 +286,10 @@ class Sampled(Trajectory):
 
     Raises
     ------
+    TypeError
+        Naming the argument, for an array that is not of real numbers
+        (complex, object, text...), e.g. ``Sampled: p must be an array of
+        real numbers, got complex128``.
     InputError
         A ValueError naming the argument: a missing array, a wrong shape,
         a non-finite value, fewer than two samples, times not strictly

@@ -41,7 +41,7 @@ import numpy as np
 
 from .constraints import CABLE_PAIRS, PAIR_COMBOS, checked, limit
 from .elastic import command
-from .errors import InputError
+from .errors import REAL_KINDS, InputError
 from .kinetostatics import evaluate_rows
 from .robot import Robot
 from .winch import cable_rates, motor_scale
@@ -402,12 +402,16 @@ def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
 
 
 def _array(name, x) -> np.ndarray:
-    """``x`` as a float array; InputError (or TypeError for None) naming ``name``."""
+    """``x`` as a float array; InputError (or TypeError for None) naming ``name``.
+
+    The kinds of :data:`planner.errors.REAL_KINDS`, and unlike the other
+    entry points an object array, converted if its elements are numbers
+    (a complex or a mapping among them fails the conversion)."""
     if x is None:
         raise TypeError(f"{name} is required: an array of numbers, got None")
     try:
         raw = np.asarray(x)
-        if raw.dtype.kind not in "biufO":        # text, complex, dates...
+        if raw.dtype.kind not in REAL_KINDS + "O":      # text, complex, dates...
             raise TypeError(f"not {raw.dtype}")
         return raw.astype(float)
     except (TypeError, ValueError) as exc:

@@ -34,6 +34,7 @@ from typing import Optional
 
 import numpy as np
 
+from .errors import real_array, real_number
 from .interference import InterferencePlane, interference_planes
 from .kinetostatics import as_points as _points, evaluate
 
@@ -60,9 +61,16 @@ def in_static_workspace(robot, p, tension_min: float = 0.0) -> np.ndarray:
     Returns
     -------
     ndarray of bool, shape (N,)
+
+    Raises
+    ------
+    TypeError
+        When ``p`` or ``tension_min`` is not of real numbers (complex,
+        object, text...: :func:`planner.errors.real_array`).
     """
-    p = np.atleast_2d(np.asarray(p, dtype=float))
-    state = evaluate(robot, p, np.zeros_like(p))
+    p = np.atleast_2d(real_array(p, "p", "in_static_workspace"))
+    tension_min = real_number(tension_min, "tension_min", "in_static_workspace")
+    state = evaluate(robot, p, np.zeros_like(p), caller="in_static_workspace")
     ok = (state.h > 0) & np.all(state.tensions >= tension_min, axis=1)
     return ok & np.all(np.isfinite(state.tensions), axis=1)
 
@@ -140,7 +148,7 @@ def quadric_value(robot, p) -> np.ndarray:
         det[d_k x (a*_k - p)], m^6 (sign as the direct determinant, see
         :func:`constraint_quadric`).
     """
-    p = _points(p)
+    p = _points(p, "p", "quadric_value")
     q = constraint_quadric(robot)
     return (np.einsum("ni,ij,nj->n", p, q[:3, :3], p)           # Eq. 25
             + 2.0 * p @ q[:3, 3] + q[3, 3])
@@ -229,7 +237,7 @@ def in_prism(robot, p, tol: float = 0.0) -> np.ndarray:
     -------
     ndarray of bool, shape (N,)
     """
-    p = _points(p)
+    p = _points(p, "p", "in_prism")
     v = _triangle_xy(robot)
     xy = p[:, :2]
     orient = np.sign(_signed_area2(v[0], v[1], v[2]))
@@ -425,7 +433,7 @@ def in_reachable_workspace(robot, p, cable_length=None) -> np.ndarray:
     -------
     ndarray of bool, shape (N,)
     """
-    p = _points(p)
+    p = _points(p, "p", "in_reachable_workspace")
     if cable_length is None:
         cable_length = robot.limits.cable_length
     lo, hi = (0.0, np.inf) if cable_length is None else cable_length

@@ -3,17 +3,26 @@
 type with a clear error naming the argument (InputError, a ValueError, for
 bad values; TypeError for a wrong kind of object), never an AttributeError
 from deep inside; ``export_csv`` verifies at 2 kHz or finer whatever its
-rate; the verification of a plan is bounded before it allocates."""
+rate; the verification of a plan is bounded before it allocates.
+
+Issue "hostile inputs, round 3": every function and class that takes arrays
+or numbers refuses complex, object and text arrays with a TypeError naming
+itself and the argument (:func:`planner.errors.real_array`), where numpy
+would cast complex numbers to their real part with only a warning; lists
+of floats, integers and booleans keep working."""
 
 import dataclasses
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from planner import (InfeasibleError, InputError, Limits, Robot, Trajectory, Winch, export_csv,
-                     load_problem, schema, solve, triangle_hexagon_layout, verify)
+from planner import (InfeasibleError, InputError, Limits, Robot, Sampled, Trajectory, Winch,
+                     export_csv, forward_kinematics, kinetostatics, load_problem, schema, solve,
+                     triangle_hexagon_layout, verify, workspace)
+from planner.errors import real_array, real_number
 from planner.motions import transitions
 from planner.result import CHECK_RATE, check
 from planner.trajectory import MAX_SAMPLE_COUNT
@@ -326,3 +335,167 @@ def test_the_rest_move_halving_stops_at_the_work_bound(robot, monkeypatch):
     assert move is None and report is bad
     assert 1 <= len(durations) < 8
     assert durations[-1] * CHECK_RATE < 1e4 <= 3 * durations[-1] * CHECK_RATE
+
+
+# ------------------------------------------------------------------ real numbers only
+FRAME, PLATFORM = triangle_hexagon_layout(1.2, 0.7)
+
+
+def points(robot, n=6):
+    """n positions near home, m, shape (n, 3)."""
+    return robot.home + np.linspace(-0.05, 0.05, 3 * n).reshape(n, 3)
+
+
+def still(t):
+    """A motion resting at z = -1 m: func(t) of a Trajectory."""
+    zero = np.zeros((len(t), 3))
+    return zero + [0.0, 0.0, -1.0], zero, zero, zero
+
+
+#: (caller, argument, its good value from the robot, the call with the value
+#: x in its place): every public function and class that takes arrays or
+#: numbers, and the kinetostatics and workspace functions they use.
+GUARDED = [
+    ("cable_tensions", "p", points, lambda r, x: r.cable_tensions(x, np.zeros((6, 3)))),
+    ("cable_tensions", "pdd", lambda r: np.ones((6, 3)),
+     lambda r, x: r.cable_tensions(points(r), x)),
+    ("mu", "p", points, lambda r, x: r.mu(x, np.zeros((6, 3)))),
+    ("mu", "pdd", lambda r: np.ones((6, 3)), lambda r, x: r.mu(points(r), x)),
+    ("total_tensions", "p", points, lambda r, x: r.total_tensions(x, np.zeros(3))),
+    ("tension_ratios", "pdd", lambda r: np.ones(3), lambda r, x: r.tension_ratios(points(r), x)),
+    ("cable_lengths", "p", points, lambda r, x: r.cable_lengths(x)),
+    ("height_below_plane", "p", points, lambda r, x: r.height_below_plane(x)),
+    ("constraint_index", "p", points, lambda r, x: kinetostatics.constraint_index(r, x)),
+    ("evaluate", "pdd", lambda r: np.ones((6, 3)),
+     lambda r, x: kinetostatics.evaluate(r, points(r), x).tensions),
+    ("in_static_workspace", "p", points, lambda r, x: workspace.in_static_workspace(r, x)),
+    ("in_static_workspace", "tension_min", lambda r: 0.5,
+     lambda r, x: workspace.in_static_workspace(r, points(r), x)),
+    ("in_prism", "p", points, lambda r, x: workspace.in_prism(r, x)),
+    ("in_reachable_workspace", "p", points, lambda r, x: workspace.in_reachable_workspace(r, x)),
+    ("quadric_value", "p", points, lambda r, x: workspace.quadric_value(r, x)),
+    ("forward_kinematics", "rho", lambda r: r.cable_lengths(points(r)),
+     lambda r, x: forward_kinematics(r, x)),
+    ("Sampled", "t", lambda r: np.linspace(0.0, 1.0, 6),
+     lambda r, x: Sampled(x, points(r), np.zeros((6, 3))).p),
+    ("Sampled", "p", points,
+     lambda r, x: Sampled(np.linspace(0.0, 1.0, 6), x, np.zeros((6, 3))).p),
+    ("Sampled", "v", lambda r: np.zeros((6, 3)),
+     lambda r, x: Sampled(np.linspace(0.0, 1.0, 6), points(r), x).v),
+    ("Sampled", "a", lambda r: np.zeros((6, 3)),
+     lambda r, x: Sampled(np.linspace(0.0, 1.0, 6), points(r), np.zeros((6, 3)), x).a),
+    ("Trajectory", "duration", lambda r: 2.0, lambda r, x: Trajectory(x, still).duration),
+    ("Trajectory.evaluate", "t", lambda r: np.linspace(0.0, 1.0, 6),
+     lambda r, x: Trajectory(1.0, still)(x).p),
+    ("Robot", "frame", lambda r: FRAME, lambda r, x: Robot(x, PLATFORM, 2.0).astar),
+    ("Robot", "platform", lambda r: PLATFORM, lambda r, x: Robot(FRAME, x, 2.0).astar),
+    ("Robot", "mass", lambda r: 2.0, lambda r, x: Robot(FRAME, PLATFORM, x).mass),
+    ("Robot", "gravity", lambda r: 9.81, lambda r, x: Robot(FRAME, PLATFORM, 2.0, x).gravity),
+    ("Robot", "home", lambda r: r.home, lambda r, x: Robot(FRAME, PLATFORM, 2.0, home=x).home),
+    ("Robot", "inertia", lambda r: np.array([0.1, 0.1, 0.2]),
+     lambda r, x: Robot(FRAME, PLATFORM, 2.0, inertia=x).inertia),
+    ("Robot", "com_offset", lambda r: np.array([0.0, 0.0, 0.01]),
+     lambda r, x: Robot(FRAME, PLATFORM, 2.0, com_offset=x).com_offset),
+    ("triangle_hexagon_layout", "frame_side", lambda r: 1.2,
+     lambda r, x: triangle_hexagon_layout(x, 0.7)[0]),
+    ("triangle_hexagon_layout", "platform_radius", lambda r: 0.7,
+     lambda r, x: triangle_hexagon_layout(1.2, x)[1]),
+    ("triangle_hexagon_layout", "frame_height", lambda r: 0.5,
+     lambda r, x: triangle_hexagon_layout(1.2, 0.7, x)[0]),
+    ("Limits", "tension", lambda r: np.array([0.5, 200.0]),
+     lambda r, x: Limits(tension=x).tension),
+    ("Limits", "cable_length", lambda r: np.array([0.2, 5.0]),
+     lambda r, x: Limits(cable_length=x).cable_length),
+    ("Limits", "singularity_margin", lambda r: 0.05, lambda r, x: Limits(singularity_margin=x)),
+    ("Limits", "constraint_margin", lambda r: 0.02, lambda r, x: Limits(constraint_margin=x)),
+    ("Limits", "cable_clearance", lambda r: 0.005, lambda r, x: Limits(cable_clearance=x)),
+    ("Winch", "drum_radius", lambda r: 0.05, lambda r, x: Winch(x)),
+    ("Winch", "pitch", lambda r: 0.01, lambda r, x: Winch(0.05, pitch=x)),
+    ("Winch", "gear_ratio", lambda r: 10.0, lambda r, x: Winch(0.05, gear_ratio=x)),
+    ("Winch", "max_speed", lambda r: 500.0, lambda r, x: Winch(0.05, max_speed=x)),
+    ("Winch", "max_acceleration", lambda r: 1e4, lambda r, x: Winch(0.05, max_acceleration=x)),
+    ("Winch", "max_jerk", lambda r: 1e6, lambda r, x: Winch(0.05, max_jerk=x)),
+]
+GUARDED_IDS = [f"{caller}-{name}" for caller, name, _, _ in GUARDED]
+
+
+def hostile(kind, good):
+    """``good`` made complex (a zero imaginary part: numpy's cast would
+    even be exact), an object array of its floats, or text; and the dtype
+    the refusal names."""
+    good = np.asarray(good, dtype=float)
+    if kind == "complex":
+        return good.astype(complex), "complex128"
+    if kind == "object":
+        return good.astype(object), "object"
+    if good.ndim == 0:
+        return str(float(good)), "str"                   # "2.0": float() took it
+    return good.astype(str), "<U"
+
+
+@pytest.mark.parametrize("kind", ["complex", "object", "text"])
+@pytest.mark.parametrize("caller, name, good, call", GUARDED, ids=GUARDED_IDS)
+def test_every_entry_point_refuses_what_is_not_real_naming_the_argument(robot, caller, name,
+                                                                        good, call, kind):
+    bad, dtype = hostile(kind, good(robot))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                     # no ComplexWarning on the way
+        with pytest.raises(TypeError) as err:
+            call(robot, bad)
+    text = str(err.value)
+    assert text.startswith(f"{caller}: {name} must be "), text
+    assert "real number" in text or "times" in text, text
+    assert f"got {dtype}" in text, text
+
+
+@pytest.mark.parametrize("caller, name, good, call", GUARDED, ids=GUARDED_IDS)
+def test_every_entry_point_takes_a_list_of_floats_as_before(robot, caller, name, good, call):
+    value = np.asarray(good(robot), dtype=float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        from_list = call(robot, value.tolist())             # a float for a number
+        from_array = call(robot, value)
+    np.testing.assert_array_equal(from_list, from_array)
+
+
+def test_integers_and_booleans_are_still_real_numbers(robot):
+    p = points(robot)
+    tau = robot.cable_tensions(p, np.zeros((6, 3)))
+    np.testing.assert_array_equal(robot.cable_tensions(p, np.zeros((6, 3), dtype=int)), tau)
+    np.testing.assert_array_equal(robot.cable_tensions(p.tolist(), [[False] * 3] * 6), tau)
+    assert workspace.in_static_workspace(robot, p, 0).all()
+    assert Robot(FRAME, PLATFORM, 2).mass == 2.0 and Trajectory(1, still).duration == 1.0
+    assert Sampled(np.arange(6), p, np.zeros((6, 3), dtype=int)).duration == 5.0
+
+
+def test_the_guard_is_a_dtype_check():
+    """No copy of a float array (the verifier's chunks pass through it), a
+    float array from a list, and the dtype alone decides: an object array of
+    floats is refused, a Python number other than float is not."""
+    from fractions import Fraction
+    x = np.zeros((4, 3))
+    assert real_array(x, "p", "f") is x
+    assert real_array([1, 2], "p", "f").dtype == float
+    with pytest.raises(TypeError, match="^f: p must be an array of real numbers, got object$"):
+        real_array(np.array([1.0, 2.0], dtype=object), "p", "f")
+    with pytest.raises(TypeError, match="^f: p must be an array of real numbers, got None$"):
+        real_array(None, "p", "f")
+    assert real_number(Fraction(1, 2), "m", "f") == 0.5 and real_number(np.int8(3), "m", "f") == 3
+    with pytest.raises(TypeError, match="^f: m must be a real number, got a list of shape"):
+        real_number([2.0], "m", "f")
+
+
+def test_a_ragged_inertia_is_still_an_input_error():
+    with pytest.raises(InputError) as err:
+        Robot(FRAME, PLATFORM, 2.0, inertia=[[0.1, 0.0, 0.0], [0.0, 0.1]])
+    assert err.value.key == ("robot", "inertia")
+
+
+def test_verify_converts_an_object_array_of_numbers_and_refuses_one_with_complex(robot):
+    """verify keeps its own contract (docs/api.md): an InputError for what is
+    not real, an object array converted when its elements are numbers."""
+    t, p, a, _, _ = at_rest(robot)
+    assert verify(robot, t, p.astype(object), a).feasible
+    with pytest.raises(InputError) as err:
+        verify(robot, t, p, a.astype(object) + 1j)
+    assert err.value.key == ("pdd",) and "real numbers" in str(err.value)
