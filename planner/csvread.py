@@ -21,7 +21,6 @@ Blank lines are skipped (and counted in the line numbers).
 
 from __future__ import annotations
 
-import itertools
 import re
 import warnings
 from pathlib import Path
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import describe_char
+from .userfile import open_regular, read_line, shown
 
 #: Rows read and parsed at a time.
 READ_CHUNK = 65536
@@ -91,9 +91,22 @@ class _TimeGrid:
         raise ValueError(f"{self.path}:{line}: column t = {float(value)!r}: {message}")
 
 
+def _lines(fh, count: int, path, first_line: int) -> list:
+    """Up to ``count`` byte lines of ``fh``, each at most
+    :data:`planner.userfile.MAX_LINE_BYTES` long (else ValueError naming
+    its line): a file without line feeds is never read whole."""
+    lines = []
+    for n in range(count):
+        line = read_line(fh, f"{path}:{first_line + n}")
+        if not line:
+            break
+        lines.append(line)
+    return lines
+
+
 def _header(path, fh, required) -> list:
     """The column names of the header line, checked."""
-    raw = fh.readline()
+    raw = read_line(fh, f"{path}:1")
     if raw.startswith(_BOM):                 # a byte-order mark is tolerated
         raw = raw[len(_BOM):]
     text = _decode(path, raw, [raw], 1)
@@ -106,12 +119,12 @@ def _header(path, fh, required) -> list:
     for name in names:
         if name in seen or not name:
             raise ValueError(f"{path}:1: {'repeated' if name else 'empty'} column name "
-                             f"{name!r} in the header")
+                             f"{shown(repr(name))} in the header")
         seen.add(name)
     missing = [c for c in required if c not in seen]
     if missing:
         raise ValueError(f"{path}:1: missing column(s) {', '.join(missing)} "
-                         f"(the header has {', '.join(names)})")
+                         f"(the header has {shown(', '.join(names))})")
     return names
 
 
@@ -162,7 +175,8 @@ def _blame(path, names, rows) -> tuple:
         try:
             _parse([f], 1)
         except ValueError:
-            return lo, f"{path}:{lineno}: column {name}: non-numeric value {f.strip()!r}"
+            return lo, (f"{path}:{lineno}: column {shown(name, 60)}: non-numeric value "
+                        f"{shown(repr(f.strip()))}")
     return lo, f"{path}:{lineno}: not a row of numbers"
 
 
@@ -214,7 +228,7 @@ def _check_values(path, names, data, lines, grid) -> None:
         grid.feed(data[:r, names.index("t")], lines[:r])
     if r < len(data):
         c = int(np.flatnonzero(~finite[r])[0])
-        raise ValueError(f"{path}:{lines[r]}: column {names[c]}: non-finite value "
+        raise ValueError(f"{path}:{lines[r]}: column {shown(names[c], 60)}: non-finite value "
                          f"{float(data[r, c])!r}")
 
 
@@ -246,7 +260,7 @@ def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
     """
     path = Path(path)
     try:
-        fh = open(path, "rb")
+        fh = open_regular(path)
     except OSError as exc:
         raise ValueError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
     with fh:
@@ -256,7 +270,7 @@ def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
             grid = _TimeGrid(path) if "t" in required else None
             first_line, rows = 2, 0
             while True:
-                raw = list(itertools.islice(fh, chunk_rows))
+                raw = _lines(fh, chunk_rows, path, first_line)
                 if not raw:
                     break
                 data, lines = _chunk(path, names, raw, first_line, grid)

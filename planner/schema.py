@@ -41,6 +41,8 @@ MAX_TENSION = 1e9
 MAX_DAMPING = 100.0
 #: Largest damping ratio of an ``uncertainty.damping`` range (critical damping).
 MAX_DAMPING_RATIO = 1.0
+#: Largest winch tracking lag, s (``uncertainty.winch_lag``, ``simulate --lag``).
+MAX_WINCH_LAG = 10.0
 #: Gear ratio, motor turns per drum turn: [MIN_GEAR_RATIO, MAX_GEAR_RATIO].
 MIN_GEAR_RATIO = 1e-3
 MAX_GEAR_RATIO = 1e6
@@ -435,7 +437,7 @@ class UncertaintySpec(Spec):
     com_offset: Annotated[float, Field(ge=0, le=1.0)] = 0.0
     length_error: Annotated[float, Field(ge=0, le=1.0)] = 0.0
     stiffness: Annotated[float, Field(ge=0, lt=1)] = 0.0
-    winch_lag: Annotated[float, Field(ge=0, le=10.0)] = 0.0
+    winch_lag: Annotated[float, Field(ge=0, le=MAX_WINCH_LAG)] = 0.0
     #: [lo, hi] of the damping ratio (default: 0 to 4 x robot.elasticity.damping).
     damping: Optional[Annotated[list[Annotated[float, Field(ge=0, le=MAX_DAMPING_RATIO)]],
                                 Field(min_length=2, max_length=2)]] = None

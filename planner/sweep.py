@@ -152,7 +152,10 @@ def _sweep_from(data, name: str) -> Sweep:
         raise InputError(("vary",), "must be a mapping of dotted key paths to lists of "
                          "values or {from, to, num}", vary)
     names = tuple(str(k) for k in vary)
+    _refuse_overlaps(names)
     grids = [_values(("vary", k), vary[k]) for k in vary]
+    for k, grid in zip(names, grids):
+        _refuse_repeats(("vary", k), grid)
     count = math.prod(len(g) for g in grids)
     if count > MAX_CASES:
         raise InputError(("vary",), f"the grid has {count} cases, over the limit of "
@@ -176,6 +179,37 @@ def _check_new_key(problem: dict, path: str, value) -> None:
         if err.key[:len(parts)] == parts:
             raise InputError(("vary", path), ("unknown path: " if "unknown key" in err.message
                                               else "") + err.message, value) from None
+
+
+def _refuse_overlaps(names) -> None:
+    """Bad input when two varied paths name one key (``motion.targets.0``
+    and ``motion.targets.00``) or one lies inside the other
+    (``motion.targets`` and ``motion.targets.0``): the later value would
+    overwrite the earlier, and a row would be labelled with values it was
+    not planned with."""
+    seen = {}
+    for name in names:
+        parts = tuple(_parts(name))
+        for other, other_parts in seen.items():
+            if parts == other_parts:
+                raise InputError(("vary", name), f"names the same key as `{other}`: vary "
+                                 "each key once")
+            short, long_ = sorted((parts, other_parts), key=len)
+            if long_[:len(short)] == short:
+                inner, outer = (name, other) if len(parts) > len(other_parts) else (other, name)
+                raise InputError(("vary", name), f"`{inner}` lies inside `{outer}`, which "
+                                 "is varied too: vary one of them")
+        seen[name] = parts
+
+
+def _refuse_repeats(key, grid) -> None:
+    """Bad input when a list of values holds one value twice (``1`` and
+    ``1.0`` are one value): the table would hold that case twice."""
+    for i, value in enumerate(grid):
+        for j in range(i):
+            if grid[j] == value and isinstance(grid[j], bool) == isinstance(value, bool):
+                raise InputError(key, f"entry {i} repeats entry {j}: each value once",
+                                 value)
 
 
 def _values(key, spec) -> list:

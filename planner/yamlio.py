@@ -6,7 +6,8 @@ later (by the schema or the physics checks) can name the line.  Duplicate
 keys, which PyYAML accepts silently, are rejected.
 
 Hostile files are refused with one :class:`InputError` each, never a
-traceback: a file larger than :data:`MAX_FILE_BYTES`; bytes that are not
+traceback: a file that is not a regular file (a FIFO, a device); a file
+larger than :data:`MAX_FILE_BYTES`; bytes that are not
 UTF-8; an unprintable character anywhere, comments included
 (:func:`planner.errors.is_unprintable`); nesting deeper than
 :data:`MAX_DEPTH`; more than :data:`MAX_NODES` values; tags other than the
@@ -19,15 +20,14 @@ are text: ``3:`` or ``yes:`` is the key ``"3"`` or ``"yes"``.
 
 from __future__ import annotations
 
-import os
+import errno
 import re
-import select
-import stat
 from dataclasses import dataclass, field
 
 import yaml
 
 from .errors import InputError, describe_char, is_unprintable
+from .userfile import read_bounded
 
 #: Largest problem file read, bytes (a problem file has a few kB).
 MAX_FILE_BYTES = 1 << 20
@@ -291,45 +291,20 @@ def parse_yaml(text: str, path: str = "<string>") -> YamlDocument:
     return _parse(text, path)
 
 
-#: Seconds a FIFO (a named pipe) given as a file may stay silent before it
-#: is refused: without a writer, opening it would wait forever.
-FIFO_WAIT = 5.0
-
-
-def _open_waiting(path) -> int:
-    """A descriptor of ``path`` open for blocking reads; a FIFO that nothing
-    writes to within :data:`FIFO_WAIT` seconds is an :class:`InputError`."""
-    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    try:
-        if stat.S_ISFIFO(os.fstat(fd).st_mode) and hasattr(select, "poll"):
-            poll = select.poll()
-            poll.register(fd, select.POLLIN)
-            if not poll.poll(FIFO_WAIT * 1000):
-                raise InputError((), f"a FIFO that nothing was written to within "
-                                 f"{FIFO_WAIT:g} s: not a problem file", file=str(path))
-        os.set_blocking(fd, True)
-    except BaseException:
-        os.close(fd)
-        raise
-    return fd
-
-
 def read_file(path) -> bytes:
-    """The bytes of a file; an unreadable one, or one larger than
-    :data:`MAX_FILE_BYTES`, is an :class:`InputError` naming it, and so is
-    a FIFO that nothing writes to (:func:`_open_waiting`)."""
+    """The bytes of a file; an unreadable one, one that is not a regular
+    file (a FIFO, a device: :func:`planner.userfile.open_regular`), or one
+    larger than :data:`MAX_FILE_BYTES` is an :class:`InputError` naming it."""
     try:
-        with os.fdopen(_open_waiting(path), "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
+        return read_bounded(path, MAX_FILE_BYTES)
     except OSError as exc:
+        if exc.errno == errno.EFBIG:
+            raise InputError((), f"the file is larger than {MAX_FILE_BYTES // 1024} kB: not "
+                             "a problem file", file=str(path)) from None
         raise InputError((), f"cannot read the file: {exc.strerror or exc}",
                          file=str(path)) from None
     except ValueError as exc:                   # e.g. a NUL byte in the name
         raise InputError((), f"cannot read the file: {exc}", file=str(path)) from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise InputError((), f"the file is larger than {MAX_FILE_BYTES // 1024} kB: not a "
-                         "problem file", file=str(path))
-    return raw
 
 
 def decode(raw: bytes, name: str) -> str:

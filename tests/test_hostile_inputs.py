@@ -8,6 +8,7 @@ scalars, lists, mappings, deep nesting and huge numbers) and checks the
 contract of ``validate`` on all of them.
 """
 
+import contextlib
 import math
 import re
 from pathlib import Path
@@ -443,36 +444,41 @@ def test_validate_keeps_its_contract_on_mutated_files(scratch, raw):
         assert lines[0].isprintable(), repr(lines[0])
 
 
-def test_a_fifo_nobody_writes_to_is_refused(tmp_path):
-    """After yamlio.FIFO_WAIT s (a blocking open would wait for a writer forever)."""
+@pytest.mark.parametrize("kind", ["fifo", "fifo being written", "device", "folder"])
+def test_a_problem_file_that_is_no_regular_file_is_refused_at_once(tmp_path, kind):
+    """Issue 25: only regular files are read (a FIFO once waited 5 s, or was
+    read whole when written); /dev/zero, a FIFO, a folder: one line, exit 2."""
     import os
     import subprocess
     import sys
-    fifo = tmp_path / "problem.yaml"
-    os.mkfifo(fifo)
-    res = subprocess.run([sys.executable, "-m", "planner", "validate", str(fifo)],
+    import threading
+    path = tmp_path / "problem.yaml"
+    if kind.startswith("fifo"):
+        os.mkfifo(path)
+    elif kind == "device":
+        path.symlink_to("/dev/zero")
+    else:
+        path.mkdir()
+    writer = None
+    if kind == "fifo being written":
+        def write():
+            try:
+                fd = os.open(path, os.O_WRONLY)       # waits for the planner to open it
+                os.write(fd, P2P.encode())
+                os.close(fd)
+            except OSError:
+                pass
+        writer = threading.Thread(target=write, daemon=True)
+        writer.start()
+    res = subprocess.run([sys.executable, "-m", "planner", "validate", str(path)],
                          capture_output=True, text=True, timeout=60,
                          env={**os.environ, "PYTHONPATH": str(ROOT)})
-    assert res.returncode == 2
-    assert len(res.stderr.splitlines()) == 1 and str(fifo) in res.stderr
-    assert "nothing was written" in res.stderr
-
-
-def test_a_fifo_being_written_is_read_whole(tmp_path):
-    import os
-    import threading
-    fifo = tmp_path / "problem.yaml"
-    os.mkfifo(fifo)
-
-    def write():
-        with open(fifo, "w") as fh:
-            fh.write(P2P)
-    writer = threading.Thread(target=write)
-    writer.start()
-    try:
-        assert load_problem(fifo).motion.type == "point-to-point"
-    finally:
-        writer.join(timeout=10)
+    assert res.returncode == 2, res.stderr
+    (line,) = res.stderr.splitlines()
+    assert str(path) in line and ("not a regular file" in line or "is a directory" in line), line
+    if writer is not None:                  # unblock the writer if it still waits
+        with contextlib.suppress(OSError):
+            os.close(os.open(path, os.O_RDONLY | os.O_NONBLOCK))
 
 
 @pytest.mark.parametrize("old, new, key", [

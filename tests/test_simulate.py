@@ -128,6 +128,22 @@ def test_step_convergence(robot, batch):
     assert np.max(np.abs(coarse.tilt - fine.tilt)) < 1e-7
 
 
+@pytest.mark.parametrize("zeta", [1.0, 2.0])
+def test_the_step_follows_the_damping(robot, batch, zeta):
+    """A heavily damped robot: the default step keeps 2 zeta_max omega_max dt
+    <= 0.5 (before, at zeta 1 the 0.5 ms step reported a slack cable that a
+    step four times shorter does not see) and agrees with dt / 4 to 2 mN."""
+    from planner.simulate.stream import DAMPING_STEP_FACTOR
+    rows, _ = batch
+    short = {k: v[:1501] for k, v in rows.items()}
+    coarse = simulate(robot, short, damping=zeta)
+    st = coarse.settings
+    assert st["beta"] * st["omega_bound"] ** 2 * st["dt"] <= DAMPING_STEP_FACTOR + 1e-12
+    fine = simulate(robot, short, damping=zeta, dt=st["dt"] / 4)
+    assert abs(coarse.summary()["min_tension"] - fine.summary()["min_tension"]) < 2e-3
+    assert np.max(np.abs(coarse.tensions - fine.tensions)) < 2e-2
+
+
 def test_winch_lag_makes_the_platform_trail_the_plan(batch):
     """A first-order lag T of the winches is a delay T at these slow
     frequencies (w T = 0.06): the platform trails by ~T |v|."""

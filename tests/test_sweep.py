@@ -1,6 +1,7 @@
 """planner sweep: sweep files checked before any case, one cached row per
 case, a resumed sweep gives the same table, the same on a real Dask cluster."""
 
+import json
 import math
 import os
 import shutil
@@ -83,6 +84,15 @@ def same_except_solve_time(a, b):
     ("  robot.mass: {from: 1, to: 2, num: 0}", "vary.robot.mass.num = 0: is an empty range"),
     ("  robot.mass: {from: 1, to: 2}", "vary.robot.mass"),
     ("  robot.mass: 2.0", "vary.robot.mass = 2.0: must be a list"),
+    # issue 25: two spellings of one key, a path and its prefix, a value twice
+    ("  motion.targets.0: [[0.7, 0, -1.2]]\n  motion.targets.00: [[0.9, 0, -1.2]]",
+     "vary.motion.targets.00: names the same key as `motion.targets.0`"),
+    ("  motion.targets: [[[0.7, 0, -1.2]]]\n  motion.targets.0: [[0.9, 0, -1.2]]",
+     "vary.motion.targets.0: `motion.targets.0` lies inside `motion.targets`"),
+    ("  motion.targets.0: [[0.7, 0, -1.2]]\n  motion.targets: [[[0.9, 0, -1.2]]]",
+     "vary.motion.targets: `motion.targets.0` lies inside `motion.targets`"),
+    ("  robot.mass: [2, 3.0, 2.0]", "vary.robot.mass = 2.0: entry 2 repeats entry 0"),
+    ("  robot.mass: {from: 2, to: 2, num: 2}", "vary.robot.mass = 2.0: entry 1 repeats entry 0"),
     ("  robot.mass: {from: 1, to: 2, num: 200}\n  robot.gravity: {from: 9, to: 10, num: 200}",
      f"vary = '200 x 200': the grid has 40000 cases, over the limit of {MAX_CASES}"),
 ])
@@ -158,23 +168,110 @@ def test_tables_round_trip_bit_identical_in_csv_and_parquet(tmp_path):
         assert back["reason"] == columns["reason"] and back["n"] == [1, 0]
 
 
+K1, K2, K3, K4 = (c * 64 for c in "1234")
+
+
+def stored(key, **changes):
+    """A valid stored row of case ``key``."""
+    row = {"case": key, "status": "feasible", "reason": "", "duration": 0.1 + 0.2,
+           "binding": "tension", "blocking": "", "margins": {"tension": 0.5},
+           "solve_time": 1.0}
+    return {**row, **changes}
+
+
 def test_the_cache_writes_whole_files_and_one_study_holds_it(tmp_path):
     folder = tmp_path / "c"
     with CaseCache(folder) as cache:
-        cache.put({"case": "k1", "duration": 0.1 + 0.2})
-        assert cache.get("k1") == {"case": "k1", "duration": 0.30000000000000004}
-        assert cache.get("k2") is None and cache.keys() == {"k1"}
-        (folder / "k2.json").write_text('{"case": "k2", "dur')          # cut short
-        assert cache.get("k2") is None
-        (folder / "k3.json").write_text('{"case": "k1"}')              # not its case
-        assert cache.get("k3") is None
+        cache.put(stored(K1))
+        assert cache.get(K1) == stored(K1) and cache.get(K1)["duration"] == 0.30000000000000004
+        assert cache.get(K2) is None and cache.keys() == {K1}
+        (folder / f"{K2}.json").write_text('{"case": "k2", "dur')          # cut short
+        assert cache.get(K2) is None
+        (folder / f"{K3}.json").write_text(json.dumps(stored(K1)))       # not its case
+        assert cache.get(K3) is None
+        assert [k for k, _ in cache.rejected] == [K2, K3]
         with pytest.raises(ValueError, match="another study is writing this cache"):
             with CaseCache(folder):
                 pass
-    (folder / ".tmp-k4-123").write_text("{")
+    (folder / f".tmp-{K4}-123").write_text("{")
+    (folder / ".tmp-user-notes").write_text("mine")
     with CaseCache(folder) as cache:           # free again; leftovers of a kill go
-        assert not (folder / ".tmp-k4-123").exists()
-        assert cache.get("k1") is not None
+        assert not (folder / f".tmp-{K4}-123").exists()
+        assert (folder / ".tmp-user-notes").read_text() == "mine"    # not the cache's
+        assert cache.get(K1) is not None and not cache.rejected
+
+
+@pytest.mark.parametrize("text, reason", [
+    ('{"case": "K", "status": ["feasible"], "duration": "fast"}', "status is"),
+    ('{"case": "K"}', "status is"),
+    ("[" * 100_000 + "]" * 100_000, "nested"),
+    ("[1, 2]", "a list, not a row"),
+    ("NaN", "a float, not a row"),
+    ("\xff\xfe", "utf-8"),
+])
+def test_a_bad_row_is_a_miss_and_is_counted(tmp_path, text, reason):
+    folder = tmp_path / "c"
+    folder.mkdir()
+    (folder / f"{K1}.json").write_bytes(text.replace("K", K1).encode("latin-1"))
+    with CaseCache(folder) as cache:
+        assert cache.get(K1) is None
+        ((key, why),) = cache.rejected
+        assert key == K1 and reason in why.lower() or reason in why, why
+        assert "1 stored row not valid, run again" in cache.rejected_text()
+
+
+@pytest.mark.parametrize("change, reason", [
+    ({"duration": "fast"}, "duration"), ({"duration": math.nan}, "duration"),
+    ({"status": "error"}, "status"), ({"reason": None}, "reason"),
+    ({"margins": {"tension": "x"}}, "margins"), ({"margins": [1]}, "margins"),
+    ({"solve_time": True}, "solve_time"), ({"seed": {"stops": "!!"}}, "seed"),
+    ({"seed": [1]}, "seed"),
+])
+def test_every_field_of_a_row_is_checked(tmp_path, change, reason):
+    folder = tmp_path / "c"
+    folder.mkdir()
+    (folder / f"{K1}.json").write_text(json.dumps(stored(K1, **change)))
+    with CaseCache(folder) as cache:
+        assert cache.get(K1) is None
+        ((_, why),) = cache.rejected
+        assert reason in why, why
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "link to a device", "folder"])
+def test_a_row_that_is_no_regular_file_is_a_miss_without_reading(tmp_path, kind):
+    folder = tmp_path / "c"
+    folder.mkdir()
+    path = folder / f"{K1}.json"
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "folder":
+        path.mkdir()
+    else:
+        path.symlink_to("/dev/zero")
+    with CaseCache(folder) as cache:
+        assert cache.get(K1) is None
+        ((_, why),) = cache.rejected
+        assert "not a regular file" in why, why
+        if kind != "folder":
+            cache.put(stored(K1))                # replaced, not written through
+            assert cache.get(K1) == stored(K1) and not path.is_symlink()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dangling link", "folder"])
+def test_a_lock_that_is_no_regular_file_is_one_line(tmp_path, kind):
+    folder = tmp_path / "c"
+    folder.mkdir()
+    lock = folder / ".lock"
+    if kind == "fifo":
+        os.mkfifo(lock)
+    elif kind == "folder":
+        lock.mkdir()
+    else:
+        lock.symlink_to(tmp_path / "made-by-the-lock")
+    with pytest.raises(ValueError, match="the cache folder cannot be used: "):
+        with CaseCache(folder):
+            pass
+    assert not (tmp_path / "made-by-the-lock").exists()
 
 
 # ------------------------------------------------------------------ running
@@ -216,6 +313,21 @@ def test_a_resumed_sweep_gives_the_same_table(tiny_table, cluster):
     kept = [k for k, key in enumerate(table["case"]) if key != gone]
     assert [again["solve_time"][k] for k in kept] == [table["solve_time"][k] for k in kept]
     assert not any(n.startswith(".tmp-") for n in os.listdir(tmp / "resumed.csv.cache"))
+
+
+def test_a_tampered_row_runs_again_and_is_said_once(tiny_table, cluster):
+    """Issue 25: a row edited to status ["feasible"], duration "fast" gave a
+    TypeError after the table had been written from it."""
+    tmp, sweep, table = tiny_table
+    shutil.copytree(tmp / "r.csv.cache", tmp / "tampered.csv.cache")
+    bad = table["case"][0]
+    (tmp / "tampered.csv.cache" / f"{bad}.json").write_text(
+        json.dumps({"case": bad, "status": ["feasible"], "duration": "fast"}))
+    res = run("sweep", sweep, "-o", tmp / "tampered.csv", "--scheduler", cluster)
+    assert res.exit_code == 0, res.output
+    said = [line for line in res.output.splitlines() if "not valid" in line]
+    assert len(said) == 1 and "1 stored row not valid, run again" in said[0], res.output
+    same_except_solve_time(table, read_table(tmp / "tampered.csv"))
 
 
 def test_parquet_holds_the_same_table(tiny_table, cluster):

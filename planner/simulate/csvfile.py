@@ -12,6 +12,7 @@ from .. import schema
 from ..elastic import winch_lead
 from ..errors import InputError
 from ..problem import highest_mode_bound, load_problem
+from ..userfile import open_regular, read_line
 from .outcome import SimResult
 from .rows import csv_source
 from .stream import DEFAULT_TOLERANCE, simulate, too_long
@@ -56,7 +57,7 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
         For a bad problem file.
     ValueError
         For an unreadable CSV, one planned for another robot, or one that
-        does not start at rest; or a bad parameter.
+        does not start at rest; a bad parameter; a run that diverged.
     """
     robot = load_problem(problem_path).robot
     if lag is None and winch_lead(robot):
@@ -72,6 +73,9 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
         if isinstance(exc, InputError) or str(exc).startswith(f"{csv_path}:"):
             raise
         raise ValueError(f"{csv_path}: {exc}") from None
+    except FloatingPointError as exc:    # a step given by hand, too long for the damping
+        raise ValueError(f"{csv_path}: {exc}: the step dt is too long for this robot's "
+                         "modes and damping; leave dt to the simulator") from None
 
 
 def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
@@ -94,8 +98,8 @@ def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
         rows: at least one step a row), or the rows ``max_rows``.
     """
     try:
-        with open(path, "rb") as fh:
-            head = [fh.readline() for _ in range(3)]
+        with open_regular(path) as fh:
+            head = [read_line(fh, str(path)) for _ in range(3)]
             lines = sum(line.endswith(b"\n") for line in head)
             tail = head[-1]
             for block in iter(lambda: fh.read(1 << 20), b""):

@@ -32,6 +32,11 @@ STEP_FACTOR = 0.5
 #: below 2).
 STABILITY_LIMIT = 1.8
 
+#: 2 zeta_max omega_max dt of the default step: the decay rate of the
+#: highest mode (its damping ratio zeta_max = beta omega_max / 2) times the
+#: step, at most this (see :mod:`planner.simulate`).
+DAMPING_STEP_FACTOR = 0.5
+
 #: Largest |v| (m/s) and |a| (m/s^2) component of the CSV's first row.
 REST_TOL = 1e-6
 
@@ -91,14 +96,18 @@ def _start_states(robot, model, first):
     return x0, q0, nu0, offset, residuals, omega_max, omega_ax
 
 
-def _step_size(overview, h, omega_max, dt):
+def _step_size(overview, h, omega_max, dt, beta=0.0):
     """(dt, steps per row, omega_bound): the step from the cable modes
-    (:mod:`planner.simulate`), a divisor of the row interval h; ValueError when the
-    run would exceed the step limit or be unstable."""
+    (:mod:`planner.simulate`) and their damping (``beta``, s, the largest
+    Kelvin-Voigt time of the cases), a divisor of the row interval h;
+    ValueError when the run would exceed the step limit or be unstable."""
     shrink = float(np.max(overview.first["cmd"] / overview.cmd_min))
     omega_bound = float(np.max(omega_max) * math.sqrt(shrink))
     if dt is None:
         dt = STEP_FACTOR / omega_bound
+        decay = float(beta) * omega_bound ** 2          # 2 zeta_max omega_max, 1/s
+        if decay * dt > DAMPING_STEP_FACTOR:
+            dt = DAMPING_STEP_FACTOR / decay
     n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
     dt = h / n_sub
     if (overview.rows - 1) * n_sub > schema.MAX_SIMULATION_STEPS:
@@ -328,7 +337,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     model = Model(robot, cases)
     x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
         _start_states(robot, model, overview.first)
-    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt)
+    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt, float(np.max(model.beta)))
     if np.any(overview.cmd_min[_PAIR_OF] + offset <= 0):
         raise ValueError("an unstretched cable length reaches zero: check length_error")
     common = {"dt": dt, "substeps": n_sub, "steps": (overview.rows - 1) * n_sub,
