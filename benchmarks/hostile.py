@@ -44,10 +44,18 @@ import time
 from pathlib import Path
 
 import hostile_cases
-from hostile_cases import CSV, GENERATORS, PROBLEM, PROBLEMS, Case, seeds
+import hostile_round3
+from hostile_cases import CSV, PROBLEM, PROBLEMS, Case, seeds
+
+#: Every kind: the earlier rounds' and issue 25's (benchmarks/hostile_round3.py).
+GENERATORS = {**hostile_cases.GENERATORS, **hostile_round3.GENERATORS}
 
 #: Address-space limit of every case, bytes.
 MEMORY_LIMIT = 1536 << 20
+#: Most bytes a case may print on stderr, and of JSON on stdout (issue 25:
+#: echoed input is cut, every list of --json holds at most 100 entries).
+MAX_STDERR = 64 << 10
+MAX_JSON = 4 << 20
 
 
 # ---------------------------------------------------------------- running
@@ -56,15 +64,19 @@ def _limits():
     os.setsid()
 
 
-def _env():
+def _env(folder=None, extra=None):
+    """The environment of a case: ``extra`` (name -> value, ``{folder}``
+    replaced by the case's folder) over this one's."""
     env = dict(os.environ, PYTHONPATH=str(hostile_cases.CODE[0]), MPLBACKEND="Agg")
     env.pop("PYTHONSTARTUP", None)
+    for name, value in (extra or {}).items():
+        env[name] = value.replace("{folder}", str(folder))
     return env
 
 
-def _spawn(argv, folder, api=False):
+def _spawn(argv, folder, api=False, env=None):
     cmd = [sys.executable, "-c", argv] if api else [sys.executable, "-m", "planner", *argv]
-    return subprocess.Popen(cmd, cwd=folder, env=_env(), stdin=subprocess.DEVNULL,
+    return subprocess.Popen(cmd, cwd=folder, env=_env(folder, env), stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             preexec_fn=_limits)
 
@@ -130,6 +142,17 @@ def _contract(case, code, out, err, folder, before, problem_hash) -> list:
             broken.append(f"new files after exit {code}: {new[:3]}")
     if problem_hash is not None and _digest(Path(folder) / PROBLEM) != problem_hash:
         broken.append("the problem file changed")
+    if len(err) > MAX_STDERR:
+        broken.append(f"{len(err):,} bytes on stderr")
+    if isinstance(case.argv, list) and "--json" in case.argv and out.strip():
+        if len(out) > MAX_JSON:
+            broken.append(f"{len(out):,} bytes of JSON")
+        try:
+            json.loads(out, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+        except ValueError as exc:
+            broken.append(f"stdout is not strict JSON ({str(exc)[:60]})")
+    if case.extra.get("after") is not None:
+        broken += case.extra["after"](folder)
     return broken
 
 
@@ -162,17 +185,17 @@ def run_case(case: Case, keep=False) -> dict:
 
 
 def _run_cli(case, folder):
-    code, out, err = _wait(_spawn(case.argv, folder), case.timeout)
+    code, out, err = _wait(_spawn(case.argv, folder, env=case.env), case.timeout)
     return code, out, err, []
 
 
 def _run_api(case, folder):
-    code, out, err = _wait(_spawn(case.argv, folder, api=True), case.timeout)
+    code, out, err = _wait(_spawn(case.argv, folder, api=True, env=case.env), case.timeout)
     return code, out, err, []
 
 
 def _run_signal(case, folder):
-    proc = _spawn(case.argv, folder)
+    proc = _spawn(case.argv, folder, env=case.env)
     time.sleep(case.extra["delay"])
     try:
         os.kill(proc.pid, case.extra["signal"])

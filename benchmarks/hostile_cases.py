@@ -30,7 +30,10 @@ class Case:
     ``race``, ``pair``) or is the snippet (runner ``api``); ``files`` are
     written into the case's folder first (name -> bytes), ``setup(folder)``
     then makes what bytes cannot (FIFOs, sockets, links); on exit 2 the
-    line must hold one of ``names`` and, if given, ``key``.
+    line must hold one of ``names`` and, if given, ``key``.  ``env`` sets
+    environment variables (``{folder}`` is the case's folder);
+    ``extra["after"](folder)`` returns what the run broke that only the
+    files can show (a user's file removed, a sidecar overwritten).
     """
 
     kind: str
@@ -43,6 +46,7 @@ class Case:
     timeout: float = TIMEOUT
     runner: str = "cli"
     extra: dict = field(default_factory=dict)
+    env: dict = field(default_factory=dict)
 
 
 def seeds() -> dict:
