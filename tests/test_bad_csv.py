@@ -64,11 +64,11 @@ def test_columns_that_disagree_get_one_line_naming_the_row(tmp_path, rows, colum
 
 def test_json_lists_the_first_hundred_slack_events_and_counts_them_all(tmp_path):
     prob = planner.load_problem(SEC7)
-    # the plan before its back-off, on critically damped cables: thousands of
-    # slack events
+    # the plan before its back-off, on undamped cables behind a 10 ms winch
+    # lag: hundreds of slack events (377 measured)
     res = solve(prob, simulate=False)
     path = write(tmp_path / "p.csv", csv_columns(prob.robot, res.trajectory.sample(1000.0)))
-    out = run("simulate", SEC7, path, "--damping", "1", "--json")
+    out = run("simulate", SEC7, path, "--damping", "0", "--lag", "0.01", "--json")
     assert out.exit_code == 1
     payload = json.loads(out.stdout)
     events = payload["result"]["slack_events"] if "result" in payload else payload["slack_events"]
