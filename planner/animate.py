@@ -11,22 +11,28 @@ buttons), and :func:`animate_csv` does both from a problem file and a CSV.
 Real time by default: one frame every ``speed / fps`` seconds of the motion
 (from t = 0, and the last row), each frame the CSV row nearest to its time,
 played at ``fps`` frames per second.  The work is bounded before anything
-is drawn: at most :data:`MAX_FRAMES` frames.
+is drawn: at most :data:`MAX_FRAMES` frames.  The memory is bounded by one
+frame, not by their count: :func:`save` draws each frame, encodes it and
+writes it to the file before it draws the next.
 """
 
 from __future__ import annotations
 
+import base64
 import html
+import io
 import math
 import os
 import shutil
+import struct
 import tempfile
+import uuid
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
-from .atomic import atomic_write
+from .atomic import GUARD, atomic_write
 from .export import read_csv
 from .plots.common import PAIR_COLOURS, PATH_COLOUR, new_figure
 from .plots.scene import draw_scene
@@ -48,6 +54,9 @@ FORMATS = (".gif", ".mp4", ".html")
 #: Columns read from the CSV (the tensions ``tau_1`` .. ``tau_6`` too, when
 #: present; else they are computed from the robot).
 ROW_COLUMNS = ("t", "x", "y", "z", "ax", "ay", "az")
+#: Palette index of a GIF frame's unchanged pixels (transparent: the frame
+#: before shows through); the colours take the indices below it.
+SEE_THROUGH = 255
 
 
 def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
@@ -182,7 +191,9 @@ class Movie:
     ----------
     figure : matplotlib.figure.Figure
     draw : callable
-        ``draw(k)`` puts frame k (0 <= k < ``frames``) on the figure.
+        ``draw(k)`` puts frame k (0 <= k < ``frames``) on the figure and
+        returns the artists it changed (the same ones for every k), as
+        :class:`~matplotlib.animation.FuncAnimation` wants.
     frames : int
     fps : float
     """
@@ -197,10 +208,11 @@ class Movie:
                              interval=1000.0 / self.fps, blit=False, repeat=True)
 
     def to_jshtml(self) -> str:
-        """An HTML player with every frame embedded (matplotlib's)."""
-        import matplotlib
-        with matplotlib.rc_context({"animation.embed_limit": 4096.0}):   # MB; frames bounded
-            return self.funcanimation().to_jshtml(fps=self.fps)
+        """An HTML player with every frame embedded (matplotlib's player;
+        the frames as :func:`save` writes them in an ``.html`` page)."""
+        text = io.StringIO()
+        _write_player(self, text)
+        return text.getvalue()
 
     def _repr_html_(self) -> str:
         return self.to_jshtml()
@@ -233,10 +245,14 @@ def _scene(robot, p, dpi, note):
 
 def save(movie, path):
     """Write a :class:`Movie` to ``path``, as its suffix says
-    (:data:`FORMATS`): ``.gif`` (Pillow), ``.mp4`` (ffmpeg) or ``.html`` (a
-    page with the frames embedded and a player).  Each frame is drawn once.
-    The file appears whole or not at all (written beside, then renamed;
-    inside ``with planner.atomic.Outputs()`` with the run's other files).
+    (:data:`FORMATS`): ``.gif``, ``.mp4`` (ffmpeg) or ``.html`` (a page
+    with the frames embedded and a player).  Each frame is drawn once and
+    written to the file before the next is drawn, so the memory is that of
+    one frame whatever their count (:func:`_write_gif`,
+    :func:`_write_player`).  The file appears whole or not at all (written
+    beside, then renamed; inside ``with planner.atomic.Outputs()`` with the
+    run's other files); a SIGINT or SIGTERM that ends ``planner animate``
+    leaves no temporary file behind (:data:`planner.atomic.GUARD`).
 
     Returns
     -------
@@ -248,19 +264,136 @@ def save(movie, path):
         For another suffix, or ``.mp4`` without the ``ffmpeg`` program
         (before any frame is drawn).
     """
-    from matplotlib.animation import FFMpegWriter, PillowWriter
     path = Path(path)
     check_format(path)
     suffix = path.suffix.lower()
-    if suffix == ".html":
-        text = ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>"
-                f"{html.escape(path.stem)}</title></head><body>\n{movie.to_jshtml()}\n"
-                "</body></html>\n")
-        atomic_write([(path, lambda fh: fh.write(text))])
-        return path
-    writer = PillowWriter(fps=movie.fps) if suffix == ".gif" else FFMpegWriter(fps=movie.fps)
-    with tempfile.TemporaryDirectory(prefix="planner-animate-") as folder:
-        scratch = os.path.join(folder, "animation" + suffix)
+    if suffix == ".gif":
+        atomic_write([(path, lambda fh: _write_gif(movie, fh))], binary=True)
+    elif suffix == ".html":
+        atomic_write([(path, lambda fh: _write_page(movie, fh, path.stem))])
+    else:
+        _write_mp4(movie, path)
+    return path
+
+
+def _frames(movie):
+    """The frames of ``movie`` one after the other, each drawn on its
+    canvas and reduced to a palette: ``P`` images, one in memory at a time.
+
+    The figure is drawn whole once, without the artists that ``draw``
+    returns (the moving parts), and kept; each frame puts that picture back
+    and draws only those artists over it (blitting: the same pixels as a
+    whole redraw, at some 40 % of its cost).  The palette is the first frame's 255
+    colours (median cut), so that :data:`SEE_THROUGH` stays free; every
+    frame takes for each pixel the nearest of them, without dithering, so
+    that a pixel that does not change keeps its index from frame to frame.
+    """
+    from PIL import Image
+    figure, canvas = movie.figure, movie.figure.canvas
+    moving = movie.draw(0)
+    for artist in moving:
+        artist.set_visible(False)
+    canvas.draw()
+    still = canvas.copy_from_bbox(figure.bbox)
+    for artist in moving:
+        artist.set_visible(True)
+    palette = None
+    for k in range(movie.frames):
+        canvas.restore_region(still)
+        for artist in movie.draw(k):
+            figure.draw_artist(artist)
+        rgba = canvas.buffer_rgba()
+        height, width = rgba.shape[:2]
+        rgb = Image.frombuffer("RGBA", (width, height), rgba, "raw", "RGBA", 0, 1).convert("RGB")
+        if palette is None:
+            palette = rgb.quantize(SEE_THROUGH, method=Image.Quantize.MEDIANCUT)
+        yield rgb.quantize(palette=palette, dither=Image.Dither.NONE)
+
+
+def _write_gif(movie, fh) -> None:
+    """Write ``movie`` to the binary file ``fh`` as a GIF89a, frame by frame.
+
+    One colour table, the first frame's (:func:`_frames`); the first frame
+    whole, each later one the smallest rectangle that holds the pixels that
+    changed, the others in it transparent over the frame before (disposal
+    1, "leave in place"), one transparent pixel for a frame like the one
+    before.  Frame k lasts round(100 (k + 1) / fps) - round(100 k / fps)
+    hundredths of a second, a GIF's unit of time, so that the whole keeps
+    real time; it loops for ever.  Pillow's GIF encoder compresses each
+    frame (:func:`PIL.GifImagePlugin.getdata`).
+    """
+    from PIL import GifImagePlugin, Image
+    before = None
+    for k, frame in enumerate(_frames(movie)):
+        index = np.asarray(frame)
+        x0 = y0 = 0
+        if before is None:
+            colours = bytes(frame.getpalette()[:3 * SEE_THROUGH])
+            fh.write(b"GIF89a" + struct.pack("<HHBBB", index.shape[1], index.shape[0],
+                                             0xF7, 0, 0)        # a table of 256 colours
+                     + colours.ljust(3 * 256, b"\0")
+                     + b"!\xff\x0bNETSCAPE2.0\x03\x01\x00\x00\x00")   # loop for ever
+            patch = index
+        else:
+            changed = index != before
+            rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+            if len(rows):
+                y0, y1, x0, x1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+                patch = np.where(changed[y0:y1, x0:x1], index[y0:y1, x0:x1],
+                                 np.uint8(SEE_THROUGH))
+            else:
+                patch = np.full((1, 1), SEE_THROUGH, dtype=np.uint8)
+        delay = round(100 * (k + 1) / movie.fps) - round(100 * k / movie.fps)
+        fh.write(b"!\xf9\x04" + struct.pack("<BHBB", 0b101, delay, SEE_THROUGH, 0))
+        for chunk in GifImagePlugin.getdata(Image.fromarray(patch), offset=(x0, y0)):
+            fh.write(chunk)
+        before = index
+    fh.write(b";")
+
+
+def _write_page(movie, fh, title: str) -> None:
+    """Write the HTML page of ``movie`` (:func:`_write_player`, titled
+    ``title``) to the text file ``fh``."""
+    fh.write("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>"
+             f"{html.escape(title)}</title></head><body>\n")
+    _write_player(movie, fh)
+    fh.write("\n</body></html>\n")
+
+
+def _write_player(movie, fh) -> None:
+    """Write matplotlib's HTML player of ``movie`` to the text file ``fh``,
+    frame by frame: what :meth:`matplotlib.animation.Animation.to_jshtml`
+    makes (its script, style and buttons; looping; a frame every 1000 /
+    fps ms), each frame a PNG of :func:`_frames`' palette in a
+    ``data:`` URL, written as soon as it is drawn."""
+    from matplotlib._animation_data import DISPLAY_TEMPLATE, JS_INCLUDE, STYLE_INCLUDE
+    head, tail = DISPLAY_TEMPLATE.split("{fill_frames}")
+    keys = {"id": uuid.uuid4().hex, "Nframes": movie.frames, "interval": 1000 / movie.fps,
+            "once_checked": "", "loop_checked": "checked", "reflect_checked": ""}
+    fh.write(JS_INCLUDE + STYLE_INCLUDE + head.format(**keys) + "\n")
+    for k, frame in enumerate(_frames(movie)):
+        png = io.BytesIO()
+        frame.save(png, format="PNG")
+        data = base64.b64encode(png.getvalue()).decode("ascii")
+        fh.write(f'  frames[{k}] = "data:image/png;base64,{data}"\n')
+    fh.write(tail.format(**keys))
+
+
+def _write_mp4(movie, path: Path) -> None:
+    """Write ``movie`` to ``path`` as an MP4: ffmpeg encodes the frames
+    (piped to it one at a time) into a scratch file in a new folder of the
+    system's temporary folder, which is then copied beside ``path`` and
+    renamed (:func:`planner.atomic.atomic_write`).  The folder and the
+    scratch file are registered in :data:`planner.atomic.GUARD` while they
+    exist, so that the command's signal handler removes them too."""
+    from matplotlib.animation import FFMpegWriter
+    with GUARD:                                 # made and registered as one step
+        folder = tempfile.mkdtemp(prefix="planner-animate-")
+        GUARD.dirs.append(folder)
+    scratch = os.path.join(folder, "animation.mp4")
+    GUARD.temps.add(scratch)
+    try:
+        writer = FFMpegWriter(fps=movie.fps)
         with writer.saving(movie.figure, scratch, movie.figure.dpi):
             for k in range(movie.frames):
                 movie.draw(k)
@@ -271,7 +404,11 @@ def save(movie, path):
                 shutil.copyfileobj(src, fh)
 
         atomic_write([(path, copy)], binary=True)
-    return path
+    finally:
+        with GUARD:
+            shutil.rmtree(folder, ignore_errors=True)
+            GUARD.temps.discard(scratch)
+            GUARD.dirs.remove(folder)
 
 
 def check_format(path) -> None:

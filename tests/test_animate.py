@@ -1,16 +1,29 @@
 """planner animate (issue 13): frames decimated from the CSV in real time,
-a bounded frame count, GIF/HTML written whole, bad input exit 2."""
+a bounded frame count, GIF/HTML written whole, bad input exit 2; the
+frames streamed to the file (memory bounded by one frame), no temporary
+file left by SIGTERM ("hostile inputs, round 3")."""
 
+import base64
+import io
 import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from PIL import Image
+from PIL import Image, ImageSequence
 
 import planner
-from planner.animate import MAX_FRAMES, animate_csv, frame_rows
+from planner.animate import MAX_FRAMES, _frames, animate_csv, frame_rows
+from planner.atomic import GUARD
 from planner.cli import main
 from planner.errors import InputError
 
@@ -112,3 +125,143 @@ def test_a_missing_csv_or_an_mp4_without_ffmpeg_exits_2(tmp_path, csv):
     assert res.exit_code == 2
     assert "an .mp4 needs the ffmpeg program" in res.stderr
     assert not (tmp_path / "a.mp4").exists()
+
+
+def test_the_gif_and_html_frames_are_the_drawn_frames_in_real_time(tmp_path):
+    """Frame k of the GIF (a rectangle of what changed over the frame
+    before) and of the page shows exactly the drawn frame k in the first
+    frame's 255 colours, close to the drawing; a frame like the one before
+    is kept; the GIF's hundredths of a second add up to real time."""
+    coarse = tmp_path / "coarse.csv"                      # a row every 0.1 s: frames repeat
+    planner.export_csv(planner.load_problem(REPO / PROBLEM).robot, rest_to_rest(), coarse,
+                       rate=10.0, simulate=False)
+    movie = animate_csv(REPO / PROBLEM, coarse, fps=30)
+    rows = frame_rows(planner.read_csv(coarse)["t"], fps=30)
+    assert len(rows) == movie.frames == 19 and rows[0] == rows[1]
+    want = [np.asarray(frame.convert("RGB")) for frame in _frames(movie)]
+    canvas = movie.figure.canvas
+    for k in (0, movie.frames - 1):                      # as a whole redraw, in 255 colours
+        movie.draw(k)
+        canvas.draw()
+        drawn = np.asarray(canvas.buffer_rgba())[..., :3].astype(int)
+        assert np.abs(want[k] - drawn).mean() < 4
+    assert np.array_equal(want[0], want[1])              # the same row twice
+    with Image.open(movie.save(tmp_path / "a.gif")) as im:
+        assert im.n_frames == movie.frames
+        durations = []
+        for k, frame in enumerate(ImageSequence.Iterator(im)):
+            assert np.array_equal(np.asarray(frame.convert("RGB")), want[k]), k
+            durations.append(frame.info["duration"])
+    assert set(durations) == {30, 40} and sum(durations) == 10 * round(100 * 19 / 30)
+    page = movie.save(tmp_path / "a.html").read_text()
+    frames = re.findall(r'frames\[(\d+)\] = "data:image/png;base64,([^"]+)"', page)
+    assert [int(k) for k, _ in frames] == list(range(movie.frames))
+    for k, data in frames:
+        with Image.open(io.BytesIO(base64.b64decode(data))) as png:
+            assert np.array_equal(np.asarray(png.convert("RGB")), want[int(k)]), k
+    assert f"new Array({movie.frames})" in page and "{id}" not in page
+    assert re.search(r"new Animation\(frames, img_id, slider_id, 33\.33+\d*,", page)
+
+
+def command(*args):
+    """``python -m planner *args`` as a command line."""
+    return [sys.executable, "-m", "planner", *map(str, args)]
+
+
+@pytest.fixture
+def fake_ffmpeg(tmp_path):
+    """An ``ffmpeg`` that reads the frames piped to it and writes how many
+    bytes they made to its output file (the last argument)."""
+    folder = tmp_path / "bin"
+    folder.mkdir()
+    script = folder / "ffmpeg"
+    script.write_text(f"#!{sys.executable}\n" + textwrap.dedent("""\
+        import sys
+        with open(sys.argv[-1], "w") as out:
+            out.write("fake mp4\\n")
+            out.flush()
+            size = 0
+            while chunk := sys.stdin.buffer.read(1 << 16):
+                size += len(chunk)
+            out.write(f"{size} bytes\\n")
+        """))
+    script.chmod(0o755)
+    return script
+
+
+def test_an_mp4_goes_through_a_scratch_folder_that_is_removed(tmp_path, csv, fake_ffmpeg,
+                                                               monkeypatch):
+    """ffmpeg gets every frame through its pipe and writes a scratch file in
+    a folder of the system's temporary folder, registered in GUARD (for the
+    signal handler) while it exists and removed after the copy."""
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    before = (set(GUARD.temps), list(GUARD.dirs))
+    with matplotlib.rc_context({"animation.ffmpeg_path": str(fake_ffmpeg)}):
+        out = animate_csv(REPO / PROBLEM, csv, tmp_path / "a.mp4", fps=5)
+    assert out.read_text() == f"fake mp4\n{4 * 640 * 480 * 4} bytes\n"   # 4 RGBA frames
+    assert os.listdir(scratch) == []
+    assert (GUARD.temps, GUARD.dirs) == before
+
+
+@pytest.mark.parametrize("name", ["a.gif", "a.html", "a.mp4"])
+def test_sigterm_while_animating_exits_130_and_leaves_no_file(tmp_path, csv, fake_ffmpeg,
+                                                               name):
+    """SIGTERM once the frames are being written (a non-empty temporary
+    file beside the target, or ffmpeg's scratch file): exit 130, one line,
+    nothing left beside the target or in the system's temporary folder."""
+    scratch, out = tmp_path / "tmp", tmp_path / "out"
+    scratch.mkdir()
+    out.mkdir()
+    env = {**os.environ, "TMPDIR": str(scratch), "MPLBACKEND": "Agg",
+           "PATH": f"{fake_ffmpeg.parent}{os.pathsep}{os.environ.get('PATH', '')}"}
+    proc = subprocess.Popen(command("animate", REPO / PROBLEM, csv, "-o", out / name,
+                                    "--fps", 100, "--speed", 0.05),   # 1201 frames
+                            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not any(f.stat().st_size for d in (scratch, out) for f in d.rglob("*")
+                      if f.is_file()):
+            assert proc.poll() is None, proc.stderr.read()
+            assert time.monotonic() < deadline, "no frame written in 120 s"
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert err == "planner: interrupted (SIGTERM): nothing written\n"
+    assert sorted(os.listdir(out)) == [] and sorted(os.listdir(scratch)) == []
+
+
+def peak_rss_mb(args, cwd) -> float:
+    """Peak resident memory, MB, of ``python -m planner *args`` (exit 0)."""
+    proc = subprocess.Popen(command(*args), cwd=cwd, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env={**os.environ, "MPLBACKEND": "Agg"})
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    assert proc.returncode == 0, args
+    return usage.ru_maxrss / 1024.0
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".html"])
+def test_the_memory_does_not_grow_with_the_frames(tmp_path, csv, suffix):
+    """11 frames and 301 frames take the same peak memory (each frame is
+    written before the next is drawn; keeping them took 1.2 MB a frame for
+    a GIF, 0.5 MB for a page)."""
+    peaks, outs = {}, {}
+    for speed, frames in ((6.0, 11), (0.2, 301)):
+        outs[frames] = tmp_path / f"{frames}{suffix}"
+        peaks[frames] = peak_rss_mb(["animate", REPO / PROBLEM, csv, "-o", outs[frames],
+                                     "--fps", 100, "--speed", speed], tmp_path)
+    assert peaks[301] - peaks[11] < 25, peaks
+    for frames, out in outs.items():
+        if suffix == ".gif":
+            with Image.open(out) as im:
+                assert im.n_frames == frames      # a frame like the one before included
+        else:
+            assert out.read_text().count("data:image/png;base64") == frames
