@@ -127,7 +127,7 @@ class Certificate:
 
 def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
             scheduler: Optional[str] = None, workers: Optional[int] = None,
-            progress: bool = False) -> Certificate:
+            progress: bool = False, connect_timeout: Optional[float] = None) -> Certificate:
     """Play CSV columns on ``runs`` elastic simulations with drawn errors, on Dask.
 
     Parameters
@@ -147,17 +147,27 @@ def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
         Workers of the local cluster (default: the machine's cores).
     progress : bool
         A progress bar on the terminal.
+    connect_timeout : float, optional
+        Seconds to wait for the scheduler at ``scheduler``, the connection
+        and Dask's handshake (default
+        :data:`planner.cluster.CONNECT_TIMEOUT`).
 
     Returns
     -------
     Certificate
+
+    Raises
+    ------
+    InputError
+        When the cluster cannot be had (:func:`planner.cluster.dask_client`).
     """
-    from dask.distributed import as_completed
     if int(runs) < 1:
         raise ValueError(f"runs must be >= 1, got {runs}")
     draws = [uncertainty.draw(robot, r, seed) for r in range(int(runs))]
     batches = [draws[k:k + BATCH] for k in range(0, len(draws), BATCH)]
-    with dask_client(scheduler, workers) as client:
+    with dask_client(scheduler, workers, connect_timeout) as client:
+        # Imported once dask_client has refused a malformed Dask configuration.
+        from dask.distributed import as_completed
         shared = client.scatter([robot, rows], broadcast=True)
         futures = [client.submit(simulate_draws, shared[0], shared[1], b, pure=False)
                    for b in batches]

@@ -73,11 +73,16 @@ def options(func):
 
 
 def cluster_options(func):
-    """``--scheduler`` and ``--workers``: where a Dask command runs
-    (:func:`planner.cluster.dask_client`)."""
+    """``--scheduler``, ``--connect-timeout`` and ``--workers``: where a Dask
+    command runs (:func:`planner.cluster.dask_client`)."""
+    from ..cluster import CONNECT_TIMEOUT, CONNECT_TIMEOUT_RANGE
     func = click.option("--workers", type=click.IntRange(1, 1024), default=None,
                         help="Workers of the local cluster (default: the machine's "
                              "cores).")(func)
+    func = click.option("--connect-timeout", type=click.FloatRange(*CONNECT_TIMEOUT_RANGE),
+                        default=CONNECT_TIMEOUT, show_default=True, metavar="SECONDS",
+                        help="Seconds to wait for the --scheduler to connect and answer "
+                             "Dask's handshake; then exit 2.")(func)
     return click.option("--scheduler", default=None, metavar="ADDRESS",
                         help="An existing Dask scheduler, e.g. tcp://host:8786 (default: a "
                              "local cluster of this machine's cores).")(func)

@@ -120,7 +120,8 @@ MAX_RUNS = 100_000
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Write histograms of the smallest tension, tracking error and tilt.")
 @options
-def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability, plot, out):
+def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
+            max_slack_probability, plot, out):
     """Monte-Carlo certificate of a CSV over the problem's uncertainty set.
 
     \b
@@ -155,7 +156,7 @@ def certify(problem, csv, runs, seed, scheduler, workers, max_slack_probability,
         raise csv_error(exc, csv) from None
     sidecar = csv + ".json"
     cert = run_certify(robot, rows, uncertainty, runs, seed=seed, scheduler=scheduler,
-                       workers=workers,
+                       workers=workers, connect_timeout=connect_timeout,
                        progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
     payload = cert.to_dict()
     payload["passed"] = cert.passed(max_slack_probability)

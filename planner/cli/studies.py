@@ -53,7 +53,7 @@ def _write_study(path, fmt, columns, plot, draw) -> None:
 @click.option("--plot", type=OutPath(), default=None,
               help="Write a summary PNG: duration against each numeric parameter.")
 @options
-def sweep(sweep_file, output, scheduler, workers, plot, out):
+def sweep(sweep_file, output, scheduler, connect_timeout, workers, plot, out):
     """Plan every case of a parameter sweep, on Dask, resumably.
 
     \b
@@ -75,7 +75,7 @@ def sweep(sweep_file, output, scheduler, workers, plot, out):
     fmt = _study_output(output, {"the sweep file": sweep_file, "the base problem": spec.base},
                         plot)
     with CaseCache(output + ".cache", ("--output",)) as cache:
-        with dask_client(scheduler, workers) as client:
+        with dask_client(scheduler, workers, connect_timeout) as client:
             rows = run_cases(spec.cases, cache, client, desc="sweep",
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
     columns = table(spec, rows)
@@ -104,7 +104,8 @@ def sweep(sweep_file, output, scheduler, workers, plot, out):
               help="Plan every point, also the mirror images of planned ones across "
                    "the robot's plane of symmetry through the start.")
 @options
-def reach(problem, plane, step, extent, output, scheduler, workers, plot, no_symmetry, out):
+def reach(problem, plane, step, extent, output, scheduler, connect_timeout, workers, plot,
+          no_symmetry, out):
     """Map where a rest-to-rest min-time swing from the start can go and come back.
 
     \b
@@ -135,7 +136,7 @@ def reach(problem, plane, step, extent, output, scheduler, workers, plot, no_sym
     fmt = _study_output(output, {"the problem file": problem}, plot)
     grid = reach_cases(load_yaml(problem).data, start, points, step, not no_symmetry)
     with CaseCache(output + ".cache", ("--output",)) as cache:
-        with dask_client(scheduler, workers) as client:
+        with dask_client(scheduler, workers, connect_timeout) as client:
             rows = run_cases(grid.to_run(start), cache, client, desc="reach", seeded=True,
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
     columns = reach_table(grid.cases, rows, grid.mirrors)
