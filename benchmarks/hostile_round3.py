@@ -273,7 +273,8 @@ def options(ctx):
     for option, value in (("--damping", "1000"), ("--damping", "1e300"), ("--damping", "nan"),
                           ("--damping", "-1"), ("--mass", "0"), ("--mass", "1e300"),
                           ("--lag", "1e300"), ("--lag", "-1"), ("--tolerance", "0"),
-                          ("--tolerance", "inf")):
+                          ("--tolerance", "inf"), ("--stiffness", "1e300"),
+                          ("--com-offset", "1e300,0,0")):
         yield Case("r3-options", ["simulate", PROBLEM, CSV, option, value, "--json"], _base(ctx),
                    names=(option,), codes=(2,), timeout=120)
 

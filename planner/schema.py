@@ -37,6 +37,8 @@ MIN_GRAVITY = 0.1
 MAX_GRAVITY = 1e3
 #: Largest tension limit, N.
 MAX_TENSION = 1e9
+#: Largest cable axial stiffness EA, N (a steel rope of 1 cm^2 has 2e7 N).
+MAX_STIFFNESS = 1e12
 #: Largest damping ratio.
 MAX_DAMPING = 100.0
 #: Largest damping ratio of an ``uncertainty.damping`` range (critical damping).
@@ -199,7 +201,7 @@ def _inertia_form(value):
 # robot file's own contract); in a problem file the elastic simulation's work
 # bounds the cables' highest mode, sqrt(EA / (L m)) and the like
 # (MAX_SIMULATION_STEPS).
-EA = Annotated[float, Field(gt=0)]
+EA = Annotated[float, Field(gt=0, le=MAX_STIFFNESS)]
 InertiaValue = Annotated[float, Field(gt=0)]
 InertiaEntry = float
 

@@ -228,7 +228,8 @@ def test_messages_in_a_file_name_the_line(tmp_path):
 
 
 # ------------------------------------------------------------ properties
-positive = st.floats(min_value=0.0, exclude_min=True, allow_nan=False, allow_infinity=False)
+positive = st.floats(min_value=0.0, max_value=schema.MAX_STIFFNESS, exclude_min=True,
+                     allow_nan=False, allow_infinity=False)
 not_positive = st.one_of(st.floats(max_value=0.0, allow_nan=False, allow_infinity=False),
                          st.just(-math.inf))
 

@@ -197,7 +197,9 @@ CASES = [
     ("period-1e308", edit("period: [1.5, 4.0]", "period: [1.5, 1e308]", EIGHT),
      "motion.period", 43, "less than or equal to 1000"),
     ("stiffness-1e308", with_elasticity(CIRCLE, "{stiffness: 1e308}"),
-     "robot.elasticity.stiffness = 1e+308", 33, "too much work: the elastic simulation"),
+     "robot.elasticity.stiffness = 1e+308", 33, "less than or equal to 1000000000000"),
+    ("stiffness-1e12", with_elasticity(CIRCLE, "{stiffness: 1e12}"),
+     "robot.elasticity.stiffness = 1000000000000.0", 33, "too much work: the elastic simulation"),
     # --- infeasible physics that the planner cannot even evaluate
     ("target-on-plane-pi", edit("targets: [[0.7, 0.0, -1.2]]", "targets: [[0.1, 0.0, 0.0]]", P2P),
      "motion.targets[0] = [0.1, 0.0, 0.0]", 41, "lies on plane Pi"),

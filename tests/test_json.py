@@ -176,3 +176,30 @@ def test_the_docs_show_every_command_in_schema_1():
     assert seen == {(c, ok) for c in files for ok in (True, False)}
     res = CliRunner().invoke(main, ["validate", "--help"])
     assert "--json" in res.output and "docs/json.md" in res.output
+
+
+def test_non_finite_numbers_are_null_and_named():
+    """Issue 25: certify printed NaN and check -Infinity, which is not JSON."""
+    import numpy as np
+    text = Output(False, True).json_text(1, {"worst": {"max_tilt_deg": float("nan"),
+                                                       "min": np.float64(-np.inf)},
+                                             "margins": [1.0, float("inf")]}, None)
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in the output"))
+    assert data["worst"] == {"max_tilt_deg": None, "min": None} and data["margins"] == [1.0, None]
+    assert data["non_finite"]["keys"] == ["worst.max_tilt_deg", "worst.min", "margins.1"]
+    assert data["non_finite"]["count"] == 3 and list(data)[-1] == "error"
+
+
+def test_check_of_a_huge_cell_gives_strict_json(planned, tmp_path):
+    csv, _ = planned
+    lines = Path(csv).read_text().splitlines()
+    names = lines[0].split(",")
+    cells = lines[5].split(",")
+    cells[names.index("x")] = "1e308"
+    lines[5] = ",".join(cells)
+    bad = tmp_path / "huge.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    res = CliRunner().invoke(main, ["check", QUICK, str(bad), "--no-simulate", "--json"])
+    data = json.loads(res.stdout, parse_constant=lambda c: pytest.fail(f"{c} in the output"))
+    assert data["exit"] == 1 and "margins.tension" in " ".join(data["non_finite"]["keys"]) \
+        or data["non_finite"]["count"] > 0

@@ -8,6 +8,7 @@ from __future__ import annotations
 import errno
 import functools
 import json
+import math
 import os
 import re
 import signal
@@ -70,6 +71,19 @@ def options(func):
             out.done(payload)
 
     return wrapper
+
+
+class Bounded(click.FloatRange):
+    """A finite number within [lo, hi]: the bounds of the problem file's
+    key that the option stands for (``click.FloatRange`` lets NaN through)."""
+
+    name = "finite float range"
+
+    def convert(self, value, param, ctx):
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number
 
 
 def cluster_options(func):
@@ -144,9 +158,17 @@ class Output:
             click.echo(text, err=self.to_stderr)
 
     def json_text(self, code: int, payload: dict, error: dict | None, indent=2) -> str:
-        """The JSON object of a run that ends with exit ``code``."""
-        data = {**self.head, **payload, "exit": code, "error": error}
-        return json.dumps(data, indent=indent, default=jsonable)
+        """The JSON object of a run that ends with exit ``code``: strict JSON
+        (:func:`strict`), a non-finite number given as null and named under
+        ``non_finite``."""
+        data, bad = strict({**self.head, **payload, "exit": code})
+        data.pop("error", None)
+        if bad:
+            data["non_finite"] = {
+                "message": "these values were not finite numbers (NaN or infinite) and are "
+                           "given as null", "keys": bad[:MAX_JSON_LIST], "count": len(bad)}
+        data["error"] = strict(error)[0]
+        return json.dumps(data, indent=indent, allow_nan=False)
 
     def done(self, payload: dict) -> None:
         if self.as_json:
@@ -236,6 +258,30 @@ class Interrupts:
         except BaseException:            # noqa: BLE001
             pass
         os._exit(EXIT_INTERRUPTED)
+
+
+#: Most entries of a list a JSON output names (the total is given beside it).
+MAX_JSON_LIST = 100
+
+
+def strict(obj, path: str = "", bad: list | None = None):
+    """``obj`` as plain data for strict JSON, and the dotted paths of the
+    non-finite floats it held (now None): ``(data, paths)``."""
+    bad = [] if bad is None else bad
+    if isinstance(obj, dict):
+        return {str(k): strict(v, f"{path}.{k}" if path else str(k), bad)[0]
+                for k, v in obj.items()}, bad
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        items = obj.tolist() if isinstance(obj, np.ndarray) else obj
+        return [strict(v, f"{path}.{i}", bad)[0] for i, v in enumerate(items)], bad
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        bad.append(path)
+        return None, bad
+    if obj is None or isinstance(obj, (str, int, float, bool)):
+        return obj, bad
+    return jsonable(obj), bad
 
 
 def jsonable(x):

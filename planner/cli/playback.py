@@ -11,14 +11,19 @@ import sys
 
 import click
 
+from .. import schema
 from ..atomic import Outputs, atomic_write
 from ..errors import InputError
 from ..targets import Target, check_outputs, csv_inputs, write_plot
-from .group import Infeasible, OutPath, cluster_options, csv_error, main, options, working
+from ..userfile import read_bounded
+from .group import (Bounded, Infeasible, OutPath, cluster_options, csv_error, main, options,
+                    working)
 
 
-def _numbers(text, counts, option, unit):
-    """Parse 'a,b,c' into floats; exactly one of ``counts`` values, else exit 2."""
+def _numbers(text, counts, option, unit, bound=schema.MAX_LENGTH, positive=False):
+    """Parse 'a,b,c' into floats; exactly one of ``counts`` values, each
+    within +-``bound`` (and > 0 if ``positive``: the problem file's bounds
+    of the key the option stands for), else exit 2."""
     if text is None:
         return None
     try:
@@ -28,6 +33,10 @@ def _numbers(text, counts, option, unit):
     if len(values) not in counts or not all(math.isfinite(x) for x in values):
         want = " or ".join(str(c) for c in counts)
         raise InputError((option,), f"must be {want} comma-separated finite numbers ({unit})", text)
+    if not all((0 < x if positive else -bound <= x) and x <= bound for x in values):
+        rule = f"in (0, {bound:g}]" if positive else f"within +-{bound:g}"
+        raise InputError((option,), f"each value must be {rule} {unit}, like the problem "
+                         "file's key", text)
     return values[0] if len(values) == 1 else values
 
 
@@ -41,16 +50,16 @@ def _numbers(text, counts, option, unit):
                    "file's elasticity.stiffness; another value is a model error).")
 @click.option("--length-error", default=None, metavar="E1,..,E6",
               help="Per-cable length error added to the commanded lengths, m.")
-@click.option("--damping", type=float, default=None,
+@click.option("--damping", type=Bounded(0, schema.MAX_DAMPING), default=None,
               help="Damping ratio of the cable bounce mode (default: the robot file's "
                    "elasticity.damping).")
-@click.option("--lag", type=float, default=None,
+@click.option("--lag", type=Bounded(0, schema.MAX_WINCH_LAG), default=None,
               help="First-order winch tracking lag, s (default none).")
-@click.option("--mass", type=float, default=None,
+@click.option("--mass", type=Bounded(schema.MIN_MASS, schema.MAX_MASS), default=None,
               help="The real platform mass, kg (default: the robot file's; the plan was "
                    "made for that).")
-@click.option("--tolerance", type=float, default=None,
-              help="Largest tracking error accepted, m (default 0.01).")
+@click.option("--tolerance", type=Bounded(0, schema.MAX_LENGTH, min_open=True),
+              default=None, help="Largest tracking error accepted, m (default 0.01).")
 @click.option("--plot", type=OutPath(), default=None,
               help="Write tracking error and roll/pitch/yaw over time to this PNG.")
 @options
@@ -72,7 +81,7 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
     offset = _numbers(com_offset, (3,), "--com-offset", "m")
     if offset is not None:
         kwargs["com_offset"] = offset
-    ea = _numbers(stiffness, (1, 6), "--stiffness", "N")
+    ea = _numbers(stiffness, (1, 6), "--stiffness", "N", bound=schema.MAX_STIFFNESS, positive=True)
     if ea is not None:
         kwargs["stiffness"] = ea
     err = _numbers(length_error, (6,), "--length-error", "m")
@@ -100,6 +109,8 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
     return payload
 
 
+#: Largest sidecar ``certify`` reads to add its certificate to, bytes.
+MAX_SIDECAR_BYTES = 16 << 20
 #: Most simulations one ``certify`` may ask for.
 MAX_RUNS = 100_000
 
@@ -166,9 +177,8 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
         payload["plot"] = plot
     if os.path.isfile(sidecar):
         try:
-            with open(sidecar, encoding="utf-8") as fh:
-                data = json.load(fh)
-        except (OSError, ValueError):
+            data = json.loads(read_bounded(sidecar, MAX_SIDECAR_BYTES).decode("utf-8"))
+        except (OSError, ValueError, RecursionError):
             data = None
         if isinstance(data, dict):
             data["certificate"] = dict(payload, problem_hash=f"sha256:{prob.sha256}")

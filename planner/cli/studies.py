@@ -33,6 +33,14 @@ def _study_output(path, inputs, plot=None) -> str:
     return fmt
 
 
+def _say_rejected(cache, out) -> int:
+    """Say once how many stored rows were not valid and ran again
+    (:attr:`planner.casecache.CaseCache.rejected`); their number."""
+    if cache.rejected:
+        out.say(cache.rejected_text())
+    return len(cache.rejected)
+
+
 def _write_study(path, fmt, columns, plot, draw) -> None:
     """The table and its picture, put in place together."""
     from ..sweep import write_table
@@ -78,13 +86,14 @@ def sweep(sweep_file, output, scheduler, connect_timeout, workers, plot, out):
         with dask_client(scheduler, workers, connect_timeout) as client:
             rows = run_cases(spec.cases, cache, client, desc="sweep",
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
+        rerun = _say_rejected(cache, out)
     columns = table(spec, rows)
     _write_study(output, fmt, columns, plot, lambda fh: plot_sweep(columns, spec.names, fh))
     counts = {s: columns["status"].count(s) for s in dict.fromkeys(columns["status"])}
     out.say(f"{len(spec.cases)} cases: " + ", ".join(f"{n} {s}" for s, n in counts.items())
             + f"; wrote {output}" + (f" and {plot}" if plot else ""))
     return {"sweep": sweep_file, "output": output, "cases": len(spec.cases),
-            "statuses": counts, "plot": plot}
+            "statuses": counts, "plot": plot, "cache_rows_rerun": rerun}
 
 
 @main.command()
@@ -139,6 +148,7 @@ def reach(problem, plane, step, extent, output, scheduler, connect_timeout, work
         with dask_client(scheduler, workers, connect_timeout) as client:
             rows = run_cases(grid.to_run(start), cache, client, desc="reach", seeded=True,
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
+        rerun = _say_rejected(cache, out)
     columns = reach_table(grid.cases, rows, grid.mirrors)
     _write_study(output, fmt, columns, plot,
                  lambda fh: plot_reach(prob.robot, columns, start, fh))
@@ -150,4 +160,4 @@ def reach(problem, plane, step, extent, output, scheduler, connect_timeout, work
     return {"problem": problem, "output": output, "points": len(points), "reachable": count,
             "mirrored": len(grid.mirrors),
             "mirror_normal": None if grid.normal is None else grid.normal.tolist(),
-            "area_m2": area, "plot": plot}
+            "area_m2": area, "plot": plot, "cache_rows_rerun": rerun}
