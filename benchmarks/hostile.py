@@ -137,7 +137,8 @@ def _contract(case, code, out, err, folder, before, problem_hash) -> list:
         broken.append(f"temporary files left: {temps[:3]}")
     done = code == 130 and "nothing written" not in text_err   # interrupted after its renames
     if code not in (0, None) and case.runner not in ("api", "race") and not done:
-        new = sorted(after - before)
+        new = sorted(n for n in after - before
+                     if not n.startswith(tuple(case.extra.get("kept", ()))))
         if new:
             broken.append(f"new files after exit {code}: {new[:3]}")
     if problem_hash is not None and _digest(Path(folder) / PROBLEM) != problem_hash:

@@ -229,7 +229,7 @@ def dask_environment(ctx):
                    names=("bad.yaml", "Dask", "dask"), codes=(2,), timeout=120)
         yield Case("r3-dask-environment", command, files,
                    env={"TMPDIR": "{folder}/no-such-folder"},
-                   names=("temporary", "TMPDIR", "cluster"), codes=(0, 2), timeout=180)
+                   names=("temporary", "TMPDIR", "cluster"), timeout=180)
 
 
 # ---------------------------------------------------------------- JSON, signals, options
@@ -261,8 +261,10 @@ def signals(ctx):
                 (["sweep", SWEEP, "-o", "s.csv", "--workers", "1"], 6.0),
                 (["reach", PROBLEM, "--step", "0.5", "--extent", "0.5", "--workers", "1"], 6.0)]
     for argv, delay in commands:
+        # a study's finished rows stay in its cache, so that a rerun resumes
         yield Case("r3-signals", argv, files, runner="signal", env={"TMPDIR": "{folder}/tmp"},
                    extra={"signal": signal.SIGTERM, "delay": delay,
+                          "kept": ("s.csv.cache", "reach.csv.cache"),
                           "after": lambda folder: [f"left in tmp: {sorted(os.listdir(Path(folder) / 'tmp'))[:3]}"]
                           if set(os.listdir(Path(folder) / "tmp")) - {".keep"} else []},
                    timeout=120)

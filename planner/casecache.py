@@ -25,6 +25,7 @@ removes only what it wrote: its own temporary files, by their exact name.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import hashlib
 import json
@@ -34,6 +35,7 @@ import re
 import stat
 from typing import Optional
 
+from .atomic import GUARD
 from .errors import InputError
 from .userfile import read_bounded
 
@@ -75,6 +77,7 @@ class CaseCache:
         self.folder = os.fspath(folder)
         self.key = tuple(key)
         self._lock = None
+        self._made = False
         #: (key, reason) of every stored file :meth:`get` did not accept.
         self.rejected = []
 
@@ -94,9 +97,15 @@ class CaseCache:
         flags = (os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
                  | getattr(os, "O_NONBLOCK", 0))
         try:
+            self._made = not os.path.lexists(self.folder)
             os.makedirs(self.folder, exist_ok=True)
+            if self._made:                # removed again if no row is stored (a signal too)
+                with GUARD:
+                    GUARD.dirs.append(self.folder)
+                    GUARD.temps.add(lock)
             fd = os.open(lock, flags, 0o666)
         except OSError as exc:
+            self._forget(remove=True)
             reason = ("its .lock is a symbolic link" if exc.errno == errno.ELOOP else
                       "its .lock is a FIFO with no reader" if exc.errno == errno.ENXIO else
                       exc.strerror or str(exc))
@@ -104,12 +113,14 @@ class CaseCache:
                              self.folder) from None
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
+            self._forget(remove=True)
             raise InputError(self.key, "the cache folder cannot be used: its .lock is not a "
                              "regular file", self.folder)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             os.close(fd)
+            self._forget(remove=True)
             raise InputError(self.key, "another study is writing this cache folder now",
                              self.folder) from None
         self._lock = fd
@@ -124,7 +135,26 @@ class CaseCache:
         if self._lock is not None:
             os.close(self._lock)          # releases the flock
             self._lock = None
+        self._forget(remove=not self.keys())
         return False
+
+    def _forget(self, remove: bool) -> None:
+        """Drop this cache's folder from the signal guard; with ``remove``,
+        first remove it and its lock if this cache made it (a study that
+        failed before its first row leaves nothing behind)."""
+        if not self._made:
+            return
+        lock = os.path.join(self.folder, ".lock")
+        with GUARD:
+            if remove:
+                with contextlib.suppress(OSError):
+                    os.unlink(lock)
+                with contextlib.suppress(OSError):
+                    os.rmdir(self.folder)
+            GUARD.temps.discard(lock)
+            if self.folder in GUARD.dirs:
+                GUARD.dirs.remove(self.folder)
+        self._made = False
 
     def path(self, key: str) -> str:
         return os.path.join(self.folder, key + ".json")
@@ -156,6 +186,7 @@ class CaseCache:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(row, fh, sort_keys=True)
         os.replace(tmp, self.path(row["case"]))
+        self._forget(remove=False)        # a row stored: the folder stays, signal or not
 
     def keys(self) -> set:
         """Keys of the stored rows (by file name)."""

@@ -365,3 +365,21 @@ def test_json_reports_the_counts(tiny_table, cluster):
     assert data["statuses"] == {"feasible": 2, "bad input": 2} and data["cases"] == 4
     assert np.array_equal(read_table(tmp / "j.csv")["duration"][:2],
                           read_table(tmp / "r.csv")["duration"][:2])
+
+
+def test_a_study_that_fails_before_its_first_row_leaves_no_cache(tmp_path):
+    """Issue 25: a sweep refused by its scheduler left OUTPUT.cache/.lock."""
+    folder = tmp_path / "new.cache"
+    with pytest.raises(RuntimeError):
+        with CaseCache(folder):
+            raise RuntimeError("the cluster did not start")
+    assert not folder.exists()
+    with CaseCache(folder) as cache:               # one row stored: the folder stays
+        cache.put(stored(K1))
+    assert sorted(p.name for p in folder.iterdir()) == [".lock", f"{K1}.json"]
+    old = tmp_path / "old.cache"
+    old.mkdir()
+    with pytest.raises(RuntimeError):              # a folder it did not make stays
+        with CaseCache(old):
+            raise RuntimeError
+    assert old.is_dir()
