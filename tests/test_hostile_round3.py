@@ -110,3 +110,25 @@ def test_simulate_options_are_bounded_like_the_files_keys(tmp_path, option, valu
     res = planner("simulate", QUICK, "c.csv", option, value, "--json", cwd=tmp_path)
     one_line(res, option)
     assert json.loads(res.stdout)["exit"] == 2
+
+
+def test_running_out_of_memory_is_one_line_and_writes_nothing(tmp_path, monkeypatch):
+    """A plan near the work limit under a 1.5 GB address-space limit ran out
+    of memory in the verifier's threads: a traceback, before."""
+    import importlib
+
+    from click.testing import CliRunner
+
+    from planner.cli import main
+    solving = importlib.import_module("planner.solve")
+
+    def hungry(*args, **kwargs):
+        raise MemoryError("Unable to allocate 1.50 MiB for an array with shape (3, 4, 16392)")
+    monkeypatch.setattr(solving, "solve", hungry)
+    monkeypatch.chdir(tmp_path)
+    res = CliRunner().invoke(main, ["plan", str(QUICK), "-o", "x.csv"])
+    assert res.exit_code == 2, res.output
+    (line,) = res.output.splitlines()
+    assert line.startswith("planner: out of memory (Unable to allocate 1.50 MiB") and \
+        "nothing written" in line
+    assert os.listdir(tmp_path) == []
