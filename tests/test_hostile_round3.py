@@ -129,6 +129,6 @@ def test_running_out_of_memory_is_one_line_and_writes_nothing(tmp_path, monkeypa
     res = CliRunner().invoke(main, ["plan", str(QUICK), "-o", "x.csv"])
     assert res.exit_code == 2, res.output
     (line,) = res.output.splitlines()
-    assert line.startswith("planner: out of memory (Unable to allocate 1.50 MiB") and \
+    assert line.startswith(f"planner: {QUICK}: out of memory (Unable to allocate 1.50 MiB") and \
         "nothing written" in line
     assert os.listdir(tmp_path) == []

@@ -68,10 +68,13 @@ def options(func):
                 out.fail(str(exc), EXIT_INFEASIBLE, exc.payload)
             except MemoryError as exc:       # the machine, or ulimit -v, gives less than asked
                 reason = one_line(str(exc).strip().split("\n")[0][:200]) or "MemoryError"
-                text = (f"out of memory ({reason}): this run needs more memory than the process "
-                        "may use; give it more (ulimit -v), or ask for less work (a lower "
-                        "output.rate, a shorter motion, fewer targets); nothing written")
-                out.fail(text, EXIT_BAD_INPUT, {}, error_object(text))
+                given = next((out.head[k] for k in ("problem", "csv")
+                              if out.head.get(k)), None)
+                text = ((f"{given}: " if given else "") + f"out of memory ({reason}): this run "
+                        "needs more memory than the process may use; give it more (ulimit -v), "
+                        "or ask for less work (a lower output.rate, a shorter motion, fewer "
+                        "targets); nothing written")
+                out.fail(text, EXIT_BAD_INPUT, {}, error_object(text, file=given))
             except KeyboardInterrupt:        # raised by hand, or SIGINT with another handler
                 out.fail(interrupts.text("SIGINT"), EXIT_INTERRUPTED, {})
             out.done(payload)
