@@ -7,7 +7,7 @@ folder with ``planner plan``, unless ``--csv`` gives the CSV, then runs
 per ``--formats`` entry) in a subprocess, whose own peak resident memory
 comes from :func:`os.wait4`.  Prints per file: frames, peak RSS (MB), wall
 time (s) and size (MB).  The frames are streamed to the file one at a time
-(:func:`planner.animate.save`), so the peak should not grow with the frame
+(:func:`planner.plots.animate.save`), so the peak should not grow with the frame
 count.  The folder is deleted after.
 
 The subprocesses run in the temporary folder, so that ``PYTHONPATH`` picks

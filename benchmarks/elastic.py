@@ -34,12 +34,12 @@ from pathlib import Path
 import numpy as np
 
 import planner
-from planner.export import csv_columns
-from planner.gate import _CACHE, elastic_gate
-from planner.robot import PAIR_NAMES
+from planner.export.export import csv_columns
+from planner.simulate.gate import _CACHE, elastic_gate
+from planner.robot.robot import PAIR_NAMES
 from planner.simulate import simulate
 from planner.solve import solve
-from planner.winch import home_lengths
+from planner.robot.winch import home_lengths
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,7 +61,7 @@ def geometric_columns(robot, samples) -> dict:
     cols = csv_columns(robot, samples)
     r_eff = robot.winch.effective_radius
     home = home_lengths(robot)
-    from planner.winch import cable_rates
+    from planner.robot.winch import cable_rates
     rho, rho_d, _, _ = cable_rates(robot, samples.p, samples.v)
     for k, name in enumerate(PAIR_NAMES):
         cols[f"theta_{name}"] = (rho[:, k] - home[k]) / r_eff

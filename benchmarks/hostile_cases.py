@@ -386,7 +386,7 @@ def _at_load(ctx, seed, path, values_, load=0.98):
     under ``load`` (a file the validator accepts near its limit)."""
     import sys
     sys.path.insert(0, str(CODE[0]))
-    from planner.problem import problem_from_dict, work_estimate
+    from planner.problem.problem import problem_from_dict, work_estimate
     from planner.errors import InputError
     best = None
     for v in values_:
@@ -835,7 +835,7 @@ API_CALL = """
 try:
 {setup}
     value = {call}
-except (planner.InfeasibleError, planner.export.SimulationError) as exc:
+except (planner.InfeasibleError, planner.export.export.SimulationError) as exc:
     print('infeasible:', exc); sys.exit(0)     # a well-formed call, a motion refused
 except (TypeError, ValueError) as exc:
     msg = str(exc).strip()

@@ -59,7 +59,7 @@ def compile_cache(ctx):
 import os, sys
 sys.path.insert(0, {str(CODE[0])!r})
 import casadi as ca
-from planner import compiled
+from planner.optimize import compiled
 compiled.CACHE_BYTES = 1
 x = ca.SX.sym('x', 2)
 for k in range(3):
@@ -107,7 +107,7 @@ def sweep_labels(ctx):
 
 def _case_key(folder) -> str:
     sys.path.insert(0, str(CODE[0]))
-    from planner.sweep import load_sweep
+    from planner.studies.sweep import load_sweep
     return load_sweep(Path(folder) / SWEEP).cases[0].key
 
 
@@ -286,7 +286,7 @@ def api_complex(ctx):
     calls = [("robot.cable_tensions(p + 1j, pdd)", "p"), ("robot.cable_lengths(p + 1j)", "p"),
              ("robot.mu(p + 1j, pdd)", "p"),
              ("planner.forward_kinematics(robot, robot.cable_lengths(p)[:, ::2] + 1j)", "rho"),
-             ("planner.workspace.in_static_workspace(robot, p + 1j)", "p"),
+             ("planner.robot.workspace.in_static_workspace(robot, p + 1j)", "p"),
              ("planner.Sampled(t, p + 1j, pdd, pdd)", "p"),
              ("planner.Robot(robot.frame + 1j, robot.platform, robot.mass)", "frame"),
              ("robot.cable_tensions(p.astype(object), pdd)", "p"),

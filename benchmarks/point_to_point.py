@@ -36,7 +36,7 @@ from planner.motions.path import plan_path
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, WARM_NEAR_OPTIMUM,
                                             PointToPointProblem, swing_guess)
 from planner.solve import check
-from planner.workspace import in_static_workspace
+from planner.robot.workspace import in_static_workspace
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 START = [0.0, 0.0, -1.2]

@@ -11,7 +11,7 @@ independently of the map:
 - a reachable point's plan is made again (from the seed the map gave it)
   and passes ``planner.verify`` at 2 kHz on the stretch-compensated command
   (velocity and jerk too), with the map's duration; a point that the map
-  took from its mirror image (:mod:`planner.symmetry`) is checked on that
+  took from its mirror image (:mod:`planner.robot.symmetry`) is checked on that
   plan reflected across the plane, sample by sample;
 - an unreachable point has no straight-line timing either: TOPP-RA
   (:func:`planner.motions.path.plan_path`) of start -> point (stop) ->
@@ -35,21 +35,21 @@ import time
 
 import numpy as np
 
-from planner import compiled
-from planner.casecache import CaseCache
+from planner.optimize import compiled
+from planner.studies.casecache import CaseCache
 from planner.cluster import dask_client
 from planner.motions.path import plan_path
 from planner.motions.seed import Seed
-from planner.problem import load_problem, problem_from_dict
-from planner.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
+from planner.problem.problem import load_problem, problem_from_dict
+from planner.studies.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
     reach_table
-from planner.result import CHECK_RATE
+from planner.feasibility.result import CHECK_RATE
 from planner.solve import solve
-from planner.studyplots import plot_reach
-from planner.sweep import run_cases
-from planner.symmetry import reflect, reflection
-from planner.verify import verify
-from planner.yamlio import load_yaml
+from planner.studies.studyplots import plot_reach
+from planner.studies.sweep import run_cases
+from planner.robot.symmetry import reflect, reflection
+from planner.feasibility.verify import verify
+from planner.files.yamlio import load_yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PROBLEM = os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml")

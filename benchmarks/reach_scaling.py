@@ -17,12 +17,12 @@ import os
 import tempfile
 import time
 
-from planner.casecache import CaseCache
+from planner.studies.casecache import CaseCache
 from planner.cluster import dask_client
-from planner.problem import load_problem
-from planner.reach import grid_points, outward, reach_cases, reach_start
-from planner.sweep import run_cases
-from planner.yamlio import load_yaml
+from planner.problem.problem import load_problem
+from planner.studies.reach import grid_points, outward, reach_cases, reach_start
+from planner.studies.sweep import run_cases
+from planner.files.yamlio import load_yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PROBLEM = os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml")

@@ -11,7 +11,7 @@ EA +-30 %, winch lag up to 5 ms):
   the mass and CoM errors, the worst corners of the elastic errors in the
   gate, the smoothing kernel widened while one goes slack.
 
-Each plan is certified (``planner.robust.certify``, seed 1, two local Dask
+Each plan is certified (``planner.simulate.robust.certify``, seed 1, two local Dask
 workers) over the set.  ``--scaling`` also times one certificate of the
 robust p2p plan with one and with two workers.
 
@@ -27,8 +27,8 @@ import time
 from pathlib import Path
 
 import planner
-from planner.export import csv_columns
-from planner.robust import certify
+from planner.export.export import csv_columns
+from planner.simulate.robust import certify
 from planner.solve import solve
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 import planner
-from planner.export import csv_columns
+from planner.export.export import csv_columns
 from planner.simulate import (Case, plot_sensitivity, plot_simulation, simulate,
                               simulate_cases, tilt_sensitivity)
 

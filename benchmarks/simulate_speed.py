@@ -29,7 +29,7 @@ import numpy as np
 
 import planner
 import planner.simulate.kernel as simulate_module
-from planner.export import export_csv, read_csv
+from planner.export.export import export_csv, read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.solve import solve
 from simulate import best_of          # benchmarks/simulate.py, beside this script

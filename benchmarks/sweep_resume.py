@@ -27,7 +27,7 @@ import sys
 import tempfile
 import time
 
-from planner.sweep import read_table
+from planner.studies.sweep import read_table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BASE = os.path.abspath(os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml"))

@@ -15,29 +15,30 @@ from .version import __version__
 #: Public name -> the module that defines it.
 _EXPORTS = {
     "InputError": "errors",
-    "InfeasibleError": "export", "export_csv": "export", "forward_kinematics": "export",
-    "read_csv": "export",
-    "PlanFiles": "planfiles", "plan_to_files": "planfiles",
-    "Problem": "problem", "load_problem": "problem",
-    "Limits": "robot", "Robot": "robot", "Winch": "robot",
-    "triangle_hexagon_layout": "robot",
+    "InfeasibleError": "export.export", "export_csv": "export.export",
+    "forward_kinematics": "export.export", "read_csv": "export.export",
+    "PlanFiles": "export.planfiles", "plan_to_files": "export.planfiles",
+    "Problem": "problem.problem", "load_problem": "problem.problem",
+    "Limits": "robot.robot", "Robot": "robot.robot", "Winch": "robot.robot",
+    "triangle_hexagon_layout": "robot.robot",
     "Result": "solve", "solve": "solve",
-    "Sweep": "sweep", "load_sweep": "sweep",
-    "Sampled": "trajectory", "Samples": "trajectory", "Trajectory": "trajectory",
-    "read_trajectory": "trajectory",
-    "ConstraintResult": "verify", "Report": "verify", "verify": "verify",
+    "Sweep": "studies.sweep", "load_sweep": "studies.sweep",
+    "Sampled": "feasibility.trajectory", "Samples": "feasibility.trajectory",
+    "Trajectory": "feasibility.trajectory", "read_trajectory": "feasibility.trajectory",
+    "ConstraintResult": "feasibility.verify", "Report": "feasibility.verify",
+    "verify": "feasibility.verify",
 }
 
 __all__ = [*_EXPORTS, "__version__"]
 
-#: Public functions named like their module (planner.solve, planner.verify).
+#: Public functions named like their module (planner.solve).
 _SHADOWED = {name for name, module in _EXPORTS.items() if name == module}
 
 
 class _Package(types.ModuleType):
-    """This package: ``planner.solve`` and ``planner.verify`` stay the
-    functions when their modules are imported (the import system sets the
-    package's attribute to the submodule; the module is in ``sys.modules``)."""
+    """This package: ``planner.solve`` stays the function when its module
+    is imported (the import system sets the package's attribute to the
+    submodule; the module is in ``sys.modules``)."""
 
     def __setattr__(self, name, value):
         if name in _SHADOWED and isinstance(value, types.ModuleType):

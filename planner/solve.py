@@ -12,20 +12,20 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .constraints import WINCH_ROWS, limit
-from .elastic import smoothing_width
+from .feasibility.constraints import WINCH_ROWS, limit
+from .robot.elastic import smoothing_width
 from .errors import InputError
-from .export import csv_columns
-from .gate import elastic_gate
+from .export.export import csv_columns
+from .simulate.gate import elastic_gate
 from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
 from .motions.seed import Seed
 from .motions.transitions import verified_rest_move
-from .problem import check_problem
-from .result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
-from .smoothing import smooth
-from .trajectory import Piecewise
+from .problem.problem import check_problem
+from .feasibility.result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
+from .optimize.smoothing import smooth
+from .feasibility.trajectory import Piecewise
 
 
 #: The planner of each ``motion.type``: ``plan(robot, spec, rate, progress)``
@@ -47,7 +47,7 @@ ROBUST_ATTEMPTS = 14
 #: A gate that fails (any run below tau_min / 2) widens the smoothing kernel
 #: by this factor...
 SMOOTHING_GROWTH = 1.5
-#: ... up to this many times :func:`planner.elastic.smoothing_width`.
+#: ... up to this many times :func:`planner.robot.elastic.smoothing_width`.
 MAX_SMOOTHING = 8.0
 
 
@@ -72,10 +72,10 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
         Show a progress bar on the terminal for the searches that take time.
     simulate : bool
         Play the smoothed motion on the elastic robot
-        (:func:`planner.gate.elastic_gate`, at the output rate, for a robot
+        (:func:`planner.simulate.gate.elastic_gate`, at the output rate, for a robot
         with a winch): at the nominal damping ratio, over the damping range
-        (:func:`planner.gate.damping_cases`) and, with an uncertainty set,
-        on its worst corners (:func:`planner.gate.scenarios`); count it a
+        (:func:`planner.simulate.gate.damping_cases`) and, with an uncertainty set,
+        on its worst corners (:func:`planner.simulate.gate.scenarios`); count it a
         success only when every run holds.  A run that goes below tau_min / 2
         widens the smoothing kernel, then raises tau_min
         (:meth:`Backoff.widen`), at most :data:`ROBUST_ATTEMPTS` tries.
@@ -102,7 +102,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
         the wrong type).
     InputError
         For a problem whose keys :func:`planner.load_problem` would refuse
-        (:func:`planner.problem.check_problem`: a problem changed in code is
+        (:func:`planner.problem.problem.check_problem`: a problem changed in code is
         checked like a file), or a motion type this version cannot plan yet.
     """
     plan = _planner(problem, seed)
@@ -167,7 +167,7 @@ class Backoff:
     """How much a plan is tightened so that its smoothed motion keeps the
     limits: tau_min raised (and tau_max lowered) by ``tension`` N, the winch
     limits scaled by 1 - ``winch``, the smoothing kernel ``smoothing`` times
-    as wide as :func:`planner.elastic.smoothing_width`.
+    as wide as :func:`planner.robot.elastic.smoothing_width`.
 
     Attributes
     ----------
@@ -215,7 +215,7 @@ class Backoff:
         - On rigid cables (the verifier's ``violations``): raise the tension
           and winch back-offs by 1.5 times what was lost (a cable that
           smoothing left near slack breaks its pair's ratio limit too).
-        - On elastic ones (a failed :class:`planner.gate.GateResult`): a
+        - On elastic ones (a failed :class:`planner.simulate.gate.GateResult`): a
           run that dips below the threshold rings the cable modes (a damping
           ratio other than the one fed forward, a worst case of the
           uncertainty, a general layout's stretch difference inside a pair
@@ -296,8 +296,8 @@ def playable(robot, result: Result, rate: float, width=None) -> Result:
     """Smooth a planner's rest-to-rest motion for elastic cables and verify it.
 
     The motion is convolved with a triangular kernel two bounce-mode periods
-    wide (:func:`planner.smoothing.smooth`,
-    :func:`planner.elastic.smoothing_width`): its jerk becomes continuous
+    wide (:func:`planner.optimize.smoothing.smooth`,
+    :func:`planner.robot.elastic.smoothing_width`): its jerk becomes continuous
     and its snap bounded, so the stretch-compensated command has a
     continuous speed and a bounded acceleration.  The smoothed motion is
     checked with :func:`check` at the output rate or finer, the winch rows
@@ -315,7 +315,7 @@ def playable(robot, result: Result, rate: float, width=None) -> Result:
     rate : float
         Output rate, Hz.
     width : float, optional
-        Kernel width, s; default :func:`planner.elastic.smoothing_width`.
+        Kernel width, s; default :func:`planner.robot.elastic.smoothing_width`.
 
     Returns
     -------

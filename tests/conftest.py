@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
-from planner.schema import PointToPointSpec
-from planner.transcription.cache import clear_programs
+from planner.files.schema import PointToPointSpec
+from planner.optimize.transcription.cache import clear_programs
 
 #: The repository's root.  The tests name its files (problems/*.yaml, docs/)
 #: relative to it, and run there whatever the directory pytest starts in.
 ROOT = Path(__file__).resolve().parent.parent
 os.chdir(ROOT)
-#: The libraries the tests' studies compile (planner.compiled) go to a
+#: The libraries the tests' studies compile (planner.optimize.compiled) go to a
 #: directory of this run, removed at its end, not to the user's cache; the
 #: Dask workers the tests start inherit it.
 if "PLANNER_COMPILE_CACHE" not in os.environ:
@@ -31,7 +31,7 @@ START = [0.0, 0.0, -1.2]
 @pytest.fixture(autouse=True)
 def fresh_programs():
     """Every test builds its programs anew: the kept programs of an earlier
-    test (planner.transcription.cache) would make its timing depend on the
+    test (planner.optimize.transcription.cache) would make its timing depend on the
     order of the tests."""
     clear_programs()
 

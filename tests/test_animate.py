@@ -22,8 +22,8 @@ from click.testing import CliRunner
 from PIL import Image, ImageSequence
 
 import planner
-from planner.animate import MAX_FRAMES, _frames, animate_csv, frame_rows
-from planner.atomic import GUARD
+from planner.plots.animate import MAX_FRAMES, _frames, animate_csv, frame_rows
+from planner.files.atomic import GUARD
 from planner.cli import main
 from planner.errors import InputError
 

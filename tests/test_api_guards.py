@@ -20,12 +20,14 @@ import numpy as np
 import pytest
 
 from planner import (InfeasibleError, InputError, Limits, Robot, Sampled, Trajectory, Winch,
-                     export_csv, forward_kinematics, kinetostatics, load_problem, schema, solve,
-                     triangle_hexagon_layout, verify, workspace)
+                     export_csv, forward_kinematics, load_problem, solve,
+                     triangle_hexagon_layout, verify)
+from planner.files import schema
+from planner.robot import kinetostatics, workspace
 from planner.errors import real_array, real_number
 from planner.motions import transitions
-from planner.result import CHECK_RATE, check
-from planner.trajectory import MAX_SAMPLE_COUNT
+from planner.feasibility.result import CHECK_RATE, check
+from planner.feasibility.trajectory import MAX_SAMPLE_COUNT
 
 ROOT = Path(__file__).resolve().parent.parent
 P2P = ROOT / "problems" / "p2p_single_sec7.yaml"

@@ -47,9 +47,17 @@ def imported(name: str, path: Path, nodes) -> set:
             base = ".".join(base + ([node.module] if node.module else []))
             if node.module:
                 found.add(base)
-            else:
-                found.update(".".join(filter(None, [base, a.name])) for a in node.names)
+            # a submodule named among the imported names (from ..files import schema)
+            found.update(sub for sub in (".".join(filter(None, [base, a.name]))
+                                         for a in node.names) if _is_module(sub)
+                         or not node.module)
     return found
+
+
+def _is_module(name: str) -> bool:
+    """Whether ``name`` (``files.schema``) is a module or package of planner."""
+    path = PKG.joinpath(*name.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
 
 
 def top_imports(name: str, path: Path) -> set:
@@ -134,14 +142,20 @@ def test_cycles_are_found():
 
 def test_the_graph_sees_every_kind_of_import():
     top = graph(top_imports)
-    assert "verify" in top["motions.periodic"]
-    assert "schema" in top["robot"]                         # from . import schema
-    assert "transcription.rows" in top["transcription.program"]     # a sibling
-    assert "transcription.options" not in graph()["transcription.program"]  # TYPE_CHECKING
-    assert "motions.point_to_point" in top and "constraints" in top
-    assert "solve" in graph()["planfiles"] and "solve" not in top["planfiles"]   # in a function
+    assert "feasibility.verify" in top["motions.periodic"]
+    assert "files.schema" in top["robot.robot"]             # from ..files import schema
+    assert "optimize.transcription.rows" in top["optimize.transcription.program"]  # a sibling
+    assert "optimize.transcription.options" not in graph()["optimize.transcription.program"]
+    assert "motions.point_to_point" in top and "feasibility.constraints" in top
+    assert "solve" in graph()["export.planfiles"] and "solve" not in top["export.planfiles"]
 
 
 def test_package_has_no_import_cycle():
     assert cycles(graph(top_imports)) == []
     assert cycles(graph()) == []
+
+
+def test_at_most_twelve_modules_sit_directly_in_the_package():
+    """The rest live in the folders of docs/architecture.md, one a layer."""
+    top = sorted(f.name for f in PKG.glob("*.py"))
+    assert len(top) <= 12, top

@@ -1,12 +1,12 @@
-"""The atomic writer (planner.atomic): all files or none, never a half-written
+"""The atomic writer (planner.files.atomic): all files or none, never a half-written
 one, the refusals, and a run's files put in place together."""
 
 import os
 
 import pytest
 
-from planner import atomic
-from planner.atomic import GUARD, Outputs, atomic_write
+from planner.files import atomic
+from planner.files.atomic import GUARD, Outputs, atomic_write
 
 
 def names(folder) -> list:

@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 import planner
 from planner.cli import main
-from planner.export import csv_columns
+from planner.export.export import csv_columns
 from planner.simulate.outcome import SUMMARY_SLACK_EVENTS
 from planner.solve import solve
 

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from planner.kinetostatics import evaluate
+from planner.robot.kinetostatics import evaluate
 from planner.motions.baseline import Quintic, baseline_with_backswing, polynomial_point_to_point
 from planner.motions.point_to_point import plan_point_to_point
-from planner.workspace import in_static_workspace
+from planner.robot.workspace import in_static_workspace
 
 from conftest import START, assert_c2_and_rest, fine_check, p2p_spec as spec
 

@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from planner.cli import main
-from planner.export import read_csv
+from planner.export.export import read_csv
 
 PROBLEMS = sorted(Path("problems").glob("*.yaml"))
 
@@ -121,7 +121,7 @@ def test_check_catches_columns_that_disagree(tmp_path):
 def test_check_rejects_an_infeasible_csv(tmp_path):
     # A consistent CSV whose motion is too fast: written with --force.
     from planner import load_problem
-    from planner.export import export_csv
+    from planner.export.export import export_csv
     from planner.motions.transitions import SwingEllipse
     from planner.motions.periodic import Ellipse
     path = edited_problem(tmp_path, "fast.yaml", *FAST)
@@ -202,7 +202,7 @@ def test_plan_plot_is_written_readable(tmp_path):
 
 
 def test_a_figure_that_fails_half_drawn_leaves_the_old_file(tmp_path):
-    from planner.targets import write_figure
+    from planner.files.targets import write_figure
     png = tmp_path / "plan.png"
     png.write_bytes(b"old")
 

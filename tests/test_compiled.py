@@ -1,4 +1,4 @@
-"""Compiled stage derivatives (planner.compiled): the same doubles as CasADi's
+"""Compiled stage derivatives (planner.optimize.compiled): the same doubles as CasADi's
 virtual machine, compiled only when asked, cached on disk, and a plain
 fallback when there is no compiler."""
 
@@ -9,10 +9,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from planner import compiled
-from planner.compiled import compile_functions, compiling
+from planner.optimize import compiled
+from planner.optimize.compiled import compile_functions, compiling
 from planner.motions.point_to_point import PointToPointProblem, swing_guess
-from planner.stagewise import Stagewise
+from planner.optimize.stagewise import Stagewise
 
 from conftest import START
 

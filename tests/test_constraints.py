@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
-from planner.constraints import (CATALOGUE, CONSTRAINTS, POSITION_ONLY, WHERE, WINCH_ROWS,
+from planner.feasibility.constraints import (CATALOGUE, CONSTRAINTS, POSITION_ONLY, WHERE, WINCH_ROWS,
                                  checked, limit)
-from planner.transcription import GROUPS, JerkTranscription
+from planner.optimize.transcription import GROUPS, JerkTranscription
 
 PACKAGE = Path(__file__).resolve().parent.parent / "planner"
 
@@ -135,8 +135,9 @@ def test_scales_are_positive_and_keep_each_callers_numbers(full):
 #: The modules that read the catalogue (the verifier, the transcription, the
 #: planners, the plots), as patterns under planner/: none of them names a
 #: winch limit field itself.
-READERS = ("verify.py", "transcription/*.py", "plots/plan.py", "plots/margins.py",
-           "kinetostatics.py", "winch.py", "result.py", "motions/baseline.py",
+READERS = ("feasibility/verify.py", "optimize/transcription/*.py", "plots/plan.py",
+           "plots/margins.py", "robot/kinetostatics.py", "robot/winch.py",
+           "feasibility/result.py", "motions/baseline.py",
            "motions/path/*.py", "motions/periodic.py", "motions/periodic_opt.py",
            "motions/point_to_point.py", "motions/swings.py", "motions/curves.py")
 

@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 
 from planner import load_problem
 from planner.cli import main
-from planner.csvcheck import check_csv
-from planner.csvread import iter_csv, read_columns, windows
-from planner.export import ALL_COLUMNS, csv_columns, read_csv
-from planner.trajectory import Samples
+from planner.simulate.csvcheck import check_csv
+from planner.files.csvread import iter_csv, read_columns, windows
+from planner.export.export import ALL_COLUMNS, csv_columns, read_csv
+from planner.feasibility.trajectory import Samples
 
 PROBLEM = "problems/circle_sec7.yaml"
 RATE = 100.0
@@ -149,7 +149,7 @@ def test_only_certify_refuses_a_csv_with_more_rows_than_it_holds(tmp_path, valid
                                                                    monkeypatch):
     """check and simulate stream the simulation (no row limit but the step
     limit); certify holds the CSV whole and refuses it before reading it."""
-    from planner import schema
+    from planner.files import schema
     monkeypatch.setattr(schema, "MAX_SIMULATION_ROWS", ROWS - 1)
     path = write(tmp_path, "rows.csv", valid)
     res = run("certify", PROBLEM, path, "--runs", 1)
@@ -323,9 +323,9 @@ def cached_problem(monkeypatch):
     """load_problem remembers its result: the problem file is not under
     test here, and parsing it would take most of each case's time."""
     import functools
-    import planner.problem
-    monkeypatch.setattr(planner.problem, "load_problem",
-                        functools.lru_cache(maxsize=4)(planner.problem.load_problem))
+    import planner.problem.problem
+    monkeypatch.setattr(planner.problem.problem, "load_problem",
+                        functools.lru_cache(maxsize=4)(planner.problem.problem.load_problem))
 
 
 @settings(max_examples=600, derandomize=True, deadline=None,

@@ -13,14 +13,14 @@ from click.testing import CliRunner
 from hypothesis import given, settings, strategies as st
 
 import planner
-from planner import elastic
+from planner.robot import elastic
 from planner.cli import main
-from planner.export import csv_columns
-from planner.gate import DAMPING_POINTS, damping_cases, elastic_gate
+from planner.export.export import csv_columns
+from planner.simulate.gate import DAMPING_POINTS, damping_cases, elastic_gate
 from planner.motions.transitions import RuckigMove
-from planner.smoothing import smooth
-from planner.schema import MAX_DAMPING_RATIO
-from planner.uncertainty import (DEFAULT_DAMPING_FACTOR, Uncertainty,
+from planner.optimize.smoothing import smooth
+from planner.files.schema import MAX_DAMPING_RATIO
+from planner.robot.uncertainty import (DEFAULT_DAMPING_FACTOR, Uncertainty,
                                  damping_range, default_damping_range)
 
 SEC7 = "problems/p2p_single_sec7.yaml"

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from planner import schema
+from planner.files import schema
 from planner.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent

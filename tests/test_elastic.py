@@ -9,18 +9,18 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import planner
-from planner.elastic import (axial_frequency, command, damping_time, home_command, home_state,
+from planner.robot.elastic import (axial_frequency, command, damping_time, home_command, home_state,
                              smoothing_width, stretch, tension_rates)
-from planner.export import SimulationError, csv_columns, export_csv
-from planner.gate import elastic_gate
+from planner.export.export import SimulationError, csv_columns, export_csv
+from planner.simulate.gate import elastic_gate
 from planner.motions.transitions import RuckigMove
-from planner.robot import PAIR_NAMES
+from planner.robot.robot import PAIR_NAMES
 from planner.simulate import simulate
-from planner.smoothing import NODES, PANELS, smooth
-from planner.transcription import JerkTrajectory, flow, node_times
+from planner.optimize.smoothing import NODES, PANELS, smooth
+from planner.optimize.transcription import JerkTrajectory, flow, node_times
 from planner.solve import playable, solve
-from planner.uncertainty import Uncertainty
-from planner.winch import cable_rates, home_lengths
+from planner.robot.uncertainty import Uncertainty
+from planner.robot.winch import cable_rates, home_lengths
 
 SEC7 = "problems/p2p_single_sec7.yaml"
 GENERAL = "problems/p2p_general.yaml"
@@ -124,7 +124,7 @@ def test_smoothing_keeps_rest_ends_and_makes_jerk_continuous():
 def test_a_long_smoothed_evaluation_runs_in_chunks_with_the_same_numbers(monkeypatch):
     """Many samples are evaluated CHUNK at a time (flat memory): the same
     numbers as one evaluation of them all."""
-    import planner.smoothing as smoothing
+    import planner.optimize.smoothing as smoothing
     robot = planner.load_problem(SEC7).robot
     move = RuckigMove(robot.home, robot.home + np.array([0.2, 0.1, 0.0]), 0.5, 2.5, 25.0)
     traj = smooth(move, 0.03)
@@ -236,7 +236,7 @@ def test_smoothed_plan_passes_the_gate_and_the_sidecar_says_so(single, tmp_path)
 def test_export_refuses_what_the_gate_rejects_and_writes_nothing(single, tmp_path,
                                                                  monkeypatch):
     prob, _, res = single
-    import planner.export as export
+    import planner.export.export as export
     monkeypatch.setattr(export, "csv_columns", lambda robot, samples:
                         _geometric(robot, samples))
     path = tmp_path / "p.csv"
@@ -283,7 +283,7 @@ def test_unstretched_length_gives_back_the_tension(ea, tau, rho):
 def test_cli_plan_without_the_gate_says_so_and_check_refuses_geometric_drums(tmp_path):
     from click.testing import CliRunner
     from planner.cli import main
-    from planner.export import ALL_COLUMNS, _write_table, read_csv
+    from planner.export.export import ALL_COLUMNS, _write_table, read_csv
     # a robot whose damping is measured (the default range would reject the
     # unwidened plan that --no-simulate keeps)
     problem = tmp_path / "p.yaml"

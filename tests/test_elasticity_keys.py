@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from planner import InputError, Robot, schema
-from planner.hardware import DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, plate_inertia
-from planner.robot import triangle_hexagon_layout
+from planner import InputError, Robot
+
+from planner.files import schema
+from planner.robot.hardware import DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, plate_inertia
+from planner.robot.robot import triangle_hexagon_layout
 
 BASE = {"mass": 2.0, "layout": {"frame_side": 1.2, "platform_radius": 0.7},
         "limits": {"tension": [1.0, 150.0]}}
@@ -263,7 +265,7 @@ def test_any_non_positive_stiffness_is_rejected_by_its_index(stiffness, index, b
 
 
 def test_exponent_numbers_read_as_numbers():
-    from planner.yamlio import parse_yaml
+    from planner.files.yamlio import parse_yaml
     doc = parse_yaml("a: 1e5\nb: 1.0e5\nc: -2.5E-3\nd: 1.0e+5\ne: '1e5'\nf: .5e1\ng: 1_000\n")
     assert doc.data == {"a": 1e5, "b": 1e5, "c": -2.5e-3, "d": 1e5, "e": "1e5", "f": 5.0,
                         "g": 1000}

@@ -7,9 +7,9 @@ import pytest
 
 import planner
 from planner.motions.transitions import RuckigMove
-from planner.smoothing import SLOPE, STEP, StopCorrection, smooth
+from planner.optimize.smoothing import SLOPE, STEP, StopCorrection, smooth
 from planner.solve import solve
-from planner.trajectory import Piecewise
+from planner.feasibility.trajectory import Piecewise
 
 SEC7 = "problems/p2p_single_sec7.yaml"
 

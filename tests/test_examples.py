@@ -6,7 +6,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from planner.cli import main
-from planner.shipped import example_names, example_summary
+from planner.problem.shipped import example_names, example_summary
 
 ROOT = Path(__file__).resolve().parent.parent
 STEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.yaml"))

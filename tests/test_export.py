@@ -7,13 +7,14 @@ import os
 import numpy as np
 import pytest
 
-from planner import elastic
-from planner.elastic import home_command, pair_mean
+from planner.robot import elastic
+from planner.robot.elastic import home_command, pair_mean
 from planner import InputError, Limits, Robot, Trajectory, Winch, triangle_hexagon_layout
-from planner import atomic, export
-from planner.export import (ALL_COLUMNS, COLUMNS, MOTOR_COLUMNS, UNITS, InfeasibleError,
+from planner.files import atomic
+from planner.export import export
+from planner.export.export import (ALL_COLUMNS, COLUMNS, MOTOR_COLUMNS, UNITS, InfeasibleError,
                             export_csv, forward_kinematics, read_csv, winch_columns)
-from planner.workspace import in_static_workspace
+from planner.robot.workspace import in_static_workspace
 
 EXPECTED_COLUMNS = ("t,x,y,z,vx,vy,vz,ax,ay,az,rho_12,rho_34,rho_56,theta_12,theta_34,theta_56,"
                     "omega_12,omega_34,omega_56,tau_1,tau_2,tau_3,tau_4,tau_5,tau_6").split(",")

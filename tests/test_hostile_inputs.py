@@ -18,9 +18,11 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner import InputError, load_problem, schema
+from planner import InputError, load_problem
+
+from planner.files import schema
 from planner.cli import main
-from planner.problem import work_estimate
+from planner.problem.problem import work_estimate
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
@@ -337,7 +339,7 @@ def test_the_schema_constants_follow_the_planner():
     from importlib import import_module
     solve, simulate, periodic, point_to_point, transcription = (import_module(
         "planner." + name) for name in ("solve", "simulate", "motions.periodic",
-                                        "motions.point_to_point", "transcription"))
+                                        "motions.point_to_point", "optimize.transcription"))
     JerkTranscription = transcription.JerkTranscription
     assert schema.VERIFY_RATE == solve.CHECK_RATE
     assert schema.SIMULATION_STEP_FACTOR == simulate.STEP_FACTOR

@@ -15,9 +15,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planner import InputError
-from planner.casecache import CaseCache, check_row
-from planner.export import ALL_COLUMNS, read_csv
-from planner.yamlio import load_yaml
+from planner.studies.casecache import CaseCache, check_row
+from planner.export.export import ALL_COLUMNS, read_csv
+from planner.files.yamlio import load_yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 SETTINGS = dict(derandomize=True, deadline=None,

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from planner.export import ALL_COLUMNS
-from planner.userfile import ECHO_CHARS, MAX_LINE_BYTES, shown
+from planner.export.export import ALL_COLUMNS
+from planner.files.userfile import ECHO_CHARS, MAX_LINE_BYTES, shown
 
 ROOT = Path(__file__).resolve().parent.parent
 QUICK = ROOT / "problems" / "p2p_single_sec7.yaml"

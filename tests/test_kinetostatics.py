@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planner import Robot, triangle_hexagon_layout
-from planner.kinetostatics import casadi_function, constraint_index, evaluate
+from planner.robot.kinetostatics import casadi_function, constraint_index, evaluate
 
 from conftest import below_plane, direct_tensions, general_geometry, general_robot
 
@@ -184,7 +184,7 @@ def test_com_offset_matches_direct_6x6_solve(make, special):
 def test_tension_bounds_over_the_uncertainty_set(make, special):
     """tension_low / tension_high bound the 6x6 tensions over every mass in
     m (1 +- a) and every CoM in the ball of radius r, and are attained."""
-    from planner.uncertainty import Uncertainty
+    from planner.robot.uncertainty import Uncertainty
     base = special if make == "special" else general_robot(1)
     c0 = np.array([0.005, 0.0, -0.004])
     robot = Robot(base.frame, base.platform, base.mass, com_offset=c0,
@@ -218,13 +218,13 @@ def test_tension_bounds_over_the_uncertainty_set(make, special):
 
 
 def test_tension_bounds_casadi_twin_agrees():
-    from planner.uncertainty import Uncertainty
+    from planner.robot.uncertainty import Uncertainty
     base = general_robot(1)
     robot = Robot(base.frame, base.platform, base.mass, com_offset=[0.01, 0, 0],
                   uncertainty=Uncertainty(mass=0.05, com_offset=0.01))
     p, pdd = random_motion(robot, 5, 2)
     P, A = ca.SX.sym("p", 3), ca.SX.sym("a", 3)
-    from planner.kinetostatics import symbolic
+    from planner.robot.kinetostatics import symbolic
     e = symbolic(robot, P, A)
     f = ca.Function("f", [P, A], [e["tension_low"], e["tension_high"]])
     st = evaluate(robot, p, pdd)

@@ -5,7 +5,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from planner.constraints import CONSTRAINTS
+from planner.feasibility.constraints import CONSTRAINTS
 from planner.motions.attempts import Attempt, badness, closest, failure, solve_details, why
 
 

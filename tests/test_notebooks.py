@@ -9,8 +9,8 @@ from matplotlib.figure import Figure
 
 import planner
 from planner.errors import InputError
-from planner.result import Result
-from planner.trajectory import Sampled
+from planner.feasibility.result import Result
+from planner.feasibility.trajectory import Sampled
 
 from test_plots import PNG, general
 
@@ -37,7 +37,7 @@ def rest_to_rest(duration=0.6, d=(0.08, 0.04, -0.03), home=(0.0, 0.0, -0.6)):
 
 # ------------------------------------------------------------ figures
 def test_every_plot_function_returns_its_figure_without_a_path(tmp_path):
-    from planner.robust import Certificate, plot_certificate
+    from planner.simulate.robust import Certificate, plot_certificate
     from planner.simulate import Sensitivity, plot_sensitivity
     cert = Certificate(3, 0, 0.6, 0, {}, {}, {}, {}, {},
                        [{"min_tension": 2.0 + k, "max_tracking_error": 1e-4 * k,

@@ -21,10 +21,14 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from planner import atomic, export, load_problem
+from planner import load_problem
+
+from planner.files import atomic
+
+from planner.export import export
 from planner.cli import main
-from planner.atomic import atomic_write
-from planner.export import ALL_COLUMNS, read_csv
+from planner.files.atomic import atomic_write
+from planner.export.export import ALL_COLUMNS, read_csv
 
 solving = importlib.import_module("planner.solve")      # planner.solve is also the function
 
@@ -250,12 +254,12 @@ PLOT_CASES = ["problem", "fifo", "symlink", "trailing_slash", "nul", "dash", "mi
                          + [("workspace", c) for c in PLOT_CASES])
 def test_simulate_and_workspace_check_their_plot(tmp_path, monkeypatch, command, case):
     import planner.simulate
-    import planner.workspace
+    import planner.robot.workspace
 
     def fail(*args, **kwargs):
         raise AssertionError("ran although --plot is bad")
     monkeypatch.setattr(planner.simulate, "simulate_csv", fail)
-    monkeypatch.setattr(planner.workspace, "describe", fail)
+    monkeypatch.setattr(planner.robot.workspace, "describe", fail)
     monkeypatch.chdir(tmp_path)
     shutil.copy(QUICK, "p.yaml")
     Path("c.csv").write_text("t\n0\n")
@@ -554,7 +558,8 @@ def test_importing_planner_imports_nothing_heavy():
     """What makes the start quick: the package's names are imported when used."""
     code = ("import sys, planner; heavy = [m for m in ('numpy', 'planner.solve', "
             "'planner.cli', 'casadi') if m in sys.modules]; print(heavy); "
-            "assert planner.verify.__module__ == 'planner.verify'; print(planner.schema.MAX_CYCLES)")
+            "assert planner.verify.__module__ == 'planner.feasibility.verify'; "
+            "import planner.files.schema; print(planner.files.schema.MAX_CYCLES)")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
     assert res.returncode == 0, res.stderr
@@ -577,7 +582,7 @@ def test_after_the_command_signals_are_ignored_under_python_m_planner(tmp_path):
 
 SLOW_WRITE = """
 import pathlib, sys, time
-import planner.export as ex
+import planner.export.export as ex
 real = ex._write_table
 marker = pathlib.Path(sys.argv[1])
 def slow(fh, names, table):
@@ -618,7 +623,7 @@ def test_a_signal_while_writing_leaves_no_temporary_file(tmp_path, sig):
 
 COMMIT_SIGNAL = """
 import os, signal, sys
-import planner.atomic as at
+import planner.files.atomic as at
 from planner.cli import Interrupts, Output
 real = os.replace
 def replace(src, dst):

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from planner import Robot, Trajectory, verify
-from planner.kinetostatics import evaluate
+from planner.robot.kinetostatics import evaluate
 from planner.motions import path as P
 from planner.motions.path import plan_path
-from planner.problem import load_problem
+from planner.problem.problem import load_problem
 from planner.solve import check
-from planner.winch import cable_rates, motor_scale
-from planner.workspace import in_static_workspace
+from planner.robot.winch import cable_rates, motor_scale
+from planner.robot.workspace import in_static_workspace
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "planner" / "templates"
 SEC7 = TEMPLATES / "robot_sec7.yaml"
@@ -250,7 +250,7 @@ def test_robust_rows_bound_the_least_and_greatest_tension(sec7):
     their least tension is at most tension_low, their greatest at least
     tension_high, and within sqrt(3) of them in the CoM's share."""
     import copy
-    from planner.uncertainty import Uncertainty
+    from planner.robot.uncertainty import Uncertainty
     robot = copy.copy(sec7)
     robot.uncertainty = Uncertainty(mass=0.1, com_offset=0.01)
     rng = np.random.default_rng(4)

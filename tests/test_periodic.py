@@ -8,9 +8,9 @@ from planner import Limits, Robot, Winch, load_problem, triangle_hexagon_layout,
 from planner.motions.periodic import (Ellipse, frequency_band, max_amplitude, plan_periodic,
                                       special_frequency)
 from planner.motions.transitions import RuckigMove, SwingEllipse, smoothstep7
-from planner.schema import PeriodicSpec
+from planner.files.schema import PeriodicSpec
 from planner.solve import solve
-from planner.workspace import in_static_workspace
+from planner.robot.workspace import in_static_workspace
 
 
 SEC7 = "planner/templates/robot_sec7.yaml"
@@ -166,7 +166,7 @@ def test_plans_rest_at_both_ends_and_reverify(problem):
 
 def test_the_paper_experiment_leaves_the_sew_far():
     prob = load_problem("problems/circle_sec7.yaml")
-    from planner.workspace import sew_inradius
+    from planner.robot.workspace import sew_inradius
     assert np.linalg.norm(prob.motion.u) >= 2.5 * sew_inradius(prob.robot)
     result = solve(prob)
     s = result.trajectory.sample(100.0)

@@ -104,7 +104,7 @@ def test_the_orbit_wraps_on_the_trajectory_it_repeats():
     the figure-eight) wrapped just after the end, read at rest: v = 0 there
     and "pieces 1 and 2 do not join" for figure_eight with cycles >= 5."""
     from planner.motions.periodic_opt import PeriodicSolution
-    from planner.trajectory import Trajectory
+    from planner.feasibility.trajectory import Trajectory
 
     duration = 2.876590165020522              # the figure-eight's measured pair
     period = 2.8765901650205246

@@ -6,7 +6,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from planner.plots import plot_plan, plot_workspace
-from planner.workspace import interference_planes
+from planner.robot.workspace import interference_planes
 
 from pictures import overlapping_texts, text_boxes
 from test_plots import circle, general, sec7, with_spike

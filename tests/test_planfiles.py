@@ -12,10 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from planner import InputError, load_problem, planfiles
-from planner.export import export_csv
-from planner.planfiles import NotWritten, plan_to_files
-from planner.result import Result
+from planner import InputError, load_problem
+
+from planner.export import planfiles
+from planner.export.export import export_csv
+from planner.export.planfiles import NotWritten, plan_to_files
+from planner.feasibility.result import Result
 
 solving = importlib.import_module("planner.solve")      # planner.solve is also the function
 

@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 
 import planner
-from planner.export import csv_columns
+from planner.export.export import csv_columns
 from planner.motions.transitions import RuckigMove
 from planner.simulate import Case, simulate, simulate_cases
 from planner.simulate.kernel import RENORM_ROWS
 from planner.simulate.rows import command, hermite, linear
-from planner.elastic import stiffness
-from planner.smoothing import smooth
+from planner.robot.elastic import stiffness
+from planner.optimize.smoothing import smooth
 from planner.solve import solve
-from planner.winch import cable_rates
+from planner.robot.winch import cable_rates
 
 SEC7 = "problems/p2p_single_sec7.yaml"
 

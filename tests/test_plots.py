@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import planner
-from planner.trajectory import Samples
-from planner.verify import verify
+from planner.feasibility.trajectory import Samples
+from planner.feasibility.verify import verify
 
 TEMPLATES = Path(planner.__file__).parent / "templates"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -44,7 +44,7 @@ def with_spike(samples, k, acceleration=(0.0, 0.0, -200.0)):
 
 
 def test_the_circle_is_feasible_and_leaves_the_static_workspace():
-    from planner.workspace import in_static_workspace
+    from planner.robot.workspace import in_static_workspace
     robot, s = sec7(), circle(rate=200.0)
     assert verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j).feasible
     assert not in_static_workspace(robot, s.p).any()
@@ -116,7 +116,7 @@ class _Recorder:
 
 def test_the_path_is_red_exactly_where_it_leaves_the_static_workspace():
     from planner.plots.plan import INSIDE_COLOUR, OUTSIDE_COLOUR, PATH_POINTS, draw_path
-    from planner.workspace import in_static_workspace
+    from planner.robot.workspace import in_static_workspace
     robot = sec7()
     # A circle through the SEW and out of it, long enough to be thinned.
     s = circle(periods=2.0, rate=3000.0, c=(0.2, 0.0, -1.2), radius=0.25)

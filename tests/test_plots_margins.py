@@ -4,13 +4,13 @@ the verifier's margins that never hide a violation, each with its scale."""
 import numpy as np
 import pytest
 
-from planner.verify import margins, verify
+from planner.feasibility.verify import margins, verify
 
 from test_plots import circle, sec7, with_spike
 
 
 def test_margin_curves_are_per_bin_minima_of_the_verifier_margins():
-    """Against a plain reduction of planner.verify.margins."""
+    """Against a plain reduction of planner.feasibility.verify.margins."""
     from planner.plots import plan_margins
     robot, s = sec7(), circle(periods=3.0, rate=1000.0)
     n, points = len(s.t), 500

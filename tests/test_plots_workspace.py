@@ -4,7 +4,7 @@ traces of the interference planes on their planes."""
 
 import numpy as np
 
-from planner.workspace import interference_planes
+from planner.robot.workspace import interference_planes
 
 from test_plots import general, sec7
 

@@ -13,11 +13,11 @@ from planner import Robot, export_csv, load_problem
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_SEGMENT,
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
-from planner.export import InfeasibleError
+from planner.export.export import InfeasibleError
 from planner.solve import check, playable
-from planner.uncertainty import Uncertainty
-from planner.winch import cable_rates
-from planner.workspace import in_static_workspace
+from planner.robot.uncertainty import Uncertainty
+from planner.robot.winch import cable_rates
+from planner.robot.workspace import in_static_workspace
 
 from conftest import START, TEMPLATES, assert_c2_and_rest, fine_check, p2p_spec as spec
 
@@ -273,7 +273,7 @@ def test_min_time_is_never_slower_than_toppra_on_the_straight_path(target):
     from planner import Robot
     from planner.motions.path import plan_path
     from planner.motions.point_to_point import plan_point_to_point
-    from planner.schema import PathSpec, PointToPointSpec
+    from planner.files.schema import PathSpec, PointToPointSpec
     robot = Robot.from_yaml("planner/templates/robot_sec7.yaml")
     home = [0.0, 0.0, -1.2]
     free = plan_point_to_point(robot, PointToPointSpec(type="point-to-point", start=home,

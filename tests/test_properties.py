@@ -33,10 +33,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planner import InputError, Limits, Robot, Trajectory, Winch, export_csv, load_problem
-from planner import schema, triangle_hexagon_layout, verify
+from planner import triangle_hexagon_layout, verify
+from planner.files import schema
 from planner.cli import main
-from planner.problem import work_estimate
-from planner.trajectory import MAX_SAMPLE_COUNT
+from planner.problem.problem import work_estimate
+from planner.feasibility.trajectory import MAX_SAMPLE_COUNT
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))

@@ -10,15 +10,15 @@ import pytest
 from click.testing import CliRunner
 
 from planner.cli import main
-from planner.problem import load_problem, problem_from_dict
-from planner.casecache import CaseCache
+from planner.problem.problem import load_problem, problem_from_dict
+from planner.studies.casecache import CaseCache
 from planner.motions.seed import Seed
-from planner.reach import (COLUMNS, grid_parents, grid_points, mirrored_points, outward,
+from planner.studies.reach import (COLUMNS, grid_parents, grid_points, mirrored_points, outward,
                            parse_extent, reach_cases, reach_table)
 from planner.solve import solve
-from planner.sweep import read_table, run_cases
-from planner.verify import verify
-from planner.yamlio import load_yaml
+from planner.studies.sweep import read_table, run_cases
+from planner.feasibility.verify import verify
+from planner.files.yamlio import load_yaml
 
 PROBLEM = Path("problems/p2p_single_sec7.yaml")
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from planner import InputError, Robot, triangle_hexagon_layout
-from planner.yamlio import parse_yaml
+from planner.files.yamlio import parse_yaml
 
 from conftest import general_geometry
 
@@ -151,7 +151,7 @@ def test_home_outside_sew_rejected():
 
 def test_default_home_is_at_rest_inside_the_sew():
     from importlib import resources
-    from planner.workspace import in_static_workspace
+    from planner.robot.workspace import in_static_workspace
     robot = Robot.from_dict(robot_dict())
     assert in_static_workspace(robot, robot.home)[0]
     assert np.allclose(robot.home[:2], robot.plane_point[:2])      # symmetric: the centroid

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import planner
-from planner.export import csv_columns
-from planner.robust import Uncertainty, certify, simulate_draws, slack_upper_bound
+from planner.export.export import csv_columns
+from planner.simulate.robust import Uncertainty, certify, simulate_draws, slack_upper_bound
 from planner.simulate import simulate
 from planner.solve import solve
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import planner
-from planner.export import csv_columns
-from planner.gate import elastic_gate, scenarios
+from planner.export.export import csv_columns
+from planner.simulate.gate import elastic_gate, scenarios
 from planner.solve import MAX_SMOOTHING, SMOOTHING_GROWTH, Backoff, solve
-from planner.uncertainty import Uncertainty
+from planner.robot.uncertainty import Uncertainty
 
 from conftest import direct_tensions
 
@@ -124,7 +124,7 @@ def test_the_command_leads_an_uncertain_winch_lag():
     lagging T/2 plays the plan (a first-order lag inverted exactly), one
     lagging 0 or T strays by (T/2) |l'|, half of what an unled command
     strays at T."""
-    from planner import elastic
+    from planner.robot import elastic
     from planner.simulate import simulate
     prob = _problem(Uncertainty(winch_lag=0.005))
     res = solve(prob, simulate=False)

@@ -9,9 +9,9 @@ import yaml
 from planner import Robot, load_problem, verify
 from planner.motions.point_to_point import PointToPointProblem
 from planner.motions.seed import Seed
-from planner.problem import problem_from_dict
+from planner.problem.problem import problem_from_dict
 from planner.solve import Backoff, solve
-from planner.transcription import JerkTrajectory, flow, node_times
+from planner.optimize.transcription import JerkTrajectory, flow, node_times
 
 from conftest import START as REST
 

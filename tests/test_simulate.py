@@ -12,18 +12,18 @@ import pytest
 
 import planner
 from planner import Trajectory, export_csv, load_problem, read_csv
-from planner.export import csv_columns
+from planner.export.export import csv_columns
 from planner.motions.periodic import Ellipse
 from planner.motions.transitions import SwingEllipse
-from planner.problem import problem_from_dict
-from planner.robot import DEFAULT_STIFFNESS as DEFAULT_EA, plate_inertia
+from planner.problem.problem import problem_from_dict
+from planner.robot.robot import DEFAULT_STIFFNESS as DEFAULT_EA, plate_inertia
 from planner.simulate import (Case, SimResult, plot_sensitivity,
                               plot_simulation, quat_to_matrix, roll_pitch_yaw, simulate,
                               simulate_cases, simulate_csv, tilt_sensitivity)
 from planner.simulate.kernel import integrate
 from planner.simulate.model import Model
 from planner.simulate.rotation import quat_exp
-from planner.yamlio import load_yaml
+from planner.files.yamlio import load_yaml
 
 PROBLEM = "problems/circle_sec7.yaml"
 

@@ -16,9 +16,9 @@ import pytest
 
 import planner
 import planner.simulate.kernel as simulate_module
-from planner import compiled
-from planner.compiled import compiling
-from planner.export import export_csv, read_csv
+from planner.optimize import compiled
+from planner.optimize.compiled import compiling
+from planner.export.export import export_csv, read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.simulate.kernel import integrate
 from planner.simulate.model import Model
@@ -152,7 +152,7 @@ def test_divergence_is_caught_at_the_same_renormalisation(monkeypatch):
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 def test_the_block_compiled_to_c_runs_the_same_doubles(p2p, monkeypatch, tmp_path):
-    """Inside planner.compiled.compiling the blocks run compiled: the whole
+    """Inside planner.optimize.compiled.compiling the blocks run compiled: the whole
     run (three cases, slack included) is bit for bit the virtual machine's."""
     monkeypatch.setenv(compiled.CACHE, str(tmp_path))
     monkeypatch.setattr(compiled, "_failed", None)

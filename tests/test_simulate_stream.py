@@ -1,15 +1,17 @@
 """The streamed elastic simulation (issue 13): a CSV integrated window by
 window gives the run of one window, read from its file in chunks the run of
 its columns in memory; a long run keeps exact figures and min/max envelopes
-of its series; the reducers of planner.simrecord against plain numpy."""
+of its series; the reducers of planner.simulate.simrecord against plain numpy."""
 
 import numpy as np
 import pytest
 
-from planner import load_problem, simrecord
+from planner import load_problem
+
+from planner.simulate import simrecord
 from planner import simulate as sim
-from planner.export import ALL_COLUMNS, csv_columns
-from planner.trajectory import Samples
+from planner.export.export import ALL_COLUMNS, csv_columns
+from planner.feasibility.trajectory import Samples
 
 PROBLEM = "problems/circle_sec7.yaml"
 SERIES = ("p", "error", "quaternion", "rpy", "tilt", "angular_velocity", "tensions",
@@ -72,7 +74,7 @@ def test_a_window_must_be_a_multiple_of_the_renormalisation(robot, cases, whole)
 def test_a_file_read_in_chunks_gives_the_run_of_its_columns(tmp_path, robot, whole):
     rows, _ = whole
     path = write_csv(tmp_path / "rest.csv", rows)
-    from planner.export import read_csv
+    from planner.export.export import read_csv
     back = read_csv(path)
     ref = sim.simulate(robot, back, initial_velocity=(0.0, 0.0, 0.4))
     got = sim.simulate(robot, sim.csv_source(path, chunk_rows=97),

@@ -1,4 +1,4 @@
-"""The stage-wise derivatives (planner.stagewise) against CasADi's own
+"""The stage-wise derivatives (planner.optimize.stagewise) against CasADi's own
 derivatives of the same expressions and against finite differences."""
 
 from pathlib import Path
@@ -9,7 +9,7 @@ import pytest
 
 from planner import Robot
 from planner.motions.point_to_point import PointToPointProblem, swing_guess
-from planner.stagewise import Stage, Stagewise
+from planner.optimize.stagewise import Stage, Stagewise
 
 from conftest import general_robot
 

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from planner.casecache import CaseCache, case_key
+from planner.studies.casecache import CaseCache, case_key
 from planner.cli import main
-from planner.problem import problem_from_dict
+from planner.problem.problem import problem_from_dict
 from planner.solve import solve
-from planner.sweep import MAX_CASES, load_sweep, read_table, write_table
-from planner.verify import verify
-from planner.yamlio import load_yaml
+from planner.studies.sweep import MAX_CASES, load_sweep, read_table, write_table
+from planner.feasibility.verify import verify
+from planner.files.yamlio import load_yaml
 
 BASE = Path("problems/p2p_single_sec7.yaml").resolve()
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import direct_tensions, general_robot
-from planner.problem import load_problem
-from planner.symmetry import (GRID_NORMALS, cable_permutation, mirror_plane, reflect,
+from planner.problem.problem import load_problem
+from planner.robot.symmetry import (GRID_NORMALS, cable_permutation, mirror_plane, reflect,
                               reflection)
 
 SEW = np.array([0.0, 0.0, -1.2])
@@ -95,7 +95,7 @@ def test_every_margin_of_a_mirrored_plan_is_the_plans(sec7):
     geometric rates and on the stretch-compensated command) on a planned
     rigid-cable swing and on its mirror image."""
     from planner.motions.point_to_point import PointToPointProblem
-    from planner.verify import verify
+    from planner.feasibility.verify import verify
     result = PointToPointProblem(sec7, SEW, [SEW + [0.5, 0.3, 0.0]]).solve()
     assert result.success
     s = result.trajectory.sample(2000.0)

@@ -1,4 +1,4 @@
-"""planner.targets: output paths judged before any work, pictures written whole."""
+"""planner.files.targets: output paths judged before any work, pictures written whole."""
 
 import os
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from planner.errors import InputError
-from planner.targets import PathError, Target, check_outputs, write_figure, write_plot
+from planner.files.targets import PathError, Target, check_outputs, write_figure, write_plot
 
 
 def refusal(target, inputs=None, others=()) -> str:

@@ -6,10 +6,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planner.kinetostatics import evaluate
+from planner.robot.kinetostatics import evaluate
 from planner.motions.point_to_point import swing_guess
-from planner.transcription import JerkTrajectory, JerkTranscription, flow, node_times
-from planner.winch import cable_rates
+from planner.optimize.transcription import JerkTrajectory, JerkTranscription, flow, node_times
+from planner.robot.winch import cable_rates
 
 from conftest import START
 

@@ -2,8 +2,8 @@
 the least recently used dropped, and emptied by clear_programs."""
 
 from planner import Limits
-from planner.transcription import cache
-from planner.transcription.cache import PROGRAM_CACHE, cached, clear_programs, fingerprint
+from planner.optimize.transcription import cache
+from planner.optimize.transcription.cache import PROGRAM_CACHE, cached, clear_programs, fingerprint
 
 from conftest import general_robot
 

@@ -5,9 +5,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from planner.constraints import CONSTRAINTS
-from planner.transcription import BASE_GROUPS, GROUPS, JerkTranscription
-from planner.transcription.refine import (MIN_RAISE, PERIODIC, POINT_TO_POINT, Refinement,
+from planner.feasibility.constraints import CONSTRAINTS
+from planner.optimize.transcription import BASE_GROUPS, GROUPS, JerkTranscription
+from planner.optimize.transcription.refine import (MIN_RAISE, PERIODIC, POINT_TO_POINT, Refinement,
                                          solve_refined)
 
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from planner import Limits, Robot, Winch, verify
-from planner.verify import _CROSS, _segment_distances
-from planner.winch import cable_rates
+from planner.feasibility.verify import _CROSS, _segment_distances
+from planner.robot.winch import cable_rates
 
 from conftest import below_plane, direct_tensions, general_robot
 
@@ -139,7 +139,7 @@ def test_chunking_does_not_change_the_answer(special, monkeypatch):
     p = below_plane(special, n, rng, depth=(0.2, 1.5), spread=0.8)
     a = rng.normal(0, 3, (n, 3))
     whole = verify(special, t, p, a)
-    monkeypatch.setattr(importlib.import_module("planner.verify"), "CHUNK", 37)
+    monkeypatch.setattr(importlib.import_module("planner.feasibility.verify"), "CHUNK", 37)
     chunked = verify(special, t, p, a)
     assert whole.to_dict() == chunked.to_dict()
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from planner.winch import cable_rates, symbolic_rates
+from planner.robot.winch import cable_rates, symbolic_rates
 
 from conftest import general_robot
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from planner import Limits, Robot, triangle_hexagon_layout
-from planner.kinetostatics import constraint_index
-from planner.workspace import (constraint_quadric, default_bottom, in_prism,
+from planner.robot.kinetostatics import constraint_index
+from planner.robot.workspace import (constraint_quadric, default_bottom, in_prism,
                                in_reachable_workspace, in_static_workspace,
                                interference_planes, quadric_scale, quadric_value,
                                sew_centroid, sew_incenter, sew_inradius, sew_prism,

@@ -4,8 +4,8 @@ Exit codes: 0 done and feasible; 1 the motion (or CSV) is infeasible, with
 the constraint, cable and time; 2 bad input, one line naming the file, key
 and value; 130 interrupted (SIGINT or SIGTERM: one line, no temporary file
 left, nothing half-written).  Output paths are checked before any work
-(:func:`planner.targets.check_outputs`), and a run's files are put in place
-together (:class:`planner.atomic.Outputs`).  Built with click (maintained,
+(:func:`planner.files.targets.check_outputs`), and a run's files are put in place
+together (:class:`planner.files.atomic.Outputs`).  Built with click (maintained,
 composable commands, ``--help`` for free, the same exit code 2 for usage
 errors).
 
@@ -18,7 +18,7 @@ their bodies: the command starts at once and handles signals from its first
 moment (:mod:`planner.__main__`).
 """
 
-from . import planning, playback, studies      # they add their commands to main
+from . import planning, playback, studies  # they add their commands to main
 from .group import (EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERRUPTED, JSON_SCHEMA, Infeasible,
                     Interrupts, Output, main)
 

@@ -19,7 +19,7 @@ import click
 import numpy as np
 
 from ..version import __version__
-from ..atomic import GUARD
+from ..files.atomic import GUARD
 from ..errors import InputError, one_line
 
 EXIT_INFEASIBLE = 1
@@ -196,7 +196,7 @@ class Interrupts:
     """SIGINT and SIGTERM while a command runs: exit 130 at once, with one line.
 
     The handler removes this process's temporary files and the folders it
-    made for them (:data:`planner.atomic.GUARD`), prints
+    made for them (:data:`planner.files.atomic.GUARD`), prints
     ``planner: interrupted (SIGTERM): nothing written`` on stderr (and the
     JSON error with ``--json``) and ends the process with
     :func:`os._exit` -- not through an exception, which a library (CasADi's
@@ -378,7 +378,7 @@ def main():
 
 
 class OutPath(click.Path):
-    """A file to write, taken as given: :func:`planner.targets.check_outputs` judges it
+    """A file to write, taken as given: :func:`planner.files.targets.check_outputs` judges it
     (click's own checks would stop at a NUL byte with a traceback and
     answer a folder with a usage message of several lines)."""
 

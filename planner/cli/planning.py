@@ -1,5 +1,5 @@
 """The commands about one problem file: ``validate``, ``init``,
-``workspace``, ``plan`` (over :func:`planner.planfiles.plan_to_files`) and
+``workspace``, ``plan`` (over :func:`planner.export.planfiles.plan_to_files`) and
 ``check`` (a CSV against the problem's robot)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from importlib import resources
 import click
 
 from ..errors import InputError
-from ..targets import Target, check_outputs, write_plot
+from ..files.targets import Target, check_outputs, write_plot
 from .group import EXIT_BAD_INPUT, Infeasible, Output, OutPath, csv_error, main, options
 
 
@@ -24,7 +24,7 @@ def validate(problem, out):
     Example:
       planner validate problems/circle_sec7.yaml
     """
-    from ..problem import load_problem
+    from ..problem.problem import load_problem
     prob = load_problem(problem)
     robot = prob.robot
     kind = "special (constant tension ratios, Sec. 4)" if robot.special else "general"
@@ -52,7 +52,7 @@ def init(ctx, layout, motion, example, list_examples):
       planner init --list
       planner init --example p2p_single_sec7 > p2p.yaml
     """
-    from ..shipped import example_names, example_summary, example_text
+    from ..problem.shipped import example_names, example_summary, example_text
     try:
         if example is not None or list_examples:
             given = [f"--{name}" for name in ("layout", "motion")
@@ -93,8 +93,8 @@ def workspace(problem, plot, out):
     Example:
       planner workspace problems/circle_sec7.yaml --plot ws.png
     """
-    from ..problem import load_problem
-    from .. import workspace as ws
+    from ..problem.problem import load_problem
+    from ..robot import workspace as ws
     robot = load_problem(problem).robot
     if plot is not None:
         check_outputs([Target(plot, ("--plot",), explicit=True)],
@@ -140,7 +140,7 @@ def plan(problem, csv, plot, force, no_simulate, out):
     Example:
       planner plan problems/circle_sec7.yaml -o circle.csv --plot circle.png
     """
-    from ..planfiles import NotWritten, plan_to_files
+    from ..export.planfiles import NotWritten, plan_to_files
     if csv == "-" and out.as_json:
         raise InputError(("--output",), "the CSV goes to stdout, which --json uses too: "
                          "give -o FILE, or leave out --json", csv)
@@ -210,8 +210,8 @@ def check(problem, csv, no_simulate, out):
     Example:
       planner check problems/circle_sec7.yaml out/circle_sec7.csv
     """
-    from ..csvcheck import check_csv
-    from ..problem import load_problem
+    from ..simulate.csvcheck import check_csv
+    from ..problem.problem import load_problem
     robot = load_problem(problem).robot
     try:
         result = check_csv(robot, csv, simulate=not no_simulate)

@@ -11,13 +11,12 @@ import sys
 
 import click
 
-from .. import schema
-from ..atomic import Outputs, atomic_write
+from ..files import schema
+from ..files.atomic import Outputs, atomic_write
 from ..errors import InputError
-from ..targets import Target, check_outputs, csv_inputs, write_plot
-from ..userfile import read_bounded
-from .group import (Bounded, Infeasible, OutPath, cluster_options, csv_error, main, options,
-                    working)
+from ..files.targets import Target, check_outputs, csv_inputs, write_plot
+from ..files.userfile import read_bounded
+from .group import Bounded, Infeasible, OutPath, cluster_options, csv_error, main, options, working
 
 
 def _numbers(text, counts, option, unit, bound=schema.MAX_LENGTH, positive=False):
@@ -147,10 +146,11 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
     Example:
       planner certify problems/circle_sec7.yaml out/circle_sec7.csv --runs 200 --seed 1
     """
-    from ..export import json_safe, read_csv
-    from ..problem import load_problem
-    from ..robust import Uncertainty, certify as run_certify, plot_certificate, simulate_draws
-    from ..schema import MAX_SIMULATION_ROWS
+    from ..export.export import json_safe, read_csv
+    from ..problem.problem import load_problem
+    from ..simulate.robust import (Uncertainty, certify as run_certify, plot_certificate,
+                                   simulate_draws)
+    from ..files.schema import MAX_SIMULATION_ROWS
     from ..simulate import refuse_long_csv
     prob = load_problem(problem)
     robot = prob.robot
@@ -219,9 +219,9 @@ def animate(problem, csv, movie, speed, fps, out):
     Example:
       planner animate problems/circle_sec7.yaml out/circle_sec7.csv -o circle.gif
     """
-    from .. import animate as anim
-    from ..export import read_csv
-    from ..problem import load_problem
+    from ..plots import animate as anim
+    from ..export.export import read_csv
+    from ..problem.problem import load_problem
     target = Target(movie, ("--output",), explicit=True)
     if movie == "-":
         raise target.error("an animation cannot go to stdout: give a file name")

@@ -7,16 +7,16 @@ import sys
 
 import click
 
-from ..atomic import Outputs, atomic_write
+from ..files.atomic import Outputs, atomic_write
 from ..errors import InputError
-from ..targets import Target, check_outputs, write_figure
+from ..files.targets import Target, check_outputs, write_figure
 from .group import OutPath, cluster_options, main, options
 
 
 def _study_output(path, inputs, plot=None) -> str:
     """Check a study's table and plot paths (bad input before any case
     runs); the table's format, ``csv`` or ``parquet`` (which needs pyarrow)."""
-    from ..sweep import table_format
+    from ..studies.sweep import table_format
     targets = [Target(path, ("--output",), explicit=True)]
     if plot is not None:
         targets.append(Target(plot, ("--plot",), explicit=True))
@@ -35,7 +35,7 @@ def _study_output(path, inputs, plot=None) -> str:
 
 def _say_rejected(cache, out) -> int:
     """Say once how many stored rows were not valid and ran again
-    (:attr:`planner.casecache.CaseCache.rejected`); their number."""
+    (:attr:`planner.studies.casecache.CaseCache.rejected`); their number."""
     if cache.rejected:
         out.say(cache.rejected_text())
     return len(cache.rejected)
@@ -43,7 +43,7 @@ def _say_rejected(cache, out) -> int:
 
 def _write_study(path, fmt, columns, plot, draw) -> None:
     """The table and its picture, put in place together."""
-    from ..sweep import write_table
+    from ..studies.sweep import write_table
     with Outputs() as outputs:
         if plot is not None:
             outputs.folder(plot)
@@ -75,10 +75,10 @@ def sweep(sweep_file, output, scheduler, connect_timeout, workers, plot, out):
     Example:
       planner sweep studies/radius_mass.yaml -o out/radius_mass.parquet
     """
-    from ..casecache import CaseCache
+    from ..studies.casecache import CaseCache
     from ..cluster import dask_client
-    from ..studyplots import plot_sweep
-    from ..sweep import load_sweep, run_cases, table
+    from ..studies.studyplots import plot_sweep
+    from ..studies.sweep import load_sweep, run_cases, table
     spec = load_sweep(sweep_file)
     fmt = _study_output(output, {"the sweep file": sweep_file, "the base problem": spec.base},
                         plot)
@@ -130,14 +130,14 @@ def reach(problem, plane, step, extent, output, scheduler, connect_timeout, work
     Example:
       planner reach problems/p2p_single_sec7.yaml --step 0.2 -o out/reach.csv --plot out/reach.png
     """
-    from ..casecache import CaseCache
+    from ..studies.casecache import CaseCache
     from ..cluster import dask_client
-    from ..problem import load_problem
-    from ..reach import grid_points, parse_extent, parse_plane, reach_cases, reach_start, \
-        reach_table
-    from ..studyplots import plot_reach
-    from ..sweep import run_cases
-    from ..yamlio import load_yaml
+    from ..problem.problem import load_problem
+    from ..studies.reach import (grid_points, parse_extent, parse_plane, reach_cases, reach_start,
+                                 reach_table)
+    from ..studies.studyplots import plot_reach
+    from ..studies.sweep import run_cases
+    from ..files.yamlio import load_yaml
     prob = load_problem(problem)
     start = reach_start(prob)
     z = float(start[2]) if plane is None else parse_plane(plane)

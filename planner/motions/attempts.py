@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS
+from ..feasibility.constraints import CONSTRAINTS
 
 
 @dataclass

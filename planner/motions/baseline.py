@@ -51,11 +51,11 @@ from typing import Optional
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS, limit
-from ..result import check
-from ..trajectory import Piecewise, Trajectory
-from ..verify import verify
-from ..workspace import in_static_workspace
+from ..feasibility.constraints import CONSTRAINTS, limit
+from ..feasibility.result import check
+from ..feasibility.trajectory import Piecewise, Trajectory
+from ..feasibility.verify import verify
+from ..robot.workspace import in_static_workspace
 
 
 class Quintic(Trajectory):

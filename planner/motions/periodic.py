@@ -24,13 +24,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import numpy as np
 
-from ..constraints import POSITION_ONLY, WINCH_ROWS, limit
-from ..kinetostatics import evaluate
-from ..result import Result, check
-from ..trajectory import Piecewise, Trajectory
-from ..verify import verify
-from ..winch import cable_rates, motor_scale
-from ..workspace import in_static_workspace
+from ..feasibility.constraints import POSITION_ONLY, WINCH_ROWS, limit
+from ..robot.kinetostatics import evaluate
+from ..feasibility.result import Result, check
+from ..feasibility.trajectory import Piecewise, Trajectory
+from ..feasibility.verify import verify
+from ..robot.winch import cable_rates, motor_scale
+from ..robot.workspace import in_static_workspace
 from . import curves
 from .periodic_opt import Window, optimise_periodic, optimise_transition
 from .transitions import Swing, verified_rest_move
@@ -296,7 +296,7 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
     Parameters
     ----------
     robot : Robot
-    spec : planner.schema.PeriodicSpec
+    spec : planner.files.schema.PeriodicSpec
     rate : float
         Verification rate, Hz (the export rate).
     progress : bool

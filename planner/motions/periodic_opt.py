@@ -6,7 +6,7 @@ satisfies every constraint of the verifier and the winch limits:
 
     minimise   (1/K) sum_k |p(t_k) - r(2 pi k / K)|^2 + eps T0^5 / (2 pi)^6 int |j|^2 dt
     subject to the jerk transcription's dynamics and path constraints
-               (:mod:`planner.transcription`), and
+               (:mod:`planner.optimize.transcription`), and
                x(T) = x(0)   (position, velocity and acceleration periodic).
 
 The transcription holds the dynamics and the constraints; this module adds
@@ -15,7 +15,7 @@ smooth Fourier fit of the reference (so a non-smooth reference such as a
 rounded square still starts from a C-infinity curve).  The optimum is
 verified at the output rate; while the check fails (the transcription
 constrains check points, the verifier every sample), a left-out group is
-added or the back-offs grow (:data:`planner.transcription.refine.PERIODIC`).
+added or the back-offs grow (:data:`planner.optimize.transcription.refine.PERIODIC`).
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS
-from ..trajectory import Trajectory
-from ..transcription import BASE_GROUPS, JerkTranscription
-from ..transcription.refine import PERIODIC, solve_refined
-from ..verify import verify
+from ..feasibility.constraints import CONSTRAINTS
+from ..feasibility.trajectory import Trajectory
+from ..optimize.transcription import BASE_GROUPS, JerkTranscription
+from ..optimize.transcription.refine import PERIODIC, solve_refined
+from ..feasibility.verify import verify
 
 #: A cap on each IPOPT call, in iterations rather than seconds, so that a
 #: plan is the same on a busy machine as on an idle one.
@@ -159,7 +159,7 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
         Default ``JerkTranscription(nodes_per_segment=nodes,
         constraints=BASE_GROUPS)``; a group the verifier finds violated is
         added for the next solve, else the back-offs grow
-        (:data:`planner.transcription.refine.PERIODIC`).
+        (:data:`planner.optimize.transcription.refine.PERIODIC`).
 
     Returns
     -------

@@ -9,7 +9,7 @@ bounded, piecewise-constant jerk.
 How it is planned
 -----------------
 :class:`PointToPointProblem` holds the robot and the stops (start, targets,
-end).  It transcribes the motion with a :class:`~planner.transcription.JerkTranscription`
+end).  It transcribes the motion with a :class:`~planner.optimize.transcription.JerkTranscription`
 (one segment per leg; the boundary conditions p = stop, v = 0 at every
 stop, a = 0 at the two rest ends are fixed here, apart from the
 transcription) and solves, in this order:
@@ -46,7 +46,7 @@ transcription) and solves, in this order:
    between the grid nodes gets a larger back-off, or, for a large
    violation, a grid twice as fine, and on the finest grid (80 intervals
    per leg) the violated group checked at the interval midpoints too
-   (:data:`planner.transcription.refine.POINT_TO_POINT`).  The program is then
+   (:data:`planner.optimize.transcription.refine.POINT_TO_POINT`).  The program is then
    solved again from the previous solution, up to ``refinements`` times.
 
 
@@ -73,16 +73,16 @@ from typing import Optional
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS, POSITION_ONLY, limit
-from ..kinetostatics import evaluate
-from ..result import Result, check
-from ..transcription import (BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTrajectory,
-                             JerkTranscription, Multipliers, node_times)
-from ..transcription.cache import cached, fingerprint
-from ..transcription.refine import POINT_TO_POINT, solve_refined
-from ..verify import margins, verify
-from ..winch import motor_scale
-from ..workspace import in_static_workspace
+from ..feasibility.constraints import CONSTRAINTS, POSITION_ONLY, limit
+from ..robot.kinetostatics import evaluate
+from ..feasibility.result import Result, check
+from ..optimize.transcription import (BASE_GROUPS, GROUPS, WARM_OPTIONS, JerkTrajectory,
+                                      JerkTranscription, Multipliers, node_times)
+from ..optimize.transcription.cache import cached, fingerprint
+from ..optimize.transcription.refine import POINT_TO_POINT, solve_refined
+from ..feasibility.verify import margins, verify
+from ..robot.winch import motor_scale
+from ..robot.workspace import in_static_workspace
 from .attempts import Attempt, closest, failure, solve_details, why
 from .baseline import pendulum_acceleration
 from .seed import Restart, Seed
@@ -108,7 +108,7 @@ NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"
 #: ... and with multipliers given (from the coarse solve, the last solve or
 #: a seed).  The slacks of the inequality rows start at least 1e-2 inside
 #: their bounds (the variables and multipliers at 1e-8, as
-#: :data:`planner.transcription.WARM_OPTIONS`): a carried seed violates
+#: :data:`planner.optimize.transcription.WARM_OPTIONS`): a carried seed violates
 #: some rows, and slacks pushed against their bounds cut IPOPT's steps short
 #: for tens of iterations.  On seeded chains out along seven rays from the
 #: start of ``problems/p2p_single_sec7.yaml`` (140 points) IPOPT took 3966
@@ -362,7 +362,7 @@ class PointToPointProblem:
 
     # ------------------------------------------------------------ solving
     def _verified(self, tr, z0, kind, total_time, label, stops=None, warm=None, options=None):
-        """Solve, verify, refine (:data:`~planner.transcription.refine.POINT_TO_POINT`):
+        """Solve, verify, refine (:data:`~planner.optimize.transcription.refine.POINT_TO_POINT`):
         the last :class:`Attempt`.
 
         ``options`` are IPOPT options of the first solve (the re-solves use
@@ -427,7 +427,7 @@ class PointToPointProblem:
         The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
         intervals per leg, each iteration about a third of the cost), and the
         fine program starts from that motion and its multipliers
-        (:meth:`planner.transcription.JerkProgram.resample`), with
+        (:meth:`planner.optimize.transcription.JerkProgram.resample`), with
         ``NEAR_OPTIMUM_OPTIONS``; if the coarse solve fails, or the grid is
         not much finer, from the guess itself with IPOPT's defaults (None
         instead when the coarse solve fails and not ``fallback``).
@@ -661,7 +661,7 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
     Parameters
     ----------
     robot : Robot
-    spec : planner.schema.PointToPointSpec
+    spec : planner.files.schema.PointToPointSpec
         ``start``, ``targets``, ``end`` (default ``start``), ``objective``.
     rate : float
         Verification rate, Hz (the export rate).
@@ -677,7 +677,7 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
     Returns
     -------
     planner.solve.Result
-        ``trajectory`` is a :class:`planner.transcription.JerkTrajectory`
+        ``trajectory`` is a :class:`planner.optimize.transcription.JerkTrajectory`
         (exact p, v, a, j at any t); ``details`` holds the leg durations
         (``durations_s``), the solve time and IPOPT iterations (total and of
         the final solve) and every solve tried.

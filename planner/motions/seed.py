@@ -19,7 +19,7 @@ smoothed motion loses a margin): the last plan's final solution with its
 multipliers and its transcription, from which the re-plan's first solve
 starts, without a coarse solve.
 
-A reach map (:mod:`planner.reach`) seeds each point by the plan of the
+A reach map (:mod:`planner.studies.reach`) seeds each point by the plan of the
 neighbour one step nearer the start: a swing 0.1 m further is a slightly
 larger swing of the same shape.
 """
@@ -32,7 +32,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..transcription.solution import Multipliers
+from ..optimize.transcription.solution import Multipliers
 
 #: Distance below which two stop displacements count as equal, m.
 SAME = 1e-9
@@ -56,8 +56,8 @@ class Seed:
         The constraint groups of the program that found it.
     fine_groups : tuple of str
         The groups its program also checked half-way between the nodes
-        (:class:`planner.transcription.JerkTranscription`).
-    multipliers : planner.transcription.Multipliers or None
+        (:class:`planner.optimize.transcription.JerkTranscription`).
+    multipliers : planner.optimize.transcription.Multipliers or None
         The multipliers of the solve that found it: of a program of
         ``solved_legs`` segments (the first leg of a mirrored plan) on its
         grid with its groups.  A neighbouring plan of that structure starts
@@ -185,9 +185,9 @@ class Restart:
     ----------
     stops : ndarray, shape (S + 1, 3)
         The stops of the program (start and target of a mirrored plan), m.
-    transcription : planner.transcription.JerkTranscription
+    transcription : planner.optimize.transcription.JerkTranscription
         The transcription of the final solve (grid, groups, back-offs).
-    solution : planner.transcription.Solution
+    solution : planner.optimize.transcription.Solution
         Its solution: scaled vector ``z`` and multipliers.
     """
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..trajectory import Trajectory
+from ..feasibility.trajectory import Trajectory
 
 
 class SwingGuess(Trajectory):

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import schema
-from ..result import check, check_rate
-from ..trajectory import Trajectory
+from ..files import schema
+from ..feasibility.result import check, check_rate
+from ..feasibility.trajectory import Trajectory
 
 
 def smoothstep7(x):
@@ -173,16 +173,16 @@ def verified_rest_move(robot, start, end, rate: float):
     Returns
     -------
     move : RuckigMove or None
-    report : planner.verify.Report
+    report : planner.feasibility.verify.Report
         The report of the returned move, or of the last (slowest) try.  The
         halving stops early when the next move's check would pass
-        :data:`planner.schema.MAX_SAMPLES` (:func:`planner.result.check_samples`).
+        :data:`planner.files.schema.MAX_SAMPLES` (:func:`planner.feasibility.result.check_samples`).
 
     Raises
     ------
     InputError
         When even the first (fastest) move is too long to verify within
-        :data:`planner.schema.MAX_SAMPLES`, before its samples are made.
+        :data:`planner.files.schema.MAX_SAMPLES`, before its samples are made.
     """
     vmax, amax, jmax = 0.5, robot.gravity / 4, 2.5 * robot.gravity
     report = None

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constraints import CATALOGUE, CONSTRAINTS
-from ..verify import margins
+from ..feasibility.constraints import CATALOGUE, CONSTRAINTS
+from ..feasibility.verify import margins
 
 #: Most points drawn per curve of :func:`plot_plan`; longer series are
 #: reduced per bin of consecutive samples (minimum and maximum for the
@@ -24,7 +24,7 @@ class MarginCurve:
     Attributes
     ----------
     name : str
-        Constraint name, as in :class:`planner.verify.Report`.
+        Constraint name, as in :class:`planner.feasibility.verify.Report`.
     scale : float
         The margin (in ``unit``) is divided by this to be drawn.
     scale_text : str
@@ -80,7 +80,7 @@ def envelope(y, size: int) -> np.ndarray:
 
 def _margin_scales(robot) -> dict:
     """name -> (scale, text): the divisor of each margin in the margin panel
-    (``plot_scale`` of each checked constraint of :mod:`planner.constraints`).
+    (``plot_scale`` of each checked constraint of :mod:`planner.feasibility.constraints`).
 
     A two-sided limit is divided by half its range (1 in the middle of
     the range, 0 at a limit); a winch limit by the limit (1 at rest); a
@@ -103,7 +103,7 @@ def samples_arrays(samples):
 def plan_margins(robot, samples, points: int = PLAN_POINTS) -> dict:
     """The normalised margin curves that :func:`plot_plan` draws.
 
-    For every constraint of :func:`planner.verify.margins` (with velocity
+    For every constraint of :func:`planner.feasibility.verify.margins` (with velocity
     and, when the samples have it, jerk: the winch checks included), the
     smallest margin over its columns at each sample, divided by the scale of
     the constraint, then reduced to at most ``points`` values by taking the
@@ -121,7 +121,7 @@ def plan_margins(robot, samples, points: int = PLAN_POINTS) -> dict:
     Parameters
     ----------
     robot : Robot
-    samples : planner.trajectory.Samples
+    samples : planner.feasibility.trajectory.Samples
         N samples: t (N,) s, p, v, a (and j) (N, 3).
     points : int
         Most values per curve.
@@ -129,7 +129,7 @@ def plan_margins(robot, samples, points: int = PLAN_POINTS) -> dict:
     Returns
     -------
     dict of str -> MarginCurve
-        In the order of :class:`planner.verify.Report`.
+        In the order of :class:`planner.feasibility.verify.Report`.
     """
     t, p, v, a, j = samples_arrays(samples)
     raw = margins(robot, t, p, a, v=v, jerk=j)

@@ -6,14 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..columns import winch_columns
-from ..constraints import CONSTRAINTS, limit
-from ..robot import PAIR_NAMES
-from ..verify import verify
-from ..winch import cable_rates
-from ..workspace import in_static_workspace
-from .common import (PAIR_COLOURS, PI_COLOUR, SEW_COLOUR, SEW_EDGE, direct_labels, finish,
-                     new_figure)
+from ..robot.columns import winch_columns
+from ..feasibility.constraints import CONSTRAINTS, limit
+from ..robot.robot import PAIR_NAMES
+from ..feasibility.verify import verify
+from ..robot.winch import cable_rates
+from ..robot.workspace import in_static_workspace
+from .common import PAIR_COLOURS, PI_COLOUR, SEW_COLOUR, SEW_EDGE, direct_labels, finish, new_figure
 from .margins import PLAN_POINTS, bin_size, envelope, plan_margins, samples_arrays
 from .scene import (draw_frame_points, draw_plane_pi, draw_prism, draw_triangle_top, frame_3d,
                     place_labels)
@@ -23,7 +22,7 @@ PATH_POINTS = 4000
 INSIDE_COLOUR = "#333333"
 OUTSIDE_COLOUR = "#d62728"
 VIOLATION_COLOUR = "#d62728"
-#: One colour per constraint of :mod:`planner.verify` in the margin panel.
+#: One colour per constraint of :mod:`planner.feasibility.verify` in the margin panel.
 CONSTRAINT_COLOURS = {
     "tension": "#d62728", "tension_ratio": "#ff7f0e", "cable_length": "#8c564b",
     "singularity_plane": "#9467bd", "constraint_singularity": "#e377c2",
@@ -169,7 +168,7 @@ def plot_plan(robot, samples, path=None, title=None):
     at its end.
 
     - Left, 3D: the path of P, dark where P is inside the static workspace
-      (:func:`planner.workspace.in_static_workspace`) and red where it is
+      (:func:`planner.robot.workspace.in_static_workspace`) and red where it is
       outside; start and end marked; the SEW prism (special layout) or, for
       a general layout, the dotted prism under the A* triangle that bounds
       the SEW from outside; plane Pi; frame exit points a_i and the A*; the
@@ -193,7 +192,7 @@ def plot_plan(robot, samples, path=None, title=None):
     Parameters
     ----------
     robot : Robot
-    samples : planner.trajectory.Samples
+    samples : planner.feasibility.trajectory.Samples
         N samples of the motion: t (N,) s, p, v, a, j (N, 3); ``j`` may be
         absent or None (no winch-jerk margin).
     path : str, path-like, binary file or None

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robot import PAIR_NAMES
+from ..robot.robot import PAIR_NAMES
 from .common import PAIR_COLOURS, PI_COLOUR, SEW_COLOUR, SEW_EDGE
 
 

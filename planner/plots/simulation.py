@@ -10,7 +10,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..robot import PAIR_NAMES
+from ..robot.robot import PAIR_NAMES
 from .common import direct_labels, finish, new_figure
 
 #: What each kind of case of :func:`planner.simulate.tilt_sensitivity` is, in words.

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constraints import limit
-from ..interference import interference_planes
-from ..workspace import (constraint_quadric, default_bottom, in_reachable_workspace,
-                         in_static_workspace, quadric_scale, quadric_value, workspace_box)
+from ..feasibility.constraints import limit
+from ..robot.interference import interference_planes
+from ..robot.workspace import (constraint_quadric, default_bottom, in_reachable_workspace,
+                               in_static_workspace, quadric_scale, quadric_value, workspace_box)
 from .common import PAIR_COLOURS, PATH_COLOUR, PI_COLOUR, SEW_COLOUR, SEW_EDGE, finish, new_figure
 from .scene import (draw_frame_points, draw_plane_pi, draw_prism, draw_triangle_top, frame_3d,
                     place_labels)
@@ -38,7 +38,7 @@ def _sphere_patch(centre, radius, keep, n=90):
 def _plot_bottom(robot, path_points=None) -> float:
     """Lowest z drawn: where the vertical through the A* centroid leaves
     the rho_max balls (the floor of the RW there), or
-    :func:`planner.workspace.default_bottom` without cable limits; lowered
+    :func:`planner.robot.workspace.default_bottom` without cable limits; lowered
     to include the path."""
     c = robot.astar.mean(axis=0)
     limits = limit(robot, "cable_length")
@@ -149,7 +149,7 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
 
     The 3D view shows the static workspace (the prism under A*_12 A*_34
     A*_56 for a special layout, a sampled point cloud of
-    :func:`planner.workspace.in_static_workspace` for a general one), the
+    :func:`planner.robot.workspace.in_static_workspace` for a general one), the
     boundary of the reachable workspace (the parts of the spheres
     |p - a*_k| = rho_max and rho_min that bound it, one colour per A*, when
     the robot has cable-length limits), plane Pi as a translucent patch,
@@ -167,7 +167,7 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
     bottom : float, optional
         Lowest z drawn, m; default: the floor of the reachable workspace
         below the centroid of the A* (with cable-length limits), else
-        :func:`planner.workspace.default_bottom`; lowered to the path's
+        :func:`planner.robot.workspace.default_bottom`; lowered to the path's
         lowest point when that is deeper.
     samples : int
         Monte-Carlo samples for the SEW cloud of a general layout.

@@ -11,7 +11,7 @@ The model
 ---------
 - **Platform**: a rigid body of mass m (``robot.mass``) and inertia tensor I
   about its real centre of mass G (body frame; default
-  :func:`planner.robot.plate_inertia`).  G may sit off P: ``com_offset`` delta (body frame,
+  :func:`planner.robot.robot.plate_inertia`).  G may sit off P: ``com_offset`` delta (body frame,
   m) puts it at G = P + R delta, R the platform's rotation; the attachment
   points stay at P + R b_i.  State: G (world), its velocity, the attitude as
   a unit quaternion q (scalar first, body to world) and the body angular
@@ -25,7 +25,7 @@ The model
   with L_i = |a_i - B_i| the geometric length.  ``damping`` zeta is the
   damping ratio of the platform's axial (vertical bounce) mode at home,
   omega_ax = sqrt(k_z / m): beta = 2 zeta / omega_ax
-  (:func:`planner.elastic.damping_time`, the beta the exporter feeds
+  (:func:`planner.robot.elastic.damping_time`, the beta the exporter feeds
   forward; stiffness-proportional damping, so a mode of frequency omega gets
   zeta omega / omega_ax).
 - **Winches**: each winch pays out its pair's commanded length
@@ -34,7 +34,7 @@ The model
   both cables of a pair by the same amount, optionally through a
   first-order lag T_lag l_w' = l_cmd - l_w (integrated exactly for the
   Hermite command sampled at the integration step).  A CSV of
-  ``planner plan`` has the stretch fed forward (:mod:`planner.elastic`);
+  ``planner plan`` has the stretch fed forward (:mod:`planner.robot.elastic`);
   one whose drum columns follow the geometric lengths plays them as they
   are.
 - **Assembly**: the robot is assembled at its static equilibrium at home
@@ -92,11 +92,11 @@ in one pass), carrying the integrator's state, the winch lag filters and
 the open slack runs over, so that any window gives the same run, bit for
 bit (up to the order of one sum, the mean error).  The figures of the
 verdict and the summary are taken while it streams
-(:mod:`planner.simrecord`); the per-row series are kept whole up to
-:data:`planner.simrecord.SERIES_ROWS` rows, as min/max envelopes beyond.
+(:mod:`planner.simulate.simrecord`); the per-row series are kept whole up to
+:data:`planner.simulate.simrecord.SERIES_ROWS` rows, as min/max envelopes beyond.
 :func:`simulate_csv` reads the file in chunks (:func:`csv_source`), so its
 memory does not grow with the rows; the work is bounded by
-:data:`planner.schema.MAX_SIMULATION_STEPS` (:func:`refuse_long_csv`).
+:data:`planner.files.schema.MAX_SIMULATION_STEPS` (:func:`refuse_long_csv`).
 
 Main entries: :func:`simulate_csv` (problem file + CSV), :func:`simulate`
 (a robot and CSV columns), :func:`simulate_cases` (several parameter sets

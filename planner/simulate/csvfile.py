@@ -8,11 +8,11 @@ from typing import Optional
 
 import numpy as np
 
-from .. import schema
-from ..elastic import winch_lead
+from ..files import schema
+from ..robot.elastic import winch_lead
 from ..errors import InputError
-from ..problem import highest_mode_bound, load_problem
-from ..userfile import open_regular, read_line
+from ..problem.problem import highest_mode_bound, load_problem
+from ..files.userfile import open_regular, read_line
 from .outcome import SimResult
 from .rows import csv_source
 from .stream import DEFAULT_TOLERANCE, simulate, too_long
@@ -27,7 +27,7 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
     The file is read twice, in chunks (:func:`csv_source`), and simulated
     window by window (:func:`simulate_stream`): the memory stays flat in its
     rows (measured: ``benchmarks/simulate_stream.py``); its work is bounded
-    by :data:`~planner.schema.MAX_SIMULATION_STEPS`
+    by :data:`~planner.files.schema.MAX_SIMULATION_STEPS`
     (:func:`refuse_long_csv`).
 
     Parameters
@@ -39,7 +39,7 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
     com_offset, stiffness, length_error, damping, lag, tolerance
         As in :func:`simulate`; for a problem whose ``uncertainty`` has a
         winch lag, ``lag`` defaults to half of it (the lag its CSVs are
-        commanded for, :func:`planner.elastic.winch_lead`; 0 for none).
+        commanded for, :func:`planner.robot.elastic.winch_lead`; 0 for none).
     **options
         ``inertia``, ``dt``, ``initial_velocity``, ``initial_angular_velocity``,
         ``slack_tension`` of :func:`simulate`.
@@ -86,7 +86,7 @@ def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
     CSV whole (``planner certify``: its runs share the columns in memory).
 
     The rows are the file's lines less the header; the steps per row those
-    that keep :func:`planner.problem.highest_mode_bound` x step <= 0.5 at the
+    that keep :func:`planner.problem.problem.highest_mode_bound` x step <= 0.5 at the
     step between the first two rows.  A file whose first rows cannot be read
     is left to the reader, which says why.
 
@@ -94,7 +94,7 @@ def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
     ------
     ValueError
         ``path: ...`` when rows x steps per row exceeds
-        :data:`~planner.schema.MAX_SIMULATION_STEPS` (which also bounds the
+        :data:`~planner.files.schema.MAX_SIMULATION_STEPS` (which also bounds the
         rows: at least one step a row), or the rows ``max_rows``.
     """
     try:
@@ -119,5 +119,5 @@ def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
         raise ValueError(f"{path}: {too_long(rows, substeps)}")
     if max_rows is not None and rows > max_rows:
         raise ValueError(f"{path}: {rows} rows, more than certify holds in memory for its "
-                         f"runs ({max_rows} rows, planner.schema.MAX_SIMULATION_ROWS); "
+                         f"runs ({max_rows} rows, planner.files.schema.MAX_SIMULATION_ROWS); "
                          "planner simulate and planner check stream it")

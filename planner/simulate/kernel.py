@@ -7,7 +7,7 @@ import functools
 
 import numpy as np
 
-from .. import compiled
+from ..optimize import compiled
 from .model import advance
 
 #: Steps whose tension-law constants are computed at once (numpy reference
@@ -153,13 +153,13 @@ def _step_block(n: int):
 
 @functools.lru_cache(maxsize=None)
 def _compiled_block(n: int):
-    """:func:`_step_block` (n) compiled to C (:mod:`planner.compiled`: the
+    """:func:`_step_block` (n) compiled to C (:mod:`planner.optimize.compiled`: the
     same doubles), or None when it cannot be.  A loop over the compiled step
     (a CasADi ``mapaccum``): it compiles in about 0.3 s, where the unrolled
     block takes 4 s, and runs 32 steps in 16 us instead of 87 us on the
     virtual machine (the workplace's 2.0 GHz Xeon)."""
     import casadi as ca
-    from ..compiled import compile_functions
+    from ..optimize.compiled import compile_functions
     one = _step_block(1)
     s, c, p = ca.SX.sym("s", _N_STATE), ca.SX.sym("c", 12), ca.SX.sym("p", _N_PARAM)
     y = one(s, c, p)
@@ -311,7 +311,7 @@ def _kernel_steps(model, state, l0, l0_dot, dt, n_sub, step0, out):
     map: as :func:`_reference_steps`, a case at a time over each stretch of
     :data:`RENORM_ROWS` rows (the cases are independent), :data:`BLOCK`
     steps a call through a :meth:`casadi.Function.buffer` on numpy memory
-    (the blocks compiled to C inside :func:`planner.compiled.compiling`)."""
+    (the blocks compiled to C inside :func:`planner.optimize.compiled.compiling`)."""
     rec_x, rec_q, rec_nu, tension_steps = out
     nb, n_steps = len(state), len(l0)
     period = RENORM_ROWS * n_sub           # steps between two renormalisations

@@ -50,11 +50,11 @@ class SimResult:
     """What :func:`simulate` found, sampled at the CSV's rows.
 
     The series (``t`` to ``energy``) hold every row of a run of up to
-    :data:`planner.simrecord.SERIES_ROWS` rows; a longer run keeps per-bin
+    :data:`planner.simulate.simrecord.SERIES_ROWS` rows; a longer run keeps per-bin
     min/max envelopes of them instead (``bin_rows`` rows a bin, two points
     a bin: each column's minimum at the bin's first row time, its maximum at
-    its last, :class:`planner.simrecord.Series`), so N is then about
-    2 x :data:`~planner.simrecord.SERIES_BINS`.  ``figures``, the
+    its last, :class:`planner.simulate.simrecord.Series`), so N is then about
+    2 x :data:`~planner.simulate.simrecord.SERIES_BINS`.  ``figures``, the
     verdict and :meth:`summary` are exact either way (computed while the
     run streams).
 
@@ -143,7 +143,7 @@ class SimResult:
 
 
 def verdict(figures, slack, tension_limit=np.inf):
-    """(ok, message) of one case from its :class:`~planner.simrecord.Figures`
+    """(ok, message) of one case from its :class:`~planner.simulate.simrecord.Figures`
     and slack events; a peak tension above the robot's limit is reported in
     the message (it does not change ``ok``)."""
     parts = []

@@ -11,13 +11,13 @@ import math
 
 import numpy as np
 
-from ..columns import COLUMNS
-from ..csvread import READ_CHUNK, iter_csv
-from ..elastic import home_command, stiffness, winch_lead
+from ..robot.columns import COLUMNS
+from ..files.csvread import READ_CHUNK, iter_csv
+from ..robot.elastic import home_command, stiffness, winch_lead
 from ..errors import InputError
-from ..hardware import PLAYBACKS
-from ..robot import PAIR_NAMES
-from ..winch import cable_rates
+from ..robot.hardware import PLAYBACKS
+from ..robot.robot import PAIR_NAMES
+from ..robot.winch import cable_rates
 
 #: Largest mismatch between a CSV's rho columns and |a*_k - p|, m.
 GEOMETRY_TOL = 1e-6
@@ -58,7 +58,7 @@ class Overview:
     - ``theta_k`` against the positions: the pair length it commands,
       l_k(home) + r_eff theta_k, may differ from rho_k by the stretch fed
       forward (rho_k |tau| / EA of the pair's tauter cable, its softer EA)
-      and the winch lead (:func:`planner.elastic.winch_lead` x |rho_k'|),
+      and the winch lead (:func:`planner.robot.elastic.winch_lead` x |rho_k'|),
       :data:`WINCH_FACTOR` times over, plus :data:`WINCH_TOL`;
     - with the ``cubic`` playback (``playback``, the one simulated),
       ``omega_k`` against rho_k' (from the positions and velocities): r_eff
@@ -219,7 +219,7 @@ def array_source(rows):
 
 
 #: Rows :func:`csv_source` reads at a time: a quarter of the checker's
-#: :data:`~planner.csvread.READ_CHUNK`, whose text buffers (about 2 kB a row
+#: :data:`~planner.files.csvread.READ_CHUNK`, whose text buffers (about 2 kB a row
 #: while a chunk is parsed) would otherwise set the peak memory.
 STREAM_CHUNK = READ_CHUNK // 4
 
@@ -227,7 +227,7 @@ STREAM_CHUNK = READ_CHUNK // 4
 def csv_source(path, chunk_rows: int = STREAM_CHUNK):
     """A source of :func:`simulate_stream` that reads a CSV file in chunks.
 
-    Each pass reads the file again through :func:`planner.csvread.iter_csv`
+    Each pass reads the file again through :func:`planner.files.csvread.iter_csv`
     (checked as it goes: a malformed file raises its one-line ValueError
     naming the file and line), ``chunk_rows`` rows at a time, so the
     simulation never holds the whole file.
@@ -319,7 +319,7 @@ def linear(h, y, n_sub, after=None):
 
 def command(h, y, dy, n_sub, playback: str = "cubic", after=None):
     """The winch command between rows as the drive plays it
-    (``robot.winch.playback``, :data:`planner.hardware.PLAYBACKS`).
+    (``robot.winch.playback``, :data:`planner.robot.hardware.PLAYBACKS`).
 
     ``cubic``: :func:`hermite` through (y, dy); ``linear``: :func:`linear`
     through y (dy unused).  Returns (val, der, jump) at the substeps, jump

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..plots.simulation import KIND_TEXT
-from ..robot import PAIR_NAMES
+from ..robot.robot import PAIR_NAMES
 from .case import Case
 from .stream import simulate_cases
 

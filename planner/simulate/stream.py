@@ -9,11 +9,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .. import schema
-from ..elastic import damping_time, home_command, home_state
-from ..hardware import PLAYBACKS
-from ..robot import PAIR_NAMES
-from ..simrecord import Figures, Series, SlackRuns
+from ..files import schema
+from ..robot.elastic import damping_time, home_command, home_state
+from ..robot.hardware import PLAYBACKS
+from ..robot.robot import PAIR_NAMES
+from .simrecord import Figures, Series, SlackRuns
 from .case import Case
 from .kernel import RENORM_ROWS, Integrator
 from .model import Model, equilibrium, modes
@@ -59,7 +59,7 @@ def too_long(rows, substeps) -> str:
     """The refusal of a CSV whose simulation exceeds the step limit."""
     return (f"{rows} rows x {substeps} integration steps per row: the elastic simulation "
             f"would take {(rows - 1) * substeps:.3g} steps, more than the limit "
-            f"{schema.MAX_SIMULATION_STEPS:.0e} (planner.schema.MAX_SIMULATION_STEPS); "
+            f"{schema.MAX_SIMULATION_STEPS:.0e} (planner.files.schema.MAX_SIMULATION_STEPS); "
             "shorten the motion or lower output.rate (planner check --no-simulate checks "
             "it without simulating)")
 
@@ -120,7 +120,7 @@ def _step_size(overview, h, omega_max, dt, beta=0.0):
 
 
 class _Records:
-    """What a streamed run keeps of every case (:mod:`planner.simrecord`):
+    """What a streamed run keeps of every case (:mod:`planner.simulate.simrecord`):
     the plan's and each case's series, figures and slack runs."""
 
     #: Columns of a case's series: p (3), error, quaternion (4), rpy (3),
@@ -271,7 +271,7 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
 
 def resolve_playback(robot, playback=None) -> str:
     """``playback``, else the robot's ``winch.playback`` (``cubic`` without
-    a winch); ValueError for a name not in :data:`planner.hardware.PLAYBACKS`."""
+    a winch); ValueError for a name not in :data:`planner.robot.hardware.PLAYBACKS`."""
     if playback is None:
         playback = getattr(robot.winch, "playback", "cubic")
     if playback not in PLAYBACKS:
@@ -292,7 +292,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     state (positions, attitudes, velocities, accelerations), the winch
     lag filters and the slack runs from one window to the next, so the
     memory does not grow with the rows (but for the series of a run up to
-    :data:`planner.simrecord.SERIES_ROWS` rows, kept row by row) and any
+    :data:`planner.simulate.simrecord.SERIES_ROWS` rows, kept row by row) and any
     window gives the same run.  :func:`simulate_cases` is this with the
     columns in memory.
 
@@ -309,7 +309,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
         Rows integrated at a time, a multiple of :data:`RENORM_ROWS`;
         default :data:`WINDOW_STEPS` steps over every case.
     playback : str, optional
-        How the drive plays the rows (:data:`planner.hardware.PLAYBACKS`):
+        How the drive plays the rows (:data:`planner.robot.hardware.PLAYBACKS`):
         ``cubic``, a cubic Hermite through (theta, omega) of each row pair;
         ``linear``, straight lines between the thetas (omega unread, the
         speed piecewise constant).  Default the robot's ``winch.playback``.
@@ -318,7 +318,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     -------
     list of SimResult
         One per case, in order.  A run longer than
-        :data:`~planner.simrecord.SERIES_ROWS` rows keeps min/max envelopes
+        :data:`~planner.simulate.simrecord.SERIES_ROWS` rows keeps min/max envelopes
         of its series (``bin_rows`` > 1); its ``figures`` are exact.
 
     Raises

@@ -26,7 +26,7 @@ Timing
 ------
 Along p(s), with u = s-ddot and x = s-dot^2, pdd = p' u + p'' x, so each cable
 tension tau_i = L_i(p) (pdd - g) (L the 6x3 map of
-:mod:`planner.kinetostatics`, linear in pdd - g) and each winch acceleration
+:mod:`planner.robot.kinetostatics`, linear in pdd - g) and each winch acceleration
 rho'' = (|p'_perp|^2 / rho - e.p'') x - (e.p') u are linear in (u, x); the
 winch speed |rho'| = |e.p'| sqrt(x) bounds x.  TOPP-RA (:mod:`toppra`, the
 seidel solver, interpolation discretisation) times each segment from zero to
@@ -74,8 +74,8 @@ from .geometry import Segment, build_segments, point_text
 from .plan import FINE_FACTOR, MARGINS, MAX_TRIES, SMOOTH_H, SMOOTH_H_MAX, plan_path
 from .rows import Rows, path_rows, tension_matrix, tension_sets
 from .smooth import SmoothRun, jerk_bound_h, runs
-from .timing import (GRID_MAX, GRID_MIN, GRID_STEP, SegmentTiming, ToppraTrajectory,
-                     quiet_toppra, time_segment)
+from .timing import (GRID_MAX, GRID_MIN, GRID_STEP, SegmentTiming, ToppraTrajectory, quiet_toppra,
+                     time_segment)
 
 __all__ = ["FINE_FACTOR", "GRID_MAX", "GRID_MIN", "GRID_STEP", "MARGINS", "MAX_TRIES",
            "POSITION_SAMPLES_PER_M", "Rows", "SMOOTH_H", "SMOOTH_H_MAX", "Segment",

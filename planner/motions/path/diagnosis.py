@@ -9,9 +9,9 @@ from typing import Optional
 
 import numpy as np
 
-from ...constraints import CONSTRAINTS, POSITION_ONLY
-from ...robot import PAIR_NAMES
-from ...verify import verify
+from ...feasibility.constraints import CONSTRAINTS, POSITION_ONLY
+from ...robot.robot import PAIR_NAMES
+from ...feasibility.verify import verify
 from .geometry import point_text
 from .rows import Rows, path_rows
 from .timing import quiet_toppra

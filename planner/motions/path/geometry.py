@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
 
-from ...constraints import limit
-from ...workspace import in_static_workspace
+from ...feasibility.constraints import limit
+from ...robot.workspace import in_static_workspace
 
 
 @dataclass

@@ -11,10 +11,10 @@ from typing import Optional
 
 import numpy as np
 
-from ...constraints import CONSTRAINTS, limit
-from ...result import Result, check
-from ...trajectory import Piecewise
-from ...workspace import in_static_workspace
+from ...feasibility.constraints import CONSTRAINTS, limit
+from ...feasibility.result import Result, check
+from ...feasibility.trajectory import Piecewise
+from ...robot.workspace import in_static_workspace
 from .diagnosis import diagnose, position_violation
 from .geometry import build_segments, point_text
 from .smooth import SmoothRun, jerk_bound_h, runs
@@ -45,7 +45,7 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
     Parameters
     ----------
     robot : Robot
-    spec : planner.schema.PathSpec or dict
+    spec : planner.files.schema.PathSpec or dict
         ``waypoints`` (n, 3) in m, n >= 2, and ``stops`` (waypoint indices
         reached with zero velocity; the first and last always are).
     rate : float

@@ -14,10 +14,10 @@ from typing import Optional
 
 import numpy as np
 
-from ...constraints import CONSTRAINTS
-from ...kinetostatics import evaluate_rows
-from ...robot import PAIR_NAMES
-from ...winch import motor_scale
+from ...feasibility.constraints import CONSTRAINTS
+from ...robot.kinetostatics import evaluate_rows
+from ...robot.robot import PAIR_NAMES
+from ...robot.winch import motor_scale
 
 
 @dataclass

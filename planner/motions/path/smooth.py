@@ -9,9 +9,9 @@ import numpy as np
 from scipy.interpolate import PPoly
 from scipy.optimize import brentq
 
-from ...constraints import CONSTRAINTS
-from ...trajectory import Trajectory
-from ...winch import motor_scale
+from ...feasibility.constraints import CONSTRAINTS
+from ...feasibility.trajectory import Trajectory
+from ...robot.winch import motor_scale
 from ..transitions import smoothstep7
 
 

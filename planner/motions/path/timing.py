@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...trajectory import Trajectory
+from ...feasibility.trajectory import Trajectory
 from .rows import path_rows
 
 #: Grid spacing of TOPP-RA along a segment, m, and the bounds on its points.

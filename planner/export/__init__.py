@@ -1,0 +1,6 @@
+"""Export: a plan into the files a controller plays.
+
+Winch angles, the CSV and its sidecar (:mod:`.export`) and a problem file
+planned into its CSV, sidecar and picture (:mod:`.planfiles`).  It may
+import every layer below the command line but the studies.
+"""

@@ -1,0 +1,216 @@
+"""A problem file planned into its files: the CSV, its sidecar and the picture.
+
+:func:`plan_to_files` is what ``planner plan`` does beyond parsing its
+options and reporting: the default CSV path, the output paths checked
+before any work (:func:`planner.files.targets.check_outputs`), the winch the
+export needs, :func:`planner.solve.solve`, the bound :data:`MAX_ROWS` on the
+CSV, the ``force`` rule, and the picture, CSV and sidecar put in place
+together (:class:`planner.files.atomic.Outputs`) or not at all.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from .. import plots
+from ..files.atomic import Outputs
+from ..errors import InputError
+from .export import InfeasibleError, SimulationError, export_csv
+from ..problem.problem import load_problem
+from ..feasibility.result import Result
+from ..files.targets import Target, check_outputs, write_figure
+from ..feasibility.verify import Report
+
+#: Largest CSV `plan` writes, rows.
+MAX_ROWS = 2e7
+
+
+class NotWritten(Exception):
+    """The motion is infeasible, or the exporter refuses it: no file written.
+
+    Not a ``ValueError``: the input was well formed (the command's exit 1).
+
+    Parameters
+    ----------
+    message : str
+        Which constraint, cable and time (the planner's message and the
+        first violation), or why the exporter refused the trajectory.
+    result : planner.feasibility.result.Result
+        The planner's result; kept as ``.result``.
+    simulation : dict, optional
+        The elastic gate's summary when the simulation refused the plan;
+        kept as ``.simulation``.
+    """
+
+    def __init__(self, message: str, result: Result, simulation: Optional[dict] = None):
+        super().__init__(message)
+        self.result, self.simulation = result, simulation
+
+
+@dataclass
+class PlanFiles:
+    """What :func:`plan_to_files` wrote.
+
+    Attributes
+    ----------
+    result : planner.feasibility.result.Result
+        The planner's result (``message``, ``details``, ``trajectory``).
+    report : planner.feasibility.verify.Report
+        The exporter's verification of the written motion; its
+        ``simulation`` is the elastic gate's summary (None when not
+        simulated).
+    csv : str
+        The CSV written, ``"-"`` for stdout.
+    sidecar : str or None
+        ``<csv>.json``; None for stdout.
+    plot : str or None
+        The picture written, if any.
+    """
+
+    result: Result
+    report: Report
+    csv: str
+    sidecar: Optional[str]
+    plot: Optional[str]
+
+    @property
+    def feasible(self) -> bool:
+        """Whether the written motion passed the verifier and the elastic gate
+        (False only with ``force``)."""
+        simulated = self.report.simulation
+        return self.report.feasible and (simulated is None or bool(simulated["ok"]))
+
+
+def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate: bool = True,
+                  progress: bool = False, on_solved=None) -> PlanFiles:
+    """Plan a problem file, verify the plan, write its CSV, sidecar and picture.
+
+    Parameters
+    ----------
+    problem : str or os.PathLike
+        The problem file (YAML).
+    csv : str, optional
+        The CSV to write; ``"-"`` here for stdout (no sidecar).  Default: the
+        file's ``output.csv``, else ``out/<problem name>.csv`` (the folder
+        ``out`` made if missing).
+    plot : str, optional
+        A PNG picture of the plan to write; default the file's
+        ``output.plot`` (none if it has none).
+    force : bool
+        Write even when the verifier or the elastic simulation rejects the
+        motion (the sidecar says ``"forced": true``; see
+        :attr:`PlanFiles.feasible`).  Never play such a file on a robot.
+    simulate : bool
+        Gate the plan on the nominal elastic simulation (and smooth it for
+        elastic cables, :func:`planner.solve.solve`).
+    progress : bool
+        Progress bars on stderr while planning.
+    on_solved : callable, optional
+        ``on_solved(result)`` is called with the planner's
+        :class:`~planner.feasibility.result.Result` once it is to be written, before any
+        file is (the command prints its message there).
+
+    Returns
+    -------
+    PlanFiles
+
+    Raises
+    ------
+    planner.errors.InputError
+        Bad input, before any planning: the problem file, a robot without
+        a winch (key ``robot.winch``), an output path that cannot be written
+        without harm (the problem file itself, a folder, a device, a FIFO, a
+        socket, a symbolic link, one output twice, ...); named by the
+        command's options ``--output`` and ``--plot`` when given here, else
+        by the file's keys.  After planning: a CSV of more than
+        :data:`MAX_ROWS` rows (key ``output.rate``), a picture that cannot
+        be drawn (``--plot``).
+    NotWritten
+        The motion is infeasible (without ``force``), or the exporter
+        refuses it; nothing is written.
+    OSError
+        A file that cannot be read or written, naming it; nothing is
+        half-written.
+    """
+    prob = load_problem(problem)
+    to_stdout = csv == "-"
+    csv_target, plot_target = _targets(problem, prob, csv, plot)
+    if prob.robot.winch is None:
+        raise InputError(("robot", "winch"), "is required to export winch angles: give at "
+                         "least drum_radius", file=problem)
+    targets = [plot_target] if to_stdout else [csv_target, csv_target.sidecar(), plot_target]
+    check_outputs([t for t in targets if t is not None], inputs={"the problem file": problem})
+    from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
+    result = solve(prob, progress=progress, simulate=simulate)
+    if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:
+        raise InputError(("output", "rate"), f"the motion lasts {result.trajectory.duration:.1f} s: "
+                         f"at this rate the CSV would have more than {MAX_ROWS:.0e} rows",
+                         prob.output.rate, file=problem)
+    if not result.success and not (force and result.trajectory is not None):
+        raise NotWritten(_infeasible_text(result), result)
+    if on_solved is not None:
+        on_solved(result)
+    csv, plot = csv_target.path, plot_target.path if plot_target else None
+    report = _write(problem, prob, result, None if to_stdout else csv, plot, force, simulate)
+    return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot)
+
+
+def _targets(problem, prob, csv, plot) -> tuple:
+    """The CSV's :class:`~planner.files.targets.Target` and the picture's (or None):
+    as given, else from the problem file, else the default CSV path."""
+    if csv is not None:
+        csv_target = Target(csv, ("--output",), explicit=True)
+    elif prob.output.csv is not None:
+        csv_target = Target(prob.output.csv, ("output", "csv"), file=problem)
+    else:
+        csv_target = Target(os.path.join("out", Path(problem).stem + ".csv"), ("--output",),
+                            note="the default")
+    if plot is not None:
+        plot_target = Target(plot, ("--plot",), explicit=True)
+    elif prob.output.plot is not None:
+        plot_target = Target(prob.output.plot, ("output", "plot"), file=problem)
+    else:
+        plot_target = None
+    return csv_target, plot_target
+
+
+def _write(problem, prob, result, csv, plot, force, simulate):
+    """The picture (first: a failing one writes nothing), then the CSV and
+    its sidecar (to stdout when ``csv`` is None), renamed together; the
+    exporter's report.  Its refusals become :class:`NotWritten`."""
+    try:
+        with Outputs() as outputs:       # every file renamed at the end, or none
+            if plot:
+                samples = result.trajectory.sample(prob.output.rate)
+                outputs.folder(plot)
+                write_figure(plot, lambda fh: plots.plot_plan(prob.robot, samples, fh,
+                                                              title=Path(problem).name))
+            if csv is not None:
+                outputs.folder(csv)
+            return export_csv(prob.robot, result.trajectory,
+                              sys.stdout if csv is None else csv, rate=prob.output.rate,
+                              problem_hash=f"sha256:{prob.sha256}", force=force,
+                              source=problem, simulate=simulate)
+    except InfeasibleError as exc:
+        raise NotWritten(f"the exporter's check rejects the trajectory: "
+                         f"{exc.report.violations[0].describe()}", result) from None
+    except SimulationError as exc:
+        raise NotWritten(str(exc), result, exc.gate.summary) from None
+    except InputError:
+        raise
+    except ValueError as exc:            # not at rest at the ends, or outside the SEW
+        raise NotWritten(f"the exporter refuses the trajectory: {exc}", result) from None
+
+
+def _infeasible_text(result) -> str:
+    """The message for an infeasible plan: the reason and the first violation."""
+    text = result.message
+    if result.report is not None and not result.report.feasible:
+        first = result.report.violations[0].describe()
+        if first not in text:
+            text += "\n  " + first
+    return text

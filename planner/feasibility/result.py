@@ -1,0 +1,162 @@
+"""``planner.feasibility.result``: the contract every planner returns.
+
+:class:`Result` is what a planner found; a trajectory is only called a
+success when :func:`planner.verify` passes it at the output rate or finer
+(:func:`check`, at :data:`CHECK_RATE` at least), with the winch limits
+(velocity and jerk are checked too).  This module sits under the planners
+(:mod:`planner.motions`) and the dispatcher (:mod:`planner.solve`), so that
+they import it at the top of their files without a cycle.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from ..files import schema
+from ..errors import InputError
+from ..plots.plan import plot_plan
+from .trajectory import Trajectory, sample_rate
+from .verify import Report, verify
+
+
+@dataclass
+class Result:
+    """What a planner found.
+
+    Attributes
+    ----------
+    success : bool
+        A trajectory was found and the verifier passes it.
+    trajectory : Trajectory or None
+    report : Report or None
+        The verifier's report on ``trajectory`` at the output rate.
+    message : str
+        One paragraph for the user: what was planned, or why it failed
+        (which constraint, which cable, at what time or phase).
+    details : dict
+        Planner-specific figures (e.g. the frequency band), JSON-ready.
+    seed : planner.motions.seed.Seed or None
+        A warm start for a neighbouring problem: the min-time motion of a
+        successful point-to-point plan (None for the other planners).
+    restart : planner.motions.seed.Restart or None
+        An in-process warm start of a re-plan of the same stops: the final
+        min-time solve of a successful point-to-point plan, its solution
+        with multipliers and its transcription (None for the other
+        planners; :func:`planner.solve.solve` does not return it).
+    """
+
+    success: bool
+    trajectory: Optional[Trajectory]
+    report: Optional[Report]
+    message: str
+    details: dict = field(default_factory=dict)
+    seed: Optional[object] = field(default=None, repr=False, compare=False)
+    restart: Optional[object] = field(default=None, repr=False, compare=False)
+
+    def plot(self, robot, path=None, rate=None, title=None):
+        """The figure of the plan (:func:`planner.plots.plot_plan`).
+
+        Parameters
+        ----------
+        robot : Robot or Problem
+            The robot it was planned for, or the problem (its robot, output
+            rate and file name are used).
+        path : str, path-like, binary file or None
+            Where to write the picture; None returns the Figure (a notebook
+            shows it).
+        rate : float, optional
+            Samples per second drawn, Hz; default the problem's output rate,
+            else 1000.
+        title : str, optional
+            Default: the problem file's name, if any.
+
+        Returns
+        -------
+        matplotlib.figure.Figure, pathlib.Path or file
+            As :func:`planner.plots.finish`.
+
+        Raises
+        ------
+        InputError
+            When there is no trajectory to draw (the planner found none).
+        """
+        if self.trajectory is None:
+            raise InputError(("trajectory",), "there is no trajectory to plot: "
+                             + self.message)
+        output = getattr(robot, "output", None)
+        if output is not None:                      # a Problem
+            rate = output.rate if rate is None else rate
+            name = getattr(robot, "path", None)
+            if title is None and name:
+                title = os.path.basename(name)
+            robot = robot.robot
+        samples = self.trajectory.sample(1000.0 if rate is None else float(rate))
+        return plot_plan(robot, samples, path, title=title)
+
+
+#: Planners verify at no less than this rate, Hz, whatever the output rate:
+#: a coarse export rate must not hide a violation between its samples.
+CHECK_RATE = 2000.0
+
+
+def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -> Report:
+    """Verify a trajectory with velocity and jerk, at the output rate or finer.
+
+    The samples are t = k / (m rate), with m the smallest integer that makes
+    m rate >= :data:`CHECK_RATE`, so they include every exported sample
+    t = k / rate and more between them.
+
+    Parameters
+    ----------
+    robot : Robot
+    trajectory : Trajectory
+    rate : float
+        The output rate, Hz.
+    commanded : bool
+        Check the winch limits on the stretch-compensated command
+        (:func:`planner.verify`), as for an export; False (the planners'
+        own checks of a rigid-cable motion) checks the geometric rates.
+
+    Raises
+    ------
+    InputError
+        When the samples would pass :data:`planner.files.schema.MAX_SAMPLES`
+        (:func:`check_samples`), before any is made.
+    """
+    fine = check_rate(rate)
+    check_samples(trajectory.duration, fine)
+    s = trajectory.sample(fine)
+    return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
+
+
+def check_rate(rate: float) -> float:
+    """The rate :func:`check` samples at, Hz: m x ``rate``, m the smallest
+    integer that makes it >= :data:`CHECK_RATE` (:data:`CHECK_RATE` itself
+    for a rate so low that m passes 2^53: then one period of ``rate`` holds
+    the whole motion and there is no grid of rows to keep)."""
+    rate = sample_rate(rate)
+    m = CHECK_RATE / rate
+    return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else CHECK_RATE
+
+
+def check_samples(duration: float, rate: float) -> int:
+    """The samples of a verification of ``duration`` s at ``rate`` Hz, refused
+    past :data:`planner.files.schema.MAX_SAMPLES` (the work bound of a problem file).
+
+    Raises
+    ------
+    InputError
+        Naming the duration, the rate, the samples and the limit.
+    """
+    count = math.ceil(duration * rate - 1e-9) + 1 if duration * rate < 2.0 ** 53 else math.inf
+    if count > schema.MAX_SAMPLES:
+        raise InputError((), f"too much work: verifying {duration:.6g} s of motion at "
+                         f"{rate:g} Hz takes {count:.3g} samples, more than "
+                         f"{schema.MAX_SAMPLES:.3g} (planner.files.schema.MAX_SAMPLES); a shorter "
+                         "motion or a lower rate")
+    return count

@@ -1,0 +1,173 @@
+"""The path constraints of one check point of the jerk transcription: SX
+rows, their bounds under the back-offs, and their labels (the table of
+:mod:`planner.optimize.transcription`)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ...feasibility.constraints import CONSTRAINTS, WINCH_ROWS
+from ...robot.kinetostatics import symbolic
+from ...robot.robot import PAIR_NAMES
+from ...robot.winch import motor_scale, symbolic_rates
+
+if TYPE_CHECKING:
+    from .options import JerkTranscription
+
+#: The path-constraint groups, in row order (see the module docstring).
+GROUPS = ("tension", "singularity_plane", "cable_length", "constraint_singularity",
+          "winch_speed", "winch_acceleration", "winch_jerk")
+#: The groups the planners always impose: cheap rows that bind on swinging
+#: motions.  The others enter when a guess comes near them or the verifier
+#: finds them violated; leaving out the cable-length, constraint-singularity
+#: and winch-jerk rows halves the solve time of a periodic circle and cuts a
+#: figure-eight's by five (benchmarks/periodic.py).
+BASE_GROUPS = ("tension", "singularity_plane", "winch_speed", "winch_acceleration")
+
+
+class PathRows:
+    """The path constraints of one point: SX functions, bounds and labels.
+
+    The rows (their expressions) depend on the robot and on the groups
+    selected; their bounds also on the back-offs, and are recomputed by
+    :meth:`bounds` for any transcription of the same structure.
+
+    Attributes
+    ----------
+    point : casadi.Function
+        ``(p, v, a, j) -> rows`` (R, 1), every group selected.
+    lower, upper : ndarray, shape (R,)
+        Bounds for the transcription the rows were built with.
+    labels : list of (group, where)
+        e.g. ``("tension", "cable 3")``.
+    fine : casadi.Function or None
+        ``(p, v, a, j) -> rows`` of the groups in ``fine_groups`` alone (the
+        rows :attr:`fine_rows` of ``point``), None when there are none.
+    fine_rows : ndarray of int
+        Which rows of ``point`` ``fine`` gives, in order.
+    jerk : casadi.Function or None
+        The ``winch_jerk`` rows alone (checked at interval ends too).
+    jerk_lower, jerk_upper : ndarray, shape (3,) or None
+    scale, jerk_scale : ndarray, shape (R,) and (3,) or None
+        What each row was divided by: a winch row reads as a fraction of its
+        limit (its gradients would otherwise be 10-100 times those of the
+        tension rows, and IPOPT's gradient scaling only scales rows down),
+        the other rows are in their units (scale 1).  ``lower``, ``upper``
+        and the values of ``point`` and ``jerk`` are scaled alike.
+    tension_rows : list of (row, low_weight, high_weight)
+        For each tension row q the cable tensions it stands for are
+        q * low_weight (the smaller) and q * high_weight (the larger); None
+        where the row bounds one side only (with an uncertainty set on the
+        robot: rows of the least tensions over the set, held above tau_min,
+        and rows of the greatest, held below tau_max).
+    """
+
+    def __init__(self, robot, tr: JerkTranscription):
+        import casadi as ca
+        self.robot = robot
+        unknown = (set(tr.constraints) | set(tr.fine_groups)) - set(GROUPS)
+        if unknown:
+            raise ValueError(f"unknown constraint groups {sorted(unknown)}; known: {GROUPS}")
+        want = set(tr.constraints)
+        p, v, a, j = (ca.SX.sym(s, 3) for s in "pvaj")
+        kin = symbolic(robot, p, a)
+        rows, labels, scale = [], [], []
+        self._rules = []          # per row: (constraint name, data), bounds() makes bounds
+        self.tension_rows = []
+
+        def add(expr, rule, names, divisor=1.0):
+            rows.append(expr / divisor)
+            self._rules.extend([rule] * expr.shape[0])
+            labels.extend(names)
+            scale.extend([divisor] * expr.shape[0])
+
+        if "tension" in want:
+            unc = robot.uncertainty
+            if unc is not None and (unc.mass or unc.com_offset):
+                # the least and greatest tensions over the uncertainty set
+                for i in range(6):
+                    self.tension_rows.append((len(self._rules) + i, 1.0, None))
+                add(kin["tension_low"], ("tension", "low"),
+                    [("tension", f"cable {i + 1}") for i in range(6)])
+                for i in range(6):
+                    self.tension_rows.append((len(self._rules) + i, None, 1.0))
+                add(kin["tension_high"], ("tension", "high"),
+                    [("tension", f"cable {i + 1}") for i in range(6)])
+            elif robot.special and not np.any(robot.com_offset):
+                # cables 2k, 2k+1 carry sigma tau_tot and (1 - sigma) tau_tot (Eq. 18)
+                sig = np.asarray(robot.sigma, dtype=float)
+                small, large = np.minimum(sig, 1 - sig), np.maximum(sig, 1 - sig)
+                for k in range(3):
+                    self.tension_rows.append((len(self._rules), 1.0, large[k] / small[k]))
+                    where = (f"cables {2 * k + 1}, {2 * k + 2}" if np.isclose(sig[k], 0.5)
+                             else f"cable {2 * k + 1 + int(sig[k] > 0.5)}")
+                    add(small[k] * kin["tau_tot"][k], ("tension", small[k] / large[k]),
+                        [("tension", where)])
+            else:
+                for i in range(6):
+                    self.tension_rows.append((len(self._rules) + i, 1.0, 1.0))
+                add(kin["tensions"], ("tension", 1.0),
+                    [("tension", f"cable {i + 1}") for i in range(6)])
+        if "singularity_plane" in want:
+            add(kin["h"], ("singularity_plane", None), [("singularity_plane", "plane Pi")])
+        if "cable_length" in want and CONSTRAINTS["cable_length"].limit(robot) is not None:
+            add(kin["rho"], ("cable_length", None),
+                [("cable_length", f"pair {k}") for k in PAIR_NAMES])
+        if "constraint_singularity" in want:
+            add(kin["kappa_sq"], ("constraint_singularity", None), [("constraint_singularity", "quadric Sigma")])
+        self.jerk, self.jerk_labels, self.jerk_scale = None, [], None
+        winch = robot.winch
+        if winch is not None:
+            c = motor_scale(winch)
+            rates = symbolic_rates(robot, p, v, a, j)
+            for row in WINCH_ROWS:
+                name, top = row.name, row.limit(robot)
+                if top is None or name not in want:
+                    continue
+                names = [(name, f"winch {k}") for k in PAIR_NAMES]
+                motor = c * rates["rho_" + "d" * row.order]
+                add(motor, (name, None), names, divisor=top)
+                if row.order == 3:
+                    self.jerk = ca.Function("path_jerk", [p, v, a, j], [motor / top])
+                    self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
+        if not rows:
+            rows.append(ca.SX.zeros(0, 1))
+        every = ca.vertcat(*rows)
+        self.point = ca.Function("path_point", [p, v, a, j], [every])
+        self.labels = labels
+        self.size = len(labels)
+        self.fine_rows = np.array([i for i, (group, _) in enumerate(labels)
+                                   if group in tr.fine_groups], dtype=int)
+        self.fine = ca.Function("path_fine", [p, v, a, j], [every[self.fine_rows.tolist()]]) \
+            if self.fine_rows.size else None
+        self.scale = np.array(scale, dtype=float)
+        self.lower, self.upper, self.jerk_lower, self.jerk_upper = self.bounds(tr)
+
+    def bounds(self, tr: JerkTranscription):
+        """(lower, upper, jerk_lower, jerk_upper) of the rows under the back-offs of ``tr``."""
+        robot = self.robot
+        lo, hi = np.empty(self.size), np.empty(self.size)
+        for i, (kind, data) in enumerate(self._rules):
+            row = CONSTRAINTS[kind]
+            b = getattr(tr, row.backoff)
+            if kind == "tension":
+                t_lo, t_hi = row.limit(robot)
+                lo[i] = -np.inf if data == "high" else t_lo + b
+                hi[i] = np.inf if data == "low" else (t_hi - b) * (1.0 if data == "high" else data)
+            elif kind == "singularity_plane":
+                lo[i], hi[i] = row.limit(robot) + b, np.inf
+            elif kind == "cable_length":
+                r_lo, r_hi = row.limit(robot)
+                lo[i] = r_lo + b
+                hi[i] = r_hi - b
+            elif kind == "constraint_singularity":
+                lo[i], hi[i] = (row.limit(robot) + b) ** 2, np.inf
+            else:                                        # a winch row, over its limit
+                hi[i] = 1.0 - b
+                lo[i] = -hi[i]
+        if self.jerk is None:
+            return lo, hi, None, None
+        keep = 1.0 - getattr(tr, CONSTRAINTS["winch_jerk"].backoff)
+        return lo, hi, np.full(3, -keep), np.full(3, keep)

@@ -1,0 +1,137 @@
+"""Starting points of a jerk program: an initial vector from states or from a
+trajectory, and a solution carried to another grid with its multipliers."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .jerk_flow import node_times
+from .solution import Multipliers, Solution
+
+if TYPE_CHECKING:
+    from .program import JerkProgram
+
+
+class WarmStart:
+    """The starting points of :class:`~planner.optimize.transcription.program.JerkProgram`
+    (a base class of it)."""
+
+    def initial(self, x=None, jerk=None, durations=None, **extras) -> np.ndarray:
+        """A scaled initial vector.
+
+        Parameters
+        ----------
+        x : array_like, shape (K + 1, 9), optional
+            Node states.
+        jerk : array_like, shape (K, 3), optional
+        durations : array_like, shape (S,), optional
+        **extras
+            Values of added variables, by name.
+        """
+        values = {"X": None if x is None else np.asarray(x, float).T,
+                  "J": None if jerk is None else np.asarray(jerk, float).T,
+                  "T": None if durations is None else np.asarray(durations, float).reshape(-1, 1)}
+        values.update({k: np.asarray(v, float).reshape(-1, 1) for k, v in extras.items()})
+        out = []
+        for (name, _, shape, scale), z0 in zip(self._vars, self._z0):
+            value = values.get(name)
+            out.append(z0 if value is None
+                       else (np.broadcast_to(value, shape) / scale).ravel("F"))
+        return np.concatenate(out)
+
+    def guess_from(self, trajectory, durations, **extras) -> np.ndarray:
+        """A scaled initial vector sampled from a trajectory.
+
+        Parameters
+        ----------
+        trajectory : Trajectory
+            Evaluated at the node times; the jerks are the differences of its
+            accelerations, so the guess's a and j agree.
+        durations : array_like, shape (S,)
+            Segment durations, s (summing to the trajectory's duration).
+        **extras
+            Values of added variables, by name.
+        """
+        t = node_times(durations, self.n)
+        s = trajectory.evaluate(t)
+        jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]
+        return self.initial(np.hstack([s.p, s.v, s.a]), jerk, durations, **extras)
+
+    def resample(self, program: "JerkProgram", solution: Solution):
+        """A solution of ``program`` (the same segments, another grid) as a warm
+        start of this program: (scaled z0, :class:`Multipliers` or None).
+
+        The primal point samples the solution's motion (:meth:`guess_from`).
+        The multipliers, when the two programs have the same path rows, are
+        interpolated in time: those of the dynamics are discrete costates,
+        about the same on any grid; a path row's multiplier at a check point
+        weighs the share of its interval that the point stands for (h / m,
+        or h / 2m for a row of ``fine_groups``; h for a winch-jerk row at
+        the interval's end), so it is carried as a density: divided by that
+        share, interpolated, row by row, at this program's check points,
+        multiplied by this program's share (the jerk bounds' multipliers weigh h).
+        The durations and added variables keep theirs; the planner's
+        constraint blocks of the same label and size keep theirs, the others
+        start at zero.
+        """
+        if program.segments != self.segments:
+            raise ValueError(f"resample needs a program of {self.segments} segments, "
+                             f"not {program.segments}")
+        z0 = self.guess_from(program.trajectory(solution), solution.durations, **solution.extras)
+        if program.path.labels != self.path.labels:
+            return z0, None
+        t_from = node_times(solution.durations, program.n)
+        t_to = node_times(solution.durations, self.n)
+        ratio = program.n / self.n
+
+        def interp(values, width, at):
+            """Values (width per interval of ``program``) at the interval starts ``at``."""
+            v = np.asarray(values, dtype=float).reshape(-1, width)
+            return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
+                            axis=1).ravel()
+
+        def path_rows(value):
+            """The path block of ``program`` carried onto this one's check points
+            (the layout of :meth:`JerkProgram._layout`), shape (per K,)."""
+            v = np.asarray(value, dtype=float).reshape(program.intervals, -1)
+            out = np.empty((self.intervals, self.check_row.size))
+            for row in np.unique(self.check_row):
+                mine, theirs = self.check_row == row, program.check_row == row
+                since = (t_from[:-1, None] + np.diff(t_from)[:, None]
+                         * program.check_at[theirs]).ravel()
+                at = (t_to[:-1, None] + np.diff(t_to)[:, None] * self.check_at[mine]).ravel()
+                order = np.argsort(since, kind="stable")
+                density = (v[:, theirs] / program.check_share[theirs]).ravel()[order]
+                out[:, mine] = np.interp(at, since[order], density).reshape(self.intervals, -1) \
+                    * (self.check_share[mine] * ratio)
+            return out.ravel()
+
+        def key(block):
+            """Blocks of the transcription by kind, a planner's by kind and label."""
+            return block if block[0] == "user" else block[0]
+
+        starts = t_to[:-1]
+        theirs = {key(block): solution.lam_g[off:off + size]
+                  for off, size, block in program._gblocks}
+        lam_g = []
+        for _, size, block in self._gblocks:
+            value = theirs.get(key(block), np.zeros(0))
+            if block[0] == "dynamics":
+                lam_g.append(interp(value, 9, starts))
+            elif block[0] == "path":
+                lam_g.append(path_rows(value))
+            elif value.size == size:                     # the last node, a planner's block
+                lam_g.append(value * (ratio if block[0] == "last" else 1.0))
+            else:
+                lam_g.append(np.zeros(size))
+        theirs_x, lam_x = program._split(solution.lam_x), []
+        for name, _, shape, _ in self._vars:             # multipliers of the scaled bounds
+            if name == "J":                              # column-major (3, K): by interval
+                lam_x.append(interp(theirs_x["J"], 3, starts) * ratio)
+            elif name != "X" and theirs_x.get(name, np.zeros(0)).size == shape[0] * shape[1]:
+                lam_x.append(theirs_x[name])
+            else:
+                lam_x.append(np.zeros(shape[0] * shape[1]))
+        return z0, Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))

@@ -1,0 +1,511 @@
+"""Workspaces and singularity loci (paper Secs. 4-6).
+
+Static equilibrium workspace (SEW): the poses where the platform can rest
+with every cable tension >= 0, P below plane Pi.
+
+What this module provides, with the paper's equations:
+
+- :func:`in_static_workspace`: SEW membership from the tensions (Eqs. 8, 16).
+- :func:`constraint_quadric`, :func:`quadric_value`: the quadric Sigma of
+  constraint singularities, p_e^T Q p_e = 0 (Eqs. 21-27).  **Sign**: the
+  matrix returned here is the *negative* of the paper's Eqs. 26-27, so that
+  p_e^T Q p_e equals the direct determinant det A' = det[c_12 c_34 c_56],
+  c_ij = d_ij x (a*_ij - p) (Eq. 21).  With the blocks exactly as printed in
+  Eq. 27, p_e^T Q p_e = -det A' (checked numerically; Eq. 28 carries the
+  same sign).  The zero set Sigma is the same either way.
+- :func:`sew_prism`, :func:`in_prism`, :func:`sew_inradius`,
+  :func:`sew_centroid`, :func:`sew_prism_volume`: the analytic SEW of the
+  special architecture (Sec. 4), the vertical prism under the triangle
+  A*_12 A*_34 A*_56, bounded above by Pi.
+- :func:`static_workspace_volume`: Monte-Carlo volume of the SEW of any
+  layout, inside the box of :func:`workspace_box`.
+- :func:`in_reachable_workspace`: the RW of Sec. 6 (spheres about the A*).
+- :func:`interference_planes`: the planes Omega_ik of Eq. 29
+  (:mod:`planner.robot.interference`, importable from here).
+
+Conventions: positions are (N, 3) arrays in metres (a single (3,) point is
+accepted and treated as N = 1); pairs k = 0, 1, 2 are the parallelograms
+12, 34, 56; cable numbers in results meant for people are 1-based.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from ..errors import real_array, real_number
+from .interference import InterferencePlane, interference_planes
+from .kinetostatics import as_points as _points, evaluate
+
+#: Samples evaluated at once by the Monte-Carlo volume (memory stays flat).
+MC_CHUNK = 65536
+
+
+# ---------------------------------------------------------------------- SEW
+def in_static_workspace(robot, p, tension_min: float = 0.0) -> np.ndarray:
+    """Whether the platform can rest at each position (SEW membership).
+
+    At rest the acceleration is zero, so the test is Eqs. 8 and 16 with
+    F_e = m g: every cable tension >= ``tension_min`` and P strictly below Pi.
+    For a special layout this is the vertical prism under A*_12 A*_34 A*_56.
+
+    Parameters
+    ----------
+    robot : Robot
+    p : array_like, shape (N, 3) or (3,)
+        Positions, m.
+    tension_min : float
+        Tension every cable must reach, N (0 for the plain SEW).
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
+
+    Raises
+    ------
+    TypeError
+        When ``p`` or ``tension_min`` is not of real numbers (complex,
+        object, text...: :func:`planner.errors.real_array`).
+    """
+    p = np.atleast_2d(real_array(p, "p", "in_static_workspace"))
+    tension_min = real_number(tension_min, "tension_min", "in_static_workspace")
+    state = evaluate(robot, p, np.zeros_like(p), caller="in_static_workspace")
+    ok = (state.h > 0) & np.all(state.tensions >= tension_min, axis=1)
+    return ok & np.all(np.isfinite(state.tensions), axis=1)
+
+
+# ------------------------------------------------------- quadric Sigma (Sec. 5)
+def constraint_quadric(robot) -> np.ndarray:
+    """The 4x4 matrix Q of the constraint-singularity quadric Sigma.
+
+    Built from Eqs. 22-27: lambda_{ij,kl} = d_ij x d_kl (22a),
+    lambda_{a,ij} = d_ij x a*_ij (22b), lambda_{a,ij,kl} =
+    lambda_{a,ij} x lambda_{a,kl} (23), Lambda = [lambda_{34,56}
+    lambda_{56,12} lambda_{12,34}] (24a), Lambda_a = [lambda_{a,12}
+    lambda_{a,34} lambda_{a,56}] (24b), and
+
+    - Q33 = 1/2 (Lambda_a Lambda^T + Lambda Lambda_a^T)
+    - t   = 1/2 [d_12 x lambda_{a,34,56} + d_34 x lambda_{a,56,12}
+      + d_56 x lambda_{a,12,34}]
+    - k_Q = lambda_{a,12,34} . lambda_{a,56}
+
+    i.e. **minus** the blocks printed in Eq. 27, so that, with
+    p_e = [x, y, z, 1]^T (Eq. 25),
+
+        p_e^T Q p_e = det A' = [c_12 x c_34] . c_56,
+        c_ij = d_ij x (a*_ij - p)                              (Eq. 21)
+
+    exactly (the paper's sign gives -det A'; the locus Sigma is the same).
+    Derivation: with c_k = lambda_{a,k} - d_k x p the cubic terms of the
+    triple product cancel, the quadratic ones sum to
+    p^T Lambda_a Lambda^T p, the linear ones to
+    p . sum_k d_k x lambda_{a,k+1,k+2} and the constant is
+    lambda_{a,12} . lambda_{a,34,56}.
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        Symmetric; entries in m^4 (Q33), m^5 (t) and m^6 (k_Q) for d and
+        a* in metres, so p_e^T Q p_e is in m^6.
+    """
+    d, astar = robot.d, robot.astar
+    lam_a = np.cross(d, astar)                                  # (22b), rows k
+    lam = np.array([np.cross(d[1], d[2]),                       # lambda_{34,56}  (22a)
+                    np.cross(d[2], d[0]),                       # lambda_{56,12}
+                    np.cross(d[0], d[1])])                      # lambda_{12,34}
+    Lam, Lam_a = lam.T, lam_a.T                                 # (24a), (24b): columns
+    lam_a_34_56 = np.cross(lam_a[1], lam_a[2])                  # (23)
+    lam_a_56_12 = np.cross(lam_a[2], lam_a[0])
+    lam_a_12_34 = np.cross(lam_a[0], lam_a[1])
+    q33 = 0.5 * (Lam_a @ Lam.T + Lam @ Lam_a.T)                 # -(27a)
+    t = 0.5 * (np.cross(d[0], lam_a_34_56) + np.cross(d[1], lam_a_56_12)
+               + np.cross(d[2], lam_a_12_34))                   # -(27b)
+    k_q = float(np.dot(lam_a_12_34, lam_a[2]))                  # -(27c)
+    q = np.empty((4, 4))
+    q[:3, :3] = q33
+    q[:3, 3] = q[3, :3] = t
+    q[3, 3] = k_q
+    return q                                                    # (26), sign of det A'
+
+
+def quadric_value(robot, p) -> np.ndarray:
+    """p_e^T Q p_e at N positions: det A' of Eq. 21 (Sigma is its zero set).
+
+    Parameters
+    ----------
+    robot : Robot
+    p : array_like, shape (N, 3) or (3,)
+        Positions, m.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        det[d_k x (a*_k - p)], m^6 (sign as the direct determinant, see
+        :func:`constraint_quadric`).
+    """
+    p = _points(p, "p", "quadric_value")
+    q = constraint_quadric(robot)
+    return (np.einsum("ni,ij,nj->n", p, q[:3, :3], p)           # Eq. 25
+            + 2.0 * p @ q[:3, 3] + q[3, 3])
+
+
+def quadric_scale(robot) -> float:
+    """A magnitude of det A' for points at robot scale, m^6.
+
+    |d_12| |d_34| |d_56| L^3 with L = ``robot.scale`` (the size of the
+    A* triangle): divide :func:`quadric_value` by it for a dimensionless
+    measure, e.g. to test "on Sigma" with a relative tolerance.
+    """
+    return float(np.prod(np.linalg.norm(robot.d, axis=1)) * robot.scale ** 3)
+
+
+# ------------------------------------------------- special SEW prism (Sec. 4)
+def _triangle_xy(robot) -> np.ndarray:
+    return robot.astar[:, :2]
+
+
+def _plane_z(robot, xy) -> np.ndarray:
+    """z of plane Pi above the points xy (Pi is never vertical), shape (N,)."""
+    n, c = robot.plane_normal, robot.plane_point
+    return c[2] - ((xy[:, 0] - c[0]) * n[0] + (xy[:, 1] - c[1]) * n[1]) / n[2]
+
+
+def _signed_area2(a, b, c) -> np.ndarray:
+    """Twice the signed area of triangles (a, b, c) in the xy plane."""
+    return ((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+            - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+
+
+def sew_prism(robot) -> np.ndarray:
+    """Top vertices of the SEW prism of a special layout (Sec. 4).
+
+    For the special architecture (P on every segment B_iB_j) the tension
+    ratios are constant (Eq. 18) and the SEW is where tau_tot >= 0 (Eq. 8)
+    with P below Pi: the vertical prism whose top face is the triangle
+    A*_12 A*_34 A*_56 on Pi, unbounded below.  Test membership with
+    :func:`in_prism`.
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        A*_12, A*_34, A*_56 (rows), m.
+
+    Raises
+    ------
+    ValueError
+        For a general layout: its SEW is the prism minus the poses where
+        some sigma leaves [0, 1] (Eq. 16), not a prism; use
+        :func:`in_static_workspace` or :func:`static_workspace_volume`.
+    """
+    if not robot.special:
+        raise ValueError("the SEW is a prism only for the special architecture "
+                         "(P on every segment B_iB_j, paper Sec. 4); this layout is "
+                         "general: use in_static_workspace")
+    return robot.astar.copy()
+
+
+def in_prism(robot, p, tol: float = 0.0) -> np.ndarray:
+    """Analytic membership of the prism under triangle A*_12 A*_34 A*_56.
+
+    A point is inside when its horizontal projection lies in the projected
+    triangle (closed: edges included) and P is strictly below Pi.  This is
+    exactly the set where every total tension tau_tot,ij >= 0 at rest
+    (Eq. 8, with Eq. 9: mu_ij is proportional to the signed area of the
+    projected triangle P A*_kl A*_mn): the SEW of a special layout, and an
+    outer bound of the SEW of a general one.
+
+    Parameters
+    ----------
+    robot : Robot
+    p : array_like, shape (N, 3) or (3,)
+        Positions, m.
+    tol : float
+        Margin, m: > 0 grows the prism by ``tol`` (each edge moved out,
+        Pi moved up), < 0 shrinks it.  The test is: horizontal distance
+        inside every edge >= -tol and depth below Pi h > -tol.
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
+    """
+    p = _points(p, "p", "in_prism")
+    v = _triangle_xy(robot)
+    xy = p[:, :2]
+    orient = np.sign(_signed_area2(v[0], v[1], v[2]))
+    inside = np.ones(len(p), dtype=bool)
+    for k in range(3):
+        a, b = v[k], v[(k + 1) % 3]
+        edge = np.linalg.norm(b - a)
+        # Signed distance of P's projection from edge k, > 0 inside.
+        dist = orient * _signed_area2(a, b, xy) / edge
+        inside &= dist >= -tol
+    return inside & (robot.height_below_plane(p) > -tol)
+
+
+def sew_inradius(robot) -> float:
+    """Inradius of the horizontal projection of triangle A*_12 A*_34 A*_56, m.
+
+    r = 2 S / perimeter, S the projected area.  The largest horizontal
+    circle that fits inside the SEW prism of a special layout (for a general
+    layout the prism only bounds the SEW from outside).
+    """
+    v = _triangle_xy(robot)
+    area2 = abs(float(_signed_area2(v[0], v[1], v[2])))
+    perimeter = sum(np.linalg.norm(v[(k + 1) % 3] - v[k]) for k in range(3))
+    return area2 / perimeter
+
+
+def sew_incenter(robot) -> np.ndarray:
+    """Incentre of the projected triangle, lifted onto Pi, shape (3,), m.
+
+    The centre of the circle of :func:`sew_inradius`; the vertical line
+    through it is the axis of the largest vertical cylinder in the prism.
+    """
+    v = _triangle_xy(robot)
+    side = np.array([np.linalg.norm(v[(k + 1) % 3] - v[(k + 2) % 3]) for k in range(3)])
+    xy = side @ v / side.sum()
+    return np.array([xy[0], xy[1], _plane_z(robot, xy[None])[0]])
+
+
+def sew_centroid(robot) -> np.ndarray:
+    """Centroid of triangle A*_12 A*_34 A*_56 (top face of the prism), m.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        (a*_12 + a*_34 + a*_56) / 3; it lies on Pi, and the vertical line
+        through it is the prism's centroidal axis.
+    """
+    return robot.astar.mean(axis=0)
+
+
+def sew_prism_volume(robot, bottom: float) -> float:
+    """Volume of the prism under A*_12 A*_34 A*_56 between z = bottom and Pi.
+
+    V = integral over the projected triangle T of max(z_Pi(x, y) - bottom, 0)
+    dx dy; when ``bottom`` is below every A*, V = S (z_c - bottom) with S
+    the projected area and z_c the mean z of the A* (z_Pi is linear, so its
+    mean over T is its value at the centroid).  A higher ``bottom`` clips T
+    to where Pi is above it.
+
+    Parameters
+    ----------
+    robot : Robot
+    bottom : float
+        z of the horizontal floor that truncates the prism, m.
+
+    Returns
+    -------
+    float
+        m^3.  It is the SEW volume above ``bottom`` for a special layout.
+    """
+    poly = [np.append(a[:2], a[2] - bottom) for a in robot.astar]   # (x, y, height)
+    # Clip the triangle to height >= 0 (Sutherland-Hodgman, one half-plane).
+    clipped = []
+    for k in range(len(poly)):
+        cur, nxt = poly[k], poly[(k + 1) % len(poly)]
+        if cur[2] >= 0:
+            clipped.append(cur)
+        if (cur[2] >= 0) != (nxt[2] >= 0):
+            s = cur[2] / (cur[2] - nxt[2])
+            clipped.append(cur + s * (nxt - cur))
+    volume = 0.0
+    for k in range(1, len(clipped) - 1):          # fan: area x mean height
+        a, b, c = clipped[0], clipped[k], clipped[k + 1]
+        area = 0.5 * abs(float(_signed_area2(a, b, c)))
+        volume += area * (a[2] + b[2] + c[2]) / 3.0
+    return volume
+
+
+# ---------------------------------------------------- Monte-Carlo SEW volume
+def default_bottom(robot) -> float:
+    """Default floor z for volumes and plots, m.
+
+    With a maximum cable length rho_max: max_k z(a*_k) - rho_max, below
+    which no point is within rho_max of every A* (nothing lower is
+    reachable).  Without cable-length limits: min_k z(a*_k) - 2 L, with
+    L = ``robot.scale`` (the size of the A* triangle).
+    """
+    lengths = robot.limits.cable_length
+    if lengths is not None and np.isfinite(lengths[1]):
+        return float(robot.astar[:, 2].max() - lengths[1])
+    return float(robot.astar[:, 2].min() - 2.0 * robot.scale)
+
+
+def workspace_box(robot, bottom: Optional[float] = None):
+    """The sampling box of :func:`static_workspace_volume`.
+
+    x and y span the horizontal bounding box of triangle A*_12 A*_34 A*_56;
+    z runs from ``bottom`` up to the highest A*.  It contains the whole SEW
+    above ``bottom``: every cable tension >= 0 implies every tau_tot >= 0,
+    i.e. P in the prism of :func:`in_prism`, which is under the triangle
+    and below Pi.
+
+    Parameters
+    ----------
+    robot : Robot
+    bottom : float, optional
+        Floor z, m; default :func:`default_bottom`.
+
+    Returns
+    -------
+    lo, hi : ndarray, shape (3,)
+        Opposite corners, m.
+    """
+    bottom = default_bottom(robot) if bottom is None else float(bottom)
+    lo = np.append(robot.astar[:, :2].min(axis=0), bottom)
+    hi = np.append(robot.astar[:, :2].max(axis=0), robot.astar[:, 2].max())
+    if hi[2] <= lo[2]:
+        raise ValueError(f"bottom = {bottom:g} m is not below the highest A* "
+                         f"(z = {hi[2]:g} m): the box is empty")
+    return lo, hi
+
+
+def static_workspace_volume(robot, n: int = 200_000, seed: int = 0,
+                            bottom: Optional[float] = None,
+                            tension_min: float = 0.0):
+    """Monte-Carlo volume of the SEW above z = ``bottom``, for any layout.
+
+    ``n`` uniform samples in the box of :func:`workspace_box` are tested
+    with :func:`in_static_workspace`; the volume is the box volume times
+    the hit fraction q, its standard error V_box sqrt(q (1 - q) / n).
+
+    Parameters
+    ----------
+    robot : Robot
+    n : int
+        Number of samples.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    bottom : float, optional
+        Floor z, m; default :func:`default_bottom` (the lowest reachable z
+        with the robot's maximum cable length, when it has one).
+    tension_min : float
+        Passed to :func:`in_static_workspace`, N (>= 0).
+
+    Returns
+    -------
+    volume, stderr : float
+        m^3.  For a special layout compare :func:`sew_prism_volume`.
+    """
+    if tension_min < 0:
+        raise ValueError("tension_min must be >= 0 (the box holds only tau_tot >= 0)")
+    lo, hi = workspace_box(robot, bottom)
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for start in range(0, n, MC_CHUNK):
+        m = min(MC_CHUNK, n - start)
+        pts = lo + rng.random((m, 3)) * (hi - lo)
+        hits += int(np.count_nonzero(in_static_workspace(robot, pts, tension_min)))
+    box = float(np.prod(hi - lo))
+    q = hits / n
+    return box * q, box * np.sqrt(q * (1.0 - q) / n)
+
+
+# --------------------------------------------------- reachable workspace (Sec. 6)
+def in_reachable_workspace(robot, p, cable_length=None) -> np.ndarray:
+    """Reachable-workspace membership (Sec. 6).
+
+    Both cables of pair k have length |a*_k - p|, so rho_min <= rho_i <=
+    rho_max for all six cables means P lies between the spheres of radii
+    rho_min and rho_max about each A*_12, A*_34, A*_56; P must also be
+    strictly below Pi.
+
+    Parameters
+    ----------
+    robot : Robot
+    p : array_like, shape (N, 3) or (3,)
+        Positions, m.
+    cable_length : (float, float), optional
+        (rho_min, rho_max), m; default ``robot.limits.cable_length``, and
+        (0, inf) when the robot has none (then only "below Pi" remains).
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
+    """
+    p = _points(p, "p", "in_reachable_workspace")
+    if cable_length is None:
+        cable_length = robot.limits.cable_length
+    lo, hi = (0.0, np.inf) if cable_length is None else cable_length
+    rho = np.linalg.norm(robot.astar[None, :, :] - p[:, None, :], axis=2)   # (N, 3)
+    ok = np.all((rho >= lo) & (rho <= hi), axis=1)
+    return ok & (robot.height_below_plane(p) > 0)
+
+
+__all__ = ["in_static_workspace", "constraint_quadric", "quadric_value", "quadric_scale",
+           "sew_prism", "in_prism", "sew_inradius", "sew_incenter", "sew_centroid",
+           "sew_prism_volume", "default_bottom", "workspace_box",
+           "static_workspace_volume", "in_reachable_workspace", "InterferencePlane",
+           "interference_planes"]
+
+
+# ------------------------------------------------------------- a summary
+def describe(robot, samples: int = 200_000) -> dict:
+    """The workspaces and loci of a robot as plain data (``planner workspace``).
+
+    Returns
+    -------
+    dict
+        ``special``, ``plane_pi`` (point, upward normal), ``astar`` (3, 3),
+        ``home``, ``sew`` (kind, inradius and prism vertices for a special
+        layout, sampled volume and its standard error with the floor used),
+        ``quadric_q`` (4, 4), ``interference`` (the Omega_ik kinds).
+    """
+    bottom = default_bottom(robot)
+    volume, stderr = static_workspace_volume(robot, n=samples, bottom=bottom)
+    sew = {"volume_m3": volume, "volume_stderr_m3": stderr, "floor_z_m": bottom,
+           "samples": samples}
+    if robot.special:
+        sew.update(kind="vertical prism under A*_12 A*_34 A*_56 (Sec. 4)",
+                   inradius_m=sew_inradius(robot),
+                   prism_volume_m3=sew_prism_volume(robot, bottom))
+    else:
+        sew["kind"] = "general: sampled (tensions and tension ratios at rest)"
+    planes = interference_planes(robot)
+    return {"special": robot.special,
+            "sigma": None if robot.sigma is None else robot.sigma.tolist(),
+            "plane_pi": {"point": robot.plane_point.tolist(),
+                         "normal": robot.plane_normal.tolist()},
+            "astar": robot.astar.tolist(), "home": robot.home.tolist(), "sew": sew,
+            "quadric_q": constraint_quadric(robot).tolist(),
+            "interference": [{"cables": list(pl.cables), "kind": pl.kind} for pl in planes]}
+
+
+def _r(x, digits):
+    """Rounded for display, without negative zeros."""
+    return np.round(np.asarray(x, dtype=float), digits) + 0.0
+
+
+def describe_lines(info: dict) -> list:
+    """Human-readable lines for the dict of :func:`describe`."""
+    n = info["plane_pi"]["normal"]
+    lines = [f"layout: {'special (P on every segment B_iB_j; sigma = ' + str(_r(info['sigma'], 4).tolist()) + ')' if info['special'] else 'general'}",
+             "A*_12, A*_34, A*_56: " + "; ".join(str(_r(a, 4).tolist()) for a in info["astar"]),
+             f"plane Pi: through {_r(info['plane_pi']['point'], 4).tolist()}, "
+             f"upward normal {_r(n, 4).tolist()}",
+             f"home (encoders zero): {_r(info['home'], 4).tolist()}"]
+    sew = info["sew"]
+    text = f"static workspace: {sew['kind']}; volume above z = {sew['floor_z_m']:.3f} m: "
+    if "prism_volume_m3" in sew:
+        text += f"{sew['prism_volume_m3']:.4g} m^3 (exact), inradius {sew['inradius_m']:.4g} m"
+    else:
+        text += f"{sew['volume_m3']:.4g} +- {sew['volume_stderr_m3']:.2g} m^3 (Monte Carlo)"
+    lines.append(text)
+    kinds = {}
+    for pl in info["interference"]:
+        kinds.setdefault(pl["kind"], []).append(f"{pl['cables'][0]}-{pl['cables'][1]}")
+    lines.append("cable interference (Eq. 29): " + "; ".join(
+        f"{kind}: {', '.join(pairs)}" for kind, pairs in kinds.items()))
+    lines.append("quadric Sigma: p_e^T Q p_e = det A' = 0, Q = "
+                 + str(_r(np.array(info["quadric_q"]), 5).tolist()))
+    return lines

@@ -1,0 +1,297 @@
+"""The elastic gate: a plan is played on the elastic simulation before export.
+
+Rigid-cable feasibility (:func:`planner.verify`) is necessary, not enough: a
+plan whose cables ring slack on the real, elastic robot is infeasible.
+:func:`elastic_gate` plays the columns a CSV would hold on the nominal
+elastic model of :mod:`planner.simulate` (the robot's stiffness, damping,
+inertia and CoM offset) and refuses them when
+
+- a cable's simulated tension drops below half of tau_min
+  (:data:`TENSION_FRACTION`), at any integration step, or
+- the platform strays from the plan by more than :data:`TRACKING_TOLERANCE`.
+
+The damping ratio of a real cable is known only to lie in a range
+(:func:`planner.robot.uncertainty.damping_range`: ``uncertainty.damping``, by
+default 0 to 4 times the nominal ratio), so the columns are also played at
+:data:`DAMPING_POINTS` ratios spread over it (:func:`damping_cases`), and
+every one must keep every tension above the same threshold.
+
+With an uncertainty set on the robot (:attr:`planner.Robot.uncertainty`)
+whose errors the rigid bounds cannot see (stiffness, cable lengths, winch
+lag; the mass too, which detunes the stretch compensation), the columns
+are also played on its worst-case corners (:func:`scenarios`) in the same
+vectorised run, and each must keep every tension above the same threshold
+(their tracking is reported, not judged: a winch lag shifts the platform
+along the path by design).  With an uncertain winch lag the nominal run lags
+by :func:`planner.robot.elastic.winch_lead`, the lag the command is fed for.
+
+``planner plan`` runs it before writing (``--no-simulate`` skips it, and
+the sidecar says so); ``planner check`` runs it on the CSV.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot.elastic import feedforward_damping, winch_lead
+from ..simulate import Case, array_source, csv_source, simulate_stream
+from ..robot.uncertainty import damping_range
+
+#: Smallest simulated tension accepted, as a fraction of tau_min.
+TENSION_FRACTION = 0.5
+
+#: Largest simulated |p_sim - p_plan| accepted, m.
+TRACKING_TOLERANCE = 0.002
+
+#: Damping ratios played over the range, evenly spaced, ends included.
+DAMPING_POINTS = 5
+
+
+@dataclass
+class GateResult:
+    """What the elastic gate found.
+
+    Attributes
+    ----------
+    ok : bool
+    message : str
+        One line: what failed (cable, time, simulated tension or tracking
+        error), or how well the plan held.
+    summary : dict
+        The sidecar's ``simulation`` block, JSON-ready: ``ok``,
+        ``min_tension`` {``value`` N, ``cable``, ``time`` s},
+        ``max_tracking_error`` {``value`` m, ``time`` s}, ``max_tilt_deg``,
+        ``slack_events`` (tension 0), ``low_tension_events`` (below the
+        threshold), ``tension_threshold`` N, ``tracking_tolerance`` m,
+        ``model`` (the parameters), ``dt`` s, ``damping_range`` [lo, hi]
+        (the damping ratios proven), ``damping_feedforward`` (the ratio the
+        command feeds forward), ``feedforward_min_tension`` (the smallest
+        tension of the nominal robot at that ratio, {``value``, ``cable``,
+        ``time``}), ``playback`` (the drive's interpolation);
+        ``scenarios``, the damping range's cases (:func:`damping_cases`)
+        and the worst cases of an uncertainty set: per case its ``model``,
+        ``damping``, ``ok``,
+        ``min_tension``, ``max_tracking_error`` m and ``max_tilt_deg``.
+    """
+
+    ok: bool
+    message: str
+    summary: dict
+
+
+#: Verdicts kept, keyed by a digest of the robot and the columns:
+#: :func:`planner.solve` gates a plan that the exporter then gates again.
+_CACHE: "OrderedDict[str, GateResult]" = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def _digest(robot, rows) -> str:
+    h = hashlib.sha256(json.dumps(robot.to_dict(), sort_keys=True, default=str).encode())
+    for name in sorted(rows):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(rows[name], dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def elastic_gate(robot, rows) -> GateResult:
+    """Play CSV columns on the elastic robot and judge them: the nominal one,
+    the damping range (:func:`damping_cases`) and the uncertainty's worst
+    cases (:func:`scenarios`).
+
+    The verdict of the same robot and columns is remembered (the last
+    :data:`_CACHE_SIZE`), so a plan gated by :func:`planner.solve` is not
+    simulated again when it is exported.
+
+    Parameters
+    ----------
+    robot : Robot
+        With a winch and its ``elasticity``, ``inertia``, ``com_offset``.
+    rows : dict of str -> ndarray, shape (N,)
+        The CSV's columns (:func:`planner.export.export.csv_columns` or
+        :func:`planner.export.export.read_csv`).
+
+    Returns
+    -------
+    GateResult
+
+    Raises
+    ------
+    ValueError
+        For columns that do not fit the robot (see :func:`planner.simulate`).
+    """
+    key = _digest(robot, rows)
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    result = _judge(robot, rows)
+    _CACHE[key] = result
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return result
+
+
+def damping_cases(robot) -> list:
+    """The nominal robot at :data:`DAMPING_POINTS` damping ratios evenly
+    spread over :func:`planner.robot.uncertainty.damping_range` (ends included),
+    less the nominal ratio, which the nominal run plays.
+
+    Returns
+    -------
+    list of planner.simulate.Case
+    """
+    lo, hi = damping_range(robot)
+    nominal = float(robot.elasticity.damping)
+    lead = winch_lead(robot) or None
+    zetas = sorted({float(z) for z in np.linspace(lo, hi, DAMPING_POINTS)} - {nominal})
+    return [Case.of(robot, damping=z, lag=lead) for z in zetas]
+
+
+def scenarios(robot) -> list:
+    """The worst-case corners of the robot's elastic uncertainty.
+
+    A stretch compensation computed for mass m and stiffness EA, played on
+    mass m' and stiffness EA', drives each cable's bounce mode with a force
+    (m'/m - EA'/EA) tau(t) (one cable, quasi-static: a tension error of
+    that factor times tau'' / omega'^2), largest at m (1 + a), EA (1 - s) and
+    at m (1 - a), EA (1 + s).  Each is taken with the longest winch lag and
+    a length mismatch of +-length_error inside every pair (which tilts the
+    platform), and without them.
+
+    Returns
+    -------
+    list of planner.simulate.Case
+        Empty without an uncertainty set or without elastic errors in it.
+    """
+    unc = robot.uncertainty
+    if unc is None or not unc.elastic:
+        return []
+    ea = np.broadcast_to(np.asarray(robot.elasticity.stiffness, dtype=float), (6,))
+    mismatch = unc.length_error * np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+    out, seen = [], set()
+    for sign in (1.0, -1.0):
+        for worst in (True, False):
+            case = Case.of(robot, mass=robot.mass * (1.0 + sign * unc.mass),
+                           stiffness=ea * (1.0 - sign * unc.stiffness),
+                           lag=unc.winch_lag if worst else None,
+                           length_error=sign * mismatch if worst else None)
+            if case.describe() not in seen:
+                seen.add(case.describe())
+                out.append(case)
+    return out
+
+
+def _lowest(res) -> dict:
+    """Smallest simulated tension of a run at a row: value N, cable (1..6), time s."""
+    return {"value": res.figures["min_tension"], "cable": res.figures["min_tension_cable"],
+            "time": res.figures["min_tension_time"]}
+
+
+def elastic_gate_csv(robot, path) -> GateResult:
+    """:func:`elastic_gate` of a CSV file, read in chunks and simulated
+    window by window (:func:`planner.simulate.csv_source`): flat memory in
+    its rows, not remembered.
+
+    Raises
+    ------
+    ValueError
+        For a malformed file (one line naming it and the line) or columns
+        that do not fit the robot.
+    """
+    return _judge(robot, csv_source(path))
+
+
+def _judge(robot, rows) -> GateResult:
+    """:func:`elastic_gate` without the memory; ``rows`` columns or a source
+    of :func:`planner.simulate.simulate_stream`."""
+    threshold = TENSION_FRACTION * float(robot.limits.tension[0])
+    # the nominal winch lags by the lead the command is fed for (none without
+    # an uncertain lag); the worst corners, if any, run in the same batch
+    nominal = Case.of(robot, lag=winch_lead(robot) or None)
+    source = rows if callable(rows) else array_source(rows)
+    ranged, corners = damping_cases(robot), scenarios(robot)
+    res, *worst = simulate_stream(robot, source, [nominal] + ranged + corners,
+                                  tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
+    # the run whose damping the command feeds forward exactly: what it
+    # loses is the smoothing's and the playback's, not the damping's
+    fed = feedforward_damping(robot)
+    exact = next((r for r in [res] + worst[:len(ranged)] if r.case.damping == fed), res)
+    lowest = _lowest(res)
+    error_time = res.figures["max_error_time"]
+    low = res.slack
+    failed = [r for r in worst if r.slack]
+    summary = {
+        "ok": bool(res.ok) and not failed,
+        "min_tension": lowest,
+        "max_tracking_error": {"value": res.max_error, "time": error_time},
+        "max_tilt_deg": float(np.degrees(res.max_tilt)),
+        "slack_events": _count_slack(res),
+        "low_tension_events": len(low),
+        "tension_threshold": threshold,
+        "tracking_tolerance": TRACKING_TOLERANCE,
+        "model": res.case.describe(),
+        "dt": res.settings["dt"],
+        "damping_range": list(damping_range(robot)),
+        "damping_feedforward": fed,
+        "feedforward_min_tension": _lowest(exact),
+        "playback": robot.winch.playback if robot.winch is not None else None,
+    }
+    if worst:
+        summary["scenarios"] = [
+            {"model": r.case.describe(), "damping": float(r.case.damping), "ok": not r.slack,
+             "min_tension": _lowest(r),
+             "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
+            for r in worst]
+    if low:
+        first = low[0]
+        tens = _tension_at(res, first.cable, first.start)
+        message = (f"elastic simulation: cable {first.cable}'s tension drops to {tens:.3g} N "
+                   f"at t = {first.start:.4f} s, below half of tau_min ({threshold:g} N) "
+                   f"({len(low)} such event(s))")
+    elif not res.ok:
+        message = (f"elastic simulation: the platform leaves the plan by "
+                   f"{1e3 * res.max_error:.3g} mm at t = {error_time:.4f} s "
+                   f"(tolerance {1e3 * TRACKING_TOLERANCE:g} mm)")
+    elif failed:
+        r = min(failed, key=lambda r: r.figures["min_tension"])
+        first = r.slack[0]
+        tens = _tension_at(r, first.cable, first.start)
+        message = (f"elastic simulation, worst case of the damping range"
+                   f"{' and the uncertainty' if corners else ''} ({r.case.describe()}): "
+                   f"cable {first.cable}'s tension drops to {tens:.3g} N "
+                   f"at t = {first.start:.4f} s, below half of tau_min ({threshold:g} N) "
+                   f"({len(failed)} of {len(worst)} worst cases fail)")
+    else:
+        message = (f"elastic simulation ({res.case.describe()}): smallest tension "
+                   f"{lowest['value']:.3g} N on cable {lowest['cable']} at t = "
+                   f"{lowest['time']:.3f} s (threshold {threshold:g} N), tracking within "
+                   f"{1e3 * res.max_error:.3g} mm, "
+                   f"tilt at most {np.degrees(res.max_tilt):.3g} deg")
+        if worst:
+            low_w = min(_lowest(r)["value"] for r in worst)
+            lo, hi = damping_range(robot)
+            message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}"
+                        f"{', and the uncertainty set' if corners else ''}) keep every tension "
+                        f"above {low_w:.3g} N")
+    return GateResult(summary["ok"], message, summary)
+
+
+def _tension_at(res, cable, time) -> float:
+    """Smallest simulated tension of ``cable`` (1..6) at the rows within one
+    row of ``time``, N."""
+    k = int(np.searchsorted(res.t, time))
+    lo, hi = max(0, k - 1), min(len(res.t), k + 2)
+    return float(res.tensions[lo:hi, cable - 1].min())
+
+
+def _count_slack(res) -> int:
+    """Events with no tension at all among the low-tension ones: a row of the
+    recorded tensions at 0 N starts one (a point of the min/max envelopes of
+    a long run, :class:`planner.simulate.SimResult`: there a count of the
+    bins that start such a stretch)."""
+    zero = (res.tensions <= 0.0).any(axis=1).astype(np.int8)
+    return int(np.sum(np.diff(np.concatenate([[0], zero])) == 1))

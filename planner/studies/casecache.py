@@ -1,0 +1,229 @@
+"""One small JSON file per finished case: what makes a study resumable.
+
+A study (:mod:`planner.studies.sweep`, :mod:`planner.studies.reach`) keys each case by
+:func:`case_key`, the SHA-256 of its resolved problem as canonical JSON, and
+keeps each finished case's row in ``<folder>/<key>.json``.  A row is
+written to a temporary file in the same folder and renamed onto its name
+(:func:`os.replace`, atomic on POSIX), so a process killed at any moment
+(``kill -9`` included) leaves every file either whole or absent: a rerun
+finds the finished cases and runs only the others, and no row is ever
+half-written or twice present.  Floats are stored as JSON numbers (the
+shortest repr that reads back to the same double; NaN as ``NaN``), so a
+row read back is bit-identical to the row computed.
+
+One study at a time writes a folder: :class:`CaseCache` holds an exclusive
+``flock`` on ``<folder>/.lock`` while it is open (a regular file, opened
+without following a link and without blocking on a FIFO).
+
+A row on disk is untrusted input: :meth:`CaseCache.get` reads only a
+regular file of at most :data:`MAX_ROW_BYTES`, and only a row whose every
+field has its type (:func:`check_row`) counts; anything else is a miss --
+the case runs again and its row replaces the file -- and is counted in
+:attr:`CaseCache.rejected`, so the command says so once.  The cache
+removes only what it wrote: its own temporary files, by their exact name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import hashlib
+import json
+import math
+import os
+import re
+import stat
+from typing import Optional
+
+from ..files.atomic import GUARD
+from ..errors import InputError
+from ..files.userfile import read_bounded
+
+#: Largest row file read, bytes (a reach row with its seed is under 64 kB).
+MAX_ROW_BYTES = 4 << 20
+#: The statuses a stored row may have (rows of status ``error`` are never stored).
+STORED_STATUSES = ("feasible", "infeasible", "bad input")
+#: Names of the temporary files :meth:`CaseCache.put` writes.
+_TEMP = re.compile(r"\.tmp-[0-9a-f]{64}-[0-9]+")
+
+
+def canonical_json(data) -> str:
+    """``data`` as canonical JSON: sorted keys, no spaces, floats by repr."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)
+
+
+def case_key(data) -> str:
+    """The key of a resolved problem mapping: 64 hex digits of SHA-256 of
+    :func:`canonical_json`."""
+    return hashlib.sha256(canonical_json(data).encode("ascii")).hexdigest()
+
+
+class CaseCache:
+    """The finished cases of a study, in a folder (made if missing).
+
+    Use as a context manager: entering takes the folder's lock (a second
+    study on the same folder is bad input) and removes temporary files
+    that a killed run left behind.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+    key : tuple
+        The option that named the folder, for errors (e.g. ``("--output",)``).
+    """
+
+    def __init__(self, folder, key=("cache",)):
+        self.folder = os.fspath(folder)
+        self.key = tuple(key)
+        self._lock = None
+        self._made = False
+        #: (key, reason) of every stored file :meth:`get` did not accept.
+        self.rejected = []
+
+    def rejected_text(self) -> str:
+        """One line on the rows :meth:`get` refused ("" when none): how
+        many, and the first one's reason."""
+        if not self.rejected:
+            return ""
+        key, reason = self.rejected[0]
+        count = len(self.rejected)
+        return (f"{self.folder}: {count} stored row{'s' if count > 1 else ''} not valid, run "
+                f"again (the first, {key[:12]}...: {reason})")
+
+    def __enter__(self):
+        import fcntl
+        lock = os.path.join(self.folder, ".lock")
+        flags = (os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
+                 | getattr(os, "O_NONBLOCK", 0))
+        try:
+            self._made = not os.path.lexists(self.folder)
+            os.makedirs(self.folder, exist_ok=True)
+            if self._made:                # removed again if no row is stored (a signal too)
+                with GUARD:
+                    GUARD.dirs.append(self.folder)
+                    GUARD.temps.add(lock)
+            fd = os.open(lock, flags, 0o666)
+        except OSError as exc:
+            self._forget(remove=True)
+            reason = ("its .lock is a symbolic link" if exc.errno == errno.ELOOP else
+                      "its .lock is a FIFO with no reader" if exc.errno == errno.ENXIO else
+                      exc.strerror or str(exc))
+            raise InputError(self.key, f"the cache folder cannot be used: {reason}",
+                             self.folder) from None
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            self._forget(remove=True)
+            raise InputError(self.key, "the cache folder cannot be used: its .lock is not a "
+                             "regular file", self.folder)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            self._forget(remove=True)
+            raise InputError(self.key, "another study is writing this cache folder now",
+                             self.folder) from None
+        self._lock = fd
+        for name in os.listdir(self.folder):
+            if _TEMP.fullmatch(name):
+                path = os.path.join(self.folder, name)
+                if os.path.isfile(path) and not os.path.islink(path):
+                    os.unlink(path)
+        return self
+
+    def __exit__(self, *exc):
+        if self._lock is not None:
+            os.close(self._lock)          # releases the flock
+            self._lock = None
+        self._forget(remove=not self.keys())
+        return False
+
+    def _forget(self, remove: bool) -> None:
+        """Drop this cache's folder from the signal guard; with ``remove``,
+        first remove it and its lock if this cache made it (a study that
+        failed before its first row leaves nothing behind)."""
+        if not self._made:
+            return
+        lock = os.path.join(self.folder, ".lock")
+        with GUARD:
+            if remove:
+                with contextlib.suppress(OSError):
+                    os.unlink(lock)
+                with contextlib.suppress(OSError):
+                    os.rmdir(self.folder)
+            GUARD.temps.discard(lock)
+            if self.folder in GUARD.dirs:
+                GUARD.dirs.remove(self.folder)
+        self._made = False
+
+    def path(self, key: str) -> str:
+        return os.path.join(self.folder, key + ".json")
+
+    def get(self, key: str) -> Optional[dict]:
+        """The stored row of case ``key``, or None: none stored, or a file
+        that is not a valid row of that case (:func:`check_row`; counted in
+        :attr:`rejected`, then run again and replaced)."""
+        path = self.path(key)
+        if not os.path.lexists(path):
+            return None
+        try:
+            row = json.loads(read_bounded(path, MAX_ROW_BYTES).decode("utf-8"))
+            check_row(row, key)
+        except (OSError, ValueError, RecursionError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else \
+                "too deeply nested" if isinstance(exc, RecursionError) else str(exc)
+            self.rejected.append((key, " ".join(reason.split())[:200]))
+            return None
+        return row
+
+    def put(self, row: dict) -> None:
+        """Store a row (it names its case in ``row["case"]``), atomically;
+        a file (or link, FIFO...) of that name is replaced, never written
+        through."""
+        tmp = os.path.join(self.folder, f".tmp-{row['case']}-{os.getpid()}")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0),
+                     0o666)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(row, fh, sort_keys=True)
+        os.replace(tmp, self.path(row["case"]))
+        self._forget(remove=False)        # a row stored: the folder stays, signal or not
+
+    def keys(self) -> set:
+        """Keys of the stored rows (by file name)."""
+        return {n[:-5] for n in os.listdir(self.folder)
+                if n.endswith(".json") and not n.startswith(".")}
+
+
+def _number(row: dict, name: str, finite: bool = False) -> None:
+    value = row.get(name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            (finite and not math.isfinite(value)) or (not finite and math.isinf(value)):
+        raise ValueError(f"{name} is {json.dumps(value)[:60]}, not a number")
+
+
+def check_row(row, key: str) -> None:
+    """ValueError unless ``row`` is a stored row of case ``key``: the
+    fields of :func:`planner.studies.sweep.run_case` with their types (``status``
+    one of :data:`STORED_STATUSES`, ``duration`` finite for a feasible row,
+    ``margins`` constraint -> number, a reach row's ``seed`` None or a
+    stored seed)."""
+    if not isinstance(row, dict):
+        raise ValueError(f"a {type(row).__name__}, not a row")
+    if row.get("case") != key:
+        raise ValueError("the row names another case")
+    if row.get("status") not in STORED_STATUSES:
+        raise ValueError(f"status is {json.dumps(row.get('status'))[:60]}")
+    for name in ("reason", "binding", "blocking"):
+        if not isinstance(row.get(name), str):
+            raise ValueError(f"{name} is {json.dumps(row.get(name))[:60]}, not text")
+    _number(row, "duration", finite=row["status"] == "feasible")
+    _number(row, "solve_time")
+    margins = row.get("margins")
+    if not isinstance(margins, dict) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in margins.values()):
+        raise ValueError("margins is not a mapping of constraints to numbers")
+    if row.get("seed") is not None:
+        from ..motions.seed import Seed
+        if not isinstance(row["seed"], dict):
+            raise ValueError("seed is not a stored seed")
+        Seed.from_dict(row["seed"])
