@@ -21,8 +21,11 @@ Usage:  python benchmarks/hostile.py [--seed 13] [--kinds parser-tags,api-verify
 Prints a table (kind, cases, contract breaks) and every break (command,
 stderr first line, what was broken).  Exit 0 when nothing broke, 1 else.
 
-Measured: 1,589 cases took 1,278 s wall, 2 at a time, on the shared 2-core
-Xeon 2.0 GHz (CPython 3.11.7), under load from other sessions.
+Measured: 1,683 cases (every round, issue 25's in benchmarks/hostile_round3.py)
+took 895 s wall, 2 at a time, on the 2-core AMD EPYC workplace machine
+(CPython 3.11.7, 2026-12-24), with one break (a MemoryError traceback, since
+fixed: work-plan then 0 of 5); ``--limit 6`` over every kind after the move
+into folders: 248 cases, 157 s, no break.
 """
 
 from __future__ import annotations
