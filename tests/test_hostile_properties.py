@@ -1,5 +1,5 @@
 """Issue 25's property-based contract: cache rows, CSV cells and file kinds
-drawn by hypothesis (2,400 examples a run, derandomized) never give anything
+drawn by hypothesis (2,024 examples a run, derandomized) never give anything
 but the documented outcome -- a valid row or a miss; a table or one line of
 bad input; a refusal of what is not a regular file -- and never a traceback
 or a wait."""
@@ -7,6 +7,7 @@ or a wait."""
 import json
 import math
 import os
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planner import InputError
-from planner.studies.casecache import CaseCache, check_row
+from planner.studies.casecache import CaseCache
 from planner.export.export import ALL_COLUMNS, read_csv
 from planner.files.yamlio import load_yaml
 
@@ -29,7 +30,7 @@ GOOD_ROW = {"case": KEY, "status": "feasible", "reason": "", "duration": 2.5,
             "solve_time": 1.0}
 
 json_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-2 ** 70, 2 ** 70)
+    st.none() | st.booleans() | st.integers(-2 ** 70, 2 ** 70) | st.just(-10 ** 400)
     | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=20),
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner,
                                                                  max_size=4),
@@ -73,10 +74,14 @@ def test_a_stored_row_is_valid_or_a_miss(scratch, raw):
     if row is None:
         ((key, reason),) = cache.rejected
         assert key == KEY and reason and "\n" not in reason and len(reason) <= 200
-    else:
-        check_row(row, KEY)                          # what get returns is a row
+    else:                                            # what get returns is a row
+        assert json.dumps(row, sort_keys=True) == json.dumps(json.loads(raw), sort_keys=True)
+        assert row["case"] == KEY and not cache.rejected
         assert row["status"] in ("feasible", "infeasible", "bad input")
         assert isinstance(row["duration"], (int, float)) and not math.isinf(row["duration"])
+        assert all(isinstance(row[k], str) for k in ("reason", "binding", "blocking"))
+        assert all(not isinstance(v, bool) and isinstance(v, (int, float))
+                   for v in row["margins"].values())
 
 
 HEADER = ",".join(ALL_COLUMNS)
@@ -148,6 +153,8 @@ def test_a_file_of_any_kind_is_read_or_refused_at_once(scratch, kind, reader):
     path = folder / (f"{KEY}.json" if reader == "row" else "input")
     _remove(path)
     _make(path, kind)
+    signal.signal(signal.SIGALRM, _too_slow)
+    signal.alarm(10)                              # a blocking open fails the test, not the suite
     try:
         if reader == "yaml":
             try:
@@ -166,5 +173,10 @@ def test_a_file_of_any_kind_is_read_or_refused_at_once(scratch, kind, reader):
                 assert cache.get(KEY) is None
                 assert len(cache.rejected) == 1          # none of them is a row
     finally:
+        signal.alarm(0)
         _remove(path)
+
+
+def _too_slow(signum, frame):
+    raise TimeoutError("a read waited 10 s: it blocks")
 

@@ -203,3 +203,12 @@ def test_check_of_a_huge_cell_gives_strict_json(planned, tmp_path):
     data = json.loads(res.stdout, parse_constant=lambda c: pytest.fail(f"{c} in the output"))
     assert data["exit"] == 1 and "margins.tension" in " ".join(data["non_finite"]["keys"]) \
         or data["non_finite"]["count"] > 0
+
+
+def test_a_zero_dimensional_array_and_an_error_value_are_strict_too():
+    import numpy as np
+    text = Output(False, True).json_text(2, {"x": np.array(1.5), "y": np.array(np.nan)},
+                                         {"value": float("inf"), "message": "m"})
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in the output"))
+    assert data["x"] == 1.5 and data["y"] is None and data["error"]["value"] is None
+    assert data["non_finite"]["keys"] == ["y", "error.value"] and list(data)[-1] == "error"

@@ -383,3 +383,43 @@ def test_a_study_that_fails_before_its_first_row_leaves_no_cache(tmp_path):
         with CaseCache(old):
             raise RuntimeError
     assert old.is_dir()
+
+
+@pytest.mark.parametrize("change", [{"duration": 10 ** 400}, {"solve_time": -10 ** 400},
+                                    {"margins": {"tension": 10 ** 400}}])
+def test_an_integer_too_large_for_a_double_is_a_miss(tmp_path, change):
+    folder = tmp_path / "c"
+    folder.mkdir()
+    (folder / f"{K1}.json").write_text(json.dumps(stored(K1, **change)))
+    with CaseCache(folder) as cache:
+        assert cache.get(K1) is None
+        ((_, why),) = cache.rejected
+        assert "too large" in why, why
+
+
+def test_a_stored_margin_of_minus_infinity_is_kept(tmp_path):
+    folder = tmp_path / "c"
+    with CaseCache(folder) as cache:
+        cache.put(stored(K1, status="infeasible", duration=math.nan,
+                         margins={"tension": -math.inf}))
+        row = cache.get(K1)
+        assert row is not None and row["margins"]["tension"] == -math.inf
+
+
+def test_a_study_refused_the_lock_leaves_the_other_studys_folder(tmp_path):
+    folder = tmp_path / "c"
+    with CaseCache(folder):                        # the first study made the folder
+        with pytest.raises(ValueError, match="another study"):
+            with CaseCache(folder):
+                pass
+        assert (folder / ".lock").is_file()
+    assert not folder.exists()                     # no row: the first removes it on exit
+
+
+def test_a_grid_over_the_limit_is_refused_before_its_values_are_compared(tmp_path):
+    """A list of 90,000 values took 112 s to refuse when repeats were
+    looked for first, pair by pair."""
+    values = ", ".join(f"{1 + k * 1e-5!r}" for k in range(90_000))
+    sweep = write(tmp_path, f"base: {BASE}\nvary:\n  robot.mass: [{values}]\n")
+    with pytest.raises(ValueError, match="the grid has 90000 cases, over the limit"):
+        load_sweep(sweep)

@@ -73,7 +73,8 @@ def options(func):
                 text = ((f"{given}: " if given else "") + f"out of memory ({reason}): this run "
                         "needs more memory than the process may use; give it more (ulimit -v), "
                         "or ask for less work (a lower output.rate, a shorter motion, fewer "
-                        "targets); nothing written")
+                        "targets)" + ("; nothing written" if GUARD.commits == interrupts.commits
+                                      else ""))
                 out.fail(text, EXIT_BAD_INPUT, {}, error_object(text, file=given))
             except KeyboardInterrupt:        # raised by hand, or SIGINT with another handler
                 out.fail(interrupts.text("SIGINT"), EXIT_INTERRUPTED, {})
@@ -172,11 +173,12 @@ class Output:
         ``non_finite``."""
         data, bad = strict({**self.head, **payload, "exit": code})
         data.pop("error", None)
+        error, bad = strict(error, "error", bad)
         if bad:
             data["non_finite"] = {
                 "message": "these values were not finite numbers (NaN or infinite) and are "
                            "given as null", "keys": bad[:MAX_JSON_LIST], "count": len(bad)}
-        data["error"] = strict(error)[0]
+        data["error"] = error
         return json.dumps(data, indent=indent, allow_nan=False)
 
     def done(self, payload: dict) -> None:
@@ -280,9 +282,10 @@ def strict(obj, path: str = "", bad: list | None = None):
     if isinstance(obj, dict):
         return {str(k): strict(v, f"{path}.{k}" if path else str(k), bad)[0]
                 for k, v in obj.items()}, bad
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        items = obj.tolist() if isinstance(obj, np.ndarray) else obj
-        return [strict(v, f"{path}.{i}", bad)[0] for i, v in enumerate(items)], bad
+    if isinstance(obj, np.ndarray):
+        obj = obj.tolist()                # a list, or a number for a 0-d array
+    if isinstance(obj, (list, tuple)):
+        return [strict(v, f"{path}.{i}", bad)[0] for i, v in enumerate(obj)], bad
     if isinstance(obj, np.generic):
         obj = obj.item()
     if isinstance(obj, float) and not math.isfinite(obj):

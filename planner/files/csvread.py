@@ -21,6 +21,7 @@ Blank lines are skipped (and counted in the line numbers).
 
 from __future__ import annotations
 
+import io
 import re
 import warnings
 from pathlib import Path
@@ -28,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import describe_char
-from .userfile import open_regular, read_line, shown
+from .userfile import MAX_LINE_BYTES, open_regular, read_line, shown
 
 #: Rows read and parsed at a time.
 READ_CHUNK = 65536
@@ -93,20 +94,22 @@ class _TimeGrid:
 
 def _lines(fh, count: int, path, first_line: int) -> list:
     """Up to ``count`` byte lines of ``fh``, each at most
-    :data:`planner.files.userfile.MAX_LINE_BYTES` long (else ValueError naming
-    its line): a file without line feeds is never read whole."""
-    lines = []
-    for n in range(count):
-        line = read_line(fh, f"{path}:{first_line + n}")
+    :data:`planner.files.userfile.MAX_LINE_BYTES` long (else ValueError
+    naming its line): a file without line feeds is never read whole."""
+    lines, readline, limit = [], fh.readline, MAX_LINE_BYTES + 1
+    for _ in range(count):
+        line = readline(limit)
         if not line:
             break
+        if len(line) == limit:
+            read_line(io.BytesIO(line), path, first_line + len(lines))    # its error
         lines.append(line)
     return lines
 
 
 def _header(path, fh, required) -> list:
     """The column names of the header line, checked."""
-    raw = read_line(fh, f"{path}:1")
+    raw = read_line(fh, path, 1)
     if raw.startswith(_BOM):                 # a byte-order mark is tolerated
         raw = raw[len(_BOM):]
     text = _decode(path, raw, [raw], 1)

@@ -90,20 +90,22 @@ def read_bounded(path, max_bytes: int) -> bytes:
     return data
 
 
-def read_line(fh, where: str, max_bytes: int = MAX_LINE_BYTES) -> bytes:
+def read_line(fh, path, line=None, max_bytes: int = MAX_LINE_BYTES) -> bytes:
     """One line of ``fh`` (its line feed included; ``b""`` at the end).
 
     Raises
     ------
     ValueError
-        ``"{where}: a line longer than {max_bytes} bytes"`` when no line feed
-        comes within ``max_bytes`` bytes: a CSV line is never that long.
+        ``"{path}:{line}: a line longer than {max_bytes} bytes"`` (``line``
+        left out when None) when no line feed comes within ``max_bytes``
+        bytes: a CSV line is never that long.
     """
-    line = fh.readline(max_bytes + 1)
-    if len(line) > max_bytes:
+    data = fh.readline(max_bytes + 1)
+    if len(data) > max_bytes:
+        where = f"{path}:{line}" if line is not None else f"{path}"
         raise ValueError(f"{where}: a line longer than {max_bytes:,} bytes: not a row of "
                          "a CSV")
-    return line
+    return data
 
 
 def shown(text: str, limit: int = ECHO_CHARS) -> str:

@@ -99,7 +99,7 @@ def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
     """
     try:
         with open_regular(path) as fh:
-            head = [read_line(fh, str(path)) for _ in range(3)]
+            head = [read_line(fh, path) for _ in range(3)]
             lines = sum(line.endswith(b"\n") for line in head)
             tail = head[-1]
             for block in iter(lambda: fh.read(1 << 20), b""):

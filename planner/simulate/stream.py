@@ -98,14 +98,15 @@ def _start_states(robot, model, first):
 
 def _step_size(overview, h, omega_max, dt, beta=0.0):
     """(dt, steps per row, omega_bound): the step from the cable modes
-    (:mod:`planner.simulate`) and their damping (``beta``, s, the largest
-    Kelvin-Voigt time of the cases), a divisor of the row interval h;
-    ValueError when the run would exceed the step limit or be unstable."""
+    (:mod:`planner.simulate`) and their damping (``beta``, s, (B,): each
+    case's Kelvin-Voigt time, whose highest mode decays at beta omega_max^2),
+    a divisor of the row interval h; ValueError when the run would exceed
+    the step limit or be unstable."""
     shrink = float(np.max(overview.first["cmd"] / overview.cmd_min))
     omega_bound = float(np.max(omega_max) * math.sqrt(shrink))
     if dt is None:
         dt = STEP_FACTOR / omega_bound
-        decay = float(beta) * omega_bound ** 2          # 2 zeta_max omega_max, 1/s
+        decay = float(np.max(np.asarray(beta) * np.asarray(omega_max) ** 2)) * shrink
         if decay * dt > DAMPING_STEP_FACTOR:
             dt = DAMPING_STEP_FACTOR / decay
     n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
@@ -337,7 +338,7 @@ def simulate_stream(robot, source, cases: Sequence[Case],
     model = Model(robot, cases)
     x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
         _start_states(robot, model, overview.first)
-    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt, float(np.max(model.beta)))
+    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt, model.beta[:, 0])
     if np.any(overview.cmd_min[_PAIR_OF] + offset <= 0):
         raise ValueError("an unstretched cable length reaches zero: check length_error")
     common = {"dt": dt, "substeps": n_sub, "steps": (overview.rows - 1) * n_sub,

@@ -97,13 +97,16 @@ class CaseCache:
         flags = (os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
                  | getattr(os, "O_NONBLOCK", 0))
         try:
-            self._made = not os.path.lexists(self.folder)
-            os.makedirs(self.folder, exist_ok=True)
-            if self._made:                # removed again if no row is stored (a signal too)
-                with GUARD:
+            parent = os.path.dirname(os.path.abspath(self.folder))
+            os.makedirs(parent, exist_ok=True)
+            with GUARD:                   # made and registered as one step a signal does not cut
+                try:
+                    os.mkdir(self.folder)
+                    self._made = True     # removed again if no row is stored (a signal too)
                     GUARD.dirs.append(self.folder)
-                    GUARD.temps.add(lock)
-            fd = os.open(lock, flags, 0o666)
+                except FileExistsError:
+                    self._made = False
+                fd = os.open(lock, flags, 0o666)
         except OSError as exc:
             self._forget(remove=True)
             reason = ("its .lock is a symbolic link" if exc.errno == errno.ELOOP else
@@ -120,10 +123,12 @@ class CaseCache:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             os.close(fd)
-            self._forget(remove=True)
+            self._forget(remove=False)    # the other study's folder and lock stay
             raise InputError(self.key, "another study is writing this cache folder now",
                              self.folder) from None
         self._lock = fd
+        if self._made:
+            GUARD.temps.add(lock)         # a signal before the first row removes it
         for name in os.listdir(self.folder):
             if _TEMP.fullmatch(name):
                 path = os.path.join(self.folder, name)
@@ -132,16 +137,17 @@ class CaseCache:
         return self
 
     def __exit__(self, *exc):
+        self._forget(remove=self._lock is not None and not self.keys())
         if self._lock is not None:
-            os.close(self._lock)          # releases the flock
+            os.close(self._lock)          # releases the flock, after any removal
             self._lock = None
-        self._forget(remove=not self.keys())
         return False
 
     def _forget(self, remove: bool) -> None:
         """Drop this cache's folder from the signal guard; with ``remove``,
-        first remove it and its lock if this cache made it (a study that
-        failed before its first row leaves nothing behind)."""
+        first remove it and its lock if this cache made it and holds its
+        lock (a study that failed before its first row leaves nothing
+        behind; another study's folder is never touched)."""
         if not self._made:
             return
         lock = os.path.join(self.folder, ".lock")
@@ -181,11 +187,15 @@ class CaseCache:
         a file (or link, FIFO...) of that name is replaced, never written
         through."""
         tmp = os.path.join(self.folder, f".tmp-{row['case']}-{os.getpid()}")
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0),
-                     0o666)
+        with GUARD:                       # a signal removes it, whatever it holds
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC
+                         | getattr(os, "O_NOFOLLOW", 0), 0o666)
+            GUARD.temps.add(tmp)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(row, fh, sort_keys=True)
-        os.replace(tmp, self.path(row["case"]))
+        with GUARD:
+            os.replace(tmp, self.path(row["case"]))
+            GUARD.temps.discard(tmp)
         self._forget(remove=False)        # a row stored: the folder stays, signal or not
 
     def keys(self) -> set:
@@ -194,11 +204,17 @@ class CaseCache:
                 if n.endswith(".json") and not n.startswith(".")}
 
 
-def _number(row: dict, name: str, finite: bool = False) -> None:
-    value = row.get(name)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-            (finite and not math.isfinite(value)) or (not finite and math.isinf(value)):
+def _number(value, name: str, finite: bool = False, infinite: bool = False) -> None:
+    """ValueError unless ``value`` is a JSON number that is a double: finite
+    if ``finite``; else NaN (no value) too, and infinite if ``infinite``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{name} is {json.dumps(value)[:60]}, not a number")
+    try:
+        number = float(value)             # an integer of 400 digits overflows
+    except OverflowError:
+        raise ValueError(f"{name} is an integer too large for a double") from None
+    if (math.isinf(number) and not infinite) or (finite and not math.isfinite(number)):
+        raise ValueError(f"{name} is {number!r}, not a finite number")
 
 
 def check_row(row, key: str) -> None:
@@ -216,12 +232,13 @@ def check_row(row, key: str) -> None:
     for name in ("reason", "binding", "blocking"):
         if not isinstance(row.get(name), str):
             raise ValueError(f"{name} is {json.dumps(row.get(name))[:60]}, not text")
-    _number(row, "duration", finite=row["status"] == "feasible")
-    _number(row, "solve_time")
+    _number(row.get("duration"), "duration", finite=row["status"] == "feasible")
+    _number(row.get("solve_time"), "solve_time")
     margins = row.get("margins")
-    if not isinstance(margins, dict) or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in margins.values()):
+    if not isinstance(margins, dict):
         raise ValueError("margins is not a mapping of constraints to numbers")
+    for name, value in margins.items():
+        _number(value, f"margins.{name}"[:60], infinite=True)   # -inf: a hopeless case
     if row.get("seed") is not None:
         from ..motions.seed import Seed
         if not isinstance(row["seed"], dict):

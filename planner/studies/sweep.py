@@ -152,14 +152,14 @@ def _sweep_from(data, name: str) -> Sweep:
         raise InputError(("vary",), "must be a mapping of dotted key paths to lists of "
                          "values or {from, to, num}", vary)
     names = tuple(str(k) for k in vary)
-    _refuse_overlaps(names)
     grids = [_values(("vary", k), vary[k]) for k in vary]
-    for k, grid in zip(names, grids):
-        _refuse_repeats(("vary", k), grid)
     count = math.prod(len(g) for g in grids)
     if count > MAX_CASES:
         raise InputError(("vary",), f"the grid has {count} cases, over the limit of "
                          f"{MAX_CASES}", " x ".join(str(len(g)) for g in grids))
+    _refuse_overlaps(names)
+    for k, grid in zip(names, grids):
+        _refuse_repeats(("vary", k), grid)
     for k, grid in zip(names, grids):
         for value in grid:
             if not _check_kind(problem, k, value):
@@ -186,30 +186,51 @@ def _refuse_overlaps(names) -> None:
     and ``motion.targets.00``) or one lies inside the other
     (``motion.targets`` and ``motion.targets.0``): the later value would
     overwrite the earlier, and a row would be labelled with values it was
-    not planned with."""
-    seen = {}
+    not planned with.  Linear in the paths (a set of them and of their
+    prefixes)."""
+    seen, inner = {}, {}
     for name in names:
         parts = tuple(_parts(name))
-        for other, other_parts in seen.items():
-            if parts == other_parts:
-                raise InputError(("vary", name), f"names the same key as `{other}`: vary "
-                                 "each key once")
-            short, long_ = sorted((parts, other_parts), key=len)
-            if long_[:len(short)] == short:
-                inner, outer = (name, other) if len(parts) > len(other_parts) else (other, name)
-                raise InputError(("vary", name), f"`{inner}` lies inside `{outer}`, which "
-                                 "is varied too: vary one of them")
-        seen[name] = parts
+        if parts in seen:
+            raise InputError(("vary", name), f"names the same key as `{seen[parts]}`: vary "
+                             "each key once")
+        for k in range(1, len(parts)):
+            if parts[:k] in seen:
+                raise InputError(("vary", name), f"`{name}` lies inside `{seen[parts[:k]]}`, "
+                                 "which is varied too: vary one of them")
+        if parts in inner:
+            raise InputError(("vary", name), f"`{inner[parts]}` lies inside `{name}`, which "
+                             "is varied too: vary one of them")
+        seen[parts] = name
+        for k in range(1, len(parts)):
+            inner.setdefault(parts[:k], name)
+
+
+def _canonical(value):
+    """A hashable form of a value in which ``1`` and ``1.0`` are one value
+    and ``True`` is not ``1``."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return (type(value).__name__, value)
+    if isinstance(value, (int, float)):
+        try:
+            return ("number", float(value))
+        except OverflowError:
+            return ("number", value)
+    if isinstance(value, list):
+        return ("list", tuple(map(_canonical, value)))
+    if isinstance(value, dict):
+        return ("dict", tuple(sorted((str(k), _canonical(v)) for k, v in value.items())))
+    return ("other", repr(value))
 
 
 def _refuse_repeats(key, grid) -> None:
     """Bad input when a list of values holds one value twice (``1`` and
     ``1.0`` are one value): the table would hold that case twice."""
+    first = {}
     for i, value in enumerate(grid):
-        for j in range(i):
-            if grid[j] == value and isinstance(grid[j], bool) == isinstance(value, bool):
-                raise InputError(key, f"entry {i} repeats entry {j}: each value once",
-                                 value)
+        j = first.setdefault(_canonical(value), i)
+        if j != i:
+            raise InputError(key, f"entry {i} repeats entry {j}: each value once", value)
 
 
 def _values(key, spec) -> list:
