@@ -43,7 +43,7 @@ from planner.motions.seed import Seed
 from planner.problem.problem import load_problem, problem_from_dict
 from planner.studies.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
     reach_table
-from planner.feasibility.result import CHECK_RATE
+from planner.files.schema import VERIFY_RATE
 from planner.solve import solve
 from planner.studies.studyplots import plot_reach
 from planner.studies.sweep import run_cases
@@ -69,7 +69,7 @@ def cross_check(data: dict, reachable: bool, duration: float, seed, mirror=None)
                        seed=None if seed is None else Seed.from_dict(seed))
         if not result.success:
             return f"{target}: planned again, infeasible: {result.message[:120]}"
-        s = result.trajectory.sample(CHECK_RATE)
+        s = result.trajectory.sample(VERIFY_RATE)
         samples = [("", s.p, s.v, s.a, s.j)]
         if mirror is not None:
             normal, start = mirror

@@ -23,7 +23,7 @@ from .motions.point_to_point import plan_point_to_point
 from .motions.seed import Seed
 from .motions.transitions import verified_rest_move
 from .problem.problem import check_problem
-from .feasibility.result import Result, CHECK_RATE, check  # noqa: F401  (re-exported)
+from .feasibility.result import Result, check  # noqa: F401  (re-exported)
 from .optimize.smoothing import smooth
 from .feasibility.trajectory import Piecewise
 

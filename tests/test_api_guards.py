@@ -26,7 +26,8 @@ from planner.files import schema
 from planner.robot import kinetostatics, workspace
 from planner.errors import real_array, real_number
 from planner.motions import transitions
-from planner.feasibility.result import CHECK_RATE, check
+from planner.feasibility.result import check
+from planner.files.schema import VERIFY_RATE
 from planner.feasibility.trajectory import MAX_SAMPLE_COUNT
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -163,7 +164,7 @@ def test_export_verifies_between_its_rows(robot, tmp_path):
         export_csv(robot, bump, tmp_path / "b.csv", rate=10.0, simulate=False)
     assert err.value.report["tension"].margin < 0
     assert 0.54 < err.value.report["tension"].time < 0.56
-    assert err.value.report.samples == int(bump.duration * CHECK_RATE) + 1
+    assert err.value.report.samples == int(bump.duration * VERIFY_RATE) + 1
     assert list(tmp_path.iterdir()) == []
 
     report = export_csv(robot, bump, tmp_path / "b.csv", rate=10.0, simulate=False, force=True)
@@ -336,7 +337,7 @@ def test_the_rest_move_halving_stops_at_the_work_bound(robot, monkeypatch):
                                                   1000.0)
     assert move is None and report is bad
     assert 1 <= len(durations) < 8
-    assert durations[-1] * CHECK_RATE < 1e4 <= 3 * durations[-1] * CHECK_RATE
+    assert durations[-1] * VERIFY_RATE < 1e4 <= 3 * durations[-1] * VERIFY_RATE
 
 
 # ------------------------------------------------------------------ real numbers only

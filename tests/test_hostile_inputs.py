@@ -337,11 +337,10 @@ def test_the_estimate_covers_the_measured_durations():
 
 def test_the_schema_constants_follow_the_planner():
     from importlib import import_module
-    solve, simulate, periodic, point_to_point, transcription = (import_module(
-        "planner." + name) for name in ("solve", "simulate", "motions.periodic",
+    simulate, periodic, point_to_point, transcription = (import_module(
+        "planner." + name) for name in ("simulate", "motions.periodic",
                                         "motions.point_to_point", "optimize.transcription"))
     JerkTranscription = transcription.JerkTranscription
-    assert schema.VERIFY_RATE == solve.CHECK_RATE
     assert schema.SIMULATION_STEP_FACTOR == simulate.STEP_FACTOR
     assert schema.SWING_CYCLES_ESTIMATE in periodic.SWING_CYCLES
     assert schema.MAX_LEG_SECONDS == pytest.approx(

@@ -260,7 +260,7 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     planner.feasibility.verify.Report
         The verification of the motion with v and jerk, winch limits on the
         command, at the rate or finer: at m x rate >=
-        :data:`planner.feasibility.result.CHECK_RATE` (:func:`planner.feasibility.result.check`),
+        :data:`planner.files.schema.VERIFY_RATE` (:func:`planner.feasibility.result.check`),
         which samples every written row and more between them.
 
     Raises
@@ -282,7 +282,7 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     """
     stream, path, rate = _arguments(robot, trajectory, path, rate, force, simulate)
     _check_rest_ends(robot, trajectory)
-    # At CHECK_RATE or finer, whatever the rate: a violation between the rows
+    # At VERIFY_RATE or finer, whatever the rate: a violation between the rows
     # counts.  Bounded before any sample is made (then so are the rows).
     report = check(robot, trajectory, rate, commanded=True)
     samples = trajectory.sample(rate)

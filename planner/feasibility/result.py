@@ -2,7 +2,7 @@
 
 :class:`Result` is what a planner found; a trajectory is only called a
 success when :func:`planner.verify` passes it at the output rate or finer
-(:func:`check`, at :data:`CHECK_RATE` at least), with the winch limits
+(:func:`check`, at :data:`~planner.files.schema.VERIFY_RATE` at least), with the winch limits
 (velocity and jerk are checked too).  This module sits under the planners
 (:mod:`planner.motions`) and the dispatcher (:mod:`planner.solve`), so that
 they import it at the top of their files without a cycle.
@@ -99,16 +99,11 @@ class Result:
         return plot_plan(robot, samples, path, title=title)
 
 
-#: Planners verify at no less than this rate, Hz, whatever the output rate:
-#: a coarse export rate must not hide a violation between its samples.
-CHECK_RATE = 2000.0
-
-
 def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -> Report:
     """Verify a trajectory with velocity and jerk, at the output rate or finer.
 
     The samples are t = k / (m rate), with m the smallest integer that makes
-    m rate >= :data:`CHECK_RATE`, so they include every exported sample
+    m rate >= :data:`~planner.files.schema.VERIFY_RATE`, so they include every exported sample
     t = k / rate and more between them.
 
     Parameters
@@ -136,12 +131,12 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
 
 def check_rate(rate: float) -> float:
     """The rate :func:`check` samples at, Hz: m x ``rate``, m the smallest
-    integer that makes it >= :data:`CHECK_RATE` (:data:`CHECK_RATE` itself
+    integer that makes it >= :data:`~planner.files.schema.VERIFY_RATE` (:data:`~planner.files.schema.VERIFY_RATE` itself
     for a rate so low that m passes 2^53: then one period of ``rate`` holds
     the whole motion and there is no grid of rows to keep)."""
     rate = sample_rate(rate)
-    m = CHECK_RATE / rate
-    return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else CHECK_RATE
+    m = schema.VERIFY_RATE / rate
+    return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else schema.VERIFY_RATE
 
 
 def check_samples(duration: float, rate: float) -> int:

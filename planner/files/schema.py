@@ -73,7 +73,8 @@ MAX_CYCLES = 1000
 # :func:`planner.problem.problem.work_estimate` estimates a motion's duration from
 # the file alone and refuses a plan whose samples would pass these limits
 # (peak memory below 1 GB, measured: docs/problem-files.md).
-#: The verifier's rate floor, Hz (:data:`planner.feasibility.result.CHECK_RATE`).
+#: The verifier's rate floor, Hz: planners verify at no less, whatever the output rate
+#: (a coarse export rate must not hide a violation between its samples).
 VERIFY_RATE = 2000.0
 #: Largest samples of a plan: estimated duration x (rate + verification rate)
 #: x the motion's :data:`WORK_FACTOR`.
