@@ -226,6 +226,9 @@ def test_a_bad_row_is_a_miss_and_is_counted(tmp_path, text, reason):
     ({"margins": {"tension": "x"}}, "margins"), ({"margins": [1]}, "margins"),
     ({"solve_time": True}, "solve_time"), ({"seed": {"stops": "!!"}}, "seed"),
     ({"seed": [1]}, "seed"),
+    # integers too large for a double (an OverflowError traceback, once)
+    ({"duration": 10 ** 400}, "too large"), ({"solve_time": -10 ** 400}, "too large"),
+    ({"margins": {"tension": 10 ** 400}}, "too large"),
 ])
 def test_every_field_of_a_row_is_checked(tmp_path, change, reason):
     folder = tmp_path / "c"
@@ -383,18 +386,6 @@ def test_a_study_that_fails_before_its_first_row_leaves_no_cache(tmp_path):
         with CaseCache(old):
             raise RuntimeError
     assert old.is_dir()
-
-
-@pytest.mark.parametrize("change", [{"duration": 10 ** 400}, {"solve_time": -10 ** 400},
-                                    {"margins": {"tension": 10 ** 400}}])
-def test_an_integer_too_large_for_a_double_is_a_miss(tmp_path, change):
-    folder = tmp_path / "c"
-    folder.mkdir()
-    (folder / f"{K1}.json").write_text(json.dumps(stored(K1, **change)))
-    with CaseCache(folder) as cache:
-        assert cache.get(K1) is None
-        ((_, why),) = cache.rejected
-        assert "too large" in why, why
 
 
 def test_a_stored_margin_of_minus_infinity_is_kept(tmp_path):

@@ -23,6 +23,8 @@ import threading
 import time
 from pathlib import Path
 
+from .userfile import kind_of
+
 
 class _Guard:
     """This process's files in flight, and the sections a signal must not cut.
@@ -144,11 +146,8 @@ def _refuse_target(path: Path) -> None:
         raise OSError(errno.ELOOP, "is a symbolic link: refusing to replace the link "
                           "(give the file it points to)", str(path))
     if not stat.S_ISREG(st.st_mode):
-        kind = ("a character device" if stat.S_ISCHR(st.st_mode) else
-                "a block device" if stat.S_ISBLK(st.st_mode) else
-                "a FIFO" if stat.S_ISFIFO(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-        raise OSError(errno.EINVAL, f"is {kind}, not a regular file: refusing to replace it", str(path))
+        raise OSError(errno.EINVAL, f"is {kind_of(st.st_mode)}, not a regular file: refusing to "
+                      "replace it", str(path))
 
 
 class Outputs:
@@ -369,24 +368,25 @@ def _undo(done, backups) -> None:
             pass
 
 
-def _open_lock(lock: Path, path: Path) -> int:
-    """A descriptor of the lock file ``lock`` of target ``path``, created if
-    need be; never through a symbolic link (``O_NOFOLLOW``: a dangling link
-    would have the lock create its target, a file outside the folder) and
-    never a FIFO or a device (opened without blocking, then refused).  An
-    OSError names ``path``."""
+def open_lock(lock, path) -> int:
+    """A descriptor of the lock file ``lock`` of ``path`` (an output, or a
+    study's cache folder), created if need be; never through a symbolic
+    link (``O_NOFOLLOW``: a dangling link would have the lock create its
+    target, a file outside the folder) and never a FIFO or a device (opened
+    without blocking, then refused).  An OSError names ``path``; its
+    ``strerror`` says what is wrong with the lock."""
     flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
         fd = os.open(lock, flags, 0o666)
     except OSError as exc:
         if exc.errno == errno.ELOOP or os.path.islink(lock):
-            raise OSError(errno.ELOOP, f"its lock {lock.name} is a symbolic link; remove it",
-                          str(path)) from None
+            raise OSError(errno.ELOOP, f"its lock {os.path.basename(lock)} is a symbolic link; "
+                          "remove it", str(path)) from None
         raise _named(exc, path) from None
     if not stat.S_ISREG(os.fstat(fd).st_mode):
         os.close(fd)
-        raise OSError(errno.EINVAL, f"its lock {lock.name} is not a regular file; remove it",
-                      str(path))
+        raise OSError(errno.EINVAL, f"its lock {os.path.basename(lock)} is not a regular file; "
+                      "remove it", str(path))
     return fd
 
 
@@ -421,7 +421,7 @@ class _locked:
         lock = path.parent / f".{path.name}.lock"
         deadline = time.monotonic() + LOCK_TIMEOUT
         while True:
-            fd = _open_lock(lock, path)
+            fd = open_lock(lock, path)
             try:
                 while True:
                     try:

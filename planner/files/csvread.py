@@ -21,7 +21,6 @@ Blank lines are skipped (and counted in the line numbers).
 
 from __future__ import annotations
 
-import io
 import re
 import warnings
 from pathlib import Path
@@ -29,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import describe_char
-from .userfile import MAX_LINE_BYTES, open_regular, read_line, shown
+from .userfile import MAX_LINE_BYTES, line_too_long, open_regular, read_line, shown
 
 #: Rows read and parsed at a time.
 READ_CHUNK = 65536
@@ -102,7 +101,7 @@ def _lines(fh, count: int, path, first_line: int) -> list:
         if not line:
             break
         if len(line) == limit:
-            read_line(io.BytesIO(line), path, first_line + len(lines))    # its error
+            raise line_too_long(path, first_line + len(lines))
         lines.append(line)
     return lines
 

@@ -16,6 +16,7 @@ import os
 import stat
 
 from .atomic import Outputs, atomic_write
+from .userfile import kind_of
 from ..errors import InputError, format_key
 
 
@@ -145,11 +146,7 @@ def _check_output(target) -> None:
         if stat.S_ISDIR(mode):
             raise target.error("is a folder, not a file")
         if not stat.S_ISREG(mode):
-            kind = ("a character device" if stat.S_ISCHR(mode) else
-                    "a block device" if stat.S_ISBLK(mode) else
-                    "a FIFO" if stat.S_ISFIFO(mode) else
-                    "a socket" if stat.S_ISSOCK(mode) else "a special file")
-            raise target.error(f"is {kind}, not a regular file")
+            raise target.error(f"is {kind_of(mode)}, not a regular file")
     parent = os.path.dirname(os.path.abspath(path))
     missing = []
     while not os.path.lexists(parent) and parent != os.path.dirname(parent):

@@ -102,10 +102,14 @@ def read_line(fh, path, line=None, max_bytes: int = MAX_LINE_BYTES) -> bytes:
     """
     data = fh.readline(max_bytes + 1)
     if len(data) > max_bytes:
-        where = f"{path}:{line}" if line is not None else f"{path}"
-        raise ValueError(f"{where}: a line longer than {max_bytes:,} bytes: not a row of "
-                         "a CSV")
+        raise line_too_long(path, line, max_bytes)
     return data
+
+
+def line_too_long(path, line=None, max_bytes: int = MAX_LINE_BYTES) -> ValueError:
+    """The error of a line longer than ``max_bytes`` (:func:`read_line`)."""
+    where = f"{path}:{line}" if line is not None else f"{path}"
+    return ValueError(f"{where}: a line longer than {max_bytes:,} bytes: not a row of a CSV")
 
 
 def shown(text: str, limit: int = ECHO_CHARS) -> str:

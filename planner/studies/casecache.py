@@ -26,16 +26,14 @@ removes only what it wrote: its own temporary files, by their exact name.
 from __future__ import annotations
 
 import contextlib
-import errno
 import hashlib
 import json
 import math
 import os
 import re
-import stat
 from typing import Optional
 
-from ..files.atomic import GUARD
+from ..files.atomic import GUARD, open_lock
 from ..errors import InputError
 from ..files.userfile import read_bounded
 
@@ -94,8 +92,6 @@ class CaseCache:
     def __enter__(self):
         import fcntl
         lock = os.path.join(self.folder, ".lock")
-        flags = (os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
-                 | getattr(os, "O_NONBLOCK", 0))
         try:
             parent = os.path.dirname(os.path.abspath(self.folder))
             os.makedirs(parent, exist_ok=True)
@@ -106,19 +102,11 @@ class CaseCache:
                     GUARD.dirs.append(self.folder)
                 except FileExistsError:
                     self._made = False
-                fd = os.open(lock, flags, 0o666)
+                fd = open_lock(lock, self.folder)
         except OSError as exc:
             self._forget(remove=True)
-            reason = ("its .lock is a symbolic link" if exc.errno == errno.ELOOP else
-                      "its .lock is a FIFO with no reader" if exc.errno == errno.ENXIO else
-                      exc.strerror or str(exc))
-            raise InputError(self.key, f"the cache folder cannot be used: {reason}",
-                             self.folder) from None
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            os.close(fd)
-            self._forget(remove=True)
-            raise InputError(self.key, "the cache folder cannot be used: its .lock is not a "
-                             "regular file", self.folder)
+            raise InputError(self.key, f"the cache folder cannot be used: "
+                             f"{exc.strerror or exc}", self.folder) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
