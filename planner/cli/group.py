@@ -21,6 +21,7 @@ import numpy as np
 from ..version import __version__
 from ..files.atomic import GUARD
 from ..errors import InputError, one_line
+from ..files.strictjson import strict
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -273,35 +274,6 @@ class Interrupts:
 
 #: Most entries of a list a JSON output names (the total is given beside it).
 MAX_JSON_LIST = 100
-
-
-def strict(obj, path: str = "", bad: list | None = None):
-    """``obj`` as plain data for strict JSON, and the dotted paths of the
-    non-finite floats it held (now None): ``(data, paths)``."""
-    bad = [] if bad is None else bad
-    if isinstance(obj, dict):
-        return {str(k): strict(v, f"{path}.{k}" if path else str(k), bad)[0]
-                for k, v in obj.items()}, bad
-    if isinstance(obj, np.ndarray):
-        obj = obj.tolist()                # a list, or a number for a 0-d array
-    if isinstance(obj, (list, tuple)):
-        return [strict(v, f"{path}.{i}", bad)[0] for i, v in enumerate(obj)], bad
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        bad.append(path)
-        return None, bad
-    if obj is None or isinstance(obj, (str, int, float, bool)):
-        return obj, bad
-    return jsonable(obj), bad
-
-
-def jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
 class _UsageError(click.UsageError):

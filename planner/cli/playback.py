@@ -146,7 +146,8 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
     Example:
       planner certify problems/circle_sec7.yaml out/circle_sec7.csv --runs 200 --seed 1
     """
-    from ..export.export import json_safe, read_csv
+    from ..export.export import read_csv
+    from ..files.strictjson import json_safe
     from ..problem.problem import load_problem
     from ..simulate.robust import (Uncertainty, certify as run_certify, plot_certificate,
                                    simulate_draws)

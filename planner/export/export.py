@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 from pathlib import Path
 
@@ -35,6 +34,7 @@ import numpy as np
 
 from ..files.atomic import atomic_write
 from ..files.csvread import read_columns
+from ..files.strictjson import json_safe
 from ..errors import real_array
 from ..simulate.gate import elastic_gate
 from ..feasibility.result import check
@@ -145,23 +145,6 @@ def csv_columns(robot, samples) -> dict:
 
 
 # ------------------------------------------------------------------ writing
-def json_safe(obj):
-    """Plain data for strict JSON: non-finite floats become None (no limit)."""
-    if isinstance(obj, dict):
-        return {str(k): json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_safe(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
-
-
 def _write_chunk(fh, rows) -> None:
     """Write rows (n, columns) of numbers as CSV lines: the first column
     (time) exactly (shortest round-trip text), the others with
