@@ -139,7 +139,7 @@ READERS = ("feasibility/verify.py", "optimize/transcription/*.py", "plots/plan.p
            "plots/margins.py", "robot/kinetostatics.py", "robot/winch.py",
            "feasibility/result.py", "motions/baseline.py",
            "motions/path/*.py", "motions/periodic.py", "motions/periodic_opt.py",
-           "motions/point_to_point.py", "motions/swings.py", "motions/curves.py")
+           "motions/point_to_point/*.py", "motions/swings.py", "motions/curves.py")
 
 
 def test_the_catalogues_readers_name_no_winch_limit_field():

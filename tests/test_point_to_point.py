@@ -13,6 +13,7 @@ from planner import Robot, export_csv, load_problem
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_SEGMENT,
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
+from planner.motions.point_to_point.seeding import coarse_start
 from planner.export.export import InfeasibleError
 from planner.solve import check, playable
 from planner.robot.uncertainty import Uncertainty
@@ -70,7 +71,7 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     guess, legs = swing_guess(sec7, problem.plan_stops, 1, not problem.mirrored)
     tr = problem.transcription.with_options(constraints=problem.screen(guess))
     problem.attempts = []
-    z0, options, multipliers = problem._seed(tr, guess, legs, "swing")
+    z0, options, multipliers = coarse_start(problem, tr, guess, legs, "swing")
     coarse = problem.attempts[-1]
     prog = problem.cached_program(tr, "min-time")
     assert options == WARM_NEAR_OPTIMUM and multipliers is not None
@@ -78,13 +79,13 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
                                            coarse.solution.durations))
     # a coarse solve that fails (one iteration allowed) leaves the guess as the start
     problem.max_iter = 1
-    z0, options, multipliers = problem._seed(tr, guess, legs, "swing")
+    z0, options, multipliers = coarse_start(problem, tr, guess, legs, "swing")
     assert options is None and multipliers is None and not problem.attempts[-1].success
     assert np.allclose(z0, prog.guess_from(guess, legs))
     # and a grid not much finer than the coarse one is solved from the guess directly
     small = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT + 4)
     count = len(problem.attempts)
-    z0, options, multipliers = problem._seed(small, guess, legs, "swing")
+    z0, options, multipliers = coarse_start(problem, small, guess, legs, "swing")
     assert options is None and multipliers is None and len(problem.attempts) == count
 
 

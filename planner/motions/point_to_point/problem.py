@@ -1,0 +1,218 @@
+"""The point-to-point problem: its stops and settings, and the plan run in order.
+
+Owns :class:`PointToPointProblem`, a thin coordinator: it holds the robot,
+the stops, the objective and the solver settings, and the record of one
+plan's solves (``attempts``); :meth:`PointToPointProblem.solve` checks the
+stops (:mod:`.stops`), searches the starts (:mod:`.search`, which seeds
+with :mod:`.seeding` and solves with :mod:`.solving` on the programs of
+:mod:`.program`) and assembles the result (:mod:`.report`).  Also
+:func:`plan_point_to_point`, the planner of ``type: point-to-point``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Optional
+
+import numpy as np
+
+from ...feasibility.result import Result
+from ...optimize.transcription import JerkTranscription
+from ..attempts import Attempt, solve_details
+from ..seed import Restart, Seed
+from . import program as _program, report, search
+from .settings import JERK_WEIGHT, TIME_FACTOR, default_transcription
+from .stops import unusable_stop
+
+
+class PointToPointProblem:
+    """The point-to-point problem: robot, stops, objective and solver settings.
+
+    Parameters
+    ----------
+    robot : Robot
+    start : array_like, shape (3,)
+        Rest pose inside the static workspace, m.
+    targets : array_like, shape (P, 3)
+        Zero-velocity targets, m.
+    end : array_like, shape (3,), optional
+        Final rest pose (default ``start``), m.
+    objective : str
+        ``"min-time"``, ``"min-jerk"`` or ``"max-margin"``.
+    rate : float
+        Verification rate, Hz.
+    transcription : JerkTranscription, optional
+        Default: ``NODES_PER_SEGMENT`` intervals per leg, nodes-only checks
+        with a 0.1 N tension back-off (raised when the verifier asks).
+    jerk_weight : float
+        Regularisation weight of integral |j|^2, s^6/m^2.
+    time_factor : float
+        Total time of min-jerk and max-margin relative to min-time.
+    refinements : int
+        Verification rounds (re-solves) allowed per start.
+    max_iter : int
+        IPOPT iterations allowed per solve.
+    iteration_budget : int
+        IPOPT iterations (of all solves together) after which no new start
+        or refinement begins; the planner then reports the closest attempt.
+        The budgets count iterations, not seconds, so that a plan is the
+        same on a busy machine as on an idle one.
+    seed : planner.motions.seed.Seed, optional
+        A neighbouring min-time motion (e.g. ``Result.seed`` of an earlier
+        plan) carried onto these stops (:meth:`~planner.motions.seed.Seed.moved`)
+        and solved from first, on its grid and with its constraint groups;
+        ignored when it cannot be carried (another number of legs, or stops
+        that no rotation and scaling about the start relates).
+    restart : planner.motions.seed.Restart, optional
+        The final min-time solve of an earlier plan of the same stops
+        (``Result.restart``, e.g. before the limits were narrowed): solved
+        from first, on its grid with its groups, from its solution and
+        multipliers (no coarse solve); ignored for other stops.
+    mirror : bool
+        Plan a min-time swing out to one target and back to the start as a
+        half swing and its time reverse (:attr:`mirrored`); False plans both
+        legs in one program.
+    """
+
+    def __init__(self, robot, start, targets, end=None, objective: str = "min-time",
+                 rate: float = 1000.0, transcription: Optional[JerkTranscription] = None,
+                 jerk_weight: float = JERK_WEIGHT, time_factor: float = TIME_FACTOR,
+                 refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
+                 seed: Optional[Seed] = None, mirror: bool = True,
+                 restart: Optional[Restart] = None):
+        if objective not in ("min-time", "min-jerk", "max-margin"):
+            raise ValueError(f"unknown objective {objective!r}")
+        self.robot = robot
+        self.start = np.asarray(start, dtype=float).reshape(3)
+        self.targets = np.asarray(targets, dtype=float).reshape(-1, 3)
+        self.end = self.start.copy() if end is None else np.asarray(end, dtype=float).reshape(3)
+        self.stops = np.vstack([self.start, self.targets, self.end])
+        #: A min-time swing out to one target and back: planned as the half
+        #: swing to the target (velocity zero there, acceleration free) and
+        #: its time reverse (:meth:`JerkTrajectory.and_back`).  The reverse
+        #: meets every limit the half swing meets, and the out-and-back
+        #: problem splits at the target into two problems with the same
+        #: optimum (the back leg's is the out leg's reversed), so this is the
+        #: same optimum from a program of half the size.
+        self.mirrored = bool(mirror and objective == "min-time" and len(self.targets) == 1
+                             and np.array_equal(self.end, self.start))
+        #: The stops of the programs: start and target for a mirrored plan.
+        self.plan_stops = self.stops[:2] if self.mirrored else self.stops
+        self.objective = objective
+        self.rate = float(rate)
+        self.transcription = transcription or default_transcription(robot)
+        self.jerk_weight = float(jerk_weight)
+        self.time_factor = float(time_factor)
+        self.refinements = int(refinements)
+        self.max_iter = int(max_iter)
+        self.iteration_budget = int(iteration_budget)
+        self.seed = seed
+        self.restart = restart
+        #: The solves of the last plan, in order (:class:`Attempt`).
+        self.attempts: list[Attempt] = []
+        #: The outcome of each refined start by its first solve's (objective,
+        #: duration to 1e-6 s, transcription), which a later start that lands
+        #: there returns (:func:`.solving.verified`).
+        self.outcomes = {}
+
+    @property
+    def legs(self) -> int:
+        """Legs of the programs (one for a mirrored plan)."""
+        return len(self.plan_stops) - 1
+
+    def program(self, transcription: JerkTranscription, stops=None):
+        """The transcribed program with the boundary conditions fixed
+        (:func:`.program.build_program`).
+
+        Rest (v = a = 0) at the first and last node, p = stop and v = 0 at
+        every leg joint; the accelerations at the targets are free (and at
+        the last node of a mirrored plan, its target).
+        """
+        return _program.build_program(self, transcription, stops)
+
+    fix_stops = staticmethod(_program.fix_stops)
+
+    def cached_program(self, tr: JerkTranscription, kind: str, total_time=None, stops=None):
+        """A program for ``tr`` with the objective ``kind``, reused when one of
+        the same structure was built before (:func:`.program.cached_program`)."""
+        return _program.cached_program(self, tr, kind, total_time, stops)
+
+    def set_objective(self, prog, kind: str, total_time: Optional[float] = None):
+        """Objective of ``kind`` on a program (fixed total time for the
+        min-jerk and max-margin objectives; :func:`.program.set_objective`)."""
+        _program.set_objective(prog, kind, self.jerk_weight, total_time)
+
+    def check_stops(self) -> Optional[str]:
+        """None when the stops can be used, else the reason (one line;
+        :func:`.stops.unusable_stop`)."""
+        return unusable_stop(self.robot, self.start, self.end, self.targets)
+
+    def screen(self, trajectory) -> tuple:
+        """The constraint groups of the first program: ``BASE_GROUPS`` and
+        each other group that the guess brings near its limit
+        (:func:`.program.screen_groups`)."""
+        return _program.screen_groups(self.robot, self.rate, trajectory)
+
+    def solve(self, progress: bool = False):
+        """Plan: min-time, then the objective; returns a :class:`planner.solve.Result`.
+
+        Parameters
+        ----------
+        progress : bool
+            Show a progress bar over the starts.
+
+        Returns
+        -------
+        planner.solve.Result
+        """
+        t_start = time.perf_counter()
+        self.attempts, self.outcomes = [], {}
+        reason = self.check_stops()
+        if reason is not None:
+            return Result(False, None, None, reason, {"objective": self.objective})
+        best = search.min_time(self, progress)
+        details = solve_details(self.objective, self.attempts, best, t_start)
+        if best is None or not best.verified:
+            return report.unreached(self, best, details)
+        final = best
+        if self.objective != "min-time":
+            final = search.other_objective(self, best)
+            details = solve_details(self.objective, self.attempts, final, t_start,
+                                    min_time=best)
+            if not final.verified:
+                return report.objective_failed(self, best, final, details)
+        return report.succeeded(self, best, final, details)
+
+
+def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
+                        transcription: Optional[JerkTranscription] = None,
+                        seed: Optional[Seed] = None, restart: Optional[Restart] = None):
+    """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
+
+    Parameters
+    ----------
+    robot : Robot
+    spec : planner.files.schema.PointToPointSpec
+        ``start``, ``targets``, ``end`` (default ``start``), ``objective``.
+    rate : float
+        Verification rate, Hz (the export rate).
+    progress : bool
+        Show a progress bar over the initial guesses.
+    transcription : JerkTranscription, optional
+        Replaces the default transcription.
+    seed : planner.motions.seed.Seed, optional
+        A neighbouring min-time motion to start from (``Result.seed``).
+    restart : planner.motions.seed.Restart, optional
+        An earlier plan's final solve of the same stops (``Result.restart``).
+
+    Returns
+    -------
+    planner.solve.Result
+        ``trajectory`` is a :class:`planner.optimize.transcription.JerkTrajectory`
+        (exact p, v, a, j at any t); ``details`` holds the leg durations
+        (``durations_s``), the solve time and IPOPT iterations (total and of
+        the final solve) and every solve tried.
+    """
+    problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
+                                  rate, transcription, seed=seed, restart=restart)
+    return problem.solve(progress)

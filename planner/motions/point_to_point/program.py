@@ -1,0 +1,162 @@
+"""The program of a point-to-point plan: the transcription with its stops fixed.
+
+Owns what a solve is a solve of: the transcribed program with the boundary
+conditions of the stops (:func:`build_program`, :func:`fix_stops`), its
+objective (:func:`set_objective`), the programs kept for reuse
+(:func:`cached_program`), the constraint groups of a start's first program
+(:func:`screen_groups`) and a transcription's grid (:func:`grid`).  The
+functions that take ``problem`` read its robot, stops and settings (a
+:class:`~planner.motions.point_to_point.PointToPointProblem`).
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from ...feasibility.constraints import CONSTRAINTS, limit
+from ...feasibility.verify import margins
+from ...optimize.transcription import BASE_GROUPS, GROUPS, JerkTranscription
+from ...optimize.transcription.cache import cached, fingerprint
+
+
+def build_program(problem, transcription: JerkTranscription, stops=None):
+    """The transcribed program with the boundary conditions fixed.
+
+    Rest (v = a = 0) at the first and last node, p = stop and v = 0 at
+    every leg joint; the accelerations at the targets are free (and at
+    the last node of a mirrored plan, its target).
+
+    Parameters
+    ----------
+    problem : PointToPointProblem
+    transcription : JerkTranscription
+    stops : array_like, shape (legs + 1, 3), optional
+        Default: the problem's ``plan_stops``, m.
+
+    Returns
+    -------
+    planner.optimize.transcription.JerkProgram
+    """
+    prog = transcription.transcribe(problem.robot, problem.legs)
+    fix_stops(prog, problem.plan_stops if stops is None else stops, not problem.mirrored)
+    return prog
+
+
+def fix_stops(prog, stops, rest_end: bool = True):
+    """Fix the stop positions (m, shape (legs + 1, 3)) and the velocities,
+    the acceleration at the start, and at the last stop when
+    ``rest_end`` (else free it there)."""
+    for i, p in enumerate(stops):
+        node = prog.node(i)
+        prog.fix(node, "p", p)
+        prog.fix(node, "v", 0.0)
+    prog.fix(0, "a", 0.0)
+    if rest_end:
+        prog.fix(prog.node(len(stops) - 1), "a", 0.0)
+    else:
+        prog.free(prog.node(len(stops) - 1), "a")
+
+
+def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, stops=None):
+    """A program for ``tr`` with the objective ``kind``, reused when one of
+    the same structure was built before (for this robot and leg count, in
+    this process): its bounds are retuned and the stops fixed anew, its
+    IPOPT solvers kept.
+
+    Parameters
+    ----------
+    problem : PointToPointProblem
+    tr : JerkTranscription
+    kind : str
+        ``"min-time"``, ``"min-jerk"`` or ``"max-margin"``.
+    total_time : float, optional
+        The fixed total time of the other objectives, s.
+    stops : array_like, shape (legs + 1, 3), optional
+        Default: the problem's ``plan_stops``, m.
+
+    Returns
+    -------
+    planner.optimize.transcription.JerkProgram
+    """
+    key = (fingerprint(problem.robot), problem.legs, problem.mirrored, tr.structure(), kind,
+           problem.jerk_weight)
+    stops = problem.plan_stops if stops is None else stops
+
+    def build():
+        prog = build_program(problem, tr, stops)
+        set_objective(prog, kind, problem.jerk_weight, total_time)
+        return prog
+
+    def reuse(prog):
+        prog.retune(tr)
+        fix_stops(prog, stops, not problem.mirrored)
+        if kind != "min-time":
+            prog.set_bounds(prog.total_time_handle, total_time, total_time)
+
+    return cached(key, build, reuse)
+
+
+def set_objective(prog, kind: str, jerk_weight: float, total_time: Optional[float] = None):
+    """Objective of ``kind`` on a program (fixed total time ``total_time``, s,
+    for the min-jerk and max-margin objectives; ``jerk_weight``, s^6/m^2, of
+    the jerk regularisation)."""
+    if kind == "min-time":
+        prog.minimize(prog.total_time() + jerk_weight * prog.jerk_energy())
+        return
+    prog.total_time_handle = prog.subject_to(prog.total_time(), total_time, total_time,
+                                             "total time")
+    if kind == "min-jerk":
+        prog.minimize(prog.jerk_energy())
+    else:
+        margin = prog.add_variable("margin", 1, init=0.0)
+        prog.subject_to(prog.tension_margins() - margin, 0.0, np.inf, "tension margin")
+        prog.minimize(-margin + jerk_weight * prog.jerk_energy())
+
+
+def screen_groups(robot, rate: float, trajectory) -> tuple:
+    """The constraint groups of the first program: ``BASE_GROUPS`` and
+    each other group that the guess brings near its limit.
+
+    The winch jerk and the quadric Sigma enter within half of their
+    limits.  The cable lengths enter when the guess comes within
+    max(0.5 m, 20 % of the range) of rho_max, or when rho_min exceeds the
+    singularity margin (rho_k >= h always, as the A* lie on Pi, so the
+    plane rows imply rho >= rho_min otherwise).  The verifier adds any
+    group that the motion then violates.
+
+    Parameters
+    ----------
+    robot : Robot
+    rate : float
+        Verification rate, Hz (the guess is sampled at min(rate, 200 Hz)).
+    trajectory : Trajectory
+        The guess.
+
+    Returns
+    -------
+    tuple of str
+        Groups of ``GROUPS``, in its order.
+    """
+    s = trajectory.sample(min(rate, 200.0))
+    rows = margins(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
+    groups = set(BASE_GROUPS)
+    limits = {"winch_jerk": CONSTRAINTS["winch_jerk"].limit(robot),
+              "constraint_singularity": 1.0}
+    for name, top in limits.items():
+        if name in rows and top and rows[name].min() < 0.5 * top:
+            groups.add(name)
+    lengths = limit(robot, "cable_length")
+    if lengths is not None:
+        lo, hi = lengths
+        if lo > limit(robot, "singularity_plane") or \
+                hi - robot.cable_lengths(s.p).max() < max(0.5, 0.2 * (hi - lo)):
+            groups.add("cable_length")
+    return tuple(g for g in GROUPS if g in groups)
+
+
+def grid(tr: JerkTranscription) -> tuple:
+    """The grid of a transcription: intervals per leg, check points per
+    interval, the groups also checked half-way."""
+    return tr.nodes_per_segment, tr.samples_per_interval, tuple(tr.fine_groups)

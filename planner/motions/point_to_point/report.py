@@ -1,0 +1,105 @@
+"""What a point-to-point plan returns: the whole motion and the :class:`Result`.
+
+Owns the motion of an attempt as the plan returns it (a mirrored plan's
+half swing joined to its reverse: :func:`whole`, :func:`motion`), the
+:class:`~planner.motions.seed.Seed` and :class:`~planner.motions.seed.Restart`
+a success hands on, and the three outcomes of a plan: no verified min-time
+motion (:func:`unreached`), a min-jerk or max-margin motion that fails
+(:func:`objective_failed`), and a success (:func:`succeeded`) with its
+one-line message.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...feasibility.result import Result
+from ...optimize.transcription import Multipliers
+from ..attempts import failure, why
+from ..seed import Restart, Seed
+
+
+def whole(problem, trajectory):
+    """The whole motion of a program's trajectory: a mirrored plan's half
+    swing joined to its reverse (:meth:`JerkTrajectory.and_back`), which
+    is what the verifier checks and the plan returns."""
+    return trajectory.and_back() if problem.mirrored else trajectory
+
+
+def motion(problem, attempt) -> tuple:
+    """The whole motion of an attempt (:func:`whole`), its ``stop_times``
+    set at the targets (the joints of the legs), and its leg durations, s
+    (each of a mirrored plan's half swing twice)."""
+    out = whole(problem, attempt.program.trajectory(attempt.solution))
+    durations = np.tile(attempt.solution.durations, 2 if problem.mirrored else 1)
+    out.stop_times = np.cumsum(durations)[:-1]
+    return out, durations
+
+
+def trajectory_or_none(problem, attempt):
+    """The whole motion of an attempt, or None when its solution makes none."""
+    try:
+        return whole(problem, attempt.program.trajectory(attempt.solution))
+    except ValueError:
+        return None
+
+
+def seed_of(problem, attempt) -> Seed:
+    """The min-time motion of a verified attempt as a :class:`Seed` of the
+    whole motion (both legs of a mirrored plan)."""
+    out, durations = motion(problem, attempt)
+    sol = attempt.solution
+    return Seed(problem.stops, durations, out.states, out.jerks,
+                attempt.transcription.constraints, attempt.transcription.fine_groups,
+                Multipliers(sol.lam_g, sol.lam_x), attempt.program.segments)
+
+
+def unreached(problem, best, details: dict) -> Result:
+    """The failure of a plan with no verified min-time motion: the closest
+    attempt ``best`` (or None) as its trajectory and report."""
+    return Result(False, None if best is None else trajectory_or_none(problem, best),
+                  None if best is None else best.report,
+                  failure(problem.attempts, len(problem.targets), best), details)
+
+
+def objective_failed(problem, best, second, details: dict) -> Result:
+    """The failure of the min-jerk or max-margin attempt ``second`` started
+    from the verified min-time attempt ``best``."""
+    target = problem.time_factor * best.duration
+    return Result(False, trajectory_or_none(problem, second), second.report,
+                  f"the {problem.objective} motion at {target:.3f} s "
+                  f"({problem.time_factor:g} x the min-time {best.duration:.3f} s) "
+                  "failed: " + why(second), details)
+
+
+def succeeded(problem, best, final, details: dict) -> Result:
+    """The success of a plan: the verified attempt ``final`` of the
+    objective, ``best`` the verified min-time one (the same for min-time).
+
+    Parameters
+    ----------
+    problem : PointToPointProblem
+    best, final : planner.motions.attempts.Attempt
+    details : dict
+        The result's ``details`` (updated in place for a mirrored plan).
+
+    Returns
+    -------
+    planner.solve.Result
+        With the seed and restart of ``best``.
+    """
+    (traj, durations), rep = motion(problem, final), final.report
+    if problem.mirrored:
+        details.update(mirrored=True, durations_s=durations.tolist(),
+                       duration_s=traj.duration)
+    tension = rep["tension"]
+    message = (f"point-to-point, {problem.objective}: {len(problem.targets)} target(s) "
+               f"reached with zero velocity, duration {traj.duration:.3f} s (legs "
+               + ", ".join(f"{d:.3f}" for d in durations)
+               + f" s), verified at {problem.rate:g} Hz; smallest tension margin "
+               f"{tension.margin:.3g} N at {tension.where}, t = {tension.time:.3f} s")
+    if problem.objective != "min-time":
+        message += (f"; total time fixed at {problem.time_factor:g} x the min-time "
+                    f"{best.duration:.3f} s")
+    return Result(True, traj, rep, message, details, seed=seed_of(problem, best),
+                  restart=Restart(problem.plan_stops, best.transcription, best.solution))

@@ -1,0 +1,77 @@
+"""The order of the solves of a point-to-point plan.
+
+Owns the search: min-time over the starts in turn -- an earlier plan's
+restart, a seed, the pendulum swings of ``HALF_SWINGS`` half-periods, the
+continuation -- until one gives a verified motion or the iteration budget
+is spent (:func:`min_time`), then the min-jerk or max-margin motion from
+the min-time one stretched in time (:func:`other_objective`).
+"""
+
+from __future__ import annotations
+
+from ..attempts import closest
+from ..swings import stretched, swing_guess
+from .program import cached_program
+from .seeding import coarse_start, continuation, from_restart, from_seed
+from .settings import HALF_SWINGS
+from .solving import spent, verified
+
+
+def min_time(problem, progress: bool):
+    """The first verified min-time attempt over the starts, else the best one
+    (:func:`~planner.motions.attempts.closest`; None without any).
+
+    Parameters
+    ----------
+    problem : PointToPointProblem
+    progress : bool
+        Show a progress bar over the starts.
+
+    Returns
+    -------
+    planner.motions.attempts.Attempt or None
+    """
+    tr0 = problem.transcription
+    starts = [("swing" if k == 1 else f"{k - 1} back-swing(s)", k) for k in HALF_SWINGS]
+    starts.append(("continuation", None))
+    if progress:
+        from tqdm import tqdm
+        starts = tqdm(starts, desc="point-to-point starts", unit="start", leave=False)
+    if problem.restart is not None and problem.restart.fits(problem.plan_stops):
+        attempt = from_restart(problem, problem.restart)
+        if attempt.verified:
+            return attempt
+    if problem.seed is not None:
+        attempt = from_seed(problem, problem.seed.moved(problem.stops))
+        if attempt is not None and attempt.verified:
+            return attempt
+    for label, k in starts:
+        if spent(problem):
+            break
+        if k is not None:
+            guess, legs = swing_guess(problem.robot, problem.plan_stops, k,
+                                      not problem.mirrored)
+            tr = tr0.with_options(constraints=problem.screen(guess))
+            z0, options, multipliers = coarse_start(problem, tr, guess, legs, label)
+            attempt = verified(problem, tr, z0, "min-time", None, label, warm=multipliers,
+                               options=options)
+        else:
+            attempt = continuation(problem, tr0)
+        if attempt is not None and attempt.verified:
+            return attempt
+    return closest(problem.robot, problem.attempts)
+
+
+def other_objective(problem, best):
+    """The min-jerk or max-margin attempt at ``problem.time_factor`` times the
+    duration of the verified min-time attempt ``best``, started from its
+    motion stretched in time on its transcription (the split between the
+    legs free)."""
+    target = problem.time_factor * best.duration
+    sol = best.solution
+    guess = stretched(best.program.trajectory(sol), problem.time_factor)
+    tr = best.transcription
+    prog = cached_program(problem, tr, problem.objective, target)
+    z0 = prog.guess_from(guess, sol.durations * problem.time_factor,
+                         **({"margin": 0.0} if problem.objective == "max-margin" else {}))
+    return verified(problem, tr, z0, problem.objective, target, problem.objective)

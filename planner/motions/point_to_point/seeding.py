@@ -1,0 +1,157 @@
+"""Where the solves of a point-to-point plan start: warm starts, seeds,
+restarts and the continuation.
+
+Owns how a start's first solve begins: a guess solved on a coarse grid
+first (:func:`coarse_start`), a neighbouring motion carried onto the stops
+(:func:`from_seed`), an earlier plan's final solve of the same stops
+(:func:`from_restart`), and the targets pulled towards the start and pushed
+back out (:func:`continuation`).  Each runs its verified solves with
+:func:`~planner.motions.point_to_point.solving.verified`.
+"""
+
+from __future__ import annotations
+
+from ...optimize.transcription import GROUPS, JerkTrajectory, node_times
+from ..swings import swing_guess
+from .program import cached_program
+from .settings import COARSE_NODES_PER_SEGMENT, CONTINUATION, RESTART_ITERATIONS, \
+    WARM_NEAR_OPTIMUM
+from .solving import attempt_of, ipopt_options, spent, verified
+
+
+def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
+    """How a start's first solve on the grid of ``tr`` begins: (scaled z0,
+    IPOPT options, multipliers or None).
+
+    The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
+    intervals per leg, each iteration about a third of the cost), and the
+    fine program starts from that motion and its multipliers
+    (:meth:`planner.optimize.transcription.JerkProgram.resample`), with
+    ``NEAR_OPTIMUM_OPTIONS``; if the coarse solve fails, or the grid is
+    not much finer, from the guess itself with IPOPT's defaults (None
+    instead when the coarse solve fails and not ``fallback``).
+
+    Parameters
+    ----------
+    problem : PointToPointProblem
+    tr : JerkTranscription
+        The fine transcription.
+    guess : Trajectory
+        The start's motion.
+    legs : array_like
+        Its leg durations, s.
+    label : str
+        The start's name in the attempts (``"<label> (coarse)"``).
+    fallback : bool
+        Start from the guess when the coarse solve fails.
+
+    Returns
+    -------
+    tuple or None
+    """
+    prog = cached_program(problem, tr, "min-time")
+    if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT:
+        return prog.guess_from(guess, legs), None, None
+    coarse_tr = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT, fine_groups=())
+    coarse = cached_program(problem, coarse_tr, "min-time")
+    sol = coarse.solve(coarse.guess_from(guess, legs), options=ipopt_options(problem))
+    problem.attempts.append(attempt_of(f"{label} (coarse)", sol, coarse, coarse_tr,
+                                       intermediate=True))
+    if not sol.success:
+        return (prog.guess_from(guess, legs), None, None) if fallback else None
+    z0, multipliers = prog.resample(coarse, sol)
+    return z0, WARM_NEAR_OPTIMUM, multipliers
+
+
+def from_seed(problem, seed):
+    """The start from a seed carried onto the stops (None without one):
+    solved on the seed's grid, with its constraint groups (and those
+    checked half-way) and those the motion brings near their limits
+    (:meth:`~planner.motions.point_to_point.PointToPointProblem.screen`).
+
+    When the program is the one the seed's multipliers belong to (no
+    group added), the solve starts from the carried motion and those
+    multipliers; else from a coarse solve first (:func:`coarse_start`), and
+    not at all when that fails (None).  On seeded chains out along seven
+    rays from the start of ``problems/p2p_single_sec7.yaml`` (140 points)
+    the first saves the coarse solves for about as many fine iterations:
+    74.6 s of CPU instead of 101.1 s, the same durations to 1e-4 at 136
+    points, two shorter and two longer by up to 1.6 % (other local optima).
+    """
+    if seed is None:
+        return None
+    if problem.mirrored:
+        seed = seed.leading(1)
+    n = seed.nodes_per_segment
+    guess = JerkTrajectory(node_times(seed.durations, n), seed.states, seed.jerks)
+    groups = set(seed.constraints) | set(problem.screen(guess))
+    tr = problem.transcription.with_options(
+        nodes_per_segment=n, constraints=tuple(g for g in GROUPS if g in groups),
+        fine_groups=tuple(g for g in seed.fine_groups if g in groups))
+    prog = cached_program(problem, tr, "min-time")
+    warm = seed.multipliers
+    if warm is not None and groups == set(seed.constraints) \
+            and seed.solved_legs == prog.segments \
+            and (len(warm.lam_g), len(warm.lam_x)) == (prog.constraint_count(),
+                                                       prog.variable_count()):
+        z0, options = prog.guess_from(guess, seed.durations), WARM_NEAR_OPTIMUM
+    else:
+        # a seed whose coarse solve fails is not refined on the fine grid:
+        # the cold starts follow (on p2p_general, re-planned with tau_min
+        # raised by 2.2 N, that fine solve ran 400 iterations, 70 s, and
+        # failed too)
+        start = coarse_start(problem, tr, guess, seed.durations, "seed", fallback=False)
+        if start is None:
+            return None
+        z0, options, warm = start
+    return verified(problem, tr, z0, "min-time", None, "seed", warm=warm, options=options)
+
+
+def from_restart(problem, restart):
+    """The start from an earlier plan's final solve of the same stops: from
+    its solution with its multipliers, on its grid with its groups (and
+    those checked half-way) and this problem's back-offs, with no coarse
+    solve (at most ``RESTART_ITERATIONS`` iterations in its first solve).
+
+    It lands where a start from the plan's :class:`Seed` lands (the
+    re-plan before).  Against a seed without multipliers (which starts
+    from a coarse solve) it took fewer iterations: on the 28-point seeded
+    chain of ``problems/p2p_single_sec7.yaml`` the 12 points that needed
+    a smoothing re-plan took 1242 IPOPT iterations instead of 1631, with
+    the same durations to 2e-5 relative; a seed that carries its
+    multipliers now starts the same way (as many iterations on the swing
+    to 0.5 m in ``tests/test_seed.py``).  Keeping the plan's raised
+    back-offs too (fewer refinement rounds: 1007 iterations) moved the
+    durations by up to 1 % (a shorter or a longer local optimum).
+    """
+    last = restart.transcription
+    tr = problem.transcription.with_options(nodes_per_segment=last.nodes_per_segment,
+                                            constraints=last.constraints,
+                                            fine_groups=last.fine_groups)
+    sol = restart.solution
+    return verified(problem, tr, sol.z, "min-time", None, "restart", warm=sol,
+                    options=dict(WARM_NEAR_OPTIMUM, **{"ipopt.max_iter": RESTART_ITERATIONS}))
+
+
+def continuation(problem, tr0):
+    """Targets pulled towards the start, then pushed back out (warm starts):
+    the last attempt, or the first that fails to converge."""
+    guess, _ = swing_guess(problem.robot, problem.plan_stops, 1, not problem.mirrored)
+    tr = tr0.with_options(constraints=problem.screen(guess))
+    z0, attempt = None, None
+    for lam in CONTINUATION:
+        if attempt is not None and spent(problem):
+            return attempt
+        stops = problem.plan_stops.copy()
+        pulled = problem.start + lam * (problem.targets - problem.start)
+        stops[1:1 + len(problem.targets)] = pulled
+        if z0 is None:
+            g, lg = swing_guess(problem.robot, stops, 1, not problem.mirrored)
+            z0 = cached_program(problem, tr, "min-time", None, stops).guess_from(g, lg)
+        last = lam == CONTINUATION[-1]
+        attempt = verified(problem, tr, z0, "min-time", None, f"continuation {lam:g}",
+                           None if last else stops)
+        if not attempt.success:
+            return attempt
+        z0 = attempt.solution.z
+    return attempt

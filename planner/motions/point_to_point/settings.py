@@ -1,0 +1,81 @@
+"""The settings of the point-to-point planner: grids, IPOPT options, weights,
+the order of the starts, and the default transcription.
+
+Every other module of :mod:`planner.motions.point_to_point` reads its
+numbers from here; the names stay importable from the package.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...feasibility.constraints import CONSTRAINTS, POSITION_ONLY
+from ...optimize.transcription import WARM_OPTIONS, JerkTranscription
+from ...robot.winch import motor_scale
+
+#: Intervals per leg of the default transcription.
+NODES_PER_SEGMENT = 40
+#: Intervals per leg of the coarse first solve of each start.
+COARSE_NODES_PER_SEGMENT = 12
+#: IPOPT options of the solves that start near an optimum (the fine solve
+#: from the coarse motion, a refinement's re-solve): from there IPOPT's
+#: default (a switch to monotone mode when the barrier parameter's free mode
+#: stalls) takes up to twice the iterations.
+NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
+#: ... and with multipliers given (from the coarse solve, the last solve or
+#: a seed).  The slacks of the inequality rows start at least 1e-2 inside
+#: their bounds (the variables and multipliers at 1e-8, as
+#: :data:`planner.optimize.transcription.WARM_OPTIONS`): a carried seed violates
+#: some rows, and slacks pushed against their bounds cut IPOPT's steps short
+#: for tens of iterations.  On seeded chains out along seven rays from the
+#: start of ``problems/p2p_single_sec7.yaml`` (140 points) IPOPT took 3966
+#: iterations instead of 4764 and the plans 54.1 s of CPU instead of 61.8 s,
+#: the same durations to 1e-5 relative.
+WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
+                         **{"ipopt.warm_start_slack_bound_push": 1e-2,
+                            "ipopt.warm_start_slack_bound_frac": 1e-2})
+#: IPOPT iterations of a restart's first solve
+#: (:func:`planner.motions.point_to_point.seeding.from_restart`):
+#: the restarts of the examples' smoothing re-plans that converged took 5 to
+#: 13; those that did not ran to 200 or 400 (24 s on p2p_general) before the
+#: cold starts.
+RESTART_ITERATIONS = 100
+#: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
+JERK_WEIGHT = 1e-8
+#: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.
+TIME_FACTOR = 1.2
+#: Half-swings per leg of the pendulum guesses, tried in this order.
+HALF_SWINGS = (1, 2, 3)
+#: Target fractions of the continuation.
+CONTINUATION = (0.5, 0.75, 1.0)
+
+#: Constraints that depend on the position only (checked at each target first).
+POSITION_CONSTRAINTS = POSITION_ONLY
+
+
+def default_transcription(robot) -> JerkTranscription:
+    """The transcription the planner uses unless told otherwise.
+
+    ``NODES_PER_SEGMENT`` intervals per leg, path constraints at the nodes
+    with a 0.1 N tension back-off (raised when the verifier finds a dip
+    between nodes), and, when the winch has a jerk limit, a bound on each
+    Cartesian jerk component of max_jerk / (2 sqrt(3) motor_scale), m/s^3:
+    the e.j part of the cable jerk then uses at most half of the motor's
+    jerk limit, so the costly winch-jerk rows rarely need to enter the
+    program.
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    JerkTranscription
+    """
+    w = robot.winch
+    jl = None
+    max_jerk = CONSTRAINTS["winch_jerk"].limit(robot)
+    if max_jerk is not None:
+        jl = 0.5 * max_jerk / (motor_scale(w) * np.sqrt(3.0))
+    return JerkTranscription(nodes_per_segment=NODES_PER_SEGMENT, samples_per_interval=1,
+                             tension_backoff=0.1, jerk_limit=jl)

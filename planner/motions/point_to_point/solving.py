@@ -1,0 +1,90 @@
+"""The verified solves of a point-to-point plan and their iteration budget.
+
+Owns one start's solve-verify-refine loop (:func:`verified`, on
+:func:`planner.optimize.transcription.refine.solve_refined` with the
+:data:`~planner.optimize.transcription.refine.POINT_TO_POINT` preset), the
+record of each solve as an :class:`~planner.motions.attempts.Attempt`
+(:func:`attempt_of`, appended to ``problem.attempts``), the IPOPT options of
+one solve (:func:`ipopt_options`) and the budget that ends the search
+(:func:`spent`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...feasibility.result import check
+from ...optimize.transcription.refine import POINT_TO_POINT, solve_refined
+from ..attempts import Attempt
+from .program import cached_program, grid
+from .report import whole
+from .settings import NEAR_OPTIMUM_OPTIONS, WARM_NEAR_OPTIMUM
+
+
+def attempt_of(label: str, sol, prog, tr, report=None, verified: bool = False,
+               intermediate: bool = False) -> Attempt:
+    """The :class:`Attempt` of one solve ``sol`` of ``prog`` (transcription
+    ``tr``), with its verifier ``report`` when it has one."""
+    return Attempt(label, sol.success, verified, sol.status, sol.iterations, sol.solve_time,
+                   sol.max_violation, float(np.sum(sol.durations)), sol, prog, report,
+                   intermediate=intermediate, transcription=tr)
+
+
+def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, options=None):
+    """Solve, verify, refine (:data:`~planner.optimize.transcription.refine.POINT_TO_POINT`):
+    the last :class:`Attempt`.
+
+    ``options`` are IPOPT options of the first solve (the re-solves use
+    ``NEAR_OPTIMUM_OPTIONS``).  ``stops`` other than the problem's (a
+    continuation step) are solved once, without verification rounds.  A
+    start whose first solve lands on a motion another start already
+    refined (same duration to 1e-6 s, same transcription) returns that
+    outcome instead of repeating it (``problem.outcomes``).
+    """
+    first = []                                       # the first solve's key
+
+    def solve(tr, last):
+        """One round on ``tr`` from the last attempt: (attempt, report to refine on)."""
+        nonlocal z0, warm
+        prog = cached_program(problem, tr, kind, total_time, stops)
+        if last is not None and grid(tr) != grid(last.transcription):
+            z0, warm = prog.resample(last.program, last.solution)   # a new grid
+        elif last is not None:
+            z0, warm = last.solution.z, last.solution
+        same = warm is not None and prog.constraint_count() == len(warm.lam_g)
+        if last is not None and spent(problem):
+            return None, None                        # out of budget: keep the last one
+        if last is None:
+            ipopt = options
+        else:                                        # from the last solution
+            ipopt = WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS
+        sol = prog.solve(z0, warm=warm if same else None, options=ipopt_options(problem, ipopt))
+        report = check(problem.robot, whole(problem, prog.trajectory(sol)), problem.rate)
+        attempt = attempt_of(label, sol, prog, tr, report, bool(sol.success and report.feasible),
+                             intermediate=stops is not None)
+        problem.attempts.append(attempt)
+        if not sol.success or attempt.verified or stops is not None:
+            return attempt, None
+        if not first:
+            first.append((kind, round(attempt.duration, 6), tr))
+            if first[0] in problem.outcomes:
+                return problem.outcomes[first[0]], None
+        return attempt, report
+
+    attempt = solve_refined(solve, tr, problem.robot, POINT_TO_POINT, problem.refinements + 1)
+    if first:
+        problem.outcomes[first[0]] = attempt
+    return attempt
+
+
+def ipopt_options(problem, options=None) -> dict:
+    """IPOPT options of one solve: ``options`` and the iteration limit
+    (``problem.max_iter``, or the lower one ``options`` asks for)."""
+    out = dict(options or {})
+    out["ipopt.max_iter"] = min(problem.max_iter, out.get("ipopt.max_iter", problem.max_iter))
+    return out
+
+
+def spent(problem) -> bool:
+    """True when the solves so far used up ``problem.iteration_budget``."""
+    return sum(max(a.iterations, 0) for a in problem.attempts) >= problem.iteration_budget
