@@ -1,27 +1,40 @@
 """The constraint catalogue: one record per constraint that the verifier checks.
 
-Every other module reads a constraint's name, unit, limit and typical sizes
-here: the verifier (:mod:`planner.feasibility.verify`), the transcription's rows and
-back-offs (:mod:`planner.optimize.transcription`), the TOPP-RA rows
-(:mod:`planner.motions.path`), the planners' refinement and ranking of
-violations, and the plots.  Adding a constraint starts with a record here.
+A record is the one definition of its constraint: its name, unit, limit,
+the bounds its quantity must keep under a back-off, the margin formula that
+follows from them, its scales and its description.  Every other module
+derives what it needs from it: the verifier's margins
+(:mod:`planner.feasibility.verify`, :meth:`Constraint.margin`), the
+transcription's rows and their bounds under the back-offs
+(:mod:`planner.optimize.transcription.rows`, :meth:`Constraint.bounds`), the
+TOPP-RA rows (:mod:`planner.motions.path.rows`), the planners' refinement and
+ranking of violations, and the plots.  Adding a constraint starts with a
+record here (docs/architecture.md, "Where to add").
 
-=========================  ======  ==========================================
-name                       unit    limit(robot)
-=========================  ======  ==========================================
-``tension``                N       ``robot.limits.tension`` (min, max)
-``tension_ratio``          -       (0, 1): sigma_k in [0, 1] (Eq. 16)
-``cable_length``           m       ``robot.limits.cable_length`` or None
-``singularity_plane``      m       ``robot.limits.singularity_margin``
-``constraint_singularity`` -       ``robot.limits.constraint_margin``
-``interference``           m       ``robot.limits.cable_clearance``
-``winch_speed``            rad/s   ``robot.winch.max_speed`` (at the motor)
-``winch_acceleration``     rad/s^2 ``robot.winch.max_acceleration``
-``winch_jerk``             rad/s^3 ``robot.winch.max_jerk``
-=========================  ======  ==========================================
+=========================  ======  ==========================================  =========
+name                       unit    margin                                      back-off
+=========================  ======  ==========================================  =========
+``tension``                N       min(tau_i - tau_min, tau_max - tau_i)        N
+``tension_ratio``          -       min(sigma_k, 1 - sigma_k)  (Eq. 16)          -
+``cable_length``           m       min(rho - rho_min, rho_max - rho)            m
+``singularity_plane``      m       h - singularity_margin, h = depth below Pi   m
+``constraint_singularity`` -       kappa - constraint_margin (Sec. 5)           -
+``interference``           m       segment distance - cable_clearance (Sec. 6)  m
+``winch_speed``            rad/s   max_speed - |motor speed|                    fraction
+``winch_acceleration``     rad/s^2 max_acceleration - |motor acceleration|      fraction
+``winch_jerk``             rad/s^3 max_jerk - |motor jerk|                      fraction
+=========================  ======  ==========================================  =========
 
-A constraint whose limit is None (no cable-length range, no winch or a
-winch without that limit) is not checked.
+Every margin is min(value - lo, hi - value) over the bounds (lo, hi) of
+:meth:`Constraint.bounds` at zero back-off, a side without a bound left out.
+A back-off moves both bounds inwards: by that much in the margin's unit, or
+for the winch rows by that fraction of the limit.  The limits are
+``robot.limits.tension`` (min, max), (0, 1) for sigma,
+``robot.limits.cable_length`` (or None), ``singularity_margin``,
+``constraint_margin``, ``cable_clearance`` and the winch's ``max_speed``,
+``max_acceleration`` and ``max_jerk`` at the motor.  A constraint whose
+limit is None (no cable-length range, no winch or a winch without that
+limit) is not checked.
 """
 
 from __future__ import annotations
@@ -62,6 +75,26 @@ def _fixed(value: float) -> Callable:
     return lambda robot: value
 
 
+def _tension_limit(robot) -> tuple:
+    return robot.limits.tension
+
+
+def _length_limit(robot):
+    return robot.limits.cable_length
+
+
+def _plane_limit(robot) -> float:
+    return robot.limits.singularity_margin
+
+
+def _kappa_limit(robot) -> float:
+    return robot.limits.constraint_margin
+
+
+def _clearance_limit(robot) -> float:
+    return robot.limits.cable_clearance
+
+
 def _tension_scale(robot) -> float:
     return max(robot.limits.tension[0], 1.0)
 
@@ -91,6 +124,29 @@ def _mg(robot):
 
 def _size_l(robot):
     return robot.scale, f"L = {robot.scale:.3g} m"
+
+
+def _two_sided(limit: Callable) -> Callable:
+    """Bounds (lo + b, hi - b) of a limit (lo, hi)."""
+    def bounds(robot, backoff: float = 0.0) -> tuple:
+        lo, hi = limit(robot)
+        return lo + backoff, hi - backoff
+    return bounds
+
+
+def _at_least(limit: Callable) -> Callable:
+    """Bounds (limit + b, None) of a one-sided limit."""
+    def bounds(robot, backoff: float = 0.0) -> tuple:
+        return limit(robot) + backoff, None
+    return bounds
+
+
+def _symmetric(limit: Callable) -> Callable:
+    """Bounds (-L (1 - b), L (1 - b)) of a limit L on |value|, b a fraction of L."""
+    def bounds(robot, backoff: float = 0.0) -> tuple:
+        hi = limit(robot) * (1.0 - backoff)
+        return -hi, hi
+    return bounds
 
 
 @dataclass(frozen=True)
@@ -128,9 +184,19 @@ class Constraint:
         kappa_min, a winch limit.
     position_only : bool
         Depends on the position only (no timing can fix a violation).
+    bounds : callable
+        ``bounds(robot, backoff=0.0) -> (lo, hi)``: the bounds the quantity
+        keeps, each a float or None (no bound on that side), moved inwards by
+        ``backoff`` (in the unit, or a fraction of the limit when
+        ``relative_backoff``).  Only for a robot where the limit is not None.
+    formula : str
+        The margin in words (the table above, the docs).
     backoff : str or None
         The :class:`planner.optimize.transcription.JerkTranscription` field that
         tightens its rows between check points (None: not a program row).
+    relative_backoff : bool
+        The back-off is a fraction of the limit (the winch rows), not a size
+        in the unit.
     order : int or None
         Derivative order of the winch rows (1 speed, 2 acceleration, 3 jerk).
     """
@@ -144,14 +210,45 @@ class Constraint:
     leg_scale: Callable
     near: Callable
     plot_scale: Callable
+    bounds: Callable
+    formula: str
     position_only: bool = False
     backoff: Optional[str] = None
+    relative_backoff: bool = False
     order: Optional[int] = None
 
     @property
     def labels(self) -> tuple:
         """The verifier's ``where`` label of each column."""
         return WHERE[self.where]
+
+    def margin(self, robot, value, high=None):
+        """The margin min(value - lo, hi - high) over :attr:`bounds` at zero
+        back-off, a side without a bound left out.
+
+        Parameters
+        ----------
+        robot : Robot
+            One on which the constraint :meth:`applies`.
+        value : ndarray
+            The constrained quantity, any shape, in :attr:`unit`.
+        high : ndarray, optional
+            The quantity held below ``hi`` when it differs from the one held
+            above ``lo`` (the greatest and least tensions over an uncertainty
+            set); ``value`` by default.
+
+        Returns
+        -------
+        ndarray, the shape of ``value``
+            In :attr:`unit`; NaN where the quantity is NaN.
+        """
+        lo, hi = self.bounds(robot)
+        high = value if high is None else high
+        if hi is None:
+            return value - lo
+        if lo is None:
+            return hi - high
+        return np.minimum(value - lo, hi - high)
 
     def applies(self, robot, velocity: bool = True, jerk: bool = True) -> bool:
         """Whether the verifier checks it on ``robot`` given samples with the
@@ -179,8 +276,11 @@ def _winch(name, order, unit):
         value = limit(robot)
         return float(value), f"limit {value:.3g} {pretty_unit(unit)}"
 
+    quantity = {1: "speed", 2: "acceleration", 3: "jerk"}[order]
     return Constraint(name, unit, name.replace("_", " "), "winches", limit, scale, scale,
-                      near, plot_scale, backoff="winch_backoff", order=order)
+                      near, plot_scale, _symmetric(limit),
+                      f"{field} - |motor {quantity}| (the command the winch plays)",
+                      backoff="winch_backoff", relative_backoff=True, order=order)
 
 
 def _length_plot_scale(robot):
@@ -200,23 +300,29 @@ def _kappa_plot_scale(robot):
 
 #: Every constraint, in the order of :class:`planner.feasibility.verify.Report`.
 CATALOGUE = (
-    Constraint("tension", "N", "tension", "cables", lambda r: r.limits.tension,
+    Constraint("tension", "N", "tension", "cables", _tension_limit,
                _tension_scale, _tension_scale, _tension_near, _tension_plot_scale,
+               _two_sided(_tension_limit), "min(tau_i - tau_min, tau_max - tau_i)",
                backoff="tension_backoff"),
     Constraint("tension_ratio", "-", "tension ratio", "pairs", _fixed((0.0, 1.0)),
-               _fixed(0.01), _fixed(0.01), _fixed(0.02), _fixed((0.5, "½ (σ in [0, 1])"))),
-    Constraint("cable_length", "m", "cable length", "pairs", lambda r: r.limits.cable_length,
+               _fixed(0.01), _fixed(0.01), _fixed(0.02), _fixed((0.5, "½ (σ in [0, 1])")),
+               _two_sided(_fixed((0.0, 1.0))), "min(sigma_k, 1 - sigma_k) (Eq. 16)"),
+    Constraint("cable_length", "m", "cable length", "pairs", _length_limit,
                _fixed(0.01), _fixed(0.01), _fixed(0.02), _length_plot_scale,
+               _two_sided(_length_limit), "min(rho - rho_min, rho_max - rho)",
                position_only=True, backoff="length_backoff"),
-    Constraint("singularity_plane", "m", "singularity plane", "plane",
-               lambda r: r.limits.singularity_margin, _fixed(0.01), _fixed(0.01), _fixed(0.02),
-               _size_l, position_only=True, backoff="length_backoff"),
+    Constraint("singularity_plane", "m", "singularity plane", "plane", _plane_limit,
+               _fixed(0.01), _fixed(0.01), _fixed(0.02), _size_l, _at_least(_plane_limit),
+               "h - singularity_margin, h the depth of P below plane Pi",
+               position_only=True, backoff="length_backoff"),
     Constraint("constraint_singularity", "-", "constraint singularity", "quadric",
-               lambda r: r.limits.constraint_margin, _fixed(0.01), _fixed(0.01), _fixed(0.02),
-               _kappa_plot_scale, position_only=True, backoff="kappa_backoff"),
-    Constraint("interference", "m", "interference", "cable pairs",
-               lambda r: r.limits.cable_clearance, _fixed(0.001), _fixed(0.01), _fixed(0.02),
-               _size_l, position_only=True),
+               _kappa_limit, _fixed(0.01), _fixed(0.01), _fixed(0.02),
+               _kappa_plot_scale, _at_least(_kappa_limit),
+               "kappa - constraint_margin (Sec. 5)", position_only=True,
+               backoff="kappa_backoff"),
+    Constraint("interference", "m", "interference", "cable pairs", _clearance_limit,
+               _fixed(0.001), _fixed(0.01), _fixed(0.02), _size_l, _at_least(_clearance_limit),
+               "segment distance - cable_clearance (Sec. 6)", position_only=True),
     _winch("winch_speed", 1, "rad/s"),
     _winch("winch_acceleration", 2, "rad/s^2"),
     _winch("winch_jerk", 3, "rad/s^3"),

@@ -2,21 +2,12 @@
 
 :func:`verify` checks sampled positions and accelerations against every
 constraint of the robot, whatever made the trajectory.  Each constraint is
-a margin that is >= 0 when satisfied, in the constraint's own unit:
-
-=========================  ==========================================  =====
-name                       margin                                      unit
-=========================  ==========================================  =====
-``tension``                min(tau_i - tau_min, tau_max - tau_i)        N
-``tension_ratio``          min(sigma_k, 1 - sigma_k)  (Eq. 16)          -
-``cable_length``           min(rho - rho_min, rho_max - rho)            m
-``singularity_plane``      h - singularity_margin, h = depth below Pi   m
-``constraint_singularity`` kappa - constraint_margin (Sec. 5)           -
-``interference``           segment distance - cable_clearance (Sec. 6)  m
-``winch_speed``            max_speed - |motor speed|  (if v given)      rad/s
-``winch_acceleration``     max_acceleration - |motor acc.| (if v given) rad/s2
-``winch_jerk``             max_jerk - |motor jerk|  (if v, jerk given)  rad/s3
-=========================  ==========================================  =====
+a margin that is >= 0 when satisfied, in the constraint's own unit, whose
+formula, bounds and limit are the constraint's record in the catalogue
+(:mod:`planner.feasibility.constraints`, :meth:`Constraint.margin`): e.g.
+``tension`` min(tau_i - tau_min, tau_max - tau_i) in N, ``winch_speed``
+max_speed - |motor speed| in rad/s (winch rows when ``v`` is given, the jerk
+row when the jerk is given too).
 
 The winch rows check the command the winch plays: the pair's length less
 its mean cable stretch (:mod:`planner.robot.elastic`), when the jerk is given
@@ -39,7 +30,7 @@ from typing import Optional
 
 import numpy as np
 
-from .constraints import CABLE_PAIRS, PAIR_COMBOS, checked, limit
+from .constraints import CABLE_PAIRS, CONSTRAINTS, PAIR_COMBOS, checked
 from ..robot.elastic import command
 from ..errors import REAL_KINDS, InputError
 from ..robot.kinetostatics import evaluate_rows
@@ -438,8 +429,8 @@ def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict
 
 
 def _winch_checks(robot, specs) -> list:
-    """The winch checks among ``specs``: (name, derivative order, motor limit)."""
-    return [(c.name, c.order, c.limit(robot)) for c in specs if c.order is not None]
+    """The winch checks among ``specs``: (name, derivative order)."""
+    return [(c.name, c.order) for c in specs if c.order is not None]
 
 
 def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
@@ -450,17 +441,16 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
     (:func:`planner.robot.elastic.command`; its second and third derivatives need
     the times ``t`` of at least two samples)."""
     st = evaluate_rows(robot, p, pdd)
-    t_lo, t_hi = limit(robot, "tension")
-    s_lo, s_hi = limit(robot, "tension_ratio")
-    out = {"tension": np.minimum(st.tension_low - t_lo, t_hi - st.tension_high),
-           "tension_ratio": np.minimum(st.sigma - s_lo, s_hi - st.sigma)}
-    lengths = limit(robot, "cable_length")
-    if lengths is not None:
-        lo, hi = lengths
-        out["cable_length"] = np.minimum(st.rho - lo, hi - st.rho)
-    out["singularity_plane"] = (st.h - limit(robot, "singularity_plane"))[None, :]
-    out["constraint_singularity"] = (st.kappa - limit(robot, "constraint_singularity"))[None, :]
-    out["interference"] = _segment_distances(robot, p, st.rho) - limit(robot, "interference")
+    spec = CONSTRAINTS
+    out = {"tension": spec["tension"].margin(robot, st.tension_low, st.tension_high),
+           "tension_ratio": spec["tension_ratio"].margin(robot, st.sigma)}
+    if spec["cable_length"].applies(robot):
+        out["cable_length"] = spec["cable_length"].margin(robot, st.rho)
+    out["singularity_plane"] = spec["singularity_plane"].margin(robot, st.h)[None, :]
+    out["constraint_singularity"] = spec["constraint_singularity"].margin(robot,
+                                                                         st.kappa)[None, :]
+    out["interference"] = spec["interference"].margin(robot,
+                                                      _segment_distances(robot, p, st.rho))
     if rates:
         scale = motor_scale(robot.winch)
         if jerk is not None and t is not None and len(t) >= 2:
@@ -468,6 +458,6 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
             derivs = (None, cmd["rate"], cmd["acceleration"], cmd["jerk"])
         else:
             derivs = cable_rates(robot, p, v, pdd, jerk)
-        for key, order, motor_limit in rates:
-            out[key] = motor_limit - scale * np.abs(derivs[order].T)
+        for key, order in rates:
+            out[key] = spec[key].margin(robot, scale * derivs[order].T)
     return out

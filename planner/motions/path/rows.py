@@ -128,14 +128,14 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
     delta = mu * robot.mass * robot.gravity / 3
     tension, speed, accel = (CONSTRAINTS[k] for k in
                              ("tension", "winch_speed", "winch_acceleration"))
-    t_lo, t_hi = tension.limit(robot)
+    t_lo, t_hi = tension.bounds(robot, delta)
     A, B, C, lo, hi = [], [], [], [], []
     for L, low, high in tension_sets(robot, p):
         A.append(np.einsum("nij,nj->ni", L, d1))
         B.append(np.einsum("nij,nj->ni", L, d2))
         C.append(np.einsum("nij,j->ni", L, -g))
-        lo.append(np.full(6, t_lo + delta if low else -np.inf))
-        hi.append(np.full(6, t_hi - delta if high else np.inf))
+        lo.append(np.full(6, t_lo if low else -np.inf))
+        hi.append(np.full(6, t_hi if high else np.inf))
     labels = [f"tension of cable {i + 1}" for i in range(6)] * len(A)
     units = [tension.unit] * len(labels)
     n = len(p)
@@ -150,7 +150,7 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
         if max_acceleration is not None:
             epp = np.einsum("nkc,nc->nk", e, d2)
             perp2 = np.einsum("nc,nc->n", d1, d1)[:, None] - ep ** 2
-            amax = max_acceleration * (1 - mu)
+            amax = accel.bounds(robot, mu)[1]
             A.append(-scale * ep)
             B.append(scale * (perp2 / rho - epp))
             C.append(np.zeros_like(ep))
@@ -159,7 +159,7 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
             labels += [f"acceleration of winch {nm}" for nm in PAIR_NAMES]
             units += [accel.unit] * 3
         if max_speed is not None:
-            vlim = max_speed * (1 - mu)
+            vlim = speed.bounds(robot, mu)[1]
             with np.errstate(divide="ignore"):
                 per = (vlim / (scale * np.abs(ep))) ** 2
             xarg = np.argmin(per, axis=1)

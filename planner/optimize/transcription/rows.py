@@ -10,7 +10,6 @@ import numpy as np
 
 from ...feasibility.constraints import CONSTRAINTS, WINCH_ROWS
 from ...robot.kinetostatics import symbolic
-from ...robot.robot import PAIR_NAMES
 from ...robot.winch import motor_scale, symbolic_rates
 
 if TYPE_CHECKING:
@@ -25,6 +24,10 @@ GROUPS = ("tension", "singularity_plane", "cable_length", "constraint_singularit
 #: and winch-jerk rows halves the solve time of a periodic circle and cuts a
 #: figure-eight's by five (benchmarks/periodic.py).
 BASE_GROUPS = ("tension", "singularity_plane", "winch_speed", "winch_acceleration")
+#: The position rows, in row order: constraint name -> its quantity in
+#: :func:`planner.robot.kinetostatics.symbolic` (kappa's row is kappa^2).
+POSITION_ROWS = {"singularity_plane": "h", "cable_length": "rho",
+                 "constraint_singularity": "kappa_sq"}
 
 
 class PathRows:
@@ -84,54 +87,13 @@ class PathRows:
             scale.extend([divisor] * expr.shape[0])
 
         if "tension" in want:
-            unc = robot.uncertainty
-            if unc is not None and (unc.mass or unc.com_offset):
-                # the least and greatest tensions over the uncertainty set
-                for i in range(6):
-                    self.tension_rows.append((len(self._rules) + i, 1.0, None))
-                add(kin["tension_low"], ("tension", "low"),
-                    [("tension", f"cable {i + 1}") for i in range(6)])
-                for i in range(6):
-                    self.tension_rows.append((len(self._rules) + i, None, 1.0))
-                add(kin["tension_high"], ("tension", "high"),
-                    [("tension", f"cable {i + 1}") for i in range(6)])
-            elif robot.special and not np.any(robot.com_offset):
-                # cables 2k, 2k+1 carry sigma tau_tot and (1 - sigma) tau_tot (Eq. 18)
-                sig = np.asarray(robot.sigma, dtype=float)
-                small, large = np.minimum(sig, 1 - sig), np.maximum(sig, 1 - sig)
-                for k in range(3):
-                    self.tension_rows.append((len(self._rules), 1.0, large[k] / small[k]))
-                    where = (f"cables {2 * k + 1}, {2 * k + 2}" if np.isclose(sig[k], 0.5)
-                             else f"cable {2 * k + 1 + int(sig[k] > 0.5)}")
-                    add(small[k] * kin["tau_tot"][k], ("tension", small[k] / large[k]),
-                        [("tension", where)])
-            else:
-                for i in range(6):
-                    self.tension_rows.append((len(self._rules) + i, 1.0, 1.0))
-                add(kin["tensions"], ("tension", 1.0),
-                    [("tension", f"cable {i + 1}") for i in range(6)])
-        if "singularity_plane" in want:
-            add(kin["h"], ("singularity_plane", None), [("singularity_plane", "plane Pi")])
-        if "cable_length" in want and CONSTRAINTS["cable_length"].limit(robot) is not None:
-            add(kin["rho"], ("cable_length", None),
-                [("cable_length", f"pair {k}") for k in PAIR_NAMES])
-        if "constraint_singularity" in want:
-            add(kin["kappa_sq"], ("constraint_singularity", None), [("constraint_singularity", "quadric Sigma")])
+            self._tension_rows(kin, add)
+        for name, key in POSITION_ROWS.items():
+            if name in want and CONSTRAINTS[name].applies(robot):
+                add(kin[key], (name, None), [(name, w) for w in CONSTRAINTS[name].labels])
         self.jerk, self.jerk_labels, self.jerk_scale = None, [], None
-        winch = robot.winch
-        if winch is not None:
-            c = motor_scale(winch)
-            rates = symbolic_rates(robot, p, v, a, j)
-            for row in WINCH_ROWS:
-                name, top = row.name, row.limit(robot)
-                if top is None or name not in want:
-                    continue
-                names = [(name, f"winch {k}") for k in PAIR_NAMES]
-                motor = c * rates["rho_" + "d" * row.order]
-                add(motor, (name, None), names, divisor=top)
-                if row.order == 3:
-                    self.jerk = ca.Function("path_jerk", [p, v, a, j], [motor / top])
-                    self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
+        if robot.winch is not None:
+            self._winch_rows((p, v, a, j), want, add)
         if not rows:
             rows.append(ca.SX.zeros(0, 1))
         every = ca.vertcat(*rows)
@@ -145,29 +107,79 @@ class PathRows:
         self.scale = np.array(scale, dtype=float)
         self.lower, self.upper, self.jerk_lower, self.jerk_upper = self.bounds(tr)
 
+    def _tension_rows(self, kin, add) -> None:
+        """The tension rows: the least and greatest over an uncertainty set
+        (six each), one per pair of a special layout (the smaller tension,
+        Eq. 18), else the six tensions; each noted in :attr:`tension_rows`."""
+        robot, cables = self.robot, [("tension", w) for w in CONSTRAINTS["tension"].labels]
+        unc = robot.uncertainty
+        if unc is not None and (unc.mass or unc.com_offset):
+            for key, side, weights in (("tension_low", "low", (1.0, None)),
+                                       ("tension_high", "high", (None, 1.0))):
+                self.tension_rows += [(len(self._rules) + i, *weights) for i in range(6)]
+                add(kin[key], ("tension", side), cables)
+        elif robot.special and not np.any(robot.com_offset):
+            # cables 2k, 2k+1 carry sigma tau_tot and (1 - sigma) tau_tot (Eq. 18)
+            sig = np.asarray(robot.sigma, dtype=float)
+            small, large = np.minimum(sig, 1 - sig), np.maximum(sig, 1 - sig)
+            for k in range(3):
+                self.tension_rows.append((len(self._rules), 1.0, large[k] / small[k]))
+                where = (f"cables {2 * k + 1}, {2 * k + 2}" if np.isclose(sig[k], 0.5)
+                         else f"cable {2 * k + 1 + int(sig[k] > 0.5)}")
+                add(small[k] * kin["tau_tot"][k], ("tension", small[k] / large[k]),
+                    [("tension", where)])
+        else:
+            self.tension_rows += [(len(self._rules) + i, 1.0, 1.0) for i in range(6)]
+            add(kin["tensions"], ("tension", 1.0), cables)
+
+    def _winch_rows(self, pvaj, want, add) -> None:
+        """The winch rows at the motor over their limits; the jerk rows also
+        as :attr:`jerk` (checked at interval ends)."""
+        import casadi as ca
+        robot = self.robot
+        c = motor_scale(robot.winch)
+        rates = symbolic_rates(robot, *pvaj)
+        for row in WINCH_ROWS:
+            name, top = row.name, row.limit(robot)
+            if top is None or name not in want:
+                continue
+            names = [(name, w) for w in row.labels]
+            motor = c * rates["rho_" + "d" * row.order]
+            add(motor, (name, None), names, divisor=top)
+            if row.order == 3:
+                self.jerk = ca.Function("path_jerk", list(pvaj), [motor / top])
+                self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
+
     def bounds(self, tr: JerkTranscription):
-        """(lower, upper, jerk_lower, jerk_upper) of the rows under the back-offs of ``tr``."""
+        """(lower, upper, jerk_lower, jerk_upper) of the rows under the back-offs
+        of ``tr``: each row's constraint's bounds
+        (:meth:`planner.feasibility.constraints.Constraint.bounds`) in the row's terms
+        (a tension row of one side or over its ratio, kappa squared, a winch
+        row over its limit)."""
         robot = self.robot
         lo, hi = np.empty(self.size), np.empty(self.size)
         for i, (kind, data) in enumerate(self._rules):
             row = CONSTRAINTS[kind]
-            b = getattr(tr, row.backoff)
-            if kind == "tension":
-                t_lo, t_hi = row.limit(robot)
-                lo[i] = -np.inf if data == "high" else t_lo + b
-                hi[i] = np.inf if data == "low" else (t_hi - b) * (1.0 if data == "high" else data)
-            elif kind == "singularity_plane":
-                lo[i], hi[i] = row.limit(robot) + b, np.inf
-            elif kind == "cable_length":
-                r_lo, r_hi = row.limit(robot)
-                lo[i] = r_lo + b
-                hi[i] = r_hi - b
-            elif kind == "constraint_singularity":
-                lo[i], hi[i] = (row.limit(robot) + b) ** 2, np.inf
-            else:                                        # a winch row, over its limit
-                hi[i] = 1.0 - b
-                lo[i] = -hi[i]
+            lo[i], hi[i] = _row_bounds(robot, row, getattr(tr, row.backoff), data)
         if self.jerk is None:
             return lo, hi, None, None
         keep = 1.0 - getattr(tr, CONSTRAINTS["winch_jerk"].backoff)
         return lo, hi, np.full(3, -keep), np.full(3, keep)
+
+
+def _row_bounds(robot, row, backoff: float, data) -> tuple:
+    """(lo, hi) of one row of constraint ``row`` under ``backoff``; ``data``
+    says what the row stands for: a tension row ``"low"`` (held above tau_min
+    only), ``"high"`` (below tau_max only) or the ratio of the upper bound
+    (the smaller of a special pair's tensions); kappa's row is kappa^2, and
+    a winch row is over its limit (its bounds +-(1 - b))."""
+    if row.relative_backoff:
+        hi = 1.0 - backoff
+        return -hi, hi
+    lo, hi = row.bounds(robot, backoff)
+    if row.name == "tension":
+        return (-np.inf if data == "high" else lo,
+                np.inf if data == "low" else hi * (1.0 if data == "high" else data))
+    if row.name == "constraint_singularity":
+        return lo ** 2, np.inf
+    return lo, np.inf if hi is None else hi
