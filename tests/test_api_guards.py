@@ -28,7 +28,7 @@ from planner.errors import real_array, real_number
 from planner.motions import transitions
 from planner.feasibility.result import check
 from planner.files.schema import VERIFY_RATE
-from planner.feasibility.trajectory import MAX_SAMPLE_COUNT
+from planner.files.bounds import MAX_SAMPLES
 
 ROOT = Path(__file__).resolve().parent.parent
 P2P = ROOT / "problems" / "p2p_single_sec7.yaml"
@@ -247,8 +247,8 @@ def test_verify_refuses_times_that_do_not_increase(robot, t):
 def test_sample_refuses_too_many_samples_before_making_them():
     def never(t):
         raise AssertionError("evaluated")
-    with pytest.raises(ValueError, match="more than 1e\\+07"):
-        Trajectory(MAX_SAMPLE_COUNT / 100, never).sample(100.0)
+    with pytest.raises(ValueError, match="more than 1e\\+06"):
+        Trajectory(MAX_SAMPLES / 100, never).sample(100.0)
     assert len(Trajectory(1.0, lambda t: (np.zeros((len(t), 3)),) * 4).sample(np.int64(7))) == 8
 
 

@@ -37,7 +37,7 @@ from planner import triangle_hexagon_layout, verify
 from planner.files import schema
 from planner.cli import main
 from planner.problem.problem import work_estimate
-from planner.feasibility.trajectory import MAX_SAMPLE_COUNT
+from planner.files.bounds import MAX_SAMPLES
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
@@ -436,7 +436,7 @@ def test_sample_makes_its_rows_or_says_why_not(duration, rate):
         value = float(rate) if real else None
     except OverflowError:
         value = math.inf
-    expect = real and math.isfinite(value) and value > 0 and duration * value < MAX_SAMPLE_COUNT
+    expect = real and math.isfinite(value) and value > 0 and duration * value < MAX_SAMPLES
     if expect and duration * value > 2e5:       # valid, but too slow to make here
         return
     try:

@@ -20,7 +20,7 @@ import numpy as np
 from ..files import schema
 from ..errors import InputError
 from ..plots.plan import plot_plan
-from .trajectory import Trajectory, sample_rate
+from .trajectory import Trajectory, check_rate, sample_rate
 from .verify import Report, verify
 
 
@@ -127,16 +127,6 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
     check_samples(trajectory.duration, fine)
     s = trajectory.sample(fine)
     return verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=commanded)
-
-
-def check_rate(rate: float) -> float:
-    """The rate :func:`check` samples at, Hz: m x ``rate``, m the smallest
-    integer that makes it >= :data:`~planner.files.schema.VERIFY_RATE` (:data:`~planner.files.schema.VERIFY_RATE` itself
-    for a rate so low that m passes 2^53: then one period of ``rate`` holds
-    the whole motion and there is no grid of rows to keep)."""
-    rate = sample_rate(rate)
-    m = schema.VERIFY_RATE / rate
-    return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else schema.VERIFY_RATE
 
 
 def check_samples(duration: float, rate: float) -> int:

@@ -18,14 +18,8 @@ from typing import Callable
 import numpy as np
 
 from ..errors import InputError, real_array, real_number
+from ..files import bounds
 from ..files.csvread import read_columns
-
-
-#: Most samples :meth:`Trajectory.sample` makes: 1e7 samples of
-#: :class:`Samples` are 1.04 GB (13 floats each), and evaluating them takes
-#: as much again in temporaries; past it, it refuses them instead of taking
-#: a workstation's memory (1e8 took the 23 GB of the test machine).
-MAX_SAMPLE_COUNT = 1e7
 
 
 def sample_rate(rate) -> float:
@@ -45,6 +39,19 @@ def sample_rate(rate) -> float:
         raise ValueError(f"rate must be a positive finite number of samples per second (Hz) "
                          f"whose sample period 1 / rate is finite, got {rate}")
     return rate
+
+
+def check_rate(rate: float) -> float:
+    """The rate :func:`planner.feasibility.result.check` samples at, Hz: m x
+    ``rate``, m the smallest integer that makes it >=
+    :data:`~planner.files.bounds.VERIFY_RATE` (``VERIFY_RATE`` itself for a
+    rate so low that m passes 2^53: then one period of ``rate`` holds the
+    whole motion and there is no grid of rows to keep).  The work estimate
+    of a problem file (:func:`planner.problem.problem.work_estimate`) uses
+    it too."""
+    rate = sample_rate(rate)
+    m = bounds.VERIFY_RATE / rate
+    return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else bounds.VERIFY_RATE
 
 
 def times(t) -> np.ndarray:
@@ -163,13 +170,14 @@ class Trajectory:
             When ``rate`` is not a real number (None, text, a list...).
         ValueError
             When it is not positive and finite, or the samples would be more
-            than :data:`MAX_SAMPLE_COUNT`.
+            than :data:`planner.files.bounds.MAX_SAMPLES`, the one cap on the
+            samples of a motion (that of a problem file's work, too).
         """
         rate = sample_rate(rate)
         count = self.duration * rate
-        if not count < MAX_SAMPLE_COUNT:
+        if not count < bounds.MAX_SAMPLES:
             raise ValueError(f"{self.duration:g} s at {rate:g} Hz is {count:.3g} samples, "
-                             f"more than {MAX_SAMPLE_COUNT:.3g}: a lower rate or a shorter "
+                             f"more than {bounds.MAX_SAMPLES:.3g}: a lower rate or a shorter "
                              "motion")
         n = max(1, int(np.ceil(count - 1e-9))) + 1       # at least one row at the end
         return self.evaluate(np.arange(n) / rate)

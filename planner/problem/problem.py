@@ -20,6 +20,7 @@ import numpy as np
 
 from ..files import schema
 from ..errors import InputError
+from ..feasibility.trajectory import check_rate
 from ..robot.robot import Robot
 from ..robot.uncertainty import Uncertainty
 from ..robot.workspace import in_static_workspace
@@ -334,7 +335,7 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
         periodic motions).
     """
     rate = float(output.rate if rate is None else rate)
-    check_rate = rate * max(1, math.ceil(schema.VERIFY_RATE / rate - 1e-9))
+    fine = check_rate(rate)
     period = None
     if isinstance(spec, schema.PeriodicSpec):
         key = ("motion", "cycles")
@@ -349,7 +350,7 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
         if math.isfinite(omega) else math.inf
     kind = ("ellipse" if spec.shape == "ellipse" else "optimised shape") \
         if isinstance(spec, schema.PeriodicSpec) else spec.type
-    samples = duration * (rate + check_rate) * schema.WORK_FACTOR[kind]
+    samples = duration * (rate + fine) * schema.WORK_FACTOR[kind]
     steps = duration * rate * substeps
     return {"duration": duration, "samples": samples, "steps": steps,
             "load": samples / schema.MAX_SAMPLES + steps / schema.MAX_SIMULATION_STEPS,
