@@ -44,9 +44,9 @@ def stage_values(core, rng):
     out = []
     for s, fj, fh in zip(core.stages, core._jac, core._hess):
         w = rng.standard_normal((s.inputs.shape[0], 7))
-        mu = rng.standard_normal((s.rows.shape[0], 7))
+        weights = rng.standard_normal((s.rows.shape[0], 7))
         out.append(np.array(fj.map(7)(w)))
-        out.append(np.array(fh.map(7)(w, mu)))
+        out.append(np.array(fh.map(7)(w, weights)))
     return out
 
 

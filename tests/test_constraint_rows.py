@@ -71,7 +71,7 @@ def test_program_rows_keep_the_verifiers_margin_less_the_backoff(general, spec):
 @pytest.mark.parametrize("name", ["tension", "winch_acceleration"])
 def test_path_rows_keep_the_verifiers_margin_less_their_margin(general, name):
     """TOPP-RA's rows along a straight path at (u, x) = (s'', s'^2)."""
-    spec, mu = CONSTRAINTS[name], 0.2
+    spec, backoff = CONSTRAINTS[name], 0.2
     n = 30
     s = np.linspace(0.0, 1.0, n)
     d1 = np.tile([0.3, -0.2, 0.1], (n, 1))
@@ -79,14 +79,14 @@ def test_path_rows_keep_the_verifiers_margin_less_their_margin(general, name):
     d2 = np.zeros((n, 3))
     rng = np.random.default_rng(5)
     u, x = rng.uniform(-3.0, 3.0, n), rng.uniform(0.0, 4.0, n)
-    rows = path_rows(general, p, d1, d2, mu)
+    rows = path_rows(general, p, d1, d2, backoff)
     pdd, v = d1 * u[:, None] + d2 * x[:, None], d1 * np.sqrt(x)[:, None]
     want = margins(general, s, p, pdd, v=v, commanded=False)[name]
     which = [i for i, unit in enumerate(rows.units) if unit == spec.unit]
     value = rows.values(u, x)[:, which]
     got = np.minimum(value - rows.lo[which], rows.hi[which] - value)
-    size = mu * general.mass * general.gravity / 3 if name == "tension" \
-        else mu * spec.limit(general)
+    size = backoff * general.mass * general.gravity / 3 if name == "tension" \
+        else backoff * spec.limit(general)
     np.testing.assert_allclose(got, want - size, rtol=1e-9, atol=1e-6)
 
 

@@ -94,11 +94,11 @@ def test_shared_variables_are_summed():
     sw = Stagewise(z, [Stage(f, np.array([[0, 2], [1, 1]]), np.array([[0, 1]]))])
     # rows: z0^2 z1 and z2^2 z1
     nlp, d = sw.nlp(ca.MX(0), ca.MX(0, 1), [])
-    z0, mu = np.array([1.5, -0.5, 2.0]), np.array([0.3, -1.2])
-    hess = np.array(ca.densify(d["hess_lag"](z0, NONE, 1.0, mu)))
-    expected = np.array([[2 * mu[0] * z0[1], 2 * mu[0] * z0[0], 0.0],
-                         [0.0, 0.0, 2 * mu[1] * z0[2]],
-                         [0.0, 0.0, 2 * mu[1] * z0[1]]])
+    z0, weights = np.array([1.5, -0.5, 2.0]), np.array([0.3, -1.2])
+    hess = np.array(ca.densify(d["hess_lag"](z0, NONE, 1.0, weights)))
+    expected = np.array([[2 * weights[0] * z0[1], 2 * weights[0] * z0[0], 0.0],
+                         [0.0, 0.0, 2 * weights[1] * z0[2]],
+                         [0.0, 0.0, 2 * weights[1] * z0[1]]])
     assert np.allclose(hess, expected, rtol=0, atol=1e-14)
     g, jac = d["jac_g"](z0, NONE)
     assert np.allclose(np.array(g).ravel(), [z0[0] ** 2 * z0[1], z0[2] ** 2 * z0[1]])

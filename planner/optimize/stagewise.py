@@ -23,8 +23,8 @@ that stand for the stage outputs (the ``placeholders`` of
 second derivatives through C reduce to the stage Hessians with combined
 multipliers:
 
-    nabla^2 L = sigma f_zz + lam_u . u_zz + sum_stages nabla^2 (mu . c),
-    mu = lam_c + (df/dC)^T sigma + (du/dC)^T lam_u.
+    nabla^2 L = sigma f_zz + lam_u . u_zz + sum_stages nabla^2 (weights . c),
+    weights = lam_c + (df/dC)^T sigma + (du/dC)^T lam_u.
 """
 
 from __future__ import annotations
@@ -102,10 +102,10 @@ class Stagewise:
             self._jac.append(ca.Function("stage_jac", [w], [_nonzeros(jac)]))
             jac_r.append(s.rows[np.asarray(jr, int), :].ravel("F"))
             jac_c.append(s.inputs[np.asarray(jc, int), :].ravel("F"))
-            mu = ca.SX.sym("mu", y.shape[0])
-            hess = ca.triu(ca.hessian(ca.dot(mu, y), w)[0])
+            weights = ca.SX.sym("weights", y.shape[0])
+            hess = ca.triu(ca.hessian(ca.dot(weights, y), w)[0])
             hr, hc = hess.sparsity().get_triplet()
-            self._hess.append(ca.Function("stage_hess", [w, mu], [_nonzeros(hess)]))
+            self._hess.append(ca.Function("stage_hess", [w, weights], [_nonzeros(hess)]))
             a = s.inputs[np.asarray(hr, int), :].ravel("F")
             b = s.inputs[np.asarray(hc, int), :].ravel("F")
             hess_r.append(np.minimum(a, b)), hess_c.append(np.maximum(a, b))
@@ -137,19 +137,20 @@ class Stagewise:
                 for s, fj, inputs in zip(self.stages, self._jac, self._inputs)]
         return ca.MX(self.jacobian_sparsity, ca.mtimes(self._jac_scatter, ca.vertcat(*vals)))
 
-    def hessian(self, mu):
-        """Upper triangle of sum_i mu_i nabla^2 values_i, MX (n, n).
+    def hessian(self, weights):
+        """Upper triangle of sum_i w_i nabla^2 values_i, MX (n, n).
 
         Parameters
         ----------
-        mu : casadi.MX, shape (m_c, 1)
+        weights : casadi.MX, shape (m_c, 1)
             A weight per stage row (in row order).
         """
         import casadi as ca
         vals = []
         for s, fh, inputs in zip(self.stages, self._hess, self._inputs):
-            weights = ca.reshape(mu[s.rows.ravel("F").tolist()], s.rows.shape[0], s.rows.shape[1])
-            vals.append(ca.vec(fh.map(s.inputs.shape[1])(inputs, weights)))
+            stage = ca.reshape(weights[s.rows.ravel("F").tolist()], s.rows.shape[0],
+                               s.rows.shape[1])
+            vals.append(ca.vec(fh.map(s.inputs.shape[1])(inputs, stage)))
         return ca.MX(self.hessian_sparsity, ca.mtimes(self._hess_scatter, ca.vertcat(*vals)))
 
     def nlp(self, f, g, placeholders):
@@ -203,8 +204,8 @@ class Stagewise:
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", m + g.shape[0])
         place = ca.DM.triplet(crow.tolist(), list(range(crow.size)), ca.DM.ones(crow.size),
                               m, crow.size)
-        mu = lam_g[:m] + ca.mtimes(place, ca.mtimes(A.T, lam_g[m:]) + lam_f * fC.T)
-        hess = self.hessian(mu) + ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g[m:], g), z)[0])
+        weights = lam_g[:m] + ca.mtimes(place, ca.mtimes(A.T, lam_g[m:]) + lam_f * fC.T)
+        hess = self.hessian(weights) + ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g[m:], g), z)[0])
         f_z, g_z, grad, jac, hess = bind(
             f, g, ca.gradient(f, z) + ca.mtimes(jc_c.T, fC.T),
             ca.vertcat(jc, ca.jacobian(g, z) + ca.mtimes(A, jc_c)), hess)

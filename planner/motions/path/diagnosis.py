@@ -80,7 +80,7 @@ def _conflict_at_zero_speed(rows: Rows, k: int, robot) -> str:
     return " against ".join(parts) if parts else "the cable limits"
 
 
-def diagnose(robot, segment, inst, mu: float = 0.0) -> str:
+def diagnose(robot, segment, inst, backoff: float = 0.0) -> str:
     """Explain why TOPP-RA found no timing for a segment.
 
     From toppra's sets: the forward reachable sets L (path speeds the
@@ -99,7 +99,7 @@ def diagnose(robot, segment, inst, mu: float = 0.0) -> str:
     segment : Segment
     inst : toppra.algorithm.TOPPRA
         The failed instance.
-    mu : float
+    backoff : float
         The margin it ran with.
 
     Returns
@@ -108,7 +108,7 @@ def diagnose(robot, segment, inst, mu: float = 0.0) -> str:
         One paragraph for :attr:`planner.solve.Result.message`: the segment,
         the place, the constraints and cables that bind.
     """
-    sets = _Sets(robot, segment, inst, mu)
+    sets = _Sets(robot, segment, inst, backoff)
     head = f"{segment.label()} cannot be timed"
     stuck = sets.standstill()
     if stuck is not None:
@@ -130,7 +130,7 @@ class _Sets:
     s-dot^2; K holds on [k_valid, n], L on [0, l_valid] (NaN elsewhere).
     """
 
-    def __init__(self, robot, segment, inst, mu):
+    def __init__(self, robot, segment, inst, backoff):
         self.robot, self.segment, self.inst = robot, segment, inst
         self.grid = grid = inst.gridpoints
         self.n = n = len(grid) - 1
@@ -139,7 +139,7 @@ class _Sets:
             self.L = np.array(inst.compute_reachable_sets(0.0, 0.0), dtype=float)
             self.X = np.array(inst.problem_data.X, dtype=float)
         self.p, d1, d2 = (segment.spline(grid, k) for k in range(3))
-        self.rows = path_rows(robot, self.p, d1, d2, mu)
+        self.rows = path_rows(robot, self.p, d1, d2, backoff)
         self.nan_k = np.flatnonzero(np.isnan(self.K).any(axis=1))
         self.nan_l = np.flatnonzero(np.isnan(self.L).any(axis=1))
         self.k_valid = int(self.nan_k.max()) + 1 if self.nan_k.size else 0

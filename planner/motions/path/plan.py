@@ -20,8 +20,8 @@ from .geometry import build_segments, point_text
 from .smooth import SmoothRun, jerk_bound_h, runs
 from .timing import time_segment
 
-#: Margins tried in turn: tension limits move inwards by mu * m g / 3 (a
-#: pair's share of the weight), the winch limits shrink by the factor 1 - mu.
+#: Margins tried in turn: tension limits move inwards by backoff * m g / 3 (a
+#: pair's share of the weight), the winch limits shrink by the factor 1 - backoff.
 MARGINS = (0.001, 0.003, 0.01, 0.03, 0.1, 0.3)
 #: Smoothing half-width h of the first try, s, and its bounds.
 SMOOTH_H = 0.005
@@ -119,17 +119,17 @@ def _exact_timings(robot, waypoints, stops, details, clock):
 
 @dataclass
 class _Search:
-    """The tries of :func:`plan_path`: the margin mu (the last that had a
-    timing, ``mu_ok``; the last that had none, ``mu_bad``), the smoothing
+    """The tries of :func:`plan_path`: the back-off (the last that had a
+    timing, ``backoff_ok``; the last that had none, ``backoff_bad``), the smoothing
     half-width h, and the last try's trajectory, report and violations."""
 
     robot: object
     segments: list
     rate: float
     cache: dict = field(default_factory=dict)
-    mu: float = MARGINS[0]
-    mu_ok: Optional[float] = None
-    mu_bad: Optional[float] = None
+    backoff: float = MARGINS[0]
+    backoff_ok: Optional[float] = None
+    backoff_bad: Optional[float] = None
     h: Optional[float] = None
     report: object = None
     trajectory: object = None
@@ -137,12 +137,12 @@ class _Search:
     between: bool = False
     attempt: int = 0
 
-    def timings_for(self, mu):
-        """TOPP-RA's timings of every segment with margin mu (None if one has none)."""
-        if mu not in self.cache:
-            found = [time_segment(self.robot, seg, mu)[0] for seg in self.segments]
-            self.cache[mu] = None if any(t is None for t in found) else found
-        return self.cache[mu]
+    def timings_for(self, backoff):
+        """TOPP-RA's timings of every segment at this back-off (None if one has none)."""
+        if backoff not in self.cache:
+            found = [time_segment(self.robot, seg, backoff)[0] for seg in self.segments]
+            self.cache[backoff] = None if any(t is None for t in found) else found
+        return self.cache[backoff]
 
     def build(self, timings, h):
         """The smoothed trajectory: one SmoothRun per run between two rests."""
@@ -164,12 +164,12 @@ class _Search:
             self.attempt += 1
             if bar is not None:
                 bar.update(1)
-            timings = self.timings_for(self.mu)
+            timings = self.timings_for(self.backoff)
             if timings is None:
                 if self.back_off():
                     continue
                 break
-            self.mu_ok = self.mu
+            self.backoff_ok = self.backoff
             if self.h is None:
                 self.h = max(SMOOTH_H, jerk_bound_h(self.robot, timings, self.segments))
             if self.passes(self.build(timings, self.h)) or not self.adjust():
@@ -181,12 +181,13 @@ class _Search:
         """No timing with this margin (the path is only just feasible): go
         back towards the last margin that had one (or towards none); False
         when there is nothing left between them."""
-        self.mu_bad = self.mu
-        if self.mu_ok is None:
-            self.mu = self.mu / 3 if self.mu > 1e-4 else 0.0      # mu = 0: the exact timing
+        self.backoff_bad = self.backoff
+        if self.backoff_ok is None:
+            # a back-off of 0: the exact timing
+            self.backoff = self.backoff / 3 if self.backoff > 1e-4 else 0.0
             return True
-        if self.mu - self.mu_ok > 1e-4:
-            self.mu = 0.5 * (self.mu_ok + self.mu)
+        if self.backoff - self.backoff_ok > 1e-4:
+            self.backoff = 0.5 * (self.backoff_ok + self.backoff)
             return True
         return False
 
@@ -211,12 +212,13 @@ class _Search:
             self.h = min(SMOOTH_H_MAX, self.h * 1.15 * (max_jerk - jerk[0].margin) / max_jerk)
             changed = True
         if any(c.name != "winch_jerk" for c in self.failed):
-            bigger = [m for m in MARGINS if m > self.mu]
+            bigger = [m for m in MARGINS if m > self.backoff]
             nxt = bigger[0] if bigger else None
-            if self.mu_bad is not None:
-                nxt = 0.5 * (self.mu + self.mu_bad) if self.mu_bad - self.mu > 1e-4 else None
+            if self.backoff_bad is not None:
+                nxt = 0.5 * (self.backoff + self.backoff_bad) \
+                    if self.backoff_bad - self.backoff > 1e-4 else None
             if nxt is not None:
-                self.mu, changed = nxt, True
+                self.backoff, changed = nxt, True
         return changed
 
 
@@ -227,19 +229,19 @@ def _result(search, segments, n, details) -> Result:
     pieces = trajectory.pieces if isinstance(trajectory, Piecewise) else [trajectory]
     h = max(piece.h for piece in pieces)
     details.update(duration=trajectory.duration, slowdown=trajectory.duration / toppra_duration,
-                   margin=search.mu_ok, smoothing_half_width=h)
+                   margin=search.backoff_ok, smoothing_half_width=h)
     stop_text = (", ".join(f"{s.last} ({'turn' if s.end_turn else 'rest'})" for s in segments[:-1])
                  or "none between the ends")
     if search.failed:
         where = (f" between the output samples (checked at {FINE_FACTOR * search.rate:g} Hz)"
                  if search.between else "")
         return Result(False, trajectory, search.report,
-                      f"after {search.attempt} tries (margin {search.mu_ok:g}, smoothing "
+                      f"after {search.attempt} tries (margin {search.backoff_ok:g}, smoothing "
                       f"half-width {h * 1e3:.1f} ms) the smoothed timing of the path still "
                       f"breaks a limit{where}: {search.failed[0].describe()}", details)
     message = (f"path through {n} waypoints in {len(segments)} segment(s), stops at waypoints "
                f"{stop_text}: duration {trajectory.duration:.4f} s, "
                f"{100 * (details['slowdown'] - 1):.2f}% over the time-optimal "
                f"{toppra_duration:.4f} s of TOPP-RA (C2 smoothing, half-width {h * 1e3:.1f} ms, "
-               f"margin {search.mu_ok:g})")
+               f"margin {search.backoff_ok:g})")
     return Result(True, trajectory, search.report, message, details)

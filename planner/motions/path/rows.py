@@ -108,24 +108,24 @@ def tension_sets(robot, p) -> list:
     return out
 
 
-def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
-    """The tension and winch rows along a path, limits tightened by ``mu``.
+def path_rows(robot, p, d1, d2, backoff: float = 0.0) -> Rows:
+    """The tension and winch rows along a path, limits tightened by ``backoff``.
 
     Parameters
     ----------
     robot : Robot
     p, d1, d2 : ndarray, shape (N, 3)
         p(s), p'(s), p''(s) at N path points (m, -, 1/m).
-    mu : float
-        Margin: tension bounds move inwards by mu m g / 3 (N), the winch
-        speed and acceleration limits shrink by the factor 1 - mu.
+    backoff : float
+        The back-off, a fraction: tension bounds move inwards by backoff m g / 3 (N), the winch
+        speed and acceleration limits shrink by the factor 1 - backoff.
 
     Returns
     -------
     Rows
     """
     g = np.array([0.0, 0.0, -robot.gravity])
-    delta = mu * robot.mass * robot.gravity / 3
+    delta = backoff * robot.mass * robot.gravity / 3
     tension, speed, accel = (CONSTRAINTS[k] for k in
                              ("tension", "winch_speed", "winch_acceleration"))
     t_lo, t_hi = tension.bounds(robot, delta)
@@ -150,7 +150,7 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
         if max_acceleration is not None:
             epp = np.einsum("nkc,nc->nk", e, d2)
             perp2 = np.einsum("nc,nc->n", d1, d1)[:, None] - ep ** 2
-            amax = accel.bounds(robot, mu)[1]
+            amax = accel.bounds(robot, backoff)[1]
             A.append(-scale * ep)
             B.append(scale * (perp2 / rho - epp))
             C.append(np.zeros_like(ep))
@@ -159,7 +159,7 @@ def path_rows(robot, p, d1, d2, mu: float = 0.0) -> Rows:
             labels += [f"acceleration of winch {nm}" for nm in PAIR_NAMES]
             units += [accel.unit] * 3
         if max_speed is not None:
-            vlim = speed.bounds(robot, mu)[1]
+            vlim = speed.bounds(robot, backoff)[1]
             with np.errstate(divide="ignore"):
                 per = (vlim / (scale * np.abs(ep))) ** 2
             xarg = np.argmin(per, axis=1)

@@ -67,17 +67,17 @@ def _toppra_classes():
         """Tension and winch-acceleration rows (canonical a u + b x + c = v,
         F v <= g, F constant) and the winch-speed bound on x."""
 
-        def __init__(self, robot, mu):
+        def __init__(self, robot, backoff):
             super().__init__()
-            self.robot, self.mu, self.dof = robot, mu, 3
+            self.robot, self.backoff, self.dof = robot, backoff, 3
             self.identical = True
             self.set_discretization_type(DiscretizationType.Interpolation)
-            self._format_string = f"    cable tensions and winch limits, margin {mu:g}\n"
+            self._format_string = f"    cable tensions and winch limits, margin {backoff:g}\n"
 
         def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
             s = np.asarray(gridpoints, dtype=float)
             p, d1, d2 = path(s, 0), path(s, 1), path(s, 2)
-            rows = path_rows(self.robot, p, d1, d2, self.mu)
+            rows = path_rows(self.robot, p, d1, d2, self.backoff)
             # Rows scaled to order one; infinite bounds dropped.
             scale = np.maximum(np.maximum(np.abs(np.where(np.isfinite(rows.hi), rows.hi, 0)),
                                           np.abs(np.where(np.isfinite(rows.lo), rows.lo, 0))),
@@ -132,14 +132,14 @@ class SegmentTiming:
         return np.diff(self.sd ** 2) / (2 * np.diff(self.grid))
 
 
-def time_segment(robot, segment, mu: float = 0.0):
+def time_segment(robot, segment, backoff: float = 0.0):
     """Time one segment from rest (zero path speed) to zero path speed.
 
     Parameters
     ----------
     robot : Robot
     segment : Segment
-    mu : float
+    backoff : float
         Margin on the limits (see :func:`path_rows`).
 
     Returns
@@ -153,7 +153,7 @@ def time_segment(robot, segment, mu: float = 0.0):
     ToppraPath, CableConstraint = _toppra_classes()
     grid = _grid(segment)
     with quiet_toppra():
-        inst = algo.TOPPRA([CableConstraint(robot, mu)], ToppraPath(segment), gridpoints=grid,
+        inst = algo.TOPPRA([CableConstraint(robot, backoff)], ToppraPath(segment), gridpoints=grid,
                            solver_wrapper="seidel")
         _, sd, _ = inst.compute_parameterization(0.0, 0.0)
     if sd is None or not np.all(np.isfinite(sd)):
