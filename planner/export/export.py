@@ -211,40 +211,32 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     robot : Robot
         Must have a winch (``robot.winch``).
     trajectory : planner.feasibility.trajectory.Trajectory
-        Must start and end at rest (|v|, |a| components within
-        :data:`REST_VELOCITY_TOL`, :data:`REST_ACCELERATION_TOL`) inside the
-        static workspace.
+        Must start and end at rest (|v|, |a| within :data:`REST_VELOCITY_TOL`,
+        :data:`REST_ACCELERATION_TOL`) inside the static workspace.
     path : str or os.PathLike or text file object
-        The CSV file; the sidecar is ``<path>.json``.  Its directory must
-        exist.  A file object open for text (say ``sys.stdout``) gets the
-        CSV only, written to it directly: no sidecar, not atomic.
+        The CSV file, in an existing directory; the sidecar is ``<path>.json``.
+        A text file object (say ``sys.stdout``) gets the CSV only, not atomic.
     rate : float
         Samples per second, Hz; rows at t_k = k / rate, k = 0 ..
         ceil(duration * rate) (:meth:`Trajectory.sample`).
     problem_hash : str, optional
-        Hash of the problem file, recorded in the sidecar.  When None and
-        ``source`` names an existing file, that file's SHA-256
-        (:func:`file_hash`) is recorded.
+        Recorded in the sidecar; when None, ``source``'s :func:`file_hash`
+        if it names an existing file.
     force : bool
-        Write even when the verifier finds the motion infeasible; the sidecar
-        then says ``"feasible": false, "forced": true`` (``"forced"`` stays
-        false when the motion was feasible anyway).
+        Write even an infeasible motion: ``"feasible": false, "forced": true``.
     source : str or os.PathLike, optional
-        Where the motion came from (normally the problem file), recorded in
-        the sidecar as a string.
+        Where the motion came from (the problem file), recorded as a string.
     simulate : bool
         Play the columns on the nominal elastic robot first
-        (:func:`planner.simulate.gate.elastic_gate`) and refuse them when it fails;
-        the sidecar's ``simulation`` block holds what it found, or
-        ``{"skipped": true}``.
+        (:func:`planner.simulate.gate.elastic_gate`), refusing them when it
+        fails; else the sidecar's ``simulation`` is ``{"skipped": true}``.
 
     Returns
     -------
     planner.feasibility.verify.Report
-        The verification of the motion with v and jerk, winch limits on the
-        command, at the rate or finer: at m x rate >=
-        :data:`planner.files.schema.VERIFY_RATE` (:func:`planner.feasibility.result.check`),
-        which samples every written row and more between them.
+        The verification with v and jerk, winch limits on the command, at
+        m x rate >= :data:`planner.files.schema.VERIFY_RATE`
+        (:func:`planner.feasibility.result.check`): every row and between.
 
     Raises
     ------
@@ -253,24 +245,14 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     InputError
         When the robot has no winch (key ``robot.winch``).
     ValueError
-        For a rate that is not a positive finite number, or a motion that
-        does not start and end at rest inside the static workspace (also
-        with ``force``).
-    InfeasibleError
-        When the motion violates a constraint and ``force`` is False; nothing
-        is written.
-    SimulationError
-        When the elastic simulation fails the gate and ``force`` is False;
-        nothing is written.
+        For a rate not positive and finite, or a motion not at rest inside
+        the static workspace at both ends (also with ``force``).
+    InfeasibleError, SimulationError
+        When the verifier or the elastic gate refuses the motion and
+        ``force`` is False; nothing is written.
     """
     stream, path, rate = _arguments(robot, trajectory, path, rate, force, simulate)
-    _check_rest_ends(robot, trajectory)
-    # At VERIFY_RATE or finer, whatever the rate: a violation between the rows
-    # counts.  Bounded before any sample is made (then so are the rows).
-    report = check(robot, trajectory, rate, commanded=True)
-    samples = trajectory.sample(rate)
-    if not report.feasible and not force:
-        raise InfeasibleError(report)
+    report, samples = _verified(robot, trajectory, rate, force)
     columns, table = _table(robot, samples)
     simulation = _simulation(robot, columns, simulate, force)
     if problem_hash is None and source is not None and Path(source).is_file():
@@ -280,6 +262,19 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     _write(stream, path, table, text)
     report.simulation = simulation if simulate else None
     return report
+
+
+def _verified(robot, trajectory, rate, force):
+    """(the report, the samples) of a motion at rest at both ends;
+    :class:`InfeasibleError` for an infeasible one without ``force``."""
+    _check_rest_ends(robot, trajectory)
+    # At VERIFY_RATE or finer, whatever the rate: a violation between the rows
+    # counts.  Bounded before any sample is made (then so are the rows).
+    report = check(robot, trajectory, rate, commanded=True)
+    samples = trajectory.sample(rate)
+    if not report.feasible and not force:
+        raise InfeasibleError(report)
+    return report, samples
 
 
 def _arguments(robot, trajectory, path, rate, force, simulate):
@@ -446,14 +441,7 @@ def forward_kinematics(robot, rho) -> np.ndarray:
     ValueError
         For a shape other than those above.
     """
-    rho = real_array(rho, "rho", "forward_kinematics")
-    if rho.ndim == 1:
-        rho = rho[None, :]
-    if rho.ndim != 2 or rho.shape[1] not in (3, 6):
-        raise ValueError(f"rho must have shape (N, 3) pair lengths or (N, 6) cable lengths, "
-                         f"got {rho.shape}")
-    if rho.shape[1] == 6:
-        rho = 0.5 * (rho[:, 0::2] + rho[:, 1::2])
+    rho = _pair_lengths(rho)
     c0, c1, c2 = robot.astar
     ez = -robot.plane_normal
     ex = (c1 - c0) / np.linalg.norm(c1 - c0)
@@ -470,3 +458,17 @@ def forward_kinematics(robot, rho) -> np.ndarray:
                 out=np.full_like(z2, np.nan))
     z = np.where(np.isfinite(rho).all(axis=1) & (rho >= 0).all(axis=1), z, np.nan)
     return c0 + x[:, None] * ex + y[:, None] * ey + z[:, None] * ez
+
+
+def _pair_lengths(rho) -> np.ndarray:
+    """:func:`forward_kinematics`'s ``rho`` as pair lengths, shape (N, 3), m:
+    one sample made a row, six cable lengths made their pairs' means."""
+    rho = real_array(rho, "rho", "forward_kinematics")
+    if rho.ndim == 1:
+        rho = rho[None, :]
+    if rho.ndim != 2 or rho.shape[1] not in (3, 6):
+        raise ValueError(f"rho must have shape (N, 3) pair lengths or (N, 6) cable lengths, "
+                         f"got {rho.shape}")
+    if rho.shape[1] == 6:
+        rho = 0.5 * (rho[:, 0::2] + rho[:, 1::2])
+    return rho

@@ -94,12 +94,10 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     problem : str or os.PathLike
         The problem file (YAML).
     csv : str, optional
-        The CSV to write; ``"-"`` here for stdout (no sidecar).  Default: the
-        file's ``output.csv``, else ``out/<problem name>.csv`` (the folder
-        ``out`` made if missing).
+        The CSV to write; ``"-"`` for stdout (no sidecar).  Default: the file's
+        ``output.csv``, else ``out/<problem name>.csv`` (``out`` made if missing).
     plot : str, optional
-        A PNG picture of the plan to write; default the file's
-        ``output.plot`` (none if it has none).
+        A PNG picture of the plan; default the file's ``output.plot``, if any.
     force : bool
         Write even when the verifier or the elastic simulation rejects the
         motion (the sidecar says ``"forced": true``; see
@@ -110,9 +108,8 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     progress : bool
         Progress bars on stderr while planning.
     on_solved : callable, optional
-        ``on_solved(result)`` is called with the planner's
-        :class:`~planner.feasibility.result.Result` once it is to be written, before any
-        file is (the command prints its message there).
+        Called with the planner's :class:`~planner.feasibility.result.Result`
+        once it is to be written, before any file is (the command prints there).
 
     Returns
     -------
@@ -139,24 +136,36 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     prob = load_problem(problem)
     to_stdout = csv == "-"
     csv_target, plot_target = _targets(problem, prob, csv, plot)
+    _check_before_planning(problem, prob, csv_target, plot_target, to_stdout)
+    from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
+    result = solve(prob, progress=progress, simulate=simulate)
+    _check_writable(problem, prob, result, force)
+    if on_solved is not None:
+        on_solved(result)
+    csv, plot = csv_target.path, plot_target.path if plot_target else None
+    report = _write(problem, prob, result, None if to_stdout else csv, plot, force, simulate)
+    return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot)
+
+
+def _check_before_planning(problem, prob, csv_target, plot_target, to_stdout) -> None:
+    """InputError, before any planning, for a robot without a winch or an
+    output that cannot be written (:func:`planner.files.targets.check_outputs`)."""
     if prob.robot.winch is None:
         raise InputError(("robot", "winch"), "is required to export winch angles: give at "
                          "least drum_radius", file=problem)
     targets = [plot_target] if to_stdout else [csv_target, csv_target.sidecar(), plot_target]
     check_outputs([t for t in targets if t is not None], inputs={"the problem file": problem})
-    from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
-    result = solve(prob, progress=progress, simulate=simulate)
+
+
+def _check_writable(problem, prob, result, force) -> None:
+    """InputError for a plan of more than :data:`MAX_ROWS` rows; NotWritten
+    for a failed plan, unless ``force`` and it has a trajectory."""
     if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:
         raise InputError(("output", "rate"), f"the motion lasts {result.trajectory.duration:.1f} s: "
                          f"at this rate the CSV would have more than {MAX_ROWS:.0e} rows",
                          prob.output.rate, file=problem)
     if not result.success and not (force and result.trajectory is not None):
         raise NotWritten(_infeasible_text(result), result)
-    if on_solved is not None:
-        on_solved(result)
-    csv, plot = csv_target.path, plot_target.path if plot_target else None
-    report = _write(problem, prob, result, None if to_stdout else csv, plot, force, simulate)
-    return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot)
 
 
 def _targets(problem, prob, csv, plot) -> tuple:
