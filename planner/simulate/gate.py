@@ -220,10 +220,19 @@ def _judge(robot, rows) -> GateResult:
     # loses is the smoothing's and the playback's, not the damping's
     fed = feedforward_damping(robot)
     exact = next((r for r in [res] + worst[:len(ranged)] if r.case.damping == fed), res)
+    failed = [r for r in worst if r.slack]
+    summary = _summary(robot, res, worst, failed, exact, fed, threshold)
+    message = _message(robot, res, worst, failed, bool(corners), threshold)
+    return GateResult(summary["ok"], message, summary)
+
+
+def _summary(robot, res, worst, failed, exact, fed, threshold) -> dict:
+    """The gate's summary (the sidecar's ``simulation`` block) of the nominal
+    run ``res``, its ``worst`` cases (``failed`` those with a slack cable)
+    and the ``exact`` run at the fed-forward damping ratio ``fed``."""
     lowest = _lowest(res)
     error_time = res.figures["max_error_time"]
     low = res.slack
-    failed = [r for r in worst if r.slack]
     summary = {
         "ok": bool(res.ok) and not failed,
         "min_tension": lowest,
@@ -246,6 +255,15 @@ def _judge(robot, rows) -> GateResult:
              "min_tension": _lowest(r),
              "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
             for r in worst]
+    return summary
+
+
+def _message(robot, res, worst, failed, corners, threshold) -> str:
+    """The gate's one-line verdict: the first low tension of the nominal run,
+    its tracking error, the worst failed case, or the margins it kept."""
+    lowest = _lowest(res)
+    error_time = res.figures["max_error_time"]
+    low = res.slack
     if low:
         first = low[0]
         tens = _tension_at(res, first.cable, first.start)
@@ -277,7 +295,7 @@ def _judge(robot, rows) -> GateResult:
             message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}"
                         f"{', and the uncertainty set' if corners else ''}) keep every tension "
                         f"above {low_w:.3g} N")
-    return GateResult(summary["ok"], message, summary)
+    return message
 
 
 def _tension_at(res, cable, time) -> float:

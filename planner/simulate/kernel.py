@@ -92,27 +92,14 @@ def _step_expressions(s, c, p):
     inertia_inv = ca.reshape(p[_PARAM["inertia_inv"]], 3, 3)
     mass_inv, weight, dt = p[_PARAM["mass_inv"]], p[_PARAM["weight"]], p[_PARAM["dt"]]
     half = 0.5 * dt
-    # Drift and the exponential-map attitude (advance).
-    x = x + dt * nu_half[0:3]
-    phi = nu_half[3:6] * dt
-    angle = 0.5 * ca.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
-    scale = ca.sin(angle) / ca.fmax(2.0 * angle, 1e-300)
-    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
-    p1, p2, p3 = phi[0], phi[1], phi[2]
-    q_phi = ca.vertcat(-qx * p1 - qy * p2 - qz * p3, qw * p1 + qy * p3 - qz * p2,
-                       qw * p2 - qx * p3 + qz * p1, qw * p3 + qx * p2 - qy * p1)
-    q = ca.cos(angle) * q + scale * q_phi
+    x, q = _sx_advance(x, q, nu_half, dt)
     nu_pred = nu_half + half * acc
     # Tension-law constants (Model.coefficients).
     k = ea / l0
     kb = beta * k
     c0 = -k * l0 - kb * l0_dot
-    # Cable wrench (Model.forces): R from q q^T, exact for |q| = 1.
-    w, a, b, d = q[0], q[1], q[2], q[3]
-    rot = ca.vertcat(
-        ca.horzcat(w * w + a * a - b * b - d * d, 2 * (a * b - w * d), 2 * (a * d + w * b)),
-        ca.horzcat(2 * (a * b + w * d), w * w - a * a + b * b - d * d, 2 * (b * d - w * a)),
-        ca.horzcat(2 * (a * d - w * b), 2 * (b * d + w * a), w * w - a * a - b * b + d * d))
+    # Cable wrench (Model.forces).
+    rot = _sx_rotation(q)
     u = ca.mtimes(rot.T, frame - ca.repmat(x, 1, 6)) - bc           # B_i -> A_i, body
     length = ca.sqrt(ca.sum1(u * u)).T
     u = u / ca.repmat(length.T, 3, 1)
@@ -129,6 +116,33 @@ def _step_expressions(s, c, p):
     nu = nu_half + half * acc
     nu_half = nu_half + dt * acc
     return ca.vertcat(x, q, nu_half, acc, tension, nu)
+
+
+def _sx_advance(x, q, nu_half, dt):
+    """The drift of :func:`_step_expressions`: (x, q) after ``dt`` at the
+    half-step velocity ``nu_half``, the attitude by the exponential map
+    (:func:`advance`)."""
+    import casadi as ca
+    x = x + dt * nu_half[0:3]
+    phi = nu_half[3:6] * dt
+    angle = 0.5 * ca.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
+    scale = ca.sin(angle) / ca.fmax(2.0 * angle, 1e-300)
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    p1, p2, p3 = phi[0], phi[1], phi[2]
+    q_phi = ca.vertcat(-qx * p1 - qy * p2 - qz * p3, qw * p1 + qy * p3 - qz * p2,
+                       qw * p2 - qx * p3 + qz * p1, qw * p3 + qx * p2 - qy * p1)
+    return x, ca.cos(angle) * q + scale * q_phi
+
+
+def _sx_rotation(q):
+    """The rotation matrix (SX 3 x 3) of the quaternion ``q`` (w, x, y, z),
+    from q q^T: exact for |q| = 1."""
+    import casadi as ca
+    w, a, b, d = q[0], q[1], q[2], q[3]
+    return ca.vertcat(
+        ca.horzcat(w * w + a * a - b * b - d * d, 2 * (a * b - w * d), 2 * (a * d + w * b)),
+        ca.horzcat(2 * (a * b + w * d), w * w - a * a + b * b - d * d, 2 * (b * d - w * a)),
+        ca.horzcat(2 * (a * d - w * b), 2 * (b * d + w * a), w * w - a * a - b * b + d * d))
 
 
 @functools.lru_cache(maxsize=None)

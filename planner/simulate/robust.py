@@ -166,23 +166,10 @@ def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
     draws = [uncertainty.draw(robot, r, seed) for r in range(int(runs))]
     batches = [draws[k:k + BATCH] for k in range(0, len(draws), BATCH)]
     with dask_client(scheduler, workers, connect_timeout) as client:
-        # Imported once dask_client has refused a malformed Dask configuration.
-        from dask.distributed import as_completed
         shared = client.scatter([robot, rows], broadcast=True)
         futures = [client.submit(simulate_draws, shared[0], shared[1], b, pure=False)
                    for b in batches]
-        bar = None
-        if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=len(draws), desc="certify", unit="run", leave=False)
-        samples = []
-        for future in as_completed(futures):
-            part = future.result()
-            samples.extend(part)
-            if bar is not None:
-                bar.update(len(part))
-        if bar is not None:
-            bar.close()
+        samples = _gather(futures, len(draws), progress)
     samples.sort(key=lambda s: s["run"])
     slack = sum(s["slack"] for s in samples)
     worst = min(samples, key=lambda s: (not s["slack"], s["min_tension"]))
@@ -194,6 +181,26 @@ def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
         max_tilt_deg=_quantiles([s["max_tilt_deg"] for s in samples], high=True),
         worst=dict(draws[worst["run"]], **{k: worst[k] for k in worst if k != "run"}),
         uncertainty=asdict(uncertainty), samples=samples)
+
+
+def _gather(futures, total: int, progress: bool) -> list:
+    """The samples of every batch's future, as they complete (a progress bar
+    of ``total`` runs on the terminal with ``progress``)."""
+    # Imported once dask_client has refused a malformed Dask configuration.
+    from dask.distributed import as_completed
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=total, desc="certify", unit="run", leave=False)
+    samples = []
+    for future in as_completed(futures):
+        part = future.result()
+        samples.extend(part)
+        if bar is not None:
+            bar.update(len(part))
+    if bar is not None:
+        bar.close()
+    return samples
 
 
 def plot_certificate(cert: Certificate, path=None, title: Optional[str] = None):

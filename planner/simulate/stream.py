@@ -286,15 +286,10 @@ def simulate_stream(robot, source, cases: Sequence[Case],
                     playback: Optional[str] = None) -> list:
     """Simulate a CSV for several parameter sets, window by window.
 
-    Two passes over ``source``: the first reads every row to check the
-    columns against the robot and find what the step needs (the row
-    interval, the first row, the shortest commanded length); the second
-    integrates ``window_rows`` rows at a time, carrying the integrator's
-    state (positions, attitudes, velocities, accelerations), the winch
-    lag filters and the slack runs from one window to the next, so the
-    memory does not grow with the rows (but for the series of a run up to
-    :data:`planner.simulate.simrecord.SERIES_ROWS` rows, kept row by row) and any
-    window gives the same run.  :func:`simulate_cases` is this with the
+    Two passes over ``source``: one checks every row and finds what the step
+    needs, one integrates ``window_rows`` rows at a time, its state carried
+    over, in memory that does not grow with the rows (docs/simulation.md,
+    "Streamed, window by window").  :func:`simulate_cases` is this with the
     columns in memory.
 
     Parameters
@@ -331,28 +326,42 @@ def simulate_stream(robot, source, cases: Sequence[Case],
         raise ValueError(f"window_rows must be a positive multiple of {RENORM_ROWS}, "
                          f"got {window_rows!r}")
     playback = resolve_playback(robot, playback)
-    overview = Overview(robot, playback)
-    for cols in source():
-        overview.feed(cols)
-    h = overview.finish()
+    overview, h = _first_pass(robot, source, playback)
     model = Model(robot, cases)
     x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
         _start_states(robot, model, overview.first)
     dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt, model.beta[:, 0])
     if np.any(overview.cmd_min[_PAIR_OF] + offset <= 0):
         raise ValueError("an unstretched cable length reaches zero: check length_error")
-    common = {"dt": dt, "substeps": n_sub, "steps": (overview.rows - 1) * n_sub,
-              "row_interval": h, "omega_bound": omega_bound,
-              "step_factor": omega_bound * dt,
-              "integrator": "velocity Verlet, exponential-map attitude",
-              "playback": playback}
-    settings = [dict(common, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
-                     beta=float(model.beta[k, 0]), start_residual=residuals[k],
-                     slack_tension=slack_tension) for k in range(model.shape)]
+    settings = _settings(model, overview.rows, h, dt, n_sub, omega_bound, playback,
+                         omega_ax, omega_max, residuals, slack_tension)
     records = _Records(model, overview.rows, tolerance, slack_tension)
     _run_windows(robot, model, source, (x0, q0, nu0, offset, dt, n_sub),
                  window_rows or _window_rows(n_sub, model.shape), records, playback)
     return records.results(robot, settings, tolerance)
+
+
+def _first_pass(robot, source, playback) -> tuple:
+    """Every row of ``source`` read once: its :class:`Overview` and the row
+    interval h, s."""
+    overview = Overview(robot, playback)
+    for cols in source():
+        overview.feed(cols)
+    return overview, overview.finish()
+
+
+def _settings(model, rows, h, dt, n_sub, omega_bound, playback, omega_ax, omega_max,
+              residuals, slack_tension) -> list:
+    """Each case's ``settings`` of its :class:`SimResult`: the step and its
+    bounds, the integrator, the playback, the case's modes and start."""
+    common = {"dt": dt, "substeps": n_sub, "steps": (rows - 1) * n_sub,
+              "row_interval": h, "omega_bound": omega_bound,
+              "step_factor": omega_bound * dt,
+              "integrator": "velocity Verlet, exponential-map attitude",
+              "playback": playback}
+    return [dict(common, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
+                 beta=float(model.beta[k, 0]), start_residual=residuals[k],
+                 slack_tension=slack_tension) for k in range(model.shape)]
 
 
 def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAULT_TOLERANCE,
@@ -423,31 +432,23 @@ def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
         Real centre of mass minus P, body frame (= world at the planned
         orientation), m.  Default ``robot.com_offset``.
     stiffness : float or array_like, shape (6,), optional
-        Axial stiffness EA of each simulated cable, N; a cable of
-        unstretched length l0 has stiffness EA / l0.  Default
-        ``robot.elasticity.stiffness``.  The cables are assembled (and the
-        CSV compensated) for the robot's stiffness: another value here is a
-        model error.
+        Axial stiffness EA of each simulated cable, N (EA / l0 for a cable
+        of unstretched length l0); default ``robot.elasticity.stiffness``,
+        for which the cables are assembled: another value is a model error.
     length_error : array_like, shape (6,), optional
-        Added to each cable's unstretched length, m (positive: longer, i.e.
-        slacker); e.g. ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside
-        pair 12.  Default zeros.
+        Added to each cable's unstretched length, m (positive: slacker);
+        e.g. ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside pair 12.
     damping : float, optional
-        Damping ratio zeta of the axial mode (stiffness-proportional cable
-        damping, beta = 2 zeta / omega_ax); 0 for none.  Default
-        ``robot.elasticity.damping``.
+        Damping ratio zeta of the axial mode (beta = 2 zeta / omega_ax); 0
+        for none.  Default ``robot.elasticity.damping``.
     lag : float, optional
-        Time constant of a first-order winch tracking lag, s; None (or 0)
-        for winches that follow the CSV exactly.
+        Time constant of a first-order winch tracking lag, s; None or 0: none.
     tolerance : float
-        Largest |p_sim - p_plan| still on the plan, m.  Default
-        :data:`DEFAULT_TOLERANCE`.
+        Largest |p_sim - p_plan| still on the plan, m (:data:`DEFAULT_TOLERANCE`).
     inertia : array_like, shape (3, 3), optional
-        About the real centre of mass, body axes, kg m^2; default
-        ``robot.inertia``.
+        About the real centre of mass, body axes, kg m^2; default ``robot.inertia``.
     dt : float, optional
-        Integration step, s; default from the cable modes
-        (:mod:`planner.simulate`).
+        Integration step, s; default from the cable modes (:mod:`planner.simulate`).
     initial_velocity, initial_angular_velocity : array_like, shape (3,)
         Added to the rest start state: velocity of G (m/s, world) and body
         angular velocity (rad/s) -- to excite free vibrations.
