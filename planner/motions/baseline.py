@@ -352,36 +352,42 @@ def baseline_with_backswing(robot, start, targets, end=None, rate: float = 1000.
     variants = [(amount, ts, vs) for amount in amounts for ts in target_shifts
                 for vs in (via_shifts if amount else (None,))]
     first_report = []
-
-    def plan(i, p0, a0):
-        """Legs from stop i - 1 (state p0, a0) to the end, or None (depth first)."""
-        if i == len(stops):
-            return [], [], [], []
-        rest = i == len(stops) - 1 or bool(in_static_workspace(robot, stops[i], t_min)[0])
-        for amount, t_shift, v_shift in variants:
-            if rest and t_shift != target_shifts[0]:
-                continue                              # the shift does not matter at rest
-            leg_pts, leg_acc = [p0], [a0]
-            if amount:
-                via = backswing_point(stops[i - 1], stops[i], amount)
-                leg_pts.append(via)
-                leg_acc.append(pendulum_acceleration(robot, via, v_shift))
-            leg_pts.append(stops[i])
-            leg_acc.append(np.zeros(3) if rest else pendulum_acceleration(robot, stops[i], t_shift))
-            new, times, rep = _legs(robot, np.array(leg_pts), np.array(leg_acc), rate, search)
-            if new is None:
-                if not first_report:
-                    first_report.append(rep)
-                continue
-            rest_of = plan(i + 1, leg_pts[-1], leg_acc[-1])
-            if rest_of is not None:
-                return (new + rest_of[0], times + rest_of[1], leg_pts[1:] + rest_of[2],
-                        leg_acc[1:] + rest_of[3])
-        return None
-
-    found = plan(1, start, np.zeros(3))
+    found = _plan_legs(robot, stops, 1, start, np.zeros(3), variants, target_shifts, t_min,
+                       rate, search, first_report)
     if found is None:
         return _finish(robot, None, [], [start], [np.zeros(3)], rate, t0,
                        first_report[0] if first_report else None)
     legs, durations, pts, acc = found
     return _finish(robot, legs, durations, [start] + pts, [np.zeros(3)] + acc, rate, t0)
+
+
+def _plan_legs(robot, stops, i, p0, a0, variants, target_shifts, t_min, rate, search,
+               reports):
+    """Legs from stop i - 1 (state p0, a0) to the end, depth first: (legs,
+    durations, points, accelerations) past stop i - 1 of the first variants
+    that pass, or None; the first failing variant's report is put in
+    ``reports`` (when empty).  At a rest stop only ``target_shifts[0]`` is tried."""
+    if i == len(stops):
+        return [], [], [], []
+    rest = i == len(stops) - 1 or bool(in_static_workspace(robot, stops[i], t_min)[0])
+    for amount, t_shift, v_shift in variants:
+        if rest and t_shift != target_shifts[0]:
+            continue                              # the shift does not matter at rest
+        leg_pts, leg_acc = [p0], [a0]
+        if amount:
+            via = backswing_point(stops[i - 1], stops[i], amount)
+            leg_pts.append(via)
+            leg_acc.append(pendulum_acceleration(robot, via, v_shift))
+        leg_pts.append(stops[i])
+        leg_acc.append(np.zeros(3) if rest else pendulum_acceleration(robot, stops[i], t_shift))
+        new, times, rep = _legs(robot, np.array(leg_pts), np.array(leg_acc), rate, search)
+        if new is None:
+            if not reports:
+                reports.append(rep)
+            continue
+        rest_of = _plan_legs(robot, stops, i + 1, leg_pts[-1], leg_acc[-1], variants,
+                             target_shifts, t_min, rate, search, reports)
+        if rest_of is not None:
+            return (new + rest_of[0], times + rest_of[1], leg_pts[1:] + rest_of[2],
+                    leg_acc[1:] + rest_of[3])
+    return None

@@ -314,45 +314,56 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
         return Result(False, None, None,
                       "the swing-up starts at rest at the centre, which must lie in the "
                       "static workspace (every tension >= the minimum at rest)", {})
-    if spec.shape == "ellipse":
-        ellipse = Ellipse.of(spec.center, spec.u, spec.v)
-        band = frequency_band(robot, ellipse)
-        w = band.natural if spec.frequency == "natural" else float(spec.frequency)
-        details = {"band": [band.low, band.high], "natural_frequency": band.natural,
-                   "binds_low": band.binds_low, "binds_high": band.binds_high}
-        if not np.isfinite(w):
-            return Result(False, None, None, "the centre must lie below plane Pi for the "
-                          "special frequency to exist", details)
-        details["frequency"] = w
-        if not band.contains(w):
-            return Result(False, None, None, f"frequency {w:.6g} rad/s is infeasible for "
-                          f"this ellipse: {band.describe()}", details)
-
-        orbit = ellipse.orbit(w)
-        period = 2 * np.pi / w
-        what = f"periodic ellipse at w = {w:.6g} rad/s"
-        summary = band.describe()
-    else:
-        bar = None
-        if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=1, desc=f"optimising the {spec.shape}", leave=False)
-        solution = optimise_periodic(robot, reference_curve(spec), spec.period,
-                                     nodes=spec.nodes, rate=rate)
-        if bar is not None:
-            bar.update(1)
-            bar.close()
-        details = {"period": solution.period, "deviation_max": solution.deviation_max,
-                   "deviation_rms": solution.deviation_rms, "binding": solution.binding,
-                   "ipopt_iterations": solution.iterations, "solve_time": solution.solve_time}
-        if not solution.success:
-            return Result(False, None, solution.report,
-                          f"no feasible periodic {spec.shape} found: {solution.message}", details)
-        orbit, period = solution.orbit, solution.period
-        what = f"optimised periodic {spec.shape} of period {period:.4f} s"
-        summary = solution.message
+    found = (_ellipse_orbit(robot, spec) if spec.shape == "ellipse"
+             else _optimised_orbit(robot, spec, rate, progress))
+    if isinstance(found, Result):
+        return found
+    orbit, period, what, summary, details = found
     return _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, details,
                            optimise_moves=spec.shape != "ellipse")
+
+
+def _ellipse_orbit(robot, spec):
+    """The closed-form orbit of an ellipse spec, checked against its frequency
+    band: (orbit, period s, what, summary, details), or the failed Result."""
+    ellipse = Ellipse.of(spec.center, spec.u, spec.v)
+    band = frequency_band(robot, ellipse)
+    w = band.natural if spec.frequency == "natural" else float(spec.frequency)
+    details = {"band": [band.low, band.high], "natural_frequency": band.natural,
+               "binds_low": band.binds_low, "binds_high": band.binds_high}
+    if not np.isfinite(w):
+        return Result(False, None, None, "the centre must lie below plane Pi for the "
+                      "special frequency to exist", details)
+    details["frequency"] = w
+    if not band.contains(w):
+        return Result(False, None, None, f"frequency {w:.6g} rad/s is infeasible for "
+                      f"this ellipse: {band.describe()}", details)
+    return (ellipse.orbit(w), 2 * np.pi / w, f"periodic ellipse at w = {w:.6g} rad/s",
+            band.describe(), details)
+
+
+def _optimised_orbit(robot, spec, rate, progress):
+    """The feasible periodic motion closest to a non-ellipse spec's curve
+    (:func:`optimise_periodic`): (orbit, period s, what, summary, details),
+    or the failed Result."""
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=1, desc=f"optimising the {spec.shape}", leave=False)
+    solution = optimise_periodic(robot, reference_curve(spec), spec.period,
+                                 nodes=spec.nodes, rate=rate)
+    if bar is not None:
+        bar.update(1)
+        bar.close()
+    details = {"period": solution.period, "deviation_max": solution.deviation_max,
+               "deviation_rms": solution.deviation_rms, "binding": solution.binding,
+               "ipopt_iterations": solution.iterations, "solve_time": solution.solve_time}
+    if not solution.success:
+        return Result(False, None, solution.report,
+                      f"no feasible periodic {spec.shape} found: {solution.message}", details)
+    period = solution.period
+    return (solution.orbit, period, f"optimised periodic {spec.shape} of period {period:.4f} s",
+            solution.message, details)
 
 
 def reference_curve(spec):
@@ -377,6 +388,28 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
     """
 
     center = np.asarray(spec.center, dtype=float)
+    found = _core(robot, spec, orbit, period, rate, progress, details, optimise_moves)
+    if isinstance(found, Result):
+        return found
+    core, how = found
+    pieces = _with_rest_moves(robot, spec, center, core, rate, details)
+    if isinstance(pieces, Result):
+        return pieces
+    trajectory = Piecewise(pieces) if len(pieces) > 1 else core
+    report = check(robot, trajectory, rate)
+    moves = [f"a {p.duration:.3f} s jerk-limited move {'from' if k == 0 else 'back to'} "
+             f"rest at {np.round(p.start if k == 0 else p.end, 4).tolist()}"
+             for k, p in enumerate(pieces) if p is not core]
+    message = (f"{what} ({spec.cycles} cycles, {how}" + "".join(f", {m}" for m in moves)
+               + f"), duration {trajectory.duration:.3f} s; {summary}")
+    return Result(report.feasible, trajectory, report, message, details)
+
+
+def _core(robot, spec, orbit, period, rate, progress, details, optimise_moves):
+    """The swing-up, the cycles and the swing-down: (the core trajectory, how
+    it reaches the orbit), or the failed Result; the shortest feasible swing
+    of :data:`SWING_CYCLES`, else (``optimise_moves``) optimised transitions."""
+    center = np.asarray(spec.center, dtype=float)
     swing, report = None, None
     cycles = SWING_CYCLES
     if progress:
@@ -389,33 +422,45 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
             break
     if report.feasible:
         details["swing_cycles"] = swing.up_cycles
-        core, how = swing, (f"swing-up and swing-down of {swing.up_cycles} cycles each")
-    elif optimise_moves:
-        seed = Swing(orbit, center, period, spec.cycles, 4, 4)
-        start = tuple(x[0] for x in orbit(np.array([0.0])))
-        nodes = spec.nodes
-        up, why = optimise_transition(robot, Window(seed, 0.0, seed.t_up), center, start,
-                                      True, nodes, rate)
-        down, why_down = (None, "") if up is None else optimise_transition(
-            robot, Window(seed, seed.t_up + seed.t_steady, seed.t_down), center, start,
-            False, nodes, rate)
-        if up is None or down is None:
-            worst = report.violations[0]
-            return Result(False, None, report,
-                          f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables "
-                          f"feasible ({worst.describe()}), and the optimised transition "
-                          f"failed: {why or why_down}", details)
-        steady = Trajectory(spec.cycles * period, orbit)
-        core = Piecewise([up, steady, down], tol=1e-6)
-        details["transition_s"] = [up.duration, down.duration]
-        how = (f"optimised transitions of {up.duration:.3f} s from rest and "
-               f"{down.duration:.3f} s back")
-    else:
-        worst = report.violations[0]
-        return Result(False, swing, report,
-                      f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables feasible: "
-                      f"{worst.describe()}", details)
+        return swing, (f"swing-up and swing-down of {swing.up_cycles} cycles each")
+    if optimise_moves:
+        return _optimised_core(robot, spec, orbit, period, rate, details, report)
+    worst = report.violations[0]
+    return Result(False, swing, report,
+                  f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables feasible: "
+                  f"{worst.describe()}", details)
 
+
+def _optimised_core(robot, spec, orbit, period, rate, details, report):
+    """The core with optimised C2 moves between rest and the orbit, seeded
+    by the growth and decay of a 4-cycle swing
+    (:func:`planner.motions.periodic_opt.optimise_transition`): (core, how),
+    or the failed Result (``report`` the last swing's)."""
+    center = np.asarray(spec.center, dtype=float)
+    seed = Swing(orbit, center, period, spec.cycles, 4, 4)
+    start = tuple(x[0] for x in orbit(np.array([0.0])))
+    nodes = spec.nodes
+    up, why = optimise_transition(robot, Window(seed, 0.0, seed.t_up), center, start,
+                                  True, nodes, rate)
+    down, why_down = (None, "") if up is None else optimise_transition(
+        robot, Window(seed, seed.t_up + seed.t_steady, seed.t_down), center, start,
+        False, nodes, rate)
+    if up is None or down is None:
+        worst = report.violations[0]
+        return Result(False, None, report,
+                      f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables "
+                      f"feasible ({worst.describe()}), and the optimised transition "
+                      f"failed: {why or why_down}", details)
+    steady = Trajectory(spec.cycles * period, orbit)
+    core = Piecewise([up, steady, down], tol=1e-6)
+    details["transition_s"] = [up.duration, down.duration]
+    return core, (f"optimised transitions of {up.duration:.3f} s from rest and "
+                  f"{down.duration:.3f} s back")
+
+
+def _with_rest_moves(robot, spec, center, core, rate, details):
+    """``[core]`` with the verified jerk-limited moves from and to the spec's
+    transition rest poses (:func:`verified_rest_move`), or the failed Result."""
     pieces = [core]
     transition = spec.transition
     for name, start, end in (("from_rest", getattr(transition, "from_rest", None), center),
@@ -430,11 +475,4 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
                           f"{np.round(end, 4).tolist()} is infeasible even when slow: "
                           f"{move_report.violations[0].describe()}", details)
         pieces = [move] + pieces if name == "from_rest" else pieces + [move]
-    trajectory = Piecewise(pieces) if len(pieces) > 1 else core
-    report = check(robot, trajectory, rate)
-    moves = [f"a {p.duration:.3f} s jerk-limited move {'from' if k == 0 else 'back to'} "
-             f"rest at {np.round(p.start if k == 0 else p.end, 4).tolist()}"
-             for k, p in enumerate(pieces) if p is not core]
-    message = (f"{what} ({spec.cycles} cycles, {how}" + "".join(f", {m}" for m in moves)
-               + f"), duration {trajectory.duration:.3f} s; {summary}")
-    return Result(report.feasible, trajectory, report, message, details)
+    return pieces

@@ -21,6 +21,7 @@ added or the back-offs grow (:data:`planner.optimize.transcription.refine.PERIOD
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -165,43 +166,12 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     -------
     PeriodicSolution
     """
-    import casadi as ca
-
     lo, hi = (float(period), float(period)) if np.isscalar(period) else map(float, period)
     t_guess = 0.5 * (lo + hi)
     tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     guess = FourierOrbit(reference, t_guess)
-
-    def solve(tr, _):
-        """One round: the orbit on ``tr``, verified over one period."""
-        prog = tr.transcribe(robot, 1)
-        prog.bound_durations(lo, hi)
-        prog.subject_to(prog.X[:, -1] - prog.X[:, 0], 0.0, 0.0, "periodicity")
-        n = prog.intervals
-        # Reference at the node phases (nodes are uniform in time: phase = 2 pi k / n).
-        ref = np.asarray(reference(2 * np.pi * np.arange(n) / n), dtype=float)
-        dev = prog.X[0:3, :n] - ca.DM(ref.T)
-        tracking = ca.sumsqr(dev) / n
-        smooth = prog.jerk_energy() * t_guess ** 5 / (2 * np.pi) ** 6
-        prog.minimize(tracking + JERK_WEIGHT * smooth)
-        z0 = prog.guess_from(guess, [t_guess])
-        sol = prog.solve(z0, options=ITERATION_LIMIT)
-        traj = prog.trajectory(sol)
-        t_per = float(sol.durations[0])
-        # One period, [0, T): the trajectory object rests after its end.
-        s = traj.evaluate(np.arange(int(np.ceil(t_per * rate))) / rate)
-        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
-        d = np.linalg.norm(sol.x[:n, 0:3] - ref, axis=1)
-        out = PeriodicSolution(bool(sol.success and report.feasible), t_per, traj,
-                               float(d.max()), float(np.sqrt(np.mean(d ** 2))),
-                               _binding(report, robot), report, sol.iterations,
-                               sol.solve_time)
-        if not sol.success:
-            out.message = (f"IPOPT did not converge ({sol.status}); the largest violation: "
-                           f"{sol.worst}")
-        return out, None if out.success or not sol.success else report
-
-    best = solve_refined(solve, tr, robot, PERIODIC, 4)
+    best = solve_refined(partial(_periodic_round, robot, reference, lo, hi, t_guess, guess, rate),
+                         tr, robot, PERIODIC, 4)
     if best.success:
         best.message = (f"periodic motion of period {best.period:.4f} s, "
                         f"{best.deviation_max * 1e3:.1f} mm at most from the reference "
@@ -211,6 +181,40 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
         best.message = ("the optimised motion fails the verifier between check points: "
                         + best.report.violations[0].describe())
     return best
+
+
+def _periodic_round(robot, reference, lo, hi, t_guess, guess, rate, tr, _previous):
+    """One round of :func:`optimise_periodic`: the orbit on ``tr``, its
+    period in [lo, hi] s, verified over one period; (the PeriodicSolution,
+    the verifier's report when it asks for another round, else None)."""
+    import casadi as ca
+
+    prog = tr.transcribe(robot, 1)
+    prog.bound_durations(lo, hi)
+    prog.subject_to(prog.X[:, -1] - prog.X[:, 0], 0.0, 0.0, "periodicity")
+    n = prog.intervals
+    # Reference at the node phases (nodes are uniform in time: phase = 2 pi k / n).
+    ref = np.asarray(reference(2 * np.pi * np.arange(n) / n), dtype=float)
+    dev = prog.X[0:3, :n] - ca.DM(ref.T)
+    tracking = ca.sumsqr(dev) / n
+    smooth = prog.jerk_energy() * t_guess ** 5 / (2 * np.pi) ** 6
+    prog.minimize(tracking + JERK_WEIGHT * smooth)
+    z0 = prog.guess_from(guess, [t_guess])
+    sol = prog.solve(z0, options=ITERATION_LIMIT)
+    traj = prog.trajectory(sol)
+    t_per = float(sol.durations[0])
+    # One period, [0, T): the trajectory object rests after its end.
+    s = traj.evaluate(np.arange(int(np.ceil(t_per * rate))) / rate)
+    report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
+    d = np.linalg.norm(sol.x[:n, 0:3] - ref, axis=1)
+    out = PeriodicSolution(bool(sol.success and report.feasible), t_per, traj,
+                           float(d.max()), float(np.sqrt(np.mean(d ** 2))),
+                           _binding(report, robot), report, sol.iterations,
+                           sol.solve_time)
+    if not sol.success:
+        out.message = (f"IPOPT did not converge ({sol.status}); the largest violation: "
+                       f"{sol.worst}")
+    return out, None if out.success or not sol.success else report
 
 
 class Window(Trajectory):
@@ -258,34 +262,37 @@ def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
     message : str
         What failed, when it did.
     """
+    tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
+    return solve_refined(partial(_transition_round, robot, guess, rest, state, to_orbit, rate),
+                         tr, robot, PERIODIC, 3)
+
+
+def _transition_round(robot, guess, rest, state, to_orbit, rate, tr, _previous):
+    """One round of :func:`optimise_transition`: the move on ``tr``, as long
+    as ``guess``, verified; ((trajectory or None, message), the verifier's
+    report when it asks for another round, else None)."""
     import casadi as ca
 
-    tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     d = guess.duration
-
-    def solve(tr, _):
-        """One round: the move on ``tr``, verified; ((trajectory or None, message), report)."""
-        prog = tr.transcribe(robot, 1)
-        prog.bound_durations(d, d)
-        ends = (0, prog.intervals) if to_orbit else (prog.intervals, 0)
-        for which, value in zip("pva", (rest, np.zeros(3), np.zeros(3))):
-            prog.fix(ends[0], which, value)
-        for which, value in zip("pva", state):
-            prog.fix(ends[1], which, value)
-        n = prog.intervals
-        seed = guess.evaluate(np.linspace(0.0, d, n + 1)).p
-        prog.minimize(ca.sumsqr(prog.X[0:3, :] - ca.DM(seed.T)) / (n + 1)
-                      + JERK_WEIGHT * prog.jerk_energy() * d ** 5 / (2 * np.pi) ** 6)
-        sol = prog.solve(prog.guess_from(guess, [d]), options=ITERATION_LIMIT)
-        if not sol.success:
-            return (None, f"IPOPT did not converge ({sol.status}): {sol.worst}"), None
-        traj = prog.trajectory(sol)
-        # Samples inside [0, duration] only: a move that ends on the orbit
-        # does not rest after its end.
-        s = traj.evaluate(np.arange(int(np.floor(traj.duration * rate)) + 1) / rate)
-        report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
-        if report.feasible:
-            return (traj, ""), None
-        return (None, report.violations[0].describe()), report
-
-    return solve_refined(solve, tr, robot, PERIODIC, 3)
+    prog = tr.transcribe(robot, 1)
+    prog.bound_durations(d, d)
+    ends = (0, prog.intervals) if to_orbit else (prog.intervals, 0)
+    for which, value in zip("pva", (rest, np.zeros(3), np.zeros(3))):
+        prog.fix(ends[0], which, value)
+    for which, value in zip("pva", state):
+        prog.fix(ends[1], which, value)
+    n = prog.intervals
+    seed = guess.evaluate(np.linspace(0.0, d, n + 1)).p
+    prog.minimize(ca.sumsqr(prog.X[0:3, :] - ca.DM(seed.T)) / (n + 1)
+                  + JERK_WEIGHT * prog.jerk_energy() * d ** 5 / (2 * np.pi) ** 6)
+    sol = prog.solve(prog.guess_from(guess, [d]), options=ITERATION_LIMIT)
+    if not sol.success:
+        return (None, f"IPOPT did not converge ({sol.status}): {sol.worst}"), None
+    traj = prog.trajectory(sol)
+    # Samples inside [0, duration] only: a move that ends on the orbit
+    # does not rest after its end.
+    s = traj.evaluate(np.arange(int(np.floor(traj.duration * rate)) + 1) / rate)
+    report = verify(robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)
+    if report.feasible:
+        return (traj, ""), None
+    return (None, report.violations[0].describe()), report

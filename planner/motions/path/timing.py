@@ -76,19 +76,7 @@ def _toppra_classes():
 
         def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
             s = np.asarray(gridpoints, dtype=float)
-            p, d1, d2 = path(s, 0), path(s, 1), path(s, 2)
-            rows = path_rows(self.robot, p, d1, d2, self.mu)
-            # Rows scaled to order one; infinite bounds dropped.
-            scale = np.maximum(np.maximum(np.abs(np.where(np.isfinite(rows.hi), rows.hi, 0)),
-                                          np.abs(np.where(np.isfinite(rows.lo), rows.lo, 0))),
-                               1e-3)
-            a, b, c = rows.A / scale, rows.B / scale, rows.C / scale
-            m = a.shape[1]
-            up, down = np.isfinite(rows.hi), np.isfinite(rows.lo)
-            F = np.vstack([np.eye(m)[up], -np.eye(m)[down]])
-            g = np.concatenate([rows.hi[up] / scale[up], -rows.lo[down] / scale[down]])
-            xmax = np.minimum(rows.xmax, 1e8)
-            xbound = np.column_stack([np.zeros_like(xmax), xmax])
+            a, b, c, F, g, xbound = _canonical_rows(self.robot, self.mu, path, s)
             # NB: toppra's solvers read (a, b, c, F, g, ubound, xbound);
             # canlinear_colloc_to_interpolate names its 6th and 7th
             # arguments the other way round but passes them through in order.
@@ -96,6 +84,25 @@ def _toppra_classes():
                                                    identical=True)
 
     return ToppraPath, CableConstraint
+
+
+def _canonical_rows(robot, mu, path, s) -> tuple:
+    """The path rows (:func:`path_rows`, margin ``mu``) at the grid ``s`` of
+    ``path`` in toppra's canonical form: (a, b, c, F, g, xbound), the rows
+    scaled to order one, infinite bounds dropped, x = s-dot^2 in [0, xmax]."""
+    p, d1, d2 = path(s, 0), path(s, 1), path(s, 2)
+    rows = path_rows(robot, p, d1, d2, mu)
+    # Rows scaled to order one; infinite bounds dropped.
+    scale = np.maximum(np.maximum(np.abs(np.where(np.isfinite(rows.hi), rows.hi, 0)),
+                                  np.abs(np.where(np.isfinite(rows.lo), rows.lo, 0))),
+                       1e-3)
+    a, b, c = rows.A / scale, rows.B / scale, rows.C / scale
+    m = a.shape[1]
+    up, down = np.isfinite(rows.hi), np.isfinite(rows.lo)
+    F = np.vstack([np.eye(m)[up], -np.eye(m)[down]])
+    g = np.concatenate([rows.hi[up] / scale[up], -rows.lo[down] / scale[down]])
+    xmax = np.minimum(rows.xmax, 1e8)
+    return a, b, c, F, g, np.column_stack([np.zeros_like(xmax), xmax])
 
 
 def _grid(segment) -> np.ndarray:
