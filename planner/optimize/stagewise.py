@@ -185,18 +185,7 @@ class Stagewise:
         rows = [np.asarray(r, int).ravel("F") for _, r in placeholders]
         C = ca.vertcat(*[ca.vec(p) for p in syms]) if syms else ca.MX(0, 1)
         crow = np.concatenate(rows) if syms else np.zeros(0, int)
-        try:
-            slopes = ca.Function("slopes", [], [ca.jacobian(g, C), ca.jacobian(f, C)])()
-        except RuntimeError as err:
-            raise ValueError("the objective and the extra constraints must be affine in "
-                             "the stage values") from err
-        A, fC = slopes["o0"], slopes["o1"]               # DM (m_u, nC), (1, nC)
-
-        def bind(*exprs):
-            """The expressions with each placeholder replaced by its stage rows."""
-            return ca.graph_substitute(list(exprs), syms, [
-                ca.reshape(self.values[r.tolist()], *p.shape) for p, r in zip(syms, rows)]) \
-                if syms else list(exprs)
+        A, fC = _slopes(f, g, C)                         # DM (m_u, nC), (1, nC)
 
         jc = self.jacobian()
         jc_c = jc[crow.tolist(), :]
@@ -205,9 +194,9 @@ class Stagewise:
                               m, crow.size)
         mu = lam_g[:m] + ca.mtimes(place, ca.mtimes(A.T, lam_g[m:]) + lam_f * fC.T)
         hess = self.hessian(mu) + ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g[m:], g), z)[0])
-        f_z, g_z, grad, jac, hess = bind(
-            f, g, ca.gradient(f, z) + ca.mtimes(jc_c.T, fC.T),
-            ca.vertcat(jc, ca.jacobian(g, z) + ca.mtimes(A, jc_c)), hess)
+        f_z, g_z, grad, jac, hess = _bind(
+            [f, g, ca.gradient(f, z) + ca.mtimes(jc_c.T, fC.T),
+             ca.vertcat(jc, ca.jacobian(g, z) + ca.mtimes(A, jc_c)), hess], syms, rows, self.values)
         g_all = ca.vertcat(self.values, g_z)
         p = ca.MX.sym("p", 0, 1)
         options = {
@@ -216,6 +205,27 @@ class Stagewise:
             "hess_lag": ca.Function("nlp_hess_l", [z, p, lam_f, lam_g], [hess]),
         }
         return {"x": z, "f": f_z, "g": g_all}, options
+
+
+def _slopes(f, g, C):
+    """(dg/dC, df/dC), constant DM matrices (m_u, nC) and (1, nC); ValueError
+    when f or g is not affine in the placeholders C."""
+    import casadi as ca
+    try:
+        slopes = ca.Function("slopes", [], [ca.jacobian(g, C), ca.jacobian(f, C)])()
+    except RuntimeError as err:
+        raise ValueError("the objective and the extra constraints must be affine in "
+                         "the stage values") from err
+    return slopes["o0"], slopes["o1"]
+
+
+def _bind(exprs: list, syms, rows, values) -> list:
+    """``exprs`` with each placeholder of ``syms`` replaced by its stage rows
+    ``rows`` of ``values``."""
+    import casadi as ca
+    return ca.graph_substitute(exprs, syms, [
+        ca.reshape(values[r.tolist()], *p.shape) for p, r in zip(syms, rows)]) \
+        if syms else exprs
 
 
 def _nonzeros(expr):

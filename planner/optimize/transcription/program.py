@@ -75,24 +75,7 @@ class JerkProgram(Solving, WarmStart):
         # One interval as an SX function of its scaled variables, applied at
         # every interval; the last node's rows as another (planner.optimize.stagewise).
         self.path = path = PathRows(robot, tr)
-        zx, zx1, zj, zt = ca.SX.sym("x", 9), ca.SX.sym("x1", 9), ca.SX.sym("j", 3), ca.SX.sym("T")
-        xs, js = ca.DM(self._xscale), 10.0 * g
-        xk, xk1, jk, hk = zx * xs, zx1 * xs, zj * js, zt / n
-        p1, v1, a1 = flow(xk, jk, hk)
-        defect = (ca.vertcat(p1, v1, a1) - xk1) / xs
-        rows = []
-        for q in range(m):
-            pq, vq, aq = flow(xk, jk, hk * (q / m)) if q else (xk[0:3], xk[3:6], xk[6:9])
-            rows.append(path.point(pq, vq, aq, jk))
-        if path.fine is not None:
-            for q in range(m):
-                rows.append(path.fine(*flow(xk, jk, hk * ((q + 0.5) / m)), jk))
-        if path.jerk is not None:
-            rows.append(path.jerk(xk1[0:3], xk1[3:6], xk1[6:9], jk))   # = the flow at a solution
-        interval = ca.Function("interval", [ca.vertcat(zx, zx1, zj, zt)],
-                               [ca.vertcat(defect, *rows)])
-        last = ca.Function("last", [ca.vertcat(zx, zj)],
-                           [path.point(xk[0:3], xk[3:6], xk[6:9], jk)])
+        interval, last = _stage_functions(path, self._xscale, 10.0 * g, n, m)
         self._layout(path, m)
         per = self.check_row.size
         k = np.arange(K)
@@ -329,3 +312,31 @@ class JerkProgram(Solving, WarmStart):
         """The exact piecewise-cubic motion of a solution."""
         return JerkTrajectory(node_times(solution.durations, self.n), solution.x,
                               solution.jerk)
+
+
+def _stage_functions(path, xscale, js, n: int, m: int):
+    """(interval, last): one interval as a CasADi SX function of its scaled
+    variables (state, next state, jerk, segment duration -> the flow's
+    defect and the path rows at its m check points, half-way between them
+    and the winch-jerk rows), and the last node's path rows (state, jerk);
+    states scaled by ``xscale`` (9,), jerks by ``js``, n intervals a segment."""
+    import casadi as ca
+    zx, zx1, zj, zt = ca.SX.sym("x", 9), ca.SX.sym("x1", 9), ca.SX.sym("j", 3), ca.SX.sym("T")
+    xs = ca.DM(xscale)
+    xk, xk1, jk, hk = zx * xs, zx1 * xs, zj * js, zt / n
+    p1, v1, a1 = flow(xk, jk, hk)
+    defect = (ca.vertcat(p1, v1, a1) - xk1) / xs
+    rows = []
+    for q in range(m):
+        pq, vq, aq = flow(xk, jk, hk * (q / m)) if q else (xk[0:3], xk[3:6], xk[6:9])
+        rows.append(path.point(pq, vq, aq, jk))
+    if path.fine is not None:
+        for q in range(m):
+            rows.append(path.fine(*flow(xk, jk, hk * ((q + 0.5) / m)), jk))
+    if path.jerk is not None:
+        rows.append(path.jerk(xk1[0:3], xk1[3:6], xk1[6:9], jk))   # = the flow at a solution
+    interval = ca.Function("interval", [ca.vertcat(zx, zx1, zj, zt)],
+                           [ca.vertcat(defect, *rows)])
+    last = ca.Function("last", [ca.vertcat(zx, zj)],
+                       [path.point(xk[0:3], xk[3:6], xk[6:9], jk)])
+    return interval, last

@@ -65,16 +65,12 @@ class WarmStart:
 
         The primal point samples the solution's motion (:meth:`guess_from`).
         The multipliers, when the two programs have the same path rows, are
-        interpolated in time: those of the dynamics are discrete costates,
-        about the same on any grid; a path row's multiplier at a check point
-        weighs the share of its interval that the point stands for (h / m,
-        or h / 2m for a row of ``fine_groups``; h for a winch-jerk row at
-        the interval's end), so it is carried as a density: divided by that
-        share, interpolated, row by row, at this program's check points,
-        multiplied by this program's share (the jerk bounds' multipliers weigh h).
-        The durations and added variables keep theirs; the planner's
-        constraint blocks of the same label and size keep theirs, the others
-        start at zero.
+        interpolated in time: the dynamics' (discrete costates) as they are,
+        a path row's as a density over the share of its interval its check
+        point stands for (:meth:`_carried_path_rows`), the jerk bounds'
+        weighing h.  The durations and added variables keep theirs; the
+        planner's constraint blocks of the same label and size keep theirs,
+        the others start at zero.
         """
         if program.segments != self.segments:
             raise ValueError(f"resample needs a program of {self.segments} segments, "
@@ -86,42 +82,16 @@ class WarmStart:
         t_to = node_times(solution.durations, self.n)
         ratio = program.n / self.n
 
-        def interp(values, width, at):
-            """Values (width per interval of ``program``) at the interval starts ``at``."""
-            v = np.asarray(values, dtype=float).reshape(-1, width)
-            return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
-                            axis=1).ravel()
-
-        def path_rows(value):
-            """The path block of ``program`` carried onto this one's check points
-            (the layout of :meth:`JerkProgram._layout`), shape (per K,)."""
-            v = np.asarray(value, dtype=float).reshape(program.intervals, -1)
-            out = np.empty((self.intervals, self.check_row.size))
-            for row in np.unique(self.check_row):
-                mine, theirs = self.check_row == row, program.check_row == row
-                since = (t_from[:-1, None] + np.diff(t_from)[:, None]
-                         * program.check_at[theirs]).ravel()
-                at = (t_to[:-1, None] + np.diff(t_to)[:, None] * self.check_at[mine]).ravel()
-                order = np.argsort(since, kind="stable")
-                density = (v[:, theirs] / program.check_share[theirs]).ravel()[order]
-                out[:, mine] = np.interp(at, since[order], density).reshape(self.intervals, -1) \
-                    * (self.check_share[mine] * ratio)
-            return out.ravel()
-
-        def key(block):
-            """Blocks of the transcription by kind, a planner's by kind and label."""
-            return block if block[0] == "user" else block[0]
-
         starts = t_to[:-1]
-        theirs = {key(block): solution.lam_g[off:off + size]
+        theirs = {_block_key(block): solution.lam_g[off:off + size]
                   for off, size, block in program._gblocks}
         lam_g = []
         for _, size, block in self._gblocks:
-            value = theirs.get(key(block), np.zeros(0))
+            value = theirs.get(_block_key(block), np.zeros(0))
             if block[0] == "dynamics":
-                lam_g.append(interp(value, 9, starts))
+                lam_g.append(_interp(value, 9, starts, t_from))
             elif block[0] == "path":
-                lam_g.append(path_rows(value))
+                lam_g.append(self._carried_path_rows(program, value, t_from, t_to, ratio))
             elif value.size == size:                     # the last node, a planner's block
                 lam_g.append(value * (ratio if block[0] == "last" else 1.0))
             else:
@@ -129,9 +99,47 @@ class WarmStart:
         theirs_x, lam_x = program._split(solution.lam_x), []
         for name, _, shape, _ in self._vars:             # multipliers of the scaled bounds
             if name == "J":                              # column-major (3, K): by interval
-                lam_x.append(interp(theirs_x["J"], 3, starts) * ratio)
+                lam_x.append(_interp(theirs_x["J"], 3, starts, t_from) * ratio)
             elif name != "X" and theirs_x.get(name, np.zeros(0)).size == shape[0] * shape[1]:
                 lam_x.append(theirs_x[name])
             else:
                 lam_x.append(np.zeros(shape[0] * shape[1]))
         return z0, Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))
+
+    def _carried_path_rows(self, program, value, t_from, t_to, ratio) -> np.ndarray:
+        """The path block's multipliers ``value`` of ``program`` (node times
+        ``t_from``) carried onto this one's check points (node times ``t_to``;
+        the layout of :meth:`JerkProgram._layout`), shape (per K,).
+
+        A row's multiplier at a check point weighs the share of its interval
+        that the point stands for (h / m, or h / 2m for a row of
+        ``fine_groups``; h for a winch-jerk row at the interval's end), so it
+        is carried as a density: divided by that share, interpolated, row by
+        row, at this program's check points, multiplied by this program's
+        share (``ratio`` = program.n / self.n).
+        """
+        v = np.asarray(value, dtype=float).reshape(program.intervals, -1)
+        out = np.empty((self.intervals, self.check_row.size))
+        for row in np.unique(self.check_row):
+            mine, theirs = self.check_row == row, program.check_row == row
+            since = (t_from[:-1, None] + np.diff(t_from)[:, None]
+                     * program.check_at[theirs]).ravel()
+            at = (t_to[:-1, None] + np.diff(t_to)[:, None] * self.check_at[mine]).ravel()
+            order = np.argsort(since, kind="stable")
+            density = (v[:, theirs] / program.check_share[theirs]).ravel()[order]
+            out[:, mine] = np.interp(at, since[order], density).reshape(self.intervals, -1) \
+                * (self.check_share[mine] * ratio)
+        return out.ravel()
+
+
+def _interp(values, width, at, t_from) -> np.ndarray:
+    """Values (width per interval of a program with node times ``t_from``) at
+    the interval starts ``at``, flat."""
+    v = np.asarray(values, dtype=float).reshape(-1, width)
+    return np.stack([np.interp(at, t_from[:-1], v[:, i]) for i in range(width)],
+                    axis=1).ravel()
+
+
+def _block_key(block):
+    """Blocks of the transcription by kind, a planner's by kind and label."""
+    return block if block[0] == "user" else block[0]
