@@ -9,7 +9,8 @@ the picture to ``path`` and returns the file written (:func:`finish`).
 - :func:`plot_plan` (:mod:`~planner.plots.plan`): a planned motion: its path
   against the static workspace, the cable tensions, the winches and every
   constraint margin (:func:`plan_margins`, :mod:`~planner.plots.margins`,
-  gives the margin curves it draws).
+  gives the margin curves it draws; :mod:`~planner.plots.pathview` draws
+  its path of P in 3D and from above).
 - :func:`plot_simulation`, :func:`plot_sensitivity`
   (:mod:`~planner.plots.simulation`): an elastic simulation
   (:mod:`planner.simulate`, which re-exports them).

@@ -134,27 +134,10 @@ def animation(robot, rows, fps: float = DEFAULT_FPS, speed: float = 1.0, dpi: fl
     -------
     Movie
     """
-    missing = [c for c in ROW_COLUMNS if c not in rows]
-    if missing:
-        raise InputError((missing[0],), "column missing from the CSV rows")
-    idx = frame_rows(rows["t"], fps, speed)
-    t = np.asarray(rows["t"], dtype=float)[idx]
-    p_all = np.column_stack([rows[c] for c in ("x", "y", "z")])
-    p = p_all[idx]
-    if all(f"tau_{i}" in rows for i in range(1, 7)):
-        tau = np.column_stack([rows[f"tau_{i}"] for i in range(1, 7)])[idx]
-    else:
-        tau = robot.cable_tensions(p, np.column_stack([rows[c] for c in ("ax", "ay", "az")])[idx])
+    idx, t, p_all, p, tau = _frame_samples(robot, rows, fps, speed)
     scene, to_pixels = _scene(robot, p_all, dpi, f"speed x{speed:g}"
                               + (" (real time)" if speed == 1 else "") + f", {fps:g} frames/s")
-    height, width = scene.shape[:2]
-    fig = new_figure((8.0, 6.0), dpi=dpi)
-    fig.figimage(scene, 0, 0, origin="upper", zorder=-1)    # pixel for pixel, not resampled
-    ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
-    ax.patch.set_alpha(0.0)
-    ax.set_xlim(0, width)
-    ax.set_ylim(0, height)
-    ax.set_axis_off()
+    fig, ax = _overlay(scene, dpi)
     frames = len(idx)
     body = to_pixels((p[:, None, :] + robot.platform[None]).reshape(-1, 3)).reshape(frames, 6, 2)
     exits = to_pixels(robot.frame)
@@ -181,6 +164,38 @@ def animation(robot, rows, fps: float = DEFAULT_FPS, speed: float = 1.0, dpi: fl
         return cables + [plate, dot, clock, tension]
 
     return Movie(fig, draw, frames, fps)
+
+
+def _frame_samples(robot, rows, fps, speed) -> tuple:
+    """(the rows of the frames (F,), their times (F,) s, every row's P (N, 3)
+    m, the frames' P (F, 3) m, their tensions (F, 6) N: the CSV's, else the
+    rigid model's); InputError for a column missing."""
+    missing = [c for c in ROW_COLUMNS if c not in rows]
+    if missing:
+        raise InputError((missing[0],), "column missing from the CSV rows")
+    idx = frame_rows(rows["t"], fps, speed)
+    t = np.asarray(rows["t"], dtype=float)[idx]
+    p_all = np.column_stack([rows[c] for c in ("x", "y", "z")])
+    p = p_all[idx]
+    if all(f"tau_{i}" in rows for i in range(1, 7)):
+        tau = np.column_stack([rows[f"tau_{i}"] for i in range(1, 7)])[idx]
+    else:
+        tau = robot.cable_tensions(p, np.column_stack([rows[c] for c in ("ax", "ay", "az")])[idx])
+    return idx, t, p_all, p, tau
+
+
+def _overlay(scene, dpi):
+    """The figure with the scene's picture, pixel for pixel, and the clear
+    axes over it in pixels, where the moving parts are drawn."""
+    height, width = scene.shape[:2]
+    fig = new_figure((8.0, 6.0), dpi=dpi)
+    fig.figimage(scene, 0, 0, origin="upper", zorder=-1)    # pixel for pixel, not resampled
+    ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
+    ax.patch.set_alpha(0.0)
+    ax.set_xlim(0, width)
+    ax.set_ylim(0, height)
+    ax.set_axis_off()
+    return fig, ax
 
 
 class Movie:

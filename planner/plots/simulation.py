@@ -195,8 +195,23 @@ def plot_sensitivity(sensitivity, path=None, title: Optional[str] = None):
     """
     fig = new_figure((10.0, 4.2))
     left, right = fig.subplots(1, 2)
+    _draw_com_tilts(left, sensitivity)
+    _draw_mismatch_tilts(right, sensitivity)
+    for a in (left, right):
+        a.grid(True, color="0.9", lw=0.6)
+        a.set_xlim(left=0)
+        a.set_ylim(bottom=0)
+    s = sensitivity.settings
+    fig.suptitle(title or (f"{s['case']}; {s['duration']:.3g} s simulated, "
+                           f"dt = {1e3 * s['dt']:.3g} ms"), fontsize=10, x=0.01, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return finish(fig, path)
+
+
+def _draw_com_tilts(left, sensitivity):
+    """The left panel of :func:`plot_sensitivity`: the maximum tilt and the
+    tilt at rest against each CoM offset."""
     com_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("com_")})
-    mis_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("mismatch")})
     styles = {"com_x": "#0072b2", "com_y": "#009e73", "com_z": "#d55e00"}
     largest = max([np.degrees(r["max_tilt"]) for r in sensitivity.rows
                    if r["kind"] in com_kinds or r["kind"] == "none"] + [0.0])
@@ -213,6 +228,12 @@ def plot_sensitivity(sensitivity, path=None, title: Optional[str] = None):
     left.set_ylabel(f"tilt ({unit})")
     left.set_title("tilt against a CoM offset", fontsize=10)
     left.legend(fontsize=8, frameon=False)
+
+
+def _draw_mismatch_tilts(right, sensitivity):
+    """The right panel of :func:`plot_sensitivity`: the tilts and the largest
+    rotation against the length mismatch."""
+    mis_kinds = sorted({r["kind"] for r in sensitivity.rows if r["kind"].startswith("mismatch")})
     largest = max([np.degrees(r["max_rotation"]) for r in sensitivity.rows
                    if r["kind"] in mis_kinds] + [0.0])
     scale, unit = _angle_unit(largest)
@@ -229,12 +250,3 @@ def plot_sensitivity(sensitivity, path=None, title: Optional[str] = None):
     right.set_xlabel("length mismatch e (mm)")
     right.set_ylabel(f"angle ({unit})")
     right.legend(fontsize=8, frameon=False)
-    for a in (left, right):
-        a.grid(True, color="0.9", lw=0.6)
-        a.set_xlim(left=0)
-        a.set_ylim(bottom=0)
-    s = sensitivity.settings
-    fig.suptitle(title or (f"{s['case']}; {s['duration']:.3g} s simulated, "
-                           f"dt = {1e3 * s['dt']:.3g} ms"), fontsize=10, x=0.01, ha="left")
-    fig.tight_layout(rect=(0, 0, 1, 0.94))
-    return finish(fig, path)

@@ -169,10 +169,8 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
         below the centroid of the A* (with cable-length limits), else
         :func:`planner.robot.workspace.default_bottom`; lowered to the path's
         lowest point when that is deeper.
-    samples : int
-        Monte-Carlo samples for the SEW cloud of a general layout.
-    seed : int
-        Seed of those samples.
+    samples, seed : int
+        Monte-Carlo samples for the SEW cloud of a general layout, their seed.
 
     Returns
     -------
@@ -188,9 +186,7 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
     if bottom is None:
         bottom = _plot_bottom(robot, pp)
 
-    fig = new_figure((15.0, 8.0))
-    ax = fig.add_axes([0.0, 0.11, 0.58, 0.84], projection="3d")
-    top = fig.add_axes([0.655, 0.19, 0.33, 0.70])
+    fig, ax, top = _workspace_axes()
     handles = [_draw_static_workspace(ax, top, robot, bottom, samples, seed)]
     if has_rw:
         handles.append(_draw_reachable_workspace(ax, robot, limits))
@@ -204,13 +200,26 @@ def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int
     handles += _draw_singular_sets(ax, top, robot, c, span, bottom, z_cut)
     _frame_top_view(top, c, span, z_cut, has_rw)
     _frame_workspace_view(ax, robot, bottom, span if has_rw else None, pp)
+    _label_views(fig, ax, top, robot, labels3d, labels_top, handles)
+    return finish(fig, path)
+
+
+def _workspace_axes():
+    """(the figure, its 3D view, its top view)."""
+    fig = new_figure((15.0, 8.0))
+    ax = fig.add_axes([0.0, 0.11, 0.58, 0.84], projection="3d")
+    top = fig.add_axes([0.655, 0.19, 0.33, 0.70])
+    return fig, ax, top
+
+
+def _label_views(fig, ax, top, robot, labels3d, labels_top, handles):
+    """The point labels placed on both views, the title and the legend."""
     place_labels(ax, labels3d)
     place_labels(top, labels_top)
     kind = "special layout" if robot.special else "general layout"
     fig.suptitle(f"Workspaces of the six-cable translational robot ({kind}): "
                  "static equilibrium, reachable, singular plane Pi", fontsize=13)
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=9.5, framealpha=0.9)
-    return finish(fig, path)
 
 
 def _draw_static_workspace(ax, top, robot, bottom, samples, seed):
