@@ -53,20 +53,8 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
     lo = np.array([min(x.min(), robot.frame[:, 0].min()), min(y.min(), robot.frame[:, 1].min())])
     hi = np.array([max(x.max(), robot.frame[:, 0].max()), max(y.max(), robot.frame[:, 1].max())])
     lo, hi = lo - pad, hi + pad
-    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 240), np.linspace(lo[1], hi[1], 240))
     z = float(columns["z"][0]) if len(columns["z"]) else float(start[2])
-    pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
-    inside = in_static_workspace(robot, pts, robot.limits.tension[0]).reshape(gx.shape)
-    if inside.any():
-        ax.contourf(gx, gy, inside.astype(float), levels=[0.5, 1.5], colors=[SEW_COLOUR],
-                    alpha=0.35, zorder=1)
-        ax.contour(gx, gy, inside.astype(float), levels=[0.5], colors=[SEW_EDGE],
-                   linewidths=1.0, zorder=1)
-    if robot.limits.cable_length is not None:
-        rw = in_reachable_workspace(robot, pts).reshape(gx.shape).astype(float)
-        if 0 < rw.mean() < 1:
-            ax.contour(gx, gy, rw, levels=[0.5], colors=["0.35"], linestyles="--",
-                       linewidths=1.0, zorder=1)
+    _draw_sections(ax, robot, lo, hi, z)
     size = 2200.0 / max(1.0, math.sqrt(len(x)))
     if ok.any():
         dur = np.asarray(columns["duration"], float)[ok]
@@ -80,13 +68,7 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
         ax.scatter(x[sel], y[sel], marker="x", s=0.5 * size, linewidths=1.0, zorder=2,
                    color=BLOCK_COLOURS[k % len(BLOCK_COLOURS)],
                    label=f"unreachable: {name} ({int(sel.sum())})")
-    for k, name in enumerate(PAIR_NAMES):
-        pair = robot.frame[[2 * k, 2 * k + 1]]
-        ax.plot(*pair[:, :2].T, color=PAIR_COLOURS[k], lw=1.5, zorder=4)
-        ax.scatter(*pair[:, :2].T, color=PAIR_COLOURS[k], marker="s", s=30, zorder=5)
-        ax.scatter(*robot.astar[k, :2], color="black", marker="^", s=45, zorder=5)
-        ax.annotate(f"A*{name}", robot.astar[k, :2], xytext=(5, 5),
-                    textcoords="offset points", fontsize=9, weight="bold")
+    _draw_frame_top(ax, robot)
     ax.scatter([start[0]], [start[1]], marker="*", s=160, color="white", edgecolor="black",
                zorder=6, label="start (at rest)")
     ax.set_aspect("equal")
@@ -101,6 +83,37 @@ def plot_reach(robot, columns: dict, start, fh) -> None:
               ncol=2)
     ax.grid(True, color="0.92", lw=0.6, zorder=0)
     fig.savefig(fh, format="png")
+
+
+def _draw_sections(ax, robot, lo, hi, z):
+    """The sections at height ``z`` of the static workspace (shaded green,
+    tensions >= tau_min at rest) and of the reachable workspace (its bound
+    dashed, with cable-length limits) over the box [lo, hi] of x, y, m."""
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 240), np.linspace(lo[1], hi[1], 240))
+    pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
+    inside = in_static_workspace(robot, pts, robot.limits.tension[0]).reshape(gx.shape)
+    if inside.any():
+        ax.contourf(gx, gy, inside.astype(float), levels=[0.5, 1.5], colors=[SEW_COLOUR],
+                    alpha=0.35, zorder=1)
+        ax.contour(gx, gy, inside.astype(float), levels=[0.5], colors=[SEW_EDGE],
+                   linewidths=1.0, zorder=1)
+    if robot.limits.cable_length is not None:
+        rw = in_reachable_workspace(robot, pts).reshape(gx.shape).astype(float)
+        if 0 < rw.mean() < 1:
+            ax.contour(gx, gy, rw, levels=[0.5], colors=["0.35"], linestyles="--",
+                       linewidths=1.0, zorder=1)
+
+
+def _draw_frame_top(ax, robot):
+    """The frame exit points, in the colour of their parallelogram, and the
+    A* (black triangles, labelled), from above."""
+    for k, name in enumerate(PAIR_NAMES):
+        pair = robot.frame[[2 * k, 2 * k + 1]]
+        ax.plot(*pair[:, :2].T, color=PAIR_COLOURS[k], lw=1.5, zorder=4)
+        ax.scatter(*pair[:, :2].T, color=PAIR_COLOURS[k], marker="s", s=30, zorder=5)
+        ax.scatter(*robot.astar[k, :2], color="black", marker="^", s=45, zorder=5)
+        ax.annotate(f"A*{name}", robot.astar[k, :2], xytext=(5, 5),
+                    textcoords="offset points", fontsize=9, weight="bold")
 
 
 def plot_sweep(columns: dict, names, fh) -> None:

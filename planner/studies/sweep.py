@@ -32,13 +32,10 @@ in grid order.
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
 import json
 import math
 import os
-import re
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -53,6 +50,8 @@ from ..motions.seed import Seed
 from ..problem.problem import problem_from_dict
 from ..solve import solve
 from ..files.yamlio import load_yaml
+from .varied import check_kind, is_number, key_parts, refuse_overlaps, refuse_repeats
+from .tablefile import read_table, table_format, write_table  # noqa: F401 (imported from here)
 
 #: Largest number of cases (rows) of a sweep or a reach map.
 MAX_CASES = 20_000
@@ -157,12 +156,12 @@ def _sweep_from(data, name: str) -> Sweep:
     if count > MAX_CASES:
         raise InputError(("vary",), f"the grid has {count} cases, over the limit of "
                          f"{MAX_CASES}", " x ".join(str(len(g)) for g in grids))
-    _refuse_overlaps(names)
+    refuse_overlaps(names)
     for k, grid in zip(names, grids):
-        _refuse_repeats(("vary", k), grid)
+        refuse_repeats(("vary", k), grid)
     for k, grid in zip(names, grids):
         for value in grid:
-            if not _check_kind(problem, k, value):
+            if not check_kind(problem, k, value):
                 _check_new_key(problem, k, value)
     cases = [resolve_case(problem, dict(zip(names, values)))
              for values in itertools.product(*grids)]
@@ -172,65 +171,13 @@ def _sweep_from(data, name: str) -> Sweep:
 def _check_new_key(problem: dict, path: str, value) -> None:
     """A key the base leaves out: the schema judges its name and its value
     (an error elsewhere is the case's own, a row ``bad input``)."""
-    parts = tuple(_parts(path))
+    parts = tuple(key_parts(path))
     try:
         problem_from_dict(resolve_case(problem, {path: value}).data, "<case>")
     except InputError as err:
         if err.key[:len(parts)] == parts:
             raise InputError(("vary", path), ("unknown path: " if "unknown key" in err.message
                                               else "") + err.message, value) from None
-
-
-def _refuse_overlaps(names) -> None:
-    """Bad input when two varied paths name one key (``motion.targets.0``
-    and ``motion.targets.00``) or one lies inside the other
-    (``motion.targets`` and ``motion.targets.0``): the later value would
-    overwrite the earlier, and a row would be labelled with values it was
-    not planned with.  Linear in the paths (a set of them and of their
-    prefixes)."""
-    seen, inner = {}, {}
-    for name in names:
-        parts = tuple(_parts(name))
-        if parts in seen:
-            raise InputError(("vary", name), f"names the same key as `{seen[parts]}`: vary "
-                             "each key once")
-        for k in range(1, len(parts)):
-            if parts[:k] in seen:
-                raise InputError(("vary", name), f"`{name}` lies inside `{seen[parts[:k]]}`, "
-                                 "which is varied too: vary one of them")
-        if parts in inner:
-            raise InputError(("vary", name), f"`{inner[parts]}` lies inside `{name}`, which "
-                             "is varied too: vary one of them")
-        seen[parts] = name
-        for k in range(1, len(parts)):
-            inner.setdefault(parts[:k], name)
-
-
-def _canonical(value):
-    """A hashable form of a value in which ``1`` and ``1.0`` are one value
-    and ``True`` is not ``1``."""
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return (type(value).__name__, value)
-    if isinstance(value, (int, float)):
-        try:
-            return ("number", float(value))
-        except OverflowError:
-            return ("number", value)
-    if isinstance(value, list):
-        return ("list", tuple(map(_canonical, value)))
-    if isinstance(value, dict):
-        return ("dict", tuple(sorted((str(k), _canonical(v)) for k, v in value.items())))
-    return ("other", repr(value))
-
-
-def _refuse_repeats(key, grid) -> None:
-    """Bad input when a list of values holds one value twice (``1`` and
-    ``1.0`` are one value): the table would hold that case twice."""
-    first = {}
-    for i, value in enumerate(grid):
-        j = first.setdefault(_canonical(value), i)
-        if j != i:
-            raise InputError(key, f"entry {i} repeats entry {j}: each value once", value)
 
 
 def _values(key, spec) -> list:
@@ -244,7 +191,7 @@ def _values(key, spec) -> list:
             raise InputError(key, "a range is {from, to, num}", spec)
         lo, hi, num = spec["from"], spec["to"], spec["num"]
         for part, value in (("from", lo), ("to", hi)):
-            if not _is_number(value) or not math.isfinite(value):
+            if not is_number(value) or not math.isfinite(value):
                 raise InputError(key + (part,), "must be a finite number", value)
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise InputError(key + ("num",), "is an empty range: num must be an integer >= 1",
@@ -255,61 +202,11 @@ def _values(key, spec) -> list:
     raise InputError(key, "must be a list of values or {from, to, num}", spec)
 
 
-def _is_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
-def _parts(path: str) -> list:
-    return [int(p) if re.fullmatch(r"\d+", p) else p for p in path.split(".")]
-
-
-def _check_kind(problem: dict, path: str, value) -> bool:
-    """Bad input unless ``path`` leads into ``problem`` and ``value`` has the
-    kind of the value there; False when the last key of a mapping is absent
-    (a key the base leaves out: the schema judges it), else True."""
-    key = ("vary", path)
-    node, parts = problem, _parts(path)
-    for depth, part in enumerate(parts):
-        last = depth == len(parts) - 1
-        if isinstance(node, dict) and not isinstance(part, int):
-            if part not in node:
-                if last:
-                    return False
-                raise InputError(key, f"unknown path: there is no key `{part}` under "
-                                 f"`{'.'.join(map(str, parts[:depth])) or 'the top'}` "
-                                 "of the base problem")
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int):
-            if part >= len(node):
-                raise InputError(key, f"unknown path: the list at "
-                                 f"`{'.'.join(map(str, parts[:depth]))}` has {len(node)} "
-                                 f"entries (from 0)")
-            node = node[part]
-        else:
-            raise InputError(key, f"unknown path: `{'.'.join(map(str, parts[:depth + 1]))}` "
-                             f"does not lead into the base problem")
-    if not _same_kind(node, value):
-        raise InputError(key, f"has the wrong type for this key: the base problem has "
-                         f"{json.dumps(node)} there", value)
-    return True
-
-
-def _same_kind(old, new) -> bool:
-    if _is_number(old):
-        return _is_number(new)
-    if isinstance(old, list):
-        return isinstance(new, list) and len(new) == len(old) \
-            and all(_same_kind(a, b) for a, b in zip(old, new))
-    if isinstance(old, dict):
-        return isinstance(new, dict)
-    return type(old) is type(new)
-
-
 def resolve_case(problem: dict, values: dict) -> Case:
     """The case of ``problem`` with ``values`` (dotted path -> value) set."""
     data = json.loads(json.dumps(problem))                  # a deep copy, plain data
     for path, value in values.items():
-        parts = _parts(path)
+        parts = key_parts(path)
         node = data
         for part in parts[:-1]:
             node = node[part]
@@ -418,6 +315,30 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
         key -> row, for every case.
     """
     from dask.distributed import as_completed
+    rows, todo = _cached(cases, cache)
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), desc=desc, unit="case", leave=False)
+    submitted = _submit(client, todo, rows, seeded)
+    futures = {future: k for k, future in submitted.items()}
+    for future in as_completed(futures):
+        key = futures[future]
+        if future.status == "error":
+            rows[key] = _error_row(key, future.exception())
+        else:
+            rows[key] = dict(future.result(), case=key)
+            cache.put(rows[key])
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return rows
+
+
+def _cached(cases, cache: CaseCache) -> tuple:
+    """(key -> row of the distinct cases ``cache`` holds, key -> Case of the
+    others, in the order given)."""
     rows, todo = {}, {}
     for case in cases:
         if case.key in rows or case.key in todo:
@@ -427,10 +348,12 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
             todo[case.key] = case
         else:
             rows[case.key] = row
-    bar = None
-    if progress and todo:
-        from tqdm import tqdm
-        bar = tqdm(total=len(todo), desc=desc, unit="case", leave=False)
+    return rows, todo
+
+
+def _submit(client, todo: dict, rows: dict, seeded: bool) -> dict:
+    """Key -> the future of :func:`run_case` of each case of ``todo``, on its
+    parent's future or stored row; ValueError for a case before its parent."""
     submitted = {}
     for k, c in todo.items():
         if c.parent is not None and c.parent not in submitted and c.parent not in rows:
@@ -438,22 +361,14 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
         parent = None if c.parent is None else submitted.get(c.parent, rows.get(c.parent))
         submitted[k] = client.submit(run_case, c.data, parent, seeded, key=f"case-{k}",
                                      pure=False)
-    futures = {future: k for k, future in submitted.items()}
-    for future in as_completed(futures):
-        key = futures[future]
-        if future.status == "error":
-            exc = future.exception()
-            rows[key] = {"case": key, "status": ERROR, "duration": math.nan, "binding": "",
-                         "blocking": "", "margins": {}, "solve_time": math.nan,
-                         "reason": " ".join(f"{type(exc).__name__}: {exc}".split())}
-        else:
-            rows[key] = dict(future.result(), case=key)
-            cache.put(rows[key])
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    return rows
+    return submitted
+
+
+def _error_row(key, exc) -> dict:
+    """The row of a case whose run raised ``exc`` (status ``error``)."""
+    return {"case": key, "status": ERROR, "duration": math.nan, "binding": "",
+            "blocking": "", "margins": {}, "solve_time": math.nan,
+            "reason": " ".join(f"{type(exc).__name__}: {exc}".split())}
 
 
 # ------------------------------------------------------------------ the table
@@ -467,7 +382,7 @@ def table(sweep: Sweep, rows: dict) -> dict:
     out = {"case": [c.key for c in sweep.cases]}
     for k, name in enumerate(sweep.names):
         values = [c.values[k] for c in sweep.cases]
-        out[name] = [float(v) for v in values] if all(map(_is_number, values)) \
+        out[name] = [float(v) for v in values] if all(map(is_number, values)) \
             else [json.dumps(v) for v in values]
     out.update(row_columns([rows[c.key] for c in sweep.cases]))
     return out
@@ -482,56 +397,3 @@ def row_columns(rows) -> dict:
             out[f"margin_{c.name}"] = [r["margins"].get(c.name, math.nan) for r in rows]
     out["solve_time"] = [r["solve_time"] for r in rows]
     return out
-
-
-def write_table(columns: dict, fh, fmt: str) -> None:
-    """Write a table (column name -> list) to a binary file.
-
-    ``fmt`` ``csv``: a header and one line per row, floats by repr (read
-    back bit-identical), NaN as an empty field, text quoted as needed.
-    ``parquet``: float64 and string columns (needs pyarrow, the
-    ``studies`` extra).
-    """
-    if fmt == "parquet":
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-        kinds = {float: pa.float64(), int: pa.int64()}
-        arrays = {k: pa.array(v, type=kinds.get(type(v[0]) if v else str, pa.string()))
-                  for k, v in columns.items()}
-        pq.write_table(pa.table(arrays), fh)
-        return
-    text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
-    writer = csv.writer(text, lineterminator="\n")
-    writer.writerow(list(columns))
-    for row in zip(*columns.values()):
-        writer.writerow(["" if isinstance(x, float) and math.isnan(x) else
-                         repr(x) if isinstance(x, float) else x for x in row])
-    text.flush()
-    text.detach()
-
-
-def read_table(path) -> dict:
-    """Read a table written by :func:`write_table` (CSV or Parquet, by the
-    file's suffix): column name -> list (floats as float, NaN for empty)."""
-    if str(path).endswith(".parquet"):
-        import pyarrow.parquet as pq
-        return pq.read_table(path).to_pydict()
-    with open(path, encoding="utf-8", newline="") as fh:
-        lines = list(csv.reader(fh))
-    head, body = lines[0], lines[1:]
-    out = {}
-    for k, name in enumerate(head):
-        values = [r[k] for r in body]
-        try:
-            out[name] = [math.nan if v == "" else float(v) for v in values]
-        except ValueError:
-            out[name] = values
-    for name in ("case", "status", "reason", "binding", "blocking"):
-        if name in out:
-            out[name] = [r[head.index(name)] for r in body]
-    return out
-
-
-def table_format(path: str) -> str:
-    """``parquet`` for a ``.parquet`` path, else ``csv``."""
-    return "parquet" if str(path).lower().endswith(".parquet") else "csv"
