@@ -147,7 +147,6 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
       planner certify problems/circle_sec7.yaml out/circle_sec7.csv --runs 200 --seed 1
     """
     from ..export.export import read_csv
-    from ..files.strictjson import json_safe
     from ..problem.problem import load_problem
     from ..simulate.robust import (Uncertainty, certify as run_certify, plot_certificate,
                                    simulate_draws)
@@ -177,25 +176,38 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
         write_plot(plot, lambda fh: plot_certificate(cert, fh))
         payload["plot"] = plot
     if os.path.isfile(sidecar):
-        try:
-            data = json.loads(read_bounded(sidecar, MAX_SIDECAR_BYTES).decode("utf-8"))
-        except (OSError, ValueError, RecursionError):
-            data = None
-        if isinstance(data, dict):
-            data["certificate"] = dict(payload, problem_hash=f"sha256:{prob.sha256}")
-            text = json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
-            atomic_write([(sidecar, lambda fh: fh.write(text))])
-            payload["sidecar"] = sidecar
-    low = cert.min_tension["min"]
-    text = (f"{cert.runs} runs over {uncertainty.describe(robot)}: {cert.slack_runs} with a slack "
-            f"cable; slack probability <= {cert.slack_probability_upper95:.3g} (95 %); "
-            f"smallest tension {'-' if low is None else format(low, '.3g')} N "
-            f"(nominal {nominal['min_tension']:.3g} N); worst run {cert.worst['run']}")
+        _add_certificate(sidecar, payload, prob.sha256)
+    text = _certificate_text(cert, uncertainty, robot, nominal)
     if not payload["passed"]:
         raise Infeasible(text + f": not certified (needs no slack run and a bound below "
                          f"{max_slack_probability:g})", payload)
     out.say(text + ": certified")
     return payload
+
+
+def _add_certificate(sidecar: str, payload: dict, sha256: str) -> None:
+    """The certificate ``payload`` written into the CSV's sidecar (when it
+    reads as a JSON object), ``payload["sidecar"]`` set then."""
+    from ..files.strictjson import json_safe
+    try:
+        data = json.loads(read_bounded(sidecar, MAX_SIDECAR_BYTES).decode("utf-8"))
+    except (OSError, ValueError, RecursionError):
+        data = None
+    if isinstance(data, dict):
+        data["certificate"] = dict(payload, problem_hash=f"sha256:{sha256}")
+        text = json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
+        atomic_write([(sidecar, lambda fh: fh.write(text))])
+        payload["sidecar"] = sidecar
+
+
+def _certificate_text(cert, uncertainty, robot, nominal) -> str:
+    """The certificate in one line: runs, slack runs, the bound, the smallest
+    tension (and the nominal run's), the worst run."""
+    low = cert.min_tension["min"]
+    return (f"{cert.runs} runs over {uncertainty.describe(robot)}: {cert.slack_runs} with a slack "
+            f"cable; slack probability <= {cert.slack_probability_upper95:.3g} (95 %); "
+            f"smallest tension {'-' if low is None else format(low, '.3g')} N "
+            f"(nominal {nominal['min_tension']:.3g} N); worst run {cert.worst['run']}")
 
 
 @main.command()
