@@ -323,6 +323,25 @@ def _unknown_key_message(model, err, errors, prefix) -> str:
     return msg
 
 
+def _reported_error(errors) -> tuple:
+    """(the pydantic error to report, the inner error of a list or mapping
+    it stands for, or None) among ``errors``."""
+    err = errors[0]
+    if err["type"] == "missing":
+        # A misspelt key next to the missing one: report both, at the misspelt key.
+        err = next((e for e in errors if e["type"] == "extra_forbidden"
+                    and e["loc"][:-1] == err["loc"][:-1]), err)
+    if isinstance(err.get("input"), (list, dict)) \
+            and err["type"] not in ("missing", "extra_forbidden"):
+        # A list given to a union of a number and a list: the list's own error.
+        here = _key_path(err["loc"])
+        inner = next((e for e in errors if len(_key_path(e["loc"])) > len(here)
+                      and _key_path(e["loc"])[:len(here)] == here), None)
+    else:
+        inner = None
+    return inner or err, inner
+
+
 def validate(model: type[Spec], data, prefix=()) -> Spec:
     """Validate ``data`` against ``model``; the first error becomes an InputError.
 
@@ -343,20 +362,7 @@ def validate(model: type[Spec], data, prefix=()) -> Spec:
         return model.model_validate(data)
     except ValidationError as exc:
         errors = exc.errors()
-        err = errors[0]
-        if err["type"] == "missing":
-            # A misspelt key next to the missing one: report both, at the misspelt key.
-            err = next((e for e in errors if e["type"] == "extra_forbidden"
-                        and e["loc"][:-1] == err["loc"][:-1]), err)
-        if isinstance(err.get("input"), (list, dict)) \
-                and err["type"] not in ("missing", "extra_forbidden"):
-            # A list given to a union of a number and a list: the list's own error.
-            here = _key_path(err["loc"])
-            inner = next((e for e in errors if len(_key_path(e["loc"])) > len(here)
-                          and _key_path(e["loc"])[:len(here)] == here), None)
-        else:
-            inner = None
-        err = inner or err
+        err, inner = _reported_error(errors)
         loc = tuple(prefix) + _key_path(err["loc"])
         if err["type"] == "missing":
             raise InputError(loc, "required key is missing") from None

@@ -31,6 +31,16 @@ def require_winch(robot):
     return robot.winch
 
 
+def _sample_arrays(samples) -> tuple:
+    """(t (N,), p, v, a, j (N, 3)) of the samples as float arrays."""
+    t = np.asarray(samples.t, dtype=float).reshape(-1)
+    p = np.asarray(samples.p, dtype=float).reshape(-1, 3)
+    v = np.asarray(samples.v, dtype=float).reshape(-1, 3)
+    a = np.asarray(samples.a, dtype=float).reshape(-1, 3)
+    j = np.asarray(samples.j, dtype=float).reshape(-1, 3)
+    return t, p, v, a, j
+
+
 def winch_columns(robot, samples) -> dict:
     """Cable lengths, drum and motor angles, their rates, and the six tensions.
 
@@ -68,11 +78,7 @@ def winch_columns(robot, samples) -> dict:
         When the robot has no winch (key ``robot.winch``).
     """
     winch = require_winch(robot)
-    t = np.asarray(samples.t, dtype=float).reshape(-1)
-    p = np.asarray(samples.p, dtype=float).reshape(-1, 3)
-    v = np.asarray(samples.v, dtype=float).reshape(-1, 3)
-    a = np.asarray(samples.a, dtype=float).reshape(-1, 3)
-    j = np.asarray(samples.j, dtype=float).reshape(-1, 3)
+    t, p, v, a, j = _sample_arrays(samples)
     cmd = command(robot, p, v, a, j, t)
     rho = cmd["geometric"]
     r_eff = winch.effective_radius
