@@ -119,3 +119,32 @@ def test_a_lock_name_that_is_no_regular_file_is_refused_and_nothing_is_made(tmp_
         ["user.txt"] if kind == "link to a file" else [])
     if kind == "link to a file":
         assert (elsewhere / "user.txt").read_text() == "mine\n"
+
+
+def test_a_held_lock_is_waited_for_then_refused_and_a_signal_ends_the_wait(tmp_path, monkeypatch):
+    """The lock is a filelock.FileLock (flock): another holder (here a second
+    descriptor) makes the commit wait LOCK_TIMEOUT, then a TimeoutError names
+    the target; a signal that arrives meanwhile ends the wait at once."""
+    import signal
+    import threading
+    target = tmp_path / "x.csv"
+    held = atomic.take_lock(tmp_path / ".x.csv.lock", target)
+    try:
+        monkeypatch.setattr(atomic, "LOCK_TIMEOUT", 0.2)
+        with pytest.raises(TimeoutError) as err:
+            atomic_write([(target, lambda fh: fh.write("t\n"))])
+        assert err.value.filename == str(target) and "held its lock .x.csv.lock" in str(err.value)
+        monkeypatch.setattr(atomic, "LOCK_TIMEOUT", 30.0)
+        timer = threading.Timer(0.2, lambda: GUARD.pending.append(signal.SIGTERM))
+        timer.start()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                atomic.take_lock(tmp_path / ".x.csv.lock", target)
+        finally:
+            timer.join()
+            GUARD.pending.clear()
+    finally:
+        held.release()
+    assert names(tmp_path) == [".x.csv.lock"] and not GUARD.temps
+    atomic_write([(target, lambda fh: fh.write("t\n"))])       # the lock is removed after
+    assert names(tmp_path) == ["x.csv"]

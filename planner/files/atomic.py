@@ -2,8 +2,9 @@
 
 :func:`atomic_write` writes each file into a temporary file in the target
 directory, flushed and synced; only when all are complete are they moved
-into place with :func:`os.replace`, in order, under a lock on each target so
-that two processes writing the same files leave one of them whole.  An
+into place with :func:`os.replace`, in order, under a lock on each target
+(:func:`take_lock`, a :class:`filelock.FileLock`) so that two processes
+writing the same files leave one of them whole.  An
 error or a ``KeyboardInterrupt`` while writing leaves the previous files
 (if any) untouched and no partial or temporary file behind.  Inside
 ``with Outputs():`` the renames wait for the end of the block, so that a
@@ -14,16 +15,16 @@ handler (the command's) can remove them before the process exits.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import secrets
 import signal
 import stat
 import threading
-import time
 from pathlib import Path
 
-from .userfile import kind_of
+from .userfile import kind_of, refuse_to_replace
 
 
 class _Guard:
@@ -64,8 +65,7 @@ class _Guard:
     def discard(self) -> None:
         """Remove every temporary file in flight, then the folders made for them."""
         for tmp in list(self.temps):
-            _unlink(tmp)
-            self.temps.discard(tmp)
+            _drop(tmp)
         _remove_folders(self.dirs)
         self.dirs.clear()
 
@@ -87,11 +87,11 @@ def _remove_folders(folders) -> None:
             pass
 
 
-def _unlink(path) -> None:
-    try:
-        os.unlink(path)
-    except FileNotFoundError:
-        pass
+def _drop(tmp) -> None:
+    """Remove the temporary file ``tmp`` (if still there) and forget it."""
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(tmp)
+    GUARD.temps.discard(tmp)
 
 
 def _named(exc: OSError, path, unless_named=None) -> OSError:
@@ -108,46 +108,54 @@ def _named(exc: OSError, path, unless_named=None) -> OSError:
     return new
 
 
-def _open_temp(path: Path, binary: bool = False):
-    """A new, empty temporary file next to ``path``: (file object, its path).
-
-    Named ``.<name>.<12 hex digits>.tmp``, registered in ``GUARD.temps``
-    (created and registered as one step a signal does not cut).  Created
-    with mode 0666 less the umask, the permissions the final file would get
-    from a plain ``open``; text (UTF-8, ``\\n`` line ends) unless
-    ``binary``."""
+def _claim(path: Path, make):
+    """``make(tmp)`` for a new name ``tmp`` = ``.<name>.<12 hex digits>.tmp``
+    beside ``path``, and ``tmp`` registered in ``GUARD.temps``, as one step a
+    signal does not cut: (tmp, what ``make`` returned).  A name taken is
+    drawn again; other errors of ``make`` propagate."""
     for _ in range(100):
         tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
         with GUARD:
             try:
-                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+                made = make(tmp)
             except FileExistsError:
                 continue
-            except OSError as exc:
-                raise _named(exc, path) from None
             GUARD.temps.add(tmp)
-        if binary:
-            return os.fdopen(fd, "wb"), tmp
-        return os.fdopen(fd, "w", encoding="utf-8", newline="\n"), tmp
+        return tmp, made
     raise FileExistsError(f"could not create a temporary file next to {path}")
 
 
-def _refuse_target(path: Path) -> None:
-    """OSError unless ``path`` is absent or a regular file (not a link): a
-    rename onto it must not replace a folder, a device, a FIFO, a socket or
-    a symbolic link (the link, not its target, would be replaced)."""
+def _open_temp(path: Path, binary: bool = False):
+    """A new, empty temporary file next to ``path`` (:func:`_claim`): (file
+    object, its path).  Created with mode 0666 less the umask, the
+    permissions the final file would get from a plain ``open``; text
+    (UTF-8, ``\\n`` line ends) unless ``binary``."""
     try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        return
-    if stat.S_ISDIR(st.st_mode):
-        raise IsADirectoryError(21, "is a folder, not a file", str(path))
-    if stat.S_ISLNK(st.st_mode):
-        raise OSError(errno.ELOOP, "is a symbolic link: refusing to replace the link "
-                          "(give the file it points to)", str(path))
-    if not stat.S_ISREG(st.st_mode):
-        raise OSError(errno.EINVAL, f"is {kind_of(st.st_mode)}, not a regular file: refusing to "
-                      "replace it", str(path))
+        tmp, fd = _claim(path, lambda t: os.open(t, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    except OSError as exc:
+        raise _named(exc, path) from None
+    if binary:
+        return os.fdopen(fd, "wb"), tmp
+    return os.fdopen(fd, "w", encoding="utf-8", newline="\n"), tmp
+
+
+def _write_temp(path: Path, write, binary: bool) -> Path:
+    """``write(fh)`` into a new temporary file beside ``path``, flushed and
+    synced: its path.  An OSError (ENOSPC, EIO, EDQUOT...) names ``path``;
+    on any error the temporary file is removed."""
+    fh, tmp = _open_temp(path, binary)
+    try:
+        with fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        _drop(tmp)
+        raise _named(exc, path, unless_named=tmp) from None
+    except BaseException:
+        _drop(tmp)
+        raise
+    return tmp
 
 
 class Outputs:
@@ -214,8 +222,7 @@ class Outputs:
         finally:
             if exc_type is not None:
                 for tmp, _ in staged:
-                    _unlink(tmp)
-                    GUARD.temps.discard(tmp)
+                    _drop(tmp)
                 _remove_folders(self.dirs)
             for folder in self.dirs:
                 if folder in GUARD.dirs:
@@ -230,17 +237,16 @@ def atomic_write(items, binary: bool = False) -> None:
     target (``.<name>.<12 hex digits>.tmp``, mode 0666 less the umask);
     only when every one is written, flushed and synced are they renamed
     onto their targets with :func:`os.replace`, in order, under an
-    exclusive lock on each target.  Inside ``with Outputs():`` the renames
-    wait for the end of that block, together with the run's other files.
+    exclusive lock on each target (:func:`take_lock`).  Inside ``with
+    Outputs():`` the renames wait for the end of that block.
 
     Guarantees: no target is ever half-written (a reader sees the old file
     or the new one); on any exception (``KeyboardInterrupt`` included) the
     temporary files are removed and every target not yet replaced is left
     as it was; if a rename fails, the targets already replaced get their
-    previous content back (or are removed if they were new), so the files
-    are all replaced or none; two processes writing the same targets leave
-    one process's set whole, never a mix.  A signal that arrives while the
-    renames run waits until they are done (:data:`GUARD`).
+    previous content back (or are removed if they were new); two processes
+    writing the same targets leave one process's set whole, never a mix.
+    A signal that arrives while the renames run waits for them (:data:`GUARD`).
 
     Parameters
     ----------
@@ -254,44 +260,29 @@ def atomic_write(items, binary: bool = False) -> None:
     Raises
     ------
     IsADirectoryError, OSError
-        Refusals before anything is written: a target that exists and is a
-        folder, a symbolic link (the link, not its target, would be
-        replaced), a device, a FIFO or a socket.
-    OSError
-        An error while writing (a full disk: ENOSPC) or renaming, naming
-        the target (not the temporary file); an error that names another
-        file (a font a plot could not read) is left as it is.
-    TimeoutError
-        Another process has held the lock on a target for
-        :data:`LOCK_TIMEOUT` seconds.
+        Before anything is written: a target that is a folder, a symbolic
+        link, a device, a FIFO or a socket (:func:`~planner.files.userfile.refuse_to_replace`).
+        Then an error while writing (ENOSPC) or renaming, naming the target,
+        not the temporary file (one that names another file, say a font, is
+        left as it is); ``TimeoutError`` after :data:`LOCK_TIMEOUT` seconds
+        of another process's lock on a target.
     Exception
         Whatever ``write`` raises, after the clean-up above.
     """
     items = [(Path(path), write) for path, write in items]
     for path, _ in items:               # a rename onto a folder fails only after the others
-        _refuse_target(path)
-    temps = []
+        refuse_to_replace(path)
+    staged = []
     try:
         for path, write in items:
-            fh, tmp = _open_temp(path, binary)
-            temps.append(tmp)
-            try:
-                with fh:
-                    write(fh)
-                    fh.flush()
-                    os.fsync(fh.fileno())
-            except OSError as exc:      # ENOSPC, EIO, EDQUOT...: about the target
-                raise _named(exc, path, unless_named=tmp) from None
-        staged = list(zip(temps, (path for path, _ in items)))
-        active = Outputs.active()
-        if active:
-            active[-1].staged.extend(staged)
-            return
-        _commit(staged)
+            staged.append((_write_temp(path, write, binary), path))
+        if Outputs.active():
+            Outputs.active()[-1].staged.extend(staged)
+        else:
+            _commit(staged)
     except BaseException:
-        for tmp in temps:
-            _unlink(tmp)
-            GUARD.temps.discard(tmp)
+        for tmp, _ in staged:
+            _drop(tmp)
         raise
 
 
@@ -301,155 +292,113 @@ def _commit(staged) -> None:
     runs writing the same files leave one run's set, never a mix.  If a
     rename fails, the targets already replaced get their previous content
     back (kept by hard links while the renames run) or are removed if they
-    are new.  Signals wait until it is done (``GUARD``)."""
+    are new.  Signals wait until it is done (``GUARD``).  The caller
+    removes the temporary files left when it raises."""
     if not staged:
         return
     with GUARD:
-        try:
-            if GUARD.pending:          # interrupted just before: commit nothing
-                raise KeyboardInterrupt
-            with _locked([path for _, path in staged]):
-                backups = []
-                try:
-                    for tmp, path in staged:
-                        backups.append(_backup(path))
-                    done = []
-                    for tmp, path in staged:
-                        try:
-                            os.replace(tmp, path)
-                        except OSError as exc:
-                            _undo(done, backups)
-                            raise _named(exc, path) from None
-                        GUARD.temps.discard(tmp)
-                        done.append(path)
-                finally:
-                    for backup in backups:
-                        if backup is not None:
-                            _unlink(backup)
-                            GUARD.temps.discard(backup)
-        except BaseException:
-            for tmp, _ in staged:       # the ones not renamed (the others are gone)
-                if tmp in GUARD.temps:
-                    _unlink(tmp)
+        if GUARD.pending:               # interrupted just before: commit nothing
+            raise KeyboardInterrupt
+        with _locked([path for _, path in staged]):
+            backups = []
+            try:
+                for _, path in staged:
+                    backups.append(_backup(path))
+                for k, (tmp, path) in enumerate(staged):
+                    try:
+                        os.replace(tmp, path)
+                    except OSError as exc:
+                        _undo([p for _, p in staged[:k]], backups)
+                        raise _named(exc, path) from None
                     GUARD.temps.discard(tmp)
-            raise
+            finally:
+                for backup in backups:
+                    if backup is not None:
+                        _drop(backup)
         GUARD.commits += 1
 
 
 def _backup(path: Path):
     """A hard link to the current ``path`` (None when absent or when links
-    are not possible here), registered as a temporary file."""
+    are not possible here), registered as a temporary file (:func:`_claim`)."""
     if not path.exists():
         return None
-    for _ in range(100):
-        backup = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-        with GUARD:
-            try:
-                os.link(path, backup)
-            except FileExistsError:
-                continue
-            except OSError:
-                return None
-            GUARD.temps.add(backup)
-        return backup
-    return None
+    try:
+        return _claim(path, lambda backup: os.link(path, backup))[0]
+    except OSError:
+        return None
 
 
 def _undo(done, backups) -> None:
     """Put back the targets in ``done`` (best effort)."""
     for path, backup in reversed(list(zip(done, backups))):
-        try:
+        with contextlib.suppress(OSError):
             if backup is None:
                 os.unlink(path)
             else:
                 os.replace(backup, path)
                 GUARD.temps.discard(backup)
-        except OSError:
-            pass
 
 
-def open_lock(lock, path) -> int:
-    """A descriptor of the lock file ``lock`` of ``path`` (an output, or a
-    study's cache folder), created if need be; never through a symbolic
-    link (``O_NOFOLLOW``: a dangling link would have the lock create its
-    target, a file outside the folder) and never a FIFO or a device (opened
-    without blocking, then refused).  An OSError names ``path``; its
-    ``strerror`` says what is wrong with the lock."""
-    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
-    try:
-        fd = os.open(lock, flags, 0o666)
-    except OSError as exc:
-        if exc.errno == errno.ELOOP or os.path.islink(lock):
-            raise OSError(errno.ELOOP, f"its lock {os.path.basename(lock)} is a symbolic link; "
-                          "remove it", str(path)) from None
-        raise _named(exc, path) from None
+def _regular(fd: int) -> None:
+    """Refuse a lock file that is not a regular file (filelock would lock a FIFO)."""
     if not stat.S_ISREG(os.fstat(fd).st_mode):
-        os.close(fd)
-        raise OSError(errno.EINVAL, f"its lock {os.path.basename(lock)} is not a regular file; "
-                      "remove it", str(path))
-    return fd
+        raise OSError(errno.EINVAL, "not a regular file")
 
 
-class _locked:
-    """Exclusive :func:`fcntl.flock` locks on ``.<name>.lock`` beside each
-    target, taken in a fixed order (no deadlock between two runs), removed
-    when released.  A lock file another process removed while this one
-    waited is opened again.  A target held longer than
-    :data:`LOCK_TIMEOUT` by another process is an error (``TimeoutError``
-    naming it); a signal that arrives while waiting ends the wait
-    (``KeyboardInterrupt``)."""
+def take_lock(lock, path, timeout=None):
+    """The exclusive lock file ``lock`` of ``path`` (an output, or a study's
+    cache folder), held: a :class:`filelock.FileLock` (``flock``), waiting
+    up to ``timeout`` seconds (0: one attempt; None: :data:`LOCK_TIMEOUT`).  filelock creates the file
+    if need be and never opens it through a symbolic link (``O_NOFOLLOW``:
+    a dangling link would have the lock create its target outside the
+    folder) nor blocks on opening it; :func:`_regular` refuses a FIFO or a
+    device it opened.  A signal ends the wait (``KeyboardInterrupt``).
 
-    def __init__(self, paths):
-        self.paths = sorted({os.path.realpath(p) for p in paths})
-        self.held = []
-
-    def __enter__(self):
+    Raises ``TimeoutError`` when another process holds the lock, and an
+    OSError naming ``path`` whose ``strerror`` says what is wrong with the
+    lock."""
+    from filelock import FileLock, Timeout
+    timeout = LOCK_TIMEOUT if timeout is None else timeout
+    held = FileLock(lock, timeout=timeout, blocking=timeout > 0, poll_interval=0.005,
+                    fallback_to_soft=False, on_acquired=_regular)
+    name = os.path.basename(lock)
+    try:
+        held.acquire(cancel_check=lambda: bool(GUARD.pending))
+    except Timeout:
+        if GUARD.pending:
+            raise KeyboardInterrupt from None
+        raise TimeoutError(errno.ETIMEDOUT, f"another process has held its lock {name} for "
+                           f"{timeout:g} s", str(path)) from None
+    except OSError as exc:
         try:
-            import fcntl
-        except ImportError:             # pragma: no cover (not POSIX)
-            return self
-        try:
-            for path in self.paths:
-                self.held.append(self._lock(fcntl, Path(path)))
-        except BaseException:
-            self.__exit__()
-            raise
-        return self
+            mode = os.lstat(lock).st_mode
+        except OSError:
+            mode = stat.S_IFREG
+        if stat.S_ISLNK(mode):
+            raise OSError(errno.ELOOP, f"its lock {name} is a symbolic link; remove it",
+                          str(path)) from None
+        if not stat.S_ISREG(mode):
+            raise OSError(errno.EINVAL, f"its lock {name} is {kind_of(mode)}, not a regular "
+                          "file; remove it", str(path)) from None
+        raise _named(exc, path) from None
+    return held
 
-    @staticmethod
-    def _lock(fcntl, path: Path):
-        lock = path.parent / f".{path.name}.lock"
-        deadline = time.monotonic() + LOCK_TIMEOUT
-        while True:
-            fd = open_lock(lock, path)
-            try:
-                while True:
-                    try:
-                        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                        break
-                    except BlockingIOError:
-                        if GUARD.pending:
-                            raise KeyboardInterrupt from None
-                        if time.monotonic() > deadline:
-                            raise TimeoutError(
-                                errno.ETIMEDOUT, f"another process has held its lock {lock.name} for "
-                                    f"{LOCK_TIMEOUT:g} s", str(path)) from None
-                        time.sleep(0.005)
-                mine = os.fstat(fd)
-                try:
-                    now = os.stat(lock)
-                except FileNotFoundError:
-                    now = None
-            except BaseException:
-                os.close(fd)
-                raise
-            if now is not None and (now.st_dev, now.st_ino) == (mine.st_dev, mine.st_ino):
-                return fd, lock
-            os.close(fd)                # removed by its last holder: take the new one
 
-    def __exit__(self, *exc):
-        while self.held:
-            fd, lock = self.held.pop()
-            _unlink(lock)
-            os.close(fd)
-        return False
+@contextlib.contextmanager
+def _locked(paths):
+    """:func:`take_lock` on ``.<name>.lock`` beside each target, in a fixed
+    order (no deadlock between two runs).  Each lock file is removed while
+    still held, then released: a process that waited on it finds it
+    unlinked and filelock opens the new one."""
+    held = []
+    try:
+        for path in sorted({os.path.realpath(p) for p in paths}):
+            lock = os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.lock")
+            held.append((lock, take_lock(lock, path)))
+        yield
+    finally:
+        for lock, handle in reversed(held):
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+            handle.release()

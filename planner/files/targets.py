@@ -13,10 +13,9 @@ problem file (``output.csv``).
 from __future__ import annotations
 
 import os
-import stat
 
 from .atomic import Outputs, atomic_write
-from .userfile import kind_of
+from .userfile import refuse_to_replace
 from ..errors import InputError, format_key
 
 
@@ -131,22 +130,9 @@ def _check_output(target) -> None:
     if path.endswith(("/", os.sep)) or os.path.basename(path) in (".", ".."):
         raise target.error("names a folder, not a file")
     try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        st = None
-    except NotADirectoryError:
-        st = None                        # a file above it: said below
-    except OSError as exc:               # too long, a loop of links, no access...
-        raise target.error(f"cannot be used: {exc.strerror or exc}") from None
-    if st is not None:
-        mode = st.st_mode
-        if stat.S_ISLNK(mode):
-            raise target.error(f"is a symbolic link (to {os.readlink(path)!r}): writing "
-                               "would replace the link; give the file it points to")
-        if stat.S_ISDIR(mode):
-            raise target.error("is a folder, not a file")
-        if not stat.S_ISREG(mode):
-            raise target.error(f"is {kind_of(mode)}, not a regular file")
+        refuse_to_replace(path)
+    except OSError as exc:               # a link, a FIFO...; or too long, no access
+        raise target.error(exc.strerror) from None
     parent = os.path.dirname(os.path.abspath(path))
     missing = []
     while not os.path.lexists(parent) and parent != os.path.dirname(parent):

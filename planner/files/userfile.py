@@ -10,7 +10,9 @@ link is followed, and judged by what it points to.  The refusal is an
 :class:`OSError` whose ``strerror`` says what the file is, so the callers'
 usual "cannot read the file: ..." line names it.
 
-:func:`read_bounded` reads at most a given number of bytes and refuses a
+:func:`refuse_to_replace` is the other side, for what the planner writes:
+a path that is there must be a regular file, not a link, a folder, a FIFO
+or a device.  :func:`read_bounded` reads at most a given number of bytes and refuses a
 longer file; :func:`read_line` reads one line of at most
 :data:`MAX_LINE_BYTES`.  :func:`shown` cuts echoed input to about
 :data:`ECHO_CHARS` characters, so a message stays one readable line
@@ -39,6 +41,30 @@ def kind_of(mode: int) -> str:
             "a FIFO" if stat.S_ISFIFO(mode) else
             "a socket" if stat.S_ISSOCK(mode) else
             "a regular file" if stat.S_ISREG(mode) else "a special file")
+
+
+def refuse_to_replace(path) -> None:
+    """OSError unless ``path`` is absent or a regular file (not a link): a
+    file written there by a rename must not replace a folder
+    (``IsADirectoryError``), a symbolic link (the link, not the file it
+    points to, would be replaced), a device, a FIFO or a socket.  The
+    ``strerror`` says what it is ("is a FIFO, not a regular file"), or why
+    the path cannot be used (a name too long, no access); a path below a
+    file counts as absent (its folder is refused elsewhere)."""
+    name = os.fspath(path)
+    try:
+        mode = os.lstat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    except OSError as exc:
+        raise type(exc)(exc.errno, f"cannot be used: {exc.strerror or exc}", name) from None
+    if stat.S_ISLNK(mode):
+        raise OSError(errno.ELOOP, f"is a symbolic link (to {os.readlink(path)!r}): writing "
+                      "would replace the link; give the file it points to", name)
+    if stat.S_ISDIR(mode):
+        raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", name)
+    if not stat.S_ISREG(mode):
+        raise OSError(errno.EINVAL, f"is {kind_of(mode)}, not a regular file", name)
 
 
 def open_regular(path) -> BinaryIO:

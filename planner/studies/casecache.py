@@ -12,8 +12,9 @@ shortest repr that reads back to the same double; NaN as ``NaN``), so a
 row read back is bit-identical to the row computed.
 
 One study at a time writes a folder: :class:`CaseCache` holds an exclusive
-``flock`` on ``<folder>/.lock`` while it is open (a regular file, opened
-without following a link and without blocking on a FIFO).
+lock on ``<folder>/.lock`` while it is open, a :class:`filelock.FileLock`
+taken without waiting (:func:`planner.files.atomic.take_lock`: a regular
+file, never opened through a link, never a FIFO).
 
 A row on disk is untrusted input: :meth:`CaseCache.get` reads only a
 regular file of at most :data:`MAX_ROW_BYTES`, and only a row whose every
@@ -33,7 +34,7 @@ import os
 import re
 from typing import Optional
 
-from ..files.atomic import GUARD, open_lock
+from ..files.atomic import GUARD, take_lock
 from ..errors import InputError
 from ..files.userfile import read_bounded
 
@@ -90,33 +91,27 @@ class CaseCache:
                 f"again (the first, {key[:12]}...: {reason})")
 
     def __enter__(self):
-        import fcntl
         lock = os.path.join(self.folder, ".lock")
         try:
-            parent = os.path.dirname(os.path.abspath(self.folder))
-            os.makedirs(parent, exist_ok=True)
-            with GUARD:                   # made and registered as one step a signal does not cut
+            os.makedirs(os.path.dirname(os.path.abspath(self.folder)), exist_ok=True)
+            with GUARD:                   # made, locked and registered as one step
                 try:
                     os.mkdir(self.folder)
                     self._made = True     # removed again if no row is stored (a signal too)
                     GUARD.dirs.append(self.folder)
                 except FileExistsError:
                     self._made = False
-                fd = open_lock(lock, self.folder)
+                self._lock = take_lock(lock, self.folder, timeout=0)
+                if self._made:
+                    GUARD.temps.add(lock)     # a signal before the first row removes it
+        except TimeoutError:
+            self._forget(remove=False)    # the other study's folder and lock stay
+            raise InputError(self.key, "another study is writing this cache folder now",
+                             self.folder) from None
         except OSError as exc:
             self._forget(remove=True)
             raise InputError(self.key, f"the cache folder cannot be used: "
                              f"{exc.strerror or exc}", self.folder) from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            self._forget(remove=False)    # the other study's folder and lock stay
-            raise InputError(self.key, "another study is writing this cache folder now",
-                             self.folder) from None
-        self._lock = fd
-        if self._made:
-            GUARD.temps.add(lock)         # a signal before the first row removes it
         for name in os.listdir(self.folder):
             if _TEMP.fullmatch(name):
                 path = os.path.join(self.folder, name)
@@ -127,7 +122,7 @@ class CaseCache:
     def __exit__(self, *exc):
         self._forget(remove=self._lock is not None and not self.keys())
         if self._lock is not None:
-            os.close(self._lock)          # releases the flock, after any removal
+            self._lock.release()          # after any removal
             self._lock = None
         return False
 
