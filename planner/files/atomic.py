@@ -3,12 +3,12 @@
 :func:`atomic_write` writes each file into a temporary file in the target
 directory, flushed and synced; only when all are complete are they moved
 into place with :func:`os.replace`, in order, under a lock on each target
-(:func:`take_lock`, a :class:`filelock.FileLock`) so that two processes
-writing the same files leave one of them whole.  An
-error or a ``KeyboardInterrupt`` while writing leaves the previous files
-(if any) untouched and no partial or temporary file behind.  Inside
-``with Outputs():`` the renames wait for the end of the block, so that a
-run's CSV, sidecar and picture are put in place together or not at all.
+(:func:`take_lock`: a :class:`filelock.FileLock`) so that two processes
+writing the same files leave one of them whole.  An error or a
+``KeyboardInterrupt`` while writing leaves the previous files (if any)
+untouched and no partial or temporary file behind.  Inside ``with
+Outputs():`` the renames wait for the end of the block, so that a run's
+CSV, sidecar and picture are put in place together or not at all.
 :data:`GUARD` tracks this process's files in flight, so that a signal
 handler (the command's) can remove them before the process exits.
 """
@@ -81,10 +81,8 @@ def _remove_folders(folders) -> None:
     """Remove the folders a run made, innermost first; one that is not
     empty (or already gone) stays as it is."""
     for folder in reversed(list(folders)):
-        try:
+        with contextlib.suppress(OSError):
             os.rmdir(folder)
-        except OSError:
-            pass
 
 
 def _drop(tmp) -> None:
@@ -172,7 +170,7 @@ class Outputs:
             atomic_write([("x.png", draw)], binary=True)
     """
 
-    _local = None
+    _local = threading.local()
 
     def __init__(self):
         self.staged = []                # (temporary file, target) in order
@@ -181,11 +179,7 @@ class Outputs:
     @classmethod
     def active(cls) -> list:
         """The blocks open in this thread, innermost last."""
-        if cls._local is None:
-            cls._local = threading.local()
-        if not hasattr(cls._local, "stack"):
-            cls._local.stack = []
-        return cls._local.stack
+        return cls._local.__dict__.setdefault("stack", [])
 
     def folder(self, path) -> None:
         """Make the missing folders above ``path`` (removed again, if still
@@ -349,11 +343,12 @@ def _regular(fd: int) -> None:
 def take_lock(lock, path, timeout=None):
     """The exclusive lock file ``lock`` of ``path`` (an output, or a study's
     cache folder), held: a :class:`filelock.FileLock` (``flock``), waiting
-    up to ``timeout`` seconds (0: one attempt; None: :data:`LOCK_TIMEOUT`).  filelock creates the file
-    if need be and never opens it through a symbolic link (``O_NOFOLLOW``:
-    a dangling link would have the lock create its target outside the
-    folder) nor blocks on opening it; :func:`_regular` refuses a FIFO or a
-    device it opened.  A signal ends the wait (``KeyboardInterrupt``).
+    up to ``timeout`` seconds (0: one attempt; None: :data:`LOCK_TIMEOUT`).
+    filelock creates the file if need be and never opens it through a
+    symbolic link (``O_NOFOLLOW``: a dangling link would have the lock
+    create its target outside the folder) nor blocks on opening it;
+    :func:`_regular` refuses a FIFO or a device it opened.  A signal ends
+    the wait (``KeyboardInterrupt``).
 
     Raises ``TimeoutError`` when another process holds the lock, and an
     OSError naming ``path`` whose ``strerror`` says what is wrong with the
@@ -389,8 +384,9 @@ def take_lock(lock, path, timeout=None):
 def _locked(paths):
     """:func:`take_lock` on ``.<name>.lock`` beside each target, in a fixed
     order (no deadlock between two runs).  Each lock file is removed while
-    still held, then released: a process that waited on it finds it
-    unlinked and filelock opens the new one."""
+    still held, then released, so that none is left behind: a process that
+    waited on the removed file gets it with no link left (filelock checks
+    ``st_nlink`` once it holds a file) and opens the path again."""
     held = []
     try:
         for path in sorted({os.path.realpath(p) for p in paths}):
