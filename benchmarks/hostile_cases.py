@@ -835,7 +835,7 @@ API_CALL = """
 try:
 {setup}
     value = {call}
-except (planner.InfeasibleError, planner.export.export.SimulationError) as exc:
+except planner.InfeasibleError as exc:
     print('infeasible:', exc); sys.exit(0)     # a well-formed call, a motion refused
 except (TypeError, ValueError) as exc:
     msg = str(exc).strip()

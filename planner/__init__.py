@@ -14,8 +14,8 @@ from .version import __version__
 
 #: Public name -> the module that defines it.
 _EXPORTS = {
-    "InputError": "errors",
-    "InfeasibleError": "export.export", "export_csv": "export.export",
+    "InfeasibleError": "errors", "InputError": "errors",
+    "export_csv": "export.export",
     "forward_kinematics": "export.export", "read_csv": "export.export",
     "PlanFiles": "export.planfiles", "plan_to_files": "export.planfiles",
     "Problem": "problem.problem", "load_problem": "problem.problem",

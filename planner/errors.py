@@ -195,6 +195,57 @@ class InputError(ValueError):
         return one_line(text)
 
 
+class InfeasibleError(Exception):
+    """A well-formed input whose motion is infeasible: nothing was written.
+
+    The package's one infeasibility error.  Not a ``ValueError``: the input
+    was well formed (the command's exit code 1; bad input is
+    :class:`InputError`, exit code 2).  Raised by :func:`planner.export_csv`
+    when the verifier or the elastic gate refuses a motion, by
+    :func:`planner.plan_to_files` when there is no feasible plan to write,
+    and by the commands to exit with code 1.
+
+    Parameters
+    ----------
+    message : str
+        Which constraint, cable and time, or why the motion was refused.
+    report : planner.feasibility.verify.Report, optional
+        The verifier's report, when the verifier refused the motion.
+    gate : planner.simulate.gate.GateResult, optional
+        The elastic gate's result, when the simulation refused it.
+    result : planner.feasibility.result.Result, optional
+        The planner's result, when a plan was made.
+    payload : dict, optional
+        What a command adds to its ``--json`` output.
+
+    Attributes
+    ----------
+    report, gate, result : as given, or None
+    payload : dict
+    """
+
+    def __init__(self, message: str, *, report: Any = None, gate: Any = None,
+                 result: Any = None, payload: dict | None = None):
+        super().__init__(message)
+        self.report, self.gate, self.result = report, gate, result
+        self.payload = payload or {}
+
+    @classmethod
+    def of_report(cls, report: Any) -> "InfeasibleError":
+        """The error for a verifier's infeasible ``report``: its first
+        violation (and how many more) in the message."""
+        bad = report.violations
+        first = bad[0].describe() if bad else "no constraint named"
+        more = f" (and {len(bad) - 1} more violated constraint(s))" if len(bad) > 1 else ""
+        return cls(f"the trajectory is infeasible, not written: {first}{more}", report=report)
+
+    @classmethod
+    def of_gate(cls, gate: Any) -> "InfeasibleError":
+        """The error for an elastic gate that failed (``gate.ok`` False)."""
+        return cls(f"the plan does not hold on elastic cables, not written: {gate.message}",
+                   gate=gate)
+
+
 def real_array(x, name: str, caller: str, what: str = "an array of real numbers") -> np.ndarray:
     """``x`` as a float array, refused unless it holds real numbers.
 

@@ -11,7 +11,8 @@ from hypothesis import given, settings, strategies as st
 import planner
 from planner.robot.elastic import (axial_frequency, command, damping_time, home_command, home_state,
                              smoothing_width, stretch, tension_rates)
-from planner.export.export import SimulationError, csv_columns, export_csv
+from planner import InfeasibleError
+from planner.export.export import csv_columns, export_csv
 from planner.simulate.gate import elastic_gate
 from planner.motions.transitions import RuckigMove
 from planner.robot.robot import PAIR_NAMES
@@ -240,8 +241,9 @@ def test_export_refuses_what_the_gate_rejects_and_writes_nothing(single, tmp_pat
     monkeypatch.setattr(export, "csv_columns", lambda robot, samples:
                         _geometric(robot, samples))
     path = tmp_path / "p.csv"
-    with pytest.raises(SimulationError, match="cable"):
+    with pytest.raises(InfeasibleError, match="cable") as err:
         export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate)
+    assert err.value.gate is not None and not err.value.gate.ok and err.value.report is None
     assert list(tmp_path.iterdir()) == []
     export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate, simulate=False)
     side = json.loads((tmp_path / "p.csv.json").read_text())

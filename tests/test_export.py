@@ -12,8 +12,9 @@ from planner.robot.elastic import home_command, pair_mean
 from planner import InputError, Limits, Robot, Trajectory, Winch, triangle_hexagon_layout
 from planner.files import atomic
 from planner.export import export
-from planner.export.export import (ALL_COLUMNS, COLUMNS, MOTOR_COLUMNS, UNITS, InfeasibleError,
-                            export_csv, forward_kinematics, read_csv, winch_columns)
+from planner import InfeasibleError
+from planner.export.export import (ALL_COLUMNS, COLUMNS, MOTOR_COLUMNS, UNITS, export_csv,
+                                   forward_kinematics, read_csv, winch_columns)
 from planner.robot.workspace import in_static_workspace
 
 EXPECTED_COLUMNS = ("t,x,y,z,vx,vy,vz,ax,ay,az,rho_12,rho_34,rho_56,theta_12,theta_34,theta_56,"

@@ -16,7 +16,8 @@ from planner import InputError, load_problem
 
 from planner.export import planfiles
 from planner.export.export import export_csv
-from planner.export.planfiles import NotWritten, plan_to_files
+from planner import InfeasibleError
+from planner.export.planfiles import plan_to_files
 from planner.feasibility.result import Result
 
 solving = importlib.import_module("planner.solve")      # planner.solve is also the function
@@ -116,15 +117,15 @@ def test_an_infeasible_plan_is_written_only_with_force(planned, quick_result, mo
     failed = Result(False, quick_result.trajectory, quick_result.report, "the swing is too slow",
                     dict(quick_result.details))
     monkeypatch.setattr(solving, "solve", lambda *a, **k: failed)
-    with pytest.raises(NotWritten, match="the swing is too slow") as info:
+    with pytest.raises(InfeasibleError, match="the swing is too slow") as info:
         plan_to_files("p.yaml", simulate=False)
-    assert info.value.result is failed and info.value.simulation is None
+    assert info.value.result is failed and info.value.gate is None
     assert listing() == ["p.yaml"]
     files = plan_to_files("p.yaml", force=True, simulate=False)
     assert files.result is failed and Path(files.csv).is_file()
     nothing = Result(False, None, None, "no motion at all", {})
     monkeypatch.setattr(solving, "solve", lambda *a, **k: nothing)
-    with pytest.raises(NotWritten, match="no motion at all"):
+    with pytest.raises(InfeasibleError, match="no motion at all"):
         plan_to_files("p.yaml", "z.csv", force=True, simulate=False)
     assert not Path("z.csv").exists()
 

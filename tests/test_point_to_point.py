@@ -14,7 +14,7 @@ from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
 from planner.motions.point_to_point.seeding import coarse_start
-from planner.export.export import InfeasibleError
+from planner import InfeasibleError
 from planner.solve import check, playable
 from planner.robot.uncertainty import Uncertainty
 from planner.robot.winch import cable_rates

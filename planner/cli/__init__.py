@@ -19,8 +19,8 @@ moment (:mod:`planner.__main__`).
 """
 
 from . import planning, playback, studies  # they add their commands to main
-from .group import (EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERRUPTED, JSON_SCHEMA, Infeasible,
+from .group import (EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERRUPTED, JSON_SCHEMA,
                     Interrupts, Output, main)
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERRUPTED", "JSON_SCHEMA", "Infeasible",
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERRUPTED", "JSON_SCHEMA",
            "Interrupts", "Output", "main", "planning", "playback", "studies"]

@@ -20,20 +20,12 @@ import numpy as np
 
 from ..version import __version__
 from ..files.atomic import GUARD
-from ..errors import InputError, one_line
+from ..errors import InfeasibleError, InputError, one_line
 from ..files.strictjson import strict
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
-
-
-class Infeasible(Exception):
-    """Raised by a command to exit with code 1 after printing ``message``."""
-
-    def __init__(self, message: str, payload: dict | None = None):
-        super().__init__(message)
-        self.payload = payload or {}
 
 
 #: Version of the ``--json`` output's layout (docs/json.md).
@@ -65,7 +57,7 @@ def options(func):
                 out.fail(text, EXIT_BAD_INPUT, {},
                          error_object(text, file=exc.filename,
                                       message=exc.strerror or str(exc)))
-            except Infeasible as exc:
+            except InfeasibleError as exc:
                 out.fail(str(exc), EXIT_INFEASIBLE, exc.payload)
             except MemoryError as exc:       # the machine, or ulimit -v, gives less than asked
                 reason = one_line(str(exc).strip().split("\n")[0][:200]) or "MemoryError"

@@ -9,9 +9,9 @@ from importlib import resources
 
 import click
 
-from ..errors import InputError
+from ..errors import InfeasibleError, InputError
 from ..files.targets import Target, check_outputs, write_plot
-from .group import EXIT_BAD_INPUT, Infeasible, Output, OutPath, csv_error, main, options
+from .group import EXIT_BAD_INPUT, Output, OutPath, csv_error, main, options
 
 
 @main.command()
@@ -140,7 +140,7 @@ def plan(problem, csv, plot, force, no_simulate, out):
     Example:
       planner plan problems/circle_sec7.yaml -o circle.csv --plot circle.png
     """
-    from ..export.planfiles import NotWritten, plan_to_files
+    from ..export.planfiles import plan_to_files
     if csv == "-" and out.as_json:
         raise InputError(("--output",), "the CSV goes to stdout, which --json uses too: "
                          "give -o FILE, or leave out --json", csv)
@@ -149,11 +149,11 @@ def plan(problem, csv, plot, force, no_simulate, out):
         files = plan_to_files(problem, csv, plot, force, simulate=not no_simulate,
                               progress=not (out.quiet or out.as_json) and sys.stderr.isatty(),
                               on_solved=lambda result: out.say(result.message))
-    except NotWritten as exc:
+    except InfeasibleError as exc:
         payload = _plan_payload(problem, exc.result)
-        if exc.simulation is not None:
-            payload["simulation"] = exc.simulation
-        raise Infeasible(str(exc), payload) from None
+        if exc.gate is not None:
+            payload["simulation"] = exc.gate.summary
+        raise InfeasibleError(str(exc), payload=payload) from None
     report, simulated = files.report, files.report.simulation
     if not report.feasible:
         out.say("WARNING: written with --force although infeasible:\n" + report.summary())
@@ -175,10 +175,11 @@ def plan(problem, csv, plot, force, no_simulate, out):
         out.say(f"wrote {files.plot}")
         payload["plot"] = files.plot
     if not report.feasible:
-        raise Infeasible("written with --force, but infeasible: "
-                         + report.violations[0].describe(), payload)
+        raise InfeasibleError("written with --force, but infeasible: "
+                              + report.violations[0].describe(), payload=payload)
     if simulated is not None and not simulated["ok"]:
-        raise Infeasible("written with --force, but " + simulated["message"], payload)
+        raise InfeasibleError("written with --force, but " + simulated["message"],
+                              payload=payload)
     return payload
 
 
@@ -227,7 +228,7 @@ def check(problem, csv, no_simulate, out):
             lines += ["  " + c.describe() for c in result.report.violations]
         if result.simulation is not None and not result.simulation.ok:
             lines.append("  " + result.simulation.message)
-        raise Infeasible("\n".join(lines), payload)
+        raise InfeasibleError("\n".join(lines), payload=payload)
     out.say(f"{csv}: columns consistent; " + result.report.summary())
     out.say(result.simulation.message if result.simulation is not None
             else "not simulated on elastic cables (--no-simulate)")

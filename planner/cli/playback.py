@@ -13,10 +13,10 @@ import click
 
 from ..files import schema
 from ..files.atomic import Outputs, atomic_write
-from ..errors import InputError
+from ..errors import InfeasibleError, InputError
 from ..files.targets import Target, check_outputs, csv_inputs, write_plot
 from ..files.userfile import read_bounded
-from .group import Bounded, Infeasible, OutPath, cluster_options, csv_error, main, options, working
+from .group import Bounded, OutPath, cluster_options, csv_error, main, options, working
 
 
 def _numbers(text, counts, option, unit, bound=schema.MAX_LENGTH, positive=False):
@@ -103,7 +103,7 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
         write_plot(plot, lambda fh: sim.plot_simulation(result, fh))
         payload["plot"] = plot
     if not result.ok:
-        raise Infeasible(result.message, payload)
+        raise InfeasibleError(result.message, payload=payload)
     out.say(result.message)
     return payload
 
@@ -179,8 +179,8 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
         _add_certificate(sidecar, payload, prob.sha256)
     text = _certificate_text(cert, uncertainty, robot, nominal)
     if not payload["passed"]:
-        raise Infeasible(text + f": not certified (needs no slack run and a bound below "
-                         f"{max_slack_probability:g})", payload)
+        raise InfeasibleError(text + f": not certified (needs no slack run and a bound below "
+                              f"{max_slack_probability:g})", payload=payload)
     out.say(text + ": certified")
     return payload
 

@@ -35,7 +35,7 @@ import numpy as np
 from ..files.atomic import atomic_write
 from ..files.csvread import read_columns
 from ..files.strictjson import json_safe
-from ..errors import real_array
+from ..errors import InfeasibleError, real_array
 from ..simulate.gate import elastic_gate
 from ..feasibility.result import check
 from ..robot.robot import PAIR_NAMES, Robot
@@ -82,43 +82,7 @@ WRITE_CHUNK = 8192
 SIDECAR_FORMAT = "planner-winch-csv/1"
 
 
-class InfeasibleError(Exception):
-    """The trajectory violates a constraint; :func:`export_csv` refused to write.
-
-    Deliberately not a ``ValueError``: the input was well formed, the motion
-    is infeasible (CLI exit code 1, not 2).
-
-    Parameters
-    ----------
-    report : planner.feasibility.verify.Report
-        The verifier's report; kept as ``.report``.
-    """
-
-    def __init__(self, report):
-        self.report = report
-        bad = report.violations
-        first = bad[0].describe() if bad else "no constraint named"
-        more = f" (and {len(bad) - 1} more violated constraint(s))" if len(bad) > 1 else ""
-        super().__init__(f"the trajectory is infeasible, not written: {first}{more}")
-
-
 # ------------------------------------------------------------------ columns
-class SimulationError(Exception):
-    """The elastic simulation of the columns fails the gate
-    (:func:`planner.simulate.gate.elastic_gate`); :func:`export_csv` refused to write.
-
-    Parameters
-    ----------
-    gate : planner.simulate.gate.GateResult
-        Kept as ``.gate``.
-    """
-
-    def __init__(self, gate):
-        self.gate = gate
-        super().__init__(f"the plan does not hold on elastic cables, not written: "
-                         f"{gate.message}")
-
-
 def csv_columns(robot, samples) -> dict:
     """Every CSV column for the samples, in file order (:data:`ALL_COLUMNS`).
 
@@ -247,9 +211,9 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     ValueError
         For a rate not positive and finite, or a motion not at rest inside
         the static workspace at both ends (also with ``force``).
-    InfeasibleError, SimulationError
-        When the verifier or the elastic gate refuses the motion and
-        ``force`` is False; nothing is written.
+    planner.InfeasibleError
+        When the verifier (``.report``) or the elastic gate (``.gate``)
+        refuses the motion and ``force`` is False; nothing is written.
     """
     stream, path, rate = _arguments(robot, trajectory, path, rate, force, simulate)
     report, samples = _verified(robot, trajectory, rate, force)
@@ -266,14 +230,14 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
 
 def _verified(robot, trajectory, rate, force):
     """(the report, the samples) of a motion at rest at both ends;
-    :class:`InfeasibleError` for an infeasible one without ``force``."""
+    :class:`planner.InfeasibleError` for an infeasible one without ``force``."""
     _check_rest_ends(robot, trajectory)
     # At VERIFY_RATE or finer, whatever the rate: a violation between the rows
     # counts.  Bounded before any sample is made (then so are the rows).
     report = check(robot, trajectory, rate, commanded=True)
     samples = trajectory.sample(rate)
     if not report.feasible and not force:
-        raise InfeasibleError(report)
+        raise InfeasibleError.of_report(report)
     return report, samples
 
 
@@ -315,13 +279,13 @@ def _table(robot, samples):
 
 def _simulation(robot, columns, simulate: bool, force: bool) -> dict:
     """The sidecar's ``simulation`` block: the elastic gate's summary
-    (:class:`SimulationError` when it fails without ``force``), or skipped."""
+    (:class:`planner.InfeasibleError` with its ``gate`` when it fails without ``force``), or skipped."""
     if not simulate:
         return {"skipped": True, "ok": None,
                 "reason": "not simulated (--no-simulate): not proven on elastic cables"}
     gate = elastic_gate(robot, columns)
     if not gate.ok and not force:
-        raise SimulationError(gate)
+        raise InfeasibleError.of_gate(gate)
     return dict(gate.summary, message=gate.message)
 
 

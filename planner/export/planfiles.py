@@ -18,8 +18,8 @@ from typing import Optional
 
 from .. import plots
 from ..files.atomic import Outputs
-from ..errors import InputError
-from .export import InfeasibleError, SimulationError, export_csv
+from ..errors import InfeasibleError, InputError
+from .export import export_csv
 from ..problem.problem import load_problem
 from ..feasibility.result import Result
 from ..files.targets import Target, check_outputs, write_figure
@@ -27,28 +27,6 @@ from ..feasibility.verify import Report
 
 #: Largest CSV `plan` writes, rows.
 MAX_ROWS = 2e7
-
-
-class NotWritten(Exception):
-    """The motion is infeasible, or the exporter refuses it: no file written.
-
-    Not a ``ValueError``: the input was well formed (the command's exit 1).
-
-    Parameters
-    ----------
-    message : str
-        Which constraint, cable and time (the planner's message and the
-        first violation), or why the exporter refused the trajectory.
-    result : planner.feasibility.result.Result
-        The planner's result; kept as ``.result``.
-    simulation : dict, optional
-        The elastic gate's summary when the simulation refused the plan;
-        kept as ``.simulation``.
-    """
-
-    def __init__(self, message: str, result: Result, simulation: Optional[dict] = None):
-        super().__init__(message)
-        self.result, self.simulation = result, simulation
 
 
 @dataclass
@@ -126,9 +104,10 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
         by the file's keys.  After planning: a CSV of more than
         :data:`MAX_ROWS` rows (key ``output.rate``), a picture that cannot
         be drawn (``--plot``).
-    NotWritten
+    planner.InfeasibleError
         The motion is infeasible (without ``force``), or the exporter
-        refuses it; nothing is written.
+        refuses it; nothing is written.  Its ``result`` is the planner's,
+        its ``gate`` the elastic gate's when the simulation refused.
     OSError
         A file that cannot be read or written, naming it; nothing is
         half-written.
@@ -158,14 +137,14 @@ def _check_before_planning(problem, prob, csv_target, plot_target, to_stdout) ->
 
 
 def _check_writable(problem, prob, result, force) -> None:
-    """InputError for a plan of more than :data:`MAX_ROWS` rows; NotWritten
+    """InputError for a plan of more than :data:`MAX_ROWS` rows; InfeasibleError
     for a failed plan, unless ``force`` and it has a trajectory."""
     if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:
         raise InputError(("output", "rate"), f"the motion lasts {result.trajectory.duration:.1f} s: "
                          f"at this rate the CSV would have more than {MAX_ROWS:.0e} rows",
                          prob.output.rate, file=problem)
     if not result.success and not (force and result.trajectory is not None):
-        raise NotWritten(_infeasible_text(result), result)
+        raise InfeasibleError(_infeasible_text(result), result=result)
 
 
 def _targets(problem, prob, csv, plot) -> tuple:
@@ -190,7 +169,8 @@ def _targets(problem, prob, csv, plot) -> tuple:
 def _write(problem, prob, result, csv, plot, force, simulate):
     """The picture (first: a failing one writes nothing), then the CSV and
     its sidecar (to stdout when ``csv`` is None), renamed together; the
-    exporter's report.  Its refusals become :class:`NotWritten`."""
+    exporter's report.  Its refusals are :class:`planner.InfeasibleError`
+    with the planner's ``result``."""
     try:
         with Outputs() as outputs:       # every file renamed at the end, or none
             if plot:
@@ -205,14 +185,16 @@ def _write(problem, prob, result, csv, plot, force, simulate):
                               problem_hash=f"sha256:{prob.sha256}", force=force,
                               source=problem, simulate=simulate)
     except InfeasibleError as exc:
-        raise NotWritten(f"the exporter's check rejects the trajectory: "
-                         f"{exc.report.violations[0].describe()}", result) from None
-    except SimulationError as exc:
-        raise NotWritten(str(exc), result, exc.gate.summary) from None
+        if exc.report is not None:
+            raise InfeasibleError(f"the exporter's check rejects the trajectory: "
+                                  f"{exc.report.violations[0].describe()}",
+                                  report=exc.report, result=result) from None
+        raise InfeasibleError(str(exc), gate=exc.gate, result=result) from None
     except InputError:
         raise
     except ValueError as exc:            # not at rest at the ends, or outside the SEW
-        raise NotWritten(f"the exporter refuses the trajectory: {exc}", result) from None
+        raise InfeasibleError(f"the exporter refuses the trajectory: {exc}",
+                              result=result) from None
 
 
 def _infeasible_text(result) -> str:
