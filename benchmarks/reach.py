@@ -8,7 +8,7 @@ speed-up over the first count are printed, and the maps must agree.
 Then, on a cluster of the largest count, every point is checked
 independently of the map:
 
-- a reachable point's plan is made again (from the seed the map gave it)
+- a reachable point's plan is made again (from the warm start the map gave it)
   and passes ``planner.verify`` at 2 kHz on the stretch-compensated command
   (velocity and jerk too), with the map's duration; a point that the map
   took from its mirror image (:mod:`planner.robot.symmetry`) is checked on that
@@ -39,7 +39,7 @@ from planner.optimize import compiled
 from planner.studies.casecache import CaseCache
 from planner.cluster import dask_client
 from planner.motions.path import plan_path
-from planner.motions.seed import Seed
+from planner.motions.warm_start import WarmStart
 from planner.problem.problem import load_problem, problem_from_dict
 from planner.studies.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
     reach_table
@@ -55,10 +55,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 PROBLEM = os.path.join(HERE, "..", "problems", "p2p_single_sec7.yaml")
 
 
-def cross_check(data: dict, reachable: bool, duration: float, seed, mirror=None) -> str:
+def cross_check(data: dict, reachable: bool, duration: float, warm_start, mirror=None) -> str:
     """'' when the point passes its independent check, else what failed (a Dask task).
 
-    ``seed`` is what the map seeded the point with (its parent row's, a dict
+    ``warm_start`` is what the map warm-started the point with (its parent row's, a dict
     or None); ``mirror`` (normal, start), for a reachable point whose mirror
     image the map took from it: the plan reflected must pass too.
     """
@@ -66,7 +66,7 @@ def cross_check(data: dict, reachable: bool, duration: float, seed, mirror=None)
     robot, target = problem.robot, data["motion"]["targets"][0]
     if reachable:
         result = solve(problem, simulate=True,
-                       seed=None if seed is None else Seed.from_dict(seed))
+                       warm_start=None if warm_start is None else WarmStart.from_dict(warm_start))
         if not result.success:
             return f"{target}: planned again, infeasible: {result.message[:120]}"
         s = result.trajectory.sample(VERIFY_RATE)
@@ -117,12 +117,12 @@ def main():
             os.environ[compiled.CACHE] = built          # the workers inherit it
             t0 = time.perf_counter()
             with dask_client(workers=k) as client:
-                rows = run_cases(planned, cache, client, seeded=True)
+                rows = run_cases(planned, cache, client, warm_started=True)
             walls[k] = time.perf_counter() - t0
             libraries = len(glob.glob(os.path.join(built, "*.so")))
             del os.environ[compiled.CACHE]
         tables[k] = reach_table(cases, rows, grid.mirrors)
-        seeds = {c.key: rows[c.key].get("seed") for c in planned}
+        warm_starts = {c.key: rows[c.key].get("warm_start") for c in planned}
         t = tables[k]
         times = np.sort([rows[c.key]["solve_time"] for c in planned])
         print(f"{k} worker(s): {walls[k]:.1f} s wall (cluster start included), "
@@ -144,7 +144,7 @@ def main():
             plot_reach(prob.robot, table, start, fh)
         print(f"wrote {args.plot}")
     if not args.no_cross_check:
-        cross_check_all(grid, table, seeds, start, args.workers[-1])
+        cross_check_all(grid, table, warm_starts, start, args.workers[-1])
 
 
 def report_blocking(table):
@@ -157,7 +157,7 @@ def report_blocking(table):
           or "none")
 
 
-def cross_check_all(grid, table, seeds, start, workers):
+def cross_check_all(grid, table, warm_starts, start, workers):
     """Check every point of the map independently, on Dask, and print the failures.
 
     A reachable mirror image is checked on its image's plan reflected (in
@@ -174,9 +174,9 @@ def cross_check_all(grid, table, seeds, start, workers):
             if reachable and c.key in grid.mirrors:
                 continue
             mirror = (grid.normal, start) if reachable and c.key in images else None
-            seed = None if c.parent is None else seeds[c.parent]
+            warm_start = None if c.parent is None else warm_starts[c.parent]
             futures.append(client.submit(cross_check, c.data, reachable,
-                                         table["duration"][k], seed, mirror, pure=False))
+                                         table["duration"][k], warm_start, mirror, pure=False))
         problems = [p for p in client.gather(futures) if p]
     print(f"cross-check ({time.perf_counter() - t0:.1f} s): "
           f"{sum(table['reachable'])} reachable points verified at 2 kHz, "

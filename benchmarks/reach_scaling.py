@@ -40,9 +40,9 @@ def main():
     for k in (1, 2, 1, 2):
         with tempfile.TemporaryDirectory() as tmp, CaseCache(tmp) as cache, \
                 dask_client(workers=k) as client:
-            run_cases(outward(warm, start), cache, client, seeded=True)
+            run_cases(outward(warm, start), cache, client, warm_started=True)
             t0 = time.perf_counter()
-            rows = run_cases(outward(cases, start), cache, client, seeded=True)
+            rows = run_cases(outward(cases, start), cache, client, warm_started=True)
             wall = time.perf_counter() - t0
         busy = sum(rows[c.key]["solve_time"] for c in cases)
         print(f"{k} worker(s): {len(cases)} points in {wall:.1f} s after warm-up; "

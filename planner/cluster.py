@@ -12,7 +12,7 @@ nannies set by default (:data:`WORKER_ENVIRON`): with any fixed trim
 threshold glibc also stops raising its mmap threshold, so every array over
 128 kB (a verification's samples, a smoothing's lags) is mapped, faulted in
 and unmapped anew.  Without it a reach map's point takes 26 % less CPU time
-(2-core Xeon, 45 seeded points planned one after another on one worker:
+(2-core Xeon, 45 warm-started points planned one after another on one worker:
 36.3-37.8 s of CPU time with it, 27.3-27.4 s without, twice each).
 
 What can go wrong before the first task is bad input (:class:`InputError`,

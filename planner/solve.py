@@ -20,7 +20,7 @@ from .simulate.gate import elastic_gate
 from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
-from .motions.seed import Seed
+from .motions.warmstart import WarmStart
 from .motions.transitions import verified_rest_move
 from .problem.problem import check_problem
 from .feasibility.result import Result, check  # noqa: F401  (re-exported)
@@ -29,7 +29,7 @@ from .feasibility.trajectory import Piecewise
 
 
 #: The planner of each ``motion.type``: ``plan(robot, spec, rate, progress)``
-#: returning a :class:`Result` (point-to-point also takes ``seed``).
+#: returning a :class:`Result` (point-to-point also takes ``warm_start``).
 PLANNERS = {"periodic": plan_periodic, "path": plan_path,
             "point-to-point": plan_point_to_point}
 
@@ -51,7 +51,7 @@ SMOOTHING_GROWTH = 1.5
 MAX_SMOOTHING = 8.0
 
 
-def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> Result:
+def solve(problem, progress: bool = False, simulate: bool = True, warm_start=None) -> Result:
     """Plan the motion of a problem, smoothed for elastic cables.
 
     The planner's rigid-cable motion (with the lead-in moves, if asked) is
@@ -79,17 +79,17 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
         success only when every run holds.  A run that goes below tau_min / 2
         widens the smoothing kernel, then raises tau_min
         (:meth:`Backoff.widen`), at most :data:`ROBUST_ATTEMPTS` tries.
-    seed : planner.motions.seed.Seed, optional
+    warm_start : planner.motions.warmstart.WarmStart, optional
         Point-to-point motions only: a neighbouring plan's min-time motion
-        (``Result.seed`` of an earlier solve) that starts the search
+        (``Result.warm_start`` of an earlier solve) that starts the search
         (:class:`planner.motions.point_to_point.PointToPointProblem`).  A
         re-plan with narrowed limits starts from the final solve of the plan
-        it narrows (``Result.restart``), then from its seed.
+        it narrows (``Result.restart``), then from its warm start.
 
     Returns
     -------
     Result
-        ``seed`` is the planner's (the min-time motion, before smoothing);
+        ``warm_start`` is the planner's (the min-time motion, before smoothing);
         ``details`` gains ``simulation`` (the gate's summary),
         ``smoothing_width_s``, ``smoothing_shift_m``,
         ``unsmoothed_duration_s`` and, when it was needed,
@@ -105,16 +105,18 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
         (:func:`planner.problem.problem.check_problem`: a problem changed in code is
         checked like a file), or a motion type this version cannot plan yet.
     """
-    plan = _planner(problem, seed)
+    plan = _planner(problem, warm_start)
     robot, rate = problem.robot, problem.output.rate
     backoff, restart, planned_for = Backoff(), None, None
     attempts = ROBUST_ATTEMPTS if simulate and robot.winch is not None else SMOOTHING_ATTEMPTS
     for attempt in range(attempts):
         if backoff.planning() != planned_for:     # a wider kernel alone needs no new plan
             planning, planned_for = backoff.apply(robot), backoff.planning()
-            warm = {k: v for k, v in (("seed", seed), ("restart", restart)) if v is not None}
+            warm = {k: v for k, v in (("warm_start", warm_start), ("restart", restart))
+                    if v is not None}
             result = plan(planning, problem.motion, rate, progress, **warm)
-            planned, seed = result.seed, result.seed or seed    # a re-plan starts from it
+            # a re-plan starts from it
+            planned, warm_start = result.warm_start, result.warm_start or warm_start
             restart = result.restart or restart
             if problem.output.lead_in and result.success:
                 result = with_lead_in(planning, result, rate)
@@ -125,7 +127,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
                 return result
         smoothed, gate = _playable_and_gated(robot, result, rate, simulate,
                                              backoff.smoothing * smoothing_width(robot))
-        smoothed.seed = planned
+        smoothed.warm_start = planned
         if attempt:
             smoothed.details["smoothing_backoff"] = backoff.to_dict()
         bad = smoothed.report.violations if smoothed.report is not None else []
@@ -135,20 +137,20 @@ def solve(problem, progress: bool = False, simulate: bool = True, seed=None) -> 
     return smoothed      # pragma: no cover (the loop returns)
 
 
-def _planner(problem, seed):
+def _planner(problem, warm_start):
     """The planner of the problem's ``motion.type``, once the problem and the
-    seed are checked (the errors :func:`solve` documents)."""
+    warm start are checked (the errors :func:`solve` documents)."""
     check_problem(problem)
     kind = problem.motion.type
     plan = PLANNERS.get(kind)
     if plan is None:
         raise InputError(("motion", "type"), f"planning '{kind}' motions is not available",
                          kind)
-    if seed is not None and not isinstance(seed, Seed):
-        raise TypeError(f"seed must be a planner.motions.seed.Seed (Result.seed), not "
-                        f"{type(seed).__name__}")
-    if seed is not None and kind != "point-to-point":
-        raise ValueError(f"a seed starts point-to-point plans only, not {kind} ones")
+    if warm_start is not None and not isinstance(warm_start, WarmStart):
+        raise TypeError(f"warm_start must be a planner.motions.warmstart.WarmStart "
+                        f"(Result.warm_start), not {type(warm_start).__name__}")
+    if warm_start is not None and kind != "point-to-point":
+        raise ValueError(f"a warm start starts point-to-point plans only, not {kind} ones")
     return plan
 
 

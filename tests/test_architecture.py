@@ -13,7 +13,7 @@ DOC = ROOT / "docs" / "architecture.md"
 
 
 def module_name(path: Path) -> str:
-    """``planner/motions/seed.py`` -> ``motions.seed``; a package's
+    """``planner/motions/warmstart.py`` -> ``motions.warmstart``; a package's
     ``__init__.py`` is the package (``planner/plots/__init__.py`` -> ``plots``,
     the top one ``""``)."""
     parts = list(path.relative_to(PKG).with_suffix("").parts)
@@ -21,7 +21,7 @@ def module_name(path: Path) -> str:
 
 
 def layers() -> dict:
-    """Module name (``motions.seed``) -> layer index, from the doc's table."""
+    """Module name (``motions.warmstart``) -> layer index, from the doc's table."""
     out = {}
     rows = [line for line in DOC.read_text().splitlines() if line.startswith("| ")]
     for k, line in enumerate(rows[1:]):                     # below the header

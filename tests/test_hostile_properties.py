@@ -44,7 +44,7 @@ def row_bytes(draw):
     kind = draw(st.sampled_from(["field", "field", "drop", "value", "deep", "bytes"]))
     if kind in ("field", "drop"):
         row = dict(GOOD_ROW)
-        name = draw(st.sampled_from(sorted(GOOD_ROW) + ["seed", "extra"]))
+        name = draw(st.sampled_from(sorted(GOOD_ROW) + ["warm_start", "extra"]))
         if kind == "drop":
             row.pop(name, None)
         else:

@@ -13,7 +13,7 @@ from planner import Robot, export_csv, load_problem
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_SEGMENT,
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
-from planner.motions.point_to_point.seeding import coarse_start
+from planner.motions.point_to_point.starts import coarse_start
 from planner import InfeasibleError
 from planner.solve import check, playable
 from planner.robot.uncertainty import Uncertainty
@@ -222,8 +222,8 @@ def test_min_jerk_and_max_margin_at_fixed_time(sec7, single):
         assert res.success, res.message
         assert res.trajectory.duration == pytest.approx(1.2 * t_min, rel=2e-3)
         assert fine_check(sec7, res.trajectory).feasible
-        # the seed it passes on is its min-time motion, not the slower one
-        assert np.sum(res.seed.durations) == pytest.approx(t_min, rel=1e-5)
+        # the warm start it passes on is its min-time motion, not the slower one
+        assert np.sum(res.warm_start.durations) == pytest.approx(t_min, rel=1e-5)
 
     def energy(traj):
         t = np.linspace(0, traj.duration, 20001)
@@ -306,8 +306,9 @@ def test_a_swing_out_and_back_is_a_half_swing_and_its_reverse(sec7, single):
     assert np.allclose(back.p, out.p, atol=1e-9) and np.allclose(back.v, -out.v, atol=1e-9)
     assert np.allclose(back.a, out.a, atol=1e-9)
     assert fine_check(sec7, res.trajectory).feasible
-    # the seed it passes on is the whole motion, two legs
-    assert len(res.seed.durations) == 2 and np.array_equal(res.seed.stops, problem.stops)
+    # the warm start it passes on is the whole motion, two legs
+    assert len(res.warm_start.durations) == 2
+    assert np.array_equal(res.warm_start.stops, problem.stops)
 
 
 def test_only_a_min_time_swing_to_one_target_and_back_is_mirrored(sec7):

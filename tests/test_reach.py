@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from planner.cli import main
 from planner.problem.problem import load_problem, problem_from_dict
 from planner.studies.casecache import CaseCache
-from planner.motions.seed import Seed
+from planner.motions.warmstart import WarmStart
 from planner.studies.reach import (COLUMNS, grid_parents, grid_points, mirrored_points, outward,
                            parse_extent, reach_cases, reach_table)
 from planner.solve import solve
@@ -116,7 +116,7 @@ def test_the_table_of_rows():
     assert t["blocking"] == ["", "winch_speed", "bad input"]
 
 
-def test_each_point_is_seeded_by_its_neighbour_nearer_the_start():
+def test_each_point_is_warm_started_by_its_neighbour_nearer_the_start():
     start = np.array([0.05, 0.0, -1.2])
     pts = grid_points((-0.3, 0.3, -0.2, 0.2), 0.1, -1.2)
     parents = grid_parents(pts, start, 0.1)
@@ -136,7 +136,7 @@ def test_each_point_is_seeded_by_its_neighbour_nearer_the_start():
                for c, p in zip(cases, parents))
     order = [c.key for c in outward(cases, start)]
     assert all(order.index(c.parent) < order.index(c.key) for c in cases if c.parent)
-    # Another grid seeds (0.3, 0) otherwise: its key differs, its problem not.
+    # Another grid warm-starts (0.3, 0) otherwise: its key differs, its problem not.
     other = reach_cases(load_yaml(PROBLEM).data, start, grid_points((0.1, 0.3, 0, 0), 0.2,
                                                                      -1.2), 0.2).cases
     mine = [c for c in cases if c.values == (0.3, 0.0, -1.2)][0]
@@ -146,7 +146,7 @@ def test_each_point_is_seeded_by_its_neighbour_nearer_the_start():
 
 def test_a_resumed_map_is_the_uninterrupted_one(tmp_path, cluster):
     """A 3 x 2 map, then the same map with its outer points' rows removed
-    (a killed run): the rerun seeds them from the stored rows of their
+    (a killed run): the rerun warm-starts them from the stored rows of their
     parents and gives bit-identical rows."""
     from dask.distributed import Client
     start = [0.0, 0.0, -1.2]
@@ -154,18 +154,18 @@ def test_a_resumed_map_is_the_uninterrupted_one(tmp_path, cluster):
     cases = outward(reach_cases(load_yaml(PROBLEM).data, start, pts, 0.2).cases, start)
     with Client(cluster) as client:
         with CaseCache(tmp_path / "a") as cache:
-            first = run_cases(cases, cache, client, seeded=True)
+            first = run_cases(cases, cache, client, warm_started=True)
         assert all(first[c.key]["status"] == "feasible" for c in cases)
-        assert all(first[c.key]["seed"] is not None for c in cases)
-        # The children's seeds are their parents' plans.
+        assert all(first[c.key]["warm_start"] is not None for c in cases)
+        # The children's warm-starts are their parents' plans.
         child = [c for c in cases if c.parent][0]
-        parent_seed = Seed.from_dict(first[child.parent]["seed"])
-        assert np.array_equal(parent_seed.stops[1], [c.values for c in cases
+        parent_start = WarmStart.from_dict(first[child.parent]["warm_start"])
+        assert np.array_equal(parent_start.stops[1], [c.values for c in cases
                                                       if c.key == child.parent][0])
         for c in cases[3:]:
             (tmp_path / "a" / f"{c.key}.json").unlink()
         with CaseCache(tmp_path / "a") as cache:
-            again = run_cases(cases, cache, client, seeded=True)
+            again = run_cases(cases, cache, client, warm_started=True)
     for c in cases:
         a, b = dict(first[c.key]), dict(again[c.key])
         a.pop("solve_time"), b.pop("solve_time")
@@ -175,7 +175,7 @@ def test_a_resumed_map_is_the_uninterrupted_one(tmp_path, cluster):
 def test_the_mirror_images_of_a_symmetric_robot_are_not_planned():
     """The Sec. 7 robot is symmetric about x = 0 (tests/test_symmetry.py):
     the points x < 0 take the rows of their images x > 0; the planned points
-    are seeded among themselves, with the keys they have when every point is
+    are warm-started among themselves, with the keys they have when every point is
     planned (so both runs share a cache)."""
     start = np.array([0.0, 0.0, -1.2])
     pts = grid_points((-0.3, 0.3, -0.2, 0.2), 0.1, -1.2)

@@ -224,8 +224,8 @@ def test_a_bad_row_is_a_miss_and_is_counted(tmp_path, text, reason):
     ({"duration": "fast"}, "duration"), ({"duration": math.nan}, "duration"),
     ({"status": "error"}, "status"), ({"reason": None}, "reason"),
     ({"margins": {"tension": "x"}}, "margins"), ({"margins": [1]}, "margins"),
-    ({"solve_time": True}, "solve_time"), ({"seed": {"stops": "!!"}}, "seed"),
-    ({"seed": [1]}, "seed"),
+    ({"solve_time": True}, "solve_time"), ({"warm_start": {"stops": "!!"}}, "warm_start"),
+    ({"warm_start": [1]}, "warm_start"),
     # integers too large for a double (an OverflowError traceback, once)
     ({"duration": 10 ** 400}, "too large"), ({"solve_time": -10 ** 400}, "too large"),
     ({"margins": {"tension": 10 ** 400}}, "too large"),

@@ -146,7 +146,7 @@ def reach(problem, plane, step, extent, output, scheduler, connect_timeout, work
     grid = reach_cases(load_yaml(problem).data, start, points, step, not no_symmetry)
     with CaseCache(output + ".cache", ("--output",)) as cache:
         with dask_client(scheduler, workers, connect_timeout) as client:
-            rows = run_cases(grid.to_run(start), cache, client, desc="reach", seeded=True,
+            rows = run_cases(grid.to_run(start), cache, client, desc="reach", warm_started=True,
                              progress=not (out.quiet or out.as_json) and sys.stderr.isatty())
         rerun = _say_rejected(cache, out)
     columns = reach_table(grid.cases, rows, grid.mirrors)

@@ -15,12 +15,11 @@ import os
 from dataclasses import dataclass, field
 from typing import Optional
 
-import numpy as np
 
 from ..files import schema
 from ..errors import InputError
 from ..plots.plan import plot_plan
-from .trajectory import Trajectory, check_rate, sample_rate
+from .trajectory import Trajectory, check_rate
 from .verify import Report, verify
 
 
@@ -40,10 +39,10 @@ class Result:
         (which constraint, which cable, at what time or phase).
     details : dict
         Planner-specific figures (e.g. the frequency band), JSON-ready.
-    seed : planner.motions.seed.Seed or None
+    warm_start : planner.motions.warmstart.WarmStart or None
         A warm start for a neighbouring problem: the min-time motion of a
         successful point-to-point plan (None for the other planners).
-    restart : planner.motions.seed.Restart or None
+    restart : planner.motions.warmstart.Restart or None
         An in-process warm start of a re-plan of the same stops: the final
         min-time solve of a successful point-to-point plan, its solution
         with multipliers and its transcription (None for the other
@@ -55,7 +54,7 @@ class Result:
     report: Optional[Report]
     message: str
     details: dict = field(default_factory=dict)
-    seed: Optional[object] = field(default=None, repr=False, compare=False)
+    warm_start: Optional[object] = field(default=None, repr=False, compare=False)
     restart: Optional[object] = field(default=None, repr=False, compare=False)
 
     def plot(self, robot, path=None, rate=None, title=None):

@@ -383,7 +383,7 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
     and join the transition rest poses with verified jerk-limited moves.
 
     When no amplitude-growth swing is feasible and ``optimise_moves`` is set,
-    the growth and decay phases of a 4-cycle swing seed optimised C2 moves
+    the growth and decay phases of a 4-cycle swing start optimised C2 moves
     between rest and the orbit (:func:`planner.motions.periodic_opt.optimise_transition`).
     """
 
@@ -432,18 +432,18 @@ def _core(robot, spec, orbit, period, rate, progress, details, optimise_moves):
 
 
 def _optimised_core(robot, spec, orbit, period, rate, details, report):
-    """The core with optimised C2 moves between rest and the orbit, seeded
-    by the growth and decay of a 4-cycle swing
+    """The core with optimised C2 moves between rest and the orbit, started
+    from the growth and decay of a 4-cycle swing
     (:func:`planner.motions.periodic_opt.optimise_transition`): (core, how),
     or the failed Result (``report`` the last swing's)."""
     center = np.asarray(spec.center, dtype=float)
-    seed = Swing(orbit, center, period, spec.cycles, 4, 4)
+    swing = Swing(orbit, center, period, spec.cycles, 4, 4)
     start = tuple(x[0] for x in orbit(np.array([0.0])))
     nodes = spec.nodes
-    up, why = optimise_transition(robot, Window(seed, 0.0, seed.t_up), center, start,
+    up, why = optimise_transition(robot, Window(swing, 0.0, swing.t_up), center, start,
                                   True, nodes, rate)
     down, why_down = (None, "") if up is None else optimise_transition(
-        robot, Window(seed, seed.t_up + seed.t_steady, seed.t_down), center, start,
+        robot, Window(swing, swing.t_up + swing.t_steady, swing.t_down), center, start,
         False, nodes, rate)
     if up is None or down is None:
         worst = report.violations[0]

@@ -38,7 +38,7 @@ from ..files.atomic import GUARD, take_lock
 from ..errors import InputError
 from ..files.userfile import read_bounded
 
-#: Largest row file read, bytes (a reach row with its seed is under 64 kB).
+#: Largest row file read, bytes (a reach row with its warm start is under 64 kB).
 MAX_ROW_BYTES = 4 << 20
 #: The statuses a stored row may have (rows of status ``error`` are never stored).
 STORED_STATUSES = ("feasible", "infeasible", "bad input")
@@ -204,8 +204,8 @@ def check_row(row, key: str) -> None:
     """ValueError unless ``row`` is a stored row of case ``key``: the
     fields of :func:`planner.studies.sweep.run_case` with their types (``status``
     one of :data:`STORED_STATUSES`, ``duration`` finite for a feasible row,
-    ``margins`` constraint -> number, a reach row's ``seed`` None or a
-    stored seed)."""
+    ``margins`` constraint -> number, a reach row's ``warm_start`` None or a
+    stored warm start)."""
     if not isinstance(row, dict):
         raise ValueError(f"a {type(row).__name__}, not a row")
     if row.get("case") != key:
@@ -222,8 +222,11 @@ def check_row(row, key: str) -> None:
         raise ValueError("margins is not a mapping of constraints to numbers")
     for name, value in margins.items():
         _number(value, f"margins.{name}"[:60], infinite=True)   # -inf: a hopeless case
-    if row.get("seed") is not None:
-        from ..motions.seed import Seed
-        if not isinstance(row["seed"], dict):
-            raise ValueError("seed is not a stored seed")
-        Seed.from_dict(row["seed"])
+    if row.get("warm_start") is not None:
+        from ..motions.warmstart import WarmStart
+        if not isinstance(row["warm_start"], dict):
+            raise ValueError("warm_start is not a stored warm start")
+        try:
+            WarmStart.from_dict(row["warm_start"])
+        except ValueError as exc:
+            raise ValueError(f"warm_start: {exc}") from None

@@ -21,9 +21,9 @@ robot is, about x = 0) has a symmetric map: the points on one side whose
 mirror images are grid points take their images' rows and are not planned
 (:class:`ReachGrid`, :mod:`planner.robot.symmetry`).
 
-Neighbouring points seed each other: a point's search starts from the
+Neighbouring points warm start each other: a point's search starts from the
 min-time motion of its neighbour one step nearer the start
-(:func:`grid_parents`, :mod:`planner.motions.seed`), so the points run as a
+(:func:`grid_parents`, :mod:`planner.motions.warmstart`), so the points run as a
 tree of Dask tasks growing outward from the start, each after its parent;
 each worker keeps its compiled programs between points.  The planner's
 budgets count IPOPT iterations, so a map is the same on a busy machine.
@@ -205,11 +205,11 @@ def mirrored_points(points, normal, start, step: float) -> dict:
 def reach_cases(data: dict, start, points, step: float, symmetry: bool = True) -> ReachGrid:
     """The cases of a reach map, one per point (in the points' order).
 
-    Each planned point is seeded by the plan of its :func:`grid_parents`
+    Each planned point is warm-started by the plan of its :func:`grid_parents`
     neighbour among the planned points (that neighbour's min-time motion
-    carried onto it, or, when the neighbour is unreachable, the seed the
+    carried onto it, or, when the neighbour is unreachable, the warm start the
     neighbour was given); its key is that of its problem and of its
-    parent's key, so a map on another grid never reuses a row seeded
+    parent's key, so a map on another grid never reuses a row warm-started
     otherwise.  When the robot is symmetric about a vertical plane through
     the start that maps grid points onto grid points
     (:func:`planner.robot.symmetry.mirror_plane`), the points on one side of it
@@ -234,7 +234,7 @@ def reach_cases(data: dict, start, points, step: float, symmetry: bool = True) -
     -------
     ReachGrid
         Each case's ``values`` is its point (x, y, z); ``parent`` the key of
-        the case that seeds it, or None.
+        the case that warm-starts it, or None.
     """
     start = [float(v) for v in start]
     points = np.asarray(points, dtype=float).reshape(-1, 3)

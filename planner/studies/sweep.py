@@ -46,7 +46,7 @@ from .casecache import CaseCache, case_key
 from ..optimize.compiled import compiling
 from ..feasibility.constraints import CATALOGUE, CONSTRAINTS
 from ..errors import InputError
-from ..motions.seed import Seed
+from ..motions.warmstart import WarmStart
 from ..problem.problem import problem_from_dict
 from ..solve import solve
 from ..files.yamlio import load_yaml
@@ -79,7 +79,7 @@ class Case:
         The resolved problem mapping (checked by the problem's own checks
         only where it runs: :func:`run_case`).
     parent : str or None
-        In a seeded study (a reach map): the key of the case whose plan
+        In a warm-started study (a reach map): the key of the case whose plan
         starts this one's search (:func:`run_case`); None for a root.
     """
 
@@ -215,7 +215,7 @@ def resolve_case(problem: dict, values: dict) -> Case:
 
 
 # ------------------------------------------------------------------ running
-def run_case(data: dict, parent: Optional[dict] = None, seeded: bool = False) -> dict:
+def run_case(data: dict, parent: Optional[dict] = None, warm_started: bool = False) -> dict:
     """Plan one case (a Dask task): its row, without the parameter values.
 
     Parameters
@@ -223,11 +223,11 @@ def run_case(data: dict, parent: Optional[dict] = None, seeded: bool = False) ->
     data : dict
         The resolved problem mapping.
     parent : dict, optional
-        The row of the case that seeds this one (its ``seed``, if any,
-        starts the search: :class:`planner.motions.seed.Seed`).
-    seeded : bool
-        Give the row a ``seed`` for the cases this one seeds: the plan's own
-        min-time motion when feasible, else the seed it was given (or None).
+        The row of the case that warm-starts this one (its ``warm_start``, if any,
+        starts the search: :class:`planner.motions.warmstart.WarmStart`).
+    warm_started : bool
+        Give the row a ``warm_start`` for the cases this one warm-starts: the plan's own
+        min-time motion when feasible, else the warm start it was given (or None).
 
     Returns
     -------
@@ -240,21 +240,21 @@ def run_case(data: dict, parent: Optional[dict] = None, seeded: bool = False) ->
         unit) and ``solve_time`` (s, wall time of this case).
     """
     start = time.perf_counter()
-    given = None if parent is None else parent.get("seed")
+    given = None if parent is None else parent.get("warm_start")
     row = {"case": case_key(data), "status": BAD_INPUT, "reason": "", "duration": math.nan,
            "binding": "", "blocking": "", "margins": {}}
-    if seeded:
-        row["seed"] = given
+    if warm_started:
+        row["warm_start"] = given
     try:
         problem = problem_from_dict(data, "<case>")
         with compiling():                # a worker solves its programs many times
             result = solve(problem, progress=False, simulate=True,
-                           seed=None if given is None else Seed.from_dict(given))
+                           warm_start=None if given is None else WarmStart.from_dict(given))
     except InputError as err:
         row.update(reason=str(err), solve_time=time.perf_counter() - start)
         return row
-    if seeded and result.success and result.seed is not None:
-        row["seed"] = result.seed.to_dict()
+    if warm_started and result.success and result.warm_start is not None:
+        row["warm_start"] = result.warm_start.to_dict()
     report = result.report
     if report is not None:
         margins = {n: float(c.margin) for n, c in report.constraints.items()}
@@ -286,7 +286,7 @@ def blocking(result) -> str:
 
 
 def run_cases(cases, cache: CaseCache, client, progress: bool = False,
-              desc: str = "cases", seeded: bool = False) -> dict:
+              desc: str = "cases", warm_started: bool = False) -> dict:
     """Run the cases that ``cache`` does not hold yet on a Dask client.
 
     Each distinct case runs once (in the order given, so a caller can put
@@ -294,7 +294,7 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
     it arrives.  Rows of status ``error`` (an exception of the planner) are
     not stored, so that a rerun tries them again.  A case with a
     ``parent`` runs after it, on its row (a Dask dependency, or the stored
-    row of a finished parent), so a resumed study seeds every case as an
+    row of a finished parent), so a resumed study warm-starts every case as an
     uninterrupted one does.
 
     Parameters
@@ -306,8 +306,8 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
     client : dask.distributed.Client
     progress : bool
         A tqdm bar over the cases to run.
-    seeded : bool
-        Rows carry a ``seed`` for their children (:func:`run_case`).
+    warm_started : bool
+        Rows carry a ``warm_start`` for their children (:func:`run_case`).
 
     Returns
     -------
@@ -320,7 +320,7 @@ def run_cases(cases, cache: CaseCache, client, progress: bool = False,
     if progress and todo:
         from tqdm import tqdm
         bar = tqdm(total=len(todo), desc=desc, unit="case", leave=False)
-    submitted = _submit(client, todo, rows, seeded)
+    submitted = _submit(client, todo, rows, warm_started)
     futures = {future: k for k, future in submitted.items()}
     for future in as_completed(futures):
         key = futures[future]
@@ -351,7 +351,7 @@ def _cached(cases, cache: CaseCache) -> tuple:
     return rows, todo
 
 
-def _submit(client, todo: dict, rows: dict, seeded: bool) -> dict:
+def _submit(client, todo: dict, rows: dict, warm_started: bool) -> dict:
     """Key -> the future of :func:`run_case` of each case of ``todo``, on its
     parent's future or stored row; ValueError for a case before its parent."""
     submitted = {}
@@ -359,7 +359,7 @@ def _submit(client, todo: dict, rows: dict, seeded: bool) -> dict:
         if c.parent is not None and c.parent not in submitted and c.parent not in rows:
             raise ValueError(f"case {k} comes before its parent {c.parent}")
         parent = None if c.parent is None else submitted.get(c.parent, rows.get(c.parent))
-        submitted[k] = client.submit(run_case, c.data, parent, seeded, key=f"case-{k}",
+        submitted[k] = client.submit(run_case, c.data, parent, warm_started, key=f"case-{k}",
                                      pure=False)
     return submitted
 

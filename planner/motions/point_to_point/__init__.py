@@ -74,7 +74,7 @@ coordinator that runs them in order:
 - :mod:`.stops`: the stops checked before any solve;
 - :mod:`.program`: the program (transcription, stops fixed, objective,
   programs kept for reuse, the groups a guess screens in);
-- :mod:`.seeding`: where the solves start (coarse solves, seeds, restarts,
+- :mod:`.starts`: where the solves start (coarse solves, warm-starts, restarts,
   the continuation);
 - :mod:`.solving`: one start's verified solves and the iteration budget;
 - :mod:`.search`: the order of the starts, then the other objectives;

@@ -3,8 +3,8 @@
 Owns :class:`PointToPointProblem`, a thin coordinator: it holds the robot,
 the stops, the objective and the solver settings, and the record of one
 plan's solves (``attempts``); :meth:`PointToPointProblem.solve` checks the
-stops (:mod:`.stops`), searches the starts (:mod:`.search`, which seeds
-with :mod:`.seeding` and solves with :mod:`.solving` on the programs of
+stops (:mod:`.stops`), searches the starts (:mod:`.search`, which warm-starts
+with :mod:`.starts` and solves with :mod:`.solving` on the programs of
 :mod:`.program`) and assembles the result (:mod:`.report`).  Also
 :func:`plan_point_to_point`, the planner of ``type: point-to-point``.
 """
@@ -19,7 +19,7 @@ import numpy as np
 from ...feasibility.result import Result
 from ...optimize.transcription import JerkTranscription
 from ..attempts import Attempt, solve_details
-from ..seed import Restart, Seed
+from ..warmstart import Restart, WarmStart
 from . import program as _program, report, search
 from .settings import JERK_WEIGHT, TIME_FACTOR, default_transcription
 from .stops import unusable_stop
@@ -57,13 +57,13 @@ class PointToPointProblem:
         or refinement begins; the planner then reports the closest attempt.
         The budgets count iterations, not seconds, so that a plan is the
         same on a busy machine as on an idle one.
-    seed : planner.motions.seed.Seed, optional
-        A neighbouring min-time motion (e.g. ``Result.seed`` of an earlier
-        plan) carried onto these stops (:meth:`~planner.motions.seed.Seed.moved`)
+    warm_start : planner.motions.warmstart.WarmStart, optional
+        A neighbouring min-time motion (e.g. ``Result.warm_start`` of an earlier
+        plan) carried onto these stops (:meth:`~planner.motions.warmstart.WarmStart.moved`)
         and solved from first, on its grid and with its constraint groups;
         ignored when it cannot be carried (another number of legs, or stops
         that no rotation and scaling about the start relates).
-    restart : planner.motions.seed.Restart, optional
+    restart : planner.motions.warmstart.Restart, optional
         The final min-time solve of an earlier plan of the same stops
         (``Result.restart``, e.g. before the limits were narrowed): solved
         from first, on its grid with its groups, from its solution and
@@ -78,7 +78,7 @@ class PointToPointProblem:
                  rate: float = 1000.0, transcription: Optional[JerkTranscription] = None,
                  jerk_weight: float = JERK_WEIGHT, time_factor: float = TIME_FACTOR,
                  refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
-                 seed: Optional[Seed] = None, mirror: bool = True,
+                 warm_start: Optional[WarmStart] = None, mirror: bool = True,
                  restart: Optional[Restart] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
@@ -106,7 +106,7 @@ class PointToPointProblem:
         self.refinements = int(refinements)
         self.max_iter = int(max_iter)
         self.iteration_budget = int(iteration_budget)
-        self.seed = seed
+        self.warm_start = warm_start
         self.restart = restart
         #: The solves of the last plan, in order (:class:`Attempt`).
         self.attempts: list[Attempt] = []
@@ -186,7 +186,7 @@ class PointToPointProblem:
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
                         transcription: Optional[JerkTranscription] = None,
-                        seed: Optional[Seed] = None, restart: Optional[Restart] = None):
+                        warm_start: Optional[WarmStart] = None, restart: Optional[Restart] = None):
     """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
 
     Parameters
@@ -200,9 +200,9 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         Show a progress bar over the initial guesses.
     transcription : JerkTranscription, optional
         Replaces the default transcription.
-    seed : planner.motions.seed.Seed, optional
-        A neighbouring min-time motion to start from (``Result.seed``).
-    restart : planner.motions.seed.Restart, optional
+    warm_start : planner.motions.warmstart.WarmStart, optional
+        A neighbouring min-time motion to start from (``Result.warm_start``).
+    restart : planner.motions.warmstart.Restart, optional
         An earlier plan's final solve of the same stops (``Result.restart``).
 
     Returns
@@ -214,5 +214,5 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         the final solve) and every solve tried.
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
-                                  rate, transcription, seed=seed, restart=restart)
+                                  rate, transcription, warm_start=warm_start, restart=restart)
     return problem.solve(progress)

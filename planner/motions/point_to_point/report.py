@@ -2,7 +2,7 @@
 
 Owns the motion of an attempt as the plan returns it (a mirrored plan's
 half swing joined to its reverse: :func:`whole`, :func:`motion`), the
-:class:`~planner.motions.seed.Seed` and :class:`~planner.motions.seed.Restart`
+:class:`~planner.motions.warmstart.WarmStart` and :class:`~planner.motions.warmstart.Restart`
 a success hands on, and the three outcomes of a plan: no verified min-time
 motion (:func:`unreached`), a min-jerk or max-margin motion that fails
 (:func:`objective_failed`), and a success (:func:`succeeded`) with its
@@ -16,7 +16,7 @@ import numpy as np
 from ...feasibility.result import Result
 from ...optimize.transcription import Multipliers
 from ..attempts import failure, why
-from ..seed import Restart, Seed
+from ..warmstart import Restart, WarmStart
 
 
 def whole(problem, trajectory):
@@ -44,12 +44,12 @@ def trajectory_or_none(problem, attempt):
         return None
 
 
-def seed_of(problem, attempt) -> Seed:
-    """The min-time motion of a verified attempt as a :class:`Seed` of the
+def warm_start_of(problem, attempt) -> WarmStart:
+    """The min-time motion of a verified attempt as a :class:`WarmStart` of the
     whole motion (both legs of a mirrored plan)."""
     out, durations = motion(problem, attempt)
     sol = attempt.solution
-    return Seed(problem.stops, durations, out.states, out.jerks,
+    return WarmStart(problem.stops, durations, out.states, out.jerks,
                 attempt.transcription.constraints, attempt.transcription.fine_groups,
                 Multipliers(sol.lam_g, sol.lam_x), attempt.program.segments)
 
@@ -86,7 +86,7 @@ def succeeded(problem, best, final, details: dict) -> Result:
     Returns
     -------
     planner.solve.Result
-        With the seed and restart of ``best``.
+        With the warm start and restart of ``best``.
     """
     (traj, durations), rep = motion(problem, final), final.report
     if problem.mirrored:
@@ -101,5 +101,5 @@ def succeeded(problem, best, final, details: dict) -> Result:
     if problem.objective != "min-time":
         message += (f"; total time fixed at {problem.time_factor:g} x the min-time "
                     f"{best.duration:.3f} s")
-    return Result(True, traj, rep, message, details, seed=seed_of(problem, best),
+    return Result(True, traj, rep, message, details, warm_start=warm_start_of(problem, best),
                   restart=Restart(problem.plan_stops, best.transcription, best.solution))

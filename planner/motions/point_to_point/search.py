@@ -1,7 +1,7 @@
 """The order of the solves of a point-to-point plan.
 
 Owns the search: min-time over the starts in turn -- an earlier plan's
-restart, a seed, the pendulum swings of ``HALF_SWINGS`` half-periods, the
+restart, a warm start, the pendulum swings of ``HALF_SWINGS`` half-periods, the
 continuation -- until one gives a verified motion or the iteration budget
 is spent (:func:`min_time`), then the min-jerk or max-margin motion from
 the min-time one stretched in time (:func:`other_objective`).
@@ -12,7 +12,7 @@ from __future__ import annotations
 from ..attempts import closest
 from ..swings import stretched, swing_guess
 from .program import cached_program
-from .seeding import coarse_start, continuation, from_restart, from_seed
+from .starts import coarse_start, continuation, from_restart, from_warm_start
 from .settings import HALF_SWINGS
 from .solving import spent, verified
 
@@ -41,8 +41,8 @@ def min_time(problem, progress: bool):
         attempt = from_restart(problem, problem.restart)
         if attempt.verified:
             return attempt
-    if problem.seed is not None:
-        attempt = from_seed(problem, problem.seed.moved(problem.stops))
+    if problem.warm_start is not None:
+        attempt = from_warm_start(problem, problem.warm_start.moved(problem.stops))
         if attempt is not None and attempt.verified:
             return attempt
     for label, k in starts:

@@ -23,11 +23,11 @@ COARSE_NODES_PER_SEGMENT = 12
 #: stalls) takes up to twice the iterations.
 NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"}
 #: ... and with multipliers given (from the coarse solve, the last solve or
-#: a seed).  The slacks of the inequality rows start at least 1e-2 inside
+#: a warm start).  The slacks of the inequality rows start at least 1e-2 inside
 #: their bounds (the variables and multipliers at 1e-8, as
-#: :data:`planner.optimize.transcription.WARM_OPTIONS`): a carried seed violates
+#: :data:`planner.optimize.transcription.WARM_OPTIONS`): a carried warm start violates
 #: some rows, and slacks pushed against their bounds cut IPOPT's steps short
-#: for tens of iterations.  On seeded chains out along seven rays from the
+#: for tens of iterations.  On warm-started chains out along seven rays from the
 #: start of ``problems/p2p_single_sec7.yaml`` (140 points) IPOPT took 3966
 #: iterations instead of 4764 and the plans 54.1 s of CPU instead of 61.8 s,
 #: the same durations to 1e-5 relative.
@@ -35,7 +35,7 @@ WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
                          **{"ipopt.warm_start_slack_bound_push": 1e-2,
                             "ipopt.warm_start_slack_bound_frac": 1e-2})
 #: IPOPT iterations of a restart's first solve
-#: (:func:`planner.motions.point_to_point.seeding.from_restart`):
+#: (:func:`planner.motions.point_to_point.starts.from_restart`):
 #: the restarts of the examples' smoothing re-plans that converged took 5 to
 #: 13; those that did not ran to 200 or 400 (24 s on p2p_general) before the
 #: cold starts.

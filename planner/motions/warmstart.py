@@ -1,8 +1,8 @@
 """Warm starts: a solved point-to-point motion that starts a neighbouring search.
 
-A :class:`Seed` is the min-time motion a point-to-point plan found (its
+A :class:`WarmStart` is the min-time motion a point-to-point plan found (its
 stops, leg durations, node states and jerks, and the grid and constraint
-groups it needed).  :meth:`Seed.moved` carries it onto other stops by the
+groups it needed).  :meth:`WarmStart.moved` carries it onto other stops by the
 map p' = s' + M (p - s), v' = M v, a' = M a, j' = M j, with s, s' the two
 starts and M a rotation about the vertical and a scaling of the horizontal
 components (and a scaling of the vertical one): a linear map of a motion
@@ -11,7 +11,7 @@ triple integrator exactly, starts and ends at rest and stops at the new
 stops with zero velocity.  The planner
 (:class:`planner.motions.point_to_point.PointToPointProblem`) solves from
 it first, before its own pendulum-swing guesses, and, when its program is
-the seed's, from the seed's multipliers too.
+the warm start's, from the warm start's multipliers too.
 
 A :class:`Restart` is the in-process counterpart for a re-plan of the same
 stops (:func:`planner.solve.solve` plans again with narrowed limits when the
@@ -19,7 +19,7 @@ smoothed motion loses a margin): the last plan's final solution with its
 multipliers and its transcription, from which the re-plan's first solve
 starts, without a coarse solve.
 
-A reach map (:mod:`planner.studies.reach`) seeds each point by the plan of the
+A reach map (:mod:`planner.studies.reach`) warm-starts each point by the plan of the
 neighbour one step nearer the start: a swing 0.1 m further is a slightly
 larger swing of the same shape.
 """
@@ -39,7 +39,7 @@ SAME = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
-class Seed:
+class WarmStart:
     """A min-time point-to-point motion of piecewise-constant jerk.
 
     Attributes
@@ -84,7 +84,7 @@ class Seed:
         legs = len(stops) - 1
         if legs < 1 or len(durations) != legs or len(jerks) % legs \
                 or len(states) != len(jerks) + 1 or not len(jerks):
-            raise ValueError(f"a seed of {legs} legs needs {legs} durations and "
+            raise ValueError(f"a warm start of {legs} legs needs {legs} durations and "
                              "a multiple of them of intervals, with one more node state")
         for name, value in (("stops", stops), ("durations", durations), ("states", states),
                             ("jerks", jerks)):
@@ -93,7 +93,7 @@ class Seed:
         object.__setattr__(self, "fine_groups", tuple(str(c) for c in self.fine_groups))
         if (self.multipliers is None) != (int(self.solved_legs) == 0) \
                 or not 0 <= int(self.solved_legs) <= legs:
-            raise ValueError(f"a seed's multipliers need the legs of their program "
+            raise ValueError(f"a warm start's multipliers need the legs of their program "
                              f"(1 .. {legs}), and those legs the multipliers")
         object.__setattr__(self, "solved_legs", int(self.solved_legs))
 
@@ -103,7 +103,7 @@ class Seed:
         return len(self.jerks) // len(self.durations)
 
     def mapping(self, stops) -> Optional[np.ndarray]:
-        """The map M (3, 3) that carries this seed's stops onto ``stops``
+        """The map M (3, 3) that carries this warm start's stops onto ``stops``
         (shape (S + 1, 3), m) about the starts, or None when there is none
         (another leg count, or stops that no such M relates)."""
         stops = np.asarray(stops, dtype=float).reshape(-1, 3)
@@ -126,15 +126,15 @@ class Seed:
         scale = max(1.0, float(np.abs(stops).max()))
         return m if np.abs(carried - stops).max() <= SAME * scale else None
 
-    def leading(self, legs: int) -> "Seed":
+    def leading(self, legs: int) -> "WarmStart":
         """The motion's first ``legs`` legs (up to the stop they end at)."""
         n = self.nodes_per_segment
         keep = self.solved_legs == legs
-        return Seed(self.stops[:legs + 1], self.durations[:legs], self.states[:legs * n + 1],
+        return WarmStart(self.stops[:legs + 1], self.durations[:legs], self.states[:legs * n + 1],
                     self.jerks[:legs * n], self.constraints, self.fine_groups,
                     self.multipliers if keep else None, self.solved_legs if keep else 0)
 
-    def moved(self, stops) -> Optional["Seed"]:
+    def moved(self, stops) -> Optional["WarmStart"]:
         """This motion carried onto ``stops`` (:meth:`mapping`), or None."""
         m = self.mapping(stops)
         if m is None:
@@ -142,7 +142,7 @@ class Seed:
         stops = np.asarray(stops, dtype=float).reshape(-1, 3)
         states = self.states.reshape(-1, 3, 3) @ m.T                 # p, v, a rows by M
         states[:, 0] += stops[0] - self.stops[0] @ m.T
-        return Seed(stops, self.durations, states.reshape(-1, 9), self.jerks @ m.T,
+        return WarmStart(stops, self.durations, states.reshape(-1, 9), self.jerks @ m.T,
                     self.constraints, self.fine_groups, self.multipliers, self.solved_legs)
 
     # ------------------------------------------------------------ storage
@@ -159,8 +159,8 @@ class Seed:
                    {"lam_g": pack(self.multipliers.lam_g), "lam_x": pack(self.multipliers.lam_x)})}
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Seed":
-        """The seed of :meth:`to_dict` (ValueError for anything else; a dict
+    def from_dict(cls, data: dict) -> "WarmStart":
+        """The warm start of :meth:`to_dict` (ValueError for anything else; a dict
         stored before ``fine_groups`` and the multipliers were kept has none)."""
         try:
             def unpack(name):
@@ -172,7 +172,7 @@ class Seed:
                        tuple(data.get("fine_groups", ())), multipliers,
                        int(data.get("solved_legs", 0)))
         except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"not a stored seed: {exc}") from None
+            raise ValueError(f"not a stored warm start: {exc}") from None
 
 
 @dataclass(frozen=True, eq=False)

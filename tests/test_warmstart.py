@@ -1,4 +1,4 @@
-"""Warm starts (planner.motions.seed): the map that carries a motion onto
+"""Warm starts (planner.motions.warmstart): the map that carries a motion onto
 other stops, its storage, and plans started from a neighbour's."""
 
 import numpy as np
@@ -8,7 +8,7 @@ import yaml
 
 from planner import Robot, load_problem, verify
 from planner.motions.point_to_point import PointToPointProblem
-from planner.motions.seed import Seed
+from planner.motions.warmstart import WarmStart
 from planner.problem.problem import problem_from_dict
 from planner.solve import Backoff, solve
 from planner.optimize.transcription import JerkTrajectory, flow, node_times
@@ -25,8 +25,8 @@ def planned(sec7):
     return problem, problem.solve()
 
 
-def random_seed(rng, legs=2, n=5):
-    """A seed whose nodes obey the triple integrator exactly (built by flow)."""
+def random_warm_start(rng, legs=2, n=5):
+    """A warm start whose nodes obey the triple integrator exactly (built by flow)."""
     durations = rng.uniform(0.3, 1.0, legs)
     t = node_times(durations, n)
     jerks = rng.normal(0.0, 3.0, (legs * n, 3))
@@ -36,164 +36,165 @@ def random_seed(rng, legs=2, n=5):
         states.append(np.concatenate([p, v, a]))
     states = np.array(states)
     stops = np.vstack([states[0, :3], states[n, :3], states[-1, :3]])
-    return Seed(stops, durations, states, jerks, ("tension",))
+    return WarmStart(stops, durations, states, jerks, ("tension",))
 
 
-def defects(seed):
+def defects(ws):
     """Largest |node k+1 - flow(node k, jerk k, h)| over the intervals."""
-    t = node_times(seed.durations, seed.nodes_per_segment)
-    x = seed.states
-    p, v, a = flow(x[:-1].T, seed.jerks.T, np.diff(t))
+    t = node_times(ws.durations, ws.nodes_per_segment)
+    x = ws.states
+    p, v, a = flow(x[:-1].T, ws.jerks.T, np.diff(t))
     return np.abs(np.vstack([p, v, a]).T - x[1:]).max()
 
 
 def test_a_carried_motion_obeys_the_integrator_and_stops_at_the_new_stops():
     rng = np.random.default_rng(3)
-    seed = random_seed(rng)
-    d = seed.stops[1] - seed.stops[0]
+    ws = random_warm_start(rng)
+    d = ws.stops[1] - ws.stops[0]
     turn, scale = 0.4, 1.3
     c, s = np.cos(turn), np.sin(turn)
     e = np.array([scale * (c * d[0] - s * d[1]), scale * (s * d[0] + c * d[1]), 0.7 * d[2]])
     start = np.array([0.2, -0.1, -1.0])
-    e_end = seed.stops[2] - seed.stops[0]
+    e_end = ws.stops[2] - ws.stops[0]
     m = np.diag([scale, scale, 0.7])
     m[:2, :2] = scale * np.array([[c, -s], [s, c]])
     stops = np.vstack([start, start + e, start + m @ e_end])
-    moved = seed.moved(stops)
+    moved = ws.moved(stops)
     assert moved is not None
     assert np.allclose(moved.stops, stops, atol=1e-12)
-    n = seed.nodes_per_segment
+    n = ws.nodes_per_segment
     assert np.allclose(moved.states[[0, n, 2 * n], :3], stops, atol=1e-12)
-    assert defects(moved) < 1e-12 and defects(seed) < 1e-12
+    assert defects(moved) < 1e-12 and defects(ws) < 1e-12
     # v, a and j are carried by the same linear map (rest stays rest).
-    assert np.allclose(moved.states[:, 3:6], seed.states[:, 3:6] @ m.T)
-    assert np.allclose(moved.jerks, seed.jerks @ m.T)
-    assert moved.durations is not None and np.array_equal(moved.durations, seed.durations)
+    assert np.allclose(moved.states[:, 3:6], ws.states[:, 3:6] @ m.T)
+    assert np.allclose(moved.jerks, ws.jerks @ m.T)
+    assert moved.durations is not None and np.array_equal(moved.durations, ws.durations)
 
 
-def test_the_leading_legs_of_a_seed():
-    seed = random_seed(np.random.default_rng(6), n=4)
-    first = seed.leading(1)
-    assert first.nodes_per_segment == 4 and np.array_equal(first.stops, seed.stops[:2])
-    assert np.array_equal(first.durations, seed.durations[:1])
-    assert np.array_equal(first.states, seed.states[:5])
-    assert np.array_equal(first.jerks, seed.jerks[:4]) and first.constraints == seed.constraints
-    assert np.array_equal(seed.leading(2).states, seed.states)
+def test_the_leading_legs_of_a_warm_start():
+    ws = random_warm_start(np.random.default_rng(6), n=4)
+    first = ws.leading(1)
+    assert first.nodes_per_segment == 4 and np.array_equal(first.stops, ws.stops[:2])
+    assert np.array_equal(first.durations, ws.durations[:1])
+    assert np.array_equal(first.states, ws.states[:5])
+    assert np.array_equal(first.jerks, ws.jerks[:4]) and first.constraints == ws.constraints
+    assert np.array_equal(ws.leading(2).states, ws.states)
 
 
 def test_stops_no_rotation_relates_are_refused():
     rng = np.random.default_rng(4)
-    seed = random_seed(rng)
-    stops = seed.stops.copy()
+    ws = random_warm_start(rng)
+    stops = ws.stops.copy()
     stops[2] += [0.05, 0.0, 0.0]                     # the end moved, the target not
-    assert seed.mapping(stops) is None
-    assert seed.mapping(np.vstack([stops, stops[-1]])) is None      # another leg count
-    assert seed.mapping(seed.stops) is not None
-    assert np.allclose(seed.mapping(seed.stops), np.eye(3))
+    assert ws.mapping(stops) is None
+    assert ws.mapping(np.vstack([stops, stops[-1]])) is None      # another leg count
+    assert ws.mapping(ws.stops) is not None
+    assert np.allclose(ws.mapping(ws.stops), np.eye(3))
 
 
 def test_storage_is_exact():
-    seed = random_seed(np.random.default_rng(5))
-    back = Seed.from_dict(seed.to_dict())
+    ws = random_warm_start(np.random.default_rng(5))
+    back = WarmStart.from_dict(ws.to_dict())
     for name in ("stops", "durations", "states", "jerks"):
-        assert np.array_equal(getattr(back, name), getattr(seed, name))
-    assert back.constraints == seed.constraints
-    with pytest.raises(ValueError, match="not a stored seed"):
-        Seed.from_dict({"stops": "!!"})
+        assert np.array_equal(getattr(back, name), getattr(ws, name))
+    assert back.constraints == ws.constraints
+    with pytest.raises(ValueError, match="not a stored warm start"):
+        WarmStart.from_dict({"stops": "!!"})
     with pytest.raises(ValueError, match="legs"):
-        Seed(seed.stops, seed.durations[:1], seed.states, seed.jerks, ())
+        WarmStart(ws.stops, ws.durations[:1], ws.states, ws.jerks, ())
 
 
-def test_the_groups_checked_half_way_go_with_the_seed():
-    seed = random_seed(np.random.default_rng(6))
-    fine = Seed(seed.stops, seed.durations, seed.states, seed.jerks, seed.constraints,
+def test_the_groups_checked_half_way_go_with_the_warm_start():
+    ws = random_warm_start(np.random.default_rng(6))
+    fine = WarmStart(ws.stops, ws.durations, ws.states, ws.jerks, ws.constraints,
                 ("tension",))
-    assert seed.fine_groups == ()
-    assert Seed.from_dict(fine.to_dict()).fine_groups == ("tension",)
+    assert ws.fine_groups == ()
+    assert WarmStart.from_dict(fine.to_dict()).fine_groups == ("tension",)
     stored = fine.to_dict()
-    del stored["fine_groups"]                        # a seed stored before the key
-    assert Seed.from_dict(stored).fine_groups == ()
+    del stored["fine_groups"]                        # a warm start stored before the key
+    assert WarmStart.from_dict(stored).fine_groups == ()
     assert fine.leading(1).fine_groups == ("tension",)
     assert fine.moved(fine.stops + [0.1, 0.0, 0.0]).fine_groups == ("tension",)
 
 
-def test_the_result_seed_is_the_min_time_motion(planned):
+def test_the_result_warm_start_is_the_min_time_motion(planned):
     problem, result = planned
-    assert result.success and result.seed is not None
-    seed = result.seed
-    traj = JerkTrajectory(node_times(seed.durations, seed.nodes_per_segment),
-                          seed.states, seed.jerks)
+    assert result.success and result.warm_start is not None
+    ws = result.warm_start
+    traj = JerkTrajectory(node_times(ws.durations, ws.nodes_per_segment),
+                          ws.states, ws.jerks)
     t = np.linspace(0.0, result.trajectory.duration, 57)
     assert np.allclose(traj.evaluate(t).p, result.trajectory.evaluate(t).p, atol=1e-12)
-    assert np.array_equal(seed.stops, problem.stops)
+    assert np.array_equal(ws.stops, problem.stops)
 
 
 def test_a_neighbours_plan_starts_the_search_and_the_plan_holds(sec7, planned):
     """From the swing to (0.5, 0, -1.2), the swing to (0.6, 0.1, -1.2): the
-    seeded start is the first solve, it needs fewer IPOPT iterations than
+    warm-started start is the first solve, it needs fewer IPOPT iterations than
     the planner's own guesses, and its plan passes the verifier at 2 kHz."""
     _, result = planned
     target = [[0.6, 0.1, -1.2]]
-    seeded = PointToPointProblem(sec7, START, target, seed=result.seed)
-    res = seeded.solve()
+    warm_started = PointToPointProblem(sec7, START, target, warm_start=result.warm_start)
+    res = warm_started.solve()
     alone = PointToPointProblem(sec7, START, target)
     ref = alone.solve()
     assert res.success and ref.success
-    assert seeded.attempts[0].guess.startswith("seed") and res.details["start"] == "seed"
+    assert warm_started.attempts[0].guess.startswith("warm start")
+    assert res.details["start"] == "warm start"
     assert res.details["ipopt_iterations"] < ref.details["ipopt_iterations"]
     s = res.trajectory.sample(2000.0)
     assert verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
     assert np.allclose(res.trajectory.evaluate([res.trajectory.duration / 2]).p, target,
                        atol=1e-9)
-    # The same seed gives the same plan again.
-    again = PointToPointProblem(sec7, START, target, seed=result.seed).solve()
+    # The same warm start gives the same plan again.
+    again = PointToPointProblem(sec7, START, target, warm_start=result.warm_start).solve()
     assert again.trajectory.duration == res.trajectory.duration
 
 
-def test_a_seed_starts_its_neighbour_from_its_multipliers_without_a_coarse_solve(sec7, planned):
-    """The seed of the mirrored swing carries the multipliers of its one-leg
-    program; the neighbour's first solve starts from them on the seed's grid
+def test_a_warm_start_starts_from_its_multipliers_without_a_coarse_solve(sec7, planned):
+    """The warm start of the mirrored swing carries the multipliers of its one-leg
+    program; the neighbour's first solve starts from them on the warm start's grid
     (no coarse solve); without them it starts from a coarse solve, and both
     land on the same duration."""
     _, result = planned
-    seed = result.seed
-    assert seed.multipliers is not None and seed.solved_legs == 1
-    back = Seed.from_dict(seed.to_dict())
-    assert np.array_equal(back.multipliers.lam_g, seed.multipliers.lam_g)
-    assert np.array_equal(back.multipliers.lam_x, seed.multipliers.lam_x)
-    assert back.solved_legs == 1 and seed.leading(1).multipliers is seed.multipliers
-    assert seed.leading(2).multipliers is None                  # not a 2-leg program's
+    ws = result.warm_start
+    assert ws.multipliers is not None and ws.solved_legs == 1
+    back = WarmStart.from_dict(ws.to_dict())
+    assert np.array_equal(back.multipliers.lam_g, ws.multipliers.lam_g)
+    assert np.array_equal(back.multipliers.lam_x, ws.multipliers.lam_x)
+    assert back.solved_legs == 1 and ws.leading(1).multipliers is ws.multipliers
+    assert ws.leading(2).multipliers is None                  # not a 2-leg program's
     target = [[0.6, 0.1, -1.2]]
-    warm = PointToPointProblem(sec7, START, target, seed=seed)
+    warm = PointToPointProblem(sec7, START, target, warm_start=ws)
     res = warm.solve()
-    bare = Seed(seed.stops, seed.durations, seed.states, seed.jerks, seed.constraints)
-    cold = PointToPointProblem(sec7, START, target, seed=bare)
+    bare = WarmStart(ws.stops, ws.durations, ws.states, ws.jerks, ws.constraints)
+    cold = PointToPointProblem(sec7, START, target, warm_start=bare)
     ref = cold.solve()
     assert res.success and ref.success
-    assert [a.guess for a in warm.attempts][:1] == ["seed"]
-    assert cold.attempts[0].guess == "seed (coarse)"
+    assert [a.guess for a in warm.attempts][:1] == ["warm start"]
+    assert cold.attempts[0].guess == "warm start (coarse)"
     assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-4)
     with pytest.raises(ValueError, match="multipliers"):
-        Seed(seed.stops, seed.durations, seed.states, seed.jerks, (), (), seed.multipliers)
+        WarmStart(ws.stops, ws.durations, ws.states, ws.jerks, (), (), ws.multipliers)
 
 
-def test_a_seed_that_cannot_be_carried_is_ignored(sec7, planned):
+def test_a_warm_start_that_cannot_be_carried_is_ignored(sec7, planned):
     _, result = planned
     two = PointToPointProblem(sec7, START, [[0.5, 0.0, -1.2], [0.0, 0.5, -1.2]],
-                              seed=result.seed)
+                              warm_start=result.warm_start)
     two.solve()
-    assert not any(a.guess.startswith("seed") for a in two.attempts)
+    assert not any(a.guess.startswith("warm start") for a in two.attempts)
 
 
-def test_solve_passes_the_seed_and_refuses_it_for_other_motions(planned):
+def test_solve_passes_the_warm_start_and_refuses_it_for_other_motions(planned):
     _, result = planned
     problem = load_problem("problems/p2p_single_sec7.yaml")
-    out = solve(problem, simulate=False, seed=result.seed)
-    assert out.success and out.details["start"] == "seed" and out.seed is not None
+    out = solve(problem, simulate=False, warm_start=result.warm_start)
+    assert out.success and out.details["start"] == "warm start" and out.warm_start is not None
     with pytest.raises(ValueError, match="point-to-point plans only"):
-        solve(load_problem("problems/circle_sec7.yaml"), seed=result.seed)
-    with pytest.raises(TypeError, match="seed must be a planner.motions.seed.Seed"):
-        solve(problem, seed={"stops": []})
+        solve(load_problem("problems/circle_sec7.yaml"), warm_start=result.warm_start)
+    with pytest.raises(TypeError, match="warm_start must be a planner.motions.warmstart.WarmStart"):
+        solve(problem, warm_start={"stops": []})
 
 
 def test_the_iteration_budget_ends_the_search(sec7):
@@ -214,14 +215,14 @@ def test_a_restart_replans_the_same_stops_from_the_last_solve(sec7, planned):
     """The swing to (0.5, 0, -1.2) planned again with tau_min raised by 0.3 N
     from the plan's final solve: the restart is the first solve (no coarse
     solve before it), it passes the verifier on the narrowed limits at
-    2 kHz, and it lands where the re-plan from the plan's seed lands, in
-    no more IPOPT iterations (the seed carries the plan's multipliers too)."""
+    2 kHz, and it lands where the re-plan from the plan's warm start lands, in
+    no more IPOPT iterations (the warm start carries the plan's multipliers too)."""
     _, result = planned
     narrowed = Backoff(tension=0.3).apply(sec7)
     target = [[0.5, 0.0, -1.2]]
     again = PointToPointProblem(narrowed, START, target, restart=result.restart)
     res = again.solve()
-    ref = PointToPointProblem(narrowed, START, target, seed=result.seed).solve()
+    ref = PointToPointProblem(narrowed, START, target, warm_start=result.warm_start).solve()
     assert res.success and ref.success and res.details["start"] == "restart"
     assert again.attempts[0].guess == "restart" and again.attempts[0].verified
     assert res.details["ipopt_iterations"] <= ref.details["ipopt_iterations"]

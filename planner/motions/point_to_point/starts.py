@@ -1,9 +1,9 @@
-"""Where the solves of a point-to-point plan start: warm starts, seeds,
+"""Where the solves of a point-to-point plan start: warm starts, warm-starts,
 restarts and the continuation.
 
 Owns how a start's first solve begins: a guess solved on a coarse grid
 first (:func:`coarse_start`), a neighbouring motion carried onto the stops
-(:func:`from_seed`), an earlier plan's final solve of the same stops
+(:func:`from_warm_start`), an earlier plan's final solve of the same stops
 (:func:`from_restart`), and the targets pulled towards the start and pushed
 back out (:func:`continuation`).  Each runs its verified solves with
 :func:`~planner.motions.point_to_point.solving.verified`.
@@ -63,48 +63,49 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
     return z0, WARM_NEAR_OPTIMUM, multipliers
 
 
-def from_seed(problem, seed):
-    """The start from a seed carried onto the stops (None without one):
-    solved on the seed's grid, with its constraint groups (and those
+def from_warm_start(problem, warm_start):
+    """The start from a warm start carried onto the stops (None without one):
+    solved on the warm start's grid, with its constraint groups (and those
     checked half-way) and those the motion brings near their limits
     (:meth:`~planner.motions.point_to_point.PointToPointProblem.screen`).
 
-    When the program is the one the seed's multipliers belong to (no
+    When the program is the one the warm start's multipliers belong to (no
     group added), the solve starts from the carried motion and those
     multipliers; else from a coarse solve first (:func:`coarse_start`), and
-    not at all when that fails (None).  On seeded chains out along seven
+    not at all when that fails (None).  On warm-started chains out along seven
     rays from the start of ``problems/p2p_single_sec7.yaml`` (140 points)
     the first saves the coarse solves for about as many fine iterations:
     74.6 s of CPU instead of 101.1 s, the same durations to 1e-4 at 136
     points, two shorter and two longer by up to 1.6 % (other local optima).
     """
-    if seed is None:
+    if warm_start is None:
         return None
     if problem.mirrored:
-        seed = seed.leading(1)
-    n = seed.nodes_per_segment
-    guess = JerkTrajectory(node_times(seed.durations, n), seed.states, seed.jerks)
-    groups = set(seed.constraints) | set(problem.screen(guess))
+        warm_start = warm_start.leading(1)
+    n = warm_start.nodes_per_segment
+    guess = JerkTrajectory(node_times(warm_start.durations, n), warm_start.states, warm_start.jerks)
+    groups = set(warm_start.constraints) | set(problem.screen(guess))
     tr = problem.transcription.with_options(
         nodes_per_segment=n, constraints=tuple(g for g in GROUPS if g in groups),
-        fine_groups=tuple(g for g in seed.fine_groups if g in groups))
+        fine_groups=tuple(g for g in warm_start.fine_groups if g in groups))
     prog = cached_program(problem, tr, "min-time")
-    warm = seed.multipliers
-    if warm is not None and groups == set(seed.constraints) \
-            and seed.solved_legs == prog.segments \
+    warm = warm_start.multipliers
+    if warm is not None and groups == set(warm_start.constraints) \
+            and warm_start.solved_legs == prog.segments \
             and (len(warm.lam_g), len(warm.lam_x)) == (prog.constraint_count(),
                                                        prog.variable_count()):
-        z0, options = prog.guess_from(guess, seed.durations), WARM_NEAR_OPTIMUM
+        z0, options = prog.guess_from(guess, warm_start.durations), WARM_NEAR_OPTIMUM
     else:
-        # a seed whose coarse solve fails is not refined on the fine grid:
+        # a warm start whose coarse solve fails is not refined on the fine grid:
         # the cold starts follow (on p2p_general, re-planned with tau_min
         # raised by 2.2 N, that fine solve ran 400 iterations, 70 s, and
         # failed too)
-        start = coarse_start(problem, tr, guess, seed.durations, "seed", fallback=False)
+        start = coarse_start(problem, tr, guess, warm_start.durations, "warm start",
+                             fallback=False)
         if start is None:
             return None
         z0, options, warm = start
-    return verified(problem, tr, z0, "min-time", None, "seed", warm=warm, options=options)
+    return verified(problem, tr, z0, "min-time", None, "warm start", warm=warm, options=options)
 
 
 def from_restart(problem, restart):
@@ -113,14 +114,14 @@ def from_restart(problem, restart):
     those checked half-way) and this problem's back-offs, with no coarse
     solve (at most ``RESTART_ITERATIONS`` iterations in its first solve).
 
-    It lands where a start from the plan's :class:`Seed` lands (the
-    re-plan before).  Against a seed without multipliers (which starts
-    from a coarse solve) it took fewer iterations: on the 28-point seeded
+    It lands where a start from the plan's :class:`WarmStart` lands (the
+    re-plan before).  Against a warm start without multipliers (which starts
+    from a coarse solve) it took fewer iterations: on the 28-point warm-started
     chain of ``problems/p2p_single_sec7.yaml`` the 12 points that needed
     a smoothing re-plan took 1242 IPOPT iterations instead of 1631, with
-    the same durations to 2e-5 relative; a seed that carries its
+    the same durations to 2e-5 relative; a warm start that carries its
     multipliers now starts the same way (as many iterations on the swing
-    to 0.5 m in ``tests/test_seed.py``).  Keeping the plan's raised
+    to 0.5 m in ``tests/test_warmstart.py``).  Keeping the plan's raised
     back-offs too (fewer refinement rounds: 1007 iterations) moved the
     durations by up to 1 % (a shorter or a longer local optimum).
     """
