@@ -225,7 +225,7 @@ def test_a_bad_row_is_a_miss_and_is_counted(tmp_path, text, reason):
     ({"status": "error"}, "status"), ({"reason": None}, "reason"),
     ({"margins": {"tension": "x"}}, "margins"), ({"margins": [1]}, "margins"),
     ({"solve_time": True}, "solve_time"), ({"warm_start": {"stops": "!!"}}, "warm_start"),
-    ({"warm_start": [1]}, "warm_start"),
+    ({"warm_start": [1]}, "warm_start"), ({"seed": None}, "older version"),
     # integers too large for a double (an OverflowError traceback, once)
     ({"duration": 10 ** 400}, "too large"), ({"solve_time": -10 ** 400}, "too large"),
     ({"margins": {"tension": 10 ** 400}}, "too large"),

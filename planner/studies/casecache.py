@@ -222,6 +222,8 @@ def check_row(row, key: str) -> None:
         raise ValueError("margins is not a mapping of constraints to numbers")
     for name, value in margins.items():
         _number(value, f"margins.{name}"[:60], infinite=True)   # -inf: a hopeless case
+    if "seed" in row:          # a row of an older version: its children would start cold
+        raise ValueError("the row is of an older version (its warm start is named seed)")
     if row.get("warm_start") is not None:
         from ..motions.warmstart import WarmStart
         if not isinstance(row["warm_start"], dict):
