@@ -285,7 +285,8 @@ def api_complex(ctx):
     """Complex and object arrays: a TypeError naming the argument."""
     calls = [("robot.cable_tensions(p + 1j, pdd)", "p"), ("robot.cable_lengths(p + 1j)", "p"),
              ("robot.mu(p + 1j, pdd)", "p"),
-             ("planner.forward_kinematics(robot, robot.cable_lengths(p)[:, ::2] + 1j)", "rho"),
+             ("planner.export.export.forward_kinematics(robot,"
+              " robot.cable_lengths(p)[:, ::2] + 1j)", "rho"),
              ("planner.robot.workspace.in_static_workspace(robot, p + 1j)", "p"),
              ("planner.Sampled(t, p + 1j, pdd, pdd)", "p"),
              ("planner.Robot(robot.frame + 1j, robot.platform, robot.mass)", "frame"),

@@ -12,21 +12,24 @@ import types
 
 from .version import __version__
 
-#: Public name -> the module that defines it.
+#: The public face: name -> the module that defines it.  A problem file to a
+#: plan and its files; the robot; trajectories, the verifier and the CSV;
+#: the elastic simulation of a CSV; studies; the two errors.  Everything
+#: else is for advanced use, from its submodule (docs/api.md).
 _EXPORTS = {
-    "InfeasibleError": "errors", "InputError": "errors",
-    "export_csv": "export.export",
-    "forward_kinematics": "export.export", "read_csv": "export.export",
-    "PlanFiles": "export.planfiles", "plan_to_files": "export.planfiles",
     "Problem": "problem.problem", "load_problem": "problem.problem",
+    "problem_from_dict": "problem.problem",
+    "Result": "solve", "solve": "solve",
+    "PlanFiles": "export.planfiles", "plan_to_files": "export.planfiles",
     "Limits": "robot.robot", "Robot": "robot.robot", "Winch": "robot.robot",
     "triangle_hexagon_layout": "robot.robot",
-    "Result": "solve", "solve": "solve",
+    "Sampled": "feasibility.trajectory", "Trajectory": "feasibility.trajectory",
+    "read_trajectory": "feasibility.trajectory",
+    "Report": "feasibility.verify", "verify": "feasibility.verify",
+    "export_csv": "export.export", "read_csv": "export.export",
+    "simulate_csv": "simulate.csvfile",
     "Sweep": "studies.sweep", "load_sweep": "studies.sweep",
-    "Sampled": "feasibility.trajectory", "Samples": "feasibility.trajectory",
-    "Trajectory": "feasibility.trajectory", "read_trajectory": "feasibility.trajectory",
-    "ConstraintResult": "feasibility.verify", "Report": "feasibility.verify",
-    "verify": "feasibility.verify",
+    "InfeasibleError": "errors", "InputError": "errors",
 }
 
 __all__ = [*_EXPORTS, "__version__"]

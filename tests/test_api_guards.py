@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from planner import (InfeasibleError, InputError, Limits, Robot, Sampled, Trajectory, Winch,
-                     export_csv, forward_kinematics, load_problem, solve,
-                     triangle_hexagon_layout, verify)
+                     export_csv, load_problem, solve, triangle_hexagon_layout, verify)
+from planner.export.export import forward_kinematics
 from planner.files import schema
 from planner.robot import kinetostatics, workspace
 from planner.errors import real_array, real_number
