@@ -4,8 +4,8 @@ Plans a problem (default problems/circle_sec7.yaml, which starts and ends at
 rest at the same pose) in this process, then writes a CSV of ``--rows``
 rows (default 10^7) into a temporary folder: the plan's rows over and over,
 each repeat after the first without its first row (the same rest pose as
-the last one), with t rewritten to k / rate, up to the end of a repeat -- a valid file that ``check``
-accepts.  ``planner check --no-simulate`` runs on it in a subprocess, the
+the last one), with t rewritten to k / rate, up to the end of a repeat -- a
+valid file that ``check`` accepts.  ``planner check --no-simulate`` runs on it in a subprocess, the
 only child of this process, so ``resource.getrusage(RUSAGE_CHILDREN)``
 gives its peak resident memory.  The folder is deleted afterwards.
 

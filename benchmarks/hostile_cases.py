@@ -882,11 +882,11 @@ def api_solve(ctx):
 def api_verify(ctx):
     bad = [("robot", "None"), ("robot", "'robot'"), ("robot", "prob"),
            ("t", "None"), ("t", "'t'"), ("t", "t[:-1]"), ("t", "t[::-1]"), ("t", "np.zeros(n)"),
-           ("t", "np.full(n, np.nan)"), ("t", "t + 1j"), 
+           ("t", "np.full(n, np.nan)"), ("t", "t + 1j"),
            ("t", "t[:, None, None]"), ("t", "1.0"), ("t", "np.array(['a'] * n)"),
            ("t", "np.r_[t[:50], t[49:99]]"), ("t", "np.array([])"),
            ("p", "None"), ("p", "p.T"), ("p", "p[:, :2]"), ("p", "p[:-1]"), ("p", "p[:, :, None]"),
-           ("p", "p + 1j"), ("p", "np.full((n, 3), np.nan)"), 
+           ("p", "p + 1j"), ("p", "np.full((n, 3), np.nan)"),
            ("p", "'p'"), ("p", "p[0]"), ("p", "np.zeros((n, 4))"), ("p", "np.zeros((0, 3))"),
            ("p", "[[1, 2]] * n"), ("p", "np.full((n, 3), np.inf)"),
            ("pdd", "None"), ("pdd", "pdd.T"), ("pdd", "pdd[:1]"), ("pdd", "np.zeros((n, 2))"),

@@ -265,7 +265,8 @@ def signals(ctx):
         yield Case("r3-signals", argv, files, runner="signal", env={"TMPDIR": "{folder}/tmp"},
                    extra={"signal": signal.SIGTERM, "delay": delay,
                           "kept": ("s.csv.cache", "reach.csv.cache"),
-                          "after": lambda folder: [f"left in tmp: {sorted(os.listdir(Path(folder) / 'tmp'))[:3]}"]
+                          "after": lambda folder: [
+                              f"left in tmp: {sorted(os.listdir(Path(folder) / 'tmp'))[:3]}"]
                           if set(os.listdir(Path(folder) / "tmp")) - {".keep"} else []},
                    timeout=120)
 

@@ -42,8 +42,9 @@ def main():
         problem = load_problem(os.path.join(HERE, "..", "problems", name + ".yaml"))
         m = problem.motion
         e = Ellipse.of(m.center, m.u, m.v)
-        t_band, band = best_of(lambda: frequency_band(problem.robot, e), args.repeat)
-        t_plan, result = best_of(lambda: solve(problem), args.repeat)
+        t_band, band = best_of(lambda problem=problem, e=e: frequency_band(problem.robot, e),
+                               args.repeat)
+        t_plan, result = best_of(lambda problem=problem: solve(problem), args.repeat)
         print(f"{name:>24}: band {band.low:.4f}..{band.high:.4f} rad/s in {1e3 * t_band:.1f} ms; "
               f"plan {result.trajectory.duration:.2f} s of motion "
               f"({result.report.samples} samples verified) in {1e3 * t_plan:.0f} ms, "

@@ -124,7 +124,7 @@ def grid(r, quick):
     c = best_of(lambda: coarse.solve(coarse.guess_from(guess, legs)))
     for per_leg in ((12, 25, 50) if quick else (12, 25, 50, 100)):
         prog, t_build = build(per_leg)
-        cold = best_of(lambda: prog.solve(prog.guess_from(guess, legs)))
+        cold = best_of(lambda prog=prog: prog.solve(prog.guess_from(guess, legs)))
         head = (f"{2 * per_leg:9d} {t_build:8.3f} {cold.solve_time:7.3f} {cold.iterations:5d} "
                 f"{1000 * cold.solve_time / max(cold.iterations, 1):8.1f}")
         if per_leg < 2 * COARSE_NODES_PER_SEGMENT:          # the planner solves it cold
@@ -133,7 +133,8 @@ def grid(r, quick):
                   f"{np.sum(cold.durations):10.4f} {str(ok):>9s}")
             continue
         z0, multipliers = prog.resample(coarse, c)
-        fine = best_of(lambda: prog.solve(z0, warm=multipliers, options=WARM_NEAR_OPTIMUM))
+        fine = best_of(lambda prog=prog, z0=z0, multipliers=multipliers:
+                       prog.solve(z0, warm=multipliers, options=WARM_NEAR_OPTIMUM))
         ok = check(r, prog.trajectory(fine), 1000.0).feasible
         print(f"{head} {c.solve_time:9.3f} {c.iterations:5d} {fine.solve_time:7.3f} "
               f"{fine.iterations:5d} {c.solve_time + fine.solve_time:6.3f} "

@@ -129,7 +129,8 @@ def main():
               f"{sum(t['reachable'])} reachable of {len(cases)}, "
               f"{walls[k] / len(cases):.2f} s wall per point; per planned point: time median "
               f"{np.median(times):.2f} s, p90 {np.quantile(times, 0.9):.2f} s, max "
-              f"{times[-1]:.1f} s, sum {times.sum():.0f} s; {libraries} programs compiled; load average "
+              f"{times[-1]:.1f} s, sum {times.sum():.0f} s; {libraries} programs compiled; "
+              "load average "
               f"{os.getloadavg()[0]:.1f}", flush=True)
     first = args.workers[0]
     for k in args.workers[1:]:

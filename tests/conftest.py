@@ -66,7 +66,8 @@ def general_geometry(seed=0, tilt=0.0):
 
 def general_robot(seed=0, tilt=0.0, **kw):
     a, b = general_geometry(seed, tilt)
-    return Robot(a, b, kw.pop("mass", 3.0), limits=kw.pop("limits", Limits(tension=(0.0, 500.0))), **kw)
+    return Robot(a, b, kw.pop("mass", 3.0), limits=kw.pop("limits", Limits(tension=(0.0, 500.0))),
+                 **kw)
 
 
 @pytest.fixture

@@ -52,7 +52,7 @@ def test_columns_that_disagree_get_one_line_naming_the_row(tmp_path, rows, colum
     for command in ("simulate", "certify"):
         extra = ("--runs", "2") if command == "certify" else ()
         res = run(command, PATH, path, *extra)
-        lines = [l for l in res.output.splitlines() if l.strip() and "INFO" not in l]
+        lines = [ln for ln in res.output.splitlines() if ln.strip() and "INFO" not in ln]
         assert res.exit_code == 2, res.output
         assert len(lines) == 1 and "Traceback" not in res.output, res.output
         assert "bad.csv" in lines[0] and column in lines[0] and words in lines[0]

@@ -95,7 +95,7 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path):
     csv = tmp_path / "bad.csv"
     res = run("plan", path, "-o", csv)
     assert res.exit_code == 2
-    lines = [l for l in res.output.splitlines() if l.strip()]
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and "motion.cycles = 'three'" in lines[0] and "bad.yaml:" in lines[0]
     assert "Traceback" not in res.output
     assert not csv.exists()
@@ -108,7 +108,7 @@ def test_check_catches_columns_that_disagree(tmp_path):
     lines = csv.read_text().splitlines()
     header = lines[0].split(",")
     for column, delta in (("rho_34", 1e-3), ("vx", 1e-2), ("tau_2", 0.5), ("theta_12", 1e-3)):
-        rows = [l.split(",") for l in lines]
+        rows = [ln.split(",") for ln in lines]
         k, row = header.index(column), len(rows) // 2
         rows[row][k] = repr(float(rows[row][k]) + delta)
         bad = tmp_path / f"bad_{column}.csv"
@@ -240,7 +240,7 @@ def test_check_enforces_the_export_contract(tmp_path):
     res = run("check", problem, cut)
     assert res.exit_code == 1 and "not at rest" in res.output
     header = lines[0].split(",")
-    rows = [l.split(",") for l in lines]
+    rows = [ln.split(",") for ln in lines]
     k = header.index("motor_speed_34")
     rows[4000][k] = "0"
     bad = tmp_path / "motor.csv"
@@ -256,7 +256,7 @@ def test_unwritable_targets_are_bad_input_before_planning(tmp_path, target):
     out = {"folder": tmp_path / "folder", "under_a_file": tmp_path / "afile" / "x.csv"}[target]
     res = run("plan", "problems/circle_sec7.yaml", "-o", out)
     assert res.exit_code == 2 and "Traceback" not in res.output
-    assert len([l for l in res.output.splitlines() if l.strip()]) == 1
+    assert len([ln for ln in res.output.splitlines() if ln.strip()]) == 1
 
 
 def test_missing_csv_is_one_line_exit_2(tmp_path):

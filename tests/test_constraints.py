@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
-from planner.feasibility.constraints import (CATALOGUE, CONSTRAINTS, POSITION_ONLY, WHERE, WINCH_ROWS,
-                                 checked, limit)
+from planner.feasibility.constraints import (CATALOGUE, CONSTRAINTS, POSITION_ONLY, WHERE,
+                                             WINCH_ROWS, checked, limit)
 from planner.optimize.transcription import GROUPS, JerkTranscription
 
 PACKAGE = Path(__file__).resolve().parent.parent / "planner"

@@ -254,7 +254,7 @@ def _read_peak(path, chunk_rows):
     reader = iter_csv(path, ("t",), chunk_rows)
     assert next(reader) == ["t", "x"]
     total, s = 0, 0.0
-    for data, lines in reader:
+    for data, _lines in reader:
         total += len(data)
         s += data[:, 1].sum()
     peak = tracemalloc.get_traced_memory()[1]

@@ -4,7 +4,6 @@ gate at five ratios, drawn by ``certify`` and recorded in the sidecar; and
 the drive's playback, ``winch.playback``."""
 
 import copy
-import json
 import math
 
 import numpy as np
@@ -49,7 +48,7 @@ def test_a_bad_range_exits_2_with_one_line_naming_the_key_and_writes_nothing(tmp
     path = with_block(tmp_path, f"\nuncertainty:\n  damping: {value}\n")
     csv = tmp_path / "p.csv"
     res = run("plan", path, "-o", csv)
-    lines = [l for l in res.output.splitlines() if l.strip()]
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert res.exit_code == 2 and len(lines) == 1, res.output
     assert "uncertainty.damping" in lines[0] and "p.yaml:" in lines[0]
     assert rule in lines[0], lines[0]

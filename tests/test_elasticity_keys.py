@@ -2,6 +2,7 @@
 trips, and one clear error (key path and value) for each bad input."""
 
 import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -77,7 +78,7 @@ def test_one_stiffness_or_six():
 
 def test_elasticity_is_frozen():
     e = Elasticity(1.5e5, 0.02)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         e.damping = 0.1
     with pytest.raises(ValueError):
         e.stiffness[0] = 1.0                          # read-only array
@@ -126,15 +127,20 @@ def _with(index, value, base=SIX):
 @pytest.mark.parametrize("keys, key, value, words", [
     ({"elasticity": {"stiffness": 0.0}}, ("elasticity", "stiffness"), 0.0, "greater than 0"),
     ({"elasticity": {"stiffness": -1e5}}, ("elasticity", "stiffness"), -1e5, "greater than 0"),
-    ({"elasticity": {"stiffness": _with(3, -1.0)}}, ("elasticity", "stiffness", 3), -1.0, "greater than 0"),
-    ({"elasticity": {"stiffness": _with(5, 0.0)}}, ("elasticity", "stiffness", 5), 0.0, "greater than 0"),
+    ({"elasticity": {"stiffness": _with(3, -1.0)}}, ("elasticity", "stiffness", 3), -1.0,
+     "greater than 0"),
+    ({"elasticity": {"stiffness": _with(5, 0.0)}}, ("elasticity", "stiffness", 5), 0.0,
+     "greater than 0"),
     ({"elasticity": {"stiffness": SIX[:5]}}, ("elasticity", "stiffness"), SIX[:5], "at least 6"),
-    ({"elasticity": {"stiffness": SIX + [1e5]}}, ("elasticity", "stiffness"), SIX + [1e5], "at most 6"),
+    ({"elasticity": {"stiffness": SIX + [1e5]}}, ("elasticity", "stiffness"), SIX + [1e5],
+     "at most 6"),
     ({"elasticity": {"stiffness": math.inf}}, ("elasticity", "stiffness"), math.inf, "finite"),
-    ({"elasticity": {"stiffness": _with(1, math.nan)}}, ("elasticity", "stiffness", 1), None, "finite"),
+    ({"elasticity": {"stiffness": _with(1, math.nan)}}, ("elasticity", "stiffness", 1), None,
+     "finite"),
     ({"elasticity": {"stiffness": "stiff"}}, ("elasticity", "stiffness"), "stiff", "list of six"),
     ({"elasticity": {"stiffness": True}}, ("elasticity", "stiffness"), True, "valid number"),
-    ({"elasticity": {"damping": -0.01}}, ("elasticity", "damping"), -0.01, "greater than or equal to 0"),
+    ({"elasticity": {"damping": -0.01}}, ("elasticity", "damping"), -0.01,
+     "greater than or equal to 0"),
     ({"elasticity": {"damping": math.nan}}, ("elasticity", "damping"), None, "finite"),
     ({"elasticity": {"dampng": 0.1}}, ("elasticity", "dampng"), None, "unknown key"),
     ({"elasticity": 1e5}, ("elasticity",), 1e5, "valid dictionary"),
@@ -145,12 +151,14 @@ def _with(index, value, base=SIX):
     ({"inertia": 0.1}, ("inertia",), 0.1, "3x3 matrix"),
     ({"inertia": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]}, ("inertia",), None, "at least 3"),
     ({"inertia": [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]}, ("inertia", 0), None, "at least 3"),
-    ({"inertia": [[1.0, 0.0, 0.0], [0.0, math.inf, 0.0], [0.0, 0.0, 1.0]]}, ("inertia", 1, 1), math.inf, "finite"),
+    ({"inertia": [[1.0, 0.0, 0.0], [0.0, math.inf, 0.0], [0.0, 0.0, 1.0]]}, ("inertia", 1, 1),
+     math.inf, "finite"),
     ({"inertia": [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, ("inertia",),
      [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "symmetric"),
     ({"inertia": [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, ("inertia",),
      [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "positive definite"),
-    ({"inertia": [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]}, ("inertia",), None, "positive definite"),
+    ({"inertia": [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]}, ("inertia",), None,
+     "positive definite"),
     ({"com_offset": [0.0, 0.0]}, ("com_offset",), [0.0, 0.0], "at least 3"),
     ({"com_offset": [0.0, math.nan, 0.0]}, ("com_offset", 1), None, "finite"),
     ({"com_offset": None}, ("com_offset",), None, "valid list"),
@@ -223,10 +231,12 @@ def test_messages_in_a_file_name_the_line(tmp_path):
         Robot.from_yaml(path)
     msg = str(info.value)
     assert msg.startswith(f"{path}:7: robot.elasticity.stiffness[3] = -2.0:"), msg
-    path.write_text(text.replace("-2.0", "1.0e+5") + "  inertia: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]\n")
+    path.write_text(text.replace("-2.0", "1.0e+5")
+                    + "  inertia: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]\n")
     with pytest.raises(InputError) as info:
         Robot.from_yaml(path)
-    assert str(info.value).startswith(f"{path}:8: robot.inertia = [[1.0, 2.0, 0.0]"), str(info.value)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}:8: robot.inertia = [[1.0, 2.0, 0.0]"), msg
 
 
 # ------------------------------------------------------------ properties

@@ -137,7 +137,8 @@ def test_home_elsewhere_shifts_theta_zero():
     assert max(abs(cols[f"theta_{k}"][-1]) for k in ("12", "34", "56")) > 1e-3
 
 
-@pytest.mark.parametrize("winch", [Winch(0.05, gear_ratio=10), Winch(0.03, pitch=0.05, gear_ratio=3)],
+@pytest.mark.parametrize("winch", [Winch(0.05, gear_ratio=10),
+                                   Winch(0.03, pitch=0.05, gear_ratio=3)],
                          ids=["plain", "helical"])
 def test_omega_matches_finite_difference_of_theta(winch):
     robot = make_robot(winch=winch)

@@ -21,7 +21,8 @@ def test_tensions_match_direct_6x6_solve(make, special):
     robot = {"special": lambda: special,
              "general": lambda: general_robot(1),
              "general_tilted": lambda: general_robot(2, tilt=0.3),
-             "general_reversed": lambda: Robot(*[x[[2, 3, 0, 1, 4, 5]] for x in general_geometry(3)], 2.5),
+             "general_reversed": lambda: Robot(*[x[[2, 3, 0, 1, 4, 5]]
+                                                 for x in general_geometry(3)], 2.5),
              }[make]()
     p, pdd = random_motion(robot, 400, 7)
     got = robot.cable_tensions(p, pdd)
@@ -93,7 +94,9 @@ def test_mu_sign_matches_tension_sign_for_both_numberings():
         robot = Robot(a[perm], b[perm], 2.0)
         p, pdd = random_motion(robot, 500, 3)
         assert np.all(np.sign(robot.mu(p, pdd)) == np.sign(robot.total_tensions(p, pdd)))
-    assert Robot(a, b, 2.0).orientation == -Robot(a[[2, 3, 0, 1, 4, 5]], b[[2, 3, 0, 1, 4, 5]], 2.0).orientation
+    reversed_pairs = [2, 3, 0, 1, 4, 5]
+    assert (Robot(a, b, 2.0).orientation
+            == -Robot(a[reversed_pairs], b[reversed_pairs], 2.0).orientation)
 
 
 def test_mu_is_eq9_for_the_paper_numbering(special):
@@ -140,7 +143,8 @@ def test_casadi_gradient_matches_finite_differences():
         for c in range(3):
             dp = np.zeros(3)
             dp[c] = 1e-6
-            fd[:, c] = (robot.cable_tensions(p[k] + dp, pdd[k]) - robot.cable_tensions(p[k] - dp, pdd[k]))[0] / 2e-6
+            fd[:, c] = (robot.cable_tensions(p[k] + dp, pdd[k])
+                        - robot.cable_tensions(p[k] - dp, pdd[k]))[0] / 2e-6
         assert np.allclose(j, fd, rtol=1e-5, atol=1e-5 * np.abs(fd).max())
 
 

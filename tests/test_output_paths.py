@@ -305,8 +305,8 @@ def test_dash_writes_the_csv_to_stdout_and_nothing_else(planned):
     assert res.stdout == expected                   # the CSV alone, byte for byte
     assert res.stdout.splitlines()[0] == ",".join(ALL_COLUMNS)
     err = lines(res.stderr)
-    assert len([l for l in err if "sidecar" in l]) == 1, err
-    assert any("feasible" in l for l in err)        # the report went to stderr
+    assert len([ln for ln in err if "sidecar" in ln]) == 1, err
+    assert any("feasible" in ln for ln in err)        # the report went to stderr
     assert sorted(os.listdir()) == ["p.yaml"]       # no file named -, no sidecar, no out/
     res = run("plan", planned, "-o", "-", "--no-simulate", "-q")
     assert res.exit_code == 0 and res.stdout == expected and res.stderr == ""

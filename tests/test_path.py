@@ -162,7 +162,8 @@ def test_time_optimal_ish(sec7, out_and_back):
         margins = []
         for speed in (1.0, 1.01, 1.05):
             s = dense(P.ToppraTrajectory(seg, timing, speed), 2000.0)
-            margins.append(verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False)["tension"].margin)
+            margins.append(verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j,
+                                  commanded=False)["tension"].margin)
         assert margins[0] > -1e-3          # feasible up to the grid's discretisation
         assert margins[1] < -0.05 and margins[2] < margins[1]
 

@@ -149,7 +149,8 @@ def test_ruckig_move_is_straight_rest_to_rest_and_within_limits():
     assert np.abs(s.j).max() <= 20.0 * (1 + 1e-6)
 
 
-@pytest.mark.parametrize("problem", ["problems/circle_sec7.yaml", "problems/circle_sec7_in_band.yaml",
+@pytest.mark.parametrize("problem", ["problems/circle_sec7.yaml",
+                                     "problems/circle_sec7_in_band.yaml",
                                      "problems/ellipse_general_tilted.yaml"])
 def test_plans_rest_at_both_ends_and_reverify(problem):
     prob = load_problem(problem)
@@ -172,7 +173,8 @@ def test_the_paper_experiment_leaves_the_sew_far():
     s = result.trajectory.sample(100.0)
     outside = ~in_static_workspace(prob.robot, s.p)
     assert outside.mean() > 0.3
-    assert result.details["frequency"] == pytest.approx(special_frequency(prob.robot, prob.motion.center))
+    assert result.details["frequency"] == pytest.approx(special_frequency(prob.robot,
+                                                                          prob.motion.center))
 
 
 def test_frequency_outside_the_band_is_refused_with_the_band():
@@ -194,7 +196,8 @@ def test_centre_outside_the_sew_is_refused():
 
 
 def test_lead_in_from_home_and_back(tmp_path):
-    text = open("problems/circle_sec7.yaml").read().replace("  rate: 1000 ", "  lead_in: true\n  rate: 1000 ")
+    text = open("problems/circle_sec7.yaml").read().replace("  rate: 1000 ",
+                                                            "  lead_in: true\n  rate: 1000 ")
     path = tmp_path / "lead.yaml"
     path.write_text(text)
     prob = load_problem(path)

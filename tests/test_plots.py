@@ -130,7 +130,8 @@ def test_the_path_is_red_exactly_where_it_leaves_the_static_workspace():
     assert in_static_workspace(robot, dark).all()
     # Every drawn red segment touches an outside point.
     seg = ~np.isnan(outer[:-1, 0]) & ~np.isnan(outer[1:, 0])
-    ends = ~in_static_workspace(robot, outer[:-1][seg]) | ~in_static_workspace(robot, outer[1:][seg])
+    ends = (~in_static_workspace(robot, outer[:-1][seg])
+            | ~in_static_workspace(robot, outer[1:][seg]))
     assert ends.all()
     # Every outside sample is within a thinning step of the red line.
     red = outer[~np.isnan(outer[:, 0])]

@@ -67,23 +67,34 @@ def test_always_crossing_layout_rejected():
 @pytest.mark.parametrize("mutate, key, words", [
     (lambda d: d["cables"].pop(), ("robot", "cables"), "at least 6"),
     (lambda d: d["cables"].append(d["cables"][0]), ("robot", "cables"), "at most 6"),
-    (lambda d: d["cables"][2].update(frame=[1.0, 2.0]), ("robot", "cables", 2, "frame"), "at least 3"),
-    (lambda d: d["cables"][2]["frame"].__setitem__(1, "0.5"), ("robot", "cables", 2, "frame", 1), "valid number"),
-    (lambda d: d["cables"][2]["frame"].__setitem__(1, float("nan")), ("robot", "cables", 2, "frame", 1), "finite"),
-    (lambda d: d["cables"][2]["frame"].__setitem__(1, float("inf")), ("robot", "cables", 2, "frame", 1), "finite"),
+    (lambda d: d["cables"][2].update(frame=[1.0, 2.0]), ("robot", "cables", 2, "frame"),
+     "at least 3"),
+    (lambda d: d["cables"][2]["frame"].__setitem__(1, "0.5"), ("robot", "cables", 2, "frame", 1),
+     "valid number"),
+    (lambda d: d["cables"][2]["frame"].__setitem__(1, float("nan")),
+     ("robot", "cables", 2, "frame", 1), "finite"),
+    (lambda d: d["cables"][2]["frame"].__setitem__(1, float("inf")),
+     ("robot", "cables", 2, "frame", 1), "finite"),
     (lambda d: d.update(mass="2"), ("robot", "mass"), "valid number"),
     (lambda d: d.update(mass=True), ("robot", "mass"), "valid number"),
     (lambda d: d.update(mass=-1.0), ("robot", "mass"), "greater than 0"),
-    (lambda d: d["limits"].update(tension=[150.0, 1.0]), ("robot", "limits", "tension"), "min < max"),
+    (lambda d: d["limits"].update(tension=[150.0, 1.0]), ("robot", "limits", "tension"),
+     "min < max"),
     (lambda d: d["limits"].update(tension=[-1.0, 1.0]), ("robot", "limits", "tension"), ">= 0"),
-    (lambda d: d["limits"].update(tension=[None, 150.0]), ("robot", "limits", "tension"), "only the maximum may be null"),
-    (lambda d: d["limits"].update(cable_length=[0.5, None]), ("robot", "limits", "cable_length", 1), "valid number"),
-    (lambda d: d["limits"].update(cable_length=[4.0, 0.5]), ("robot", "limits", "cable_length"), "min < max"),
-    (lambda d: d["limits"].update(singularity_margin=-0.1), ("robot", "limits", "singularity_margin"), "greater than or equal"),
+    (lambda d: d["limits"].update(tension=[None, 150.0]), ("robot", "limits", "tension"),
+     "only the maximum may be null"),
+    (lambda d: d["limits"].update(cable_length=[0.5, None]),
+     ("robot", "limits", "cable_length", 1), "valid number"),
+    (lambda d: d["limits"].update(cable_length=[4.0, 0.5]), ("robot", "limits", "cable_length"),
+     "min < max"),
+    (lambda d: d["limits"].update(singularity_margin=-0.1),
+     ("robot", "limits", "singularity_margin"), "greater than or equal"),
     (lambda d: d.update(colour="red"), ("robot", "colour"), "unknown key"),
     (lambda d: d.pop("limits"), ("robot", "limits"), "missing"),
-    (lambda d: d.update(layout={"frame_side": 1.2, "platform_radius": 0.7}), ("robot",), "exactly one"),
-    (lambda d: d["cables"][3]["frame"].__setitem__(0, d["cables"][3]["frame"][0] + 1e-3), ("robot", "cables", 3), "parallelogram"),
+    (lambda d: d.update(layout={"frame_side": 1.2, "platform_radius": 0.7}), ("robot",),
+     "exactly one"),
+    (lambda d: d["cables"][3]["frame"].__setitem__(0, d["cables"][3]["frame"][0] + 1e-3),
+     ("robot", "cables", 3), "parallelogram"),
 ])
 def test_bad_robot_inputs(mutate, key, words):
     d = robot_dict()
@@ -125,7 +136,8 @@ def test_zero_d_rejected():
 def test_all_d_parallel_rejected():
     a, b = general_geometry(0)
     astar = a[0::2] - b[0::2]
-    b = np.array([[0.1, 0, 0], [-0.1, 0, 0], [0.2, 0.05, 0], [0.0, 0.05, 0], [0.05, -0.1, 0.02], [-0.25, -0.1, 0.02]])
+    b = np.array([[0.1, 0, 0], [-0.1, 0, 0], [0.2, 0.05, 0], [0.0, 0.05, 0], [0.05, -0.1, 0.02],
+                  [-0.25, -0.1, 0.02]])
     err = error_of(robot_dict(astar[np.arange(6) // 2] + b, b))
     assert "parallel" in err.message and "singular" in err.message
 

@@ -73,7 +73,8 @@ def same_except_solve_time(a, b):
 
 # ------------------------------------------------------------------ bad input
 @pytest.mark.parametrize("vary, words", [
-    ("  robot.mas: [1.0]", "vary.robot.mas = 1.0: unknown path: unknown key `mas` (did you mean `mass`?)"),
+    ("  robot.mas: [1.0]",
+     "vary.robot.mas = 1.0: unknown path: unknown key `mas` (did you mean `mass`?)"),
     ("  robot.layout.side: [1.0]", "vary.robot.layout.side = 1.0: unknown path"),
     ("  motion.targets.3: [[0.5, 0, -1.2]]", "vary.motion.targets.3: unknown path"),
     ("  motion.targets.0.x: [1.0]", "vary.motion.targets.0.x: unknown path"),

@@ -33,7 +33,8 @@ def test_tension_limit_names_cable_and_time(special):
     rep = verify(special, t, p, a)
     c = rep["tension"]
     assert not rep.feasible and not c.satisfied
-    assert c.index == 37 and c.time == pytest.approx(t[37]) and c.first_violation == pytest.approx(t[37])
+    assert c.index == 37 and c.time == pytest.approx(t[37])
+    assert c.first_violation == pytest.approx(t[37])
     tau = direct_tensions(special, p[37], a[37])
     worst = int(np.argmin(np.minimum(tau - 0.5, 200.0 - tau)))
     assert c.where == f"cable {worst + 1}"
@@ -108,9 +109,12 @@ def test_cable_rates_match_finite_differences(special):
     tt = np.linspace(0, 2, 2001)
     w = 2.0
     p = np.stack([0.3 * np.cos(w * tt), 0.2 * np.sin(2 * w * tt), -0.9 + 0.1 * np.sin(w * tt)], 1)
-    v = np.stack([-0.3 * w * np.sin(w * tt), 0.4 * w * np.cos(2 * w * tt), 0.1 * w * np.cos(w * tt)], 1)
-    a = np.stack([-0.3 * w**2 * np.cos(w * tt), -0.8 * w**2 * np.sin(2 * w * tt), -0.1 * w**2 * np.sin(w * tt)], 1)
-    j = np.stack([0.3 * w**3 * np.sin(w * tt), -1.6 * w**3 * np.cos(2 * w * tt), -0.1 * w**3 * np.cos(w * tt)], 1)
+    v = np.stack([-0.3 * w * np.sin(w * tt), 0.4 * w * np.cos(2 * w * tt),
+                  0.1 * w * np.cos(w * tt)], 1)
+    a = np.stack([-0.3 * w**2 * np.cos(w * tt), -0.8 * w**2 * np.sin(2 * w * tt),
+                  -0.1 * w**2 * np.sin(w * tt)], 1)
+    j = np.stack([0.3 * w**3 * np.sin(w * tt), -1.6 * w**3 * np.cos(2 * w * tt),
+                  -0.1 * w**3 * np.cos(w * tt)], 1)
     rho, rd, rdd, rddd = cable_rates(special, p, v, a, j)
     h = tt[1] - tt[0]
     for f, df in ((rho, rd), (rd, rdd), (rdd, rddd)):

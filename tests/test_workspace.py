@@ -100,7 +100,10 @@ def test_paper_eq27_has_the_opposite_sign():
     lam_a = np.cross(d, a)
     Lam = np.column_stack([np.cross(d[1], d[2]), np.cross(d[2], d[0]), np.cross(d[0], d[1])])
     Lam_a = lam_a.T
-    la = lambda i, j: np.cross(lam_a[i], lam_a[j])
+
+    def la(i, j):
+        return np.cross(lam_a[i], lam_a[j])
+
     q33 = -0.5 * (Lam_a @ Lam.T + Lam @ Lam_a.T)
     t = -0.5 * (np.cross(d[0], la(1, 2)) + np.cross(d[1], la(2, 0)) + np.cross(d[2], la(0, 1)))
     kq = [-la(0, 1) @ lam_a[2], -la(1, 2) @ lam_a[0], -la(2, 0) @ lam_a[1]]
@@ -301,8 +304,8 @@ def test_prism_volume_closed_form_and_clipping():
     mid = np.sort(a[:, 2])[1]
     n = 1500
     lo, hi = v.min(axis=0), v.max(axis=0)
-    gx, gy = np.meshgrid(*[np.linspace(l, h, n, endpoint=False) + (h - l) / (2 * n)
-                           for l, h in zip(lo, hi)])
+    gx, gy = np.meshgrid(*[np.linspace(low, h, n, endpoint=False) + (h - low) / (2 * n)
+                           for low, h in zip(lo, hi)])
     xy = np.c_[gx.ravel(), gy.ravel()]
     inside = in_prism(robot, np.c_[xy, np.full(len(xy), a[:, 2].min() - 10)])
     n_, c = robot.plane_normal, robot.plane_point

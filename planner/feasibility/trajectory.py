@@ -218,7 +218,8 @@ class Piecewise(Trajectory):
             for name in ("p", "v", "a"):
                 gap = np.max(np.abs(getattr(end, name) - getattr(start, name)))
                 if gap > tol:
-                    raise ValueError(f"pieces {k} and {k + 1} do not join: {name} jumps by {gap:.3g}")
+                    raise ValueError(f"pieces {k} and {k + 1} do not join: "
+                                     f"{name} jumps by {gap:.3g}")
             if np.max(np.abs(end.v)) <= tol:
                 stops.append(self.starts[k + 1:k + 2])
         self.stop_times = np.sort(np.concatenate(stops))

@@ -15,8 +15,9 @@ its mean cable stretch (:mod:`planner.robot.elastic`), when the jerk is given
 rates otherwise.  With an uncertainty set on the robot the tension margin
 takes the least and greatest tension over its mass and centre-of-mass
 errors (:func:`planner.robot.kinetostatics.evaluate`, ``tension_low`` and
-``tension_high``): exact bounds for rigid cables.  Names, units, limits and ``where`` labels come from the
-catalogue, :mod:`planner.feasibility.constraints`.
+``tension_high``): exact bounds for rigid cables.  Names, units, limits
+and ``where`` labels come from the catalogue,
+:mod:`planner.feasibility.constraints`.
 
 Samples are processed in chunks, so memory stays flat in N.
 """

@@ -157,7 +157,8 @@ class RuckigMove(Trajectory):
             p[k], v[k], a[k] = self._traj.at_time(float(tk))
             lo, hi = max(tk - dt, 0.0), min(tk + dt, self.duration)
             if hi > lo:
-                j[k] = (np.array(self._traj.at_time(hi)[2]) - np.array(self._traj.at_time(lo)[2])) / (hi - lo)
+                j[k] = ((np.array(self._traj.at_time(hi)[2])
+                         - np.array(self._traj.at_time(lo)[2])) / (hi - lo))
             else:
                 j[k] = 0.0
         return p, v, a, j

@@ -26,8 +26,9 @@ runs as this process); past :data:`CACHE_BYTES` the libraries used longest
 ago are removed.  The cache removes only what it wrote: beside each library
 it writes a marker (:data:`MARKER`) holding the library's size and SHA-256,
 and it prunes a ``.so`` file only when its marker is there and still
-matches, so a user's own files in the folder are never touched.  Without a working compiler (``$CC``, else ``cc``),
-or when the cache cannot be written or is not private, the functions
+matches, so a user's own files in the folder are never touched.  Without a
+working compiler (``$CC``, else ``cc``), or when the cache cannot be
+written or is not private, the functions
 stay on the virtual machine (logged once per process); ``PLANNER_COMPILE=0``
 turns compiling off.
 """

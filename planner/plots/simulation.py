@@ -153,7 +153,7 @@ def _tension_labels(tensions) -> list:
     """Direct labels of the six tension curves (N, 6) at their last values:
     one label for the two cables of a pair that carry the same tension."""
     items = []
-    for k, name in enumerate(PAIR_NAMES):
+    for k, _name in enumerate(PAIR_NAMES):
         i, j = 2 * k, 2 * k + 1
         a, b = tensions[:, i], tensions[:, j]
         if np.allclose(a, b, rtol=1e-6, atol=1e-6 * max(1.0, float(np.abs(a).max()))):

@@ -23,7 +23,9 @@ COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
 
 
 def require_winch(robot):
-    """The robot's :class:`~planner.robot.robot.Winch`; an InputError at ``robot.winch`` without one."""
+    """The robot's :class:`~planner.robot.robot.Winch`.
+
+    An InputError at ``robot.winch`` without one."""
     if robot.winch is None:
         raise InputError(("robot", "winch"),
                          "is required to compute winch angles: give at least drum_radius "

@@ -2,9 +2,10 @@
 
 One definition, two evaluations.  Every formula below is written once, in
 :func:`state_components`, on vectors represented as 3-tuples of components
-(:mod:`planner.robot.vec3`).  Given numpy arrays of shape (N,) as components it evaluates N samples at once;
-given CasADi scalars it builds the symbolic expressions the optimisers use
-(:func:`symbolic`, :func:`casadi_function`).  The two cannot drift apart.
+(:mod:`planner.robot.vec3`).  Given numpy arrays of shape (N,) as
+components it evaluates N samples at once; given CasADi scalars it builds
+the symbolic expressions the optimisers use (:func:`symbolic`,
+:func:`casadi_function`).  The two cannot drift apart.
 
 The formulas, with u_k = a*_k - p, rho_k = |u_k| (pair k = 0, 1, 2 for the
 parallelograms 12, 34, 56) and w = pdd - g:
@@ -77,7 +78,8 @@ def state_components(robot, p, pdd, sqrt):
         first = [float(robot.sigma[k]) * tau_tot[k] for k in range(3)]     # Eq. 18
     else:
         bj = [vec3.const(robot.platform[2 * k + 1]) for k in range(3)]
-        rhs = vec3.scale(-scale, vec3.add(*[vec3.scale(mu[k], vec3.cross(bj[k], u[k])) for k in range(3)]))
+        rhs = vec3.scale(-scale, vec3.add(*[vec3.scale(mu[k], vec3.cross(bj[k], u[k]))
+                                            for k in range(3)]))
         first = [rho[k] * vec3.dot(rhs, ck) / det_a for k, ck in enumerate(cof)]
     if np.any(robot.com_offset):
         # The moment m c x w of a centre of mass at P + c (c = com_offset).

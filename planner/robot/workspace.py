@@ -330,7 +330,10 @@ def _r(x, digits):
 def describe_lines(info: dict) -> list:
     """Human-readable lines for the dict of :func:`describe`."""
     n = info["plane_pi"]["normal"]
-    lines = [f"layout: {'special (P on every segment B_iB_j; sigma = ' + str(_r(info['sigma'], 4).tolist()) + ')' if info['special'] else 'general'}",
+    sigma = str(_r(info['sigma'], 4).tolist()) if info['special'] else ""
+    layout = (f"special (P on every segment B_iB_j; sigma = {sigma})" if info['special']
+              else "general")
+    lines = [f"layout: {layout}",
              "A*_12, A*_34, A*_56: " + "; ".join(str(_r(a, 4).tolist()) for a in info["astar"]),
              f"plane Pi: through {_r(info['plane_pi']['point'], 4).tolist()}, "
              f"upward normal {_r(n, 4).tolist()}",

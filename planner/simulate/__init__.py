@@ -76,11 +76,12 @@ interval, and also, for a heavily damped robot, with 2 zeta_max omega_max dt
 is the highest mode's damping ratio under the stiffness-proportional
 damper (measured on p2p_single_sec7 at zeta 1 and 2: the smallest tension
 is right to 1e-4 N with 0.72 and 0 N, a false slack, with 1.43; at the
-nominal zeta 0.05 the term is 0.02 and changes nothing).  The axial (vertical bounce) mode omega_ax = sqrt(K_zz / m) sets
-the damping.  For the paper's experiment (EA = 100 kN, 2 kg, 1 kHz rows):
-omega_ax = 450.8 rad/s (71.7 Hz), omega_max = 698.4 rad/s, bound 722.9 rad/s,
-dt = 0.5 ms (omega dt = 0.36); a step four times shorter changes the
-positions by < 1e-9 m and the tensions by < 1e-5 N.
+nominal zeta 0.05 the term is 0.02 and changes nothing).  The axial
+(vertical bounce) mode omega_ax = sqrt(K_zz / m) sets the damping.  For
+the paper's experiment (EA = 100 kN, 2 kg, 1 kHz rows): omega_ax = 450.8
+rad/s (71.7 Hz), omega_max = 698.4 rad/s, bound 722.9 rad/s, dt = 0.5 ms
+(omega dt = 0.36); a step four times shorter changes the positions by
+< 1e-9 m and the tensions by < 1e-5 N.
 
 Streaming
 ---------

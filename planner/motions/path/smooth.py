@@ -63,7 +63,8 @@ class SmoothRun(Trajectory):
         self.toppra_duration = t0
         self.joints = np.concatenate([[0.0], np.cumsum([tm.duration for tm in timings])])
         pad = 4 * self.h
-        c = np.hstack([np.array([[0.0], [0.0], [0.0]])] + coefs + [np.array([[0.0], [0.0], [self.offsets[-1]]])])
+        c = np.hstack([np.array([[0.0], [0.0], [0.0]])] + coefs
+                      + [np.array([[0.0], [0.0], [self.offsets[-1]]])])
         x = np.concatenate([[-pad], np.concatenate(breaks), [t0, t0 + pad]])
         keep = np.concatenate([[True], np.diff(x) > 0])
         # Zero-length intervals (none in practice) would break PPoly.
@@ -115,7 +116,8 @@ class SmoothRun(Trajectory):
                                    f"[{lo:.6g}, {hi:.6g}] s (a segment shorter than 2 h?)")
             self.knots[k] = brentq(speed, lo, hi, xtol=1e-13, rtol=1e-15, maxiter=200)
         for k in range(1, m):
-            self.corrections[k] = self.offsets[k] - float(self._smoothed(np.array([self.knots[k]]))[0][0])
+            smoothed = float(self._smoothed(np.array([self.knots[k]]))[0][0])
+            self.corrections[k] = self.offsets[k] - smoothed
 
     def _correction(self, t):
         """sum_k Delta_k phi_k(t) and its three derivatives, each (N,)."""

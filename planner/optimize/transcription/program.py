@@ -21,7 +21,9 @@ if TYPE_CHECKING:
 
 
 class JerkProgram(Solving, WarmStart):
-    """The nonlinear program of a :class:`JerkTranscription` (see :mod:`planner.optimize.transcription`).
+    """The nonlinear program of a :class:`JerkTranscription`.
+
+    See :mod:`planner.optimize.transcription`.
 
     Built here; solved by :class:`~planner.optimize.transcription.solving.Solving`,
     started by :class:`~planner.optimize.transcription.warm_start.WarmStart`.
