@@ -71,7 +71,7 @@ def _winch_limit(field: str) -> Callable:
     return limit
 
 
-def _fixed(value: float) -> Callable:
+def _fixed(value: object) -> Callable:
     return lambda robot: value
 
 

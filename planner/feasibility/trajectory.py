@@ -127,7 +127,7 @@ class Trajectory:
     """
 
     jerk_continuous = False
-    stop_times = ()
+    stop_times: tuple[float, ...] | np.ndarray = ()
 
     def __init__(self, duration: float, func: Callable):
         duration = real_number(duration, "duration", "Trajectory")
@@ -211,8 +211,8 @@ class Piecewise(Trajectory):
         if not self.pieces:
             raise ValueError("Piecewise needs at least one piece")
         self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
-        stops = [start + np.asarray(p.stop_times, dtype=float)
-                 for start, p in zip(self.starts, self.pieces)]
+        stops: list[np.ndarray] = [start + np.asarray(p.stop_times, dtype=float)
+                                   for start, p in zip(self.starts, self.pieces)]
         for k, (left, right) in enumerate(zip(self.pieces, self.pieces[1:])):
             end, start = left.evaluate([left.duration]), right.evaluate([0.0])
             for name in ("p", "v", "a"):

@@ -278,7 +278,7 @@ class VerifyStream:
         self.rates = _winch_checks(robot, self.specs)
         self.commanded = commanded
         self.samples = 0
-        self.parts = []
+        self.parts: list[dict] = []
 
     def add(self, t, p, pdd, v=None, jerk=None, keep=slice(None)) -> None:
         """Check the samples ``keep`` of a piece, the next after those added.
@@ -454,6 +454,7 @@ def _chunk_margins(robot, p, pdd, v, jerk, rates, t=None) -> dict:
                                                       _segment_distances(robot, p, st.rho))
     if rates:
         scale = motor_scale(robot.winch)
+        derivs: tuple
         if jerk is not None and t is not None and len(t) >= 2:
             cmd = command(robot, p, v, pdd, jerk, t, tau=st.tensions.T)
             derivs = (None, cmd["rate"], cmd["acceleration"], cmd["jerk"])

@@ -73,8 +73,9 @@ class _TimeGrid:
             self.step = float(t[second] - t[0]) if second else float(t[second] - self.last)
         k = self.count + np.arange(len(t))
         with np.errstate(over="ignore", invalid="ignore"):     # a step near 1e308
-            off = np.flatnonzero(np.abs(t - k * self.step) > GRID_STEP_TOL * self.step
-                                 + GRID_TIME_TOL * np.abs(t)) if self.step else []
+            off: np.ndarray | list[int] = np.flatnonzero(
+                np.abs(t - k * self.step) > GRID_STEP_TOL * self.step
+                + GRID_TIME_TOL * np.abs(t)) if self.step else []
         first = min([len(t), *back[:1], *off[:1]])
         if len(back) and back[0] == first:
             what = ("repeats the previous row's t" if t[first] == prev[first] else
@@ -95,7 +96,8 @@ def _lines(fh, count: int, path, first_line: int) -> list:
     """Up to ``count`` byte lines of ``fh``, each at most
     :data:`planner.files.userfile.MAX_LINE_BYTES` long (else ValueError
     naming its line): a file without line feeds is never read whole."""
-    lines, readline, limit = [], fh.readline, MAX_LINE_BYTES + 1
+    lines: list[bytes] = []
+    readline, limit = fh.readline, MAX_LINE_BYTES + 1
     for _ in range(count):
         line = readline(limit)
         if not line:

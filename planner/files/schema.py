@@ -12,7 +12,7 @@ with its key path (``loc``), and keeps the schema next to the types.
 from __future__ import annotations
 
 import difflib
-from typing import Annotated, Literal, Optional, Union
+from typing import Annotated, Literal, Optional, TypeVar, Union
 
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, field_validator, model_validator)
@@ -267,7 +267,11 @@ def _reported_error(errors) -> tuple:
     return inner or err, inner
 
 
-def validate(model: type[Spec], data, prefix=()) -> Spec:
+#: A :class:`Spec` subclass: :func:`validate` returns an instance of the model it is given.
+SpecT = TypeVar("SpecT", bound=Spec)
+
+
+def validate(model: type[SpecT], data: object, prefix: tuple = ()) -> SpecT:
     """Validate ``data`` against ``model``; the first error becomes an InputError.
 
     An unknown key names the closest known key (``difflib``) and any

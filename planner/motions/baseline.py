@@ -54,7 +54,7 @@ import numpy as np
 from ..feasibility.constraints import CONSTRAINTS, limit
 from ..feasibility.result import check
 from ..feasibility.trajectory import Piecewise, Trajectory
-from ..feasibility.verify import verify
+from ..feasibility.verify import Report, verify
 from ..robot.workspace import in_static_workspace
 
 
@@ -183,7 +183,7 @@ class BaselineResult:
     durations: np.ndarray
     points: np.ndarray
     accelerations: np.ndarray
-    report: object
+    report: Optional[Report]
     search_time: float
 
     @property
@@ -351,7 +351,7 @@ def baseline_with_backswing(robot, start, targets, end=None, rate: float = 1000.
     t_min = limit(robot, "tension")[0]
     variants = [(amount, ts, vs) for amount in amounts for ts in target_shifts
                 for vs in (via_shifts if amount else (None,))]
-    first_report = []
+    first_report: list[Report] = []
     found = _plan_legs(robot, stops, 1, start, np.zeros(3), variants, target_shifts, t_min,
                        rate, search, first_report)
     if found is None:

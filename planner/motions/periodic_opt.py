@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import partial
+from typing import cast
 
 import numpy as np
 
@@ -166,7 +167,10 @@ def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 
     -------
     PeriodicSolution
     """
-    lo, hi = (float(period), float(period)) if np.isscalar(period) else map(float, period)
+    if np.isscalar(period):
+        lo = hi = float(cast(float, period))    # np.isscalar narrows to numpy's scalar union
+    else:
+        lo, hi = map(float, period)
     t_guess = 0.5 * (lo + hi)
     tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     guess = FourierOrbit(reference, t_guess)

@@ -69,6 +69,8 @@ smoothing loses (docs/simulation.md).
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from scipy.optimize import minimize_scalar
 
@@ -223,7 +225,7 @@ class Smoothed(Trajectory):
         self._slope = np.concatenate([w, -w, zero]) / h
         # a_s, j_s: second differences of p and v at lags 0, h, 2h.
         self._second = np.concatenate([np.zeros(len(s) * 2), [1.0, -2.0, 1.0]]) / (h * h)
-        self._kept = None
+        self._kept: Optional[Samples] = None
         stops = np.asarray(base.stop_times, dtype=float).reshape(-1)
         edges = np.concatenate([[0.0], stops + h, [base.duration + 2 * h]])
         mids = 0.5 * (edges[1:] + edges[:-1])           # keep the stops in order

@@ -108,7 +108,8 @@ class Stagewise:
             self._hess.append(ca.Function("stage_hess", [w, weights], [_nonzeros(hess)]))
             a = s.inputs[np.asarray(hr, int), :].ravel("F")
             b = s.inputs[np.asarray(hc, int), :].ravel("F")
-            hess_r.append(np.minimum(a, b)), hess_c.append(np.maximum(a, b))
+            hess_r.append(np.minimum(a, b))
+            hess_c.append(np.maximum(a, b))
         self.compiled = compiled and self._compile()
         order = np.argsort(rows)
         self.values = ca.vertcat(*outputs)[order.tolist()]

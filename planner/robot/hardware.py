@@ -8,7 +8,7 @@ checked when made (an :class:`~planner.errors.InputError` names the key).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -158,7 +158,9 @@ class Elasticity:
         given), a damping that is not finite and >= 0, or a wrong length.
     """
 
-    stiffness: np.ndarray = DEFAULT_STIFFNESS
+    # Given as one number or six (ArrayLike); a read-only ndarray (6,) after
+    # __post_init__.
+    stiffness: Any = DEFAULT_STIFFNESS
     damping: float = DEFAULT_DAMPING
 
     def __post_init__(self):
@@ -201,8 +203,8 @@ class Elasticity:
 
     def __repr__(self) -> str:
         ea = self.stiffness
-        ea = f"{ea[0]:g}" if np.all(ea == ea[0]) else str(ea.tolist())
-        return f"Elasticity(stiffness={ea}, damping={self.damping:g})"
+        text = f"{ea[0]:g}" if np.all(ea == ea[0]) else str(ea.tolist())
+        return f"Elasticity(stiffness={text}, damping={self.damping:g})"
 
     def to_dict(self) -> dict:
         """``{"stiffness": [6 floats], "damping": zeta}``, as in a problem file."""
@@ -263,7 +265,7 @@ def inertia_tensor(inertia, key=("robot", "inertia")) -> np.ndarray:
     scale = np.abs(value).max()
     asym = np.abs(value - value.T).max()
     if asym > INERTIA_SYMMETRY_TOL * scale:
-        i, j = np.unravel_index(np.argmax(np.abs(value - value.T)), (3, 3))
+        i, j = map(int, np.unravel_index(np.argmax(np.abs(value - value.T)), (3, 3)))
         raise InputError(key, f"the inertia matrix must be symmetric: I[{i}][{j}] = "
                          f"{value[i, j]:g} but I[{j}][{i}] = {value[j, i]:g}", shown)
     value = np.where(value == value.T, value, 0.5 * value + 0.5 * value.T)

@@ -31,7 +31,7 @@ the order the paper calls clockwise "seen along the positive z direction".
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, cast
 
 import numpy as np
 
@@ -278,12 +278,14 @@ class Robot:
             frame, platform = triangle_hexagon_layout(lay.frame_side, lay.platform_radius,
                                                       lay.frame_height)
         else:
+            assert spec.cables is not None      # the schema wants a layout or the cables
             frame = [c.frame for c in spec.cables]
             platform = [c.platform for c in spec.cables]
         lim = spec.limits
-        limits = Limits(tension=(lim.tension[0], np.inf if lim.tension[1] is None
-                                 else lim.tension[1]),
-                        cable_length=None if lim.cable_length is None else tuple(lim.cable_length),
+        low = cast(float, lim.tension[0])       # the schema refuses a null minimum
+        limits = Limits(tension=(low, np.inf if lim.tension[1] is None else lim.tension[1]),
+                        cable_length=None if lim.cable_length is None
+                        else (lim.cable_length[0], lim.cable_length[1]),
                         singularity_margin=lim.singularity_margin,
                         constraint_margin=lim.constraint_margin,
                         cable_clearance=lim.cable_clearance)

@@ -110,7 +110,7 @@ class Uncertainty:
         rng = np.random.default_rng([int(seed), int(run)])
         u = rng.uniform(-1.0, 1.0, 14)
         direction = rng.normal(size=3)
-        direction /= max(np.linalg.norm(direction), 1e-300)
+        direction /= max(float(np.linalg.norm(direction)), 1e-300)
         radius = self.com_offset * rng.uniform() ** (1.0 / 3.0)
         lo, hi = self.damping_range(robot.elasticity.damping)
         zeta = lo + (hi - lo) * rng.uniform()

@@ -345,7 +345,7 @@ def describe_lines(info: dict) -> list:
     else:
         text += f"{sew['volume_m3']:.4g} +- {sew['volume_stderr_m3']:.2g} m^3 (Monte Carlo)"
     lines.append(text)
-    kinds = {}
+    kinds: dict[str, list[str]] = {}
     for pl in info["interference"]:
         kinds.setdefault(pl["kind"], []).append(f"{pl['cables'][0]}-{pl['cables'][1]}")
     lines.append("cable interference (Eq. 29): " + "; ".join(

@@ -4,6 +4,7 @@ the compiled CasADi step map (or in numpy, the reference), window by window."""
 from __future__ import annotations
 
 import functools
+from typing import Optional, Union
 
 import numpy as np
 
@@ -34,9 +35,10 @@ _REFERENCE = False
 #: exit points a_i and the attachment points b_i - delta (body frame, about G)
 #: as 6 x 3 row-major, EA (N), beta (s), the inertia tensor and its inverse
 #: (column-major), 1 / m, the weight -m g (N, along z) and the step dt (s).
-_PARAM = {"frame": slice(0, 18), "bc": slice(18, 36), "ea": slice(36, 42), "beta": 42,
-          "inertia": slice(43, 52), "inertia_inv": slice(52, 61), "mass_inv": 61,
-          "weight": 62, "dt": 63}
+_PARAM: dict[str, Union[int, slice]] = {
+    "frame": slice(0, 18), "bc": slice(18, 36), "ea": slice(36, 42), "beta": 42,
+    "inertia": slice(43, 52), "inertia_inv": slice(52, 61), "mass_inv": 61,
+    "weight": 62, "dt": 63}
 _N_PARAM = 64
 
 #: The compiled step's state: x (3), q (4), the half-step velocities nu_half
@@ -178,10 +180,10 @@ def _compiled_block(n: int):
     s, c, p = ca.SX.sym("s", _N_STATE), ca.SX.sym("c", 12), ca.SX.sym("p", _N_PARAM)
     y = one(s, c, p)
     loop = ca.Function("sim_step_state", [s, c, p], [y[:_N_STATE], y]).mapaccum("sim_steps", n)
-    s, c, p = ca.MX.sym("s", _N_STATE), ca.MX.sym("c", 12 * n), ca.MX.sym("p", _N_PARAM)
-    outputs = loop(s, ca.reshape(c, 12, n), ca.repmat(p, 1, n))[1]
+    ms, mc, mp = ca.MX.sym("s", _N_STATE), ca.MX.sym("c", 12 * n), ca.MX.sym("p", _N_PARAM)
+    outputs = loop(ms, ca.reshape(mc, 12, n), ca.repmat(mp, 1, n))[1]
     name = f"sim_block_{n}"
-    done = compile_functions({name: ca.Function(name, [s, c, p], [ca.vec(outputs)])})
+    done = compile_functions({name: ca.Function(name, [ms, mc, mp], [ca.vec(outputs)])})
     return None if done is None else done[name]
 
 
@@ -211,7 +213,8 @@ class Integrator:
 
     def __init__(self, model, dt: float, n_sub: int):
         self.model, self.dt, self.n_sub = model, dt, n_sub
-        self.state, self.step = None, 0
+        self.state: Optional[np.ndarray] = None
+        self.step = 0
 
     def start(self, x0, q0, nu0, l0, l0_dot) -> np.ndarray:
         """Set the state at step 0: G x0 (B, 3) m, attitude q0 (B, 4),

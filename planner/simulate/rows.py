@@ -8,6 +8,7 @@ lag."""
 from __future__ import annotations
 
 import math
+from typing import Any, Optional
 
 import numpy as np
 
@@ -68,12 +69,14 @@ class Overview:
     """
 
     def __init__(self, robot, playback: str = "cubic"):
-        self.robot, self.playback, self.rows, self.first = robot, playback, 0, None
-        self.t0 = self.t_last = None
+        self.robot, self.playback, self.rows = robot, playback, 0
+        self.first: Optional[dict[str, Any]] = None
+        self.t0: Optional[float] = None
+        self.t_last: Optional[float] = None
         self.step_lo, self.step_hi = math.inf, -math.inf
         self.cmd_min = np.full(3, np.inf)
-        self.held = None                # a lone first row, until the row interval is known
-        self.h = None                   # the first row interval, s
+        self.held: Optional[dict] = None    # a lone first row, until the row interval is known
+        self.h: Optional[float] = None      # the first row interval, s
 
     def feed(self, cols) -> None:
         """The next rows: a dict of columns, each (R,), with ``line``, the
@@ -171,6 +174,7 @@ class Overview:
         """
         if self.rows < 2:
             raise ValueError("the CSV needs at least two rows")
+        assert self.t0 is not None and self.t_last is not None     # set by the first rows
         h = (self.t_last - self.t0) / (self.rows - 1)
         tol = 1e-9 + 1e-6 * abs(h)
         if not (h > 0 and abs(self.step_lo - h) <= tol and abs(self.step_hi - h) <= tol

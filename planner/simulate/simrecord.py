@@ -20,6 +20,7 @@ does not grow with the file,
 from __future__ import annotations
 
 import math
+from typing import Any, Optional
 
 import numpy as np
 
@@ -55,7 +56,8 @@ class Series:
         if self.bin == 1:
             self.t, self.data = np.empty(rows), np.empty((rows, width))
         else:
-            self.t_parts, self.parts = [], []
+            self.t_parts: list[np.ndarray] = []
+            self.parts: list[np.ndarray] = []
             self.rest_t, self.rest = np.empty(0), np.empty((0, width))
 
     def add(self, t, block) -> None:
@@ -103,14 +105,16 @@ class Figures:
 
     def __init__(self, tolerance: float):
         self.tolerance = tolerance
-        self.values = {"max_error": -math.inf, "max_error_time": math.nan, "mean_error": 0.0,
-                       "max_tilt": -math.inf, "start_tilt": math.nan,
-                       "max_rotation": -math.inf, "max_abs_rpy": [-math.inf] * 3,
-                       "min_tension": math.inf, "min_tension_time": math.nan,
-                       "min_tension_cable": 0, "max_tension": -math.inf,
-                       "max_tension_deviation": -math.inf}
+        self.values: dict[str, Any] = {
+            "max_error": -math.inf, "max_error_time": math.nan, "mean_error": 0.0,
+            "max_tilt": -math.inf, "start_tilt": math.nan,
+            "max_rotation": -math.inf, "max_abs_rpy": [-math.inf] * 3,
+            "min_tension": math.inf, "min_tension_time": math.nan,
+            "min_tension_cable": 0, "max_tension": -math.inf,
+            "max_tension_deviation": -math.inf}
         self.rows, self.error_sum = 0, 0.0
-        self.first_out = None           # (t, error) of the first row off the tolerance
+        # (t, error) of the first row off the tolerance
+        self.first_out: Optional[tuple[float, float]] = None
         self.step_low = (math.inf, 0, math.nan)    # (N, cable 1..6, t) over every step
         self.step_high = (-math.inf, 0, math.nan)
 
@@ -163,8 +167,8 @@ class SlackRuns:
 
     def __init__(self, threshold: float):
         self.threshold = threshold
-        self.open = [None] * 6          # start time of a run still open, per cable
-        self.events = []                # (cable 1..6, start, end)
+        self.open: list[Optional[float]] = [None] * 6  # start time of a run still open, per cable
+        self.events: list[tuple[int, Optional[float], float]] = []  # (cable 1..6, start, end)
         self.last_time = math.nan
 
     def add(self, times, tension) -> None:

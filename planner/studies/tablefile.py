@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+from typing import Any
 
 
 def write_table(columns: dict, fh, fmt: str) -> None:
@@ -44,7 +45,7 @@ def read_table(path) -> dict:
     with open(path, encoding="utf-8", newline="") as fh:
         lines = list(csv.reader(fh))
     head, body = lines[0], lines[1:]
-    out = {}
+    out: dict[str, list[Any]] = {}
     for k, name in enumerate(head):
         values = [r[k] for r in body]
         try:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import re
+from typing import Any
 
 from ..errors import InputError
 
@@ -19,7 +20,8 @@ def refuse_overlaps(names) -> None:
     overwrite the earlier, and a row would be labelled with values it was
     not planned with.  Linear in the paths (a set of them and of their
     prefixes)."""
-    seen, inner = {}, {}
+    seen: dict[tuple[str | int, ...], str] = {}
+    inner: dict[tuple[str | int, ...], str] = {}
     for name in names:
         parts = tuple(key_parts(name))
         if parts in seen:
@@ -57,7 +59,7 @@ def canonical(value):
 def refuse_repeats(key, grid) -> None:
     """Bad input when a list of values holds one value twice (``1`` and
     ``1.0`` are one value): the table would hold that case twice."""
-    first = {}
+    first: dict[Any, int] = {}
     for i, value in enumerate(grid):
         j = first.setdefault(canonical(value), i)
         if j != i:

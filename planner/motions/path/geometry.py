@@ -10,6 +10,7 @@ minus the arrival tangent (:mod:`planner.motions.path`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
@@ -109,12 +110,16 @@ def build_segments(robot, waypoints, stops) -> list:
     turning = {k: not bool(in_static_workspace(robot, pts[k], limit(robot, "tension")[0])[0])
                for k in marks[1:-1]}
     segments = []
-    tangent = None
+    tangent: Optional[np.ndarray] = None    # the end tangent of the segment before
     zero = np.zeros(3)
     for j, (a, b) in enumerate(zip(marks, marks[1:])):
         s = np.concatenate([[0.0], np.cumsum(chords[a:b])])
         start_turn = turning.get(a, False)
-        start_bc = [(1, -tangent), (2, zero)] if start_turn else [(2, zero), (3, zero)]
+        if start_turn:
+            assert tangent is not None      # the first mark is never a turn
+            start_bc = [(1, -tangent), (2, zero)]
+        else:
+            start_bc = [(2, zero), (3, zero)]
         spline = make_interp_spline(s, pts[a:b + 1], k=5,
                                     bc_type=(start_bc, [(2, zero), (3, zero)]), axis=0)
         seg = Segment(j, a, b, spline, float(s[-1]), start_turn, turning.get(b, False))

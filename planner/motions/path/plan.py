@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Any, Optional, cast
 
 import numpy as np
 
@@ -70,7 +70,7 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
     clock = time.perf_counter()
     waypoints = np.asarray(_field(spec, "waypoints"), dtype=float).reshape(-1, 3)
     stops = list(_field(spec, "stops", []) or [])
-    details = {"waypoints": len(waypoints)}
+    details: dict[str, Any] = {"waypoints": len(waypoints)}
     segments, exact, failure = _exact_timings(robot, waypoints, stops, details, clock)
     if failure is not None:
         return failure
@@ -206,10 +206,11 @@ class _Search:
         """A wider smoothing for a winch-jerk violation (by the measured
         excess), a larger margin for any other; False when neither changes."""
         changed = False
+        h = cast(float, self.h)                 # run() sets it before the first try
         jerk = [c for c in self.failed if c.name == "winch_jerk"]
-        if jerk and self.h < SMOOTH_H_MAX:
+        if jerk and h < SMOOTH_H_MAX:
             max_jerk = CONSTRAINTS["winch_jerk"].limit(self.robot)
-            self.h = min(SMOOTH_H_MAX, self.h * 1.15 * (max_jerk - jerk[0].margin) / max_jerk)
+            self.h = min(SMOOTH_H_MAX, h * 1.15 * (max_jerk - jerk[0].margin) / max_jerk)
             changed = True
         if any(c.name != "winch_jerk" for c in self.failed):
             bigger = [m for m in MARGINS if m > self.backoff]

@@ -57,7 +57,7 @@ class JerkTranscription:
     winch_backoff: float = 0.01
     constraints: tuple = GROUPS
     jerk_limit: Optional[float] = None
-    duration_bounds: tuple = (0.05, 60.0)
+    duration_bounds: tuple[float, float] = (0.05, 60.0)
 
     def with_options(self, **changes) -> "JerkTranscription":
         """A copy with some options changed (e.g. a larger back-off)."""

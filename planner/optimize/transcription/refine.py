@@ -32,7 +32,7 @@ violation, the other measures it), so they stay two rules of one mechanism.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional, cast
 
 from ...feasibility.constraints import CONSTRAINTS
 from .rows import GROUPS
@@ -162,10 +162,11 @@ def measured(tr: JerkTranscription, violated, robot, raised: set):
     micronewtons between its nodes again and again when each round raises
     the back-off by no more than that dip.
     """
-    changes, regrid = {}, False
+    changes: dict[str, Any] = {}
+    regrid = False
     for c in violated:
         row = CONSTRAINTS[c.name]
-        key = row.backoff
+        key = cast(str, row.backoff)                    # the groups of GROUPS have one
         if row.order is None:                            # margin in the row's unit
             current = changes.get(key, getattr(tr, key))
             if -c.margin > 3 * getattr(tr, key) or c.name in raised:
@@ -227,7 +228,8 @@ def solve_refined(solve: Callable, tr: JerkTranscription, robot, refinement: Ref
         last = outcome
         if rejected is None:
             break
-        tr = refinement.next(tr, rejected, robot, raised)
-        if tr is None:
+        following = refinement.next(tr, rejected, robot, raised)
+        if following is None:
             break
+        tr = following
     return last

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from typing import Any, Optional, cast
+
 import numpy as np
 
 from ...feasibility.constraints import CONSTRAINTS, WINCH_ROWS
@@ -77,8 +79,9 @@ class PathRows:
         p, v, a, j = (ca.SX.sym(s, 3) for s in "pvaj")
         kin = symbolic(robot, p, a)
         rows, labels, scale = [], [], []
-        self._rules = []          # per row: (constraint name, data), bounds() makes bounds
-        self.tension_rows = []
+        # per row: (constraint name, data), bounds() makes bounds
+        self._rules: list[tuple[str, Any]] = []
+        self.tension_rows: list[tuple[int, Optional[float], Optional[float]]] = []
 
         def add(expr, rule, names, divisor=1.0):
             rows.append(expr / divisor)
@@ -91,7 +94,9 @@ class PathRows:
         for name, key in POSITION_ROWS.items():
             if name in want and CONSTRAINTS[name].applies(robot):
                 add(kin[key], (name, None), [(name, w) for w in CONSTRAINTS[name].labels])
-        self.jerk, self.jerk_labels, self.jerk_scale = None, [], None
+        self.jerk: Any = None                   # a casadi Function with the winch-jerk rows
+        self.jerk_labels: list[tuple[str, str]] = []
+        self.jerk_scale: Optional[np.ndarray] = None
         if robot.winch is not None:
             self._winch_rows((p, v, a, j), want, add)
         if not rows:
@@ -114,9 +119,9 @@ class PathRows:
         robot, cables = self.robot, [("tension", w) for w in CONSTRAINTS["tension"].labels]
         unc = robot.uncertainty
         if unc is not None and (unc.mass or unc.com_offset):
-            for key, side, weights in (("tension_low", "low", (1.0, None)),
-                                       ("tension_high", "high", (None, 1.0))):
-                self.tension_rows += [(len(self._rules) + i, *weights) for i in range(6)]
+            for key, side, (low, high) in (("tension_low", "low", (1.0, None)),
+                                           ("tension_high", "high", (None, 1.0))):
+                self.tension_rows += [(len(self._rules) + i, low, high) for i in range(6)]
                 add(kin[key], ("tension", side), cables)
         elif robot.special and not np.any(robot.com_offset):
             # cables 2k, 2k+1 carry sigma tau_tot and (1 - sigma) tau_tot (Eq. 18)
@@ -144,7 +149,7 @@ class PathRows:
             if top is None or name not in want:
                 continue
             names = [(name, w) for w in row.labels]
-            motor = c * rates["rho_" + "d" * row.order]
+            motor = c * rates["rho_" + "d" * cast(int, row.order)]     # winch rows have one
             add(motor, (name, None), names, divisor=top)
             if row.order == 3:
                 self.jerk = ca.Function("path_jerk", list(pvaj), [motor / top])
@@ -160,10 +165,11 @@ class PathRows:
         lo, hi = np.empty(self.size), np.empty(self.size)
         for i, (kind, data) in enumerate(self._rules):
             row = CONSTRAINTS[kind]
-            lo[i], hi[i] = _row_bounds(robot, row, getattr(tr, row.backoff), data)
+            backoff = getattr(tr, cast(str, row.backoff))  # the groups of GROUPS have one
+            lo[i], hi[i] = _row_bounds(robot, row, backoff, data)
         if self.jerk is None:
             return lo, hi, None, None
-        keep = 1.0 - getattr(tr, CONSTRAINTS["winch_jerk"].backoff)
+        keep = 1.0 - getattr(tr, cast(str, CONSTRAINTS["winch_jerk"].backoff))
         return lo, hi, np.full(3, -keep), np.full(3, keep)
 
 

@@ -4,6 +4,7 @@ that warm-start the next."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -52,9 +53,9 @@ class Solution:
     solve_time: float
     max_violation: float
     worst: str
-    z: np.ndarray = field(repr=False, default=None)
-    lam_x: np.ndarray = field(repr=False, default=None)
-    lam_g: np.ndarray = field(repr=False, default=None)
+    z: Optional[np.ndarray] = field(repr=False, default=None)
+    lam_x: Optional[np.ndarray] = field(repr=False, default=None)
+    lam_g: Optional[np.ndarray] = field(repr=False, default=None)
 
 
 @dataclass

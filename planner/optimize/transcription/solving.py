@@ -4,7 +4,7 @@ the solve, and what a solution violates, where and when."""
 from __future__ import annotations
 
 import time
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 
@@ -12,6 +12,10 @@ from .. import compiled
 from ..stagewise import Stagewise
 from .jerk_flow import node_times
 from .solution import Solution
+
+if TYPE_CHECKING:
+    from ..stagewise import Stage
+    from .rows import PathRows
 
 #: Default IPOPT options of :meth:`JerkProgram.solve` (overridable per call).
 IPOPT_OPTIONS = {
@@ -59,6 +63,44 @@ class Solving:
     with compiled stage derivatives (the same values, fewer seconds);
     ``compiled`` tells whether the current NLP has them.
     """
+
+    # Set by JerkProgram.__init__ (declared here for the type checker only).
+    n: int
+    segments: int
+    intervals: int
+    path: PathRows
+    compiled: bool
+    check_row: np.ndarray
+    check_at: np.ndarray
+    check_share: np.ndarray
+    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
+    _lbz: list[np.ndarray]
+    _ubz: list[np.ndarray]
+    _z0: list[np.ndarray]
+    _g: list[tuple[Any, int]]                   # MX rows or None (stage rows), size
+    _lbg: list[np.ndarray]
+    _ubg: list[np.ndarray]
+    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
+    _extras: list[str]
+    _stages: list[Stage]
+    _objective: Any
+    _placeholders: list
+    _nlp: Optional[dict]
+    _derivatives: dict
+    _gfun: Any
+    _solvers: dict
+    _solves: int
+    _compiled: bool
+    _path_block: int
+    _last_block: int
+
+    if TYPE_CHECKING:
+        def unpack(self, z: np.ndarray) -> dict: ...
+
+        def constraint_count(self) -> int: ...
+
+        def _path_block_values(self, point: np.ndarray,
+                               jerk: Optional[np.ndarray]) -> np.ndarray: ...
 
     def _build(self, options=None):
         """The IPOPT solver for these options: built on first use, kept (one

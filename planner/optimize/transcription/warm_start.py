@@ -3,7 +3,7 @@ trajectory, and a solution carried to another grid with its multipliers."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,11 +12,24 @@ from .solution import Multipliers, Solution
 
 if TYPE_CHECKING:
     from .program import JerkProgram
+    from .rows import PathRows
 
 
 class WarmStart:
     """The starting points of :class:`~planner.optimize.transcription.program.JerkProgram`
     (a base class of it)."""
+
+    # Set by JerkProgram.__init__ (declared here for the type checker only).
+    n: int
+    segments: int
+    intervals: int
+    path: PathRows
+    check_row: np.ndarray
+    check_at: np.ndarray
+    check_share: np.ndarray
+    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
+    _z0: list[np.ndarray]
+    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
 
     def initial(self, x=None, jerk=None, durations=None, **extras) -> np.ndarray:
         """A scaled initial vector.
@@ -83,6 +96,7 @@ class WarmStart:
         ratio = program.n / self.n
 
         starts = t_to[:-1]
+        assert solution.lam_g is not None       # a solve's solution has its multipliers
         theirs = {_block_key(block): solution.lam_g[off:off + size]
                   for off, size, block in program._gblocks}
         lam_g = []
