@@ -40,11 +40,14 @@ limit) is not checked.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
 import numpy as np
 
 from ..robot.robot import PAIRS, PAIR_NAMES
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 # The 12 pairs of cables from different parallelograms (0-based cable
 # indices), grouped by the two parallelograms: (12, 34), (12, 56), (34, 56).
@@ -222,7 +225,8 @@ class Constraint:
         """The verifier's ``where`` label of each column."""
         return WHERE[self.where]
 
-    def margin(self, robot, value, high=None):
+    def margin(self, robot: Robot, value: np.ndarray,
+               high: Optional[np.ndarray] = None) -> np.ndarray:
         """The margin min(value - lo, hi - high) over :attr:`bounds` at zero
         back-off, a side without a bound left out.
 
@@ -250,7 +254,7 @@ class Constraint:
             return hi - high
         return np.minimum(value - lo, hi - high)
 
-    def applies(self, robot, velocity: bool = True, jerk: bool = True) -> bool:
+    def applies(self, robot: Robot, velocity: bool = True, jerk: bool = True) -> bool:
         """Whether the verifier checks it on ``robot`` given samples with the
         velocity and the jerk (winch rows need the velocity, the jerk row
         the jerk too)."""
@@ -336,11 +340,11 @@ WINCH_ROWS = tuple(c for c in CATALOGUE if c.order is not None)
 POSITION_ONLY = tuple(c.name for c in CATALOGUE if c.position_only)
 
 
-def limit(robot, name: str):
+def limit(robot: Robot, name: str):
     """``CONSTRAINTS[name].limit(robot)``."""
     return CONSTRAINTS[name].limit(robot)
 
 
-def checked(robot, velocity: bool = True, jerk: bool = True) -> tuple:
+def checked(robot: Robot, velocity: bool = True, jerk: bool = True) -> tuple:
     """The constraints the verifier checks on ``robot``, in report order."""
     return tuple(c for c in CATALOGUE if c.applies(robot, velocity, jerk))

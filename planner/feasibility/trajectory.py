@@ -13,16 +13,17 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError, real_array, real_number
 from ..files import bounds
 from ..files.csvread import read_columns
 
 
-def sample_rate(rate) -> float:
+def sample_rate(rate: float) -> float:
     """``rate`` (Hz) as a float: TypeError unless a real number, ValueError
     unless positive and finite."""
     if isinstance(rate, bool) or not isinstance(rate, numbers.Real):
@@ -54,7 +55,7 @@ def check_rate(rate: float) -> float:
     return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else bounds.VERIFY_RATE
 
 
-def times(t) -> np.ndarray:
+def times(t: ArrayLike) -> np.ndarray:
     """``t`` (s, a number or shape (N,)) as a 1-D float array: TypeError for
     None or what is not real numbers (:func:`planner.errors.real_array`),
     ValueError for a non-finite time or more than one dimension."""
@@ -136,7 +137,7 @@ class Trajectory:
         self.duration = duration
         self._func = func
 
-    def evaluate(self, t) -> Samples:
+    def evaluate(self, t: ArrayLike) -> Samples:
         """Evaluate at times ``t`` (s, shape (N,)); times outside [0, duration]
         are clamped to the end states, with zero velocity, acceleration and jerk
         beyond the ends.  TypeError for None or what is not numbers,
@@ -149,7 +150,7 @@ class Trajectory:
             x[outside] = 0.0
         return Samples(t, p, v, a, j)
 
-    def positions(self, t) -> np.ndarray:
+    def positions(self, t: ArrayLike) -> np.ndarray:
         """The positions of :meth:`evaluate` alone, m, shape (N, 3) (a
         subclass may skip the rest)."""
         return self.evaluate(t).p
@@ -305,7 +306,7 @@ class Sampled(Trajectory):
         increasing.
     """
 
-    def __init__(self, t, p, v, a=None):
+    def __init__(self, t: np.ndarray, p: np.ndarray, v: np.ndarray, a: Optional[np.ndarray] = None):
         t = _array("t", t, (-1,))
         n = len(t)
         if n < 2:

@@ -27,9 +27,10 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
-from typing import Optional
+from typing import Optional, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .constraints import CABLE_PAIRS, CONSTRAINTS, PAIR_COMBOS, checked
 from ..robot.elastic import command
@@ -208,7 +209,9 @@ def _segment_distances(robot, p, rho_pairs):
     return np.sqrt(dist2).reshape(12, -1)
 
 
-def verify(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> Report:
+def verify(robot: Robot, t: ArrayLike, p: ArrayLike, pdd: ArrayLike,
+           v: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
+           commanded: bool = True) -> Report:
     """Check a sampled trajectory against every constraint.
 
     Parameters
@@ -272,7 +275,7 @@ class VerifyStream:
     #: Samples of context a piece needs on each side (fewer at the ends).
     CONTEXT = _OVERLAP
 
-    def __init__(self, robot, velocities: bool, jerks: bool, commanded: bool = True):
+    def __init__(self, robot: Robot, velocities: bool, jerks: bool, commanded: bool = True):
         self.robot = robot
         self.specs = checked(robot, velocities, jerks)
         self.rates = _winch_checks(robot, self.specs)
@@ -280,7 +283,8 @@ class VerifyStream:
         self.samples = 0
         self.parts: list[dict] = []
 
-    def add(self, t, p, pdd, v=None, jerk=None, keep=slice(None)) -> None:
+    def add(self, t: np.ndarray, p: ArrayLike, pdd: ArrayLike, v: Optional[ArrayLike] = None,
+            jerk: Optional[ArrayLike] = None, keep=slice(None)) -> None:
         """Check the samples ``keep`` of a piece, the next after those added.
 
         Parameters
@@ -344,7 +348,12 @@ def _merge_all(parts, specs) -> list:
     return [{spec.name: _merge([part[spec.name] for part in parts]) for spec in specs}]
 
 
-def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
+#: (t, p, pdd, v, jerk) of :func:`samples_of`.
+_Samples = tuple[np.ndarray, np.ndarray, np.ndarray, Optional[np.ndarray], Optional[np.ndarray]]
+
+
+def samples_of(robot: Robot, t: ArrayLike, p: ArrayLike, pdd: ArrayLike,
+               v: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None) -> _Samples:
     """The arguments of :func:`verify` as float arrays, checked.
 
     Returns
@@ -370,7 +379,7 @@ def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
     n = len(t)
     if n == 0:
         raise InputError(("t",), "holds no sample: verify needs at least one")
-    out = [t]
+    out: list[Optional[np.ndarray]] = [t]
     for name, x in (("p", p), ("pdd", pdd), ("v", v), ("jerk", jerk)):
         if x is None and name in ("v", "jerk"):
             out.append(None)
@@ -390,7 +399,7 @@ def samples_of(robot, t, p, pdd, v=None, jerk=None) -> tuple:
         k = int(back[0])
         raise InputError(("t",), f"must increase strictly: t[{k + 1}] = {t[k + 1]!r} after "
                          f"t[{k}] = {t[k]!r}")
-    return tuple(out)
+    return cast(_Samples, tuple(out))          # only v and jerk may be None
 
 
 def _array(name, x) -> np.ndarray:
@@ -412,7 +421,9 @@ def _array(name, x) -> np.ndarray:
                          f"{type(x).__name__} ({why})") from None
 
 
-def margins(robot, t, p, pdd, v=None, jerk=None, commanded: bool = True) -> dict:
+def margins(robot: Robot, t: ArrayLike, p: ArrayLike, pdd: ArrayLike,
+            v: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
+            commanded: bool = True) -> dict:
     """Every constraint's margin at every sample (for plots), unreduced.
 
     Parameters are those of :func:`verify`.

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 
-def strict(obj, path: str = "", bad: list | None = None):
+def strict(obj, path: str = "", bad: list | None = None) -> tuple:
     """``obj`` as plain data for strict JSON, and the dotted paths of the
     non-finite floats it held (now None): ``(data, paths)``.
 

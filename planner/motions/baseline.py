@@ -47,15 +47,19 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..feasibility.constraints import CONSTRAINTS, limit
 from ..feasibility.result import check
 from ..feasibility.trajectory import Piecewise, Trajectory
 from ..feasibility.verify import Report, verify
 from ..robot.workspace import in_static_workspace
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 
 class Quintic(Trajectory):
@@ -95,7 +99,7 @@ class Quintic(Trajectory):
         return p, v, a, j
 
 
-def pendulum_acceleration(robot, p, anchor_shift: float = 0.0) -> np.ndarray:
+def pendulum_acceleration(robot: Robot, p: ArrayLike, anchor_shift: float = 0.0) -> np.ndarray:
     """The acceleration that hangs the platform at p, at zero velocity, from an
     anchor q on Pi (see the module docstring); m/s^2, shape (3,).
 
@@ -142,7 +146,7 @@ def _anchor(robot, p, shift):
     return np.array([q_xy[0], q_xy[1], z])
 
 
-def point_accelerations(robot, points, anchor_shift: float = 0.0) -> np.ndarray:
+def point_accelerations(robot: Robot, points: ArrayLike, anchor_shift: float = 0.0) -> np.ndarray:
     """Accelerations at a sequence of zero-velocity points, m/s^2, (P, 3).
 
     The first and last points are at rest; inner points inside the static
@@ -191,9 +195,10 @@ class BaselineResult:
         return self.trajectory is not None and self.report is not None and self.report.feasible
 
 
-def shortest_feasible_duration(robot, make_leg, rate: float = 1000.0, t_min: float = 0.15,
+def shortest_feasible_duration(robot: Robot, make_leg: Callable, rate: float = 1000.0,
+                               t_min: float = 0.15,
                                t_max: float = 8.0, scan: int = 36, tol: float = 1e-3,
-                               scan_rate: float = 250.0):
+                               scan_rate: float = 250.0) -> tuple:
     """The shortest duration T for which ``make_leg(T)`` passes the verifier.
 
     Parameters
@@ -240,7 +245,7 @@ def shortest_feasible_duration(robot, make_leg, rate: float = 1000.0, t_min: flo
     return None, (check_leg(robot, make_leg(best_bad[1]), rate) if best_bad else None)
 
 
-def check_leg(robot, leg: Trajectory, rate: float):
+def check_leg(robot: Robot, leg: Trajectory, rate: float):
     """:func:`planner.solve.check` of a leg that may end moving: sampled at
     k / rate inside [0, T] and at T itself (``Trajectory.sample`` would add
     a sample past the end, where a trajectory is taken to rest)."""
@@ -275,7 +280,8 @@ def _finish(robot, legs, durations, pts, acc, rate, t0, report=None) -> Baseline
                           check(robot, traj, rate), time.perf_counter() - t0)
 
 
-def polynomial_point_to_point(robot, points, rate: float = 1000.0, anchor_shift: float = 0.0,
+def polynomial_point_to_point(robot: Robot, points: ArrayLike, rate: float = 1000.0,
+                              anchor_shift: float = 0.0,
                               **search) -> BaselineResult:
     """The baseline through zero-velocity points (the first and last at rest).
 
@@ -311,7 +317,8 @@ def backswing_point(start, target, amount: float) -> np.ndarray:
     return start - amount * d
 
 
-def baseline_with_backswing(robot, start, targets, end=None, rate: float = 1000.0,
+def baseline_with_backswing(robot: Robot, start: np.ndarray, targets: np.ndarray,
+                            end: Optional[np.ndarray] = None, rate: float = 1000.0,
                             amounts=(0.0, 0.35, 0.5), target_shifts=(-0.6, -0.3, 0.0),
                             via_shifts=(-0.6, -0.3), **search) -> BaselineResult:
     """The baseline of a point-to-point problem, with back-swings where needed.

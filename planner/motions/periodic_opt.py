@@ -22,15 +22,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import partial
-from typing import cast
+from typing import TYPE_CHECKING, Callable, Optional, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..feasibility.constraints import CONSTRAINTS
 from ..feasibility.trajectory import Trajectory
 from ..optimize.transcription import BASE_GROUPS, JerkTranscription
 from ..optimize.transcription.refine import PERIODIC, solve_refined
 from ..feasibility.verify import verify
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: A cap on each IPOPT call, in iterations rather than seconds, so that a
 #: plan is the same on a busy machine as on an idle one.
@@ -79,7 +83,7 @@ class FourierOrbit(Trajectory):
         out[0] = out[0] + self.mean
         return tuple(out)
 
-    def orbit(self, t):
+    def orbit(self, t: ArrayLike):
         """Evaluate at any t (periodic extension)."""
         return self._eval(np.mod(np.asarray(t, dtype=float), self.period))
 
@@ -111,7 +115,7 @@ class PeriodicSolution:
 
     success: bool
     period: float
-    trajectory: object
+    trajectory: Trajectory
     deviation_max: float
     deviation_rms: float
     binding: list = field(default_factory=list)
@@ -120,7 +124,7 @@ class PeriodicSolution:
     solve_time: float = 0.0
     message: str = ""
 
-    def orbit(self, t):
+    def orbit(self, t: ArrayLike) -> tuple:
         """The periodic extension: (p, v, a, j) at any t, each (N, 3).
 
         Wrapped with the trajectory's own duration: ``period`` (the solver's
@@ -141,7 +145,8 @@ def _binding(report, robot) -> list:
             if near[name] is not None and c.margin < near[name]]
 
 
-def optimise_periodic(robot, reference, period, nodes: int = 100, rate: float = 1000.0,
+def optimise_periodic(robot: Robot, reference: Callable, period, nodes: int = 100,
+                      rate: float = 1000.0,
                       transcription=None) -> PeriodicSolution:
     """The feasible periodic C2 trajectory closest to a reference curve.
 
@@ -233,8 +238,9 @@ class Window(Trajectory):
         return s.p, s.v, s.a, s.j
 
 
-def optimise_transition(robot, guess, rest, state, to_orbit: bool, nodes: int,
-                        rate: float = 1000.0, transcription=None):
+def optimise_transition(robot: Robot, guess: Trajectory, rest: ArrayLike, state, to_orbit: bool,
+                        nodes: int,
+                        rate: float = 1000.0, transcription=None) -> Optional[Trajectory]:
     """A C2 move between rest at ``rest`` and an orbit state, optimised.
 
     The move lasts as long as the guess and stays as close to it as the

@@ -4,9 +4,15 @@ of the fixed-time objectives)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..feasibility.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 
 class SwingGuess(Trajectory):
@@ -25,7 +31,7 @@ class SwingGuess(Trajectory):
         Duration of each half-swing, s (one fewer than ``turns``).
     """
 
-    def __init__(self, turns, durations):
+    def __init__(self, turns, durations: ArrayLike):
         self.turns = np.asarray(turns, dtype=float).reshape(-1, 3)
         self.half = np.asarray(durations, dtype=float)
         self.starts = np.concatenate([[0.0], np.cumsum(self.half)])
@@ -42,7 +48,7 @@ class SwingGuess(Trajectory):
                 amp * w ** 3 * sin)
 
 
-def half_swing_time(robot, p0, p1) -> float:
+def half_swing_time(robot: Robot, p0, p1) -> float:
     """Half a period pi / omega of the linear pendulum hinged on Pi above the
     midpoint of p0 and p1 (omega^2 = g / depth), s."""
     mid = 0.5 * (np.asarray(p0, float) + np.asarray(p1, float))
@@ -50,7 +56,7 @@ def half_swing_time(robot, p0, p1) -> float:
     return float(np.pi * np.sqrt(depth / robot.gravity))
 
 
-def swing_guess(robot, stops, half_swings: int, rest_end: bool = True):
+def swing_guess(robot: Robot, stops, half_swings: int, rest_end: bool = True) -> tuple:
     """Pendulum-swing guess through the stops: (trajectory, leg durations).
 
     Leg i from stop a to stop b makes ``k`` half-swings (``k`` =

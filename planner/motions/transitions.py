@@ -17,14 +17,20 @@ Pieces, each checked by the verifier by the caller:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..files import schema
 from ..feasibility.result import check, check_rate
 from ..feasibility.trajectory import Trajectory
 
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
-def smoothstep7(x):
+
+def smoothstep7(x) -> tuple:
     """The C3 smoothstep 35x^4 - 84x^5 + 70x^6 - 20x^7 and its first three
     derivatives, for x in [0, 1]; each shape of x."""
     x = np.clip(x, 0.0, 1.0)
@@ -69,7 +75,7 @@ class Swing(Trajectory):
         self.cycles, self.up_cycles, self.down_cycles = cycles, up_cycles, down_cycles
         super().__init__(self.t_up + self.t_steady + self.t_down, self._eval)
 
-    def amplitude(self, t):
+    def amplitude(self, t: ArrayLike):
         """lambda(t) and its first three time derivatives, each (N,)."""
         t = np.asarray(t, dtype=float)
         up = smoothstep7(t / self.t_up)
@@ -164,7 +170,7 @@ class RuckigMove(Trajectory):
         return p, v, a, j
 
 
-def verified_rest_move(robot, start, end, rate: float):
+def verified_rest_move(robot: Robot, start, end, rate: float) -> tuple:
     """A Ruckig rest-to-rest move that the verifier passes, or (None, report).
 
     Starts from gentle Cartesian limits (0.5 m/s, g/4, 2.5 g/s per axis) and

@@ -72,6 +72,7 @@ from __future__ import annotations
 from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from ..feasibility.trajectory import Samples, Trajectory, times
@@ -137,7 +138,7 @@ class StopCorrection:
     at both ends.
     """
 
-    def __init__(self, times, values, slopes, duration: float):
+    def __init__(self, times: ArrayLike, values, slopes, duration: float):
         self.times = np.asarray(times, dtype=float).reshape(-1)
         self.values, self.slopes = (np.asarray(x, dtype=float).reshape(-1, 3)
                                     for x in (values, slopes))
@@ -238,7 +239,7 @@ class Smoothed(Trajectory):
         self.correction = StopCorrection(self.stop_times, values, slopes, base.duration + 2 * h)
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
 
-    def evaluate(self, t) -> Samples:
+    def evaluate(self, t: ArrayLike) -> Samples:
         """:meth:`Trajectory.evaluate`, the times of the kept sample taken from it."""
         t, kept = times(t), self._kept
         if kept is None:

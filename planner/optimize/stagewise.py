@@ -154,7 +154,7 @@ class Stagewise:
             vals.append(ca.vec(fh.map(s.inputs.shape[1])(inputs, stage)))
         return ca.MX(self.hessian_sparsity, ca.mtimes(self._hess_scatter, ca.vertcat(*vals)))
 
-    def nlp(self, f, g, placeholders):
+    def nlp(self, f, g, placeholders: list) -> tuple:
         """The program min f s.t. bounds on (stage rows, g), with exact derivatives.
 
         Parameters

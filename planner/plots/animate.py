@@ -28,8 +28,10 @@ import struct
 import tempfile
 import uuid
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..files.atomic import GUARD, atomic_write
@@ -37,6 +39,10 @@ from ..export.export import read_csv
 from .common import PAIR_COLOURS, PATH_COLOUR, new_figure
 from .scene import draw_scene
 from ..problem.problem import load_problem
+
+if TYPE_CHECKING:
+    from ..problem.problem import Problem
+    from ..robot.robot import Robot
 
 #: Most frames of one animation (80 s of motion at 25 frames per second in
 #: real time; a longer motion needs ``speed`` > 1 or fewer ``fps``).
@@ -59,7 +65,7 @@ ROW_COLUMNS = ("t", "x", "y", "z", "ax", "ay", "az")
 SEE_THROUGH = 255
 
 
-def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
+def frame_rows(t: ArrayLike, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
     """The row shown in each frame.
 
     Parameters
@@ -107,7 +113,8 @@ def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
     return idx
 
 
-def animation(robot, rows, fps: float = DEFAULT_FPS, speed: float = 1.0, dpi: float = 80):
+def animation(robot: Robot, rows: dict, fps: float = DEFAULT_FPS, speed: float = 1.0,
+              dpi: float = 80):
     """The animation of a CSV's motion.
 
     Over the static scene of :func:`planner.plots.draw_scene` and the path
@@ -439,7 +446,9 @@ def check_format(path) -> None:
                          "installed: write a .gif or .html instead", str(path))
 
 
-def animate_csv(problem, csv, path=None, fps: float = DEFAULT_FPS, speed: float = 1.0):
+def animate_csv(problem: str | os.PathLike | Problem | Robot, csv, path: Optional[str] = None,
+                fps: float = DEFAULT_FPS,
+                speed: float = 1.0):
     """Animate a CSV on a problem's robot (:func:`animation`), and write it
     (:func:`save`) when ``path`` is given.
 
@@ -462,7 +471,7 @@ def animate_csv(problem, csv, path=None, fps: float = DEFAULT_FPS, speed: float 
     """
     if path is not None:
         check_format(path)
-    robot = problem
+    robot: Any = problem
     if isinstance(problem, (str, os.PathLike)):
         robot = load_problem(problem).robot
     robot = getattr(robot, "robot", robot)

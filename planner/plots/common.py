@@ -5,6 +5,7 @@ and the direct labels at the right of a panel (:func:`direct_labels`)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -16,7 +17,7 @@ PI_COLOUR = "#9467bd"
 PATH_COLOUR = "#e377c2"
 
 
-def new_figure(size, dpi: float = 110):
+def new_figure(size: tuple[float, float], dpi: float = 110):
     """A matplotlib Figure on its own Agg canvas: never registered with
     pyplot, so a script's pyplot state and backend are left alone; a
     notebook shows it when it is the value of a cell.
@@ -36,7 +37,7 @@ def new_figure(size, dpi: float = 110):
     return fig
 
 
-def finish(fig, path=None):
+def finish(fig, path: Optional[str] = None):
     """What every plot function of the package returns.
 
     Parameters
@@ -81,7 +82,7 @@ def spread(y, gap, lo, hi):
     return out
 
 
-def direct_labels(ax, items, fontsize=8.5, x=1.012):
+def direct_labels(ax, items, fontsize: float = 8.5, x: float = 1.012) -> None:
     """Labels in the right margin of ``ax``, one per curve, next to its last
     value and pushed apart so they never overlap, each with a thin leader
     (:func:`plot_plan`'s, and the tension panel of

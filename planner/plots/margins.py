@@ -4,12 +4,17 @@ normalised by its scale and reduced per bin without losing a violation
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..feasibility.constraints import CATALOGUE, CONSTRAINTS
 from ..feasibility.verify import margins
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Most points drawn per curve of :func:`plot_plan`; longer series are
 #: reduced per bin of consecutive samples (minimum and maximum for the
@@ -89,7 +94,7 @@ def _margin_scales(robot) -> dict:
     return {c.name: c.plot_scale(robot) for c in CATALOGUE if c.limit(robot) is not None}
 
 
-def samples_arrays(samples):
+def samples_arrays(samples) -> tuple:
     """t (N,), p, v, a (N, 3) and j (N, 3) or None of ``samples``, as float arrays."""
     t = np.asarray(samples.t, dtype=float).reshape(-1)
     p = np.asarray(samples.p, dtype=float).reshape(-1, 3)
@@ -100,7 +105,7 @@ def samples_arrays(samples):
     return t, p, v, a, j
 
 
-def plan_margins(robot, samples, points: int = PLAN_POINTS) -> dict:
+def plan_margins(robot: Robot, samples, points: int = PLAN_POINTS) -> dict:
     """The normalised margin curves that :func:`plot_plan` draws.
 
     For every constraint of :func:`planner.feasibility.verify.margins` (with velocity

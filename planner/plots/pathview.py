@@ -4,6 +4,8 @@ over the static workspace, the path dark inside it and red outside."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..robot.robot import PAIR_NAMES
@@ -11,6 +13,9 @@ from ..robot.workspace import in_static_workspace
 from .common import PI_COLOUR, SEW_COLOUR, SEW_EDGE
 from .scene import (draw_frame_points, draw_plane_pi, draw_prism, draw_triangle_top, frame_3d,
                     place_labels)
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Most points of the 3D path drawn (every change in or out of the SEW kept).
 PATH_POINTS = 4000
@@ -26,7 +31,7 @@ def _points_offset(direction, size):
     return (float(size * direction[0] / norm), float(size * direction[1] / norm))
 
 
-def draw_path(ax, p, outside, zorder, dims=3):
+def draw_path(ax, p: np.ndarray, outside, zorder, dims: int = 3) -> None:
     """The path of P: dark where P is inside the SEW, red and thicker where
     it is outside (on a 3D axes, or its x, y on a 2D one with ``dims=2``).
     Long paths are thinned to :data:`PATH_POINTS`, keeping every switch in
@@ -51,7 +56,7 @@ def draw_path(ax, p, outside, zorder, dims=3):
     ax.plot(*outer.T, color=OUTSIDE_COLOUR, linewidth=2.6, zorder=zorder + 1)
 
 
-def draw_path_view(ax, robot, p, outside):
+def draw_path_view(ax, robot: Robot, p: np.ndarray, outside) -> None:
     """The 3D view of the plan figure: plane Pi, the prism, the path's
     shadow, the frame points, the path (red outside the static workspace),
     start and end, and the caption of the path's colours."""
@@ -112,7 +117,7 @@ def _mark_ends(ax, p, extent):
                 va="bottom", zorder=11)
 
 
-def draw_top_view(top, robot, p, outside):
+def draw_top_view(top, robot: Robot, p: np.ndarray, outside) -> None:
     """Top view of the path over the static workspace, zoomed on the path
     and the A*: the filled triangle (special layout) or the section of the
     SEW at the path's mean height inside the dotted triangle (general)."""

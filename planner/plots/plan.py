@@ -4,6 +4,8 @@ constraint margin."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Optional
+
 import numpy as np
 
 from ..robot.columns import winch_columns
@@ -17,6 +19,9 @@ from .margins import PLAN_POINTS, bin_size, envelope, plan_margins, samples_arra
 # INSIDE_COLOUR, OUTSIDE_COLOUR, PATH_POINTS and draw_path are imported from here too.
 from .pathview import (INSIDE_COLOUR, OUTSIDE_COLOUR, PATH_POINTS, draw_path,  # noqa: F401
                        draw_path_view, draw_top_view)
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 VIOLATION_COLOUR = "#d62728"
 #: One colour per constraint of :mod:`planner.feasibility.verify` in the margin panel.
@@ -81,7 +86,7 @@ def _violation_runs(curves, duration):
     return [(a - width / 2, b + width / 2) for a, b in runs]
 
 
-def plot_plan(robot, samples, path=None, title=None):
+def plot_plan(robot: Robot, samples, path: Optional[str] = None, title: Optional[str] = None):
     """A planned motion: path, tensions, winches, margins.
 
     One figure meant to be read without a legend, every curve labelled at

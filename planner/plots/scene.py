@@ -4,13 +4,19 @@ the A*, labelled so that no two labels overlap (:func:`draw_scene`)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..robot.robot import PAIR_NAMES
 from .common import PAIR_COLOURS, PI_COLOUR, SEW_COLOUR, SEW_EDGE
 
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
-def frame_3d(ax, lo, hi, zoom, elev, azim):
+
+def frame_3d(ax, lo, hi, zoom, elev, azim) -> None:
     """Limits, true aspect ratio, axis labels and view of a 3D axes; lo, hi (3,) m."""
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
@@ -38,7 +44,7 @@ def _label_offsets(robot):
     return off * max(robot.scale, np.ptp(robot.frame[:, :2], axis=0).max() / 2)
 
 
-def draw_prism(ax, robot, bottom, outline=False, zorder=None):
+def draw_prism(ax, robot: Robot, bottom, outline: bool = False, zorder=None) -> None:
     """The prism under triangle A*_12 A*_34 A*_56 down to z = ``bottom``.
 
     Filled translucent green (the SEW of a special layout), or with
@@ -64,7 +70,7 @@ def draw_prism(ax, robot, bottom, outline=False, zorder=None):
                 linewidth=1.3, **z)
 
 
-def draw_triangle_top(top, robot, outline=False):
+def draw_triangle_top(top, robot: Robot, outline: bool = False) -> None:
     """Triangle A*_12 A*_34 A*_56 on a top view: filled (special SEW) or dotted."""
     from matplotlib.patches import Polygon
     if outline:
@@ -75,7 +81,7 @@ def draw_triangle_top(top, robot, outline=False):
                               alpha=0.45, edgecolor=SEW_EDGE, zorder=3))
 
 
-def draw_plane_pi(ax, robot, span, zorder=None):
+def draw_plane_pi(ax, robot: Robot, span, zorder=None) -> np.ndarray:
     """Plane Pi as a translucent square of half-side ``span`` (m) about the A*
     centroid, and the triangle A*_12 A*_34 A*_56 on it.
 
@@ -100,7 +106,7 @@ def draw_plane_pi(ax, robot, span, zorder=None):
     return square
 
 
-def draw_frame_points(ax, robot, top=None, zorder=4):
+def draw_frame_points(ax, robot: Robot, top=None, zorder: int = 4) -> tuple:
     """Frame exit points a_i (squares, one colour per parallelogram, the two
     of a pair joined) and the A* (black triangles) on a 3D axes and
     optionally on a top view.
@@ -133,7 +139,7 @@ def draw_frame_points(ax, robot, top=None, zorder=4):
                     for p, d, text, col in labels]
 
 
-def place_labels(ax, labels, fontsize=10, radius=10.0):
+def place_labels(ax, labels: list, fontsize: int = 10, radius: float = 10.0) -> None:
     """Label points of a 2D or 3D axes so that no two labels (nor a label
     and another labelled point, nor a text already on the axes) overlap on
     the picture.  Call once the limits and the view are final.
@@ -173,7 +179,8 @@ def place_labels(ax, labels, fontsize=10, radius=10.0):
         half = np.array([box.width, box.height]) / 2
         start = np.arctan2(toward[k, 1], toward[k, 0]) if np.any(toward[k]) else np.pi / 2
         order = np.argsort(np.abs(np.angle(np.exp(1j * (angles - start)))))
-        best, best_cost = None, np.inf
+        best: Optional[tuple[np.ndarray, np.ndarray]] = None
+        best_cost = np.inf
         for a in angles[order]:
             d = np.array([np.cos(a), np.sin(a)])
             # the box's centre far enough out along d that its edge is radius away
@@ -186,6 +193,7 @@ def place_labels(ax, labels, fontsize=10, radius=10.0):
                 best, best_cost = (centre, rect), cost
             if cost == 0:
                 break
+        assert best is not None                 # the first angle always improves on inf
         centre, rect = best
         taken.append(rect)
         ax.annotate(text, tuple(xy[k]), xytext=tuple((centre - anchor[k]) / px),
@@ -227,7 +235,7 @@ def _overlap(a, b) -> float:
     return float(dx * dy) if dx > 0 and dy > 0 else 0.0
 
 
-def draw_scene(ax, robot, points):
+def draw_scene(ax, robot: Robot, points: ArrayLike) -> float:
     """The static scene of a 3D view of the robot around a set of positions:
     plane Pi, the static workspace (the prism under the A*, dotted for a
     general layout, where it only bounds the static workspace), the frame

@@ -34,7 +34,7 @@ def _angle_unit(largest_deg: float):
     return 1e6, "microdegrees"
 
 
-def plot_simulation(result, path=None, title: Optional[str] = None):
+def plot_simulation(result, path: Optional[str] = None, title: Optional[str] = None):
     """A figure like the paper's Figs. 8c and 9: tracking error, attitude
     and cable tensions over time.
 
@@ -176,7 +176,7 @@ def _union(events):
     return out
 
 
-def plot_sensitivity(sensitivity, path=None, title: Optional[str] = None):
+def plot_sensitivity(sensitivity, path: Optional[str] = None, title: Optional[str] = None):
     """A figure of :func:`tilt_sensitivity`: maximum tilt (and tilt at
     rest) against the CoM offset, and against the length mismatch.
 

@@ -3,7 +3,10 @@ workspaces, plane Pi, the quadric Sigma and the interference planes."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..feasibility.constraints import limit
 from ..robot.interference import interference_planes
@@ -12,6 +15,9 @@ from ..robot.workspace import (constraint_quadric, default_bottom, in_reachable_
 from .common import PAIR_COLOURS, PATH_COLOUR, PI_COLOUR, SEW_COLOUR, SEW_EDGE, finish, new_figure
 from .scene import (draw_frame_points, draw_plane_pi, draw_prism, draw_triangle_top, frame_3d,
                     place_labels)
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Colour of the constraint-singularity quadric Sigma and of the
 #: interference planes on the workspace figure.
@@ -54,7 +60,7 @@ def _plot_bottom(robot, path_points=None) -> float:
     return bottom
 
 
-def sigma_is_plane_pi(robot) -> bool:
+def sigma_is_plane_pi(robot: Robot) -> bool:
     """Whether Sigma is plane Pi counted twice: Q of rank one and zero on
     the A* (the special layouts of Sec. 4: det A' = k h^2, h the height
     below Pi)."""
@@ -63,7 +69,7 @@ def sigma_is_plane_pi(robot) -> bool:
     return bool(eig[-2] <= 1e-9 * eig[-1] and on_pi <= 1e-9)
 
 
-def draw_sigma(ax, top, robot, centre, half, bottom, z_cut, slices=6, n=120):
+def draw_sigma(ax, top, robot: Robot, centre, half, bottom, z_cut, slices: int = 6, n: int = 120):
     """The quadric Sigma (det A' = 0) below plane Pi: on the 3D axes its
     horizontal sections at up to ``slices`` heights, spread over the heights
     between ``bottom`` and the highest A* where it is found (on a coarse
@@ -143,7 +149,9 @@ def _draw_interference(ax, top, robot, centre, half, bottom, z_cut):
     return text
 
 
-def plot_workspace(robot, path=None, path_points=None, bottom=None, samples: int = 60_000,
+def plot_workspace(robot: Robot, path: Optional[str] = None,
+                   path_points: Optional[ArrayLike] = None, bottom: Optional[float] = None,
+                   samples: int = 60_000,
                    seed: int = 0):
     """The robot's workspaces: a 3D view and a top view.
 

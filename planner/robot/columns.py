@@ -7,11 +7,16 @@ draws them and :mod:`planner.simulate.csvcheck` recomputes them to check a CSV.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .elastic import command, home_command
 from ..errors import InputError
 from .robot import PAIR_NAMES
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 #: The columns the controller relies on, in this order (DESIGN.md); the CSV
 #: (:mod:`planner.export.export`) writes them, the checker and the simulation read them.
@@ -22,7 +27,7 @@ COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
            *(f"tau_{i}" for i in range(1, 7)))
 
 
-def require_winch(robot):
+def require_winch(robot: Robot):
     """The robot's :class:`~planner.robot.robot.Winch`.
 
     An InputError at ``robot.winch`` without one."""
@@ -43,7 +48,7 @@ def _sample_arrays(samples) -> tuple:
     return t, p, v, a, j
 
 
-def winch_columns(robot, samples) -> dict:
+def winch_columns(robot: Robot, samples) -> dict:
     """Cable lengths, drum and motor angles, their rates, and the six tensions.
 
     The drum columns command the unstretched length (:mod:`planner.robot.elastic`):

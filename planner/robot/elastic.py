@@ -38,23 +38,29 @@ should).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .kinetostatics import as_points, state_components
 from .uncertainty import damping_range
 from .winch import cable_rates
 
+if TYPE_CHECKING:
+    from .robot import Robot
+
 #: Complex-step size for the exact directional derivatives of the tensions.
 _COMPLEX_STEP = 1e-20
 
 
-def stiffness(robot) -> np.ndarray:
+def stiffness(robot: Robot) -> np.ndarray:
     """EA of the six cables, N, shape (6,)."""
     return np.asarray(robot.elasticity.stiffness, dtype=float).reshape(6)
 
 
-def tension_rates(robot, p, v, pdd, jerk) -> np.ndarray:
+def tension_rates(robot: Robot, p: np.ndarray, v: np.ndarray, pdd: np.ndarray,
+                  jerk: np.ndarray) -> np.ndarray:
     """d tau_i / dt along a motion, N/s, shape (N, 6).
 
     The exact directional derivative of the tensions of
@@ -77,7 +83,7 @@ def tension_rates(robot, p, v, pdd, jerk) -> np.ndarray:
     return np.array(s["tensions"]).imag.T / h
 
 
-def stretch(robot, rho, tau) -> np.ndarray:
+def stretch(robot: Robot, rho: ArrayLike, tau: ArrayLike) -> np.ndarray:
     """Stretch e_i = rho tau_i / (EA_i + tau_i) of each cable, m, shape (N, 6).
 
     Parameters
@@ -94,7 +100,8 @@ def stretch(robot, rho, tau) -> np.ndarray:
     return rho6 * tau / (ea + tau)
 
 
-def stretch_rate(robot, rho, rho_d, tau, tau_d) -> np.ndarray:
+def stretch_rate(robot: Robot, rho: ArrayLike, rho_d: ArrayLike, tau: ArrayLike,
+                 tau_d: ArrayLike) -> np.ndarray:
     """d e_i / dt, m/s, shape (N, 6), from the pair lengths (N, 3) and
     their rates (m/s) and the tensions (N, 6) and their rates (N/s)."""
     ea = stiffness(robot)
@@ -110,7 +117,7 @@ def pair_mean(x) -> np.ndarray:
     return 0.5 * (x[:, 0::2] + x[:, 1::2])
 
 
-def home_state(robot):
+def home_state(robot: Robot) -> tuple:
     """Pair lengths (3,), static tensions (6,) and unstretched lengths (6,)
     at the home pose, where the robot is assembled at static equilibrium:
     L0_i(home) = rho_i(home) / (1 + tau_i(home) / EA_i).
@@ -133,14 +140,15 @@ def home_state(robot):
     return rho, tau, l0
 
 
-def home_command(robot) -> np.ndarray:
+def home_command(robot: Robot) -> np.ndarray:
     """The commanded pair lengths at the home pose (encoders zero), m, (3,):
     rho_k(home) less the pair's mean static stretch there."""
     rho, tau, _ = home_state(robot)
     return rho - pair_mean(stretch(robot, rho[None], tau[None]))[0]
 
 
-def axial_frequency(robot, p=None, ea=None) -> float:
+def axial_frequency(robot: Robot, p: Optional[ArrayLike] = None,
+                    ea: Optional[ArrayLike] = None) -> float:
     """Frequency of the platform's vertical bounce mode at rest at ``p``, rad/s.
 
     omega_ax = sqrt(K_zz / m), K = sum_i (EA_i / L0_i) u_i u_i^T the
@@ -166,7 +174,7 @@ def axial_frequency(robot, p=None, ea=None) -> float:
     return math.sqrt(float(np.sum(ea / l0 * uz * uz)) / robot.mass)
 
 
-def damping_time(robot, ea=None, damping=None) -> float:
+def damping_time(robot: Robot, ea=None, damping=None) -> float:
     """beta = 2 zeta / omega_ax(home), s: the Kelvin-Voigt time constant of
     the cables, T = (EA / L0) (s + beta s'), that gives the bounce mode at
     home the damping ratio zeta (``robot.elasticity.damping`` unless given),
@@ -175,7 +183,7 @@ def damping_time(robot, ea=None, damping=None) -> float:
     return 2.0 * zeta / axial_frequency(robot, ea=ea)
 
 
-def feedforward_damping(robot) -> float:
+def feedforward_damping(robot: Robot) -> float:
     """The damping ratio whose damper share the command feeds forward: the
     least of :func:`planner.robot.uncertainty.damping_range`.
 
@@ -189,13 +197,13 @@ def feedforward_damping(robot) -> float:
     return float(damping_range(robot)[0])
 
 
-def smoothing_width(robot) -> float:
+def smoothing_width(robot: Robot) -> float:
     """Width of the triangular smoothing kernel, s: two periods of the bounce
     mode at home, 2 x 2 pi / omega_ax (see :mod:`planner.optimize.smoothing`)."""
     return 2.0 * 2.0 * math.pi / axial_frequency(robot)
 
 
-def winch_lead(robot) -> float:
+def winch_lead(robot: Robot) -> float:
     """How far ahead the command is fed for an uncertain winch lag, s.
 
     A winch that follows its command u through a first-order lag
@@ -208,7 +216,8 @@ def winch_lead(robot) -> float:
     return 0.5 * float(unc.winch_lag) if unc is not None and unc.winch_lag else 0.0
 
 
-def command(robot, p, v, pdd, jerk, t, tau=None) -> dict:
+def command(robot: Robot, p: np.ndarray, v: np.ndarray, pdd: np.ndarray, jerk: np.ndarray,
+            t: np.ndarray, tau: Optional[np.ndarray] = None) -> dict:
     """The pair lengths a winch is commanded, with the stretch fed forward.
 
     Cable i pulls tau_i while the platform follows the plan when its

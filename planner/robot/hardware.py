@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError, real_array, real_number
 
@@ -211,7 +212,7 @@ class Elasticity:
         return {"stiffness": self.stiffness.tolist(), "damping": self.damping}
 
 
-def plate_inertia(platform, mass: float) -> np.ndarray:
+def plate_inertia(platform: ArrayLike, mass: float) -> np.ndarray:
     """Default inertia tensor: a uniform thin regular hexagonal plate.
 
     The plate lies in the body xy plane (normal along z, the nominal

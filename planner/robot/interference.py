@@ -10,11 +10,15 @@ points, cables coplanar at every pose) as markers.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .kinetostatics import as_points
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 #: Relative size below which a cross product of two vectors counts as zero
 #: (the vectors are parallel), |u x v| <= PARALLEL_RTOL |u| |v|.
@@ -60,7 +64,7 @@ class InterferencePlane:
     def is_plane(self) -> bool:
         return self.kind == "plane"
 
-    def signed_distance(self, p) -> np.ndarray:
+    def signed_distance(self, p: ArrayLike) -> np.ndarray:
         """Signed distance of P from Omega_ik, m, shape (N,).
 
         Raises
@@ -73,7 +77,7 @@ class InterferencePlane:
         return (as_points(p) - self.point) @ self.normal
 
 
-def interference_planes(robot) -> list:
+def interference_planes(robot: Robot) -> list:
     """The 12 loci Omega_ik of Eq. 29, one per pair of cables of different
     parallelograms.
 

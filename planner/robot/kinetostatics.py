@@ -37,16 +37,22 @@ parallelograms 12, 34, 56) and w = pdd - g:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import vec3
 from ..errors import real_array
 
+if TYPE_CHECKING:
+    from .robot import Robot
+
 
 # ------------------------------------------------------------ the definition
-def state_components(robot, p, pdd, sqrt):
+def state_components(robot: Robot, p, pdd, sqrt) -> dict:
     """All kinetostatic quantities for position p and acceleration pdd.
 
     ``p`` and ``pdd`` are 3-tuples of components (numpy arrays of one shape,
@@ -75,6 +81,7 @@ def state_components(robot, p, pdd, sqrt):
 
     cof = (c12, c20, c01)                                     # Cramer's rule on A'
     if robot.special:
+        assert robot.sigma is not None                                # set for a special layout
         first = [float(robot.sigma[k]) * tau_tot[k] for k in range(3)]     # Eq. 18
     else:
         bj = [vec3.const(robot.platform[2 * k + 1]) for k in range(3)]
@@ -155,7 +162,7 @@ class State:
     tension_high: np.ndarray
 
 
-def as_points(x, name="p", caller="as_points"):
+def as_points(x: ArrayLike, name: str = "p", caller: str = "as_points") -> np.ndarray:
     """``x`` as a float array of shape (N, 3); a single (3,) sample becomes N = 1.
 
     Parameters
@@ -182,7 +189,7 @@ def as_points(x, name="p", caller="as_points"):
     return x
 
 
-def evaluate(robot, p, pdd, *, caller="evaluate") -> State:
+def evaluate(robot: Robot, p: ArrayLike, pdd: ArrayLike, *, caller: str = "evaluate") -> State:
     """Evaluate every kinetostatic quantity at N samples.
 
     Parameters
@@ -206,7 +213,8 @@ def evaluate(robot, p, pdd, *, caller="evaluate") -> State:
                  tension_low=rows.tension_low.T, tension_high=rows.tension_high.T)
 
 
-def evaluate_rows(robot, p, pdd, *, caller="evaluate_rows") -> State:
+def evaluate_rows(robot: Robot, p: ArrayLike, pdd: ArrayLike, *,
+                  caller: str = "evaluate_rows") -> State:
     """:func:`evaluate` with the per-pair and per-cable arrays transposed.
 
     Same parameters; ``rho``, ``mu``, ``tau_tot``, ``sigma`` have shape
@@ -226,27 +234,27 @@ def evaluate_rows(robot, p, pdd, *, caller="evaluate_rows") -> State:
                  tension_high=np.array(s["tension_high"]))
 
 
-def total_tensions(robot, p, pdd) -> np.ndarray:
+def total_tensions(robot: Robot, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
     """Total pair tensions tau_tot (Eq. 7), N, shape (N, 3)."""
     return evaluate(robot, p, pdd, caller="total_tensions").tau_tot
 
 
-def mu(robot, p, pdd) -> np.ndarray:
+def mu(robot: Robot, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
     """mu_ij of Eq. 9 (normalised to the A* numbering), shape (N, 3)."""
     return evaluate(robot, p, pdd, caller="mu").mu
 
 
-def cable_tensions(robot, p, pdd) -> np.ndarray:
+def cable_tensions(robot: Robot, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
     """Cable tensions tau_1..tau_6, N, shape (N, 6)."""
     return evaluate(robot, p, pdd, caller="cable_tensions").tensions
 
 
-def tension_ratios(robot, p, pdd) -> np.ndarray:
+def tension_ratios(robot: Robot, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
     """Tension ratios sigma_1, sigma_3, sigma_5, shape (N, 3)."""
     return evaluate(robot, p, pdd, caller="tension_ratios").sigma
 
 
-def constraint_index(robot, p) -> np.ndarray:
+def constraint_index(robot: Robot, p: ArrayLike) -> np.ndarray:
     """Constraint-singularity index kappa at N positions, shape (N,).
 
     kappa = |det[n_12 n_34 n_56]| prod sin(phi_ij), with n_ij the unit
@@ -258,7 +266,7 @@ def constraint_index(robot, p) -> np.ndarray:
     return evaluate(robot, p, np.zeros_like(p)).kappa
 
 
-def is_architecturally_singular(robot, samples: int = 64) -> bool:
+def is_architecturally_singular(robot: Robot, samples: int = 64) -> bool:
     """True when kappa vanishes at every pose (Sigma is all of space).
 
     Probed at ``samples`` seeded random points below plane Pi, within a few
@@ -274,7 +282,7 @@ def is_architecturally_singular(robot, samples: int = 64) -> bool:
 
 
 # ------------------------------------------------------------ CasADi evaluation
-def symbolic(robot, p, pdd) -> dict:
+def symbolic(robot: Robot, p, pdd) -> dict:
     """The same quantities as CasADi expressions.
 
     Parameters
@@ -294,7 +302,7 @@ def symbolic(robot, p, pdd) -> dict:
             for k, v in s.items() if k not in ("first", "det_a")}
 
 
-def casadi_function(robot):
+def casadi_function(robot: Robot):
     """A ``casadi.Function`` ``kinetostatics(p, pdd)`` returning
     ``(tensions (6), tau_tot (3), mu (3), h, kappa_sq, rho (3))``."""
     import casadi as ca

@@ -10,7 +10,7 @@ from ..errors import real_number
 
 
 def triangle_hexagon_layout(frame_side: float, platform_radius: float,
-                            frame_height: float = 0.0):
+                            frame_height: float = 0.0) -> tuple:
     """Frame and platform points of the layout of paper Sec. 7.
 
     The auxiliary points A*_12, A*_34, A*_56 sit at the midpoints of the sides

@@ -8,9 +8,14 @@ Conventions as in :mod:`planner.robot.workspace`: positions (N, 3) in metres.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .kinetostatics import as_points as _points
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 
 def _triangle_xy(robot) -> np.ndarray:
@@ -29,7 +34,7 @@ def _signed_area2(a, b, c) -> np.ndarray:
             - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
 
 
-def sew_prism(robot) -> np.ndarray:
+def sew_prism(robot: Robot) -> np.ndarray:
     """Top vertices of the SEW prism of a special layout (Sec. 4).
 
     For the special architecture (P on every segment B_iB_j) the tension
@@ -61,7 +66,7 @@ def sew_prism(robot) -> np.ndarray:
     return robot.astar.copy()
 
 
-def in_prism(robot, p, tol: float = 0.0) -> np.ndarray:
+def in_prism(robot: Robot, p: np.ndarray, tol: float = 0.0) -> np.ndarray:
     """Analytic membership of the prism under triangle A*_12 A*_34 A*_56.
 
     A point is inside when its horizontal projection lies in the projected
@@ -99,7 +104,7 @@ def in_prism(robot, p, tol: float = 0.0) -> np.ndarray:
     return inside & (robot.height_below_plane(p) > -tol)
 
 
-def sew_inradius(robot) -> float:
+def sew_inradius(robot: Robot) -> float:
     """Inradius of the horizontal projection of triangle A*_12 A*_34 A*_56, m.
 
     r = 2 S / perimeter, S the projected area.  The largest horizontal
@@ -112,7 +117,7 @@ def sew_inradius(robot) -> float:
     return area2 / perimeter
 
 
-def sew_incenter(robot) -> np.ndarray:
+def sew_incenter(robot: Robot) -> np.ndarray:
     """Incentre of the projected triangle, lifted onto Pi, shape (3,), m.
 
     The centre of the circle of :func:`sew_inradius`; the vertical line
@@ -124,7 +129,7 @@ def sew_incenter(robot) -> np.ndarray:
     return np.array([xy[0], xy[1], _plane_z(robot, xy[None])[0]])
 
 
-def sew_centroid(robot) -> np.ndarray:
+def sew_centroid(robot: Robot) -> np.ndarray:
     """Centroid of triangle A*_12 A*_34 A*_56 (top face of the prism), m.
 
     Returns
@@ -136,7 +141,7 @@ def sew_centroid(robot) -> np.ndarray:
     return robot.astar.mean(axis=0)
 
 
-def sew_prism_volume(robot, bottom: float) -> float:
+def sew_prism_volume(robot: Robot, bottom: float) -> float:
     """Volume of the prism under A*_12 A*_34 A*_56 between z = bottom and Pi.
 
     V = integral over the projected triangle T of max(z_Pi(x, y) - bottom, 0)

@@ -34,6 +34,7 @@ from __future__ import annotations
 from typing import Optional, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kinetostatics
 from ..files import schema
@@ -244,7 +245,7 @@ class Robot:
 
     # -------------------------------------------------------------- builders
     @classmethod
-    def from_dict(cls, data, prefix=("robot",)) -> "Robot":
+    def from_dict(cls, data: object, prefix: tuple = ("robot",)) -> "Robot":
         """Build a robot from the ``robot:`` mapping of a problem file.
 
         Parameters
@@ -377,7 +378,7 @@ class Robot:
             raise InputError(key, "the home pose must lie inside the static "
                              "workspace (the platform rests there)", self.home.tolist())
 
-    def height_below_plane(self, p) -> np.ndarray:
+    def height_below_plane(self, p: ArrayLike) -> np.ndarray:
         """Distance of P below plane Pi along its upward normal, m, shape (N,).
 
         TypeError for a ``p`` that is not of real numbers
@@ -385,7 +386,7 @@ class Robot:
         p = np.atleast_2d(real_array(p, "p", "height_below_plane"))
         return (self.plane_point - p) @ self.plane_normal
 
-    def cable_lengths(self, p) -> np.ndarray:
+    def cable_lengths(self, p: ArrayLike) -> np.ndarray:
         """Cable lengths rho_i = |a_i - p - b_i|, m.
 
         Parameters
@@ -405,11 +406,11 @@ class Robot:
         p = np.atleast_2d(real_array(p, "p", "cable_lengths"))
         return np.linalg.norm((self.frame - self.platform)[None, :, :] - p[:, None, :], axis=2)
 
-    def total_tensions(self, p, pdd) -> np.ndarray:
+    def total_tensions(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """Total tensions tau_tot,ij of the three pairs (Eq. 7), N, shape (N, 3)."""
         return kinetostatics.total_tensions(self, p, pdd)
 
-    def mu(self, p, pdd) -> np.ndarray:
+    def mu(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """The positivity functions mu_ij of Eq. 9, m^3/s^2, shape (N, 3).
 
         Normalised to the numbering of the A* (see the module docstring), so
@@ -417,13 +418,13 @@ class Robot:
         """
         return kinetostatics.mu(self, p, pdd)
 
-    def cable_tensions(self, p, pdd) -> np.ndarray:
+    def cable_tensions(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """The six cable tensions tau_1..tau_6, N, shape (N, 6): Eq. 12 per
         sample for a general layout, the constant sigma of Eq. 18 for a
         special one."""
         return kinetostatics.cable_tensions(self, p, pdd)
 
-    def tension_ratios(self, p, pdd) -> np.ndarray:
+    def tension_ratios(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """sigma_1, sigma_3, sigma_5 (Eqs. 12-15), shape (N, 3)."""
         return kinetostatics.tension_ratios(self, p, pdd)
 

@@ -24,9 +24,13 @@ one of them (:mod:`planner.studies.reach`) is computed for one half only.
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .robot import Robot
+from numpy.typing import ArrayLike
 
 #: Relative tolerance of the symmetry test (of the robot's largest length).
 TOLERANCE = 1e-9
@@ -46,7 +50,7 @@ def reflection(normal) -> np.ndarray:
     return np.eye(3) - 2.0 * np.outer(n, n)
 
 
-def reflect(points, normal, through) -> np.ndarray:
+def reflect(points: ArrayLike, normal: ArrayLike, through: ArrayLike) -> np.ndarray:
     """Mirror images of points across the plane of ``normal`` through ``through``.
 
     Parameters
@@ -68,7 +72,7 @@ def reflect(points, normal, through) -> np.ndarray:
     return p - 2.0 * d[..., None] * n
 
 
-def cable_permutation(robot, normal, through) -> Optional[np.ndarray]:
+def cable_permutation(robot: Robot, normal: ArrayLike, through: ArrayLike) -> Optional[np.ndarray]:
     """The relabelling pi of the cables by the reflection, or None when the
     reflection does not map the robot onto itself (module docstring).
 
@@ -113,7 +117,7 @@ def cable_permutation(robot, normal, through) -> Optional[np.ndarray]:
     return pi
 
 
-def mirror_plane(robot, through) -> Optional[np.ndarray]:
+def mirror_plane(robot: Robot, through) -> Optional[np.ndarray]:
     """The first of :data:`GRID_NORMALS` whose vertical plane through
     ``through`` maps the robot onto itself (:func:`cable_permutation`), or None.
 

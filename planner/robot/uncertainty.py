@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
 from ..files.schema import MAX_DAMPING_RATIO
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 #: Without ``uncertainty.damping``, the damping ratio of a real cable is
 #: taken to lie anywhere from 0 to this many times the nominal one.
@@ -89,7 +92,7 @@ class Uncertainty:
         bounds (the mass also detunes the stretch compensation)."""
         return bool(self.mass or self.length_error or self.stiffness or self.winch_lag)
 
-    def describe(self, robot=None) -> str:
+    def describe(self, robot: Optional[Robot] = None) -> str:
         """One line, e.g. "mass +-10 %, CoM within 10 mm, EA +-30 %"; with
         ``robot``, the damping range it is given (the default one included)."""
         damping = self.damping if robot is None else \
@@ -103,7 +106,7 @@ class Uncertainty:
                  "damping ratio in [{:g}, {:g}]".format(*damping) + default if damping else ""]
         return ", ".join(p for p in parts if p) or "no uncertainty (the nominal robot)"
 
-    def draw(self, robot, run: int, seed: int) -> dict:
+    def draw(self, robot: Robot, run: int, seed: int) -> dict:
         """The errors of run ``run``: plain data (mass kg, com_offset (3,) m,
         length_error (6,) m, stiffness (6,) N, lag s, damping: a ratio drawn
         uniformly from :func:`damping_range` of the robot)."""
@@ -132,7 +135,7 @@ def default_damping_range(nominal: float) -> tuple:
     return (0.0, max(nominal, min(MAX_DAMPING_RATIO, DEFAULT_DAMPING_FACTOR * nominal)))
 
 
-def damping_range(robot) -> tuple:
+def damping_range(robot: Robot) -> tuple:
     """(lo, hi): the damping ratios a plan for ``robot`` must hold over:
     ``robot.uncertainty.damping`` when the problem gives it, else
     :func:`default_damping_range` of ``robot.elasticity.damping``."""

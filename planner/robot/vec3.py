@@ -7,7 +7,7 @@ from one definition.
 """
 
 
-def sub(a, b):
+def sub(a, b) -> tuple:
     """a - b."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
@@ -17,23 +17,23 @@ def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def cross(a, b):
+def cross(a, b) -> tuple:
     """a x b."""
     return (a[1] * b[2] - a[2] * b[1],
             a[2] * b[0] - a[0] * b[2],
             a[0] * b[1] - a[1] * b[0])
 
 
-def scale(s, a):
+def scale(s, a) -> tuple:
     """s a, for a scalar s."""
     return (s * a[0], s * a[1], s * a[2])
 
 
-def add(*vs):
+def add(*vs) -> tuple:
     """The sum of the vectors."""
     return tuple(sum(v[i] for v in vs) for i in range(3))
 
 
-def const(v):
+def const(v) -> tuple:
     """A numeric 3-vector (array_like) as a tuple of floats."""
     return tuple(float(x) for x in v)

@@ -23,9 +23,15 @@ of the optimisers (:func:`symbolic_rates`).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import vec3
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 
 def _rows(x):
@@ -58,7 +64,8 @@ def _pair_rates(astar_k, p, v, a, j, sqrt):
     return rho, rho_d, rho_dd, rho_ddd
 
 
-def cable_rates(robot, p, v, a=None, j=None):
+def cable_rates(robot: Robot, p: np.ndarray, v: np.ndarray, a: Optional[np.ndarray] = None,
+                j: Optional[np.ndarray] = None) -> tuple:
     """Pair cable lengths and their time derivatives.
 
     Parameters
@@ -87,7 +94,8 @@ def cable_rates(robot, p, v, a=None, j=None):
                  for order in range(4))
 
 
-def symbolic_rates(robot, p, v, a=None, j=None) -> dict:
+def symbolic_rates(robot: Robot, p: ArrayLike, v: ArrayLike, a: Optional[ArrayLike] = None,
+                   j=None) -> dict:
     """The same rates as CasADi expressions.
 
     Parameters
@@ -123,6 +131,6 @@ def motor_scale(winch) -> float:
     return winch.gear_ratio / winch.effective_radius
 
 
-def home_lengths(robot) -> np.ndarray:
+def home_lengths(robot: Robot) -> np.ndarray:
     """Pair cable lengths rho_k,home at the home pose (encoders zero), m, shape (3,)."""
     return np.linalg.norm(robot.astar - robot.home, axis=1)

@@ -31,9 +31,10 @@ accepted and treated as N = 1); pairs k = 0, 1, 2 are the parallelograms
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import real_array, real_number
 from .interference import InterferencePlane, interference_planes
@@ -41,12 +42,15 @@ from .kinetostatics import as_points as _points, evaluate
 from .prism import (in_prism, sew_centroid, sew_incenter, sew_inradius, sew_prism,
                     sew_prism_volume)
 
+if TYPE_CHECKING:
+    from .robot import Robot
+
 #: Samples evaluated at once by the Monte-Carlo volume (memory stays flat).
 MC_CHUNK = 65536
 
 
 # ---------------------------------------------------------------------- SEW
-def in_static_workspace(robot, p, tension_min: float = 0.0) -> np.ndarray:
+def in_static_workspace(robot: Robot, p: ArrayLike, tension_min: float = 0.0) -> np.ndarray:
     """Whether the platform can rest at each position (SEW membership).
 
     At rest the acceleration is zero, so the test is Eqs. 8 and 16 with
@@ -79,7 +83,7 @@ def in_static_workspace(robot, p, tension_min: float = 0.0) -> np.ndarray:
 
 
 # ------------------------------------------------------- quadric Sigma (Sec. 5)
-def constraint_quadric(robot) -> np.ndarray:
+def constraint_quadric(robot: Robot) -> np.ndarray:
     """The 4x4 matrix Q of the constraint-singularity quadric Sigma.
 
     Built from Eqs. 22-27: lambda_{ij,kl} = d_ij x d_kl (22a),
@@ -136,7 +140,7 @@ def constraint_quadric(robot) -> np.ndarray:
     return q                                                    # (26), sign of det A'
 
 
-def quadric_value(robot, p) -> np.ndarray:
+def quadric_value(robot: Robot, p: np.ndarray) -> np.ndarray:
     """p_e^T Q p_e at N positions: det A' of Eq. 21 (Sigma is its zero set).
 
     Parameters
@@ -157,7 +161,7 @@ def quadric_value(robot, p) -> np.ndarray:
             + 2.0 * p @ q[:3, 3] + q[3, 3])
 
 
-def quadric_scale(robot) -> float:
+def quadric_scale(robot: Robot) -> float:
     """A magnitude of det A' for points at robot scale, m^6.
 
     |d_12| |d_34| |d_56| L^3 with L = ``robot.scale`` (the size of the
@@ -168,7 +172,7 @@ def quadric_scale(robot) -> float:
 
 
 # ---------------------------------------------------- Monte-Carlo SEW volume
-def default_bottom(robot) -> float:
+def default_bottom(robot: Robot) -> float:
     """Default floor z for volumes and plots, m.
 
     With a maximum cable length rho_max: max_k z(a*_k) - rho_max, below
@@ -182,7 +186,7 @@ def default_bottom(robot) -> float:
     return float(robot.astar[:, 2].min() - 2.0 * robot.scale)
 
 
-def workspace_box(robot, bottom: Optional[float] = None):
+def workspace_box(robot: Robot, bottom: Optional[float] = None) -> tuple:
     """The sampling box of :func:`static_workspace_volume`.
 
     x and y span the horizontal bounding box of triangle A*_12 A*_34 A*_56;
@@ -211,9 +215,9 @@ def workspace_box(robot, bottom: Optional[float] = None):
     return lo, hi
 
 
-def static_workspace_volume(robot, n: int = 200_000, seed: int = 0,
+def static_workspace_volume(robot: Robot, n: int = 200_000, seed: int = 0,
                             bottom: Optional[float] = None,
-                            tension_min: float = 0.0):
+                            tension_min: float = 0.0) -> tuple:
     """Monte-Carlo volume of the SEW above z = ``bottom``, for any layout.
 
     ``n`` uniform samples in the box of :func:`workspace_box` are tested
@@ -253,7 +257,8 @@ def static_workspace_volume(robot, n: int = 200_000, seed: int = 0,
 
 
 # --------------------------------------------------- reachable workspace (Sec. 6)
-def in_reachable_workspace(robot, p, cable_length=None) -> np.ndarray:
+def in_reachable_workspace(robot: Robot, p: np.ndarray,
+                           cable_length: Optional[tuple[float, float]] = None) -> np.ndarray:
     """Reachable-workspace membership (Sec. 6).
 
     Both cables of pair k have length |a*_k - p|, so rho_min <= rho_i <=
@@ -291,7 +296,7 @@ __all__ = ["in_static_workspace", "constraint_quadric", "quadric_value", "quadri
 
 
 # ------------------------------------------------------------- a summary
-def describe(robot, samples: int = 200_000) -> dict:
+def describe(robot: Robot, samples: int = 200_000) -> dict:
     """The workspaces and loci of a robot as plain data (``planner workspace``).
 
     Returns

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 
 @dataclass
@@ -36,7 +39,7 @@ class Case:
     mass: float = 0.0
 
     @classmethod
-    def of(cls, robot, com_offset=None, stiffness=None, length_error=None,
+    def of(cls, robot: Robot, com_offset=None, stiffness=None, length_error=None,
            damping=None, lag=None, inertia=None, initial_velocity=(0.0, 0.0, 0.0),
            initial_angular_velocity=(0.0, 0.0, 0.0), mass=None) -> "Case":
         """Check and complete the parameters (defaults as in :func:`~planner.simulate.simulate`:

@@ -19,6 +19,8 @@ Two questions, both must be yes:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +35,9 @@ from ..robot.winch import cable_rates, home_lengths
 from ..feasibility.trajectory import Samples
 from ..feasibility.verify import Report, VerifyStream
 from ..robot.workspace import in_static_workspace
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Absolute tolerance on lengths and positions, m.
 LENGTH_TOL = 1e-6
@@ -212,7 +217,7 @@ class _Scan:
         return out
 
 
-def check_csv(robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) -> CsvCheck:
+def check_csv(robot: Robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) -> CsvCheck:
     """Check that a CSV's columns agree and that its motion is feasible.
 
     The file is read and checked :data:`~planner.files.csvread.READ_CHUNK` rows at

@@ -4,7 +4,7 @@ and the refusal of one too long to simulate (:func:`refuse_long_csv`)."""
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from ..files.userfile import open_regular, read_line
 from .outcome import SimResult
 from .rows import csv_source
 from .stream import DEFAULT_TOLERANCE, simulate, too_long
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 
 def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
@@ -78,7 +81,7 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
                          "modes and damping; leave dt to the simulator") from None
 
 
-def refuse_long_csv(robot, path, max_rows: Optional[int] = None) -> None:
+def refuse_long_csv(robot: Robot, path, max_rows: Optional[int] = None) -> None:
     """Refuse, before reading it, a CSV too long to simulate.
 
     The simulation streams (:func:`simulate_csv`), so only its work is

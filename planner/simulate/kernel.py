@@ -47,7 +47,7 @@ _N_PARAM = 64
 _N_STATE, _N_OUT = 19, 31
 
 
-def kernel_parameters(model, dt) -> np.ndarray:
+def kernel_parameters(model, dt: float) -> np.ndarray:
     """The (B, :data:`_N_PARAM`) parameter vectors of the compiled step
     map (layout :data:`_PARAM`), one row per case of ``model``, with the step dt (s)."""
     out = np.empty((model.shape, _N_PARAM))
@@ -216,7 +216,7 @@ class Integrator:
         self.state: Optional[np.ndarray] = None
         self.step = 0
 
-    def start(self, x0, q0, nu0, l0, l0_dot) -> np.ndarray:
+    def start(self, x0, q0, nu0, l0: np.ndarray, l0_dot: np.ndarray) -> np.ndarray:
         """Set the state at step 0: G x0 (B, 3) m, attitude q0 (B, 4),
         velocities nu0 (B, 6) (of G, m/s, world; body rate, rad/s) under
         the unstretched lengths l0 (B, 6), m, and their rates l0_dot (m/s).
@@ -230,7 +230,7 @@ class Integrator:
         self.step = 0
         return tension
 
-    def advance(self, l0, l0_dot) -> tuple:
+    def advance(self, l0: np.ndarray, l0_dot: np.ndarray) -> tuple:
         """The next M steps (M a multiple of n_sub), under the unstretched
         lengths l0 (M, B, 6), m, and their rates (m/s) at those steps.
 
@@ -257,7 +257,7 @@ class Integrator:
         return out
 
 
-def integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
+def integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt: float, n_sub: int) -> tuple:
     """One :class:`Integrator` run over every step at once.
 
     Parameters

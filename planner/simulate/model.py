@@ -5,12 +5,16 @@ step, the static equilibrium the platform starts from and its modes."""
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .case import Case
 from .rotation import quat_exp, quat_mul, quat_to_matrix
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 
 def _quat_matrix_tensor() -> np.ndarray:
@@ -62,7 +66,7 @@ class Model:
     batch axis (B, ...).  The force law is evaluated in the body frame,
     where the attachment points are constant."""
 
-    def __init__(self, robot, cases: Sequence[Case]):
+    def __init__(self, robot: Robot, cases: Sequence[Case]):
         self.robot = robot
         self.cases = list(cases)
         b = len(self.cases)
@@ -91,7 +95,7 @@ class Model:
         self.beta = np.array(beta, dtype=float).reshape(-1, 1)
         return self
 
-    def coefficients(self, l0, l0_dot):
+    def coefficients(self, l0: ArrayLike, l0_dot: ArrayLike) -> tuple:
         """Per-step constants of the tension law T = k L + kb L' + c0 (while
         L > l0): k = EA / l0, kb = beta k, c0 = -k l0 - kb l0'.  Shapes of
         ``l0`` (..., B, 6)."""
@@ -99,7 +103,7 @@ class Model:
         kb = self.beta * k
         return k, kb, -k * l0 - kb * l0_dot
 
-    def forces(self, x, q, nu, l0, k, kb, c0):
+    def forces(self, x, q, nu, l0: ArrayLike, k, kb, c0) -> tuple:
         """Cable wrench at one instant for all cases.
 
         Parameters
@@ -144,7 +148,7 @@ class Model:
         gen[:, 3:] -= w[:, _P1] * iw[:, _P2] - w[:, _P2] * iw[:, _P1]
         return (self.mass_inv @ gen[..., None])[..., 0]
 
-    def energy(self, x, q, v, w, l0):
+    def energy(self, x, q, v: np.ndarray, w, l0: np.ndarray):
         """Kinetic + gravitational + elastic energy, J, states with leading
         axes (..., B)."""
         rot = quat_to_matrix(q)
@@ -157,7 +161,7 @@ class Model:
         return kinetic + self.masses * self.robot.gravity * x[..., 2] + elastic
 
 
-def advance(q, w, dt):
+def advance(q, w, dt: float):
     """q (x) exp(w dt): the attitude after a step at constant body rate w
     (B, 3), rad/s; exact for that rate, so |q| stays 1 to rounding."""
     phi = w * dt
@@ -167,7 +171,7 @@ def advance(q, w, dt):
     return np.cos(half)[:, None] * q + scale[:, None] * (phi[:, None, :] @ g)[:, 0]
 
 
-def equilibrium(model, k, x0, l0):
+def equilibrium(model, k, x0, l0: np.ndarray):
     """Static equilibrium of case k: (G, q) with zero force and torque, the
     unstretched lengths l0 (6,) fixed.  Returns x (3,), q (4,) and the
     residual norm (N)."""
@@ -204,7 +208,7 @@ def equilibrium(model, k, x0, l0):
     return sol.x[:3], quat_exp(sol.x[3:]), res
 
 
-def modes(model, k, x, q, l0):
+def modes(model, k, x, q, l0: np.ndarray):
     """Frequencies (rad/s, ascending, (6,)) of the six platform modes of
     case k linearised at rest at (x, q), and the axial one sqrt(K_zz / m)."""
     one = model._sub(k)

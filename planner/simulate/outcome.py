@@ -142,7 +142,7 @@ class SimResult:
                 "bin_rows": self.bin_rows}
 
 
-def verdict(figures, slack, tension_limit=np.inf):
+def verdict(figures, slack, tension_limit: float = np.inf) -> tuple:
     """(ok, message) of one case from its :class:`~planner.simulate.simrecord.Figures`
     and slack events; a peak tension above the robot's limit is reported in
     the message (it does not change ``ok``)."""

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -38,6 +38,9 @@ from ..plots.common import finish, new_figure
 from ..simulate import Case, simulate_cases
 from .rows import RowError
 from ..robot.uncertainty import Uncertainty
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Runs simulated together in one task (one vectorised batch).
 BATCH = 8
@@ -49,7 +52,7 @@ def _case(robot, draw: dict) -> Case:
                    mass=draw["mass"], damping=draw.get("damping"))
 
 
-def simulate_draws(robot, rows, draws) -> list:
+def simulate_draws(robot: Robot, rows, draws) -> list:
     """Simulate one batch of draws (a Dask task): per run its ``run``,
     ``slack`` (a cable without tension at some step), ``min_tension`` (N),
     ``max_tracking_error`` (m), ``max_tilt_deg`` and ``note``.
@@ -125,7 +128,7 @@ class Certificate:
         return out
 
 
-def certify(robot, rows, uncertainty: Uncertainty, runs: int, seed: int = 0,
+def certify(robot: Robot, rows: dict, uncertainty: Uncertainty, runs: int, seed: int = 0,
             scheduler: Optional[str] = None, workers: Optional[int] = None,
             progress: bool = False, connect_timeout: Optional[float] = None) -> Certificate:
     """Play CSV columns on ``runs`` elastic simulations with drawn errors, on Dask.
@@ -203,7 +206,7 @@ def _gather(futures, total: int, progress: bool) -> list:
     return samples
 
 
-def plot_certificate(cert: Certificate, path=None, title: Optional[str] = None):
+def plot_certificate(cert: Certificate, path: Optional[str] = None, title: Optional[str] = None):
     """Histograms of the smallest tension, the tracking error
     and the tilt over the runs.
 

@@ -4,9 +4,10 @@ rotation matrices, the Hamilton product, the exponential map, roll, pitch, yaw."
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def quat_to_matrix(q) -> np.ndarray:
+def quat_to_matrix(q: ArrayLike) -> np.ndarray:
     """Rotation matrices of unit quaternions.
 
     Parameters
@@ -35,7 +36,7 @@ def quat_to_matrix(q) -> np.ndarray:
     return out
 
 
-def quat_mul(a, b, out=None):
+def quat_mul(a: np.ndarray, b, out=None):
     """Hamilton product a (x) b of (..., 4) quaternions."""
     aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
@@ -61,7 +62,7 @@ def quat_exp(phi):
     return out
 
 
-def roll_pitch_yaw(q) -> np.ndarray:
+def roll_pitch_yaw(q: ArrayLike) -> np.ndarray:
     """Roll, pitch, yaw (ZYX Euler angles: R = Rz(yaw) Ry(pitch) Rx(roll)), rad.
 
     Parameters

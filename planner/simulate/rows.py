@@ -8,7 +8,7 @@ lag."""
 from __future__ import annotations
 
 import math
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 import numpy as np
 
@@ -19,6 +19,9 @@ from ..errors import InputError
 from ..robot.hardware import PLAYBACKS
 from ..robot.robot import PAIR_NAMES
 from ..robot.winch import cable_rates
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Largest mismatch between a CSV's rho columns and |a*_k - p|, m.
 GEOMETRY_TOL = 1e-6
@@ -68,7 +71,7 @@ class Overview:
       4 / 27 h x the error) by the tolerance.
     """
 
-    def __init__(self, robot, playback: str = "cubic"):
+    def __init__(self, robot: Robot, playback: str = "cubic"):
         self.robot, self.playback, self.rows = robot, playback, 0
         self.first: Optional[dict[str, Any]] = None
         self.t0: Optional[float] = None
@@ -207,7 +210,7 @@ def windows(chunks, size: int, ahead: int = 0):
         yield buf
 
 
-def array_source(rows):
+def array_source(rows: dict) -> Callable:
     """A source of :func:`simulate_stream` for CSV columns in memory.
 
     Parameters
@@ -255,7 +258,7 @@ def csv_source(path, chunk_rows: int = STREAM_CHUNK):
     return chunks
 
 
-def hermite(h, y, dy, n_sub):
+def hermite(h, y, dy, n_sub) -> tuple:
     """Cubic Hermite interpolation of rows (y, dy at t_k = k h) at the
     n_sub equal substeps of every row interval.  Returns values and
     derivatives at t = j h / n_sub, j = 0 .. (N-1) n_sub, shape (M, ...)."""
@@ -274,7 +277,7 @@ def hermite(h, y, dy, n_sub):
     return val, der
 
 
-def linear(h, y, n_sub, after=None):
+def linear(h: float, y: np.ndarray, n_sub: int, after: Optional[np.ndarray] = None) -> tuple:
     """Straight lines between rows (y at t_k = k h), as a drive that
     interpolates the positions linearly plays them (the rows' rates are not
     read): the values at the n_sub equal substeps of every row interval, the

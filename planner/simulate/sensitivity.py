@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import time
 from dataclasses import dataclass
 
@@ -11,6 +13,9 @@ from ..plots.simulation import KIND_TEXT
 from ..robot.robot import PAIR_NAMES
 from .case import Case
 from .stream import simulate_cases
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 
 @dataclass
@@ -55,7 +60,7 @@ class Sensitivity:
         return "\n".join(lines)
 
 
-def tilt_sensitivity(robot, rows, com_offsets=(0.005, 0.01, 0.015, 0.02),
+def tilt_sensitivity(robot: Robot, rows: dict, com_offsets=(0.005, 0.01, 0.015, 0.02),
                      mismatches=(0.001, 0.002, 0.003, 0.004, 0.005), directions=("x", "z"),
                      pair: int = 0, **options) -> Sensitivity:
     """Maximum tilt against a CoM offset and against a length mismatch.

@@ -5,9 +5,10 @@ records it keeps, and :func:`simulate_stream` with its in-memory forms
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..files import schema
 from ..robot.elastic import damping_time, home_command, home_state
@@ -20,6 +21,9 @@ from .model import Model, equilibrium, modes
 from .outcome import SimResult, SlackEvent, verdict
 from .rotation import quat_to_matrix, roll_pitch_yaw
 from .rows import Lag, Overview, array_source, command, stack_columns, windows
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Default tracking tolerance |p_sim - p_plan|, m: 10 mm, the size of the
 #: largest tracking error the paper's prototype showed (12 mm, Sec. 7).
@@ -270,7 +274,7 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
                          tension[n_sub - 1::n_sub], l0[n_sub - 1::n_sub])
 
 
-def resolve_playback(robot, playback=None) -> str:
+def resolve_playback(robot: Robot, playback=None) -> str:
     """``playback``, else the robot's ``winch.playback`` (``cubic`` without
     a winch); ValueError for a name not in :data:`planner.robot.hardware.PLAYBACKS`."""
     if playback is None:
@@ -280,7 +284,7 @@ def resolve_playback(robot, playback=None) -> str:
     return playback
 
 
-def simulate_stream(robot, source, cases: Sequence[Case],
+def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
                     tolerance: float = DEFAULT_TOLERANCE, dt: Optional[float] = None,
                     slack_tension: float = 0.0, window_rows: Optional[int] = None,
                     playback: Optional[str] = None) -> list:
@@ -364,7 +368,8 @@ def _settings(model, rows, h, dt, n_sub, omega_bound, playback, omega_ax, omega_
                  slack_tension=slack_tension) for k in range(model.shape)]
 
 
-def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAULT_TOLERANCE,
+def simulate_cases(robot: Robot, rows: dict, cases: Sequence[Case],
+                   tolerance: float = DEFAULT_TOLERANCE,
                    dt: Optional[float] = None, slack_tension: float = 0.0,
                    window_rows: Optional[int] = None, playback: Optional[str] = None) -> list:
     """Simulate one CSV for several parameter sets at once (vectorised).
@@ -411,10 +416,13 @@ def simulate_cases(robot, rows, cases: Sequence[Case], tolerance: float = DEFAUL
                            window_rows, playback)
 
 
-def simulate(robot, rows, com_offset=None, stiffness=None, length_error=None,
+def simulate(robot: Robot, rows: dict, com_offset: Optional[ArrayLike] = None,
+             stiffness: Optional[ArrayLike] = None, length_error: Optional[ArrayLike] = None,
              damping: Optional[float] = None, lag: Optional[float] = None,
-             tolerance: float = DEFAULT_TOLERANCE, inertia=None, dt: Optional[float] = None,
-             initial_velocity=(0.0, 0.0, 0.0), initial_angular_velocity=(0.0, 0.0, 0.0),
+             tolerance: float = DEFAULT_TOLERANCE, inertia: Optional[ArrayLike] = None,
+             dt: Optional[float] = None,
+             initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
+             initial_angular_velocity: ArrayLike = (0.0, 0.0, 0.0),
              slack_tension: float = 0.0, mass: Optional[float] = None,
              playback: Optional[str] = None) -> SimResult:
     """Play CSV rows on the elastic-cable model of :mod:`planner.simulate`.

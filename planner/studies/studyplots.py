@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 
 import numpy as np
@@ -14,6 +16,9 @@ import numpy as np
 from ..plots.common import PAIR_COLOURS, SEW_COLOUR, SEW_EDGE
 from ..robot.robot import PAIR_NAMES
 from ..robot.workspace import in_reachable_workspace, in_static_workspace
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Colours of the blocking constraints of unreachable points, in turn.
 BLOCK_COLOURS = ("#d55e00", "#cc79a7", "#e69f00", "#56b4e9", "#999999", "#000000")
@@ -27,7 +32,7 @@ def _figure(size):
     return fig
 
 
-def plot_reach(robot, columns: dict, start, fh) -> None:
+def plot_reach(robot: Robot, columns: dict, start: np.ndarray, fh) -> None:
     """Write a PNG of a reach map (:func:`planner.studies.reach.reach_table`).
 
     Reachable points are squares coloured by the swing's duration,

@@ -39,7 +39,7 @@ def refuse_overlaps(names) -> None:
             inner.setdefault(parts[:k], name)
 
 
-def canonical(value):
+def canonical(value) -> tuple:
     """A hashable form of a value in which ``1`` and ``1.0`` are one value
     and ``True`` is not ``1``."""
     if isinstance(value, bool) or value is None or isinstance(value, str):

@@ -10,13 +10,17 @@ minus the arrival tangent (:mod:`planner.motions.path`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, make_interp_spline
 
 from ...feasibility.constraints import limit
 from ...robot.workspace import in_static_workspace
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 
 @dataclass
@@ -47,7 +51,7 @@ class Segment:
     start_turn: bool = False
     end_turn: bool = False
 
-    def derivatives(self, s):
+    def derivatives(self, s: ArrayLike) -> tuple:
         """p(s) and its first three s-derivatives.
 
         Parameters
@@ -68,7 +72,7 @@ class Segment:
         return f"segment {self.index + 1} (waypoints {self.first} -> {self.last})"
 
 
-def build_segments(robot, waypoints, stops) -> list:
+def build_segments(robot: Robot, waypoints: ArrayLike, stops) -> list:
     """Split the waypoints at the stops and fit one quintic spline per segment.
 
     Each spline has p'' = p''' = 0 at both ends, except at the start of a
@@ -128,6 +132,6 @@ def build_segments(robot, waypoints, stops) -> list:
     return segments
 
 
-def point_text(p) -> str:
+def point_text(p: ArrayLike) -> str:
     """A point for a message, e.g. ``"[0.7, 0, -1.2]"`` (4 significant digits)."""
     return "[" + ", ".join(f"{x:.4g}" for x in np.asarray(p, dtype=float)) + "]"

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Optional, cast
+from typing import TYPE_CHECKING, Any, Optional, cast
 
 import numpy as np
 
@@ -19,6 +19,9 @@ from .diagnosis import diagnose, position_violation
 from .geometry import build_segments, point_text
 from .smooth import SmoothRun, jerk_bound_h, runs
 from .timing import time_segment
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 #: Margins tried in turn: tension limits move inwards by backoff * m g / 3 (a
 #: pair's share of the weight), the winch limits shrink by the factor 1 - backoff.
@@ -38,7 +41,7 @@ def _field(spec, name, default=None):
     return getattr(spec, name, default)
 
 
-def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
+def plan_path(robot: Robot, spec, rate: float = 1000.0, progress: bool = False):
     """Plan ``type: path``: the time-optimal timing of a smooth path through
     the waypoints, smoothed to continuous acceleration and verified.
 
@@ -123,7 +126,7 @@ class _Search:
     timing, ``backoff_ok``; the last that had none, ``backoff_bad``), the smoothing
     half-width h, and the last try's trajectory, report and violations."""
 
-    robot: object
+    robot: Robot
     segments: list
     rate: float
     cache: dict = field(default_factory=dict)

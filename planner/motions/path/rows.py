@@ -10,14 +10,18 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...feasibility.constraints import CONSTRAINTS
 from ...robot.kinetostatics import evaluate_rows
 from ...robot.robot import PAIR_NAMES
 from ...robot.winch import motor_scale
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 
 @dataclass
@@ -60,7 +64,7 @@ class Rows:
         return self.A * np.asarray(u)[:, None] + self.B * np.asarray(x)[:, None] + self.C
 
 
-def tension_matrix(robot, p) -> np.ndarray:
+def tension_matrix(robot: Robot, p: ArrayLike) -> np.ndarray:
     """L(p): cable tensions per unit of pdd - g, so tau = L (pdd - g).
 
     Parameters
@@ -81,7 +85,7 @@ def tension_matrix(robot, p) -> np.ndarray:
     return np.stack(cols, axis=2)
 
 
-def tension_sets(robot, p) -> list:
+def tension_sets(robot: Robot, p: ArrayLike) -> list:
     """The tension matrices the timing must keep within the limits:
     [(L (N, 6, 3), bounds tau_min, bounds tau_max)].
 
@@ -108,7 +112,8 @@ def tension_sets(robot, p) -> list:
     return out
 
 
-def path_rows(robot, p, d1, d2, backoff: float = 0.0) -> Rows:
+def path_rows(robot: Robot, p: np.ndarray, d1: np.ndarray, d2: np.ndarray,
+              backoff: float = 0.0) -> Rows:
     """The tension and winch rows along a path, limits tightened by ``backoff``.
 
     Parameters

@@ -5,7 +5,10 @@ turning point back on its waypoint (:mod:`planner.motions.path`)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import PPoly
 from scipy.optimize import brentq
 
@@ -13,6 +16,9 @@ from ...feasibility.constraints import CONSTRAINTS
 from ...feasibility.trajectory import Trajectory
 from ...robot.winch import motor_scale
 from ..transitions import smoothstep7
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 
 class SmoothRun(Trajectory):
@@ -130,7 +136,7 @@ class SmoothRun(Trajectory):
         d = delta[j + 1] - delta[j]
         return (delta[j] + d * s0, d * s1 / width, d * s2 / width ** 2, d * s3 / width ** 3)
 
-    def signed(self, t):
+    def signed(self, t: ArrayLike) -> list:
         """sigma and its first three time derivatives at times t (s, shape (N,))."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         base = self._smoothed(t)
@@ -166,7 +172,7 @@ def runs(segments) -> list:
     return runs
 
 
-def jerk_bound_h(robot, timings, segments) -> float:
+def jerk_bound_h(robot: Robot, timings, segments) -> float:
     """A half-width that keeps the smoothing's jerk within the winch limit.
 
     With the triangle kernel the path jerk is about the jump of s-ddot over

@@ -5,6 +5,8 @@ matplotlib)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import contextlib
 import logging
 import warnings
@@ -14,6 +16,9 @@ import numpy as np
 
 from ...feasibility.trajectory import Trajectory
 from .rows import path_rows
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 #: Grid spacing of TOPP-RA along a segment, m, and the bounds on its points.
 GRID_STEP = 5e-4
@@ -139,7 +144,7 @@ class SegmentTiming:
         return np.diff(self.sd ** 2) / (2 * np.diff(self.grid))
 
 
-def time_segment(robot, segment, backoff: float = 0.0):
+def time_segment(robot: Robot, segment, backoff: float = 0.0) -> tuple:
     """Time one segment from rest (zero path speed) to zero path speed.
 
     Parameters

@@ -12,16 +12,19 @@ from __future__ import annotations
 
 import hashlib
 from collections import OrderedDict
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 #: Programs kept for reuse (the least recently used is dropped first).
 PROGRAM_CACHE = 12
 _PROGRAMS: "OrderedDict" = OrderedDict()
 
 
-def fingerprint(robot) -> str:
+def fingerprint(robot: Robot) -> str:
     """A key of everything about a robot that shapes its programs."""
     h = hashlib.sha1()
     for x in (robot.frame, robot.platform, [robot.mass, robot.gravity], robot.com_offset):

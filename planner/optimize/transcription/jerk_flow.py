@@ -3,12 +3,15 @@ integrator, the node times of a grid, and the trajectory of a solution."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...feasibility.trajectory import Trajectory, times
 
 
-def flow(x, j, tau):
+def flow(x: Any, j: Any, tau: Any) -> tuple:
     """State after a time tau under constant jerk (exact).
 
     Parameters
@@ -27,7 +30,7 @@ def flow(x, j, tau):
             a + j * tau)
 
 
-def node_times(durations, nodes_per_segment: int) -> np.ndarray:
+def node_times(durations: ArrayLike, nodes_per_segment: int) -> np.ndarray:
     """Node times, s, shape (S n + 1,), of segments of the given durations
     (s, shape (S,)) cut into ``nodes_per_segment`` equal intervals each."""
     durations = np.asarray(durations, dtype=float).reshape(-1)
@@ -65,7 +68,7 @@ class JerkTrajectory(Trajectory):
         Interval jerks, m/s^3.
     """
 
-    def __init__(self, times, states, jerks):
+    def __init__(self, times: ArrayLike, states, jerks):
         self.times = np.asarray(times, dtype=float).reshape(-1)
         self.states = np.asarray(states, dtype=float).reshape(-1, 9)
         self.jerks = np.asarray(jerks, dtype=float).reshape(-1, 3)
@@ -94,7 +97,7 @@ class JerkTrajectory(Trajectory):
             p[end], v[end], a[end] = (x[-1] for x in self._pva)
         return p, v, a, j
 
-    def positions(self, t) -> np.ndarray:
+    def positions(self, t: ArrayLike) -> np.ndarray:
         """The positions of :meth:`evaluate` (the same numbers), m, shape
         (N, 3), without the velocities, accelerations and jerks."""
         t = np.clip(times(t), 0.0, self.duration)

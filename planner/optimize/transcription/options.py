@@ -4,10 +4,13 @@ points, back-offs, constraint groups, bounds) and :meth:`transcribe`."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from .program import JerkProgram
 from .rows import GROUPS
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 
 @dataclass(frozen=True)
@@ -68,7 +71,7 @@ class JerkTranscription:
         return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints),
                 tuple(self.fine_groups))
 
-    def transcribe(self, robot, segments: int) -> "JerkProgram":
+    def transcribe(self, robot: Robot, segments: int) -> "JerkProgram":
         """Build the program of ``segments`` segments for ``robot``.
 
         Parameters

@@ -18,6 +18,7 @@ from .warm_start import WarmStart
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
+    from ...robot.robot import Robot
 
 
 class JerkProgram(Solving, WarmStart):
@@ -48,7 +49,7 @@ class JerkProgram(Solving, WarmStart):
         The per-point constraint rows.
     """
 
-    def __init__(self, transcription: JerkTranscription, robot, segments: int):
+    def __init__(self, transcription: JerkTranscription, robot: Robot, segments: int):
         import casadi as ca
         if segments < 1:
             raise ValueError("a program needs at least one segment")
@@ -136,7 +137,7 @@ class JerkProgram(Solving, WarmStart):
                         self._path_block_values(upper, jhi))
         self.set_bounds(self._last_block, lower, upper)
 
-    def retune(self, transcription: JerkTranscription):
+    def retune(self, transcription: JerkTranscription) -> None:
         """Move to the bounds of another transcription of the same structure
         (back-offs, jerk limit, duration bounds); the solver is kept.
 
@@ -183,28 +184,29 @@ class JerkProgram(Solving, WarmStart):
         self._nlp = None                                 # the program changed
         return len(self._g) - 1
 
-    def set_bounds(self, handle: int, lb, ub):
+    def set_bounds(self, handle: int, lb, ub) -> None:
         """New bounds for the constraints added under ``handle`` (returned by
         :meth:`subject_to`); the solver is kept."""
         size = self._lbg[handle].size
         self._lbg[handle] = np.broadcast_to(np.asarray(lb, dtype=float), (size,)).astype(float)
         self._ubg[handle] = np.broadcast_to(np.asarray(ub, dtype=float), (size,)).astype(float)
 
-    def add_variable(self, name: str, size: int = 1, lb=-np.inf, ub=np.inf, init=0.0,
-                     scale=1.0):
+    def add_variable(self, name: str, size: int = 1, lb: float = -np.inf, ub: float = np.inf,
+                     init: float = 0.0,
+                     scale: float = 1.0):
         """Add a planner's decision variable (e.g. a margin, N); returns its MX (size, 1)."""
         var = self._variable(name, (int(size), 1), scale, lb, ub, init)
         self._extras.append(name)
         return var
 
-    def subject_to(self, expr, lb=0.0, ub=0.0, label: str = "constraint") -> int:
+    def subject_to(self, expr, lb: float = 0.0, ub: float = 0.0, label: str = "constraint") -> int:
         """Add lb <= expr <= ub elementwise (e.g. periodicity, a margin).
 
         Returns a handle for :meth:`set_bounds` (new bounds, same solver).
         """
         return self._add_g(expr, lb, ub, ("user", label))
 
-    def minimize(self, expr):
+    def minimize(self, expr) -> None:
         """Set the objective: a scalar MX of X, J, T and the added variables."""
         self._objective = expr
         self._nlp = None                                 # the program changed
@@ -218,7 +220,7 @@ class JerkProgram(Solving, WarmStart):
         rows = {"p": np.arange(0, 3), "v": np.arange(3, 6), "a": np.arange(6, 9)}[which]
         return node * 9 + rows, rows
 
-    def fix(self, node: int, which: str, value):
+    def fix(self, node: int, which: str, value) -> None:
         """Fix p, v or a (``which``) at a node to ``value`` (m, m/s, m/s^2).
 
         Done through the variable bounds, which are inputs of the solver:
@@ -230,7 +232,7 @@ class JerkProgram(Solving, WarmStart):
         self._lbz[0][idx] = z
         self._ubz[0][idx] = z
 
-    def free(self, node: int, which: str):
+    def free(self, node: int, which: str) -> None:
         """Undo :meth:`fix`."""
         idx, _ = self._state_index(node, which)
         self._lbz[0][idx] = -np.inf
@@ -244,7 +246,7 @@ class JerkProgram(Solving, WarmStart):
             out[name] = (lo.reshape(shape, order="F") * scale, hi.reshape(shape, order="F") * scale)
         return out
 
-    def bound_durations(self, lower, upper):
+    def bound_durations(self, lower, upper) -> None:
         """Bounds on the segment durations, s (scalars or shape (S,); equal
         bounds fix them)."""
         self._lbz[2][:] = np.broadcast_to(lower, (self.segments,))

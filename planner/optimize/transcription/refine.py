@@ -39,6 +39,7 @@ from .rows import GROUPS
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
+    from ...robot.robot import Robot
 
 #: The back-off rules of :class:`Refinement`.
 BACKOFF_RULES = ("doubled", "measured")
@@ -80,7 +81,7 @@ class Refinement:
         if self.backoffs not in BACKOFF_RULES:
             raise ValueError(f"unknown back-off rule {self.backoffs!r}; known: {BACKOFF_RULES}")
 
-    def next(self, tr: JerkTranscription, report, robot,
+    def next(self, tr: JerkTranscription, report, robot: Robot,
              raised: Optional[set] = None) -> Optional[JerkTranscription]:
         """The transcription of the next solve, or None when no change can help.
 
@@ -147,7 +148,7 @@ def doubled(tr: JerkTranscription) -> dict:
 MIN_RAISE = 0.25
 
 
-def measured(tr: JerkTranscription, violated, robot, raised: set):
+def measured(tr: JerkTranscription, violated, robot: Robot, raised: set) -> tuple:
     """The ``"measured"`` back-offs of the violated groups of the program:
     (changes, regrid).
 
@@ -190,7 +191,7 @@ POINT_TO_POINT = Refinement(backoffs="measured", missing_alone=False, outside_en
                             max_nodes_per_segment=80, fine_last=True)
 
 
-def solve_refined(solve: Callable, tr: JerkTranscription, robot, refinement: Refinement,
+def solve_refined(solve: Callable, tr: JerkTranscription, robot: Robot, refinement: Refinement,
                   rounds: int, raised: Optional[set] = None):
     """Solve, verify and refine, up to ``rounds`` solves: the last outcome.
 

@@ -4,9 +4,7 @@ rows, their bounds under the back-offs, and their labels (the table of
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-from typing import Any, Optional, cast
+from typing import TYPE_CHECKING, Any, Optional, cast
 
 import numpy as np
 
@@ -16,6 +14,7 @@ from ...robot.winch import motor_scale, symbolic_rates
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
+    from ...robot.robot import Robot
 
 #: The path-constraint groups, in row order (see the module docstring).
 GROUPS = ("tension", "singularity_plane", "cable_length", "constraint_singularity",
@@ -69,7 +68,7 @@ class PathRows:
         and rows of the greatest, held below tau_max).
     """
 
-    def __init__(self, robot, tr: JerkTranscription):
+    def __init__(self, robot: Robot, tr: JerkTranscription):
         import casadi as ca
         self.robot = robot
         unknown = (set(tr.constraints) | set(tr.fine_groups)) - set(GROUPS)
@@ -155,7 +154,7 @@ class PathRows:
                 self.jerk = ca.Function("path_jerk", list(pvaj), [motor / top])
                 self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
 
-    def bounds(self, tr: JerkTranscription):
+    def bounds(self, tr: JerkTranscription) -> tuple:
         """(lower, upper, jerk_lower, jerk_upper) of the rows under the back-offs
         of ``tr``: each row's constraint's bounds
         (:meth:`planner.feasibility.constraints.Constraint.bounds`) in the row's terms

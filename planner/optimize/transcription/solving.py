@@ -7,6 +7,7 @@ import time
 from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import compiled
 from ..stagewise import Stagewise
@@ -198,7 +199,7 @@ class Solving:
             units[offset:offset + size] = rows
         return units
 
-    def describe_row(self, i: int, durations) -> str:
+    def describe_row(self, i: int, durations: ArrayLike) -> str:
         """Which constraint row ``i`` is: its group, where and when."""
         for offset, size, block in self._gblocks:
             if offset <= i < offset + size:

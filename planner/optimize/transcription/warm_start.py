@@ -3,9 +3,10 @@ trajectory, and a solution carried to another grid with its multipliers."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .jerk_flow import node_times
 from .solution import Multipliers, Solution
@@ -13,6 +14,7 @@ from .solution import Multipliers, Solution
 if TYPE_CHECKING:
     from .program import JerkProgram
     from .rows import PathRows
+    from ...feasibility.trajectory import Trajectory
 
 
 class WarmStart:
@@ -31,7 +33,8 @@ class WarmStart:
     _z0: list[np.ndarray]
     _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
 
-    def initial(self, x=None, jerk=None, durations=None, **extras) -> np.ndarray:
+    def initial(self, x: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
+                durations: Optional[ArrayLike] = None, **extras) -> np.ndarray:
         """A scaled initial vector.
 
         Parameters
@@ -54,7 +57,7 @@ class WarmStart:
                        else (np.broadcast_to(value, shape) / scale).ravel("F"))
         return np.concatenate(out)
 
-    def guess_from(self, trajectory, durations, **extras) -> np.ndarray:
+    def guess_from(self, trajectory: Trajectory, durations: ArrayLike, **extras) -> np.ndarray:
         """A scaled initial vector sampled from a trajectory.
 
         Parameters
@@ -72,7 +75,7 @@ class WarmStart:
         jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]
         return self.initial(np.hstack([s.p, s.v, s.a]), jerk, durations, **extras)
 
-    def resample(self, program: "JerkProgram", solution: Solution):
+    def resample(self, program: "JerkProgram", solution: Solution) -> tuple:
         """A solution of ``program`` (the same segments, another grid) as a warm
         start of this program: (scaled z0, :class:`Multipliers` or None).
 
