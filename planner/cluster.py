@@ -59,7 +59,7 @@ import sys
 import tempfile
 import threading
 from contextlib import contextmanager
-from typing import Optional
+from typing import Any, Iterator, Optional
 
 from .errors import InputError
 
@@ -90,7 +90,7 @@ _MAX_REASON = 160
 
 @contextmanager
 def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None,
-                connect_timeout: Optional[float] = None):
+                connect_timeout: Optional[float] = None) -> Iterator[Any]:
     """A :class:`dask.distributed.Client` for the duration of a ``with`` block.
 
     Parameters
@@ -130,7 +130,7 @@ def dask_client(scheduler: Optional[str] = None, workers: Optional[int] = None,
             session.close(CLOSE_TIMEOUT)
 
 
-def dask_setup(worker) -> None:
+def dask_setup(worker: Any) -> None:
     """Dask's preload hook, run in each worker of a local cluster as it starts.
 
     The worker ignores SIGINT.  A Ctrl-C goes to the whole process group;

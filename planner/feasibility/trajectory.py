@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, Iterable, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 from ..errors import InputError, real_array, real_number
 from ..files import bounds
 from ..files.csvread import read_columns
+import os
 
 
 def sample_rate(rate: float) -> float:
@@ -207,7 +208,7 @@ class Piecewise(Trajectory):
         When two pieces do not join with continuous p, v and a.
     """
 
-    def __init__(self, pieces, tol: float = 1e-7):
+    def __init__(self, pieces: Iterable[Trajectory], tol: float = 1e-7):
         self.pieces = list(pieces)
         if not self.pieces:
             raise ValueError("Piecewise needs at least one piece")
@@ -357,7 +358,7 @@ class Sampled(Trajectory):
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
 
 
-def read_trajectory(csv_path) -> Sampled:
+def read_trajectory(csv_path: str | os.PathLike) -> Sampled:
     """The motion of a controller CSV (:func:`planner.export_csv`'s
     format, or any CSV with the columns :data:`TRAJECTORY_COLUMNS`).
 

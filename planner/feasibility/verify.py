@@ -284,7 +284,7 @@ class VerifyStream:
         self.parts: list[dict] = []
 
     def add(self, t: np.ndarray, p: ArrayLike, pdd: ArrayLike, v: Optional[ArrayLike] = None,
-            jerk: Optional[ArrayLike] = None, keep=slice(None)) -> None:
+            jerk: Optional[ArrayLike] = None, keep: slice = slice(None)) -> None:
         """Check the samples ``keep`` of a piece, the next after those added.
 
         Parameters

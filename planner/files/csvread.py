@@ -24,11 +24,13 @@ from __future__ import annotations
 import re
 import warnings
 from pathlib import Path
+from typing import Iterable, Sequence
 
 import numpy as np
 
 from ..errors import describe_char
 from .userfile import MAX_LINE_BYTES, line_too_long, open_regular, read_line, shown
+import os
 
 #: Rows read and parsed at a time.
 READ_CHUNK = 65536
@@ -236,7 +238,8 @@ def _check_values(path, names, data, lines, grid) -> None:
                          f"{float(data[r, c])!r}")
 
 
-def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
+def iter_csv(path: str | os.PathLike, required: Sequence[str] = ("t",),
+             chunk_rows: int = READ_CHUNK):
     """Read a CSV with a header row in chunks, checking it as it goes.
 
     Parameters
@@ -288,7 +291,7 @@ def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
         raise ValueError(f"{path}: no data rows after the header")
 
 
-def windows(chunks, overlap: int):
+def windows(chunks: Iterable[tuple[np.ndarray, np.ndarray]], overlap: int):
     """Chunks of rows with up to ``overlap`` rows of each neighbour around them.
 
     Parameters
@@ -322,7 +325,7 @@ def windows(chunks, overlap: int):
         yield buf, buf_lines, slice(start, len(buf)), True
 
 
-def read_columns(path, required=("t",)) -> dict:
+def read_columns(path: str | os.PathLike, required: Sequence[str] = ("t",)) -> dict:
     """Every column of a CSV, whole (see :func:`iter_csv`).
 
     Returns

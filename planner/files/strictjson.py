@@ -11,11 +11,12 @@ CSV's sidecar (:func:`json_safe`).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 
-def strict(obj, path: str = "", bad: list | None = None) -> tuple:
+def strict(obj: object, path: str = "", bad: list | None = None) -> tuple:
     """``obj`` as plain data for strict JSON, and the dotted paths of the
     non-finite floats it held (now None): ``(data, paths)``.
 
@@ -43,6 +44,6 @@ def strict(obj, path: str = "", bad: list | None = None) -> tuple:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
-def json_safe(obj):
+def json_safe(obj: object) -> Any:
     """:func:`strict`'s data alone: non-finite floats become None."""
     return strict(obj)[0]

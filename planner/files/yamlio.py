@@ -23,11 +23,13 @@ from __future__ import annotations
 import errno
 import re
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import yaml
 
 from ..errors import InputError, describe_char, is_unprintable
 from .userfile import read_bounded
+import os
 
 #: Largest problem file read, bytes (a problem file has a few kB).
 MAX_FILE_BYTES = 1 << 20
@@ -125,7 +127,7 @@ class YamlDocument:
     data: object
     lines: dict = field(default_factory=dict)
 
-    def line_of(self, key) -> int | None:
+    def line_of(self, key: Sequence) -> int | None:
         """Line of ``key``, or of its deepest ancestor that has one."""
         key = tuple(key)
         while key:
@@ -291,7 +293,7 @@ def parse_yaml(text: str, path: str = "<string>") -> YamlDocument:
     return _parse(text, path)
 
 
-def read_file(path) -> bytes:
+def read_file(path: str | os.PathLike) -> bytes:
     """The bytes of a file; an unreadable one, one that is not a regular
     file (a FIFO, a device: :func:`planner.files.userfile.open_regular`), or one
     larger than :data:`MAX_FILE_BYTES` is an :class:`InputError` naming it."""
@@ -320,7 +322,7 @@ def decode(raw: bytes, name: str) -> str:
                          "text; save the file as UTF-8", file=name, line=line) from None
 
 
-def load_yaml(path) -> YamlDocument:
+def load_yaml(path: str | os.PathLike) -> YamlDocument:
     """Read and parse a YAML file.
 
     Raises

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -75,7 +75,7 @@ class Quintic(Trajectory):
         T, s.
     """
 
-    def __init__(self, p0, p1, a0, a1, duration: float):
+    def __init__(self, p0: ArrayLike, p1: ArrayLike, a0: ArrayLike, a1: ArrayLike, duration: float):
         self.p0, self.p1 = (np.asarray(x, dtype=float).reshape(3) for x in (p0, p1))
         self.a0, self.a1 = (np.asarray(x, dtype=float).reshape(3) for x in (a0, a1))
         T = float(duration)
@@ -308,7 +308,7 @@ def polynomial_point_to_point(robot: Robot, points: ArrayLike, rate: float = 100
     return _finish(robot, legs, durations, pts, acc, rate, t0, report)
 
 
-def backswing_point(start, target, amount: float) -> np.ndarray:
+def backswing_point(start: ArrayLike, target: ArrayLike, amount: float) -> np.ndarray:
     """A via point ``amount`` times the horizontal distance start -> target on
     the far side of ``start``, at the start's height; m, shape (3,)."""
     start, target = np.asarray(start, float), np.asarray(target, float)
@@ -319,8 +319,9 @@ def backswing_point(start, target, amount: float) -> np.ndarray:
 
 def baseline_with_backswing(robot: Robot, start: np.ndarray, targets: np.ndarray,
                             end: Optional[np.ndarray] = None, rate: float = 1000.0,
-                            amounts=(0.0, 0.35, 0.5), target_shifts=(-0.6, -0.3, 0.0),
-                            via_shifts=(-0.6, -0.3), **search) -> BaselineResult:
+                            amounts: Sequence[float] = (0.0, 0.35, 0.5),
+                            target_shifts: Sequence[float] = (-0.6, -0.3, 0.0),
+                            via_shifts: Sequence[float] = (-0.6, -0.3), **search) -> BaselineResult:
     """The baseline of a point-to-point problem, with back-swings where needed.
 
     Each leg to the next target is tried directly, then through one

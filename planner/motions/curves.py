@@ -7,18 +7,19 @@ be feasible, nor smooth.
 """
 
 from __future__ import annotations
+from typing import Callable, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 
-def ellipse(center, u, v: ArrayLike):
+def ellipse(center: ArrayLike, u: ArrayLike, v: ArrayLike) -> Callable:
     """p = c + u cos(phi) + v sin(phi)."""
     c, u, v = (np.asarray(x, dtype=float) for x in (center, u, v))
     return lambda phi: c + np.outer(np.cos(phi), u) + np.outer(np.sin(phi), v)
 
 
-def figure_eight(center, u, v: ArrayLike):
+def figure_eight(center: ArrayLike, u: ArrayLike, v: ArrayLike) -> Callable:
     """Lemniscate of Gerono: p = c + u sin(phi) + v sin(phi) cos(phi).
 
     ``u`` spans the two lobes (half-width), ``v`` their height (twice the
@@ -28,7 +29,8 @@ def figure_eight(center, u, v: ArrayLike):
     return lambda phi: c + np.outer(np.sin(phi), u) + np.outer(np.sin(phi) * np.cos(phi), v)
 
 
-def rounded_square(center, u, v: ArrayLike, exponent: float = 4.0):
+def rounded_square(center: ArrayLike, u: ArrayLike, v: ArrayLike,
+                   exponent: float = 4.0) -> Callable:
     """A superellipse |x|^n + |y|^n = 1 in the frame (u, v): a square with
     rounded corners for n = 4 (a circle for n = 2)."""
     c, u, v = (np.asarray(x, dtype=float) for x in (center, u, v))
@@ -42,7 +44,7 @@ def rounded_square(center, u, v: ArrayLike, exponent: float = 4.0):
     return curve
 
 
-def through_points(points: ArrayLike, phases=None):
+def through_points(points: ArrayLike, phases: Optional[ArrayLike] = None) -> Callable:
     """A closed C2 curve through ``points`` (K, 3) at ``phases`` (fractions of
     the period in [0, 1), increasing; default evenly spaced): the periodic
     cubic spline, coordinate by coordinate."""

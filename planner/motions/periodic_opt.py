@@ -145,9 +145,10 @@ def _binding(report, robot) -> list:
             if near[name] is not None and c.margin < near[name]]
 
 
-def optimise_periodic(robot: Robot, reference: Callable, period, nodes: int = 100,
+def optimise_periodic(robot: Robot, reference: Callable, period: float | tuple[float, float],
+                      nodes: int = 100,
                       rate: float = 1000.0,
-                      transcription=None) -> PeriodicSolution:
+                      transcription: Optional[JerkTranscription] = None) -> PeriodicSolution:
     """The feasible periodic C2 trajectory closest to a reference curve.
 
     Parameters
@@ -175,7 +176,7 @@ def optimise_periodic(robot: Robot, reference: Callable, period, nodes: int = 10
     if np.isscalar(period):
         lo = hi = float(cast(float, period))    # np.isscalar narrows to numpy's scalar union
     else:
-        lo, hi = map(float, period)
+        lo, hi = map(float, cast("tuple[float, float]", period))
     t_guess = 0.5 * (lo + hi)
     tr = transcription or JerkTranscription(nodes_per_segment=nodes, constraints=BASE_GROUPS)
     guess = FourierOrbit(reference, t_guess)
@@ -238,9 +239,11 @@ class Window(Trajectory):
         return s.p, s.v, s.a, s.j
 
 
-def optimise_transition(robot: Robot, guess: Trajectory, rest: ArrayLike, state, to_orbit: bool,
+def optimise_transition(robot: Robot, guess: Trajectory, rest: ArrayLike, state: tuple,
+                        to_orbit: bool,
                         nodes: int,
-                        rate: float = 1000.0, transcription=None) -> Optional[Trajectory]:
+                        rate: float = 1000.0,
+                        transcription: Optional[JerkTranscription] = None) -> Optional[Trajectory]:
     """A C2 move between rest at ``rest`` and an orbit state, optimised.
 
     The move lasts as long as the guess and stays as close to it as the

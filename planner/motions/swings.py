@@ -48,7 +48,7 @@ class SwingGuess(Trajectory):
                 amp * w ** 3 * sin)
 
 
-def half_swing_time(robot: Robot, p0, p1) -> float:
+def half_swing_time(robot: Robot, p0: ArrayLike, p1: ArrayLike) -> float:
     """Half a period pi / omega of the linear pendulum hinged on Pi above the
     midpoint of p0 and p1 (omega^2 = g / depth), s."""
     mid = 0.5 * (np.asarray(p0, float) + np.asarray(p1, float))

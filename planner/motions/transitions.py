@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from ..robot.robot import Robot
 
 
-def smoothstep7(x) -> tuple:
+def smoothstep7(x: ArrayLike) -> tuple:
     """The C3 smoothstep 35x^4 - 84x^5 + 70x^6 - 20x^7 and its first three
     derivatives, for x in [0, 1]; each shape of x."""
     x = np.clip(x, 0.0, 1.0)
@@ -66,7 +66,7 @@ class Swing(Trajectory):
     #: lambda is C3 and the orbit smooth: the jerk is continuous, the snap bounded.
     jerk_continuous = True
 
-    def __init__(self, orbit, center, period: float, cycles: int, up_cycles: int,
+    def __init__(self, orbit, center: ArrayLike, period: float, cycles: int, up_cycles: int,
                  down_cycles: int):
         self.orbit, self.center, self.period = orbit, np.asarray(center, dtype=float), float(period)
         self.t_up = up_cycles * self.period
@@ -131,7 +131,8 @@ class RuckigMove(Trajectory):
         synchronised, so the path is the straight segment.
     """
 
-    def __init__(self, start, end, max_velocity: float, max_acceleration: float,
+    def __init__(self, start: ArrayLike, end: ArrayLike, max_velocity: float,
+                 max_acceleration: float,
                  max_jerk: float):
         from ruckig import InputParameter, Result, Ruckig, Synchronization
         from ruckig import Trajectory as RTrajectory
@@ -170,7 +171,7 @@ class RuckigMove(Trajectory):
         return p, v, a, j
 
 
-def verified_rest_move(robot: Robot, start, end, rate: float) -> tuple:
+def verified_rest_move(robot: Robot, start: ArrayLike, end: ArrayLike, rate: float) -> tuple:
     """A Ruckig rest-to-rest move that the verifier passes, or (None, report).
 
     Starts from gentle Cartesian limits (0.5 m/s, g/4, 2.5 g/s per axis) and

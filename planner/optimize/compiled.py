@@ -44,7 +44,7 @@ import stat
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 #: An environment variable: ``0`` never compiles.
 SWITCH = "PLANNER_COMPILE"
@@ -75,7 +75,7 @@ _failed: Optional[str] = None
 
 
 @contextlib.contextmanager
-def compiling():
+def compiling() -> Iterator[None]:
     """Within this block, programs solved often compile their derivatives
     (:data:`COMPILE_AFTER`); blocks may nest and overlap across threads."""
     global _depth

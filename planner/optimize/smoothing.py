@@ -138,7 +138,7 @@ class StopCorrection:
     at both ends.
     """
 
-    def __init__(self, times: ArrayLike, values, slopes, duration: float):
+    def __init__(self, times: ArrayLike, values: ArrayLike, slopes: ArrayLike, duration: float):
         self.times = np.asarray(times, dtype=float).reshape(-1)
         self.values, self.slopes = (np.asarray(x, dtype=float).reshape(-1, 3)
                                     for x in (values, slopes))

@@ -30,6 +30,7 @@ multipliers:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -48,7 +49,7 @@ class Stage:
         Constraint row of each output of each stage.
     """
 
-    function: object
+    function: Any                           # a casadi.Function
     inputs: np.ndarray
     rows: np.ndarray
 
@@ -78,7 +79,7 @@ class Stagewise:
         Whether the derivatives were compiled.
     """
 
-    def __init__(self, z, stages, compiled: bool = False):
+    def __init__(self, z: Any, stages: list[Stage], compiled: bool = False):
         import casadi as ca
         self.z, self.stages = z, list(stages)
         n = z.shape[0]
@@ -131,14 +132,14 @@ class Stagewise:
         self._hess = [done[n] for n in names[count:]]
         return True
 
-    def jacobian(self):
+    def jacobian(self) -> Any:
         """d values / dz, MX of shape (m_c, n) with :attr:`jacobian_sparsity`."""
         import casadi as ca
         vals = [ca.vec(fj.map(s.inputs.shape[1])(inputs))
                 for s, fj, inputs in zip(self.stages, self._jac, self._inputs)]
         return ca.MX(self.jacobian_sparsity, ca.mtimes(self._jac_scatter, ca.vertcat(*vals)))
 
-    def hessian(self, weights):
+    def hessian(self, weights: Any) -> Any:
         """Upper triangle of sum_i w_i nabla^2 values_i, MX (n, n).
 
         Parameters
@@ -154,7 +155,7 @@ class Stagewise:
             vals.append(ca.vec(fh.map(s.inputs.shape[1])(inputs, stage)))
         return ca.MX(self.hessian_sparsity, ca.mtimes(self._hess_scatter, ca.vertcat(*vals)))
 
-    def nlp(self, f, g, placeholders: list) -> tuple:
+    def nlp(self, f: Any, g: Any, placeholders: list) -> tuple:
         """The program min f s.t. bounds on (stage rows, g), with exact derivatives.
 
         Parameters

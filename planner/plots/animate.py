@@ -28,7 +28,7 @@ import struct
 import tempfile
 import uuid
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -43,6 +43,7 @@ from ..problem.problem import load_problem
 if TYPE_CHECKING:
     from ..problem.problem import Problem
     from ..robot.robot import Robot
+    from matplotlib.figure import Figure
 
 #: Most frames of one animation (80 s of motion at 25 frames per second in
 #: real time; a longer motion needs ``speed`` > 1 or fewer ``fps``).
@@ -114,7 +115,7 @@ def frame_rows(t: ArrayLike, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np
 
 
 def animation(robot: Robot, rows: dict, fps: float = DEFAULT_FPS, speed: float = 1.0,
-              dpi: float = 80):
+              dpi: float = 80) -> Movie:
     """The animation of a CSV's motion.
 
     Over the static scene of :func:`planner.plots.draw_scene` and the path
@@ -220,7 +221,7 @@ class Movie:
     fps : float
     """
 
-    def __init__(self, figure, draw, frames: int, fps: float):
+    def __init__(self, figure: Figure, draw: Callable, frames: int, fps: float):
         self.figure, self.draw, self.frames, self.fps = figure, draw, frames, fps
 
     def funcanimation(self):
@@ -239,7 +240,7 @@ class Movie:
     def _repr_html_(self) -> str:
         return self.to_jshtml()
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike):
         """:func:`save` of this movie."""
         return save(self, path)
 
@@ -265,7 +266,7 @@ def _scene(robot, p, dpi, note):
     return picture, to_pixels
 
 
-def save(movie, path):
+def save(movie: Movie, path: str | os.PathLike) -> Path:
     """Write a :class:`Movie` to ``path``, as its suffix says
     (:data:`FORMATS`): ``.gif``, ``.mp4`` (ffmpeg) or ``.html`` (a page
     with the frames embedded and a player).  Each frame is drawn once and
@@ -433,7 +434,7 @@ def _write_mp4(movie, path: Path) -> None:
             GUARD.dirs.remove(folder)
 
 
-def check_format(path) -> None:
+def check_format(path: str | os.PathLike) -> None:
     """InputError unless :func:`save` can write ``path`` here: a suffix of
     :data:`FORMATS`, and for ``.mp4`` the ``ffmpeg`` program installed."""
     from matplotlib.animation import writers
@@ -446,9 +447,10 @@ def check_format(path) -> None:
                          "installed: write a .gif or .html instead", str(path))
 
 
-def animate_csv(problem: str | os.PathLike | Problem | Robot, csv, path: Optional[str] = None,
+def animate_csv(problem: str | os.PathLike | Problem | Robot, csv: str | os.PathLike,
+                path: Optional[str] = None,
                 fps: float = DEFAULT_FPS,
-                speed: float = 1.0):
+                speed: float = 1.0) -> Movie | Path:
     """Animate a CSV on a problem's robot (:func:`animation`), and write it
     (:func:`save`) when ``path`` is given.
 

@@ -4,10 +4,16 @@ and the direct labels at the right of a panel (:func:`direct_labels`)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, IO, Optional, Union, cast
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 
 #: Colours of the three pairs 12, 34, 56 (colour-blind safe).
 PAIR_COLOURS = ("#d55e00", "#009e73", "#0072b2")
@@ -17,7 +23,14 @@ PI_COLOUR = "#9467bd"
 PATH_COLOUR = "#e377c2"
 
 
-def new_figure(size: tuple[float, float], dpi: float = 110):
+#: Where a plot function writes its figure (:func:`finish`): a file name or
+#: a binary file object.
+PlotPath = Union[str, "os.PathLike[str]", IO[bytes]]
+#: What a plot function returns (:func:`finish`): the figure, the file
+#: written, or the file object given.
+PlotOutput = Union["Figure", Path, IO[bytes]]
+
+def new_figure(size: tuple[float, float], dpi: float = 110) -> Figure:
     """A matplotlib Figure on its own Agg canvas: never registered with
     pyplot, so a script's pyplot state and backend are left alone; a
     notebook shows it when it is the value of a cell.
@@ -37,7 +50,7 @@ def new_figure(size: tuple[float, float], dpi: float = 110):
     return fig
 
 
-def finish(fig, path: Optional[str] = None):
+def finish(fig: Figure, path: Optional[PlotPath] = None) -> PlotOutput:
     """What every plot function of the package returns.
 
     Parameters
@@ -59,14 +72,14 @@ def finish(fig, path: Optional[str] = None):
         return fig
     if hasattr(path, "write"):
         fig.savefig(path, format="png")
-        return path
+        return cast(IO[bytes], path)            # a binary file object
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
     return out
 
 
-def spread(y, gap, lo, hi):
+def spread(y: ArrayLike, gap: float, lo: float, hi: float) -> np.ndarray:
     """Positions near ``y`` (any order) at least ``gap`` apart inside [lo, hi]."""
     y = np.asarray(y, dtype=float)
     order = np.argsort(y)
@@ -82,7 +95,7 @@ def spread(y, gap, lo, hi):
     return out
 
 
-def direct_labels(ax, items, fontsize: float = 8.5, x: float = 1.012) -> None:
+def direct_labels(ax: Axes, items: list, fontsize: float = 8.5, x: float = 1.012) -> None:
     """Labels in the right margin of ``ax``, one per curve, next to its last
     value and pushed apart so they never overlap, each with a thin leader
     (:func:`plot_plan`'s, and the tension panel of

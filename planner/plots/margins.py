@@ -15,6 +15,7 @@ from ..feasibility.verify import margins
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
+    from ..feasibility.trajectory import Samples
 
 #: Most points drawn per curve of :func:`plot_plan`; longer series are
 #: reduced per bin of consecutive samples (minimum and maximum for the
@@ -63,7 +64,7 @@ def bin_size(n: int, points: int) -> int:
     return max(1, -(-n // max(1, int(points))))
 
 
-def bin_argmin(y, size: int) -> np.ndarray:
+def bin_argmin(y: np.ndarray, size: int) -> np.ndarray:
     """Index of the smallest entry of each bin of ``size`` consecutive
     entries of ``y`` (N,); NaN counts as -inf."""
     y = np.where(np.isnan(y), -np.inf, y)
@@ -74,7 +75,7 @@ def bin_argmin(y, size: int) -> np.ndarray:
     return np.arange(nb) * size + np.argmin(padded, axis=1)
 
 
-def envelope(y, size: int) -> np.ndarray:
+def envelope(y: np.ndarray, size: int) -> np.ndarray:
     """Indices that keep each bin's smallest and largest entry, in order."""
     if size <= 1:
         return np.arange(len(y))
@@ -94,7 +95,7 @@ def _margin_scales(robot) -> dict:
     return {c.name: c.plot_scale(robot) for c in CATALOGUE if c.limit(robot) is not None}
 
 
-def samples_arrays(samples) -> tuple:
+def samples_arrays(samples: Samples) -> tuple:
     """t (N,), p, v, a (N, 3) and j (N, 3) or None of ``samples``, as float arrays."""
     t = np.asarray(samples.t, dtype=float).reshape(-1)
     p = np.asarray(samples.p, dtype=float).reshape(-1, 3)
@@ -105,7 +106,7 @@ def samples_arrays(samples) -> tuple:
     return t, p, v, a, j
 
 
-def plan_margins(robot: Robot, samples, points: int = PLAN_POINTS) -> dict:
+def plan_margins(robot: Robot, samples: Samples, points: int = PLAN_POINTS) -> dict:
     """The normalised margin curves that :func:`plot_plan` draws.
 
     For every constraint of :func:`planner.feasibility.verify.margins` (with velocity

@@ -16,6 +16,8 @@ from .scene import (draw_frame_points, draw_plane_pi, draw_prism, draw_triangle_
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
+    from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
 
 #: Most points of the 3D path drawn (every change in or out of the SEW kept).
 PATH_POINTS = 4000
@@ -31,7 +33,8 @@ def _points_offset(direction, size):
     return (float(size * direction[0] / norm), float(size * direction[1] / norm))
 
 
-def draw_path(ax, p: np.ndarray, outside, zorder, dims: int = 3) -> None:
+def draw_path(ax: Axes | Axes3D, p: np.ndarray, outside: np.ndarray, zorder: float,
+              dims: int = 3) -> None:
     """The path of P: dark where P is inside the SEW, red and thicker where
     it is outside (on a 3D axes, or its x, y on a 2D one with ``dims=2``).
     Long paths are thinned to :data:`PATH_POINTS`, keeping every switch in
@@ -56,7 +59,7 @@ def draw_path(ax, p: np.ndarray, outside, zorder, dims: int = 3) -> None:
     ax.plot(*outer.T, color=OUTSIDE_COLOUR, linewidth=2.6, zorder=zorder + 1)
 
 
-def draw_path_view(ax, robot: Robot, p: np.ndarray, outside) -> None:
+def draw_path_view(ax: Axes3D, robot: Robot, p: np.ndarray, outside: np.ndarray) -> None:
     """The 3D view of the plan figure: plane Pi, the prism, the path's
     shadow, the frame points, the path (red outside the static workspace),
     start and end, and the caption of the path's colours."""
@@ -117,7 +120,7 @@ def _mark_ends(ax, p, extent):
                 va="bottom", zorder=11)
 
 
-def draw_top_view(top, robot: Robot, p: np.ndarray, outside) -> None:
+def draw_top_view(top: Axes, robot: Robot, p: np.ndarray, outside: np.ndarray) -> None:
     """Top view of the path over the static workspace, zoomed on the path
     and the A*: the filled triangle (special layout) or the section of the
     SEW at the path's mean height inside the dotted triangle (general)."""
@@ -141,13 +144,14 @@ def draw_top_view(top, robot: Robot, p: np.ndarray, outside) -> None:
         draw_triangle_top(top, robot, outline=True)
         caption = f"top view: static workspace at z = {z_cut:.2f} m"
     draw_path(top, p, outside, zorder=8, dims=2)
-    top.scatter(*p[0, :2], s=60, color="#2ca02c", edgecolor="black", zorder=10)
-    top.scatter(*p[-1, :2], s=60, marker="s", color="white", edgecolor="black", zorder=10)
-    top.scatter(*astar[:, :2].T, color="black", s=35, marker="^", zorder=9)
+    top.scatter(p[0, 0], p[0, 1], s=60, color="#2ca02c", edgecolor="black", zorder=10)
+    top.scatter(p[-1, 0], p[-1, 1], s=60, marker="s", color="white", edgecolor="black",
+                zorder=10)
+    top.scatter(astar[:, 0], astar[:, 1], color="black", s=35, marker="^", zorder=9)
     c = astar.mean(axis=0)
     for k, name in enumerate(PAIR_NAMES):
         dx, dy = _points_offset((astar[k] - c)[:2], 7)
-        top.annotate(f"A*{name}", astar[k, :2], xytext=(dx, dy), textcoords="offset points",
+        top.annotate(f"A*{name}", tuple(astar[k, :2]), xytext=(dx, dy), textcoords="offset points",
                      fontsize=8, weight="bold", zorder=11,
                      ha="left" if dx > 3 else "right" if dx < -3 else "center",
                      va="bottom" if dy > 3 else "top" if dy < -3 else "center")

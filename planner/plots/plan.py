@@ -22,6 +22,9 @@ from .pathview import (INSIDE_COLOUR, OUTSIDE_COLOUR, PATH_POINTS, draw_path,  #
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
+    from .common import PlotOutput
+    from .common import PlotPath
+    from ..feasibility.trajectory import Samples
 
 VIOLATION_COLOUR = "#d62728"
 #: One colour per constraint of :mod:`planner.feasibility.verify` in the margin panel.
@@ -86,7 +89,8 @@ def _violation_runs(curves, duration):
     return [(a - width / 2, b + width / 2) for a, b in runs]
 
 
-def plot_plan(robot: Robot, samples, path: Optional[str] = None, title: Optional[str] = None):
+def plot_plan(robot: Robot, samples: Samples, path: Optional[PlotPath] = None,
+              title: Optional[str] = None) -> PlotOutput:
     """A planned motion: path, tensions, winches, margins.
 
     One figure meant to be read without a legend, every curve labelled at

@@ -4,7 +4,7 @@ the A*, labelled so that no two labels overlap (:func:`draw_scene`)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -14,9 +14,12 @@ from .common import PAIR_COLOURS, PI_COLOUR, SEW_COLOUR, SEW_EDGE
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
+    from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
 
 
-def frame_3d(ax, lo, hi, zoom, elev, azim) -> None:
+def frame_3d(ax: Axes3D, lo: np.ndarray, hi: np.ndarray, zoom: float, elev: float,
+             azim: float) -> None:
     """Limits, true aspect ratio, axis labels and view of a 3D axes; lo, hi (3,) m."""
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
@@ -44,7 +47,8 @@ def _label_offsets(robot):
     return off * max(robot.scale, np.ptp(robot.frame[:, :2], axis=0).max() / 2)
 
 
-def draw_prism(ax, robot: Robot, bottom, outline: bool = False, zorder=None) -> None:
+def draw_prism(ax: Axes3D, robot: Robot, bottom: float, outline: bool = False,
+               zorder: Optional[float] = None) -> None:
     """The prism under triangle A*_12 A*_34 A*_56 down to z = ``bottom``.
 
     Filled translucent green (the SEW of a special layout), or with
@@ -70,7 +74,7 @@ def draw_prism(ax, robot: Robot, bottom, outline: bool = False, zorder=None) -> 
                 linewidth=1.3, **z)
 
 
-def draw_triangle_top(top, robot: Robot, outline: bool = False) -> None:
+def draw_triangle_top(top: Axes, robot: Robot, outline: bool = False) -> None:
     """Triangle A*_12 A*_34 A*_56 on a top view: filled (special SEW) or dotted."""
     from matplotlib.patches import Polygon
     if outline:
@@ -81,7 +85,8 @@ def draw_triangle_top(top, robot: Robot, outline: bool = False) -> None:
                               alpha=0.45, edgecolor=SEW_EDGE, zorder=3))
 
 
-def draw_plane_pi(ax, robot: Robot, span, zorder=None) -> np.ndarray:
+def draw_plane_pi(ax: Axes3D, robot: Robot, span: float,
+                  zorder: Optional[float] = None) -> np.ndarray:
     """Plane Pi as a translucent square of half-side ``span`` (m) about the A*
     centroid, and the triangle A*_12 A*_34 A*_56 on it.
 
@@ -106,7 +111,8 @@ def draw_plane_pi(ax, robot: Robot, span, zorder=None) -> np.ndarray:
     return square
 
 
-def draw_frame_points(ax, robot: Robot, top=None, zorder: int = 4) -> tuple:
+def draw_frame_points(ax: Axes3D, robot: Robot, top: Optional[Axes] = None,
+                      zorder: int = 4) -> tuple:
     """Frame exit points a_i (squares, one colour per parallelogram, the two
     of a pair joined) and the A* (black triangles) on a 3D axes and
     optionally on a top view.
@@ -121,7 +127,8 @@ def draw_frame_points(ax, robot: Robot, top=None, zorder: int = 4) -> tuple:
     labels = []
     c = astar.mean(axis=0)
     offs = _label_offsets(robot)
-    views = ((ax, 3),) if top is None else ((ax, 3), (top, 2))
+    # 3-D and 2-D axes alike (their plot and scatter take the same keywords)
+    views: tuple[tuple[Any, int], ...] = ((ax, 3),) if top is None else ((ax, 3), (top, 2))
     for k, name in enumerate(PAIR_NAMES):
         i, j = 2 * k, 2 * k + 1
         col = PAIR_COLOURS[k]
@@ -139,7 +146,7 @@ def draw_frame_points(ax, robot: Robot, top=None, zorder: int = 4) -> tuple:
                     for p, d, text, col in labels]
 
 
-def place_labels(ax, labels: list, fontsize: int = 10, radius: float = 10.0) -> None:
+def place_labels(ax: Axes, labels: list, fontsize: int = 10, radius: float = 10.0) -> None:
     """Label points of a 2D or 3D axes so that no two labels (nor a label
     and another labelled point, nor a text already on the axes) overlap on
     the picture.  Call once the limits and the view are final.
@@ -159,7 +166,7 @@ def place_labels(ax, labels: list, fontsize: int = 10, radius: float = 10.0) -> 
     if not labels:
         return
     fig = ax.figure
-    renderer = fig.canvas.get_renderer()
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]  # the Agg canvas of new_figure
     pts = np.array([lab[0] for lab in labels], dtype=float)
     dirs = np.array([lab[1] for lab in labels], dtype=float)
     dirs /= np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-12)
@@ -235,7 +242,7 @@ def _overlap(a, b) -> float:
     return float(dx * dy) if dx > 0 and dy > 0 else 0.0
 
 
-def draw_scene(ax, robot: Robot, points: ArrayLike) -> float:
+def draw_scene(ax: Axes3D, robot: Robot, points: ArrayLike) -> float:
     """The static scene of a 3D view of the robot around a set of positions:
     plane Pi, the static workspace (the prism under the A*, dotted for a
     general layout, where it only bounds the static workspace), the frame

@@ -6,12 +6,16 @@ and import nothing of the simulation."""
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
 from ..robot.robot import PAIR_NAMES
 from .common import direct_labels, finish, new_figure
+
+if TYPE_CHECKING:
+    from .common import PlotOutput
+    from .common import PlotPath
 
 #: What each kind of case of :func:`planner.simulate.tilt_sensitivity` is, in words.
 KIND_TEXT = {"none": "nominal", "com_x": "CoM offset along x", "com_y": "CoM offset along y",
@@ -34,7 +38,8 @@ def _angle_unit(largest_deg: float):
     return 1e6, "microdegrees"
 
 
-def plot_simulation(result, path: Optional[str] = None, title: Optional[str] = None):
+def plot_simulation(result, path: Optional[PlotPath] = None,
+                    title: Optional[str] = None) -> PlotOutput:
     """A figure like the paper's Figs. 8c and 9: tracking error, attitude
     and cable tensions over time.
 
@@ -176,7 +181,8 @@ def _union(events):
     return out
 
 
-def plot_sensitivity(sensitivity, path: Optional[str] = None, title: Optional[str] = None):
+def plot_sensitivity(sensitivity, path: Optional[PlotPath] = None,
+                     title: Optional[str] = None) -> PlotOutput:
     """A figure of :func:`tilt_sensitivity`: maximum tilt (and tilt at
     rest) against the CoM offset, and against the length mismatch.
 

@@ -18,6 +18,8 @@ from .scene import (draw_frame_points, draw_plane_pi, draw_prism, draw_triangle_
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
+    from .common import PlotOutput
+    from .common import PlotPath
 
 #: Colour of the constraint-singularity quadric Sigma and of the
 #: interference planes on the workspace figure.
@@ -149,10 +151,10 @@ def _draw_interference(ax, top, robot, centre, half, bottom, z_cut):
     return text
 
 
-def plot_workspace(robot: Robot, path: Optional[str] = None,
+def plot_workspace(robot: Robot, path: Optional[PlotPath] = None,
                    path_points: Optional[ArrayLike] = None, bottom: Optional[float] = None,
                    samples: int = 60_000,
-                   seed: int = 0):
+                   seed: int = 0) -> PlotOutput:
     """The robot's workspaces: a 3D view and a top view.
 
     The 3D view shows the static workspace (the prism under A*_12 A*_34

@@ -17,6 +17,8 @@ from .robot import PAIR_NAMES
 
 if TYPE_CHECKING:
     from .robot import Robot
+    from ..feasibility.trajectory import Samples
+    from .hardware import Winch
 
 #: The columns the controller relies on, in this order (DESIGN.md); the CSV
 #: (:mod:`planner.export.export`) writes them, the checker and the simulation read them.
@@ -27,7 +29,7 @@ COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
            *(f"tau_{i}" for i in range(1, 7)))
 
 
-def require_winch(robot: Robot):
+def require_winch(robot: Robot) -> Winch:
     """The robot's :class:`~planner.robot.robot.Winch`.
 
     An InputError at ``robot.winch`` without one."""
@@ -48,7 +50,7 @@ def _sample_arrays(samples) -> tuple:
     return t, p, v, a, j
 
 
-def winch_columns(robot: Robot, samples) -> dict:
+def winch_columns(robot: Robot, samples: Samples) -> dict:
     """Cable lengths, drum and motor angles, their rates, and the six tensions.
 
     The drum columns command the unstretched length (:mod:`planner.robot.elastic`):

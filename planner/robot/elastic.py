@@ -111,7 +111,7 @@ def stretch_rate(robot: Robot, rho: ArrayLike, rho_d: ArrayLike, tau: ArrayLike,
     return (rho6_d * tau * den + rho6 * ea * tau_d) / (den * den)
 
 
-def pair_mean(x) -> np.ndarray:
+def pair_mean(x: np.ndarray) -> np.ndarray:
     """Mean over the two cables of each pair, shape (N, 3) from (N, 6)."""
     x = np.asarray(x, dtype=float).reshape(-1, 6)
     return 0.5 * (x[:, 0::2] + x[:, 1::2])
@@ -174,7 +174,8 @@ def axial_frequency(robot: Robot, p: Optional[ArrayLike] = None,
     return math.sqrt(float(np.sum(ea / l0 * uz * uz)) / robot.mass)
 
 
-def damping_time(robot: Robot, ea=None, damping=None) -> float:
+def damping_time(robot: Robot, ea: Optional[ArrayLike] = None,
+                 damping: Optional[float] = None) -> float:
     """beta = 2 zeta / omega_ax(home), s: the Kelvin-Voigt time constant of
     the cables, T = (EA / L0) (s + beta s'), that gives the bounce mode at
     home the damping ratio zeta (``robot.elasticity.damping`` unless given),

@@ -241,7 +241,7 @@ def plate_inertia(platform: ArrayLike, mass: float) -> np.ndarray:
                     5 * m * radius ** 2 / 12])
 
 
-def inertia_tensor(inertia, key=("robot", "inertia")) -> np.ndarray:
+def inertia_tensor(inertia: ArrayLike, key: tuple = ("robot", "inertia")) -> np.ndarray:
     """An inertia given as 3 principal values or a 3x3 matrix, as a checked
     symmetric positive definite (3, 3) array; InputError under ``key``, or
     TypeError (naming :class:`planner.Robot`) when not of real numbers."""

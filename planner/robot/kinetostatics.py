@@ -37,7 +37,7 @@ parallelograms 12, 34, 56) and w = pdd - g:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Callable
 
 from dataclasses import dataclass
 
@@ -52,7 +52,7 @@ if TYPE_CHECKING:
 
 
 # ------------------------------------------------------------ the definition
-def state_components(robot: Robot, p, pdd, sqrt) -> dict:
+def state_components(robot: Robot, p: tuple, pdd: tuple, sqrt: Callable) -> dict:
     """All kinetostatic quantities for position p and acceleration pdd.
 
     ``p`` and ``pdd`` are 3-tuples of components (numpy arrays of one shape,
@@ -282,7 +282,7 @@ def is_architecturally_singular(robot: Robot, samples: int = 64) -> bool:
 
 
 # ------------------------------------------------------------ CasADi evaluation
-def symbolic(robot: Robot, p, pdd) -> dict:
+def symbolic(robot: Robot, p: Any, pdd: Any) -> dict:
     """The same quantities as CasADi expressions.
 
     Parameters
@@ -302,7 +302,7 @@ def symbolic(robot: Robot, p, pdd) -> dict:
             for k, v in s.items() if k not in ("first", "det_a")}
 
 
-def casadi_function(robot: Robot):
+def casadi_function(robot: Robot) -> Any:
     """A ``casadi.Function`` ``kinetostatics(p, pdd)`` returning
     ``(tensions (6), tau_tot (3), mu (3), h, kappa_sq, rho (3))``."""
     import casadi as ca

@@ -31,7 +31,7 @@ the order the paper calls clockwise "seen along the positive z direction".
 
 from __future__ import annotations
 
-from typing import Optional, cast
+from typing import TYPE_CHECKING, Optional, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -44,6 +44,10 @@ from .hardware import (DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, Limits, W
 from .layouts import triangle_hexagon_layout
 from .workspace import in_static_workspace
 from ..files.yamlio import load_yaml
+
+if TYPE_CHECKING:
+    from .uncertainty import Uncertainty
+import os
 
 #: Parallelogram closure tolerance |(a_i - a_j) - (b_i - b_j)|, metres.
 #: Numbers typed to 6 decimals (rounding error <= 5e-7 per coordinate, four
@@ -128,10 +132,11 @@ class Robot:
         non-finite ``com_offset``.
     """
 
-    def __init__(self, frame, platform, mass: float, gravity: float = 9.81,
+    def __init__(self, frame: ArrayLike, platform: ArrayLike, mass: float, gravity: float = 9.81,
                  limits: Limits = Limits(), winch: Optional[Winch] = None,
-                 home=None, *, elasticity: Optional[Elasticity] = None,
-                 inertia=None, com_offset=None, uncertainty=None):
+                 home: Optional[ArrayLike] = None, *, elasticity: Optional[Elasticity] = None,
+                 inertia: Optional[ArrayLike] = None, com_offset: Optional[ArrayLike] = None,
+                 uncertainty: Optional[Uncertainty] = None):
         self.frame = np.array(real_array(frame, "frame", "Robot")).reshape(6, 3)
         self.platform = np.array(real_array(platform, "platform", "Robot")).reshape(6, 3)
         self.mass = real_number(mass, "mass", "Robot")
@@ -266,7 +271,7 @@ class Robot:
         return cls.from_spec(spec, prefix)
 
     @classmethod
-    def from_spec(cls, spec: "schema.RobotSpec", prefix=("robot",)) -> "Robot":
+    def from_spec(cls, spec: "schema.RobotSpec", prefix: tuple = ("robot",)) -> "Robot":
         """Build a robot from a validated :class:`planner.files.schema.RobotSpec`."""
         if spec.layout is not None:
             lay = spec.layout
@@ -304,7 +309,7 @@ class Robot:
         return robot
 
     @classmethod
-    def from_yaml(cls, path) -> "Robot":
+    def from_yaml(cls, path: str | os.PathLike) -> "Robot":
         """Load the robot of a problem file (its ``robot:`` mapping) or of a
         file that holds only the robot mapping."""
         doc = load_yaml(path)

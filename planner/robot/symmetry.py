@@ -42,7 +42,7 @@ GRID_NORMALS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
                 (1.0 / np.sqrt(2.0), 1.0 / np.sqrt(2.0), 0.0))
 
 
-def reflection(normal) -> np.ndarray:
+def reflection(normal: ArrayLike) -> np.ndarray:
     """R = I - 2 n n^T of a plane of unit normal ``normal`` (shape (3,)):
     the map of vectors (velocities, accelerations, jerks, platform points),
     shape (3, 3), symmetric."""
@@ -117,7 +117,7 @@ def cable_permutation(robot: Robot, normal: ArrayLike, through: ArrayLike) -> Op
     return pi
 
 
-def mirror_plane(robot: Robot, through) -> Optional[np.ndarray]:
+def mirror_plane(robot: Robot, through: ArrayLike) -> Optional[np.ndarray]:
     """The first of :data:`GRID_NORMALS` whose vertical plane through
     ``through`` maps the robot onto itself (:func:`cable_permutation`), or None.
 

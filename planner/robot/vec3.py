@@ -6,25 +6,32 @@ few operations serve both, so numpy evaluations and CasADi expressions come
 from one definition.
 """
 
+from __future__ import annotations
 
-def sub(a, b) -> tuple:
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import numpy as np
+
+
+def sub(a: tuple, b: tuple) -> tuple:
     """a - b."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-def dot(a, b):
+def dot(a: tuple, b: tuple) -> Any:
     """a . b."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def cross(a, b) -> tuple:
+def cross(a: tuple, b: tuple) -> tuple:
     """a x b."""
     return (a[1] * b[2] - a[2] * b[1],
             a[2] * b[0] - a[0] * b[2],
             a[0] * b[1] - a[1] * b[0])
 
 
-def scale(s, a) -> tuple:
+def scale(s: Any, a: tuple) -> tuple:
     """s a, for a scalar s."""
     return (s * a[0], s * a[1], s * a[2])
 
@@ -34,6 +41,6 @@ def add(*vs) -> tuple:
     return tuple(sum(v[i] for v in vs) for i in range(3))
 
 
-def const(v) -> tuple:
+def const(v: np.ndarray) -> tuple:
     """A numeric 3-vector (array_like) as a tuple of floats."""
     return tuple(float(x) for x in v)

@@ -23,7 +23,7 @@ of the optimisers (:func:`symbolic_rates`).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -32,6 +32,7 @@ from . import vec3
 
 if TYPE_CHECKING:
     from .robot import Robot
+    from .hardware import Winch
 
 
 def _rows(x):
@@ -95,7 +96,7 @@ def cable_rates(robot: Robot, p: np.ndarray, v: np.ndarray, a: Optional[np.ndarr
 
 
 def symbolic_rates(robot: Robot, p: ArrayLike, v: ArrayLike, a: Optional[ArrayLike] = None,
-                   j=None) -> dict:
+                   j: Optional[Any] = None) -> dict:
     """The same rates as CasADi expressions.
 
     Parameters
@@ -126,7 +127,7 @@ def symbolic_rates(robot: Robot, p: ArrayLike, v: ArrayLike, a: Optional[ArrayLi
             for order, name in enumerate(names) if cols[0][order] is not None}
 
 
-def motor_scale(winch) -> float:
+def motor_scale(winch: Winch) -> float:
     """Motor radians per metre of cable: gear_ratio / r_eff."""
     return winch.gear_ratio / winch.effective_radius
 

@@ -35,6 +35,7 @@ from ..robot.winch import cable_rates, home_lengths
 from ..feasibility.trajectory import Samples
 from ..feasibility.verify import Report, VerifyStream
 from ..robot.workspace import in_static_workspace
+import os
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
@@ -217,7 +218,8 @@ class _Scan:
         return out
 
 
-def check_csv(robot: Robot, path, simulate: bool = True, chunk_rows: int = READ_CHUNK) -> CsvCheck:
+def check_csv(robot: Robot, path: str | os.PathLike, simulate: bool = True,
+              chunk_rows: int = READ_CHUNK) -> CsvCheck:
     """Check that a CSV's columns agree and that its motion is feasible.
 
     The file is read and checked :data:`~planner.files.csvread.READ_CHUNK` rows at

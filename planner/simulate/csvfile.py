@@ -7,6 +7,7 @@ import math
 from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..files import schema
 from ..robot.elastic import winch_lead
@@ -16,13 +17,15 @@ from ..files.userfile import open_regular, read_line
 from .outcome import SimResult
 from .rows import csv_source
 from .stream import DEFAULT_TOLERANCE, simulate, too_long
+import os
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
 
 
-def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
-                 length_error=None, damping: Optional[float] = None,
+def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
+                 com_offset: Optional[ArrayLike] = None, stiffness: Optional[ArrayLike] = None,
+                 length_error: Optional[ArrayLike] = None, damping: Optional[float] = None,
                  lag: Optional[float] = None, tolerance: float = DEFAULT_TOLERANCE,
                  **options) -> SimResult:
     """Simulate a controller CSV on the robot of a problem file.
@@ -81,7 +84,7 @@ def simulate_csv(problem_path, csv_path, com_offset=None, stiffness=None,
                          "modes and damping; leave dt to the simulator") from None
 
 
-def refuse_long_csv(robot: Robot, path, max_rows: Optional[int] = None) -> None:
+def refuse_long_csv(robot: Robot, path: str | os.PathLike, max_rows: Optional[int] = None) -> None:
     """Refuse, before reading it, a CSV too long to simulate.
 
     The simulation streams (:func:`simulate_csv`), so only its work is

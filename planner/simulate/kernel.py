@@ -4,12 +4,16 @@ the compiled CasADi step map (or in numpy, the reference), window by window."""
 from __future__ import annotations
 
 import functools
-from typing import Optional, Union
+from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..optimize import compiled
 from .model import advance
+
+if TYPE_CHECKING:
+    from .model import Model
 
 #: Steps whose tension-law constants are computed at once (numpy reference
 #: integrator).
@@ -47,7 +51,7 @@ _N_PARAM = 64
 _N_STATE, _N_OUT = 19, 31
 
 
-def kernel_parameters(model, dt: float) -> np.ndarray:
+def kernel_parameters(model: Model, dt: float) -> np.ndarray:
     """The (B, :data:`_N_PARAM`) parameter vectors of the compiled step
     map (layout :data:`_PARAM`), one row per case of ``model``, with the step dt (s)."""
     out = np.empty((model.shape, _N_PARAM))
@@ -211,12 +215,13 @@ class Integrator:
         Steps per recorded row.
     """
 
-    def __init__(self, model, dt: float, n_sub: int):
+    def __init__(self, model: Model, dt: float, n_sub: int):
         self.model, self.dt, self.n_sub = model, dt, n_sub
         self.state: Optional[np.ndarray] = None
         self.step = 0
 
-    def start(self, x0, q0, nu0, l0: np.ndarray, l0_dot: np.ndarray) -> np.ndarray:
+    def start(self, x0: ArrayLike, q0: ArrayLike, nu0: ArrayLike, l0: np.ndarray,
+              l0_dot: np.ndarray) -> np.ndarray:
         """Set the state at step 0: G x0 (B, 3) m, attitude q0 (B, 4),
         velocities nu0 (B, 6) (of G, m/s, world; body rate, rad/s) under
         the unstretched lengths l0 (B, 6), m, and their rates l0_dot (m/s).
@@ -257,7 +262,8 @@ class Integrator:
         return out
 
 
-def integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt: float, n_sub: int) -> tuple:
+def integrate(model: Model, x0: np.ndarray, q0: np.ndarray, nu0: np.ndarray, l0_all: np.ndarray,
+              l0_dot_all: np.ndarray, dt: float, n_sub: int) -> tuple:
     """One :class:`Integrator` run over every step at once.
 
     Parameters

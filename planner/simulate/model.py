@@ -103,7 +103,8 @@ class Model:
         kb = self.beta * k
         return k, kb, -k * l0 - kb * l0_dot
 
-    def forces(self, x, q, nu, l0: ArrayLike, k, kb, c0) -> tuple:
+    def forces(self, x: np.ndarray, q: np.ndarray, nu: np.ndarray, l0: ArrayLike, k: np.ndarray,
+               kb: np.ndarray, c0: np.ndarray) -> tuple:
         """Cable wrench at one instant for all cases.
 
         Parameters
@@ -139,7 +140,7 @@ class Model:
         wrench[:, :3] = (rot @ wrench[:, :3, None])[..., 0] + self.gravity
         return wrench, tension
 
-    def acceleration(self, wrench, nu):
+    def acceleration(self, wrench: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """Newton-Euler: (G'' world, omega' body), (B, 6), from the wrench of
         :meth:`forces` and the velocities (the gyroscopic term w x I w)."""
         w = nu[:, 3:]
@@ -148,7 +149,7 @@ class Model:
         gen[:, 3:] -= w[:, _P1] * iw[:, _P2] - w[:, _P2] * iw[:, _P1]
         return (self.mass_inv @ gen[..., None])[..., 0]
 
-    def energy(self, x, q, v: np.ndarray, w, l0: np.ndarray):
+    def energy(self, x: np.ndarray, q: np.ndarray, v: np.ndarray, w: np.ndarray, l0: np.ndarray):
         """Kinetic + gravitational + elastic energy, J, states with leading
         axes (..., B)."""
         rot = quat_to_matrix(q)
@@ -161,7 +162,7 @@ class Model:
         return kinetic + self.masses * self.robot.gravity * x[..., 2] + elastic
 
 
-def advance(q, w, dt: float):
+def advance(q: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
     """q (x) exp(w dt): the attitude after a step at constant body rate w
     (B, 3), rad/s; exact for that rate, so |q| stays 1 to rounding."""
     phi = w * dt
@@ -171,7 +172,7 @@ def advance(q, w, dt: float):
     return np.cos(half)[:, None] * q + scale[:, None] * (phi[:, None, :] @ g)[:, 0]
 
 
-def equilibrium(model, k, x0, l0: np.ndarray):
+def equilibrium(model: Model, k: np.ndarray, x0, l0: np.ndarray):
     """Static equilibrium of case k: (G, q) with zero force and torque, the
     unstretched lengths l0 (6,) fixed.  Returns x (3,), q (4,) and the
     residual norm (N)."""
@@ -208,7 +209,7 @@ def equilibrium(model, k, x0, l0: np.ndarray):
     return sol.x[:3], quat_exp(sol.x[3:]), res
 
 
-def modes(model, k, x, q, l0: np.ndarray):
+def modes(model: Model, k: np.ndarray, x: np.ndarray, q: np.ndarray, l0: np.ndarray):
     """Frequencies (rad/s, ascending, (6,)) of the six platform modes of
     case k linearised at rest at (x, q), and the axial one sqrt(K_zz / m)."""
     one = model._sub(k)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .case import Case
+from .simrecord import Figures
 
 #: Slack events listed in :meth:`SimResult.summary` (``--json``), the first
 #: ones; ``slack_event_count`` gives them all.
@@ -142,7 +143,7 @@ class SimResult:
                 "bin_rows": self.bin_rows}
 
 
-def verdict(figures, slack, tension_limit: float = np.inf) -> tuple:
+def verdict(figures: Figures, slack, tension_limit: float = np.inf) -> tuple:
     """(ok, message) of one case from its :class:`~planner.simulate.simrecord.Figures`
     and slack events; a peak tension above the robot's limit is reported in
     the message (it does not change ``ok``)."""

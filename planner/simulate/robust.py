@@ -41,6 +41,8 @@ from ..robot.uncertainty import Uncertainty
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
+    from ..plots.common import PlotOutput
+    from ..plots.common import PlotPath
 
 #: Runs simulated together in one task (one vectorised batch).
 BATCH = 8
@@ -206,7 +208,8 @@ def _gather(futures, total: int, progress: bool) -> list:
     return samples
 
 
-def plot_certificate(cert: Certificate, path: Optional[str] = None, title: Optional[str] = None):
+def plot_certificate(cert: Certificate, path: Optional[PlotPath] = None,
+                     title: Optional[str] = None) -> PlotOutput:
     """Histograms of the smallest tension, the tracking error
     and the tilt over the runs.
 

@@ -36,7 +36,7 @@ def quat_to_matrix(q: ArrayLike) -> np.ndarray:
     return out
 
 
-def quat_mul(a: np.ndarray, b, out=None):
+def quat_mul(a: np.ndarray, b: np.ndarray, out=None) -> np.ndarray:
     """Hamilton product a (x) b of (..., 4) quaternions."""
     aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
@@ -49,7 +49,7 @@ def quat_mul(a: np.ndarray, b, out=None):
     return out
 
 
-def quat_exp(phi):
+def quat_exp(phi: np.ndarray) -> np.ndarray:
     """Unit quaternion of the rotation vector phi (..., 3), rad."""
     angle = np.sqrt(np.sum(phi * phi, axis=-1))
     half = 0.5 * angle

@@ -8,7 +8,7 @@ lag."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Callable, Optional
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
@@ -19,6 +19,7 @@ from ..errors import InputError
 from ..robot.hardware import PLAYBACKS
 from ..robot.robot import PAIR_NAMES
 from ..robot.winch import cable_rates
+import os
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
@@ -35,7 +36,7 @@ WINCH_TOL = 1e-3
 WINCH_FACTOR = 2.0
 
 
-def stack_columns(cols, names) -> np.ndarray:
+def stack_columns(cols: dict, names: Sequence[str]) -> np.ndarray:
     """The columns ``names`` of a window side by side, (R, len(names))."""
     return np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
 
@@ -81,7 +82,7 @@ class Overview:
         self.held: Optional[dict] = None    # a lone first row, until the row interval is known
         self.h: Optional[float] = None      # the first row interval, s
 
-    def feed(self, cols) -> None:
+    def feed(self, cols: dict) -> None:
         """The next rows: a dict of columns, each (R,), with ``line``, the
         file line of each row, when the source knows it.
 
@@ -190,7 +191,7 @@ class Overview:
         return h
 
 
-def windows(chunks, size: int, ahead: int = 0):
+def windows(chunks, size: int, ahead: int = 0) -> Iterator[dict]:
     """Windows of ``size`` + 1 rows from consecutive chunks of rows (dicts of
     columns): rows [0, size], [size, 2 size], ... -- each starts at the row
     the one before ended at -- the last one shorter.  Only the columns the
@@ -231,7 +232,7 @@ def array_source(rows: dict) -> Callable:
 STREAM_CHUNK = READ_CHUNK // 4
 
 
-def csv_source(path, chunk_rows: int = STREAM_CHUNK):
+def csv_source(path: str | os.PathLike, chunk_rows: int = STREAM_CHUNK):
     """A source of :func:`simulate_stream` that reads a CSV file in chunks.
 
     Each pass reads the file again through :func:`planner.files.csvread.iter_csv`
@@ -258,7 +259,7 @@ def csv_source(path, chunk_rows: int = STREAM_CHUNK):
     return chunks
 
 
-def hermite(h, y, dy, n_sub) -> tuple:
+def hermite(h: float, y: np.ndarray, dy: np.ndarray, n_sub: int) -> tuple:
     """Cubic Hermite interpolation of rows (y, dy at t_k = k h) at the
     n_sub equal substeps of every row interval.  Returns values and
     derivatives at t = j h / n_sub, j = 0 .. (N-1) n_sub, shape (M, ...)."""
@@ -324,7 +325,8 @@ def linear(h: float, y: np.ndarray, n_sub: int, after: Optional[np.ndarray] = No
             np.concatenate([jump.reshape(shape), last_jump]))
 
 
-def command(h, y, dy, n_sub, playback: str = "cubic", after=None):
+def command(h: float, y: np.ndarray, dy: np.ndarray, n_sub: int, playback: str = "cubic",
+            after=None):
     """The winch command between rows as the drive plays it
     (``robot.winch.playback``, :data:`planner.robot.hardware.PLAYBACKS`).
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 import time
 from dataclasses import dataclass
@@ -60,8 +60,10 @@ class Sensitivity:
         return "\n".join(lines)
 
 
-def tilt_sensitivity(robot: Robot, rows: dict, com_offsets=(0.005, 0.01, 0.015, 0.02),
-                     mismatches=(0.001, 0.002, 0.003, 0.004, 0.005), directions=("x", "z"),
+def tilt_sensitivity(robot: Robot, rows: dict,
+                     com_offsets: Sequence[float] = (0.005, 0.01, 0.015, 0.02),
+                     mismatches: Sequence[float] = (0.001, 0.002, 0.003, 0.004, 0.005),
+                     directions: Sequence[str] = ("x", "z"),
                      pair: int = 0, **options) -> Sensitivity:
     """Maximum tilt against a CoM offset and against a length mismatch.
 

@@ -60,7 +60,7 @@ class Series:
             self.parts: list[np.ndarray] = []
             self.rest_t, self.rest = np.empty(0), np.empty((0, width))
 
-    def add(self, t: np.ndarray, block) -> None:
+    def add(self, t: np.ndarray, block: np.ndarray) -> None:
         """The next rows: times ``t`` (R,), s, and values ``block`` (R, width)."""
         if self.bin == 1:
             self.t[self.filled:self.filled + len(t)] = t
@@ -118,7 +118,8 @@ class Figures:
         self.step_low = (math.inf, 0, math.nan)    # (N, cable 1..6, t) over every step
         self.step_high = (-math.inf, 0, math.nan)
 
-    def add_rows(self, t: np.ndarray, error, tilt, rotation, rpy, tension, tension_plan) -> None:
+    def add_rows(self, t: np.ndarray, error: np.ndarray, tilt: np.ndarray, rotation: np.ndarray,
+                 rpy: np.ndarray, tension: np.ndarray, tension_plan: np.ndarray) -> None:
         """The next rows: t (R,) s, error (R,) m, tilt and rotation (R,) rad,
         rpy (R, 3) rad, the simulated and planned tensions (R, 6) N."""
         v = self.values
@@ -146,7 +147,7 @@ class Figures:
         v["max_tension_deviation"] = max(v["max_tension_deviation"],
                                          float(np.max(np.abs(tension - tension_plan))))
 
-    def add_steps(self, times: np.ndarray, tension) -> None:
+    def add_steps(self, times: np.ndarray, tension: np.ndarray) -> None:
         """The tensions (S, 6), N, at the next integration steps ``times`` (S,), s."""
         j = np.unravel_index(np.argmin(tension), tension.shape)
         if tension[j] < self.step_low[0]:
@@ -171,7 +172,7 @@ class SlackRuns:
         self.events: list[tuple[int, Optional[float], float]] = []  # (cable 1..6, start, end)
         self.last_time = math.nan
 
-    def add(self, times: np.ndarray, tension) -> None:
+    def add(self, times: np.ndarray, tension: np.ndarray) -> None:
         """The tensions (S, 6), N, at the next steps ``times`` (S,), s."""
         slack = tension <= self.threshold
         for i in np.flatnonzero(slack.any(axis=0) | np.array([o is not None for o in self.open])):

@@ -59,7 +59,7 @@ def _window_rows(n_sub: int, cases: int) -> int:
     return RENORM_ROWS * max(1, WINDOW_STEPS // (RENORM_ROWS * n_sub * cases))
 
 
-def too_long(rows, substeps) -> str:
+def too_long(rows: int, substeps: float) -> str:
     """The refusal of a CSV whose simulation exceeds the step limit."""
     return (f"{rows} rows x {substeps} integration steps per row: the elastic simulation "
             f"would take {(rows - 1) * substeps:.3g} steps, more than the limit "
@@ -274,7 +274,7 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
                          tension[n_sub - 1::n_sub], l0[n_sub - 1::n_sub])
 
 
-def resolve_playback(robot: Robot, playback=None) -> str:
+def resolve_playback(robot: Robot, playback: Optional[str] = None) -> str:
     """``playback``, else the robot's ``winch.playback`` (``cubic`` without
     a winch); ValueError for a name not in :data:`planner.robot.hardware.PLAYBACKS`."""
     if playback is None:

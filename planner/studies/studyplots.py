@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, BinaryIO, Sequence
 
 import math
 
@@ -32,7 +32,7 @@ def _figure(size):
     return fig
 
 
-def plot_reach(robot: Robot, columns: dict, start: np.ndarray, fh) -> None:
+def plot_reach(robot: Robot, columns: dict, start: np.ndarray, fh: BinaryIO) -> None:
     """Write a PNG of a reach map (:func:`planner.studies.reach.reach_table`).
 
     Reachable points are squares coloured by the swing's duration,
@@ -121,7 +121,7 @@ def _draw_frame_top(ax, robot):
                     textcoords="offset points", fontsize=9, weight="bold")
 
 
-def plot_sweep(columns: dict, names, fh) -> None:
+def plot_sweep(columns: dict, names: Sequence[str], fh: BinaryIO) -> None:
     """Write a PNG: each feasible case's duration against each numeric
     varied parameter (one panel each, at most four; the other cases as
     crosses on the axis, coloured by status).

@@ -7,10 +7,11 @@ from __future__ import annotations
 import csv
 import io
 import math
-from typing import Any
+from typing import Any, BinaryIO
+import os
 
 
-def write_table(columns: dict, fh, fmt: str) -> None:
+def write_table(columns: dict, fh: BinaryIO, fmt: str) -> None:
     """Write a table (column name -> list) to a binary file.
 
     ``fmt`` ``csv``: a header and one line per row, floats by repr (read
@@ -36,7 +37,7 @@ def write_table(columns: dict, fh, fmt: str) -> None:
     text.detach()
 
 
-def read_table(path) -> dict:
+def read_table(path: str | os.PathLike) -> dict:
     """Read a table written by :func:`write_table` (CSV or Parquet, by the
     file's suffix): column name -> list (floats as float, NaN for empty)."""
     if str(path).endswith(".parquet"):

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import json
 import re
-from typing import Any
+from typing import Any, Iterable, Sequence
 
 from ..errors import InputError
 
 
-def refuse_overlaps(names) -> None:
+def refuse_overlaps(names: Iterable[str]) -> None:
     """Bad input when two varied paths name one key (``motion.targets.0``
     and ``motion.targets.00``) or one lies inside the other
     (``motion.targets`` and ``motion.targets.0``): the later value would
@@ -39,7 +39,7 @@ def refuse_overlaps(names) -> None:
             inner.setdefault(parts[:k], name)
 
 
-def canonical(value) -> tuple:
+def canonical(value: object) -> tuple:
     """A hashable form of a value in which ``1`` and ``1.0`` are one value
     and ``True`` is not ``1``."""
     if isinstance(value, bool) or value is None or isinstance(value, str):
@@ -56,7 +56,7 @@ def canonical(value) -> tuple:
     return ("other", repr(value))
 
 
-def refuse_repeats(key, grid) -> None:
+def refuse_repeats(key: tuple, grid: Sequence) -> None:
     """Bad input when a list of values holds one value twice (``1`` and
     ``1.0`` are one value): the table would hold that case twice."""
     first: dict[Any, int] = {}
@@ -66,7 +66,7 @@ def refuse_repeats(key, grid) -> None:
             raise InputError(key, f"entry {i} repeats entry {j}: each value once", value)
 
 
-def is_number(x) -> bool:
+def is_number(x: object) -> bool:
     """Whether ``x`` is an int or a float, not a bool."""
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
@@ -76,7 +76,7 @@ def key_parts(path: str) -> list:
     return [int(p) if re.fullmatch(r"\d+", p) else p for p in path.split(".")]
 
 
-def check_kind(problem: dict, path: str, value) -> bool:
+def check_kind(problem: dict, path: str, value: object) -> bool:
     """Bad input unless ``path`` leads into ``problem`` and ``value`` has the
     kind of the value there; False when the last key of a mapping is absent
     (a key the base leaves out: the schema judges it), else True."""
@@ -107,7 +107,7 @@ def check_kind(problem: dict, path: str, value) -> bool:
     return True
 
 
-def same_kind(old, new) -> bool:
+def same_kind(old: object, new: object) -> bool:
     """Whether ``new`` has the kind of ``old``: a number for a number, a list of
     as many entries of the same kinds for a list, a mapping for a mapping,
     else the same type."""

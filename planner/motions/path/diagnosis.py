@@ -5,7 +5,7 @@ position-only constraints that no timing can fix."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from .timing import quiet_toppra
 
 if TYPE_CHECKING:
     from ...robot.robot import Robot
+    from .geometry import Segment
 
 #: Samples per metre (at least 200 per segment) for the position-only checks.
 POSITION_SAMPLES_PER_M = 2000
@@ -83,7 +84,7 @@ def _conflict_at_zero_speed(rows: Rows, k: int, robot) -> str:
     return " against ".join(parts) if parts else "the cable limits"
 
 
-def diagnose(robot: Robot, segment, inst, backoff: float = 0.0) -> str:
+def diagnose(robot: Robot, segment: Segment, inst: Any, backoff: float = 0.0) -> str:
     """Explain why TOPP-RA found no timing for a segment.
 
     From toppra's sets: the forward reachable sets L (path speeds the
@@ -247,7 +248,7 @@ class _Sets:
         return _binding(self.rows, k, u, x, self.robot)
 
 
-def position_violation(robot: Robot, segments) -> Optional[str]:
+def position_violation(robot: Robot, segments: list[Segment]) -> Optional[str]:
     """The first position-only constraint the geometric path breaks, or None.
 
     Cable lengths, plane Pi, the quadric Sigma and interference do not

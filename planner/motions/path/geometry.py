@@ -10,7 +10,7 @@ minus the arrival tangent (:mod:`planner.motions.path`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -72,7 +72,7 @@ class Segment:
         return f"segment {self.index + 1} (waypoints {self.first} -> {self.last})"
 
 
-def build_segments(robot: Robot, waypoints: ArrayLike, stops) -> list:
+def build_segments(robot: Robot, waypoints: ArrayLike, stops: Sequence[int]) -> list:
     """Split the waypoints at the stops and fit one quintic spline per segment.
 
     Each spline has p'' = p''' = 0 at both ends, except at the start of a

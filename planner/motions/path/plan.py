@@ -41,7 +41,7 @@ def _field(spec, name, default=None):
     return getattr(spec, name, default)
 
 
-def plan_path(robot: Robot, spec, rate: float = 1000.0, progress: bool = False):
+def plan_path(robot: Robot, spec: Any, rate: float = 1000.0, progress: bool = False) -> Result:
     """Plan ``type: path``: the time-optimal timing of a smooth path through
     the waypoints, smoothed to continuous acceleration and verified.
 
@@ -135,7 +135,7 @@ class _Search:
     backoff_bad: Optional[float] = None
     h: Optional[float] = None
     report: object = None
-    trajectory: object = None
+    trajectory: Any = None                  # a SmoothRun or a Piecewise of them
     failed: list = field(default_factory=list)
     between: bool = False
     attempt: int = 0
@@ -230,7 +230,8 @@ def _result(search, segments, n, details) -> Result:
     """The Result of the last try: its duration, slow-down, margin and
     smoothing in ``details``; failed if it still breaks a limit."""
     trajectory, toppra_duration = search.trajectory, details["toppra_duration"]
-    pieces = trajectory.pieces if isinstance(trajectory, Piecewise) else [trajectory]
+    pieces: list[Any] = (trajectory.pieces if isinstance(trajectory, Piecewise)
+                         else [trajectory])        # SmoothRuns
     h = max(piece.h for piece in pieces)
     details.update(duration=trajectory.duration, slowdown=trajectory.duration / toppra_duration,
                    margin=search.backoff_ok, smoothing_half_width=h)

@@ -147,6 +147,7 @@ def path_rows(robot: Robot, p: np.ndarray, d1: np.ndarray, d2: np.ndarray,
     xmax, xarg, vlim = np.full(n, np.inf), np.zeros(n, dtype=int), None
     max_speed, max_acceleration = speed.limit(robot), accel.limit(robot)
     if max_speed is not None or max_acceleration is not None:
+        assert robot.winch is not None          # the winch limits apply with a winch only
         scale = motor_scale(robot.winch)
         u = robot.astar[None, :, :] - p[:, None, :]
         rho = np.linalg.norm(u, axis=2)

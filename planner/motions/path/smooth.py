@@ -19,6 +19,7 @@ from ..transitions import smoothstep7
 
 if TYPE_CHECKING:
     from ...robot.robot import Robot
+    from .geometry import Segment
 
 
 class SmoothRun(Trajectory):
@@ -52,7 +53,7 @@ class SmoothRun(Trajectory):
     sigma there to o_k exactly.
     """
 
-    def __init__(self, segments, timings, h: float):
+    def __init__(self, segments: list[Segment], timings: list, h: float):
         self.segments, self.timings, self.h = list(segments), list(timings), float(h)
         m = len(self.segments)
         self.eps = np.array([(-1.0) ** k for k in range(m)])
@@ -161,7 +162,7 @@ class SmoothRun(Trajectory):
         return tuple(out)
 
 
-def runs(segments) -> list:
+def runs(segments: list[Segment]) -> list:
     """Group segment indices into runs (split at the rests)."""
     runs, current = [], []
     for seg in segments:
@@ -172,7 +173,7 @@ def runs(segments) -> list:
     return runs
 
 
-def jerk_bound_h(robot: Robot, timings, segments) -> float:
+def jerk_bound_h(robot: Robot, timings: list, segments: list[Segment]) -> float:
     """A half-width that keeps the smoothing's jerk within the winch limit.
 
     With the triangle kernel the path jerk is about the jump of s-ddot over
@@ -187,4 +188,5 @@ def jerk_bound_h(robot: Robot, timings, segments) -> float:
         jumps = np.abs(np.diff(np.concatenate([[0.0], u, [0.0]])))
         speed = np.max(np.linalg.norm(seg.spline(tm.grid, 1), axis=1))
         worst = max(worst, float(np.max(jumps)) * speed)
+    assert robot.winch is not None              # a winch-jerk limit needs a winch
     return worst * motor_scale(robot.winch) / max_jerk

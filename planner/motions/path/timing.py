@@ -5,7 +5,7 @@ matplotlib)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Iterator
 
 import contextlib
 import logging
@@ -19,6 +19,7 @@ from .rows import path_rows
 
 if TYPE_CHECKING:
     from ...robot.robot import Robot
+    from .geometry import Segment
 
 #: Grid spacing of TOPP-RA along a segment, m, and the bounds on its points.
 GRID_STEP = 5e-4
@@ -26,7 +27,7 @@ GRID_MIN, GRID_MAX = 400, 4000
 
 
 @contextlib.contextmanager
-def quiet_toppra():
+def quiet_toppra() -> Iterator[None]:
     """Silence toppra's warnings for the duration (failures are diagnosed here)."""
     log = logging.getLogger("toppra")
     level = log.level
@@ -144,7 +145,7 @@ class SegmentTiming:
         return np.diff(self.sd ** 2) / (2 * np.diff(self.grid))
 
 
-def time_segment(robot: Robot, segment, backoff: float = 0.0) -> tuple:
+def time_segment(robot: Robot, segment: Segment, backoff: float = 0.0) -> tuple:
     """Time one segment from rest (zero path speed) to zero path speed.
 
     Parameters
@@ -194,7 +195,7 @@ class ToppraTrajectory(Trajectory):
         optimality checks; 1 for TOPP-RA's timing itself.
     """
 
-    def __init__(self, segment, timing, speed: float = 1.0):
+    def __init__(self, segment: Segment, timing, speed: float = 1.0):
         self.segment, self.timing, self.speed = segment, timing, float(speed)
         self._t = np.concatenate([[0.0], np.cumsum(timing.dt)]) / self.speed
         super().__init__(self._t[-1], self._eval)

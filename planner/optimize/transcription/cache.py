@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 from collections import OrderedDict
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, Hashable
 
 import numpy as np
 
@@ -33,7 +33,7 @@ def fingerprint(robot: Robot) -> str:
     return h.hexdigest()
 
 
-def cached(key, build: Callable, reuse: Callable):
+def cached(key: Hashable, build: Callable, reuse: Callable):
     """The program kept under ``key``, moved on by ``reuse(program)``, or a new
     one from ``build()``; kept under ``key`` as the most recently used.
 

@@ -68,7 +68,7 @@ class JerkTrajectory(Trajectory):
         Interval jerks, m/s^3.
     """
 
-    def __init__(self, times: ArrayLike, states, jerks):
+    def __init__(self, times: ArrayLike, states: ArrayLike, jerks: ArrayLike):
         self.times = np.asarray(times, dtype=float).reshape(-1)
         self.states = np.asarray(states, dtype=float).reshape(-1, 9)
         self.jerks = np.asarray(jerks, dtype=float).reshape(-1, 3)

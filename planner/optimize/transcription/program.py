@@ -4,9 +4,10 @@ variables, constraints and objective, the boundary conditions."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...feasibility.constraints import CONSTRAINTS
 from ..stagewise import Stage
@@ -184,7 +185,7 @@ class JerkProgram(Solving, WarmStart):
         self._nlp = None                                 # the program changed
         return len(self._g) - 1
 
-    def set_bounds(self, handle: int, lb, ub) -> None:
+    def set_bounds(self, handle: int, lb: ArrayLike, ub: ArrayLike) -> None:
         """New bounds for the constraints added under ``handle`` (returned by
         :meth:`subject_to`); the solver is kept."""
         size = self._lbg[handle].size
@@ -193,20 +194,21 @@ class JerkProgram(Solving, WarmStart):
 
     def add_variable(self, name: str, size: int = 1, lb: float = -np.inf, ub: float = np.inf,
                      init: float = 0.0,
-                     scale: float = 1.0):
+                     scale: float = 1.0) -> Any:
         """Add a planner's decision variable (e.g. a margin, N); returns its MX (size, 1)."""
         var = self._variable(name, (int(size), 1), scale, lb, ub, init)
         self._extras.append(name)
         return var
 
-    def subject_to(self, expr, lb: float = 0.0, ub: float = 0.0, label: str = "constraint") -> int:
+    def subject_to(self, expr: Any, lb: float = 0.0, ub: float = 0.0,
+                   label: str = "constraint") -> int:
         """Add lb <= expr <= ub elementwise (e.g. periodicity, a margin).
 
         Returns a handle for :meth:`set_bounds` (new bounds, same solver).
         """
         return self._add_g(expr, lb, ub, ("user", label))
 
-    def minimize(self, expr) -> None:
+    def minimize(self, expr: Any) -> None:
         """Set the objective: a scalar MX of X, J, T and the added variables."""
         self._objective = expr
         self._nlp = None                                 # the program changed
@@ -220,7 +222,7 @@ class JerkProgram(Solving, WarmStart):
         rows = {"p": np.arange(0, 3), "v": np.arange(3, 6), "a": np.arange(6, 9)}[which]
         return node * 9 + rows, rows
 
-    def fix(self, node: int, which: str, value) -> None:
+    def fix(self, node: int, which: str, value: ArrayLike) -> None:
         """Fix p, v or a (``which``) at a node to ``value`` (m, m/s, m/s^2).
 
         Done through the variable bounds, which are inputs of the solver:
@@ -246,25 +248,25 @@ class JerkProgram(Solving, WarmStart):
             out[name] = (lo.reshape(shape, order="F") * scale, hi.reshape(shape, order="F") * scale)
         return out
 
-    def bound_durations(self, lower, upper) -> None:
+    def bound_durations(self, lower: ArrayLike, upper: ArrayLike) -> None:
         """Bounds on the segment durations, s (scalars or shape (S,); equal
         bounds fix them)."""
         self._lbz[2][:] = np.broadcast_to(lower, (self.segments,))
         self._ubz[2][:] = np.broadcast_to(upper, (self.segments,))
 
     # ------------------------------------------------ objective helpers
-    def total_time(self):
+    def total_time(self) -> Any:
         """Sum of the segment durations, s (MX)."""
         import casadi as ca
         return ca.sum1(self.T)
 
-    def jerk_energy(self):
+    def jerk_energy(self) -> Any:
         """Integral of |j|^2 over the motion, m^2/s^5 (exact: j is piecewise constant)."""
         import casadi as ca
         hrow = ca.kron(self.T.T, ca.DM.ones(1, self.n)) / self.n
         return ca.sum2(hrow * ca.sum1(self.J ** 2))
 
-    def tension_margins(self):
+    def tension_margins(self) -> Any:
         """The tension margins at every check point, N (MX column).
 
         tau_i - tau_min and tau_max - tau_i of every cable at every check
@@ -306,7 +308,7 @@ class JerkProgram(Solving, WarmStart):
         """Number of decision variables (the length of a solution's ``lam_x``)."""
         return int(sum(shape[0] * shape[1] for _, _, shape, _ in self._vars))
 
-    def unpack(self, z) -> dict:
+    def unpack(self, z: np.ndarray) -> dict:
         """Unscaled values of every variable of a scaled vector, by name, in its shape."""
         parts = self._split(z)
         return {name: parts[name].reshape(shape, order="F") * scale

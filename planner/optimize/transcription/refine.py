@@ -40,6 +40,7 @@ from .rows import GROUPS
 if TYPE_CHECKING:
     from .options import JerkTranscription
     from ...robot.robot import Robot
+    from ...feasibility.verify import Report
 
 #: The back-off rules of :class:`Refinement`.
 BACKOFF_RULES = ("doubled", "measured")
@@ -81,7 +82,7 @@ class Refinement:
         if self.backoffs not in BACKOFF_RULES:
             raise ValueError(f"unknown back-off rule {self.backoffs!r}; known: {BACKOFF_RULES}")
 
-    def next(self, tr: JerkTranscription, report, robot: Robot,
+    def next(self, tr: JerkTranscription, report: Report, robot: Robot,
              raised: Optional[set] = None) -> Optional[JerkTranscription]:
         """The transcription of the next solve, or None when no change can help.
 
@@ -148,7 +149,7 @@ def doubled(tr: JerkTranscription) -> dict:
 MIN_RAISE = 0.25
 
 
-def measured(tr: JerkTranscription, violated, robot: Robot, raised: set) -> tuple:
+def measured(tr: JerkTranscription, violated: list, robot: Robot, raised: set) -> tuple:
     """The ``"measured"`` back-offs of the violated groups of the program:
     (changes, regrid).
 

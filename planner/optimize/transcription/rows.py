@@ -141,6 +141,7 @@ class PathRows:
         as :attr:`jerk` (checked at interval ends)."""
         import casadi as ca
         robot = self.robot
+        assert robot.winch is not None          # called for a robot with a winch only
         c = motor_scale(robot.winch)
         rates = symbolic_rates(robot, *pvaj)
         for row in WINCH_ROWS:

@@ -17,6 +17,7 @@ from .solution import Solution
 if TYPE_CHECKING:
     from ..stagewise import Stage
     from .rows import PathRows
+    from .solution import Multipliers
 
 #: Default IPOPT options of :meth:`JerkProgram.solve` (overridable per call).
 IPOPT_OPTIONS = {
@@ -129,7 +130,7 @@ class Solving:
                 self._objective, ca.vertcat(*user) if user else ca.MX(0, 1), self._placeholders)
             self._gfun = ca.Function("g", [z], [self._nlp["g"]])
 
-    def solve(self, z0: np.ndarray, warm=None,
+    def solve(self, z0: np.ndarray, warm: Optional[Solution | Multipliers] = None,
               options: Optional[dict] = None) -> Solution:
         """Run IPOPT from a scaled initial vector (:meth:`initial`, :meth:`guess_from`).
 
@@ -151,8 +152,9 @@ class Solving:
         if not self._compiled and self._solves >= compiled.COMPILE_AFTER and compiled.wanted():
             self._compiled, self._nlp = True, None            # the next build compiles
         solver = self._build(options)
-        args = dict(x0=z0, lbx=np.concatenate(self._lbz), ubx=np.concatenate(self._ubz),
-                    lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
+        args: dict[str, Any] = dict(x0=z0, lbx=np.concatenate(self._lbz),
+                                    ubx=np.concatenate(self._ubz),
+                                    lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
         if warm is not None and warm.lam_g is not None and len(warm.lam_g) == len(args["lbg"]):
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         start = time.perf_counter()
@@ -175,7 +177,7 @@ class Solving:
             if seen.size and seen[worst] > 0 else "",
             z=z, lam_x=np.array(res["lam_x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel())
 
-    def violations(self, z) -> np.ndarray:
+    def violations(self, z: np.ndarray) -> np.ndarray:
         """How far each constraint row is violated at a scaled vector (0 where
         it holds), in the row's units (a winch row's in rad/s, rad/s^2 or
         rad/s^3 at the motor, not as a fraction of its limit)."""
