@@ -15,11 +15,12 @@ import os
 from dataclasses import dataclass, field
 from typing import Optional
 
+import numpy as np
 
 from ..files import schema
 from ..errors import InputError
 from ..plots.plan import plot_plan
-from .trajectory import Trajectory, check_rate
+from .trajectory import Trajectory, check_rate, sample_rate
 from .verify import Report, verify
 
 
