@@ -13,16 +13,18 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterable, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError, real_array, real_number
 from ..files import bounds
 from ..files.csvread import read_columns
+import os
 
 
-def sample_rate(rate) -> float:
+def sample_rate(rate: float) -> float:
     """``rate`` (Hz) as a float: TypeError unless a real number, ValueError
     unless positive and finite."""
     if isinstance(rate, bool) or not isinstance(rate, numbers.Real):
@@ -54,7 +56,7 @@ def check_rate(rate: float) -> float:
     return rate * max(1, int(np.ceil(m - 1e-9))) if m < 2.0 ** 53 else bounds.VERIFY_RATE
 
 
-def times(t) -> np.ndarray:
+def times(t: ArrayLike) -> np.ndarray:
     """``t`` (s, a number or shape (N,)) as a 1-D float array: TypeError for
     None or what is not real numbers (:func:`planner.errors.real_array`),
     ValueError for a non-finite time or more than one dimension."""
@@ -127,7 +129,7 @@ class Trajectory:
     """
 
     jerk_continuous = False
-    stop_times = ()
+    stop_times: tuple[float, ...] | np.ndarray = ()
 
     def __init__(self, duration: float, func: Callable):
         duration = real_number(duration, "duration", "Trajectory")
@@ -136,7 +138,7 @@ class Trajectory:
         self.duration = duration
         self._func = func
 
-    def evaluate(self, t) -> Samples:
+    def evaluate(self, t: ArrayLike) -> Samples:
         """Evaluate at times ``t`` (s, shape (N,)); times outside [0, duration]
         are clamped to the end states, with zero velocity, acceleration and jerk
         beyond the ends.  TypeError for None or what is not numbers,
@@ -149,7 +151,7 @@ class Trajectory:
             x[outside] = 0.0
         return Samples(t, p, v, a, j)
 
-    def positions(self, t) -> np.ndarray:
+    def positions(self, t: ArrayLike) -> np.ndarray:
         """The positions of :meth:`evaluate` alone, m, shape (N, 3) (a
         subclass may skip the rest)."""
         return self.evaluate(t).p
@@ -206,19 +208,20 @@ class Piecewise(Trajectory):
         When two pieces do not join with continuous p, v and a.
     """
 
-    def __init__(self, pieces, tol: float = 1e-7):
+    def __init__(self, pieces: Iterable[Trajectory], tol: float = 1e-7):
         self.pieces = list(pieces)
         if not self.pieces:
             raise ValueError("Piecewise needs at least one piece")
         self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
-        stops = [start + np.asarray(p.stop_times, dtype=float)
-                 for start, p in zip(self.starts, self.pieces)]
+        stops: list[np.ndarray] = [start + np.asarray(p.stop_times, dtype=float)
+                                   for start, p in zip(self.starts, self.pieces)]
         for k, (left, right) in enumerate(zip(self.pieces, self.pieces[1:])):
             end, start = left.evaluate([left.duration]), right.evaluate([0.0])
             for name in ("p", "v", "a"):
                 gap = np.max(np.abs(getattr(end, name) - getattr(start, name)))
                 if gap > tol:
-                    raise ValueError(f"pieces {k} and {k + 1} do not join: {name} jumps by {gap:.3g}")
+                    raise ValueError(f"pieces {k} and {k + 1} do not join: "
+                                     f"{name} jumps by {gap:.3g}")
             if np.max(np.abs(end.v)) <= tol:
                 stops.append(self.starts[k + 1:k + 2])
         self.stop_times = np.sort(np.concatenate(stops))
@@ -304,7 +307,7 @@ class Sampled(Trajectory):
         increasing.
     """
 
-    def __init__(self, t, p, v, a=None):
+    def __init__(self, t: np.ndarray, p: np.ndarray, v: np.ndarray, a: Optional[np.ndarray] = None):
         t = _array("t", t, (-1,))
         n = len(t)
         if n < 2:
@@ -355,7 +358,7 @@ class Sampled(Trajectory):
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
 
 
-def read_trajectory(csv_path) -> Sampled:
+def read_trajectory(csv_path: str | os.PathLike) -> Sampled:
     """The motion of a controller CSV (:func:`planner.export_csv`'s
     format, or any CSV with the columns :data:`TRAJECTORY_COLUMNS`).
 

@@ -24,11 +24,13 @@ from __future__ import annotations
 import re
 import warnings
 from pathlib import Path
+from typing import Iterable, Sequence
 
 import numpy as np
 
 from ..errors import describe_char
 from .userfile import MAX_LINE_BYTES, line_too_long, open_regular, read_line, shown
+import os
 
 #: Rows read and parsed at a time.
 READ_CHUNK = 65536
@@ -73,8 +75,9 @@ class _TimeGrid:
             self.step = float(t[second] - t[0]) if second else float(t[second] - self.last)
         k = self.count + np.arange(len(t))
         with np.errstate(over="ignore", invalid="ignore"):     # a step near 1e308
-            off = np.flatnonzero(np.abs(t - k * self.step) > GRID_STEP_TOL * self.step
-                                 + GRID_TIME_TOL * np.abs(t)) if self.step else []
+            off: np.ndarray | list[int] = np.flatnonzero(
+                np.abs(t - k * self.step) > GRID_STEP_TOL * self.step
+                + GRID_TIME_TOL * np.abs(t)) if self.step else []
         first = min([len(t), *back[:1], *off[:1]])
         if len(back) and back[0] == first:
             what = ("repeats the previous row's t" if t[first] == prev[first] else
@@ -95,7 +98,8 @@ def _lines(fh, count: int, path, first_line: int) -> list:
     """Up to ``count`` byte lines of ``fh``, each at most
     :data:`planner.files.userfile.MAX_LINE_BYTES` long (else ValueError
     naming its line): a file without line feeds is never read whole."""
-    lines, readline, limit = [], fh.readline, MAX_LINE_BYTES + 1
+    lines: list[bytes] = []
+    readline, limit = fh.readline, MAX_LINE_BYTES + 1
     for _ in range(count):
         line = readline(limit)
         if not line:
@@ -234,7 +238,8 @@ def _check_values(path, names, data, lines, grid) -> None:
                          f"{float(data[r, c])!r}")
 
 
-def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
+def iter_csv(path: str | os.PathLike, required: Sequence[str] = ("t",),
+             chunk_rows: int = READ_CHUNK):
     """Read a CSV with a header row in chunks, checking it as it goes.
 
     Parameters
@@ -286,7 +291,7 @@ def iter_csv(path, required=("t",), chunk_rows: int = READ_CHUNK):
         raise ValueError(f"{path}: no data rows after the header")
 
 
-def windows(chunks, overlap: int):
+def windows(chunks: Iterable[tuple[np.ndarray, np.ndarray]], overlap: int):
     """Chunks of rows with up to ``overlap`` rows of each neighbour around them.
 
     Parameters
@@ -320,7 +325,7 @@ def windows(chunks, overlap: int):
         yield buf, buf_lines, slice(start, len(buf)), True
 
 
-def read_columns(path, required=("t",)) -> dict:
+def read_columns(path: str | os.PathLike, required: Sequence[str] = ("t",)) -> dict:
     """Every column of a CSV, whole (see :func:`iter_csv`).
 
     Returns

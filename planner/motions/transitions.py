@@ -17,14 +17,20 @@ Pieces, each checked by the verifier by the caller:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..files import schema
 from ..feasibility.result import check, check_rate
 from ..feasibility.trajectory import Trajectory
 
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
-def smoothstep7(x):
+
+def smoothstep7(x: ArrayLike) -> tuple:
     """The C3 smoothstep 35x^4 - 84x^5 + 70x^6 - 20x^7 and its first three
     derivatives, for x in [0, 1]; each shape of x."""
     x = np.clip(x, 0.0, 1.0)
@@ -60,7 +66,7 @@ class Swing(Trajectory):
     #: lambda is C3 and the orbit smooth: the jerk is continuous, the snap bounded.
     jerk_continuous = True
 
-    def __init__(self, orbit, center, period: float, cycles: int, up_cycles: int,
+    def __init__(self, orbit, center: ArrayLike, period: float, cycles: int, up_cycles: int,
                  down_cycles: int):
         self.orbit, self.center, self.period = orbit, np.asarray(center, dtype=float), float(period)
         self.t_up = up_cycles * self.period
@@ -69,7 +75,7 @@ class Swing(Trajectory):
         self.cycles, self.up_cycles, self.down_cycles = cycles, up_cycles, down_cycles
         super().__init__(self.t_up + self.t_steady + self.t_down, self._eval)
 
-    def amplitude(self, t):
+    def amplitude(self, t: ArrayLike):
         """lambda(t) and its first three time derivatives, each (N,)."""
         t = np.asarray(t, dtype=float)
         up = smoothstep7(t / self.t_up)
@@ -125,7 +131,8 @@ class RuckigMove(Trajectory):
         synchronised, so the path is the straight segment.
     """
 
-    def __init__(self, start, end, max_velocity: float, max_acceleration: float,
+    def __init__(self, start: ArrayLike, end: ArrayLike, max_velocity: float,
+                 max_acceleration: float,
                  max_jerk: float):
         from ruckig import InputParameter, Result, Ruckig, Synchronization
         from ruckig import Trajectory as RTrajectory
@@ -157,13 +164,14 @@ class RuckigMove(Trajectory):
             p[k], v[k], a[k] = self._traj.at_time(float(tk))
             lo, hi = max(tk - dt, 0.0), min(tk + dt, self.duration)
             if hi > lo:
-                j[k] = (np.array(self._traj.at_time(hi)[2]) - np.array(self._traj.at_time(lo)[2])) / (hi - lo)
+                j[k] = ((np.array(self._traj.at_time(hi)[2])
+                         - np.array(self._traj.at_time(lo)[2])) / (hi - lo))
             else:
                 j[k] = 0.0
         return p, v, a, j
 
 
-def verified_rest_move(robot, start, end, rate: float):
+def verified_rest_move(robot: Robot, start: ArrayLike, end: ArrayLike, rate: float) -> tuple:
     """A Ruckig rest-to-rest move that the verifier passes, or (None, report).
 
     Starts from gentle Cartesian limits (0.5 m/s, g/4, 2.5 g/s per axis) and

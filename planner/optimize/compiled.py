@@ -26,8 +26,9 @@ runs as this process); past :data:`CACHE_BYTES` the libraries used longest
 ago are removed.  The cache removes only what it wrote: beside each library
 it writes a marker (:data:`MARKER`) holding the library's size and SHA-256,
 and it prunes a ``.so`` file only when its marker is there and still
-matches, so a user's own files in the folder are never touched.  Without a working compiler (``$CC``, else ``cc``),
-or when the cache cannot be written or is not private, the functions
+matches, so a user's own files in the folder are never touched.  Without a
+working compiler (``$CC``, else ``cc``), or when the cache cannot be
+written or is not private, the functions
 stay on the virtual machine (logged once per process); ``PLANNER_COMPILE=0``
 turns compiling off.
 """
@@ -43,7 +44,7 @@ import stat
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 #: An environment variable: ``0`` never compiles.
 SWITCH = "PLANNER_COMPILE"
@@ -74,7 +75,7 @@ _failed: Optional[str] = None
 
 
 @contextlib.contextmanager
-def compiling():
+def compiling() -> Iterator[None]:
     """Within this block, programs solved often compile their derivatives
     (:data:`COMPILE_AFTER`); blocks may nest and overlap across threads."""
     global _depth

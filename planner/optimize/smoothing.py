@@ -69,7 +69,10 @@ smoothing loses (docs/simulation.md).
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from ..feasibility.trajectory import Samples, Trajectory, times
@@ -135,7 +138,7 @@ class StopCorrection:
     at both ends.
     """
 
-    def __init__(self, times, values, slopes, duration: float):
+    def __init__(self, times: ArrayLike, values: ArrayLike, slopes: ArrayLike, duration: float):
         self.times = np.asarray(times, dtype=float).reshape(-1)
         self.values, self.slopes = (np.asarray(x, dtype=float).reshape(-1, 3)
                                     for x in (values, slopes))
@@ -223,7 +226,7 @@ class Smoothed(Trajectory):
         self._slope = np.concatenate([w, -w, zero]) / h
         # a_s, j_s: second differences of p and v at lags 0, h, 2h.
         self._second = np.concatenate([np.zeros(len(s) * 2), [1.0, -2.0, 1.0]]) / (h * h)
-        self._kept = None
+        self._kept: Optional[Samples] = None
         stops = np.asarray(base.stop_times, dtype=float).reshape(-1)
         edges = np.concatenate([[0.0], stops + h, [base.duration + 2 * h]])
         mids = 0.5 * (edges[1:] + edges[:-1])           # keep the stops in order
@@ -236,7 +239,7 @@ class Smoothed(Trajectory):
         self.correction = StopCorrection(self.stop_times, values, slopes, base.duration + 2 * h)
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
 
-    def evaluate(self, t) -> Samples:
+    def evaluate(self, t: ArrayLike) -> Samples:
         """:meth:`Trajectory.evaluate`, the times of the kept sample taken from it."""
         t, kept = times(t), self._kept
         if kept is None:

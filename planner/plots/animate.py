@@ -28,8 +28,10 @@ import struct
 import tempfile
 import uuid
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..files.atomic import GUARD, atomic_write
@@ -37,6 +39,11 @@ from ..export.export import read_csv
 from .common import PAIR_COLOURS, PATH_COLOUR, new_figure
 from .scene import draw_scene
 from ..problem.problem import load_problem
+
+if TYPE_CHECKING:
+    from ..problem.problem import Problem
+    from ..robot.robot import Robot
+    from matplotlib.figure import Figure
 
 #: Most frames of one animation (80 s of motion at 25 frames per second in
 #: real time; a longer motion needs ``speed`` > 1 or fewer ``fps``).
@@ -59,7 +66,7 @@ ROW_COLUMNS = ("t", "x", "y", "z", "ax", "ay", "az")
 SEE_THROUGH = 255
 
 
-def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
+def frame_rows(t: ArrayLike, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
     """The row shown in each frame.
 
     Parameters
@@ -107,7 +114,8 @@ def frame_rows(t, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
     return idx
 
 
-def animation(robot, rows, fps: float = DEFAULT_FPS, speed: float = 1.0, dpi: float = 80):
+def animation(robot: Robot, rows: dict, fps: float = DEFAULT_FPS, speed: float = 1.0,
+              dpi: float = 80) -> Movie:
     """The animation of a CSV's motion.
 
     Over the static scene of :func:`planner.plots.draw_scene` and the path
@@ -213,7 +221,7 @@ class Movie:
     fps : float
     """
 
-    def __init__(self, figure, draw, frames: int, fps: float):
+    def __init__(self, figure: Figure, draw: Callable, frames: int, fps: float):
         self.figure, self.draw, self.frames, self.fps = figure, draw, frames, fps
 
     def funcanimation(self):
@@ -232,7 +240,7 @@ class Movie:
     def _repr_html_(self) -> str:
         return self.to_jshtml()
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike):
         """:func:`save` of this movie."""
         return save(self, path)
 
@@ -258,7 +266,7 @@ def _scene(robot, p, dpi, note):
     return picture, to_pixels
 
 
-def save(movie, path):
+def save(movie: Movie, path: str | os.PathLike) -> Path:
     """Write a :class:`Movie` to ``path``, as its suffix says
     (:data:`FORMATS`): ``.gif``, ``.mp4`` (ffmpeg) or ``.html`` (a page
     with the frames embedded and a player).  Each frame is drawn once and
@@ -426,7 +434,7 @@ def _write_mp4(movie, path: Path) -> None:
             GUARD.dirs.remove(folder)
 
 
-def check_format(path) -> None:
+def check_format(path: str | os.PathLike) -> None:
     """InputError unless :func:`save` can write ``path`` here: a suffix of
     :data:`FORMATS`, and for ``.mp4`` the ``ffmpeg`` program installed."""
     from matplotlib.animation import writers
@@ -439,7 +447,10 @@ def check_format(path) -> None:
                          "installed: write a .gif or .html instead", str(path))
 
 
-def animate_csv(problem, csv, path=None, fps: float = DEFAULT_FPS, speed: float = 1.0):
+def animate_csv(problem: str | os.PathLike | Problem | Robot, csv: str | os.PathLike,
+                path: Optional[str] = None,
+                fps: float = DEFAULT_FPS,
+                speed: float = 1.0) -> Movie | Path:
     """Animate a CSV on a problem's robot (:func:`animation`), and write it
     (:func:`save`) when ``path`` is given.
 
@@ -462,7 +473,7 @@ def animate_csv(problem, csv, path=None, fps: float = DEFAULT_FPS, speed: float 
     """
     if path is not None:
         check_format(path)
-    robot = problem
+    robot: Any = problem
     if isinstance(problem, (str, os.PathLike)):
         robot = load_problem(problem).robot
     robot = getattr(robot, "robot", robot)

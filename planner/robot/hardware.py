@@ -8,9 +8,10 @@ checked when made (an :class:`~planner.errors.InputError` names the key).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError, real_array, real_number
 
@@ -158,7 +159,9 @@ class Elasticity:
         given), a damping that is not finite and >= 0, or a wrong length.
     """
 
-    stiffness: np.ndarray = DEFAULT_STIFFNESS
+    # Given as one number or six (ArrayLike); a read-only ndarray (6,) after
+    # __post_init__.
+    stiffness: Any = DEFAULT_STIFFNESS
     damping: float = DEFAULT_DAMPING
 
     def __post_init__(self):
@@ -201,15 +204,15 @@ class Elasticity:
 
     def __repr__(self) -> str:
         ea = self.stiffness
-        ea = f"{ea[0]:g}" if np.all(ea == ea[0]) else str(ea.tolist())
-        return f"Elasticity(stiffness={ea}, damping={self.damping:g})"
+        text = f"{ea[0]:g}" if np.all(ea == ea[0]) else str(ea.tolist())
+        return f"Elasticity(stiffness={text}, damping={self.damping:g})"
 
     def to_dict(self) -> dict:
         """``{"stiffness": [6 floats], "damping": zeta}``, as in a problem file."""
         return {"stiffness": self.stiffness.tolist(), "damping": self.damping}
 
 
-def plate_inertia(platform, mass: float) -> np.ndarray:
+def plate_inertia(platform: ArrayLike, mass: float) -> np.ndarray:
     """Default inertia tensor: a uniform thin regular hexagonal plate.
 
     The plate lies in the body xy plane (normal along z, the nominal
@@ -238,7 +241,7 @@ def plate_inertia(platform, mass: float) -> np.ndarray:
                     5 * m * radius ** 2 / 12])
 
 
-def inertia_tensor(inertia, key=("robot", "inertia")) -> np.ndarray:
+def inertia_tensor(inertia: ArrayLike, key: tuple = ("robot", "inertia")) -> np.ndarray:
     """An inertia given as 3 principal values or a 3x3 matrix, as a checked
     symmetric positive definite (3, 3) array; InputError under ``key``, or
     TypeError (naming :class:`planner.Robot`) when not of real numbers."""
@@ -263,7 +266,7 @@ def inertia_tensor(inertia, key=("robot", "inertia")) -> np.ndarray:
     scale = np.abs(value).max()
     asym = np.abs(value - value.T).max()
     if asym > INERTIA_SYMMETRY_TOL * scale:
-        i, j = np.unravel_index(np.argmax(np.abs(value - value.T)), (3, 3))
+        i, j = map(int, np.unravel_index(np.argmax(np.abs(value - value.T)), (3, 3)))
         raise InputError(key, f"the inertia matrix must be symmetric: I[{i}][{j}] = "
                          f"{value[i, j]:g} but I[{j}][{i}] = {value[j, i]:g}", shown)
     value = np.where(value == value.T, value, 0.5 * value + 0.5 * value.T)

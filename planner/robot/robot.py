@@ -31,9 +31,10 @@ the order the paper calls clockwise "seen along the positive z direction".
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import TYPE_CHECKING, Optional, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kinetostatics
 from ..files import schema
@@ -43,6 +44,10 @@ from .hardware import (DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, Limits, W
 from .layouts import triangle_hexagon_layout
 from .workspace import in_static_workspace
 from ..files.yamlio import load_yaml
+
+if TYPE_CHECKING:
+    from .uncertainty import Uncertainty
+import os
 
 #: Parallelogram closure tolerance |(a_i - a_j) - (b_i - b_j)|, metres.
 #: Numbers typed to 6 decimals (rounding error <= 5e-7 per coordinate, four
@@ -127,10 +132,11 @@ class Robot:
         non-finite ``com_offset``.
     """
 
-    def __init__(self, frame, platform, mass: float, gravity: float = 9.81,
+    def __init__(self, frame: ArrayLike, platform: ArrayLike, mass: float, gravity: float = 9.81,
                  limits: Limits = Limits(), winch: Optional[Winch] = None,
-                 home=None, *, elasticity: Optional[Elasticity] = None,
-                 inertia=None, com_offset=None, uncertainty=None):
+                 home: Optional[ArrayLike] = None, *, elasticity: Optional[Elasticity] = None,
+                 inertia: Optional[ArrayLike] = None, com_offset: Optional[ArrayLike] = None,
+                 uncertainty: Optional[Uncertainty] = None):
         self.frame = np.array(real_array(frame, "frame", "Robot")).reshape(6, 3)
         self.platform = np.array(real_array(platform, "platform", "Robot")).reshape(6, 3)
         self.mass = real_number(mass, "mass", "Robot")
@@ -244,7 +250,7 @@ class Robot:
 
     # -------------------------------------------------------------- builders
     @classmethod
-    def from_dict(cls, data, prefix=("robot",)) -> "Robot":
+    def from_dict(cls, data: object, prefix: tuple = ("robot",)) -> "Robot":
         """Build a robot from the ``robot:`` mapping of a problem file.
 
         Parameters
@@ -265,7 +271,7 @@ class Robot:
         return cls.from_spec(spec, prefix)
 
     @classmethod
-    def from_spec(cls, spec: "schema.RobotSpec", prefix=("robot",)) -> "Robot":
+    def from_spec(cls, spec: "schema.RobotSpec", prefix: tuple = ("robot",)) -> "Robot":
         """Build a robot from a validated :class:`planner.files.schema.RobotSpec`."""
         if spec.layout is not None:
             lay = spec.layout
@@ -278,12 +284,14 @@ class Robot:
             frame, platform = triangle_hexagon_layout(lay.frame_side, lay.platform_radius,
                                                       lay.frame_height)
         else:
+            assert spec.cables is not None      # the schema wants a layout or the cables
             frame = [c.frame for c in spec.cables]
             platform = [c.platform for c in spec.cables]
         lim = spec.limits
-        limits = Limits(tension=(lim.tension[0], np.inf if lim.tension[1] is None
-                                 else lim.tension[1]),
-                        cable_length=None if lim.cable_length is None else tuple(lim.cable_length),
+        low = cast(float, lim.tension[0])       # the schema refuses a null minimum
+        limits = Limits(tension=(low, np.inf if lim.tension[1] is None else lim.tension[1]),
+                        cable_length=None if lim.cable_length is None
+                        else (lim.cable_length[0], lim.cable_length[1]),
                         singularity_margin=lim.singularity_margin,
                         constraint_margin=lim.constraint_margin,
                         cable_clearance=lim.cable_clearance)
@@ -301,7 +309,7 @@ class Robot:
         return robot
 
     @classmethod
-    def from_yaml(cls, path) -> "Robot":
+    def from_yaml(cls, path: str | os.PathLike) -> "Robot":
         """Load the robot of a problem file (its ``robot:`` mapping) or of a
         file that holds only the robot mapping."""
         doc = load_yaml(path)
@@ -375,7 +383,7 @@ class Robot:
             raise InputError(key, "the home pose must lie inside the static "
                              "workspace (the platform rests there)", self.home.tolist())
 
-    def height_below_plane(self, p) -> np.ndarray:
+    def height_below_plane(self, p: ArrayLike) -> np.ndarray:
         """Distance of P below plane Pi along its upward normal, m, shape (N,).
 
         TypeError for a ``p`` that is not of real numbers
@@ -383,7 +391,7 @@ class Robot:
         p = np.atleast_2d(real_array(p, "p", "height_below_plane"))
         return (self.plane_point - p) @ self.plane_normal
 
-    def cable_lengths(self, p) -> np.ndarray:
+    def cable_lengths(self, p: ArrayLike) -> np.ndarray:
         """Cable lengths rho_i = |a_i - p - b_i|, m.
 
         Parameters
@@ -403,11 +411,11 @@ class Robot:
         p = np.atleast_2d(real_array(p, "p", "cable_lengths"))
         return np.linalg.norm((self.frame - self.platform)[None, :, :] - p[:, None, :], axis=2)
 
-    def total_tensions(self, p, pdd) -> np.ndarray:
+    def total_tensions(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """Total tensions tau_tot,ij of the three pairs (Eq. 7), N, shape (N, 3)."""
         return kinetostatics.total_tensions(self, p, pdd)
 
-    def mu(self, p, pdd) -> np.ndarray:
+    def mu(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """The positivity functions mu_ij of Eq. 9, m^3/s^2, shape (N, 3).
 
         Normalised to the numbering of the A* (see the module docstring), so
@@ -415,13 +423,13 @@ class Robot:
         """
         return kinetostatics.mu(self, p, pdd)
 
-    def cable_tensions(self, p, pdd) -> np.ndarray:
+    def cable_tensions(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """The six cable tensions tau_1..tau_6, N, shape (N, 6): Eq. 12 per
         sample for a general layout, the constant sigma of Eq. 18 for a
         special one."""
         return kinetostatics.cable_tensions(self, p, pdd)
 
-    def tension_ratios(self, p, pdd) -> np.ndarray:
+    def tension_ratios(self, p: ArrayLike, pdd: ArrayLike) -> np.ndarray:
         """sigma_1, sigma_3, sigma_5 (Eqs. 12-15), shape (N, 3)."""
         return kinetostatics.tension_ratios(self, p, pdd)
 

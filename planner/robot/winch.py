@@ -23,9 +23,16 @@ of the optimisers (:func:`symbolic_rates`).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Optional
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import vec3
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .hardware import Winch
 
 
 def _rows(x):
@@ -58,7 +65,8 @@ def _pair_rates(astar_k, p, v, a, j, sqrt):
     return rho, rho_d, rho_dd, rho_ddd
 
 
-def cable_rates(robot, p, v, a=None, j=None):
+def cable_rates(robot: Robot, p: np.ndarray, v: np.ndarray, a: Optional[np.ndarray] = None,
+                j: Optional[np.ndarray] = None) -> tuple:
     """Pair cable lengths and their time derivatives.
 
     Parameters
@@ -87,7 +95,8 @@ def cable_rates(robot, p, v, a=None, j=None):
                  for order in range(4))
 
 
-def symbolic_rates(robot, p, v, a=None, j=None) -> dict:
+def symbolic_rates(robot: Robot, p: ArrayLike, v: ArrayLike, a: Optional[ArrayLike] = None,
+                   j: Optional[Any] = None) -> dict:
     """The same rates as CasADi expressions.
 
     Parameters
@@ -118,11 +127,11 @@ def symbolic_rates(robot, p, v, a=None, j=None) -> dict:
             for order, name in enumerate(names) if cols[0][order] is not None}
 
 
-def motor_scale(winch) -> float:
+def motor_scale(winch: Winch) -> float:
     """Motor radians per metre of cable: gear_ratio / r_eff."""
     return winch.gear_ratio / winch.effective_radius
 
 
-def home_lengths(robot) -> np.ndarray:
+def home_lengths(robot: Robot) -> np.ndarray:
     """Pair cable lengths rho_k,home at the home pose (encoders zero), m, shape (3,)."""
     return np.linalg.norm(robot.astar - robot.home, axis=1)

@@ -4,11 +4,16 @@ the compiled CasADi step map (or in numpy, the reference), window by window."""
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..optimize import compiled
 from .model import advance
+
+if TYPE_CHECKING:
+    from .model import Model
 
 #: Steps whose tension-law constants are computed at once (numpy reference
 #: integrator).
@@ -34,9 +39,10 @@ _REFERENCE = False
 #: exit points a_i and the attachment points b_i - delta (body frame, about G)
 #: as 6 x 3 row-major, EA (N), beta (s), the inertia tensor and its inverse
 #: (column-major), 1 / m, the weight -m g (N, along z) and the step dt (s).
-_PARAM = {"frame": slice(0, 18), "bc": slice(18, 36), "ea": slice(36, 42), "beta": 42,
-          "inertia": slice(43, 52), "inertia_inv": slice(52, 61), "mass_inv": 61,
-          "weight": 62, "dt": 63}
+_PARAM: dict[str, Union[int, slice]] = {
+    "frame": slice(0, 18), "bc": slice(18, 36), "ea": slice(36, 42), "beta": 42,
+    "inertia": slice(43, 52), "inertia_inv": slice(52, 61), "mass_inv": 61,
+    "weight": 62, "dt": 63}
 _N_PARAM = 64
 
 #: The compiled step's state: x (3), q (4), the half-step velocities nu_half
@@ -45,7 +51,7 @@ _N_PARAM = 64
 _N_STATE, _N_OUT = 19, 31
 
 
-def kernel_parameters(model, dt) -> np.ndarray:
+def kernel_parameters(model: Model, dt: float) -> np.ndarray:
     """The (B, :data:`_N_PARAM`) parameter vectors of the compiled step
     map (layout :data:`_PARAM`), one row per case of ``model``, with the step dt (s)."""
     out = np.empty((model.shape, _N_PARAM))
@@ -178,10 +184,10 @@ def _compiled_block(n: int):
     s, c, p = ca.SX.sym("s", _N_STATE), ca.SX.sym("c", 12), ca.SX.sym("p", _N_PARAM)
     y = one(s, c, p)
     loop = ca.Function("sim_step_state", [s, c, p], [y[:_N_STATE], y]).mapaccum("sim_steps", n)
-    s, c, p = ca.MX.sym("s", _N_STATE), ca.MX.sym("c", 12 * n), ca.MX.sym("p", _N_PARAM)
-    outputs = loop(s, ca.reshape(c, 12, n), ca.repmat(p, 1, n))[1]
+    ms, mc, mp = ca.MX.sym("s", _N_STATE), ca.MX.sym("c", 12 * n), ca.MX.sym("p", _N_PARAM)
+    outputs = loop(ms, ca.reshape(mc, 12, n), ca.repmat(mp, 1, n))[1]
     name = f"sim_block_{n}"
-    done = compile_functions({name: ca.Function(name, [s, c, p], [ca.vec(outputs)])})
+    done = compile_functions({name: ca.Function(name, [ms, mc, mp], [ca.vec(outputs)])})
     return None if done is None else done[name]
 
 
@@ -209,11 +215,13 @@ class Integrator:
         Steps per recorded row.
     """
 
-    def __init__(self, model, dt: float, n_sub: int):
+    def __init__(self, model: Model, dt: float, n_sub: int):
         self.model, self.dt, self.n_sub = model, dt, n_sub
-        self.state, self.step = None, 0
+        self.state: Optional[np.ndarray] = None
+        self.step = 0
 
-    def start(self, x0, q0, nu0, l0, l0_dot) -> np.ndarray:
+    def start(self, x0: ArrayLike, q0: ArrayLike, nu0: ArrayLike, l0: np.ndarray,
+              l0_dot: np.ndarray) -> np.ndarray:
         """Set the state at step 0: G x0 (B, 3) m, attitude q0 (B, 4),
         velocities nu0 (B, 6) (of G, m/s, world; body rate, rad/s) under
         the unstretched lengths l0 (B, 6), m, and their rates l0_dot (m/s).
@@ -227,7 +235,7 @@ class Integrator:
         self.step = 0
         return tension
 
-    def advance(self, l0, l0_dot) -> tuple:
+    def advance(self, l0: np.ndarray, l0_dot: np.ndarray) -> tuple:
         """The next M steps (M a multiple of n_sub), under the unstretched
         lengths l0 (M, B, 6), m, and their rates (m/s) at those steps.
 
@@ -254,7 +262,8 @@ class Integrator:
         return out
 
 
-def integrate(model, x0, q0, nu0, l0_all, l0_dot_all, dt, n_sub):
+def integrate(model: Model, x0: np.ndarray, q0: np.ndarray, nu0: np.ndarray, l0_all: np.ndarray,
+              l0_dot_all: np.ndarray, dt: float, n_sub: int) -> tuple:
     """One :class:`Integrator` run over every step at once.
 
     Parameters

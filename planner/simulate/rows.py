@@ -8,6 +8,7 @@ lag."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
@@ -18,6 +19,10 @@ from ..errors import InputError
 from ..robot.hardware import PLAYBACKS
 from ..robot.robot import PAIR_NAMES
 from ..robot.winch import cable_rates
+import os
+
+if TYPE_CHECKING:
+    from ..robot.robot import Robot
 
 #: Largest mismatch between a CSV's rho columns and |a*_k - p|, m.
 GEOMETRY_TOL = 1e-6
@@ -31,7 +36,7 @@ WINCH_TOL = 1e-3
 WINCH_FACTOR = 2.0
 
 
-def stack_columns(cols, names) -> np.ndarray:
+def stack_columns(cols: dict, names: Sequence[str]) -> np.ndarray:
     """The columns ``names`` of a window side by side, (R, len(names))."""
     return np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
 
@@ -67,15 +72,17 @@ class Overview:
       4 / 27 h x the error) by the tolerance.
     """
 
-    def __init__(self, robot, playback: str = "cubic"):
-        self.robot, self.playback, self.rows, self.first = robot, playback, 0, None
-        self.t0 = self.t_last = None
+    def __init__(self, robot: Robot, playback: str = "cubic"):
+        self.robot, self.playback, self.rows = robot, playback, 0
+        self.first: Optional[dict[str, Any]] = None
+        self.t0: Optional[float] = None
+        self.t_last: Optional[float] = None
         self.step_lo, self.step_hi = math.inf, -math.inf
         self.cmd_min = np.full(3, np.inf)
-        self.held = None                # a lone first row, until the row interval is known
-        self.h = None                   # the first row interval, s
+        self.held: Optional[dict] = None    # a lone first row, until the row interval is known
+        self.h: Optional[float] = None      # the first row interval, s
 
-    def feed(self, cols) -> None:
+    def feed(self, cols: dict) -> None:
         """The next rows: a dict of columns, each (R,), with ``line``, the
         file line of each row, when the source knows it.
 
@@ -171,6 +178,7 @@ class Overview:
         """
         if self.rows < 2:
             raise ValueError("the CSV needs at least two rows")
+        assert self.t0 is not None and self.t_last is not None     # set by the first rows
         h = (self.t_last - self.t0) / (self.rows - 1)
         tol = 1e-9 + 1e-6 * abs(h)
         if not (h > 0 and abs(self.step_lo - h) <= tol and abs(self.step_hi - h) <= tol
@@ -183,7 +191,7 @@ class Overview:
         return h
 
 
-def windows(chunks, size: int, ahead: int = 0):
+def windows(chunks, size: int, ahead: int = 0) -> Iterator[dict]:
     """Windows of ``size`` + 1 rows from consecutive chunks of rows (dicts of
     columns): rows [0, size], [size, 2 size], ... -- each starts at the row
     the one before ended at -- the last one shorter.  Only the columns the
@@ -203,7 +211,7 @@ def windows(chunks, size: int, ahead: int = 0):
         yield buf
 
 
-def array_source(rows):
+def array_source(rows: dict) -> Callable:
     """A source of :func:`simulate_stream` for CSV columns in memory.
 
     Parameters
@@ -224,7 +232,7 @@ def array_source(rows):
 STREAM_CHUNK = READ_CHUNK // 4
 
 
-def csv_source(path, chunk_rows: int = STREAM_CHUNK):
+def csv_source(path: str | os.PathLike, chunk_rows: int = STREAM_CHUNK):
     """A source of :func:`simulate_stream` that reads a CSV file in chunks.
 
     Each pass reads the file again through :func:`planner.files.csvread.iter_csv`
@@ -251,7 +259,7 @@ def csv_source(path, chunk_rows: int = STREAM_CHUNK):
     return chunks
 
 
-def hermite(h, y, dy, n_sub):
+def hermite(h: float, y: np.ndarray, dy: np.ndarray, n_sub: int) -> tuple:
     """Cubic Hermite interpolation of rows (y, dy at t_k = k h) at the
     n_sub equal substeps of every row interval.  Returns values and
     derivatives at t = j h / n_sub, j = 0 .. (N-1) n_sub, shape (M, ...)."""
@@ -270,7 +278,7 @@ def hermite(h, y, dy, n_sub):
     return val, der
 
 
-def linear(h, y, n_sub, after=None):
+def linear(h: float, y: np.ndarray, n_sub: int, after: Optional[np.ndarray] = None) -> tuple:
     """Straight lines between rows (y at t_k = k h), as a drive that
     interpolates the positions linearly plays them (the rows' rates are not
     read): the values at the n_sub equal substeps of every row interval, the
@@ -317,7 +325,8 @@ def linear(h, y, n_sub, after=None):
             np.concatenate([jump.reshape(shape), last_jump]))
 
 
-def command(h, y, dy, n_sub, playback: str = "cubic", after=None):
+def command(h: float, y: np.ndarray, dy: np.ndarray, n_sub: int, playback: str = "cubic",
+            after=None):
     """The winch command between rows as the drive plays it
     (``robot.winch.playback``, :data:`planner.robot.hardware.PLAYBACKS`).
 

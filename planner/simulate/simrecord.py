@@ -20,6 +20,7 @@ does not grow with the file,
 from __future__ import annotations
 
 import math
+from typing import Any, Optional
 
 import numpy as np
 
@@ -55,10 +56,11 @@ class Series:
         if self.bin == 1:
             self.t, self.data = np.empty(rows), np.empty((rows, width))
         else:
-            self.t_parts, self.parts = [], []
+            self.t_parts: list[np.ndarray] = []
+            self.parts: list[np.ndarray] = []
             self.rest_t, self.rest = np.empty(0), np.empty((0, width))
 
-    def add(self, t, block) -> None:
+    def add(self, t: np.ndarray, block: np.ndarray) -> None:
         """The next rows: times ``t`` (R,), s, and values ``block`` (R, width)."""
         if self.bin == 1:
             self.t[self.filled:self.filled + len(t)] = t
@@ -103,18 +105,21 @@ class Figures:
 
     def __init__(self, tolerance: float):
         self.tolerance = tolerance
-        self.values = {"max_error": -math.inf, "max_error_time": math.nan, "mean_error": 0.0,
-                       "max_tilt": -math.inf, "start_tilt": math.nan,
-                       "max_rotation": -math.inf, "max_abs_rpy": [-math.inf] * 3,
-                       "min_tension": math.inf, "min_tension_time": math.nan,
-                       "min_tension_cable": 0, "max_tension": -math.inf,
-                       "max_tension_deviation": -math.inf}
+        self.values: dict[str, Any] = {
+            "max_error": -math.inf, "max_error_time": math.nan, "mean_error": 0.0,
+            "max_tilt": -math.inf, "start_tilt": math.nan,
+            "max_rotation": -math.inf, "max_abs_rpy": [-math.inf] * 3,
+            "min_tension": math.inf, "min_tension_time": math.nan,
+            "min_tension_cable": 0, "max_tension": -math.inf,
+            "max_tension_deviation": -math.inf}
         self.rows, self.error_sum = 0, 0.0
-        self.first_out = None           # (t, error) of the first row off the tolerance
+        # (t, error) of the first row off the tolerance
+        self.first_out: Optional[tuple[float, float]] = None
         self.step_low = (math.inf, 0, math.nan)    # (N, cable 1..6, t) over every step
         self.step_high = (-math.inf, 0, math.nan)
 
-    def add_rows(self, t, error, tilt, rotation, rpy, tension, tension_plan) -> None:
+    def add_rows(self, t: np.ndarray, error: np.ndarray, tilt: np.ndarray, rotation: np.ndarray,
+                 rpy: np.ndarray, tension: np.ndarray, tension_plan: np.ndarray) -> None:
         """The next rows: t (R,) s, error (R,) m, tilt and rotation (R,) rad,
         rpy (R, 3) rad, the simulated and planned tensions (R, 6) N."""
         v = self.values
@@ -142,7 +147,7 @@ class Figures:
         v["max_tension_deviation"] = max(v["max_tension_deviation"],
                                          float(np.max(np.abs(tension - tension_plan))))
 
-    def add_steps(self, times, tension) -> None:
+    def add_steps(self, times: np.ndarray, tension: np.ndarray) -> None:
         """The tensions (S, 6), N, at the next integration steps ``times`` (S,), s."""
         j = np.unravel_index(np.argmin(tension), tension.shape)
         if tension[j] < self.step_low[0]:
@@ -163,11 +168,11 @@ class SlackRuns:
 
     def __init__(self, threshold: float):
         self.threshold = threshold
-        self.open = [None] * 6          # start time of a run still open, per cable
-        self.events = []                # (cable 1..6, start, end)
+        self.open: list[Optional[float]] = [None] * 6  # start time of a run still open, per cable
+        self.events: list[tuple[int, Optional[float], float]] = []  # (cable 1..6, start, end)
         self.last_time = math.nan
 
-    def add(self, times, tension) -> None:
+    def add(self, times: np.ndarray, tension: np.ndarray) -> None:
         """The tensions (S, 6), N, at the next steps ``times`` (S,), s."""
         slack = tension <= self.threshold
         for i in np.flatnonzero(slack.any(axis=0) | np.array([o is not None for o in self.open])):

@@ -7,9 +7,11 @@ from __future__ import annotations
 import csv
 import io
 import math
+from typing import Any, BinaryIO
+import os
 
 
-def write_table(columns: dict, fh, fmt: str) -> None:
+def write_table(columns: dict, fh: BinaryIO, fmt: str) -> None:
     """Write a table (column name -> list) to a binary file.
 
     ``fmt`` ``csv``: a header and one line per row, floats by repr (read
@@ -35,7 +37,7 @@ def write_table(columns: dict, fh, fmt: str) -> None:
     text.detach()
 
 
-def read_table(path) -> dict:
+def read_table(path: str | os.PathLike) -> dict:
     """Read a table written by :func:`write_table` (CSV or Parquet, by the
     file's suffix): column name -> list (floats as float, NaN for empty)."""
     if str(path).endswith(".parquet"):
@@ -44,7 +46,7 @@ def read_table(path) -> dict:
     with open(path, encoding="utf-8", newline="") as fh:
         lines = list(csv.reader(fh))
     head, body = lines[0], lines[1:]
-    out = {}
+    out: dict[str, list[Any]] = {}
     for k, name in enumerate(head):
         values = [r[k] for r in body]
         try:

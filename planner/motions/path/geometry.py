@@ -10,12 +10,17 @@ minus the arrival tangent (:mod:`planner.motions.path`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, make_interp_spline
 
 from ...feasibility.constraints import limit
 from ...robot.workspace import in_static_workspace
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 
 @dataclass
@@ -46,7 +51,7 @@ class Segment:
     start_turn: bool = False
     end_turn: bool = False
 
-    def derivatives(self, s):
+    def derivatives(self, s: ArrayLike) -> tuple:
         """p(s) and its first three s-derivatives.
 
         Parameters
@@ -67,7 +72,7 @@ class Segment:
         return f"segment {self.index + 1} (waypoints {self.first} -> {self.last})"
 
 
-def build_segments(robot, waypoints, stops) -> list:
+def build_segments(robot: Robot, waypoints: ArrayLike, stops: Sequence[int]) -> list:
     """Split the waypoints at the stops and fit one quintic spline per segment.
 
     Each spline has p'' = p''' = 0 at both ends, except at the start of a
@@ -109,12 +114,16 @@ def build_segments(robot, waypoints, stops) -> list:
     turning = {k: not bool(in_static_workspace(robot, pts[k], limit(robot, "tension")[0])[0])
                for k in marks[1:-1]}
     segments = []
-    tangent = None
+    tangent: Optional[np.ndarray] = None    # the end tangent of the segment before
     zero = np.zeros(3)
     for j, (a, b) in enumerate(zip(marks, marks[1:])):
         s = np.concatenate([[0.0], np.cumsum(chords[a:b])])
         start_turn = turning.get(a, False)
-        start_bc = [(1, -tangent), (2, zero)] if start_turn else [(2, zero), (3, zero)]
+        if start_turn:
+            assert tangent is not None      # the first mark is never a turn
+            start_bc = [(1, -tangent), (2, zero)]
+        else:
+            start_bc = [(2, zero), (3, zero)]
         spline = make_interp_spline(s, pts[a:b + 1], k=5,
                                     bc_type=(start_bc, [(2, zero), (3, zero)]), axis=0)
         seg = Segment(j, a, b, spline, float(s[-1]), start_turn, turning.get(b, False))
@@ -123,6 +132,6 @@ def build_segments(robot, waypoints, stops) -> list:
     return segments
 
 
-def point_text(p) -> str:
+def point_text(p: ArrayLike) -> str:
     """A point for a message, e.g. ``"[0.7, 0, -1.2]"`` (4 significant digits)."""
     return "[" + ", ".join(f"{x:.4g}" for x in np.asarray(p, dtype=float)) + "]"

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional, cast
 
 import numpy as np
 
@@ -19,6 +19,9 @@ from .diagnosis import diagnose, position_violation
 from .geometry import build_segments, point_text
 from .smooth import SmoothRun, jerk_bound_h, runs
 from .timing import time_segment
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 #: Margins tried in turn: tension limits move inwards by backoff * m g / 3 (a
 #: pair's share of the weight), the winch limits shrink by the factor 1 - backoff.
@@ -38,7 +41,7 @@ def _field(spec, name, default=None):
     return getattr(spec, name, default)
 
 
-def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
+def plan_path(robot: Robot, spec: Any, rate: float = 1000.0, progress: bool = False) -> Result:
     """Plan ``type: path``: the time-optimal timing of a smooth path through
     the waypoints, smoothed to continuous acceleration and verified.
 
@@ -70,7 +73,7 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
     clock = time.perf_counter()
     waypoints = np.asarray(_field(spec, "waypoints"), dtype=float).reshape(-1, 3)
     stops = list(_field(spec, "stops", []) or [])
-    details = {"waypoints": len(waypoints)}
+    details: dict[str, Any] = {"waypoints": len(waypoints)}
     segments, exact, failure = _exact_timings(robot, waypoints, stops, details, clock)
     if failure is not None:
         return failure
@@ -123,7 +126,7 @@ class _Search:
     timing, ``backoff_ok``; the last that had none, ``backoff_bad``), the smoothing
     half-width h, and the last try's trajectory, report and violations."""
 
-    robot: object
+    robot: Robot
     segments: list
     rate: float
     cache: dict = field(default_factory=dict)
@@ -132,7 +135,7 @@ class _Search:
     backoff_bad: Optional[float] = None
     h: Optional[float] = None
     report: object = None
-    trajectory: object = None
+    trajectory: Any = None                  # a SmoothRun or a Piecewise of them
     failed: list = field(default_factory=list)
     between: bool = False
     attempt: int = 0
@@ -206,10 +209,11 @@ class _Search:
         """A wider smoothing for a winch-jerk violation (by the measured
         excess), a larger margin for any other; False when neither changes."""
         changed = False
+        h = cast(float, self.h)                 # run() sets it before the first try
         jerk = [c for c in self.failed if c.name == "winch_jerk"]
-        if jerk and self.h < SMOOTH_H_MAX:
+        if jerk and h < SMOOTH_H_MAX:
             max_jerk = CONSTRAINTS["winch_jerk"].limit(self.robot)
-            self.h = min(SMOOTH_H_MAX, self.h * 1.15 * (max_jerk - jerk[0].margin) / max_jerk)
+            self.h = min(SMOOTH_H_MAX, h * 1.15 * (max_jerk - jerk[0].margin) / max_jerk)
             changed = True
         if any(c.name != "winch_jerk" for c in self.failed):
             bigger = [m for m in MARGINS if m > self.backoff]
@@ -226,7 +230,8 @@ def _result(search, segments, n, details) -> Result:
     """The Result of the last try: its duration, slow-down, margin and
     smoothing in ``details``; failed if it still breaks a limit."""
     trajectory, toppra_duration = search.trajectory, details["toppra_duration"]
-    pieces = trajectory.pieces if isinstance(trajectory, Piecewise) else [trajectory]
+    pieces: list[Any] = (trajectory.pieces if isinstance(trajectory, Piecewise)
+                         else [trajectory])        # SmoothRuns
     h = max(piece.h for piece in pieces)
     details.update(duration=trajectory.duration, slowdown=trajectory.duration / toppra_duration,
                    margin=search.backoff_ok, smoothing_half_width=h)

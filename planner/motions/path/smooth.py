@@ -5,7 +5,10 @@ turning point back on its waypoint (:mod:`planner.motions.path`)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import PPoly
 from scipy.optimize import brentq
 
@@ -13,6 +16,10 @@ from ...feasibility.constraints import CONSTRAINTS
 from ...feasibility.trajectory import Trajectory
 from ...robot.winch import motor_scale
 from ..transitions import smoothstep7
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
+    from .geometry import Segment
 
 
 class SmoothRun(Trajectory):
@@ -46,7 +53,7 @@ class SmoothRun(Trajectory):
     sigma there to o_k exactly.
     """
 
-    def __init__(self, segments, timings, h: float):
+    def __init__(self, segments: list[Segment], timings: list, h: float):
         self.segments, self.timings, self.h = list(segments), list(timings), float(h)
         m = len(self.segments)
         self.eps = np.array([(-1.0) ** k for k in range(m)])
@@ -63,7 +70,8 @@ class SmoothRun(Trajectory):
         self.toppra_duration = t0
         self.joints = np.concatenate([[0.0], np.cumsum([tm.duration for tm in timings])])
         pad = 4 * self.h
-        c = np.hstack([np.array([[0.0], [0.0], [0.0]])] + coefs + [np.array([[0.0], [0.0], [self.offsets[-1]]])])
+        c = np.hstack([np.array([[0.0], [0.0], [0.0]])] + coefs
+                      + [np.array([[0.0], [0.0], [self.offsets[-1]]])])
         x = np.concatenate([[-pad], np.concatenate(breaks), [t0, t0 + pad]])
         keep = np.concatenate([[True], np.diff(x) > 0])
         # Zero-length intervals (none in practice) would break PPoly.
@@ -115,7 +123,8 @@ class SmoothRun(Trajectory):
                                    f"[{lo:.6g}, {hi:.6g}] s (a segment shorter than 2 h?)")
             self.knots[k] = brentq(speed, lo, hi, xtol=1e-13, rtol=1e-15, maxiter=200)
         for k in range(1, m):
-            self.corrections[k] = self.offsets[k] - float(self._smoothed(np.array([self.knots[k]]))[0][0])
+            smoothed = float(self._smoothed(np.array([self.knots[k]]))[0][0])
+            self.corrections[k] = self.offsets[k] - smoothed
 
     def _correction(self, t):
         """sum_k Delta_k phi_k(t) and its three derivatives, each (N,)."""
@@ -128,7 +137,7 @@ class SmoothRun(Trajectory):
         d = delta[j + 1] - delta[j]
         return (delta[j] + d * s0, d * s1 / width, d * s2 / width ** 2, d * s3 / width ** 3)
 
-    def signed(self, t):
+    def signed(self, t: ArrayLike) -> list:
         """sigma and its first three time derivatives at times t (s, shape (N,))."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         base = self._smoothed(t)
@@ -153,7 +162,7 @@ class SmoothRun(Trajectory):
         return tuple(out)
 
 
-def runs(segments) -> list:
+def runs(segments: list[Segment]) -> list:
     """Group segment indices into runs (split at the rests)."""
     runs, current = [], []
     for seg in segments:
@@ -164,7 +173,7 @@ def runs(segments) -> list:
     return runs
 
 
-def jerk_bound_h(robot, timings, segments) -> float:
+def jerk_bound_h(robot: Robot, timings: list, segments: list[Segment]) -> float:
     """A half-width that keeps the smoothing's jerk within the winch limit.
 
     With the triangle kernel the path jerk is about the jump of s-ddot over
@@ -179,4 +188,5 @@ def jerk_bound_h(robot, timings, segments) -> float:
         jumps = np.abs(np.diff(np.concatenate([[0.0], u, [0.0]])))
         speed = np.max(np.linalg.norm(seg.spline(tm.grid, 1), axis=1))
         worst = max(worst, float(np.max(jumps)) * speed)
+    assert robot.winch is not None              # a winch-jerk limit needs a winch
     return worst * motor_scale(robot.winch) / max_jerk

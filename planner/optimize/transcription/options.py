@@ -4,10 +4,13 @@ points, back-offs, constraint groups, bounds) and :meth:`transcribe`."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from .program import JerkProgram
 from .rows import GROUPS
+
+if TYPE_CHECKING:
+    from ...robot.robot import Robot
 
 
 @dataclass(frozen=True)
@@ -57,7 +60,7 @@ class JerkTranscription:
     winch_backoff: float = 0.01
     constraints: tuple = GROUPS
     jerk_limit: Optional[float] = None
-    duration_bounds: tuple = (0.05, 60.0)
+    duration_bounds: tuple[float, float] = (0.05, 60.0)
 
     def with_options(self, **changes) -> "JerkTranscription":
         """A copy with some options changed (e.g. a larger back-off)."""
@@ -68,7 +71,7 @@ class JerkTranscription:
         return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints),
                 tuple(self.fine_groups))
 
-    def transcribe(self, robot, segments: int) -> "JerkProgram":
+    def transcribe(self, robot: Robot, segments: int) -> "JerkProgram":
         """Build the program of ``segments`` segments for ``robot``.
 
         Parameters

@@ -32,13 +32,15 @@ violation, the other measures it), so they stay two rules of one mechanism.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional, cast
 
 from ...feasibility.constraints import CONSTRAINTS
 from .rows import GROUPS
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
+    from ...robot.robot import Robot
+    from ...feasibility.verify import Report
 
 #: The back-off rules of :class:`Refinement`.
 BACKOFF_RULES = ("doubled", "measured")
@@ -80,7 +82,7 @@ class Refinement:
         if self.backoffs not in BACKOFF_RULES:
             raise ValueError(f"unknown back-off rule {self.backoffs!r}; known: {BACKOFF_RULES}")
 
-    def next(self, tr: JerkTranscription, report, robot,
+    def next(self, tr: JerkTranscription, report: Report, robot: Robot,
              raised: Optional[set] = None) -> Optional[JerkTranscription]:
         """The transcription of the next solve, or None when no change can help.
 
@@ -147,7 +149,7 @@ def doubled(tr: JerkTranscription) -> dict:
 MIN_RAISE = 0.25
 
 
-def measured(tr: JerkTranscription, violated, robot, raised: set):
+def measured(tr: JerkTranscription, violated: list, robot: Robot, raised: set) -> tuple:
     """The ``"measured"`` back-offs of the violated groups of the program:
     (changes, regrid).
 
@@ -162,10 +164,11 @@ def measured(tr: JerkTranscription, violated, robot, raised: set):
     micronewtons between its nodes again and again when each round raises
     the back-off by no more than that dip.
     """
-    changes, regrid = {}, False
+    changes: dict[str, Any] = {}
+    regrid = False
     for c in violated:
         row = CONSTRAINTS[c.name]
-        key = row.backoff
+        key = cast(str, row.backoff)                    # the groups of GROUPS have one
         if row.order is None:                            # margin in the row's unit
             current = changes.get(key, getattr(tr, key))
             if -c.margin > 3 * getattr(tr, key) or c.name in raised:
@@ -189,7 +192,7 @@ POINT_TO_POINT = Refinement(backoffs="measured", missing_alone=False, outside_en
                             max_nodes_per_segment=80, fine_last=True)
 
 
-def solve_refined(solve: Callable, tr: JerkTranscription, robot, refinement: Refinement,
+def solve_refined(solve: Callable, tr: JerkTranscription, robot: Robot, refinement: Refinement,
                   rounds: int, raised: Optional[set] = None):
     """Solve, verify and refine, up to ``rounds`` solves: the last outcome.
 
@@ -227,7 +230,8 @@ def solve_refined(solve: Callable, tr: JerkTranscription, robot, refinement: Ref
         last = outcome
         if rejected is None:
             break
-        tr = refinement.next(tr, rejected, robot, raised)
-        if tr is None:
+        following = refinement.next(tr, rejected, robot, raised)
+        if following is None:
             break
+        tr = following
     return last

@@ -4,7 +4,7 @@ rows, their bounds under the back-offs, and their labels (the table of
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Optional, cast
 
 import numpy as np
 
@@ -14,6 +14,7 @@ from ...robot.winch import motor_scale, symbolic_rates
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
+    from ...robot.robot import Robot
 
 #: The path-constraint groups, in row order (see the module docstring).
 GROUPS = ("tension", "singularity_plane", "cable_length", "constraint_singularity",
@@ -67,7 +68,7 @@ class PathRows:
         and rows of the greatest, held below tau_max).
     """
 
-    def __init__(self, robot, tr: JerkTranscription):
+    def __init__(self, robot: Robot, tr: JerkTranscription):
         import casadi as ca
         self.robot = robot
         unknown = (set(tr.constraints) | set(tr.fine_groups)) - set(GROUPS)
@@ -77,8 +78,9 @@ class PathRows:
         p, v, a, j = (ca.SX.sym(s, 3) for s in "pvaj")
         kin = symbolic(robot, p, a)
         rows, labels, scale = [], [], []
-        self._rules = []          # per row: (constraint name, data), bounds() makes bounds
-        self.tension_rows = []
+        # per row: (constraint name, data), bounds() makes bounds
+        self._rules: list[tuple[str, Any]] = []
+        self.tension_rows: list[tuple[int, Optional[float], Optional[float]]] = []
 
         def add(expr, rule, names, divisor=1.0):
             rows.append(expr / divisor)
@@ -91,7 +93,9 @@ class PathRows:
         for name, key in POSITION_ROWS.items():
             if name in want and CONSTRAINTS[name].applies(robot):
                 add(kin[key], (name, None), [(name, w) for w in CONSTRAINTS[name].labels])
-        self.jerk, self.jerk_labels, self.jerk_scale = None, [], None
+        self.jerk: Any = None                   # a casadi Function with the winch-jerk rows
+        self.jerk_labels: list[tuple[str, str]] = []
+        self.jerk_scale: Optional[np.ndarray] = None
         if robot.winch is not None:
             self._winch_rows((p, v, a, j), want, add)
         if not rows:
@@ -114,9 +118,9 @@ class PathRows:
         robot, cables = self.robot, [("tension", w) for w in CONSTRAINTS["tension"].labels]
         unc = robot.uncertainty
         if unc is not None and (unc.mass or unc.com_offset):
-            for key, side, weights in (("tension_low", "low", (1.0, None)),
-                                       ("tension_high", "high", (None, 1.0))):
-                self.tension_rows += [(len(self._rules) + i, *weights) for i in range(6)]
+            for key, side, (low, high) in (("tension_low", "low", (1.0, None)),
+                                           ("tension_high", "high", (None, 1.0))):
+                self.tension_rows += [(len(self._rules) + i, low, high) for i in range(6)]
                 add(kin[key], ("tension", side), cables)
         elif robot.special and not np.any(robot.com_offset):
             # cables 2k, 2k+1 carry sigma tau_tot and (1 - sigma) tau_tot (Eq. 18)
@@ -137,6 +141,7 @@ class PathRows:
         as :attr:`jerk` (checked at interval ends)."""
         import casadi as ca
         robot = self.robot
+        assert robot.winch is not None          # called for a robot with a winch only
         c = motor_scale(robot.winch)
         rates = symbolic_rates(robot, *pvaj)
         for row in WINCH_ROWS:
@@ -144,13 +149,13 @@ class PathRows:
             if top is None or name not in want:
                 continue
             names = [(name, w) for w in row.labels]
-            motor = c * rates["rho_" + "d" * row.order]
+            motor = c * rates["rho_" + "d" * cast(int, row.order)]     # winch rows have one
             add(motor, (name, None), names, divisor=top)
             if row.order == 3:
                 self.jerk = ca.Function("path_jerk", list(pvaj), [motor / top])
                 self.jerk_labels, self.jerk_scale = names, np.full(3, float(top))
 
-    def bounds(self, tr: JerkTranscription):
+    def bounds(self, tr: JerkTranscription) -> tuple:
         """(lower, upper, jerk_lower, jerk_upper) of the rows under the back-offs
         of ``tr``: each row's constraint's bounds
         (:meth:`planner.feasibility.constraints.Constraint.bounds`) in the row's terms
@@ -160,10 +165,11 @@ class PathRows:
         lo, hi = np.empty(self.size), np.empty(self.size)
         for i, (kind, data) in enumerate(self._rules):
             row = CONSTRAINTS[kind]
-            lo[i], hi[i] = _row_bounds(robot, row, getattr(tr, row.backoff), data)
+            backoff = getattr(tr, cast(str, row.backoff))  # the groups of GROUPS have one
+            lo[i], hi[i] = _row_bounds(robot, row, backoff, data)
         if self.jerk is None:
             return lo, hi, None, None
-        keep = 1.0 - getattr(tr, CONSTRAINTS["winch_jerk"].backoff)
+        keep = 1.0 - getattr(tr, cast(str, CONSTRAINTS["winch_jerk"].backoff))
         return lo, hi, np.full(3, -keep), np.full(3, keep)
 
 

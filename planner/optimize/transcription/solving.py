@@ -4,14 +4,20 @@ the solve, and what a solution violates, where and when."""
 from __future__ import annotations
 
 import time
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import compiled
 from ..stagewise import Stagewise
 from .jerk_flow import node_times
 from .solution import Solution
+
+if TYPE_CHECKING:
+    from ..stagewise import Stage
+    from .rows import PathRows
+    from .solution import Multipliers
 
 #: Default IPOPT options of :meth:`JerkProgram.solve` (overridable per call).
 IPOPT_OPTIONS = {
@@ -60,6 +66,44 @@ class Solving:
     ``compiled`` tells whether the current NLP has them.
     """
 
+    # Set by JerkProgram.__init__ (declared here for the type checker only).
+    n: int
+    segments: int
+    intervals: int
+    path: PathRows
+    compiled: bool
+    check_row: np.ndarray
+    check_at: np.ndarray
+    check_share: np.ndarray
+    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
+    _lbz: list[np.ndarray]
+    _ubz: list[np.ndarray]
+    _z0: list[np.ndarray]
+    _g: list[tuple[Any, int]]                   # MX rows or None (stage rows), size
+    _lbg: list[np.ndarray]
+    _ubg: list[np.ndarray]
+    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
+    _extras: list[str]
+    _stages: list[Stage]
+    _objective: Any
+    _placeholders: list
+    _nlp: Optional[dict]
+    _derivatives: dict
+    _gfun: Any
+    _solvers: dict
+    _solves: int
+    _compiled: bool
+    _path_block: int
+    _last_block: int
+
+    if TYPE_CHECKING:
+        def unpack(self, z: np.ndarray) -> dict: ...
+
+        def constraint_count(self) -> int: ...
+
+        def _path_block_values(self, point: np.ndarray,
+                               jerk: Optional[np.ndarray]) -> np.ndarray: ...
+
     def _build(self, options=None):
         """The IPOPT solver for these options: built on first use, kept (one
         per set of options) until the program changes."""
@@ -86,7 +130,7 @@ class Solving:
                 self._objective, ca.vertcat(*user) if user else ca.MX(0, 1), self._placeholders)
             self._gfun = ca.Function("g", [z], [self._nlp["g"]])
 
-    def solve(self, z0: np.ndarray, warm=None,
+    def solve(self, z0: np.ndarray, warm: Optional[Solution | Multipliers] = None,
               options: Optional[dict] = None) -> Solution:
         """Run IPOPT from a scaled initial vector (:meth:`initial`, :meth:`guess_from`).
 
@@ -108,8 +152,9 @@ class Solving:
         if not self._compiled and self._solves >= compiled.COMPILE_AFTER and compiled.wanted():
             self._compiled, self._nlp = True, None            # the next build compiles
         solver = self._build(options)
-        args = dict(x0=z0, lbx=np.concatenate(self._lbz), ubx=np.concatenate(self._ubz),
-                    lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
+        args: dict[str, Any] = dict(x0=z0, lbx=np.concatenate(self._lbz),
+                                    ubx=np.concatenate(self._ubz),
+                                    lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
         if warm is not None and warm.lam_g is not None and len(warm.lam_g) == len(args["lbg"]):
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         start = time.perf_counter()
@@ -132,7 +177,7 @@ class Solving:
             if seen.size and seen[worst] > 0 else "",
             z=z, lam_x=np.array(res["lam_x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel())
 
-    def violations(self, z) -> np.ndarray:
+    def violations(self, z: np.ndarray) -> np.ndarray:
         """How far each constraint row is violated at a scaled vector (0 where
         it holds), in the row's units (a winch row's in rad/s, rad/s^2 or
         rad/s^3 at the motor, not as a fraction of its limit)."""
@@ -156,7 +201,7 @@ class Solving:
             units[offset:offset + size] = rows
         return units
 
-    def describe_row(self, i: int, durations) -> str:
+    def describe_row(self, i: int, durations: ArrayLike) -> str:
         """Which constraint row ``i`` is: its group, where and when."""
         for offset, size, block in self._gblocks:
             if offset <= i < offset + size:

@@ -3,22 +3,38 @@ trajectory, and a solution carried to another grid with its multipliers."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .jerk_flow import node_times
 from .solution import Multipliers, Solution
 
 if TYPE_CHECKING:
     from .program import JerkProgram
+    from .rows import PathRows
+    from ...feasibility.trajectory import Trajectory
 
 
 class WarmStart:
     """The starting points of :class:`~planner.optimize.transcription.program.JerkProgram`
     (a base class of it)."""
 
-    def initial(self, x=None, jerk=None, durations=None, **extras) -> np.ndarray:
+    # Set by JerkProgram.__init__ (declared here for the type checker only).
+    n: int
+    segments: int
+    intervals: int
+    path: PathRows
+    check_row: np.ndarray
+    check_at: np.ndarray
+    check_share: np.ndarray
+    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
+    _z0: list[np.ndarray]
+    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
+
+    def initial(self, x: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
+                durations: Optional[ArrayLike] = None, **extras) -> np.ndarray:
         """A scaled initial vector.
 
         Parameters
@@ -41,7 +57,7 @@ class WarmStart:
                        else (np.broadcast_to(value, shape) / scale).ravel("F"))
         return np.concatenate(out)
 
-    def guess_from(self, trajectory, durations, **extras) -> np.ndarray:
+    def guess_from(self, trajectory: Trajectory, durations: ArrayLike, **extras) -> np.ndarray:
         """A scaled initial vector sampled from a trajectory.
 
         Parameters
@@ -59,7 +75,7 @@ class WarmStart:
         jerk = np.diff(s.a, axis=0) / np.diff(t)[:, None]
         return self.initial(np.hstack([s.p, s.v, s.a]), jerk, durations, **extras)
 
-    def resample(self, program: "JerkProgram", solution: Solution):
+    def resample(self, program: "JerkProgram", solution: Solution) -> tuple:
         """A solution of ``program`` (the same segments, another grid) as a warm
         start of this program: (scaled z0, :class:`Multipliers` or None).
 
@@ -83,6 +99,7 @@ class WarmStart:
         ratio = program.n / self.n
 
         starts = t_to[:-1]
+        assert solution.lam_g is not None       # a solve's solution has its multipliers
         theirs = {_block_key(block): solution.lam_g[off:off + size]
                   for off, size, block in program._gblocks}
         lam_g = []
