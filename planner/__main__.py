@@ -19,7 +19,7 @@ def _interrupted(signum, frame):
 
 #: Marks the handler as this one: once the command is over, signals are ignored
 #: (:class:`planner.cli.Interrupts`).
-_interrupted.planner_startup = True
+_interrupted.planner_startup = True  # type: ignore[attr-defined]  # a marker
 
 for _sig in (signal.SIGINT, signal.SIGTERM):
     if signal.getsignal(_sig) is not signal.SIG_IGN:

@@ -206,7 +206,7 @@ class Interrupts:
 
     def __init__(self, out: Output):
         self.out = out
-        self.saved = {}
+        self.saved: dict = {}
         self.exiting = False
 
     def __enter__(self):
@@ -274,8 +274,7 @@ class _UsageError(click.UsageError):
     click prints the usage, a hint and the error on four."""
 
     def __init__(self, exc: click.UsageError):
-        super().__init__(exc.format_message(), exc.ctx)
-        self.exit_code = exc.exit_code
+        super().__init__(exc.format_message(), exc.ctx)     # exit code 2, as every UsageError
 
     def show(self, file=None) -> None:
         path = self.ctx.command_path if self.ctx is not None else "planner"

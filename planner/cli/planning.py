@@ -75,7 +75,8 @@ def init(ctx, layout, motion, example, list_examples):
         Output(False, False).fail(str(err), EXIT_BAD_INPUT, {})
     base = resources.files("planner") / "templates"
     robot = (base / f"robot_{layout}.yaml").read_text(encoding="utf-8")
-    motion_text = (base / f"motion_{motion.replace('-', '_')}_{layout}.yaml").read_text(encoding="utf-8")
+    name = f"motion_{motion.replace('-', '_')}_{layout}.yaml"
+    motion_text = (base / name).read_text(encoding="utf-8")
     click.echo(robot.rstrip("\n") + "\n\n" + motion_text, nl=False)
 
 

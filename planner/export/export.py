@@ -279,7 +279,8 @@ def _table(robot, samples):
 
 def _simulation(robot, columns, simulate: bool, force: bool) -> dict:
     """The sidecar's ``simulation`` block: the elastic gate's summary
-    (:class:`planner.InfeasibleError` with its ``gate`` when it fails without ``force``), or skipped."""
+    (:class:`planner.InfeasibleError` with its ``gate`` when it fails without
+    ``force``), or skipped."""
     if not simulate:
         return {"skipped": True, "ok": None,
                 "reason": "not simulated (--no-simulate): not proven on elastic cables"}

@@ -140,7 +140,8 @@ def _check_writable(problem, prob, result, force) -> None:
     """InputError for a plan of more than :data:`MAX_ROWS` rows; InfeasibleError
     for a failed plan, unless ``force`` and it has a trajectory."""
     if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:
-        raise InputError(("output", "rate"), f"the motion lasts {result.trajectory.duration:.1f} s: "
+        raise InputError(("output", "rate"), f"the motion lasts "
+                         f"{result.trajectory.duration:.1f} s: "
                          f"at this rate the CSV would have more than {MAX_ROWS:.0e} rows",
                          prob.output.rate, file=problem)
     if not result.success and not (force and result.trajectory is not None):

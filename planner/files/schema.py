@@ -365,7 +365,8 @@ class PathSpec(Spec):
                      Field(max_length=MAX_WAYPOINTS)] = []
 
 
-MOTIONS = {"periodic": PeriodicSpec, "point-to-point": PointToPointSpec, "path": PathSpec}
+MOTIONS: dict[str, type[Spec]] = {"periodic": PeriodicSpec, "point-to-point": PointToPointSpec,
+                                  "path": PathSpec}
 
 
 class UncertaintySpec(Spec):

@@ -14,7 +14,7 @@ import difflib
 import hashlib
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -48,7 +48,7 @@ class Problem:
     """
 
     robot: Robot
-    motion: object
+    motion: schema.Spec
     output: schema.OutputSpec
     path: Optional[str] = None
     sha256: Optional[str] = None
@@ -154,8 +154,8 @@ def check_problem(problem) -> None:
         with np.errstate(all="ignore"):
             # Fields set in code to a wrong type are the schema's to refuse,
             # without pydantic's serializer warnings on the way.
-            spec = schema.validate(type(problem.motion), problem.motion.model_dump(
-                warnings=False), ("motion",))
+            motion: schema.Spec = problem.motion
+            spec = schema.validate(type(motion), motion.model_dump(warnings=False), ("motion",))
             output = schema.validate(schema.OutputSpec, problem.output.model_dump(
                 warnings=False), ("output",))
             _check_motion(problem.robot, spec)
@@ -181,6 +181,7 @@ def _check_motion(robot: Robot, spec) -> None:
     poses inside the SEW, the keys of each periodic shape, waypoints that
     do not coincide, stop indices inside the waypoint list, targets off
     plane Pi (the planner cannot even evaluate a target on it)."""
+    rests: list[tuple[Any, Optional[list]]]   # (key below motion, point)
     if isinstance(spec, schema.PeriodicSpec):
         _check_periodic(spec)
         rests = [("center", spec.center)]
@@ -190,11 +191,12 @@ def _check_motion(robot: Robot, spec) -> None:
     elif isinstance(spec, schema.PointToPointSpec):
         rests = [("start", spec.start), ("end", spec.end)]
         heights = robot.height_below_plane(np.asarray(spec.targets, dtype=float))
-        for i in np.flatnonzero(np.abs(heights) < 1e-9):
-            raise InputError(("motion", "targets", int(i)), "lies on plane Pi through the "
+        for on_plane in np.flatnonzero(np.abs(heights) < 1e-9):
+            k = int(on_plane)
+            raise InputError(("motion", "targets", k), "lies on plane Pi through the "
                              "A*_ij (the actuation singularity, paper Sec. 5), where no "
                              "tension holds the platform: a target must lie below it by the "
-                             "singularity margin", spec.targets[int(i)])
+                             "singularity margin", spec.targets[k])
     else:                                                   # PathSpec
         n = len(spec.waypoints)
         for i in range(1, n):
@@ -411,7 +413,8 @@ def _check_work(robot, spec, output) -> None:
               f"{work['steps_limit']:.3g} steps, for a peak memory of 1 GB)")
     if work["steps"] / work["steps_limit"] > work["samples"] / work["limit"]:
         ea = [float(x) for x in robot.elasticity.stiffness]
-        value, key = (ea[0] if len(set(ea)) == 1 else ea), ("robot", "elasticity", "stiffness")
+        key: tuple[str, ...] = ("robot", "elasticity", "stiffness")
+        value = ea[0] if len(set(ea)) == 1 else ea
         trans, rot = _mode_terms(robot)
         if not rot <= 10 * trans:      # an unusually small inertia sets the highest mode
             key, value = ("robot", "inertia"), robot.inertia.tolist()

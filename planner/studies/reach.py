@@ -34,7 +34,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -246,12 +246,13 @@ def reach_cases(data: dict, start, points, step: float, symmetry: bool = True) -
     planned = [k for k in range(len(points)) if k not in images]
     parents = dict(zip(planned, [None if p is None else planned[p]
                                  for p in grid_parents(points[planned], start, step)]))
-    out = [None] * len(points)
+    out: list[Any] = [None] * len(points)          # the Case of each point, in turn
     for k in np.argsort(np.linalg.norm(points - start, axis=1), kind="stable"):
         if k in images:
             continue
         case = resolve_case(base, {"motion.targets.0": [float(v) for v in points[k]]})
-        parent = None if parents[k] is None else out[parents[k]].key
+        up = parents[k]
+        parent = None if up is None else out[up].key
         out[k] = Case(case_key({"reach": case.data, "parent": parent}),
                       tuple(float(v) for v in points[k]), case.data, parent)
     mirrors = {}
