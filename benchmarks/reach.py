@@ -39,7 +39,7 @@ from planner.optimize import compiled
 from planner.studies.casecache import CaseCache
 from planner.cluster import dask_client
 from planner.motions.path import plan_path
-from planner.motions.warm_start import WarmStart
+from planner.motions.warmstart import WarmStart
 from planner.problem.problem import load_problem, problem_from_dict
 from planner.studies.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
     reach_table

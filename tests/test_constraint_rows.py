@@ -107,3 +107,11 @@ def test_a_margin_is_the_distance_to_the_nearer_bound(general):
         shift = 0.1 * spec.limit(general) if spec.relative_backoff else 0.1
         assert b_lo == pytest.approx(lo + shift), spec.name
         assert (b_hi is None) == (hi is None), spec.name
+
+
+def test_the_catalogues_table_shows_each_records_formula():
+    import planner.feasibility.constraints as module
+    rows = {line.split()[0].strip("`"): " ".join(line.split()[2:])
+            for line in module.__doc__.splitlines() if line.startswith("``")}
+    for spec in CATALOGUE:
+        assert spec.formula in rows[spec.name], (spec.name, rows[spec.name])

@@ -193,7 +193,8 @@ class Constraint:
         ``backoff`` (in the unit, or a fraction of the limit when
         ``relative_backoff``).  Only for a robot where the limit is not None.
     formula : str
-        The margin in words (the table above, the docs).
+        The margin in words: the table above (tests/test_constraint_rows.py
+        checks that it shows every record's).
     backoff : str or None
         The :class:`planner.optimize.transcription.JerkTranscription` field that
         tightens its rows between check points (None: not a program row).
@@ -283,7 +284,7 @@ def _winch(name, order, unit):
     quantity = {1: "speed", 2: "acceleration", 3: "jerk"}[order]
     return Constraint(name, unit, name.replace("_", " "), "winches", limit, scale, scale,
                       near, plot_scale, _symmetric(limit),
-                      f"{field} - |motor {quantity}| (the command the winch plays)",
+                      f"{field} - |motor {quantity}|",
                       backoff="winch_backoff", relative_backoff=True, order=order)
 
 
@@ -317,7 +318,7 @@ CATALOGUE = (
                position_only=True, backoff="length_backoff"),
     Constraint("singularity_plane", "m", "singularity plane", "plane", _plane_limit,
                _fixed(0.01), _fixed(0.01), _fixed(0.02), _size_l, _at_least(_plane_limit),
-               "h - singularity_margin, h the depth of P below plane Pi",
+               "h - singularity_margin, h = depth below Pi",
                position_only=True, backoff="length_backoff"),
     Constraint("constraint_singularity", "-", "constraint singularity", "quadric",
                _kappa_limit, _fixed(0.01), _fixed(0.01), _fixed(0.02),

@@ -39,7 +39,7 @@ if TYPE_CHECKING:
 #: A cap on each IPOPT call, in iterations rather than seconds, so that a
 #: plan is the same on a busy machine as on an idle one.
 ITERATION_LIMIT = {"ipopt.max_iter": 800}
-#: Harmonics of the Fourier fit that seeds the optimiser.
+#: Harmonics of the Fourier fit that starts the optimiser.
 HARMONICS = 12
 #: Weight eps of the jerk energy, scaled by T0^5 / (2 pi)^6 (T0 the guessed
 #: period) so that for a sinusoid of amplitude A both terms are of order A^2:
@@ -295,8 +295,8 @@ def _transition_round(robot, guess, rest, state, to_orbit, rate, tr, _previous):
     for which, value in zip("pva", state):
         prog.fix(ends[1], which, value)
     n = prog.intervals
-    seed = guess.evaluate(np.linspace(0.0, d, n + 1)).p
-    prog.minimize(ca.sumsqr(prog.X[0:3, :] - ca.DM(seed.T)) / (n + 1)
+    tracked = guess.evaluate(np.linspace(0.0, d, n + 1)).p
+    prog.minimize(ca.sumsqr(prog.X[0:3, :] - ca.DM(tracked.T)) / (n + 1)
                   + JERK_WEIGHT * prog.jerk_energy() * d ** 5 / (2 * np.pi) ** 6)
     sol = prog.solve(prog.guess_from(guess, [d]), options=ITERATION_LIMIT)
     if not sol.success:

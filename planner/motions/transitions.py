@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from ..files import schema
 from ..feasibility.result import check, check_rate
+from ..feasibility.retry import retry
 from ..feasibility.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -192,15 +193,18 @@ def verified_rest_move(robot: Robot, start: ArrayLike, end: ArrayLike, rate: flo
         When even the first (fastest) move is too long to verify within
         :data:`planner.files.schema.MAX_SAMPLES`, before its samples are made.
     """
-    vmax, amax, jmax = 0.5, robot.gravity / 4, 2.5 * robot.gravity
-    report = None
-    for _ in range(8):
-        move = RuckigMove(start, end, vmax, amax, jmax)
-        if report is not None and \
-                move.duration * check_rate(rate) >= schema.MAX_SAMPLES:
-            break                          # slower still is past the work bound
+    def attempt(limits, last):
+        move = RuckigMove(start, end, *limits)
+        if last is not None and move.duration * check_rate(rate) >= schema.MAX_SAMPLES:
+            return None, None              # slower still is past the work bound
         report = check(robot, move, rate)
-        if report.feasible:
-            return move, report
-        vmax, amax, jmax = vmax / 2, amax / 2, jmax / 2
-    return None, report
+        return (move, report), (None if report.feasible else report)
+
+    def halved(limits, report):
+        return tuple(x / 2 for x in limits)
+
+    first = (0.5, robot.gravity / 4, 2.5 * robot.gravity)      # m/s, m/s^2, m/s^3
+    tried, _ = retry(attempt, halved, first, 8)
+    assert tried is not None                 # the first try always gives a move
+    move, report = tried
+    return (move if report.feasible else None), report

@@ -13,7 +13,7 @@ planner that uses the program: a point-to-point motion fixes states with
 The modules: ``options`` (:class:`JerkTranscription`), ``program``
 (:class:`JerkProgram`: variables, stage functions, the planner's rows,
 boundary conditions), ``solving`` (its IPOPT solvers, the solve, what a
-solution violates), ``warm_start`` (initial vectors, a solution carried to
+solution violates), ``starting_points`` (initial vectors, a solution carried to
 another grid), ``rows`` (:class:`PathRows`, one check point's constraints),
 ``jerk_flow`` (the exact flow, :class:`JerkTrajectory`), ``solution``
 (:class:`Solution`, :class:`Multipliers`), ``cache`` (programs kept for

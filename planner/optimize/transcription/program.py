@@ -15,20 +15,20 @@ from .jerk_flow import JerkTrajectory, flow, node_times
 from .rows import PathRows
 from .solution import Solution
 from .solving import Solving
-from .warm_start import WarmStart
+from .starting_points import StartingPoints
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
     from ...robot.robot import Robot
 
 
-class JerkProgram(Solving, WarmStart):
+class JerkProgram(Solving, StartingPoints):
     """The nonlinear program of a :class:`JerkTranscription`.
 
     See :mod:`planner.optimize.transcription`.
 
     Built here; solved by :class:`~planner.optimize.transcription.solving.Solving`,
-    started by :class:`~planner.optimize.transcription.warm_start.WarmStart`.
+    started by :class:`~planner.optimize.transcription.starting_points.StartingPoints`.
 
     Attributes
     ----------

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Optional, cast
 
 from ...feasibility.constraints import CONSTRAINTS
+from ...feasibility.retry import retry
 from .rows import GROUPS
 
 if TYPE_CHECKING:
@@ -194,7 +195,8 @@ POINT_TO_POINT = Refinement(backoffs="measured", missing_alone=False, outside_en
 
 def solve_refined(solve: Callable, tr: JerkTranscription, robot: Robot, refinement: Refinement,
                   rounds: int, raised: Optional[set] = None):
-    """Solve, verify and refine, up to ``rounds`` solves: the last outcome.
+    """Solve, verify and refine, up to ``rounds`` solves: the last outcome
+    (the planners' one retry policy, :func:`planner.feasibility.retry.retry`).
 
     Parameters
     ----------
@@ -221,17 +223,7 @@ def solve_refined(solve: Callable, tr: JerkTranscription, robot: Robot, refineme
     object or None
         The last outcome (None when nothing was solved).
     """
-    raised = set() if raised is None else raised
-    last = None
-    for _ in range(rounds):
-        outcome, rejected = solve(tr, last)
-        if outcome is None:
-            break
-        last = outcome
-        if rejected is None:
-            break
-        following = refinement.next(tr, rejected, robot, raised)
-        if following is None:
-            break
-        tr = following
+    memory: set = set() if raised is None else raised
+    last, _ = retry(solve, lambda tried, report: refinement.next(tried, report, robot, memory),
+                    tr, rounds)
     return last

@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from ...feasibility.trajectory import Trajectory
 
 
-class WarmStart:
+class StartingPoints:
     """The starting points of :class:`~planner.optimize.transcription.program.JerkProgram`
     (a base class of it)."""
 
