@@ -24,6 +24,7 @@ from .motions.warmstart import WarmStart
 from .motions.transitions import verified_rest_move
 from .problem.problem import check_problem
 from .feasibility.result import Result, check  # noqa: F401  (re-exported)
+from .feasibility.stats import SmoothingBackoff, SmoothingStats
 from .optimize.smoothing import smooth
 from .feasibility.trajectory import Piecewise
 
@@ -90,10 +91,10 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
     -------
     Result
         ``warm_start`` is the planner's (the min-time motion, before smoothing);
-        ``details`` gains ``simulation`` (the gate's summary),
-        ``smoothing_width_s``, ``smoothing_shift_m``,
-        ``unsmoothed_duration_s`` and, when it was needed,
-        ``smoothing_backoff`` (:class:`Backoff`).
+        ``details`` gains ``simulation`` (the gate's ``GateSummary``) and
+        ``smoothing`` (:class:`~planner.feasibility.stats.SmoothingStats`: the
+        kernel's width, the shift, the unsmoothed duration and, when it was
+        needed, the re-plan's ``backoff``, :class:`Backoff`).
 
     Raises
     ------
@@ -129,12 +130,18 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
                                              backoff.smoothing * smoothing_width(robot))
         smoothed.warm_start = planned
         if attempt:
-            smoothed.details["smoothing_backoff"] = backoff.to_dict()
+            smoothed.details = _with_backoff(smoothed.details, backoff)
         bad = smoothed.report.violations if smoothed.report is not None else []
         if smoothed.success or attempt == attempts - 1 \
                 or not backoff.widen(robot, bad, gate):
             return smoothed
     return smoothed      # pragma: no cover (the loop returns)
+
+
+def _with_backoff(details, backoff):
+    """``details`` whose ``smoothing`` records the re-plan's back-off."""
+    smoothing = details.smoothing or SmoothingStats(0.0)
+    return replace(details, smoothing=replace(smoothing, backoff=backoff.record()))
 
 
 def _planner(problem, warm_start):
@@ -235,15 +242,14 @@ class Backoff:
         winch_rows = {c.name for c in WINCH_ROWS}
         if not violations and gate is not None and not gate.ok:
             s = gate.summary
-            if s["max_tracking_error"]["value"] > s["tracking_tolerance"]:
+            if s.max_tracking_error.value_m > s.tracking_tolerance_m:
                 return False                     # it strayed from the plan
             if self._widen_kernel():             # a run rang
                 return True
-            worst = min([c["min_tension"]["value"] for c in s.get("scenarios", [])]
-                        + [s["min_tension"]["value"]])
-            if worst >= s["tension_threshold"]:
+            worst = min([c.min_tension.value_N for c in s.scenarios] + [s.min_tension.value_N])
+            if worst >= s.tension_threshold_N:
                 return False
-            self.tension += 1.5 * (s["tension_threshold"] - worst) + 0.01
+            self.tension += 1.5 * (s.tension_threshold_N - worst) + 0.01
             return True
         # a cable that smoothing left near slack also breaks its pair's ratio
         # limit, which the tension back-off mends with it
@@ -274,22 +280,22 @@ class Backoff:
             text += f", the smoothing kernel {self.smoothing:.3g} times as wide"
         return text
 
-    def to_dict(self) -> dict:
-        return {"tension_N": self.tension, "winch_fraction": self.winch,
-                "smoothing_factor": self.smoothing}
+    def record(self) -> SmoothingBackoff:
+        """The back-off as the frozen record a result's details keep."""
+        return SmoothingBackoff(float(self.tension), float(self.winch), float(self.smoothing))
 
 
 def _gated(robot, result: Result, rate: float):
     """The elastic gate on the columns ``result``'s trajectory exports at
     ``rate``: (result, with the verdict in its success, message and
-    ``details["simulation"]``; the GateResult)."""
+    ``details.simulation``; the GateResult)."""
     try:
         gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
     except ValueError as exc:        # e.g. cables too stiff for the simulator's step
         return Result(False, result.trajectory, result.report,
                       result.message + f"; the elastic simulation cannot run: {exc}",
                       result.details), None
-    details = dict(result.details, simulation=gate.summary)
+    details = replace(result.details, simulation=gate.summary)
     message = result.message + "; " + gate.message
     return Result(gate.ok, result.trajectory, result.report, message, details), gate
 
@@ -334,7 +340,7 @@ def playable(robot, result: Result, rate: float, width=None) -> Result:
         if not report.feasible:
             message += f"; its winch command fails: {report.violations[0].describe()}"
         return Result(report.feasible, traj, report, message,
-                      dict(result.details, smoothing_width_s=0.0))
+                      replace(result.details, smoothing=SmoothingStats(0.0)))
     width = default if width is None else float(width)
     smoothed = smooth(traj, width)
     report = check(robot, smoothed, rate, commanded=True)
@@ -343,8 +349,8 @@ def playable(robot, result: Result, rate: float, width=None) -> Result:
     t = np.linspace(0.0, traj.duration, max(2, int(np.ceil(traj.duration * SHIFT_RATE)) + 1))
     shift = float(np.max(np.linalg.norm(smoothed.evaluate(t + 0.5 * width).p
                                         - traj.evaluate(t).p, axis=1)))
-    details = dict(result.details, smoothing_width_s=width, smoothing_shift_m=shift,
-                   unsmoothed_duration_s=traj.duration)
+    details = replace(result.details, smoothing=SmoothingStats(
+        width, shift_m=shift, unsmoothed_duration_s=float(traj.duration)))
     periods = f"{2 * width / default:.3g} periods"
     message = (result.message + f"; smoothed over {1e3 * width:.3g} ms ({periods} of the "
                f"cable bounce mode) for the stretch-compensated winch command: "
@@ -381,7 +387,8 @@ def with_lead_in(robot, result: Result, rate: float) -> Result:
         pieces = [move] + pieces if k == 0 else pieces + [move]
     joined = Piecewise(pieces) if len(pieces) > 1 else traj
     report = check(robot, joined, rate)
-    details = dict(result.details, lead_in_s=[p.duration for p in pieces if p is not traj])
+    details = replace(result.details,
+                      lead_in_s=tuple(float(p.duration) for p in pieces if p is not traj))
     return Result(report.feasible, joined, report,
                   result.message + f"; with lead-in and lead-out from and to home "
                   f"{np.round(robot.home, 4).tolist()}, total {joined.duration:.3f} s", details)

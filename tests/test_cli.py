@@ -48,8 +48,8 @@ def test_every_problem_file_plans_exports_and_checks(tmp_path):
         sim = side["simulation"]
         tau_min = side["robot"]["limits"]["tension"][0]
         assert sim["ok"] and sim["low_tension_events"] == 0, (problem, sim)
-        assert sim["min_tension"]["value"] >= 0.5 * tau_min
-        assert sim["max_tracking_error"]["value"] <= 2e-3
+        assert sim["min_tension"]["value_N"] >= 0.5 * tau_min
+        assert sim["max_tracking_error"]["value_m"] <= 2e-3
         res = run("check", problem, csv)
         assert res.exit_code == 0, (problem, res.output)
         # ... at every damping ratio of the set, as a user plays it

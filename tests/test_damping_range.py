@@ -122,12 +122,12 @@ def test_the_sidecar_records_the_range_the_gate_proved():
     gate = elastic_gate(robot, csv_columns(robot, move.sample(1000.0)))
     s = gate.summary
     assert gate.ok, gate.message
-    assert s["damping_range"] == [0.03, 0.08] and s["damping_feedforward"] == 0.03
-    assert s["playback"] == "cubic"
+    assert s.damping_range == (0.03, 0.08) and s.damping_feedforward == 0.03
+    assert s.playback == "cubic"
     # the nominal 0.05 lies off the five points: all five are played
-    assert sorted(c["damping"] for c in s["scenarios"]) == pytest.approx(
+    assert sorted(c.damping for c in s.scenarios) == pytest.approx(
         [0.03, 0.0425, 0.055, 0.0675, 0.08])
-    assert s["feedforward_min_tension"]["value"] >= s["tension_threshold"]
+    assert s.feedforward_min_tension.value_N >= s.tension_threshold_N
     assert "damping ratio 0.03 to 0.08" in gate.message
 
 

@@ -208,27 +208,27 @@ def test_geometric_drums_go_slack_and_the_gate_says_where(single):
     gate = elastic_gate(robot, _geometric(robot, rigid.trajectory.sample(1000.0)))
     assert not gate.ok
     assert "cable" in gate.message and "below half of tau_min" in gate.message
-    assert gate.summary["low_tension_events"] > 0
-    assert gate.summary["min_tension"]["value"] < 0.5 * robot.limits.tension[0]
+    assert gate.summary.low_tension_events > 0
+    assert gate.summary.min_tension.value_N < 0.5 * robot.limits.tension[0]
 
 
 def test_smoothed_plan_passes_the_gate_and_the_sidecar_says_so(single, tmp_path):
     prob, rigid, res = single
     assert res.success
-    width = res.details["smoothing_width_s"]
+    width = res.details.smoothing.width_s
     assert width >= smoothing_width(prob.robot)       # widened over the damping range
-    assert res.trajectory.duration == pytest.approx(res.details["unsmoothed_duration_s"] + width)
+    assert res.trajectory.duration == pytest.approx(res.details.smoothing.unsmoothed_duration_s + width)
     # the convolution moves the path by about a w^2 / 48 (the kernel's second
     # moment; a of the plan before smoothing, larger than that after)
     a = np.abs(res.trajectory.sample(prob.output.rate).a).max()
-    assert res.details["smoothing_shift_m"] < 1.5 * a * width ** 2 / 48
+    assert res.details.smoothing.shift_m < 1.5 * a * width ** 2 / 48
     path = tmp_path / "p.csv"
     report = export_csv(prob.robot, res.trajectory, path, rate=prob.output.rate)
     side = json.loads((tmp_path / "p.csv.json").read_text())
     sim = side["simulation"]
     assert sim["ok"] and report.simulation["ok"]
-    assert sim["min_tension"]["value"] >= 0.5 * prob.robot.limits.tension[0]
-    assert sim["max_tracking_error"]["value"] <= 2e-3
+    assert sim["min_tension"]["value_N"] >= 0.5 * prob.robot.limits.tension[0]
+    assert sim["max_tracking_error"]["value_m"] <= 2e-3
     assert side["elasticity"]["stiffness"] == prob.robot.elasticity.stiffness.tolist()
     np.testing.assert_allclose(side["elasticity"]["home_unstretched_lengths"],
                                home_state(prob.robot)[2])
@@ -315,4 +315,4 @@ def test_jerk_continuous_motions_are_not_smoothed_again(single):
     again = playable(prob.robot, res, prob.output.rate)
     assert again.trajectory is res.trajectory and again.success
     circle = solve(planner.load_problem("problems/circle_sec7.yaml"), simulate=False)
-    assert circle.trajectory.jerk_continuous and circle.details["smoothing_width_s"] == 0.0
+    assert circle.trajectory.jerk_continuous and circle.details.smoothing.width_s == 0.0

@@ -1,6 +1,9 @@
-"""The --json output (docs/json.md): schema 1, the same head keys for every
-command, errors as objects, for a success and a failure of each command."""
+"""The --json output (docs/json.md): schema 2, the same head keys for every
+command, errors as objects, for a success and a failure of each command; a
+plan's ``details`` and ``simulation`` made from the typed records of
+planner.feasibility.stats, with a unit on every dimensional key."""
 
+import dataclasses
 import json
 import os
 import re
@@ -9,6 +12,9 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+
+from planner.export.export import SIDECAR_FORMAT
+from planner.feasibility import stats
 
 from planner.cli import JSON_SCHEMA, Interrupts, Output, main
 from planner.errors import InputError, plain_value
@@ -26,7 +32,7 @@ def head(data, command, code, files=("problem",)):
     """The keys every output starts with, in order; ``error`` last."""
     keys = list(data)
     assert keys[:3 + len(files)] == ["schema", "command", "exit", *files]
-    assert data["schema"] == JSON_SCHEMA == 1 and data["command"] == command
+    assert data["schema"] == JSON_SCHEMA == 2 and data["command"] == command
     assert data["exit"] == code and keys[-1] == "error"
     for name in files:
         assert name in data, name
@@ -75,10 +81,59 @@ def test_plan(planned, tmp_path):
     head(data, "plan", 0, ("problem", "csv", "plot"))
     assert data["problem"] == QUICK and data["csv"] == str(csv)
     assert data["sidecar"] == f"{csv}.json" and data["success"] is True
+    details = data["details"]
+    assert list(details) == names(stats.PlanDetails)
+    assert list(details["solve"]) == names(stats.SolveStats)
+    assert details["solve"]["solves"] and details["solve"]["ipopt_iterations"] > 0
+    assert all(list(s) == names(stats.SolveRecord) for s in details["solve"]["solves"])
+    assert list(details["motion"]) == names(stats.PointToPointStats)
+    assert details["motion"]["type"] == "point-to-point" and details["motion"]["mirrored"]
+    assert list(details["smoothing"]) == names(stats.SmoothingStats)
+    assert details["smoothing"]["width_s"] > 0 and details["lead_in_s"] is None
+    gate = details["simulation"]
+    assert list(gate) == names(stats.GateSummary) and gate["ok"] is True
+    assert list(gate["min_tension"]) == ["value_N", "cable", "time_s"]
+    assert list(gate["max_tracking_error"]) == ["value_m", "time_s"]
+    assert gate["scenarios"] and all(list(c) == names(stats.ScenarioSummary)
+                                     for c in gate["scenarios"])
+    # the exporter's gate: the same record and its message, as in the sidecar
+    assert list(data["simulation"]) == names(stats.GateSummary) + ["message"]
+    side = json.loads(Path(f"{csv}.json").read_text())
+    assert side["format"] == SIDECAR_FORMAT == "planner-winch-csv/2"
+    assert side["simulation"] == data["simulation"]
+    assert_units(details)
     res, data = run("plan", QUICK, "-o", QUICK, "--json")
     head(data, "plan", 2, ("problem", "csv", "plot"))
     assert data["error"]["key"] == "--output" and data["error"]["value"] == QUICK
     assert data["csv"] is None
+
+
+def names(record) -> list:
+    """The keys of a record's JSON object: its fields, in order."""
+    return [f.name for f in dataclasses.fields(record)]
+
+
+#: Keys of a plan's details whose number has no unit: counts, ratios, flags.
+DIMENSIONLESS = {"ipopt_iterations", "iterations", "nodes_per_segment", "constraint_count",
+                 "samples_per_interval", "cable", "slack_events", "low_tension_events",
+                 "damping", "damping_range", "damping_feedforward", "winch_fraction",
+                 "smoothing_factor", "slowdown", "backoff_fraction", "waypoints", "tries",
+                 "swing_cycles", "final_iterations"}
+UNITS = ("_s", "_m", "_N", "_rad_s", "_deg")
+
+
+def assert_units(obj, path=""):
+    """Every number of ``obj`` is under a key that names its unit, or is a
+    count or ratio of :data:`DIMENSIONLESS` (issue 26: one unit convention)."""
+    if isinstance(obj, dict):
+        for key, value in obj.items():
+            if isinstance(value, (int, float)) and not isinstance(value, bool) \
+                    or isinstance(value, list) and value and isinstance(value[0], (int, float)):
+                assert key.endswith(UNITS) or key in DIMENSIONLESS, f"{path}{key}"
+            assert_units(value, f"{path}{key}.")
+    elif isinstance(obj, list):
+        for value in obj:
+            assert_units(value, path)
 
 
 def test_plan_infeasible(tmp_path):
@@ -91,6 +146,11 @@ def test_plan_infeasible(tmp_path):
     assert res.exit_code == 1
     head(data, "plan", 1, ("problem", "csv", "plot"))
     assert data["success"] is False and "band" in data["error"]["message"]
+    motion = data["details"]["motion"]
+    assert list(motion) == names(stats.PeriodicStats) and motion["type"] == "periodic"
+    assert motion["frequency_rad_s"] == 4.0 and len(motion["band_rad_s"]) == 2
+    assert data["details"]["simulation"] is None and data["details"]["solve"]["solves"] == []
+    assert_units(data["details"])
     assert data["error"]["key"] is None and data["csv"] is None
 
 
@@ -99,6 +159,9 @@ def test_check(planned, tmp_path):
     res, data = run("check", QUICK, csv, "--no-simulate", "--json")
     head(data, "check", 0, ("problem", "csv"))
     assert data["csv"] == str(csv) and data["consistent"] is True
+    res, data = run("check", QUICK, csv, "--json")
+    head(data, "check", 0, ("problem", "csv"))
+    assert list(data["simulation"]) == names(stats.GateSummary) and data["simulation"]["ok"]
     res, data = run("check", QUICK, tmp_path / "none.csv", "--json")
     head(data, "check", 2, ("problem", "csv"))
     assert data["csv"] == str(tmp_path / "none.csv")
@@ -142,7 +205,7 @@ def test_unknown_option_and_missing_argument():
 def test_interrupt_prints_the_error_object(monkeypatch, capsys):
     exits = []
     monkeypatch.setattr(os, "_exit", lambda code: exits.append(code))
-    out = Output(False, True, {"schema": 1, "command": "plan", "exit": None, "problem": "p"})
+    out = Output(False, True, {"schema": 2, "command": "plan", "exit": None, "problem": "p"})
     with Interrupts(out) as interrupts:
         interrupts._handle(signal.SIGTERM, None)
     data = json.loads(capsys.readouterr().out)
@@ -161,7 +224,7 @@ def test_error_values_are_json():
     assert InputError((), "no key").to_dict()["key"] is None
 
 
-def test_the_docs_show_every_command_in_schema_1():
+def test_the_docs_show_every_command_in_schema_2():
     """docs/json.md: each example parses, has the head keys of its command
     in order, and every command with --json has a success and an error."""
     text = (Path(__file__).resolve().parent.parent / "docs" / "json.md").read_text()
@@ -176,6 +239,18 @@ def test_the_docs_show_every_command_in_schema_1():
     assert seen == {(c, ok) for c in files for ok in (True, False)}
     res = CliRunner().invoke(main, ["validate", "--help"])
     assert "--json" in res.output and "docs/json.md" in res.output
+
+
+def test_the_docs_name_every_key_of_a_plans_details():
+    """docs/json.md's section on a plan's details names each field of each
+    record that makes ``details`` and ``simulation``."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "json.md").read_text()
+    section = text.split("## A plan's details", 1)[1].split("## Examples", 1)[0]
+    for name in dir(stats):
+        record = getattr(stats, name)
+        if isinstance(record, type) and dataclasses.is_dataclass(record):
+            for f in dataclasses.fields(record):
+                assert f"`{f.name}`" in section, (name, f.name)
 
 
 def test_non_finite_numbers_are_null_and_named():

@@ -54,9 +54,22 @@ def test_why_and_the_failure_name_the_blocking_constraint():
 def test_details_count_every_solve_and_describe_the_final_one():
     tried = [attempt("swing", iterations=12), attempt("swing", iterations=-1)]
     out = solve_details("min-time", tried, tried[0], 0.0)
-    assert out["ipopt_iterations"] == 12 and out["solve_time_s"] == 0.5
-    assert [s["iterations"] for s in out["solves"]] == [12, -1]
-    assert out["durations_s"] == [0.5, 0.7] and out["duration_s"] == 1.2
-    assert out["nodes_per_segment"] == 40 and out["start"] == "swing"
-    assert out["fine_groups"] == ["tension"]
-    assert "min_time_duration_s" not in out
+    assert out.solve.ipopt_iterations == 12 and out.solve.solve_time_s == 0.5
+    assert [s.iterations for s in out.solve.solves] == [12, -1]
+    assert out.solve.solves[0].constraint_count == 1 and out.solve.solves[0].solve_time_s == 0.25
+    motion = out.motion
+    assert motion.durations_s == (0.5, 0.7) and motion.duration_s == 1.2
+    assert motion.nodes_per_segment == 40 and motion.start == "swing"
+    assert motion.fine_groups == ("tension",) and motion.objective == "min-time"
+    assert motion.min_time_duration_s is None and not motion.mirrored
+    # the JSON object is made from the fields, nested records as objects
+    data = out.to_dict()
+    assert data["solve"]["solves"][1] == {
+        "guess": "swing", "status": "Solve_Succeeded", "verified": True, "iterations": -1,
+        "solve_time_s": 0.25, "duration_s": 1.2, "nodes_per_segment": 40, "constraint_count": 1}
+    assert data["motion"]["type"] == "point-to-point" and data["motion"]["durations_s"] == [0.5, 0.7]
+    assert data["smoothing"] is None and data["simulation"] is None
+    # no motion found: the objective only
+    empty = solve_details("max-margin", [], None, 0.0)
+    assert empty.motion.objective == "max-margin" and empty.motion.duration_s is None
+    assert empty.solve.solves == () and empty.solve.ipopt_iterations == 0

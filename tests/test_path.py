@@ -116,11 +116,13 @@ def test_out_and_back_plans_and_verifies(sec7, out_and_back):
     np.testing.assert_allclose(turn.v[0], 0.0, atol=1e-9)
     assert turn.a[0, 0] < -1.0
     assert s.p[:, 0].max() <= 0.35 + 1e-9
-    d = res.details
-    for key in ("duration", "toppra_duration", "slowdown", "margin", "smoothing_half_width"):
-        assert key in d
-    assert d["duration"] == pytest.approx(traj.duration)
-    assert d["slowdown"] == pytest.approx(d["duration"] / d["toppra_duration"])
+    d = res.details.motion
+    assert d.type == "path" and d.backoff_fraction is not None and d.tries >= 1
+    assert d.smoothing_half_width_s > 0 and len(d.segments) == 2
+    assert d.duration_s == pytest.approx(traj.duration)
+    assert d.slowdown == pytest.approx(d.duration_s / d.toppra_duration_s)
+    assert d.toppra_duration_s == pytest.approx(sum(s.toppra_duration_s for s in d.segments))
+    assert res.details.solve.plan_time_s > 0 and res.details.solve.ipopt_iterations is None
 
 
 def test_timing_is_c2(out_and_back):
@@ -155,7 +157,7 @@ def test_time_optimal_ish(sec7, out_and_back):
     """TOPP-RA's timing verifies, 1% faster it does not; the smoothed timing is
     within 3% of it and 5% faster breaks a limit."""
     res = out_and_back
-    assert 1.0 < res.details["slowdown"] < 1.03
+    assert 1.0 < res.details.motion.slowdown < 1.03
     assert not check(sec7, faster(res.trajectory, 1.05), 1000.0).feasible
     for seg in P.build_segments(sec7, OUT_AND_BACK["waypoints"], [1]):
         timing, _ = P.time_segment(sec7, seg, 0.0)

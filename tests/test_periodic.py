@@ -172,7 +172,7 @@ def test_the_paper_experiment_leaves_the_sew_far():
     s = result.trajectory.sample(100.0)
     outside = ~in_static_workspace(prob.robot, s.p)
     assert outside.mean() > 0.3
-    assert result.details["frequency"] == pytest.approx(special_frequency(prob.robot, prob.motion.center))
+    assert result.details.motion.frequency_rad_s == pytest.approx(special_frequency(prob.robot, prob.motion.center))
 
 
 def test_frequency_outside_the_band_is_refused_with_the_band():
@@ -203,4 +203,4 @@ def test_lead_in_from_home_and_back(tmp_path):
     assert result.success, result.message
     ends = result.trajectory.evaluate([0.0, result.trajectory.duration])
     assert np.allclose(ends.p, prob.robot.home, atol=1e-9)
-    assert len(result.details["lead_in_s"]) == 2
+    assert len(result.details.lead_in_s) == 2

@@ -115,7 +115,7 @@ def test_a_csv_over_max_rows_is_bad_input_after_planning(planned, monkeypatch):
 
 def test_an_infeasible_plan_is_written_only_with_force(planned, quick_result, monkeypatch):
     failed = Result(False, quick_result.trajectory, quick_result.report, "the swing is too slow",
-                    dict(quick_result.details))
+                    quick_result.details)
     monkeypatch.setattr(solving, "solve", lambda *a, **k: failed)
     with pytest.raises(InfeasibleError, match="the swing is too slow") as info:
         plan_to_files("p.yaml", simulate=False)

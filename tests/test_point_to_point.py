@@ -39,14 +39,14 @@ def test_single_target_outside_the_sew_plans_and_verifies(sec7, single, tmp_path
     traj = res.trajectory
     assert check(sec7, traj, 1000.0).feasible
     assert fine_check(sec7, traj).feasible
-    t_target = res.details["durations_s"][0]
+    t_target = res.details.motion.durations_s[0]
     s = traj.evaluate([t_target])
     assert np.allclose(s.p[0], target, atol=1e-8)
     assert np.abs(s.v).max() < 1e-8                       # zero velocity at the target
     assert np.linalg.norm(s.a) > 1.0                      # ... but it cannot rest there
     assert_c2_and_rest(traj, [t_target])
-    assert res.details["ipopt_iterations"] > 0 and res.details["solve_time_s"] > 0
-    assert len(res.details["durations_s"]) == 2
+    assert res.details.solve.ipopt_iterations > 0 and res.details.solve.solve_time_s > 0
+    assert len(res.details.motion.durations_s) == 2
     out = tmp_path / "p2p.csv"
     # Its jerk jumps: the stretch-compensated command could not be played.
     with pytest.raises(InfeasibleError, match="winch_jerk"):
@@ -61,11 +61,11 @@ def test_single_target_outside_the_sew_plans_and_verifies(sec7, single, tmp_path
 
 def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     problem, res = single
-    first, fine = res.details["solves"][:2]
-    assert first["guess"] == "swing (coarse)" and first["status"] == "Solve_Succeeded"
-    assert first["nodes_per_segment"] == COARSE_NODES_PER_SEGMENT
-    assert fine["guess"] == "swing" and fine["nodes_per_segment"] == NODES_PER_SEGMENT
-    assert res.details["nodes_per_segment"] == NODES_PER_SEGMENT  # the result is the fine one
+    first, fine = res.details.solve.solves[:2]
+    assert first.guess == "swing (coarse)" and first.status == "Solve_Succeeded"
+    assert first.nodes_per_segment == COARSE_NODES_PER_SEGMENT
+    assert fine.guess == "swing" and fine.nodes_per_segment == NODES_PER_SEGMENT
+    assert res.details.motion.nodes_per_segment == NODES_PER_SEGMENT  # the result: the fine one
     # the fine program starts from the coarse motion, not from the guess
     problem = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]])
     guess, legs = swing_guess(sec7, problem.plan_stops, 1, not problem.mirrored)
@@ -164,7 +164,7 @@ def test_target_beyond_one_swing_is_reached_with_a_back_swing(sec7):
     res = PointToPointProblem(sec7, START, [[1.0, 0.0, -1.2]]).solve()
     assert res.success, res.message
     assert fine_check(sec7, res.trajectory).feasible
-    t1 = res.details["durations_s"][0]
+    t1 = res.details.motion.durations_s[0]
     s = res.trajectory.evaluate(np.linspace(0, t1, 400))
     assert s.p[:, 0].min() < -0.1                         # it swings back first
     assert np.abs(res.trajectory.evaluate([t1]).v).max() < 1e-8
@@ -196,7 +196,7 @@ def test_tour_of_four_targets_outside_the_sew(sec7):
     assert res.success, res.message
     traj = res.trajectory
     assert fine_check(sec7, traj).feasible
-    joints = np.cumsum(res.details["durations_s"])[:-1]
+    joints = np.cumsum(res.details.motion.durations_s)[:-1]
     s = traj.evaluate(joints)
     assert np.allclose(s.p, targets, atol=1e-8)
     assert np.abs(s.v).max() < 1e-8
@@ -291,14 +291,14 @@ def test_a_swing_out_and_back_is_a_half_swing_and_its_reverse(sec7, single):
     optimum of the two-leg program, from a program of half the size."""
     problem, res = single
     assert problem.mirrored and problem.legs == 1
-    assert res.details["mirrored"] and len(res.details["durations_s"]) == 2
+    assert res.details.motion.mirrored and len(res.details.motion.durations_s) == 2
     both = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]], mirror=False)
     ref = both.solve()
-    assert not both.mirrored and both.legs == 2 and "mirrored" not in ref.details
+    assert not both.mirrored and both.legs == 2 and not ref.details.motion.mirrored
     assert ref.success
     assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-5)
     # the two legs of the two-leg optimum are equal too (the split at the target)
-    assert ref.details["durations_s"][0] == pytest.approx(ref.details["durations_s"][1],
+    assert ref.details.motion.durations_s[0] == pytest.approx(ref.details.motion.durations_s[1],
                                                           rel=1e-5)
     T = res.trajectory.duration
     t = np.linspace(0.0, T / 2, 301)

@@ -11,6 +11,7 @@ import pytest
 import planner
 from planner.export.export import csv_columns
 from planner.simulate.gate import elastic_gate, scenarios
+from planner.feasibility.stats import GateSummary, MinTension, TrackingError
 from planner.solve import MAX_SMOOTHING, SMOOTHING_GROWTH, Backoff, solve
 from planner.robot.uncertainty import Uncertainty
 
@@ -86,8 +87,8 @@ def test_the_gate_plays_the_worst_cases_and_names_the_failing_one():
     assert "worst case of the damping range and the uncertainty" in gate.message
     assert "EA 70 kN" in gate.message
     # two corners of the stiffness, four more damping ratios of the range
-    assert len(gate.summary["scenarios"]) == 2 + 4
-    assert gate.summary["low_tension_events"] == 0       # the nominal run held
+    assert len(gate.summary.scenarios) == 2 + 4
+    assert gate.summary.low_tension_events == 0       # the nominal run held
     backoff = Backoff()
     assert backoff.widen(shaky, [], gate)
     assert backoff.smoothing == SMOOTHING_GROWTH and backoff.tension == 0.0
@@ -101,20 +102,24 @@ def test_a_worst_case_widens_the_kernel_up_to_its_widest_with_or_without_winch_l
     from types import SimpleNamespace
     robot = planner.load_problem(SEC7).robot
     robot.winch = dataclasses.replace(robot.winch, max_jerk=None)
-    gate = SimpleNamespace(ok=False, summary={
-        "tension_threshold": 0.5, "min_tension": {"value": 1.2}, "low_tension_events": 0,
-        "max_tracking_error": {"value": 1e-4}, "tracking_tolerance": 2e-3})
+    lowest = MinTension(1.2, 1, 0.0)
+    gate = SimpleNamespace(ok=False, summary=GateSummary(
+        ok=False, min_tension=lowest, max_tracking_error=TrackingError(1e-4, 0.0),
+        max_tilt_deg=0.0, slack_events=0, low_tension_events=0, tension_threshold_N=0.5,
+        tracking_tolerance_m=2e-3, model="nominal", dt_s=1e-4, damping_range=(0.0, 0.2),
+        damping_feedforward=0.0, feedforward_min_tension=lowest))
     b, widths = Backoff(), []
     while b.widen(robot, [], gate):
         widths.append(b.smoothing)
     assert widths[0] == SMOOTHING_GROWTH and widths[-1] == MAX_SMOOTHING
     assert np.all(np.diff(widths) > 0) and b.tension == 0.0 and b.planning() == (0.0, 0.0)
     assert "smoothing kernel 8 times as wide" in b.describe()
-    assert b.to_dict()["smoothing_factor"] == MAX_SMOOTHING
+    assert b.record().smoothing_factor == MAX_SMOOTHING
     # at its widest, a run below the threshold raises tau_min by 1.5 times
     # the worst deficit; a run above it leaves nothing to widen
     assert not b.widen(robot, [], gate) and b.tension == 0.0
-    gate.summary.update(min_tension={"value": 0.4}, low_tension_events=3)
+    gate.summary = dataclasses.replace(gate.summary, min_tension=MinTension(0.4, 1, 0.0),
+                                       low_tension_events=3)
     assert b.widen(robot, [], gate)
     assert b.tension == pytest.approx(1.5 * 0.1 + 0.01) and b.smoothing == MAX_SMOOTHING
 

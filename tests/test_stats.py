@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from planner.feasibility import stats
+from planner.feasibility.result import Result
 
 
 def test_a_record_is_frozen_and_its_json_comes_from_its_fields():
@@ -28,6 +29,13 @@ def test_plain_makes_arrays_and_numpy_scalars_lists_and_numbers():
     out = stats.plain({"a": np.arange(3.0), 1: (np.bool_(True), [np.float32(0.5)])})
     assert out == {"a": [0.0, 1.0, 2.0], "1": [True, [0.5]]}
     assert type(out["1"][0]) is bool and stats.floats(np.array([[1, 2]])) == (1.0, 2.0)
+
+
+def test_a_result_without_details_has_empty_ones():
+    res = Result(False, None, None, "nothing")
+    assert res.details == stats.PlanDetails() and res.details.motion is None
+    assert res.details.to_dict()["solve"] == {"plan_time_s": 0.0, "solve_time_s": None,
+                                              "ipopt_iterations": None, "solves": []}
 
 
 def test_every_dimensional_field_names_its_unit():

@@ -140,8 +140,8 @@ def test_a_neighbours_plan_starts_the_search_and_the_plan_holds(sec7, planned):
     ref = alone.solve()
     assert res.success and ref.success
     assert warm_started.attempts[0].guess.startswith("warm start")
-    assert res.details["start"] == "warm start"
-    assert res.details["ipopt_iterations"] < ref.details["ipopt_iterations"]
+    assert res.details.motion.start == "warm start"
+    assert res.details.solve.ipopt_iterations < ref.details.solve.ipopt_iterations
     s = res.trajectory.sample(2000.0)
     assert verify(sec7, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
     assert np.allclose(res.trajectory.evaluate([res.trajectory.duration / 2]).p, target,
@@ -190,7 +190,7 @@ def test_solve_passes_the_warm_start_and_refuses_it_for_other_motions(planned):
     _, result = planned
     problem = load_problem("problems/p2p_single_sec7.yaml")
     out = solve(problem, simulate=False, warm_start=result.warm_start)
-    assert out.success and out.details["start"] == "warm start" and out.warm_start is not None
+    assert out.success and out.details.motion.start == "warm start" and out.warm_start is not None
     with pytest.raises(ValueError, match="point-to-point plans only"):
         solve(load_problem("problems/circle_sec7.yaml"), warm_start=result.warm_start)
     with pytest.raises(TypeError, match="warm_start must be a planner.motions.warmstart.WarmStart"):
@@ -223,9 +223,9 @@ def test_a_restart_replans_the_same_stops_from_the_last_solve(sec7, planned):
     again = PointToPointProblem(narrowed, START, target, restart=result.restart)
     res = again.solve()
     ref = PointToPointProblem(narrowed, START, target, warm_start=result.warm_start).solve()
-    assert res.success and ref.success and res.details["start"] == "restart"
+    assert res.success and ref.success and res.details.motion.start == "restart"
     assert again.attempts[0].guess == "restart" and again.attempts[0].verified
-    assert res.details["ipopt_iterations"] <= ref.details["ipopt_iterations"]
+    assert res.details.solve.ipopt_iterations <= ref.details.solve.ipopt_iterations
     assert res.trajectory.duration == pytest.approx(ref.trajectory.duration, rel=1e-4)
     s = res.trajectory.sample(2000.0)
     assert verify(narrowed, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=False).feasible
@@ -247,5 +247,5 @@ def test_a_smoothing_replan_starts_from_the_plan_it_narrows():
     data = yaml.safe_load(open("problems/p2p_single_sec7.yaml"))
     data["motion"]["targets"] = [[1.1, 1.1, -1.2]]
     out = solve(problem_from_dict(data))
-    assert out.success and out.details["smoothing_backoff"]["tension_N"] > 0
-    assert out.details["start"] == "restart" and out.restart is None
+    assert out.success and out.details.smoothing.backoff.tension_N > 0
+    assert out.details.motion.start == "restart" and out.restart is None

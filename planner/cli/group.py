@@ -29,7 +29,7 @@ EXIT_INTERRUPTED = 130
 
 
 #: Version of the ``--json`` output's layout (docs/json.md).
-JSON_SCHEMA = 1
+JSON_SCHEMA = 2
 
 #: Files a command names in its JSON output whenever it takes them.
 _FILE_KEYS = ("problem", "csv", "plot")

@@ -152,7 +152,7 @@ def plan(problem, csv, plot, force, no_simulate, out):
     except InfeasibleError as exc:
         payload = _plan_payload(problem, exc.result)
         if exc.gate is not None:
-            payload["simulation"] = exc.gate.summary
+            payload["simulation"] = exc.gate.summary.to_dict()
         raise InfeasibleError(str(exc), payload=payload) from None
     report, simulated = files.report, files.report.simulation
     if not report.feasible:
@@ -186,7 +186,7 @@ def plan(problem, csv, plot, force, no_simulate, out):
 def _plan_payload(problem, result) -> dict:
     """The JSON keys of ``plan`` that the plan alone gives."""
     payload = {"problem": problem, "success": result.success, "message": result.message,
-               "details": result.details}
+               "details": result.details.to_dict()}
     if result.report is not None:
         payload["report"] = result.report.to_dict()
     return payload
@@ -221,7 +221,8 @@ def check(problem, csv, no_simulate, out):
     payload = {"csv": csv, "consistent": not result.disagreements,
                "disagreements": result.disagreements,
                "report": None if result.report is None else result.report.to_dict(),
-               "simulation": None if result.simulation is None else result.simulation.summary}
+               "simulation": None if result.simulation is None
+               else result.simulation.summary.to_dict()}
     if not result.ok:
         lines = [f"{csv}: rejected"] + [f"  column mismatch: {d}" for d in result.disagreements]
         if result.report is not None and not result.report.feasible:

@@ -79,7 +79,7 @@ REST_ACCELERATION_TOL = 1e-6
 WRITE_CHUNK = 8192
 
 #: Format tag of the sidecar, bumped when its layout changes.
-SIDECAR_FORMAT = "planner-winch-csv/1"
+SIDECAR_FORMAT = "planner-winch-csv/2"
 
 
 # ------------------------------------------------------------------ columns
@@ -279,14 +279,16 @@ def _table(robot, samples):
 
 def _simulation(robot, columns, simulate: bool, force: bool) -> dict:
     """The sidecar's ``simulation`` block: the elastic gate's summary
-    (:class:`planner.InfeasibleError` with its ``gate`` when it fails without ``force``), or skipped."""
+    (:meth:`planner.feasibility.stats.GateSummary.to_dict`) and its message
+    (:class:`planner.InfeasibleError` with its ``gate`` when it fails without
+    ``force``), or skipped."""
     if not simulate:
         return {"skipped": True, "ok": None,
                 "reason": "not simulated (--no-simulate): not proven on elastic cables"}
     gate = elastic_gate(robot, columns)
     if not gate.ok and not force:
         raise InfeasibleError.of_gate(gate)
-    return dict(gate.summary, message=gate.message)
+    return dict(gate.summary.to_dict(), message=gate.message)
 
 
 def _sidecar_text(robot, trajectory, name, rate, samples, report, simulation, force,

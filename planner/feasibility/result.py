@@ -19,6 +19,7 @@ from typing import Optional
 from ..files import schema
 from ..errors import InputError
 from ..plots.plan import plot_plan
+from .stats import PlanDetails
 from .trajectory import Trajectory, check_rate
 from .verify import Report, verify
 
@@ -37,8 +38,13 @@ class Result:
     message : str
         One paragraph for the user: what was planned, or why it failed
         (which constraint, which cable, at what time or phase).
-    details : dict
-        Planner-specific figures (e.g. the frequency band), JSON-ready.
+    details : planner.feasibility.stats.PlanDetails
+        What the plan reports beyond its trajectory: the solve
+        (:class:`~planner.feasibility.stats.SolveStats`), the planner's own
+        figures (``details.motion``: the frequency band, the leg durations,
+        the path's slow-down ...), the smoothing and the elastic gate's
+        summary that :func:`planner.solve.solve` adds; its ``to_dict()`` is
+        the ``details`` object of ``planner plan --json``.
     warm_start : planner.motions.warmstart.WarmStart or None
         A warm start for a neighbouring problem: the min-time motion of a
         successful point-to-point plan (None for the other planners).
@@ -53,7 +59,7 @@ class Result:
     trajectory: Optional[Trajectory]
     report: Optional[Report]
     message: str
-    details: dict = field(default_factory=dict)
+    details: PlanDetails = field(default_factory=PlanDetails)
     warm_start: Optional[object] = field(default=None, repr=False, compare=False)
     restart: Optional[object] = field(default=None, repr=False, compare=False)
 

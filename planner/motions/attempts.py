@@ -5,11 +5,12 @@ the result's ``details``)."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..feasibility.constraints import CONSTRAINTS
+from ..feasibility.stats import PlanDetails, PointToPointStats, SolveRecord, SolveStats, floats
 
 
 @dataclass
@@ -71,32 +72,49 @@ def failure(attempts, targets: int, best) -> str:
     return f"{head}; the closest attempt ({best.guess}) is blocked by " + why(best)
 
 
-def solve_details(objective: str, attempts, final, t_start: float, min_time=None) -> dict:
+def solve_details(objective: str, attempts, final, t_start: float, min_time=None) -> PlanDetails:
     """A plan's ``Result.details``: every solve, the final one's grid and
     durations, and (``min_time``, the min-time attempt of another objective)
-    the min-time durations and the margin."""
-    out = {"objective": objective, "plan_time_s": time.perf_counter() - t_start,
-           "solve_time_s": float(sum(a.solve_time for a in attempts)),
-           "ipopt_iterations": int(sum(max(a.iterations, 0) for a in attempts)),
-           "solves": [{"guess": a.guess, "status": a.status, "verified": a.verified,
-                       "iterations": a.iterations, "solve_time_s": a.solve_time,
-                       "duration_s": a.duration,
-                       "nodes_per_segment": a.transcription.nodes_per_segment,
-                       "constraints": len(a.transcription.constraints)}
-                      for a in attempts]}
+    the min-time durations and the margin.
+
+    Parameters
+    ----------
+    objective : str
+    attempts : list of Attempt
+        Every solve, in order.
+    final : Attempt or None
+        The final solve (None: the plan stopped before one).
+    t_start : float
+        ``time.perf_counter()`` at the start of the plan, s.
+    min_time : Attempt, optional
+        The verified min-time attempt of a min-jerk or max-margin plan.
+
+    Returns
+    -------
+    planner.feasibility.stats.PlanDetails
+        ``solve`` (:class:`~planner.feasibility.stats.SolveStats`) and ``motion``
+        (:class:`~planner.feasibility.stats.PointToPointStats`).
+    """
+    solve = SolveStats(
+        plan_time_s=time.perf_counter() - t_start,
+        solve_time_s=float(sum(a.solve_time for a in attempts)),
+        ipopt_iterations=int(sum(max(a.iterations, 0) for a in attempts)),
+        solves=tuple(SolveRecord(a.guess, a.status, a.verified, a.iterations, a.solve_time,
+                                 a.duration, a.transcription.nodes_per_segment,
+                                 len(a.transcription.constraints)) for a in attempts))
+    motion = PointToPointStats(objective=objective)
     if final is not None:
         tr = final.transcription
-        out.update(durations_s=final.solution.durations.tolist(),
-                   duration_s=float(np.sum(final.solution.durations)),
-                   final_iterations=final.iterations, final_solve_time_s=final.solve_time,
-                   nodes_per_segment=tr.nodes_per_segment,
-                   samples_per_interval=tr.samples_per_interval,
-                   fine_groups=list(tr.fine_groups),
-                   tension_backoff_N=tr.tension_backoff, constraints=list(tr.constraints),
-                   start=final.guess)
+        motion = replace(motion, durations_s=floats(final.solution.durations),
+                         duration_s=float(np.sum(final.solution.durations)),
+                         final_iterations=final.iterations, final_solve_time_s=final.solve_time,
+                         nodes_per_segment=tr.nodes_per_segment,
+                         samples_per_interval=tr.samples_per_interval,
+                         fine_groups=tuple(tr.fine_groups), tension_backoff_N=tr.tension_backoff,
+                         constraints=tuple(tr.constraints), start=final.guess)
     if min_time is not None:
-        out["min_time_duration_s"] = min_time.duration
-        out["min_time_durations_s"] = min_time.solution.durations.tolist()
-        if "margin" in final.solution.extras:
-            out["margin_N"] = float(final.solution.extras["margin"][0])
-    return out
+        margin = final.solution.extras.get("margin")
+        motion = replace(motion, min_time_duration_s=min_time.duration,
+                         min_time_durations_s=floats(min_time.solution.durations),
+                         margin_N=None if margin is None else float(margin[0]))
+    return PlanDetails(solve, motion)

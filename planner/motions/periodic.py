@@ -21,12 +21,14 @@ any amplitude that keeps P below Pi, when c lies under the A* triangle.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..feasibility.constraints import POSITION_ONLY, WINCH_ROWS, limit
 from ..robot.kinetostatics import evaluate
 from ..feasibility.result import Result, check
+from ..feasibility.stats import PeriodicStats, PlanDetails, SolveStats
 from ..feasibility.trajectory import Piecewise, Trajectory
 from ..feasibility.verify import verify
 from ..robot.winch import cable_rates, motor_scale
@@ -305,15 +307,30 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
     Returns
     -------
     planner.solve.Result
-        ``details`` holds the band or the optimisation figures, the
-        frequency or period used, the swing-up length.
+        ``details.motion`` (:class:`~planner.feasibility.stats.PeriodicStats`): the band
+        or the optimisation figures, the frequency or period, the swing-up;
+        ``details.solve``: the plan's time (and IPOPT's, for an optimised curve).
     """
+    clock = time.perf_counter()
+    result = _plan(robot, spec, rate, progress)
+    solve = replace(result.details.solve, plan_time_s=time.perf_counter() - clock)
+    result.details = replace(result.details, solve=solve)
+    return result
 
+
+def _with(details: PlanDetails, **figures) -> PlanDetails:
+    """``details`` with these fields of its :class:`PeriodicStats` replaced."""
+    return replace(details, motion=replace(details.motion, **figures))
+
+
+def _plan(robot, spec, rate, progress):
+    """:func:`plan_periodic` but for the plan's time in ``details.solve``."""
     center = np.asarray(spec.center, dtype=float)
     if not in_static_workspace(robot, center, limit(robot, "tension")[0])[0]:
         return Result(False, None, None,
                       "the swing-up starts at rest at the centre, which must lie in the "
-                      "static workspace (every tension >= the minimum at rest)", {})
+                      "static workspace (every tension >= the minimum at rest)",
+                      PlanDetails(SolveStats(), PeriodicStats(shape=spec.shape)))
     found = (_ellipse_orbit(robot, spec) if spec.shape == "ellipse"
              else _optimised_orbit(robot, spec, rate, progress))
     if isinstance(found, Result):
@@ -329,12 +346,13 @@ def _ellipse_orbit(robot, spec):
     ellipse = Ellipse.of(spec.center, spec.u, spec.v)
     band = frequency_band(robot, ellipse)
     w = band.natural if spec.frequency == "natural" else float(spec.frequency)
-    details = {"band": [band.low, band.high], "natural_frequency": band.natural,
-               "binds_low": band.binds_low, "binds_high": band.binds_high}
+    details = PlanDetails(SolveStats(), PeriodicStats(
+        spec.shape, band_rad_s=(float(band.low), float(band.high)), binds_low=band.binds_low,
+        natural_frequency_rad_s=float(band.natural), binds_high=band.binds_high))
     if not np.isfinite(w):
         return Result(False, None, None, "the centre must lie below plane Pi for the "
                       "special frequency to exist", details)
-    details["frequency"] = w
+    details = _with(details, frequency_rad_s=float(w), period_s=float(2 * np.pi / w))
     if not band.contains(w):
         return Result(False, None, None, f"frequency {w:.6g} rad/s is infeasible for "
                       f"this ellipse: {band.describe()}", details)
@@ -355,9 +373,12 @@ def _optimised_orbit(robot, spec, rate, progress):
     if bar is not None:
         bar.update(1)
         bar.close()
-    details = {"period": solution.period, "deviation_max": solution.deviation_max,
-               "deviation_rms": solution.deviation_rms, "binding": solution.binding,
-               "ipopt_iterations": solution.iterations, "solve_time": solution.solve_time}
+    details = PlanDetails(
+        SolveStats(solve_time_s=float(solution.solve_time),
+                   ipopt_iterations=int(solution.iterations)),
+        PeriodicStats(spec.shape, period_s=float(solution.period), binding=tuple(solution.binding),
+                      deviation_max_m=float(solution.deviation_max),
+                      deviation_rms_m=float(solution.deviation_rms)))
     if not solution.success:
         return Result(False, None, solution.report,
                       f"no feasible periodic {spec.shape} found: {solution.message}", details)
@@ -391,7 +412,7 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
     found = _core(robot, spec, orbit, period, rate, progress, details, optimise_moves)
     if isinstance(found, Result):
         return found
-    core, how = found
+    core, how, details = found
     pieces = _with_rest_moves(robot, spec, center, core, rate, details)
     if isinstance(pieces, Result):
         return pieces
@@ -407,8 +428,9 @@ def _swing_and_rest(robot, spec, orbit, period, rate, progress, what, summary, d
 
 def _core(robot, spec, orbit, period, rate, progress, details, optimise_moves):
     """The swing-up, the cycles and the swing-down: (the core trajectory, how
-    it reaches the orbit), or the failed Result; the shortest feasible swing
-    of :data:`SWING_CYCLES`, else (``optimise_moves``) optimised transitions."""
+    it reaches the orbit, ``details`` with its figures), or the failed Result;
+    the shortest feasible swing of :data:`SWING_CYCLES`, else
+    (``optimise_moves``) optimised transitions."""
     center = np.asarray(spec.center, dtype=float)
     swing, report = None, None
     cycles = SWING_CYCLES
@@ -421,8 +443,8 @@ def _core(robot, spec, orbit, period, rate, progress, details, optimise_moves):
         if report.feasible:
             break
     if report.feasible:
-        details["swing_cycles"] = swing.up_cycles
-        return swing, (f"swing-up and swing-down of {swing.up_cycles} cycles each")
+        return (swing, f"swing-up and swing-down of {swing.up_cycles} cycles each",
+                _with(details, swing_cycles=int(swing.up_cycles)))
     if optimise_moves:
         return _optimised_core(robot, spec, orbit, period, rate, details, report)
     worst = report.violations[0]
@@ -434,8 +456,8 @@ def _core(robot, spec, orbit, period, rate, progress, details, optimise_moves):
 def _optimised_core(robot, spec, orbit, period, rate, details, report):
     """The core with optimised C2 moves between rest and the orbit, started
     from the growth and decay of a 4-cycle swing
-    (:func:`planner.motions.periodic_opt.optimise_transition`): (core, how),
-    or the failed Result (``report`` the last swing's)."""
+    (:func:`planner.motions.periodic_opt.optimise_transition`): (core, how,
+    details), or the failed Result (``report`` the last swing's)."""
     center = np.asarray(spec.center, dtype=float)
     swing = Swing(orbit, center, period, spec.cycles, 4, 4)
     start = tuple(x[0] for x in orbit(np.array([0.0])))
@@ -453,9 +475,9 @@ def _optimised_core(robot, spec, orbit, period, rate, details, report):
                       f"failed: {why or why_down}", details)
     steady = Trajectory(spec.cycles * period, orbit)
     core = Piecewise([up, steady, down], tol=1e-6)
-    details["transition_s"] = [up.duration, down.duration]
     return core, (f"optimised transitions of {up.duration:.3f} s from rest and "
-                  f"{down.duration:.3f} s back")
+                  f"{down.duration:.3f} s back"), _with(details, transition_s=(
+                      float(up.duration), float(down.duration)))
 
 
 def _with_rest_moves(robot, spec, center, core, rate, details):

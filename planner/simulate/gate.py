@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..feasibility.stats import GateSummary, MinTension, ScenarioSummary, TrackingError
 from ..robot.elastic import feedforward_damping, winch_lead
 from ..simulate import Case, array_source, csv_source, simulate_stream
 from ..robot.uncertainty import damping_range
@@ -62,26 +63,19 @@ class GateResult:
     message : str
         One line: what failed (cable, time, simulated tension or tracking
         error), or how well the plan held.
-    summary : dict
-        The sidecar's ``simulation`` block, JSON-ready: ``ok``,
-        ``min_tension`` {``value`` N, ``cable``, ``time`` s},
-        ``max_tracking_error`` {``value`` m, ``time`` s}, ``max_tilt_deg``,
-        ``slack_events`` (tension 0), ``low_tension_events`` (below the
-        threshold), ``tension_threshold`` N, ``tracking_tolerance`` m,
-        ``model`` (the parameters), ``dt`` s, ``damping_range`` [lo, hi]
-        (the damping ratios proven), ``damping_feedforward`` (the ratio the
-        command feeds forward), ``feedforward_min_tension`` (the smallest
-        tension of the nominal robot at that ratio, {``value``, ``cable``,
-        ``time``}), ``playback`` (the drive's interpolation);
-        ``scenarios``, the damping range's cases (:func:`damping_cases`)
-        and the worst cases of an uncertainty set: per case its ``model``,
-        ``damping``, ``ok``,
-        ``min_tension``, ``max_tracking_error`` m and ``max_tilt_deg``.
+    summary : planner.feasibility.stats.GateSummary
+        The figures of the runs (its ``to_dict()`` and ``message`` are the
+        sidecar's ``simulation`` block): the nominal run's smallest tension,
+        tracking error and tilt, its events, the threshold and tolerance,
+        the model, the step, the damping range proven and the ratio fed
+        forward, the playback; ``scenarios``, the damping range's cases
+        (:func:`damping_cases`) and the worst cases of an uncertainty set
+        (:func:`scenarios`).
     """
 
     ok: bool
     message: str
-    summary: dict
+    summary: GateSummary
 
 
 #: Verdicts kept, keyed by a digest of the robot and the columns:
@@ -185,10 +179,10 @@ def scenarios(robot) -> list:
     return out
 
 
-def _lowest(res) -> dict:
+def _lowest(res) -> MinTension:
     """Smallest simulated tension of a run at a row: value N, cable (1..6), time s."""
-    return {"value": res.figures["min_tension"], "cable": res.figures["min_tension_cable"],
-            "time": res.figures["min_tension_time"]}
+    return MinTension(float(res.figures["min_tension"]), int(res.figures["min_tension_cable"]),
+                      float(res.figures["min_tension_time"]))
 
 
 def elastic_gate_csv(robot, path) -> GateResult:
@@ -223,39 +217,27 @@ def _judge(robot, rows) -> GateResult:
     failed = [r for r in worst if r.slack]
     summary = _summary(robot, res, worst, failed, exact, fed, threshold)
     message = _message(robot, res, worst, failed, bool(corners), threshold)
-    return GateResult(summary["ok"], message, summary)
+    return GateResult(summary.ok, message, summary)
 
 
-def _summary(robot, res, worst, failed, exact, fed, threshold) -> dict:
+def _summary(robot, res, worst, failed, exact, fed, threshold) -> GateSummary:
     """The gate's summary (the sidecar's ``simulation`` block) of the nominal
     run ``res``, its ``worst`` cases (``failed`` those with a slack cable)
     and the ``exact`` run at the fed-forward damping ratio ``fed``."""
-    lowest = _lowest(res)
-    error_time = res.figures["max_error_time"]
-    low = res.slack
-    summary = {
-        "ok": bool(res.ok) and not failed,
-        "min_tension": lowest,
-        "max_tracking_error": {"value": res.max_error, "time": error_time},
-        "max_tilt_deg": float(np.degrees(res.max_tilt)),
-        "slack_events": _count_slack(res),
-        "low_tension_events": len(low),
-        "tension_threshold": threshold,
-        "tracking_tolerance": TRACKING_TOLERANCE,
-        "model": res.case.describe(),
-        "dt": res.settings["dt"],
-        "damping_range": list(damping_range(robot)),
-        "damping_feedforward": fed,
-        "feedforward_min_tension": _lowest(exact),
-        "playback": robot.winch.playback if robot.winch is not None else None,
-    }
-    if worst:
-        summary["scenarios"] = [
-            {"model": r.case.describe(), "damping": float(r.case.damping), "ok": not r.slack,
-             "min_tension": _lowest(r),
-             "max_tracking_error": r.max_error, "max_tilt_deg": float(np.degrees(r.max_tilt))}
-            for r in worst]
-    return summary
+    lo, hi = damping_range(robot)
+    return GateSummary(
+        ok=bool(res.ok) and not failed, min_tension=_lowest(res),
+        max_tracking_error=TrackingError(float(res.max_error),
+                                         float(res.figures["max_error_time"])),
+        max_tilt_deg=float(np.degrees(res.max_tilt)), slack_events=_count_slack(res),
+        low_tension_events=len(res.slack), tension_threshold_N=threshold,
+        tracking_tolerance_m=TRACKING_TOLERANCE, model=res.case.describe(),
+        dt_s=float(res.settings["dt"]), damping_range=(float(lo), float(hi)),
+        damping_feedforward=float(fed), feedforward_min_tension=_lowest(exact),
+        playback=robot.winch.playback if robot.winch is not None else None,
+        scenarios=tuple(ScenarioSummary(r.case.describe(), float(r.case.damping), not r.slack,
+                                        _lowest(r), float(r.max_error),
+                                        float(np.degrees(r.max_tilt))) for r in worst))
 
 
 def _message(robot, res, worst, failed, corners, threshold) -> str:
@@ -285,12 +267,12 @@ def _message(robot, res, worst, failed, corners, threshold) -> str:
                    f"({len(failed)} of {len(worst)} worst cases fail)")
     else:
         message = (f"elastic simulation ({res.case.describe()}): smallest tension "
-                   f"{lowest['value']:.3g} N on cable {lowest['cable']} at t = "
-                   f"{lowest['time']:.3f} s (threshold {threshold:g} N), tracking within "
+                   f"{lowest.value_N:.3g} N on cable {lowest.cable} at t = "
+                   f"{lowest.time_s:.3f} s (threshold {threshold:g} N), tracking within "
                    f"{1e3 * res.max_error:.3g} mm, "
                    f"tilt at most {np.degrees(res.max_tilt):.3g} deg")
         if worst:
-            low_w = min(_lowest(r)["value"] for r in worst)
+            low_w = min(_lowest(r).value_N for r in worst)
             lo, hi = damping_range(robot)
             message += (f"; its {len(worst)} worst cases (damping ratio {lo:g} to {hi:g}"
                         f"{', and the uncertainty set' if corners else ''}) keep every tension "

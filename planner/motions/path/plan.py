@@ -6,13 +6,14 @@ again with a larger margin or a wider smoothing while the check fails
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
 
 from ...feasibility.constraints import CONSTRAINTS, limit
 from ...feasibility.result import Result, check
+from ...feasibility.stats import PathSegment, PathStats, PlanDetails, SolveStats
 from ...feasibility.trajectory import Piecewise
 from ...robot.workspace import in_static_workspace
 from .diagnosis import diagnose, position_violation
@@ -59,29 +60,43 @@ def plan_path(robot, spec, rate: float = 1000.0, progress: bool = False):
         ``trajectory`` starts and ends at rest at the first and last
         waypoint and passes every stop with zero velocity (with zero
         acceleration too where the stop is inside the static workspace).
-        ``details`` holds ``duration`` (s), ``toppra_duration`` (s, the
-        time-optimal timing with the exact limits, before smoothing),
-        ``slowdown`` (duration / toppra_duration), ``margin``,
-        ``smoothing_half_width`` (s), ``segments`` (per segment: waypoints,
-        length in m, end kind, toppra duration in s), ``tries`` and
-        ``solve_time`` (s).
+        ``details.motion`` (:class:`~planner.feasibility.stats.PathStats`)
+        holds ``duration_s``, ``toppra_duration_s`` (the time-optimal timing
+        with the exact limits, before smoothing), ``slowdown``
+        (duration_s / toppra_duration_s), ``backoff_fraction``,
+        ``smoothing_half_width_s``, ``segments`` and ``tries``;
+        ``details.solve`` the plan's time, s.
     """
 
     clock = time.perf_counter()
     waypoints = np.asarray(_field(spec, "waypoints"), dtype=float).reshape(-1, 3)
     stops = list(_field(spec, "stops", []) or [])
-    details = {"waypoints": len(waypoints)}
-    segments, exact, failure = _exact_timings(robot, waypoints, stops, details, clock)
+    stats = PathStats(waypoints=len(waypoints))
+    segments, exact, failure = _exact_timings(robot, waypoints, stops, stats, clock)
     if failure is not None:
         return failure
     search = _Search(robot, segments, rate, cache={0.0: exact})
     search.run(progress)
-    details["tries"] = search.attempt
-    details["solve_time"] = time.perf_counter() - clock
-    return _result(search, segments, len(waypoints), details)
+    stats = replace(stats, segments=_segment_stats(segments, exact), tries=search.attempt,
+                    toppra_duration_s=float(sum(t.duration for t in exact)))
+    return _result(search, segments, len(waypoints), _details(stats, clock))
 
 
-def _exact_timings(robot, waypoints, stops, details, clock):
+def _details(stats: PathStats, clock: float) -> PlanDetails:
+    """The Result's details: ``stats`` and the time since ``clock``, s."""
+    elapsed = time.perf_counter() - clock
+    return PlanDetails(SolveStats(plan_time_s=elapsed, solve_time_s=elapsed), stats)
+
+
+def _segment_stats(segments, timings) -> tuple:
+    """A :class:`PathSegment` per segment, with the TOPP-RA durations of ``timings``
+    (of the first segments only, when a later one had no timing)."""
+    durations = [t.duration for t in timings] + [None] * (len(segments) - len(timings))
+    return tuple(PathSegment((s.first, s.last), s.length, "turn" if s.end_turn else "rest", d)
+                 for s, d in zip(segments, durations))
+
+
+def _exact_timings(robot, waypoints, stops, stats, clock):
     """The segments and their time-optimal timings with the exact limits
     (the reference duration): (segments, timings, None), or (None, None, a
     failed Result) for a start or end outside the static workspace, a bad
@@ -94,26 +109,23 @@ def _exact_timings(robot, waypoints, stops, details, clock):
                 False, None, None,
                 f"waypoint {k} {point_text(waypoints[k])} is where the platform "
                 f"{'starts' if k == 0 else 'ends'} at rest, so it must lie inside the "
-                "static workspace with every tension >= the minimum", details)
+                "static workspace with every tension >= the minimum", _details(stats, clock))
     try:
         segments = build_segments(robot, waypoints, stops)
     except ValueError as exc:
-        return None, None, Result(False, None, None, str(exc), details)
-    details["segments"] = [{"waypoints": [s.first, s.last], "length": s.length,
-                            "end": "turn" if s.end_turn else "rest"} for s in segments]
+        return None, None, Result(False, None, None, str(exc), _details(stats, clock))
     bad = position_violation(robot, segments)
     if bad is not None:
-        details["solve_time"] = time.perf_counter() - clock
-        return None, None, Result(False, None, None, bad, details)
+        stats = replace(stats, segments=_segment_stats(segments, []))
+        return None, None, Result(False, None, None, bad, _details(stats, clock))
     exact = []
     for seg in segments:
         timing, inst = time_segment(robot, seg, 0.0)
         if timing is None:
-            details["solve_time"] = time.perf_counter() - clock
-            return None, None, Result(False, None, None, diagnose(robot, seg, inst, 0.0), details)
+            stats = replace(stats, segments=_segment_stats(segments, exact))
+            return None, None, Result(False, None, None, diagnose(robot, seg, inst, 0.0),
+                                      _details(stats, clock))
         exact.append(timing)
-        details["segments"][seg.index]["toppra_duration"] = timing.duration
-    details["toppra_duration"] = float(sum(t.duration for t in exact))
     return segments, exact, None
 
 
@@ -223,13 +235,14 @@ class _Search:
 
 
 def _result(search, segments, n, details) -> Result:
-    """The Result of the last try: its duration, slow-down, margin and
-    smoothing in ``details``; failed if it still breaks a limit."""
-    trajectory, toppra_duration = search.trajectory, details["toppra_duration"]
+    """The Result of the last try: its duration, slow-down, back-off and
+    smoothing in ``details.motion``; failed if it still breaks a limit."""
+    trajectory, toppra_duration = search.trajectory, details.motion.toppra_duration_s
     pieces = trajectory.pieces if isinstance(trajectory, Piecewise) else [trajectory]
     h = max(piece.h for piece in pieces)
-    details.update(duration=trajectory.duration, slowdown=trajectory.duration / toppra_duration,
-                   margin=search.backoff_ok, smoothing_half_width=h)
+    details = replace(details, motion=replace(
+        details.motion, duration_s=trajectory.duration, backoff_fraction=search.backoff_ok,
+        slowdown=trajectory.duration / toppra_duration, smoothing_half_width_s=h))
     stop_text = (", ".join(f"{s.last} ({'turn' if s.end_turn else 'rest'})" for s in segments[:-1])
                  or "none between the ends")
     if search.failed:
@@ -241,7 +254,7 @@ def _result(search, segments, n, details) -> Result:
                       f"breaks a limit{where}: {search.failed[0].describe()}", details)
     message = (f"path through {n} waypoints in {len(segments)} segment(s), stops at waypoints "
                f"{stop_text}: duration {trajectory.duration:.4f} s, "
-               f"{100 * (details['slowdown'] - 1):.2f}% over the time-optimal "
+               f"{100 * (details.motion.slowdown - 1):.2f}% over the time-optimal "
                f"{toppra_duration:.4f} s of TOPP-RA (C2 smoothing, half-width {h * 1e3:.1f} ms, "
                f"margin {search.backoff_ok:g})")
     return Result(True, trajectory, search.report, message, details)

@@ -169,7 +169,8 @@ class PointToPointProblem:
         self.attempts, self.outcomes = [], {}
         reason = self.check_stops()
         if reason is not None:
-            return Result(False, None, None, reason, {"objective": self.objective})
+            return Result(False, None, None, reason, solve_details(self.objective, [], None,
+                                                                   t_start))
         best = search.min_time(self, progress)
         details = solve_details(self.objective, self.attempts, best, t_start)
         if best is None or not best.verified:
@@ -209,9 +210,11 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
     -------
     planner.solve.Result
         ``trajectory`` is a :class:`planner.optimize.transcription.JerkTrajectory`
-        (exact p, v, a, j at any t); ``details`` holds the leg durations
-        (``durations_s``), the solve time and IPOPT iterations (total and of
-        the final solve) and every solve tried.
+        (exact p, v, a, j at any t); ``details.motion``
+        (:class:`~planner.feasibility.stats.PointToPointStats`) holds the leg
+        durations (``durations_s``) and the final solve's IPOPT iterations
+        and time, ``details.solve`` (:class:`~planner.feasibility.stats.SolveStats`)
+        the total time and iterations and every solve tried.
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
                                   rate, transcription, warm_start=warm_start, restart=restart)

@@ -11,9 +11,12 @@ one-line message.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ...feasibility.result import Result
+from ...feasibility.stats import PlanDetails, floats
 from ...optimize.transcription import Multipliers
 from ..attempts import failure, why
 from ..warmstart import Restart, WarmStart
@@ -54,7 +57,7 @@ def warm_start_of(problem, attempt) -> WarmStart:
                 Multipliers(sol.lam_g, sol.lam_x), attempt.program.segments)
 
 
-def unreached(problem, best, details: dict) -> Result:
+def unreached(problem, best, details: PlanDetails) -> Result:
     """The failure of a plan with no verified min-time motion: the closest
     attempt ``best`` (or None) as its trajectory and report."""
     return Result(False, None if best is None else trajectory_or_none(problem, best),
@@ -62,7 +65,7 @@ def unreached(problem, best, details: dict) -> Result:
                   failure(problem.attempts, len(problem.targets), best), details)
 
 
-def objective_failed(problem, best, second, details: dict) -> Result:
+def objective_failed(problem, best, second, details: PlanDetails) -> Result:
     """The failure of the min-jerk or max-margin attempt ``second`` started
     from the verified min-time attempt ``best``."""
     target = problem.time_factor * best.duration
@@ -72,7 +75,7 @@ def objective_failed(problem, best, second, details: dict) -> Result:
                   "failed: " + why(second), details)
 
 
-def succeeded(problem, best, final, details: dict) -> Result:
+def succeeded(problem, best, final, details: PlanDetails) -> Result:
     """The success of a plan: the verified attempt ``final`` of the
     objective, ``best`` the verified min-time one (the same for min-time).
 
@@ -80,8 +83,9 @@ def succeeded(problem, best, final, details: dict) -> Result:
     ----------
     problem : PointToPointProblem
     best, final : planner.motions.attempts.Attempt
-    details : dict
-        The result's ``details`` (updated in place for a mirrored plan).
+    details : planner.feasibility.stats.PlanDetails
+        The result's ``details`` (:func:`planner.motions.attempts.solve_details`;
+        a mirrored plan's ``motion`` gets both halves' durations).
 
     Returns
     -------
@@ -90,8 +94,9 @@ def succeeded(problem, best, final, details: dict) -> Result:
     """
     (traj, durations), rep = motion(problem, final), final.report
     if problem.mirrored:
-        details.update(mirrored=True, durations_s=durations.tolist(),
-                       duration_s=traj.duration)
+        details = replace(details, motion=replace(
+            details.motion, mirrored=True, durations_s=floats(durations),
+            duration_s=traj.duration))
     tension = rep["tension"]
     message = (f"point-to-point, {problem.objective}: {len(problem.targets)} target(s) "
                f"reached with zero velocity, duration {traj.duration:.3f} s (legs "
