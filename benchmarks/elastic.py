@@ -134,9 +134,9 @@ def damping_table(playbacks) -> None:
             nominal = simulate(robot, cols, playback=playback)
             fine = simulate(robot, cols, playback=playback, dt=nominal.settings["dt"] / 4)
             step = nominal.figures["min_tension"] - fine.figures["min_tension"]
-            b = res.details.get("smoothing_backoff", {})
+            b = res.details.smoothing.backoff if res.details.smoothing else None
             print(f"| {name} | {playback} | {res.trajectory.duration:.3f} | {t_plan:.1f} "
-                  f"| {b.get('smoothing_factor', 1.0):.3g} | {b.get('tension_N', 0.0):.2f} | "
+                  f"| {b.smoothing_factor if b else 1.0:.3g} | {b.tension_N if b else 0.0:.2f} | "
                   + " | ".join(f"{r.figures['min_tension']:.3f} / {1e3 * r.max_error:.2f}"
                                for r in runs)
                   + f" | {1e3 * step:+.2f} |")
@@ -188,12 +188,12 @@ def main() -> None:
         d0 = rigid.trajectory.duration
         d1 = res.trajectory.duration
         print(f"| {name} | {d0:.3f} | {before} | {d1:.3f} | {100 * (d1 / d0 - 1):.1f} "
-              f"| {s['min_tension']['value']:.3f} | {s['tension_threshold']:g} "
-              f"| {1e3 * s['max_tracking_error']['value']:.3g} | {s['max_tilt_deg']:.2g} "
+              f"| {s.min_tension.value_N:.3f} | {s.tension_threshold_N:g} "
+              f"| {1e3 * s.max_tracking_error.value_m:.3g} | {s.max_tilt_deg:.2g} "
               f"| {t_plan:.2f} | {t_gate:.2f} | {100 * t_gate / t_plan:.0f} % |"
               + ("" if gate.ok else " GATE FAILS")
-              + (f" re-planned: {res.details['smoothing_backoff']}"
-                 if "smoothing_backoff" in res.details else ""))
+              + (f" re-planned: {res.details.smoothing.backoff.to_dict()}"
+                 if res.details.smoothing and res.details.smoothing.backoff else ""))
         sys.stdout.flush()
 
 

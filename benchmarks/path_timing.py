@@ -75,11 +75,11 @@ def main():
             t = time.perf_counter()
             res = plan_path(rs[robot_name], spec, args.rate)
             best = min(best, time.perf_counter() - t)
-        d = res.details
+        d = res.details.motion
         if res.success:
-            print(f"{robot_name:8s} {label:50s} {d['toppra_duration']:9.4f} {d['duration']:8.4f} "
-                  f"{d['slowdown']:6.3f} {d['margin']:7.3g} {1e3 * d['smoothing_half_width']:5.1f} "
-                  f"{d['tries']:5d} {best:8.3f}")
+            print(f"{robot_name:8s} {label:50s} {d.toppra_duration_s:9.4f} {d.duration_s:8.4f} "
+                  f"{d.slowdown:6.3f} {d.backoff_fraction:7.3g} "
+                  f"{1e3 * d.smoothing_half_width_s:5.1f} {d.tries:5d} {best:8.3f}")
         else:
             print(f"{robot_name:8s} {label:50s} {'fails':>9s} {'':8s} {'':6s} {'':7s} {'':5s} "
                   f"{'':5s} {best:8.3f}")

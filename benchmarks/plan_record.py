@@ -41,14 +41,26 @@ def plan_one(problem: Path, out: Path) -> dict:
                          cwd=ROOT)
     wall = time.perf_counter() - start
     doc = json.loads(run.stdout) if run.stdout.strip() else {}
-    details = doc.get("details") or {}
+    duration, iterations = _solve_figures(doc.get("details") or {})
     report = doc.get("report") or {}
     return {"exit": run.returncode, "wall_s": wall, "message": doc.get("message"),
-            "duration_s": details.get("duration_s"),
-            "iterations": [s.get("iterations") for s in details.get("solves", [])]
-            or details.get("ipopt_iterations"),
+            "duration_s": duration, "iterations": iterations,
             "margins": {k: c["margin"] for k, c in report.get("constraints", {}).items()},
             "csv_sha256": hashlib.sha256(csv.read_bytes()).hexdigest() if csv.exists() else None}
+
+
+def _solve_figures(details: dict) -> tuple:
+    """(the planner's duration in s, the IPOPT iterations: per solve, else
+    their total) of a plan's ``details``: schema 2 (``details.solve``,
+    ``details.motion``: planner.feasibility.stats.PlanDetails) or the flat
+    dict of schema 1, so that a record of either compares with the other."""
+    if "solve" in details:                                    # schema 2
+        solve, motion = details["solve"], details.get("motion") or {}
+        return (motion.get("duration_s"),
+                [s["iterations"] for s in solve["solves"]] or solve["ipopt_iterations"])
+    return (details.get("duration_s"),
+            [s.get("iterations") for s in details.get("solves", [])]
+            or details.get("ipopt_iterations"))
 
 
 def record(out: Path) -> None:
@@ -78,6 +90,9 @@ def compare(old: Path, new: Path) -> int:
             continue
         same = {k: x[k] == y[k] for k in ("exit", "duration_s", "iterations", "margins",
                                           "message", "csv_sha256")}
+        # a figure the old record's details did not give (a path's duration
+        # before schema 2: its key was "duration") is not compared
+        same.update({k: True for k in ("duration_s", "iterations") if x[k] is None})
         text = "identical" if all(same.values()) else \
             "differs in " + ", ".join(k for k, v in same.items() if not v)
         if not same["csv_sha256"] and x["csv_sha256"] and y["csv_sha256"]:

@@ -155,9 +155,9 @@ def grid(r, quick):
             t0 = time.perf_counter()
             res = problem.solve()
             wall = time.perf_counter() - t0
-            d = res.details
-            print(f"{name:34s} {run:>6s} {wall:7.2f} {d['solve_time_s']:8.2f} "
-                  f"{len(d['solves']):6d} {d['ipopt_iterations']:5d} "
+            d = res.details.solve
+            print(f"{name:34s} {run:>6s} {wall:7.2f} {d.solve_time_s:8.2f} "
+                  f"{len(d.solves):6d} {d.ipopt_iterations:5d} "
                   f"{res.trajectory.duration if res.success else float('nan'):10.3f}")
 
 

@@ -83,7 +83,8 @@ def main() -> None:
                 continue
             if robust and name.startswith("p2p"):
                 robust_p2p = (prob, rows)
-            widened = res.details.get("smoothing_backoff", {}).get("smoothing_factor", 1.0)
+            backoff = res.details.smoothing.backoff if res.details.smoothing else None
+            widened = backoff.smoothing_factor if backoff else 1.0
             cert, cwall = certified(prob, rows, runs)
             print(f"| {name} | {'robust' if robust else 'nominal'} | {res.trajectory.duration:.3f} "
                   f"| {wall:.1f} | {widened:.3g} | {cert.runs} | {cert.slack_runs} "
