@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, replace
+from typing import Any, Optional
 
 import numpy as np
 
@@ -24,9 +25,10 @@ from .motions.warmstart import WarmStart
 from .motions.transitions import verified_rest_move
 from .problem.problem import check_problem
 from .feasibility.result import Result, check  # noqa: F401  (re-exported)
+from .feasibility.retry import retry
 from .feasibility.stats import SmoothingBackoff, SmoothingStats
 from .optimize.smoothing import smooth
-from .feasibility.trajectory import Piecewise
+from .feasibility.trajectory import Piecewise, Trajectory
 
 
 #: The planner of each ``motion.type``: ``plan(robot, spec, rate, progress)``
@@ -57,12 +59,9 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
 
     The planner's rigid-cable motion (with the lead-in moves, if asked) is
     smoothed (:func:`playable`) so that its stretch-compensated winch
-    command is continuous enough to play; the smoothed motion is verified
-    on the robot's limits, winch limits on the command.  Smoothing averages
-    the tensions over a few milliseconds and adds the stretch's rates to the
-    winch's, so where a plan rides tau_min or a winch limit the margin may
-    shrink: then the motion is planned again with that limit narrowed by
-    1.5 times the loss (:class:`Backoff`), at most
+    command can be played, and verified again, winch limits on the command.
+    Where smoothing costs a margin, the motion is planned again with that
+    limit narrowed by 1.5 times the loss (:class:`Backoff`), at most
     :data:`SMOOTHING_ATTEMPTS` times.
 
     Parameters
@@ -106,36 +105,68 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
         (:func:`planner.problem.problem.check_problem`: a problem changed in code is
         checked like a file), or a motion type this version cannot plan yet.
     """
-    plan = _planner(problem, warm_start)
-    robot, rate = problem.robot, problem.output.rate
-    backoff, restart, planned_for = Backoff(), None, None
-    attempts = ROBUST_ATTEMPTS if simulate and robot.winch is not None else SMOOTHING_ATTEMPTS
-    for attempt in range(attempts):
-        if backoff.planning() != planned_for:     # a wider kernel alone needs no new plan
-            planning, planned_for = backoff.apply(robot), backoff.planning()
-            warm = {k: v for k, v in (("warm_start", warm_start), ("restart", restart))
-                    if v is not None}
-            result = plan(planning, problem.motion, rate, progress, **warm)
-            # a re-plan starts from it
-            planned, warm_start = result.warm_start, result.warm_start or warm_start
-            restart = result.restart or restart
-            if problem.output.lead_in and result.success:
-                result = with_lead_in(planning, result, rate)
+    replanning = _Replanning(problem, _planner(problem, warm_start), progress, simulate,
+                             warm_start)
+    robot = problem.robot
+    tries = ROBUST_ATTEMPTS if simulate and robot.winch is not None else SMOOTHING_ATTEMPTS
+    result, _ = retry(replanning.attempt, replanning.tighten, Backoff(), tries)
+    assert result is not None                    # the first try always gives a result
+    return result
+
+
+class _Replanning:
+    """The tries of :func:`solve` (:func:`planner.feasibility.retry.retry`):
+    a plan, made again only when the back-off changed what the planner sees
+    (a wider kernel alone needs none), smoothed and gated; a failed gate or
+    smoothed check asks :meth:`Backoff.widen` for the next."""
+
+    def __init__(self, problem, plan, progress: bool, simulate: bool, warm_start):
+        self.problem, self.plan, self.progress, self.simulate = problem, plan, progress, simulate
+        self.warm_start, self.restart = warm_start, None
+        self.planned_for: Optional[tuple] = None       # the back-off the last plan saw
+        self.result: Optional[Result] = None
+        self.planned: Any = None                 # the last plan's own warm start
+
+    def attempt(self, backoff: Backoff, last) -> tuple:
+        """(the smoothed and gated plan, None when it holds, else (its
+        violations, the gate)); a plan that fails is final."""
+        robot, rate = self.problem.robot, self.problem.output.rate
+        if backoff.planning() != self.planned_for:
+            result = self._plan(backoff)
             if not result.success:
-                if attempt:
+                if last is not None:
                     result.message += f" (planned with {backoff.describe()}, to keep the " \
                                       "margins after smoothing)"
-                return result
-        smoothed, gate = _playable_and_gated(robot, result, rate, simulate,
+                return result, None
+            self.result = result
+        assert self.result is not None
+        smoothed, gate = _playable_and_gated(robot, self.result, rate, self.simulate,
                                              backoff.smoothing * smoothing_width(robot))
-        smoothed.warm_start = planned
-        if attempt:
+        smoothed.warm_start = self.planned
+        if last is not None:
             smoothed.details = _with_backoff(smoothed.details, backoff)
         bad = smoothed.report.violations if smoothed.report is not None else []
-        if smoothed.success or attempt == attempts - 1 \
-                or not backoff.widen(robot, bad, gate):
-            return smoothed
-    return smoothed      # pragma: no cover (the loop returns)
+        return smoothed, (None if smoothed.success else (bad, gate))
+
+    def tighten(self, backoff: Backoff, rejection: tuple) -> Optional[Backoff]:
+        """``backoff`` widened for the rejected try, None when nothing helps."""
+        bad, gate = rejection
+        return backoff if backoff.widen(self.problem.robot, bad, gate) else None
+
+    def _plan(self, backoff: Backoff) -> Result:
+        """The planner's motion on the robot narrowed by ``backoff``, from the
+        warm starts so far, with its lead-in moves when asked."""
+        robot, rate = self.problem.robot, self.problem.output.rate
+        planning, self.planned_for = backoff.apply(robot), backoff.planning()
+        warm = {k: v for k, v in (("warm_start", self.warm_start), ("restart", self.restart))
+                if v is not None}
+        result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
+        # a re-plan starts from it
+        self.planned, self.warm_start = result.warm_start, result.warm_start or self.warm_start
+        self.restart = result.restart or self.restart
+        if self.problem.output.lead_in and result.success:
+            result = with_lead_in(planning, result, rate)
+        return result
 
 
 def _with_backoff(details, backoff):
@@ -289,6 +320,7 @@ def _gated(robot, result: Result, rate: float):
     """The elastic gate on the columns ``result``'s trajectory exports at
     ``rate``: (result, with the verdict in its success, message and
     ``details.simulation``; the GateResult)."""
+    assert result.trajectory is not None                 # gated only when it holds
     try:
         gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
     except ValueError as exc:        # e.g. cables too stiff for the simulator's step
@@ -330,6 +362,7 @@ def playable(robot, result: Result, rate: float, width=None) -> Result:
     Result
     """
     traj = result.trajectory
+    assert traj is not None                              # a successful plan's
     ends = traj.evaluate(np.array([0.0, traj.duration]))
     if np.abs(ends.v).max() > 1e-6 or np.abs(ends.a).max() > 1e-6:
         return result
@@ -373,8 +406,9 @@ def with_lead_in(robot, result: Result, rate: float) -> Result:
         Verification rate, Hz.
     """
     traj = result.trajectory
+    assert traj is not None                              # a successful plan's
     ends = traj.evaluate([0.0, traj.duration]).p
-    pieces = [traj]
+    pieces: list[Trajectory] = [traj]
     for k, (a, b) in enumerate(((robot.home, ends[0]), (ends[1], robot.home))):
         if np.allclose(a, b, atol=1e-9):
             continue

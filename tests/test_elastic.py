@@ -217,7 +217,8 @@ def test_smoothed_plan_passes_the_gate_and_the_sidecar_says_so(single, tmp_path)
     assert res.success
     width = res.details.smoothing.width_s
     assert width >= smoothing_width(prob.robot)       # widened over the damping range
-    assert res.trajectory.duration == pytest.approx(res.details.smoothing.unsmoothed_duration_s + width)
+    unsmoothed = res.details.smoothing.unsmoothed_duration_s
+    assert res.trajectory.duration == pytest.approx(unsmoothed + width)
     # the convolution moves the path by about a w^2 / 48 (the kernel's second
     # moment; a of the plan before smoothing, larger than that after)
     a = np.abs(res.trajectory.sample(prob.output.rate).a).max()

@@ -67,7 +67,8 @@ def test_details_count_every_solve_and_describe_the_final_one():
     assert data["solve"]["solves"][1] == {
         "guess": "swing", "status": "Solve_Succeeded", "verified": True, "iterations": -1,
         "solve_time_s": 0.25, "duration_s": 1.2, "nodes_per_segment": 40, "constraint_count": 1}
-    assert data["motion"]["type"] == "point-to-point" and data["motion"]["durations_s"] == [0.5, 0.7]
+    assert data["motion"]["type"] == "point-to-point"
+    assert data["motion"]["durations_s"] == [0.5, 0.7]
     assert data["smoothing"] is None and data["simulation"] is None
     # no motion found: the objective only
     empty = solve_details("max-margin", [], None, 0.0)

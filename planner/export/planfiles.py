@@ -106,8 +106,8 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
         be drawn (``--plot``).
     planner.InfeasibleError
         The motion is infeasible (without ``force``), or the exporter
-        refuses it; nothing is written.  Its ``result`` is the planner's,
-        its ``gate`` the elastic gate's when the simulation refused.
+        refuses it; nothing is written.  ``result``: the planner's; ``gate``:
+        the elastic gate's, when the simulation refused.
     OSError
         A file that cannot be read or written, naming it; nothing is
         half-written.

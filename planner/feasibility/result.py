@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Any, Optional
 
 
 from ..files import schema
@@ -60,8 +60,8 @@ class Result:
     report: Optional[Report]
     message: str
     details: PlanDetails = field(default_factory=PlanDetails)
-    warm_start: Optional[object] = field(default=None, repr=False, compare=False)
-    restart: Optional[object] = field(default=None, repr=False, compare=False)
+    warm_start: Optional[Any] = field(default=None, repr=False, compare=False)
+    restart: Optional[Any] = field(default=None, repr=False, compare=False)
 
     def plot(self, robot, path=None, rate=None, title=None):
         """The figure of the plan (:func:`planner.plots.plot_plan`).
@@ -143,10 +143,11 @@ def check_samples(duration: float, rate: float) -> int:
     InputError
         Naming the duration, the rate, the samples and the limit.
     """
-    count = math.ceil(duration * rate - 1e-9) + 1 if duration * rate < 2.0 ** 53 else math.inf
+    count: float = math.ceil(duration * rate - 1e-9) + 1 if duration * rate < 2.0 ** 53 \
+        else math.inf
     if count > schema.MAX_SAMPLES:
         raise InputError((), f"too much work: verifying {duration:.6g} s of motion at "
                          f"{rate:g} Hz takes {count:.3g} samples, more than "
                          f"{schema.MAX_SAMPLES:.3g} (planner.files.schema.MAX_SAMPLES); a shorter "
                          "motion or a lower rate")
-    return count
+    return int(count)

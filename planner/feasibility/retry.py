@@ -40,7 +40,8 @@ def retry(attempt: Callable[[Settings, Optional[Outcome]],
         None: the outcome is accepted; else why not.
     tighten : callable
         ``tighten(settings, rejection) -> settings``: those of the next
-        try, or None when no change can help.
+        try, or None when no change can help (not called after the last
+        try).
     settings : object
         The first try's.
     tries : int
@@ -54,17 +55,15 @@ def retry(attempt: Callable[[Settings, Optional[Outcome]],
         The tries made, including one that gave no outcome.
     """
     last: Optional[Outcome] = None
-    made = 0
-    for _ in range(tries):
+    for made in range(1, tries + 1):
         outcome, rejection = attempt(settings, last)
-        made += 1
         if outcome is None:
-            break
+            return last, made
         last = outcome
-        if rejection is None:
-            break
+        if rejection is None or made == tries:
+            return last, made
         following = tighten(settings, rejection)
         if following is None:
-            break
+            return last, made
         settings = following
-    return last, made
+    return last, 0

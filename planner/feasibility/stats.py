@@ -52,7 +52,8 @@ class Record:
     def to_dict(self) -> dict:
         """The record's JSON object: ``{field name: plain value}``, in field order
         (:func:`plain`; None is ``null``)."""
-        return {f.name: plain(getattr(self, f.name)) for f in fields(self)}
+        return {f.name: plain(getattr(self, f.name))
+                for f in fields(self)}  # type: ignore[arg-type]  # every Record is a dataclass
 
 
 def floats(values) -> Tuple[float, ...]:

@@ -320,6 +320,7 @@ def plan_periodic(robot, spec, rate: float = 1000.0, progress: bool = False):
 
 def _with(details: PlanDetails, **figures) -> PlanDetails:
     """``details`` with these fields of its :class:`PeriodicStats` replaced."""
+    assert details.motion is not None                     # a periodic plan's figures
     return replace(details, motion=replace(details.motion, **figures))
 
 

@@ -38,7 +38,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, cast
 
 import numpy as np
 
@@ -142,7 +142,7 @@ def _sweep_from(data, name: str) -> Sweep:
         raise InputError(("base",), "must be the path of a problem file", base)
     base_path = os.path.join(os.path.dirname(name), base)
     try:
-        problem = load_yaml(base_path).data
+        problem = cast(dict, load_yaml(base_path).data)    # problem_from_dict checks it
         problem_from_dict(problem, base_path)
     except InputError as err:
         raise InputError(("base",), f"the base problem is not valid: {err}", base) from None
@@ -263,6 +263,7 @@ def run_case(data: dict, parent: Optional[dict] = None, warm_started: bool = Fal
             row["binding"] = min(margins, key=lambda n: margins[n]
                                  / CONSTRAINTS[n].scale(problem.robot))
     if result.success:
+        assert result.trajectory is not None            # a success has its motion
         row.update(status=FEASIBLE, duration=float(result.trajectory.duration))
     else:
         row.update(status=INFEASIBLE, reason=" ".join(result.message.split()),
@@ -354,7 +355,7 @@ def _cached(cases, cache: CaseCache) -> tuple:
 def _submit(client, todo: dict, rows: dict, warm_started: bool) -> dict:
     """Key -> the future of :func:`run_case` of each case of ``todo``, on its
     parent's future or stored row; ValueError for a case before its parent."""
-    submitted = {}
+    submitted: dict = {}
     for k, c in todo.items():
         if c.parent is not None and c.parent not in submitted and c.parent not in rows:
             raise ValueError(f"case {k} comes before its parent {c.parent}")

@@ -113,7 +113,7 @@ class PointToPointProblem:
         #: The outcome of each refined start by its first solve's (objective,
         #: duration to 1e-6 s, transcription), which a later start that lands
         #: there returns (:func:`.solving.verified`).
-        self.outcomes = {}
+        self.outcomes: dict = {}
 
     @property
     def legs(self) -> int:

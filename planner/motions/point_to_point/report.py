@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from ...feasibility.result import Result
-from ...feasibility.stats import PlanDetails, floats
+from ...feasibility.stats import PlanDetails, PointToPointStats, floats
 from ...optimize.transcription import Multipliers
 from ..attempts import failure, why
 from ..warmstart import Restart, WarmStart
@@ -94,8 +94,10 @@ def succeeded(problem, best, final, details: PlanDetails) -> Result:
     """
     (traj, durations), rep = motion(problem, final), final.report
     if problem.mirrored:
+        figures = details.motion
+        assert isinstance(figures, PointToPointStats)      # a point-to-point plan's
         details = replace(details, motion=replace(
-            details.motion, mirrored=True, durations_s=floats(durations),
+            figures, mirrored=True, durations_s=floats(durations),
             duration_s=traj.duration))
     tension = rep["tension"]
     message = (f"point-to-point, {problem.objective}: {len(problem.targets)} target(s) "

@@ -9,6 +9,8 @@ the min-time one stretched in time (:func:`other_objective`).
 
 from __future__ import annotations
 
+from typing import Optional
+
 from ..attempts import closest
 from ..swings import stretched, swing_guess
 from .program import cached_program
@@ -32,7 +34,8 @@ def min_time(problem, progress: bool):
     planner.motions.attempts.Attempt or None
     """
     tr0 = problem.transcription
-    starts = [("swing" if k == 1 else f"{k - 1} back-swing(s)", k) for k in HALF_SWINGS]
+    starts: list[tuple[str, Optional[int]]] = [
+        ("swing" if k == 1 else f"{k - 1} back-swing(s)", k) for k in HALF_SWINGS]
     starts.append(("continuation", None))
     if progress:
         from tqdm import tqdm
