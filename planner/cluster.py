@@ -12,8 +12,7 @@ nannies set by default (:data:`WORKER_ENVIRON`): with any fixed trim
 threshold glibc also stops raising its mmap threshold, so every array over
 128 kB (a verification's samples, a smoothing's lags) is mapped, faulted in
 and unmapped anew.  Without it a reach map's point takes 26 % less CPU time
-(2-core Xeon, 45 warm-started points planned one after another on one worker:
-36.3-37.8 s of CPU time with it, 27.3-27.4 s without, twice each).
+(the measurement: docs/design-studies.md, "On a cluster").
 
 What can go wrong before the first task is bad input (:class:`InputError`,
 one line, exit 2 in the CLI), not a traceback:
@@ -40,8 +39,8 @@ SIGINT and SIGTERM while the block runs close the local cluster first (its
 worker processes, their semaphores and the scratch folder), within
 :data:`SIGNAL_CLOSE_TIMEOUT`, then go to the handler that was there before
 (the CLI's, which exits 130 at once with :func:`os._exit`: without this,
-the workers outlived the command and the resource tracker of
-:mod:`multiprocessing` later printed a warning about leaked semaphores).
+the workers would outlive the command and the resource tracker of
+:mod:`multiprocessing` would later print a warning about leaked semaphores).
 The workers themselves ignore SIGINT (:func:`dask_setup`), which a Ctrl-C
 sends them too.
 """

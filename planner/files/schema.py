@@ -5,8 +5,8 @@ due, a boolean for a number), non-finite numbers and out-of-range values.
 The physics checks that need the whole geometry (parallelograms, collinear
 A*, architectural singularity) live in :mod:`planner.robot.robot`.
 
-Pydantic was chosen for the schema: it is maintained, gives every error
-with its key path (``loc``), and keeps the schema next to the types.
+The schema is pydantic's because pydantic is maintained, gives every
+error with its key path (``loc``), and keeps the schema next to the types.
 """
 
 from __future__ import annotations

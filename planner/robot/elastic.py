@@ -189,12 +189,11 @@ def feedforward_damping(robot: Robot) -> float:
     least of :func:`planner.robot.uncertainty.damping_range`.
 
     On a robot of ratio zeta the command is off by (beta(zeta) - beta_ff)
-    tau' (docs/theory.md), which rings the cable modes.  Fed for the least
-    ratio, the error meets the robot's own damping, which grows with it:
-    measured on p2p_single_sec7 over zeta in [0, 0.2], smoothed over 3.4
-    times the default kernel, the smallest tension lies in 0.754 to 0.760 N
-    fed for 0, and in 0.307 to 0.761 N fed for the middle of the range
-    (docs/theory.md)."""
+    tau', which rings the cable modes.  Fed for the least ratio, the error
+    meets the robot's own damping, which grows with it; fed for the middle
+    of the range, the undamped end rings with nothing to stop it (the
+    smallest tensions of both choices: docs/theory.md, "Elastic cables",
+    4. The damping range)."""
     return float(damping_range(robot)[0])
 
 

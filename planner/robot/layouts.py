@@ -1,6 +1,6 @@
 """The layout of paper Sec. 7 (:func:`triangle_hexagon_layout`): frame and
-platform points of the special architecture, importable from
-:mod:`planner.robot.robot` as before."""
+platform points of the special architecture, also importable from
+:mod:`planner.robot.robot`."""
 
 from __future__ import annotations
 

@@ -61,7 +61,7 @@ PARALLEL_TOL = 1e-9
 
 #: The public names, with the parts :mod:`planner.robot.hardware` defines that a
 #: :class:`Robot` is made of and the layout of :mod:`planner.robot.layouts`
-#: (importable from here as before).
+#: (importable from here too).
 __all__ = ["Robot", "triangle_hexagon_layout", "PAIRS", "PAIR_NAMES", "PARALLELOGRAM_TOL",
            "SEGMENT_TOL", "PARALLEL_TOL", "Limits", "Winch", "Elasticity", "plate_inertia",
            "DEFAULT_STIFFNESS", "DEFAULT_DAMPING"]
