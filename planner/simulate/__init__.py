@@ -74,9 +74,9 @@ mode, phase error (omega dt)^2 / 24 <= 1 %) that divides the CSV's row
 interval, and also, for a heavily damped robot, with 2 zeta_max omega_max dt
 <= :data:`DAMPING_STEP_FACTOR` (= 0.5), where zeta_max = beta omega_max / 2
 is the highest mode's damping ratio under the stiffness-proportional
-damper (measured on p2p_single_sec7 at zeta 1 and 2: the smallest tension
-is right to 1e-4 N with 0.72 and 0 N, a false slack, with 1.43; at the
-nominal zeta 0.05 the term is 0.02 and changes nothing).  The axial
+damper (a term of 0.72 gives the right smallest tension on p2p_single_sec7
+at zeta 1 and 2, one of 1.43 a false slack: docs/simulation.md, "The
+integrator and its step").  The axial
 (vertical bounce) mode omega_ax = sqrt(K_zz / m) sets the damping.  For
 the paper's experiment (EA = 100 kN, 2 kg, 1 kHz rows): omega_ax = 450.8
 rad/s (71.7 Hz), omega_max = 698.4 rad/s, bound 722.9 rad/s, dt = 0.5 ms

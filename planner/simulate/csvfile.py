@@ -32,7 +32,7 @@ def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
 
     The file is read twice, in chunks (:func:`csv_source`), and simulated
     window by window (:func:`simulate_stream`): the memory stays flat in its
-    rows (measured: ``benchmarks/simulate_stream.py``); its work is bounded
+    rows (docs/csv-format.md, "Large files"); its work is bounded
     by :data:`~planner.files.schema.MAX_SIMULATION_STEPS`
     (:func:`refuse_long_csv`).
 

@@ -175,9 +175,9 @@ def _step_block(n: int):
 def _compiled_block(n: int):
     """:func:`_step_block` (n) compiled to C (:mod:`planner.optimize.compiled`: the
     same doubles), or None when it cannot be.  A loop over the compiled step
-    (a CasADi ``mapaccum``): it compiles in about 0.3 s, where the unrolled
-    block takes 4 s, and runs 32 steps in 16 us instead of 87 us on the
-    virtual machine (the workplace's 2.0 GHz Xeon)."""
+    (a CasADi ``mapaccum``), which compiles far faster than the unrolled
+    block and runs several times faster than the virtual machine (the
+    figures: docs/simulation.md, "Speed")."""
     import casadi as ca
     from ..optimize.compiled import compile_functions
     one = _step_block(1)
