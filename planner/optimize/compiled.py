@@ -1,14 +1,14 @@
 """Stage derivatives compiled to C, for the long runs of a design study.
 
-CasADi evaluates an SX function on its virtual machine, about 10 ns an
+CasADi evaluates an SX function on its virtual machine, instruction by
 instruction: the weighted Hessian of one interval of a point-to-point
-program (80 intervals, tensions also checked half-way) has 5,370
-instructions, 5 ms an IPOPT iteration of about 12.  The same function
-generated as C (:class:`casadi.CodeGenerator`) and compiled by the system's
-C compiler at ``-O1`` takes 1 ms; its Jacobian 0.5 ms instead of 1.5 ms
-(the workplace's 2.0 GHz Xeon).  Compiling the two costs about 1 s, so it
-pays only for a program solved many times: :class:`planner.optimize.stagewise.Stagewise`
-compiles when asked, and :class:`planner.optimize.transcription.JerkProgram` asks
+program has 5,370 instructions, a large share of an IPOPT iteration.  The
+same function generated as C (:class:`casadi.CodeGenerator`) and compiled by
+the system's C compiler at ``-O1`` runs several times faster, as does its
+Jacobian (the figures: docs/design-studies.md, "Compiled derivatives").
+Compiling the two costs about 1 s, so it pays only for a program solved
+many times: :class:`planner.optimize.stagewise.Stagewise` compiles when
+asked, and :class:`planner.optimize.transcription.JerkProgram` asks
 from its :data:`COMPILE_AFTER`-th solve on, inside :func:`compiling` (the
 cases of a sweep or a reach map run there), never otherwise.
 

@@ -32,10 +32,10 @@ What the convolution keeps and changes:
   computed by composite Gauss-Legendre quadrature on the two halves of
   the kernel (:data:`PANELS` panels of :data:`NODES` nodes each).  The
   base's jerk jumps inside the window, so one panel of 8 nodes leaves p_s
-  and v_s off the exact a_s: on p2p_single_sec7, with the kernel 3.4
-  times its default width, (p_s)'' differed from a_s by 0.42 m/s^2
-  (0.8 N on the 2 kg platform, against a stretch fed forward for a_s);
-  8 panels bring it under 0.01 m/s^2;
+  and v_s off the exact a_s, and the platform, which follows p_s, off the
+  tension of the stretch fed forward for a_s (m times the error of
+  (p_s)''); 8 panels bring that error under 0.01 m/s^2 (docs/theory.md,
+  "Elastic cables");
 - the tensions (affine in the acceleration at a given position) are
   averaged over the window, so the rigid tension margin can shrink a little
   where the motion rides tau_min: :func:`planner.solve.solve` verifies the
@@ -61,10 +61,9 @@ end; c is zero at the midpoints) it is the degree-9 Hermite interpolant of
 those values and slopes with zero second to fourth derivatives at the
 knots (:data:`STEP`, :data:`SLOPE`), so the corrected motion keeps a
 continuous snap.  Its acceleration grows with the kernel: about 9.4 |c| /
-w^2 + 6.1 |c'| / w over a half-leg of width w, 0.2 m/s^2 at the default
-kernel and 2.5 m/s^2 at 3.4 times it on p2p_general (w = 0.55 s, |c| = 21
-mm, |c'| = 0.17 m/s), where it costs most of the rigid tension margin the
-smoothing loses (docs/simulation.md).
+w^2 + 6.1 |c'| / w over a half-leg of width w; with a wide kernel it costs
+most of the rigid tension margin the smoothing loses (measured on
+p2p_general: docs/simulation.md, "The damping range").
 """
 
 from __future__ import annotations

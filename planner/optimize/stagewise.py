@@ -4,9 +4,9 @@ A transcribed motion is a program whose nonlinear part is one small function
 applied at every stage (an interval of the grid): the interval's dynamics
 defects and path constraints are an SX function of ~20 decision variables,
 mapped over K intervals.  CasADi can differentiate the mapped MX graph as a
-whole, but then each IPOPT iteration pays MX overhead (about 5 ms for the
-Hessian of 100 intervals), or, with ``expand``, the build pays for symbolic
-derivatives of the K-fold expanded graph (1.4 s for 200 intervals).
+whole, but then each IPOPT iteration pays MX overhead, or, with ``expand``,
+the build pays for symbolic derivatives of the K-fold expanded graph (the
+figures: docs/point-to-point.md, "Speed").
 
 Here the derivatives are taken once, of the small function: its Jacobian and
 the upper triangle of its weighted Hessian are SX functions mapped over the

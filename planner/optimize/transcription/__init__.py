@@ -56,9 +56,8 @@ the exact flow), and at the last node:
 with c = gear_ratio / r_eff (:func:`planner.robot.winch.motor_scale`).  The winch
 rows are divided by their limits (IPOPT sees |c rho_k'| / max_speed <= 1 - b_w):
 in rad/s at the motor their gradients are 10-100 times those of the tension
-rows, which costs IPOPT a third more iterations (37 against 24 on a swing to
-0.7 m, 12 intervals per leg); :meth:`JerkProgram.violations` reports them in
-their units again.  For a
+rows, which costs IPOPT a third more iterations (docs/point-to-point.md,
+"Speed"); :meth:`JerkProgram.violations` reports them in their units again.  For a
 special layout (Sec. 4) the two cables of a pair carry sigma tau_tot and
 (1 - sigma) tau_tot with a constant sigma, so one row per pair (the smaller
 of the two tensions, with the upper bound scaled by their ratio) states both
@@ -86,10 +85,9 @@ so that IPOPT sees numbers of order one.  The dynamics and path rows of
 one interval are one SX function of its 22 scaled variables (the two nodes,
 the jerk, the segment duration), applied at every interval; its Jacobian and
 weighted Hessian are derived once and scattered into the program's sparse
-matrices (:mod:`planner.optimize.stagewise`).  Building a program takes 0.05-0.1 s
-and an IPOPT iteration costs 7.5-8 ms for 100 intervals on a 2-core
-x86_64: 1.7 ms evaluating the derivatives (SX code), the rest in IPOPT and
-its sparse linear solver (MUMPS).
+matrices (:mod:`planner.optimize.stagewise`).  What building a program and
+an IPOPT iteration cost, and where the time goes: docs/point-to-point.md,
+"Speed".
 
 Cost.  Per check point the rows cost, in Hessian operations: tensions ~600
 (special layout, 3 rows), plane 0, cable lengths ~140, Sigma ~400, winch

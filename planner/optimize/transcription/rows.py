@@ -23,7 +23,7 @@ GROUPS = ("tension", "singularity_plane", "cable_length", "constraint_singularit
 #: motions.  The others enter when a guess comes near them or the verifier
 #: finds them violated; leaving out the cable-length, constraint-singularity
 #: and winch-jerk rows halves the solve time of a periodic circle and cuts a
-#: figure-eight's by five (benchmarks/periodic.py).
+#: figure-eight's by five (docs/point-to-point.md, "Speed").
 BASE_GROUPS = ("tension", "singularity_plane", "winch_speed", "winch_acceleration")
 #: The position rows, in row order: constraint name -> its quantity in
 #: :func:`planner.robot.kinetostatics.symbolic` (kappa's row is kappa^2).
