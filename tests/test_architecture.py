@@ -159,3 +159,23 @@ def test_at_most_twelve_modules_sit_directly_in_the_package():
     """The rest live in the folders of docs/architecture.md, one a layer."""
     top = sorted(f.name for f in PKG.glob("*.py"))
     assert len(top) <= 12, top
+
+
+#: The size limits of issue 26: lines of a module, lines of a function or
+#: method (``end_lineno - lineno + 1``, its docstring included).
+MAX_MODULE_LINES, MAX_FUNCTION_LINES = 500, 60
+
+
+def test_no_module_over_500_lines_and_no_function_over_60():
+    long = []
+    for path in sorted(PKG.rglob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        name = str(path.relative_to(ROOT))
+        if len(text.splitlines()) > MAX_MODULE_LINES:
+            long.append(f"{name}: {len(text.splitlines())} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                size = node.end_lineno - node.lineno + 1
+                if size > MAX_FUNCTION_LINES:
+                    long.append(f"{name}:{node.lineno} {node.name}: {size} lines")
+    assert not long, long

@@ -81,13 +81,12 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
         motion (the sidecar says ``"forced": true``; see
         :attr:`PlanFiles.feasible`).  Never play such a file on a robot.
     simulate : bool
-        Gate the plan on the nominal elastic simulation (and smooth it for
-        elastic cables, :func:`planner.solve.solve`).
+        Smooth and gate the plan for elastic cables (:func:`planner.solve.solve`).
     progress : bool
         Progress bars on stderr while planning.
     on_solved : callable, optional
         Called with the planner's :class:`~planner.feasibility.result.Result`
-        once it is to be written, before any file is (the command prints there).
+        before any file is written (the command prints there).
 
     Returns
     -------

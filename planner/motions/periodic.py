@@ -10,19 +10,18 @@ with beta_i the static tension at p(theta) and alpha_i the tension for
 pdd - g = c - p.  Each phase and cable turns tau_min <= tau_i <= tau_max into an
 interval of W, and the feasible W are their intersection over theta: one
 interval [W_lo, W_hi], found on a dense phase grid refined around its
-binding phases.  The winch limits bound w directly (speed ~ w, acceleration
-~ w^2, jerk ~ w^3); the position constraints (cable lengths, plane Pi, the
-quadric Sigma, interference) do not depend on w at all.
+binding phases.  The winch limits bound w; the position constraints do not.
 
-The special frequency w* = sqrt(g / h*) (h* the vertical distance from c up
-to Pi) puts P* = c + (g / W) z on Pi: then the tensions stay positive for
-any amplitude that keeps P below Pi, when c lies under the A* triangle.
+The special frequency w* = sqrt(g / h*) (h* the height of Pi above c) puts
+P* = c + (g / W) z on Pi: the tensions stay positive for any amplitude keeping
+P below Pi, when c lies under the A* triangle.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+
 import numpy as np
 
 from ..feasibility.constraints import POSITION_ONLY, WINCH_ROWS, limit

@@ -153,19 +153,16 @@ def _draw_interference(ax, top, robot, centre, half, bottom, z_cut):
 
 def plot_workspace(robot: Robot, path: Optional[PlotPath] = None,
                    path_points: Optional[ArrayLike] = None, bottom: Optional[float] = None,
-                   samples: int = 60_000,
-                   seed: int = 0) -> PlotOutput:
+                   samples: int = 60_000, seed: int = 0) -> PlotOutput:
     """The robot's workspaces: a 3D view and a top view.
 
-    The 3D view shows the static workspace (the prism under A*_12 A*_34
-    A*_56 for a special layout, a sampled point cloud of
-    :func:`planner.robot.workspace.in_static_workspace` for a general one), the
-    boundary of the reachable workspace (the parts of the spheres
-    |p - a*_k| = rho_max and rho_min that bound it, one colour per A*, when
-    the robot has cable-length limits), plane Pi as a translucent patch,
-    the frame exit points a_i and the A* labelled, and the path.  The top
-    view shows the same from above, with the horizontal section of the RW
-    at the height of the path (or halfway down to ``bottom``).
+    The 3D view shows the static workspace (the prism under the A* for a
+    special layout, a sampled cloud of
+    :func:`planner.robot.workspace.in_static_workspace` for a general one),
+    the reachable workspace's bounding spheres |p - a*_k| = rho_max, rho_min
+    (one colour per A*, with cable-length limits), plane Pi, the frame exit
+    points a_i, the A* and the path.  The top view shows the same from above,
+    with the RW's section at the height of the path (or halfway to ``bottom``).
 
     Parameters
     ----------

@@ -96,19 +96,7 @@ def tilt_sensitivity(robot: Robot, rows: dict,
     """
     run_keys = ("tolerance", "dt", "slack_tension")
     run = {k: options.pop(k) for k in run_keys if k in options}
-    axes = {"x": 0, "y": 1, "z": 2}
-    labels, cases = [("none", 0.0)], [Case.of(robot, **options)]
-    for d in directions:
-        for off in com_offsets:
-            delta = np.zeros(3)
-            delta[axes[d]] = off
-            labels.append((f"com_{d}", float(off)))
-            cases.append(Case.of(robot, com_offset=delta, **options))
-    for e in mismatches:
-        err = np.zeros(6)
-        err[2 * pair], err[2 * pair + 1] = 0.5 * e, -0.5 * e
-        labels.append((f"mismatch_{PAIR_NAMES[pair]}", float(e)))
-        cases.append(Case.of(robot, length_error=err, **options))
+    labels, cases = _cases(robot, com_offsets, mismatches, directions, pair, options)
     start = time.perf_counter()
     results = simulate_cases(robot, rows, cases, **run)
     wall = time.perf_counter() - start
@@ -122,3 +110,22 @@ def tilt_sensitivity(robot: Robot, rows: dict,
     settings = dict(results[0].settings, case=cases[0].describe(), cases=len(cases),
                     duration=float(results[0].t[-1]))
     return Sensitivity(table, settings, wall)
+
+
+def _cases(robot, com_offsets, mismatches, directions, pair, options) -> tuple:
+    """(labels (kind, value), Cases) of :func:`tilt_sensitivity`: the nominal
+    case, each CoM offset along each direction, each mismatch in ``pair``."""
+    axes = {"x": 0, "y": 1, "z": 2}
+    labels, cases = [("none", 0.0)], [Case.of(robot, **options)]
+    for d in directions:
+        for off in com_offsets:
+            delta = np.zeros(3)
+            delta[axes[d]] = off
+            labels.append((f"com_{d}", float(off)))
+            cases.append(Case.of(robot, com_offset=delta, **options))
+    for e in mismatches:
+        err = np.zeros(6)
+        err[2 * pair], err[2 * pair + 1] = 0.5 * e, -0.5 * e
+        labels.append((f"mismatch_{PAIR_NAMES[pair]}", float(e)))
+        cases.append(Case.of(robot, length_error=err, **options))
+    return labels, cases

@@ -420,8 +420,7 @@ def simulate(robot: Robot, rows: dict, com_offset: Optional[ArrayLike] = None,
              stiffness: Optional[ArrayLike] = None, length_error: Optional[ArrayLike] = None,
              damping: Optional[float] = None, lag: Optional[float] = None,
              tolerance: float = DEFAULT_TOLERANCE, inertia: Optional[ArrayLike] = None,
-             dt: Optional[float] = None,
-             initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
+             dt: Optional[float] = None, initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
              initial_angular_velocity: ArrayLike = (0.0, 0.0, 0.0),
              slack_tension: float = 0.0, mass: Optional[float] = None,
              playback: Optional[str] = None) -> SimResult:
@@ -440,12 +439,12 @@ def simulate(robot: Robot, rows: dict, com_offset: Optional[ArrayLike] = None,
         Real centre of mass minus P, body frame (= world at the planned
         orientation), m.  Default ``robot.com_offset``.
     stiffness : float or array_like, shape (6,), optional
-        Axial stiffness EA of each simulated cable, N (EA / l0 for a cable
-        of unstretched length l0); default ``robot.elasticity.stiffness``,
-        for which the cables are assembled: another value is a model error.
+        Axial stiffness EA of each simulated cable, N; default
+        ``robot.elasticity.stiffness`` (the cables' assembly): another value
+        is a model error.
     length_error : array_like, shape (6,), optional
-        Added to each cable's unstretched length, m (positive: slacker);
-        e.g. ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside pair 12.
+        Added to each cable's unstretched length, m (positive: slacker), e.g.
+        ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside pair 12.
     damping : float, optional
         Damping ratio zeta of the axial mode (beta = 2 zeta / omega_ax); 0
         for none.  Default ``robot.elasticity.damping``.
@@ -458,8 +457,7 @@ def simulate(robot: Robot, rows: dict, com_offset: Optional[ArrayLike] = None,
     dt : float, optional
         Integration step, s; default from the cable modes (:mod:`planner.simulate`).
     initial_velocity, initial_angular_velocity : array_like, shape (3,)
-        Added to the rest start state: velocity of G (m/s, world) and body
-        angular velocity (rad/s) -- to excite free vibrations.
+        Added to the rest start: G's velocity (m/s, world), body rates (rad/s).
     slack_tension : float
         A cable is slack while its tension is <= this, N.
     mass : float, optional
