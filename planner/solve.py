@@ -23,7 +23,7 @@ from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
 from .motions.warmstart import WarmStart
 from .motions.transitions import verified_rest_move
-from .problem.problem import check_problem
+from .problem.problem import validate_problem
 from .feasibility.result import Result, check  # noqa: F401  (re-exported)
 from .feasibility.retry import retry
 from .feasibility.stats import SmoothingBackoff, SmoothingStats
@@ -102,7 +102,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
         the wrong type).
     InputError
         For a problem whose keys :func:`planner.load_problem` would refuse
-        (:func:`planner.problem.problem.check_problem`: a problem changed in code is
+        (:func:`planner.problem.problem.validate_problem`: a problem changed in code is
         checked like a file), or a motion type this version cannot plan yet.
     """
     replanning = _Replanning(problem, _planner(problem, warm_start), progress, simulate,
@@ -178,7 +178,7 @@ def _with_backoff(details, backoff):
 def _planner(problem, warm_start):
     """The planner of the problem's ``motion.type``, once the problem and the
     warm start are checked (the errors :func:`solve` documents)."""
-    check_problem(problem)
+    validate_problem(problem)
     kind = problem.motion.type
     plan = PLANNERS.get(kind)
     if plan is None:

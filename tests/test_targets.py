@@ -6,17 +6,17 @@ from pathlib import Path
 import pytest
 
 from planner.errors import InputError
-from planner.files.targets import PathError, Target, check_outputs, write_figure, write_plot
+from planner.files.targets import PathError, Target, validate_outputs, write_figure, write_plot
 
 
 def refusal(target, inputs=None, others=()) -> str:
     with pytest.raises(PathError) as info:
-        check_outputs([*others, target], inputs=inputs)
+        validate_outputs([*others, target], inputs=inputs)
     return str(info.value)
 
 
 def test_a_new_file_and_a_missing_last_folder_pass(tmp_path):
-    check_outputs([Target(str(tmp_path / "x.csv"), ("--output",), explicit=True),
+    validate_outputs([Target(str(tmp_path / "x.csv"), ("--output",), explicit=True),
                    Target(str(tmp_path / "new" / "x.png"), ("--plot",), explicit=True)])
     assert os.listdir(tmp_path) == []                       # judged, nothing made
 
@@ -54,7 +54,7 @@ def test_an_input_and_a_repeated_output_are_refused(tmp_path):
 
 def test_a_default_path_says_so_and_may_lack_several_folders(tmp_path):
     target = Target(str(tmp_path / "a" / "b" / "x.csv"), ("--output",), note="the default")
-    check_outputs([target])
+    validate_outputs([target])
     (tmp_path / "dir").mkdir()
     text = refusal(Target(str(tmp_path / "dir"), ("--output",), note="the default"))
     assert text.endswith("is a folder, not a file (the default)")

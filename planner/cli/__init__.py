@@ -4,7 +4,7 @@ Exit codes: 0 done and feasible; 1 the motion (or CSV) is infeasible, with
 the constraint, cable and time; 2 bad input, one line naming the file, key
 and value; 130 interrupted (SIGINT or SIGTERM: one line, no temporary file
 left, nothing half-written).  Output paths are checked before any work
-(:func:`planner.files.targets.check_outputs`), and a run's files are put in place
+(:func:`planner.files.targets.validate_outputs`), and a run's files are put in place
 together (:class:`planner.files.atomic.Outputs`).  Built with click (maintained,
 composable commands, ``--help`` for free, the same exit code 2 for usage
 errors).

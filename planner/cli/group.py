@@ -344,7 +344,7 @@ def main():
 
 
 class OutPath(click.Path):
-    """A file to write, taken as given: :func:`planner.files.targets.check_outputs` judges it
+    """A file to write, taken as given: :func:`planner.files.targets.validate_outputs` judges it
     (click's own checks would stop at a NUL byte with a traceback and
     answer a folder with a usage message of several lines)."""
 

@@ -10,7 +10,7 @@ from importlib import resources
 import click
 
 from ..errors import InfeasibleError, InputError
-from ..files.targets import Target, check_outputs, write_plot
+from ..files.targets import Target, validate_outputs, write_plot
 from .group import EXIT_BAD_INPUT, Output, OutPath, csv_error, main, options
 
 
@@ -98,7 +98,7 @@ def workspace(problem, plot, out):
     from ..robot import workspace as ws
     robot = load_problem(problem).robot
     if plot is not None:
-        check_outputs([Target(plot, ("--plot",), explicit=True)],
+        validate_outputs([Target(plot, ("--plot",), explicit=True)],
                       inputs={"the problem file": problem})
     info = ws.describe(robot)
     for line in ws.describe_lines(info):

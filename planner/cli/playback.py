@@ -14,7 +14,7 @@ import click
 from ..files import schema
 from ..files.atomic import Outputs, atomic_write
 from ..errors import InfeasibleError, InputError
-from ..files.targets import Target, check_outputs, csv_inputs, write_plot
+from ..files.targets import Target, validate_outputs, csv_inputs, write_plot
 from ..files.userfile import read_bounded
 from .group import Bounded, OutPath, cluster_options, csv_error, main, options, working
 
@@ -91,7 +91,7 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
         if value is not None:
             kwargs[name] = value
     if plot is not None:
-        check_outputs([Target(plot, ("--plot",), explicit=True)],
+        validate_outputs([Target(plot, ("--plot",), explicit=True)],
                       inputs=csv_inputs(problem, csv))
     try:
         with working("simulating", not (out.quiet or out.as_json) and sys.stderr.isatty()):
@@ -157,7 +157,7 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
     uncertainty = prob.uncertainty or Uncertainty()
     targets = [Target(plot, ("--plot",), explicit=True)] if plot is not None else []
     if targets:
-        check_outputs(targets, inputs=csv_inputs(problem, csv))
+        validate_outputs(targets, inputs=csv_inputs(problem, csv))
     try:
         refuse_long_csv(robot, csv, max_rows=MAX_SIMULATION_ROWS)
         rows = read_csv(csv)
@@ -239,10 +239,10 @@ def animate(problem, csv, movie, speed, fps, out):
     if movie == "-":
         raise target.error("an animation cannot go to stdout: give a file name")
     try:
-        anim.check_format(movie)
+        anim.validate_format(movie)
     except InputError as err:
         raise target.error(err.message) from None
-    check_outputs([target], inputs=csv_inputs(problem, csv))
+    validate_outputs([target], inputs=csv_inputs(problem, csv))
     robot = load_problem(problem).robot
     try:
         rows = read_csv(csv, required=anim.ROW_COLUMNS)

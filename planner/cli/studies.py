@@ -9,7 +9,7 @@ import click
 
 from ..files.atomic import Outputs, atomic_write
 from ..errors import InputError
-from ..files.targets import Target, check_outputs, write_figure
+from ..files.targets import Target, validate_outputs, write_figure
 from .group import OutPath, cluster_options, main, options
 
 
@@ -23,7 +23,7 @@ def _study_output(path, inputs, plot=None) -> str:
     if path == "-":
         raise InputError(("--output",), "a study's table needs a file name (its cache "
                          "folder sits next to it)", path)
-    check_outputs(targets, inputs={**inputs, "the study's cache": path + ".cache"})
+    validate_outputs(targets, inputs={**inputs, "the study's cache": path + ".cache"})
     fmt = table_format(path)
     if fmt == "parquet":
         from importlib.util import find_spec

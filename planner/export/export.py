@@ -132,7 +132,7 @@ def file_hash(path) -> str:
     return "sha256:" + h.hexdigest()
 
 
-def _check_rest_ends(robot, trajectory) -> None:
+def _validate_rest_ends(robot, trajectory) -> None:
     """ValueError unless the motion starts and ends at rest inside the SEW."""
     ends = trajectory.evaluate(np.array([0.0, trajectory.duration]))
     for k, when in enumerate(("starts", "ends")):
@@ -153,7 +153,7 @@ def _check_rest_ends(robot, trajectory) -> None:
                 f"{np.round(ends.p[k], 6).tolist()} m, t = {ends.t[k]:.6g} s, outside it")
 
 
-def _check_path_name(path) -> None:
+def _validate_path_name(path) -> None:
     """ValueError for a file name that cannot be a new regular file: empty,
     with a NUL byte, ending in a separator, or an existing folder."""
     name = os.fspath(path)
@@ -231,7 +231,7 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
 def _verified(robot, trajectory, rate, force):
     """(the report, the samples) of a motion at rest at both ends;
     :class:`planner.InfeasibleError` for an infeasible one without ``force``."""
-    _check_rest_ends(robot, trajectory)
+    _validate_rest_ends(robot, trajectory)
     # At VERIFY_RATE or finer, whatever the rate: a violation between the rows
     # counts.  Bounded before any sample is made (then so are the rows).
     report = check(robot, trajectory, rate, commanded=True)
@@ -256,7 +256,7 @@ def _arguments(robot, trajectory, path, rate, force, simulate):
             raise TypeError(f"{name} must be True or False, got {type(flag).__name__} "
                             f"{flag!r:.40}")
     if not hasattr(path, "write"):
-        _check_path_name(path)
+        _validate_path_name(path)
     require_winch(robot)
     rate = sample_rate(rate)
     stream = path if hasattr(path, "write") else None

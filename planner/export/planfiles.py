@@ -2,7 +2,7 @@
 
 :func:`plan_to_files` is what ``planner plan`` does beyond parsing its
 options and reporting: the default CSV path, the output paths checked
-before any work (:func:`planner.files.targets.check_outputs`), the winch the
+before any work (:func:`planner.files.targets.validate_outputs`), the winch the
 export needs, :func:`planner.solve.solve`, the bound :data:`MAX_ROWS` on the
 CSV, the ``force`` rule, and the picture, CSV and sidecar put in place
 together (:class:`planner.files.atomic.Outputs`) or not at all.
@@ -22,7 +22,7 @@ from ..errors import InfeasibleError, InputError
 from .export import export_csv
 from ..problem.problem import load_problem
 from ..feasibility.result import Result
-from ..files.targets import Target, check_outputs, write_figure
+from ..files.targets import Target, validate_outputs, write_figure
 from ..feasibility.verify import Report
 
 #: Largest CSV `plan` writes, rows.
@@ -114,10 +114,10 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     prob = load_problem(problem)
     to_stdout = csv == "-"
     csv_target, plot_target = _targets(problem, prob, csv, plot)
-    _check_before_planning(problem, prob, csv_target, plot_target, to_stdout)
+    _validate_before_planning(problem, prob, csv_target, plot_target, to_stdout)
     from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
     result = solve(prob, progress=progress, simulate=simulate)
-    _check_writable(problem, prob, result, force)
+    _validate_writable(problem, prob, result, force)
     if on_solved is not None:
         on_solved(result)
     csv, plot = csv_target.path, plot_target.path if plot_target else None
@@ -125,17 +125,17 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot)
 
 
-def _check_before_planning(problem, prob, csv_target, plot_target, to_stdout) -> None:
+def _validate_before_planning(problem, prob, csv_target, plot_target, to_stdout) -> None:
     """InputError, before any planning, for a robot without a winch or an
-    output that cannot be written (:func:`planner.files.targets.check_outputs`)."""
+    output that cannot be written (:func:`planner.files.targets.validate_outputs`)."""
     if prob.robot.winch is None:
         raise InputError(("robot", "winch"), "is required to export winch angles: give at "
                          "least drum_radius", file=problem)
     targets = [plot_target] if to_stdout else [csv_target, csv_target.sidecar(), plot_target]
-    check_outputs([t for t in targets if t is not None], inputs={"the problem file": problem})
+    validate_outputs([t for t in targets if t is not None], inputs={"the problem file": problem})
 
 
-def _check_writable(problem, prob, result, force) -> None:
+def _validate_writable(problem, prob, result, force) -> None:
     """InputError for a plan of more than :data:`MAX_ROWS` rows; InfeasibleError
     for a failed plan, unless ``force`` and it has a trajectory."""
     if result.success and result.trajectory.duration * prob.output.rate > MAX_ROWS:

@@ -217,14 +217,14 @@ def _chunk(path, names, raw_lines, first_line, grid):
         rows = rows or list(zip(lines.tolist(), texts))
         r, message = _blame(path, names, rows)
         if r:                               # the rows before it may be wrong already
-            _check_values(path, names, _parse([x for _, x in rows[:r]], len(names)),
+            _validate_values(path, names, _parse([x for _, x in rows[:r]], len(names)),
                           lines[:r], grid)
         raise ValueError(message) from None
-    _check_values(path, names, data, lines, grid)
+    _validate_values(path, names, data, lines, grid)
     return data, lines
 
 
-def _check_values(path, names, data, lines, grid) -> None:
+def _validate_values(path, names, data, lines, grid) -> None:
     """ValueError at the first row with a value that is not finite or a t
     off the grid (``grid`` None: no time grid)."""
     finite = np.isfinite(data)

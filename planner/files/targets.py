@@ -1,6 +1,6 @@
 """The files a run will write: checked before any work, pictures written whole.
 
-:func:`check_outputs` refuses (:class:`planner.errors.InputError`, exit 2
+:func:`validate_outputs` refuses (:class:`planner.errors.InputError`, exit 2
 in the command) every output path that cannot be written as a new regular
 file without harm -- before any planning, so that nothing is half-done
 afterwards.  :func:`write_figure` draws a PNG into a temporary file and
@@ -56,7 +56,7 @@ class PathError(InputError):
         return f"{where}{format_key(self.key)} = {self.value!r}: {self.message}"
 
 
-def check_outputs(targets, inputs=None) -> None:
+def validate_outputs(targets, inputs=None) -> None:
     """Bad input (:class:`InputError`, exit 2) unless every target can be
     written as a new regular file without harm, checked before any work
     so that nothing is half-done afterwards.
@@ -72,7 +72,7 @@ def check_outputs(targets, inputs=None) -> None:
     is another target.  :func:`csv_inputs` gives the inputs of a command
     that reads a problem and a CSV: the CSV's sidecar among them."""
     for target in targets:
-        _check_output(target)
+        _validate_output(target)
     inputs = inputs or {}
     for k, target in enumerate(targets):
         for words, path in inputs.items():
@@ -88,7 +88,7 @@ def check_outputs(targets, inputs=None) -> None:
 
 def csv_inputs(problem, csv, sidecar: bool = True) -> dict:
     """The inputs of a command that reads ``problem`` and ``csv``, for
-    :func:`check_outputs`: the CSV's sidecar (``CSV.json``, its plan's
+    :func:`validate_outputs`: the CSV's sidecar (``CSV.json``, its plan's
     record and certificate) too, unless ``sidecar`` is False."""
     inputs = {"the problem file": problem, "the CSV file": csv}
     if sidecar:
@@ -113,7 +113,7 @@ def _key_text(target) -> str:
     return format_key(target.key)
 
 
-def _check_output(target) -> None:
+def _validate_output(target) -> None:
     path = target.path
     if path == "":
         raise target.error("is an empty file name")

@@ -158,7 +158,7 @@ def _walk(loader, node, path, lines, budget=None, active=None):
         raise InputError(_outer(path), f"lists and mappings nest more than {MAX_DEPTH} "
                          "levels deep (through aliases?)", line=lines.get(_outer(path), line))
     lines.setdefault(path, line)
-    _check_tag(node, path)
+    _validate_tag(node, path)
     if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
         if id(node) in active:
             raise InputError(path, "a recursive alias (an anchor used inside itself)",
@@ -186,7 +186,7 @@ def _walk(loader, node, path, lines, budget=None, active=None):
     return _scalar(loader, node, path)
 
 
-def _check_tag(node, path) -> None:
+def _validate_tag(node, path) -> None:
     """Refuse a tag outside the plain ones, or one that contradicts its node."""
     kind = _TAG_KIND.get(node.tag)
     line = node.start_mark.line + 1

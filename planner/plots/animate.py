@@ -288,7 +288,7 @@ def save(movie: Movie, path: str | os.PathLike) -> Path:
         (before any frame is drawn).
     """
     path = Path(path)
-    check_format(path)
+    validate_format(path)
     suffix = path.suffix.lower()
     if suffix == ".gif":
         atomic_write([(path, lambda fh: _write_gif(movie, fh))], binary=True)
@@ -434,7 +434,7 @@ def _write_mp4(movie, path: Path) -> None:
             GUARD.dirs.remove(folder)
 
 
-def check_format(path: str | os.PathLike) -> None:
+def validate_format(path: str | os.PathLike) -> None:
     """InputError unless :func:`save` can write ``path`` here: a suffix of
     :data:`FORMATS`, and for ``.mp4`` the ``ffmpeg`` program installed."""
     from matplotlib.animation import writers
@@ -472,7 +472,7 @@ def animate_csv(problem: str | os.PathLike | Problem | Robot, csv: str | os.Path
         The movie without ``path`` (a notebook shows it), else the file.
     """
     if path is not None:
-        check_format(path)
+        validate_format(path)
     robot: Any = problem
     if isinstance(problem, (str, os.PathLike)):
         robot = load_problem(problem).robot

@@ -101,8 +101,8 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
         output = data.get("output")
         output = schema.validate(schema.OutputSpec, {} if output is None else output,
                                  ("output",))
-        _check_motion(robot, spec)
-        _check_work(robot, spec, output)
+        _validate_motion(robot, spec)
+        _validate_work(robot, spec, output)
         block = data.get("uncertainty")
         uncertainty = None if block is None else Uncertainty(**schema.validate(
             schema.UncertaintySpec, block, ("uncertainty",)).model_dump())
@@ -125,7 +125,7 @@ def _refuse_untyped(motion: dict) -> None:
     raise InputError(("motion", "type"), f"required key is missing: one of {kinds}")
 
 
-def check_problem(problem) -> None:
+def validate_problem(problem) -> None:
     """Check a :class:`Problem` as :func:`load_problem` checks a file, for
     one built or changed in code (:func:`planner.solve` calls it first): the
     motion and output keys against the schema (their bounds), the checks of
@@ -158,8 +158,8 @@ def check_problem(problem) -> None:
             spec = schema.validate(type(motion), motion.model_dump(warnings=False), ("motion",))
             output = schema.validate(schema.OutputSpec, problem.output.model_dump(
                 warnings=False), ("output",))
-            _check_motion(problem.robot, spec)
-            _check_work(problem.robot, spec, output)
+            _validate_motion(problem.robot, spec)
+            _validate_work(problem.robot, spec, output)
     except InputError as err:
         raise err.located(problem.path if problem.path != "<dict>" else None) from None
 
@@ -176,14 +176,14 @@ def _describe_type(value) -> str:
     return "a number" if isinstance(value, (int, float)) else type(value).__name__
 
 
-def _check_motion(robot: Robot, spec) -> None:
+def _validate_motion(robot: Robot, spec) -> None:
     """Checks of a motion that need the robot or more than one key: rest
     poses inside the SEW, the keys of each periodic shape, waypoints that
     do not coincide, stop indices inside the waypoint list, targets off
     plane Pi (the planner cannot even evaluate a target on it)."""
     rests: list[tuple[Any, Optional[list]]]   # (key below motion, point)
     if isinstance(spec, schema.PeriodicSpec):
-        _check_periodic(spec)
+        _validate_periodic(spec)
         rests = [("center", spec.center)]
         if spec.transition is not None:
             rests += [(("transition", k), getattr(spec.transition, k))
@@ -218,7 +218,7 @@ def _check_motion(robot: Robot, spec) -> None:
                              "workspace with every tension >= the minimum", point)
 
 
-def _check_periodic(spec) -> None:
+def _validate_periodic(spec) -> None:
     """The keys each periodic shape needs, and those it does not take."""
     key = ("motion",)
     if spec.shape in ("ellipse", "figure-eight", "rounded-square") and spec.u is None:
@@ -403,7 +403,7 @@ def _stopping_seconds(robot, spec) -> tuple:
     return duration, stops[0], stops[-1], key
 
 
-def _check_work(robot, spec, output) -> None:
+def _validate_work(robot, spec, output) -> None:
     """Refuse a motion whose plan and simulation would pass the work budget
     (:func:`work_estimate`), naming the key to change."""
     work = work_estimate(robot, spec, output)

@@ -217,14 +217,14 @@ class Robot:
         # Eq. 18 in the robust form sigma_i = -b_j.d / |d|^2 = alpha / (alpha - 1).
         self.sigma = t if self.special else None
 
-        self._check_crossings()
+        self._validate_crossings()
 
         if kinetostatics.is_architecturally_singular(self):
             raise InputError(("robot", "cables"),
                              "the parallelogram normals n_12, n_34, n_56 are coplanar at "
                              "every pose: the design is architecturally singular")
 
-    def _check_crossings(self) -> None:
+    def _validate_crossings(self) -> None:
         """Reject cable pairs that cross at every pose (Sec. 6, footnote 5).
 
         Cables i, k of different parallelograms, both parametrised from the
@@ -305,7 +305,7 @@ class Robot:
             # Robot() names keys from "robot"; re-root them under prefix.
             raise InputError(tuple(prefix) + err.key[1:], err.message, err.value) from None
         if spec.home is not None:
-            robot._check_home(tuple(prefix) + ("home",))
+            robot._validate_home(tuple(prefix) + ("home",))
         return robot
 
     @classmethod
@@ -378,7 +378,7 @@ class Robot:
             mid, half = best[:2], half / 10
         return best if found else None
 
-    def _check_home(self, key) -> None:
+    def _validate_home(self, key) -> None:
         if not in_static_workspace(self, self.home[None, :])[0]:
             raise InputError(key, "the home pose must lie inside the static "
                              "workspace (the platform rests there)", self.home.tolist())

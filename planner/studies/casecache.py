@@ -18,7 +18,7 @@ file, never opened through a link, never a FIFO).
 
 A row on disk is untrusted input: :meth:`CaseCache.get` reads only a
 regular file of at most :data:`MAX_ROW_BYTES`, and only a row whose every
-field has its type (:func:`check_row`) counts; anything else is a miss --
+field has its type (:func:`validate_row`) counts; anything else is a miss --
 the case runs again and its row replaces the file -- and is counted in
 :attr:`CaseCache.rejected`, so the command says so once.  The cache
 removes only what it wrote: its own temporary files, by their exact name.
@@ -150,14 +150,14 @@ class CaseCache:
 
     def get(self, key: str) -> Optional[dict]:
         """The stored row of case ``key``, or None: none stored, or a file
-        that is not a valid row of that case (:func:`check_row`; counted in
+        that is not a valid row of that case (:func:`validate_row`; counted in
         :attr:`rejected`, then run again and replaced)."""
         path = self.path(key)
         if not os.path.lexists(path):
             return None
         try:
             row = json.loads(read_bounded(path, MAX_ROW_BYTES).decode("utf-8"))
-            check_row(row, key)
+            validate_row(row, key)
         except (OSError, ValueError, RecursionError) as exc:
             reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else \
                 "too deeply nested" if isinstance(exc, RecursionError) else str(exc)
@@ -200,7 +200,7 @@ def _number(value, name: str, finite: bool = False, infinite: bool = False) -> N
         raise ValueError(f"{name} is {number!r}, not a finite number")
 
 
-def check_row(row, key: str) -> None:
+def validate_row(row, key: str) -> None:
     """ValueError unless ``row`` is a stored row of case ``key``: the
     fields of :func:`planner.studies.sweep.run_case` with their types (``status``
     one of :data:`STORED_STATUSES`, ``duration`` finite for a feasible row,

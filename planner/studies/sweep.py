@@ -50,7 +50,7 @@ from ..motions.warmstart import WarmStart
 from ..problem.problem import problem_from_dict
 from ..solve import solve
 from ..files.yamlio import load_yaml
-from .varied import check_kind, is_number, key_parts, refuse_overlaps, refuse_repeats
+from .varied import validate_kind, is_number, key_parts, refuse_overlaps, refuse_repeats
 from .tablefile import read_table, table_format, write_table  # noqa: F401 (imported from here)
 
 #: Largest number of cases (rows) of a sweep or a reach map.
@@ -161,14 +161,14 @@ def _sweep_from(data, name: str) -> Sweep:
         refuse_repeats(("vary", k), grid)
     for k, grid in zip(names, grids):
         for value in grid:
-            if not check_kind(problem, k, value):
-                _check_new_key(problem, k, value)
+            if not validate_kind(problem, k, value):
+                _validate_new_key(problem, k, value)
     cases = [resolve_case(problem, dict(zip(names, values)))
              for values in itertools.product(*grids)]
     return Sweep(name, base_path, names, cases)
 
 
-def _check_new_key(problem: dict, path: str, value) -> None:
+def _validate_new_key(problem: dict, path: str, value) -> None:
     """A key the base leaves out: the schema judges its name and its value
     (an error elsewhere is the case's own, a row ``bad input``)."""
     parts = tuple(key_parts(path))

@@ -1,5 +1,5 @@
 """A varied key of a study checked against its base problem: its dotted
-path into the problem (:func:`key_parts`, :func:`check_kind`), the kind of
+path into the problem (:func:`key_parts`, :func:`validate_kind`), the kind of
 each value (:func:`same_kind`), no value twice (:func:`refuse_repeats`), no
 two paths on one key (:func:`refuse_overlaps`).  Each refusal is an
 :class:`~planner.errors.InputError` naming ``vary.<path>``."""
@@ -76,7 +76,7 @@ def key_parts(path: str) -> list:
     return [int(p) if re.fullmatch(r"\d+", p) else p for p in path.split(".")]
 
 
-def check_kind(problem: dict, path: str, value: object) -> bool:
+def validate_kind(problem: dict, path: str, value: object) -> bool:
     """Bad input unless ``path`` leads into ``problem`` and ``value`` has the
     kind of the value there; False when the last key of a mapping is absent
     (a key the base leaves out: the schema judges it), else True."""

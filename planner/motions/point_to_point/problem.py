@@ -142,7 +142,7 @@ class PointToPointProblem:
         min-jerk and max-margin objectives; :func:`.program.set_objective`)."""
         _program.set_objective(prog, kind, self.jerk_weight, total_time)
 
-    def check_stops(self) -> Optional[str]:
+    def validate_stops(self) -> Optional[str]:
         """None when the stops can be used, else the reason (one line;
         :func:`.stops.unusable_stop`)."""
         return unusable_stop(self.robot, self.start, self.end, self.targets)
@@ -167,7 +167,7 @@ class PointToPointProblem:
         """
         t_start = time.perf_counter()
         self.attempts, self.outcomes = [], {}
-        reason = self.check_stops()
+        reason = self.validate_stops()
         if reason is not None:
             return Result(False, None, None, reason, solve_details(self.objective, [], None,
                                                                    t_start))
