@@ -43,7 +43,7 @@ from planner.motions.warmstart import WarmStart
 from planner.problem.problem import load_problem, problem_from_dict
 from planner.studies.reach import grid_points, outward, parse_extent, reach_cases, reach_start, \
     reach_table
-from planner.files.schema import VERIFY_RATE
+from planner.files.bounds import VERIFY_RATE
 from planner.solve import solve
 from planner.studies.studyplots import plot_reach
 from planner.studies.sweep import run_cases

@@ -22,12 +22,12 @@ import pytest
 from planner import (InfeasibleError, InputError, Limits, Robot, Sampled, Trajectory, Winch,
                      export_csv, load_problem, solve, triangle_hexagon_layout, verify)
 from planner.export.export import forward_kinematics
-from planner.files import schema
+from planner.files import bounds
 from planner.robot import kinetostatics, workspace
 from planner.errors import real_array, real_number
 from planner.motions import transitions
 from planner.feasibility.result import check
-from planner.files.schema import VERIFY_RATE
+from planner.files.bounds import VERIFY_RATE
 from planner.files.bounds import MAX_SAMPLES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -332,7 +332,7 @@ def test_the_rest_move_halving_stops_at_the_work_bound(robot, monkeypatch):
         durations.append(move.duration)
         return bad
     monkeypatch.setattr(transitions, "check", infeasible)
-    monkeypatch.setattr(schema, "MAX_SAMPLES", 1e4)
+    monkeypatch.setattr(bounds, "MAX_SAMPLES", 1e4)
     move, report = transitions.verified_rest_move(robot, robot.home, robot.home + [0.5, 0, 0],
                                                   1000.0)
     assert move is None and report is bad

@@ -149,8 +149,8 @@ def test_only_certify_refuses_a_csv_with_more_rows_than_it_holds(tmp_path, valid
                                                                    monkeypatch):
     """check and simulate stream the simulation (no row limit but the step
     limit); certify holds the CSV whole and refuses it before reading it."""
-    from planner.files import schema
-    monkeypatch.setattr(schema, "MAX_SIMULATION_ROWS", ROWS - 1)
+    from planner.files import bounds
+    monkeypatch.setattr(bounds, "MAX_SIMULATION_ROWS", ROWS - 1)
     path = write(tmp_path, "rows.csv", valid)
     res = run("certify", PROBLEM, path, "--runs", 1)
     assert_bad_input(res, path, f"{ROWS} rows, more than certify holds in memory", None)

@@ -18,7 +18,7 @@ from planner.export.export import csv_columns
 from planner.simulate.gate import DAMPING_POINTS, damping_cases, elastic_gate
 from planner.motions.transitions import RuckigMove
 from planner.optimize.smoothing import smooth
-from planner.files.schema import MAX_DAMPING_RATIO
+from planner.files.bounds import MAX_DAMPING_RATIO
 from planner.robot.uncertainty import (DEFAULT_DAMPING_FACTOR, Uncertainty,
                                  damping_range, default_damping_range)
 

@@ -12,6 +12,7 @@ from hypothesis import given, settings, strategies as st
 from planner import InputError, Robot
 
 from planner.files import schema
+from planner.files import bounds
 from planner.robot.hardware import DEFAULT_DAMPING, DEFAULT_STIFFNESS, Elasticity, plate_inertia
 from planner.robot.robot import triangle_hexagon_layout
 
@@ -240,7 +241,7 @@ def test_messages_in_a_file_name_the_line(tmp_path):
 
 
 # ------------------------------------------------------------ properties
-positive = st.floats(min_value=0.0, max_value=schema.MAX_STIFFNESS, exclude_min=True,
+positive = st.floats(min_value=0.0, max_value=bounds.MAX_STIFFNESS, exclude_min=True,
                      allow_nan=False, allow_infinity=False)
 not_positive = st.one_of(st.floats(max_value=0.0, allow_nan=False, allow_infinity=False),
                          st.just(-math.inf))

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from planner import InputError, load_problem
 
-from planner.files import schema
+from planner.files import bounds
 from planner.cli import main
 from planner.problem.problem import work_estimate
 
@@ -341,9 +341,9 @@ def test_the_schema_constants_follow_the_planner():
         "planner." + name) for name in ("simulate", "motions.periodic",
                                         "motions.point_to_point", "optimize.transcription"))
     JerkTranscription = transcription.JerkTranscription
-    assert schema.SIMULATION_STEP_FACTOR == simulate.STEP_FACTOR
-    assert schema.SWING_CYCLES_ESTIMATE in periodic.SWING_CYCLES
-    assert schema.MAX_LEG_SECONDS == pytest.approx(
+    assert bounds.SIMULATION_STEP_FACTOR == simulate.STEP_FACTOR
+    assert bounds.SWING_CYCLES_ESTIMATE in periodic.SWING_CYCLES
+    assert bounds.MAX_LEG_SECONDS == pytest.approx(
         JerkTranscription.__dataclass_fields__["duration_bounds"].default[1]
         * point_to_point.TIME_FACTOR)
 
@@ -351,7 +351,7 @@ def test_the_schema_constants_follow_the_planner():
 def test_the_limits_are_documented():
     text = (ROOT / "docs" / "problem-files.md").read_text()
     section = text[text.index("## Limits"):]
-    names = [n for n in dir(schema) if n.startswith(("MAX_", "MIN_"))]
+    names = [n for n in dir(bounds) if n.startswith(("MAX_", "MIN_"))]
     assert names
     for name in names:
         assert f"`{name}`" in section, name

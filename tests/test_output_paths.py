@@ -559,7 +559,7 @@ def test_importing_planner_imports_nothing_heavy():
     code = ("import sys, planner; heavy = [m for m in ('numpy', 'planner.solve', "
             "'planner.cli', 'casadi') if m in sys.modules]; print(heavy); "
             "assert planner.verify.__module__ == 'planner.feasibility.verify'; "
-            "import planner.files.schema; print(planner.files.schema.MAX_CYCLES)")
+            "import planner.files.schema; print(planner.files.bounds.MAX_CYCLES)")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
     assert res.returncode == 0, res.stderr

@@ -34,7 +34,7 @@ from hypothesis import strategies as st
 
 from planner import InputError, Limits, Robot, Trajectory, Winch, export_csv, load_problem
 from planner import triangle_hexagon_layout, verify
-from planner.files import schema
+from planner.files import bounds
 from planner.cli import main
 from planner.problem.problem import work_estimate
 from planner.files.bounds import MAX_SAMPLES
@@ -488,7 +488,7 @@ def test_export_csv_writes_a_verified_pair_or_nothing(robot, scratch, data):
     good_rate = isinstance(rate, (int, float)) and not isinstance(rate, bool) \
         and math.isfinite(rate) and rate > 0
     ok = robot_kind == traj_kind == path_kind == "good" and good_rate
-    too_much = ok and 0.2 * rate > schema.MAX_SAMPLES       # refused before sampling
+    too_much = ok and 0.2 * rate > bounds.MAX_SAMPLES       # refused before sampling
     if ok and 5000 < rate and not too_much:
         return                                  # valid, but slow to write here
     try:

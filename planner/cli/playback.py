@@ -11,7 +11,7 @@ import sys
 
 import click
 
-from ..files import schema
+from ..files import bounds
 from ..files.atomic import Outputs, atomic_write
 from ..errors import InfeasibleError, InputError
 from ..files.targets import Target, validate_outputs, csv_inputs, write_plot
@@ -19,7 +19,7 @@ from ..files.userfile import read_bounded
 from .group import Bounded, OutPath, cluster_options, csv_error, main, options, working
 
 
-def _numbers(text, counts, option, unit, bound=schema.MAX_LENGTH, positive=False):
+def _numbers(text, counts, option, unit, bound=bounds.MAX_LENGTH, positive=False):
     """Parse 'a,b,c' into floats; exactly one of ``counts`` values, each
     within +-``bound`` (and > 0 if ``positive``: the problem file's bounds
     of the key the option stands for), else exit 2."""
@@ -49,15 +49,15 @@ def _numbers(text, counts, option, unit, bound=schema.MAX_LENGTH, positive=False
                    "file's elasticity.stiffness; another value is a model error).")
 @click.option("--length-error", default=None, metavar="E1,..,E6",
               help="Per-cable length error added to the commanded lengths, m.")
-@click.option("--damping", type=Bounded(0, schema.MAX_DAMPING), default=None,
+@click.option("--damping", type=Bounded(0, bounds.MAX_DAMPING), default=None,
               help="Damping ratio of the cable bounce mode (default: the robot file's "
                    "elasticity.damping).")
-@click.option("--lag", type=Bounded(0, schema.MAX_WINCH_LAG), default=None,
+@click.option("--lag", type=Bounded(0, bounds.MAX_WINCH_LAG), default=None,
               help="First-order winch tracking lag, s (default none).")
-@click.option("--mass", type=Bounded(schema.MIN_MASS, schema.MAX_MASS), default=None,
+@click.option("--mass", type=Bounded(bounds.MIN_MASS, bounds.MAX_MASS), default=None,
               help="The real platform mass, kg (default: the robot file's; the plan was "
                    "made for that).")
-@click.option("--tolerance", type=Bounded(0, schema.MAX_LENGTH, min_open=True),
+@click.option("--tolerance", type=Bounded(0, bounds.MAX_LENGTH, min_open=True),
               default=None, help="Largest tracking error accepted, m (default 0.01).")
 @click.option("--plot", type=OutPath(), default=None,
               help="Write tracking error and roll/pitch/yaw over time to this PNG.")
@@ -80,7 +80,7 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
     offset = _numbers(com_offset, (3,), "--com-offset", "m")
     if offset is not None:
         kwargs["com_offset"] = offset
-    ea = _numbers(stiffness, (1, 6), "--stiffness", "N", bound=schema.MAX_STIFFNESS, positive=True)
+    ea = _numbers(stiffness, (1, 6), "--stiffness", "N", bound=bounds.MAX_STIFFNESS, positive=True)
     if ea is not None:
         kwargs["stiffness"] = ea
     err = _numbers(length_error, (6,), "--length-error", "m")
@@ -150,7 +150,7 @@ def certify(problem, csv, runs, seed, scheduler, connect_timeout, workers,
     from ..problem.problem import load_problem
     from ..simulate.robust import (Uncertainty, certify as run_certify, plot_certificate,
                                    simulate_draws)
-    from ..files.schema import MAX_SIMULATION_ROWS
+    from ..files.bounds import MAX_SIMULATION_ROWS
     from ..simulate import refuse_long_csv
     prob = load_problem(problem)
     robot = prob.robot

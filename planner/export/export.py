@@ -199,7 +199,7 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     -------
     planner.feasibility.verify.Report
         The verification with v and jerk, winch limits on the command, at
-        m x rate >= :data:`planner.files.schema.VERIFY_RATE`
+        m x rate >= :data:`planner.files.bounds.VERIFY_RATE`
         (:func:`planner.feasibility.result.check`): every row and between.
 
     Raises

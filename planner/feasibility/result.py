@@ -2,7 +2,7 @@
 
 :class:`Result` is what a planner found; a trajectory is only called a
 success when :func:`planner.verify` passes it at the output rate or finer
-(:func:`check`, at :data:`~planner.files.schema.VERIFY_RATE` at least), with the winch limits
+(:func:`check`, at :data:`~planner.files.bounds.VERIFY_RATE` at least), with the winch limits
 (velocity and jerk are checked too).  This module sits under the planners
 (:mod:`planner.motions`) and the dispatcher (:mod:`planner.solve`), so that
 they import it at the top of their files without a cycle.
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 
-from ..files import schema
+from ..files import bounds
 from ..errors import InputError
 from ..plots.plan import plot_plan
 from .stats import PlanDetails
@@ -108,7 +108,7 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
     """Verify a trajectory with velocity and jerk, at the output rate or finer.
 
     The samples are t = k / (m rate), with m the smallest integer that makes
-    m rate >= :data:`~planner.files.schema.VERIFY_RATE`, so they include every exported sample
+    m rate >= :data:`~planner.files.bounds.VERIFY_RATE`, so they include every exported sample
     t = k / rate and more between them.
 
     Parameters
@@ -125,7 +125,7 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
     Raises
     ------
     InputError
-        When the samples would pass :data:`planner.files.schema.MAX_SAMPLES`
+        When the samples would pass :data:`planner.files.bounds.MAX_SAMPLES`
         (:func:`check_samples`), before any is made.
     """
     fine = check_rate(rate)
@@ -136,7 +136,7 @@ def check(robot, trajectory: Trajectory, rate: float, commanded: bool = False) -
 
 def check_samples(duration: float, rate: float) -> int:
     """The samples of a verification of ``duration`` s at ``rate`` Hz, refused
-    past :data:`planner.files.schema.MAX_SAMPLES` (the work bound of a problem file).
+    past :data:`planner.files.bounds.MAX_SAMPLES` (the work bound of a problem file).
 
     Raises
     ------
@@ -145,9 +145,9 @@ def check_samples(duration: float, rate: float) -> int:
     """
     count: float = math.ceil(duration * rate - 1e-9) + 1 if duration * rate < 2.0 ** 53 \
         else math.inf
-    if count > schema.MAX_SAMPLES:
+    if count > bounds.MAX_SAMPLES:
         raise InputError((), f"too much work: verifying {duration:.6g} s of motion at "
                          f"{rate:g} Hz takes {count:.3g} samples, more than "
-                         f"{schema.MAX_SAMPLES:.3g} (planner.files.schema.MAX_SAMPLES); a shorter "
+                         f"{bounds.MAX_SAMPLES:.3g} (planner.files.bounds.MAX_SAMPLES); a shorter "
                          "motion or a lower rate")
     return int(count)

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..files import schema
+from ..files import bounds
 from ..feasibility.result import check, check_rate
 from ..feasibility.retry import retry
 from ..feasibility.trajectory import Trajectory
@@ -185,17 +185,17 @@ def verified_rest_move(robot: Robot, start: ArrayLike, end: ArrayLike, rate: flo
     report : planner.feasibility.verify.Report
         The report of the returned move, or of the last (slowest) try.  The
         halving stops early when the next move's check would pass
-        :data:`planner.files.schema.MAX_SAMPLES` (:func:`planner.feasibility.result.check_samples`).
+        :data:`planner.files.bounds.MAX_SAMPLES` (:func:`planner.feasibility.result.check_samples`).
 
     Raises
     ------
     InputError
         When even the first (fastest) move is too long to verify within
-        :data:`planner.files.schema.MAX_SAMPLES`, before its samples are made.
+        :data:`planner.files.bounds.MAX_SAMPLES`, before its samples are made.
     """
     def attempt(limits, last):
         move = RuckigMove(start, end, *limits)
-        if last is not None and move.duration * check_rate(rate) >= schema.MAX_SAMPLES:
+        if last is not None and move.duration * check_rate(rate) >= bounds.MAX_SAMPLES:
             return None, None              # slower still is past the work bound
         report = check(robot, move, rate)
         return (move, report), (None if report.feasible else report)

@@ -19,6 +19,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..files import schema
+from ..files import bounds
 from ..errors import InputError
 from ..feasibility.trajectory import check_rate
 from ..robot.robot import Robot
@@ -304,28 +305,28 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
     """The duration of a motion and the samples its plan holds, estimated
     from the problem file alone (nothing is planned), and the limit.
 
-    * periodic: (cycles + 2 x :data:`~planner.files.schema.SWING_CYCLES_ESTIMATE`)
+    * periodic: (cycles + 2 x :data:`~planner.files.bounds.SWING_CYCLES_ESTIMATE`)
       periods (an ellipse's period from its frequency, ``natural`` from the
       depth of the centre below plane Pi; an optimised shape's from its
       ``period``, the largest of a range), plus the rest moves of
       ``transition``;
-    * point-to-point: per leg, :data:`~planner.files.schema.HALF_SWINGS_ESTIMATE`
+    * point-to-point: per leg, :data:`~planner.files.bounds.HALF_SWINGS_ESTIMATE`
       half-swings of the pendulum hinged on Pi above it, or the time the winch
       speed limit needs for it if longer (at most
-      :data:`~planner.files.schema.MAX_LEG_SECONDS`);
+      :data:`~planner.files.bounds.MAX_LEG_SECONDS`);
     * path: the same per run between stops, and one half-swing per other
       waypoint;
 
     plus the lead-in moves of ``output.lead_in``.  Samples are the duration
     times (rate + verification rate, at least
-    :data:`~planner.files.schema.VERIFY_RATE`) times the motion's
-    :data:`~planner.files.schema.WORK_FACTOR`; the elastic simulation's steps
+    :data:`~planner.files.bounds.VERIFY_RATE`) times the motion's
+    :data:`~planner.files.bounds.WORK_FACTOR`; the elastic simulation's steps
     the duration times rate x substeps, enough substeps that
     :func:`highest_mode_bound` x step <= 0.5.
 
     The plan is refused when ``load`` = samples /
-    :data:`~planner.files.schema.MAX_SAMPLES` + steps /
-    :data:`~planner.files.schema.MAX_SIMULATION_STEPS` exceeds 1 (the two share the
+    :data:`~planner.files.bounds.MAX_SAMPLES` + steps /
+    :data:`~planner.files.bounds.MAX_SIMULATION_STEPS` exceeds 1 (the two share the
     memory).
 
     Returns
@@ -348,16 +349,16 @@ def work_estimate(robot, spec, output, rate: float | None = None) -> dict:
         duration += _rest_move_seconds(robot.home, first, robot.gravity) \
             + _rest_move_seconds(last, robot.home, robot.gravity)
     omega = highest_mode_bound(robot)
-    substeps = max(1, math.ceil(omega / rate / schema.SIMULATION_STEP_FACTOR - 1e-9)) \
+    substeps = max(1, math.ceil(omega / rate / bounds.SIMULATION_STEP_FACTOR - 1e-9)) \
         if math.isfinite(omega) else math.inf
     kind = ("ellipse" if spec.shape == "ellipse" else "optimised shape") \
         if isinstance(spec, schema.PeriodicSpec) else spec.type
-    samples = duration * (rate + fine) * schema.WORK_FACTOR[kind]
+    samples = duration * (rate + fine) * bounds.WORK_FACTOR[kind]
     steps = duration * rate * substeps
     return {"duration": duration, "samples": samples, "steps": steps,
-            "load": samples / schema.MAX_SAMPLES + steps / schema.MAX_SIMULATION_STEPS,
-            "limit": schema.MAX_SAMPLES,
-            "steps_limit": schema.MAX_SIMULATION_STEPS,
+            "load": samples / bounds.MAX_SAMPLES + steps / bounds.MAX_SIMULATION_STEPS,
+            "limit": bounds.MAX_SAMPLES,
+            "steps_limit": bounds.MAX_SIMULATION_STEPS,
             "period": period, "key": key}
 
 
@@ -372,7 +373,7 @@ def _periodic_seconds(robot, spec) -> tuple:
             period = 2 * math.pi / float(spec.frequency)
     else:
         period = float(max(spec.period) if isinstance(spec.period, list) else spec.period)
-    duration = (spec.cycles + 2 * schema.SWING_CYCLES_ESTIMATE) * period
+    duration = (spec.cycles + 2 * bounds.SWING_CYCLES_ESTIMATE) * period
     first = last = spec.center
     if spec.transition is not None:
         for point in (spec.transition.from_rest, spec.transition.to_rest):
@@ -397,8 +398,8 @@ def _stopping_seconds(robot, spec) -> tuple:
         key = ("motion", "waypoints")
     duration = 0.0
     for a, b in zip(stops, stops[1:]):
-        swing = schema.HALF_SWINGS_ESTIMATE * _half_swing(robot, a, b)
-        duration += min(schema.MAX_LEG_SECONDS, max(swing, _winch_seconds(robot, a, b)))
+        swing = bounds.HALF_SWINGS_ESTIMATE * _half_swing(robot, a, b)
+        duration += min(bounds.MAX_LEG_SECONDS, max(swing, _winch_seconds(robot, a, b)))
     duration += sum(_half_swing(robot, p, p) for p in passes)
     return duration, stops[0], stops[-1], key
 
@@ -429,8 +430,8 @@ def _validate_work(robot, spec, output) -> None:
     if slowest["load"] <= 1.0:
         key = ("output", "rate")
     elif isinstance(spec, schema.PeriodicSpec) and \
-            slowest["load"] * (1 + 2 * schema.SWING_CYCLES_ESTIMATE) \
-            / (spec.cycles + 2 * schema.SWING_CYCLES_ESTIMATE) > 1.0:
+            slowest["load"] * (1 + 2 * bounds.SWING_CYCLES_ESTIMATE) \
+            / (spec.cycles + 2 * bounds.SWING_CYCLES_ESTIMATE) > 1.0:
         key = ("motion", "frequency" if spec.shape == "ellipse" else "period")
     value = output.rate if key[0] == "output" else getattr(spec, key[1])
     value = len(value) if key[1] in ("targets", "waypoints") else value

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from ..files.schema import MAX_DAMPING_RATIO
+from ..files.bounds import MAX_DAMPING_RATIO
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -44,7 +44,7 @@ class Uncertainty:
         to this.
     damping : (float, float) or None
         The damping ratio of the cable bounce mode lies in [lo, hi]
-        (0 <= lo <= hi <= :data:`planner.files.schema.MAX_DAMPING_RATIO`); None: from 0 to
+        (0 <= lo <= hi <= :data:`planner.files.bounds.MAX_DAMPING_RATIO`); None: from 0 to
         :data:`DEFAULT_DAMPING_FACTOR` times the nominal ratio
         (:func:`damping_range`).
     """
@@ -129,7 +129,7 @@ class Uncertainty:
 
 def default_damping_range(nominal: float) -> tuple:
     """(0, :data:`DEFAULT_DAMPING_FACTOR` x ``nominal``), capped at
-    :data:`planner.files.schema.MAX_DAMPING_RATIO`, critical damping (and never
+    :data:`planner.files.bounds.MAX_DAMPING_RATIO`, critical damping (and never
     below the nominal ratio)."""
     nominal = float(nominal)
     return (0.0, max(nominal, min(MAX_DAMPING_RATIO, DEFAULT_DAMPING_FACTOR * nominal)))

@@ -97,7 +97,7 @@ verdict and the summary are taken while it streams
 :data:`planner.simulate.simrecord.SERIES_ROWS` rows, as min/max envelopes beyond.
 :func:`simulate_csv` reads the file in chunks (:func:`csv_source`), so its
 memory does not grow with the rows; the work is bounded by
-:data:`planner.files.schema.MAX_SIMULATION_STEPS` (:func:`refuse_long_csv`).
+:data:`planner.files.bounds.MAX_SIMULATION_STEPS` (:func:`refuse_long_csv`).
 
 Main entries: :func:`simulate_csv` (problem file + CSV), :func:`simulate`
 (a robot and CSV columns), :func:`simulate_cases` (several parameter sets

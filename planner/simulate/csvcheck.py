@@ -227,7 +227,7 @@ def check_csv(robot: Robot, path: str | os.PathLike, simulate: bool = True,
     flat in its length; the elastic gate reads it again the same way and
     simulates it window by window (:func:`planner.simulate.gate.elastic_gate_csv`).
     A CSV whose simulation would take more than
-    :data:`~planner.files.schema.MAX_SIMULATION_STEPS` steps is refused before
+    :data:`~planner.files.bounds.MAX_SIMULATION_STEPS` steps is refused before
     (:func:`planner.simulate.refuse_long_csv`).
 
     Parameters

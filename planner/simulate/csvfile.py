@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..files import schema
+from ..files import bounds
 from ..robot.elastic import winch_lead
 from ..errors import InputError
 from ..problem.problem import highest_mode_bound, load_problem
@@ -33,7 +33,7 @@ def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
     The file is read twice, in chunks (:func:`csv_source`), and simulated
     window by window (:func:`simulate_stream`): the memory stays flat in its
     rows (docs/csv-format.md, "Large files"); its work is bounded
-    by :data:`~planner.files.schema.MAX_SIMULATION_STEPS`
+    by :data:`~planner.files.bounds.MAX_SIMULATION_STEPS`
     (:func:`refuse_long_csv`).
 
     Parameters
@@ -100,7 +100,7 @@ def refuse_long_csv(robot: Robot, path: str | os.PathLike, max_rows: Optional[in
     ------
     ValueError
         ``path: ...`` when rows x steps per row exceeds
-        :data:`~planner.files.schema.MAX_SIMULATION_STEPS` (which also bounds the
+        :data:`~planner.files.bounds.MAX_SIMULATION_STEPS` (which also bounds the
         rows: at least one step a row), or the rows ``max_rows``.
     """
     try:
@@ -119,11 +119,11 @@ def refuse_long_csv(robot: Robot, path: str | os.PathLike, max_rows: Optional[in
     rows = lines + (0 if tail.endswith(b"\n") else 1) - 1     # less the header
     if not (step > 0 and math.isfinite(step)) or rows < 2:
         return
-    ratio = highest_mode_bound(robot) * step / schema.SIMULATION_STEP_FACTOR
+    ratio = highest_mode_bound(robot) * step / bounds.SIMULATION_STEP_FACTOR
     substeps = max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else math.inf
-    if (rows - 1) * substeps > schema.MAX_SIMULATION_STEPS:
+    if (rows - 1) * substeps > bounds.MAX_SIMULATION_STEPS:
         raise ValueError(f"{path}: {too_long(rows, substeps)}")
     if max_rows is not None and rows > max_rows:
         raise ValueError(f"{path}: {rows} rows, more than certify holds in memory for its "
-                         f"runs ({max_rows} rows, planner.files.schema.MAX_SIMULATION_ROWS); "
+                         f"runs ({max_rows} rows, planner.files.bounds.MAX_SIMULATION_ROWS); "
                          "planner simulate and planner check stream it")

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..files import schema
+from ..files import bounds
 from ..robot.elastic import damping_time, home_command, home_state
 from ..robot.hardware import PLAYBACKS
 from ..robot.robot import PAIR_NAMES
@@ -63,7 +63,7 @@ def too_long(rows: int, substeps: float) -> str:
     """The refusal of a CSV whose simulation exceeds the step limit."""
     return (f"{rows} rows x {substeps} integration steps per row: the elastic simulation "
             f"would take {(rows - 1) * substeps:.3g} steps, more than the limit "
-            f"{schema.MAX_SIMULATION_STEPS:.0e} (planner.files.schema.MAX_SIMULATION_STEPS); "
+            f"{bounds.MAX_SIMULATION_STEPS:.0e} (planner.files.bounds.MAX_SIMULATION_STEPS); "
             "shorten the motion or lower output.rate (planner check --no-simulate checks "
             "it without simulating)")
 
@@ -115,7 +115,7 @@ def _step_size(overview, h, omega_max, dt, beta=0.0):
             dt = DAMPING_STEP_FACTOR / decay
     n_sub = max(1, int(math.ceil(h / float(dt) - 1e-9)))
     dt = h / n_sub
-    if (overview.rows - 1) * n_sub > schema.MAX_SIMULATION_STEPS:
+    if (overview.rows - 1) * n_sub > bounds.MAX_SIMULATION_STEPS:
         raise ValueError(too_long(overview.rows, n_sub))
     if omega_bound * dt > STABILITY_LIMIT:
         raise ValueError(f"dt = {dt:.3g} s is too long for cable modes up to {omega_bound:.4g} "

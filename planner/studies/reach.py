@@ -41,7 +41,7 @@ import numpy as np
 from .casecache import case_key
 from ..errors import InputError
 from ..problem.problem import problem_from_dict
-from ..files.schema import MAX_LENGTH
+from ..files.bounds import MAX_LENGTH
 from ..robot.symmetry import mirror_plane, reflect
 from .sweep import BAD_INPUT, FEASIBLE, MAX_CASES, Case, resolve_case
 
@@ -50,7 +50,7 @@ COLUMNS = ("x", "y", "z", "reachable", "duration", "binding", "blocking")
 
 
 def parse_plane(text: str) -> float:
-    """The height of ``z=H`` (m), |H| <= :data:`planner.files.schema.MAX_LENGTH`."""
+    """The height of ``z=H`` (m), |H| <= :data:`planner.files.bounds.MAX_LENGTH`."""
     name, _, value = str(text).partition("=")
     try:
         z = float(value)
