@@ -131,8 +131,8 @@ class WarmStart:
         n = self.nodes_per_segment
         keep = self.solved_legs == legs
         return WarmStart(self.stops[:legs + 1], self.durations[:legs], self.states[:legs * n + 1],
-                    self.jerks[:legs * n], self.constraints, self.fine_groups,
-                    self.multipliers if keep else None, self.solved_legs if keep else 0)
+                         self.jerks[:legs * n], self.constraints, self.fine_groups,
+                         self.multipliers if keep else None, self.solved_legs if keep else 0)
 
     def moved(self, stops) -> Optional["WarmStart"]:
         """This motion carried onto ``stops`` (:meth:`mapping`), or None."""
@@ -143,7 +143,7 @@ class WarmStart:
         states = self.states.reshape(-1, 3, 3) @ m.T                 # p, v, a rows by M
         states[:, 0] += stops[0] - self.stops[0] @ m.T
         return WarmStart(stops, self.durations, states.reshape(-1, 9), self.jerks @ m.T,
-                    self.constraints, self.fine_groups, self.multipliers, self.solved_legs)
+                         self.constraints, self.fine_groups, self.multipliers, self.solved_legs)
 
     # ------------------------------------------------------------ storage
     def to_dict(self) -> dict:

@@ -13,6 +13,7 @@ import numpy as np
 
 from ...feasibility.constraints import CONSTRAINTS, limit
 from ...feasibility.result import Result, check
+from ...feasibility.retry import retry
 from ...feasibility.stats import PathSegment, PathStats, PlanDetails, SolveStats
 from ...feasibility.trajectory import Piecewise
 from ...robot.workspace import in_static_workspace
@@ -175,22 +176,30 @@ class _Search:
         if progress:
             from tqdm import tqdm
             bar = tqdm(total=MAX_TRIES, desc="path timing", unit="try", leave=False)
-        while self.attempt < MAX_TRIES:
-            self.attempt += 1
-            if bar is not None:
-                bar.update(1)
-            timings = self.timings_for(self.backoff)
-            if timings is None:
-                if self.back_off():
-                    continue
-                break
-            self.backoff_ok = self.backoff
-            if self.h is None:
-                self.h = max(SMOOTH_H, jerk_bound_h(self.robot, timings, self.segments))
-            if self.passes(self.build(timings, self.h)) or not self.adjust():
-                break
+        retry(lambda search, last: search.attempt_once(bar), _Search.tighten, self, MAX_TRIES)
         if bar is not None:
             bar.close()
+
+    def attempt_once(self, bar) -> tuple:
+        """One try (:func:`planner.feasibility.retry.retry`): (this search,
+        None when the smoothed timing passes both checks, else ``"none"``
+        when there is no timing at this back-off or ``"fails"``)."""
+        self.attempt += 1
+        if bar is not None:
+            bar.update(1)
+        timings = self.timings_for(self.backoff)
+        if timings is None:
+            return self, "none"
+        self.backoff_ok = self.backoff
+        if self.h is None:
+            self.h = max(SMOOTH_H, jerk_bound_h(self.robot, timings, self.segments))
+        return self, (None if self.passes(self.build(timings, self.h)) else "fails")
+
+    def tighten(self, rejection: str) -> Optional["_Search"]:
+        """This search with a smaller back-off (no timing) or a larger one or
+        a wider smoothing (a failed check); None when nothing changes."""
+        changed = self.back_off() if rejection == "none" else self.adjust()
+        return self if changed else None
 
     def back_off(self) -> bool:
         """No timing with this margin (the path is only just feasible): go

@@ -34,8 +34,8 @@ transcription) and solves, in this order:
    Each swing guess is solved first on a coarse grid
    (``COARSE_NODES_PER_SEGMENT`` = 12 intervals per leg, each IPOPT
    iteration about a third of the cost), and the fine program starts from
-   that motion and its multipliers; from there IPOPT needs 15-16 iterations
-   for one target on 100 intervals instead of 26 from the guess.
+   that motion and its multipliers (fewer iterations than from the guess:
+   docs/point-to-point.md, "Speed").
 
 2. **Verification and refinement.**  The result is checked by the verifier
    at the output rate (:func:`planner.solve.check`).  The program starts
@@ -74,7 +74,7 @@ coordinator that runs them in order:
 - :mod:`.stops`: the stops checked before any solve;
 - :mod:`.program`: the program (transcription, stops fixed, objective,
   programs kept for reuse, the groups a guess screens in);
-- :mod:`.starts`: where the solves start (coarse solves, warm-starts, restarts,
+- :mod:`.starts`: where the solves start (coarse solves, warm starts, restarts,
   the continuation);
 - :mod:`.solving`: one start's verified solves and the iteration budget;
 - :mod:`.search`: the order of the starts, then the other objectives;

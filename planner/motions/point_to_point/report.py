@@ -53,8 +53,8 @@ def warm_start_of(problem, attempt) -> WarmStart:
     out, durations = motion(problem, attempt)
     sol = attempt.solution
     return WarmStart(problem.stops, durations, out.states, out.jerks,
-                attempt.transcription.constraints, attempt.transcription.fine_groups,
-                Multipliers(sol.lam_g, sol.lam_x), attempt.program.segments)
+                     attempt.transcription.constraints, attempt.transcription.fine_groups,
+                     Multipliers(sol.lam_g, sol.lam_x), attempt.program.segments)
 
 
 def unreached(problem, best, details: PlanDetails) -> Result:

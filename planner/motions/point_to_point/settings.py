@@ -27,18 +27,14 @@ NEAR_OPTIMUM_OPTIONS = {"ipopt.adaptive_mu_globalization": "never-monotone-mode"
 #: their bounds (the variables and multipliers at 1e-8, as
 #: :data:`planner.optimize.transcription.WARM_OPTIONS`): a carried warm start violates
 #: some rows, and slacks pushed against their bounds cut IPOPT's steps short
-#: for tens of iterations.  On warm-started chains out along seven rays from the
-#: start of ``problems/p2p_single_sec7.yaml`` (140 points) IPOPT took 3966
-#: iterations instead of 4764 and the plans 54.1 s of CPU instead of 61.8 s,
-#: the same durations to 1e-5 relative.
+#: for tens of iterations (measured: docs/point-to-point.md, "Warm starts").
 WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
                          **{"ipopt.warm_start_slack_bound_push": 1e-2,
                             "ipopt.warm_start_slack_bound_frac": 1e-2})
 #: IPOPT iterations of a restart's first solve
-#: (:func:`planner.motions.point_to_point.starts.from_restart`):
-#: the restarts of the examples' smoothing re-plans that converged took 5 to
-#: 13; those that did not ran to 200 or 400 (24 s on p2p_general) before the
-#: cold starts.
+#: (:func:`planner.motions.point_to_point.starts.from_restart`): far more than
+#: a converging restart takes, far fewer than a failing one would spend
+#: before the cold starts (docs/point-to-point.md, "Warm starts").
 RESTART_ITERATIONS = 100
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8

@@ -1,5 +1,5 @@
-"""Where the solves of a point-to-point plan start: warm starts, warm-starts,
-restarts and the continuation.
+"""Where the solves of a point-to-point plan start: coarse solves, warm
+starts, restarts and the continuation.
 
 Owns how a start's first solve begins: a guess solved on a coarse grid
 first (:func:`coarse_start`), a neighbouring motion carried onto the stops
@@ -71,12 +71,9 @@ def from_warm_start(problem, warm_start):
 
     When the program is the one the warm start's multipliers belong to (no
     group added), the solve starts from the carried motion and those
-    multipliers; else from a coarse solve first (:func:`coarse_start`), and
-    not at all when that fails (None).  On warm-started chains out along seven
-    rays from the start of ``problems/p2p_single_sec7.yaml`` (140 points)
-    the first saves the coarse solves for about as many fine iterations:
-    74.6 s of CPU instead of 101.1 s, the same durations to 1e-4 at 136
-    points, two shorter and two longer by up to 1.6 % (other local optima).
+    multipliers (which saves the coarse solves: docs/point-to-point.md,
+    "Warm starts"); else from a coarse solve first (:func:`coarse_start`),
+    and not at all when that fails (None).
     """
     if warm_start is None:
         return None
@@ -96,10 +93,8 @@ def from_warm_start(problem, warm_start):
                                                        prog.variable_count()):
         z0, options = prog.guess_from(guess, warm_start.durations), WARM_NEAR_OPTIMUM
     else:
-        # a warm start whose coarse solve fails is not refined on the fine grid:
-        # the cold starts follow (on p2p_general, re-planned with tau_min
-        # raised by 2.2 N, that fine solve ran 400 iterations, 70 s, and
-        # failed too)
+        # a warm start whose coarse solve fails is not refined on the fine
+        # grid (that fine solve fails too, at length): the cold starts follow
         start = coarse_start(problem, tr, guess, warm_start.durations, "warm start",
                              fallback=False)
         if start is None:
@@ -114,16 +109,11 @@ def from_restart(problem, restart):
     those checked half-way) and this problem's back-offs, with no coarse
     solve (at most ``RESTART_ITERATIONS`` iterations in its first solve).
 
-    It lands where a start from the plan's :class:`WarmStart` lands (the
-    re-plan before).  Against a warm start without multipliers (which starts
-    from a coarse solve) it took fewer iterations: on the 28-point warm-started
-    chain of ``problems/p2p_single_sec7.yaml`` the 12 points that needed
-    a smoothing re-plan took 1242 IPOPT iterations instead of 1631, with
-    the same durations to 2e-5 relative; a warm start that carries its
-    multipliers now starts the same way (as many iterations on the swing
-    to 0.5 m in ``tests/test_warmstart.py``).  Keeping the plan's raised
-    back-offs too (fewer refinement rounds: 1007 iterations) moved the
-    durations by up to 1 % (a shorter or a longer local optimum).
+    It lands where a start from the plan's
+    :class:`~planner.motions.warmstart.WarmStart` lands, in fewer iterations
+    than a warm start without multipliers; the plan's raised back-offs are
+    not kept, since they move the durations to other local optima
+    (docs/point-to-point.md, "Warm starts").
     """
     last = restart.transcription
     tr = problem.transcription.with_options(nodes_per_segment=last.nodes_per_segment,
