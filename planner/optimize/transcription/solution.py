@@ -1,12 +1,15 @@
-"""What one IPOPT solve of a jerk program returns, and the multipliers
-that warm-start the next."""
+"""What one IPOPT solve of a jerk program returns, the multipliers that
+warm-start the next, and the layout the program's parts share."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .rows import PathRows
 
 
 @dataclass
@@ -72,3 +75,20 @@ class Multipliers:
 
     lam_g: np.ndarray
     lam_x: np.ndarray
+
+
+class ProgramLayout:
+    """The layout of a :class:`~planner.optimize.transcription.program.JerkProgram`
+    that its parts (its solving and its starting points) read: set by
+    ``JerkProgram.__init__``, declared here for the type checker only."""
+
+    n: int
+    segments: int
+    intervals: int
+    path: PathRows
+    check_row: np.ndarray
+    check_at: np.ndarray
+    check_share: np.ndarray
+    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
+    _z0: list[np.ndarray]
+    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)

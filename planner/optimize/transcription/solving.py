@@ -12,11 +12,10 @@ from numpy.typing import ArrayLike
 from .. import compiled
 from ..stagewise import Stagewise
 from .jerk_flow import node_times
-from .solution import Solution
+from .solution import ProgramLayout, Solution
 
 if TYPE_CHECKING:
     from ..stagewise import Stage
-    from .rows import PathRows
     from .solution import Multipliers
 
 #: Default IPOPT options of :meth:`JerkProgram.solve` (overridable per call).
@@ -55,7 +54,7 @@ WARM_OPTIONS = {
 
 
 
-class Solving:
+class Solving(ProgramLayout):
     """The solving part of :class:`~planner.optimize.transcription.program.JerkProgram`
     (a base class of it; the program's variables, rows and blocks are
     built there).
@@ -66,23 +65,14 @@ class Solving:
     ``compiled`` tells whether the current NLP has them.
     """
 
-    # Set by JerkProgram.__init__ (declared here for the type checker only).
-    n: int
-    segments: int
-    intervals: int
-    path: PathRows
+    # Set by JerkProgram.__init__ (declared here for the type checker only;
+    # the layout both parts read is ProgramLayout's).
     compiled: bool
-    check_row: np.ndarray
-    check_at: np.ndarray
-    check_share: np.ndarray
-    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
     _lbz: list[np.ndarray]
     _ubz: list[np.ndarray]
-    _z0: list[np.ndarray]
     _g: list[tuple[Any, int]]                   # MX rows or None (stage rows), size
     _lbg: list[np.ndarray]
     _ubg: list[np.ndarray]
-    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
     _extras: list[str]
     _stages: list[Stage]
     _objective: Any

@@ -3,35 +3,22 @@ trajectory, and a solution carried to another grid with its multipliers."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .jerk_flow import node_times
-from .solution import Multipliers, Solution
+from .solution import Multipliers, ProgramLayout, Solution
 
 if TYPE_CHECKING:
     from .program import JerkProgram
-    from .rows import PathRows
     from ...feasibility.trajectory import Trajectory
 
 
-class StartingPoints:
+class StartingPoints(ProgramLayout):
     """The starting points of :class:`~planner.optimize.transcription.program.JerkProgram`
     (a base class of it)."""
-
-    # Set by JerkProgram.__init__ (declared here for the type checker only).
-    n: int
-    segments: int
-    intervals: int
-    path: PathRows
-    check_row: np.ndarray
-    check_at: np.ndarray
-    check_share: np.ndarray
-    _vars: list[tuple[str, Any, tuple[int, int], np.ndarray]]   # name, MX, shape, scale
-    _z0: list[np.ndarray]
-    _gblocks: list[tuple[int, int, tuple]]      # offset, size, (kind, ...)
 
     def initial(self, x: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
                 durations: Optional[ArrayLike] = None, **extras) -> np.ndarray:
