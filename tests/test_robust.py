@@ -110,7 +110,7 @@ def test_certificate_is_the_same_locally_and_on_a_loopback_cluster(plan):
 def test_cli_certify_writes_the_certificate_into_the_sidecar(tmp_path):
     import json
     from click.testing import CliRunner
-    from planner.cli import main
+    from planner.cli import JSON_SCHEMA, main
     problem = "problems/circle_sec7_uncertain.yaml"
     csv = tmp_path / "c.csv"
     runner = CliRunner()
@@ -119,7 +119,7 @@ def test_cli_certify_writes_the_certificate_into_the_sidecar(tmp_path):
                                "--workers", "2", "--max-slack-probability", "0.6", "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
-    assert out["schema"] == 1 and out["command"] == "certify" and out["error"] is None
+    assert out["schema"] == JSON_SCHEMA and out["command"] == "certify" and out["error"] is None
     assert out["problem"] == problem and out["csv"] == str(csv) and out["passed"] is True
     for key in ("runs", "slack_runs", "slack_probability_upper95", "seed", "min_tension",
                 "max_tracking_error", "max_tilt_deg", "worst"):
