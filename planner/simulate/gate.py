@@ -92,7 +92,7 @@ def _digest(robot, rows) -> str:
     return h.hexdigest()
 
 
-def elastic_gate(robot, rows) -> GateResult:
+def elastic_gate(robot, rows, playback=None) -> GateResult:
     """Play CSV columns on the elastic robot and judge them: the nominal one,
     the damping range (:func:`damping_cases`) and the uncertainty's worst
     cases (:func:`scenarios`).
@@ -108,6 +108,10 @@ def elastic_gate(robot, rows) -> GateResult:
     rows : dict of str -> ndarray, shape (N,)
         The CSV's columns (:func:`planner.export.export.csv_columns` or
         :func:`planner.export.export.read_csv`).
+    playback : str, optional
+        How the drive plays the rows (:data:`planner.robot.hardware.PLAYBACKS`);
+        default the robot's ``winch.playback``.  A PVT table
+        (:mod:`planner.export.pvt`) sampled at the rows is played ``cubic``.
 
     Returns
     -------
@@ -118,11 +122,11 @@ def elastic_gate(robot, rows) -> GateResult:
     ValueError
         For columns that do not fit the robot (see :func:`planner.simulate`).
     """
-    key = _digest(robot, rows)
+    key = _digest(robot, rows) + f":{playback}"
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key]
-    result = _judge(robot, rows)
+    result = _judge(robot, rows, playback)
     _CACHE[key] = result
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
@@ -199,9 +203,9 @@ def elastic_gate_csv(robot, path) -> GateResult:
     return _judge(robot, csv_source(path))
 
 
-def _judge(robot, rows) -> GateResult:
+def _judge(robot, rows, playback=None) -> GateResult:
     """:func:`elastic_gate` without the memory; ``rows`` columns or a source
-    of :func:`planner.simulate.simulate_stream`."""
+    of :func:`planner.simulate.simulate_stream`; ``playback`` as there."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     # the nominal winch lags by the lead the command is fed for (none without
     # an uncertain lag); the worst corners, if any, run in the same batch
@@ -209,7 +213,8 @@ def _judge(robot, rows) -> GateResult:
     source = rows if callable(rows) else array_source(rows)
     ranged, corners = damping_cases(robot), scenarios(robot)
     res, *worst = simulate_stream(robot, source, [nominal] + ranged + corners,
-                                  tolerance=TRACKING_TOLERANCE, slack_tension=threshold)
+                                  tolerance=TRACKING_TOLERANCE, slack_tension=threshold,
+                                  playback=playback)
     # the run whose damping the command feeds forward exactly: what it
     # loses is the smoothing's and the playback's, not the damping's
     fed = feedforward_damping(robot)
@@ -234,7 +239,7 @@ def _summary(robot, res, worst, failed, exact, fed, threshold) -> GateSummary:
         tracking_tolerance_m=TRACKING_TOLERANCE, model=res.case.describe(),
         dt_s=float(res.settings["dt"]), damping_range=(float(lo), float(hi)),
         damping_feedforward=float(fed), feedforward_min_tension=_lowest(exact),
-        playback=robot.winch.playback if robot.winch is not None else None,
+        playback=res.settings["playback"],
         scenarios=tuple(ScenarioSummary(r.case.describe(), float(r.case.damping), not r.slack,
                                         _lowest(r), float(r.max_error),
                                         float(np.degrees(r.max_tilt))) for r in worst))

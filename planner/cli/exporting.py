@@ -1,0 +1,96 @@
+"""``planner export``: a checked CSV written in another format
+(:data:`planner.export.formats.FORMATS`)."""
+
+from __future__ import annotations
+
+import click
+
+from ..files.atomic import Outputs
+from ..errors import InfeasibleError, InputError
+from ..files.targets import Target, csv_inputs, validate_outputs
+from .group import Bounded, OutPath, csv_error, main, options
+
+
+def _given(ctx, name) -> bool:
+    return ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT
+
+
+@main.command()
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("csv", type=click.Path(dir_okay=False))
+@click.option("--format", "fmt", metavar="FORMAT", required=True,
+              help="csv (the CSV and its sidecar, unchanged) or pvt (a (t, angle, speed) "
+                   "table per winch at adaptive segment times, docs/csv-format.md).")
+@click.option("-o", "--output", "output", type=OutPath(), required=True,
+              help="The file to write; its sidecar is OUTPUT.json.")
+@click.option("--tolerance", type=Bounded(0, None, min_open=True), default=1e-5,
+              show_default=True, help="pvt: largest drum-angle error of the table's cubic "
+                                      "playback at any row of the CSV, rad.")
+@click.option("--side", type=click.Choice(["drum", "motor"]), default="drum",
+              show_default=True, help="pvt: drum angles (theta_ij, omega_ij) or motor "
+                                      "angles (motor_angle_ij, motor_speed_ij).")
+@options
+def export(problem, csv, fmt, output, tolerance, side, out):
+    """Write a CSV planned for a problem in another format.
+
+    \b
+    The CSV must match the problem (the columns of `planner check`, the
+    verifier); a pvt table is played on the elastic gate (the damping range)
+    before it is written, and refused (exit 1, nothing written) when it does
+    not hold. Output paths are checked first: not the CSV, its sidecar or
+    the problem file.
+    Example:
+      planner export problems/p2p_single_sec7.yaml p2p.csv --format pvt -o p2p.pvt.csv
+    """
+    from ..export.formats import exporter
+    from ..problem.problem import load_problem
+    ctx = click.get_current_context()
+    chosen = exporter(fmt)
+    for name in ("tolerance", "side"):
+        if _given(ctx, name) and name not in chosen.options:
+            raise InputError((f"--{name}",), f"is not an option of --format {fmt}",
+                             ctx.params[name])
+    if output == "-":
+        raise InputError(("--output",), "an export goes to a file, with its sidecar: give a "
+                         "file name (./- for a file named -)", output)
+    robot = load_problem(problem).robot
+    target = Target(output, ("--output",), explicit=True)
+    validate_outputs([target, target.sidecar()], inputs=csv_inputs(problem, csv))
+    columns = _checked_columns(robot, csv)
+    kwargs = {"tolerance": tolerance, "side": side}
+    with Outputs() as outputs:
+        outputs.folder(output)
+        summary = chosen(robot, columns, output, csv=csv,
+                         **{k: v for k, v in kwargs.items() if k in chosen.options})
+    out.say(f"wrote {summary['output']}" + (f" and {summary['sidecar']}"
+                                            if summary.get("sidecar") else ""))
+    if summary.get("message"):
+        out.say(summary["message"])
+    return summary
+
+
+def _checked_columns(robot, csv) -> dict:
+    """The CSV's columns, once ``planner check``'s column and verifier checks
+    pass (without its simulation: the export gates what it writes).  Columns
+    that disagree with the problem's robot are bad input (exit 2), a motion
+    the verifier refuses is infeasible (exit 1)."""
+    from ..export.export import read_csv
+    from ..simulate.csvcheck import check_csv
+    try:
+        result = check_csv(robot, csv, simulate=False)
+        columns = read_csv(csv)
+    except ValueError as exc:
+        raise csv_error(exc, csv) from None
+    if result.disagreements:
+        raise InputError((), f"does not match the problem (planner check says more): column "
+                         f"mismatch: {result.disagreements[0]}"
+                         + (f" (and {len(result.disagreements) - 1} more)"
+                            if len(result.disagreements) > 1 else ""), file=str(csv))
+    if result.report is None or not result.report.feasible:
+        bad = result.report.violations if result.report is not None else []
+        raise InfeasibleError(f"{csv}: rejected, not exported: "
+                              + (bad[0].describe() if bad else "the verifier refuses it"),
+                              payload={"report": None if result.report is None
+                                       else result.report.to_dict()})
+    return columns
+
