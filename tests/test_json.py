@@ -230,7 +230,8 @@ def test_the_docs_show_every_command_in_schema_2():
     text = (Path(__file__).resolve().parent.parent / "docs" / "json.md").read_text()
     files = {"validate": ("problem",), "workspace": ("problem", "plot"),
              "plan": ("problem", "csv", "plot"), "check": ("problem", "csv"),
-             "simulate": ("problem", "csv", "plot"), "certify": ("problem", "csv", "plot")}
+             "simulate": ("problem", "csv", "plot"), "certify": ("problem", "csv", "plot"),
+             "export": ("problem", "csv")}
     seen = set()
     for block in re.findall(r"```json\n(.*?)```", text, flags=re.S):
         data = json.loads(block)
