@@ -34,6 +34,8 @@ MAX_WINCH_LAG = 10.0
 #: Gear ratio, motor turns per drum turn: [MIN_GEAR_RATIO, MAX_GEAR_RATIO].
 MIN_GEAR_RATIO = 1e-3
 MAX_GEAR_RATIO = 1e6
+#: Longest joint name of ``robot.winch.joint_names``, characters.
+MAX_JOINT_NAME = 100
 #: Largest winch limits at the motor: rad/s, rad/s^2, rad/s^3.
 MAX_MOTOR_SPEED = 1e6
 MAX_MOTOR_ACCELERATION = 1e9

@@ -17,12 +17,13 @@ from typing import Annotated, Literal, Optional, TypeVar, Union
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, field_validator, model_validator)
 
-from ..errors import InputError, format_key
+from ..errors import InputError, describe_char, format_key
 
 from .bounds import (  # noqa: F401 (read as schema.NAME too)
     MAX_LENGTH, MIN_DRUM_RADIUS, MIN_MASS, MAX_MASS, MIN_GRAVITY, MAX_GRAVITY, MAX_TENSION,
     MAX_STIFFNESS, MAX_DAMPING, MAX_DAMPING_RATIO, MAX_WINCH_LAG, MIN_GEAR_RATIO,
-    MAX_GEAR_RATIO, MAX_MOTOR_SPEED, MAX_MOTOR_ACCELERATION, MAX_MOTOR_JERK, MAX_FREQUENCY,
+    MAX_GEAR_RATIO, MAX_JOINT_NAME, MAX_MOTOR_SPEED, MAX_MOTOR_ACCELERATION, MAX_MOTOR_JERK,
+    MAX_FREQUENCY,
     MAX_PERIOD, MAX_TARGETS, MAX_WAYPOINTS, MAX_POINTS, MIN_TRANSCRIPTION_NODES,
     MAX_TRANSCRIPTION_NODES, MAX_CYCLES, VERIFY_RATE, MAX_SAMPLES, WORK_FACTOR,
     MAX_SIMULATION_STEPS, MAX_SIMULATION_ROWS, SIMULATION_STEP_FACTOR, SWING_CYCLES_ESTIMATE,
@@ -89,6 +90,19 @@ class LimitsSpec(Spec):
         return rng
 
 
+def _joint_name(name: str) -> str:
+    """A joint name: printable, no whitespace (planner.robot.hardware.joint_name_error)."""
+    bad = next((c for c in name if c.isspace() or not c.isprintable()), None)
+    if bad is not None:
+        raise ValueError(f"a joint name must be printable without spaces, but it holds "
+                         f"{describe_char(bad)}")
+    return name
+
+
+JointName = Annotated[str, Field(min_length=1, max_length=MAX_JOINT_NAME),
+                      AfterValidator(_joint_name)]
+
+
 class WinchSpec(Spec):
     drum_radius: Annotated[float, Field(gt=0, le=MAX_LENGTH), _at_least(MIN_DRUM_RADIUS, " m")]
     pitch: Length = 0.0
@@ -99,6 +113,18 @@ class WinchSpec(Spec):
     max_jerk: Optional[Annotated[float, Field(gt=0, le=MAX_MOTOR_JERK)]] = None
     #: How the drive interpolates between the CSV's rows (planner.robot.hardware.PLAYBACKS).
     playback: Literal["cubic", "linear"] = "cubic"
+    #: The winches' joint names in a ROS trajectory (planner.robot.hardware.JOINT_NAMES).
+    joint_names: Annotated[list[JointName], Field(min_length=3, max_length=3)] = \
+        ["winch_12", "winch_34", "winch_56"]
+
+    @field_validator("joint_names")
+    @classmethod
+    def _distinct(cls, names):
+        for k, name in enumerate(names):
+            if name in names[:k]:
+                raise ValueError(f"must be three different names, but {name!r} is given "
+                                 f"twice (pairs 12, 34, 56 in this order)")
+        return names
 
 
 #: Tags of the forms a key may take (one number or six; three principal

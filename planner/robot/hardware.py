@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError, real_array, real_number
+from ..files.bounds import MAX_JOINT_NAME
 
 
 #: Default axial stiffness EA of every cable, N: a 2 mm braided Dyneema
@@ -32,6 +33,28 @@ INERTIA_SYMMETRY_TOL = 1e-6
 #: cubic Hermite through (theta, omega) of each row pair; ``linear``, straight
 #: lines between the theta of successive rows.
 PLAYBACKS = ("cubic", "linear")
+#: Default joint names of the three winches (pairs 12, 34, 56) in a ROS
+#: ``trajectory_msgs/msg/JointTrajectory`` (:mod:`planner.export.ros2`).
+JOINT_NAMES = ("winch_12", "winch_34", "winch_56")
+
+
+def joint_names_error(names) -> Optional[str]:
+    """What is wrong with ``names`` as ``robot.winch.joint_names``, or None:
+    three different strings of 1 to :data:`planner.files.bounds.MAX_JOINT_NAME`
+    printable characters without whitespace (the schema's rule, for a
+    :class:`Winch` made in code)."""
+    if isinstance(names, (str, bytes)) or not isinstance(names, (list, tuple)):
+        return f"must be a list of three names, not {type(names).__name__}"
+    if len(names) != 3:
+        return f"must be a list of three names (pairs 12, 34, 56), got {len(names)}"
+    for name in names:
+        if not isinstance(name, str) or not 1 <= len(name) <= MAX_JOINT_NAME:
+            return f"each name must be a string of 1 to {MAX_JOINT_NAME} characters"
+        if any(c.isspace() or not c.isprintable() for c in name):
+            return "a joint name must be printable without spaces"
+    if len(set(names)) != 3:
+        return "must be three different names"
+    return None
 
 
 @dataclass(frozen=True)
@@ -91,6 +114,10 @@ class Winch:
     playback : str
         How the drive interpolates between the CSV's rows, one of
         :data:`PLAYBACKS` (default ``cubic``).
+    joint_names : tuple of str
+        The three winches' joint names (pairs 12, 34, 56) in a ROS joint
+        trajectory (:mod:`planner.export.ros2`), default :data:`JOINT_NAMES`;
+        a list is stored as a tuple.
 
     Raises
     ------
@@ -98,7 +125,9 @@ class Winch:
         For a number that is not real (complex, text...:
         :func:`planner.errors.real_number`).
     InputError
-        For another ``playback``.
+        For another ``playback``, or ``joint_names`` that are not three
+        different non-empty printable names without spaces (key
+        ``robot.winch.joint_names``, :func:`joint_names_error`).
     """
 
     drum_radius: float
@@ -108,6 +137,7 @@ class Winch:
     max_acceleration: Optional[float] = None
     max_jerk: Optional[float] = None
     playback: str = "cubic"
+    joint_names: tuple = JOINT_NAMES
 
     def __post_init__(self):
         for name in ("drum_radius", "pitch", "gear_ratio"):
@@ -118,6 +148,10 @@ class Winch:
         if self.playback not in PLAYBACKS:
             raise InputError(("robot", "winch", "playback"),
                              f"must be one of {', '.join(PLAYBACKS)}", self.playback)
+        problem = joint_names_error(self.joint_names)
+        if problem is not None:
+            raise InputError(("robot", "winch", "joint_names"), problem, self.joint_names)
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
 
     @property
     def effective_radius(self) -> float:

@@ -456,6 +456,7 @@ class Robot:
             out["winch"] = {k: getattr(self.winch, k) for k in
                             ("drum_radius", "pitch", "gear_ratio", "max_speed",
                              "max_acceleration", "max_jerk", "playback")}
+            out["winch"]["joint_names"] = list(self.winch.joint_names)
         return out
 
     def __repr__(self) -> str:
