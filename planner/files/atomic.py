@@ -10,7 +10,10 @@ untouched and no partial or temporary file behind.  Inside ``with
 Outputs():`` the renames wait for the end of the block, so that a run's
 CSV, sidecar and picture are put in place together or not at all.
 :data:`GUARD` tracks this process's files in flight, so that a signal
-handler (the command's) can remove them before the process exits.
+handler (the command's) can remove them before the process exits,
+staging folders of :func:`staging_folder` included.  An output that is a
+folder of files (a rosbag2 bag) is built in such a folder beside its target
+and renamed onto it whole (:func:`commit_folder`).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import contextlib
 import errno
 import os
 import secrets
+import shutil
 import signal
 import stat
 import threading
@@ -86,9 +90,13 @@ def _remove_folders(folders) -> None:
 
 
 def _drop(tmp) -> None:
-    """Remove the temporary file ``tmp`` (if still there) and forget it."""
-    with contextlib.suppress(FileNotFoundError):
-        os.unlink(tmp)
+    """Remove the temporary file ``tmp`` (if still there; a staging folder
+    of :func:`staging_folder` with all it holds) and forget it."""
+    if os.path.isdir(tmp) and not os.path.islink(tmp):
+        shutil.rmtree(tmp, ignore_errors=True)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
     GUARD.temps.discard(tmp)
 
 
@@ -278,6 +286,74 @@ def atomic_write(items, binary: bool = False) -> None:
         for tmp, _ in staged:
             _drop(tmp)
         raise
+
+
+@contextlib.contextmanager
+def staging_folder(path):
+    """A new, empty folder ``.<name>.<12 hex digits>.tmp`` beside ``path``
+    for the files of an output made of several (a rosbag2 bag), registered
+    in :data:`GUARD` so that the command's signal handler removes it with
+    all it holds; removed when the block ends, whatever happens.  Yields its
+    :class:`~pathlib.Path`; :func:`commit_folder` moves a folder built in
+    it onto ``path``."""
+    path = Path(path)
+    try:
+        staging, _ = _claim(path, lambda t: os.mkdir(t, 0o777))
+    except OSError as exc:
+        raise _named(exc, path) from None
+    try:
+        yield staging
+    finally:
+        _drop(staging)
+
+
+def commit_folder(built, path, staging, replace: bool = False) -> None:
+    """Rename the finished folder ``built`` (inside ``staging``, of
+    :func:`staging_folder`) onto ``path``, its files synced first, under
+    ``path``'s lock (:func:`take_lock`), a signal waiting for it
+    (:data:`GUARD`).  Done at once, even inside ``with Outputs():``.
+
+    An existing ``path`` is refused (``FileExistsError``) unless
+    ``replace``, and then only a folder (not a link): it is moved into
+    ``staging`` (removed with it) and put back if the rename fails; in
+    between, for the two renames, ``path`` is absent."""
+    built, path, staging = Path(built), Path(path), Path(staging)
+    _sync_tree(built)
+    with GUARD:
+        if GUARD.pending:               # interrupted just before: commit nothing
+            raise KeyboardInterrupt
+        with _locked([path]):
+            old = None
+            if os.path.lexists(path):
+                if not replace or os.path.islink(path) or not os.path.isdir(path):
+                    raise FileExistsError(errno.EEXIST, "exists already" if not replace
+                                          else "is not a folder: not replaced", str(path))
+                old = staging / ".replaced"
+                os.rename(path, old)
+            try:
+                os.rename(built, path)
+            except OSError as exc:
+                if old is not None:
+                    os.rename(old, path)
+                raise _named(exc, path) from None
+        GUARD.commits += 1
+
+
+def _sync_tree(folder: Path) -> None:
+    """fsync every file in ``folder`` and the folder itself."""
+    for name in sorted(os.listdir(folder)):
+        item = folder / name
+        if item.is_file() and not item.is_symlink():
+            fd = os.open(item, os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _commit(staged) -> None:
