@@ -32,6 +32,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Literal
 
@@ -214,7 +215,7 @@ def _column(columns, name: str, n=None):
 def _points(columns, side: str, gear_ratio: float) -> dict:
     """``ns`` (N,) int time_from_start, ``pos``, ``vel`` (N, 3) and ``acc``
     (N, 3) or None, in the side's units."""
-    if not hasattr(columns, "__contains__") or not hasattr(columns, "__getitem__"):
+    if not isinstance(columns, Mapping):
         raise InputError(("columns",), "must be a mapping of column names to arrays",
                          type(columns).__name__)
     t = _column(columns, "t")
