@@ -118,9 +118,8 @@ def test_the_library_refuses_a_bad_tolerance(planned, bad):
 
 
 def test_the_registry_names_the_valid_formats():
-    assert {"csv", "pvt"} <= set(FORMATS)
-    assert "ros2-mcap" not in FORMATS
-    with pytest.raises(InputError, match="one of csv, pvt"):
+    assert set(FORMATS) == {"csv", "pvt", "ros2-mcap", "ros2-bag"}
+    with pytest.raises(InputError, match="one of csv, pvt, ros2-bag, ros2-mcap"):
         exporter("mcap")
 
 

@@ -308,3 +308,44 @@ def test_a_signal_handler_removes_the_staging_folder(planned, tmp_path, monkeypa
         write_ros2(robot, small_columns(), tmp_path / "bag", container="bag")
     assert len(seen) == 1 and seen[0].startswith(".bag.") and seen[0].endswith(".tmp")
     assert os.listdir(tmp_path) == [] and not GUARD.temps
+
+
+@pytest.fixture(scope="module")
+def planned_csv(tmp_path_factory):
+    """The CSV of p2p_single_sec7 (planned without the gate, ~3 s)."""
+    csv = tmp_path_factory.mktemp("cli") / "p2p.csv"
+    plan_to_files(str(PROBLEM), str(csv), simulate=False)
+    return csv
+
+
+@pytest.mark.parametrize("fmt, name", [("ros2-mcap", "p2p.mcap"), ("ros2-bag", "p2p_bag")])
+def test_planner_export_writes_the_trajectory(planned_csv, tmp_path, fmt, name):
+    import json
+    from click.testing import CliRunner
+    from planner.cli import main
+    out = tmp_path / name
+    res = CliRunner().invoke(main, ["export", str(PROBLEM), str(planned_csv), "--format", fmt,
+                                    "-o", str(out), "--side", "motor", "--topic", "/t",
+                                    "--json"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.output)
+    assert summary["format"] == fmt and summary["topic"] == "/t" and summary["side"] == "motor"
+    ((topic, _, _, msg),) = messages_of(out)
+    robot, cols = load_problem(PROBLEM).robot, read_csv(planned_csv)
+    pos = point_arrays(msg)[0]
+    assert topic == "/t" and len(msg.points) == len(cols["t"])
+    np.testing.assert_allclose(pos, csv_block(cols, "theta", robot.winch.gear_ratio),
+                               rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("args", [("--format", "ros2-mcap", "--tolerance", "1e-4"),
+                                  ("--format", "pvt", "--topic", "/t"),
+                                  ("--format", "csv", "--frame-id", "base")])
+def test_an_option_of_another_format_is_exit_2(planned_csv, tmp_path, args):
+    from click.testing import CliRunner
+    from planner.cli import main
+    out = tmp_path / "x.out"
+    res = CliRunner().invoke(main, ["export", str(PROBLEM), str(planned_csv), *args,
+                                    "-o", str(out)])
+    assert res.exit_code == 2 and "is not an option of --format" in res.output
+    assert not out.exists()

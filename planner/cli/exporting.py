@@ -19,18 +19,23 @@ def _given(ctx, name) -> bool:
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("csv", type=click.Path(dir_okay=False))
 @click.option("--format", "fmt", metavar="FORMAT", required=True,
-              help="csv (the CSV and its sidecar, unchanged) or pvt (a (t, angle, speed) "
-                   "table per winch at adaptive segment times, docs/csv-format.md).")
+              help="csv (the CSV and its sidecar, unchanged), pvt (a (t, angle, speed) "
+                   "table per winch at adaptive segment times, docs/csv-format.md), "
+                   "ros2-mcap or ros2-bag (one JointTrajectory, docs/controllers.md).")
 @click.option("-o", "--output", "output", type=OutPath(), required=True,
-              help="The file to write; its sidecar is OUTPUT.json.")
+              help="The file to write (a folder for ros2-bag); csv and pvt write a "
+                   "sidecar OUTPUT.json too.")
 @click.option("--tolerance", type=Bounded(0, None, min_open=True), default=1e-5,
               show_default=True, help="pvt: largest drum-angle error of the table's cubic "
                                       "playback at any row of the CSV, rad.")
 @click.option("--side", type=click.Choice(["drum", "motor"]), default="drum",
-              show_default=True, help="pvt: drum angles (theta_ij, omega_ij) or motor "
-                                      "angles (motor_angle_ij, motor_speed_ij).")
+              show_default=True, help="pvt, ros2-*: drum angles (theta_ij, omega_ij) or "
+                                      "motor angles (motor_angle_ij, motor_speed_ij).")
+@click.option("--topic", default=None, help="ros2-*: the topic "
+              "(default /winch_trajectory_controller/joint_trajectory).")
+@click.option("--frame-id", "frame_id", default="", help="ros2-*: the header's frame_id.")
 @options
-def export(problem, csv, fmt, output, tolerance, side, out):
+def export(problem, csv, fmt, output, tolerance, side, topic, frame_id, out):
     """Write a CSV planned for a problem in another format.
 
     \b
@@ -46,7 +51,7 @@ def export(problem, csv, fmt, output, tolerance, side, out):
     from ..problem.problem import load_problem
     ctx = click.get_current_context()
     chosen = exporter(fmt)
-    for name in ("tolerance", "side"):
+    for name in ("tolerance", "side", "topic", "frame_id"):
         if _given(ctx, name) and name not in chosen.options:
             raise InputError((f"--{name}",), f"is not an option of --format {fmt}",
                              ctx.params[name])
@@ -57,7 +62,7 @@ def export(problem, csv, fmt, output, tolerance, side, out):
     target = Target(output, ("--output",), explicit=True)
     validate_outputs([target, target.sidecar()], inputs=csv_inputs(problem, csv))
     columns = _checked_columns(robot, csv)
-    kwargs = {"tolerance": tolerance, "side": side}
+    kwargs = {"tolerance": tolerance, "side": side, "topic": topic, "frame_id": frame_id}
     with Outputs() as outputs:
         outputs.folder(output)
         summary = chosen(robot, columns, output, csv=csv,

@@ -12,9 +12,10 @@ names in :attr:`Exporter.options` (``csv``, the CSV file, is given to all).
 - ``pvt``: the PVT table of the drum (or motor) angles (:mod:`.pvt`),
   played on the elastic gate before it is written.
 
-Formats written elsewhere register themselves with :func:`register` (the
-ROS 2 ones, ``ros2-mcap`` and ``ros2-bag``, are to come from
-``planner/export/ros2.py``); :func:`exporter` refuses an unknown name.
+- ``ros2-mcap``, ``ros2-bag``: one ROS 2 ``trajectory_msgs/JointTrajectory``
+  (:mod:`.ros2`), in an MCAP file or a rosbag2 SQLite3 bag (a folder).
+
+:func:`exporter` refuses an unknown name.
 """
 
 from __future__ import annotations
@@ -221,6 +222,25 @@ def write_pvt(robot, columns: dict, out, *, tolerance: float = DEFAULT_TOLERANCE
     return summary
 
 
+# ------------------------------------------------------------------ ROS 2
+def _ros2(container: str) -> Callable[..., dict]:
+    """The exporter of one ROS 2 JointTrajectory in ``container`` (``mcap``,
+    ``bag``): :func:`planner.export.ros2.write_ros2`, replacing a file there."""
+    def write(robot, columns: dict, out, *, side: str = "drum", topic: str | None = None,
+              frame_id: str = "", csv=None) -> dict:
+        from .ros2 import DEFAULT_TOPIC, write_ros2
+        summary = write_ros2(robot, columns, out, container=container, side=side,
+                             topic=DEFAULT_TOPIC if topic is None else topic,
+                             frame_id=frame_id, replace=container == "mcap")
+        return dict(summary, format=f"ros2-{container}", output=str(out), sidecar=None)
+    return write
+
+
 register(Exporter("csv", write_csv_copy, (), "the CSV and its sidecar, unchanged"))
 register(Exporter("pvt", write_pvt, ("tolerance", "side"),
                   "a (t, angle, speed) table per winch at adaptive segment times"))
+register(Exporter("ros2-mcap", _ros2("mcap"), ("side", "topic", "frame_id"),
+                  "one ROS 2 trajectory_msgs/JointTrajectory in an MCAP file"))
+register(Exporter("ros2-bag", _ros2("bag"), ("side", "topic", "frame_id"),
+                  "one ROS 2 trajectory_msgs/JointTrajectory in a rosbag2 SQLite3 bag "
+                  "(a folder)"))
