@@ -61,9 +61,14 @@ def _numbers(text, counts, option, unit, bound=bounds.MAX_LENGTH, positive=False
               default=None, help="Largest tracking error accepted, m (default 0.01).")
 @click.option("--plot", type=OutPath(), default=None,
               help="Write tracking error and roll/pitch/yaw over time to this PNG.")
+@click.option("--engine", type=click.Choice(["builtin", "mujoco"]), default="builtin",
+              show_default=True,
+              help="builtin: this project's simulator; mujoco: the robot's MJCF model "
+                   "(planner model --mjcf) in MuJoCo, a second judge (needs the "
+                   "[mujoco] extra).")
 @options
 def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, mass, tolerance,
-             plot, out):
+             plot, engine, out):
     """Play a CSV on a simulated robot: rigid platform, elastic unilateral cables.
 
     \b
@@ -72,11 +77,16 @@ def simulate(problem, csv, com_offset, stiffness, length_error, damping, lag, ma
     pull only when stretched. The first row may be at rest or moving.
     Exit 0 when every cable stays taut and the platform tracks the plan
     within the tolerance, 1 (saying when and which cable) otherwise.
+    --engine mujoco plays the same CSV on the robot's MJCF model in MuJoCo
+    (same exit codes and --json keys).
     Example:
       planner simulate problems/circle_sec7.yaml out/circle_sec7.csv --com-offset 0.01,0,0
     """
     from .. import simulate as sim
-    kwargs = {}
+    if engine == "mujoco":
+        from ..simulate.mujoco_engine import require_mujoco
+        require_mujoco()            # exit 2 at once, saying what to install
+    kwargs: dict = {"engine": engine}
     offset = _numbers(com_offset, (3,), "--com-offset", "m")
     if offset is not None:
         kwargs["com_offset"] = offset

@@ -4,7 +4,7 @@ and the refusal of one too long to simulate (:func:`refuse_long_csv`)."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -27,7 +27,7 @@ def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
                  com_offset: Optional[ArrayLike] = None, stiffness: Optional[ArrayLike] = None,
                  length_error: Optional[ArrayLike] = None, damping: Optional[float] = None,
                  lag: Optional[float] = None, tolerance: float = DEFAULT_TOLERANCE,
-                 **options) -> SimResult:
+                 engine: str = "builtin", **options) -> SimResult:
     """Simulate a controller CSV on the robot of a problem file.
 
     The file is read twice, in chunks (:func:`csv_source`), and simulated
@@ -46,9 +46,10 @@ def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
         As in :func:`simulate`; for a problem whose ``uncertainty`` has a
         winch lag, ``lag`` defaults to half of it (the lag its CSVs are
         commanded for, :func:`planner.robot.elastic.winch_lead`; 0 for none).
+    engine : str
+        ``builtin``, or ``mujoco`` (the second judge, :mod:`.mujoco_engine`).
     **options
-        ``inertia``, ``dt``, ``initial_velocity``, ``initial_angular_velocity``,
-        ``slack_tension`` of :func:`simulate`.
+        Of :func:`simulate` (``inertia``, ``dt``, ``slack_tension``...).
 
     Returns
     -------
@@ -69,12 +70,12 @@ def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
     if lag is None and winch_lead(robot):
         lag = winch_lead(robot)           # the lag the command was fed forward for
     refuse_long_csv(robot, csv_path)
+    run = _engine(engine)
     try:
         with np.errstate(all="ignore"):     # values far off are judged, not warned about
-            return simulate(robot, csv_source(csv_path), com_offset=com_offset,
-                            stiffness=stiffness,
-                            length_error=length_error, damping=damping, lag=lag,
-                            tolerance=tolerance, **options)
+            return run(robot, csv_source(csv_path), com_offset=com_offset,
+                       stiffness=stiffness, length_error=length_error, damping=damping,
+                       lag=lag, tolerance=tolerance, **options)
     except ValueError as exc:
         if isinstance(exc, InputError) or str(exc).startswith(f"{csv_path}:"):
             raise
@@ -82,6 +83,16 @@ def simulate_csv(problem_path: str | os.PathLike, csv_path: str | os.PathLike,
     except FloatingPointError as exc:    # a step given by hand, too long for the damping
         raise ValueError(f"{csv_path}: {exc}: the step dt is too long for this robot's "
                          "modes and damping; leave dt to the simulator") from None
+
+
+def _engine(name: str) -> Callable[..., SimResult]:
+    """The simulation function of an engine: ``builtin`` or ``mujoco``."""
+    if name == "builtin":
+        return simulate
+    if name == "mujoco":
+        from .mujoco_engine import simulate_mujoco
+        return simulate_mujoco
+    raise ValueError(f"engine must be builtin or mujoco, got {name!r}")
 
 
 def refuse_long_csv(robot: Robot, path: str | os.PathLike, max_rows: Optional[int] = None) -> None:
