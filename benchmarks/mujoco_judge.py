@@ -24,8 +24,6 @@ from pathlib import Path
 import numpy as np
 
 import planner
-from planner.simulate.mujoco_engine import simulate_mujoco
-from planner.simulate.rows import csv_source
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -42,8 +40,8 @@ def _row(name: str, problem: Path, csv: Path) -> str:
     t1 = time.perf_counter()
     b = planner.simulate_csv(problem, csv, engine="mujoco")
     t2 = time.perf_counter()
-    robot = planner.load_problem(problem).robot
-    fine = simulate_mujoco(robot, csv_source(csv), substeps=2 * b.settings["substeps"])
+    fine = planner.simulate_csv(problem, csv, engine="mujoco",
+                                substeps=2 * b.settings["substeps"])
     fa, fb = a.figures, b.figures
     rel = (fb["min_tension"] - fa["min_tension"]) / fa["min_tension"]
 
@@ -52,9 +50,9 @@ def _row(name: str, problem: Path, csv: Path) -> str:
 
     return (f"| {name} | {fa['min_tension']:.4f} (cable {fa['min_tension_cable']}, "
             f"{fa['min_tension_time']:.3f} s) | {fb['min_tension']:.4f} (cable "
-            f"{fb['min_tension_cable']}, {fb['min_tension_time']:.3f} s) | {100 * rel:+.3f} | "
-            f"{slack(a)} / {slack(b)} | {1e3 * fa['max_error']:.4f} / "
-            f"{1e3 * fb['max_error']:.4f} | {np.degrees(fa['max_tilt']):.2g} / "
+            f"{fb['min_tension_cable']}, {fb['min_tension_time']:.3f} s) | {100 * rel:+.4f} | "
+            f"{slack(a)} / {slack(b)} | {1e3 * fa['max_error']:.3g} / "
+            f"{1e3 * fb['max_error']:.3g} | {np.degrees(fa['max_tilt']):.2g} / "
             f"{np.degrees(fb['max_tilt']):.2g} | {fine.figures['min_tension']:.4f} | "
             f"{1e3 * a.settings['dt']:.3g} / {1e3 * b.settings['dt']:.3g} | "
             f"{t1 - t0:.1f} / {t2 - t1:.1f} |")

@@ -2,8 +2,8 @@
 (planner.export.mjcf), a CSV played on it (planner.simulate.mujoco_engine),
 and the two commands (planner model --mjcf, planner simulate --engine).
 
-Fast part: about 3 s on a 2-core x86_64 machine.  The slow-marked comparison
-plans three problems/ examples and plays each on both engines (about 30 s).
+Fast part: about 2 s on a 2-core x86_64 machine.  The slow-marked comparison
+plans three problems/ examples and plays each on both engines (about 20 s).
 """
 
 import json
