@@ -12,6 +12,9 @@ from click.testing import CliRunner
 
 from planner.cli import main
 from planner.export.export import read_csv
+from planner.problem.problem import load_problem
+from planner.robot.elastic import winch_lead
+from planner.simulate import Case, simulate_cases
 
 PROBLEMS = sorted(Path("problems").glob("*.yaml"))
 
@@ -34,13 +37,28 @@ def edited_problem(tmp_path, name, old, new, problem="problems/circle_sec7.yaml"
 FAST = ("frequency: natural ", "frequency: 4.0     ")
 
 
+def plan_all(problems, folder) -> dict:
+    """``planner plan PROBLEM -o folder/NAME.csv`` of each problem, as a user runs
+    it, two at a time (CI runs the tests one after another on two cores):
+    problem -> its CompletedProcess."""
+    from concurrent.futures import ThreadPoolExecutor
+    env = dict(os.environ, MPLBACKEND="Agg")
+
+    def plan(problem):
+        return subprocess.run([sys.executable, "-m", "planner", "plan", str(problem), "-o",
+                               str(folder / (problem.stem + ".csv")), "--quiet"],
+                              capture_output=True, text=True, env=env, timeout=600)
+    with ThreadPoolExecutor(2) as pool:
+        return dict(zip(problems, pool.map(plan, problems)))
+
+
 @pytest.mark.slow
 def test_every_problem_file_plans_exports_and_checks(tmp_path):
     assert PROBLEMS, "problems/ holds no example"
+    planned = plan_all(PROBLEMS, tmp_path)
     for problem in PROBLEMS:
         csv = tmp_path / (problem.stem + ".csv")
-        res = run("plan", problem, "-o", csv, "--quiet")
-        assert res.exit_code == 0, (problem, res.output)
+        assert planned[problem].returncode == 0, (problem, planned[problem].stderr)
         assert csv.exists() and Path(str(csv) + ".json").exists()
         side = json.loads(Path(str(csv) + ".json").read_text())
         assert side["verification"]["feasible"] is True
@@ -52,13 +70,20 @@ def test_every_problem_file_plans_exports_and_checks(tmp_path):
         assert sim["max_tracking_error"]["value_m"] <= 2e-3
         res = run("check", problem, csv)
         assert res.exit_code == 0, (problem, res.output)
-        # ... at every damping ratio of the issue's set, as a user plays it
-        for zeta in (0.0, 0.01, 0.05, 0.1, 0.2):
-            res = run("simulate", problem, csv, "--damping", zeta, "--json")
-            out = json.loads(res.output)
-            assert res.exit_code == 0 and out["ok"], (problem, zeta, out["message"])
-            assert out["min_tension"] >= 0.5 * tau_min and out["slack_event_count"] == 0
-            assert out["max_error"] <= 2e-3, (problem, zeta)
+        # ... undamped, as a user plays it, and at every damping ratio of the
+        # issue's set, the five runs in one batch of the same simulator
+        res = run("simulate", problem, csv, "--damping", 0.0, "--json")
+        out = json.loads(res.output)
+        assert res.exit_code == 0 and out["ok"], (problem, out["message"])
+        robot = load_problem(problem).robot
+        dampings = (0.0, 0.01, 0.05, 0.1, 0.2)
+        lag = winch_lead(robot) or None      # the lag simulate plays (the command's lead)
+        runs = simulate_cases(robot, read_csv(csv),
+                              [Case.of(robot, damping=zeta, lag=lag) for zeta in dampings])
+        for zeta, sim_run in zip(dampings, runs):
+            assert sim_run.ok, (problem, zeta, sim_run.message)
+            assert sim_run.min_tension.min() >= 0.5 * tau_min and not sim_run.slack
+            assert sim_run.max_error <= 2e-3, (problem, zeta)
 
 
 @pytest.mark.parametrize("layout", ["sec7", "general"])

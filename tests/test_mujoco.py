@@ -157,8 +157,7 @@ def test_engine_mujoco_without_mujoco_is_exit_2(still_csv, monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["p2p_single_sec7", "path_two_turns_sec7",
-                                  "ellipse_general_tilted"])
+@pytest.mark.parametrize("name", ["p2p_single_sec7", "path_two_turns_sec7", "path_general"])
 def test_engines_agree_on_a_plan(name, tmp_path):
     """The goal of issue 28: same slack verdict, min tension within 5 %."""
     problem = f"problems/{name}.yaml"
