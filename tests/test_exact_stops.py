@@ -54,6 +54,33 @@ def test_a_smoothed_rest_to_rest_tour_stops_where_its_legs_do():
     assert np.allclose(ends.p, [a, c], atol=1e-12) and np.allclose(ends.v, 0.0, atol=1e-12)
 
 
+@pytest.mark.parametrize("balanced", [False, True])
+def test_the_kernel_passes_a_stop_at_rest_when_its_jerk_is_balanced(balanced):
+    """About a stop at t0 with p = p0 + a u^2 / 2 + j_+- u^3 / 6 on either side
+    (each interval longer than the kernel), the convolution is slowest at
+    t0 + h with speed (j_+ + j_-) h^2 / 24 and passes p0 + a h^2 / 12 +
+    (j_+ - j_-) h^3 / 120 there (the kernel's moments: h^2 / 6 and
+    E|s|^3 = h^3 / 10): zero speed exactly when j_- = -j_+, what the
+    point-to-point program asks at its targets."""
+    from planner.optimize.transcription.jerk_flow import JerkTrajectory, flow
+    a, jm, h = np.array([3.0, -1.0, 2.0]), np.array([40.0, 10.0, -25.0]), 0.02
+    jp = -jm if balanced else np.array([15.0, -30.0, 5.0])
+    # the state 0.3 s before the stop under jm: the motion starts there
+    # (not at rest: the kernel never reaches the ends here)
+    p0 = np.array([0.1, 0.2, -1.0])
+    x_stop = np.concatenate([p0, np.zeros(3), a])
+    back = np.concatenate(flow(x_stop, jm, -0.3))
+    states = [back, x_stop, np.concatenate(flow(x_stop, jp, 0.3))]
+    base = JerkTrajectory([0.0, 0.3, 0.6], states, [jm, jp])
+    base.stop_times = np.array([0.3])
+    s = smooth(base, 2 * h)
+    p, v, _, _ = s._convolved(np.array([0.3 + h]))
+    assert np.allclose(v[0], (jp + jm) * h * h / 24, atol=1e-9)
+    assert np.allclose(p[0], p0 + a * h * h / 12 + (jp - jm) * h ** 3 / 120, atol=1e-10)
+    if balanced:
+        assert np.abs(s.correction.slopes).max() < 1e-9
+
+
 def test_the_exported_rows_reach_the_target_within_a_tenth_of_a_millimetre():
     prob = planner.load_problem(SEC7)
     res = solve(prob, simulate=False)

@@ -202,6 +202,12 @@ def test_tour_of_four_targets_outside_the_sew(sec7):
     assert np.abs(s.v).max() < 1e-8
     assert_c2_and_rest(traj, joints)
     assert np.allclose(traj.evaluate([traj.duration]).p, START, atol=1e-9)
+    # balanced jerk at every target: the two intervals that meet there have
+    # opposite jerks, so the smoothing kernel passes the target at rest
+    before, after = traj.evaluate(joints - 1e-7).j, traj.evaluate(joints + 1e-7).j
+    top = np.abs(traj.jerks).max()
+    assert np.abs(after).max() > 1e-3 * top          # not balanced by being zero
+    assert np.abs(before + after).max() < 1e-6 * top
 
 
 def test_general_layout(sec7):

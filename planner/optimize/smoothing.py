@@ -51,6 +51,11 @@ What the convolution keeps and changes:
 
   so the smoothed motion passes the stop a h^2 / 12 away (1.2 mm for
   a = 90 m/s^2, h = 12.6 ms), and where the jerk jumps not quite at rest.
+  A motion whose jerks about the stop are opposite, j_- = -j_+, is
+  time-symmetric there to third order and passes it at rest: the
+  point-to-point program asks that of its targets
+  (:func:`planner.motions.point_to_point.program.balance_stop_jerks`), so
+  that the correction below mostly has the position to put back;
 
 :class:`StopCorrection` puts each stop back: a C4 correction c(t), zero
 with its first four derivatives at both ends, that adds

@@ -12,7 +12,9 @@ How it is planned
 end).  It transcribes the motion with a :class:`~planner.optimize.transcription.JerkTranscription`
 (one segment per leg; the boundary conditions p = stop, v = 0 at every
 stop, a = 0 at the two rest ends are fixed here, apart from the
-transcription) and solves, in this order:
+transcription, and at every target the jerks on its two sides are
+opposite, so that the smoothing for elastic cables passes it at rest:
+:func:`.program.balance_stop_jerks`) and solves, in this order:
 
 1. **Min-time** (every objective starts here): minimise sum T_s plus a tiny
    jerk regularisation ``jerk_weight`` * integral |j|^2 (1e-8 s^6/m^2 by

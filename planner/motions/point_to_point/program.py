@@ -26,7 +26,8 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
 
     Rest (v = a = 0) at the first and last node, p = stop and v = 0 at
     every leg joint; the accelerations at the targets are free (and at
-    the last node of a mirrored plan, its target).
+    the last node of a mirrored plan, its target).  At every leg joint the
+    jerks on its two sides add up to zero (:func:`balance_stop_jerks`).
 
     Parameters
     ----------
@@ -41,7 +42,35 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
     """
     prog = transcription.transcribe(problem.robot, problem.legs)
     fix_stops(prog, problem.plan_stops if stops is None else stops, not problem.mirrored)
+    balance_stop_jerks(prog, problem.legs)
     return prog
+
+
+def balance_stop_jerks(prog, legs: int) -> None:
+    """Make the motion time-symmetric to third order at each leg joint.
+
+    The jerks of the two intervals that meet at a joint add up to zero,
+    j_- + j_+ = 0: about the stop the motion is then p0 + a u^2 / 2 +
+    j u^3 / 6 on both sides with one j, and the smoothing kernel, which is
+    symmetric, passes it at rest (its residual speed (j_+ + j_-) h^2 / 24 is
+    zero: :mod:`planner.optimize.smoothing`), so the stop correction only
+    has the position offset a h^2 / 12 to put back.  A mirrored plan's
+    turn is balanced by construction (its reverse negates the jerk).
+
+    Parameters
+    ----------
+    prog : planner.optimize.transcription.JerkProgram
+    legs : int
+        The legs of the program; joints at nodes ``prog.node(1)`` ..
+        ``prog.node(legs - 1)``.
+    """
+    if legs < 2:
+        return
+    import casadi as ca
+    scale = 10.0 * prog.robot.gravity
+    joints = [prog.node(i) for i in range(1, legs)]
+    sums = ca.horzcat(*[prog.J[:, k - 1] + prog.J[:, k] for k in joints]) / scale
+    prog.subject_to(sums, 0.0, 0.0, "balanced jerk at the stops")
 
 
 def fix_stops(prog, stops, rest_end: bool = True):
