@@ -126,6 +126,7 @@ class _Replanning:
         self.planned_for: Optional[tuple] = None       # the back-off the last plan saw
         self.result: Optional[Result] = None
         self.planned: Any = None                 # the last plan's own warm start
+        self.rejected: Optional[str] = None      # why the last gated plan failed
 
     def attempt(self, backoff: Backoff, last) -> tuple:
         """(the smoothed and gated plan, None when it holds, else (its
@@ -137,6 +138,8 @@ class _Replanning:
                 if last is not None:
                     result.message += f" (planned with {backoff.describe()}, to keep the " \
                                       "margins after smoothing)"
+                if self.rejected is not None:
+                    result.message += f"; the plan before it was refused: {self.rejected}"
                 return result, None
             self.result = result
         assert self.result is not None
@@ -146,6 +149,8 @@ class _Replanning:
         if last is not None:
             smoothed.details = _with_backoff(smoothed.details, backoff)
         bad = smoothed.report.violations if smoothed.report is not None else []
+        if gate is not None and not gate.ok:
+            self.rejected = gate.message
         return smoothed, (None if smoothed.success else (bad, gate))
 
     def tighten(self, backoff: Backoff, rejection: tuple) -> Optional[Backoff]:

@@ -1,8 +1,9 @@
 # p2p_single_sec7.yaml planned for a robot known only within the
 # uncertainty: block at the end (the set of the robust-planning issue): the
-# tensions are bounded over every mass and CoM of the set, and the jerk is
-# lowered until the worst corners of the elastic errors keep every cable taut
-# (docs/theory.md, Robust plans): 3.2 s instead of 2.4 s.
+# tensions are bounded over every mass and CoM of the set, and the smoothing
+# kernel is widened (then tau_min raised) until the worst corners of the
+# elastic errors keep every cable taut at every damping ratio of the range
+# (docs/theory.md, Robust plans): 3.76 s instead of 2.50 s.
 #
 # One dynamic swing out of the static workspace and back (Mottola, Gosselin,
 # Carricato 2019, Sec. 7, with point-to-point motions after Jiang & Gosselin
@@ -60,3 +61,8 @@ uncertainty:
   length_error: 0.001          # m: each cable's length error within +- this
   stiffness: 0.3               # relative: each cable's EA within EA (1 +- 0.3)
   winch_lag: 0.005             # s: each winch lags its command by up to this (first order)
+  # The damping ratio, measured to lie in this range. Left out, the range is
+  # 0 to 4 x the nominal ratio (0.05), and then no plan holds this set: an
+  # undamped robot with EA 30 % low and the mass 10 % high rings a cable
+  # slack (planner plan exits 1 and names that corner).
+  damping: [0.01, 0.2]

@@ -4,13 +4,16 @@ smoothing back-off."""
 
 import copy
 import dataclasses
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import planner
 from planner.export.export import csv_columns
-from planner.simulate.gate import elastic_gate, scenarios
+from planner.simulate.gate import corners, elastic_gate, scenarios
 from planner.feasibility.stats import GateSummary, MinTension, TrackingError
 from planner.solve import MAX_SMOOTHING, SMOOTHING_GROWTH, Backoff, solve
 from planner.robot.uncertainty import Uncertainty
@@ -45,6 +48,47 @@ def test_scenarios_are_the_corners_of_the_elastic_errors():
     lagged = [c for c in cases if c.lag]
     assert all(np.allclose(np.abs(c.length_error), 0.001) for c in lagged)
     assert np.allclose(lagged[0].length_error[0::2], -lagged[0].length_error[1::2])
+
+
+def test_the_corners_are_played_at_the_nominal_damping_and_both_ends_of_the_range():
+    """A corner that holds at the nominal damping ratio can ring slack on a
+    robot with the same errors and less damping: the gate plays each corner
+    at the ends of the damping range too."""
+    robot = planner.load_problem(SEC7).robot
+    robot.uncertainty = Uncertainty(mass=0.1, stiffness=0.3, length_error=0.001,
+                                    winch_lag=0.005)
+    cases = corners(robot)
+    assert len(cases) == 4 * 3
+    assert sorted({c.damping for c in cases}) == pytest.approx([0.0, 0.05, 0.2])
+    base = {c.describe().replace("damping 0.05", "") for c in scenarios(robot)}
+    for z in (0.0, 0.2):
+        at = [c for c in cases if c.damping == z]
+        assert {c.describe().replace(f"damping {z:g}", "") for c in at} == base
+    # a measured range whose low end is the nominal ratio adds one end only
+    robot.uncertainty = Uncertainty(mass=0.1, stiffness=0.3, damping=(0.05, 0.1))
+    assert sorted({c.damping for c in corners(robot)}) == pytest.approx([0.05, 0.1])
+    robot.uncertainty = Uncertainty(com_offset=0.01)
+    assert corners(robot) == []
+
+
+@pytest.mark.slow
+def test_a_set_that_rings_slack_undamped_is_refused_naming_its_worst_corner(tmp_path):
+    """EA +-30 %, the mass +-10 %, a 5 ms lag, 1 mm length errors and the
+    default damping range (from 0): the undamped heavy, soft corner rings a
+    cable slack, so no plan holds and none is exported; the message names
+    that corner and its tension."""
+    text = Path("problems/p2p_single_sec7_uncertain.yaml").read_text()
+    start = text.index("  # The damping ratio, measured")
+    path = tmp_path / "undamped.yaml"
+    path.write_text(text[:start])
+    out = tmp_path / "plan.csv"
+    run = subprocess.run([sys.executable, "-m", "planner", "plan", str(path), "-o", str(out)],
+                         capture_output=True, text=True)
+    assert run.returncode == 1, run.stderr
+    assert "worst case of the damping range and the uncertainty (EA 70 kN, damping 0," \
+        in run.stderr
+    assert "below half of tau_min (0.5 N)" in run.stderr
+    assert not out.exists()
 
 
 def test_a_rigid_plan_holds_at_every_mass_and_centre_of_mass_of_the_set():
@@ -86,8 +130,9 @@ def test_the_gate_plays_the_worst_cases_and_names_the_failing_one():
     assert not gate.ok
     assert "worst case of the damping range and the uncertainty" in gate.message
     assert "EA 70 kN" in gate.message
-    # two corners of the stiffness, four more damping ratios of the range
-    assert len(gate.summary.scenarios) == 2 + 4
+    # two corners of the stiffness at the nominal ratio and at the range's
+    # two ends, four more damping ratios of the range
+    assert len(gate.summary.scenarios) == 2 * 3 + 4
     assert gate.summary.low_tension_events == 0       # the nominal run held
     backoff = Backoff()
     assert backoff.widen(shaky, [], gate)

@@ -19,8 +19,9 @@ every one must keep every tension above the same threshold.
 With an uncertainty set on the robot (:attr:`planner.Robot.uncertainty`)
 whose errors the rigid bounds cannot see (stiffness, cable lengths, winch
 lag; the mass too, which detunes the stretch compensation), the columns
-are also played on its worst-case corners (:func:`scenarios`) in the same
-vectorised run, and each must keep every tension above the same threshold
+are also played on its worst-case corners (:func:`scenarios`), at the
+nominal damping ratio and at both ends of the range (:func:`corners`), in
+the same vectorised run, and each must keep every tension above the same threshold
 (their tracking is reported, not judged: a winch lag shifts the platform
 along the path by design).  With an uncertain winch lag the nominal run lags
 by :func:`planner.robot.elastic.winch_lead`, the lag the command is fed for.
@@ -149,7 +150,7 @@ def damping_cases(robot) -> list:
     return [Case.of(robot, damping=z, lag=lead) for z in zetas]
 
 
-def scenarios(robot) -> list:
+def scenarios(robot, damping=None) -> list:
     """The worst-case corners of the robot's elastic uncertainty.
 
     A stretch compensation computed for mass m and stiffness EA, played on
@@ -159,6 +160,12 @@ def scenarios(robot) -> list:
     at m (1 - a), EA (1 + s).  Each is taken with the longest winch lag and
     a length mismatch of +-length_error inside every pair (which tilts the
     platform), and without them.
+
+    Parameters
+    ----------
+    robot : Robot
+    damping : float, optional
+        The damping ratio of the corners; default the robot's nominal one.
 
     Returns
     -------
@@ -176,11 +183,33 @@ def scenarios(robot) -> list:
             case = Case.of(robot, mass=robot.mass * (1.0 + sign * unc.mass),
                            stiffness=ea * (1.0 - sign * unc.stiffness),
                            lag=unc.winch_lag if worst else None,
-                           length_error=sign * mismatch if worst else None)
+                           length_error=sign * mismatch if worst else None, damping=damping)
             if case.describe() not in seen:
                 seen.add(case.describe())
                 out.append(case)
     return out
+
+
+def corners(robot) -> list:
+    """The uncertainty's worst corners (:func:`scenarios`) at the nominal
+    damping ratio and at both ends of the damping range.
+
+    The errors of a corner ring the cable modes, and what keeps that
+    ringing down is the damping: a corner that holds at the nominal ratio
+    may go slack on a robot with the same errors and less damping, and the
+    robot may have both.  So the gate plays every corner at the ends of
+    :func:`planner.robot.uncertainty.damping_range` too (each tension error
+    grows as the damping falls; the feed-forward's error grows towards the
+    other end).
+
+    Returns
+    -------
+    list of planner.simulate.Case
+        Empty without elastic errors in the uncertainty set.
+    """
+    nominal = float(robot.elasticity.damping)
+    zetas = [None] + sorted({float(z) for z in damping_range(robot)} - {nominal})
+    return [case for z in zetas for case in scenarios(robot, z)]
 
 
 def _lowest(res) -> MinTension:
@@ -211,8 +240,8 @@ def _judge(robot, rows, playback=None) -> GateResult:
     # an uncertain lag); the worst corners, if any, run in the same batch
     nominal = Case.of(robot, lag=winch_lead(robot) or None)
     source = rows if callable(rows) else array_source(rows)
-    ranged, corners = damping_cases(robot), scenarios(robot)
-    res, *worst = simulate_stream(robot, source, [nominal] + ranged + corners,
+    ranged, worst_cases = damping_cases(robot), corners(robot)
+    res, *worst = simulate_stream(robot, source, [nominal] + ranged + worst_cases,
                                   tolerance=TRACKING_TOLERANCE, slack_tension=threshold,
                                   playback=playback)
     # the run whose damping the command feeds forward exactly: what it
@@ -221,7 +250,7 @@ def _judge(robot, rows, playback=None) -> GateResult:
     exact = next((r for r in [res] + worst[:len(ranged)] if r.case.damping == fed), res)
     failed = [r for r in worst if r.slack]
     summary = _summary(robot, res, worst, failed, exact, fed, threshold)
-    message = _message(robot, res, worst, failed, bool(corners), threshold)
+    message = _message(robot, res, worst, failed, bool(worst_cases), threshold)
     return GateResult(summary.ok, message, summary)
 
 
