@@ -72,6 +72,16 @@ class PointToPointProblem:
         Plan a min-time swing out to one target and back to the start as a
         half swing and its time reverse (:attr:`mirrored`); False plans both
         legs in one program.
+    start_velocity, start_acceleration : array_like, shape (3,), optional
+        A start in motion (m/s, m/s^2; default at rest): the first node
+        takes this state, anywhere a verified motion passes, beyond the
+        static workspace too (:mod:`planner.online` starts its legs so).
+        Such a plan is never mirrored.
+    stop_shift : float
+        s^2; when > 0 each target's node holds p + ``stop_shift`` a =
+        target instead of p = target (:func:`.program.shift_targets`): with
+        h^2 / 12 the motion smoothed over a kernel of half-width h passes the
+        targets (:mod:`planner.online`).
     """
 
     def __init__(self, robot, start, targets, end=None, objective: str = "min-time",
@@ -79,7 +89,8 @@ class PointToPointProblem:
                  jerk_weight: float = JERK_WEIGHT, time_factor: float = TIME_FACTOR,
                  refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
                  warm_start: Optional[WarmStart] = None, mirror: bool = True,
-                 restart: Optional[Restart] = None):
+                 restart: Optional[Restart] = None, start_velocity=None,
+                 start_acceleration=None, stop_shift: float = 0.0):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -87,6 +98,13 @@ class PointToPointProblem:
         self.targets = np.asarray(targets, dtype=float).reshape(-1, 3)
         self.end = self.start.copy() if end is None else np.asarray(end, dtype=float).reshape(3)
         self.stops = np.vstack([self.start, self.targets, self.end])
+        #: The velocity and acceleration at the start (m/s, m/s^2, shape (3,) each).
+        self.start_state = tuple(np.zeros(3) if x is None else
+                                 np.asarray(x, dtype=float).reshape(3)
+                                 for x in (start_velocity, start_acceleration))
+        moving = bool(np.any(self.start_state[0]) or np.any(self.start_state[1]))
+        #: True when the start is not at rest.
+        self.moving = moving
         #: A min-time swing out to one target and back: planned as the half
         #: swing to the target (velocity zero there, acceleration free) and
         #: its time reverse (:meth:`JerkTrajectory.and_back`).  The reverse
@@ -95,7 +113,7 @@ class PointToPointProblem:
         #: optimum (the back leg's is the out leg's reversed), so this is the
         #: same optimum from a program of half the size.
         self.mirrored = bool(mirror and objective == "min-time" and len(self.targets) == 1
-                             and np.array_equal(self.end, self.start))
+                             and np.array_equal(self.end, self.start) and not moving)
         #: The stops of the programs: start and target for a mirrored plan.
         self.plan_stops = self.stops[:2] if self.mirrored else self.stops
         self.objective = objective
@@ -108,6 +126,7 @@ class PointToPointProblem:
         self.iteration_budget = int(iteration_budget)
         self.warm_start = warm_start
         self.restart = restart
+        self.stop_shift = float(stop_shift)
         #: The solves of the last plan, in order (:class:`Attempt`).
         self.attempts: list[Attempt] = []
         #: The outcome of each refined start by its first solve's (objective,
@@ -145,7 +164,8 @@ class PointToPointProblem:
     def validate_stops(self) -> Optional[str]:
         """None when the stops can be used, else the reason (one line;
         :func:`.stops.unusable_stop`)."""
-        return unusable_stop(self.robot, self.start, self.end, self.targets)
+        return unusable_stop(self.robot, self.start, self.end, self.targets,
+                             start_at_rest=not self.moving)
 
     def screen(self, trajectory) -> tuple:
         """The constraint groups of the first program: ``BASE_GROUPS`` and

@@ -41,9 +41,30 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
     planner.optimize.transcription.JerkProgram
     """
     prog = transcription.transcribe(problem.robot, problem.legs)
-    fix_stops(prog, problem.plan_stops if stops is None else stops, not problem.mirrored)
+    if problem.stop_shift:
+        shift_targets(prog, len(problem.targets), problem.stop_shift)
+    fix_stops(prog, problem.plan_stops if stops is None else stops, not problem.mirrored,
+              problem.start_state)
     balance_stop_jerks(prog, problem.legs)
     return prog
+
+
+def shift_targets(prog, targets: int, shift: float) -> None:
+    """Hold p + ``shift`` a = target at each of the ``targets`` target nodes
+    instead of p = target.
+
+    The smoothing kernel of half-width h moves a stop by (h^2 / 12) a
+    (:mod:`planner.optimize.smoothing`): with ``shift`` = h^2 / 12 (s^2) the
+    smoothed motion passes each target itself, with no stop correction
+    (what :mod:`planner.online` plays).  The rows are added here, once;
+    :func:`fix_stops` frees the targets' positions and sets the rows'
+    bounds to the targets.
+    """
+    import casadi as ca
+    nodes = [prog.node(i) for i in range(1, targets + 1)]
+    rows = ca.vertcat(*[prog.X[0:3, k] + shift * prog.X[6:9, k] for k in nodes])
+    prog.target_rows = (prog.subject_to(rows, 0.0, 0.0, "targets of the smoothed motion"),
+                        nodes)
 
 
 def balance_stop_jerks(prog, legs: int) -> None:
@@ -73,15 +94,25 @@ def balance_stop_jerks(prog, legs: int) -> None:
     prog.subject_to(sums, 0.0, 0.0, "balanced jerk at the stops")
 
 
-def fix_stops(prog, stops, rest_end: bool = True):
+def fix_stops(prog, stops, rest_end: bool = True, start_state=None):
     """Fix the stop positions (m, shape (legs + 1, 3)) and the velocities,
     the acceleration at the start, and at the last stop when
-    ``rest_end`` (else free it there)."""
+    ``rest_end`` (else free it there); ``start_state``, the start's
+    (velocity, acceleration) (m/s, m/s^2), default rest."""
     for i, p in enumerate(stops):
         node = prog.node(i)
         prog.fix(node, "p", p)
         prog.fix(node, "v", 0.0)
-    prog.fix(0, "a", 0.0)
+    v0, a0 = (0.0, 0.0) if start_state is None else start_state
+    prog.fix(0, "v", v0)
+    prog.fix(0, "a", a0)
+    prog.free_first_node(bool(np.any(v0) or np.any(a0)))
+    handle, nodes = getattr(prog, "target_rows", (None, []))
+    if handle is not None:                       # shift_targets: p + c a = target
+        for k in nodes:
+            prog.free(k, "p")
+        goal = np.concatenate([np.asarray(stops[i], dtype=float) for i in range(1, len(nodes) + 1)])
+        prog.set_bounds(handle, goal, goal)
     if rest_end:
         prog.fix(prog.node(len(stops) - 1), "a", 0.0)
     else:
@@ -110,7 +141,7 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
     planner.optimize.transcription.JerkProgram
     """
     key = (fingerprint(problem.robot), problem.legs, problem.mirrored, tr.structure(), kind,
-           problem.jerk_weight)
+           problem.jerk_weight, problem.stop_shift)
     stops = problem.plan_stops if stops is None else stops
 
     def build():
@@ -120,7 +151,7 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
 
     def reuse(prog):
         prog.retune(tr)
-        fix_stops(prog, stops, not problem.mirrored)
+        fix_stops(prog, stops, not problem.mirrored, problem.start_state)
         if kind != "min-time":
             prog.set_bounds(prog.total_time_handle, total_time, total_time)
 

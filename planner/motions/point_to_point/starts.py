@@ -50,7 +50,9 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
     tuple or None
     """
     prog = cached_program(problem, tr, "min-time")
-    if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT:
+    # a start in motion is solved on its own grid: on the coarse one its
+    # given state (an acceleration the jerk limit must unwind) rarely fits
+    if tr.nodes_per_segment < 2 * COARSE_NODES_PER_SEGMENT or problem.moving:
         return prog.guess_from(guess, legs), None, None
     coarse_tr = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT, fine_groups=())
     coarse = cached_program(problem, coarse_tr, "min-time")

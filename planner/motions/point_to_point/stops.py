@@ -20,7 +20,7 @@ from ..baseline import pendulum_acceleration
 from .settings import POSITION_CONSTRAINTS
 
 
-def unusable_stop(robot, start, end, targets) -> Optional[str]:
+def unusable_stop(robot, start, end, targets, start_at_rest: bool = True) -> Optional[str]:
     """None when the stops can be used, else the reason (one line).
 
     Parameters
@@ -30,13 +30,15 @@ def unusable_stop(robot, start, end, targets) -> Optional[str]:
         The rest ends, m.
     targets : ndarray, shape (P, 3)
         The zero-velocity targets, m.
+    start_at_rest : bool
+        False for a start in motion, which need not be a rest pose.
 
     Returns
     -------
     str or None
     """
     lo = limit(robot, "tension")[0]
-    for name, p in (("start", start), ("end", end)):
+    for name, p in (("start", start), ("end", end))[0 if start_at_rest else 1:]:
         if not in_static_workspace(robot, p, lo)[0]:
             worst = evaluate(robot, p, np.zeros(3)).tensions[0]
             i = int(np.nanargmin(worst))

@@ -138,6 +138,16 @@ class JerkProgram(Solving, StartingPoints):
                         self._path_block_values(upper, jhi))
         self.set_bounds(self._last_block, lower, upper)
 
+    def free_first_node(self, free: bool) -> None:
+        """Leave the path rows at the first node unbounded (``free``: a start
+        in motion, whose state is given and whose margins are what they are,
+        below a back-off too) or bound them as the transcription does."""
+        self._set_path_bounds(self.transcription)
+        if free:
+            first = np.flatnonzero(self.check_at == 0)   # interval 0's rows at its start
+            self._lbg[self._path_block][first] = -np.inf
+            self._ubg[self._path_block][first] = np.inf
+
     def retune(self, transcription: JerkTranscription) -> None:
         """Move to the bounds of another transcription of the same structure
         (back-offs, jerk limit, duration bounds); the solver is kept.

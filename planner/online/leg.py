@@ -1,0 +1,81 @@
+"""State-to-state legs: from a moving platform to a target, then to rest.
+
+A leg starts from a state (p, v, a) that a verified motion passes,
+anywhere, beyond the static workspace too; it reaches its target with
+zero velocity (at rest inside the static workspace, or as a turning point
+beyond it, as a point-to-point target is reached) and then comes to rest
+at the end point inside the static workspace.  That tail is the leg's
+verified way to stop.  It is the point-to-point program of
+:class:`~planner.motions.point_to_point.PointToPointProblem` with its
+first node fixed to the moving state (and its rows there left free: that
+state is given).  It starts from the pendulum swings of a point-to-point
+plan, solved on the fine grid at once (from a moving state the coarse grid
+rarely fits).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..feasibility.result import Result
+from ..motions.point_to_point import PointToPointProblem
+
+#: IPOPT iterations a leg's solve may take: a pendulum-swing start that has
+#: not converged by then (most converge in 30-70) gives way to the next.
+MAX_ITER = 150
+
+
+@dataclass(frozen=True)
+class Planned:
+    """A leg's motion on its own clock, from its start.
+
+    Attributes
+    ----------
+    result : Result
+        The planner's, with its ``trajectory`` (a
+        :class:`~planner.optimize.transcription.JerkTrajectory`).
+    reach : float
+        When the target is reached, s after the start.
+    """
+
+    result: Result
+    reach: float
+
+
+def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
+             max_iter: int = MAX_ITER) -> Planned:
+    """The min-time leg from ``state`` to ``target`` and on to rest at ``end``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the leg is planned on (limits narrowed by the caller).
+    state : tuple of ndarray
+        (p, v, a) at the start, m, m/s, m/s^2, shape (3,) each; at rest
+        (v = a = 0) for the first leg of a run.
+    target, end : array_like, shape (3,)
+        The target (zero velocity) and the rest pose after it, m.
+    rate : float
+        Verification rate, Hz.
+    shift : float
+        s^2: the target node holds p + ``shift`` a = target, so that the
+        motion smoothed over a kernel of half-width h passes the target
+        with ``shift`` = h^2 / 12 (:func:`~planner.motions.point_to_point.program.shift_targets`).
+    max_iter : int
+        IPOPT iterations a solve may take (a start that does not converge
+        within them gives way to the next).
+
+    Returns
+    -------
+    Planned
+    """
+    p, v, a = (np.asarray(x, dtype=float).reshape(3) for x in state)
+    problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
+                                  start_acceleration=a, max_iter=max_iter, stop_shift=shift)
+    result = problem.solve()
+    reach = 0.0
+    if result.success and result.details.motion is not None:
+        reach = float(result.details.motion.durations_s[0])
+    return Planned(result, reach)

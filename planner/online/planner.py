@@ -1,0 +1,240 @@
+"""The online planner: a run of legs, started, appended and retargeted.
+
+:class:`OnlinePlanner` is built once from a problem (its robot, limits,
+start, end and output rate) and answers three requests, each with a
+:class:`Leg` (its rows, verified) or a :class:`Refusal` (one line; the
+running leg, its way to rest included, then stands):
+
+- :meth:`~OnlinePlanner.start`: the first leg, from rest at the start;
+- :meth:`~OnlinePlanner.append`: a leg that takes over at the instant the
+  running leg reaches its target, so the platform flows from target to
+  target without stopping;
+- :meth:`~OnlinePlanner.retarget`: a leg that takes over at a time ``at``
+  of the running leg, before its target, which is dropped.
+
+Each leg is planned on the robot with tau_min raised by
+``tension_backoff`` (the smoothing's loss of margin), smoothed over
+``smoothing`` times the default kernel (:func:`.run.smoothed_run`), its
+rows from ``at`` to the end checked by the verifier on the
+stretch-compensated command and the whole run played by the elastic gate
+over the damping range (:func:`planner.simulate.gate.elastic_gate`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+import numpy as np
+
+from ..export.export import csv_columns
+from ..feasibility.trajectory import Trajectory, check_rate
+from ..feasibility.stats import GateSummary
+from ..feasibility.verify import verify
+from ..robot.elastic import smoothing_width
+from ..simulate.gate import elastic_gate
+from ..solve import Backoff
+from .leg import plan_leg
+from .run import RunMotion, smoothed_run
+
+#: The smoothing kernel of a run, times :func:`planner.robot.elastic.smoothing_width`:
+#: where the point-to-point examples' back-off ladder ends (1.5^3).
+SMOOTHING = 3.375
+
+#: tau_min raised for the planner, N: the convolution's loss of margin.
+TENSION_BACKOFF = 0.5
+
+
+@dataclass(frozen=True)
+class Leg:
+    """An accepted leg.
+
+    Attributes
+    ----------
+    at : float
+        The run time at which it takes over, s (on the row grid).
+    reach : float
+        When the played motion passes closest to the target, s.
+    end : float
+        When it has come to rest at the end point, s.
+    target : ndarray, shape (3,)
+        m.
+    miss_m : float
+        How far the played motion passes from the target, m (the kernel's
+        shift a h^2 / 12: a few millimetres).
+    rows : dict of str -> ndarray
+        The CSV's columns (:func:`planner.export.export.csv_columns`) of the
+        rows t = k / rate from ``at`` to ``end``, on the run's clock.
+    solve_ms, total_ms : float
+        The planner's time, and the whole request's (checks included), ms.
+    gate : GateSummary or None
+        The elastic gate's figures of the run (None when not simulated).
+    """
+
+    at: float
+    reach: float
+    end: float
+    target: np.ndarray
+    miss_m: float
+    rows: dict = field(repr=False)
+    solve_ms: float
+    total_ms: float
+    gate: Optional[GateSummary] = field(default=None, repr=False)
+    ok = True
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """A refused request: ``error``, one line; the running leg stands."""
+
+    error: str
+    ok = False
+
+
+Answer = Union[Leg, Refusal]
+
+
+@dataclass
+class _Running:
+    """The running leg: its start on the run clock, its motion on its own
+    clock, when it reaches its target (its clock), the target, the answer."""
+
+    start: float
+    motion: Trajectory
+    reach: float
+    target: np.ndarray
+    leg: Leg
+
+
+class OnlinePlanner:
+    """Legs that take over from the moving platform, verified one by one.
+
+    Parameters
+    ----------
+    problem : planner.Problem
+        A point-to-point problem: its robot and limits, ``motion.start``
+        (where the run starts, at rest), ``motion.end`` (where every leg
+        comes to rest; default the start) and ``output.rate``.  Its targets
+        are not used: each request brings its own.
+    smoothing : float
+        The kernel's width over :func:`planner.robot.elastic.smoothing_width`.
+    tension_backoff : float
+        tau_min raised for the planner, N.
+    simulate : bool
+        Play the run on the elastic gate before a leg is accepted.
+
+    Attributes
+    ----------
+    run : RunMotion or None
+        The accepted legs joined (None before :meth:`start`).
+    """
+
+    def __init__(self, problem, smoothing: float = SMOOTHING,
+                 tension_backoff: float = TENSION_BACKOFF, simulate: bool = True):
+        if problem.motion.type != "point-to-point":
+            raise ValueError(f"an online planner needs a point-to-point problem, not "
+                             f"{problem.motion.type}")
+        if not (smoothing >= 1.0 and tension_backoff >= 0.0):
+            raise ValueError(f"smoothing must be >= 1 and tension_backoff >= 0, got "
+                             f"{smoothing!r} and {tension_backoff!r}")
+        self.robot = problem.robot
+        self.planning = Backoff(tension=float(tension_backoff)).apply(self.robot)
+        self.rate = float(problem.output.rate)
+        self.home = np.asarray(problem.motion.start, dtype=float)
+        self.end = self.home if problem.motion.end is None else \
+            np.asarray(problem.motion.end, dtype=float)
+        self.width = float(smoothing) * smoothing_width(self.robot)
+        self.simulate = bool(simulate)
+        self.run: Optional[RunMotion] = None
+        self._running: Optional[_Running] = None
+
+    def start(self, target) -> Answer:
+        """The first leg: from rest at the start to ``target`` (m, (3,)) and
+        on to rest at the end."""
+        if self.run is not None:
+            return Refusal("the run has started: append or retarget")
+        rest = (self.home, np.zeros(3), np.zeros(3))
+        return self._take_over(target, 0.0, rest, time.perf_counter())
+
+    def append(self, target) -> Answer:
+        """A leg to ``target`` that takes over when the running leg reaches
+        its own target (with zero velocity there)."""
+        if self._running is None:
+            return self.start(target)
+        r = self._running
+        return self._from(target, r.start + r.reach, time.perf_counter())
+
+    def retarget(self, target, at: float) -> Answer:
+        """A leg to ``target`` that takes over at the run time ``at`` (s,
+        snapped to the row grid, inside the running leg), between the
+        running leg's start and the instant it reaches its target; that
+        target is dropped."""
+        t0 = time.perf_counter()
+        if self._running is None:
+            return Refusal("nothing to retarget: start the run first")
+        r = self._running
+        lo, hi = r.start, r.start + r.reach
+        if not (np.isfinite(at) and lo <= at <= hi):
+            return Refusal(f"at = {at!r} s is outside the running leg: from its start "
+                           f"{lo:.6g} s to its target at {hi:.6g} s")
+        k = round(float(at) * self.rate)
+        k = min(max(k, int(np.ceil(lo * self.rate - 1e-9))), int(np.floor(hi * self.rate + 1e-9)))
+        return self._from(target, max(lo, k / self.rate), t0)
+
+    def _from(self, target, at: float, t0: float) -> Answer:
+        """The leg to ``target`` taking over the running one at ``at`` (s)."""
+        assert self._running is not None
+        r = self._running
+        s = r.motion.evaluate([at - r.start])
+        return self._take_over(target, at, (s.p[0], s.v[0], s.a[0]), t0)
+
+    def _take_over(self, target, at: float, state, t0: float) -> Answer:
+        """Plan, join, smooth and check the leg taking over at ``at``; commit it."""
+        target = np.asarray(target, dtype=float).reshape(3)
+        planned = plan_leg(self.planning, state, target, self.end, self.rate,
+                           shift=(self.width / 2) ** 2 / 12)
+        solve_ms = 1e3 * (time.perf_counter() - t0)
+        if not planned.result.success:
+            return Refusal(planned.result.message)
+        motion = planned.result.trajectory
+        assert motion is not None                        # a successful plan's
+        run = RunMotion([0.0], [motion]) if self.run is None else \
+            self.run.taken_over(at, motion)
+        played = smoothed_run(run, self.width)
+        why, gate = self._checked(played, at)
+        if why is not None:
+            return Refusal(why)
+        reach, miss = self._closest(played, at + planned.reach, target)
+        # two rows of the past too, so that the command's derivatives at the
+        # first row are the run's (central differences), then dropped
+        first = int(np.ceil(at * self.rate - 1e-9))
+        t = np.arange(max(first - 2, 0), int(np.ceil(played.duration * self.rate)) + 1)
+        rows = {k: v[t >= first] for k, v in
+                csv_columns(self.robot, played.evaluate(t / self.rate)).items()}
+        leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
+                  1e3 * (time.perf_counter() - t0), gate)
+        self.run = run
+        self._running = _Running(at, motion, planned.reach, target, leg)
+        return leg
+
+    def _checked(self, played, at: float) -> tuple:
+        """(None or why the played run fails from ``at`` on, the gate's summary)."""
+        fine = check_rate(self.rate)
+        t = np.arange(int(np.floor(at * fine)), int(np.ceil(played.duration * fine)) + 1) / fine
+        s = played.evaluate(t)
+        report = verify(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True)
+        if not report.feasible:
+            return f"the played rows fail: {report.violations[0].describe()}", None
+        if not self.simulate or self.robot.winch is None:
+            return None, None
+        gate = elastic_gate(self.robot, csv_columns(self.robot, played.sample(self.rate)))
+        return (None if gate.ok else gate.message), gate.summary
+
+    def _closest(self, played, reach: float, target) -> tuple:
+        """When the played motion passes closest to ``target`` after the
+        planned ``reach`` (within the kernel's width), and how far, (s, m)."""
+        t = reach + np.linspace(0.0, self.width, 201)
+        d = np.linalg.norm(played.positions(t) - target, axis=1)
+        k = int(np.argmin(d))
+        return float(t[k]), float(d[k])

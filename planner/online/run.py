@@ -1,0 +1,83 @@
+"""The run of an online session: its legs' motions joined in time.
+
+A leg's motion (:class:`~planner.optimize.transcription.JerkTrajectory`)
+starts at the run time where it takes over; the run is each leg up to the
+next one's start, and the last one whole (:class:`RunMotion`).  The drive
+plays the run smoothed for elastic cables (:func:`smoothed_run`): the
+convolution of :mod:`planner.optimize.smoothing`, whose value at t depends
+on the run before t only, so a leg that takes over at ``at`` leaves every
+row before ``at`` as it was, and the rows after it join them with a
+continuous jerk.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..feasibility.trajectory import Trajectory, times
+from ..optimize.smoothing import Smoothed, smooth
+
+
+class RunMotion(Trajectory):
+    """Motions played one after another, each from its start time on.
+
+    Parameters
+    ----------
+    starts : sequence of float
+        The run time at which each motion takes over, s, increasing from 0.
+    motions : sequence of Trajectory
+        Each starts from the state of the one before at its start time
+        (the caller ensures it); the last one ends at rest.
+
+    Raises
+    ------
+    ValueError
+        When the starts do not increase from 0 or do not match the motions.
+    """
+
+    def __init__(self, starts: ArrayLike, motions: Sequence[Trajectory]):
+        self.starts = np.asarray(starts, dtype=float).reshape(-1)
+        self.motions = list(motions)
+        if len(self.starts) != len(self.motions) or not self.motions or self.starts[0] != 0.0 \
+                or np.any(np.diff(self.starts) <= 0):
+            raise ValueError(f"the starts {self.starts.tolist()} must increase from 0, one a "
+                             f"motion ({len(self.motions)})")
+        super().__init__(float(self.starts[-1] + self.motions[-1].duration), self._evaluate_run)
+
+    def _evaluate_run(self, t):
+        k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.motions) - 1)
+        out = [np.empty((len(t), 3)) for _ in range(4)]
+        for i in np.unique(k):
+            sel = k == i
+            s = self.motions[i].evaluate(t[sel] - self.starts[i])
+            for o, x in zip(out, (s.p, s.v, s.a, s.j)):
+                o[sel] = x
+        return tuple(out)
+
+    def positions(self, t) -> np.ndarray:
+        """The positions alone, m, shape (N, 3)."""
+        t = np.clip(times(t), 0.0, self.duration)
+        k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.motions) - 1)
+        out = np.empty((len(t), 3))
+        for i in np.unique(k):
+            sel = k == i
+            out[sel] = self.motions[i].positions(t[sel] - self.starts[i])
+        return out
+
+    def taken_over(self, at: float, motion: Trajectory) -> "RunMotion":
+        """This run with ``motion`` taking over at ``at`` (s): the legs that
+        start at or after ``at`` are dropped."""
+        keep = self.starts < at
+        return RunMotion(np.append(self.starts[keep], at),
+                         [m for m, k in zip(self.motions, keep) if k] + [motion])
+
+
+def smoothed_run(run: RunMotion, width: float) -> Smoothed:
+    """The run convolved with the triangular kernel of width ``width`` (s),
+    with no stop correction: it passes each target a h^2 / 12 away (a the
+    acceleration there, h = width / 2), nearly at rest."""
+    run.stop_times = ()
+    return smooth(run, width)

@@ -1,0 +1,150 @@
+"""Online planning: legs from a moving platform (planner.online), started,
+retargeted and appended, checked against the principle of optimality, the
+kernel's closed-form shift, the assembled rows re-verified and re-simulated."""
+
+import numpy as np
+import pytest
+
+import planner
+from planner.export.export import ALL_COLUMNS
+from planner.feasibility.verify import verify
+from planner.motions.point_to_point import PointToPointProblem
+from planner.online import OnlinePlanner
+from planner.online.leg import plan_leg
+from planner.online.run import RunMotion, smoothed_run
+from planner.robot.elastic import smoothing_width
+from planner.simulate import simulate
+
+from conftest import START, fine_check
+
+SEC7 = "problems/p2p_single_sec7.yaml"
+TARGET = np.array([0.7, 0.0, -1.2])
+
+
+@pytest.fixture(scope="module")
+def swing():
+    """The min-time swing out to TARGET and back, and its robot."""
+    robot = planner.load_problem(SEC7).robot
+    res = PointToPointProblem(robot, START, [TARGET]).solve()
+    assert res.success, res.message
+    return robot, res.trajectory
+
+
+@pytest.mark.parametrize("at", [0.3, 0.9])
+def test_a_leg_from_a_state_of_a_min_time_motion_is_the_rest_of_it(swing, at):
+    """Principle of optimality: from any state a min-time motion passes, the
+    min-time leg to the same target and back takes what the motion has left;
+    it starts in that state exactly, reaches the target at rest and verifies."""
+    robot, traj = swing
+    s = traj.evaluate([at])
+    leg = plan_leg(robot, (s.p[0], s.v[0], s.a[0]), TARGET, START, 1000.0)
+    assert leg.result.success, leg.result.message
+    motion = leg.result.trajectory
+    assert motion.duration == pytest.approx(traj.duration - at, rel=2e-3)
+    first = motion.evaluate([0.0])
+    for name in "pva":
+        assert np.allclose(getattr(first, name), getattr(s, name), atol=1e-9)
+    there = motion.evaluate([leg.reach])
+    assert np.allclose(there.p, TARGET, atol=1e-8) and np.abs(there.v).max() < 1e-8
+    end = motion.evaluate([motion.duration])
+    assert np.allclose(end.p, START, atol=1e-9) and np.abs(end.v).max() < 1e-9
+    assert fine_check(robot, motion).feasible
+
+
+def test_the_target_row_puts_the_smoothed_motion_on_the_target(swing):
+    """The kernel of half-width h moves a stop by a h^2 / 12: a leg that
+    holds p + (h^2 / 12) a = target is smoothed onto the target; one that
+    holds p = target is smoothed that far off it."""
+    robot, traj = swing
+    s = traj.evaluate([0.5])
+    state = (s.p[0], s.v[0], s.a[0])
+    width = 3.375 * smoothing_width(robot)
+    h = width / 2
+    misses = []
+    for shift in (0.0, h * h / 12):
+        leg = plan_leg(robot, state, TARGET, START, 1000.0, shift=shift)
+        assert leg.result.success, leg.result.message
+        base = leg.result.trajectory
+        played = smoothed_run(RunMotion([0.0], [base]), width)
+        t = leg.reach + np.linspace(0.0, width, 401)
+        misses.append(np.linalg.norm(played.positions(t) - TARGET, axis=1).min())
+        a = np.linalg.norm(base.evaluate([leg.reach]).a[0])
+    assert misses[0] == pytest.approx(a * h * h / 12, rel=0.15)
+    assert misses[1] < 0.05 * misses[0] and misses[1] < 1e-3
+
+
+@pytest.fixture(scope="module")
+def session():
+    """A run: started to TARGET, retargeted mid-swing, then a leg appended."""
+    op = OnlinePlanner(planner.load_problem(SEC7))
+    legs = [op.start(TARGET), None, None]
+    legs[1] = op.retarget([0.6, 0.25, -1.2], 0.6)
+    legs[2] = op.append([0.0, 0.6, -1.2])
+    for leg in legs:
+        assert leg.ok, leg.error
+    return op, legs
+
+
+def test_each_leg_takes_over_where_the_last_one_was_without_a_jump(session):
+    op, legs = session
+    first, second, third = legs
+    assert second.at == 0.6 and third.at == pytest.approx(second.reach - op.width / 2, abs=0.02)
+    for before, after in ((first, second), (second, third)):
+        assert before.at < after.at < before.reach < before.end
+        # the rows before the take-over stay as they were played: the first
+        # row of the new leg is the old leg's row at that time, its angles
+        # to 1e-8, the rest up to what the new future changes in it (the
+        # motor acceleration is a difference with the next row; an append
+        # takes over between two rows)
+        t_old, t_new = before.rows["t"], after.rows["t"]
+        k = int(np.searchsorted(t_old, t_new[0]))
+        assert t_old[k] == pytest.approx(t_new[0], abs=1e-12)
+        for name in ALL_COLUMNS:
+            scale = np.abs(before.rows[name]).max() + 1e-3
+            exact = name in ("t", "x", "y", "z") or "theta" in name or "angle" in name
+            tol = (1e-8 if exact else 1e-3 if "motor_acc" in name else 1e-4) * scale
+            assert after.rows[name][0] == pytest.approx(before.rows[name][k], abs=tol), name
+        # and the drums turn on as smoothly as within a leg
+        for name in ("theta_12", "theta_34", "theta_56"):
+            joint = np.diff(np.r_[before.rows[name][k - 3:k], after.rows[name][:4]], 2)
+            inner = np.diff(before.rows[name][:k], 2)
+            assert np.abs(joint).max() <= 1.5 * np.abs(inner).max() + 1e-12
+    for leg in legs:
+        assert leg.miss_m < 2e-3 and leg.reach < leg.end and leg.solve_ms <= leg.total_ms
+
+
+def test_the_run_the_drive_plays_holds_on_the_rigid_and_the_elastic_robot(session):
+    """The rows of each leg up to the next one's take-over, and the last leg
+    whole: re-verified at the rows, re-simulated at zeta 0 and 0.2."""
+    op, legs = session
+    parts = []
+    for leg, nxt in zip(legs, legs[1:] + [None]):
+        keep = leg.rows["t"] < (nxt.rows["t"][0] if nxt else np.inf)
+        parts.append({k: v[keep] for k, v in leg.rows.items()})
+    rows = {k: np.concatenate([p[k] for p in parts]) for k in ALL_COLUMNS}
+    t = rows["t"]
+    assert np.allclose(np.diff(t), 1.0 / op.rate) and t[0] == 0.0
+    p = np.column_stack([rows[c] for c in "xyz"])
+    a = np.column_stack([rows["a" + c] for c in "xyz"])
+    v = np.column_stack([rows["v" + c] for c in "xyz"])
+    assert verify(op.robot, t, p, a, v=v).feasible
+    assert np.allclose(p[-1], START, atol=1e-9)
+    for zeta in (0.0, 0.2):
+        run = simulate(op.robot, rows, damping=zeta)
+        assert run.figures["min_tension"] >= 0.5 * op.robot.limits.tension[0], zeta
+
+
+def test_refusals_are_one_line_and_leave_the_running_leg(session):
+    op, legs = session
+    run, running = op.run, op._running
+    assert not op.start(TARGET).ok
+    for at in (legs[2].at - 0.01, legs[2].reach + 1.0, float("nan")):
+        answer = op.retarget([0.5, 0.0, -1.2], at)
+        assert not answer.ok and "outside the running leg" in answer.error
+    above = op.retarget([0.0, 0.0, 0.5], legs[2].at + 0.1)      # above plane Pi
+    assert not above.ok and "\n" not in above.error and "out of reach" in above.error
+    assert op.run is run and op._running is running
+    fresh = OnlinePlanner(planner.load_problem(SEC7))
+    assert not fresh.retarget(TARGET, 0.1).ok
+    with pytest.raises(ValueError, match="point-to-point"):
+        OnlinePlanner(planner.load_problem("problems/circle_sec7.yaml"))
