@@ -13,7 +13,9 @@ running leg, its way to rest included, then stands):
   of the running leg, before its target, which is dropped.
 
 Each leg is planned on the robot with tau_min raised by
-``tension_backoff`` (the smoothing's loss of margin), smoothed over
+``tension_backoff`` (the smoothing's loss of margin), its programs kept
+between requests and their derivatives compiled to C from their third
+solve on (:func:`planner.optimize.compiled.compiling`), smoothed over
 ``smoothing`` times the default kernel (:func:`.run.smoothed_run`), its
 rows from ``at`` to the end checked by the verifier on the
 stretch-compensated command and the whole run played by the elastic gate
@@ -29,9 +31,11 @@ from typing import Optional, Union
 import numpy as np
 
 from ..export.export import csv_columns
+from ..feasibility.retry import retry
 from ..feasibility.trajectory import Trajectory, check_rate
 from ..feasibility.stats import GateSummary
 from ..feasibility.verify import verify
+from ..optimize.compiled import compiling
 from ..robot.elastic import smoothing_width
 from ..simulate.gate import elastic_gate
 from ..solve import Backoff
@@ -44,6 +48,10 @@ SMOOTHING = 3.375
 
 #: tau_min raised for the planner, N: the convolution's loss of margin.
 TENSION_BACKOFF = 0.5
+
+#: Plans of a leg at most: a leg whose played rows lose a tension margin is
+#: planned again with tau_min raised by 1.5 times the loss.
+TRIES = 2
 
 
 @dataclass(frozen=True)
@@ -67,7 +75,8 @@ class Leg:
         The CSV's columns (:func:`planner.export.export.csv_columns`) of the
         rows t = k / rate from ``at`` to ``end``, on the run's clock.
     solve_ms, total_ms : float
-        The planner's time, and the whole request's (checks included), ms.
+        The planner's time (its last plan), and the whole request's (every
+        plan and check included), ms.
     gate : GateSummary or None
         The elastic gate's figures of the run (None when not simulated).
     """
@@ -139,7 +148,7 @@ class OnlinePlanner:
             raise ValueError(f"smoothing must be >= 1 and tension_backoff >= 0, got "
                              f"{smoothing!r} and {tension_backoff!r}")
         self.robot = problem.robot
-        self.planning = Backoff(tension=float(tension_backoff)).apply(self.robot)
+        self.tension_backoff = float(tension_backoff)
         self.rate = float(problem.output.rate)
         self.home = np.asarray(problem.motion.start, dtype=float)
         self.end = self.home if problem.motion.end is None else \
@@ -190,21 +199,36 @@ class OnlinePlanner:
         return self._take_over(target, at, (s.p[0], s.v[0], s.a[0]), t0)
 
     def _take_over(self, target, at: float, state, t0: float) -> Answer:
-        """Plan, join, smooth and check the leg taking over at ``at``; commit it."""
+        """Plan, join, smooth and check the leg taking over at ``at``; commit it.
+
+        A leg whose played rows lose a tension margin is planned again with
+        tau_min raised by 1.5 times the loss (:data:`TRIES` tries in all,
+        :func:`planner.feasibility.retry.retry`)."""
         target = np.asarray(target, dtype=float).reshape(3)
-        planned = plan_leg(self.planning, state, target, self.end, self.rate,
-                           shift=(self.width / 2) ** 2 / 12)
-        solve_ms = 1e3 * (time.perf_counter() - t0)
-        if not planned.result.success:
-            return Refusal(planned.result.message)
-        motion = planned.result.trajectory
-        assert motion is not None                        # a successful plan's
-        run = RunMotion([0.0], [motion]) if self.run is None else \
-            self.run.taken_over(at, motion)
-        played = smoothed_run(run, self.width)
-        why, gate = self._checked(played, at)
-        if why is not None:
-            return Refusal(why)
+
+        def attempt(backoff, last):
+            with compiling():      # the programs solved again and again compile
+                planned = plan_leg(Backoff(tension=backoff).apply(self.robot), state, target,
+                                   self.end, self.rate, shift=(self.width / 2) ** 2 / 12)
+            if not planned.result.success:
+                return (planned, None, Refusal(planned.result.message)), None
+            assert planned.result.trajectory is not None      # a successful plan's
+            run = RunMotion([0.0], [planned.result.trajectory]) if self.run is None else \
+                self.run.taken_over(at, planned.result.trajectory)
+            played = smoothed_run(run, self.width)
+            why, deficit, gate = self._checked(played, at)
+            outcome = (planned, (run, played, gate), None if why is None else Refusal(why))
+            return outcome, (None if why is None else deficit)
+
+        def tighten(backoff, deficit):
+            return None if deficit is None else backoff + 1.5 * deficit + 0.01
+
+        outcome, _ = retry(attempt, tighten, self.tension_backoff, TRIES)
+        assert outcome is not None                       # the first try always runs
+        planned, played_run, refusal = outcome
+        if refusal is not None:
+            return refusal
+        run, played, gate = played_run
         reach, miss = self._closest(played, at + planned.reach, target)
         # two rows of the past too, so that the command's derivatives at the
         # first row are the run's (central differences), then dropped
@@ -212,24 +236,30 @@ class OnlinePlanner:
         t = np.arange(max(first - 2, 0), int(np.ceil(played.duration * self.rate)) + 1)
         rows = {k: v[t >= first] for k, v in
                 csv_columns(self.robot, played.evaluate(t / self.rate)).items()}
+        solve_ms = 1e3 * planned.result.details.solve.plan_time_s
         leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
                   1e3 * (time.perf_counter() - t0), gate)
         self.run = run
-        self._running = _Running(at, motion, planned.reach, target, leg)
+        self._running = _Running(at, planned.result.trajectory, planned.reach, target, leg)
         return leg
 
     def _checked(self, played, at: float) -> tuple:
-        """(None or why the played run fails from ``at`` on, the gate's summary)."""
+        """(None or why the played run fails from ``at`` on, the tension
+        margin it lost when only tensions fail (else None), the gate's
+        summary)."""
         fine = check_rate(self.rate)
         t = np.arange(int(np.floor(at * fine)), int(np.ceil(played.duration * fine)) + 1) / fine
         s = played.evaluate(t)
         report = verify(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True)
         if not report.feasible:
-            return f"the played rows fail: {report.violations[0].describe()}", None
+            bad = report.violations
+            deficit = -min(c.margin for c in bad) if all(c.name == "tension" for c in bad) \
+                else None
+            return f"the played rows fail: {bad[0].describe()}", deficit, None
         if not self.simulate or self.robot.winch is None:
-            return None, None
+            return None, None, None
         gate = elastic_gate(self.robot, csv_columns(self.robot, played.sample(self.rate)))
-        return (None if gate.ok else gate.message), gate.summary
+        return (None if gate.ok else gate.message), None, gate.summary
 
     def _closest(self, played, reach: float, target) -> tuple:
         """When the played motion passes closest to ``target`` after the
