@@ -231,14 +231,22 @@ class Piecewise(Trajectory):
         super().__init__(self.starts[-1], self._evaluate_pieces)
 
     def _evaluate_pieces(self, t):
-        k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.pieces) - 1)
-        out = [np.empty((len(t), 3)) for _ in range(4)]
-        for i in np.unique(k):
-            sel = k == i
-            s = self.pieces[i].evaluate(t[sel] - self.starts[i])
-            for o, x in zip(out, (s.p, s.v, s.a, s.j)):
-                o[sel] = x
-        return tuple(out)
+        return played_in_turn(self.pieces, self.starts, t)
+
+
+def played_in_turn(pieces, starts, t) -> tuple:
+    """p, v, a, j (each (N, 3)) at the times ``t`` (s, (N,)) of ``pieces``
+    (Trajectory), each played on its own clock from its start time in
+    ``starts`` (s, increasing; one a piece, or one more) to the next one's,
+    the last on to its end."""
+    k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
+    out = [np.empty((len(t), 3)) for _ in range(4)]
+    for i in np.unique(k):
+        sel = k == i
+        s = pieces[i].evaluate(t[sel] - starts[i])
+        for o, x in zip(out, (s.p, s.v, s.a, s.j)):
+            o[sel] = x
+    return tuple(out)
 
 
 # Quintic Hermite basis on s in [0, 1]: rows p0, h v0, h^2 a0, p1, h v1,

@@ -17,7 +17,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..feasibility.trajectory import Trajectory, times
+from ..feasibility.trajectory import Trajectory, played_in_turn, times
 from ..optimize.smoothing import Smoothed, smooth
 
 
@@ -48,14 +48,7 @@ class RunMotion(Trajectory):
         super().__init__(float(self.starts[-1] + self.motions[-1].duration), self._evaluate_run)
 
     def _evaluate_run(self, t):
-        k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.motions) - 1)
-        out = [np.empty((len(t), 3)) for _ in range(4)]
-        for i in np.unique(k):
-            sel = k == i
-            s = self.motions[i].evaluate(t[sel] - self.starts[i])
-            for o, x in zip(out, (s.p, s.v, s.a, s.j)):
-                o[sel] = x
-        return tuple(out)
+        return played_in_turn(self.motions, self.starts, t)
 
     def positions(self, t) -> np.ndarray:
         """The positions alone, m, shape (N, 3)."""
