@@ -148,3 +148,54 @@ def test_a_held_lock_is_waited_for_then_refused_and_a_signal_ends_the_wait(tmp_p
     assert names(tmp_path) == [".x.csv.lock"] and not GUARD.temps
     atomic_write([(target, lambda fh: fh.write("t\n"))])       # the lock is removed after
     assert names(tmp_path) == ["x.csv"]
+
+
+def _bag(target):
+    """A folder built the way planner.export.ros2 builds a bag, committed
+    onto ``target`` (:func:`planner.files.atomic.commit_folder`)."""
+    with atomic.staging_folder(target) as staging:
+        built = staging / target.name
+        built.mkdir()
+        (built / "bag.db3").write_text("rows\n")
+        atomic.commit_folder(built, target, staging)
+
+
+def test_a_new_folder_committed_inside_outputs_waits_for_the_block(tmp_path):
+    """planner plan --format ros2-bag: the bag is put in place with the CSV."""
+    target = tmp_path / "bag"
+    with Outputs():
+        _bag(target)
+        assert not target.exists()
+        atomic_write([(tmp_path / "a.csv", lambda fh: fh.write("a\n"))])
+        staged = names(tmp_path)
+        assert len(staged) == 2 and all(n.endswith(".tmp") for n in staged)
+        assert any(n.startswith(".bag.") and (tmp_path / n / "bag.db3").is_file()
+                   for n in staged)
+    assert names(tmp_path) == ["a.csv", "bag"] and names(target) == ["bag.db3"]
+    assert not GUARD.temps
+
+
+def test_a_failing_block_leaves_no_part_of_a_folder_committed_inside_it(tmp_path):
+    with pytest.raises(RuntimeError, match="the export failed"):
+        with Outputs():
+            atomic_write([(tmp_path / "a.csv", lambda fh: fh.write("a\n"))])
+            _bag(tmp_path / "bag")
+            raise RuntimeError("the export failed")
+    assert names(tmp_path) == [] and not GUARD.temps
+
+
+def test_a_failed_rename_removes_the_new_folder_again(tmp_path, monkeypatch):
+    """The folder renamed first, then the CSV's rename fails: neither is left."""
+    real = os.replace
+
+    def failing(src, dst):
+        if str(dst).endswith("a.csv"):
+            raise OSError(28, "No space left on device")
+        return real(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", failing)
+    with pytest.raises(OSError, match="No space left"):
+        with Outputs():
+            _bag(tmp_path / "bag")
+            atomic_write([(tmp_path / "a.csv", lambda fh: fh.write("a\n"))])
+    assert names(tmp_path) == [] and not GUARD.temps

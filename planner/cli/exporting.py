@@ -15,25 +15,46 @@ def _given(ctx, name) -> bool:
     return ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT
 
 
+def format_options(func):
+    """``--tolerance``, ``--side``, ``--topic`` and ``--frame-id``: the
+    options of an export, shared by ``export`` and ``plan --format``."""
+    func = click.option("--frame-id", "frame_id", default="",
+                        help="ros2-*: the header's frame_id.")(func)
+    func = click.option("--topic", default=None, help="ros2-*: the topic "
+                        "(default /winch_trajectory_controller/joint_trajectory).")(func)
+    func = click.option("--side", type=click.Choice(["drum", "motor"]), default="drum",
+                        show_default=True, help="pvt, ros2-*: drum angles (theta_ij, "
+                        "omega_ij) or motor angles (motor_angle_ij, motor_speed_ij).")(func)
+    return click.option("--tolerance", type=Bounded(0, None, min_open=True), default=1e-5,
+                        show_default=True, help="pvt: largest drum-angle error of the "
+                        "table's cubic playback at any row of the CSV, rad.")(func)
+
+
+#: What ``--format`` takes (the help of both commands).
+FORMAT_HELP = ("csv (the CSV and its sidecar, unchanged), pvt (a (t, angle, speed) table per "
+               "winch at adaptive segment times, docs/csv-format.md), ros2-mcap or ros2-bag "
+               "(one JointTrajectory, docs/controllers.md).")
+
+
+def requested_export(fmt, output, tolerance, side, topic, frame_id, output_key="--output"):
+    """The :class:`~planner.export.formats.ExportRequest` of the command's
+    options, checked before any work (an option given that the format does
+    not take is bad input; ``output_key`` names the output's option)."""
+    from ..export.formats import export_request
+    ctx = click.get_current_context()
+    names = ("tolerance", "side", "topic", "frame_id")
+    return export_request(fmt, output, dict(zip(names, (tolerance, side, topic, frame_id))),
+                          given=[n for n in names if _given(ctx, n)], output_key=output_key)
+
+
 @main.command()
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("csv", type=click.Path(dir_okay=False))
-@click.option("--format", "fmt", metavar="FORMAT", required=True,
-              help="csv (the CSV and its sidecar, unchanged), pvt (a (t, angle, speed) "
-                   "table per winch at adaptive segment times, docs/csv-format.md), "
-                   "ros2-mcap or ros2-bag (one JointTrajectory, docs/controllers.md).")
+@click.option("--format", "fmt", metavar="FORMAT", required=True, help=FORMAT_HELP)
 @click.option("-o", "--output", "output", type=OutPath(), required=True,
               help="The file to write (a folder for ros2-bag); csv and pvt write a "
                    "sidecar OUTPUT.json too.")
-@click.option("--tolerance", type=Bounded(0, None, min_open=True), default=1e-5,
-              show_default=True, help="pvt: largest drum-angle error of the table's cubic "
-                                      "playback at any row of the CSV, rad.")
-@click.option("--side", type=click.Choice(["drum", "motor"]), default="drum",
-              show_default=True, help="pvt, ros2-*: drum angles (theta_ij, omega_ij) or "
-                                      "motor angles (motor_angle_ij, motor_speed_ij).")
-@click.option("--topic", default=None, help="ros2-*: the topic "
-              "(default /winch_trajectory_controller/joint_trajectory).")
-@click.option("--frame-id", "frame_id", default="", help="ros2-*: the header's frame_id.")
+@format_options
 @options
 def export(problem, csv, fmt, output, tolerance, side, topic, frame_id, out):
     """Write a CSV planned for a problem in another format.
@@ -43,35 +64,30 @@ def export(problem, csv, fmt, output, tolerance, side, topic, frame_id, out):
     verifier); a pvt table is played on the elastic gate (the damping range)
     before it is written, and refused (exit 1, nothing written) when it does
     not hold. Output paths are checked first: not the CSV, its sidecar or
-    the problem file.
+    the problem file. planner plan --format FORMAT writes the same export
+    beside the CSV it plans.
     Example:
       planner export problems/p2p_single_sec7.yaml p2p.csv --format pvt -o p2p.pvt.csv
     """
-    from ..export.formats import exporter
     from ..problem.problem import load_problem
-    ctx = click.get_current_context()
-    chosen = exporter(fmt)
-    for name in ("tolerance", "side", "topic", "frame_id"):
-        if _given(ctx, name) and name not in chosen.options:
-            raise InputError((f"--{name}",), f"is not an option of --format {fmt}",
-                             ctx.params[name])
-    if output == "-":
-        raise InputError(("--output",), "an export goes to a file, with its sidecar: give a "
-                         "file name (./- for a file named -)", output)
+    request = requested_export(fmt, output, tolerance, side, topic, frame_id)
     robot = load_problem(problem).robot
     target = Target(output, ("--output",), explicit=True)
     validate_outputs([target, target.sidecar()], inputs=csv_inputs(problem, csv))
     columns = _checked_columns(robot, csv)
-    kwargs = {"tolerance": tolerance, "side": side, "topic": topic, "frame_id": frame_id}
     with Outputs() as outputs:
         outputs.folder(output)
-        summary = chosen(robot, columns, output, csv=csv,
-                         **{k: v for k, v in kwargs.items() if k in chosen.options})
+        summary = request.write(robot, columns, output, csv=csv)
+    say_exported(out, summary)
+    return summary
+
+
+def say_exported(out, summary: dict) -> None:
+    """What an export wrote, and its message (the PVT table's points)."""
     out.say(f"wrote {summary['output']}" + (f" and {summary['sidecar']}"
                                             if summary.get("sidecar") else ""))
     if summary.get("message"):
         out.say(summary["message"])
-    return summary
 
 
 def _checked_columns(robot, csv) -> dict:

@@ -11,6 +11,7 @@ import click
 
 from ..errors import InfeasibleError, InputError
 from ..files.targets import Target, validate_outputs, write_plot
+from .exporting import FORMAT_HELP, format_options, requested_export, say_exported
 from .group import EXIT_BAD_INPUT, Output, OutPath, csv_error, main, options
 
 
@@ -125,8 +126,16 @@ def workspace(problem, plot, out):
 @click.option("--no-simulate", "no_simulate", is_flag=True,
               help="Skip the elastic simulation before writing (the sidecar says the plan "
                    "is not proven on elastic cables).")
+@click.option("--format", "fmt", metavar="FORMAT", default="csv", show_default=True,
+              help="Also export the CSV in this format, as planner export does: "
+                   + FORMAT_HELP)
+@click.option("--export-output", "export_output", type=OutPath(), default=None,
+              help="Where --format writes (a folder for ros2-bag). Default: beside the CSV, "
+                   "its name less .csv then .pvt.csv, .mcap or _bag.")
+@format_options
 @options
-def plan(problem, csv, plot, force, no_simulate, out):
+def plan(problem, csv, plot, force, no_simulate, fmt, export_output, tolerance, side, topic,
+         frame_id, out):
     """Plan the motion of a problem, verify it, export the winch angles.
 
     \b
@@ -137,23 +146,28 @@ def plan(problem, csv, plot, force, no_simulate, out):
     tension below half of tau_min or strays 2 mm). Output paths are checked
     before planning: not the problem file, not each other, not a folder, a
     device, a FIFO, a socket or a symbolic link; a missing last folder
-    (out/) is made.
+    (out/) is made. --format pvt, ros2-mcap or ros2-bag also writes the
+    export of planner export, put in place with the CSV: when the export is
+    refused (a PVT table the elastic gate refuses) nothing is written (exit 1).
     Example:
       planner plan problems/circle_sec7.yaml -o circle.csv --plot circle.png
+      planner plan problems/p2p_single_sec7.yaml -o p2p.csv --format pvt
     """
     from ..export.planfiles import plan_to_files
     if csv == "-" and out.as_json:
         raise InputError(("--output",), "the CSV goes to stdout, which --json uses too: "
                          "give -o FILE, or leave out --json", csv)
+    export = _requested(fmt, export_output, tolerance, side, topic, frame_id)
     out.to_stderr = csv == "-"
     try:
         files = plan_to_files(problem, csv, plot, force, simulate=not no_simulate,
                               progress=not (out.quiet or out.as_json) and sys.stderr.isatty(),
-                              on_solved=lambda result: out.say(result.message))
+                              on_solved=lambda result: out.say(result.message), export=export)
     except InfeasibleError as exc:
         payload = _plan_payload(problem, exc.result)
         if exc.gate is not None:
             payload["simulation"] = exc.gate.summary.to_dict()
+        payload.update(exc.payload)
         raise InfeasibleError(str(exc), payload=payload) from None
     report, simulated = files.report, files.report.simulation
     if not report.feasible:
@@ -175,6 +189,9 @@ def plan(problem, csv, plot, force, no_simulate, out):
     if files.plot:
         out.say(f"wrote {files.plot}")
         payload["plot"] = files.plot
+    if files.export is not None:
+        say_exported(out, files.export)
+        payload["export"] = files.export
     if not report.feasible:
         raise InfeasibleError("written with --force, but infeasible: "
                               + report.violations[0].describe(), payload=payload)
@@ -182,6 +199,19 @@ def plan(problem, csv, plot, force, no_simulate, out):
         raise InfeasibleError("written with --force, but " + simulated["message"],
                               payload=payload)
     return payload
+
+
+def _requested(fmt, export_output, tolerance, side, topic, frame_id):
+    """The export ``plan`` writes beside its CSV (None for ``--format csv``,
+    the CSV itself), checked before planning like ``planner export``'s."""
+    request = requested_export(fmt, export_output, tolerance, side, topic, frame_id,
+                               output_key="--export-output")
+    if request.exporter.name != "csv":
+        return request
+    if export_output is not None:
+        raise InputError(("--export-output",), "is for --format pvt, ros2-mcap or ros2-bag: "
+                         "--format csv is the CSV itself, written to -o", export_output)
+    return None
 
 
 def _plan_payload(problem, result) -> dict:

@@ -15,16 +15,21 @@ names in :attr:`Exporter.options` (``csv``, the CSV file, is given to all).
 - ``ros2-mcap``, ``ros2-bag``: one ROS 2 ``trajectory_msgs/JointTrajectory``
   (:mod:`.ros2`), in an MCAP file or a rosbag2 SQLite3 bag (a folder).
 
-:func:`exporter` refuses an unknown name.
+:func:`exporter` refuses an unknown name; :func:`export_request` checks a
+format, its options and its output before any work (``planner export`` and
+``planner plan --format``, which exports the CSV it writes, in the same
+files put in place together: :func:`planner.export.planfiles.plan_to_files`).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import math
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -59,15 +64,31 @@ SIDES = ("drum", "motor")
 @dataclass(frozen=True)
 class Exporter:
     """An export format: ``write(robot, columns, out, **options) -> dict``,
-    the options it takes (besides ``csv``) and one line about it."""
+    the options it takes (besides ``csv`` and ``csv_file``), one line about
+    it, the ending of its default file name beside a CSV (:meth:`beside`)
+    and the packages it needs (import names, with what to install)."""
 
     name: str
     write: Callable[..., dict]
     options: tuple
     about: str
+    suffix: str = ".csv"
+    requires: tuple = ()
+    install: str = ""
 
     def __call__(self, robot, columns: dict, out, **options) -> dict:
         return self.write(robot, columns, out, **options)
+
+    def beside(self, csv: str) -> str:
+        """The default output of this format for the CSV ``csv``: its name
+        less ``.csv``, then :attr:`suffix` (``out/p2p.csv`` ->
+        ``out/p2p.pvt.csv``, ``out/p2p.mcap``, ``out/p2p_bag``)."""
+        stem = csv[:-4] if csv.lower().endswith(".csv") and len(csv) > 4 else csv
+        return stem + self.suffix
+
+    def missing(self) -> list:
+        """The packages of :attr:`requires` that are not installed."""
+        return [name for name in self.requires if importlib.util.find_spec(name) is None]
 
 
 #: Export formats by name (:func:`register`).
@@ -90,17 +111,89 @@ def exporter(name) -> Exporter:
     return FORMATS[name]
 
 
+#: The options of an export (:attr:`Exporter.options`) and their command-line names.
+OPTION_NAMES = {"tolerance": "--tolerance", "side": "--side", "topic": "--topic",
+                "frame_id": "--frame-id"}
+
+
+@dataclass(frozen=True)
+class ExportRequest:
+    """An export checked before any work (:func:`export_request`): the
+    exporter, its output (None: :meth:`Exporter.beside` the CSV) and the
+    options it takes."""
+
+    exporter: Exporter
+    output: Optional[str] = None
+    options: dict = field(default_factory=dict)
+
+    def path_for(self, csv: str) -> str:
+        """The file to write for the CSV ``csv``."""
+        return self.output if self.output is not None else self.exporter.beside(csv)
+
+    def write(self, robot, columns: dict, out, csv=None, csv_file=None) -> dict:
+        """The export of ``columns`` to ``out`` (its summary); ``csv`` the
+        CSV's name, ``csv_file`` where its bytes are now (default ``csv``)."""
+        return self.exporter(robot, columns, out, csv=csv, csv_file=csv_file, **self.options)
+
+
+def export_request(fmt, output: Optional[str] = None, options: Optional[dict] = None,
+                   given=(), output_key: str = "--output") -> ExportRequest:
+    """A format, its options and its output checked before any work.
+
+    Parameters
+    ----------
+    fmt : str
+        The format's name (:data:`FORMATS`).
+    output : str, optional
+        The file to write; ``-`` is refused (an export goes to a file).
+    options : dict, optional
+        Values of :data:`OPTION_NAMES`; those the format does not take are
+        dropped, unless named in ``given``.
+    given : iterable of str
+        The options the user gave: one the format does not take is refused.
+    output_key : str
+        The option that names ``output`` in an error.
+
+    Raises
+    ------
+    planner.InputError
+        At ``--format`` for an unknown format or one whose packages are
+        missing; at the option for one the format does not take or a
+        tolerance not positive and finite; at ``output_key`` for ``-``.
+    """
+    chosen = exporter(fmt)
+    options = dict(options or {})
+    for name in given:
+        if name not in chosen.options:
+            raise InputError((OPTION_NAMES.get(name, name),),
+                             f"is not an option of --format {fmt}", options.get(name))
+    missing = chosen.missing()
+    if missing:
+        raise InputError(("--format",), f"needs the package {', '.join(missing)}: "
+                         f"{chosen.install}", fmt)
+    tolerance = options.get("tolerance")
+    if "tolerance" in chosen.options and tolerance is not None and not (
+            isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+        raise InputError(("--tolerance",), "must be a positive finite number, rad", tolerance)
+    if output == "-":
+        raise InputError((output_key,), "an export goes to a file, with its sidecar: give a "
+                         "file name (./- for a file named -)", output)
+    return ExportRequest(chosen, output, {k: v for k, v in options.items()
+                                          if k in chosen.options and v is not None})
+
+
 def _sidecar_of(path) -> Path:
     return Path(str(path) + ".json")
 
 
 # ------------------------------------------------------------------ csv
-def write_csv_copy(robot, columns: dict, out, *, csv) -> dict:
-    """The CSV ``csv`` copied to ``out`` byte for byte, and its sidecar (when
-    there is one) to ``out.json`` with its ``csv`` key naming ``out``; both
-    at once (:func:`planner.files.atomic.atomic_write`)."""
+def write_csv_copy(robot, columns: dict, out, *, csv, csv_file=None) -> dict:
+    """The CSV ``csv`` copied to ``out`` byte for byte (read from
+    ``csv_file``, default ``csv``), and its sidecar (when there is one) to
+    ``out.json`` with its ``csv`` key naming ``out``; both at once
+    (:func:`planner.files.atomic.atomic_write`)."""
     def copy(fh):
-        with open_regular(csv) as source:
+        with open_regular(csv if csv_file is None else csv_file) as source:
             shutil.copyfileobj(source, fh, 1 << 20)
 
     items: list = [(Path(out), copy)]
@@ -164,7 +257,8 @@ def _pvt_text(table: PvtTable, side: str) -> str:
     return ",".join(pvt_names(side)) + "\n" + "\n".join(lines) + "\n"
 
 
-def _pvt_sidecar(robot, table, side, tolerance, tries, simulation, out, csv) -> str:
+def _pvt_sidecar(robot, table, side, tolerance, tries, simulation, out, csv,
+                 csv_file=None) -> str:
     """The PVT file's JSON sidecar."""
     unit = {"t": "s"}
     for name in pvt_names(side)[1:]:
@@ -175,15 +269,18 @@ def _pvt_sidecar(robot, table, side, tolerance, tries, simulation, out, csv) -> 
         "playback": "cubic Hermite of each segment through (t, angle, speed) at its ends",
         "tolerance_rad": tolerance, **table.summary(), "fits": tries,
         "csv": None if csv is None else str(csv),
-        "csv_hash": None if csv is None else file_hash(csv), "planner_version": __version__,
+        "csv_hash": None if csv is None else file_hash(csv if csv_file is None else csv_file),
+        "planner_version": __version__,
         "simulation": simulation}
     return json.dumps(json_safe(record), indent=2, allow_nan=False) + "\n"
 
 
 def write_pvt(robot, columns: dict, out, *, tolerance: float = DEFAULT_TOLERANCE,
-              side: str = "drum", csv=None) -> dict:
+              side: str = "drum", csv=None, csv_file=None) -> dict:
     """The PVT table of the CSV's columns to ``out`` (and its sidecar
-    ``out.json``), written only when its playback holds on the elastic gate.
+    ``out.json``, which names ``csv`` and the hash of its bytes, read from
+    ``csv_file``, default ``csv``), written only when its playback holds on
+    the elastic gate.
 
     The table reproduces every row's drum angle within ``tolerance`` (rad
     of drum, on either side); when the gate refuses its playback, the fit is
@@ -212,7 +309,8 @@ def write_pvt(robot, columns: dict, out, *, tolerance: float = DEFAULT_TOLERANCE
                               f"(tolerance {tolerance:g} rad, then down to {table.tolerance:g}"
                               f" rad, {table.points} points): {message}", payload=summary)
     text = _pvt_text(table, side)
-    sidecar = _pvt_sidecar(robot, table, side, float(tolerance), fits, simulation, out, csv)
+    sidecar = _pvt_sidecar(robot, table, side, float(tolerance), fits, simulation, out, csv,
+                           csv_file)
     atomic_write([(Path(out), lambda fh: fh.write(text)),
                   (_sidecar_of(out), lambda fh: fh.write(sidecar))])
     summary["message"] = (f"{table.points} points for {table.rows} rows, largest drum-angle "
@@ -227,7 +325,7 @@ def _ros2(container: str) -> Callable[..., dict]:
     """The exporter of one ROS 2 JointTrajectory in ``container`` (``mcap``,
     ``bag``): :func:`planner.export.ros2.write_ros2`, replacing a file there."""
     def write(robot, columns: dict, out, *, side: str = "drum", topic: str | None = None,
-              frame_id: str = "", csv=None) -> dict:
+              frame_id: str = "", csv=None, csv_file=None) -> dict:
         from .ros2 import DEFAULT_TOPIC, write_ros2
         summary = write_ros2(robot, columns, out, container=container, side=side,
                              topic=DEFAULT_TOPIC if topic is None else topic,
@@ -236,11 +334,15 @@ def _ros2(container: str) -> Callable[..., dict]:
     return write
 
 
+_ROS2_INSTALL = "pip install 'cspr-planner[ros2]'"
+
 register(Exporter("csv", write_csv_copy, (), "the CSV and its sidecar, unchanged"))
 register(Exporter("pvt", write_pvt, ("tolerance", "side"),
-                  "a (t, angle, speed) table per winch at adaptive segment times"))
+                  "a (t, angle, speed) table per winch at adaptive segment times",
+                  suffix=".pvt.csv"))
 register(Exporter("ros2-mcap", _ros2("mcap"), ("side", "topic", "frame_id"),
-                  "one ROS 2 trajectory_msgs/JointTrajectory in an MCAP file"))
+                  "one ROS 2 trajectory_msgs/JointTrajectory in an MCAP file",
+                  suffix=".mcap", requires=("rosbags",), install=_ROS2_INSTALL))
 register(Exporter("ros2-bag", _ros2("bag"), ("side", "topic", "frame_id"),
                   "one ROS 2 trajectory_msgs/JointTrajectory in a rosbag2 SQLite3 bag "
-                  "(a folder)"))
+                  "(a folder)", suffix="_bag", requires=("rosbags",), install=_ROS2_INSTALL))

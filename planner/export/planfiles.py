@@ -5,7 +5,10 @@ options and reporting: the default CSV path, the output paths checked
 before any work (:func:`planner.files.targets.validate_outputs`), the winch the
 export needs, :func:`planner.solve.solve`, the bound :data:`MAX_ROWS` on the
 CSV, the ``force`` rule, and the picture, CSV and sidecar put in place
-together (:class:`planner.files.atomic.Outputs`) or not at all.
+together (:class:`planner.files.atomic.Outputs`) or not at all -- with the
+export of the CSV in another format when one is asked for (``planner plan
+--format``, :class:`planner.export.formats.ExportRequest`): a refused
+export (a PVT table that the elastic gate refuses) writes nothing at all.
 """
 
 from __future__ import annotations
@@ -14,16 +17,19 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from .. import plots
 from ..files.atomic import Outputs
 from ..errors import InfeasibleError, InputError
-from .export import export_csv
+from .export import export_csv, read_csv
 from ..problem.problem import load_problem
 from ..feasibility.result import Result
 from ..files.targets import Target, validate_outputs, write_figure
 from ..feasibility.verify import Report
+
+if TYPE_CHECKING:
+    from .formats import ExportRequest
 
 #: Largest CSV `plan` writes, rows.
 MAX_ROWS = 2e7
@@ -47,6 +53,10 @@ class PlanFiles:
         ``<csv>.json``; None for stdout.
     plot : str or None
         The picture written, if any.
+    export : dict or None
+        The summary of the export written beside the CSV (its ``format``,
+        ``output``, ``sidecar``...: :data:`planner.export.formats.FORMATS`),
+        if one was asked for.
     """
 
     result: Result
@@ -54,6 +64,7 @@ class PlanFiles:
     csv: str
     sidecar: Optional[str]
     plot: Optional[str]
+    export: Optional[dict] = None
 
     @property
     def feasible(self) -> bool:
@@ -64,7 +75,8 @@ class PlanFiles:
 
 
 def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate: bool = True,
-                  progress: bool = False, on_solved=None) -> PlanFiles:
+                  progress: bool = False, on_solved=None,
+                  export: Optional[ExportRequest] = None) -> PlanFiles:
     """Plan a problem file, verify the plan, write its CSV, sidecar and picture.
 
     Parameters
@@ -87,6 +99,13 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     on_solved : callable, optional
         Called with the planner's :class:`~planner.feasibility.result.Result`
         before any file is written (the command prints there).
+    export : planner.export.formats.ExportRequest, optional
+        Also write the CSV in this format (:func:`planner.export.formats.export_request`),
+        to its ``output`` or, by default, beside the CSV
+        (:meth:`~planner.export.formats.Exporter.beside`: ``out/x.csv`` ->
+        ``out/x.pvt.csv``, ``out/x.mcap``, ``out/x_bag``), with the other
+        files: all of them are put in place together, or none.  Not with
+        ``force`` nor a CSV to stdout.
 
     Returns
     -------
@@ -99,14 +118,16 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
         a winch (key ``robot.winch``), an output path that cannot be written
         without harm (the problem file itself, a folder, a device, a FIFO, a
         socket, a symbolic link, one output twice, ...); named by the
-        command's options ``--output`` and ``--plot`` when given here, else
-        by the file's keys.  After planning: a CSV of more than
+        command's options ``--output``, ``--plot`` and ``--export-output``
+        when given here, else by the file's keys; an export with ``force``
+        or a CSV to stdout.  After planning: a CSV of more than
         :data:`MAX_ROWS` rows (key ``output.rate``), a picture that cannot
         be drawn (``--plot``).
     planner.InfeasibleError
         The motion is infeasible (without ``force``), or the exporter
-        refuses it; nothing is written.  ``result``: the planner's; ``gate``:
-        the elastic gate's, when the simulation refused.
+        refuses it, or the export does (its ``payload["export"]``: the
+        export's summary); nothing is written.  ``result``: the planner's;
+        ``gate``: the elastic gate's, when the simulation refused.
     OSError
         A file that cannot be read or written, naming it; nothing is
         half-written.
@@ -114,25 +135,56 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     prob = load_problem(problem)
     to_stdout = csv == "-"
     csv_target, plot_target = _targets(problem, prob, csv, plot)
-    _validate_before_planning(problem, prob, csv_target, plot_target, to_stdout)
+    export_target = _export_target(export, csv_target, to_stdout, force)
+    _validate_before_planning(problem, prob, [csv_target, plot_target, export_target],
+                              to_stdout)
     from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
     result = solve(prob, progress=progress, simulate=simulate)
     _validate_writable(problem, prob, result, force)
     if on_solved is not None:
         on_solved(result)
     csv, plot = csv_target.path, plot_target.path if plot_target else None
-    report = _write(problem, prob, result, None if to_stdout else csv, plot, force, simulate)
-    return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot)
+    with Outputs() as outputs:           # every file renamed at the end, or none
+        report = _write(problem, prob, result, None if to_stdout else csv, plot, force,
+                        simulate, outputs)
+        exported = None if export_target is None else \
+            _write_export(prob.robot, result, csv, (export, export_target.path), outputs)
+    return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot, exported)
 
 
-def _validate_before_planning(problem, prob, csv_target, plot_target, to_stdout) -> None:
+def _export_target(export, csv_target, to_stdout, force):
+    """The export's :class:`~planner.files.targets.Target` (None without
+    one): as given (``--export-output``), else beside the CSV; InputError
+    for an export with ``force`` or with the CSV on stdout."""
+    if export is None:
+        return None
+    name = export.exporter.name
+    if to_stdout:
+        raise InputError(("--output",), f"the CSV goes to stdout, but --format {name} "
+                         "exports the CSV file it writes: give -o FILE", "-")
+    if force:
+        raise InputError(("--force",), f"cannot be combined with --format {name}: --force "
+                         "writes a plan that must never be played, an export is for playing "
+                         "it (planner export refuses an infeasible CSV)")
+    if export.output is not None:
+        return Target(export.output, ("--export-output",), explicit=True)
+    return Target(export.path_for(csv_target.path), ("--export-output",),
+                  note=f"the default of --format {name}, beside the CSV")
+
+
+def _validate_before_planning(problem, prob, targets, to_stdout) -> None:
     """InputError, before any planning, for a robot without a winch or an
-    output that cannot be written (:func:`planner.files.targets.validate_outputs`)."""
+    output that cannot be written (:func:`planner.files.targets.validate_outputs`):
+    ``targets`` the CSV's, the picture's and the export's (None when absent),
+    with the sidecars of the CSV and of the export."""
     if prob.robot.winch is None:
         raise InputError(("robot", "winch"), "is required to export winch angles: give at "
                          "least drum_radius", file=problem)
-    targets = [plot_target] if to_stdout else [csv_target, csv_target.sidecar(), plot_target]
-    validate_outputs([t for t in targets if t is not None], inputs={"the problem file": problem})
+    csv_target, plot_target, export_target = targets
+    every = [plot_target] if to_stdout else [csv_target, csv_target.sidecar(), plot_target]
+    if export_target is not None:
+        every += [export_target, export_target.sidecar()]
+    validate_outputs([t for t in every if t is not None], inputs={"the problem file": problem})
 
 
 def _validate_writable(problem, prob, result, force) -> None:
@@ -166,24 +218,24 @@ def _targets(problem, prob, csv, plot) -> tuple:
     return csv_target, plot_target
 
 
-def _write(problem, prob, result, csv, plot, force, simulate):
+def _write(problem, prob, result, csv, plot, force, simulate, outputs):
     """The picture (first: a failing one writes nothing), then the CSV and
-    its sidecar (to stdout when ``csv`` is None), renamed together; the
-    exporter's report.  Its refusals are :class:`planner.InfeasibleError`
-    with the planner's ``result``."""
+    its sidecar (to stdout when ``csv`` is None), staged in ``outputs``
+    (renamed together when its block ends); the exporter's report.  Its
+    refusals are :class:`planner.InfeasibleError` with the planner's
+    ``result``."""
     try:
-        with Outputs() as outputs:       # every file renamed at the end, or none
-            if plot:
-                samples = result.trajectory.sample(prob.output.rate)
-                outputs.folder(plot)
-                write_figure(plot, lambda fh: plots.plot_plan(prob.robot, samples, fh,
-                                                              title=Path(problem).name))
-            if csv is not None:
-                outputs.folder(csv)
-            return export_csv(prob.robot, result.trajectory,
-                              sys.stdout if csv is None else csv, rate=prob.output.rate,
-                              problem_hash=f"sha256:{prob.sha256}", force=force,
-                              source=problem, simulate=simulate)
+        if plot:
+            samples = result.trajectory.sample(prob.output.rate)
+            outputs.folder(plot)
+            write_figure(plot, lambda fh: plots.plot_plan(prob.robot, samples, fh,
+                                                          title=Path(problem).name))
+        if csv is not None:
+            outputs.folder(csv)
+        return export_csv(prob.robot, result.trajectory,
+                          sys.stdout if csv is None else csv, rate=prob.output.rate,
+                          problem_hash=f"sha256:{prob.sha256}", force=force,
+                          source=problem, simulate=simulate)
     except InfeasibleError as exc:
         if exc.report is not None:
             raise InfeasibleError(f"the exporter's check rejects the trajectory: "
@@ -195,6 +247,23 @@ def _write(problem, prob, result, csv, plot, force, simulate):
     except ValueError as exc:            # not at rest at the ends, or outside the SEW
         raise InfeasibleError(f"the exporter refuses the trajectory: {exc}",
                               result=result) from None
+
+
+def _write_export(robot, result, csv, export, outputs) -> dict:
+    """The export ``export`` = (request, path) of the CSV ``csv`` staged in
+    ``outputs`` (read from its temporary file, recorded under its name),
+    staged there too: its summary.  A refusal (the PVT table's elastic
+    gate) is an InfeasibleError whose ``payload["export"]`` is the export's
+    summary; the block then writes nothing."""
+    request, path = export
+    staged = outputs.pending(csv)
+    outputs.folder(path)
+    try:
+        return request.write(robot, read_csv(staged), path, csv=csv, csv_file=staged)
+    except InfeasibleError as exc:
+        raise InfeasibleError(f"--format {request.exporter.name}: {exc}; so nothing is "
+                              "written, not the CSV either", result=result,
+                              payload={"export": exc.payload}) from None
 
 
 def _infeasible_text(result) -> str:

@@ -208,6 +208,17 @@ class Outputs:
                 self.dirs.append(folder)
                 GUARD.dirs.append(folder)
 
+    def pending(self, path):
+        """The temporary file staged for the target ``path`` (where its new
+        content is until the block ends), or None: what a later output of
+        the same run reads (``planner plan --format``: the export of the
+        CSV not yet in place)."""
+        want = os.path.abspath(path)
+        for tmp, target in self.staged:
+            if os.path.abspath(target) == want:
+                return tmp
+        return None
+
     def __enter__(self):
         Outputs.active().append(self)
         return self
@@ -311,7 +322,10 @@ def commit_folder(built, path, staging, replace: bool = False) -> None:
     """Rename the finished folder ``built`` (inside ``staging``, of
     :func:`staging_folder`) onto ``path``, its files synced first, under
     ``path``'s lock (:func:`take_lock`), a signal waiting for it
-    (:data:`GUARD`).  Done at once, even inside ``with Outputs():``.
+    (:data:`GUARD`).  Inside ``with Outputs():`` a new ``path`` (nothing
+    there yet) waits for the end of the block like the run's other files:
+    ``built`` is moved beside ``path`` as ``.<name>.<hex>.tmp`` and renamed
+    with them, or removed with them; otherwise the rename is done at once.
 
     An existing ``path`` is refused (``FileExistsError``) unless
     ``replace``, and then only a folder (not a link): it is moved into
@@ -319,6 +333,13 @@ def commit_folder(built, path, staging, replace: bool = False) -> None:
     between, for the two renames, ``path`` is absent."""
     built, path, staging = Path(built), Path(path), Path(staging)
     _sync_tree(built)
+    if Outputs.active() and not os.path.lexists(path):
+        try:
+            moved, _ = _claim(path, lambda t: os.rename(built, t))
+        except OSError as exc:
+            raise _named(exc, path) from None
+        Outputs.active()[-1].staged.append((moved, path))
+        return
     with GUARD:
         if GUARD.pending:               # interrupted just before: commit nothing
             raise KeyboardInterrupt
@@ -400,10 +421,13 @@ def _backup(path: Path):
 
 
 def _undo(done, backups) -> None:
-    """Put back the targets in ``done`` (best effort)."""
+    """Put back the targets in ``done`` (best effort); one that was new is
+    removed (a folder of :func:`commit_folder` with what it holds)."""
     for path, backup in reversed(list(zip(done, backups))):
         with contextlib.suppress(OSError):
-            if backup is None:
+            if backup is None and os.path.isdir(path) and not os.path.islink(path):
+                shutil.rmtree(path)
+            elif backup is None:
                 os.unlink(path)
             else:
                 os.replace(backup, path)
