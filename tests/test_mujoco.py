@@ -6,6 +6,8 @@ Fast part: about 2 s on a 2-core x86_64 machine.  The slow-marked comparison
 plans three problems/ examples and plays each on both engines (about 20 s).
 """
 
+import copy
+import dataclasses
 import json
 import sys
 
@@ -19,8 +21,11 @@ from planner.cli import main
 from planner.export.export import csv_columns
 from planner.export.mjcf import mjcf_model
 from planner.robot.elastic import home_state
-from planner.simulate import Case, simulate
+from planner.motions.transitions import RuckigMove
+from planner.optimize.smoothing import smooth
+from planner.simulate import Case, mujoco_engine, simulate
 from planner.simulate.mujoco_engine import INSTALL_HINT, simulate_mujoco
+from planner.solve import solve
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -154,6 +159,76 @@ def test_engine_mujoco_without_mujoco_is_exit_2(still_csv, monkeypatch):
     res = CliRunner().invoke(main, ["simulate", SEC7, still_csv, "--engine", "mujoco"])
     assert res.exit_code == 2
     assert INSTALL_HINT in res.output and len(res.output.strip().splitlines()) == 1
+
+
+@pytest.fixture(scope="module")
+def move():
+    """A smoothed jerk-limited move of 0.27 m and back to rest, at 1 kHz."""
+    robot = load_problem(SEC7).robot
+    traj = smooth(RuckigMove(robot.home, robot.home + np.array([0.25, 0.1, 0.0]), 0.6, 3.0,
+                             40.0), 0.03)
+    return robot, csv_columns(robot, traj.sample(1000.0))
+
+
+def test_the_robots_linear_playback_reaches_mujoco(move, monkeypatch):
+    """winch.playback: linear is what both engines play: undamped, the change
+    it makes to every tension (straight lines against the cubic through
+    (theta, omega), up to 0.024 N) is the same in both, and MuJoCo's run does
+    not depend on where its windows end (the rate at a window's last row is
+    the mean of the intervals on either side, as at every other row)."""
+    robot, cols = move
+    lin = copy.copy(robot)
+    lin.winch = dataclasses.replace(robot.winch, playback="linear")
+    ours = [simulate(r, cols, damping=0.0) for r in (robot, lin)]
+    theirs = [simulate_mujoco(r, cols, damping=0.0) for r in (robot, lin)]
+    assert [r.settings["playback"] for r in theirs] == ["cubic", "linear"]
+    change_ours = ours[1].tensions - ours[0].tensions
+    change_theirs = theirs[1].tensions - theirs[0].tensions
+    assert np.abs(change_ours).max() > 0.01
+    assert np.abs(change_theirs - change_ours).max() < 0.2 * np.abs(change_ours).max()
+    monkeypatch.setattr(mujoco_engine, "WINDOW_ROWS", 97)
+    pieces = simulate_mujoco(lin, cols, damping=0.0)
+    np.testing.assert_allclose(pieces.tensions, theirs[1].tensions, rtol=0, atol=1e-9)
+
+
+def test_a_moving_first_row_starts_moving_in_mujoco_too(move):
+    """A CSV cut from a longer one at its fastest row (0.65 m/s): both
+    engines start the platform at that row's velocity (at rest it would
+    trail the plan by millimetres), and agree."""
+    robot, cols = move
+    k = int(np.argmax(np.hypot(cols["vx"], cols["vy"])))
+    cut = {c: v[k:].copy() for c, v in cols.items()}
+    cut["t"] = np.arange(len(cut["t"])) / 1000.0
+    assert np.hypot(cut["vx"][0], cut["vy"][0]) > 0.6
+    ours, theirs = simulate(robot, cut), simulate_mujoco(robot, cut)
+    assert ours.ok and theirs.ok and not theirs.slack
+    assert theirs.max_error < 1e-6 and ours.max_error < 1e-6
+    np.testing.assert_allclose(theirs.p, ours.p, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(theirs.tensions, ours.tensions, rtol=0, atol=1e-3)
+
+
+def test_simulate_engine_mujoco_exits_1_on_a_plan_that_goes_slack(tmp_path):
+    """As the builtin engine (tests/test_bad_csv.py): the plan before its
+    back-off, undamped behind a 10 ms winch lag, goes slack; exit 1 from
+    both engines, with the same --json keys and slack events."""
+    prob = load_problem(SEC7)
+    res = solve(prob, simulate=False)
+    csv = tmp_path / "p.csv"
+    planner.export_csv(prob.robot, res.trajectory, str(csv), rate=1000.0, simulate=False)
+    runs = {}
+    for engine in ("builtin", "mujoco"):
+        out = CliRunner().invoke(main, ["simulate", SEC7, str(csv), "--damping", "0", "--lag",
+                                        "0.01", "--engine", engine, "--json"])
+        assert out.exit_code == 1, out.output
+        assert out.stderr.startswith("planner: ") and "slack" in out.stderr
+        runs[engine] = json.loads(out.stdout)
+    ours, theirs = runs["builtin"], runs["mujoco"]
+    assert set(ours) == set(theirs) and theirs["exit"] == 1 and not theirs["ok"]
+    assert theirs["slack_event_count"] > 10 and ours["slack_event_count"] > 10
+    assert theirs["settings"]["engine"] == "mujoco"
+    first = [r["slack_events"][0] for r in (ours, theirs)]
+    assert first[0]["cable"] == first[1]["cable"]
+    assert abs(first[0]["start"] - first[1]["start"]) < 5e-3
 
 
 @pytest.mark.slow

@@ -8,6 +8,7 @@ import hashlib
 import importlib
 import json
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -227,3 +228,14 @@ def test_the_request_is_checked_by_the_library_too():
             export_request("pvt", None, {"tolerance": bad})
     with pytest.raises(InputError, match="--side"):
         export_request("csv", None, {"side": "drum"}, given=["side"])
+
+
+@pytest.mark.parametrize("fmt", ["ros2-mcap", "ros2-bag"])
+def test_a_ros2_format_without_rosbags_is_exit_2_before_planning(tmp_path, monkeypatch, fmt):
+    monkeypatch.setitem(sys.modules, "rosbags", None)
+    for argv in (["plan", QUICK, "-o", tmp_path / "p.csv"],
+                 ["export", QUICK, tmp_path / "p.csv", "-o", tmp_path / "p.mcap"]):
+        res = run(*argv, "--format", fmt)
+        assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+        assert "--format" in res.stderr and "cspr-planner[ros2]" in res.stderr
+    assert os.listdir(tmp_path) == []

@@ -27,6 +27,7 @@ import importlib.util
 import json
 import math
 import shutil
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
@@ -88,7 +89,17 @@ class Exporter:
 
     def missing(self) -> list:
         """The packages of :attr:`requires` that are not installed."""
-        return [name for name in self.requires if importlib.util.find_spec(name) is None]
+        return [name for name in self.requires if not _installed(name)]
+
+
+def _installed(name: str) -> bool:
+    """Whether the package ``name`` can be imported (not imported here)."""
+    if name in sys.modules:
+        return sys.modules[name] is not None
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
 
 
 #: Export formats by name (:func:`register`).
