@@ -3,6 +3,8 @@
 import atexit
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -26,6 +28,36 @@ if "PLANNER_COMPILE_CACHE" not in os.environ:
 TEMPLATES = ROOT / "planner" / "templates"
 #: The start at rest of the Sec. 7 point-to-point examples (the SEW centre), m.
 START = [0.0, 0.0, -1.2]
+
+
+#: The example problem files (problems/*.yaml).
+PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
+
+
+def plan_all(problems, folder) -> dict:
+    """``planner plan PROBLEM -o folder/NAME.csv`` of each problem, as a user runs
+    it, two at a time (CI runs the tests one after another on two cores):
+    problem -> its CompletedProcess."""
+    from concurrent.futures import ThreadPoolExecutor
+    env = dict(os.environ, MPLBACKEND="Agg")
+
+    def plan(problem):
+        return subprocess.run([sys.executable, "-m", "planner", "plan", str(problem), "-o",
+                               str(folder / (problem.stem + ".csv")), "--quiet"],
+                              capture_output=True, text=True, env=env, timeout=600)
+    with ThreadPoolExecutor(2) as pool:
+        return dict(zip(problems, pool.map(plan, problems)))
+
+
+@pytest.fixture(scope="session")
+def every_plan(tmp_path_factory):
+    """Every example of problems/ planned once for the run, as a user plans
+    it (:func:`plan_all`): (the folder of the CSVs ``NAME.csv``, problem ->
+    its CompletedProcess).  The slow tests that judge every plan share it
+    (tests/test_cli.py, tests/test_mujoco.py)."""
+    assert PROBLEMS, "problems/ holds no example"
+    folder = tmp_path_factory.mktemp("every_plan")
+    return folder, plan_all(PROBLEMS, folder)
 
 
 @pytest.fixture(autouse=True)

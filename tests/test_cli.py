@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from planner.cli import main
 from planner.export.export import read_csv
 from planner.problem.problem import load_problem
 from planner.robot.elastic import winch_lead
 from planner.simulate import Case, simulate_cases
 
-PROBLEMS = sorted(Path("problems").glob("*.yaml"))
 
 
 def run(*args):
@@ -37,27 +37,11 @@ def edited_problem(tmp_path, name, old, new, problem="problems/circle_sec7.yaml"
 FAST = ("frequency: natural ", "frequency: 4.0     ")
 
 
-def plan_all(problems, folder) -> dict:
-    """``planner plan PROBLEM -o folder/NAME.csv`` of each problem, as a user runs
-    it, two at a time (CI runs the tests one after another on two cores):
-    problem -> its CompletedProcess."""
-    from concurrent.futures import ThreadPoolExecutor
-    env = dict(os.environ, MPLBACKEND="Agg")
-
-    def plan(problem):
-        return subprocess.run([sys.executable, "-m", "planner", "plan", str(problem), "-o",
-                               str(folder / (problem.stem + ".csv")), "--quiet"],
-                              capture_output=True, text=True, env=env, timeout=600)
-    with ThreadPoolExecutor(2) as pool:
-        return dict(zip(problems, pool.map(plan, problems)))
-
-
 @pytest.mark.slow
-def test_every_problem_file_plans_exports_and_checks(tmp_path):
-    assert PROBLEMS, "problems/ holds no example"
-    planned = plan_all(PROBLEMS, tmp_path)
+def test_every_problem_file_plans_exports_and_checks(every_plan):
+    folder, planned = every_plan
     for problem in PROBLEMS:
-        csv = tmp_path / (problem.stem + ".csv")
+        csv = folder / (problem.stem + ".csv")
         assert planned[problem].returncode == 0, (problem, planned[problem].stderr)
         assert csv.exists() and Path(str(csv) + ".json").exists()
         side = json.loads(Path(str(csv) + ".json").read_text())

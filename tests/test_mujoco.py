@@ -2,8 +2,9 @@
 (planner.export.mjcf), a CSV played on it (planner.simulate.mujoco_engine),
 and the two commands (planner model --mjcf, planner simulate --engine).
 
-Fast part: about 2 s on a 2-core x86_64 machine.  The slow-marked comparison
-plans three problems/ examples and plays each on both engines (about 20 s).
+Fast part: about 5 s on a 2-core x86_64 machine.  The slow-marked comparison
+plays every problems/ plan (the CSVs the slow tests share, conftest's
+``every_plan``) on both engines, two processes at a time.
 """
 
 import copy
@@ -231,16 +232,37 @@ def test_simulate_engine_mujoco_exits_1_on_a_plan_that_goes_slack(tmp_path):
     assert abs(first[0]["start"] - first[1]["start"]) < 5e-3
 
 
+def _judged(every_plan) -> dict:
+    """Both engines on every plan of ``every_plan`` at the nominal damping
+    (the robot file's), as ``planner simulate`` plays them, in two worker
+    processes (the runs are independent, pure and single-threaded): problem
+    -> (builtin, mujoco) SimResult.  The longest runs go first."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+    folder, planned = every_plan
+    jobs = sorted(planned, key=lambda p: -(folder / f"{p.stem}.csv").stat().st_size)
+    with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
+        runs = {(p, engine): pool.submit(planner.simulate_csv, p, folder / f"{p.stem}.csv",
+                                         engine=engine)
+                for engine in ("mujoco", "builtin") for p in jobs
+                if planned[p].returncode == 0}
+        return {p: (runs[p, "builtin"].result(), runs[p, "mujoco"].result())
+                for p in jobs if (p, "mujoco") in runs}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["p2p_single_sec7", "path_two_turns_sec7", "path_general"])
-def test_engines_agree_on_a_plan(name, tmp_path):
-    """The goal of issue 28: same slack verdict, min tension within 5 %."""
-    problem = f"problems/{name}.yaml"
-    csv = str(tmp_path / f"{name}.csv")
-    res = CliRunner().invoke(main, ["plan", problem, "-o", csv, "-q"])
-    assert res.exit_code == 0, res.output
-    ours = planner.simulate_csv(problem, csv)
-    theirs = planner.simulate_csv(problem, csv, engine="mujoco")
-    assert bool(ours.slack) == bool(theirs.slack)
-    assert theirs.min_tension.min() == pytest.approx(ours.min_tension.min(), rel=0.05)
-    assert Case.of(load_problem(problem).robot).damping == theirs.case.damping
+def test_engines_agree_on_every_problem_plan(every_plan):
+    """The goal of issue 28: on every problems/ plan, at the nominal
+    damping, the same slack verdict, and the smallest tensions within 5 %
+    where both hold (docs/simulation.md's table: within 0.033 %)."""
+    judged = _judged(every_plan)
+    assert set(judged) == set(every_plan[1]), "a problem did not plan"
+    for problem, (ours, theirs) in judged.items():
+        robot = load_problem(problem).robot
+        assert theirs.settings["engine"] == "mujoco" and "engine" not in ours.settings
+        assert theirs.case.damping == ours.case.damping == Case.of(robot).damping
+        assert bool(ours.slack) == bool(theirs.slack), (problem.stem, ours.message,
+                                                         theirs.message)
+        if not ours.slack:
+            assert theirs.min_tension.min() == pytest.approx(ours.min_tension.min(),
+                                                             rel=0.05), problem.stem

@@ -106,14 +106,15 @@ class _Player:
         self.d.qvel[:3] = nu[:3] - np.cross(rot @ nu[3:], arm)
         self.d.qvel[3:] = nu[3:]
 
-    def state(self) -> tuple:
-        """(x_G, q, nu) as the project's records take them."""
-        q = self.d.qpos[3:7].copy()
+    def states(self, qpos, qvel) -> tuple:
+        """(x_G (R, 3), q (R, 4), nu (R, 6)), as the project's records take
+        them, of R recorded MuJoCo states ``qpos`` (R, 7) and ``qvel`` (R, 6)."""
+        q = qpos[:, 3:7]
         rot = quat_to_matrix(q)
-        w = self.d.qvel[3:].copy()
-        arm = rot @ self.delta
-        v_g = self.d.qvel[:3] + np.cross(rot @ w, arm)
-        return self.d.qpos[:3] + arm, q, np.r_[v_g, w]
+        w = qvel[:, 3:]
+        arm = rot @ self.delta                                          # (R, 3)
+        v_g = qvel[:, :3] + np.cross(np.einsum("rij,rj->ri", rot, w), arm)
+        return qpos[:, :3] + arm, q, np.hstack([v_g, w])
 
     def tension(self, l0, l0_dot) -> np.ndarray:
         """The cable law at the state of the last ``mj_step1``."""
@@ -126,21 +127,35 @@ class _Player:
 def _run_window(player, l0, l0_dot, n_sub) -> tuple:
     """Steps over one window's command samples l0 (M + 1, 6): the state and
     tensions at every sample but the last (the next window's first), the
-    tensions at every step."""
+    tensions at every step.
+
+    The cable law of :meth:`_Player.tension`, its coefficients taken out of
+    the loop: T = k L + beta k L' - k (l0 + beta l0'), k = EA / l0, then 0
+    where L <= l0 and clipped at 0; the state kept raw at every row and
+    converted after it (:meth:`_Player.states`)."""
     mj, m, d = player.mj, player.m, player.d
+    step1, step2 = mj.mj_step1, mj.mj_step2
     steps = len(l0) - 1
+    k = player.ea / l0[:steps]                                         # (M, 6)
+    kb = player.beta * k
+    c = k * (l0[:steps] + player.beta * l0_dot[:steps])
     tension = np.empty((steps, 6))
     rows = steps // n_sub
-    xs, qs, nus = np.empty((rows, 3)), np.empty((rows, 4)), np.empty((rows, 6))
+    qpos, qvel = np.empty((rows, m.nq)), np.empty((rows, m.nv))
+    length, rate, jac, force = d.ten_length, d.ten_velocity, player.jac, d.qfrc_applied
     for j in range(steps):
-        mj.mj_step1(m, d)
-        t = player.tension(l0[j], l0_dot[j])
+        step1(m, d)
+        t = k[j] * length
+        t += kb[j] * rate
+        t -= c[j]
+        np.maximum(t, 0.0, out=t)
+        t *= length > l0[j]
         tension[j] = t
         if j % n_sub == 0:
-            xs[j // n_sub], qs[j // n_sub], nus[j // n_sub] = player.state()
-        d.qfrc_applied[:] = -(t @ player.jac)
-        mj.mj_step2(m, d)
-    return xs, qs, nus, tension
+            qpos[j // n_sub], qvel[j // n_sub] = d.qpos, d.qvel
+        np.negative(t @ jac, out=force)
+        step2(m, d)
+    return (*player.states(qpos, qvel), tension)
 
 
 def _play(robot, player, source, start, records, playback) -> None:
@@ -181,7 +196,7 @@ def _play(robot, player, source, start, records, playback) -> None:
         step0 += len(tension)
     player.mj.mj_forward(player.m, player.d)
     t_end = player.tension(l0[-1], l0_dot[-1])
-    x, q, nu = player.state()
+    x, q, nu = (a[0] for a in player.states(player.d.qpos[None], player.d.qvel[None]))
     records.add_steps(np.array([step0 * dt]), t_end[None, None])
     records.add_rows({c: v[-1:] for c, v in cols.items()}, x[None, None], q[None, None],
                      nu[None, None], t_end[None, None], l0[-1:, None])
