@@ -47,11 +47,14 @@ import time
 from pathlib import Path
 
 import hostile_cases
+import hostile_export
 import hostile_round3
 from hostile_cases import CSV, PROBLEM, PROBLEMS, Case, seeds
 
-#: Every kind: the earlier rounds' and issue 25's (benchmarks/hostile_round3.py).
-GENERATORS = {**hostile_cases.GENERATORS, **hostile_round3.GENERATORS}
+#: Every kind: the earlier rounds', issue 25's (benchmarks/hostile_round3.py)
+#: and issue 28's (``export``, ``plan --format``: benchmarks/hostile_export.py).
+GENERATORS = {**hostile_cases.GENERATORS, **hostile_round3.GENERATORS,
+              **hostile_export.GENERATORS}
 
 #: Address-space limit of every case, bytes.
 MEMORY_LIMIT = 1536 << 20

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
+from planner import Limits, Robot, Winch, load_problem, triangle_hexagon_layout, verify
 from planner.files.schema import PointToPointSpec
 from planner.optimize.transcription.cache import clear_programs
 
@@ -58,6 +58,54 @@ def every_plan(tmp_path_factory):
     assert PROBLEMS, "problems/ holds no example"
     folder = tmp_path_factory.mktemp("every_plan")
     return folder, plan_all(PROBLEMS, folder)
+
+
+#: The quickest point-to-point example (about 3 s to plan with its gate):
+#: planned once for the run by the fixtures below, for the tests that only
+#: need a plan of it.
+QUICK = ROOT / "problems" / "p2p_single_sec7.yaml"
+
+
+@pytest.fixture(scope="session")
+def quick_solved():
+    """QUICK as ``planner plan`` plans it (:func:`planner.solve.solve`:
+    smoothed and proven on the elastic gate): its Result, for the run."""
+    from planner.solve import solve
+    return solve(load_problem(QUICK))
+
+
+@pytest.fixture(scope="session")
+def quick_rigid():
+    """QUICK planned without the elastic gate (``solve(..., simulate=False)``:
+    the plan before its smoothing and back-off), for the run."""
+    from planner.solve import solve
+    return solve(load_problem(QUICK), simulate=False)
+
+
+@pytest.fixture(scope="session")
+def quick_files(quick_solved, tmp_path_factory):
+    """The CSV (and sidecar) that ``planner plan`` writes for QUICK, in a
+    folder of the run (:func:`planner.plan_to_files` given
+    :func:`quick_solved`): its path.  Read it; copy it to change it
+    (:func:`quick_csv`)."""
+    import importlib
+    from planner import plan_to_files
+    csv = tmp_path_factory.mktemp("quick") / "p2p.csv"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(importlib.import_module("planner.solve"), "solve",
+                   lambda prob, **kw: quick_solved)
+        plan_to_files(str(QUICK), str(csv))
+    return csv
+
+
+@pytest.fixture(scope="module")
+def quick_csv(quick_files, tmp_path_factory):
+    """A copy of :func:`quick_files`' CSV and sidecar in a folder of the
+    module, for tests that write beside it (a certificate into its sidecar)."""
+    csv = tmp_path_factory.mktemp("quick_copy") / quick_files.name
+    for suffix in ("", ".json"):
+        shutil.copy(str(quick_files) + suffix, str(csv) + suffix)
+    return csv
 
 
 @pytest.fixture(autouse=True)

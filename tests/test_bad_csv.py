@@ -62,11 +62,11 @@ def test_columns_that_disagree_get_one_line_naming_the_row(tmp_path, rows, colum
     assert error["line"] == row + 2 and error["key"] == column     # the header is line 1
 
 
-def test_json_lists_the_first_hundred_slack_events_and_counts_them_all(tmp_path):
+def test_json_lists_the_first_hundred_slack_events_and_counts_them_all(tmp_path, quick_rigid):
     prob = planner.load_problem(SEC7)
     # the plan before its back-off, on undamped cables behind a 10 ms winch
-    # lag: hundreds of slack events (377 measured)
-    res = solve(prob, simulate=False)
+    # lag: hundreds of slack events (377 measured); solve(prob, simulate=False)
+    res = quick_rigid
     path = write(tmp_path / "p.csv", csv_columns(prob.robot, res.trajectory.sample(1000.0)))
     out = run("simulate", SEC7, path, "--damping", "0", "--lag", "0.01", "--json")
     assert out.exit_code == 1

@@ -71,14 +71,10 @@ def _planner(*args, env=None, file_size=None, timeout=120):
 
 
 @pytest.fixture(scope="module")
-def csv(tmp_path_factory):
-    """A CSV to certify: the plan of problems/p2p_single_sec7.yaml."""
-    from click.testing import CliRunner
-    from planner.cli import main
-    path = tmp_path_factory.mktemp("plan") / "p2p.csv"
-    res = CliRunner().invoke(main, ["plan", SEC7, "-o", str(path), "--quiet"])
-    assert res.exit_code == 0, res.output
-    return str(path)
+def csv(quick_csv):
+    """A CSV to certify: the plan of problems/p2p_single_sec7.yaml (planned
+    once for the run, conftest; this module's copy)."""
+    return str(quick_csv)
 
 
 def _command(name, csv, tmp_path):

@@ -28,12 +28,13 @@ GENERAL = "problems/p2p_general.yaml"
 
 
 @pytest.fixture(scope="module")
-def single():
-    """The p2p_single plan: the problem, the rigid plan and the smoothed one."""
+def single(quick_solved):
+    """The p2p_single plan: the problem, the rigid plan and the smoothed one
+    (planned once for the run: conftest)."""
     prob = planner.load_problem(SEC7)
     from planner.motions.point_to_point import plan_point_to_point
     rigid = plan_point_to_point(prob.robot, prob.motion, prob.output.rate)
-    return prob, rigid, solve(prob)
+    return prob, rigid, quick_solved
 
 
 def _geometric(robot, samples):

@@ -26,7 +26,6 @@ from planner.motions.transitions import RuckigMove
 from planner.optimize.smoothing import smooth
 from planner.simulate import Case, mujoco_engine, simulate
 from planner.simulate.mujoco_engine import INSTALL_HINT, simulate_mujoco
-from planner.solve import solve
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -208,12 +207,12 @@ def test_a_moving_first_row_starts_moving_in_mujoco_too(move):
     np.testing.assert_allclose(theirs.tensions, ours.tensions, rtol=0, atol=1e-3)
 
 
-def test_simulate_engine_mujoco_exits_1_on_a_plan_that_goes_slack(tmp_path):
+def test_simulate_engine_mujoco_exits_1_on_a_plan_that_goes_slack(tmp_path, quick_rigid):
     """As the builtin engine (tests/test_bad_csv.py): the plan before its
     back-off, undamped behind a 10 ms winch lag, goes slack; exit 1 from
     both engines, with the same --json keys and slack events."""
     prob = load_problem(SEC7)
-    res = solve(prob, simulate=False)
+    res = quick_rigid                   # solve(prob, simulate=False), once for the run
     csv = tmp_path / "p.csv"
     planner.export_csv(prob.robot, res.trajectory, str(csv), rate=1000.0, simulate=False)
     runs = {}

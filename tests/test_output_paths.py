@@ -65,8 +65,8 @@ def no_planning(monkeypatch):
 
 
 @pytest.fixture(scope="module")
-def quick_result():
-    return solving.solve(load_problem(QUICK), simulate=False)
+def quick_result(quick_rigid):
+    return quick_rigid
 
 
 @pytest.fixture

@@ -19,7 +19,6 @@ from planner.export.export import read_csv
 from planner.export import formats
 from planner.export.formats import FORMATS, export_request
 from planner.errors import InputError
-from planner.problem.problem import load_problem
 
 QUICK = "problems/p2p_single_sec7.yaml"        # ~3 s to plan
 solving = importlib.import_module("planner.solve")      # planner.solve is also the function
@@ -34,10 +33,10 @@ def sha256(path) -> str:
 
 
 @pytest.fixture(scope="module")
-def solved():
-    """The plan of QUICK, made once for the tests that only write it (the
-    planning is the same with any --format)."""
-    return solving.solve(load_problem(QUICK))
+def solved(quick_solved):
+    """The plan of QUICK, made once for the run (conftest): the planning is
+    the same with any --format."""
+    return quick_solved
 
 
 @pytest.fixture(scope="module")

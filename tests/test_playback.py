@@ -16,7 +16,6 @@ from planner.simulate.kernel import RENORM_ROWS
 from planner.simulate.rows import command, hermite, linear
 from planner.robot.elastic import stiffness
 from planner.optimize.smoothing import smooth
-from planner.solve import solve
 from planner.robot.winch import cable_rates
 
 SEC7 = "problems/p2p_single_sec7.yaml"
@@ -81,13 +80,13 @@ def test_linear_playback_is_the_same_window_by_window(move, damping):
     assert whole.figures["min_tension"] == pytest.approx(pieces.figures["min_tension"], abs=1e-9)
 
 
-def test_undamped_cables_lose_at_most_the_sag_of_the_straight_lines():
+def test_undamped_cables_lose_at_most_the_sag_of_the_straight_lines(quick_rigid):
     """Between rows a straight line sits off the planned curve by up to
     h^2 |l''| / 8: on undamped cables the smallest tension may drop by k
     times that (k = EA / L of the tauter cable of the pair), and does drop."""
     prob = planner.load_problem(SEC7)
     robot = prob.robot
-    rows = solve(prob, simulate=False).trajectory.sample(prob.output.rate)
+    rows = quick_rigid.trajectory.sample(prob.output.rate)      # solve(prob, simulate=False)
     cols = csv_columns(robot, rows)
     rho, _, rho_dd, _ = cable_rates(robot, rows.p, rows.v, rows.a, rows.j)
     k = stiffness(robot).reshape(3, 2).max(axis=1)[None] / rho

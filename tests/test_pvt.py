@@ -27,11 +27,10 @@ def run(*args):
 
 
 @pytest.fixture(scope="module")
-def planned(tmp_path_factory):
-    csv = tmp_path_factory.mktemp("pvt") / "q.csv"
-    res = run("plan", QUICK, "-o", csv, "-q")
-    assert res.exit_code == 0, res.output
-    return csv, read_csv(csv)
+def planned(quick_csv):
+    """The CSV ``planner plan`` writes for QUICK (planned once for the run:
+    conftest), a copy of this module's, and its columns."""
+    return quick_csv, read_csv(quick_csv)
 
 
 @pytest.fixture(scope="module")

@@ -10,16 +10,15 @@ import planner
 from planner.export.export import csv_columns
 from planner.simulate.robust import Uncertainty, certify, simulate_draws, slack_upper_bound
 from planner.simulate import simulate
-from planner.solve import solve
 
 SEC7 = "problems/p2p_single_sec7.yaml"
 
 
 @pytest.fixture(scope="module")
-def plan():
+def plan(quick_solved):
+    """The robot and the plan's columns of SEC7 (planned once for the run: conftest)."""
     prob = planner.load_problem(SEC7)
-    res = solve(prob)
-    return prob.robot, csv_columns(prob.robot, res.trajectory.sample(prob.output.rate))
+    return prob.robot, csv_columns(prob.robot, quick_solved.trajectory.sample(prob.output.rate))
 
 
 @settings(max_examples=60, deadline=None)

@@ -16,7 +16,6 @@ from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from planner import InputError  # noqa: E402
 from planner.export.export import read_csv  # noqa: E402
-from planner.export.planfiles import plan_to_files  # noqa: E402
 from planner.export.ros2 import DEFAULT_TOPIC, MSGTYPE, write_ros2  # noqa: E402
 from planner.files.atomic import GUARD  # noqa: E402
 from planner.problem.problem import load_problem  # noqa: E402
@@ -27,11 +26,10 @@ STORE = get_typestore(Stores.ROS2_HUMBLE)
 
 
 @pytest.fixture(scope="module")
-def planned(tmp_path_factory):
-    """(robot, the CSV's columns) of p2p_single_sec7, planned once (~3 s)."""
-    csv = tmp_path_factory.mktemp("plan") / "p2p.csv"
-    plan_to_files(str(PROBLEM), str(csv), simulate=False)
-    return load_problem(PROBLEM).robot, read_csv(csv)
+def planned(quick_files):
+    """(robot, the CSV's columns) of p2p_single_sec7 (planned once for the
+    run: conftest)."""
+    return load_problem(PROBLEM).robot, read_csv(quick_files)
 
 
 def messages_of(path):
@@ -311,11 +309,9 @@ def test_a_signal_handler_removes_the_staging_folder(planned, tmp_path, monkeypa
 
 
 @pytest.fixture(scope="module")
-def planned_csv(tmp_path_factory):
-    """The CSV of p2p_single_sec7 (planned without the gate, ~3 s)."""
-    csv = tmp_path_factory.mktemp("cli") / "p2p.csv"
-    plan_to_files(str(PROBLEM), str(csv), simulate=False)
-    return csv
+def planned_csv(quick_csv):
+    """The CSV of p2p_single_sec7 (planned once for the run: conftest)."""
+    return quick_csv
 
 
 @pytest.mark.parametrize("fmt, name", [("ros2-mcap", "p2p.mcap"), ("ros2-bag", "p2p_bag")])

@@ -18,11 +18,10 @@ import planner
 import planner.simulate.kernel as simulate_module
 from planner.optimize import compiled
 from planner.optimize.compiled import compiling
-from planner.export.export import export_csv, read_csv
+from planner.export.export import read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.simulate.kernel import integrate
 from planner.simulate.model import Model
-from planner.solve import solve
 
 #: Largest position difference kernel - reference, m.
 POSITION_TOL = 1e-9
@@ -31,14 +30,12 @@ TENSION_TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
-def p2p(tmp_path_factory):
-    """problems/p2p_single_sec7.yaml planned, exported at 1 kHz and read back."""
+def p2p(quick_files):
+    """problems/p2p_single_sec7.yaml planned (once for the run: conftest), exported at
+    1 kHz and read back."""
     problem = planner.load_problem("problems/p2p_single_sec7.yaml")
-    result = solve(problem)
-    assert result.success, result.message
-    path = tmp_path_factory.mktemp("kernel") / "p2p.csv"
-    export_csv(problem.robot, result.trajectory, path, rate=1000.0)
-    return problem.robot, read_csv(path)
+    assert problem.output.rate == 1000.0
+    return problem.robot, read_csv(quick_files)
 
 
 def both(func, monkeypatch):
