@@ -110,6 +110,7 @@ def onto(ctx):
     def links(folder):
         f = Path(folder)
         os.link(f / CSV, f / "hard.csv")
+        os.link(f / PROBLEM, f / "hardp.csv")
         os.symlink(PROBLEM, f / "toproblem.pvt.csv")
         os.symlink(CSV, f / "tocsv.mcap")
         os.symlink(PROBLEM, f / "z.pvt.csv")        # the defaults of plan -o z.csv
@@ -124,12 +125,22 @@ def onto(ctx):
     for fmt in FORMATS[1:]:
         for csv, out in ((CSV, CSV), (CSV, SIDE), ("y.csv", "y.csv"), ("y.csv", "y.csv.json"),
                          ("y.csv", PROBLEM), ("y.csv", "./" + PROBLEM),
-                         ("y.csv", "toproblem.pvt.csv"), ("y.csv", "hard.csv"),
+                         ("y.csv", "toproblem.pvt.csv"), ("y.csv", "hardp.csv"),
                          ("z.csv", None)):
             more = [] if out is None else ["--export-output", out]
             yield Case("r4-export-onto", _plan("--format", fmt, *more, csv=csv), _files(ctx),
                        setup=links, names=names, codes=(2,), timeout=120,
                        extra={"after": _kept(SIDE)})
+        # a file plan does not read (a link to the CSV it does not read) is
+        # replaced like any earlier output; a bag is never written over a file
+        yield Case("r4-export-onto", _plan("--format", fmt, "--export-output", "hard.csv",
+                                           csv="y.csv"), _files(ctx), setup=links,
+                   names=names, codes=(2,) if fmt == "ros2-bag" else (0,), timeout=120,
+                   extra={"after": _kept(SIDE, CSV)})
+    for fmt in ("ros2-bag",):
+        for out in ("file.txt", "hard.csv", "d"):
+            yield Case("r4-export-onto", _export(fmt, out), _files(ctx), setup=_special,
+                       names=names, codes=(2,), timeout=120)
 
 
 #: Outputs that are special files, missing folders or not file names.

@@ -168,6 +168,8 @@ BAD = [
      "does not exist"),
     (["--format", "pvt", "--export-output", "-"], "--export-output", "goes to a file"),
     (["--format", "pvt", "--force"], "--force", "cannot be combined"),
+    (["--format", "ros2-bag", "--export-output", "old.csv"], "--export-output",
+     "exists already"),
 ]
 
 
@@ -238,3 +240,18 @@ def test_a_ros2_format_without_rosbags_is_exit_2_before_planning(tmp_path, monke
         assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
         assert "--format" in res.stderr and "cspr-planner[ros2]" in res.stderr
     assert os.listdir(tmp_path) == []
+
+
+def test_export_never_writes_a_bag_over_a_file(artifacts):
+    """planner export --format ros2-bag onto a regular file: refused naming
+    --output, before the CSV is read (as plan refuses --export-output)."""
+    res = run("export", artifacts / "p.yaml", artifacts / "old.csv", "--format", "ros2-bag",
+              "-o", artifacts / "old.csv.json")
+    assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+    assert "it would be overwritten" in res.stderr
+    (artifacts / "mine.txt").write_text("mine\n")
+    res = run("export", artifacts / "p.yaml", artifacts / "old.csv", "--format", "ros2-bag",
+              "-o", artifacts / "mine.txt")
+    assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+    assert "--output" in res.stderr and "exists already" in res.stderr
+    assert (artifacts / "mine.txt").read_text() == "mine\n"

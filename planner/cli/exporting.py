@@ -74,6 +74,7 @@ def export(problem, csv, fmt, output, tolerance, side, topic, frame_id, out):
     robot = load_problem(problem).robot
     target = Target(output, ("--output",), explicit=True)
     validate_outputs([target, target.sidecar()], inputs=csv_inputs(problem, csv))
+    request.exporter.check_target(target)
     columns = _checked_columns(robot, csv)
     with Outputs() as outputs:
         outputs.folder(output)

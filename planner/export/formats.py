@@ -26,6 +26,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import os
 import shutil
 import sys
 from dataclasses import dataclass, field
@@ -66,8 +67,9 @@ SIDES = ("drum", "motor")
 class Exporter:
     """An export format: ``write(robot, columns, out, **options) -> dict``,
     the options it takes (besides ``csv`` and ``csv_file``), one line about
-    it, the ending of its default file name beside a CSV (:meth:`beside`)
-    and the packages it needs (import names, with what to install)."""
+    it, the ending of its default file name beside a CSV (:meth:`beside`),
+    the packages it needs (import names, with what to install) and whether
+    its output is a new folder (:meth:`check_target`)."""
 
     name: str
     write: Callable[..., dict]
@@ -76,6 +78,7 @@ class Exporter:
     suffix: str = ".csv"
     requires: tuple = ()
     install: str = ""
+    new_folder: bool = False
 
     def __call__(self, robot, columns: dict, out, **options) -> dict:
         return self.write(robot, columns, out, **options)
@@ -90,6 +93,15 @@ class Exporter:
     def missing(self) -> list:
         """The packages of :attr:`requires` that are not installed."""
         return [name for name in self.requires if not _installed(name)]
+
+    def check_target(self, target) -> None:
+        """Bad input, before any work, at the option of ``target`` (a
+        :class:`planner.files.targets.Target` that passed
+        :func:`~planner.files.targets.validate_outputs`) when this format
+        writes a new folder (a rosbag2 bag) and something is there already."""
+        if self.new_folder and os.path.lexists(target.path):
+            raise target.error("exists already: a rosbag2 bag is written as a new folder, "
+                               "never over a file or a folder (remove it, or name another)")
 
 
 def _installed(name: str) -> bool:
@@ -356,4 +368,5 @@ register(Exporter("ros2-mcap", _ros2("mcap"), ("side", "topic", "frame_id"),
                   suffix=".mcap", requires=("rosbags",), install=_ROS2_INSTALL))
 register(Exporter("ros2-bag", _ros2("bag"), ("side", "topic", "frame_id"),
                   "one ROS 2 trajectory_msgs/JointTrajectory in a rosbag2 SQLite3 bag "
-                  "(a folder)", suffix="_bag", requires=("rosbags",), install=_ROS2_INSTALL))
+                  "(a folder)", suffix="_bag", requires=("rosbags",), install=_ROS2_INSTALL,
+                  new_folder=True))

@@ -138,6 +138,8 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     export_target = _export_target(export, csv_target, to_stdout, force)
     _validate_before_planning(problem, prob, [csv_target, plot_target, export_target],
                               to_stdout)
+    if export_target is not None:
+        export.exporter.check_target(export_target)
     from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
     result = solve(prob, progress=progress, simulate=simulate)
     _validate_writable(problem, prob, result, force)
