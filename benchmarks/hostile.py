@@ -25,7 +25,11 @@ Measured: 1,683 cases (every round, issue 25's in benchmarks/hostile_round3.py)
 took 895 s wall, 2 at a time, on the 2-core AMD EPYC workplace machine
 (CPython 3.11.7, 2026-12-24), with one break (a MemoryError traceback, since
 fixed: work-plan then 0 of 5); ``--limit 6`` over every kind after the move
-into folders: 248 cases, 157 s, no break.
+into folders: 248 cases, 157 s, no break.  Issue 28's kinds (``r4-export-*``,
+benchmarks/hostile_export.py): 251 cases, 162 s, no break (2026-12-24; the
+first run found 3, a bag written over a file refused only after planning
+and naming the library's ``path``, since fixed, and two cases expecting
+the wrong code).
 """
 
 from __future__ import annotations

@@ -170,19 +170,7 @@ def plan(problem, csv, plot, force, no_simulate, fmt, export_output, tolerance, 
         payload.update(exc.payload)
         raise InfeasibleError(str(exc), payload=payload) from None
     report, simulated = files.report, files.report.simulation
-    if not report.feasible:
-        out.say("WARNING: written with --force although infeasible:\n" + report.summary())
-    else:
-        out.say(report.summary())
-    if simulated is None:
-        out.say("not simulated on elastic cables (--no-simulate)")
-    else:
-        out.say(("" if simulated["ok"] else "WARNING: written with --force although the ")
-                + simulated["message"])
-    if files.sidecar is None:
-        out.say("wrote the CSV to stdout; no sidecar (it needs a file: -o FILE)")
-    else:
-        out.say(f"wrote {files.csv} and {files.sidecar}")
+    _say_written(out, files)
     payload = _plan_payload(problem, files.result)
     payload.update(csv=files.csv, sidecar=files.sidecar)
     payload.update(report=report.to_dict(), simulation=simulated)
@@ -199,6 +187,24 @@ def plan(problem, csv, plot, force, no_simulate, fmt, export_output, tolerance, 
         raise InfeasibleError("written with --force, but " + simulated["message"],
                               payload=payload)
     return payload
+
+
+def _say_written(out, files) -> None:
+    """What ``plan`` verified, simulated and wrote (the CSV and its sidecar)."""
+    report, simulated = files.report, files.report.simulation
+    if not report.feasible:
+        out.say("WARNING: written with --force although infeasible:\n" + report.summary())
+    else:
+        out.say(report.summary())
+    if simulated is None:
+        out.say("not simulated on elastic cables (--no-simulate)")
+    else:
+        out.say(("" if simulated["ok"] else "WARNING: written with --force although the ")
+                + simulated["message"])
+    if files.sidecar is None:
+        out.say("wrote the CSV to stdout; no sidecar (it needs a file: -o FILE)")
+    else:
+        out.say(f"wrote {files.csv} and {files.sidecar}")
 
 
 def _requested(fmt, export_output, tolerance, side, topic, frame_id):

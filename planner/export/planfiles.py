@@ -90,22 +90,16 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
         A PNG picture of the plan; default the file's ``output.plot``, if any.
     force : bool
         Write even when the verifier or the elastic simulation rejects the
-        motion (the sidecar says ``"forced": true``; see
-        :attr:`PlanFiles.feasible`).  Never play such a file on a robot.
-    simulate : bool
-        Smooth and gate the plan for elastic cables (:func:`planner.solve.solve`).
-    progress : bool
-        Progress bars on stderr while planning.
+        motion (``"forced": true`` in the sidecar).  Never play such a file.
+    simulate, progress : bool
+        Smooth and gate the plan for elastic cables (:func:`planner.solve.solve`);
+        progress bars on stderr while planning.
     on_solved : callable, optional
-        Called with the planner's :class:`~planner.feasibility.result.Result`
-        before any file is written (the command prints there).
+        Called with the planner's Result before any file is written.
     export : planner.export.formats.ExportRequest, optional
-        Also write the CSV in this format (:func:`planner.export.formats.export_request`),
-        to its ``output`` or, by default, beside the CSV
-        (:meth:`~planner.export.formats.Exporter.beside`: ``out/x.csv`` ->
-        ``out/x.pvt.csv``, ``out/x.mcap``, ``out/x_bag``), with the other
-        files: all of them are put in place together, or none.  Not with
-        ``force`` nor a CSV to stdout.
+        Also write the CSV in this format, to its ``output`` or beside the
+        CSV (:meth:`~planner.export.formats.Exporter.beside`), put in place
+        with the other files or none; not with ``force`` nor ``"-"``.
 
     Returns
     -------
@@ -114,44 +108,58 @@ def plan_to_files(problem, csv=None, plot=None, force: bool = False, *, simulate
     Raises
     ------
     planner.errors.InputError
-        Bad input, before any planning: the problem file, a robot without
-        a winch (key ``robot.winch``), an output path that cannot be written
-        without harm (the problem file itself, a folder, a device, a FIFO, a
-        socket, a symbolic link, one output twice, ...); named by the
-        command's options ``--output``, ``--plot`` and ``--export-output``
-        when given here, else by the file's keys; an export with ``force``
-        or a CSV to stdout.  After planning: a CSV of more than
-        :data:`MAX_ROWS` rows (key ``output.rate``), a picture that cannot
-        be drawn (``--plot``).
+        Bad input, before any planning: the problem file, a robot without a
+        winch, an output path that cannot be written without harm (the
+        problem file, a folder, a device, a FIFO, a link, one output twice...),
+        named by the option given here (``--output``, ``--plot``,
+        ``--export-output``) or the file's key; after planning, a CSV over
+        :data:`MAX_ROWS` rows (``output.rate``), a picture not drawn (``--plot``).
     planner.InfeasibleError
-        The motion is infeasible (without ``force``), or the exporter
-        refuses it, or the export does (its ``payload["export"]``: the
-        export's summary); nothing is written.  ``result``: the planner's;
-        ``gate``: the elastic gate's, when the simulation refused.
+        The motion is infeasible (without ``force``), or the exporter or the
+        export refuses it; nothing is written (``result``: the planner's;
+        ``gate``: the elastic gate's; ``payload["export"]``: the export's).
     OSError
-        A file that cannot be read or written, naming it; nothing is
-        half-written.
+        A file that cannot be read or written, naming it; nothing half-written.
     """
     prob = load_problem(problem)
     to_stdout = csv == "-"
-    csv_target, plot_target = _targets(problem, prob, csv, plot)
-    export_target = _export_target(export, csv_target, to_stdout, force)
-    _validate_before_planning(problem, prob, [csv_target, plot_target, export_target],
-                              to_stdout)
-    if export_target is not None:
-        export.exporter.check_target(export_target)
+    csv_target, plot_target, export_target = _checked_targets(problem, prob, (csv, plot),
+                                                              export, force)
     from ..solve import solve  # looked up when called: planner.solve.solve may be replaced
     result = solve(prob, progress=progress, simulate=simulate)
     _validate_writable(problem, prob, result, force)
     if on_solved is not None:
         on_solved(result)
     csv, plot = csv_target.path, plot_target.path if plot_target else None
-    with Outputs() as outputs:           # every file renamed at the end, or none
-        report = _write(problem, prob, result, None if to_stdout else csv, plot, force,
-                        simulate, outputs)
-        exported = None if export_target is None else \
-            _write_export(prob.robot, result, csv, (export, export_target.path), outputs)
+    report, exported = _write_all(problem, prob, result, (None if to_stdout else csv, plot),
+                                  (force, simulate), export and (export, export_target.path))
     return PlanFiles(result, report, csv, None if to_stdout else csv + ".json", plot, exported)
+
+
+def _write_all(problem, prob, result, files, flags, export) -> tuple:
+    """The picture, CSV and sidecar of ``files`` = (csv or None for stdout,
+    plot) (:func:`_write`, ``flags`` = (force, simulate)) and the export
+    ``export`` = (request, path) or None (:func:`_write_export`), renamed
+    together at the end or none of them: (the exporter's report, the
+    export's summary or None)."""
+    (csv, plot), (force, simulate) = files, flags
+    with Outputs() as outputs:
+        report = _write(problem, prob, result, csv, plot, force, simulate, outputs)
+        exported = None if export is None else _write_export(prob.robot, result, csv, export,
+                                                              outputs)
+    return report, exported
+
+
+def _checked_targets(problem, prob, files, export, force) -> tuple:
+    """The targets of the CSV, the picture and the export (None when
+    absent) of ``files`` = (csv, plot) and ``export``, checked before any
+    planning (:func:`_validate_before_planning`)."""
+    to_stdout = files[0] == "-"
+    csv_target, plot_target = _targets(problem, prob, *files)
+    export_target = _export_target(export, csv_target, to_stdout, force)
+    _validate_before_planning(problem, prob, [csv_target, plot_target, export_target],
+                              to_stdout, export)
+    return csv_target, plot_target, export_target
 
 
 def _export_target(export, csv_target, to_stdout, force):
@@ -174,11 +182,12 @@ def _export_target(export, csv_target, to_stdout, force):
                   note=f"the default of --format {name}, beside the CSV")
 
 
-def _validate_before_planning(problem, prob, targets, to_stdout) -> None:
+def _validate_before_planning(problem, prob, targets, to_stdout, export=None) -> None:
     """InputError, before any planning, for a robot without a winch or an
     output that cannot be written (:func:`planner.files.targets.validate_outputs`):
     ``targets`` the CSV's, the picture's and the export's (None when absent),
-    with the sidecars of the CSV and of the export."""
+    with the sidecars of the CSV and of the export, and the export's own
+    rule (:meth:`~planner.export.formats.Exporter.check_target`)."""
     if prob.robot.winch is None:
         raise InputError(("robot", "winch"), "is required to export winch angles: give at "
                          "least drum_radius", file=problem)
@@ -187,6 +196,8 @@ def _validate_before_planning(problem, prob, targets, to_stdout) -> None:
     if export_target is not None:
         every += [export_target, export_target.sidecar()]
     validate_outputs([t for t in every if t is not None], inputs={"the problem file": problem})
+    if export_target is not None:
+        export.exporter.check_target(export_target)
 
 
 def _validate_writable(problem, prob, result, force) -> None:
