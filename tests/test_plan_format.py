@@ -229,6 +229,8 @@ def test_the_request_is_checked_by_the_library_too():
             export_request("pvt", None, {"tolerance": bad})
     with pytest.raises(InputError, match="--side"):
         export_request("csv", None, {"side": "drum"}, given=["side"])
+    with pytest.raises(InputError, match="--side.*drum, motor"):
+        export_request("ros2-mcap", None, {"side": "left"})
 
 
 @pytest.mark.parametrize("fmt", ["ros2-mcap", "ros2-bag"])

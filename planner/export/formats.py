@@ -181,8 +181,9 @@ def export_request(fmt, output: Optional[str] = None, options: Optional[dict] = 
     ------
     planner.InputError
         At ``--format`` for an unknown format or one whose packages are
-        missing; at the option for one the format does not take or a
-        tolerance not positive and finite; at ``output_key`` for ``-``.
+        missing; at the option for one the format does not take, a
+        tolerance not positive and finite or a side not in :data:`SIDES`;
+        at ``output_key`` for ``-``.
     """
     chosen = exporter(fmt)
     options = dict(options or {})
@@ -198,6 +199,9 @@ def export_request(fmt, output: Optional[str] = None, options: Optional[dict] = 
     if "tolerance" in chosen.options and tolerance is not None and not (
             isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
         raise InputError(("--tolerance",), "must be a positive finite number, rad", tolerance)
+    side = options.get("side")
+    if "side" in chosen.options and side is not None and side not in SIDES:
+        raise InputError(("--side",), f"must be one of {', '.join(SIDES)}", side)
     if output == "-":
         raise InputError((output_key,), "an export goes to a file, with its sidecar: give a "
                          "file name (./- for a file named -)", output)
