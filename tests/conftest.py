@@ -3,13 +3,15 @@
 import atexit
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from planner import Limits, Robot, Winch, triangle_hexagon_layout, verify
+from planner import Limits, Robot, Winch, load_problem, triangle_hexagon_layout, verify
 from planner.files.schema import PointToPointSpec
 from planner.optimize.transcription.cache import clear_programs
 
@@ -26,6 +28,84 @@ if "PLANNER_COMPILE_CACHE" not in os.environ:
 TEMPLATES = ROOT / "planner" / "templates"
 #: The start at rest of the Sec. 7 point-to-point examples (the SEW centre), m.
 START = [0.0, 0.0, -1.2]
+
+
+#: The example problem files (problems/*.yaml).
+PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
+
+
+def plan_all(problems, folder) -> dict:
+    """``planner plan PROBLEM -o folder/NAME.csv`` of each problem, as a user runs
+    it, two at a time (CI runs the tests one after another on two cores):
+    problem -> its CompletedProcess."""
+    from concurrent.futures import ThreadPoolExecutor
+    env = dict(os.environ, MPLBACKEND="Agg")
+
+    def plan(problem):
+        return subprocess.run([sys.executable, "-m", "planner", "plan", str(problem), "-o",
+                               str(folder / (problem.stem + ".csv")), "--quiet"],
+                              capture_output=True, text=True, env=env, timeout=600)
+    with ThreadPoolExecutor(2) as pool:
+        return dict(zip(problems, pool.map(plan, problems)))
+
+
+@pytest.fixture(scope="session")
+def every_plan(tmp_path_factory):
+    """Every example of problems/ planned once for the run, as a user plans
+    it (:func:`plan_all`): (the folder of the CSVs ``NAME.csv``, problem ->
+    its CompletedProcess).  The slow tests that judge every plan share it
+    (tests/test_cli.py, tests/test_mujoco.py)."""
+    assert PROBLEMS, "problems/ holds no example"
+    folder = tmp_path_factory.mktemp("every_plan")
+    return folder, plan_all(PROBLEMS, folder)
+
+
+#: The quickest point-to-point example (about 3 s to plan with its gate):
+#: planned once for the run by the fixtures below, for the tests that only
+#: need a plan of it.
+QUICK = ROOT / "problems" / "p2p_single_sec7.yaml"
+
+
+@pytest.fixture(scope="session")
+def quick_solved():
+    """QUICK as ``planner plan`` plans it (:func:`planner.solve.solve`:
+    smoothed and proven on the elastic gate): its Result, for the run."""
+    from planner.solve import solve
+    return solve(load_problem(QUICK))
+
+
+@pytest.fixture(scope="session")
+def quick_rigid():
+    """QUICK planned without the elastic gate (``solve(..., simulate=False)``:
+    the plan before its smoothing and back-off), for the run."""
+    from planner.solve import solve
+    return solve(load_problem(QUICK), simulate=False)
+
+
+@pytest.fixture(scope="session")
+def quick_files(quick_solved, tmp_path_factory):
+    """The CSV (and sidecar) that ``planner plan`` writes for QUICK, in a
+    folder of the run (:func:`planner.plan_to_files` given
+    :func:`quick_solved`): its path.  Read it; copy it to change it
+    (:func:`quick_csv`)."""
+    import importlib
+    from planner import plan_to_files
+    csv = tmp_path_factory.mktemp("quick") / "p2p.csv"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(importlib.import_module("planner.solve"), "solve",
+                   lambda prob, **kw: quick_solved)
+        plan_to_files(str(QUICK), str(csv))
+    return csv
+
+
+@pytest.fixture(scope="module")
+def quick_csv(quick_files, tmp_path_factory):
+    """A copy of :func:`quick_files`' CSV and sidecar in a folder of the
+    module, for tests that write beside it (a certificate into its sidecar)."""
+    csv = tmp_path_factory.mktemp("quick_copy") / quick_files.name
+    for suffix in ("", ".json"):
+        shutil.copy(str(quick_files) + suffix, str(csv) + suffix)
+    return csv
 
 
 @pytest.fixture(autouse=True)
