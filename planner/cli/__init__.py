@@ -13,16 +13,19 @@ The group and what every command shares are in :mod:`planner.cli.group`;
 the commands in :mod:`planner.cli.planning` (validate, init, workspace,
 plan, check), :mod:`planner.cli.playback` (simulate, certify, animate),
 :mod:`planner.cli.studies` (sweep, reach), :mod:`planner.cli.exporting`
-(export) and :mod:`planner.cli.modelling` (model), which register
+(export), :mod:`planner.cli.modelling` (model) and
+:mod:`planner.cli.streaming` (stream: the online planner on JSON lines),
+which register
 themselves on :func:`main` when imported here.
 The commands import the library inside their bodies: the command starts at
 once and handles signals from its first moment (:mod:`planner.__main__`).
 """
 
-from . import exporting, modelling, planning, playback, studies  # they add their commands to main
+from . import (exporting, modelling, planning, playback,  # they add their commands to main
+               streaming, studies)
 from .group import (EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERRUPTED, JSON_SCHEMA,
                     Interrupts, Output, main)
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERRUPTED", "JSON_SCHEMA",
            "Interrupts", "Output", "exporting", "main", "modelling", "planning", "playback",
-           "studies"]
+           "streaming", "studies"]

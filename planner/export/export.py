@@ -123,6 +123,42 @@ def _write_table(fh, names, table) -> None:
         _write_chunk(fh, table[start:start + WRITE_CHUNK])
 
 
+def write_columns(path, columns) -> int:
+    """Write rows given as columns as the controller CSV, atomically, no sidecar.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file, in an existing folder (:func:`planner.files.atomic.atomic_write`:
+        put in place whole or not at all).
+    columns : mapping of str -> array_like, shape (N,)
+        Every column of :data:`ALL_COLUMNS` (:func:`csv_columns`), ``t`` on
+        the grid k / rate (written exactly, the others with :data:`NUMBER_FORMAT`).
+
+    Returns
+    -------
+    int
+        The rows written.
+
+    Raises
+    ------
+    ValueError
+        A column missing, of another length or not finite: nothing written.
+    OSError
+        From the writer, naming ``path``.
+    """
+    missing = [c for c in ALL_COLUMNS if c not in columns]
+    if missing:
+        raise ValueError(f"columns missing: {', '.join(missing)}: not written")
+    table = np.column_stack([np.asarray(columns[c], dtype=float).reshape(-1)
+                             for c in ALL_COLUMNS]) + 0.0      # no "-0"
+    if not np.all(np.isfinite(table)):
+        bad = [c for k, c in enumerate(ALL_COLUMNS) if not np.all(np.isfinite(table[:, k]))]
+        raise ValueError(f"non-finite values in the columns {', '.join(bad)}: not written")
+    atomic_write([(path, lambda fh: _write_table(fh, ALL_COLUMNS, table))])
+    return len(table)
+
+
 def file_hash(path) -> str:
     """SHA-256 of a file's bytes, as ``"sha256:<hex>"``."""
     h = hashlib.sha256()

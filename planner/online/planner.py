@@ -149,6 +149,24 @@ class OnlinePlanner:
         self.run: Optional[RunMotion] = None
         self._running: Optional[_Running] = None
 
+    @property
+    def takeover(self) -> Optional[float]:
+        """When an append would take over: the run time at which the running
+        leg reaches its target as planned, s (the latest ``at`` a retarget
+        may take); None before the run has started."""
+        r = self._running
+        return None if r is None else r.start + r.reach
+
+    def checkpoint(self) -> tuple:
+        """The run as it stands, for :meth:`rollback`: a caller that cannot
+        deliver an accepted leg (its CSV could not be written) takes it back."""
+        return self.run, self._running
+
+    def rollback(self, point: tuple) -> None:
+        """Back to ``point`` (of :meth:`checkpoint`): the legs accepted since
+        are withdrawn, the running leg then is running again."""
+        self.run, self._running = point
+
     def start(self, target) -> Answer:
         """The first leg: from rest at the start to ``target`` (m, (3,)) and
         on to rest at the end."""
