@@ -141,6 +141,7 @@ def test_refusals_are_one_line_and_leave_the_running_leg(session):
     for at in (legs[2].at - 0.01, legs[2].reach + 1.0, float("nan")):
         answer = op.retarget([0.5, 0.0, -1.2], at)
         assert not answer.ok and "outside the running leg" in answer.error
+    assert "must be a time" in op.retarget([0.5, 0.0, -1.2], "soon").error
     above = op.retarget([0.0, 0.0, 0.5], legs[2].at + 0.1)      # above plane Pi
     assert not above.ok and "\n" not in above.error and "out of reach" in above.error
     assert op.run is run and op._running is running

@@ -202,10 +202,14 @@ class OnlinePlanner:
             return Refusal("nothing to retarget: start the run first")
         r = self._running
         lo, hi = r.start, r.start + r.reach
+        try:
+            at = float(at)
+        except (TypeError, ValueError):
+            return Refusal(f"at must be a time in s, not {at!r}")
         if not (np.isfinite(at) and lo <= at <= hi):
             return Refusal(f"at = {at!r} s is outside the running leg: from its start "
                            f"{lo:.6g} s to its target at {hi:.6g} s")
-        k = round(float(at) * self.rate)
+        k = round(at * self.rate)
         k = min(max(k, int(np.ceil(lo * self.rate - 1e-9))), int(np.floor(hi * self.rate + 1e-9)))
         return self._from(target, max(lo, k / self.rate), t0)
 
