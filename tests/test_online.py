@@ -149,3 +149,16 @@ def test_refusals_are_one_line_and_leave_the_running_leg(session):
     assert not fresh.retarget(TARGET, 0.1).ok
     with pytest.raises(ValueError, match="point-to-point"):
         OnlinePlanner(planner.load_problem("problems/circle_sec7.yaml"))
+
+
+def test_a_time_budget_refuses_a_leg_it_cannot_verify_in_time():
+    """budget_ms bounds the planner: a budget no solve fits in gives a
+    refusal that says so, and leaves no run; a roomy one plans as usual."""
+    tight = OnlinePlanner(planner.load_problem(SEC7), simulate=False, budget_ms=1.0)
+    answer = tight.start(TARGET)
+    assert not answer.ok and "within the budget of 1 ms" in answer.error
+    assert tight.run is None
+    roomy = OnlinePlanner(planner.load_problem(SEC7), simulate=False, budget_ms=60_000)
+    assert roomy.start(TARGET).ok
+    with pytest.raises(ValueError, match="budget_ms"):
+        OnlinePlanner(planner.load_problem(SEC7), budget_ms=0.0)

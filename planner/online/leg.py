@@ -16,6 +16,7 @@ rarely fits).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -45,7 +46,7 @@ class Planned:
 
 
 def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
-             max_iter: int = MAX_ITER) -> Planned:
+             max_iter: int = MAX_ITER, time_budget: Optional[float] = None) -> Planned:
     """The min-time leg from ``state`` to ``target`` and on to rest at ``end``.
 
     Parameters
@@ -66,6 +67,9 @@ def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
     max_iter : int
         IPOPT iterations a solve may take (a start that does not converge
         within them gives way to the next).
+    time_budget : float, optional
+        Seconds the planner may take: past them no start begins and no
+        solve goes on (the first verified leg is the answer).
 
     Returns
     -------
@@ -73,7 +77,8 @@ def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
     """
     p, v, a = (np.asarray(x, dtype=float).reshape(3) for x in state)
     problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
-                                  start_acceleration=a, max_iter=max_iter, stop_shift=shift)
+                                  start_acceleration=a, max_iter=max_iter, stop_shift=shift,
+                                  time_budget=time_budget)
     result = problem.solve()
     reach = 0.0
     if result.success and result.details.motion is not None:

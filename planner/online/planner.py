@@ -132,6 +132,11 @@ class OnlinePlanner:
         tau_min raised for the planner, N.
     simulate : bool
         Play the run on the elastic gate before a leg is accepted.
+    budget_ms : float, optional
+        The planner's time budget of a request, ms: past it no start or
+        re-plan begins and no solve goes on, and a request with no verified
+        leg by then is refused.  The checks after the plan (the verifier,
+        the gate) are not counted.
 
     Attributes
     ----------
@@ -140,13 +145,17 @@ class OnlinePlanner:
     """
 
     def __init__(self, problem, smoothing: float = SMOOTHING,
-                 tension_backoff: float = TENSION_BACKOFF, simulate: bool = True):
+                 tension_backoff: float = TENSION_BACKOFF, simulate: bool = True,
+                 budget_ms: Optional[float] = None):
         if problem.motion.type != "point-to-point":
             raise ValueError(f"an online planner needs a point-to-point problem, not "
                              f"{problem.motion.type}")
         if not (smoothing >= 1.0 and tension_backoff >= 0.0):
             raise ValueError(f"smoothing must be >= 1 and tension_backoff >= 0, got "
                              f"{smoothing!r} and {tension_backoff!r}")
+        if budget_ms is not None and not budget_ms > 0:
+            raise ValueError(f"budget_ms must be > 0 or None, got {budget_ms!r}")
+        self.budget = None if budget_ms is None else 1e-3 * float(budget_ms)
         self.robot = problem.robot
         self.tension_backoff = float(tension_backoff)
         self.rate = float(problem.output.rate)
@@ -229,11 +238,17 @@ class OnlinePlanner:
         target = np.asarray(target, dtype=float).reshape(3)
 
         def attempt(backoff, last):
+            if last is not None and self._spent(t0):
+                return None, None                        # the last refusal stands
             with compiling():      # the programs solved again and again compile
                 planned = plan_leg(Backoff(tension=backoff).apply(self.robot), state, target,
-                                   self.end, self.rate, shift=(self.width / 2) ** 2 / 12)
+                                   self.end, self.rate, shift=(self.width / 2) ** 2 / 12,
+                                   time_budget=self.budget)
             if not planned.result.success:
-                return (planned, None, Refusal(planned.result.message)), None
+                why = planned.result.message
+                if self._spent(t0):
+                    why = f"no verified leg within the budget of {1e3 * self.budget:g} ms: {why}"
+                return (planned, None, Refusal(why)), None
             assert planned.result.trajectory is not None      # a successful plan's
             run = RunMotion([0.0], [planned.result.trajectory]) if self.run is None else \
                 self.run.taken_over(at, planned.result.trajectory)
@@ -264,6 +279,10 @@ class OnlinePlanner:
         self.run = run
         self._running = _Running(at, planned.result.trajectory, planned.reach, target, leg)
         return leg
+
+    def _spent(self, t0: float) -> bool:
+        """True when the request begun at ``t0`` has used its time budget."""
+        return self.budget is not None and time.perf_counter() - t0 >= self.budget
 
     def _checked(self, played, at: float) -> tuple:
         """(None or why the played run fails from ``at`` on, the tension

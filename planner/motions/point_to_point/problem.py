@@ -77,6 +77,11 @@ class PointToPointProblem:
         takes this state, anywhere a verified motion passes, beyond the
         static workspace too (:mod:`planner.online` starts its legs so).
         Such a plan is never mirrored.
+    time_budget : float, optional
+        Seconds: once a plan has taken them, no start or refinement begins,
+        and no IPOPT solve takes longer (for :mod:`planner.online`; the
+        iteration budgets alone make a plan the same on any machine, this
+        does not).
     stop_shift : float
         s^2; when > 0 each target's node holds p + ``stop_shift`` a =
         target instead of p = target (:func:`.program.shift_targets`): with
@@ -90,7 +95,8 @@ class PointToPointProblem:
                  refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
                  warm_start: Optional[WarmStart] = None, mirror: bool = True,
                  restart: Optional[Restart] = None, start_velocity=None,
-                 start_acceleration=None, stop_shift: float = 0.0):
+                 start_acceleration=None, stop_shift: float = 0.0,
+                 time_budget: Optional[float] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -127,6 +133,9 @@ class PointToPointProblem:
         self.warm_start = warm_start
         self.restart = restart
         self.stop_shift = float(stop_shift)
+        self.time_budget = None if time_budget is None else float(time_budget)
+        #: When the last plan began (:func:`time.perf_counter`).
+        self.started = time.perf_counter()
         #: The solves of the last plan, in order (:class:`Attempt`).
         self.attempts: list[Attempt] = []
         #: The outcome of each refined start by its first solve's (objective,
@@ -185,7 +194,7 @@ class PointToPointProblem:
         -------
         planner.solve.Result
         """
-        t_start = time.perf_counter()
+        t_start = self.started = time.perf_counter()
         self.attempts, self.outcomes = [], {}
         reason = self.validate_stops()
         if reason is not None:

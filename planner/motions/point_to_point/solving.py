@@ -11,6 +11,8 @@ one solve (:func:`ipopt_options`) and the budget that ends the search
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ...feasibility.result import check
@@ -79,12 +81,21 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
 
 def ipopt_options(problem, options=None) -> dict:
     """IPOPT options of one solve: ``options`` and the iteration limit
-    (``problem.max_iter``, or the lower one ``options`` asks for)."""
+    (``problem.max_iter``, or the lower one ``options`` asks for); with a
+    ``problem.time_budget``, no solve longer than it (one value, so that
+    the solver built for these options is kept)."""
     out = dict(options or {})
     out["ipopt.max_iter"] = min(problem.max_iter, out.get("ipopt.max_iter", problem.max_iter))
+    if problem.time_budget is not None:
+        out["ipopt.max_wall_time"] = problem.time_budget
     return out
 
 
 def spent(problem) -> bool:
-    """True when the solves so far used up ``problem.iteration_budget``."""
+    """True when the solves so far used up ``problem.iteration_budget``, or
+    the plan its ``time_budget`` (from ``problem.started``, a
+    :func:`time.perf_counter` time)."""
+    if problem.time_budget is not None and \
+            time.perf_counter() - problem.started >= problem.time_budget:
+        return True
     return sum(max(a.iterations, 0) for a in problem.attempts) >= problem.iteration_budget
