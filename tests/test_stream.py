@@ -374,3 +374,17 @@ def test_junk_lines_never_crash_the_stream(tmp_path_factory, lines):
     assert len(answers) == len(lines) and res.stderr == ""
     for answer in answers:
         strict_json(answer)
+
+
+def test_a_time_budget_is_passed_to_the_planner_and_bounded(tmp_path):
+    """--budget-ms reaches the online planner (a budget no solve fits in is a
+    refusal saying so, the stream going on); a bad one is exit 2 at once."""
+    lines = request("a", [0.7, 0.0, -1.2]) + "\n"
+    res = run([str(ROOT / SEC7), "--out", str(tmp_path / "o"), "--budget-ms", "1"], stdin=lines)
+    answer = strict_json(res.stdout)
+    assert res.exit_code == 0 and answer["ok"] is False
+    assert "within the budget of 1 ms" in answer["error"]
+    for bad in ("0", "-5", "nan", "inf"):
+        res = run([str(ROOT / SEC7), "--out", str(tmp_path / "p"), "--budget-ms", bad],
+                  stdin=lines)
+        assert res.exit_code == 2 and res.stdout == "" and "--budget-ms" in res.stderr, bad

@@ -30,7 +30,7 @@ from ..errors import InputError, one_line
 from ..files.atomic import GUARD
 from ..files.targets import PathError, Target, validate_outputs
 from ..files.userfile import MAX_LINE_BYTES, shown
-from .group import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, Interrupts, Output, error_object,
+from .group import (EXIT_BAD_INPUT, Bounded, EXIT_INTERRUPTED, Interrupts, Output, error_object,
                     main, os_error_text)
 
 #: The keys a request may hold.
@@ -57,9 +57,14 @@ class Refused(Exception):
 @click.option("--out", "out_dir", default=None, metavar="DIR",
               help="The folder of the legs' CSVs, DIR/<id>.csv (made if missing). "
                    "Default: out/<problem name>-stream.")
+@click.option("--budget-ms", type=Bounded(0.0, 3.6e6, min_open=True),
+              default=None, metavar="MS",
+              help="The planner's time budget of a request, ms: past it no solve goes on and "
+                   "a request with no verified leg is refused (default: none; the checks "
+                   "after the plan are not counted).")
 @click.option("--quiet", "-q", is_flag=True,
               help="Print nothing on stderr but errors (stdout carries the answers).")
-def stream(problem, out_dir, quiet):
+def stream(problem, out_dir, budget_ms, quiet):
     """Plan legs online: JSON requests on stdin, one answer line each on stdout.
 
     \b
@@ -80,7 +85,7 @@ def stream(problem, out_dir, quiet):
     out.to_stderr = True
     with Interrupts(out) as interrupts, np.errstate(all="ignore"):
         try:
-            _serve(problem, out_dir, out)
+            _serve(problem, out_dir, out, budget_ms)
         except InputError as err:
             out.fail(str(err), EXIT_BAD_INPUT, {}, err.to_dict())
         except OSError as exc:           # stdin or stdout failed (a broken pipe)
@@ -90,8 +95,9 @@ def stream(problem, out_dir, quiet):
             out.fail(interrupts.text("SIGINT"), EXIT_INTERRUPTED, {})
 
 
-def _serve(problem, out_dir, out: Output) -> None:
-    """The stream: the problem and the folder checked, then one answer a line."""
+def _serve(problem, out_dir, out: Output, budget_ms=None) -> None:
+    """The stream: the problem and the folder checked, then one answer a line
+    (``budget_ms``: :class:`~planner.online.OnlinePlanner`'s)."""
     from ..online import OnlinePlanner
     from ..problem.problem import load_problem
     from ..robot.columns import require_winch
@@ -105,7 +111,7 @@ def _serve(problem, out_dir, out: Output) -> None:
     except InputError as err:
         raise (err if err.file else err.located(file=problem)) from None
     folder, made = output_folder(out_dir, problem)
-    session = Session(OnlinePlanner(prob), folder, problem)
+    session = Session(OnlinePlanner(prob, budget_ms=budget_ms), folder, problem)
     source = sys.stdin.buffer
     sink = sys.stdout
     try:
