@@ -245,6 +245,8 @@ class OnlinePlanner:
                                    self.end, self.rate, shift=(self.width / 2) ** 2 / 12,
                                    time_budget=self.budget)
             if not planned.result.success:
+                if last is not None:         # the re-plan found nothing: the first refusal
+                    return None, None        # (of its played rows) says more
                 why = planned.result.message
                 if self._spent(t0):
                     why = f"no verified leg within the budget of {1e3 * self.budget:g} ms: {why}"
