@@ -44,7 +44,7 @@ from .case import Case
 from .model import Model
 from .outcome import SimResult
 from .rotation import quat_to_matrix
-from .rows import Lag, array_source, command, stack_columns, windows
+from .rows import Lag, array_source, commanded_windows
 from .stream import DEFAULT_TOLERANCE, _first_pass, _Records, _start_states, _step_size, \
     resolve_playback
 
@@ -159,25 +159,12 @@ def _run_window(player, l0, l0_dot, n_sub) -> tuple:
 
 
 def _play(robot, player, source, start, records, playback) -> None:
-    """Every window of the CSV through MuJoCo, into ``records``.  With
-    ``linear`` playback each window is read with the row after it, so that
-    the rate at its last row is the mean of the intervals on either side,
-    the rate the next window's first step runs on (the builtin engine's
-    windows do the same)."""
+    """Every window of the CSV through MuJoCo, into ``records``, read as the
+    builtin engine reads them (:func:`planner.simulate.rows.commanded_windows`)."""
     offset, h, n_sub, lag, dt = start
-    names = [f"theta_{k}" for k in ("12", "34", "56")]
-    from ..robot.elastic import home_command
-    home, r_eff = home_command(robot), robot.winch.effective_radius
     step0, last = 0, (np.zeros(3), np.zeros(3))
-    ahead = 1 if playback == "linear" else 0
-    for cols in windows(source(), WINDOW_ROWS, ahead):
-        after = None
-        if ahead and len(cols["t"]) > WINDOW_ROWS + 1:     # the row after the window
-            after = home + r_eff * np.array([cols[c][-1] for c in names])
-            cols = {c: v[:-1] for c, v in cols.items()}
-        cmd = home + r_eff * stack_columns(cols, names)
-        cmd_dot = r_eff * stack_columns(cols, [n.replace("theta", "omega") for n in names])
-        val, der, _ = command(h, cmd, cmd_dot, n_sub, playback, after)
+    for cols, (val, der, _) in commanded_windows(robot, source(), WINDOW_ROWS, h, n_sub,
+                                                 playback):
         if lag is not None:
             val, der = lag(val if step0 == 0 else val[1:])
             if step0:

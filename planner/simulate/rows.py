@@ -325,6 +325,30 @@ def linear(h: float, y: np.ndarray, n_sub: int, after: Optional[np.ndarray] = No
             np.concatenate([jump.reshape(shape), last_jump]))
 
 
+def commanded_windows(robot, chunks, size: int, h: float, n_sub: int,
+                      playback: str = "cubic") -> Iterator[tuple]:
+    """The CSV's windows of ``size`` rows (:func:`windows` of ``chunks``),
+    each as (its columns, :func:`command` over it: the pair lengths commanded
+    since the home assembly at the substeps, their rates and rate jumps).
+
+    With ``linear`` playback each window is read with the row after it, so
+    that the rate at its last row is the mean of the intervals on either
+    side, the rate the next window's first step runs on.  The builtin
+    engine and MuJoCo read their windows here, so they play the same command.
+    """
+    names = [f"theta_{k}" for k in PAIR_NAMES]
+    home, r_eff = home_command(robot), robot.winch.effective_radius
+    ahead = 1 if playback == "linear" else 0
+    for cols in windows(chunks, size, ahead):
+        after = None
+        if ahead and len(cols["t"]) > size + 1:        # the row after the window
+            after = home + r_eff * np.array([cols[c][-1] for c in names])
+            cols = {c: v[:-1] for c, v in cols.items()}
+        cmd = home + r_eff * stack_columns(cols, names)
+        cmd_dot = r_eff * stack_columns(cols, [f"omega_{k}" for k in PAIR_NAMES])
+        yield cols, command(h, cmd, cmd_dot, n_sub, playback, after)
+
+
 def command(h: float, y: np.ndarray, dy: np.ndarray, n_sub: int, playback: str = "cubic",
             after=None):
     """The winch command between rows as the drive plays it

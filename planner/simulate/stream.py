@@ -13,14 +13,13 @@ from numpy.typing import ArrayLike
 from ..files import bounds
 from ..robot.elastic import damping_time, home_command, home_state
 from ..robot.hardware import PLAYBACKS
-from ..robot.robot import PAIR_NAMES
 from .simrecord import Figures, Series, SlackRuns
 from .case import Case
 from .kernel import RENORM_ROWS, Integrator
 from .model import Model, equilibrium, modes
 from .outcome import SimResult, SlackEvent, verdict
 from .rotation import quat_to_matrix, roll_pitch_yaw
-from .rows import Lag, Overview, array_source, command, stack_columns, windows
+from .rows import Lag, Overview, array_source, commanded_windows, stack_columns
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
@@ -232,17 +231,8 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
     lags = [None if c.lag is None else Lag(dt, c.lag) for c in model.cases]
     run = Integrator(model, dt, n_sub)
     nb = model.shape
-    ahead = 1 if playback == "linear" else 0
-    names = [f"theta_{k}" for k in PAIR_NAMES]
-    home, r_eff = home_command(robot), robot.winch.effective_radius
-    for cols in windows(source(), rows_w, ahead):
-        after = None
-        if ahead and len(cols["t"]) > rows_w + 1:      # the row after the window
-            after = home + r_eff * np.array([cols[c][-1] for c in names])
-            cols = {c: v[:-1] for c, v in cols.items()}
-        cmd = home + r_eff * stack_columns(cols, names)
-        cmd_dot = r_eff * stack_columns(cols, [f"omega_{k}" for k in PAIR_NAMES])
-        cmd, cmd_dot, jump = command(h, cmd, cmd_dot, n_sub, playback, after)  # (M + 1, 3)
+    for cols, (cmd, cmd_dot, jump) in commanded_windows(robot, source(), rows_w, h, n_sub,
+                                                        playback):   # (M + 1, 3)
         new = slice(0 if run.state is None else 1, None)                # steps not run yet
         l0, l0_dot = np.empty((len(cmd[new]), nb, 6)), np.empty((len(cmd[new]), nb, 6))
         steps = np.zeros_like(l0) if jump is not None else None         # rate steps, m/s
