@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 import planner
 from planner.export.export import csv_columns
@@ -104,30 +105,41 @@ def figures(folder: Path) -> None:
 ZETAS = (0.0, 0.01, 0.05, 0.1, 0.2)
 
 
+def with_playback(path: Path, playback: str, folder: Path) -> Path:
+    """The problem file at ``path`` with ``robot.winch.playback`` set, in
+    ``folder``: planned as ``planner plan`` plans that file (its row rate the
+    playback's default when the file gives none)."""
+    data = yaml.safe_load(path.read_text())
+    if data["robot"].get("winch") is not None:
+        data["robot"]["winch"]["playback"] = playback
+    out = folder / f"{path.stem}-{playback}.yaml"
+    out.write_text(yaml.safe_dump(data))
+    return out
+
+
 def damping_table(playbacks) -> None:
     """Every example and template planned as ``planner plan`` does (the gate
-    over the default damping range), once per drive playback, then played
-    at each of :data:`ZETAS` with that playback: duration, plan time, the
+    over the default damping range), once per drive playback (the file with
+    ``robot.winch.playback`` set, :func:`with_playback`), then played at each
+    of :data:`ZETAS` with that playback: row rate, duration, plan time, the
     back-off, the smallest tension and largest tracking error at each ratio,
     and the default step's error on the nominal smallest tension against
     dt / 4."""
-    import dataclasses
-    print("| problem | playback | duration (s) | plan (s) | kernel x | tau_min + (N) | "
+    folder = Path(tempfile.mkdtemp())
+    print("| problem | playback | rate (Hz) | duration (s) | plan (s) | kernel x | tau_min + (N) | "
           + " | ".join(f"zeta {z:g}: min tension (N) / tracking (mm)" for z in ZETAS)
           + " | step error (mN) |")
-    print("|---|---|---:|---:|---:|---:|" + "---|" * len(ZETAS) + "---:|")
+    print("|---|---|---:|---:|---:|---:|---:|" + "---|" * len(ZETAS) + "---:|")
     for name, path in problems():
         for playback in playbacks:
-            prob = planner.load_problem(path)
+            prob = planner.load_problem(with_playback(path, playback, folder))
             robot, rate = prob.robot, prob.output.rate
-            if robot.winch is not None:
-                robot.winch = dataclasses.replace(robot.winch, playback=playback)
             t0 = time.perf_counter()
             res = solve(prob)
             t_plan = time.perf_counter() - t0
             if not res.success:
-                print(f"| {name} | {playback} | FAILED | {t_plan:.1f} | {res.message[-120:]} |"
-                      + " |" * (len(ZETAS) + 2))
+                print(f"| {name} | {playback} | {rate:g} | FAILED | {t_plan:.1f} | "
+                      f"{res.message[-120:]} |" + " |" * (len(ZETAS) + 2))
                 continue
             cols = csv_columns(robot, res.trajectory.sample(rate))
             runs = [simulate(robot, cols, damping=z, playback=playback) for z in ZETAS]
@@ -135,8 +147,9 @@ def damping_table(playbacks) -> None:
             fine = simulate(robot, cols, playback=playback, dt=nominal.settings["dt"] / 4)
             step = nominal.figures["min_tension"] - fine.figures["min_tension"]
             b = res.details.smoothing.backoff if res.details.smoothing else None
-            print(f"| {name} | {playback} | {res.trajectory.duration:.3f} | {t_plan:.1f} "
-                  f"| {b.smoothing_factor if b else 1.0:.3g} | {b.tension_N if b else 0.0:.2f} | "
+            print(f"| {name} | {playback} | {rate:g} | {res.trajectory.duration:.3f} "
+                  f"| {t_plan:.1f} | {b.smoothing_factor if b else 1.0:.3g} "
+                  f"| {b.tension_N if b else 0.0:.2f} | "
                   + " | ".join(f"{r.figures['min_tension']:.3f} / {1e3 * r.max_error:.2f}"
                                for r in runs)
                   + f" | {1e3 * step:+.2f} |")

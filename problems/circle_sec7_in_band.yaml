@@ -41,5 +41,5 @@ motion:
   transition: {from_rest: [0.0, 0.0, -1.2], to_rest: [0.0, 0.0, -1.2]}
 
 output:
-  rate: 1000                   # Hz, rows of the CSV at t = k / rate
+  # rate: 1000                 # Hz, rows at t = k / rate (default: 1000; 4000 for a linear drive)
   csv: out/circle_sec7_in_band.csv

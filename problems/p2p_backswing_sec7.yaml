@@ -41,5 +41,5 @@ motion:
   objective: min-time          # end defaults to the start
 
 output:
-  rate: 1000
+  # rate: 1000                 # Hz, rows at t = k / rate (default: 1000; 4000 for a linear drive)
   csv: out/p2p_backswing_sec7.csv

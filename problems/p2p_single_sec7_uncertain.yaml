@@ -51,7 +51,7 @@ motion:
   objective: min-time          # min-time | min-jerk | max-margin
 
 output:
-  rate: 1000                   # Hz, rows of the CSV at t = k / rate
+  # rate: 1000                 # Hz, rows at t = k / rate (default: 1000; 4000 for a linear drive)
   csv: out/p2p_single_sec7_uncertain.csv
 
 # What is not known exactly (every key optional, 0 = exact).

@@ -43,5 +43,5 @@ motion:
   objective: min-time
 
 output:
-  rate: 1000
+  # rate: 1000                 # Hz, rows at t = k / rate (default: 1000; 4000 for a linear drive)
   csv: out/p2p_tour_sec7.csv

@@ -684,7 +684,7 @@ def test_two_runs_writing_the_same_pair_leave_a_matching_one(tmp_path):
     problems = {}
     for rate in (1000, 400):
         path = tmp_path / f"p{rate}.yaml"
-        path.write_text(QUICK.read_text().replace("rate: 1000 ", f"rate: {rate} "))
+        path.write_text(QUICK.read_text().replace("# rate: 1000 ", f"rate: {rate} "))
         problems[rate] = "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
     out = tmp_path / "out" / "same.csv"
     procs = [_start([*PLANNER, "plan", str(tmp_path / f"p{rate}.yaml"), "-o", str(out),

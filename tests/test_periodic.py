@@ -196,7 +196,7 @@ def test_centre_outside_the_sew_is_refused():
 
 
 def test_lead_in_from_home_and_back(tmp_path):
-    text = open("problems/circle_sec7.yaml").read().replace("  rate: 1000 ",
+    text = open("problems/circle_sec7.yaml").read().replace("  # rate: 1000 ",
                                                             "  lead_in: true\n  rate: 1000 ")
     path = tmp_path / "lead.yaml"
     path.write_text(text)

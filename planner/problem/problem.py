@@ -22,6 +22,7 @@ from ..files import schema
 from ..files import bounds
 from ..errors import InputError
 from ..feasibility.trajectory import check_rate
+from ..robot.hardware import ROW_RATES
 from ..robot.robot import Robot
 from ..robot.uncertainty import Uncertainty
 from ..robot.workspace import in_static_workspace
@@ -99,9 +100,8 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
                              + what + (f" (did you mean `{close[0]}`?)" if close else ""),
                              kind)
         spec = schema.validate(schema.MOTIONS[kind], motion, ("motion",))
-        output = data.get("output")
-        output = schema.validate(schema.OutputSpec, {} if output is None else output,
-                                 ("output",))
+        output = schema.validate(schema.OutputSpec,
+                                 _with_row_rate(robot, spec, data.get("output")), ("output",))
         _validate_motion(robot, spec)
         _validate_work(robot, spec, output)
         block = data.get("uncertainty")
@@ -109,6 +109,23 @@ def problem_from_dict(data, name: str = "<dict>") -> Problem:
             schema.UncertaintySpec, block, ("uncertainty",)).model_dump())
         robot.uncertainty = uncertainty
     return Problem(robot, spec, output, name, uncertainty=uncertainty)
+
+
+def _with_row_rate(robot: Robot, spec, output):
+    """The ``output:`` block with the row rate of the robot's playback when
+    it gives none (:data:`planner.robot.hardware.ROW_RATES`); a linear
+    playback's lowered 1 kHz at a time, down to the cubic's, while the work
+    budget (:func:`work_estimate`) refuses it."""
+    output = {} if output is None else output
+    if not isinstance(output, dict) or "rate" in output or robot.winch is None:
+        return output
+    rate, least = ROW_RATES[robot.winch.playback], ROW_RATES["cubic"]
+    while rate > least:
+        trial = schema.validate(schema.OutputSpec, {**output, "rate": rate}, ("output",))
+        if work_estimate(robot, spec, trial)["load"] <= 1.0:
+            break
+        rate -= 1000.0
+    return {**output, "rate": max(rate, least)}
 
 
 def _refuse_untyped(motion: dict) -> None:

@@ -269,3 +269,39 @@ def command(robot: Robot, p: np.ndarray, v: np.ndarray, pdd: np.ndarray, jerk: n
         out = [x + lead * dx for x, dx in zip(out, out[1:] + [snap])]
     return {"length": out[0], "rate": out[1], "acceleration": out[2], "jerk": out[3],
             "stretch": fed[0], "geometric": rho, "tensions": tau, "tension_rates": tau_d}
+
+
+def linear_playback_ripple(robot: Robot, t: ArrayLike, rho: ArrayLike,
+                           damping: Optional[float] = None) -> np.ndarray:
+    """How far a drive that plays the rows linearly moves each tension, N.
+
+    Straight lines between rows h = t[1] - t[0] apart hold the drum speed at
+    each interval's mean: the stretch rate is off by up to h |l''| / 2 (l''
+    the pair length's acceleration), which the damper turns into a tension
+    error beta (EA / L) h |l''| / 2 that steps at every row, on top of the
+    chord's error (EA / L) h^2 |l''| / 8 (docs/theory.md, "The drive's
+    playback").
+
+    Parameters
+    ----------
+    robot : Robot
+    t : array_like, shape (N,)
+        Row times, s, evenly spaced (N >= 3).
+    rho : array_like, shape (N, 3)
+        Pair lengths, m (the CSV's ``rho_12, rho_34, rho_56``).
+    damping : float, optional
+        The damping ratio of beta (:func:`damping_time`); default the top of
+        :func:`planner.robot.uncertainty.damping_range`.
+
+    Returns
+    -------
+    ndarray, shape (N, 6)
+        The bound of each cable's tension error, N.
+    """
+    t, rho = np.asarray(t, dtype=float), np.asarray(rho, dtype=float)
+    h = float(t[1] - t[0])
+    zeta = damping_range(robot)[1] if damping is None else float(damping)
+    beta = damping_time(robot, damping=zeta)
+    l_dd = np.abs(np.gradient(np.gradient(rho, h, axis=0), h, axis=0))
+    spring = np.repeat(1.0 / rho, 2, axis=1) * stiffness(robot)          # EA / L, N/m
+    return spring * np.repeat(l_dd, 2, axis=1) * (beta * h / 2.0 + h * h / 8.0)

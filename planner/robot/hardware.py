@@ -33,6 +33,12 @@ INERTIA_SYMMETRY_TOL = 1e-6
 #: cubic Hermite through (theta, omega) of each row pair; ``linear``, straight
 #: lines between the theta of successive rows.
 PLAYBACKS = ("cubic", "linear")
+#: The CSV's row rate when a problem file gives no ``output.rate``, Hz, by
+#: playback: a linear drive steps the drum speed at every row, a tension
+#: error that falls with the row interval
+#: (:func:`planner.robot.elastic.linear_playback_ripple`), so it gets rows
+#: four times as dense.
+ROW_RATES = {"cubic": 1000.0, "linear": 4000.0}
 #: Default joint names of the three winches (pairs 12, 34, 56) in a ROS
 #: ``trajectory_msgs/msg/JointTrajectory`` (:mod:`planner.export.ros2`).
 JOINT_NAMES = ("winch_12", "winch_34", "winch_56")

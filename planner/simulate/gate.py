@@ -40,7 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..feasibility.stats import GateSummary, MinTension, ScenarioSummary, TrackingError
-from ..robot.elastic import feedforward_damping, winch_lead
+from ..robot.elastic import feedforward_damping, linear_playback_ripple, winch_lead
+from ..robot.robot import PAIR_NAMES
 from ..simulate import Case, array_source, csv_source, simulate_stream
 from ..robot.uncertainty import damping_range
 
@@ -251,7 +252,27 @@ def _judge(robot, rows, playback=None) -> GateResult:
     failed = [r for r in worst if r.slack]
     summary = _summary(robot, res, worst, failed, exact, fed, threshold)
     message = _message(robot, res, worst, failed, bool(worst_cases), threshold)
+    if not summary.ok and summary.playback == "linear" and not callable(rows):
+        message += _linear_hint(robot, rows)
     return GateResult(summary.ok, message, summary)
+
+
+def _linear_hint(robot, rows) -> str:
+    """What a linear playback adds to a failed verdict: its largest tension
+    error at the top of the damping range
+    (:func:`planner.robot.elastic.linear_playback_ripple`) and the row rate
+    that quarters it."""
+    t = np.asarray(rows["t"], dtype=float)
+    if len(t) < 3:
+        return ""
+    rho = np.column_stack([rows[f"rho_{k}"] for k in PAIR_NAMES])
+    ripple = linear_playback_ripple(robot, t, rho)
+    row, cable = np.unravel_index(int(np.argmax(ripple)), ripple.shape)
+    rate = 1.0 / float(t[1] - t[0])
+    return (f"; the drive plays the rows linearly at {rate:g} Hz, which moves cable "
+            f"{cable + 1}'s tension by up to {ripple[row, cable]:.2g} N at t = {t[row]:.3f} s "
+            f"(damping ratio {damping_range(robot)[1]:g}); rows at {4 * rate:g} Hz "
+            f"(output.rate) move it a quarter as much")
 
 
 def _summary(robot, res, worst, failed, exact, fed, threshold) -> GateSummary:

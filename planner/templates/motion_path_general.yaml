@@ -6,5 +6,5 @@ motion:
   stops: [1]                   # waypoints reached with zero velocity (first and last always)
 
 output:
-  rate: 1000
+  # rate: 1000   # Hz, rows at t = k / rate (default: 1000; 4000 for a linear drive)
   csv: out/path_general.csv

@@ -8,5 +8,5 @@ motion:
   objective: min-time          # min-time | min-jerk | max-margin
 
 output:
-  rate: 1000
+  # rate: 1000   # Hz, rows at t = k / rate (default: 1000; 4000 for a linear drive)
   csv: out/point_to_point_general.csv

@@ -22,6 +22,7 @@ robot:
     gear_ratio: 8.0
     max_speed: 800.0
     max_acceleration: 30000.0
+    # playback: cubic          # how the drive plays the rows: cubic (PVT) or linear
   # The real platform, beyond the paper's rigid model: used by the
   # stretch-compensated export and by the elastic simulation (the gate of
   # `planner plan`, `planner simulate`, `planner check`).

@@ -23,6 +23,7 @@ robot:
     max_speed: 600.0           # rad/s at the motor
     max_acceleration: 20000.0  # rad/s^2 at the motor
     max_jerk: 2000000.0        # rad/s^3 at the motor
+    # playback: cubic          # how the drive plays the rows: cubic (PVT) or linear
   # home: [0, 0, -1.2]         # where the encoders read zero (default: the SEW centre)
   # The real platform, beyond the paper's rigid model: used by the
   # stretch-compensated export and by the elastic simulation (the gate of
