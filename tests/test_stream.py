@@ -147,6 +147,7 @@ def session(tmp_path_factory):
     asked["before"] = s.ask(request("x1", [0.0, 0.6, -1.2], at=asked["r3"]["at"] - 0.05))
     asked["after"] = s.ask(request("x2", [0.0, 0.6, -1.2], at=asked["r3"]["append_at"] + 0.05))
     asked["far"] = s.ask(request("x3", [0.0, 0.0, 0.5]))
+    asked["run"] = s.ask(request("RUN", [0.0, 0.6, -1.2]))
     asked["exit"], asked["stderr"], asked["left"] = s.close()
     return folder, asked
 
@@ -163,7 +164,9 @@ def test_a_start_a_retarget_and_an_append_are_answered_in_order(session):
     assert third["at"] == second["append_at"]        # an append: where r2 reaches its target
     assert asked["exit"] == 0 and asked["left"] == []
     assert "3 legs accepted" in asked["stderr"]
-    assert sorted(os.listdir(folder)) == ["r1.csv", "r2.csv", "r3.csv"]   # no temporary file
+    assert sorted(os.listdir(folder)) == ["r1.csv", "r2.csv", "r3.csv", "run.csv",
+                                          "run.csv.json"]             # no temporary file
+    assert f"the run in {folder}/run.csv" in asked["stderr"]
 
 
 def test_the_first_answer_comes_before_the_second_request_is_sent(session):
@@ -184,6 +187,7 @@ def test_every_bad_line_is_refused_and_the_stream_goes_on(session):
     assert "outside the running leg" in asked["before"]["error"]
     assert "outside the running leg" in asked["after"]["error"]
     assert "out of reach" in asked["far"]["error"]
+    assert asked["run"]["id"] == "RUN" and "reserved" in asked["run"]["error"]
 
 
 def read_leg(path) -> dict:
@@ -225,6 +229,74 @@ def test_the_legs_join_into_a_continuous_run_from_rest_that_check_accepts(sessio
     write_columns(joined, run)
     result = check_csv(robot, joined, simulate=True)
     assert result.ok, (result.disagreements, result.report and result.report.summary())
+
+
+def joined_text(legs) -> list:
+    """The run by the rule, as the legs' CSV lines: each leg's rows before
+    the next accepted leg's ``at``, the last leg whole (header first)."""
+    lines = []
+    for leg, nxt in zip(legs, legs[1:] + [None]):
+        with open(leg["csv"], encoding="utf-8") as fh:
+            head, *body = fh.read().splitlines()
+        lines = lines or [head]
+        lines += [row for row in body
+                  if nxt is None or float(row.split(",", 1)[0]) < nxt["at"]]
+    return lines
+
+
+def test_at_eof_the_run_is_the_legs_joined_row_for_row_and_planner_check_passes(session):
+    """DIR/run.csv: the legs' lines by the rule, byte for byte; read back it
+    is the join of the legs' rows; its sidecar describes it; ``planner
+    check PROBLEM DIR/run.csv`` (a subprocess) accepts it, simulation on."""
+    folder, asked = session
+    legs = [asked[k] for k in ("r1", "r2", "r3")]
+    path = folder / "run.csv"
+    with open(path, encoding="utf-8") as fh:
+        assert fh.read().splitlines() == joined_text(legs)
+    run = planner.read_csv(path, required=ALL_COLUMNS)
+    parts = [read_leg(leg["csv"]) for leg in legs]
+    for name in ALL_COLUMNS:
+        kept = [p[name][p["t"] < (nxt["at"] if nxt else np.inf)]
+                for p, nxt in zip(parts, legs[1:] + [None])]
+        assert np.array_equal(run[name], np.concatenate(kept)), name
+    with open(str(path) + ".json", encoding="utf-8") as fh:
+        sidecar = json.load(fh)
+    assert sidecar["csv"] == "run.csv" and sidecar["samples"] == len(run["t"])
+    assert sidecar["feasible"] is True and sidecar["simulation"]["ok"] is True
+    assert sidecar["rate"] == RATE and sidecar["source"] == SEC7
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    done = subprocess.run([sys.executable, "-m", "planner", "check", SEC7, str(path)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "columns consistent; feasible" in done.stdout
+
+
+def test_no_leg_accepted_writes_no_run(tmp_path):
+    """Through a pipe: only refusals (a bad line, an unreachable target, the
+    reserved id), then EOF: exit 0 and nothing in the folder."""
+    folder = tmp_path / "legs"
+    s = Stream(folder)
+    assert not s.ask("not json")["ok"]
+    assert "out of reach" in s.ask(request("a", [0.0, 0.0, 0.5]))["error"]
+    assert "reserved" in s.ask(request("run", [0.7, 0.0, -1.2]))["error"]
+    code, said, left = s.close()
+    assert code == 0 and left == [] and "no leg accepted: no run written" in said
+    assert os.listdir(folder) == []
+
+
+def test_a_run_file_that_cannot_be_written_is_exit_2_before_stdin_is_read(tmp_path):
+    folder = tmp_path / "legs"
+    folder.mkdir()
+    os.symlink(tmp_path / "elsewhere.csv", folder / "run.csv")
+    res = run([str(ROOT / SEC7), "--out", str(folder)],
+              stdin=request("a", [0.7, 0.0, -1.2]) + "\n")
+    assert res.exit_code == 2 and res.stdout == "" and "symbolic link" in res.stderr
+    (folder / "run.csv").unlink()
+    (folder / "run.csv.json").mkdir()
+    res = run([str(ROOT / SEC7), "--out", str(folder)],
+              stdin=request("a", [0.7, 0.0, -1.2]) + "\n")
+    assert res.exit_code == 2 and res.stdout == "" and "folder" in res.stderr
+    assert sorted(os.listdir(folder)) == ["run.csv.json"]
 
 
 @pytest.mark.parametrize("first", ['{"id": "a"}', request("a", [0.7, 0.0, -1.2])])
@@ -313,7 +385,9 @@ def test_a_leg_whose_csv_fails_is_withdrawn(tmp_path, monkeypatch):
     assert res.exit_code == 0 and a["ok"] and c["ok"], res.output
     assert not b["ok"] and "No space left" in b["error"] and "withdrawn" in b["error"]
     assert c["at"] == a["append_at"]
-    assert sorted(os.listdir(tmp_path)) == ["a.csv", "c.csv"]
+    assert sorted(os.listdir(tmp_path)) == ["a.csv", "c.csv", "run.csv", "run.csv.json"]
+    with open(tmp_path / "run.csv", encoding="utf-8") as fh:
+        assert fh.read().splitlines() == joined_text([a, c])
 
 
 def test_a_planner_that_fails_refuses_that_request_only(tmp_path, monkeypatch):

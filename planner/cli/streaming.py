@@ -7,10 +7,15 @@ flushed before the next line is read: the accepted leg's times and the CSV
 of its rows (``DIR/<id>.csv``, written atomically), or ``{"id": ..., "ok":
 false, "error": "one line"}``.  No request ends the stream: a bad line, an
 unknown key, an unreachable target or an ``at`` outside the running leg is
-refused and the running leg, its way to rest included, stands.  EOF ends it
-with exit 0; a bad problem file or output folder is exit 2 before stdin is
-read; SIGINT and SIGTERM exit 130 leaving no temporary file
-(:class:`planner.cli.group.Interrupts`).  The protocol is in docs/json.md.
+refused and the running leg, its way to rest included, stands.  EOF ends it:
+the run the drive plays, the accepted legs joined (each leg's rows before the
+next one's ``at``, the last leg whole), is written to ``DIR/run.csv`` with
+its sidecar, atomically, when a leg was accepted (the id ``run`` is
+reserved), and the exit is 0 (1 if the joined run fails its verification or
+the elastic gate: nothing written); a bad problem file or output folder is
+exit 2 before stdin is read; SIGINT and SIGTERM exit 130 leaving no
+temporary file (:class:`planner.cli.group.Interrupts`).  The protocol is in
+docs/json.md.
 """
 
 from __future__ import annotations
@@ -22,16 +27,17 @@ import re
 import sys
 import time
 from pathlib import Path
+from typing import Optional
 
 import click
 import numpy as np
 
-from ..errors import InputError, one_line
+from ..errors import InfeasibleError, InputError, one_line
 from ..files.atomic import GUARD
 from ..files.targets import PathError, Target, validate_outputs
 from ..files.userfile import MAX_LINE_BYTES, shown
-from .group import (EXIT_BAD_INPUT, Bounded, EXIT_INTERRUPTED, Interrupts, Output, error_object,
-                    main, os_error_text)
+from .group import (EXIT_BAD_INPUT, EXIT_INFEASIBLE, Bounded, EXIT_INTERRUPTED, Interrupts,
+                    Output, error_object, main, os_error_text)
 
 #: The keys a request may hold.
 KEYS = ("id", "target", "at")
@@ -44,6 +50,10 @@ MAX_ID = 64
 #: hidden, never a path.
 ID_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
+#: The run's file, ``DIR/run.csv`` (and its sidecar ``run.csv.json``): the
+#: id ``run`` is refused, compared ignoring case.
+RUN = "run"
+
 #: Longest refusal text, characters.
 MAX_ERROR = 1000
 
@@ -55,7 +65,8 @@ class Refused(Exception):
 @main.command()
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", default=None, metavar="DIR",
-              help="The folder of the legs' CSVs, DIR/<id>.csv (made if missing). "
+              help="The folder of the legs' CSVs, DIR/<id>.csv, and at EOF of the run "
+                   "they make, DIR/run.csv (made if missing). "
                    "Default: out/<problem name>-stream.")
 @click.option("--budget-ms", type=Bounded(0.0, 3.6e6, min_open=True),
               default=None, metavar="MS",
@@ -75,8 +86,13 @@ def stream(problem, out_dir, budget_ms, quiet):
     running leg there. Each line gets one line back, at once:
     {"id", "ok": true, "at", "reach", "end", "append_at", "miss_m", "csv",
     "solve_ms", "total_ms"} with the leg's rows in DIR/<id>.csv, or
-    {"id", "ok": false, "error"}. EOF ends the stream (exit 0).
-    Protocol: docs/json.md.
+    {"id", "ok": false, "error"}. EOF ends the stream (exit 0): the run
+    the drive plays, the accepted legs joined (each leg's rows before the
+    next one's "at", the last leg whole), goes to DIR/run.csv and its
+    sidecar DIR/run.csv.json, written whole or not at all, when a leg was
+    accepted (the id "run" is refused); exit 1 writes nothing when the
+    joined run fails the verifier or the elastic gate. Check it with
+    planner check PROBLEM DIR/run.csv. Protocol: docs/json.md.
     Example:
       printf '{"id": "a", "target": [0.7, 0, -1.2]}\\n' |
         planner stream problems/p2p_single_sec7.yaml --out legs
@@ -112,18 +128,26 @@ def _serve(problem, out_dir, out: Output, budget_ms=None) -> None:
         raise (err if err.file else err.located(file=problem)) from None
     folder, made = output_folder(out_dir, problem)
     session = Session(OnlinePlanner(prob, budget_ms=budget_ms), folder, problem)
+    run = Target(session.run_path, ("--out",))
+    validate_outputs([run, run.sidecar()], inputs={"the problem file": problem})
     source = sys.stdin.buffer
     sink = sys.stdout
     try:
         for line in request_lines(source):
             sink.write(json.dumps(session.answer(line), allow_nan=False) + "\n")
             sink.flush()
+        try:
+            written = session.finish()
+        except (InfeasibleError, ValueError) as err:
+            out.fail(f"stream: the run of the {session.accepted} accepted legs was not "
+                     f"written: {one_line(str(err))}", EXIT_INFEASIBLE, {})
     finally:                             # the folders stay: no interrupt removes them now
         for path in made:
             if path in GUARD.dirs:
                 GUARD.dirs.remove(path)
+    ran = f"; the run in {written}" if written else "; no leg accepted: no run written"
     out.say(f"planner: stream: {session.requests} requests, {session.accepted} legs "
-            f"accepted, {session.requests - session.accepted} refused; CSVs in {folder}")
+            f"accepted, {session.requests - session.accepted} refused; CSVs in {folder}{ran}")
 
 
 def request_lines(fh):
@@ -195,12 +219,43 @@ class Session:
         Where the legs' CSVs go.
     problem : str
         The problem file (a leg's CSV may not overwrite it).
+
+    Attributes
+    ----------
+    rows : dict of str -> ndarray, or None
+        The run the drive plays so far: the accepted legs' rows joined
+        (:func:`planner.online.run.joined_rows`); None before the first.
+    run_path : str
+        Where :meth:`finish` writes them, ``DIR/run.csv``.
     """
 
     def __init__(self, online, folder: str, problem: str):
         self.online, self.folder, self.problem = online, folder, problem
         self.used: set = set()            # ids of accepted legs, case-folded
         self.requests = self.accepted = 0
+        self.rows: Optional[dict] = None
+        self.run_path = os.path.join(folder, RUN + ".csv")
+
+    def finish(self) -> Optional[str]:
+        """At EOF: the run to :attr:`run_path` and its sidecar (written
+        together, atomically, by :func:`planner.export.export.export_csv`:
+        the smoothed run verified at 2 kHz, the joined rows played by the
+        elastic gate); its path, or None when no leg was accepted.
+
+        Raises
+        ------
+        planner.InfeasibleError
+            The verifier or the gate refuses the run: nothing written.
+        """
+        if self.rows is None:
+            return None
+        from ..export.export import export_csv
+        from ..online.run import smoothed_run
+        online = self.online
+        assert online.run is not None                  # a leg was accepted
+        export_csv(online.robot, smoothed_run(online.run, online.width), self.run_path,
+                   online.rate, source=self.problem, rows=self.rows)
+        return self.run_path
 
     def answer(self, raw) -> dict:
         """The answer to one line (bytes, or None for one too long)."""
@@ -218,7 +273,11 @@ class Session:
     def _leg(self, request: dict, t0: float) -> dict:
         """Plan, write and answer an accepted request (else :class:`Refused`)."""
         from ..export.export import write_columns
+        from ..online.run import joined_rows
         rid, target, at = request["id"], request["target"], request.get("at")
+        if rid.casefold() == RUN:
+            raise Refused(f"id {rid!r} is reserved: {RUN}.csv is the run of the accepted legs, "
+                          "written at EOF; give another id")
         if rid.casefold() in self.used:
             raise Refused(f"id {rid!r} is taken by an accepted leg of this stream (ids are "
                           "compared ignoring case): its CSV would be overwritten")
@@ -243,6 +302,7 @@ class Session:
                           "withdrawn, the running leg stands") from None
         self.used.add(rid.casefold())
         self.accepted += 1
+        self.rows = joined_rows(self.rows, leg.rows, leg.at)
         return {"id": rid, "ok": True, "at": leg.at, "reach": leg.reach, "end": leg.end,
                 "append_at": online.takeover, "miss_m": leg.miss_m, "csv": path,
                 "solve_ms": leg.solve_ms, "total_ms": 1e3 * (time.perf_counter() - t0)}

@@ -203,7 +203,7 @@ def _validate_path_name(path) -> None:
 
 
 def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
-               force: bool = False, source=None, simulate: bool = True):
+               force: bool = False, source=None, simulate: bool = True, rows=None):
     """Verify a trajectory and write the controller CSV and its JSON sidecar.
 
     Parameters
@@ -230,13 +230,15 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
         Play the columns on the nominal elastic robot first
         (:func:`planner.simulate.gate.elastic_gate`), refusing them when it
         fails; else the sidecar's ``simulation`` is ``{"skipped": true}``.
+    rows : mapping of str -> array_like, optional
+        Gated and written instead of the trajectory's rows (an online run's legs joined):
+        every column of :data:`ALL_COLUMNS`, its t, positions within 1e-9 m, else ValueError.
 
     Returns
     -------
     planner.feasibility.verify.Report
-        The verification with v and jerk, winch limits on the command, at
-        m x rate >= :data:`planner.files.bounds.VERIFY_RATE`
-        (:func:`planner.feasibility.result.check`): every row and between.
+        The verification (v, jerk, winch limits on the command) at m x rate >=
+        :data:`planner.files.bounds.VERIFY_RATE` (:func:`planner.feasibility.result.check`).
 
     Raises
     ------
@@ -253,10 +255,8 @@ def export_csv(robot, trajectory, path, rate: float = 1000.0, problem_hash=None,
     """
     stream, path, rate = _arguments(robot, trajectory, path, rate, force, simulate)
     report, samples = _verified(robot, trajectory, rate, force)
-    columns, table = _table(robot, samples)
+    columns, table = _table(robot, samples if rows is None else _given(samples, rows))
     simulation = _simulation(robot, columns, simulate, force)
-    if problem_hash is None and source is not None and Path(source).is_file():
-        problem_hash = file_hash(source)
     text = _sidecar_text(robot, trajectory, path.name, rate, len(samples), report, simulation,
                          force, problem_hash, source)
     _write(stream, path, table, text)
@@ -302,10 +302,25 @@ def _arguments(robot, trajectory, path, rate, force, simulate):
     return stream, path, rate
 
 
+def _given(samples, rows) -> dict:
+    """``rows`` (name -> (N,)) checked against the trajectory's samples."""
+    missing = [c for c in ALL_COLUMNS if c not in rows]
+    if missing:
+        raise ValueError(f"rows: columns missing: {', '.join(missing)}: not written")
+    given = {c: np.asarray(rows[c], dtype=float).reshape(-1) for c in ALL_COLUMNS}
+    p = np.column_stack([given[c] for c in "xyz"]) if len(given["t"]) == len(samples.t) else None
+    if p is None or not np.array_equal(given["t"], samples.t) or \
+            not np.all(np.abs(p - samples.p) <= 1e-9):
+        raise ValueError("rows: not the trajectory's rows (their t or positions differ from "
+                         "its samples'): not written")
+    return given
+
+
 def _table(robot, samples):
-    """The columns (name -> (N,)) and the table (N, columns) of the CSV;
-    ValueError naming the columns with a non-finite value."""
-    columns = csv_columns(robot, samples)
+    """The columns (name -> (N,)) and the table (N, columns) of the CSV
+    (``samples``: the columns themselves when a dict); ValueError naming the
+    columns with a non-finite value."""
+    columns = samples if isinstance(samples, dict) else csv_columns(robot, samples)
     table = np.column_stack([columns[c] for c in ALL_COLUMNS]) + 0.0   # no "-0"
     if not np.all(np.isfinite(table)):
         bad = [c for c in ALL_COLUMNS if not np.all(np.isfinite(columns[c]))]
@@ -329,7 +344,10 @@ def _simulation(robot, columns, simulate: bool, force: bool) -> dict:
 
 def _sidecar_text(robot, trajectory, name, rate, samples, report, simulation, force,
                   problem_hash, source) -> str:
-    """The JSON sidecar of a CSV named ``name`` with ``samples`` rows."""
+    """The JSON sidecar of a CSV named ``name`` with ``samples`` rows (the
+    problem's hash ``source``'s when None)."""
+    if problem_hash is None and source is not None and Path(source).is_file():
+        problem_hash = file_hash(source)
     winch = robot.winch
     feasible = report.feasible and simulation["ok"] is not False
     sidecar = {

@@ -12,7 +12,7 @@ continuous jerk.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -74,3 +74,28 @@ def smoothed_run(run: RunMotion, width: float) -> Smoothed:
     acceleration there, h = width / 2), nearly at rest."""
     run.stop_times = ()
     return smooth(run, width)
+
+
+def joined_rows(run_rows: Optional[dict], leg_rows: dict, at: float) -> dict:
+    """The rows the drive plays with a leg taking over at ``at`` (s): the
+    run's rows before ``at``, then the leg's (its rows from ``at`` on).
+
+    Parameters
+    ----------
+    run_rows : dict of str -> ndarray, shape (N,), or None
+        The rows so far, on the run's clock (None before the first leg).
+    leg_rows : dict of str -> ndarray, shape (M,)
+        The accepted leg's (:attr:`planner.online.planner.Leg.rows`), the
+        same columns.
+    at : float
+        The leg's ``at``, s.
+
+    Returns
+    -------
+    dict of str -> ndarray
+        New arrays; ``run_rows`` is left as it was.
+    """
+    if run_rows is None:
+        return {c: np.array(v) for c, v in leg_rows.items()}
+    keep = run_rows["t"] < at
+    return {c: np.concatenate([run_rows[c][keep], leg_rows[c]]) for c in leg_rows}
