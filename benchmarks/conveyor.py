@@ -400,6 +400,17 @@ def offline_reference(folder) -> Reached:
     return target_figures(run, [(0, "plan", target, {"reach": reach, "miss_m": np.nan})])[0]
 
 
+def single_leg(target=(0.7, 0.0, -1.2)) -> Reached:
+    """The same figures for one online leg alone, from rest at the start to
+    ``target`` (:class:`planner.online.OnlinePlanner`, in this process)."""
+    from planner.online import OnlinePlanner
+    leg = OnlinePlanner(planner.load_problem(ROOT / PROBLEM)).start(list(target))
+    if not leg.ok:
+        raise RuntimeError(leg.error)
+    answer = {"reach": leg.reach, "miss_m": leg.miss_m}
+    return target_figures(leg.rows, [(0, "start", np.asarray(target), answer)])[0]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--targets", type=int, default=30)
@@ -418,6 +429,11 @@ def main(argv=None) -> int:
     ref = offline_reference(args.out)
     print(f"\noffline reference (planner plan {PROBLEM}, measured alike): closest approach "
           f"{1e3 * ref.miss:.4f} mm at {1e3 * ref.speed:.2f} mm/s")
+    one = single_leg()
+    print(f"one online leg alone (start from rest to [0.7, 0, -1.2]): closest approach "
+          f"{1e3 * one.miss:.3f} mm at {1e3 * one.speed:.1f} mm/s; slowest row "
+          f"{1e3 * one.turn_speed:.1f} mm/s, {1e3 * one.turn_miss:.3f} mm away; "
+          f"miss_m {1e3 * one.said:.3f} mm")
     print(f"\npicture: {picture(demo, args.picture)}")
     return 0
 
