@@ -462,3 +462,40 @@ def test_a_time_budget_is_passed_to_the_planner_and_bounded(tmp_path):
         res = run([str(ROOT / SEC7), "--out", str(tmp_path / "p"), "--budget-ms", bad],
                   stdin=lines)
         assert res.exit_code == 2 and res.stdout == "" and "--budget-ms" in res.stderr, bad
+
+
+def test_a_run_the_final_check_refuses_is_exit_1_and_not_written(tmp_path, monkeypatch):
+    """The joined run refused at EOF (the verifier or the gate; here made
+    to): exit 1, one line, the legs' CSVs stay and no run is written."""
+    from planner.errors import InfeasibleError
+    from planner.export import export
+
+    def refused(*args, **kwargs):
+        raise InfeasibleError("tension is violated\nat cable 1")
+
+    monkeypatch.setattr(export, "export_csv", refused)
+    res = run([str(ROOT / SEC7), "--out", str(tmp_path)],
+              stdin=request("a", [0.7, 0.0, -1.2]) + "\n")
+    assert res.exit_code == 1 and strict_json(res.stdout)["ok"]
+    assert res.stderr.count("\n") == 1 and "the run of the accepted legs (1) was not written: " \
+        "tension is violated; at cable 1" in res.stderr
+    assert os.listdir(tmp_path) == ["a.csv"]
+
+
+def test_export_csv_refuses_rows_that_are_not_the_trajectorys(tmp_path):
+    """``export_csv(rows=)``: rows off the trajectory's grid or positions are
+    a ValueError, nothing written."""
+    from planner.export.export import csv_columns, export_csv
+    from planner.online import OnlinePlanner
+    from planner.online.run import smoothed_run
+    online = OnlinePlanner(planner.load_problem(SEC7), simulate=False)
+    assert online.start([0.7, 0.0, -1.2]).ok
+    played = smoothed_run(online.run, online.width)
+    rows = csv_columns(online.robot, played.sample(RATE))
+    for bad in ({**rows, "x": rows["x"] + 1e-6}, {c: v[:-1] for c, v in rows.items()}):
+        with pytest.raises(ValueError, match="not the trajectory's rows"):
+            export_csv(online.robot, played, tmp_path / "r.csv", RATE, rows=bad,
+                       simulate=False)
+    assert os.listdir(tmp_path) == []
+    export_csv(online.robot, played, tmp_path / "r.csv", RATE, rows=rows, simulate=False)
+    assert sorted(os.listdir(tmp_path)) == ["r.csv", "r.csv.json"]

@@ -139,8 +139,9 @@ def _serve(problem, out_dir, out: Output, budget_ms=None) -> None:
         try:
             written = session.finish()
         except (InfeasibleError, ValueError) as err:
-            out.fail(f"stream: the run of the {session.accepted} accepted legs was not "
-                     f"written: {one_line(str(err))}", EXIT_INFEASIBLE, {})
+            why = "; ".join(x.strip() for x in str(err).splitlines() if x.strip())
+            out.fail(f"stream: the run of the accepted legs ({session.accepted}) was not "
+                     f"written: {one_line(why)}", EXIT_INFEASIBLE, {})
     finally:                             # the folders stay: no interrupt removes them now
         for path in made:
             if path in GUARD.dirs:
