@@ -321,6 +321,7 @@ def goals(demo: Demo) -> str:
     misses = [r.miss for r in demo.targets]
     speeds = [r.speed for r in demo.targets]
     turns = [r.turn_miss for r in demo.targets]
+    slow = [r.turn_speed for r in demo.targets]
     worst = max(s["max_error"] for s in demo.simulated.values())
     slack = sum(s["slack_event_count"] for s in demo.simulated.values())
     legs_ok = all(good for _, good, _ in demo.legs) if demo.legs else None
@@ -336,8 +337,12 @@ def goals(demo: Demo) -> str:
              f"{1e3 * np.median(misses):.3f} mm; {sum(m > MISS_GOAL for m in misses)} of "
              f"{len(misses)} over 0.1 mm"),
             ("at zero velocity", None, f"speed at the closest approach {1e3 * min(speeds):.1f} "
-             f"to {1e3 * max(speeds):.1f} mm/s (median {1e3 * np.median(speeds):.1f}); the "
-             f"slowest row near it {1e3 * min(turns):.3f} to {1e3 * max(turns):.3f} mm away")]
+             f"to {1e3 * max(speeds):.1f} mm/s (median {1e3 * np.median(speeds):.1f})"),
+            ("within 0.1 mm where it turns", max(turns) <= MISS_GOAL,
+             f"the slowest row ({1e3 * min(slow):.1f} to {1e3 * max(slow):.1f} mm/s) "
+             f"{1e3 * min(turns):.3f} to {1e3 * max(turns):.3f} mm from the target (median "
+             f"{1e3 * np.median(turns):.3f}); {sum(m > MISS_GOAL for m in turns)} of "
+             f"{len(turns)} over 0.1 mm")]
     out = ["| goal | met | measured |", "|---|---|---|"]
     for goal, met, figure in rows:
         out.append(f"| {goal} | {'-' if met is None else 'yes' if met else 'NO'} | {figure} |")
@@ -400,15 +405,31 @@ def offline_reference(folder) -> Reached:
     return target_figures(run, [(0, "plan", target, {"reach": reach, "miss_m": np.nan})])[0]
 
 
-def single_leg(target=(0.7, 0.0, -1.2)) -> Reached:
-    """The same figures for one online leg alone, from rest at the start to
-    ``target`` (:class:`planner.online.OnlinePlanner`, in this process)."""
+def single_leg(target=(0.7, 0.0, -1.2)) -> tuple:
+    """One online leg alone, from rest at the start to ``target``
+    (:class:`planner.online.OnlinePlanner`, in this process): its
+    :class:`Reached` from its rows, and the played motion itself at the
+    centre of the kernel over the planned reach (t = reach + h, h half the
+    kernel's width: where a symmetric kernel passes a balanced stop at
+    rest): its distance to the target (m), its speed (m/s), and the largest
+    |j(reach - u) + j(reach + u)| of the plan within h (m/s^3: zero when
+    the jerks about the target are odd)."""
     from planner.online import OnlinePlanner
-    leg = OnlinePlanner(planner.load_problem(ROOT / PROBLEM)).start(list(target))
+    from planner.online.run import smoothed_run
+    online = OnlinePlanner(planner.load_problem(ROOT / PROBLEM))
+    leg = online.start(list(target))
     if not leg.ok:
         raise RuntimeError(leg.error)
     answer = {"reach": leg.reach, "miss_m": leg.miss_m}
-    return target_figures(leg.rows, [(0, "start", np.asarray(target), answer)])[0]
+    rows = target_figures(leg.rows, [(0, "start", np.asarray(target), answer)])[0]
+    running, h = online._running, online.width / 2
+    assert online.run is not None and running is not None
+    there = smoothed_run(online.run, online.width).evaluate([running.reach + h])
+    u = np.linspace(1e-4, h, 200)
+    plan = running.motion
+    odd = plan.evaluate(running.reach - u).j + plan.evaluate(running.reach + u).j
+    return (rows, float(np.linalg.norm(there.p[0] - target)), float(np.linalg.norm(there.v[0])),
+            float(np.abs(odd).max()))
 
 
 def main(argv=None) -> int:
@@ -429,11 +450,12 @@ def main(argv=None) -> int:
     ref = offline_reference(args.out)
     print(f"\noffline reference (planner plan {PROBLEM}, measured alike): closest approach "
           f"{1e3 * ref.miss:.4f} mm at {1e3 * ref.speed:.2f} mm/s")
-    one = single_leg()
+    one, rest, still, odd = single_leg()
     print(f"one online leg alone (start from rest to [0.7, 0, -1.2]): closest approach "
           f"{1e3 * one.miss:.3f} mm at {1e3 * one.speed:.1f} mm/s; slowest row "
           f"{1e3 * one.turn_speed:.1f} mm/s, {1e3 * one.turn_miss:.3f} mm away; "
-          f"miss_m {1e3 * one.said:.3f} mm")
+          f"miss_m {1e3 * one.said:.3f} mm; at reach + h: {1e3 * rest:.3f} mm from the target "
+          f"at {1e3 * still:.3f} mm/s (jerks about the target odd within {odd:.2g} m/s^3)")
     print(f"\npicture: {picture(demo, args.picture)}")
     return 0
 
