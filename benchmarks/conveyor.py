@@ -270,6 +270,24 @@ def run_demo(folder, targets: int = 30, retargets: int = 10, seed: int = 27,
                 legs_verified(asked) if legs else [], wall)
 
 
+def plan_summary(plan: Plan) -> str:
+    """The requests in words: how far out, how many beyond the SEW, the shifts."""
+    from planner.robot.workspace import in_static_workspace
+    robot = planner.load_problem(ROOT / PROBLEM).robot
+    r = np.linalg.norm(plan.targets[:, :2], axis=1)
+    outside = ~in_static_workspace(robot, plan.targets)
+    moved = np.array([plan.targets[i] + s for i, (s, _) in plan.shifts.items()]).reshape(-1, 3)
+    sizes = [1e3 * np.linalg.norm(s) for s, _ in plan.shifts.values()]
+    fracs = [f for _, f in plan.shifts.values()]
+    return (f"{len(r)} targets {r.min():.2f} to {r.max():.2f} m from the SEW's centre axis, "
+            f"{outside.sum()} outside the SEW; shifted: "
+            f"{', '.join(f't{i + 1:02d}' for i in plan.shifts)} by "
+            + (f"{min(sizes):.0f} to {max(sizes):.0f} mm at {min(fracs):.2f} to "
+               f"{max(fracs):.2f} of the approach, "
+               f"{(~in_static_workspace(robot, moved)).sum()} of them outside the SEW"
+               if sizes else "-"))
+
+
 def p50_max(values) -> str:
     v = np.asarray(values, dtype=float)
     return "-" if not len(v) else f"{np.percentile(v, 50):.0f} / {v.max():.0f}"
@@ -443,7 +461,8 @@ def main(argv=None) -> int:
     demo = run_demo(args.out, args.targets, args.retargets, args.seed)
     print(f"conveyor: {args.targets} targets, {args.retargets} retargets, seed {args.seed}; "
           f"{platform.python_implementation()} {platform.python_version()}, "
-          f"{os.cpu_count()} cores; {time.strftime('%Y-%m-%d')}\n")
+          f"{os.cpu_count()} cores; {time.strftime('%Y-%m-%d')}")
+    print(plan_summary(demo.plan) + "\n")
     print(report(demo))
     print()
     print(goals(demo))
