@@ -45,13 +45,21 @@ SMOOTHING_ATTEMPTS = 4
 
 #: The same when the elastic gate plays the plan (over the damping range and
 #: an uncertainty set's worst cases: each failure there widens the kernel).
-ROBUST_ATTEMPTS = 14
+ROBUST_ATTEMPTS = 20
 
 #: A gate that fails (any run below tau_min / 2) widens the smoothing kernel
 #: by this factor...
-SMOOTHING_GROWTH = 1.5
+SMOOTHING_GROWTH = 1.25
 #: ... up to this many times :func:`planner.robot.elastic.smoothing_width`.
 MAX_SMOOTHING = 8.0
+
+#: A failed gate whose worst run misses the threshold by at most this
+#: fraction of it is lifted by the tension back-off instead: a wider kernel
+#: costs rigid margin at every stop.
+SMALL_DEFICIT = 0.2
+
+#: The tension back-off raises tau_min by this many times what was lost.
+TENSION_OVERSHOOT = 1.2
 
 
 def solve(problem, progress: bool = False, simulate: bool = True, warm_start=None) -> Result:
@@ -61,7 +69,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
     smoothed (:func:`playable`) so that its stretch-compensated winch
     command can be played, and verified again, winch limits on the command.
     Where smoothing costs a margin, the motion is planned again with that
-    limit narrowed by 1.5 times the loss (:class:`Backoff`), at most
+    limit narrowed by a little more than the loss (:class:`Backoff`), at most
     :data:`SMOOTHING_ATTEMPTS` times.
 
     Parameters
@@ -258,16 +266,18 @@ class Backoff:
         """Tighten the plan after its smoothed motion failed.
 
         - On rigid cables (the verifier's ``violations``): raise the tension
-          and winch back-offs by 1.5 times what was lost (a cable that
-          smoothing left near slack breaks its pair's ratio limit too).
+          back-off by :data:`TENSION_OVERSHOOT` times what was lost (a cable
+          that smoothing left near slack breaks its pair's ratio limit too),
+          the winch back-off by 1.5 times.
         - On elastic ones (a failed :class:`planner.simulate.gate.GateResult`): a
           run that dips below the threshold rings the cable modes (a damping
           ratio other than the one fed forward, a worst case of the
           uncertainty, a general layout's stretch difference inside a pair
           that no winch can feed forward, the steps of a linear playback):
-          widen the kernel by :data:`SMOOTHING_GROWTH`, and once it is at
-          its widest, raise the tension back-off by 1.5 times what the worst
-          run lost.
+          widen the kernel by :data:`SMOOTHING_GROWTH`; when the worst run
+          misses by at most :data:`SMALL_DEFICIT` of the threshold, or the
+          kernel is at its widest, raise the tension back-off by
+          :data:`TENSION_OVERSHOOT` times what it lost instead.
 
         Returns
         -------
@@ -280,12 +290,14 @@ class Backoff:
             s = gate.summary
             if s.max_tracking_error.value_m > s.tracking_tolerance_m:
                 return False                     # it strayed from the plan
-            if self._widen_kernel():             # a run rang
-                return True
             worst = min([c.min_tension.value_N for c in s.scenarios] + [s.min_tension.value_N])
-            if worst >= s.tension_threshold_N:
+            deficit = s.tension_threshold_N - worst
+            small = 0.0 < deficit <= SMALL_DEFICIT * s.tension_threshold_N
+            if not small and self._widen_kernel():
+                return True                      # a run rang
+            if deficit <= 0.0:
                 return False
-            self.tension += 1.5 * (s.tension_threshold_N - worst) + 0.01
+            self.tension += TENSION_OVERSHOOT * deficit + 0.01
             return True
         # a cable that smoothing left near slack also breaks its pair's ratio
         # limit, which the tension back-off mends with it
@@ -295,7 +307,7 @@ class Backoff:
             return False
         for c in violations:
             if c.name == "tension":
-                self.tension += 1.5 * -c.margin + 0.01
+                self.tension += TENSION_OVERSHOOT * -c.margin + 0.01
             elif c.name in winch_rows:
                 excess = -c.margin / limit(robot, c.name)
                 self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)

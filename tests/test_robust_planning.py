@@ -15,7 +15,8 @@ import planner
 from planner.export.export import csv_columns
 from planner.simulate.gate import corners, elastic_gate, scenarios
 from planner.feasibility.stats import GateSummary, MinTension, TrackingError
-from planner.solve import MAX_SMOOTHING, SMOOTHING_GROWTH, Backoff, solve
+from planner.solve import (MAX_SMOOTHING, SMALL_DEFICIT, SMOOTHING_GROWTH, TENSION_OVERSHOOT,
+                           Backoff, solve)
 from planner.robot.uncertainty import Uncertainty
 
 from conftest import direct_tensions
@@ -160,13 +161,15 @@ def test_a_worst_case_widens_the_kernel_up_to_its_widest_with_or_without_winch_l
     assert np.all(np.diff(widths) > 0) and b.tension == 0.0 and b.planning() == (0.0, 0.0)
     assert "smoothing kernel 8 times as wide" in b.describe()
     assert b.record().smoothing_factor == MAX_SMOOTHING
-    # at its widest, a run below the threshold raises tau_min by 1.5 times
-    # the worst deficit; a run above it leaves nothing to widen
+    # at its widest, a run below the threshold raises tau_min by
+    # TENSION_OVERSHOOT times the worst deficit; a run above it leaves
+    # nothing to widen
     assert not b.widen(robot, [], gate) and b.tension == 0.0
     gate.summary = dataclasses.replace(gate.summary, min_tension=MinTension(0.4, 1, 0.0),
                                        low_tension_events=3)
     assert b.widen(robot, [], gate)
-    assert b.tension == pytest.approx(1.5 * 0.1 + 0.01) and b.smoothing == MAX_SMOOTHING
+    assert b.tension == pytest.approx(TENSION_OVERSHOOT * 0.1 + 0.01)
+    assert b.smoothing == MAX_SMOOTHING
 
 
 def test_the_command_leads_an_uncertain_winch_lag():
@@ -190,3 +193,27 @@ def test_the_command_leads_an_uncertain_winch_lag():
     assert simulate(robot, rows, lag=0.0025).max_error < 5e-5
     for lag in (None, 0.005):
         assert simulate(robot, rows, lag=lag).max_error == pytest.approx(0.0025 * speed, rel=0.05)
+
+
+def test_a_run_that_misses_by_little_raises_tau_min_not_the_kernel():
+    """A worst run at most SMALL_DEFICIT of the threshold short of it is
+    lifted by the tension back-off (a wider kernel costs rigid margin at
+    every stop); one further short widens the kernel."""
+    from types import SimpleNamespace
+    robot = planner.load_problem(SEC7).robot
+
+    def gate(lowest):
+        low = MinTension(lowest, 1, 0.0)
+        return SimpleNamespace(ok=False, summary=GateSummary(
+            ok=False, min_tension=low, max_tracking_error=TrackingError(1e-4, 0.0),
+            max_tilt_deg=0.0, slack_events=0, low_tension_events=1, tension_threshold_N=0.5,
+            tracking_tolerance_m=2e-3, model="nominal", dt_s=1e-4, damping_range=(0.0, 0.2),
+            damping_feedforward=0.0, feedforward_min_tension=low))
+    near = 0.5 * (1.0 - SMALL_DEFICIT) + 1e-3
+    b = Backoff()
+    assert b.widen(robot, [], gate(near))
+    assert b.smoothing == 1.0
+    assert b.tension == pytest.approx(TENSION_OVERSHOOT * (0.5 - near) + 0.01)
+    b = Backoff()
+    assert b.widen(robot, [], gate(near - 2e-3))
+    assert b.smoothing == SMOOTHING_GROWTH and b.tension == 0.0
