@@ -323,6 +323,12 @@ def report(demo: Demo) -> str:
         lines += ["", f"Accepted legs checked on their own (the run as it stood, then the leg "
                   f"whole): {len(demo.legs) - len(bad)} of {len(demo.legs)} pass"
                   + (f"; fail: {', '.join(bad)}" if bad else "")]
+    kept = [(i, a["kept_miss_m"]) for i, kind, _, a in demo.asked
+            if a.get("ok") and a.get("kept_miss_m") is not None]
+    loose = [f"t{i + 1:02d} ({1e3 * m:.3f} mm)" for i, m in kept if m > 1e-4]
+    lines += ["", f"Appends that kept the earlier target's pass within 0.1 mm (kept_miss_m): "
+              f"{len(kept) - len(loose)} of {len(kept)}"
+              + (f"; not: {', '.join(loose)}" if loose else "")]
     lines += ["", "| target | its leg | closest row | closest approach | speed there "
               f"| slowest row within {WINDOW:g} s of reach | its distance | stream's miss_m |",
               "|---|---|---|---|---|---|---|---|"]

@@ -10,6 +10,7 @@ from planner.export.export import ALL_COLUMNS
 from planner.feasibility.verify import verify
 from planner.motions.point_to_point import PointToPointProblem
 from planner.online import OnlinePlanner
+from planner.motions.point_to_point.program import smoothed_pass, smoothed_speed, window_sums
 from planner.online.leg import plan_leg
 from planner.online.run import RunMotion, smoothed_run
 from planner.robot.elastic import smoothing_width
@@ -51,26 +52,36 @@ def test_a_leg_from_a_state_of_a_min_time_motion_is_the_rest_of_it(swing, at):
     assert fine_check(robot, motion).feasible
 
 
-def test_the_target_row_puts_the_smoothed_motion_on_the_target(swing):
-    """The kernel of half-width h moves a stop by a h^2 / 12: a leg that
-    holds p + (h^2 / 12) a = target is smoothed onto the target; one that
-    holds p = target is smoothed that far off it."""
+def test_the_target_rows_put_the_smoothed_motion_on_the_target_at_rest(swing):
+    """The kernel of half-width h moves a stop by (h^2 / 12) a and by the
+    jerk's moments about it (``program.smoothed_pass``): the convolution of
+    planner.optimize.smoothing (quadrature, computed independently) puts a
+    leg planned with ``half=0`` exactly that far off the target, and one
+    planned with ``half=h`` on it, at rest."""
     robot, traj = swing
     s = traj.evaluate([0.5])
     state = (s.p[0], s.v[0], s.a[0])
     width = 3.375 * smoothing_width(robot)
     h = width / 2
-    misses = []
-    for shift in (0.0, h * h / 12):
-        leg = plan_leg(robot, state, TARGET, START, 1000.0, shift=shift)
+    for half in (0.0, h):
+        leg = plan_leg(robot, state, TARGET, START, 1000.0, half=half)
         assert leg.result.success, leg.result.message
         base = leg.result.trajectory
-        played = smoothed_run(RunMotion([0.0], [base]), width)
-        t = leg.reach + np.linspace(0.0, width, 401)
-        misses.append(np.linalg.norm(played.positions(t) - TARGET, axis=1).min())
-        a = np.linalg.norm(base.evaluate([leg.reach]).a[0])
-    assert misses[0] == pytest.approx(a * h * h / 12, rel=0.15)
-    assert misses[1] < 0.05 * misses[0] and misses[1] < 1e-3
+        there = smoothed_run(RunMotion([0.0], [base]), width).evaluate([leg.reach + h])
+        k = int(np.argmin(np.abs(base.times - leg.reach)))
+        after = [list(base.jerks[k:]), list(base.times[k:-1] - base.times[k])]
+        before = [list(base.jerks[k - 1::-1]), list(base.times[k] - base.times[k:0:-1])]
+        node = base.evaluate([leg.reach])
+        predicted = smoothed_pass(node.p[0], node.a[0], window_sums(*after, h, 5),
+                                  window_sums(*before, h, 5), h)
+        speed = smoothed_speed(window_sums(*after, h, 4), window_sums(*before, h, 4), h)
+        assert np.allclose(there.p[0], predicted, atol=1e-7)
+        assert np.allclose(there.v[0], speed, atol=1e-6)
+        if half == 0.0:
+            assert np.linalg.norm(there.p[0] - TARGET) > 1e-3      # millimetres off
+        else:
+            assert np.linalg.norm(there.p[0] - TARGET) < 1e-6
+            assert np.linalg.norm(there.v[0]) < 1e-5
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +99,7 @@ def session():
 def test_each_leg_takes_over_where_the_last_one_was_without_a_jump(session):
     op, legs = session
     first, second, third = legs
-    assert second.at == 0.6 and third.at == pytest.approx(second.reach - op.width / 2, abs=0.02)
+    assert second.at == 0.6 and third.at == pytest.approx(second.reach - op.width / 2, abs=1e-9)
     for before, after in ((first, second), (second, third)):
         assert before.at < after.at < before.reach < before.end
         # the rows before the take-over stay as they were played: the first
@@ -110,7 +121,24 @@ def test_each_leg_takes_over_where_the_last_one_was_without_a_jump(session):
             inner = np.diff(before.rows[name][:k], 2)
             assert np.abs(joint).max() <= 1.5 * np.abs(inner).max() + 1e-12
     for leg in legs:
-        assert leg.miss_m < 2e-3 and leg.reach < leg.end and leg.solve_ms <= leg.total_ms
+        assert leg.miss_m < 1e-6 and leg.reach < leg.end and leg.solve_ms <= leg.total_ms
+
+
+def test_the_run_passes_every_target_it_keeps_at_rest(session):
+    """The played run (the accepted legs joined, smoothed) passes the
+    retargeted leg's target at rest although the appended leg took over at
+    its planned reach: the append held that pass's jerk moments
+    (``leg.pass_window``); the last leg's target too."""
+    op, legs = session
+    played = smoothed_run(op.run, op.width)
+    last = played.evaluate([legs[2].reach])
+    assert np.linalg.norm(last.p[0] - legs[2].target) < 1e-6
+    assert np.linalg.norm(last.v[0]) < 1e-5
+    kept = played.evaluate([legs[1].reach])                # held within WINDOW_TOLERANCE
+    miss = np.linalg.norm(kept.p[0] - legs[1].target)
+    assert miss < 3e-5 and miss == pytest.approx(legs[2].kept_miss_m, abs=1e-12)
+    assert np.linalg.norm(kept.v[0]) < 3e-3
+    assert legs[0].kept_miss_m is None and legs[1].kept_miss_m is None    # start, retarget
 
 
 def test_the_run_the_drive_plays_holds_on_the_rigid_and_the_elastic_robot(session):

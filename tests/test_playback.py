@@ -159,13 +159,15 @@ def test_a_linear_refusal_says_what_the_rows_steps_cost(quick_solved):
 
 
 @pytest.mark.slow
-def test_every_example_and_template_holds_on_a_linear_drive(tmp_path):
-    """Each problems/ file and ``planner init`` template, its robot's
-    playback set to linear and nothing else, planned as a user plans it,
-    keeps every tension >= tau_min / 2 and tracks within 2 mm at every
-    damping ratio of the default range, played linearly."""
+@pytest.mark.parametrize("playback", ["cubic", "linear"])
+def test_every_example_and_template_holds_on_its_drive(tmp_path, playback):
+    """Each ``planner init`` template and, played linearly, each problems/
+    file (played cubic, tests/test_cli.py plays them), its robot's playback
+    set and nothing else, planned as a user plans it, keeps every tension
+    >= tau_min / 2 and tracks within 2 mm at every damping ratio of the
+    default range, played so."""
     files = []
-    for problem in PROBLEMS:
+    for problem in PROBLEMS if playback == "linear" else []:
         files.append((problem.stem, yaml.safe_load(problem.read_text())))
     for layout in ("sec7", "general"):
         for motion in ("periodic", "point-to-point", "path"):
@@ -175,7 +177,7 @@ def test_every_example_and_template_holds_on_a_linear_drive(tmp_path):
             files.append((f"init_{layout}_{motion}", yaml.safe_load(text)))
     paths = []
     for name, data in files:
-        data["robot"]["winch"]["playback"] = "linear"
+        data["robot"]["winch"]["playback"] = playback
         paths.append(tmp_path / f"{name}.yaml")
         paths[-1].write_text(yaml.safe_dump(data))
     planned = plan_all(paths, tmp_path)
@@ -188,7 +190,7 @@ def test_every_example_and_template_holds_on_a_linear_drive(tmp_path):
                                             for z in (0.0, 0.01, 0.05, 0.1, 0.2)])
         tau_min = robot.limits.tension[0]
         for run in runs:
-            assert run.settings["playback"] == "linear"
+            assert run.settings["playback"] == playback
             assert run.ok and not run.slack, (path.name, run.case.describe(), run.message)
             assert run.min_tension.min() >= 0.5 * tau_min
             assert run.max_error <= 2e-3, (path.name, run.case.describe())

@@ -29,8 +29,8 @@ from planner.simulate.csvcheck import check_csv
 from conftest import ROOT, START
 
 SEC7 = "problems/p2p_single_sec7.yaml"
-OK_KEYS = ["id", "ok", "at", "reach", "end", "append_at", "miss_m", "csv", "solve_ms",
-           "total_ms"]
+OK_KEYS = ["id", "ok", "at", "reach", "end", "append_at", "miss_m", "kept_miss_m", "csv",
+           "solve_ms", "total_ms"]
 NO_KEYS = ["id", "ok", "error"]
 RATE = 1000.0
 
@@ -45,7 +45,8 @@ def strict_json(line: str) -> dict:
     if data["ok"] is True:
         assert list(data) == OK_KEYS
         assert isinstance(data["id"], str) and isinstance(data["csv"], str)
-        assert all(isinstance(data[k], float) for k in OK_KEYS[2:7] + OK_KEYS[8:])
+        assert all(isinstance(data[k], float) for k in OK_KEYS[2:7] + OK_KEYS[9:])
+        assert data["kept_miss_m"] is None or isinstance(data["kept_miss_m"], float)
     else:
         assert list(data) == NO_KEYS and data["ok"] is False
         assert data["id"] is None or isinstance(data["id"], str)
@@ -158,7 +159,7 @@ def test_a_start_a_retarget_and_an_append_are_answered_in_order(session):
     for leg in (first, second, third):
         assert leg["ok"] and leg["at"] < leg["append_at"] < leg["reach"] < leg["end"]
         assert leg["csv"] == os.path.join(str(folder), leg["id"] + ".csv")
-        assert 0 < leg["solve_ms"] <= leg["total_ms"] and leg["miss_m"] < 2e-3
+        assert 0 < leg["solve_ms"] <= leg["total_ms"] and leg["miss_m"] < 1e-6
     assert first["at"] == 0.0
     assert second["at"] == 0.3                       # on the row grid already
     assert third["at"] == second["append_at"]        # an append: where r2 reaches its target
@@ -216,8 +217,12 @@ def test_the_legs_join_into_a_continuous_run_from_rest_that_check_accepts(sessio
         if parts:                                   # the joint, against the previous leg
             before = parts[-1][1]
             k = int(np.searchsorted(before["t"], rows["t"][0]))
-            for name in ("x", "y", "z", "theta_12", "theta_34", "theta_56"):
+            for name in ("x", "y", "z"):
                 assert rows[name][0] == pytest.approx(before[name][k], abs=1e-8), name
+            # the drums carry the stretch fed forward for the new leg's
+            # acceleration at that row (docs/api.md: within 1e-7 rad)
+            for name in ("theta_12", "theta_34", "theta_56"):
+                assert rows[name][0] == pytest.approx(before[name][k], abs=1e-7), name
         keep = rows["t"] < (nxt["at"] if nxt else np.inf)
         parts.append(({c: v[keep] for c, v in rows.items()}, rows))
     run = {c: np.concatenate([p[c] for p, _ in parts]) for c in ALL_COLUMNS}

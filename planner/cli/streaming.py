@@ -84,7 +84,7 @@ def stream(problem, out_dir, budget_ms, quiet):
     without "at" a leg is appended (it takes over when the running leg
     reaches its target); with "at" (s, on the run's clock) it retargets the
     running leg there. Each line gets one line back, at once:
-    {"id", "ok": true, "at", "reach", "end", "append_at", "miss_m", "csv",
+    {"id", "ok": true, "at", "reach", "end", "append_at", "miss_m", "kept_miss_m", "csv",
     "solve_ms", "total_ms"} with the leg's rows in DIR/<id>.csv, or
     {"id", "ok": false, "error"}. EOF ends the stream (exit 0): the run
     the drive plays, the accepted legs joined (each leg's rows before the
@@ -305,7 +305,8 @@ class Session:
         self.accepted += 1
         self.rows = joined_rows(self.rows, leg.rows, leg.at)
         return {"id": rid, "ok": True, "at": leg.at, "reach": leg.reach, "end": leg.end,
-                "append_at": online.takeover, "miss_m": leg.miss_m, "csv": path,
+                "append_at": online.takeover, "miss_m": leg.miss_m,
+                "kept_miss_m": leg.kept_miss_m, "csv": path,
                 "solve_ms": leg.solve_ms, "total_ms": 1e3 * (time.perf_counter() - t0)}
 
 

@@ -22,6 +22,8 @@ import numpy as np
 
 from ..feasibility.result import Result
 from ..motions.point_to_point import PointToPointProblem
+from ..motions.point_to_point.program import window_sums
+from ..optimize.transcription import JerkTrajectory
 
 #: IPOPT iterations a leg's solve may take: a pendulum-swing start that has
 #: not converged by then (most converge in 30-70) gives way to the next.
@@ -45,7 +47,7 @@ class Planned:
     reach: float
 
 
-def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
+def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=None,
              max_iter: int = MAX_ITER, time_budget: Optional[float] = None) -> Planned:
     """The min-time leg from ``state`` to ``target`` and on to rest at ``end``.
 
@@ -60,10 +62,15 @@ def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
         The target (zero velocity) and the rest pose after it, m.
     rate : float
         Verification rate, Hz.
-    shift : float
-        s^2: the target node holds p + ``shift`` a = target, so that the
-        motion smoothed over a kernel of half-width h passes the target
-        with ``shift`` = h^2 / 12 (:func:`~planner.motions.point_to_point.program.shift_targets`).
+    half : float
+        s: the half-width h of the kernel the run is smoothed over; the
+        smoothed motion passes the target at rest
+        (:func:`~planner.motions.point_to_point.program.smoothed_targets`;
+        0: the leg itself does).
+    window : array_like, shape (6,), optional
+        :func:`pass_window` of the motion this leg takes over from, at its
+        target: held, so that the run still passes that target at rest (an
+        append); default free.
     max_iter : int
         IPOPT iterations a solve may take (a start that does not converge
         within them gives way to the next).
@@ -77,10 +84,21 @@ def plan_leg(robot, state, target, end, rate: float, shift: float = 0.0,
     """
     p, v, a = (np.asarray(x, dtype=float).reshape(3) for x in state)
     problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
-                                  start_acceleration=a, max_iter=max_iter, stop_shift=shift,
-                                  time_budget=time_budget)
+                                  start_acceleration=a, max_iter=max_iter, stop_kernel=half,
+                                  start_window=window, time_budget=time_budget)
     result = problem.solve()
     reach = 0.0
     if result.success and result.details.motion is not None:
         reach = float(result.details.motion.durations_s[0])
     return Planned(result, reach)
+
+
+def pass_window(motion: JerkTrajectory, reach: float, half: float) -> np.ndarray:
+    """What the jerk of ``motion`` over ``half`` (s) after ``reach`` (s, one
+    of its node times) adds to its smoothed position (m) and velocity (m/s)
+    there (:func:`~planner.motions.point_to_point.program.window_sums`),
+    shape (6,): the values a leg appended at ``reach`` holds."""
+    k = int(np.argmin(np.abs(motion.times - reach)))
+    jerks, gaps = list(motion.jerks[k:]), list(motion.times[k:-1] - motion.times[k])
+    return np.concatenate([window_sums(jerks, gaps, half, 5) / (120.0 * half * half),
+                           window_sums(jerks, gaps, half, 4) / (24.0 * half * half)])

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Optional, Union
+from typing import Optional, Union, cast
 
 import numpy as np
 
@@ -36,14 +36,17 @@ from ..feasibility.trajectory import Trajectory, check_rate
 from ..feasibility.stats import GateSummary
 from ..feasibility.verify import verify
 from ..optimize.compiled import compiling
+from ..optimize.transcription import JerkTrajectory
 from ..robot.elastic import smoothing_width
 from ..simulate.gate import elastic_gate
 from ..solve import Backoff
-from .leg import plan_leg
+from .leg import pass_window, plan_leg
 from .run import RunMotion, smoothed_run
 
 #: The smoothing kernel of a run, times :func:`planner.robot.elastic.smoothing_width`:
-#: where the point-to-point examples' back-off ladder ends (1.5^3).
+#: about where the Sec. 7 point-to-point examples' back-off ladder ends
+#: (3.05 to 3.81, docs/simulation.md), so that a leg holds over the damping
+#: range without a wider kernel.
 SMOOTHING = 3.375
 
 #: tau_min raised for the planner, N: the convolution's loss of margin.
@@ -69,8 +72,10 @@ class Leg:
     target : ndarray, shape (3,)
         m.
     miss_m : float
-        How far the played motion passes from the target, m (the kernel's
-        shift a h^2 / 12: a few millimetres).
+        How far the played motion passes from the target, m: the leg's
+        rows hold the smoothed pass on the target at rest
+        (:func:`planner.motions.point_to_point.program.smoothed_targets`),
+        so this is the solver's tolerance, micrometres.
     rows : dict of str -> ndarray
         The CSV's columns (:func:`planner.export.export.csv_columns`) of the
         rows t = k / rate from ``at`` to ``end``, on the run's clock.
@@ -79,6 +84,13 @@ class Leg:
         plan and check included), ms.
     gate : GateSummary or None
         The elastic gate's figures of the run (None when not simulated).
+    kept_miss_m : float or None
+        For an append: how far the played run now passes the target of the
+        leg it took over from, m.  The appended leg holds the jerk moments
+        of that pass (:func:`.leg.pass_window`), within 20 um and 2 mm/s
+        (``program.WINDOW_TOLERANCE``); when no leg holding them is found,
+        it is planned without and this says what that cost (up to about a
+        millimetre).  None for a start or a retarget.
     """
 
     at: float
@@ -90,6 +102,7 @@ class Leg:
     solve_ms: float
     total_ms: float
     gate: Optional[GateSummary] = field(default=None, repr=False)
+    kept_miss_m: Optional[float] = None
     ok = True
 
 
@@ -195,11 +208,20 @@ class OnlinePlanner:
 
     def append(self, target) -> Answer:
         """A leg to ``target`` that takes over when the running leg reaches
-        its own target (with zero velocity there)."""
+        its own target (with zero velocity there), holding the played run's
+        pass of that target (:func:`.leg.pass_window`); when no such leg is
+        found, one that does not (its :attr:`Leg.kept_miss_m` says how far
+        the run then passes it)."""
         if self._running is None:
             return self.start(target)
-        r = self._running
-        return self._from(target, r.start + r.reach, time.perf_counter())
+        r, t0 = self._running, time.perf_counter()
+        kept = (r.start + r.reach + self.width / 2, r.target)
+        at = r.start + r.reach
+        window = pass_window(cast(JerkTrajectory, r.motion), r.reach, self.width / 2)
+        held = self._from(target, at, t0, window, kept)
+        if held.ok or self._spent(t0):
+            return held
+        return self._from(target, at, t0, None, kept)
 
     def retarget(self, target, at: float) -> Answer:
         """A leg to ``target`` that takes over at the run time ``at`` (s,
@@ -222,14 +244,17 @@ class OnlinePlanner:
         k = min(max(k, int(np.ceil(lo * self.rate - 1e-9))), int(np.floor(hi * self.rate + 1e-9)))
         return self._from(target, max(lo, k / self.rate), t0)
 
-    def _from(self, target, at: float, t0: float) -> Answer:
-        """The leg to ``target`` taking over the running one at ``at`` (s)."""
+    def _from(self, target, at: float, t0: float, window=None, kept=None) -> Answer:
+        """The leg to ``target`` taking over the running one at ``at`` (s),
+        holding ``window`` (:func:`.leg.pass_window`) when given; ``kept``,
+        (time, target) of a pass the run keeps, to measure."""
         assert self._running is not None
         r = self._running
         s = r.motion.evaluate([at - r.start])
-        return self._take_over(target, at, (s.p[0], s.v[0], s.a[0]), t0)
+        return self._take_over(target, at, (s.p[0], s.v[0], s.a[0]), t0, window, kept)
 
-    def _take_over(self, target, at: float, state, t0: float) -> Answer:
+    def _take_over(self, target, at: float, state, t0: float, window=None,
+                   kept=None) -> Answer:
         """Plan, join, smooth and check the leg taking over at ``at``; commit it.
 
         A leg whose played rows lose a tension margin is planned again with
@@ -242,7 +267,7 @@ class OnlinePlanner:
                 return None, None                        # the last refusal stands
             with compiling():      # the programs solved again and again compile
                 planned = plan_leg(Backoff(tension=backoff).apply(self.robot), state, target,
-                                   self.end, self.rate, shift=(self.width / 2) ** 2 / 12,
+                                   self.end, self.rate, half=self.width / 2, window=window,
                                    time_budget=self.budget)
             if not planned.result.success:
                 if last is not None:         # the re-plan found nothing: the first refusal
@@ -268,7 +293,7 @@ class OnlinePlanner:
         if refusal is not None:
             return refusal
         run, played, gate = played_run
-        reach, miss = self._closest(played, at + planned.reach, target)
+        reach, miss = self._closest(played, at + planned.reach + self.width / 2, target)
         # two rows of the past too, so that the command's derivatives at the
         # first row are the run's (central differences), then dropped
         first = int(np.ceil(at * self.rate - 1e-9))
@@ -276,8 +301,10 @@ class OnlinePlanner:
         rows = {k: v[t >= first] for k, v in
                 csv_columns(self.robot, played.evaluate(t / self.rate)).items()}
         solve_ms = 1e3 * planned.result.details.solve.plan_time_s
+        kept_miss = None if kept is None else \
+            float(np.linalg.norm(played.positions([kept[0]])[0] - kept[1]))
         leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
-                  1e3 * (time.perf_counter() - t0), gate)
+                  1e3 * (time.perf_counter() - t0), gate, kept_miss)
         self.run = run
         self._running = _Running(at, planned.result.trajectory, planned.reach, target, leg)
         return leg
@@ -305,9 +332,10 @@ class OnlinePlanner:
         return (None if gate.ok else gate.message), None, gate.summary
 
     def _closest(self, played, reach: float, target) -> tuple:
-        """When the played motion passes closest to ``target`` after the
-        planned ``reach`` (within the kernel's width), and how far, (s, m)."""
-        t = reach + np.linspace(0.0, self.width, 201)
+        """When the played motion passes closest to ``target`` within a
+        quarter of the kernel's width of ``reach`` (where it passes at rest,
+        half the width after the planned reach), and how far, (s, m)."""
+        t = reach + np.linspace(-0.25, 0.25, 201) * self.width
         d = np.linalg.norm(played.positions(t) - target, axis=1)
         k = int(np.argmin(d))
         return float(t[k]), float(d[k])

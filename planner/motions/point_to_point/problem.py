@@ -82,11 +82,18 @@ class PointToPointProblem:
         and no IPOPT solve takes longer (for :mod:`planner.online`; the
         iteration budgets alone make a plan the same on any machine, this
         does not).
-    stop_shift : float
-        s^2; when > 0 each target's node holds p + ``stop_shift`` a =
-        target instead of p = target (:func:`.program.shift_targets`): with
-        h^2 / 12 the motion smoothed over a kernel of half-width h passes the
-        targets (:mod:`planner.online`).
+    stop_kernel : float
+        s; when > 0, the half-width h of the triangular kernel the motion
+        will be smoothed over, with no stop correction
+        (:mod:`planner.online`): each target is then held where that
+        smoothed motion passes it at rest (:func:`.program.smoothed_targets`),
+        not at p = target.
+    start_window : array_like, shape (6,), optional
+        With ``stop_kernel``: what the jerk's moments over h from the start
+        add to the smoothed position (m) and velocity (m/s) of the motion
+        this one takes over from (:func:`.program.window_sums`), held, so
+        that the smoothed run passes that motion's target as it did
+        (an online append); default free.
     """
 
     def __init__(self, robot, start, targets, end=None, objective: str = "min-time",
@@ -95,8 +102,8 @@ class PointToPointProblem:
                  refinements: int = 4, max_iter: int = 400, iteration_budget: int = 2000,
                  warm_start: Optional[WarmStart] = None, mirror: bool = True,
                  restart: Optional[Restart] = None, start_velocity=None,
-                 start_acceleration=None, stop_shift: float = 0.0,
-                 time_budget: Optional[float] = None):
+                 start_acceleration=None, stop_kernel: float = 0.0,
+                 start_window=None, time_budget: Optional[float] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -132,7 +139,9 @@ class PointToPointProblem:
         self.iteration_budget = int(iteration_budget)
         self.warm_start = warm_start
         self.restart = restart
-        self.stop_shift = float(stop_shift)
+        self.stop_kernel = float(stop_kernel)
+        self.start_window = None if start_window is None else \
+            np.asarray(start_window, dtype=float).reshape(6)
         self.time_budget = None if time_budget is None else float(time_budget)
         #: When the last plan began (:func:`time.perf_counter`).
         self.started = time.perf_counter()

@@ -21,6 +21,11 @@ from ...optimize.transcription import BASE_GROUPS, GROUPS, JerkTranscription
 from ...optimize.transcription.cache import cached, fingerprint
 
 
+#: How far a held :attr:`start_window` may move the previous target's
+#: smoothed pass: 20 um, then 2 mm/s.
+WINDOW_TOLERANCE = np.r_[np.full(3, 2e-5), np.full(3, 2e-3)]
+
+
 def build_program(problem, transcription: JerkTranscription, stops=None):
     """The transcribed program with the boundary conditions fixed.
 
@@ -41,30 +46,101 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
     planner.optimize.transcription.JerkProgram
     """
     prog = transcription.transcribe(problem.robot, problem.legs)
-    if problem.stop_shift:
-        shift_targets(prog, len(problem.targets), problem.stop_shift)
+    if problem.stop_kernel:
+        smoothed_targets(prog, len(problem.targets), problem.stop_kernel, problem.mirrored)
     fix_stops(prog, problem.plan_stops if stops is None else stops, not problem.mirrored,
-              problem.start_state)
+              problem.start_state, problem.start_window)
     balance_stop_jerks(prog, problem.legs)
     return prog
 
 
-def shift_targets(prog, targets: int, shift: float) -> None:
-    """Hold p + ``shift`` a = target at each of the ``targets`` target nodes
-    instead of p = target.
+def window_sums(jerks, offsets, half: float, power: int, fmax=np.maximum):
+    """sum_m (j_m - j_(m-1)) max(0, h - c_m)^power, j_(-1) = 0: the moments
+    power int_0^h (h - u)^(power - 1) j(u) du of a piecewise-constant jerk
+    over the half-width h of a smoothing kernel from a node, its pieces
+    j_m beginning c_m after (or before) it.
 
-    The smoothing kernel of half-width h moves a stop by (h^2 / 12) a
-    (:mod:`planner.optimize.smoothing`): with ``shift`` = h^2 / 12 (s^2) the
-    smoothed motion passes each target itself, with no stop correction
-    (what :mod:`planner.online` plays).  The rows are added here, once;
-    :func:`fix_stops` frees the targets' positions and sets the rows'
-    bounds to the targets.
+    One definition for the program's rows (CasADi expressions, ``fmax`` =
+    ``casadi.fmax``) and for a planned motion's values (numpy, the default).
+
+    Parameters
+    ----------
+    jerks : sequence of (3,) arrays or expressions
+        j_m, m/s^3, in order away from the node.
+    offsets : sequence of floats or expressions
+        c_m >= 0, s, increasing; c_0 = 0.
+    half : float
+        h, s.
+    power : int
+        5 (the position's moment) or 4 (the velocity's).
+
+    Returns
+    -------
+    (3,) array or expression, m/s^3 s^power
+    """
+    total, before = 0.0, 0.0
+    for j, c in zip(jerks, offsets):
+        total = total + (j - before) * fmax(0.0, half - c) ** power
+        before = j
+    return total
+
+
+def smoothed_pass(node_p, node_a, after5, before5, half: float):
+    """Where the motion smoothed by the triangular kernel of half-width h
+    passes a node at rest (v = 0 there), m: p + (h^2 / 12) a + (R5 - L5) /
+    (120 h^2), R5 and L5 the :func:`window_sums` of power 5 after and before
+    it (exact for a piecewise-constant jerk whose pieces lie within its
+    segments; :mod:`planner.optimize.smoothing`)."""
+    return node_p + (half * half / 12.0) * node_a + (after5 - before5) / (120.0 * half * half)
+
+
+def smoothed_speed(after4, before4, half: float):
+    """The smoothed motion's velocity at the same instant, m/s: (R4 + L4) /
+    (24 h^2)."""
+    return (after4 + before4) / (24.0 * half * half)
+
+
+def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False) -> None:
+    """Hold, at each of the ``targets`` target nodes, the motion smoothed over
+    a kernel of half-width ``half`` (s) on the target at rest, instead of
+    p = target.
+
+    The kernel moves a stop by (h^2 / 12) a and by the jerk's moments about
+    it (:func:`smoothed_pass`), and leaves a speed where those moments are
+    not balanced (:func:`smoothed_speed`): rows for both, on the jerks of
+    the segments on either side (a mirrored plan's tail is its approach
+    reversed, jerks negated).  The smoothed motion then passes each target
+    exactly, at rest, with no stop correction (what :mod:`planner.online`
+    plays).  The rows are added here, once; :func:`fix_stops` frees the
+    targets' positions and sets the rows' bounds to the targets.  The
+    first node gets the rows of its jerk's moments (:attr:`start_window`,
+    free until :func:`fix_stops` is given values to hold).
     """
     import casadi as ca
-    nodes = [prog.node(i) for i in range(1, targets + 1)]
-    rows = ca.vertcat(*[prog.X[0:3, k] + shift * prog.X[6:9, k] for k in nodes])
+    n, h = prog.n, float(half)
+    moments = []
+    for i in range(1, targets + 1):
+        k = prog.node(i)
+        before = [prog.J[:, k - 1 - m] for m in range(n)]
+        gaps_in = [m * prog.T[i - 1] / n for m in range(n)]
+        if mirrored:
+            after, gaps_out = [-j for j in before], gaps_in
+        else:
+            after = [prog.J[:, k + m] for m in range(n)]
+            gaps_out = [m * prog.T[i] / n for m in range(n)]
+        r5, r4 = (window_sums(after, gaps_out, h, q, ca.fmax) for q in (5, 4))
+        l5, l4 = (window_sums(before, gaps_in, h, q, ca.fmax) for q in (5, 4))
+        moments.append(ca.vertcat(smoothed_pass(prog.X[0:3, k], prog.X[6:9, k], r5, l5, h),
+                                  smoothed_speed(r4, l4, h)))
+    rows = ca.vertcat(*moments)
     prog.target_rows = (prog.subject_to(rows, 0.0, 0.0, "targets of the smoothed motion"),
-                        nodes)
+                        [prog.node(i) for i in range(1, targets + 1)])
+    first = [prog.J[:, m] for m in range(n)]
+    gaps = [m * prog.T[0] / n for m in range(n)]
+    window = ca.vertcat(window_sums(first, gaps, h, 5, ca.fmax) / (120.0 * h * h),
+                        window_sums(first, gaps, h, 4, ca.fmax) / (24.0 * h * h))
+    prog.start_window = prog.subject_to(window, -np.inf, np.inf,
+                                        "the previous target's smoothed pass")
 
 
 def balance_stop_jerks(prog, legs: int) -> None:
@@ -94,11 +170,13 @@ def balance_stop_jerks(prog, legs: int) -> None:
     prog.subject_to(sums, 0.0, 0.0, "balanced jerk at the stops")
 
 
-def fix_stops(prog, stops, rest_end: bool = True, start_state=None):
+def fix_stops(prog, stops, rest_end: bool = True, start_state=None, start_window=None):
     """Fix the stop positions (m, shape (legs + 1, 3)) and the velocities,
     the acceleration at the start, and at the last stop when
     ``rest_end`` (else free it there); ``start_state``, the start's
-    (velocity, acceleration) (m/s, m/s^2), default rest."""
+    (velocity, acceleration) (m/s, m/s^2), default rest; ``start_window``,
+    the (6,) values the first node's :attr:`start_window` rows hold (m, then
+    m/s; default free)."""
     for i, p in enumerate(stops):
         node = prog.node(i)
         prog.fix(node, "p", p)
@@ -108,11 +186,17 @@ def fix_stops(prog, stops, rest_end: bool = True, start_state=None):
     prog.fix(0, "a", a0)
     prog.free_first_node(bool(np.any(v0) or np.any(a0)))
     handle, nodes = getattr(prog, "target_rows", (None, []))
-    if handle is not None:                       # shift_targets: p + c a = target
+    if handle is not None:                       # smoothed_targets: the smoothed pass at rest
         for k in nodes:
             prog.free(k, "p")
-        goal = np.concatenate([np.asarray(stops[i], dtype=float) for i in range(1, len(nodes) + 1)])
+        goal = np.concatenate([np.r_[np.asarray(stops[i], dtype=float), np.zeros(3)]
+                               for i in range(1, len(nodes) + 1)])
         prog.set_bounds(handle, goal, goal)
+        if start_window is None:
+            prog.set_bounds(prog.start_window, np.full(6, -np.inf), np.full(6, np.inf))
+        else:
+            held = np.asarray(start_window, dtype=float).reshape(6)
+            prog.set_bounds(prog.start_window, held - WINDOW_TOLERANCE, held + WINDOW_TOLERANCE)
     if rest_end:
         prog.fix(prog.node(len(stops) - 1), "a", 0.0)
     else:
@@ -141,7 +225,7 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
     planner.optimize.transcription.JerkProgram
     """
     key = (fingerprint(problem.robot), problem.legs, problem.mirrored, tr.structure(), kind,
-           problem.jerk_weight, problem.stop_shift)
+           problem.jerk_weight, problem.stop_kernel)
     stops = problem.plan_stops if stops is None else stops
 
     def build():
@@ -151,7 +235,7 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
 
     def reuse(prog):
         prog.retune(tr)
-        fix_stops(prog, stops, not problem.mirrored, problem.start_state)
+        fix_stops(prog, stops, not problem.mirrored, problem.start_state, problem.start_window)
         if kind != "min-time":
             prog.set_bounds(prog.total_time_handle, total_time, total_time)
 
