@@ -9,8 +9,16 @@ robot, how many were accepted and refused (with the commonest reasons) and
 the p50 / p99 / max of the planner's time and of the whole answer (checks
 and elastic gate included), in ms.
 
+``--optimum K`` also plans the first K accepted legs of each robot again
+offline: the same start state, target, tail and rows (the smoothed target,
+an append's held pass, tau_min raised as online), solved with 3000 IPOPT
+iterations a solve instead of the online budget, and prints the ratio of
+each online leg's time to its target (``reach - at``) to that offline
+optimum's (p50 / p95 / max; the issue's goal is <= 1.05).
+
 Usage:
     python benchmarks/online.py [--requests 1000] [--session 10] [--seed 0] [--no-gate]
+                                [--optimum K]
 """
 
 from __future__ import annotations
@@ -29,6 +37,8 @@ sys.path.insert(0, str(ROOT))
 
 import planner  # noqa: E402
 from planner.online import OnlinePlanner  # noqa: E402
+from planner.online.leg import pass_window, plan_leg  # noqa: E402
+from planner.solve import Backoff  # noqa: E402
 
 PROBLEMS = ("p2p_single_sec7", "p2p_general")
 
@@ -40,14 +50,40 @@ def target(rng, centre) -> np.ndarray:
 
 
 def request(online, rng, centre):
-    """One random request on ``online``: (kind, answer)."""
+    """One random request on ``online``: (kind, answer, what an offline plan
+    of the same leg needs: (state, target, window) or None)."""
     running = online._running
     if running is None:
-        return "start", online.start(target(rng, centre))
+        goal = target(rng, centre)
+        rest = (np.asarray(online.home), np.zeros(3), np.zeros(3))
+        return "start", online.start(goal), (rest, goal, None)
     if rng.random() < 0.5:
-        return "append", online.append(target(rng, centre))
-    at = running.start + rng.uniform(0.1, 0.9) * running.reach
-    return "retarget", online.retarget(target(rng, centre), at)
+        at, kind = running.start + running.reach, "append"
+        window = pass_window(running.motion, running.reach, online.width / 2)
+    else:
+        at, kind = running.start + rng.uniform(0.1, 0.9) * running.reach, "retarget"
+        window = None
+    goal = target(rng, centre)
+    answer = online.append(goal) if kind == "append" else online.retarget(goal, at)
+    if answer.ok:
+        s = running.motion.evaluate([answer.at - running.start])
+        if kind == "append" and answer.kept_miss_m is not None and answer.kept_miss_m > 1e-4:
+            window = None                             # it fell back to a leg that does not hold
+        return kind, answer, ((s.p[0], s.v[0], s.a[0]), goal, window)
+    return kind, answer, None
+
+
+def offline_ratio(online, leg, same) -> float:
+    """The online leg's time to its target over the offline optimum's of the
+    same leg (:func:`plan_leg` with 3000 iterations a solve); nan when the
+    offline plan finds none."""
+    state, goal, window = same
+    robot = Backoff(tension=online.tension_backoff).apply(online.robot)
+    best = plan_leg(robot, state, goal, online.end, online.rate, half=online.width / 2,
+                    window=window, max_iter=3000)
+    if not best.result.success:
+        return float("nan")
+    return (leg.reach - leg.at) / (best.reach + online.width / 2)
 
 
 def figures(values) -> str:
@@ -57,27 +93,38 @@ def figures(values) -> str:
     return f"{np.percentile(v, 50):.0f} / {np.percentile(v, 99):.0f} / {v.max():.0f}"
 
 
-def run(name: str, requests: int, session: int, seed: int, gate: bool) -> None:
+def run(name: str, requests: int, session: int, seed: int, gate: bool,
+        optimum: int = 0) -> None:
     problem = planner.load_problem(ROOT / "problems" / f"{name}.yaml")
     centre = problem.motion.start
     rng = np.random.default_rng(seed)
     solve, total, refused = [], [], collections.Counter()
     kinds = collections.Counter()
     online = None
+    ratios = []
     for k in range(requests):
         if k % session == 0:
             online = OnlinePlanner(problem, simulate=gate)
-        kind, answer = request(online, rng, centre)
+        kind, answer, same = request(online, rng, centre)
         kinds[kind] += 1
         if answer.ok:
             solve.append(answer.solve_ms)
             total.append(answer.total_ms)
+            if len(ratios) < optimum:
+                ratios.append(offline_ratio(online, answer, same))
         else:
             refused[" ".join(answer.error.split()[:6])] += 1
     print(f"| {name} | {requests} | {dict(kinds)} | {len(solve)} | {sum(refused.values())} "
           f"| {figures(solve)} | {figures(total)} |")
     for why, n in refused.most_common(3):
         print(f"|   refused {n}: {why} ... | | | | | | |")
+    if ratios:
+        r = np.asarray(ratios)
+        ok = r[np.isfinite(r)]
+        print(f"|   {len(r)} legs against their offline optimum: time to target ratio p50 / p95 "
+              f"/ max {np.percentile(ok, 50):.4f} / {np.percentile(ok, 95):.4f} / {ok.max():.4f}; "
+              f"{int(np.sum(ok > 1.05))} over 1.05; {int(np.sum(ok < 1.0 - 1e-3))} under 1 "
+              f"(the online leg faster); {len(r) - len(ok)} with no offline plan | | | | | | |")
     sys.stdout.flush()
 
 
@@ -87,6 +134,7 @@ def main() -> None:
     ap.add_argument("--session", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-gate", action="store_true")
+    ap.add_argument("--optimum", type=int, default=0, metavar="K")
     args = ap.parse_args()
     print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
           f"sessions of {args.session} requests, seed {args.seed}, "
@@ -95,7 +143,7 @@ def main() -> None:
           "| answer p50 / p99 / max (ms) |")
     print("|---|---:|---|---:|---:|---:|---:|")
     for name in PROBLEMS:
-        run(name, args.requests, args.session, args.seed, not args.no_gate)
+        run(name, args.requests, args.session, args.seed, not args.no_gate, args.optimum)
 
 
 if __name__ == "__main__":
