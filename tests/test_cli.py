@@ -87,7 +87,15 @@ def test_init_plans_as_it_is(tmp_path, layout, motion):
     path.write_text(run("init", "--layout", layout, "--motion", motion).output)
     res = run("plan", path, "-o", tmp_path / "p.csv", "--json")
     assert res.exit_code == 0, res.output
-    assert json.loads(res.output)["success"] is True
+    out = json.loads(res.output)
+    assert out["success"] is True
+    # proven over the default damping range, every run above tau_min / 2
+    sim = out["simulation"]
+    assert sim["ok"] and sim["damping_range"] == [0.0, 0.2] and sim["playback"] == "cubic"
+    lowest = min([c["min_tension"]["value_N"] for c in sim["scenarios"]]
+                 + [sim["min_tension"]["value_N"]])
+    assert lowest >= sim["tension_threshold_N"] == 0.5 * load_problem(path).robot.limits.tension[0]
+    assert sim["max_tracking_error"]["value_m"] <= 2e-3
 
 
 def test_frequency_outside_band_exits_1_and_writes_nothing(tmp_path):

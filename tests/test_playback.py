@@ -159,15 +159,15 @@ def test_a_linear_refusal_says_what_the_rows_steps_cost(quick_solved):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("playback", ["cubic", "linear"])
-def test_every_example_and_template_holds_on_its_drive(tmp_path, playback):
-    """Each ``planner init`` template and, played linearly, each problems/
-    file (played cubic, tests/test_cli.py plays them), its robot's playback
-    set and nothing else, planned as a user plans it, keeps every tension
-    >= tau_min / 2 and tracks within 2 mm at every damping ratio of the
-    default range, played so."""
+def test_every_example_and_template_holds_on_a_linear_drive(tmp_path):
+    """Each problems/ file and ``planner init`` template, its robot's
+    playback set to linear and nothing else, planned as a user plans it
+    (whose gate plays the five ratios of the default range), read back from
+    its CSV and played linearly at both ends of the range: every tension >=
+    tau_min / 2, tracking within 2 mm.  (Played cubic: tests/test_cli.py.)"""
+    playback = "linear"
     files = []
-    for problem in PROBLEMS if playback == "linear" else []:
+    for problem in PROBLEMS:
         files.append((problem.stem, yaml.safe_load(problem.read_text())))
     for layout in ("sec7", "general"):
         for motion in ("periodic", "point-to-point", "path"):
@@ -187,7 +187,7 @@ def test_every_example_and_template_holds_on_its_drive(tmp_path, playback):
         cols = read_csv(tmp_path / (path.stem + ".csv"))
         lag = winch_lead(robot) or None
         runs = simulate_cases(robot, cols, [Case.of(robot, damping=z, lag=lag)
-                                            for z in (0.0, 0.01, 0.05, 0.1, 0.2)])
+                                            for z in (0.0, 0.2)])
         tau_min = robot.limits.tension[0]
         for run in runs:
             assert run.settings["playback"] == playback
