@@ -175,6 +175,9 @@ def test_every_example_and_template_holds_on_a_linear_drive(tmp_path):
                                    "--motion", motion], capture_output=True, text=True,
                                   check=True).stdout
             files.append((f"init_{layout}_{motion}", yaml.safe_load(text)))
+    # the longest plans first: the two workers of plan_all then finish together
+    files.sort(key=lambda f: ("point-to-point" not in f[0] and "p2p" not in f[0],
+                              "general" not in f[0]))
     paths = []
     for name, data in files:
         data["robot"]["winch"]["playback"] = playback
