@@ -309,7 +309,6 @@ class Session:
                 "kept_miss_m": leg.kept_miss_m, "csv": path,
                 "solve_ms": leg.solve_ms, "total_ms": 1e3 * (time.perf_counter() - t0)}
 
-
     def _planned(self, target, at, point):
         """The accepted leg to ``target`` (start, append or retarget at
         ``at``), else :class:`Refused`: the planner's refusal, or its failure

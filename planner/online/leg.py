@@ -22,7 +22,7 @@ import numpy as np
 
 from ..feasibility.result import Result
 from ..motions.point_to_point import PointToPointProblem
-from ..motions.point_to_point.program import window_sums
+from ..motions.point_to_point.program import pass_moments
 from ..optimize.transcription import JerkTrajectory
 
 #: IPOPT iterations a leg's solve may take: a pendulum-swing start that has
@@ -96,9 +96,8 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
 def pass_window(motion: JerkTrajectory, reach: float, half: float) -> np.ndarray:
     """What the jerk of ``motion`` over ``half`` (s) after ``reach`` (s, one
     of its node times) adds to its smoothed position (m) and velocity (m/s)
-    there (:func:`~planner.motions.point_to_point.program.window_sums`),
+    there (:func:`~planner.motions.point_to_point.program.pass_moments`),
     shape (6,): the values a leg appended at ``reach`` holds."""
     k = int(np.argmin(np.abs(motion.times - reach)))
     jerks, gaps = list(motion.jerks[k:]), list(motion.times[k:-1] - motion.times[k])
-    return np.concatenate([window_sums(jerks, gaps, half, 5) / (120.0 * half * half),
-                           window_sums(jerks, gaps, half, 4) / (24.0 * half * half)])
+    return np.concatenate(pass_moments(jerks, gaps, half))

@@ -85,6 +85,16 @@ def window_sums(jerks, offsets, half: float, power: int, fmax=np.maximum):
     return total
 
 
+def pass_moments(jerks, offsets, half: float, fmax=np.maximum) -> tuple:
+    """What the jerk pieces on one side of a node add to the smoothed
+    motion's pass there: (position, m: the power-5 :func:`window_sums` over
+    120 h^2; velocity, m/s: the power-4 one over 24 h^2), the terms of
+    :func:`smoothed_pass` and :func:`smoothed_speed`.  The values a held
+    :attr:`start_window` compares (CasADi rows or numpy, as there)."""
+    return (window_sums(jerks, offsets, half, 5, fmax) / (120.0 * half * half),
+            window_sums(jerks, offsets, half, 4, fmax) / (24.0 * half * half))
+
+
 def smoothed_pass(node_p, node_a, after5, before5, half: float):
     """Where the motion smoothed by the triangular kernel of half-width h
     passes a node at rest (v = 0 there), m: p + (h^2 / 12) a + (R5 - L5) /
@@ -137,8 +147,7 @@ def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False) ->
                         [prog.node(i) for i in range(1, targets + 1)])
     first = [prog.J[:, m] for m in range(n)]
     gaps = [m * prog.T[0] / n for m in range(n)]
-    window = ca.vertcat(window_sums(first, gaps, h, 5, ca.fmax) / (120.0 * h * h),
-                        window_sums(first, gaps, h, 4, ca.fmax) / (24.0 * h * h))
+    window = ca.vertcat(*pass_moments(first, gaps, h, ca.fmax))
     prog.start_window = prog.subject_to(window, -np.inf, np.inf,
                                         "the previous target's smoothed pass")
 
