@@ -11,7 +11,7 @@ from planner.feasibility.verify import verify
 from planner.motions.point_to_point import PointToPointProblem
 from planner.online import OnlinePlanner
 from planner.motions.point_to_point.program import smoothed_pass, smoothed_speed, window_sums
-from planner.online.leg import plan_leg
+from planner.online.leg import node_after, plan_leg, way_round
 from planner.online.run import RunMotion, smoothed_run
 from planner.robot.elastic import smoothing_width
 from planner.simulate import simulate
@@ -99,9 +99,9 @@ def session():
 def test_each_leg_takes_over_where_the_last_one_was_without_a_jump(session):
     op, legs = session
     first, second, third = legs
-    assert second.at == 0.6 and third.at == pytest.approx(second.reach - op.width / 2, abs=1e-9)
+    assert second.at == 0.6 and third.at == second.reach      # an append: at the pass
     for before, after in ((first, second), (second, third)):
-        assert before.at < after.at < before.reach < before.end
+        assert before.at < after.at <= before.reach < before.end
         # the rows before the take-over stay as they were played: the first
         # row of the new leg is the old leg's row at that time, its angles
         # to 1e-8, the rest up to what the new future changes in it (the
@@ -126,19 +126,65 @@ def test_each_leg_takes_over_where_the_last_one_was_without_a_jump(session):
 
 def test_the_run_passes_every_target_it_keeps_at_rest(session):
     """The played run (the accepted legs joined, smoothed) passes the
-    retargeted leg's target at rest although the appended leg took over at
-    its planned reach: the append held that pass's jerk moments
-    (``leg.pass_window``); the last leg's target too."""
+    retargeted leg's target at rest: the appended leg took over at that
+    pass, where the played run is still the retargeted leg's alone; the
+    last leg's target too."""
     op, legs = session
     played = smoothed_run(op.run, op.width)
     last = played.evaluate([legs[2].reach])
     assert np.linalg.norm(last.p[0] - legs[2].target) < 1e-6
     assert np.linalg.norm(last.v[0]) < 1e-5
-    kept = played.evaluate([legs[1].reach])                # held within WINDOW_TOLERANCE
+    kept = played.evaluate([legs[1].reach])
     miss = np.linalg.norm(kept.p[0] - legs[1].target)
-    assert miss < 3e-5 and miss == pytest.approx(legs[2].kept_miss_m, abs=1e-12)
-    assert np.linalg.norm(kept.v[0]) < 3e-3
+    assert miss < 1e-6 and miss == pytest.approx(legs[2].kept_miss_m, abs=1e-12)
+    assert np.linalg.norm(kept.v[0]) < 1e-5
     assert legs[0].kept_miss_m is None and legs[1].kept_miss_m is None    # start, retarget
+
+
+def test_an_append_from_the_planned_reach_holds_the_pass(session):
+    """The append's fallback (no leg from the pass found): from the planned
+    reach, half the kernel's width before the pass, holding the running
+    leg's jerk moments there (``leg.pass_window``, within
+    ``program.WINDOW_TOLERANCE``); the run is taken back after."""
+    op, legs = session
+    point = op.checkpoint()
+    r = op._running
+    leg = op._from_reach([0.6, 0.0, -1.2], 0.0, (r.leg.reach, r.target))
+    assert leg.ok, leg.error
+    assert leg.at == pytest.approx(r.leg.reach - op.width / 2, abs=1e-9)
+    played = smoothed_run(op.run, op.width).evaluate([r.leg.reach])
+    miss = np.linalg.norm(played.p[0] - r.target)
+    assert miss <= np.sqrt(3) * 2e-5 + 1e-9         # 20 um a coordinate, at most
+    assert miss == pytest.approx(leg.kept_miss_m, abs=1e-12)
+    assert np.linalg.norm(played.v[0]) <= np.sqrt(3) * 2e-3 + 1e-9
+    op.rollback(point)
+    assert op._running is r
+
+
+def test_way_round_is_the_running_legs_way_to_rest_then_a_swing(swing):
+    """The first guess of a leg taking over at a node: the running motion
+    from that node (its state there, to rest at the end), then a swing out
+    to the new target (zero velocity) and back to rest."""
+    robot, traj = swing
+    k = 17
+    guess, legs = way_round(robot, traj, k, [0.0, 0.6, -1.2], START)
+    t = traj.times[k] + np.linspace(0.0, traj.duration - traj.times[k], 50, endpoint=False)
+    ahead = guess.evaluate(t - traj.times[k])
+    for name in "pva":
+        assert np.allclose(getattr(ahead, name), getattr(traj.evaluate(t), name), atol=1e-12)
+    assert guess.duration == pytest.approx(legs.sum(), abs=1e-12)
+    there = guess.evaluate([legs[0]])
+    assert np.allclose(there.p[0], [0.0, 0.6, -1.2], atol=1e-12) and np.abs(there.v).max() < 1e-9
+    end = guess.evaluate([guess.duration])
+    assert np.allclose(end.p[0], START, atol=1e-12)
+
+
+def test_node_after_is_the_first_node_at_or_after_a_time(swing):
+    _, traj = swing
+    assert node_after(traj, traj.times[5]) == 5
+    assert node_after(traj, traj.times[5] + 1e-6) == 6
+    assert node_after(traj, -1.0) == 0
+    assert node_after(traj, traj.duration + 1.0) == len(traj.times) - 1
 
 
 def test_the_run_the_drive_plays_holds_on_the_rigid_and_the_elastic_robot(session):

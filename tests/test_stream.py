@@ -157,12 +157,12 @@ def test_a_start_a_retarget_and_an_append_are_answered_in_order(session):
     folder, asked = session
     first, second, third = asked["r1"], asked["r2"], asked["r3"]
     for leg in (first, second, third):
-        assert leg["ok"] and leg["at"] < leg["append_at"] < leg["reach"] < leg["end"]
+        assert leg["ok"] and leg["at"] < leg["append_at"] == leg["reach"] < leg["end"]
         assert leg["csv"] == os.path.join(str(folder), leg["id"] + ".csv")
         assert 0 < leg["solve_ms"] <= leg["total_ms"] and leg["miss_m"] < 1e-6
     assert first["at"] == 0.0
     assert second["at"] == 0.3                       # on the row grid already
-    assert third["at"] == second["append_at"]        # an append: where r2 reaches its target
+    assert third["at"] == second["append_at"]        # an append: where r2 passes its target
     assert asked["exit"] == 0 and asked["left"] == []
     assert "3 legs accepted" in asked["stderr"]
     assert sorted(os.listdir(folder)) == ["r1.csv", "r2.csv", "r3.csv", "run.csv",

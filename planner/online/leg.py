@@ -21,8 +21,10 @@ from typing import Optional
 import numpy as np
 
 from ..feasibility.result import Result
+from ..feasibility.trajectory import Trajectory, played_in_turn
 from ..motions.point_to_point import PointToPointProblem
 from ..motions.point_to_point.program import pass_moments
+from ..motions.swings import swing_guess
 from ..optimize.transcription import JerkTrajectory
 
 #: IPOPT iterations a leg's solve may take: a pendulum-swing start that has
@@ -48,7 +50,7 @@ class Planned:
 
 
 def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=None,
-             max_iter: int = MAX_ITER, time_budget: Optional[float] = None) -> Planned:
+             guess=None, max_iter: int = MAX_ITER, time_budget: Optional[float] = None) -> Planned:
     """The min-time leg from ``state`` to ``target`` and on to rest at ``end``.
 
     Parameters
@@ -70,7 +72,10 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     window : array_like, shape (6,), optional
         :func:`pass_window` of the motion this leg takes over from, at its
         target: held, so that the run still passes that target at rest (an
-        append); default free.
+        append at the planned reach); default free.
+    guess : tuple, optional
+        (trajectory, leg durations): a motion from ``state`` solved from
+        first (:func:`way_round`), before the pendulum swings.
     max_iter : int
         IPOPT iterations a solve may take (a start that does not converge
         within them gives way to the next).
@@ -85,12 +90,48 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     p, v, a = (np.asarray(x, dtype=float).reshape(3) for x in state)
     problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
                                   start_acceleration=a, max_iter=max_iter, stop_kernel=half,
-                                  start_window=window, time_budget=time_budget)
+                                  start_window=window, guess=guess, time_budget=time_budget)
     result = problem.solve()
     reach = 0.0
     if result.success and result.details.motion is not None:
         reach = float(result.details.motion.durations_s[0])
     return Planned(result, reach)
+
+
+def node_after(motion: JerkTrajectory, tau: float) -> int:
+    """The index of the first node of ``motion`` at or after ``tau`` (s, on
+    its clock; the last node past its end).
+
+    A leg takes over there: its grid's first interval then starts where one
+    of the running leg's does.  From a state inside an interval a leg of
+    another grid often cannot follow: the running leg may be riding a limit
+    (a winch speed) with a jerk that changes at its next node, and no
+    constant jerk over the new grid's first interval stays within it."""
+    k = int(np.searchsorted(motion.times, tau - 1e-9))
+    return min(k, len(motion.times) - 1)
+
+
+def way_round(robot, motion: JerkTrajectory, k: int, target, end) -> tuple:
+    """A guess for a leg taking over ``motion`` at its node ``k``: the
+    running leg's own way to rest at ``end`` (verified), then a pendulum
+    swing out to ``target`` and back (:func:`~planner.motions.swings.swing_guess`).
+
+    Returns
+    -------
+    tuple
+        (Trajectory, leg durations (2,), s): through ``target`` (zero
+        velocity) to rest at ``end``.
+    """
+    rest = JerkTrajectory(motion.times[k:] - motion.times[k], motion.states[k:],
+                          motion.jerks[k:])
+    swing, legs = swing_guess(robot, [end, target, end], 1)
+    starts = np.array([0.0, rest.duration])
+
+    def evaluate(t):
+        return played_in_turn([rest, swing], starts, t)
+
+    return Trajectory(rest.duration + swing.duration, evaluate), \
+        np.array([rest.duration + legs[0], legs[1]])
 
 
 def pass_window(motion: JerkTrajectory, reach: float, half: float) -> np.ndarray:

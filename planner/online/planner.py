@@ -7,12 +7,16 @@ running leg, its way to rest included, then stands):
 
 - :meth:`~OnlinePlanner.start`: the first leg, from rest at the start;
 - :meth:`~OnlinePlanner.append`: a leg that takes over at the instant the
-  running leg reaches its target, so the platform flows from target to
-  target without stopping;
+  played run passes the running leg's target at rest, so the platform
+  flows from target to target without stopping;
 - :meth:`~OnlinePlanner.retarget`: a leg that takes over at a time ``at``
   of the running leg, before its target, which is dropped.
 
-Each leg is planned on the robot with tau_min raised by
+A leg's motion joins the run at a node of the running leg, the first at or
+after its ``at`` (:func:`.leg.node_after`), and is solved first from that
+leg's own way to rest followed by a swing to the new target
+(:func:`.leg.way_round`), then from the pendulum swings.  Each leg is
+planned on the robot with tau_min raised by
 ``tension_backoff`` (the smoothing's loss of margin), its programs kept
 between requests and their derivatives compiled to C from their third
 solve on (:func:`planner.optimize.compiled.compiling`), smoothed over
@@ -40,7 +44,7 @@ from ..optimize.transcription import JerkTrajectory
 from ..robot.elastic import smoothing_width
 from ..simulate.gate import elastic_gate
 from ..solve import Backoff
-from .leg import pass_window, plan_leg
+from .leg import node_after, pass_window, plan_leg, way_round
 from .run import RunMotion, smoothed_run
 
 #: The smoothing kernel of a run, times :func:`planner.robot.elastic.smoothing_width`:
@@ -86,11 +90,11 @@ class Leg:
         The elastic gate's figures of the run (None when not simulated).
     kept_miss_m : float or None
         For an append: how far the played run now passes the target of the
-        leg it took over from, m.  The appended leg holds the jerk moments
-        of that pass (:func:`.leg.pass_window`), within 20 um and 2 mm/s
-        (``program.WINDOW_TOLERANCE``); when no leg holding them is found,
-        it is planned without and this says what that cost (up to about a
-        millimetre).  None for a start or a retarget.
+        leg it took over from, m.  An append from the pass leaves it as it
+        was (the solver's tolerance); one from the planned reach
+        (:meth:`OnlinePlanner.append`'s fallback) holds it within 20 um, or
+        says what leaving it free cost (up to about a millimetre).  None for
+        a start or a retarget.
     """
 
     at: float
@@ -119,8 +123,9 @@ Answer = Union[Leg, Refusal]
 
 @dataclass
 class _Running:
-    """The running leg: its start on the run clock, its motion on its own
-    clock, when it reaches its target (its clock), the target, the answer."""
+    """The running leg: where its motion joins the run (run clock), its
+    motion on its own clock, when it reaches its target as planned (its
+    clock), the target, the answer."""
 
     start: float
     motion: Trajectory
@@ -182,11 +187,12 @@ class OnlinePlanner:
 
     @property
     def takeover(self) -> Optional[float]:
-        """When an append would take over: the run time at which the running
-        leg reaches its target as planned, s (the latest ``at`` a retarget
-        may take); None before the run has started."""
+        """When an append would take over: the run time at which the played
+        run passes the running leg's target at rest (:attr:`Leg.reach`, half
+        the kernel's width after it is reached as planned), s, the latest
+        ``at`` a retarget may take; None before the run has started."""
         r = self._running
-        return None if r is None else r.start + r.reach
+        return None if r is None else r.leg.reach
 
     def checkpoint(self) -> tuple:
         """The run as it stands, for :meth:`rollback`: a caller that cannot
@@ -204,35 +210,56 @@ class OnlinePlanner:
         if self.run is not None:
             return Refusal("the run has started: append or retarget")
         rest = (self.home, np.zeros(3), np.zeros(3))
-        return self._take_over(target, 0.0, rest, time.perf_counter())
+        return self._take_over(target, 0.0, 0.0, rest, time.perf_counter())
 
     def append(self, target) -> Answer:
-        """A leg to ``target`` that takes over when the running leg reaches
-        its own target (with zero velocity there), holding the played run's
-        pass of that target (:func:`.leg.pass_window`); when no such leg is
-        found, one that does not (its :attr:`Leg.kept_miss_m` says how far
-        the run then passes it)."""
+        """A leg to ``target`` that takes over when the played run passes the
+        running leg's target at rest (:attr:`takeover`), so that the platform
+        flows on from there without stopping.
+
+        The played run at t is the motion over the kernel's width before t
+        (:func:`.run.smoothed_run`), so the pass of the running leg's target
+        is the running leg's alone, as it was planned: the appended leg
+        leaves it where it was (:attr:`Leg.kept_miss_m` measures it)."""
         if self._running is None:
             return self.start(target)
         r, t0 = self._running, time.perf_counter()
-        kept = (r.start + r.reach + self.width / 2, r.target)
-        at = r.start + r.reach
-        window = pass_window(cast(JerkTrajectory, r.motion), r.reach, self.width / 2)
-        held = self._from(target, at, t0, window, kept)
+        kept = (r.leg.reach, r.target)
+        exact = self._from(target, r.leg.reach, t0, kept)
+        if exact.ok or self._spent(t0):
+            return exact
+        return self._from_reach(target, t0, kept)
+
+    def _from_reach(self, target, t0: float, kept) -> Answer:
+        """An append when none from the pass is found: a leg taking over at
+        the running leg's planned reach, half the kernel's width before the
+        pass, so that the two legs share it.  It holds the running leg's
+        jerk moments over that half width (:func:`.leg.pass_window`, within
+        ``program.WINDOW_TOLERANCE``), or, when no such leg is found, leaves
+        them free (:attr:`Leg.kept_miss_m` then says what that cost: up to
+        about a millimetre)."""
+        assert self._running is not None
+        r = self._running
+        motion = cast(JerkTrajectory, r.motion)
+        k = node_after(motion, r.reach)
+        s, at = motion.states[k], r.start + float(motion.times[k])
+        state, guess = (s[0:3], s[3:6], s[6:9]), way_round(self.robot, motion, k, target, self.end)
+        window = pass_window(motion, r.reach, self.width / 2)
+        held = self._take_over(target, at, at, state, t0, guess, kept, window)
         if held.ok or self._spent(t0):
             return held
-        return self._from(target, at, t0, None, kept)
+        return self._take_over(target, at, at, state, t0, guess, kept)
 
     def retarget(self, target, at: float) -> Answer:
         """A leg to ``target`` that takes over at the run time ``at`` (s,
         snapped to the row grid, inside the running leg), between the
-        running leg's start and the instant it reaches its target; that
-        target is dropped."""
+        running leg's start and :attr:`takeover`; the running leg's target
+        is dropped."""
         t0 = time.perf_counter()
         if self._running is None:
             return Refusal("nothing to retarget: start the run first")
         r = self._running
-        lo, hi = r.start, r.start + r.reach
+        lo, hi = r.leg.at, r.leg.reach
         try:
             at = float(at)
         except (TypeError, ValueError):
@@ -244,18 +271,27 @@ class OnlinePlanner:
         k = min(max(k, int(np.ceil(lo * self.rate - 1e-9))), int(np.floor(hi * self.rate + 1e-9)))
         return self._from(target, max(lo, k / self.rate), t0)
 
-    def _from(self, target, at: float, t0: float, window=None, kept=None) -> Answer:
-        """The leg to ``target`` taking over the running one at ``at`` (s),
-        holding ``window`` (:func:`.leg.pass_window`) when given; ``kept``,
-        (time, target) of a pass the run keeps, to measure."""
+    def _from(self, target, at: float, t0: float, kept=None) -> Answer:
+        """The leg to ``target`` taking over the running one at ``at`` (s):
+        its motion from the running leg's first node at or after ``at``
+        (:func:`.leg.node_after`; the rows between are the running leg's),
+        started from that leg's way round (:func:`.leg.way_round`);
+        ``kept``, (time, target) of a pass the run keeps, to measure."""
         assert self._running is not None
         r = self._running
-        s = r.motion.evaluate([at - r.start])
-        return self._take_over(target, at, (s.p[0], s.v[0], s.a[0]), t0, window, kept)
+        motion = cast(JerkTrajectory, r.motion)
+        k = node_after(motion, at - r.start)
+        s = motion.states[k]
+        guess = way_round(self.robot, motion, k, target, self.end)
+        return self._take_over(target, at, r.start + float(motion.times[k]),
+                               (s[0:3], s[3:6], s[6:9]), t0, guess, kept)
 
-    def _take_over(self, target, at: float, state, t0: float, window=None,
-                   kept=None) -> Answer:
-        """Plan, join, smooth and check the leg taking over at ``at``; commit it.
+    def _take_over(self, target, at: float, joint: float, state, t0: float, guess=None,
+                   kept=None, window=None) -> Answer:
+        """Plan the leg from ``state``, join it to the run at ``joint`` (s, a
+        node of the running leg at or after ``at``), smooth and check it from
+        ``at`` on, where its rows start; commit it.  ``guess``, ``window``:
+        as :func:`.leg.plan_leg`.
 
         A leg whose played rows lose a tension margin is planned again with
         tau_min raised by 1.5 times the loss (:data:`TRIES` tries in all,
@@ -268,7 +304,7 @@ class OnlinePlanner:
             with compiling():      # the programs solved again and again compile
                 planned = plan_leg(Backoff(tension=backoff).apply(self.robot), state, target,
                                    self.end, self.rate, half=self.width / 2, window=window,
-                                   time_budget=self.budget)
+                                   guess=guess, time_budget=self.budget)
             if not planned.result.success:
                 if last is not None:         # the re-plan found nothing: the first refusal
                     return None, None        # (of its played rows) says more
@@ -278,7 +314,7 @@ class OnlinePlanner:
                 return (planned, None, Refusal(why)), None
             assert planned.result.trajectory is not None      # a successful plan's
             run = RunMotion([0.0], [planned.result.trajectory]) if self.run is None else \
-                self.run.taken_over(at, planned.result.trajectory)
+                self.run.taken_over(joint, planned.result.trajectory)
             played = smoothed_run(run, self.width)
             why, deficit, gate = self._checked(played, at)
             outcome = (planned, (run, played, gate), None if why is None else Refusal(why))
@@ -293,7 +329,7 @@ class OnlinePlanner:
         if refusal is not None:
             return refusal
         run, played, gate = played_run
-        reach, miss = self._closest(played, at + planned.reach + self.width / 2, target)
+        reach, miss = self._closest(played, joint + planned.reach + self.width / 2, target)
         # two rows of the past too, so that the command's derivatives at the
         # first row are the run's (central differences), then dropped
         first = int(np.ceil(at * self.rate - 1e-9))
@@ -306,7 +342,7 @@ class OnlinePlanner:
         leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
                   1e3 * (time.perf_counter() - t0), gate, kept_miss)
         self.run = run
-        self._running = _Running(at, planned.result.trajectory, planned.reach, target, leg)
+        self._running = _Running(joint, planned.result.trajectory, planned.reach, target, leg)
         return leg
 
     def _spent(self, t0: float) -> bool:

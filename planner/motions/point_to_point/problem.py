@@ -94,6 +94,11 @@ class PointToPointProblem:
         this one takes over from (:func:`.program.window_sums`), held, so
         that the smoothed run passes that motion's target as it did
         (an online append); default free.
+    guess : tuple, optional
+        (trajectory, leg durations (S,), s): a motion through this problem's
+        stops, or near them, solved from first, from the motion itself on
+        the default grid (:mod:`planner.online` gives the running leg's way
+        to rest, then a swing to the new target and back).
     """
 
     def __init__(self, robot, start, targets, end=None, objective: str = "min-time",
@@ -103,7 +108,7 @@ class PointToPointProblem:
                  warm_start: Optional[WarmStart] = None, mirror: bool = True,
                  restart: Optional[Restart] = None, start_velocity=None,
                  start_acceleration=None, stop_kernel: float = 0.0,
-                 start_window=None, time_budget: Optional[float] = None):
+                 start_window=None, time_budget: Optional[float] = None, guess=None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -143,6 +148,7 @@ class PointToPointProblem:
         self.start_window = None if start_window is None else \
             np.asarray(start_window, dtype=float).reshape(6)
         self.time_budget = None if time_budget is None else float(time_budget)
+        self.guess = guess
         #: When the last plan began (:func:`time.perf_counter`).
         self.started = time.perf_counter()
         #: The solves of the last plan, in order (:class:`Attempt`).

@@ -14,7 +14,8 @@ from typing import Optional
 from ..attempts import closest
 from ..swings import stretched, swing_guess
 from .program import cached_program
-from .starts import coarse_start, continuation, from_restart, from_warm_start
+from .starts import coarse_start, continuation, from_guess, from_restart, \
+    from_warm_start
 from .settings import HALF_SWINGS
 from .solving import spent, verified
 
@@ -42,6 +43,10 @@ def min_time(problem, progress: bool):
         starts = tqdm(starts, desc="point-to-point starts", unit="start", leave=False)
     if problem.restart is not None and problem.restart.fits(problem.plan_stops):
         attempt = from_restart(problem, problem.restart)
+        if attempt.verified:
+            return attempt
+    if problem.guess is not None:
+        attempt = from_guess(problem, *problem.guess)
         if attempt.verified:
             return attempt
     if problem.warm_start is not None:

@@ -105,6 +105,16 @@ def from_warm_start(problem, warm_start):
     return verified(problem, tr, z0, "min-time", None, "warm start", warm=warm, options=options)
 
 
+def from_guess(problem, guess, legs):
+    """The start from a given motion ``guess`` (Trajectory) of leg durations
+    ``legs`` (s, (S,)): solved on the default grid, with the constraint
+    groups it brings near their limits, from the motion itself (no coarse
+    solve: a start in motion rarely fits the coarse grid)."""
+    tr = problem.transcription.with_options(constraints=problem.screen(guess))
+    z0 = cached_program(problem, tr, "min-time").guess_from(guess, legs)
+    return verified(problem, tr, z0, "min-time", None, "given motion")
+
+
 def from_restart(problem, restart):
     """The start from an earlier plan's final solve of the same stops: from
     its solution with its multipliers, on its grid with its groups (and
