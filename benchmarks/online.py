@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT))
 
 import planner  # noqa: E402
 from planner.online import OnlinePlanner  # noqa: E402
-from planner.online.leg import pass_window, plan_leg  # noqa: E402
+from planner.online.leg import node_after, pass_window, plan_leg  # noqa: E402
 from planner.solve import Backoff  # noqa: E402
 
 PROBLEMS = ("p2p_single_sec7", "p2p_general")
@@ -58,19 +58,19 @@ def request(online, rng, centre):
         rest = (np.asarray(online.home), np.zeros(3), np.zeros(3))
         return "start", online.start(goal), (rest, goal, None)
     if rng.random() < 0.5:
-        at, kind = running.start + running.reach, "append"
-        window = pass_window(running.motion, running.reach, online.width / 2)
+        kind, answer = "append", online.append(target(rng, centre))
     else:
-        at, kind = running.start + rng.uniform(0.1, 0.9) * running.reach, "retarget"
-        window = None
-    goal = target(rng, centre)
-    answer = online.append(goal) if kind == "append" else online.retarget(goal, at)
-    if answer.ok:
-        s = running.motion.evaluate([answer.at - running.start])
-        if kind == "append" and answer.kept_miss_m is not None and answer.kept_miss_m > 1e-4:
-            window = None                             # it fell back to a leg that does not hold
-        return kind, answer, ((s.p[0], s.v[0], s.a[0]), goal, window)
-    return kind, answer, None
+        at = running.leg.at + rng.uniform(0.1, 0.9) * (running.leg.reach - running.leg.at)
+        kind, answer = "retarget", online.retarget(target(rng, centre), at)
+    if not answer.ok:
+        return kind, answer, None
+    motion = running.motion
+    s = motion.states[node_after(motion, answer.joint - running.start)]
+    window = None
+    if kind == "append" and answer.at < running.leg.reach and answer.kept_miss_m < 1e-4:
+        # the fallback from the planned reach, holding the pass's moments
+        window = pass_window(motion, running.reach, online.width / 2)
+    return kind, answer, ((s[0:3], s[3:6], s[6:9]), answer.target, window)
 
 
 def offline_ratio(online, leg, same) -> float:
@@ -83,7 +83,7 @@ def offline_ratio(online, leg, same) -> float:
                     window=window, max_iter=3000)
     if not best.result.success:
         return float("nan")
-    return (leg.reach - leg.at) / (best.reach + online.width / 2)
+    return (leg.reach - leg.at) / (leg.joint - leg.at + best.reach + online.width / 2)
 
 
 def figures(values) -> str:

@@ -95,6 +95,10 @@ class Leg:
         (:meth:`OnlinePlanner.append`'s fallback) holds it within 20 um, or
         says what leaving it free cost (up to about a millimetre).  None for
         a start or a retarget.
+    joint : float
+        The run time at which its motion joins the run, s: the running
+        leg's first node at or after ``at`` (:func:`.leg.node_after`; the
+        rows between are the running leg's); 0 for a start.
     """
 
     at: float
@@ -107,6 +111,7 @@ class Leg:
     total_ms: float
     gate: Optional[GateSummary] = field(default=None, repr=False)
     kept_miss_m: Optional[float] = None
+    joint: float = 0.0
     ok = True
 
 
@@ -340,7 +345,7 @@ class OnlinePlanner:
         kept_miss = None if kept is None else \
             float(np.linalg.norm(played.positions([kept[0]])[0] - kept[1]))
         leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
-                  1e3 * (time.perf_counter() - t0), gate, kept_miss)
+                  1e3 * (time.perf_counter() - t0), gate, kept_miss, joint)
         self.run = run
         self._running = _Running(joint, planned.result.trajectory, planned.reach, target, leg)
         return leg
