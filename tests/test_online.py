@@ -15,6 +15,7 @@ from planner.online.leg import node_after, plan_leg, way_round
 from planner.online.run import RunMotion, smoothed_run
 from planner.robot.elastic import smoothing_width
 from planner.simulate import simulate
+from planner.simulate.gate import elastic_gate_since
 
 from conftest import START, fine_check
 
@@ -206,6 +207,50 @@ def test_the_run_the_drive_plays_holds_on_the_rigid_and_the_elastic_robot(sessio
     for zeta in (0.0, 0.2):
         run = simulate(op.robot, rows, damping=zeta)
         assert run.figures["min_tension"] >= 0.5 * op.robot.limits.tension[0], zeta
+
+
+def test_the_gate_played_each_leg_on_from_the_run_as_it_was_played(session):
+    """Each leg's gate went on from a checkpoint of the run before its
+    ``at`` (planner.simulate.checkpoint) instead of playing the run whole:
+    the checkpoints it kept are those of one gate over the whole run the
+    drive plays (the same rows, the same states), and the elastic states
+    agree to rounding."""
+    op, legs = session
+    parts = []
+    for leg, nxt in zip(legs, legs[1:] + [None]):
+        keep = leg.rows["t"] < (nxt.rows["t"][0] if nxt else np.inf)
+        parts.append({k: v[keep] for k, v in leg.rows.items()})
+    rows = {k: np.concatenate([p[k] for p in parts]) for k in ALL_COLUMNS}
+    whole: list = []
+    gate = elastic_gate_since(op.robot, rows, None, whole)
+    assert gate.ok
+    assert [c.row for c in op._checkpoints] == [c.row for c in whole]
+    assert len(whole) > 3 and legs[2].at > whole[2].time      # the last leg went on
+    for a, b in zip(op._checkpoints, whole):
+        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)
+        assert np.array_equal(a.cmd_min, b.cmd_min) or np.allclose(a.cmd_min, b.cmd_min, atol=1e-12)
+
+
+def test_a_leg_is_gated_from_the_last_checkpoint_before_it(monkeypatch):
+    """The gate of a retarget goes on from the run's last checkpoint two rows
+    or more before its ``at``, with the rows from there on only."""
+    import planner.online.planner as online_planner
+    seen = []
+    real = online_planner.elastic_gate_since
+
+    def spy(robot, rows, since, keep):
+        seen.append((since, rows["t"][0]))
+        return real(robot, rows, since, keep)
+
+    monkeypatch.setattr(online_planner, "elastic_gate_since", spy)
+    op = OnlinePlanner(planner.load_problem(SEC7))
+    assert op.start(TARGET).ok
+    turn = op.retarget([0.6, 0.25, -1.2], 0.9)
+    assert turn.ok, turn.error
+    (first, t0), (since, t1) = seen
+    assert first is None and t0 == 0.0
+    assert since is not None and since.row == 768 and t1 == since.time == 0.768
+    assert since.row <= 0.9 * op.rate - 2
 
 
 def test_refusals_are_one_line_and_leave_the_running_leg(session):

@@ -203,3 +203,48 @@ def test_the_memory_of_a_streamed_file_does_not_grow_with_its_rows(tmp_path, rob
         tracemalloc.stop()
         assert res[0].ok and len(res[0].t) <= 100
     assert peaks[1] < 1.3 * peaks[0] + 2e5, peaks
+
+
+@pytest.mark.parametrize("playback", ["cubic", "linear"])
+def test_a_run_resumed_from_a_checkpoint_goes_on_as_the_run(robot, cases, playback):
+    """planner.simulate.checkpoint: a run given ``keep`` appends a
+    checkpoint at every window's end; given ``since`` one of them and the
+    rows from its row on, it integrates those rows exactly as the run over
+    every row did (the kick, the lag's filter, the renormalisations), and
+    its figures are those of the rows after the checkpoint."""
+    rows = bounce_rows(robot)
+    keep = []
+    ref = sim.simulate_stream(robot, sim.array_source(rows), cases, window_rows=256,
+                              keep=keep, playback=playback)
+    assert [c.row for c in keep] == [256, 512, 768, 1024, 1280, 1499]
+    for c in keep[1:4]:
+        part = {k: v[c.row:] for k, v in rows.items()}
+        got = sim.simulate_stream(robot, sim.array_source(part), cases, since=c,
+                                  playback=playback)
+        for a, b in zip(ref, got):
+            assert np.array_equal(b.t, a.t[c.row + 1:])
+            for name in ("p", "quaternion", "tensions", "angular_velocity"):
+                assert np.array_equal(getattr(b, name), getattr(a, name)[c.row + 1:]), name
+            assert b.figures["min_tension"] == a.tensions[c.row + 1:].min()
+        again = sim.simulate_stream(robot, sim.array_source(part), cases, since=c,
+                                    playback=playback)       # a checkpoint serves again
+        assert np.array_equal(again[0].tensions, got[0].tensions)
+
+
+def test_a_checkpoint_refuses_other_cases_and_another_step(robot, cases):
+    from planner.simulate.checkpoint import StepChanged, last_before
+    rows = bounce_rows(robot)
+    keep = []
+    sim.simulate_stream(robot, sim.array_source(rows), cases, window_rows=256, keep=keep)
+    c = last_before(keep, 700)
+    assert c.row == 512 and last_before(keep, 100) is None
+    part = {k: v[c.row:] for k, v in rows.items()}
+    with pytest.raises(ValueError, match="other cases"):
+        sim.simulate_stream(robot, sim.array_source(part), cases[:1], since=c)
+    with pytest.raises(ValueError, match="other cases"):
+        sim.simulate_stream(robot, sim.array_source(part), cases, since=c, playback="linear")
+    with pytest.raises(StepChanged, match="steps of"):         # the default step is coarser
+        sim.simulate_stream(robot, sim.array_source(part), cases, since=c, dt=1e-5)
+    shifted = dict(part, t=part["t"] + 1e-3)
+    with pytest.raises(ValueError, match="t_k"):
+        sim.simulate_stream(robot, sim.array_source(shifted), cases, since=c)

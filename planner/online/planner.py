@@ -42,7 +42,8 @@ from ..feasibility.verify import verify
 from ..optimize.compiled import compiling
 from ..optimize.transcription import JerkTrajectory
 from ..robot.elastic import smoothing_width
-from ..simulate.gate import elastic_gate
+from ..simulate.checkpoint import StepChanged, last_before
+from ..simulate.gate import elastic_gate_since
 from ..solve import Backoff
 from .leg import node_after, pass_window, plan_leg, way_round
 from .run import RunMotion, smoothed_run
@@ -189,6 +190,8 @@ class OnlinePlanner:
         self.simulate = bool(simulate)
         self.run: Optional[RunMotion] = None
         self._running: Optional[_Running] = None
+        #: The elastic gate's checkpoints of the run (planner.simulate.checkpoint).
+        self._checkpoints: list = []
 
     @property
     def takeover(self) -> Optional[float]:
@@ -202,12 +205,12 @@ class OnlinePlanner:
     def checkpoint(self) -> tuple:
         """The run as it stands, for :meth:`rollback`: a caller that cannot
         deliver an accepted leg (its CSV could not be written) takes it back."""
-        return self.run, self._running
+        return self.run, self._running, self._checkpoints
 
     def rollback(self, point: tuple) -> None:
         """Back to ``point`` (of :meth:`checkpoint`): the legs accepted since
         are withdrawn, the running leg then is running again."""
-        self.run, self._running = point
+        self.run, self._running, self._checkpoints = point
 
     def start(self, target) -> Answer:
         """The first leg: from rest at the start to ``target`` (m, (3,)) and
@@ -321,8 +324,8 @@ class OnlinePlanner:
             run = RunMotion([0.0], [planned.result.trajectory]) if self.run is None else \
                 self.run.taken_over(joint, planned.result.trajectory)
             played = smoothed_run(run, self.width)
-            why, deficit, gate = self._checked(played, at)
-            outcome = (planned, (run, played, gate), None if why is None else Refusal(why))
+            why, deficit, gate, rows = self._checked(played, at)
+            outcome = (planned, (run, played, gate, rows), None if why is None else Refusal(why))
             return outcome, (None if why is None else deficit)
 
         def tighten(backoff, deficit):
@@ -333,20 +336,16 @@ class OnlinePlanner:
         planned, played_run, refusal = outcome
         if refusal is not None:
             return refusal
-        run, played, gate = played_run
+        run, played, gate, (cols, checkpoints) = played_run
         reach, miss = self._closest(played, joint + planned.reach + self.width / 2, target)
-        # two rows of the past too, so that the command's derivatives at the
-        # first row are the run's (central differences), then dropped
-        first = int(np.ceil(at * self.rate - 1e-9))
-        t = np.arange(max(first - 2, 0), int(np.ceil(played.duration * self.rate)) + 1)
-        rows = {k: v[t >= first] for k, v in
-                csv_columns(self.robot, played.evaluate(t / self.rate)).items()}
+        first = np.rint(cols["t"] * self.rate) >= np.ceil(at * self.rate - 1e-9)
+        rows = {k: v[first] for k, v in cols.items()}
         solve_ms = 1e3 * planned.result.details.solve.plan_time_s
         kept_miss = None if kept is None else \
             float(np.linalg.norm(played.positions([kept[0]])[0] - kept[1]))
         leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
                   1e3 * (time.perf_counter() - t0), gate, kept_miss, joint)
-        self.run = run
+        self.run, self._checkpoints = run, checkpoints
         self._running = _Running(joint, planned.result.trajectory, planned.reach, target, leg)
         return leg
 
@@ -357,7 +356,14 @@ class OnlinePlanner:
     def _checked(self, played, at: float) -> tuple:
         """(None or why the played run fails from ``at`` on, the tension
         margin it lost when only tensions fail (else None), the gate's
-        summary)."""
+        summary, (the run's CSV columns from a row before ``at`` on, the
+        gate's checkpoints of the run) or None when the verifier fails).
+
+        The gate plays the run from its last checkpoint two rows or more
+        before ``at`` (:func:`planner.simulate.gate.elastic_gate_since`):
+        the rows before ``at`` are as they were played, and so is their
+        simulation; its summary is then that of the rows after the
+        checkpoint.  When those need a finer step, it plays the run whole."""
         fine = check_rate(self.rate)
         t = np.arange(int(np.floor(at * fine)), int(np.ceil(played.duration * fine)) + 1) / fine
         s = played.evaluate(t)
@@ -366,11 +372,29 @@ class OnlinePlanner:
             bad = report.violations
             deficit = -min(c.margin for c in bad) if all(c.name == "tension" for c in bad) \
                 else None
-            return f"the played rows fail: {bad[0].describe()}", deficit, None
+            return f"the played rows fail: {bad[0].describe()}", deficit, None, None
+        first = int(np.ceil(at * self.rate - 1e-9))
         if not self.simulate or self.robot.winch is None:
-            return None, None, None
-        gate = elastic_gate(self.robot, csv_columns(self.robot, played.sample(self.rate)))
-        return (None if gate.ok else gate.message), None, gate.summary
+            return None, None, None, (self._columns(played, first), [])
+        since = last_before(self._checkpoints, first - 2)
+        kept = [c for c in self._checkpoints if since is not None and c.row <= since.row]
+        fresh: list = []
+        try:
+            cols = self._columns(played, 0 if since is None else since.row)
+            gate = elastic_gate_since(self.robot, cols, since, fresh)
+        except StepChanged:
+            kept, fresh, cols = [], [], self._columns(played, 0)
+            gate = elastic_gate_since(self.robot, cols, None, fresh)
+        return (None if gate.ok else gate.message), None, gate.summary, (cols, kept + fresh)
+
+    def _columns(self, played, row: int) -> dict:
+        """The CSV columns (:func:`planner.export.export.csv_columns`) of the
+        played run's rows t = k / rate from ``row`` to its end; two rows
+        before ``row`` are computed too, so that the command's derivatives
+        at its first row are the run's (central differences), and dropped."""
+        t = np.arange(max(row - 2, 0), int(np.ceil(played.duration * self.rate)) + 1)
+        cols = csv_columns(self.robot, played.evaluate(t / self.rate))
+        return {k: v[t >= row] for k, v in cols.items()}
 
     def _closest(self, played, reach: float, target) -> tuple:
         """When the played motion passes closest to ``target`` within a

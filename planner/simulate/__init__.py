@@ -133,8 +133,9 @@ from .outcome import SimResult, SlackEvent
 from .rotation import quat_to_matrix, roll_pitch_yaw
 from .rows import GEOMETRY_TOL, STREAM_CHUNK, array_source, csv_source
 from .sensitivity import Sensitivity, tilt_sensitivity
+from .inmemory import simulate, simulate_cases
 from .stream import (DEFAULT_TOLERANCE, REST_TOL, STABILITY_LIMIT, STEP_FACTOR, WINDOW_STEPS,
-                     simulate, simulate_cases, simulate_stream)
+                     simulate_stream)
 
 __all__ = ["CABLE_COLOURS", "CABLE_STYLES", "Case", "DEFAULT_TOLERANCE", "GEOMETRY_TOL",
            "REST_TOL", "STABILITY_LIMIT", "STEP_FACTOR", "STREAM_CHUNK", "Sensitivity",

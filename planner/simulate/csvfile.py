@@ -16,7 +16,8 @@ from ..problem.problem import highest_mode_bound, load_problem
 from ..files.userfile import open_regular, read_line
 from .outcome import SimResult
 from .rows import csv_source
-from .stream import DEFAULT_TOLERANCE, simulate, too_long
+from .inmemory import simulate
+from .stream import DEFAULT_TOLERANCE, too_long
 import os
 
 if TYPE_CHECKING:

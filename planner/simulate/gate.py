@@ -43,6 +43,7 @@ from ..feasibility.stats import GateSummary, MinTension, ScenarioSummary, Tracki
 from ..robot.elastic import feedforward_damping, linear_playback_ripple, winch_lead
 from ..robot.robot import PAIR_NAMES
 from ..simulate import Case, array_source, csv_source, simulate_stream
+from .kernel import RENORM_ROWS
 from ..robot.uncertainty import damping_range
 
 #: Smallest simulated tension accepted, as a fraction of tau_min.
@@ -233,9 +234,37 @@ def elastic_gate_csv(robot, path) -> GateResult:
     return _judge(robot, csv_source(path))
 
 
-def _judge(robot, rows, playback=None) -> GateResult:
+def elastic_gate_since(robot, rows, since=None, keep=None) -> GateResult:
+    """:func:`elastic_gate` of a run's rows from a checkpoint on, not
+    remembered (:mod:`planner.simulate.checkpoint`): what an online session
+    plays when a leg takes over, the rows before it having been played.
+
+    Parameters
+    ----------
+    robot : Robot
+    rows : dict of str -> ndarray, shape (N,)
+        The run's columns, from t = 0 or, with ``since``, from its row on.
+    since : Checkpoint, optional
+        Of an earlier gate of the same robot's run (``keep``): the rows go on
+        from its state; the verdict and figures are those of the rows after it.
+    keep : list, optional
+        Appended the run's checkpoints, one every
+        :data:`~planner.simulate.kernel.RENORM_ROWS` rows.
+
+    Raises
+    ------
+    planner.simulate.checkpoint.StepChanged
+        When the rows after ``since`` need another step: gate the run from
+        its start.
+    """
+    return _judge(robot, rows, since=since, keep=keep)
+
+
+def _judge(robot, rows, playback=None, since=None, keep=None) -> GateResult:
     """:func:`elastic_gate` without the memory; ``rows`` columns or a source
-    of :func:`planner.simulate.simulate_stream`; ``playback`` as there."""
+    of :func:`planner.simulate.simulate_stream`; ``playback``, ``since`` and
+    ``keep`` as there (``keep`` with windows of
+    :data:`~planner.simulate.kernel.RENORM_ROWS` rows)."""
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     # the nominal winch lags by the lead the command is fed for (none without
     # an uncertain lag); the worst corners, if any, run in the same batch
@@ -244,7 +273,8 @@ def _judge(robot, rows, playback=None) -> GateResult:
     ranged, worst_cases = damping_cases(robot), corners(robot)
     res, *worst = simulate_stream(robot, source, [nominal] + ranged + worst_cases,
                                   tolerance=TRACKING_TOLERANCE, slack_tension=threshold,
-                                  playback=playback)
+                                  playback=playback, keep=keep, since=since,
+                                  window_rows=None if keep is None else RENORM_ROWS)
     # the run whose damping the command feeds forward exactly: what it
     # loses is the smoothing's and the playback's, not the damping's
     fed = feedforward_damping(robot)

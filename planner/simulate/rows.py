@@ -167,13 +167,14 @@ class Overview:
         line = int(cols["line"][row]) if "line" in cols else None
         raise RowError((f"{name}_{pair}",), where + text, float(value[row, k]), line=line)
 
-    def finish(self) -> float:
-        """The row interval h, s, once every row was fed.
+    def finish(self, t0: float = 0.0) -> float:
+        """The row interval h, s, once every row was fed; ``t0``, where the
+        rows start (s: 0, or a checkpoint's time, :mod:`.checkpoint`).
 
         Raises
         ------
         ValueError
-            Fewer than two rows, rows off t_k = k h from t = 0, or a robot
+            Fewer than two rows, rows off t_k = t0 + k h, or a robot
             without a winch.
         """
         if self.rows < 2:
@@ -182,7 +183,7 @@ class Overview:
         h = (self.t_last - self.t0) / (self.rows - 1)
         tol = 1e-9 + 1e-6 * abs(h)
         if not (h > 0 and abs(self.step_lo - h) <= tol and abs(self.step_hi - h) <= tol
-                and abs(self.t0) < 1e-12):
+                and abs(self.t0 - t0) < 1e-12 + 1e-12 * abs(t0)):
             raise ValueError("the CSV's rows must be at t_k = k / rate from t = 0 "
                              "(uniform steps)")
         if self.robot.winch is None:

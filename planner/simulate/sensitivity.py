@@ -12,7 +12,7 @@ import numpy as np
 from ..plots.simulation import KIND_TEXT
 from ..robot.robot import PAIR_NAMES
 from .case import Case
-from .stream import simulate_cases
+from .inmemory import simulate_cases
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot

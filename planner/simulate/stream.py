@@ -4,22 +4,24 @@ records it keeps, and :func:`simulate_stream` with its in-memory forms
 
 from __future__ import annotations
 
+import copy
 import math
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from ..files import bounds
 from ..robot.elastic import damping_time, home_command, home_state
 from ..robot.hardware import PLAYBACKS
-from .simrecord import Figures, Series, SlackRuns
 from .case import Case
+from .checkpoint import Checkpoint, StepChanged
 from .kernel import RENORM_ROWS, Integrator
 from .model import Model, equilibrium, modes
 from .outcome import SimResult, SlackEvent, verdict
 from .rotation import quat_to_matrix, roll_pitch_yaw
-from .rows import Lag, Overview, array_source, commanded_windows, stack_columns
+from .rows import Lag, Overview, commanded_windows, stack_columns
+from .simrecord import Figures, Series, SlackRuns
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
@@ -213,7 +215,8 @@ def _one_sided(model, tension, l0, shift, jump):
             np.where(taut, np.maximum(base + half, 0.0), 0.0))
 
 
-def _run_windows(robot, model, source, start, rows_w, records, playback="cubic"):
+def _run_windows(robot, model, source, start, rows_w, records, playback="cubic", since=None,
+                 keep=None):
     """Integrate the CSV window by window (``rows_w`` rows each) from the
     start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
     ``records``; the winch command between rows as ``playback``
@@ -225,12 +228,17 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
     the rows of a case without a lag the length has a kink: the step there
     runs on the command's mean over its Verlet cell, and records the lower
     of the two one-sided tensions, the peak the higher (:func:`_one_sided`).
-    A lag's output is smooth enough (its rate is continuous)."""
-    x0, q0, nu0, offset, dt, n_sub = start
+    A lag's output is smooth enough (its rate is continuous).  ``since``,
+    ``keep``: :func:`simulate_stream`'s (``start[6]``, the run's set-up)."""
+    x0, q0, nu0, offset, dt, n_sub = start[:6]
     h = dt * n_sub
     lags = [None if c.lag is None else Lag(dt, c.lag) for c in model.cases]
     run = Integrator(model, dt, n_sub)
     nb = model.shape
+    row, low = 0, np.full(3, np.inf)
+    if since is not None:
+        run.state, run.step, lags, low = since.resumed()
+        row = since.row
     for cols, (cmd, cmd_dot, jump) in commanded_windows(robot, source(), rows_w, h, n_sub,
                                                         playback):   # (M + 1, 3)
         new = slice(0 if run.state is None else 1, None)                # steps not run yet
@@ -262,6 +270,10 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic")
         records.add_steps((step0 + 1 + np.arange(len(tension))) * dt, tension, upper)
         records.add_rows({c: v[1:] for c, v in cols.items()}, rec_x, rec_q, rec_nu,
                          tension[n_sub - 1::n_sub], l0[n_sub - 1::n_sub])
+        row, low = row + len(cols["t"]) - 1, np.minimum(low, cmd[::n_sub].min(axis=0))
+        if keep is not None:
+            keep.append(Checkpoint(row, float(cols["t"][-1]), run.state.copy(), run.step,
+                                   tuple(copy.deepcopy(lags)), low.copy(), start[6]))
 
 
 def resolve_playback(robot: Robot, playback: Optional[str] = None) -> str:
@@ -277,7 +289,8 @@ def resolve_playback(robot: Robot, playback: Optional[str] = None) -> str:
 def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
                     tolerance: float = DEFAULT_TOLERANCE, dt: Optional[float] = None,
                     slack_tension: float = 0.0, window_rows: Optional[int] = None,
-                    playback: Optional[str] = None) -> list:
+                    playback: Optional[str] = None, keep: Optional[list] = None,
+                    since: Optional[Checkpoint] = None) -> list:
     """Simulate a CSV for several parameter sets, window by window.
 
     Two passes over ``source``: one checks every row and finds what the step
@@ -303,6 +316,10 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
         ``cubic``, a cubic Hermite through (theta, omega) of each row pair;
         ``linear``, straight lines between the thetas (omega unread, the
         speed piecewise constant).  Default the robot's ``winch.playback``.
+    keep, since : optional
+        :mod:`planner.simulate.checkpoint`: a list to append a checkpoint
+        to at every window's end; one to go on from (``source`` then gives
+        the rows from its row on, the results the rows after it).
 
     Returns
     -------
@@ -315,154 +332,78 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     ------
     ValueError
         As :func:`simulate_cases`; from a file source, its reader's errors.
+    StepChanged
+        When the rows after ``since`` need another step: play the run whole.
     """
-    if window_rows is not None and (window_rows <= 0 or window_rows % RENORM_ROWS):
-        raise ValueError(f"window_rows must be a positive multiple of {RENORM_ROWS}, "
-                         f"got {window_rows!r}")
     playback = resolve_playback(robot, playback)
-    overview, h = _first_pass(robot, source, playback)
+    overview, h = _first_pass(robot, source, playback, None if since is None else since.time)
     model = Model(robot, cases)
-    x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
-        _start_states(robot, model, overview.first)
-    dt, n_sub, omega_bound = _step_size(overview, h, omega_max, dt, model.beta[:, 0])
-    if np.any(overview.cmd_min[_PAIR_OF] + offset <= 0):
-        raise ValueError("an unstretched cable length reaches zero: check length_error")
-    settings = _settings(model, overview.rows, h, dt, n_sub, omega_bound, playback,
-                         omega_ax, omega_max, residuals, slack_tension)
-    records = _Records(model, overview.rows, tolerance, slack_tension)
-    _run_windows(robot, model, source, (x0, q0, nu0, offset, dt, n_sub),
-                 window_rows or _window_rows(n_sub, model.shape), records, playback)
+    start, setup, omega_bound = _set_up(robot, model, overview, h, dt, window_rows, playback,
+                                        since)
+    settings = _settings(model, overview.rows, h, setup, omega_bound, slack_tension)
+    records = _Records(model, overview.rows - (since is not None), tolerance, slack_tension)
+    _run_windows(robot, model, source, (*start, setup.offset, setup.dt, setup.n_sub, setup),
+                 setup.window_rows, records, playback, since, keep)
     return records.results(robot, settings, tolerance)
 
 
-def _first_pass(robot, source, playback) -> tuple:
+def _set_up(robot, model, overview, h, dt, window_rows, playback, since) -> tuple:
+    """(the start state x0, q0, nu0, the run's set-up of its checkpoints
+    with its step ``dt``, ``n_sub`` and ``window_rows``, omega_bound) of a
+    run of ``model`` whose rows the first pass read into ``overview`` (row
+    interval h): from rest, or on from the checkpoint ``since`` (no start
+    state then; sets ``model.beta``), whose step it keeps or refuses
+    (:class:`~.checkpoint.StepChanged`)."""
+    if window_rows is not None and (window_rows <= 0 or window_rows % RENORM_ROWS):
+        raise ValueError(f"window_rows must be a positive multiple of {RENORM_ROWS}, "
+                         f"got {window_rows!r}")
+    if since is None:
+        x0, q0, nu0, offset, residuals, omega_max, omega_ax = \
+            _start_states(robot, model, overview.first)
+        setup = SimpleNamespace(cases=list(model.cases), playback=playback,
+                                first_cmd=overview.first["cmd"], offset=offset,
+                                beta=model.beta[:, 0].copy(), omega_max=omega_max,
+                                omega_axial=omega_ax, residuals=residuals)
+        start, sized = (x0, q0, nu0), overview
+    else:
+        if not since.fits(model.cases, playback):
+            raise ValueError("a checkpoint of other cases or another playback")
+        setup, start = since.setup, (None, None, None)
+        model.beta[:, 0] = setup.beta
+        sized = SimpleNamespace(first={"cmd": setup.first_cmd}, rows=since.row + overview.rows,
+                                cmd_min=np.minimum(since.cmd_min, overview.cmd_min))
+    dt, n_sub, omega_bound = _step_size(sized, h, setup.omega_max, dt, model.beta[:, 0])
+    if np.any(sized.cmd_min[_PAIR_OF] + setup.offset <= 0):
+        raise ValueError("an unstretched cable length reaches zero: check length_error")
+    if since is None:
+        setup.dt, setup.n_sub = dt, n_sub
+        setup.window_rows = window_rows or _window_rows(n_sub, model.shape)
+    elif n_sub != setup.n_sub or abs(dt - setup.dt) > 1e-9 * setup.dt:
+        raise StepChanged(f"the rows after t = {since.time:g} s need {n_sub} steps of "
+                          f"{dt:.6g} s a row, not {setup.n_sub} of {setup.dt:.6g} s")
+    return start, setup, omega_bound
+
+
+def _first_pass(robot, source, playback, t0=None) -> tuple:
     """Every row of ``source`` read once: its :class:`Overview` and the row
-    interval h, s."""
+    interval h, s; ``t0``, the first row's t when not 0 (s, a checkpoint's)."""
     overview = Overview(robot, playback)
     for cols in source():
         overview.feed(cols)
-    return overview, overview.finish()
+    return overview, overview.finish(t0 or 0.0)
 
 
-def _settings(model, rows, h, dt, n_sub, omega_bound, playback, omega_ax, omega_max,
-              residuals, slack_tension) -> list:
+def _settings(model, rows, h, setup, omega_bound, slack_tension) -> list:
     """Each case's ``settings`` of its :class:`SimResult`: the step and its
-    bounds, the integrator, the playback, the case's modes and start."""
+    bounds, the integrator, the playback, the case's modes and start (from
+    the run's ``setup``, :func:`_set_up`)."""
+    dt, n_sub = setup.dt, setup.n_sub
     common = {"dt": dt, "substeps": n_sub, "steps": (rows - 1) * n_sub,
               "row_interval": h, "omega_bound": omega_bound,
               "step_factor": omega_bound * dt,
               "integrator": "velocity Verlet, exponential-map attitude",
-              "playback": playback}
-    return [dict(common, omega_axial=float(omega_ax[k]), omega_max=float(omega_max[k]),
-                 beta=float(model.beta[k, 0]), start_residual=residuals[k],
-                 slack_tension=slack_tension) for k in range(model.shape)]
-
-
-def simulate_cases(robot: Robot, rows: dict, cases: Sequence[Case],
-                   tolerance: float = DEFAULT_TOLERANCE,
-                   dt: Optional[float] = None, slack_tension: float = 0.0,
-                   window_rows: Optional[int] = None, playback: Optional[str] = None) -> list:
-    """Simulate one CSV for several parameter sets at once (vectorised).
-
-    Every case gets the same time step (the smallest any case needs), so a
-    batch of B cases costs little more than one.  The run streams
-    (:func:`simulate_stream`) over the columns in memory.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot the CSV was planned for (its geometry and mass).
-    rows : dict of str -> ndarray, shape (N,)
-        CSV columns (:func:`planner.read_csv`); rows at t_k = k / rate, the
-        first at rest.
-    cases : sequence of Case
-        From :meth:`Case.of`.
-    tolerance : float
-        Largest |p_sim - p_plan| still called on the plan, m.
-    dt : float, optional
-        Integration step, s; default from the cable modes
-        (:mod:`planner.simulate`).  Rounded down to divide the row interval.
-    slack_tension : float
-        A cable counts as slack while its tension is <= this, N (default 0:
-        no tension at all).
-    window_rows : int, optional
-        Rows integrated at a time (:func:`simulate_stream`).
-    playback : str, optional
-        ``cubic`` or ``linear`` (:func:`simulate_stream`); default the
-        robot's ``winch.playback``.
-
-    Returns
-    -------
-    list of SimResult
-        One per case, in order.
-
-    Raises
-    ------
-    ValueError
-        For a CSV that does not fit the robot or does not start at rest,
-        or a step at which the integrator would be unstable.
-    """
-    return simulate_stream(robot, array_source(rows), cases, tolerance, dt, slack_tension,
-                           window_rows, playback)
-
-
-def simulate(robot: Robot, rows: dict, com_offset: Optional[ArrayLike] = None,
-             stiffness: Optional[ArrayLike] = None, length_error: Optional[ArrayLike] = None,
-             damping: Optional[float] = None, lag: Optional[float] = None,
-             tolerance: float = DEFAULT_TOLERANCE, inertia: Optional[ArrayLike] = None,
-             dt: Optional[float] = None, initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
-             initial_angular_velocity: ArrayLike = (0.0, 0.0, 0.0),
-             slack_tension: float = 0.0, mass: Optional[float] = None,
-             playback: Optional[str] = None) -> SimResult:
-    """Play CSV rows on the elastic-cable model of :mod:`planner.simulate`.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot the CSV was planned for.
-    rows : dict of str -> ndarray, shape (N,), or callable
-        The CSV's columns (:func:`planner.read_csv`): rows at t_k = k / rate
-        from t = 0; t, x..az, rho_*, theta_*, omega_*, tau_* used.  Or a
-        source of :func:`simulate_stream` (:func:`csv_source`: the file
-        read in chunks, in flat memory).
-    com_offset : array_like, shape (3,), optional
-        Real centre of mass minus P, body frame (= world at the planned
-        orientation), m.  Default ``robot.com_offset``.
-    stiffness : float or array_like, shape (6,), optional
-        Axial stiffness EA of each simulated cable, N; default
-        ``robot.elasticity.stiffness`` (the cables' assembly): another value
-        is a model error.
-    length_error : array_like, shape (6,), optional
-        Added to each cable's unstretched length, m (positive: slacker), e.g.
-        ``(+e/2, -e/2, 0, 0, 0, 0)`` for a mismatch e inside pair 12.
-    damping : float, optional
-        Damping ratio zeta of the axial mode (beta = 2 zeta / omega_ax); 0
-        for none.  Default ``robot.elasticity.damping``.
-    lag : float, optional
-        Time constant of a first-order winch tracking lag, s; None or 0: none.
-    tolerance : float
-        Largest |p_sim - p_plan| still on the plan, m (:data:`DEFAULT_TOLERANCE`).
-    inertia : array_like, shape (3, 3), optional
-        About the real centre of mass, body axes, kg m^2; default ``robot.inertia``.
-    dt : float, optional
-        Integration step, s; default from the cable modes (:mod:`planner.simulate`).
-    initial_velocity, initial_angular_velocity : array_like, shape (3,)
-        Added to the rest start: G's velocity (m/s, world), body rates (rad/s).
-    slack_tension : float
-        A cable is slack while its tension is <= this, N.
-    mass : float, optional
-        The real platform mass, kg (the plan was made for ``robot.mass``);
-        the default inertia scales with it.
-    playback : str, optional
-        How the drive interpolates between rows, ``cubic`` or ``linear``
-        (:func:`simulate_stream`); default the robot's ``winch.playback``.
-
-    Returns
-    -------
-    SimResult
-    """
-    case = Case.of(robot, com_offset, stiffness, length_error, damping, lag, inertia,
-                   initial_velocity, initial_angular_velocity, mass)
-    source = rows if callable(rows) else array_source(rows)
-    return simulate_stream(robot, source, [case], tolerance, dt, slack_tension,
-                           playback=playback)[0]
+              "playback": setup.playback}
+    return [dict(common, omega_axial=float(setup.omega_axial[k]),
+                 omega_max=float(setup.omega_max[k]), beta=float(model.beta[k, 0]),
+                 start_residual=setup.residuals[k], slack_tension=slack_tension)
+            for k in range(model.shape)]
