@@ -74,8 +74,8 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
         target: held, so that the run still passes that target at rest (an
         append at the planned reach); default free.
     guess : tuple, optional
-        (trajectory, leg durations): a motion from ``state`` solved from
-        first (:func:`way_round`), before the pendulum swings.
+        (trajectory, leg durations): a motion from ``state`` to start from
+        (:func:`way_round`), after the single pendulum swing.
     max_iter : int
         IPOPT iterations a solve may take (a start that does not converge
         within them gives way to the next).

@@ -13,9 +13,9 @@ running leg, its way to rest included, then stands):
   of the running leg, before its target, which is dropped.
 
 A leg's motion joins the run at a node of the running leg, the first at or
-after its ``at`` (:func:`.leg.node_after`), and is solved first from that
-leg's own way to rest followed by a swing to the new target
-(:func:`.leg.way_round`), then from the pendulum swings.  Each leg is
+after its ``at`` (:func:`.leg.node_after`), and is solved from the pendulum
+swings, the first of them followed by that leg's own way to rest and a
+swing to the new target (:func:`.leg.way_round`).  Each leg is
 planned on the robot with tau_min raised by
 ``tension_backoff`` (the smoothing's loss of margin), its programs kept
 between requests and their derivatives compiled to C from their third

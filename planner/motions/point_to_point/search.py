@@ -1,10 +1,11 @@
 """The order of the solves of a point-to-point plan.
 
 Owns the search: min-time over the starts in turn -- an earlier plan's
-restart, a warm start, the pendulum swings of ``HALF_SWINGS`` half-periods, the
-continuation -- until one gives a verified motion or the iteration budget
-is spent (:func:`min_time`), then the min-jerk or max-margin motion from
-the min-time one stretched in time (:func:`other_objective`).
+restart, a warm start, the pendulum swings of ``HALF_SWINGS`` half-periods
+(a given motion after the first), the continuation -- until one gives a
+verified motion or the iteration budget is spent (:func:`min_time`), then
+the min-jerk or max-margin motion from the min-time one stretched in time
+(:func:`other_objective`).
 """
 
 from __future__ import annotations
@@ -37,16 +38,14 @@ def min_time(problem, progress: bool):
     tr0 = problem.transcription
     starts: list[tuple[str, Optional[int]]] = [
         ("swing" if k == 1 else f"{k - 1} back-swing(s)", k) for k in HALF_SWINGS]
+    if problem.guess is not None:          # after the swing, which finds the faster optima
+        starts.insert(1, ("given motion", 0))
     starts.append(("continuation", None))
     if progress:
         from tqdm import tqdm
         starts = tqdm(starts, desc="point-to-point starts", unit="start", leave=False)
     if problem.restart is not None and problem.restart.fits(problem.plan_stops):
         attempt = from_restart(problem, problem.restart)
-        if attempt.verified:
-            return attempt
-    if problem.guess is not None:
-        attempt = from_guess(problem, *problem.guess)
         if attempt.verified:
             return attempt
     if problem.warm_start is not None:
@@ -56,7 +55,9 @@ def min_time(problem, progress: bool):
     for label, k in starts:
         if spent(problem):
             break
-        if k is not None:
+        if k == 0:
+            attempt = from_guess(problem, *problem.guess)
+        elif k is not None:
             guess, legs = swing_guess(problem.robot, problem.plan_stops, k,
                                       not problem.mirrored)
             tr = tr0.with_options(constraints=problem.screen(guess))
