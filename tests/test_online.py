@@ -11,7 +11,7 @@ from planner.feasibility.verify import verify
 from planner.motions.point_to_point import PointToPointProblem
 from planner.online import OnlinePlanner
 from planner.motions.point_to_point.program import smoothed_pass, smoothed_speed, window_sums
-from planner.online.leg import node_after, plan_leg, way_round
+from planner.online.leg import node_after, plan_leg, rest_of, way_round
 from planner.online.run import RunMotion, smoothed_run
 from planner.robot.elastic import smoothing_width
 from planner.simulate import simulate
@@ -178,6 +178,27 @@ def test_way_round_is_the_running_legs_way_to_rest_then_a_swing(swing):
     assert np.allclose(there.p[0], [0.0, 0.6, -1.2], atol=1e-12) and np.abs(there.v).max() < 1e-9
     end = guess.evaluate([guess.duration])
     assert np.allclose(end.p[0], START, atol=1e-12)
+
+
+def test_rest_of_a_leg_is_its_motion_on_its_grid_from_a_node(swing):
+    """A retarget's warm start: the running leg's motion from its node on,
+    its first segment ending where it reaches its own target, on the leg's
+    grid with its groups and multipliers; none from its reach on."""
+    robot, traj = swing
+    res = PointToPointProblem(robot, START, [TARGET]).solve()
+    found, reach = res.warm_start, float(res.details.motion.durations_s[0])
+    k = 11
+    warm = rest_of(traj, k, reach, found, [0.7, 0.03, -1.2], START)
+    assert warm.nodes_per_segment == found.nodes_per_segment
+    assert warm.constraints == found.constraints and warm.multipliers is found.multipliers
+    assert np.allclose(warm.durations, [reach - traj.times[k], traj.duration - reach])
+    assert np.allclose(warm.states[0], traj.states[k], atol=1e-12)
+    n = warm.nodes_per_segment
+    assert np.allclose(warm.states[n, :3], TARGET, atol=1e-9)        # the old target
+    assert np.allclose(warm.states[-1, :3], START, atol=1e-9)
+    assert np.abs(warm.states[-1, 3:]).max() < 1e-9
+    assert np.allclose(warm.stops[1], [0.7, 0.03, -1.2])              # the new one
+    assert rest_of(traj, node_after(traj, reach), reach, found, TARGET, START) is None
 
 
 def test_node_after_is_the_first_node_at_or_after_a_time(swing):

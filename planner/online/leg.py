@@ -25,7 +25,8 @@ from ..feasibility.trajectory import Trajectory, played_in_turn
 from ..motions.point_to_point import PointToPointProblem
 from ..motions.point_to_point.program import pass_moments
 from ..motions.swings import swing_guess
-from ..optimize.transcription import JerkTrajectory
+from ..motions.warmstart import WarmStart
+from ..optimize.transcription import JerkTrajectory, node_times
 
 #: IPOPT iterations a leg's solve may take: a pendulum-swing start that has
 #: not converged by then (most converge in 30-70) gives way to the next.
@@ -50,7 +51,8 @@ class Planned:
 
 
 def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=None,
-             guess=None, max_iter: int = MAX_ITER, time_budget: Optional[float] = None) -> Planned:
+             guess=None, warm_start: Optional[WarmStart] = None, max_iter: int = MAX_ITER,
+             time_budget: Optional[float] = None) -> Planned:
     """The min-time leg from ``state`` to ``target`` and on to rest at ``end``.
 
     Parameters
@@ -76,6 +78,8 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     guess : tuple, optional
         (trajectory, leg durations): a motion from ``state`` to start from
         (:func:`way_round`), after the single pendulum swing.
+    warm_start : WarmStart, optional
+        A motion near this leg's optimum, solved from first (:func:`rest_of`).
     max_iter : int
         IPOPT iterations a solve may take (a start that does not converge
         within them gives way to the next).
@@ -90,7 +94,8 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     p, v, a = (np.asarray(x, dtype=float).reshape(3) for x in state)
     problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
                                   start_acceleration=a, max_iter=max_iter, stop_kernel=half,
-                                  start_window=window, guess=guess, time_budget=time_budget)
+                                  start_window=window, guess=guess, warm_start=warm_start,
+                                  time_budget=time_budget)
     result = problem.solve()
     reach = 0.0
     if result.success and result.details.motion is not None:
@@ -132,6 +137,32 @@ def way_round(robot, motion: JerkTrajectory, k: int, target, end) -> tuple:
 
     return Trajectory(rest.duration + swing.duration, evaluate), \
         np.array([rest.duration + legs[0], legs[1]])
+
+
+def rest_of(motion: JerkTrajectory, k: int, reach: float, found: WarmStart, target,
+            end) -> Optional[WarmStart]:
+    """The rest of a running leg from its node ``k`` as the warm start of a
+    leg from there to ``target`` (a retarget): its motion on to its own
+    target (reached at ``reach``, s on its clock) and to rest, on its grid
+    and with its constraint groups (``found``, the running leg's
+    ``Result.warm_start``).
+
+    From any state a min-time motion passes, the rest of it is the min-time
+    motion to its target (the principle of optimality), so for a target
+    moved a little this starts next to the new optimum.  None when ``k`` is
+    not before ``reach``.
+    """
+    tau = float(motion.times[k])
+    durations = np.array([reach - tau, motion.duration - reach])
+    if not durations[0] > 1e-9:
+        return None
+    n = found.nodes_per_segment
+    t = tau + node_times(durations, n)
+    s = motion.evaluate(t)
+    jerks = motion.evaluate(0.5 * (t[1:] + t[:-1])).j
+    stops = [motion.states[k][0:3], np.asarray(target, dtype=float), np.asarray(end, float)]
+    return WarmStart(np.vstack(stops), durations, np.hstack([s.p, s.v, s.a]), jerks,
+                     found.constraints, found.fine_groups, found.multipliers, found.solved_legs)
 
 
 def pass_window(motion: JerkTrajectory, reach: float, half: float) -> np.ndarray:

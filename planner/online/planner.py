@@ -39,13 +39,14 @@ from ..feasibility.retry import retry
 from ..feasibility.trajectory import Trajectory, check_rate
 from ..feasibility.stats import GateSummary
 from ..feasibility.verify import verify
+from ..motions.warmstart import WarmStart
 from ..optimize.compiled import compiling
 from ..optimize.transcription import JerkTrajectory
 from ..robot.elastic import smoothing_width
 from ..simulate.checkpoint import StepChanged, last_before
 from ..simulate.gate import elastic_gate_since
 from ..solve import Backoff
-from .leg import node_after, pass_window, plan_leg, way_round
+from .leg import node_after, pass_window, plan_leg, rest_of, way_round
 from .run import RunMotion, smoothed_run
 
 #: The smoothing kernel of a run, times :func:`planner.robot.elastic.smoothing_width`:
@@ -131,13 +132,14 @@ Answer = Union[Leg, Refusal]
 class _Running:
     """The running leg: where its motion joins the run (run clock), its
     motion on its own clock, when it reaches its target as planned (its
-    clock), the target, the answer."""
+    clock), the target, the answer, its plan's ``Result.warm_start``."""
 
     start: float
     motion: Trajectory
     reach: float
     target: np.ndarray
     leg: Leg
+    found: WarmStart
 
 
 class OnlinePlanner:
@@ -291,15 +293,16 @@ class OnlinePlanner:
         k = node_after(motion, at - r.start)
         s = motion.states[k]
         guess = way_round(self.robot, motion, k, target, self.end)
+        warm = None if kept is not None else rest_of(motion, k, r.reach, r.found, target, self.end)
         return self._take_over(target, at, r.start + float(motion.times[k]),
-                               (s[0:3], s[3:6], s[6:9]), t0, guess, kept)
+                               (s[0:3], s[3:6], s[6:9]), t0, guess, kept, warm=warm)
 
     def _take_over(self, target, at: float, joint: float, state, t0: float, guess=None,
-                   kept=None, window=None) -> Answer:
+                   kept=None, window=None, warm=None) -> Answer:
         """Plan the leg from ``state``, join it to the run at ``joint`` (s, a
         node of the running leg at or after ``at``), smooth and check it from
-        ``at`` on, where its rows start; commit it.  ``guess``, ``window``:
-        as :func:`.leg.plan_leg`.
+        ``at`` on, where its rows start; commit it.  ``guess``, ``window``,
+        ``warm`` (its ``warm_start``): as :func:`.leg.plan_leg`.
 
         A leg whose played rows lose a tension margin is planned again with
         tau_min raised by 1.5 times the loss (:data:`TRIES` tries in all,
@@ -312,7 +315,7 @@ class OnlinePlanner:
             with compiling():      # the programs solved again and again compile
                 planned = plan_leg(Backoff(tension=backoff).apply(self.robot), state, target,
                                    self.end, self.rate, half=self.width / 2, window=window,
-                                   guess=guess, time_budget=self.budget)
+                                   guess=guess, warm_start=warm, time_budget=self.budget)
             if not planned.result.success:
                 if last is not None:         # the re-plan found nothing: the first refusal
                     return None, None        # (of its played rows) says more
@@ -346,7 +349,8 @@ class OnlinePlanner:
         leg = Leg(at, reach, float(played.duration), target, miss, rows, solve_ms,
                   1e3 * (time.perf_counter() - t0), gate, kept_miss, joint)
         self.run, self._checkpoints = run, checkpoints
-        self._running = _Running(joint, planned.result.trajectory, planned.reach, target, leg)
+        self._running = _Running(joint, planned.result.trajectory, planned.reach, target, leg,
+                                 planned.result.warm_start)
         return leg
 
     def _spent(self, t0: float) -> bool:
