@@ -13,17 +13,20 @@ running leg, its way to rest included, then stands):
   of the running leg, before its target, which is dropped.
 
 A leg's motion joins the run at a node of the running leg, the first at or
-after its ``at`` (:func:`.leg.node_after`), and is solved from the pendulum
-swings, the first of them followed by that leg's own way to rest and a
-swing to the new target (:func:`.leg.way_round`).  Each leg is
+after its ``at`` (:func:`.leg.node_after`), and is solved from the rest of
+the running leg for a retarget (:func:`.leg.rest_of`), then from the
+pendulum swings, the first of them followed by that leg's own way to rest
+and a swing to the new target (:func:`.leg.way_round`).  Each leg is
 planned on the robot with tau_min raised by
 ``tension_backoff`` (the smoothing's loss of margin), its programs kept
 between requests and their derivatives compiled to C from their third
 solve on (:func:`planner.optimize.compiled.compiling`), smoothed over
 ``smoothing`` times the default kernel (:func:`.run.smoothed_run`), its
 rows from ``at`` to the end checked by the verifier on the
-stretch-compensated command and the whole run played by the elastic gate
-over the damping range (:func:`planner.simulate.gate.elastic_gate`).
+stretch-compensated command and the run played by the elastic gate over
+the damping range from its last checkpoint before ``at`` on
+(:func:`planner.simulate.gate.elastic_gate_since`: the rows before are
+as they were played, and so is their simulation).
 """
 
 from __future__ import annotations
@@ -89,7 +92,8 @@ class Leg:
         The planner's time (its last plan), and the whole request's (every
         plan and check included), ms.
     gate : GateSummary or None
-        The elastic gate's figures of the run (None when not simulated).
+        The elastic gate's figures of the run from its last checkpoint before
+        ``at`` on (None when not simulated).
     kept_miss_m : float or None
         For an append: how far the played run now passes the target of the
         leg it took over from, m.  An append from the pass leaves it as it
@@ -284,9 +288,11 @@ class OnlinePlanner:
     def _from(self, target, at: float, t0: float, kept=None) -> Answer:
         """The leg to ``target`` taking over the running one at ``at`` (s):
         its motion from the running leg's first node at or after ``at``
-        (:func:`.leg.node_after`; the rows between are the running leg's),
-        started from that leg's way round (:func:`.leg.way_round`);
-        ``kept``, (time, target) of a pass the run keeps, to measure."""
+        (:func:`.leg.node_after`; the rows between are the running leg's).
+        A retarget starts first from the rest of the running leg
+        (:func:`.leg.rest_of`), then from the swings and that leg's way round
+        (:func:`.leg.way_round`); an append (``kept``, (time, target) of the
+        pass the run keeps, to measure) from the swings and the way round."""
         assert self._running is not None
         r = self._running
         motion = cast(JerkTrajectory, r.motion)
