@@ -62,8 +62,14 @@ SMOOTHING = 3.375
 TENSION_BACKOFF = 0.5
 
 #: Plans of a leg at most: a leg whose played rows lose a tension margin is
-#: planned again with tau_min raised by 1.5 times the loss.
+#: planned again with tau_min raised by :data:`OVERSHOOT` times the loss.
 TRIES = 2
+
+#: How many times a lost tension margin tau_min is raised by for the re-plan
+#: of a leg: more than :data:`planner.solve.TENSION_OVERSHOOT` (1.2), since a
+#: leg gets :data:`TRIES` plans where an offline plan gets
+#: :data:`planner.solve.ROBUST_ATTEMPTS`.
+OVERSHOOT = 1.5
 
 
 @dataclass(frozen=True)
@@ -311,7 +317,7 @@ class OnlinePlanner:
         ``warm`` (its ``warm_start``): as :func:`.leg.plan_leg`.
 
         A leg whose played rows lose a tension margin is planned again with
-        tau_min raised by 1.5 times the loss (:data:`TRIES` tries in all,
+        tau_min raised by :data:`OVERSHOOT` times the loss (:data:`TRIES` tries in all,
         :func:`planner.feasibility.retry.retry`)."""
         target = np.asarray(target, dtype=float).reshape(3)
 
@@ -338,7 +344,7 @@ class OnlinePlanner:
             return outcome, (None if why is None else deficit)
 
         def tighten(backoff, deficit):
-            return None if deficit is None else backoff + 1.5 * deficit + 0.01
+            return None if deficit is None else backoff + OVERSHOOT * deficit + 0.01
 
         outcome, _ = retry(attempt, tighten, self.tension_backoff, TRIES)
         assert outcome is not None                       # the first try always runs
