@@ -1,6 +1,7 @@
 """The streamed simulation: the start state and the step of a run, the
-records it keeps, and :func:`simulate_stream` with its in-memory forms
-:func:`simulate_cases` and :func:`simulate`."""
+records it keeps, and :func:`simulate_stream`, from rest or on from a
+checkpoint (:mod:`.checkpoint`); its in-memory forms :func:`simulate_cases`
+and :func:`simulate` are in :mod:`.inmemory`."""
 
 from __future__ import annotations
 
