@@ -39,7 +39,7 @@ import numpy as np
 
 from ..export.export import csv_columns
 from ..feasibility.retry import retry
-from ..feasibility.trajectory import Trajectory, check_rate
+from ..feasibility.trajectory import Samples, Trajectory, check_rate
 from ..feasibility.stats import GateSummary
 from ..feasibility.verify import verify
 from ..motions.warmstart import WarmStart
@@ -379,38 +379,54 @@ class OnlinePlanner:
         before ``at`` (:func:`planner.simulate.gate.elastic_gate_since`):
         the rows before ``at`` are as they were played, and so is their
         simulation; its summary is then that of the rows after the
-        checkpoint.  When those need a finer step, it plays the run whole."""
+        checkpoint.  When those need a finer step, it plays the run whole.
+        The played run is evaluated once, at the verifier's rate, a multiple
+        of the rows' (:func:`planner.feasibility.trajectory.check_rate`)."""
+        first = int(np.ceil(at * self.rate - 1e-9))
+        since = last_before(self._checkpoints, first - 2) if self.simulate else None
         fine = check_rate(self.rate)
-        t = np.arange(int(np.floor(at * fine)), int(np.ceil(played.duration * fine)) + 1) / fine
-        s = played.evaluate(t)
-        report = verify(self.robot, s.t, s.p, s.a, v=s.v, jerk=s.j, commanded=True)
+        s, k, m = self._evaluated(played, min(first, 0 if since is None else since.row))
+        check = k >= int(np.floor(at * fine))
+        report = verify(self.robot, s.t[check], s.p[check], s.a[check], v=s.v[check],
+                        jerk=s.j[check], commanded=True)
         if not report.feasible:
             bad = report.violations
             deficit = -min(c.margin for c in bad) if all(c.name == "tension" for c in bad) \
                 else None
             return f"the played rows fail: {bad[0].describe()}", deficit, None, None
-        first = int(np.ceil(at * self.rate - 1e-9))
+        cols = self._columns(s, k, m, first if since is None else since.row)
         if not self.simulate or self.robot.winch is None:
-            return None, None, None, (self._columns(played, first), [])
-        since = last_before(self._checkpoints, first - 2)
+            return None, None, None, (cols, [])
         kept = [c for c in self._checkpoints if since is not None and c.row <= since.row]
         fresh: list = []
         try:
-            cols = self._columns(played, 0 if since is None else since.row)
             gate = elastic_gate_since(self.robot, cols, since, fresh)
         except StepChanged:
-            kept, fresh, cols = [], [], self._columns(played, 0)
+            s, k, m = self._evaluated(played, 0)
+            kept, fresh, cols = [], [], self._columns(s, k, m, 0)
             gate = elastic_gate_since(self.robot, cols, None, fresh)
         return (None if gate.ok else gate.message), None, gate.summary, (cols, kept + fresh)
 
-    def _columns(self, played, row: int) -> dict:
+    def _evaluated(self, played, row: int) -> tuple:
+        """The played run at the verifier's rate from two rows before ``row``
+        to its last row: (Samples, their indices k on that grid (N,), the
+        samples per row interval m)."""
+        fine = check_rate(self.rate)
+        m = int(round(fine / self.rate))
+        last = m * int(np.ceil(played.duration * self.rate))
+        k = np.arange(m * max(row - 2, 0), last + 1)
+        return played.evaluate(k / fine), k, m
+
+    def _columns(self, s, k, m: int, row: int) -> dict:
         """The CSV columns (:func:`planner.export.export.csv_columns`) of the
-        played run's rows t = k / rate from ``row`` to its end; two rows
-        before ``row`` are computed too, so that the command's derivatives
-        at its first row are the run's (central differences), and dropped."""
-        t = np.arange(max(row - 2, 0), int(np.ceil(played.duration * self.rate)) + 1)
-        cols = csv_columns(self.robot, played.evaluate(t / self.rate))
-        return {k: v[t >= row] for k, v in cols.items()}
+        rows t = n / rate from ``row`` on, from the samples ``s`` at the
+        indices ``k`` of the verifier's grid (m to a row interval, from two
+        rows before ``row``): the command's derivatives at the first row are
+        the run's (central differences) and those rows then dropped."""
+        sel = (k % m == 0) & (k >= m * max(row - 2, 0))
+        n = k[sel] // m
+        rows = Samples(n / self.rate, s.p[sel], s.v[sel], s.a[sel], s.j[sel])
+        return {c: v[n >= row] for c, v in csv_columns(self.robot, rows).items()}
 
     def _closest(self, played, reach: float, target) -> tuple:
         """When the played motion passes closest to ``target`` within a
