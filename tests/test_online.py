@@ -274,6 +274,32 @@ def test_a_leg_is_gated_from_the_last_checkpoint_before_it(monkeypatch):
     assert since.row <= 0.9 * op.rate - 2
 
 
+def test_a_leg_whose_rows_need_a_finer_step_is_gated_whole(monkeypatch):
+    """When the rows after the checkpoint need another step (StepChanged),
+    the leg's gate plays the run from its start, and its checkpoints then
+    start again from there."""
+    import planner.online.planner as online_planner
+    from planner.simulate.checkpoint import StepChanged
+    seen = []
+    real = online_planner.elastic_gate_since
+
+    def finer(robot, rows, since, keep):
+        seen.append(since)
+        if since is not None:
+            raise StepChanged("finer")
+        return real(robot, rows, since, keep)
+
+    monkeypatch.setattr(online_planner, "elastic_gate_since", finer)
+    op = OnlinePlanner(planner.load_problem(SEC7))
+    assert op.start(TARGET).ok
+    first = list(op._checkpoints)
+    turn = op.retarget([0.6, 0.25, -1.2], 0.9)
+    assert turn.ok, turn.error
+    assert seen[0] is None and seen[1] is not None and seen[2] is None
+    assert op._checkpoints[0].row == first[0].row and op._checkpoints[0] is not first[0]
+    assert op._checkpoints[-1].time >= turn.end - 0.3
+
+
 def test_refusals_are_one_line_and_leave_the_running_leg(session):
     op, legs = session
     run, running = op.run, op._running
