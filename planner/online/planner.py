@@ -14,10 +14,10 @@ running leg, its way to rest included, then stands):
 
 A leg's motion joins the run at a node of the running leg, the first at or
 after its ``at`` (:func:`.leg.node_after`), and is solved from the rest of
-the running leg for a retarget (:func:`.leg.rest_of`), then from the
-pendulum swings, the first of them followed by that leg's own way to rest
-and a swing to the new target (:func:`.leg.way_round`).  Each leg is
-planned on the robot with tau_min raised by
+the running leg for a retarget to a target nearby (:func:`.leg.rest_of`),
+then from the pendulum swings, the first of them followed by that leg's
+own way to rest and a swing to the new target (:func:`.leg.way_round`).
+Each leg is planned on the robot with tau_min raised by
 ``tension_backoff`` (the smoothing's loss of margin), its programs kept
 between requests and their derivatives compiled to C from their third
 solve on (:func:`planner.optimize.compiled.compiling`), smoothed over
@@ -64,6 +64,13 @@ TENSION_BACKOFF = 0.5
 #: Plans of a leg at most: a leg whose played rows lose a tension margin is
 #: planned again with tau_min raised by :data:`OVERSHOOT` times the loss.
 TRIES = 2
+
+#: A retarget whose target moved at most this far (m) starts from the rest
+#: of the running leg (:func:`.leg.rest_of`): 26-50 mm shifts (the conveyor
+#: demo's) converge from it in fewer iterations than from the swings, while
+#: random targets across the ring of ``benchmarks/online.py`` (0.3-0.7 m
+#: from the start) took longer from it (a solve that fails first).
+NEAR = 0.1
 
 #: How many times a lost tension margin tau_min is raised by for the re-plan
 #: of a leg: more than :data:`planner.solve.TENSION_OVERSHOOT` (1.2), since a
@@ -295,8 +302,9 @@ class OnlinePlanner:
         """The leg to ``target`` taking over the running one at ``at`` (s):
         its motion from the running leg's first node at or after ``at``
         (:func:`.leg.node_after`; the rows between are the running leg's).
-        A retarget starts first from the rest of the running leg
-        (:func:`.leg.rest_of`), then from the swings and that leg's way round
+        A retarget to a target within :data:`NEAR` of the running leg's
+        starts first from the rest of that leg (:func:`.leg.rest_of`), then
+        from the swings and that leg's way round
         (:func:`.leg.way_round`); an append (``kept``, (time, target) of the
         pass the run keeps, to measure) from the swings and the way round."""
         assert self._running is not None
@@ -305,7 +313,8 @@ class OnlinePlanner:
         k = node_after(motion, at - r.start)
         s = motion.states[k]
         guess = way_round(self.robot, motion, k, target, self.end)
-        warm = None if kept is not None else rest_of(motion, k, r.reach, r.found, target, self.end)
+        near = kept is None and np.linalg.norm(np.asarray(target, float) - r.target) <= NEAR
+        warm = rest_of(motion, k, r.reach, r.found, target, self.end) if near else None
         return self._take_over(target, at, r.start + float(motion.times[k]),
                                (s[0:3], s[3:6], s[6:9]), t0, guess, kept, warm=warm)
 
