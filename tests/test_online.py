@@ -209,15 +209,21 @@ def test_node_after_is_the_first_node_at_or_after_a_time(swing):
     assert node_after(traj, traj.duration + 1.0) == len(traj.times) - 1
 
 
-def test_the_run_the_drive_plays_holds_on_the_rigid_and_the_elastic_robot(session):
-    """The rows of each leg up to the next one's take-over, and the last leg
-    whole: re-verified at the rows, re-simulated at zeta 0 and 0.2."""
-    op, legs = session
+def drive_rows(legs) -> dict:
+    """The run the drive plays: each leg's rows up to the next one's first
+    row, the last leg whole (joined here, independently of the stream)."""
     parts = []
     for leg, nxt in zip(legs, legs[1:] + [None]):
         keep = leg.rows["t"] < (nxt.rows["t"][0] if nxt else np.inf)
         parts.append({k: v[keep] for k, v in leg.rows.items()})
-    rows = {k: np.concatenate([p[k] for p in parts]) for k in ALL_COLUMNS}
+    return {k: np.concatenate([p[k] for p in parts]) for k in ALL_COLUMNS}
+
+
+def test_the_run_the_drive_plays_holds_on_the_rigid_and_the_elastic_robot(session):
+    """The rows of each leg up to the next one's take-over, and the last leg
+    whole: re-verified at the rows, re-simulated at zeta 0 and 0.2."""
+    op, legs = session
+    rows = drive_rows(legs)
     t = rows["t"]
     assert np.allclose(np.diff(t), 1.0 / op.rate) and t[0] == 0.0
     p = np.column_stack([rows[c] for c in "xyz"])
@@ -237,11 +243,7 @@ def test_the_gate_played_each_leg_on_from_the_run_as_it_was_played(session):
     drive plays (the same rows, the same states), and the elastic states
     agree to rounding."""
     op, legs = session
-    parts = []
-    for leg, nxt in zip(legs, legs[1:] + [None]):
-        keep = leg.rows["t"] < (nxt.rows["t"][0] if nxt else np.inf)
-        parts.append({k: v[keep] for k, v in leg.rows.items()})
-    rows = {k: np.concatenate([p[k] for p in parts]) for k in ALL_COLUMNS}
+    rows = drive_rows(legs)
     whole: list = []
     gate = elastic_gate_since(op.robot, rows, None, whole)
     assert gate.ok
