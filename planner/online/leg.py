@@ -52,7 +52,7 @@ class Planned:
 
 def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=None,
              guess=None, warm_start: Optional[WarmStart] = None, max_iter: int = MAX_ITER,
-             time_budget: Optional[float] = None) -> Planned:
+             iteration_budget: int = 2000, time_budget: Optional[float] = None) -> Planned:
     """The min-time leg from ``state`` to ``target`` and on to rest at ``end``.
 
     Parameters
@@ -83,6 +83,9 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     max_iter : int
         IPOPT iterations a solve may take (a start that does not converge
         within them gives way to the next).
+    iteration_budget : int
+        IPOPT iterations of all its solves after which no start or
+        refinement begins (PointToPointProblem's).
     time_budget : float, optional
         Seconds the planner may take: past them no start begins and no
         solve goes on (the first verified leg is the answer).
@@ -95,7 +98,7 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
                                   start_acceleration=a, max_iter=max_iter, stop_kernel=half,
                                   start_window=window, guess=guess, warm_start=warm_start,
-                                  time_budget=time_budget)
+                                  iteration_budget=iteration_budget, time_budget=time_budget)
     result = problem.solve()
     reach = 0.0
     if result.success and result.details.motion is not None:

@@ -65,6 +65,12 @@ TENSION_BACKOFF = 0.5
 #: planned again with tau_min raised by :data:`OVERSHOOT` times the loss.
 TRIES = 2
 
+#: IPOPT iterations an append from the pass may take in all before it gives
+#: way to the fallback from the planned reach (:meth:`OnlinePlanner.append`):
+#: three starts of :data:`planner.online.leg.MAX_ITER`, where a plan's
+#: budget is 2000.
+EXACT_ITERATIONS = 450
+
 #: A retarget whose target moved at most this far (m) starts from the rest
 #: of the running leg (:func:`.leg.rest_of`): 26-50 mm shifts (the conveyor
 #: demo's) converge from it in fewer iterations than from the swings, while
@@ -272,10 +278,10 @@ class OnlinePlanner:
         s, at = motion.states[k], r.start + float(motion.times[k])
         state, guess = (s[0:3], s[3:6], s[6:9]), way_round(self.robot, motion, k, target, self.end)
         window = pass_window(motion, r.reach, self.width / 2)
-        held = self._take_over(target, at, at, state, t0, guess, kept, window)
+        held = self._take_over(target, at, at, state, t0, kept, guess=guess, window=window)
         if held.ok or self._spent(t0):
             return held
-        return self._take_over(target, at, at, state, t0, guess, kept)
+        return self._take_over(target, at, at, state, t0, kept, guess=guess)
 
     def retarget(self, target, at: float) -> Answer:
         """A leg to ``target`` that takes over at the run time ``at`` (s,
@@ -306,7 +312,8 @@ class OnlinePlanner:
         starts first from the rest of that leg (:func:`.leg.rest_of`), then
         from the swings and that leg's way round
         (:func:`.leg.way_round`); an append (``kept``, (time, target) of the
-        pass the run keeps, to measure) from the swings and the way round."""
+        pass the run keeps, to measure) from the swings and the way round,
+        within :data:`EXACT_ITERATIONS` IPOPT iterations."""
         assert self._running is not None
         r = self._running
         motion = cast(JerkTrajectory, r.motion)
@@ -315,15 +322,18 @@ class OnlinePlanner:
         guess = way_round(self.robot, motion, k, target, self.end)
         near = kept is None and np.linalg.norm(np.asarray(target, float) - r.target) <= NEAR
         warm = rest_of(motion, k, r.reach, r.found, target, self.end) if near else None
+        budget = {} if kept is None else {"iteration_budget": EXACT_ITERATIONS}
         return self._take_over(target, at, r.start + float(motion.times[k]),
-                               (s[0:3], s[3:6], s[6:9]), t0, guess, kept, warm=warm)
+                               (s[0:3], s[3:6], s[6:9]), t0, kept, guess=guess,
+                               warm_start=warm, **budget)
 
-    def _take_over(self, target, at: float, joint: float, state, t0: float, guess=None,
-                   kept=None, window=None, warm=None) -> Answer:
+    def _take_over(self, target, at: float, joint: float, state, t0: float, kept=None,
+                   **how) -> Answer:
         """Plan the leg from ``state``, join it to the run at ``joint`` (s, a
         node of the running leg at or after ``at``), smooth and check it from
-        ``at`` on, where its rows start; commit it.  ``guess``, ``window``,
-        ``warm`` (its ``warm_start``): as :func:`.leg.plan_leg`.
+        ``at`` on, where its rows start; commit it.  ``how``: the keywords
+        of :func:`.leg.plan_leg` (``guess``, ``window``, ``warm_start``,
+        ``iteration_budget``).
 
         A leg whose played rows lose a tension margin is planned again with
         tau_min raised by :data:`OVERSHOOT` times the loss (:data:`TRIES` tries in all,
@@ -335,8 +345,8 @@ class OnlinePlanner:
                 return None, None                        # the last refusal stands
             with compiling():      # the programs solved again and again compile
                 planned = plan_leg(Backoff(tension=backoff).apply(self.robot), state, target,
-                                   self.end, self.rate, half=self.width / 2, window=window,
-                                   guess=guess, warm_start=warm, time_budget=self.budget)
+                                   self.end, self.rate, half=self.width / 2,
+                                   time_budget=self.budget, **how)
             if not planned.result.success:
                 if last is not None:         # the re-plan found nothing: the first refusal
                     return None, None        # (of its played rows) says more
