@@ -15,8 +15,9 @@ running leg, its way to rest included, then stands):
 A leg's motion joins the run at a node of the running leg, the first at or
 after its ``at`` (:func:`.leg.node_after`), and is solved from the rest of
 the running leg for a retarget to a target nearby (:func:`.leg.rest_of`),
-then from the pendulum swings, the first of them followed by that leg's
-own way to rest and a swing to the new target (:func:`.leg.way_round`).
+then from the pendulum swings; an append's first swing is followed by the
+running leg's own way to rest and a swing to the new target
+(:func:`.leg.way_round`).
 Each leg is planned on the robot with tau_min raised by
 ``tension_backoff`` (the smoothing's loss of margin), its programs kept
 between requests and their derivatives compiled to C from their third
@@ -310,16 +311,16 @@ class OnlinePlanner:
         (:func:`.leg.node_after`; the rows between are the running leg's).
         A retarget to a target within :data:`NEAR` of the running leg's
         starts first from the rest of that leg (:func:`.leg.rest_of`), then
-        from the swings and that leg's way round
-        (:func:`.leg.way_round`); an append (``kept``, (time, target) of the
-        pass the run keeps, to measure) from the swings and the way round,
-        within :data:`EXACT_ITERATIONS` IPOPT iterations."""
+        from the swings; an append (``kept``, (time, target) of the pass the
+        run keeps, to measure) from the swings and that leg's way round
+        (:func:`.leg.way_round`: from the pass, the running leg is on its
+        way back), within :data:`EXACT_ITERATIONS` IPOPT iterations."""
         assert self._running is not None
         r = self._running
         motion = cast(JerkTrajectory, r.motion)
         k = node_after(motion, at - r.start)
         s = motion.states[k]
-        guess = way_round(self.robot, motion, k, target, self.end)
+        guess = None if kept is None else way_round(self.robot, motion, k, target, self.end)
         near = kept is None and np.linalg.norm(np.asarray(target, float) - r.target) <= NEAR
         warm = rest_of(motion, k, r.reach, r.found, target, self.end) if near else None
         budget = {} if kept is None else {"iteration_budget": EXACT_ITERATIONS}
