@@ -277,8 +277,8 @@ def test_a_leg_is_gated_from_the_last_checkpoint_before_it(monkeypatch):
 
 
 def test_a_retarget_nearby_starts_from_the_rest_of_the_running_leg(monkeypatch):
-    """A target moved 3 cm: the leg is planned from the running leg's rest
-    (a warm start), and found; one moved 27 cm is planned from the swings."""
+    """A target moved 27 cm is planned from the swings; one moved 3 cm from
+    the running leg's rest (a warm start), and found."""
     import planner.online.planner as online_planner
     given = []
     real = online_planner.plan_leg
@@ -290,12 +290,12 @@ def test_a_retarget_nearby_starts_from_the_rest_of_the_running_leg(monkeypatch):
     monkeypatch.setattr(online_planner, "plan_leg", spy)
     op = OnlinePlanner(planner.load_problem(SEC7), simulate=False)
     assert op.start(TARGET).ok
-    near = op.retarget(TARGET + [0.0, 0.03, 0.0], 0.6)
-    assert near.ok, near.error
-    far = op.retarget([0.6, 0.25, -1.2], 0.9)
+    far = op.retarget([0.6, 0.25, -1.2], 0.6)
     assert far.ok, far.error
-    assert given[0] is None and given[1] is not None and given[2] is None
-    assert np.allclose(given[1].stops[1], TARGET + [0.0, 0.03, 0.0])
+    near = op.retarget([0.6, 0.28, -1.2], 1.0)
+    assert near.ok, near.error
+    assert given[0] is None and given[1] is None and given[2] is not None
+    assert np.allclose(given[2].stops[1], [0.6, 0.28, -1.2])
 
 
 def test_a_leg_whose_rows_need_a_finer_step_is_gated_whole(monkeypatch):
