@@ -298,6 +298,17 @@ def test_a_retarget_nearby_starts_from_the_rest_of_the_running_leg(monkeypatch):
     assert np.allclose(given[2].stops[1], [0.6, 0.28, -1.2])
 
 
+def test_a_retarget_before_the_first_checkpoint_is_gated_from_the_start():
+    """A retarget at 0.1 s, before the run's first checkpoint (row 256):
+    the gate plays the run from t = 0, and the leg is accepted."""
+    op = OnlinePlanner(planner.load_problem(SEC7))
+    assert op.start(TARGET).ok
+    turn = op.retarget([0.6, 0.25, -1.2], 0.1)
+    assert turn.ok, turn.error
+    assert turn.rows["t"][0] == pytest.approx(0.1, abs=1e-12)
+    assert op._checkpoints[0].row == 256
+
+
 def test_a_leg_whose_rows_need_a_finer_step_is_gated_whole(monkeypatch):
     """When the rows after the checkpoint need another step (StepChanged),
     the leg's gate plays the run from its start, and its checkpoints then

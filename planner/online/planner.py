@@ -403,9 +403,13 @@ class OnlinePlanner:
         The played run is evaluated once, at the verifier's rate, a multiple
         of the rows' (:func:`planner.feasibility.trajectory.check_rate`)."""
         first = int(np.ceil(at * self.rate - 1e-9))
-        since = last_before(self._checkpoints, first - 2) if self.simulate else None
+        gated = self.simulate and self.robot.winch is not None
+        since = last_before(self._checkpoints, first - 2) if gated else None
+        # the rows the gate plays (from its checkpoint, else from t = 0) or,
+        # without a gate, the leg's own
+        row = (0 if since is None else since.row) if gated else first
         fine = check_rate(self.rate)
-        s, k, m = self._evaluated(played, min(first, 0 if since is None else since.row))
+        s, k, m = self._evaluated(played, row)
         check = k >= int(np.floor(at * fine))
         report = verify(self.robot, s.t[check], s.p[check], s.a[check], v=s.v[check],
                         jerk=s.j[check], commanded=True)
@@ -414,8 +418,8 @@ class OnlinePlanner:
             deficit = -min(c.margin for c in bad) if all(c.name == "tension" for c in bad) \
                 else None
             return f"the played rows fail: {bad[0].describe()}", deficit, None, None
-        cols = self._columns(s, k, m, first if since is None else since.row)
-        if not self.simulate or self.robot.winch is None:
+        cols = self._columns(s, k, m, row)
+        if not gated:
             return None, None, None, (cols, [])
         kept = [c for c in self._checkpoints if since is not None and c.row <= since.row]
         fresh: list = []
