@@ -173,6 +173,6 @@ def pass_window(motion: JerkTrajectory, reach: float, half: float) -> np.ndarray
     of its node times) adds to its smoothed position (m) and velocity (m/s)
     there (:func:`~planner.motions.point_to_point.program.pass_moments`),
     shape (6,): the values a leg appended at ``reach`` holds."""
-    k = int(np.argmin(np.abs(motion.times - reach)))
+    k = node_after(motion, reach)
     jerks, gaps = list(motion.jerks[k:]), list(motion.times[k:-1] - motion.times[k])
     return np.concatenate(pass_moments(jerks, gaps, half))

@@ -274,10 +274,8 @@ class OnlinePlanner:
         about a millimetre)."""
         assert self._running is not None
         r = self._running
-        motion = cast(JerkTrajectory, r.motion)
-        k = node_after(motion, r.reach)
-        s, at = motion.states[k], r.start + float(motion.times[k])
-        state, guess = (s[0:3], s[3:6], s[6:9]), way_round(self.robot, motion, k, target, self.end)
+        motion, k, at, state = self._joint(r.start + r.reach)
+        guess = way_round(self.robot, motion, k, target, self.end)
         window = pass_window(motion, r.reach, self.width / 2)
         held = self._take_over(target, at, at, state, t0, kept, guess=guess, window=window)
         if held.ok or self._spent(t0):
@@ -317,16 +315,24 @@ class OnlinePlanner:
         way back), within :data:`EXACT_ITERATIONS` IPOPT iterations."""
         assert self._running is not None
         r = self._running
-        motion = cast(JerkTrajectory, r.motion)
-        k = node_after(motion, at - r.start)
-        s = motion.states[k]
+        motion, k, joint, state = self._joint(at)
         guess = None if kept is None else way_round(self.robot, motion, k, target, self.end)
         near = kept is None and np.linalg.norm(np.asarray(target, float) - r.target) <= NEAR
         warm = rest_of(motion, k, r.reach, r.found, target, self.end) if near else None
         budget = {} if kept is None else {"iteration_budget": EXACT_ITERATIONS}
-        return self._take_over(target, at, r.start + float(motion.times[k]),
-                               (s[0:3], s[3:6], s[6:9]), t0, kept, guess=guess,
+        return self._take_over(target, at, joint, state, t0, kept, guess=guess,
                                warm_start=warm, **budget)
+
+    def _joint(self, at: float) -> tuple:
+        """Where a leg taking over at the run time ``at`` (s) joins the run:
+        (the running leg's motion, the index of its first node at or after
+        ``at``, that node's run time, s, its state (p, v, a))."""
+        assert self._running is not None
+        r = self._running
+        motion = cast(JerkTrajectory, r.motion)
+        k = node_after(motion, at - r.start)
+        s = motion.states[k]
+        return motion, k, r.start + float(motion.times[k]), (s[0:3], s[3:6], s[6:9])
 
     def _take_over(self, target, at: float, joint: float, state, t0: float, kept=None,
                    **how) -> Answer:

@@ -71,7 +71,7 @@ class Checkpoint:
 
     def fits(self, cases, playback: str) -> bool:
         """True when a run of ``cases`` (Case) played ``playback`` may go on
-        from here: the same cases (by their description), the same playback."""
+        from here: the same cases (every parameter), the same playback."""
         return self.setup.playback == playback and \
             [_key(c) for c in cases] == [_key(c) for c in self.setup.cases]
 
