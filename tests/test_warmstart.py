@@ -8,6 +8,7 @@ import yaml
 
 from planner import Robot, load_problem, verify
 from planner.motions.point_to_point import PointToPointProblem
+from planner.motions.point_to_point.settings import FAR_START_ITERATIONS
 from planner.motions.warmstart import WarmStart
 from planner.problem.problem import problem_from_dict
 from planner.solve import Backoff, solve
@@ -126,6 +127,29 @@ def test_the_result_warm_start_is_the_min_time_motion(planned):
     t = np.linspace(0.0, result.trajectory.duration, 57)
     assert np.allclose(traj.evaluate(t).p, result.trajectory.evaluate(t).p, atol=1e-12)
     assert np.array_equal(ws.stops, problem.stops)
+
+
+def test_a_warm_start_with_its_multipliers_has_a_bounded_first_solve(sec7, planned,
+                                                                     monkeypatch):
+    """A carried warm start that cannot converge (the smoothing re-plans of
+    the ``init`` tours ran 400 iterations) gives way to the next start after
+    FAR_START_ITERATIONS; one that converges is not touched by it."""
+    import planner.motions.point_to_point.starts as starts
+    seen, real = [], starts.verified
+
+    def spy(*args, **kwargs):
+        seen.append((args[5], kwargs.get("options")))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(starts, "verified", spy)
+    _, result = planned
+    res = PointToPointProblem(sec7, START, [[0.6, 0.1, -1.2]],
+                              warm_start=result.warm_start).solve()
+    label, options = seen[0]
+    assert res.success and label == "warm start"
+    assert options["ipopt.max_iter"] == FAR_START_ITERATIONS
+    assert options["ipopt.warm_start_init_point"] == "yes"        # with its multipliers
+    assert res.details.solve.solves[0].iterations < FAR_START_ITERATIONS
 
 
 def test_a_neighbours_plan_starts_the_search_and_the_plan_holds(sec7, planned):

@@ -36,6 +36,14 @@ WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
 #: a converging restart takes, far fewer than a failing one would spend
 #: before the cold starts (docs/point-to-point.md, "Warm starts").
 RESTART_ITERATIONS = 100
+#: IPOPT iterations of a first solve that starts far from an optimum or
+#: from a carried one: a fine solve from the guess itself after its coarse
+#: solve failed, and a warm start's solve with its multipliers.  Measured on
+#: the smoothing re-plans of the examples and the ``init`` tours: those that
+#: converged took 48 to 50 iterations; those that did not ran to 314-400
+#: (5 to 37 s each, restoration phases and ten-step line searches) before
+#: the next start found the plan.
+FAR_START_ITERATIONS = 150
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8
 #: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.
