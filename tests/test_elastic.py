@@ -96,6 +96,28 @@ def test_axial_frequency_and_smoothing_width():
     assert damping_time(robot) == pytest.approx(2 * robot.elasticity.damping / w)
 
 
+def test_lateral_frequency_is_the_simulators_slowest_sideways_mode():
+    """At the SEW centre of the Sec. 7 robot, the 6-DOF linearisation of the
+    simulator (rotations and the tensions' stiffness included) has the two
+    sideways modes at the frequency of the axial stiffness's smallest
+    eigenvalue; beyond the SEW that stiffness is far softer sideways."""
+    from planner.robot.elastic import lateral_frequency, stiffness
+    from planner.simulate.case import Case
+    from planner.simulate.model import Model, equilibrium, modes
+    robot = planner.load_problem(SEC7).robot
+    p = np.array([0.0, 0.0, -1.2])
+    rho = np.linalg.norm(robot.astar - p, axis=1)
+    tau = robot.cable_tensions(p[None], np.zeros((1, 3)))[0]
+    l0 = np.repeat(rho, 2) / (1.0 + tau / stiffness(robot))
+    model = Model(robot, [Case.of(robot)])
+    x, q, _ = equilibrium(model, 0, p, l0)
+    freq, _ = modes(model, 0, x, q, l0)
+    assert np.allclose(x, p, atol=1e-9)
+    assert freq[:2] == pytest.approx([lateral_frequency(robot, p)] * 2, rel=1e-3)
+    out = lateral_frequency(robot, [0.7, 0.0, -1.2])
+    assert out < 0.7 * lateral_frequency(robot, p) and out < 0.2 * axial_frequency(robot)
+
+
 def test_smoothing_keeps_rest_ends_and_makes_jerk_continuous():
     robot = planner.load_problem(SEC7).robot
     move = RuckigMove(robot.home, robot.home + np.array([0.2, 0.1, 0.0]), 0.5, 2.5, 25.0)

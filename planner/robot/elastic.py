@@ -203,6 +203,37 @@ def smoothing_width(robot: Robot) -> float:
     return 2.0 * 2.0 * math.pi / axial_frequency(robot)
 
 
+def lateral_frequency(robot: Robot, p: ArrayLike) -> float:
+    """Frequency of the platform's slowest translational mode at ``p``,
+    rad/s: the square root of the smallest eigenvalue of K / m, K = sum_i
+    (EA_i / L0_i) u_i u_i^T the cables' axial stiffness there
+    (:func:`axial_frequency` takes its zz entry; the tensions' own
+    stiffness, tau / L, three orders smaller, is left out, and L0 is that
+    of the static tensions at ``p``, within tau / EA of any other).
+
+    Where the platform hangs far outside the static workspace its cables
+    lean and K is soft sideways: beyond the Sec. 7 SEW, 0.7 m from its
+    centre, the slowest mode runs at 13.4 Hz against 79.4 Hz for the bounce
+    mode at home.  Those slow modes are the ones the damping range rings
+    (docs/theory.md, "Elastic cables": the damper's share the command does
+    not feed forward pushes the platform with about (beta - beta_ff) m j).
+
+    Parameters
+    ----------
+    robot : Robot
+    p : array_like, shape (3,)
+        m.
+    """
+    p = np.asarray(p, dtype=float).reshape(1, 3)
+    rho = np.linalg.norm(robot.astar - p, axis=1)
+    tau = robot.cable_tensions(p, np.zeros((1, 3)))[0]
+    ea = stiffness(robot)
+    l0 = np.repeat(rho, 2) / (1.0 + np.maximum(tau, 0.0) / ea)
+    u = np.repeat((robot.astar - p) / rho[:, None], 2, axis=0)
+    k = (u.T * (ea / l0)) @ u
+    return math.sqrt(max(float(np.linalg.eigvalsh(k)[0]), 0.0) / robot.mass)
+
+
 def winch_lead(robot: Robot) -> float:
     """How far ahead the command is fed for an uncertain winch lag, s.
 

@@ -76,8 +76,9 @@ def from_warm_start(problem, warm_start):
     When the program is the one the warm start's multipliers belong to (no
     group added), the solve starts from the carried motion and those
     multipliers, at most ``FAR_START_ITERATIONS`` iterations (which saves
-    the coarse solves: docs/point-to-point.md, "Warm starts"); else from a coarse solve first (:func:`coarse_start`),
-    and not at all when that fails (None).
+    the coarse solves: docs/point-to-point.md, "Warm starts"); else from a
+    coarse solve first (:func:`coarse_start`), and not at all when that
+    fails (None).
     """
     if warm_start is None:
         return None
