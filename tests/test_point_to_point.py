@@ -13,7 +13,7 @@ from planner import Robot, export_csv, load_problem
 from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_SEGMENT,
                                             WARM_NEAR_OPTIMUM, PointToPointProblem,
                                             plan_point_to_point, swing_guess)
-from planner.motions.point_to_point.settings import FAR_START_ITERATIONS
+from planner.motions.point_to_point.settings import FAR_START_OPTIONS
 from planner.motions.point_to_point.starts import coarse_start
 from planner import InfeasibleError
 from planner.solve import check, playable
@@ -82,7 +82,8 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     # start, with fewer iterations: a start that fails there rarely converges
     problem.max_iter = 1
     z0, options, multipliers = coarse_start(problem, tr, guess, legs, "swing")
-    assert options == {"ipopt.max_iter": FAR_START_ITERATIONS} and multipliers is None
+    assert options == FAR_START_OPTIONS and options["ipopt.max_iter"] == 150
+    assert multipliers is None
     assert not problem.attempts[-1].success
     assert np.allclose(z0, prog.guess_from(guess, legs))
     # and a grid not much finer than the coarse one is solved from the guess directly

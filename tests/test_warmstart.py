@@ -8,7 +8,7 @@ import yaml
 
 from planner import Robot, load_problem, verify
 from planner.motions.point_to_point import PointToPointProblem
-from planner.motions.point_to_point.settings import FAR_START_ITERATIONS
+from planner.motions.point_to_point.settings import FAR_START_OPTIONS
 from planner.motions.warmstart import WarmStart
 from planner.problem.problem import problem_from_dict
 from planner.solve import Backoff, solve
@@ -133,7 +133,7 @@ def test_a_warm_start_with_its_multipliers_has_a_bounded_first_solve(sec7, plann
                                                                      monkeypatch):
     """A carried warm start that cannot converge (the smoothing re-plans of
     the ``init`` tours ran 400 iterations) gives way to the next start after
-    FAR_START_ITERATIONS; one that converges is not touched by it."""
+    FAR_START_OPTIONS' 150 iterations; one that converges is not touched by it."""
     import planner.motions.point_to_point.starts as starts
     seen, real = [], starts.verified
 
@@ -147,9 +147,10 @@ def test_a_warm_start_with_its_multipliers_has_a_bounded_first_solve(sec7, plann
                               warm_start=result.warm_start).solve()
     label, options = seen[0]
     assert res.success and label == "warm start"
-    assert options["ipopt.max_iter"] == FAR_START_ITERATIONS
+    assert options["ipopt.max_iter"] == FAR_START_OPTIONS["ipopt.max_iter"] == 150
+    assert options["ipopt.max_hessian_perturbation"] == 1e8
     assert options["ipopt.warm_start_init_point"] == "yes"        # with its multipliers
-    assert res.details.solve.solves[0].iterations < FAR_START_ITERATIONS
+    assert res.details.solve.solves[0].iterations < 150
 
 
 def test_a_neighbours_plan_starts_the_search_and_the_plan_holds(sec7, planned):

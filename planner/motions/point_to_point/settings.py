@@ -36,14 +36,20 @@ WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
 #: a converging restart takes, far fewer than a failing one would spend
 #: before the cold starts (docs/point-to-point.md, "Warm starts").
 RESTART_ITERATIONS = 100
-#: IPOPT iterations of a first solve that starts far from an optimum or
-#: from a carried one: a fine solve from the guess itself after its coarse
-#: solve failed, and a warm start's solve with its multipliers.  Measured on
-#: the smoothing re-plans of the examples and the ``init`` tours: those that
+#: IPOPT options of a first solve that starts far from an optimum or from a
+#: carried one: a fine solve from the guess itself after its coarse solve
+#: failed, and a warm start's solve with its multipliers.  Measured on the
+#: smoothing re-plans of the examples and the ``init`` tours: those that
 #: converged took 48 to 50 iterations; those that did not ran to 314-400
-#: (5 to 37 s each, restoration phases and ten-step line searches) before
-#: the next start found the plan.
-FAR_START_ITERATIONS = 150
+#: (5 to 37 s each) before the next start found the plan, 68-140 ms an
+#: iteration, most of it factorising the KKT matrix again and again with
+#: the Hessian's perturbation raised 8 times a round up to 1e20.  Such a
+#: start gets 150 iterations, and gives up a search direction that needs a
+#: perturbation over 1e8 (the failing swing of the ``init`` Sec. 7 tour
+#: re-planned with tau_min 0.529 N higher: 150 iterations in 1.9 s instead
+#: of 10.3 s, the same outcome).  The bound is not IPOPT's default for every
+#: solve: a 6-interval swing from its guess needs more and converges.
+FAR_START_OPTIONS = {"ipopt.max_iter": 150, "ipopt.max_hessian_perturbation": 1e8}
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8
 #: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.

@@ -14,7 +14,7 @@ from __future__ import annotations
 from ...optimize.transcription import GROUPS, JerkTrajectory, node_times
 from ..swings import swing_guess
 from .program import cached_program
-from .settings import COARSE_NODES_PER_SEGMENT, CONTINUATION, FAR_START_ITERATIONS, \
+from .settings import COARSE_NODES_PER_SEGMENT, CONTINUATION, FAR_START_OPTIONS, \
     RESTART_ITERATIONS, WARM_NEAR_OPTIMUM
 from .solving import attempt_of, ipopt_options, spent, verified
 
@@ -29,7 +29,7 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
     (:meth:`planner.optimize.transcription.JerkProgram.resample`), with
     ``NEAR_OPTIMUM_OPTIONS``; if the grid is not much finer, from the guess
     itself with IPOPT's defaults; if the coarse solve fails, from the guess
-    itself with at most ``FAR_START_ITERATIONS`` iterations (None instead
+    itself with ``FAR_START_OPTIONS`` (None instead
     when not ``fallback``).
 
     Parameters
@@ -61,8 +61,7 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
     problem.attempts.append(attempt_of(f"{label} (coarse)", sol, coarse, coarse_tr,
                                        intermediate=True))
     if not sol.success:
-        far = {"ipopt.max_iter": FAR_START_ITERATIONS}
-        return (prog.guess_from(guess, legs), far, None) if fallback else None
+        return (prog.guess_from(guess, legs), FAR_START_OPTIONS, None) if fallback else None
     z0, multipliers = prog.resample(coarse, sol)
     return z0, WARM_NEAR_OPTIMUM, multipliers
 
@@ -75,7 +74,7 @@ def from_warm_start(problem, warm_start):
 
     When the program is the one the warm start's multipliers belong to (no
     group added), the solve starts from the carried motion and those
-    multipliers, at most ``FAR_START_ITERATIONS`` iterations (which saves
+    multipliers, with ``FAR_START_OPTIONS`` (which saves
     the coarse solves: docs/point-to-point.md, "Warm starts"); else from a
     coarse solve first (:func:`coarse_start`), and not at all when that
     fails (None).
@@ -97,7 +96,7 @@ def from_warm_start(problem, warm_start):
             and (len(warm.lam_g), len(warm.lam_x)) == (prog.constraint_count(),
                                                        prog.variable_count()):
         z0 = prog.guess_from(guess, warm_start.durations)
-        options = dict(WARM_NEAR_OPTIMUM, **{"ipopt.max_iter": FAR_START_ITERATIONS})
+        options = dict(WARM_NEAR_OPTIMUM, **FAR_START_OPTIONS)
     else:
         # a warm start whose coarse solve fails is not refined on the fine
         # grid (that fine solve fails too, at length): the cold starts follow

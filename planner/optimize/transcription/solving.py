@@ -39,14 +39,6 @@ IPOPT_OPTIONS = {
     # per iteration, the same iterations on every point-to-point benchmark
     # case; the verifier checks every result independently anyway.
     "ipopt.fast_step_computation": "yes",
-    # A search direction that needs the Hessian perturbed by more than this
-    # is given up (IPOPT then tries its restoration phase) instead of being
-    # factorised again with a perturbation 8 times larger up to 1e20: a
-    # point-to-point start that cannot converge spent 68-140 ms an
-    # iteration on those factorisations (10.3 s for 150 iterations; 1.9 s
-    # with this bound, the same outcome), and every plan of problems/ is the
-    # same to the byte with it.
-    "ipopt.max_hessian_perturbation": 1e8,
 }
 
 #: IPOPT options for a re-solve that starts from a previous solution (its
