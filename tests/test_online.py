@@ -363,3 +363,23 @@ def test_a_time_budget_refuses_a_leg_it_cannot_verify_in_time():
     assert roomy.start(TARGET).ok
     with pytest.raises(ValueError, match="budget_ms"):
         OnlinePlanner(planner.load_problem(SEC7), budget_ms=0.0)
+
+
+def test_a_legs_solves_give_up_a_direction_past_the_hessian_bound(sec7, monkeypatch):
+    """plan_leg's problem carries HESSIAN_BOUND to every IPOPT solve."""
+    import types
+    import planner.online.leg as leg
+    seen = {}
+
+    class Spy:
+        def __init__(self, *args, **kwargs):
+            seen.update(kwargs)
+
+        def solve(self):
+            return types.SimpleNamespace(success=False, details=None)
+
+    monkeypatch.setattr(leg, "PointToPointProblem", Spy)
+    zero = np.zeros(3)
+    planned = plan_leg(sec7, (np.asarray(START, float), zero, zero), [0.5, 0.0, -1.2], START,
+                       1000.0)
+    assert seen["hessian_bound"] == leg.HESSIAN_BOUND == 1e8 and planned.reach == 0.0

@@ -328,3 +328,12 @@ def test_only_a_min_time_swing_to_one_target_and_back_is_mirrored(sec7):
     assert not PointToPointProblem(sec7, START, one, objective="min-jerk").mirrored
     assert not PointToPointProblem(sec7, START, one, end=[0.1, 0.0, -1.2]).mirrored
     assert not PointToPointProblem(sec7, START, one + [[0.0, 0.5, -1.2]]).mirrored
+
+
+def test_a_hessian_bound_reaches_every_solve_unless_its_options_give_one(sec7):
+    from planner.motions.point_to_point.solving import ipopt_options
+    key = "ipopt.max_hessian_perturbation"
+    bounded = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]], hessian_bound=1e8)
+    assert ipopt_options(bounded)[key] == 1e8
+    assert ipopt_options(bounded, {key: 1e3})[key] == 1e3
+    assert key not in ipopt_options(PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]]))

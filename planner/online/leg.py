@@ -32,6 +32,14 @@ from ..optimize.transcription import JerkTrajectory, node_times
 #: not converged by then (most converge in 30-70) gives way to the next.
 MAX_ITER = 150
 
+#: IPOPT's ``max_hessian_perturbation`` of a leg's solves: a direction that
+#: needs more is given up rather than factorised again with the Hessian's
+#: perturbation raised 8 times a round up to 1e20, which made a failing
+#: solve cost up to 140 ms an iteration.  Measured with
+#: ``benchmarks/online.py --requests 100`` against e944bb3 (docs/api.md):
+#: the same requests accepted, the answers' p99 31 % and 41 % shorter.
+HESSIAN_BOUND = 1e8
+
 
 @dataclass(frozen=True)
 class Planned:
@@ -98,7 +106,8 @@ def plan_leg(robot, state, target, end, rate: float, half: float = 0.0, window=N
     problem = PointToPointProblem(robot, p, [target], end, rate=rate, start_velocity=v,
                                   start_acceleration=a, max_iter=max_iter, stop_kernel=half,
                                   start_window=window, guess=guess, warm_start=warm_start,
-                                  iteration_budget=iteration_budget, time_budget=time_budget)
+                                  iteration_budget=iteration_budget, time_budget=time_budget,
+                                  hessian_bound=HESSIAN_BOUND)
     result = problem.solve()
     reach = 0.0
     if result.success and result.details.motion is not None:

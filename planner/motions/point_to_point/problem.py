@@ -82,6 +82,12 @@ class PointToPointProblem:
         and no IPOPT solve takes longer (for :mod:`planner.online`; the
         iteration budgets alone make a plan the same on any machine, this
         does not).
+    hessian_bound : float, optional
+        IPOPT's ``max_hessian_perturbation`` for every solve: a search
+        direction that needs a larger perturbation is given up (for
+        :mod:`planner.online`, whose solves are bounded anyway); default
+        IPOPT's (1e20), but for the far starts
+        (:data:`~planner.motions.point_to_point.settings.FAR_START_OPTIONS`).
     stop_kernel : float
         s; when > 0, the half-width h of the triangular kernel the motion
         will be smoothed over, with no stop correction
@@ -109,7 +115,8 @@ class PointToPointProblem:
                  warm_start: Optional[WarmStart] = None, mirror: bool = True,
                  restart: Optional[Restart] = None, start_velocity=None,
                  start_acceleration=None, stop_kernel: float = 0.0,
-                 start_window=None, time_budget: Optional[float] = None, guess=None):
+                 start_window=None, time_budget: Optional[float] = None, guess=None,
+                 hessian_bound: Optional[float] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -149,6 +156,7 @@ class PointToPointProblem:
         self.start_window = None if start_window is None else \
             np.asarray(start_window, dtype=float).reshape(6)
         self.time_budget = None if time_budget is None else float(time_budget)
+        self.hessian_bound = None if hessian_bound is None else float(hessian_bound)
         self.guess = guess
         #: When the last plan began (:func:`time.perf_counter`).
         self.started = time.perf_counter()

@@ -83,9 +83,13 @@ def ipopt_options(problem, options=None) -> dict:
     """IPOPT options of one solve: ``options`` and the iteration limit
     (``problem.max_iter``, or the lower one ``options`` asks for); with a
     ``problem.time_budget``, no solve longer than it (one value, so that
-    the solver built for these options is kept)."""
+    the solver built for these options is kept); with a
+    ``problem.hessian_bound``, that ``max_hessian_perturbation`` unless
+    ``options`` give one."""
     out = dict(options or {})
     out["ipopt.max_iter"] = min(problem.max_iter, out.get("ipopt.max_iter", problem.max_iter))
+    if problem.hessian_bound is not None:
+        out.setdefault("ipopt.max_hessian_perturbation", problem.hessian_bound)
     if problem.time_budget is not None:
         out["ipopt.max_wall_time"] = problem.time_budget
     return out
