@@ -10,9 +10,9 @@ point-to-point template, planned as ``planner plan`` plans it:
   multiple of the default kernel;
 - the multiple the back-off of :func:`planner.solve.solve` widened the
   kernel to (``smoothing_backoff`` of the sidecar);
-- the tension error (simulated less rigid) of the plan's own motion
-  smoothed one back-off step narrower (what the gate refused last), played
-  at both ends of the damping range: its largest value and the share of
+- the tension error (simulated less rigid) of the final plan's own motion
+  smoothed one back-off step narrower than its final kernel, played at
+  both ends of the damping range: its largest value and the share of
   its spectrum's energy between half and twice the slowest mode's
   frequency.
 
@@ -57,6 +57,7 @@ def error_figures(robot, trajectory, rate, zeta, f_lat):
 
 
 def row(name, path) -> str:
+    """The table's row of the problem file at ``path``."""
     prob = planner.load_problem(path)
     robot, motion, rate = prob.robot, prob.motion, prob.output.rate
     end = motion.start if motion.end is None else motion.end
@@ -67,7 +68,7 @@ def row(name, path) -> str:
     result = solve(prob)
     backoff = result.details.smoothing.backoff
     factor = backoff.smoothing_factor if backoff is not None else 1.0
-    # the same motion with the kernel one step narrower: what the gate refused
+    # the same motion with the kernel one back-off step narrower
     ws = result.warm_start                  # the min-time motion before smoothing
     rigid = JerkTrajectory(node_times(ws.durations, ws.nodes_per_segment), ws.states, ws.jerks)
     lo, hi = damping_range(robot)

@@ -29,8 +29,8 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
     (:meth:`planner.optimize.transcription.JerkProgram.resample`), with
     ``NEAR_OPTIMUM_OPTIONS``; if the grid is not much finer, from the guess
     itself with IPOPT's defaults; if the coarse solve fails, from the guess
-    itself with ``FAR_START_OPTIONS`` (None instead
-    when not ``fallback``).
+    itself with ``FAR_START_OPTIONS`` (None instead when not
+    ``fallback``).
 
     Parameters
     ----------
@@ -74,10 +74,9 @@ def from_warm_start(problem, warm_start):
 
     When the program is the one the warm start's multipliers belong to (no
     group added), the solve starts from the carried motion and those
-    multipliers, with ``FAR_START_OPTIONS`` (which saves
-    the coarse solves: docs/point-to-point.md, "Warm starts"); else from a
-    coarse solve first (:func:`coarse_start`), and not at all when that
-    fails (None).
+    multipliers, with ``FAR_START_OPTIONS`` (which saves the coarse solves:
+    docs/point-to-point.md, "Warm starts"); else from a coarse solve first
+    (:func:`coarse_start`), and not at all when that fails (None).
     """
     if warm_start is None:
         return None
