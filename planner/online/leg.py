@@ -34,10 +34,11 @@ MAX_ITER = 150
 
 #: IPOPT's ``max_hessian_perturbation`` of a leg's solves: a direction that
 #: needs more is given up rather than factorised again with the Hessian's
-#: perturbation raised 8 times a round up to 1e20, which made a failing
-#: solve cost up to 140 ms an iteration.  Measured with
-#: ``benchmarks/online.py --requests 100`` against e944bb3 (docs/api.md):
-#: the same requests accepted, the answers' p99 31 % and 41 % shorter.
+#: perturbation raised 8 times a round up to 1e20 (up to 140 ms an
+#: iteration in failing point-to-point solves).  Measured with
+#: ``benchmarks/online.py --requests 100`` against e944bb3, twice
+#: (docs/api.md): the same requests accepted, the answers' p99 31-41 %
+#: shorter.
 HESSIAN_BOUND = 1e8
 
 
