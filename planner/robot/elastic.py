@@ -164,14 +164,22 @@ def axial_frequency(robot: Robot, p: Optional[ArrayLike] = None,
     ea : array_like, shape (6,), optional
         EA of the cables, N; default the robot's.
     """
-    p = np.asarray(robot.home if p is None else p, dtype=float).reshape(1, 3)
+    k, u = _cable_springs(robot, robot.home if p is None else p, ea)
+    uz = u[:, 2]
+    return math.sqrt(float(np.sum(k * uz * uz)) / robot.mass)
+
+
+def _cable_springs(robot: Robot, p: ArrayLike, ea: Optional[ArrayLike] = None) -> tuple:
+    """The six cables as springs with the platform at ``p`` (m, (3,)):
+    (EA_i / L0_i, N/m, shape (6,), L0 of the static tensions there; the unit
+    vectors u_i from the platform to the frame, shape (6, 3)), for cables
+    of stiffness ``ea`` (N, (6,); default the robot's)."""
+    p = np.asarray(p, dtype=float).reshape(1, 3)
     rho = np.linalg.norm(robot.astar - p, axis=1)
     tau = robot.cable_tensions(p, np.zeros((1, 3)))[0]
     ea = stiffness(robot) if ea is None else np.broadcast_to(np.asarray(ea, dtype=float), (6,))
     l0 = np.repeat(rho, 2) / (1.0 + np.maximum(tau, 0.0) / ea)
-    u = (robot.astar - p) / rho[:, None]
-    uz = np.repeat(u[:, 2], 2)
-    return math.sqrt(float(np.sum(ea / l0 * uz * uz)) / robot.mass)
+    return ea / l0, np.repeat((robot.astar - p) / rho[:, None], 2, axis=0)
 
 
 def damping_time(robot: Robot, ea: Optional[ArrayLike] = None,
@@ -224,14 +232,8 @@ def lateral_frequency(robot: Robot, p: ArrayLike) -> float:
     p : array_like, shape (3,)
         m.
     """
-    p = np.asarray(p, dtype=float).reshape(1, 3)
-    rho = np.linalg.norm(robot.astar - p, axis=1)
-    tau = robot.cable_tensions(p, np.zeros((1, 3)))[0]
-    ea = stiffness(robot)
-    l0 = np.repeat(rho, 2) / (1.0 + np.maximum(tau, 0.0) / ea)
-    u = np.repeat((robot.astar - p) / rho[:, None], 2, axis=0)
-    k = (u.T * (ea / l0)) @ u
-    return math.sqrt(max(float(np.linalg.eigvalsh(k)[0]), 0.0) / robot.mass)
+    k, u = _cable_springs(robot, p)
+    return math.sqrt(max(float(np.linalg.eigvalsh((u.T * k) @ u)[0]), 0.0) / robot.mass)
 
 
 def winch_lead(robot: Robot) -> float:
