@@ -17,7 +17,7 @@ from .feasibility.constraints import WINCH_ROWS, limit
 from .robot.elastic import smoothing_width
 from .errors import InputError
 from .export.export import csv_columns
-from .simulate.gate import elastic_gate
+from .simulate.gate import TENSION_FRACTION, elastic_gate
 from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
@@ -152,7 +152,8 @@ class _Replanning:
             self.result = result
         assert self.result is not None
         smoothed, gate = _playable_and_gated(robot, self.result, rate, self.simulate,
-                                             backoff.smoothing * smoothing_width(robot))
+                                             backoff.smoothing * smoothing_width(robot),
+                                             backoff.stop_below(robot))
         smoothed.warm_start = self.planned
         if last is not None:
             smoothed.details = _with_backoff(smoothed.details, backoff)
@@ -205,13 +206,14 @@ def _planner(problem, warm_start):
     return plan
 
 
-def _playable_and_gated(robot, result, rate, simulate, width):
+def _playable_and_gated(robot, result, rate, simulate, width, stop_below=None):
     """The plan smoothed over ``width`` s (:func:`playable`) and, when it
     holds on the rigid model, ``simulate`` is set and the robot has a winch,
-    its elastic gate (else None)."""
+    its elastic gate (else None), stopped early below ``stop_below`` N
+    (:meth:`Backoff.stop_below`)."""
     smoothed = playable(robot, result, rate, width)
     if smoothed.success and simulate and robot.winch is not None:
-        return _gated(robot, smoothed, rate)
+        return _gated(robot, smoothed, rate, stop_below)
     return smoothed, None
 
 
@@ -313,6 +315,26 @@ class Backoff:
                 self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)
         return True
 
+    def stop_below(self, robot) -> Optional[float]:
+        """N: the tension below which a gate of this try may stop its runs
+        (:func:`planner.simulate.gate.elastic_gate`), None when it must play
+        them whole.
+
+        A run that falls below the threshold by more than
+        :data:`SMALL_DEFICIT` of it widens the kernel (:meth:`widen`),
+        however much lower the rest of the runs would go, so the gate may
+        stop there, while the kernel can still widen: at its widest, the
+        tension back-off needs the whole deficit.  A failing run is most
+        often caught in the first tenth of the motion (the start's ringing),
+        so the failing gates of the ladder cost a fraction of a whole one.
+        (A run played whole might also stray from the plan later, after its
+        cables went slack, which :meth:`widen` would take as beyond help;
+        stopped at the slack, the kernel widens instead.)
+        """
+        if self.smoothing >= MAX_SMOOTHING:
+            return None
+        return (1.0 - SMALL_DEFICIT) * TENSION_FRACTION * float(robot.limits.tension[0])
+
     def _widen_kernel(self) -> bool:
         """The kernel :data:`SMOOTHING_GROWTH` times wider, up to
         :data:`MAX_SMOOTHING`; False when it is at its widest already."""
@@ -333,13 +355,14 @@ class Backoff:
         return SmoothingBackoff(float(self.tension), float(self.winch), float(self.smoothing))
 
 
-def _gated(robot, result: Result, rate: float):
+def _gated(robot, result: Result, rate: float, stop_below=None):
     """The elastic gate on the columns ``result``'s trajectory exports at
     ``rate``: (result, with the verdict in its success, message and
     ``details.simulation``; the GateResult)."""
     assert result.trajectory is not None                 # gated only when it holds
     try:
-        gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)))
+        gate = elastic_gate(robot, csv_columns(robot, result.trajectory.sample(rate)),
+                            stop_below=stop_below)
     except ValueError as exc:        # e.g. cables too stiff for the simulator's step
         return Result(False, result.trajectory, result.report,
                       result.message + f"; the elastic simulation cannot run: {exc}",

@@ -20,6 +20,7 @@ from planner.simulate import simulate
 from planner.optimize.smoothing import NODES, PANELS, smooth
 from planner.optimize.transcription import JerkTrajectory, flow, node_times
 from planner.solve import playable, solve
+from planner.feasibility.trajectory import Trajectory
 from planner.robot.uncertainty import Uncertainty
 from planner.robot.winch import cable_rates, home_lengths
 
@@ -160,28 +161,71 @@ def test_a_long_smoothed_evaluation_runs_in_chunks_with_the_same_numbers(monkeyp
         assert np.array_equal(getattr(parts, name), getattr(whole, name))
 
 
-def test_a_smoothed_jerk_motion_is_the_quadrature_of_its_base_bit_for_bit():
-    """The smoothed p, v, a, j of a piecewise-constant-jerk motion (base
-    positions alone at the quadrature lags) are the weighted sums of the
-    base's full evaluation at all 2 NODES + 3 lags, to the last bit."""
-    rng = np.random.default_rng(5)
+def _random_jerk_motion(seed=5):
+    """A motion of 80 random jerks (std 20 m/s^3) over 1.5 s, from rest at (0.1, 0, -1.2)."""
+    rng = np.random.default_rng(seed)
     times = node_times([0.6, 0.9], 40)
     states = [np.concatenate([[0.1, 0.0, -1.2], np.zeros(6)])]
     jerks = rng.normal(0.0, 20.0, (80, 3))
     for k, jk in enumerate(jerks):
         states.append(np.concatenate(flow(states[-1], jk, times[k + 1] - times[k])))
-    traj = smooth(JerkTrajectory(times, np.array(states), jerks), 0.025)
+    return JerkTrajectory(times, np.array(states), jerks)
+
+
+def test_the_antiderivatives_of_a_jerk_motion_match_its_quadrature():
+    """JerkTrajectory.integrals: zero at 0 and before, derivatives p - p(0)
+    and P1 (central differences), and the integral of p - p(0) over the
+    motion and past its end against a fine trapezoid rule."""
+    base = _random_jerk_motion()
+    p0 = base.states[0, :3]
+    t = np.linspace(-0.2, base.duration + 0.3, 777)
+    p1, p2 = base.integrals(t)
+    assert np.all(p1[t <= 0] == 0.0) and np.all(p2[t <= 0] == 0.0)
+    d = 1e-5
+    hi, lo = base.integrals(t + d), base.integrals(t - d)
+    assert np.abs((hi[0] - lo[0]) / (2 * d) - (base.positions(t) - p0)).max() < 1e-8
+    assert np.abs((hi[1] - lo[1]) / (2 * d) - p1).max() < 1e-9
+    fine = np.linspace(0.0, base.duration + 0.3, 400001)
+    q = base.positions(fine) - p0
+    trapz = np.sum(0.5 * (q[1:] + q[:-1]) * np.diff(fine)[:, None], axis=0)
+    assert np.abs(base.integrals([base.duration + 0.3])[0][0] - trapz).max() < 1e-8
+
+
+def test_a_smoothed_jerk_motion_is_its_exact_convolution():
+    """Of a piecewise-constant-jerk base, the smoothed p and v come from its
+    antiderivatives in closed form: the limit of the Gauss-Legendre
+    quadrature that any other base gets (the 8 panels off by up to 1e-6 m
+    and 1e-4 m/s on this motion, 256 panels by less than 1e-9 m and 1e-7
+    m/s); a and j are the same second differences either way; the smoothed
+    p, v, a are the integrals of v, a, j."""
+    import planner.optimize.smoothing as smoothing
+    base = _random_jerk_motion()
+    traj = smooth(base, 0.025)
     t = np.linspace(-0.01, traj.duration + 0.01, 1501)
-    got = traj.evaluate(t)
-    q = traj.base.evaluate((t[:, None] - traj._lag[None, :]).reshape(-1))
-    qp, qv = q.p.reshape(len(t), -1, 3), q.v.reshape(len(t), -1, 3)
-    want = {"p": np.einsum("nkc,k->nc", qp, traj._weight),
-            "v": np.einsum("nkc,k->nc", qp, traj._slope),
-            "a": np.einsum("nkc,k->nc", qp, traj._second),
-            "j": np.einsum("nkc,k->nc", qv, traj._second)}
-    inside = (t >= 0) & (t <= traj.duration)
-    for name, value in want.items():
-        assert np.array_equal(getattr(got, name)[inside], value[inside]), name
+    exact = traj.evaluate(t)
+
+    class Opaque(Trajectory):
+        """The same motion, not known to be of piecewise-constant jerk."""
+        def __init__(self):
+            super().__init__(base.duration, base._eval)
+
+    for panels, (pos, vel) in ((PANELS, (1e-5, 1e-3)), (256, (1e-9, 1e-6))):
+        smoothing.PANELS = panels
+        try:
+            quad = smooth(Opaque(), 0.025).evaluate(t)
+        finally:
+            smoothing.PANELS = PANELS
+        assert np.abs(quad.p - exact.p).max() < pos
+        assert np.abs(quad.v - exact.v).max() < vel
+        assert np.abs(quad.a - exact.a).max() < 1e-9
+        assert np.abs(quad.j - exact.j).max() < 1e-9
+    assert np.abs(smooth(Opaque(), 0.025).evaluate(t).p - exact.p).max() > 1e-8  # not the same
+    d = 1e-6
+    hi, lo = traj.evaluate(t + d), traj.evaluate(t - d)
+    for f, g in (("p", "v"), ("v", "a"), ("a", "j")):
+        fd = (getattr(hi, f) - getattr(lo, f)) / (2 * d)
+        scale = max(1.0, np.abs(getattr(exact, g)).max())
+        assert np.abs(fd - getattr(exact, g)).max() < 1e-5 * scale
 
 
 def test_rows_of_the_kept_check_sample_are_not_evaluated_again():

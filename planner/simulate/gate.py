@@ -36,6 +36,7 @@ import hashlib
 import json
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -74,11 +75,16 @@ class GateResult:
         forward, the playback; ``scenarios``, the damping range's cases
         (:func:`damping_cases`) and the worst cases of an uncertainty set
         (:func:`scenarios`).
+    stopped : float or None
+        s: the time the runs were stopped at, a run's tension having gone
+        below ``stop_below`` (:func:`elastic_gate`); the figures are those
+        of the rows up to there.  None for runs played whole.
     """
 
     ok: bool
     message: str
     summary: GateSummary
+    stopped: Optional[float] = None
 
 
 #: Verdicts kept, keyed by a digest of the robot and the columns:
@@ -95,14 +101,15 @@ def _digest(robot, rows) -> str:
     return h.hexdigest()
 
 
-def elastic_gate(robot, rows, playback=None) -> GateResult:
+def elastic_gate(robot, rows, playback=None, stop_below=None) -> GateResult:
     """Play CSV columns on the elastic robot and judge them: the nominal one,
     the damping range (:func:`damping_cases`) and the uncertainty's worst
     cases (:func:`scenarios`).
 
     The verdict of the same robot and columns is remembered (the last
     :data:`_CACHE_SIZE`), so a plan gated by :func:`planner.solve` is not
-    simulated again when it is exported.
+    simulated again when it is exported (runs asked to stop that did not
+    stop are remembered as whole ones).
 
     Parameters
     ----------
@@ -115,6 +122,13 @@ def elastic_gate(robot, rows, playback=None) -> GateResult:
         How the drive plays the rows (:data:`planner.robot.hardware.PLAYBACKS`);
         default the robot's ``winch.playback``.  A PVT table
         (:mod:`planner.export.pvt`) sampled at the rows is played ``cubic``.
+    stop_below : float, optional
+        N, below the threshold: stop the runs once one of them has a row
+        tension below it (:func:`planner.simulate.simulate_stream`), for a
+        caller whose next step only asks whether some run fell that low
+        (:func:`planner.solve.solve`, whose back-off widens the kernel
+        for every such run).  The verdict then fails, with the figures of
+        the rows up to the stop and ``stopped`` set.
 
     Returns
     -------
@@ -126,10 +140,13 @@ def elastic_gate(robot, rows, playback=None) -> GateResult:
         For columns that do not fit the robot (see :func:`planner.simulate`).
     """
     key = _digest(robot, rows) + f":{playback}"
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key]
-    result = _judge(robot, rows, playback)
+    for known in (key, f"{key}:{stop_below}"):       # a whole run answers both
+        if known in _CACHE:
+            _CACHE.move_to_end(known)
+            return _CACHE[known]
+    result = _judge(robot, rows, playback, stop_below=stop_below)
+    # runs that did not stop are the whole runs' (the same figures)
+    key = key if result.stopped is None else f"{key}:{stop_below}"
     _CACHE[key] = result
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
@@ -260,11 +277,13 @@ def elastic_gate_since(robot, rows, since=None, keep=None) -> GateResult:
     return _judge(robot, rows, since=since, keep=keep)
 
 
-def _judge(robot, rows, playback=None, since=None, keep=None) -> GateResult:
+def _judge(robot, rows, playback=None, since=None, keep=None, stop_below=None) -> GateResult:
     """:func:`elastic_gate` without the memory; ``rows`` columns or a source
-    of :func:`planner.simulate.simulate_stream`; ``playback``, ``since`` and
-    ``keep`` as there (``keep`` with windows of
+    of :func:`planner.simulate.simulate_stream`; ``playback``, ``since``,
+    ``keep`` and ``stop_below`` as there (``keep`` with windows of
     :data:`~planner.simulate.kernel.RENORM_ROWS` rows)."""
+    if stop_below is not None and not stop_below < TENSION_FRACTION * robot.limits.tension[0]:
+        raise ValueError(f"stop_below must be below the gate's threshold, got {stop_below!r}")
     threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     # the nominal winch lags by the lead the command is fed for (none without
     # an uncertain lag); the worst corners, if any, run in the same batch
@@ -274,7 +293,8 @@ def _judge(robot, rows, playback=None, since=None, keep=None) -> GateResult:
     res, *worst = simulate_stream(robot, source, [nominal] + ranged + worst_cases,
                                   tolerance=TRACKING_TOLERANCE, slack_tension=threshold,
                                   playback=playback, keep=keep, since=since,
-                                  window_rows=None if keep is None else RENORM_ROWS)
+                                  window_rows=None if keep is None else RENORM_ROWS,
+                                  stop_below=stop_below)
     # the run whose damping the command feeds forward exactly: what it
     # loses is the smoothing's and the playback's, not the damping's
     fed = feedforward_damping(robot)
@@ -282,9 +302,13 @@ def _judge(robot, rows, playback=None, since=None, keep=None) -> GateResult:
     failed = [r for r in worst if r.slack]
     summary = _summary(robot, res, worst, failed, exact, fed, threshold)
     message = _message(robot, res, worst, failed, bool(worst_cases), threshold)
-    if not summary.ok and summary.playback == "linear" and not callable(rows):
+    stopped = res.settings.get("stopped_at")
+    if stopped is not None:
+        message += (f"; the runs were stopped at t = {stopped:.4f} s, a tension having "
+                    f"fallen below {stop_below:g} N")
+    elif not summary.ok and summary.playback == "linear" and not callable(rows):
         message += _linear_hint(robot, rows)
-    return GateResult(summary.ok, message, summary)
+    return GateResult(summary.ok, message, summary, stopped)
 
 
 def _linear_hint(robot, rows) -> str:

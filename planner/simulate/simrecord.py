@@ -84,12 +84,16 @@ class Series:
         self.t_parts.append(out_t)
         self.parts.append(out)
 
+    def cut(self) -> None:
+        """End the run at the rows added so far (a run stopped early)."""
+        self.rows = self.filled if self.bin == 1 else self.rows
+
     def finish(self) -> tuple:
         """(t (M,), values (M, width)): every row, or the envelopes."""
         if self.bin == 1:
             if self.filled != self.rows:
                 raise RuntimeError(f"{self.filled} rows recorded of {self.rows}")
-            return self.t, self.data
+            return self.t[:self.rows], self.data[:self.rows]
         if len(self.rest_t):
             self._envelope(self.rest_t, self.rest)
             self.rest_t, self.rest = np.empty(0), np.empty((0, self.width))

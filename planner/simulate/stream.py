@@ -51,6 +51,11 @@ REST_TOL = 1e-6
 #: while the window is integrated.
 WINDOW_STEPS = 1 << 16
 
+#: Rows of a window of a run that may stop early (``stop_below`` of
+#: :func:`simulate_stream`): where it stops, at most this many rows past
+#: the low tension are integrated.
+STOP_WINDOW_ROWS = 2 * RENORM_ROWS
+
 #: The pair (0, 1, 2) of each cable.
 _PAIR_OF = np.arange(6) // 2
 
@@ -179,6 +184,15 @@ class _Records:
                                      tension[:, k], tau_plan)
             self.series[k].add(t, block)
 
+    def lowest(self) -> float:
+        """The smallest tension of every case's rows so far, N."""
+        return min(f.values["min_tension"] for f in self.figures)
+
+    def cut(self) -> None:
+        """End every series at the rows recorded so far."""
+        for series in [self.plan, *self.series]:
+            series.cut()
+
     def results(self, robot, settings, tolerance) -> list:
         """One :class:`SimResult` per case."""
         t, plan = self.plan.finish()
@@ -217,11 +231,13 @@ def _one_sided(model, tension, l0, shift, jump):
 
 
 def _run_windows(robot, model, source, start, rows_w, records, playback="cubic", since=None,
-                 keep=None):
+                 keep=None, stop_below=None):
     """Integrate the CSV window by window (``rows_w`` rows each) from the
     start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
     ``records``; the winch command between rows as ``playback``
-    (:func:`planner.simulate.rows.command`).
+    (:func:`planner.simulate.rows.command`).  Returns the time of the last
+    row integrated when a window ends with a case's smallest row tension
+    below ``stop_below`` (N) and rows remain, else None.
 
     With ``linear`` the command's rate steps at every row: each window is
     read with the row after it (the rate at its last row is the mean of the
@@ -275,6 +291,10 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic",
         if keep is not None:
             keep.append(Checkpoint(row, float(cols["t"][-1]), run.state.copy(), run.step,
                                    tuple(copy.deepcopy(lags)), low.copy(), start[6]))
+        if stop_below is not None and records.lowest() < stop_below:
+            records.cut()
+            return float(cols["t"][-1])
+    return None
 
 
 def resolve_playback(robot: Robot, playback: Optional[str] = None) -> str:
@@ -291,7 +311,8 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
                     tolerance: float = DEFAULT_TOLERANCE, dt: Optional[float] = None,
                     slack_tension: float = 0.0, window_rows: Optional[int] = None,
                     playback: Optional[str] = None, keep: Optional[list] = None,
-                    since: Optional[Checkpoint] = None) -> list:
+                    since: Optional[Checkpoint] = None,
+                    stop_below: Optional[float] = None) -> list:
     """Simulate a CSV for several parameter sets, window by window.
 
     Two passes over ``source``: one checks every row and finds what the step
@@ -321,6 +342,13 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
         :mod:`planner.simulate.checkpoint`: a list to append a checkpoint
         to at every window's end; one to go on from (``source`` then gives
         the rows from its row on, the results the rows after it).
+    stop_below : float, optional
+        N: end the run at the first window (of :data:`STOP_WINDOW_ROWS` rows
+        unless ``window_rows`` says otherwise) after which a case's
+        smallest tension at a row is below it: a verdict that only needs to
+        know that some run went that low (:func:`planner.solve.solve`'s
+        failing gates).  The results then hold the rows up to there, and
+        each ``settings`` gains ``stopped_at``, the last row's time, s.
 
     Returns
     -------
@@ -339,12 +367,17 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     playback = resolve_playback(robot, playback)
     overview, h = _first_pass(robot, source, playback, None if since is None else since.time)
     model = Model(robot, cases)
+    if stop_below is not None and window_rows is None:
+        window_rows = STOP_WINDOW_ROWS
     start, setup, omega_bound = _set_up(robot, model, overview, h, dt, window_rows, playback,
                                         since)
     settings = _settings(model, overview.rows, h, setup, omega_bound, slack_tension)
     records = _Records(model, overview.rows - (since is not None), tolerance, slack_tension)
-    _run_windows(robot, model, source, (*start, setup.offset, setup.dt, setup.n_sub, setup),
-                 setup.window_rows, records, playback, since, keep)
+    stopped = _run_windows(robot, model, source,
+                           (*start, setup.offset, setup.dt, setup.n_sub, setup),
+                           setup.window_rows, records, playback, since, keep, stop_below)
+    for case in settings if stopped is not None else []:
+        case["stopped_at"] = stopped
     return records.results(robot, settings, tolerance)
 
 

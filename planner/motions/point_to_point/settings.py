@@ -36,6 +36,13 @@ WARM_NEAR_OPTIMUM = dict(WARM_OPTIONS, **NEAR_OPTIMUM_OPTIONS,
 #: a converging restart takes, far fewer than a failing one would spend
 #: before the cold starts (docs/point-to-point.md, "Warm starts").
 RESTART_ITERATIONS = 100
+#: IPOPT iterations of a verification round's re-solve (tension back-off
+#: raised, or a finer grid, from the last solution).  Measured on the
+#: examples' and ``init`` tours' plans: the re-solves that converged took 4
+#: to 60 iterations; the two that did not (the ``init`` Sec. 7 tour's
+#: single swing with tau_min raised 0.475 N) ran to the 400 of
+#: ``max_iter``, 2.6 and 3.0 s, before a back-swing found the plan.
+REFINE_ITERATIONS = 150
 #: IPOPT options of a first solve that starts far from an optimum or from a
 #: carried one: a fine solve from the guess itself after its coarse solve
 #: failed, and a warm start's solve with its multipliers.  Measured on the

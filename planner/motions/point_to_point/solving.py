@@ -20,7 +20,7 @@ from ...optimize.transcription.refine import POINT_TO_POINT, solve_refined
 from ..attempts import Attempt
 from .program import cached_program, grid
 from .report import whole
-from .settings import NEAR_OPTIMUM_OPTIONS, WARM_NEAR_OPTIMUM
+from .settings import NEAR_OPTIMUM_OPTIONS, REFINE_ITERATIONS, WARM_NEAR_OPTIMUM
 
 
 def attempt_of(label: str, sol, prog, tr, report=None, verified: bool = False,
@@ -37,8 +37,9 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
     the last :class:`Attempt`.
 
     ``options`` are IPOPT options of the first solve (the re-solves use
-    ``NEAR_OPTIMUM_OPTIONS``).  ``stops`` other than the problem's (a
-    continuation step) are solved once, without verification rounds.  A
+    ``NEAR_OPTIMUM_OPTIONS``, at most ``REFINE_ITERATIONS`` iterations).
+    ``stops`` other than the problem's (a continuation step) are solved
+    once, without verification rounds.  A
     start whose first solve lands on a motion another start already
     refined (same duration to 1e-6 s, same transcription) returns that
     outcome instead of repeating it (``problem.outcomes``).
@@ -59,7 +60,8 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
         if last is None:
             ipopt = options
         else:                                        # from the last solution
-            ipopt = WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS
+            ipopt = dict(WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS,
+                         **{"ipopt.max_iter": REFINE_ITERATIONS})
         sol = prog.solve(z0, warm=warm if same else None, options=ipopt_options(problem, ipopt))
         report = check(problem.robot, whole(problem, prog.trajectory(sol)), problem.rate)
         attempt = attempt_of(label, sol, prog, tr, report, bool(sol.success and report.feasible),

@@ -78,6 +78,7 @@ class JerkTrajectory(Trajectory):
             raise ValueError("node times must start at 0 and increase")
         # The node p, v, a as contiguous (K + 1, 3) arrays, for _eval.
         self._pva = tuple(np.ascontiguousarray(self.states[:, i:i + 3]) for i in (0, 3, 6))
+        self._integrals: tuple | None = None
         super().__init__(self.times[-1], self._eval)
 
     def _eval(self, t):
@@ -106,6 +107,64 @@ class JerkTrajectory(Trajectory):
         p = _position(p0, v0, a0, self.jerks.take(k, axis=0), tau, h2, h3)
         p[t >= self.times[-1]] = self._pva[0][-1]
         return p
+
+    def integrals(self, t: ArrayLike) -> tuple:
+        """The first and second antiderivatives of p - p(0), both zero at
+        t = 0, exactly (the motion at rest before 0 and after the end).
+
+        On interval k, tau = t - t_k, q = p - p(0):
+        P1 = P1_k + q_k tau + v_k tau^2 / 2 + a_k tau^3 / 6 + j_k tau^4 / 24,
+        P2 = P2_k + P1_k tau + q_k tau^2 / 2 + v_k tau^3 / 6 + a_k tau^4 / 24
+        + j_k tau^5 / 120, the node values P1_k, P2_k summed interval by
+        interval; before 0 both are zero, after the end they go on with q
+        held at its last node.  :class:`planner.optimize.smoothing.Smoothed`
+        convolves with their second differences.
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            s, any real times.
+
+        Returns
+        -------
+        P1 : ndarray, shape (N, 3)
+            m s.
+        P2 : ndarray, shape (N, 3)
+            m s^2.
+        """
+        t = times(t)
+        if self._integrals is None:
+            self._integrals = self._node_integrals()
+        p1, p2 = self._integrals
+        p0 = self._pva[0][0]
+        inside = np.clip(t, 0.0, self.duration)
+        k, tau, h2, h3 = self._steps(inside)
+        q, v, a = self._pva[0].take(k, axis=0) - p0, self._pva[1].take(k, axis=0), \
+            self._pva[2].take(k, axis=0)
+        j = self.jerks.take(k, axis=0)
+        h4, h5 = h3 * tau / 4, h3 * tau * tau / 20
+        c1, c2 = p1.take(k, axis=0), p2.take(k, axis=0)
+        out1 = c1 + q * tau + v * h2 + a * h3 + j * h4
+        out2 = c2 + c1 * tau + q * h2 + v * h3 + a * h4 + j * h5
+        after = (t - self.duration)[:, None]
+        late = after[:, 0] > 0
+        if np.any(late):                         # at rest at the last node
+            s, qe = after[late], self._pva[0][-1] - p0
+            out2[late] = p2[-1] + p1[-1] * s + qe * (s * s / 2)
+            out1[late] = p1[-1] + qe * s
+        return out1, out2
+
+    def _node_integrals(self) -> tuple:
+        """P1 and P2 of :meth:`integrals` at the nodes, each (K + 1, 3)."""
+        d = np.diff(self.times)[:, None]
+        q = self._pva[0][:-1] - self._pva[0][0]
+        v, a, j = self._pva[1][:-1], self._pva[2][:-1], self.jerks
+        d2, d3, d4, d5 = d * d / 2, d ** 3 / 6, d ** 4 / 24, d ** 5 / 120
+        p1 = np.zeros((len(self.times), 3))
+        p1[1:] = np.cumsum(q * d + v * d2 + a * d3 + j * d4, axis=0)
+        p2 = np.zeros_like(p1)
+        p2[1:] = np.cumsum(p1[:-1] * d + q * d2 + v * d3 + a * d4 + j * d5, axis=0)
+        return p1, p2
 
     def _steps(self, t):
         """Interval of each time and tau, tau^2 / 2, tau^3 / 6 (as columns)."""
