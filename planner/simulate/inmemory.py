@@ -47,8 +47,10 @@ def simulate_cases(robot: Robot, rows: dict, cases: Sequence[Case],
     window_rows : int, optional
         Rows integrated at a time (:func:`simulate_stream`).
     playback : str, optional
-        ``cubic`` or ``linear`` (:func:`simulate_stream`); default the
-        robot's ``winch.playback``.
+        How the drive plays the rows (:data:`planner.robot.hardware.PLAYBACKS`):
+        ``cubic``, a cubic Hermite through (theta, omega) of each row pair;
+        ``linear``, straight lines between the thetas (omega unread, the
+        speed piecewise constant).  Default the robot's ``winch.playback``.
 
     Returns
     -------

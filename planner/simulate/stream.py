@@ -193,11 +193,14 @@ class _Records:
         for series in [self.plan, *self.series]:
             series.cut()
 
-    def results(self, robot, settings, tolerance) -> list:
-        """One :class:`SimResult` per case."""
+    def results(self, robot, settings, tolerance, stopped=None) -> list:
+        """One :class:`SimResult` per case; ``stopped``, the time a run
+        stopped early was stopped at (s), is added to each case's settings."""
         t, plan = self.plan.finish()
         out = []
         for k, case in enumerate(self.model.cases):
+            if stopped is not None:
+                settings[k]["stopped_at"] = stopped
             _, s = self.series[k].finish()
             cols = {name: s[:, where] for name, where in self.LAYOUT.items()}
             fig = self.figures[k]
@@ -230,6 +233,25 @@ def _one_sided(model, tension, l0, shift, jump):
             np.where(taut, np.maximum(base + half, 0.0), 0.0))
 
 
+def _lengths(cmd, cmd_dot, jump, lags, offset) -> tuple:
+    """Each case's unstretched lengths l0 (M, B, 6), m, their rates (m/s)
+    and rate steps at rows (m/s, None without ``jump``) at M steps, from
+    the drum commands ``cmd``, ``cmd_dot`` and ``jump`` (M, 3) through each
+    case's winch lag (``lags``, None for none) and assembly ``offset`` (B, 6)."""
+    nb = len(lags)
+    l0, l0_dot = np.empty((len(cmd), nb, 6)), np.empty((len(cmd), nb, 6))
+    steps = np.zeros_like(l0) if jump is not None else None
+    for k, lag in enumerate(lags):
+        lw, lw_dot = (cmd, cmd_dot) if lag is None else lag(cmd)
+        l0[:, k] = lw[:, _PAIR_OF] + offset[k]
+        l0_dot[:, k] = lw_dot[:, _PAIR_OF]
+        if steps is not None and lag is None:         # a lag's output rate is continuous
+            steps[:, k] = jump[:, _PAIR_OF]
+    if np.any(l0 <= 0):
+        raise ValueError("an unstretched cable length reaches zero: check length_error")
+    return l0, l0_dot, steps
+
+
 def _run_windows(robot, model, source, start, rows_w, records, playback="cubic", since=None,
                  keep=None, stop_below=None):
     """Integrate the CSV window by window (``rows_w`` rows each) from the
@@ -251,7 +273,6 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic",
     h = dt * n_sub
     lags = [None if c.lag is None else Lag(dt, c.lag) for c in model.cases]
     run = Integrator(model, dt, n_sub)
-    nb = model.shape
     row, low = 0, np.full(3, np.inf)
     if since is not None:
         run.state, run.step, lags, low = since.resumed()
@@ -259,16 +280,8 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic",
     for cols, (cmd, cmd_dot, jump) in commanded_windows(robot, source(), rows_w, h, n_sub,
                                                         playback):   # (M + 1, 3)
         new = slice(0 if run.state is None else 1, None)                # steps not run yet
-        l0, l0_dot = np.empty((len(cmd[new]), nb, 6)), np.empty((len(cmd[new]), nb, 6))
-        steps = np.zeros_like(l0) if jump is not None else None         # rate steps, m/s
-        for k, lag in enumerate(lags):
-            lw, lw_dot = (cmd[new], cmd_dot[new]) if lag is None else lag(cmd[new])
-            l0[:, k] = lw[:, _PAIR_OF] + offset[k]
-            l0_dot[:, k] = lw_dot[:, _PAIR_OF]
-            if steps is not None and lag is None:     # a lag's output rate is continuous
-                steps[:, k] = jump[new][:, _PAIR_OF]
-        if np.any(l0 <= 0):
-            raise ValueError("an unstretched cable length reaches zero: check length_error")
+        l0, l0_dot, steps = _lengths(cmd[new], cmd_dot[new],
+                                     None if jump is None else jump[new], lags, offset)
         if run.state is None:
             tension = run.start(x0, q0, nu0, l0[0], l0_dot[0])
             records.add_steps(np.zeros(1), tension[None])
@@ -317,9 +330,7 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
 
     Two passes over ``source``: one checks every row and finds what the step
     needs, one integrates ``window_rows`` rows at a time, its state carried
-    over, in memory that does not grow with the rows (docs/simulation.md,
-    "Streamed, window by window").  :func:`simulate_cases` is this with the
-    columns in memory.
+    over, in flat memory (docs/simulation.md, "Streamed, window by window").
 
     Parameters
     ----------
@@ -328,34 +339,27 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
         Each call returns an iterator of dicts of CSV columns (R,), the rows
         in order (:func:`array_source`, :func:`csv_source`).
     cases : sequence of Case
-    tolerance, dt, slack_tension
-        As in :func:`simulate_cases`.
+    tolerance, dt, slack_tension, playback
+        As in :func:`simulate_cases` (this with the columns in memory).
     window_rows : int, optional
-        Rows integrated at a time, a multiple of :data:`RENORM_ROWS`;
-        default :data:`WINDOW_STEPS` steps over every case.
-    playback : str, optional
-        How the drive plays the rows (:data:`planner.robot.hardware.PLAYBACKS`):
-        ``cubic``, a cubic Hermite through (theta, omega) of each row pair;
-        ``linear``, straight lines between the thetas (omega unread, the
-        speed piecewise constant).  Default the robot's ``winch.playback``.
+        Rows integrated at a time, a multiple of :data:`RENORM_ROWS`; default
+        :data:`WINDOW_STEPS` steps over every case (with ``stop_below``,
+        :data:`STOP_WINDOW_ROWS`).
     keep, since : optional
         :mod:`planner.simulate.checkpoint`: a list to append a checkpoint
         to at every window's end; one to go on from (``source`` then gives
         the rows from its row on, the results the rows after it).
     stop_below : float, optional
-        N: end the run at the first window (of :data:`STOP_WINDOW_ROWS` rows
-        unless ``window_rows`` says otherwise) after which a case's
-        smallest tension at a row is below it: a verdict that only needs to
-        know that some run went that low (:func:`planner.solve.solve`'s
-        failing gates).  The results then hold the rows up to there, and
-        each ``settings`` gains ``stopped_at``, the last row's time, s.
+        N: end the run after the first window that leaves a case's smallest
+        row tension below it, for a verdict that only asks whether a run
+        fell that low (:meth:`planner.solve.Backoff.stop_below`); each result
+        then holds the rows up to there, ``settings["stopped_at"]`` their end.
 
     Returns
     -------
     list of SimResult
-        One per case, in order.  A run longer than
-        :data:`~planner.simulate.simrecord.SERIES_ROWS` rows keeps min/max envelopes
-        of its series (``bin_rows`` > 1); its ``figures`` are exact.
+        One per case, in order.  A run longer than :data:`~.simrecord.SERIES_ROWS`
+        rows keeps min/max envelopes of its series (``bin_rows`` > 1).
 
     Raises
     ------
@@ -367,8 +371,7 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     playback = resolve_playback(robot, playback)
     overview, h = _first_pass(robot, source, playback, None if since is None else since.time)
     model = Model(robot, cases)
-    if stop_below is not None and window_rows is None:
-        window_rows = STOP_WINDOW_ROWS
+    window_rows = window_rows or (None if stop_below is None else STOP_WINDOW_ROWS)
     start, setup, omega_bound = _set_up(robot, model, overview, h, dt, window_rows, playback,
                                         since)
     settings = _settings(model, overview.rows, h, setup, omega_bound, slack_tension)
@@ -376,9 +379,7 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     stopped = _run_windows(robot, model, source,
                            (*start, setup.offset, setup.dt, setup.n_sub, setup),
                            setup.window_rows, records, playback, since, keep, stop_below)
-    for case in settings if stopped is not None else []:
-        case["stopped_at"] = stopped
-    return records.results(robot, settings, tolerance)
+    return records.results(robot, settings, tolerance, stopped)
 
 
 def _set_up(robot, model, overview, h, dt, window_rows, playback, since) -> tuple:
