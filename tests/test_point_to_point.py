@@ -337,3 +337,23 @@ def test_a_hessian_bound_reaches_every_solve_unless_its_options_give_one(sec7):
     assert ipopt_options(bounded)[key] == 1e8
     assert ipopt_options(bounded, {key: 1e3})[key] == 1e3
     assert key not in ipopt_options(PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]]))
+
+
+def test_a_start_whose_solve_lands_on_a_motion_refined_before_returns_its_outcome(sec7):
+    """Every round of a refined start keys its outcome (objective, duration
+    to 1e-6 s, transcription), not only its first solve: a later start that
+    lands on any of them returns that outcome after one solve."""
+    from planner.motions.point_to_point.solving import verified
+    problem = PointToPointProblem(sec7, START, [[0.6, 0.0, -1.2], [0.0, 0.6, -1.2]])
+    res = problem.solve()
+    assert res.success, res.message
+    rounds = [a for a in problem.attempts if a.guess == "swing" and not a.intermediate]
+    assert len(rounds) >= 3 and rounds[-1].verified and not rounds[1].verified
+    final = rounds[-1]
+    keyed = {k: v for k, v in problem.outcomes.items() if v is final}
+    assert len(keyed) == len(rounds) - 1                  # every unverified round
+    second = rounds[1]
+    count = len(problem.attempts)
+    again = verified(problem, second.transcription, second.solution.z, "min-time", None,
+                     "again", warm=second.solution, options=WARM_NEAR_OPTIMUM)
+    assert again is final and len(problem.attempts) == count + 1

@@ -162,9 +162,9 @@ class PointToPointProblem:
         self.started = time.perf_counter()
         #: The solves of the last plan, in order (:class:`Attempt`).
         self.attempts: list[Attempt] = []
-        #: The outcome of each refined start by its first solve's (objective,
-        #: duration to 1e-6 s, transcription), which a later start that lands
-        #: there returns (:func:`.solving.verified`).
+        #: The outcome of each refined start by each of its solves' (objective,
+        #: duration to 1e-6 s, transcription), which a later start whose solve
+        #: lands there returns (:func:`.solving.verified`).
         self.outcomes: dict = {}
 
     @property

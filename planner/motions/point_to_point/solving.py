@@ -39,12 +39,12 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
     ``options`` are IPOPT options of the first solve (the re-solves use
     ``NEAR_OPTIMUM_OPTIONS``, at most ``REFINE_ITERATIONS`` iterations).
     ``stops`` other than the problem's (a continuation step) are solved
-    once, without verification rounds.  A
-    start whose first solve lands on a motion another start already
-    refined (same duration to 1e-6 s, same transcription) returns that
-    outcome instead of repeating it (``problem.outcomes``).
+    once, without verification rounds.  A start whose solve (the first or
+    a round's) lands on a motion another start already refined from (same
+    duration to 1e-6 s, same transcription) returns that outcome instead of
+    repeating it (``problem.outcomes``).
     """
-    first = []                                       # the first solve's key
+    keys = []                                        # the rounds' motions
 
     def solve(tr, last):
         """One round on ``tr`` from the last attempt: (attempt, report to refine on)."""
@@ -69,15 +69,14 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
         problem.attempts.append(attempt)
         if not sol.success or attempt.verified or stops is not None:
             return attempt, None
-        if not first:
-            first.append((kind, round(attempt.duration, 6), tr))
-            if first[0] in problem.outcomes:
-                return problem.outcomes[first[0]], None
+        keys.append((kind, round(attempt.duration, 6), tr))
+        if keys[-1] in problem.outcomes:
+            return problem.outcomes[keys[-1]], None
         return attempt, report
 
     attempt = solve_refined(solve, tr, problem.robot, POINT_TO_POINT, problem.refinements + 1)
-    if first:
-        problem.outcomes[first[0]] = attempt
+    for key in keys:
+        problem.outcomes.setdefault(key, attempt)
     return attempt
 
 
