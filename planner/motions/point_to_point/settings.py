@@ -56,7 +56,16 @@ REFINE_ITERATIONS = 150
 #: re-planned with tau_min 0.529 N higher: 150 iterations in 1.9 s instead
 #: of 10.3 s, the same outcome).  The bound is not IPOPT's default for every
 #: solve: a 6-interval swing from its guess needs more and converges.
-FAR_START_OPTIONS = {"ipopt.max_iter": 150, "ipopt.max_hessian_perturbation": 1e8}
+#: MUMPS scales and permutes such a start's KKT matrices (its own defaults,
+#: which the other solves turn off: ``IPOPT_OPTIONS`` of
+#: :mod:`planner.optimize.transcription.solving`): far from an optimum they are ill-conditioned, and
+#: unscaled each factorisation pivots at length (the ``init`` general tour's
+#: failing warm start on a linear drive: 150 iterations in 17.4 s, 116 ms
+#: each, against about 5 ms near an optimum).  Scaled, that tour plans in
+#: 13.3 s instead of 25.9 s; every example, ``init`` tour and ring tour,
+#: cubic and linear, plans the same to the byte.
+FAR_START_OPTIONS = {"ipopt.max_iter": 150, "ipopt.max_hessian_perturbation": 1e8,
+                     "ipopt.mumps_permuting_scaling": 7, "ipopt.mumps_scaling": 77}
 #: Weight of integral |j|^2 in the min-time objective, s^6/m^2.
 JERK_WEIGHT = 1e-8
 #: Min-jerk and max-margin: total time = TIME_FACTOR x the min-time duration.
