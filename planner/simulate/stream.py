@@ -259,7 +259,7 @@ def _run_windows(robot, model, source, start, rows_w, records, playback="cubic",
     ``records``; the winch command between rows as ``playback``
     (:func:`planner.simulate.rows.command`).  Returns the time of the last
     row integrated when a window ends with a case's smallest row tension
-    below ``stop_below`` (N) and rows remain, else None.
+    below ``stop_below`` (N), the run stopped there, else None.
 
     With ``linear`` the command's rate steps at every row: each window is
     read with the row after it (the rate at its last row is the mean of the
