@@ -228,6 +228,58 @@ def test_a_smoothed_jerk_motion_is_its_exact_convolution():
         assert np.abs(fd - getattr(exact, g)).max() < 1e-5 * scale
 
 
+def test_an_online_run_of_jerk_motions_is_convolved_exactly():
+    """A RunMotion of three legs of random jerks, each taking over the one
+    before at a time inside it: its antiderivatives (sums of the legs')
+    differentiate to p - p(0) and P1 and match a fine trapezoid rule, and
+    its smoothed p and v are the limit of the quadrature (the error falls
+    as the panels squared); a run with a leg of another kind is not closed
+    form and gets the quadrature."""
+    import planner.optimize.smoothing as smoothing
+    from planner.online.run import RunMotion
+    legs = [_random_jerk_motion(1)]
+    for seed, at in ((2, 0.7), (3, 0.5)):
+        s = legs[-1].evaluate([at])
+        nxt = _random_jerk_motion(seed)
+        states = nxt.states.copy()
+        states[0] = np.concatenate([s.p[0], s.v[0], s.a[0]])
+        for k, jk in enumerate(nxt.jerks):
+            states[k + 1] = np.concatenate(flow(states[k], jk, nxt.times[k + 1] - nxt.times[k]))
+        legs.append(JerkTrajectory(nxt.times, states, nxt.jerks))
+    run = RunMotion([0.0, 0.7, 1.2], legs)
+    assert run.has_integrals
+    p0 = run.positions(np.zeros(1))[0]
+    t = np.linspace(-0.3, run.duration + 0.5, 1001)
+    p1, p2 = run.integrals(t)
+    assert np.all(p1[t <= 0] == 0) and np.all(p2[t <= 0] == 0)
+    d = 1e-5
+    hi, lo = run.integrals(t + d), run.integrals(t - d)
+    assert np.abs((hi[0] - lo[0]) / (2 * d) - (run.positions(t) - p0)).max() < 1e-8
+    assert np.abs((hi[1] - lo[1]) / (2 * d) - p1).max() < 1e-8
+    fine = np.linspace(0.0, run.duration + 0.5, 1_000_001)
+    q = run.positions(fine) - p0
+    trapz = np.sum(0.5 * (q[1:] + q[:-1]) * np.diff(fine)[:, None], axis=0)
+    assert np.abs(run.integrals([run.duration + 0.5])[0][0] - trapz).max() < 1e-9
+    exact = smooth(run, 0.08).evaluate(t)
+    errors = []
+    for panels in (32, 512):
+        smoothing.PANELS = panels
+        try:
+            plain = RunMotion([0.0, 0.7, 1.2], legs)
+            plain.has_integrals = False
+            quad = smooth(plain, 0.08).evaluate(t)
+        finally:
+            smoothing.PANELS = PANELS
+        errors.append((np.abs(quad.p - exact.p).max(), np.abs(quad.v - exact.v).max()))
+        assert np.abs(quad.a - exact.a).max() < 1e-9 and np.abs(quad.j - exact.j).max() < 1e-9
+    assert errors[1][0] < 1e-8 and errors[1][1] < 2e-7
+    assert errors[1][0] < errors[0][0] / 100 and errors[1][1] < errors[0][1] / 100
+    mixed = RunMotion([0.0, 0.7], [legs[0], RuckigMove(legs[0].evaluate([0.7]).p[0],
+                                                        legs[0].evaluate([0.7]).p[0], 0.5,
+                                                        2.5, 25.0)])
+    assert not mixed.has_integrals
+
+
 def test_rows_of_the_kept_check_sample_are_not_evaluated_again():
     """After the check's 2 kHz sample, the export's 1 kHz rows come from it
     (at most the row past the end is evaluated anew), with the numbers of

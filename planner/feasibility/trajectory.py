@@ -114,6 +114,11 @@ class Trajectory:
         The jerk is continuous and the snap bounded (a class that knows it
         says so); then :func:`planner.solve.playable` need not smooth it for
         the stretch-compensated command.  False unless a subclass says so.
+    has_integrals : bool
+        :meth:`integrals` gives the antiderivatives of the position in
+        closed form (a class that has them says so); then
+        :func:`planner.optimize.smoothing.smooth` convolves exactly.  False
+        unless a subclass says so.
     stop_times : array_like, shape (S,)
         s, increasing, inside (0, duration): the stops the problem fixes (a
         point-to-point target reached with zero velocity, a path's stop),
@@ -129,6 +134,7 @@ class Trajectory:
     """
 
     jerk_continuous = False
+    has_integrals = False
     stop_times: tuple[float, ...] | np.ndarray = ()
 
     def __init__(self, duration: float, func: Callable):
@@ -160,6 +166,13 @@ class Trajectory:
         """``traj(t)``: the same as :meth:`evaluate` (t in s, shape (N,) or a
         number)."""
         return self.evaluate(t)
+
+    def integrals(self, t: ArrayLike) -> tuple:
+        """(P1, P2), each (N, 3): the first and second antiderivatives of
+        p - p(0), zero at t = 0, in m s and m s^2, at any real times ``t``
+        (s, (N,)), the motion held at its ends outside [0, duration]; of a
+        class with ``has_integrals`` only (NotImplementedError here)."""
+        raise NotImplementedError(f"{type(self).__name__} has no closed-form integrals")
 
     def sample(self, rate: float) -> Samples:
         """Evaluate at t_k = k / rate, k = 0 .. ceil(duration * rate).

@@ -46,9 +46,43 @@ class RunMotion(Trajectory):
             raise ValueError(f"the starts {self.starts.tolist()} must increase from 0, one a "
                              f"motion ({len(self.motions)})")
         super().__init__(float(self.starts[-1] + self.motions[-1].duration), self._evaluate_run)
+        #: Every motion's antiderivatives are in closed form (:meth:`integrals`).
+        self.has_integrals = all(m.has_integrals for m in self.motions)
 
     def _evaluate_run(self, t):
         return played_in_turn(self.motions, self.starts, t)
+
+    def integrals(self, t) -> tuple:
+        """:meth:`~planner.feasibility.trajectory.Trajectory.integrals` of the
+        run, from its motions': motion i (from s_i, its own start at c_i, up
+        to the next start e_i) adds A_i(u) = P1_i(u) + (c_i - p(0)) u to P1
+        and B_i(u) = P2_i(u) + (c_i - p(0)) u^2 / 2 to P2, u = min(t, e_i) -
+        s_i, and past e_i A_i(e_i - s_i) (t - e_i) to P2."""
+        t = times(t)
+        p0 = self.positions(np.zeros(1))[0]
+        out1, out2 = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+        ends = np.append(self.starts[1:], np.inf)
+        for s, e, motion in zip(self.starts, ends, self.motions):
+            here = np.flatnonzero(t > s)
+            if not len(here):
+                break                              # the later motions start later still
+            x = t[here]
+            c = motion.positions(np.zeros(1))[0] - p0
+            if e <= x.min():                       # played whole before every time
+                (a,), (b,) = (i + c * f for i, f in
+                              zip(motion.integrals([e - s]), (e - s, (e - s) ** 2 / 2)))
+                out1[here] += a
+                out2[here] += b + a * (x - e)[:, None]
+                continue
+            u = np.minimum(x, e) - s
+            i1, i2 = motion.integrals(u)
+            out1[here] += i1 + c * u[:, None]
+            out2[here] += i2 + c * (u * u / 2)[:, None]
+            past = x > e
+            if past.any():
+                a = motion.integrals([e - s])[0][0] + c * (e - s)
+                out2[here[past]] += a * (x[past] - e)[:, None]
+        return out1, out2
 
     def positions(self, t) -> np.ndarray:
         """The positions alone, m, shape (N, 3)."""

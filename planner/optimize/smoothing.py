@@ -31,8 +31,9 @@ What the convolution keeps and changes:
   and velocity, of the second and first antiderivatives P2, P1 of p:
   p_s = (P2(t) - 2 P2(t - h) + P2(t - 2 h)) / h^2, v_s the same of P1.
   A motion of piecewise-constant jerk (the transcriptions',
-  :class:`~planner.optimize.transcription.JerkTrajectory`) has them in
-  closed form (:meth:`~planner.optimize.transcription.JerkTrajectory.integrals`):
+  :class:`~planner.optimize.transcription.JerkTrajectory`, and an online
+  run of them, :class:`planner.online.run.RunMotion`) has them in closed
+  form (``has_integrals``, :meth:`~planner.feasibility.trajectory.Trajectory.integrals`):
   its p_s, v_s, a_s, j_s are exact, three evaluations of the base a sample.
   Of any other motion, p_s and v_s (= (box_h p (t) - box_h p (t - h)) / h)
   are computed by composite Gauss-Legendre quadrature on the two halves
@@ -86,7 +87,6 @@ from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from ..feasibility.trajectory import Samples, Trajectory, times
-from .transcription.jerk_flow import JerkTrajectory
 
 #: Gauss-Legendre nodes on each panel of the kernel...
 NODES = 8
@@ -210,8 +210,8 @@ class Smoothed(Trajectory):
     of its times from it: the export's rows t = k / rate are those of the
     check at m rate (:func:`planner.solve.check`), each row is the same
     number however it was evaluated (row by row, in any chunk), and each
-    costs three evaluations of a base of piecewise-constant jerk (its
-    antiderivatives in closed form), 2 PANELS NODES + 3 = 131 of any other.
+    costs three evaluations of a base whose antiderivatives are in closed
+    form (``has_integrals``), 2 PANELS NODES + 3 = 131 of any other.
     """
 
     #: The convolution's jerk is continuous, its snap bounded.
@@ -290,11 +290,11 @@ class Smoothed(Trajectory):
 
     def _convolved(self, t):
         """The convolution's p, v, a, j at the times ``t`` (each (n, 3)), without
-        the correction: of a :class:`JerkTrajectory`, second differences of its
+        the correction: of a base ``has_integrals``, second differences of its
         antiderivatives (:meth:`_exact`); of another base, its positions
         evaluated at n x (2 PANELS NODES + 3) lagged times at once, its
         velocities at the last three lags (0, h, 2h) only."""
-        if isinstance(self.base, JerkTrajectory):
+        if self.base.has_integrals:
             return self._exact(t)
         n, quad = len(t), len(self._lag) - 3
         lagged = t[:, None] - self._lag[None, :]
@@ -313,19 +313,17 @@ class Smoothed(Trajectory):
         return p, v, a, j
 
     def _exact(self, t):
-        """:meth:`_convolved` of a :class:`JerkTrajectory` base: p_s, v_s of the
+        """:meth:`_convolved` of a base ``has_integrals``: p_s, v_s of the
         second differences of its antiderivatives P2, P1 at the lags 0, h,
-        2h (:meth:`JerkTrajectory.integrals`), a_s, j_s of its p and v."""
+        2h (:meth:`Trajectory.integrals`), a_s, j_s of its p and v."""
         n, h = len(t), self.half
         lagged = (t[:, None] - np.array([0.0, h, 2 * h])[None, :]).reshape(-1)
-        base = self.base
-        assert isinstance(base, JerkTrajectory)
-        ends, (i1, i2) = base.evaluate(lagged), base.integrals(lagged)
+        ends, (i1, i2) = self.base.evaluate(lagged), self.base.integrals(lagged)
         out = []
         for x in (i2, i1, ends.p, ends.v):
             x = x.reshape(n, 3, 3)
             out.append((x[:, 0] - 2.0 * x[:, 1] + x[:, 2]) / (h * h))
-        out[0] += base.states[0, 0:3]
+        out[0] += self.base.positions(np.zeros(1))[0]
         return tuple(out)
 
 

@@ -68,6 +68,8 @@ class JerkTrajectory(Trajectory):
         Interval jerks, m/s^3.
     """
 
+    has_integrals = True
+
     def __init__(self, times: ArrayLike, states: ArrayLike, jerks: ArrayLike):
         self.times = np.asarray(times, dtype=float).reshape(-1)
         self.states = np.asarray(states, dtype=float).reshape(-1, 9)
