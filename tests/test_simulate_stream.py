@@ -248,3 +248,31 @@ def test_a_checkpoint_refuses_other_cases_and_another_step(robot, cases):
     shifted = dict(part, t=part["t"] + 1e-3)
     with pytest.raises(ValueError, match="t_k"):
         sim.simulate_stream(robot, sim.array_source(shifted), cases, since=c)
+
+
+def test_runs_from_one_row_share_their_start_solves_to_the_bit(robot, whole, monkeypatch):
+    """The start state and modes do not depend on the damping: cases that
+    differ only there, and later runs from the same first row, reuse one
+    equilibrium solve (planner.simulate.startstate), and a run with the
+    remembered states is the run with new ones, to the bit."""
+    from planner.simulate import startstate
+    rows, _ = whole
+    cases = [sim.Case.of(robot, damping=z) for z in (0.0, 0.05, 0.1)] + \
+        [sim.Case.of(robot, com_offset=(0.01, 0.0, 0.0), damping=0.05)]
+    solves = []
+    real = startstate.equilibrium
+    monkeypatch.setattr(startstate, "equilibrium",
+                        lambda *a: solves.append(a[1]) or real(*a))
+    startstate._CACHE.clear()
+    fresh = sim.simulate_cases(robot, rows, cases)
+    assert solves == [0, 3]                     # one for the three ratios, one for the offset
+    again = sim.simulate_cases(robot, rows, cases)
+    assert solves == [0, 3]
+    for a, b in zip(fresh, again):
+        assert_same_run(a, b)
+        assert a.settings == b.settings
+    p = np.tile(np.asarray(robot.home, float) + [0.01, 0.0, 0.0], (200, 1))
+    zero = np.zeros((200, 3))
+    moved = csv_columns(robot, Samples(np.arange(200) / 1000.0, p, zero, zero, zero))
+    sim.simulate_cases(robot, moved, cases[:2])   # another first row: solved anew, once
+    assert solves == [0, 3, 0]

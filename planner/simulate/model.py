@@ -172,7 +172,7 @@ def advance(q: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
     return np.cos(half)[:, None] * q + scale[:, None] * (phi[:, None, :] @ g)[:, 0]
 
 
-def equilibrium(model: Model, k: np.ndarray, x0, l0: np.ndarray):
+def equilibrium(model: Model, k: int, x0, l0: np.ndarray):
     """Static equilibrium of case k: (G, q) with zero force and torque, the
     unstretched lengths l0 (6,) fixed.  Returns x (3,), q (4,) and the
     residual norm (N)."""
@@ -209,7 +209,7 @@ def equilibrium(model: Model, k: np.ndarray, x0, l0: np.ndarray):
     return sol.x[:3], quat_exp(sol.x[3:]), res
 
 
-def modes(model: Model, k: np.ndarray, x: np.ndarray, q: np.ndarray, l0: np.ndarray):
+def modes(model: Model, k: int, x: np.ndarray, q: np.ndarray, l0: np.ndarray):
     """Frequencies (rad/s, ascending, (6,)) of the six platform modes of
     case k linearised at rest at (x, q), and the axial one sqrt(K_zz / m)."""
     one = model._sub(k)

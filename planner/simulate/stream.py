@@ -18,11 +18,12 @@ from ..robot.hardware import PLAYBACKS
 from .case import Case
 from .checkpoint import Checkpoint, StepChanged
 from .kernel import RENORM_ROWS, Integrator
-from .model import Model, equilibrium, modes
+from .model import Model
 from .outcome import SimResult, SlackEvent, verdict
 from .rotation import quat_to_matrix, roll_pitch_yaw
 from .rows import Lag, Overview, commanded_windows, stack_columns
 from .simrecord import Figures, Series, SlackRuns
+from .startstate import case_start
 
 if TYPE_CHECKING:
     from ..robot.robot import Robot
@@ -54,7 +55,7 @@ WINDOW_STEPS = 1 << 16
 #: Rows of a window of a run that may stop early (``stop_below`` of
 #: :func:`simulate_stream`): where it stops, at most this many rows past
 #: the low tension are integrated.
-STOP_WINDOW_ROWS = 2 * RENORM_ROWS
+STOP_WINDOW_ROWS = RENORM_ROWS
 
 #: The pair (0, 1, 2) of each cable.
 _PAIR_OF = np.arange(6) // 2
@@ -92,14 +93,11 @@ def _start_states(robot, model, first):
     x0, q0 = np.empty((nb, 3)), np.empty((nb, 4))
     residuals, omega_max, omega_ax = [], np.empty(nb), np.empty(nb)
     for k in range(nb):
-        l0_start = first["cmd"][_PAIR_OF] + offset[k]
-        if at_rest:             # hanging still in its own static equilibrium
-            x0[k], q0[k], res = equilibrium(model, k, first["p"] + model.delta[k], l0_start)
-        else:                   # moving as the first row says, the plan's attitude
-            x0[k], q0[k], res = first["p"] + model.delta[k], np.array([1.0, 0, 0, 0]), 0.0
+        # hanging still in its own static equilibrium, or moving as the first
+        # row says with the plan's attitude (remembered: :mod:`.startstate`)
+        x0[k], q0[k], res, omega_max[k], omega_ax[k] = case_start(
+            model, k, first["p"], first["cmd"][_PAIR_OF] + offset[k], at_rest)
         residuals.append(res)
-        freq, omega_ax[k] = modes(model, k, x0[k], q0[k], l0_start)
-        omega_max[k] = freq[-1]
         model.beta[k, 0] = damping_time(robot, model.cases[k].stiffness, model.cases[k].damping)
     v_start = np.zeros(3) if at_rest else first["v"]
     nu0 = np.array([np.r_[v_start + c.initial_velocity, c.initial_angular_velocity]
