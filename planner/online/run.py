@@ -69,8 +69,8 @@ class RunMotion(Trajectory):
             x = t[here]
             c = motion.positions(np.zeros(1))[0] - p0
             if e <= x.min():                       # played whole before every time
-                (a,), (b,) = (i + c * f for i, f in
-                              zip(motion.integrals([e - s]), (e - s, (e - s) ** 2 / 2)))
+                i1, i2 = motion.integrals([e - s])
+                a, b = i1[0] + c * (e - s), i2[0] + c * ((e - s) ** 2 / 2)
                 out1[here] += a
                 out2[here] += b + a * (x - e)[:, None]
                 continue
