@@ -192,24 +192,41 @@ class Overview:
         return h
 
 
-def windows(chunks, size: int, ahead: int = 0) -> Iterator[dict]:
+def windows(chunks, size, ahead: int = 0) -> Iterator[tuple]:
     """Windows of ``size`` + 1 rows from consecutive chunks of rows (dicts of
     columns): rows [0, size], [size, 2 size], ... -- each starts at the row
     the one before ended at -- the last one shorter.  Only the columns the
     simulation reads are kept.  With ``ahead`` > 0 every window but the last
     also holds the ``ahead`` rows after it (size + 1 + ahead rows; the last
-    window, at most size + 1 rows, has none after it)."""
+    window, at most size + 1 rows, has none after it).
+
+    ``size`` is an int, or an iterable of the windows' sizes in turn (its
+    last one then repeated).  Yields (the window's columns, whether it
+    holds the ``ahead`` rows)."""
+    sizes = _sizes(size)
+    size = next(sizes)
     buf = None
     for cols in chunks:
         cols = {c: np.asarray(cols[c], dtype=float) for c in COLUMNS}
         buf = cols if buf is None else {c: np.concatenate([buf[c], cols[c]]) for c in buf}
         start, n = 0, len(buf["t"])
         while n - start > size + ahead:
-            yield {c: v[start:start + size + 1 + ahead] for c, v in buf.items()}
+            yield {c: v[start:start + size + 1 + ahead] for c, v in buf.items()}, ahead > 0
             start += size
+            size = next(sizes)
         buf = {c: v[start:] for c, v in buf.items()}
     if buf is not None and len(buf["t"]) > 1:
-        yield buf
+        yield buf, False
+
+
+def _sizes(size) -> Iterator[int]:
+    """``size`` (an int) forever, or the ints of an iterable, its last forever."""
+    last = size
+    if not isinstance(size, int):
+        for last in size:
+            yield last
+    while True:
+        yield last
 
 
 def array_source(rows: dict) -> Callable:
@@ -326,11 +343,12 @@ def linear(h: float, y: np.ndarray, n_sub: int, after: Optional[np.ndarray] = No
             np.concatenate([jump.reshape(shape), last_jump]))
 
 
-def commanded_windows(robot, chunks, size: int, h: float, n_sub: int,
+def commanded_windows(robot, chunks, size, h: float, n_sub: int,
                       playback: str = "cubic") -> Iterator[tuple]:
-    """The CSV's windows of ``size`` rows (:func:`windows` of ``chunks``),
-    each as (its columns, :func:`command` over it: the pair lengths commanded
-    since the home assembly at the substeps, their rates and rate jumps).
+    """The CSV's windows of ``size`` rows (:func:`windows` of ``chunks``; an
+    int, or the sizes in turn), each as (its columns, :func:`command` over
+    it: the pair lengths commanded since the home assembly at the substeps,
+    their rates and rate jumps).
 
     With ``linear`` playback each window is read with the row after it, so
     that the rate at its last row is the mean of the intervals on either
@@ -340,9 +358,9 @@ def commanded_windows(robot, chunks, size: int, h: float, n_sub: int,
     names = [f"theta_{k}" for k in PAIR_NAMES]
     home, r_eff = home_command(robot), robot.winch.effective_radius
     ahead = 1 if playback == "linear" else 0
-    for cols in windows(chunks, size, ahead):
+    for cols, with_after in windows(chunks, size, ahead):
         after = None
-        if ahead and len(cols["t"]) > size + 1:        # the row after the window
+        if with_after:                                  # the row after the window
             after = home + r_eff * np.array([cols[c][-1] for c in names])
             cols = {c: v[:-1] for c, v in cols.items()}
         cmd = home + r_eff * stack_columns(cols, names)

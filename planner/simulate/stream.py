@@ -52,10 +52,20 @@ REST_TOL = 1e-6
 #: while the window is integrated.
 WINDOW_STEPS = 1 << 16
 
-#: Rows of a window of a run that may stop early (``stop_below`` of
-#: :func:`simulate_stream`): where it stops, at most this many rows past
-#: the low tension are integrated.
+#: Rows of the first window of a run that may stop early (``stop_below`` of
+#: :func:`simulate_stream`), each next one twice as long up to the default:
+#: a run that fails early integrates at most this many rows past its low
+#: tension, one that holds about as many windows as a run that may not stop.
 STOP_WINDOW_ROWS = RENORM_ROWS
+
+
+def _growing(first: int, last: int):
+    """Window sizes first, 2 first, 4 first, ... up to ``last``, then ``last``."""
+    size = first
+    while size < last:
+        yield size
+        size *= 2
+    yield last
 
 #: The pair (0, 1, 2) of each cable.
 _PAIR_OF = np.arange(6) // 2
@@ -252,7 +262,8 @@ def _lengths(cmd, cmd_dot, jump, lags, offset) -> tuple:
 
 def _run_windows(robot, model, source, start, rows_w, records, playback="cubic", since=None,
                  keep=None, stop_below=None):
-    """Integrate the CSV window by window (``rows_w`` rows each) from the
+    """Integrate the CSV window by window (``rows_w`` rows each, or those
+    sizes in turn: :func:`planner.simulate.rows.windows`) from the
     start state ``start`` = (x0, q0, nu0, offset, dt, n_sub), feeding
     ``records``; the winch command between rows as ``playback``
     (:func:`planner.simulate.rows.command`).  Returns the time of the last
@@ -342,7 +353,7 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     window_rows : int, optional
         Rows integrated at a time, a multiple of :data:`RENORM_ROWS`; default
         :data:`WINDOW_STEPS` steps over every case (with ``stop_below``,
-        :data:`STOP_WINDOW_ROWS`).
+        :data:`STOP_WINDOW_ROWS` first, twice as many each window up to that).
     keep, since : optional
         :mod:`planner.simulate.checkpoint`: a list to append a checkpoint
         to at every window's end; one to go on from (``source`` then gives
@@ -369,14 +380,15 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     playback = resolve_playback(robot, playback)
     overview, h = _first_pass(robot, source, playback, None if since is None else since.time)
     model = Model(robot, cases)
-    window_rows = window_rows or (None if stop_below is None else STOP_WINDOW_ROWS)
     start, setup, omega_bound = _set_up(robot, model, overview, h, dt, window_rows, playback,
                                         since)
     settings = _settings(model, overview.rows, h, setup, omega_bound, slack_tension)
     records = _Records(model, overview.rows - (since is not None), tolerance, slack_tension)
+    sizes = setup.window_rows if stop_below is None or window_rows else \
+        _growing(STOP_WINDOW_ROWS, setup.window_rows)
     stopped = _run_windows(robot, model, source,
                            (*start, setup.offset, setup.dt, setup.n_sub, setup),
-                           setup.window_rows, records, playback, since, keep, stop_below)
+                           sizes, records, playback, since, keep, stop_below)
     return records.results(robot, settings, tolerance, stopped)
 
 
