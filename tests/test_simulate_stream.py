@@ -276,3 +276,23 @@ def test_runs_from_one_row_share_their_start_solves_to_the_bit(robot, whole, mon
     moved = csv_columns(robot, Samples(np.arange(200) / 1000.0, p, zero, zero, zero))
     sim.simulate_cases(robot, moved, cases[:2])   # another first row: solved anew, once
     assert solves == [0, 3, 0]
+
+
+def test_windows_of_growing_sizes_give_the_run_of_one_window(robot, cases, whole):
+    """A run that may stop early reads windows of 256, 512, 1024 ... rows
+    (up to the default); one that does not stop is the run of fixed windows,
+    to the bit, and each window starts at the row the last one ended at."""
+    from planner.simulate import rows as simrows
+    from planner.simulate.stream import STOP_WINDOW_ROWS, _growing
+    assert list(_growing(256, 1536)) == [256, 512, 1024, 1536]
+    rows, runs = whole
+    got = [(w["t"][0], len(w["t"]), after)
+           for w, after in simrows.windows([rows], iter([256, 512]), ahead=1)]
+    assert [n for _, n, _ in got] == [258, 514, 514, 220]      # + 1 row + the one after
+    assert [t for t, _, _ in got] == pytest.approx(np.array([0, 256, 768, 1280]) / 1000.0)
+    assert [a for _, _, a in got] == [True, True, True, False]
+    grown = sim.simulate_stream(robot, sim.array_source(rows), cases, stop_below=-1.0)
+    assert all("stopped_at" not in r.settings for r in grown)
+    for a, b in zip(runs, grown):
+        assert_same_run(a, b)
+    assert STOP_WINDOW_ROWS == 256
