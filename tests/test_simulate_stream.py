@@ -283,8 +283,9 @@ def test_windows_of_growing_sizes_give_the_run_of_one_window(robot, cases, whole
     (up to the default); one that does not stop is the run of fixed windows,
     to the bit, and each window starts at the row the last one ended at."""
     from planner.simulate import rows as simrows
-    from planner.simulate.stream import STOP_WINDOW_ROWS, _growing
-    assert list(_growing(256, 1536)) == [256, 512, 1024, 1536]
+    from planner.simulate.stream import STOP_WINDOW_ROWS, _window_sizes
+    assert _window_sizes(1536, True) == [256, 512, 1024, 1536]
+    assert _window_sizes(1536, False) == 1536
     rows, runs = whole
     got = [(w["t"][0], len(w["t"]), after)
            for w, after in simrows.windows([rows], iter([256, 512]), ahead=1)]

@@ -59,13 +59,16 @@ WINDOW_STEPS = 1 << 16
 STOP_WINDOW_ROWS = RENORM_ROWS
 
 
-def _growing(first: int, last: int):
-    """Window sizes first, 2 first, 4 first, ... up to ``last``, then ``last``."""
-    size = first
-    while size < last:
-        yield size
-        size *= 2
-    yield last
+def _window_sizes(rows: int, grow: bool):
+    """The rows of the windows in turn (:func:`planner.simulate.rows.windows`):
+    ``rows`` each, or with ``grow`` :data:`STOP_WINDOW_ROWS`, twice as many,
+    ... up to ``rows`` (the last one repeated)."""
+    if not grow:
+        return rows
+    sizes = [min(STOP_WINDOW_ROWS, rows)]
+    while sizes[-1] < rows:
+        sizes.append(min(2 * sizes[-1], rows))
+    return sizes
 
 #: The pair (0, 1, 2) of each cable.
 _PAIR_OF = np.arange(6) // 2
@@ -384,8 +387,7 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
                                         since)
     settings = _settings(model, overview.rows, h, setup, omega_bound, slack_tension)
     records = _Records(model, overview.rows - (since is not None), tolerance, slack_tension)
-    sizes = setup.window_rows if stop_below is None or window_rows else \
-        _growing(STOP_WINDOW_ROWS, setup.window_rows)
+    sizes = _window_sizes(setup.window_rows, stop_below is not None and not window_rows)
     stopped = _run_windows(robot, model, source,
                            (*start, setup.offset, setup.dt, setup.n_sub, setup),
                            sizes, records, playback, since, keep, stop_below)
