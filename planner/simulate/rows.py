@@ -8,6 +8,7 @@ lag."""
 from __future__ import annotations
 
 import math
+import numbers
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence
 
 import numpy as np
@@ -222,7 +223,7 @@ def windows(chunks, size, ahead: int = 0) -> Iterator[tuple]:
 def _sizes(size) -> Iterator[int]:
     """``size`` (an int) forever, or the ints of an iterable, its last forever."""
     last = size
-    if not isinstance(size, int):
+    if not isinstance(size, numbers.Integral):
         for last in size:
             yield last
     while True:
