@@ -17,7 +17,7 @@ from .feasibility.constraints import WINCH_ROWS, limit
 from .robot.elastic import smoothing_width
 from .errors import InputError
 from .export.export import csv_columns
-from .simulate.gate import TENSION_FRACTION, elastic_gate
+from .simulate.gate import elastic_gate, tension_threshold
 from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
@@ -333,7 +333,7 @@ class Backoff:
         """
         if self.smoothing >= MAX_SMOOTHING:
             return None
-        return (1.0 - SMALL_DEFICIT) * TENSION_FRACTION * float(robot.limits.tension[0])
+        return (1.0 - SMALL_DEFICIT) * tension_threshold(robot)
 
     def _widen_kernel(self) -> bool:
         """The kernel :data:`SMOOTHING_GROWTH` times wider, up to

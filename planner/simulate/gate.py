@@ -153,6 +153,12 @@ def elastic_gate(robot, rows, playback=None, stop_below=None) -> GateResult:
     return result
 
 
+def tension_threshold(robot) -> float:
+    """The smallest simulated tension the gate accepts, N:
+    :data:`TENSION_FRACTION` of the robot's tau_min."""
+    return TENSION_FRACTION * float(robot.limits.tension[0])
+
+
 def damping_cases(robot) -> list:
     """The nominal robot at :data:`DAMPING_POINTS` damping ratios evenly
     spread over :func:`planner.robot.uncertainty.damping_range` (ends included),
@@ -282,9 +288,9 @@ def _judge(robot, rows, playback=None, since=None, keep=None, stop_below=None) -
     of :func:`planner.simulate.simulate_stream`; ``playback``, ``since``,
     ``keep`` and ``stop_below`` as there (``keep`` with windows of
     :data:`~planner.simulate.kernel.RENORM_ROWS` rows)."""
-    if stop_below is not None and not stop_below < TENSION_FRACTION * robot.limits.tension[0]:
+    threshold = tension_threshold(robot)
+    if stop_below is not None and not stop_below < threshold:
         raise ValueError(f"stop_below must be below the gate's threshold, got {stop_below!r}")
-    threshold = TENSION_FRACTION * float(robot.limits.tension[0])
     # the nominal winch lags by the lead the command is fed for (none without
     # an uncertain lag); the worst corners, if any, run in the same batch
     nominal = Case.of(robot, lag=winch_lead(robot) or None)

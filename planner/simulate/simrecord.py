@@ -86,7 +86,8 @@ class Series:
 
     def cut(self) -> None:
         """End the run at the rows added so far (a run stopped early)."""
-        self.rows = self.filled if self.bin == 1 else self.rows
+        if self.bin == 1:                       # envelopes end where their rows do
+            self.rows = self.filled
 
     def finish(self) -> tuple:
         """(t (M,), values (M, width)): every row, or the envelopes."""
