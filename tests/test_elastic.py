@@ -172,23 +172,31 @@ def _random_jerk_motion(seed=5):
     return JerkTrajectory(times, np.array(states), jerks)
 
 
+def _assert_antiderivatives(motion, t, first, second, past, samples, whole):
+    """``motion.integrals`` at ``t``: zero at 0 and before; central
+    differences give p - p(0) (to ``first``, m) and P1 (to ``second``, m s);
+    P1 ``past`` s after the end is a trapezoid rule of ``samples`` points
+    (to ``whole``, m s)."""
+    p0 = motion.positions(np.zeros(1))[0]
+    p1, p2 = motion.integrals(t)
+    assert np.all(p1[t <= 0] == 0.0) and np.all(p2[t <= 0] == 0.0)
+    d = 1e-5
+    hi, lo = motion.integrals(t + d), motion.integrals(t - d)
+    assert np.abs((hi[0] - lo[0]) / (2 * d) - (motion.positions(t) - p0)).max() < first
+    assert np.abs((hi[1] - lo[1]) / (2 * d) - p1).max() < second
+    fine = np.linspace(0.0, motion.duration + past, samples)
+    q = motion.positions(fine) - p0
+    trapz = np.sum(0.5 * (q[1:] + q[:-1]) * np.diff(fine)[:, None], axis=0)
+    assert np.abs(motion.integrals([motion.duration + past])[0][0] - trapz).max() < whole
+
+
 def test_the_antiderivatives_of_a_jerk_motion_match_its_quadrature():
     """JerkTrajectory.integrals: zero at 0 and before, derivatives p - p(0)
     and P1 (central differences), and the integral of p - p(0) over the
     motion and past its end against a fine trapezoid rule."""
     base = _random_jerk_motion()
-    p0 = base.states[0, :3]
-    t = np.linspace(-0.2, base.duration + 0.3, 777)
-    p1, p2 = base.integrals(t)
-    assert np.all(p1[t <= 0] == 0.0) and np.all(p2[t <= 0] == 0.0)
-    d = 1e-5
-    hi, lo = base.integrals(t + d), base.integrals(t - d)
-    assert np.abs((hi[0] - lo[0]) / (2 * d) - (base.positions(t) - p0)).max() < 1e-8
-    assert np.abs((hi[1] - lo[1]) / (2 * d) - p1).max() < 1e-9
-    fine = np.linspace(0.0, base.duration + 0.3, 400001)
-    q = base.positions(fine) - p0
-    trapz = np.sum(0.5 * (q[1:] + q[:-1]) * np.diff(fine)[:, None], axis=0)
-    assert np.abs(base.integrals([base.duration + 0.3])[0][0] - trapz).max() < 1e-8
+    _assert_antiderivatives(base, np.linspace(-0.2, base.duration + 0.3, 777), 1e-8, 1e-9,
+                            0.3, 400001, 1e-8)
 
 
 def test_a_smoothed_jerk_motion_is_its_exact_convolution():
@@ -248,18 +256,8 @@ def test_an_online_run_of_jerk_motions_is_convolved_exactly():
         legs.append(JerkTrajectory(nxt.times, states, nxt.jerks))
     run = RunMotion([0.0, 0.7, 1.2], legs)
     assert run.has_integrals
-    p0 = run.positions(np.zeros(1))[0]
     t = np.linspace(-0.3, run.duration + 0.5, 1001)
-    p1, p2 = run.integrals(t)
-    assert np.all(p1[t <= 0] == 0) and np.all(p2[t <= 0] == 0)
-    d = 1e-5
-    hi, lo = run.integrals(t + d), run.integrals(t - d)
-    assert np.abs((hi[0] - lo[0]) / (2 * d) - (run.positions(t) - p0)).max() < 1e-8
-    assert np.abs((hi[1] - lo[1]) / (2 * d) - p1).max() < 1e-8
-    fine = np.linspace(0.0, run.duration + 0.5, 1_000_001)
-    q = run.positions(fine) - p0
-    trapz = np.sum(0.5 * (q[1:] + q[:-1]) * np.diff(fine)[:, None], axis=0)
-    assert np.abs(run.integrals([run.duration + 0.5])[0][0] - trapz).max() < 1e-9
+    _assert_antiderivatives(run, t, 1e-8, 1e-8, 0.5, 1_000_001, 1e-9)
     exact = smooth(run, 0.08).evaluate(t)
     errors = []
     for panels in (32, 512):
