@@ -19,7 +19,9 @@ simulated tensions) into that folder.
 
 ``python benchmarks/elastic.py --range [cubic] [linear]`` prints the other
 table (:func:`damping_table`): every plan played over the damping ratios
-0 to 0.2 with the drive's playback (half an hour or so for both).
+0 to 0.2 with the drive's playback (half an hour or so for both);
+``--match A,B`` keeps the problems whose name holds A or B (e.g.
+``--match p2p,point-to-point``).
 """
 
 from __future__ import annotations
@@ -71,6 +73,12 @@ def geometric_columns(robot, samples) -> dict:
 
 
 def problems():
+    """(name, path) of every example and template, or of those ``--match`` names."""
+    keep = sys.argv[sys.argv.index("--match") + 1].split(",") if "--match" in sys.argv else [""]
+    yield from ((name, path) for name, path in _problems() if any(k in name for k in keep))
+
+
+def _problems():
     for path in sorted((ROOT / "problems").glob("*.yaml")):
         yield path.stem, path
     tmp = Path(tempfile.mkdtemp())

@@ -7,13 +7,11 @@ success when :func:`planner.verify` passes it at the output rate or finer
 
 from __future__ import annotations
 
-import copy
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any, Optional
 
 import numpy as np
 
-from .feasibility.constraints import WINCH_ROWS, limit
 from .robot.elastic import smoothing_width
 from .errors import InputError
 from .export.export import csv_columns
@@ -26,7 +24,9 @@ from .motions.transitions import verified_rest_move
 from .problem.problem import validate_problem
 from .feasibility.result import Result, check  # noqa: F401  (re-exported)
 from .feasibility.retry import retry
-from .feasibility.stats import SmoothingBackoff, SmoothingStats
+from .backoff import (MAX_SMOOTHING, SMALL_DEFICIT, SMOOTHING_GROWTH,  # noqa: F401
+                      TENSION_OVERSHOOT, Backoff, stop_kernel)
+from .feasibility.stats import SmoothingStats
 from .optimize.smoothing import smooth
 from .feasibility.trajectory import Piecewise, Trajectory
 
@@ -46,21 +46,6 @@ SMOOTHING_ATTEMPTS = 4
 #: The same when the elastic gate plays the plan (over the damping range and
 #: an uncertainty set's worst cases: each failure there widens the kernel).
 ROBUST_ATTEMPTS = 20
-
-#: A gate that fails (any run below tau_min / 2) widens the smoothing kernel
-#: by this factor...
-SMOOTHING_GROWTH = 1.25
-#: ... up to this many times :func:`planner.robot.elastic.smoothing_width`.
-MAX_SMOOTHING = 8.0
-
-#: A failed gate whose worst run misses the threshold by at most this
-#: fraction of it is lifted by the tension back-off instead: a wider kernel
-#: costs rigid margin at every stop.
-SMALL_DEFICIT = 0.2
-
-#: The tension back-off raises tau_min by this many times what was lost.
-TENSION_OVERSHOOT = 1.2
-
 
 def solve(problem, progress: bool = False, simulate: bool = True, warm_start=None) -> Result:
     """Plan the motion of a problem, smoothed for elastic cables.
@@ -125,8 +110,8 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
 class _Replanning:
     """The tries of :func:`solve` (:func:`planner.feasibility.retry.retry`):
     a plan, made again only when the back-off changed what the planner sees
-    (a wider kernel alone needs none), smoothed and gated; a failed gate or
-    smoothed check asks :meth:`Backoff.widen` for the next."""
+    (:meth:`attempt`), smoothed and gated; a failed gate or smoothed check
+    asks :meth:`Backoff.widen` for the next."""
 
     def __init__(self, problem, plan, progress: bool, simulate: bool, warm_start):
         self.problem, self.plan, self.progress, self.simulate = problem, plan, progress, simulate
@@ -138,9 +123,20 @@ class _Replanning:
 
     def attempt(self, backoff: Backoff, last) -> tuple:
         """(the smoothed and gated plan, None when it holds, else (its
-        violations, the gate)); a plan that fails is final."""
-        robot, rate = self.problem.robot, self.problem.output.rate
-        if backoff.planning() != self.planned_for:
+        violations, the gate)); a plan that fails is final.
+
+        A point-to-point plan is made again for every kernel (its targets
+        hold that kernel's pass, :func:`stop_kernel`), but a wider kernel
+        alone is first tried on the last plan, its stop correction putting
+        the difference back: when that holds, or its gate rings
+        (:meth:`Backoff.rings`: the kernel must widen whatever a re-plan
+        does), no re-plan is needed."""
+        width = backoff.smoothing * smoothing_width(self.problem.robot)
+        if self._planning(backoff) != self.planned_for:
+            if self.planned_for is not None and self.planned_for[:2] == backoff.planning():
+                tried = self._tried(backoff, width, last)
+                if tried[1] is None or not tried[1][0]:         # it holds, or rings
+                    return tried
             result = self._plan(backoff)
             if not result.success:
                 if last is not None:
@@ -150,30 +146,51 @@ class _Replanning:
                     result.message += f"; the plan before it was refused: {self.rejected}"
                 return result, None
             self.result = result
+        return self._tried(backoff, width, last)
+
+    def _tried(self, backoff: Backoff, width: float, last) -> tuple:
+        """The last plan smoothed over ``width`` s and gated: (it, None when
+        it holds, else (its violations, the gate), the violations left out
+        when the gate rings: :meth:`Backoff.widen` then widens the kernel)."""
+        robot, rate = self.problem.robot, self.problem.output.rate
         assert self.result is not None
-        smoothed, gate = _playable_and_gated(robot, self.result, rate, self.simulate,
-                                             backoff.smoothing * smoothing_width(robot),
+        smoothed, gate = _playable_and_gated(robot, self.result, rate, self.simulate, width,
                                              backoff.stop_below(robot))
         smoothed.warm_start = self.planned
         if last is not None:
             smoothed.details = _with_backoff(smoothed.details, backoff)
-        bad = smoothed.report.violations if smoothed.report is not None else []
         if gate is not None and not gate.ok:
             self.rejected = gate.message
-        return smoothed, (None if smoothed.success else (bad, gate))
+        if smoothed.success:
+            return smoothed, None
+        bad = smoothed.report.violations if smoothed.report is not None else []
+        lost = max([-c.margin for c in bad if c.name == "tension"], default=0.0)
+        if gate is not None and not gate.ok and backoff.rings(gate, lost):
+            return smoothed, ([], gate)
+        return smoothed, (bad, gate)
 
     def tighten(self, backoff: Backoff, rejection: tuple) -> Optional[Backoff]:
         """``backoff`` widened for the rejected try, None when nothing helps."""
         bad, gate = rejection
         return backoff if backoff.widen(self.problem.robot, bad, gate) else None
 
+    def _planning(self, backoff: Backoff) -> tuple:
+        """What the planner sees of ``backoff``: :meth:`Backoff.planning`
+        and, for a point-to-point motion, the kernel's half-width (s), which
+        its targets hold the smoothed motion for (:func:`stop_kernel`)."""
+        if self.problem.motion.type != "point-to-point":
+            return backoff.planning()
+        return backoff.planning() + (stop_kernel(self.problem.robot, backoff),)
+
     def _plan(self, backoff: Backoff) -> Result:
         """The planner's motion on the robot narrowed by ``backoff``, from the
         warm starts so far, with its lead-in moves when asked."""
         robot, rate = self.problem.robot, self.problem.output.rate
-        planning, self.planned_for = backoff.apply(robot), backoff.planning()
+        planning, self.planned_for = backoff.apply(robot), self._planning(backoff)
         warm = {k: v for k, v in (("warm_start", self.warm_start), ("restart", self.restart))
                 if v is not None}
+        if len(self.planned_for) > 2:
+            warm["stop_kernel"] = self.planned_for[2]
         result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
         # a re-plan starts from it
         self.planned, self.warm_start = result.warm_start, result.warm_start or self.warm_start
@@ -212,147 +229,26 @@ def _playable_and_gated(robot, result, rate, simulate, width, stop_below=None):
     its elastic gate (else None), stopped early below ``stop_below`` N
     (:meth:`Backoff.stop_below`)."""
     smoothed = playable(robot, result, rate, width)
-    if smoothed.success and simulate and robot.winch is not None:
-        return _gated(robot, smoothed, rate, stop_below)
-    return smoothed, None
+    if not (simulate and robot.winch is not None and _gateable(robot, smoothed)):
+        return smoothed, None
+    gated, gate = _gated(robot, smoothed, rate, stop_below)
+    return (gated if smoothed.success else smoothed), gate
 
 
-@dataclass
-class Backoff:
-    """How much a plan is tightened so that its smoothed motion keeps the
-    limits: tau_min raised (and tau_max lowered) by ``tension`` N, the winch
-    limits scaled by 1 - ``winch``, the smoothing kernel ``smoothing`` times
-    as wide as :func:`planner.robot.elastic.smoothing_width`.
-
-    Attributes
-    ----------
-    tension : float
-        N.
-    winch : float
-        Fraction of each winch limit, in [0, 0.5].
-    smoothing : float
-        Width of the smoothing kernel over the default one, in [1,
-        :data:`MAX_SMOOTHING`]: the answer to a run of the gate (the nominal
-        one, a ratio of the damping range, a worst case of the uncertainty)
-        that dips below tau_min / 2.  Their tension errors (beta_real -
-        beta_ff) tau' and (m'/m - EA'/EA) tau ring the platform's cable
-        modes with what the tensions hold at those frequencies; a box of
-        width h passes sin(omega h / 2) / (omega h / 2) of it, so a wider
-        kernel starves the lower modes too.  Every problem has it, with or
-        without winch limits.
-    """
-
-    tension: float = 0.0
-    winch: float = 0.0
-    smoothing: float = 1.0
-
-    def planning(self) -> tuple:
-        """What the planner sees of the back-off: (tension, winch)."""
-        return (self.tension, self.winch)
-
-    def apply(self, robot):
-        """``robot`` itself, or a copy with the narrowed limits."""
-        if not (self.tension or self.winch):
-            return robot
-        out = copy.copy(robot)
-        lo, hi = robot.limits.tension
-        out.limits = replace(robot.limits, tension=(lo + self.tension, hi - self.tension))
-        if robot.winch is not None and self.winch:
-            w, f = robot.winch, 1.0 - self.winch
-            keep = ("max_speed", "max_acceleration", "max_jerk")
-            out.winch = replace(w, **{k: None if getattr(w, k) is None else f * getattr(w, k)
-                                      for k in keep})
-        return out
-
-    def widen(self, robot, violations, gate=None) -> bool:
-        """Tighten the plan after its smoothed motion failed.
-
-        - On rigid cables (the verifier's ``violations``): raise the tension
-          back-off by :data:`TENSION_OVERSHOOT` times what was lost (a cable
-          that smoothing left near slack breaks its pair's ratio limit too),
-          the winch back-off by 1.5 times.
-        - On elastic ones (a failed :class:`planner.simulate.gate.GateResult`): a
-          run that dips below the threshold rings the cable modes (a damping
-          ratio other than the one fed forward, a worst case of the
-          uncertainty, a general layout's stretch difference inside a pair
-          that no winch can feed forward, the steps of a linear playback):
-          widen the kernel by :data:`SMOOTHING_GROWTH`; when the worst run
-          misses by at most :data:`SMALL_DEFICIT` of the threshold, or the
-          kernel is at its widest, raise the tension back-off by
-          :data:`TENSION_OVERSHOOT` times what it lost instead.
-
-        Returns
-        -------
-        bool
-            False when something else failed (the motion strayed from the
-            plan, another constraint): re-planning would not help.
-        """
-        winch_rows = {c.name for c in WINCH_ROWS}
-        if not violations and gate is not None and not gate.ok:
-            s = gate.summary
-            if s.max_tracking_error.value_m > s.tracking_tolerance_m:
-                return False                     # it strayed from the plan
-            worst = min([c.min_tension.value_N for c in s.scenarios] + [s.min_tension.value_N])
-            deficit = s.tension_threshold_N - worst
-            small = 0.0 < deficit <= SMALL_DEFICIT * s.tension_threshold_N
-            if not small and self._widen_kernel():
-                return True                      # a run rang
-            if deficit <= 0.0:
-                return False
-            self.tension += TENSION_OVERSHOOT * deficit + 0.01
-            return True
-        # a cable that smoothing left near slack also breaks its pair's ratio
-        # limit, which the tension back-off mends with it
-        names = {c.name for c in violations}
-        allowed = winch_rows | {"tension"} | ({"tension_ratio"} if "tension" in names else set())
-        if not violations or not names <= allowed:
-            return False
-        for c in violations:
-            if c.name == "tension":
-                self.tension += TENSION_OVERSHOOT * -c.margin + 0.01
-            elif c.name in winch_rows:
-                excess = -c.margin / limit(robot, c.name)
-                self.winch = min(0.5, self.winch + 1.5 * excess + 0.002)
+def _gateable(robot, smoothed: Result) -> bool:
+    """The smoothed plan holds on the rigid model, or fails only a little on
+    tension: every violation a tension row's, none deeper than leaves the
+    tension (1 + :data:`SMALL_DEFICIT`) times the gate's threshold.  Its
+    gate then tells whether the elastic runs ring, which a wider kernel
+    mends and not the tension back-off (the plan itself still fails)."""
+    if smoothed.success:
         return True
-
-    def stop_below(self, robot) -> Optional[float]:
-        """N: the tension below which a gate of this try may stop its runs
-        (:func:`planner.simulate.gate.elastic_gate`), None when it must play
-        them whole.
-
-        A run that falls below the threshold by more than
-        :data:`SMALL_DEFICIT` of it widens the kernel (:meth:`widen`),
-        however much lower the rest of the runs would go, so the gate may
-        stop there, while the kernel can still widen: at its widest, the
-        tension back-off needs the whole deficit.  A failing run is most
-        often caught in the first tenth of the motion (the start's ringing),
-        so the failing gates of the ladder cost a fraction of a whole one.
-        (A run played whole might also stray from the plan later, after its
-        cables went slack, which :meth:`widen` would take as beyond help;
-        stopped at the slack, the kernel widens instead.)
-        """
-        if self.smoothing >= MAX_SMOOTHING:
-            return None
-        return (1.0 - SMALL_DEFICIT) * tension_threshold(robot)
-
-    def _widen_kernel(self) -> bool:
-        """The kernel :data:`SMOOTHING_GROWTH` times wider, up to
-        :data:`MAX_SMOOTHING`; False when it is at its widest already."""
-        if self.smoothing >= MAX_SMOOTHING:
-            return False
-        self.smoothing = min(MAX_SMOOTHING, self.smoothing * SMOOTHING_GROWTH)
-        return True
-
-    def describe(self) -> str:
-        text = (f"tau_min raised by {self.tension:.3g} N, winch limits "
-                f"{100 * self.winch:.3g} % lower")
-        if self.smoothing > 1.0:
-            text += f", the smoothing kernel {self.smoothing:.3g} times as wide"
-        return text
-
-    def record(self) -> SmoothingBackoff:
-        """The back-off as the frozen record a result's details keep."""
-        return SmoothingBackoff(float(self.tension), float(self.winch), float(self.smoothing))
+    if smoothed.trajectory is None or smoothed.report is None:
+        return False
+    room = robot.limits.tension[0] - (1.0 + SMALL_DEFICIT) * tension_threshold(robot)
+    bad = smoothed.report.violations
+    return bool(bad) and all(c.name in ("tension", "tension_ratio") for c in bad) and all(
+        -c.margin < room for c in bad if c.name == "tension")
 
 
 def _gated(robot, result: Result, rate: float, stop_below=None):

@@ -4,6 +4,7 @@ smoothing back-off."""
 
 import copy
 import dataclasses
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -73,11 +74,14 @@ def test_the_corners_are_played_at_the_nominal_damping_and_both_ends_of_the_rang
 
 
 @pytest.mark.slow
-def test_a_set_that_rings_slack_undamped_is_refused_naming_its_worst_corner(tmp_path):
+def test_a_set_that_may_be_undamped_plans_and_its_ringing_corner_holds(tmp_path):
     """EA +-30 %, the mass +-10 %, a 5 ms lag, 1 mm length errors and the
-    default damping range (from 0): the undamped heavy, soft corner rings a
-    cable slack, so no plan holds and none is exported; the message names
-    that corner and its tension."""
+    default damping range (from 0).  The undamped heavy, soft corner rang a
+    cable slack while the plan's targets were held at p = target (the stop
+    correction's acceleration took most of the margin, and no plan of the
+    ladder held); with targets that hold the smoothed motion the plan holds
+    over the set, and that corner played by ``planner simulate`` stays
+    above half of tau_min."""
     text = Path("problems/p2p_single_sec7_uncertain.yaml").read_text()
     start = text.index("  # The damping ratio, measured")
     path = tmp_path / "undamped.yaml"
@@ -85,11 +89,13 @@ def test_a_set_that_rings_slack_undamped_is_refused_naming_its_worst_corner(tmp_
     out = tmp_path / "plan.csv"
     run = subprocess.run([sys.executable, "-m", "planner", "plan", str(path), "-o", str(out)],
                          capture_output=True, text=True)
-    assert run.returncode == 1, run.stderr
-    assert "worst case of the damping range and the uncertainty (EA 70 kN, damping 0," \
-        in run.stderr
-    assert "below half of tau_min (0.5 N)" in run.stderr
-    assert not out.exists()
+    assert run.returncode == 0, run.stderr
+    assert "its 16 worst cases (damping ratio 0 to 0.2, and the uncertainty set)" in run.stdout
+    corner = subprocess.run([sys.executable, "-m", "planner", "simulate", str(path), str(out),
+                             "--mass", "2.2", "--stiffness", "70000", "--damping", "0",
+                             "--lag", "0.005", "--json"], capture_output=True, text=True)
+    assert corner.returncode == 0, corner.stderr
+    assert json.loads(corner.stdout)["min_tension"] >= 0.5
 
 
 def test_a_rigid_plan_holds_at_every_mass_and_centre_of_mass_of_the_set():

@@ -124,6 +124,12 @@ class Trajectory:
         point-to-point target reached with zero velocity, a path's stop),
         whose position and velocity :func:`planner.optimize.smoothing.smooth` keeps.
         Empty unless a planner sets them.
+    stop_points : ndarray, shape (S, 3), or None
+        m: where the smoothed motion is to pass each stop at rest, when the
+        planner says (a point-to-point plan whose targets hold the smoothed
+        motion, :func:`planner.motions.point_to_point.program.smoothed_targets`:
+        its own positions there are off the targets by the kernel's shift);
+        None: its own positions at ``stop_times``.
 
     Raises
     ------
@@ -136,6 +142,7 @@ class Trajectory:
     jerk_continuous = False
     has_integrals = False
     stop_times: tuple[float, ...] | np.ndarray = ()
+    stop_points: Optional[np.ndarray] = None
 
     def __init__(self, duration: float, func: Callable):
         duration = real_number(duration, "duration", "Trajectory")
@@ -214,6 +221,9 @@ class Piecewise(Trajectory):
     stop_times : ndarray, shape (S,)
         s: the pieces' stops, and every joint at which the motion is at rest
         (max |v| <= ``tol``: where a rest-to-rest piece meets the next).
+    stop_points : ndarray, shape (S, 3), or None
+        m: the pieces' ``stop_points`` (their own positions where a piece
+        has none, and at the joints), None when no piece has any.
 
     Raises
     ------
@@ -228,6 +238,7 @@ class Piecewise(Trajectory):
         self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
         stops: list[np.ndarray] = [start + np.asarray(p.stop_times, dtype=float)
                                    for start, p in zip(self.starts, self.pieces)]
+        points = [stop_positions(p) for p in self.pieces]
         for k, (left, right) in enumerate(zip(self.pieces, self.pieces[1:])):
             end, start = left.evaluate([left.duration]), right.evaluate([0.0])
             for name in ("p", "v", "a"):
@@ -237,7 +248,11 @@ class Piecewise(Trajectory):
                                      f"{name} jumps by {gap:.3g}")
             if np.max(np.abs(end.v)) <= tol:
                 stops.append(self.starts[k + 1:k + 2])
-        self.stop_times = np.sort(np.concatenate(stops))
+                points.append(end.p)
+        order = np.argsort(np.concatenate(stops), kind="stable")
+        self.stop_times = np.concatenate(stops)[order]
+        if any(p.stop_points is not None for p in self.pieces):
+            self.stop_points = np.concatenate(points)[order]
         self.jerk_continuous = all(p.jerk_continuous for p in self.pieces) and all(
             np.max(np.abs(left.evaluate([left.duration]).j - right.evaluate([0.0]).j)) <= tol
             for left, right in zip(self.pieces, self.pieces[1:]))
@@ -245,6 +260,16 @@ class Piecewise(Trajectory):
 
     def _evaluate_pieces(self, t):
         return played_in_turn(self.pieces, self.starts, t)
+
+
+def stop_positions(trajectory: Trajectory) -> np.ndarray:
+    """Where the smoothed ``trajectory`` is to pass each of its stops at
+    rest, m, shape (S, 3): its ``stop_points``, else its own positions at
+    its ``stop_times``."""
+    if trajectory.stop_points is not None:
+        return np.asarray(trajectory.stop_points, dtype=float).reshape(-1, 3)
+    stops = np.asarray(trajectory.stop_times, dtype=float).reshape(-1)
+    return trajectory.positions(stops) if len(stops) else np.zeros((0, 3))
 
 
 def played_in_turn(pieces, starts, t) -> tuple:

@@ -86,7 +86,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
-from ..feasibility.trajectory import Samples, Trajectory, times
+from ..feasibility.trajectory import Samples, Trajectory, stop_positions, times
 
 #: Gauss-Legendre nodes on each panel of the kernel...
 NODES = 8
@@ -247,7 +247,8 @@ class Smoothed(Trajectory):
         values = slopes = np.zeros((0, 3))
         if len(stops):
             there, (p, v, _, _) = base.evaluate(stops), self._convolved(self.stop_times)
-            values, slopes = there.p - p, there.v - v
+            goal = there.p if base.stop_points is None else stop_positions(base)
+            values, slopes = goal - p, there.v - v
         self.correction = StopCorrection(self.stop_times, values, slopes, base.duration + 2 * h)
         super().__init__(base.duration + 2 * h, self._evaluate_smoothed)
 

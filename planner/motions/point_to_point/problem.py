@@ -240,7 +240,8 @@ class PointToPointProblem:
 
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
                         transcription: Optional[JerkTranscription] = None,
-                        warm_start: Optional[WarmStart] = None, restart: Optional[Restart] = None):
+                        warm_start: Optional[WarmStart] = None, restart: Optional[Restart] = None,
+                        stop_kernel: float = 0.0):
     """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
 
     Parameters
@@ -258,6 +259,10 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         A neighbouring min-time motion to start from (``Result.warm_start``).
     restart : planner.motions.warmstart.Restart, optional
         An earlier plan's final solve of the same stops (``Result.restart``).
+    stop_kernel : float
+        s: the half-width of the triangular kernel the motion will be
+        smoothed over (:func:`planner.solve.playable`); when > 0 each target
+        holds that smoothed motion's pass at rest (:class:`PointToPointProblem`).
 
     Returns
     -------
@@ -270,5 +275,6 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         the total time and iterations and every solve tried.
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
-                                  rate, transcription, warm_start=warm_start, restart=restart)
+                                  rate, transcription, warm_start=warm_start, restart=restart,
+                                  stop_kernel=stop_kernel)
     return problem.solve(progress)

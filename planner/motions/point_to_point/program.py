@@ -21,6 +21,15 @@ from ...optimize.transcription import BASE_GROUPS, GROUPS, JerkTranscription
 from ...optimize.transcription.cache import cached, fingerprint
 
 
+#: The program variable of :func:`smoothed_targets`: the kernel's half-width, s.
+KERNEL = "kernel_half"
+
+#: The rows of :func:`smoothed_targets` of a plan from rest read 1 / REACH
+#: of each leg's intervals on either side of a target: each row of all of
+#: them couples every jerk of two legs, and their Hessian block doubled the
+#: cost of an IPOPT iteration.
+REACH = 4
+
 #: How far a held :attr:`start_window` may move the previous target's
 #: smoothed pass: 20 um, then 2 mm/s.
 WINDOW_TOLERANCE = np.r_[np.full(3, 2e-5), np.full(3, 2e-3)]
@@ -47,11 +56,24 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
     """
     prog = transcription.transcribe(problem.robot, problem.legs)
     if problem.stop_kernel:
-        smoothed_targets(prog, len(problem.targets), problem.stop_kernel, problem.mirrored)
+        smoothed_targets(prog, len(problem.targets), problem.stop_kernel, problem.mirrored,
+                         window_reach(problem, prog.n))
+        prog.fix_variable(KERNEL, problem.stop_kernel)
     fix_stops(prog, problem.plan_stops if stops is None else stops, not problem.mirrored,
               problem.start_state, problem.start_window)
     balance_stop_jerks(prog, problem.legs)
     return prog
+
+
+def window_reach(problem, n: int) -> Optional[int]:
+    """How many intervals on either side of a target the rows of
+    :func:`smoothed_targets` read: a quarter of a leg's (:data:`REACH`) for
+    a plan from rest, with each leg held at least that long
+    (4 h), else (a start in motion, :mod:`planner.online`, whose legs may be
+    short) all of them."""
+    if problem.moving or not problem.stop_kernel:
+        return None
+    return max(1, n // REACH)
 
 
 def window_sums(jerks, offsets, half: float, power: int, fmax=np.maximum):
@@ -110,7 +132,8 @@ def smoothed_speed(after4, before4, half: float):
     return (after4 + before4) / (24.0 * half * half)
 
 
-def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False) -> None:
+def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False,
+                     reach: Optional[int] = None) -> None:
     """Hold, at each of the ``targets`` target nodes, the motion smoothed over
     a kernel of half-width ``half`` (s) on the target at rest, instead of
     p = target.
@@ -121,23 +144,31 @@ def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False) ->
     the segments on either side (a mirrored plan's tail is its approach
     reversed, jerks negated).  The smoothed motion then passes each target
     exactly, at rest, with no stop correction (what :mod:`planner.online`
-    plays).  The rows are added here, once; :func:`fix_stops` frees the
+    plays).  The half-width is the variable :data:`KERNEL`, fixed by its
+    bounds (:meth:`~planner.optimize.transcription.JerkProgram.fix_variable`),
+    so a program built for one kernel serves every other.  The rows are
+    added here, once; :func:`fix_stops` frees the
     targets' positions and sets the rows' bounds to the targets.  The
     first node gets the rows of its jerk's moments (:attr:`start_window`,
-    free until :func:`fix_stops` is given values to hold).
+    free until :func:`fix_stops` is given values to hold).  With ``reach``,
+    the rows read that many intervals on either side, and every leg next to
+    a target lasts at least ``n / reach`` times h, so the window holds no
+    other interval.
     """
     import casadi as ca
-    n, h = prog.n, float(half)
+    n = prog.n
+    r = n if reach is None else min(int(reach), n)
+    h = prog.add_variable(KERNEL, 1, lb=float(half), ub=float(half), init=float(half))
     moments = []
     for i in range(1, targets + 1):
         k = prog.node(i)
-        before = [prog.J[:, k - 1 - m] for m in range(n)]
-        gaps_in = [m * prog.T[i - 1] / n for m in range(n)]
+        before = [prog.J[:, k - 1 - m] for m in range(r)]
+        gaps_in = [m * prog.T[i - 1] / n for m in range(r)]
         if mirrored:
             after, gaps_out = [-j for j in before], gaps_in
         else:
-            after = [prog.J[:, k + m] for m in range(n)]
-            gaps_out = [m * prog.T[i] / n for m in range(n)]
+            after = [prog.J[:, k + m] for m in range(r)]
+            gaps_out = [m * prog.T[i] / n for m in range(r)]
         r5, r4 = (window_sums(after, gaps_out, h, q, ca.fmax) for q in (5, 4))
         l5, l4 = (window_sums(before, gaps_in, h, q, ca.fmax) for q in (5, 4))
         moments.append(ca.vertcat(smoothed_pass(prog.X[0:3, k], prog.X[6:9, k], r5, l5, h),
@@ -145,6 +176,11 @@ def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False) ->
     rows = ca.vertcat(*moments)
     prog.target_rows = (prog.subject_to(rows, 0.0, 0.0, "targets of the smoothed motion"),
                         [prog.node(i) for i in range(1, targets + 1)])
+    if r < n:                                    # the window ends inside the legs
+        legs = sorted({i - 1 for i in range(1, targets + 1)}
+                      | (set() if mirrored else set(range(1, targets + 1))))
+        prog.subject_to(ca.vertcat(*[prog.T[s] * (r / n) - h for s in legs]), 0.0, np.inf,
+                        "legs longer than the smoothing window")
     first = [prog.J[:, m] for m in range(n)]
     gaps = [m * prog.T[0] / n for m in range(n)]
     window = ca.vertcat(*pass_moments(first, gaps, h, ca.fmax))
@@ -234,7 +270,8 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
     planner.optimize.transcription.JerkProgram
     """
     key = (fingerprint(problem.robot), problem.legs, problem.mirrored, tr.structure(), kind,
-           problem.jerk_weight, problem.stop_kernel)
+           problem.jerk_weight, bool(problem.stop_kernel),
+           window_reach(problem, tr.nodes_per_segment))
     stops = problem.plan_stops if stops is None else stops
 
     def build():
@@ -244,6 +281,8 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
 
     def reuse(prog):
         prog.retune(tr)
+        if problem.stop_kernel:
+            prog.fix_variable(KERNEL, problem.stop_kernel)
         fix_stops(prog, stops, not problem.mirrored, problem.start_state, problem.start_window)
         if kind != "min-time":
             prog.set_bounds(prog.total_time_handle, total_time, total_time)

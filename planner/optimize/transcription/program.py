@@ -210,6 +210,15 @@ class JerkProgram(Solving, StartingPoints):
         self._extras.append(name)
         return var
 
+    def fix_variable(self, name: str, value: ArrayLike) -> None:
+        """Fix a variable of :meth:`add_variable` to ``value`` through its
+        bounds (a constant the rows read, changed between solves without
+        rebuilding the solver: IPOPT takes a fixed variable as a parameter)."""
+        k = [v[0] for v in self._vars].index(name)
+        _, _, shape, scale = self._vars[k]
+        z = (np.broadcast_to(np.asarray(value, dtype=float), shape) / scale).ravel("F")
+        self._lbz[k], self._ubz[k], self._z0[k] = z.copy(), z.copy(), z.copy()
+
     def subject_to(self, expr: Any, lb: float = 0.0, ub: float = 0.0,
                    label: str = "constraint") -> int:
         """Add lb <= expr <= ub elementwise (e.g. periodicity, a margin).

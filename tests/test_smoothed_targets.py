@@ -1,0 +1,139 @@
+"""Point-to-point plans whose targets hold the smoothed motion: the rows of
+``program.smoothed_targets`` for the ladder's kernel, the ``stop_points``
+the stop correction then aims at, one program for every kernel, and the
+ladder that tries a wider kernel on the last plan before re-planning."""
+
+import numpy as np
+import pytest
+
+import planner
+from planner.backoff import Backoff
+from planner.feasibility.trajectory import Piecewise, stop_positions
+from planner.motions.point_to_point import PointToPointProblem
+from planner.motions.point_to_point.program import REACH, pass_moments, window_reach
+from planner.motions.transitions import RuckigMove
+from planner.optimize.smoothing import smooth
+from planner.optimize.transcription.cache import clear_programs
+from planner.robot.elastic import smoothing_width
+from planner.solve import PLANNERS, solve
+
+SEC7 = "problems/p2p_single_sec7.yaml"
+GENERAL = "problems/p2p_general.yaml"
+
+
+def _plan(path, factor):
+    """The min-time plan of a problem file whose targets hold the motion
+    smoothed over ``factor`` times the default kernel, and that half-width."""
+    prob = planner.load_problem(path)
+    half = 0.5 * factor * smoothing_width(prob.robot)
+    m = prob.motion
+    out = PointToPointProblem(prob.robot, m.start, m.targets, m.end, rate=prob.output.rate,
+                              stop_kernel=half).solve()
+    assert out.success, out.message
+    return prob, out, half
+
+
+@pytest.mark.parametrize("path", [SEC7, GENERAL])
+def test_the_smoothed_plan_passes_its_targets_at_rest_with_nothing_to_correct(path):
+    """The plan's own nodes are off the targets by the kernel's shift; the
+    plain convolution (no correction) passes each target within 1e-6 m at a
+    speed under 1e-5 m/s, so the correction aimed at the targets
+    (``stop_points``) is of that size, where the same kernel on a plan held
+    at p = target has millimetres to put back."""
+    prob, out, half = _plan(path, 3.0)
+    traj = out.trajectory
+    assert np.allclose(traj.stop_points, prob.motion.targets)
+    own = traj.positions(np.asarray(traj.stop_times))
+    assert np.abs(own - prob.motion.targets).max() > 1e-4          # held off the target
+    smoothed = smooth(traj, 2 * half)
+    assert np.abs(smoothed.correction.values).max() < 1e-6
+    assert np.abs(smoothed.correction.slopes).max() < 1e-5
+    there = smoothed.evaluate(smoothed.stop_times)
+    assert np.abs(there.p - prob.motion.targets).max() < 1e-9
+    assert np.abs(there.v).max() < 1e-9
+    held = planner.load_problem(path)
+    m = held.motion
+    plain = PointToPointProblem(held.robot, m.start, m.targets, m.end,
+                                rate=held.output.rate).solve()
+    assert np.abs(smooth(plain.trajectory, 2 * half).correction.values).max() > 1e-3
+
+
+def test_one_program_serves_every_kernel():
+    """The kernel is a fixed variable of the program: a plan after a plan
+    for another kernel (the program reused, its variable's bounds moved) is
+    the plan of a program built for it."""
+    clear_programs()
+    _, fresh, _ = _plan(SEC7, 2.0)
+    clear_programs()
+    _plan(SEC7, 3.5)
+    _, reused, _ = _plan(SEC7, 2.0)
+    assert reused.trajectory.duration == pytest.approx(fresh.trajectory.duration, rel=1e-9)
+    t = np.linspace(0.0, fresh.trajectory.duration, 301)
+    assert np.allclose(reused.trajectory.positions(t), fresh.trajectory.positions(t), atol=1e-8)
+
+
+def test_the_rows_read_a_quarter_of_each_leg_and_miss_nothing_beyond():
+    """From rest the rows read n / REACH intervals on either side of a
+    target, and each leg there lasts 4 h at least: the jerk's moments over
+    the window from every interval equal those from the ones read."""
+    _, out, half = _plan(GENERAL, 3.0)
+    prob = out.details.motion
+    n = prob.nodes_per_segment
+    traj = out.trajectory
+    assert window_reach(type("P", (), {"moving": False, "stop_kernel": half})(), n) == n // REACH
+    assert window_reach(type("P", (), {"moving": True, "stop_kernel": half})(), n) is None
+    durations = np.asarray(prob.durations_s)
+    assert durations.min() * (n // REACH) / n >= half * (1 - 1e-9)
+    starts = np.concatenate([[0.0], np.cumsum(durations)])
+    jerks = traj.evaluate(starts[1] + (np.arange(n) + 0.5) * durations[1] / n).j
+    offsets = np.arange(n) * durations[1] / n
+    whole = pass_moments(list(jerks), list(offsets), half)
+    read = pass_moments(list(jerks[:n // REACH]), list(offsets[:n // REACH]), half)
+    assert np.allclose(whole[0], read[0], atol=1e-15) and np.allclose(whole[1], read[1],
+                                                                       atol=1e-15)
+
+
+def test_a_piecewise_motion_keeps_its_pieces_stop_points_and_its_joints_own():
+    a, b, c = np.array([0.0, 0.0, -1.2]), np.array([0.3, 0.1, -1.2]), np.array([0.0, 0.2, -1.1])
+    first, second = RuckigMove(a, b, 1.0, 5.0, 100.0), RuckigMove(b, c, 1.0, 5.0, 100.0)
+    assert Piecewise([first, second]).stop_points is None
+    first.stop_times, first.stop_points = np.array([0.2]), np.array([[9.0, 9.0, 9.0]])
+    tour = Piecewise([first, second])
+    assert np.allclose(tour.stop_times, [0.2, first.duration])
+    assert np.allclose(tour.stop_points, [[9.0, 9.0, 9.0], b])
+    assert np.allclose(stop_positions(second), np.zeros((0, 3)))
+
+
+def test_a_wider_kernel_that_rings_on_the_last_plan_is_not_planned_again(monkeypatch):
+    """The single swing walks the kernel from its default to 3 times that;
+    each width whose gate rings on the last plan costs a gate, not a plan:
+    three plans in all (the first, the kernel's, the tension's)."""
+    plans = []
+    plan = PLANNERS["point-to-point"]
+
+    def counted(*args, **kwargs):
+        plans.append(kwargs.get("stop_kernel"))
+        return plan(*args, **kwargs)
+
+    monkeypatch.setitem(PLANNERS, "point-to-point", counted)
+    out = solve(planner.load_problem(SEC7))
+    assert out.success
+    backoff = out.details.smoothing.backoff
+    widths = round(np.log(backoff.smoothing_factor) / np.log(1.25)) + 1
+    assert widths >= 5 and len(plans) <= 3 < widths
+    default = 0.5 * smoothing_width(planner.load_problem(SEC7).robot)
+    assert plans[0] == pytest.approx(default)
+    assert plans[-1] == pytest.approx(default * backoff.smoothing_factor)
+
+
+def test_rings_discounts_what_the_rigid_tensions_already_lack():
+    """A gate 0.3 N short of its 0.5 N threshold rings, unless the smoothed
+    motion's rigid tensions already lack 0.25 N of it: the rest (0.05 N) is
+    within SMALL_DEFICIT, which the tension back-off mends."""
+    summary = type("S", (), {"tension_threshold_N": 0.5, "scenarios": [],
+                             "min_tension": type("M", (), {"value_N": 0.2})()})()
+    gate = type("G", (), {"summary": summary, "ok": False})()
+    assert Backoff().rings(gate)
+    assert not Backoff().rings(gate, lost=0.25)
+    assert Backoff().rings(gate, lost=0.15)
+    assert not Backoff(smoothing=8.0).rings(gate)
