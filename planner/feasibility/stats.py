@@ -422,7 +422,7 @@ class GateSummary(Record):
 @dataclass(frozen=True)
 class SmoothingBackoff(Record):
     """How much :func:`planner.solve.solve` tightened a re-plan
-    (:class:`planner.solve.Backoff`).
+    (:class:`planner.backoff.Backoff`).
 
     Attributes
     ----------

@@ -80,7 +80,7 @@ EXACT_ITERATIONS = 450
 NEAR = 0.1
 
 #: How many times a lost tension margin tau_min is raised by for the re-plan
-#: of a leg: more than :data:`planner.solve.TENSION_OVERSHOOT` (1.2), since a
+#: of a leg: more than :data:`planner.backoff.TENSION_OVERSHOOT` (1.2), since a
 #: leg gets :data:`TRIES` plans where an offline plan gets
 #: :data:`planner.solve.ROBUST_ATTEMPTS`.
 OVERSHOOT = 1.5

@@ -66,7 +66,8 @@ What the convolution keeps and changes:
 
 :class:`StopCorrection` puts each stop back: a C4 correction c(t), zero
 with its first four derivatives at both ends, that adds
-c(t_k) = p(t0_k) - p_s(t_k) and c'(t_k) = v(t0_k) - v_s(t_k) at each
+c(t_k) = p(t0_k) - p_s(t_k) (the base's ``stop_points`` where it has them
+in place of p(t0_k)) and c'(t_k) = v(t0_k) - v_s(t_k) at each
 t_k, the time within h / 2 of t0_k + h where the convolution is slowest.
 Between two consecutive knots (0, the midpoints and the t_k in turn, the
 end; c is zero at the midpoints) it is the degree-9 Hermite interpolant of
@@ -74,8 +75,12 @@ those values and slopes with zero second to fourth derivatives at the
 knots (:data:`STEP`, :data:`SLOPE`), so the corrected motion keeps a
 continuous snap.  Its acceleration grows with the kernel: about 9.4 |c| /
 w^2 + 6.1 |c'| / w over a half-leg of width w; with a wide kernel it costs
-most of the rigid tension margin the smoothing loses (measured on
-p2p_general: docs/simulation.md, "The damping range").
+most of the rigid tension margin the smoothing loses (docs/theory.md,
+"Targets that hold the smoothed motion").  So a point-to-point plan holds
+its targets where the smoothed motion passes them at rest
+(:func:`planner.motions.point_to_point.program.smoothed_targets`) and says
+so in its ``stop_points``: the correction aims there, not at the plan's own
+positions, and has only the solver's tolerance to put back.
 """
 
 from __future__ import annotations

@@ -364,7 +364,7 @@ def simulate_stream(robot: Robot, source: Callable, cases: Sequence[Case],
     stop_below : float, optional
         N: end the run after the first window that leaves a case's smallest
         row tension below it, for a verdict that only asks whether a run
-        fell that low (:meth:`planner.solve.Backoff.stop_below`); each result
+        fell that low (:meth:`planner.backoff.Backoff.stop_below`); each result
         then holds the rows up to there, ``settings["stopped_at"]`` their end.
 
     Returns
