@@ -25,9 +25,8 @@ from ...optimize.transcription.cache import cached, fingerprint
 KERNEL = "kernel_half"
 
 #: The rows of :func:`smoothed_targets` of a plan from rest read 1 / REACH
-#: of each leg's intervals on either side of a target: each row of all of
-#: them couples every jerk of two legs, and their Hessian block doubled the
-#: cost of an IPOPT iteration.
+#: of each leg's intervals on either side of a target (rows of all of them
+#: would couple every jerk of two legs).
 REACH = 4
 
 #: How far a held :attr:`start_window` may move the previous target's
@@ -159,20 +158,15 @@ def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False,
     n = prog.n
     r = n if reach is None else min(int(reach), n)
     h = prog.add_variable(KERNEL, 1, lb=float(half), ub=float(half), init=float(half))
+    target = _target_rows(r, n, mirrored)
     moments = []
     for i in range(1, targets + 1):
         k = prog.node(i)
-        before = [prog.J[:, k - 1 - m] for m in range(r)]
-        gaps_in = [m * prog.T[i - 1] / n for m in range(r)]
-        if mirrored:
-            after, gaps_out = [-j for j in before], gaps_in
-        else:
-            after = [prog.J[:, k + m] for m in range(r)]
-            gaps_out = [m * prog.T[i] / n for m in range(r)]
-        r5, r4 = (window_sums(after, gaps_out, h, q, ca.fmax) for q in (5, 4))
-        l5, l4 = (window_sums(before, gaps_in, h, q, ca.fmax) for q in (5, 4))
-        moments.append(ca.vertcat(smoothed_pass(prog.X[0:3, k], prog.X[6:9, k], r5, l5, h),
-                                  smoothed_speed(r4, l4, h)))
+        before = prog.J[:, k - r:k]
+        after = before if mirrored else prog.J[:, k:k + r]
+        t_out = prog.T[i - 1] if mirrored else prog.T[i]
+        moments.append(target(prog.X[0:3, k], prog.X[6:9, k], before, after,
+                              prog.T[i - 1], t_out, h))
     rows = ca.vertcat(*moments)
     prog.target_rows = (prog.subject_to(rows, 0.0, 0.0, "targets of the smoothed motion"),
                         [prog.node(i) for i in range(1, targets + 1)])
@@ -186,6 +180,28 @@ def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False,
     window = ca.vertcat(*pass_moments(first, gaps, h, ca.fmax))
     prog.start_window = prog.subject_to(window, -np.inf, np.inf,
                                         "the previous target's smoothed pass")
+
+
+def _target_rows(r: int, n: int, mirrored: bool):
+    """The rows of :func:`smoothed_targets` at one target as an SX function
+    of (p, a at the target, the r jerks before it in time order and the r
+    after, the two legs' durations, h), built once and called in the
+    program (its derivatives are then SX too)."""
+    import casadi as ca
+    p, a, h = ca.SX.sym("p", 3), ca.SX.sym("a", 3), ca.SX.sym("h")
+    jb, ja = ca.SX.sym("jb", 3, r), ca.SX.sym("ja", 3, r)
+    tb, ta = ca.SX.sym("tb"), ca.SX.sym("ta")
+    before = [jb[:, r - 1 - m] for m in range(r)]
+    gaps_in = [m * tb / n for m in range(r)]
+    if mirrored:
+        after, gaps_out = [-j for j in before], gaps_in
+    else:
+        after = [ja[:, m] for m in range(r)]
+        gaps_out = [m * ta / n for m in range(r)]
+    r5, r4 = (window_sums(after, gaps_out, h, q, ca.fmax) for q in (5, 4))
+    l5, l4 = (window_sums(before, gaps_in, h, q, ca.fmax) for q in (5, 4))
+    rows = ca.vertcat(smoothed_pass(p, a, r5, l5, h), smoothed_speed(r4, l4, h))
+    return ca.Function("smoothed_target", [p, a, jb, ja, tb, ta, h], [rows])
 
 
 def balance_stop_jerks(prog, legs: int) -> None:
