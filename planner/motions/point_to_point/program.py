@@ -11,7 +11,7 @@ functions that take ``problem`` read its robot, stops and settings (a
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -75,7 +75,7 @@ def window_reach(problem, n: int) -> Optional[int]:
     return max(1, n // REACH)
 
 
-def window_sums(jerks, offsets, half: float, power: int, fmax=np.maximum):
+def window_sums(jerks, offsets, half: Any, power: int, fmax=np.maximum):
     """sum_m (j_m - j_(m-1)) max(0, h - c_m)^power, j_(-1) = 0: the moments
     power int_0^h (h - u)^(power - 1) j(u) du of a piecewise-constant jerk
     over the half-width h of a smoothing kernel from a node, its pieces
@@ -90,8 +90,8 @@ def window_sums(jerks, offsets, half: float, power: int, fmax=np.maximum):
         j_m, m/s^3, in order away from the node.
     offsets : sequence of floats or expressions
         c_m >= 0, s, increasing; c_0 = 0.
-    half : float
-        h, s.
+    half : float or expression
+        h, s (the program's :data:`KERNEL` variable in its rows).
     power : int
         5 (the position's moment) or 4 (the velocity's).
 
@@ -106,7 +106,7 @@ def window_sums(jerks, offsets, half: float, power: int, fmax=np.maximum):
     return total
 
 
-def pass_moments(jerks, offsets, half: float, fmax=np.maximum) -> tuple:
+def pass_moments(jerks, offsets, half: Any, fmax=np.maximum) -> tuple:
     """What the jerk pieces on one side of a node add to the smoothed
     motion's pass there: (position, m: the power-5 :func:`window_sums` over
     120 h^2; velocity, m/s: the power-4 one over 24 h^2), the terms of
@@ -116,7 +116,7 @@ def pass_moments(jerks, offsets, half: float, fmax=np.maximum) -> tuple:
             window_sums(jerks, offsets, half, 4, fmax) / (24.0 * half * half))
 
 
-def smoothed_pass(node_p, node_a, after5, before5, half: float):
+def smoothed_pass(node_p, node_a, after5, before5, half: Any):
     """Where the motion smoothed by the triangular kernel of half-width h
     passes a node at rest (v = 0 there), m: p + (h^2 / 12) a + (R5 - L5) /
     (120 h^2), R5 and L5 the :func:`window_sums` of power 5 after and before
@@ -125,7 +125,7 @@ def smoothed_pass(node_p, node_a, after5, before5, half: float):
     return node_p + (half * half / 12.0) * node_a + (after5 - before5) / (120.0 * half * half)
 
 
-def smoothed_speed(after4, before4, half: float):
+def smoothed_speed(after4, before4, half: Any):
     """The smoothed motion's velocity at the same instant, m/s: (R4 + L4) /
     (24 h^2)."""
     return (after4 + before4) / (24.0 * half * half)
