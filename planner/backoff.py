@@ -186,8 +186,8 @@ def gate_deficit(gate) -> float:
 
 def stop_kernel(robot, backoff: Backoff) -> float:
     """The half-width (s) of the kernel a try of ``backoff`` smooths over
-    (:func:`playable`): a point-to-point plan holds its targets where that
-    smoothed motion passes them at rest
+    (:func:`planner.solve.playable`): a point-to-point plan holds its
+    targets where that smoothed motion passes them at rest
     (:func:`planner.motions.point_to_point.program.smoothed_targets`), so
     the stop correction has nothing to put back and costs no tension (the
     correction of a plan held at its targets costs up to 1.9 N of margin

@@ -128,14 +128,17 @@ class _Replanning:
         A point-to-point plan is made again for every kernel (its targets
         hold that kernel's pass, :func:`stop_kernel`), but a wider kernel
         alone is first tried on the last plan, its stop correction putting
-        the difference back: when that holds, or its gate rings
-        (:meth:`Backoff.rings`: the kernel must widen whatever a re-plan
-        does), no re-plan is needed."""
+        the difference back.  No re-plan is made when that holds, or when
+        its only failure is the gate's: one that rings
+        (:meth:`Backoff.rings`) widens the kernel whatever a re-plan does,
+        and one that misses by a little raises tau_min, which the next try
+        plans with this kernel.  A rigid violation (the averaging's loss,
+        which the kernel's own plan may not have) is planned for first."""
         width = backoff.smoothing * smoothing_width(self.problem.robot)
         if self._planning(backoff) != self.planned_for:
             if self.planned_for is not None and self.planned_for[:2] == backoff.planning():
                 tried = self._tried(backoff, width, last)
-                if tried[1] is None or not tried[1][0]:         # it holds, or rings
+                if tried[1] is None or not tried[1][0]:    # it holds, or only its gate fails
                     return tried
             result = self._plan(backoff)
             if not result.success:
