@@ -37,6 +37,28 @@ def edited_problem(tmp_path, name, old, new, problem="problems/circle_sec7.yaml"
 FAST = ("frequency: natural ", "frequency: 4.0     ")
 
 
+#: The durations (s) of the point-to-point examples planned before the
+#: damping range (f4c7a6c, the nominal gate only), which the issue's price
+#: is measured against: at most 1.10 times, and the uncertain swing at most
+#: 1.20 times the nominal plan of its robot (p2p_single_sec7's).
+NOMINAL_ONLY = {"p2p_backswing_sec7": (2.509, 1.10), "p2p_general": (3.272, 1.10),
+                "p2p_single_sec7": (2.383, 1.10), "p2p_tour_sec7": (5.931, 1.10),
+                "p2p_single_sec7_uncertain": (2.383, 1.20)}
+
+
+@pytest.mark.slow
+def test_the_damping_range_costs_each_example_at_most_its_price(every_plan):
+    """Every point-to-point example, planned to hold over the default
+    damping range (its targets holding the smoothed motion), is at most
+    1.10 times as long as its plan before the range (the uncertain swing
+    1.20 times the nominal swing)."""
+    folder, planned = every_plan
+    assert {p.stem for p in PROBLEMS if p.stem.startswith("p2p")} == set(NOMINAL_ONLY)
+    for name, (before, price) in NOMINAL_ONLY.items():
+        side = json.loads((folder / (name + ".csv.json")).read_text())
+        assert side["duration"] <= price * before, (name, side["duration"], before)
+
+
 @pytest.mark.slow
 def test_every_problem_file_plans_exports_and_checks(every_plan):
     folder, planned = every_plan
