@@ -238,7 +238,7 @@ class Piecewise(Trajectory):
         self.starts = np.concatenate([[0.0], np.cumsum([p.duration for p in self.pieces])])
         stops: list[np.ndarray] = [start + np.asarray(p.stop_times, dtype=float)
                                    for start, p in zip(self.starts, self.pieces)]
-        points = [stop_positions(p) for p in self.pieces]
+        joints: list[np.ndarray] = []             # where the motion rests between pieces
         for k, (left, right) in enumerate(zip(self.pieces, self.pieces[1:])):
             end, start = left.evaluate([left.duration]), right.evaluate([0.0])
             for name in ("p", "v", "a"):
@@ -248,10 +248,11 @@ class Piecewise(Trajectory):
                                      f"{name} jumps by {gap:.3g}")
             if np.max(np.abs(end.v)) <= tol:
                 stops.append(self.starts[k + 1:k + 2])
-                points.append(end.p)
+                joints.append(end.p)
         order = np.argsort(np.concatenate(stops), kind="stable")
         self.stop_times = np.concatenate(stops)[order]
         if any(p.stop_points is not None for p in self.pieces):
+            points = [stop_positions(p) for p in self.pieces] + joints
             self.stop_points = np.concatenate(points)[order]
         self.jerk_continuous = all(p.jerk_continuous for p in self.pieces) and all(
             np.max(np.abs(left.evaluate([left.duration]).j - right.evaluate([0.0]).j)) <= tol
