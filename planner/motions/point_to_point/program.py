@@ -268,7 +268,9 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
     """A program for ``tr`` with the objective ``kind``, reused when one of
     the same structure was built before (for this robot and leg count, in
     this process): its bounds are retuned and the stops fixed anew, its
-    IPOPT solvers kept.
+    IPOPT solvers kept.  The robot's tension limits are bounds of the rows
+    (but in the max-margin objective), so a re-plan with tau_min raised
+    (:class:`planner.backoff.Backoff`) keeps its programs too.
 
     Parameters
     ----------
@@ -285,8 +287,9 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
     -------
     planner.optimize.transcription.JerkProgram
     """
-    key = (fingerprint(problem.robot), problem.legs, problem.mirrored, tr.structure(), kind,
-           problem.jerk_weight, bool(problem.stop_kernel),
+    # tension limits: bounds alone, but for the max-margin objective's rows
+    key = (fingerprint(problem.robot, tension=kind == "max-margin"), problem.legs,
+           problem.mirrored, tr.structure(), kind, problem.jerk_weight, bool(problem.stop_kernel),
            window_reach(problem, tr.nodes_per_segment))
     stops = problem.plan_stops if stops is None else stops
 
@@ -296,7 +299,7 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
         return prog
 
     def reuse(prog):
-        prog.retune(tr)
+        prog.retune(tr, problem.robot)
         if problem.stop_kernel:
             prog.fix_variable(KERNEL, problem.stop_kernel)
         fix_stops(prog, stops, not problem.mirrored, problem.start_state, problem.start_window)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 from collections import OrderedDict
+from dataclasses import replace
 from typing import TYPE_CHECKING, Callable, Hashable
 
 import numpy as np
@@ -24,12 +25,19 @@ PROGRAM_CACHE = 12
 _PROGRAMS: "OrderedDict" = OrderedDict()
 
 
-def fingerprint(robot: Robot) -> str:
-    """A key of everything about a robot that shapes its programs."""
+def fingerprint(robot: Robot, tension: bool = True) -> str:
+    """A key of everything about a robot that shapes its programs.
+
+    ``tension`` False leaves out the tension limits (``robot.limits.tension``):
+    for a program whose rows hold them through their bounds alone, which
+    :meth:`~planner.optimize.transcription.JerkProgram.retune` sets anew
+    (a re-plan with tau_min raised, :class:`planner.backoff.Backoff`, then
+    keeps the program and its solvers)."""
     h = hashlib.sha1()
     for x in (robot.frame, robot.platform, [robot.mass, robot.gravity], robot.com_offset):
         h.update(np.ascontiguousarray(x, dtype=float).tobytes())
-    h.update(repr((robot.limits, robot.winch, robot.uncertainty)).encode())
+    limits = robot.limits if tension else replace(robot.limits, tension=(np.nan, np.nan))
+    h.update(repr((limits, robot.winch, robot.uncertainty)).encode())
     return h.hexdigest()
 
 

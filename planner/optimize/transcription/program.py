@@ -4,7 +4,7 @@ variables, constraints and objective, the boundary conditions."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -148,9 +148,12 @@ class JerkProgram(Solving, StartingPoints):
             self._lbg[self._path_block][first] = -np.inf
             self._ubg[self._path_block][first] = np.inf
 
-    def retune(self, transcription: JerkTranscription) -> None:
+    def retune(self, transcription: JerkTranscription, robot: Optional[Robot] = None) -> None:
         """Move to the bounds of another transcription of the same structure
-        (back-offs, jerk limit, duration bounds); the solver is kept.
+        (back-offs, jerk limit, duration bounds); the solver is kept.  With
+        ``robot`` (the program's robot with other tension limits, the only
+        limits its rows hold through their bounds alone), to that robot's
+        tension bounds too.
 
         Raises
         ------
@@ -164,6 +167,8 @@ class JerkProgram(Solving, StartingPoints):
         scale = self._vars[1][3].ravel("F")
         self._lbz[1][:], self._ubz[1][:] = -jl / scale, jl / scale
         self._lbz[2][:], self._ubz[2][:] = transcription.duration_bounds
+        if robot is not None:
+            self.robot = self.path.robot = robot
         self._set_path_bounds(transcription)
         self.transcription = transcription
 
