@@ -5,12 +5,13 @@ smoothed motion keeps the limits on rigid cables and holds on elastic ones
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, replace
 from typing import Optional
 
 from .feasibility.constraints import WINCH_ROWS, limit
 from .feasibility.stats import SmoothingBackoff
-from .robot.elastic import smoothing_width
+from .robot.elastic import lateral_frequency, smoothing_width
 from .simulate.gate import tension_threshold
 
 #: A gate that fails (any run below tau_min / 2) widens the smoothing kernel
@@ -51,11 +52,16 @@ class Backoff:
         width h passes sin(omega h / 2) / (omega h / 2) of it, so a wider
         kernel starves the lower modes too.  Every problem has it, with or
         without winch limits.
+    ringing : float
+        The width over the default the kernel takes at the first run that
+        rings, when wider than one growth step (:func:`ringing_kernel`); 1
+        for none.
     """
 
     tension: float = 0.0
     winch: float = 0.0
     smoothing: float = 1.0
+    ringing: float = 1.0
 
     def planning(self) -> tuple:
         """What the planner sees of the back-off: (tension, winch)."""
@@ -161,7 +167,8 @@ class Backoff:
         :data:`MAX_SMOOTHING`; False when it is at its widest already."""
         if self.smoothing >= MAX_SMOOTHING:
             return False
-        self.smoothing = min(MAX_SMOOTHING, self.smoothing * SMOOTHING_GROWTH)
+        self.smoothing = min(MAX_SMOOTHING, max(self.smoothing * SMOOTHING_GROWTH,
+                                                self.ringing))
         return True
 
     def describe(self) -> str:
@@ -194,3 +201,26 @@ def stop_kernel(robot, backoff: Backoff) -> float:
     with a kernel four times the default: docs/theory.md, "Elastic cables").
     A wider kernel is then a new plan."""
     return 0.5 * backoff.smoothing * smoothing_width(robot)
+
+
+def ringing_kernel(robot, stops) -> float:
+    """The kernel's width over the default at which the damping range stops
+    ringing the platform's slow modes, to start the back-off there: one
+    period of the slowest translational mode at any of the ``stops``
+    (:func:`planner.robot.elastic.lateral_frequency`; shape (S, 3), m) over
+    :func:`planner.robot.elastic.smoothing_width`, on the back-off's grid
+    (the power of :data:`SMOOTHING_GROWTH` nearest it), at most
+    :data:`MAX_SMOOTHING`.
+
+    The damper's share the command does not feed forward pushes the
+    platform with about (beta - beta_ff) m j, which rings those modes where
+    the jerk switches; a triangle one period wide passes sinc^2(pi / 2) =
+    0.41 of them.  The final kernels of the examples lie within 0.9 to 1.4
+    times this width (docs/theory.md, "Which modes ring").
+    """
+    omega = min(lateral_frequency(robot, p) for p in stops)
+    if omega <= 0.0:
+        return MAX_SMOOTHING
+    period = 2.0 * math.pi / omega / smoothing_width(robot)
+    steps = round(math.log(max(period, 1.0)) / math.log(SMOOTHING_GROWTH))
+    return min(MAX_SMOOTHING, SMOOTHING_GROWTH ** steps)

@@ -25,7 +25,7 @@ from .problem.problem import validate_problem
 from .feasibility.result import Result, check  # noqa: F401  (re-exported)
 from .feasibility.retry import retry
 from .backoff import (MAX_SMOOTHING, SMALL_DEFICIT, SMOOTHING_GROWTH,  # noqa: F401
-                      TENSION_OVERSHOOT, Backoff, stop_kernel)
+                      TENSION_OVERSHOOT, Backoff, ringing_kernel, stop_kernel)
 from .feasibility.stats import SmoothingStats
 from .optimize.smoothing import smooth
 from .feasibility.trajectory import Piecewise, Trajectory
@@ -102,7 +102,8 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
                              warm_start)
     robot = problem.robot
     tries = ROBUST_ATTEMPTS if simulate and robot.winch is not None else SMOOTHING_ATTEMPTS
-    result, _ = retry(replanning.attempt, replanning.tighten, Backoff(), tries)
+    result, _ = retry(replanning.attempt, replanning.tighten, _first_backoff(problem, simulate),
+                      tries)
     assert result is not None                    # the first try always gives a result
     return result
 
@@ -179,9 +180,13 @@ class _Replanning:
 
     def _planning(self, backoff: Backoff) -> tuple:
         """What the planner sees of ``backoff``: :meth:`Backoff.planning`
-        and, for a point-to-point motion, the kernel's half-width (s), which
-        its targets hold the smoothed motion for (:func:`stop_kernel`)."""
-        if self.problem.motion.type != "point-to-point":
+        and, for a point-to-point motion smoothed wider than the default
+        kernel, the kernel's half-width (s), which its targets hold the
+        smoothed motion for (:func:`stop_kernel`).  At the default kernel
+        the stop correction puts back a millimetre or two: the targets are
+        the plan's own nodes, and the program has no rows of the smoothed
+        pass (a cheaper plan, which a wider kernel's re-plan starts from)."""
+        if self.problem.motion.type != "point-to-point" or backoff.smoothing <= 1.0:
             return backoff.planning()
         return backoff.planning() + (stop_kernel(self.problem.robot, backoff),)
 
@@ -201,6 +206,17 @@ class _Replanning:
         if self.problem.output.lead_in and result.success:
             result = with_lead_in(planning, result, rate)
         return result
+
+
+def _first_backoff(problem, simulate: bool) -> Backoff:
+    """The back-off of the first try: none, and for a point-to-point motion
+    that the elastic gate plays, the kernel a ringing run widens to first
+    (:func:`planner.backoff.ringing_kernel` over its stops)."""
+    motion, robot = problem.motion, problem.robot
+    if not simulate or robot.winch is None or motion.type != "point-to-point":
+        return Backoff()
+    end = motion.start if motion.end is None else motion.end
+    return Backoff(ringing=ringing_kernel(robot, [motion.start, *motion.targets, end]))
 
 
 def _with_backoff(details, backoff):

@@ -3,19 +3,23 @@
 the stop correction then aims at, one program for every kernel, and the
 ladder that tries a wider kernel on the last plan before re-planning."""
 
+import importlib
+
 import numpy as np
 import pytest
 
 import planner
-from planner.backoff import Backoff
+from planner.backoff import MAX_SMOOTHING, SMOOTHING_GROWTH, Backoff, ringing_kernel
 from planner.feasibility.trajectory import Piecewise, stop_positions
 from planner.motions.point_to_point import PointToPointProblem
 from planner.motions.point_to_point.program import REACH, pass_moments, window_reach
 from planner.motions.transitions import RuckigMove
 from planner.optimize.smoothing import smooth
 from planner.optimize.transcription.cache import clear_programs
-from planner.robot.elastic import smoothing_width
+from planner.robot.elastic import lateral_frequency, smoothing_width
 from planner.solve import PLANNERS, solve
+
+solve_module = importlib.import_module("planner.solve")
 
 SEC7 = "problems/p2p_single_sec7.yaml"
 GENERAL = "problems/p2p_general.yaml"
@@ -104,26 +108,53 @@ def test_a_piecewise_motion_keeps_its_pieces_stop_points_and_its_joints_own():
     assert np.allclose(stop_positions(second), np.zeros((0, 3)))
 
 
-def test_a_wider_kernel_that_rings_on_the_last_plan_is_not_planned_again(monkeypatch):
-    """The single swing walks the kernel from its default to 3 times that;
-    each width whose gate rings on the last plan costs a gate, not a plan:
-    three plans in all (the first, the kernel's, the tension's)."""
-    plans = []
+def test_the_ladder_jumps_to_the_slow_modes_kernel_and_plans_each_kernel_once(monkeypatch):
+    """The single swing's first plan (no rows of the smoothed pass: the
+    default kernel's stop correction puts back a millimetre or two) rings at
+    the default kernel; the kernel then jumps to one period of the slowest
+    sideways mode (ringing_kernel), which is tried on that plan before it is
+    planned for: three plans in all (the first, the kernel's, the tension's),
+    the last holding the final kernel's pass."""
+    plans, widths = [], []
     plan = PLANNERS["point-to-point"]
+    gated = solve_module._playable_and_gated
 
     def counted(*args, **kwargs):
         plans.append(kwargs.get("stop_kernel"))
         return plan(*args, **kwargs)
 
+    def gates(robot, result, rate, simulate, width, stop_below=None):
+        widths.append(width)
+        return gated(robot, result, rate, simulate, width, stop_below)
+
     monkeypatch.setitem(PLANNERS, "point-to-point", counted)
-    out = solve(planner.load_problem(SEC7))
+    monkeypatch.setattr(solve_module, "_playable_and_gated", gates)
+    prob = planner.load_problem(SEC7)
+    out = solve(prob)
     assert out.success
-    backoff = out.details.smoothing.backoff
-    widths = round(np.log(backoff.smoothing_factor) / np.log(1.25)) + 1
-    assert widths >= 5 and len(plans) <= 3 < widths
-    default = 0.5 * smoothing_width(planner.load_problem(SEC7).robot)
-    assert plans[0] == pytest.approx(default)
-    assert plans[-1] == pytest.approx(default * backoff.smoothing_factor)
+    m, default = prob.motion, smoothing_width(prob.robot)
+    jump = ringing_kernel(prob.robot, [m.start, *m.targets, m.start])
+    factor = out.details.smoothing.backoff.smoothing_factor
+    assert widths[0] == pytest.approx(default) and widths[1] == pytest.approx(jump * default)
+    assert len(plans) <= 3 and plans[0] is None
+    assert plans[-1] == pytest.approx(0.5 * default * factor)
+
+
+def test_the_ringing_kernel_is_the_backoff_step_nearest_the_slow_modes_period():
+    """One period of the slowest sideways mode over the stops (2 pi /
+    lateral_frequency) over the default kernel, snapped to the nearest power
+    of SMOOTHING_GROWTH: 2.97 for the single swing, whose target lies beyond
+    the SEW, 3.05 on the grid; at home alone, the mode is faster."""
+    prob = planner.load_problem(SEC7)
+    robot, m = prob.robot, prob.motion
+    stops = [m.start, *m.targets, m.start]
+    period = 2 * np.pi / min(lateral_frequency(robot, p) for p in stops) / smoothing_width(robot)
+    out = ringing_kernel(robot, stops)
+    steps = np.log(out) / np.log(SMOOTHING_GROWTH)
+    assert steps == pytest.approx(round(steps), abs=1e-9)
+    assert abs(np.log(out / period)) <= 0.5 * np.log(SMOOTHING_GROWTH) + 1e-12
+    assert period == pytest.approx(2.97, abs=0.01) and out == pytest.approx(1.25 ** 5)
+    assert ringing_kernel(robot, [m.start]) < out <= MAX_SMOOTHING
 
 
 def test_rings_discounts_what_the_rigid_tensions_already_lack():

@@ -189,11 +189,18 @@ class Restart:
         The transcription of the final solve (grid, groups, back-offs).
     solution : planner.optimize.transcription.Solution
         Its solution: scaled vector ``z`` and multipliers.
+    program : planner.optimize.transcription.JerkProgram, optional
+        The program it solves: a re-plan whose program has other rows (the
+        targets of a smoothed motion,
+        :func:`planner.motions.point_to_point.program.smoothed_targets`) starts
+        from it carried over
+        (:meth:`~planner.optimize.transcription.JerkProgram.resample`).
     """
 
     stops: np.ndarray
     transcription: object
     solution: object
+    program: object = None
 
     def fits(self, stops) -> bool:
         """True when ``stops`` (shape (S + 1, 3), m) are this plan's stops."""

@@ -113,4 +113,5 @@ def succeeded(problem, best, final, details: PlanDetails) -> Result:
         message += (f"; total time fixed at {problem.time_factor:g} x the min-time "
                     f"{best.duration:.3f} s")
     return Result(True, traj, rep, message, details, warm_start=warm_start_of(problem, best),
-                  restart=Restart(problem.plan_stops, best.transcription, best.solution))
+                  restart=Restart(problem.plan_stops, best.transcription, best.solution,
+                                  best.program))

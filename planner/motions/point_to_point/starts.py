@@ -133,8 +133,11 @@ def from_restart(problem, restart):
     tr = problem.transcription.with_options(nodes_per_segment=last.nodes_per_segment,
                                             constraints=last.constraints,
                                             fine_groups=last.fine_groups)
-    sol = restart.solution
-    return verified(problem, tr, sol.z, "min-time", None, "restart", warm=sol,
+    sol, z0, warm = restart.solution, restart.solution.z, restart.solution
+    prog = cached_program(problem, tr, "min-time")
+    if restart.program is not None and not prog.same_layout(restart.program):
+        z0, warm = prog.resample(restart.program, sol)   # other rows: carried over
+    return verified(problem, tr, z0, "min-time", None, "restart", warm=warm,
                     options=dict(WARM_NEAR_OPTIMUM, **{"ipopt.max_iter": RESTART_ITERATIONS}))
 
 

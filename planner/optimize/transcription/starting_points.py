@@ -110,6 +110,15 @@ class StartingPoints(ProgramLayout):
                 lam_x.append(np.zeros(shape[0] * shape[1]))
         return z0, Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))
 
+    def same_layout(self, program: "JerkProgram") -> bool:
+        """True when ``program`` has this one's variables and constraint
+        blocks (names, shapes, labels and sizes): a solution of one is a
+        starting point of the other as it is, else :meth:`resample` it."""
+        return ([(name, shape) for name, _, shape, _ in self._vars]
+                == [(name, shape) for name, _, shape, _ in program._vars]
+                and [(size, _block_key(b)) for _, size, b in self._gblocks]
+                == [(size, _block_key(b)) for _, size, b in program._gblocks])
+
     def _carried_path_rows(self, program, value, t_from, t_to, ratio) -> np.ndarray:
         """The path block's multipliers ``value`` of ``program`` (node times
         ``t_from``) carried onto this one's check points (node times ``t_to``;
