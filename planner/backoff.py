@@ -93,7 +93,9 @@ class Backoff:
           ratio other than the one fed forward, a worst case of the
           uncertainty, a general layout's stretch difference inside a pair
           that no winch can feed forward, the steps of a linear playback):
-          widen the kernel by :data:`SMOOTHING_GROWTH`; when the worst run
+          widen the kernel by :data:`SMOOTHING_GROWTH` (the first time to
+          :attr:`ringing` at least, the slow modes' kernel of a
+          point-to-point motion); when the worst run
           misses by at most :data:`SMALL_DEFICIT` of the threshold, or the
           kernel is at its widest, raise the tension back-off by
           :data:`TENSION_OVERSHOOT` times what it lost instead.
