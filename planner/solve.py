@@ -69,11 +69,10 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
         with a winch): at the nominal damping ratio, over the damping range
         (:func:`planner.simulate.gate.damping_cases`) and, with an uncertainty set,
         on its worst corners (:func:`planner.simulate.gate.scenarios`); count it a
-        success only when every run holds.  A run that goes below tau_min / 2
-        widens the smoothing kernel (a point-to-point motion's first to one
-        period of its slowest sideways mode at a stop,
-        :func:`planner.backoff.ringing_kernel`), then raises tau_min
-        (:meth:`Backoff.widen`), at most :data:`ROBUST_ATTEMPTS` tries.
+        success only when every run holds.  A run below tau_min / 2 widens
+        the kernel (a point-to-point motion's first to its slowest sideways
+        mode's period, :func:`planner.backoff.ringing_kernel`), then raises
+        tau_min (:meth:`Backoff.widen`), at most :data:`ROBUST_ATTEMPTS` tries.
     warm_start : planner.motions.warmstart.WarmStart, optional
         Point-to-point motions only: a neighbouring plan's min-time motion
         (``Result.warm_start`` of an earlier solve) that starts the search
