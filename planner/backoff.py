@@ -53,9 +53,9 @@ class Backoff:
         kernel starves the lower modes too.  Every problem has it, with or
         without winch limits.
     ringing : float
-        The width over the default the kernel takes at the first run that
-        rings, when wider than one growth step (:func:`ringing_kernel`); 1
-        for none.
+        The least width over the default that the first run that rings
+        widens the kernel to (:func:`ringing_kernel`); 1: one growth step,
+        as every later one.
     """
 
     tension: float = 0.0
