@@ -76,6 +76,30 @@ def test_one_program_serves_every_kernel():
     assert np.allclose(reused.trajectory.positions(t), fresh.trajectory.positions(t), atol=1e-8)
 
 
+def test_a_plan_for_a_kernel_restarts_from_a_plan_without_its_rows():
+    """The ladder's first plan has no smoothed-target rows; the plan for a
+    wider kernel restarts from it, its solution carried onto the program with
+    the rows (JerkProgram.resample: another layout), and lands no slower
+    than a plan from the swings (2.365 against 2.368 s), its smoothed motion
+    on the target at rest."""
+    prob = planner.load_problem(SEC7)
+    m, rate = prob.motion, prob.output.rate
+    half = 0.5 * 3.05 * smoothing_width(prob.robot)
+    first = PointToPointProblem(prob.robot, m.start, m.targets, m.end, rate=rate).solve()
+    restarted = PointToPointProblem(prob.robot, m.start, m.targets, m.end, rate=rate,
+                                    restart=first.restart, stop_kernel=half)
+    out = restarted.solve()
+    assert out.success and restarted.attempts[0].guess == "restart"
+    assert not restarted.attempts[0].program.same_layout(first.restart.program)
+    assert first.restart.program.same_layout(first.restart.program)
+    _, cold, _ = _plan(SEC7, 3.05)
+    assert out.trajectory.duration <= 1.001 * cold.trajectory.duration
+    smoothed = smooth(out.trajectory, 2 * half)
+    there = smoothed.evaluate(smoothed.stop_times)
+    assert np.abs(there.p - m.targets).max() < 1e-9 and np.abs(there.v).max() < 1e-9
+    assert np.abs(smoothed.correction.values).max() < 1e-6
+
+
 def test_the_rows_read_a_quarter_of_each_leg_and_miss_nothing_beyond():
     """From rest the rows read n / REACH intervals on either side of a
     target, and each leg there lasts 4 h at least: the jerk's moments over
