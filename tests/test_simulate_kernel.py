@@ -17,7 +17,6 @@ import pytest
 import planner
 import planner.simulate.kernel as simulate_module
 from planner.optimize import compiled
-from planner.optimize.compiled import compiling
 from planner.export.export import read_csv
 from planner.simulate import Case, simulate, simulate_cases
 from planner.simulate.kernel import integrate
@@ -149,17 +148,21 @@ def test_divergence_is_caught_at_the_same_renormalisation(monkeypatch):
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 def test_the_block_compiled_to_c_runs_the_same_doubles(p2p, monkeypatch, tmp_path):
-    """Inside planner.optimize.compiled.compiling the blocks run compiled: the whole
-    run (three cases, slack included) is bit for bit the virtual machine's."""
+    """Wherever compiling is possible (not only inside
+    planner.optimize.compiled.compiling) the blocks run compiled: the whole
+    run (three cases, slack included) is bit for bit the virtual machine's
+    (PLANNER_COMPILE=0)."""
     monkeypatch.setenv(compiled.CACHE, str(tmp_path))
     monkeypatch.setattr(compiled, "_failed", None)
     robot, rows = p2p
     cases = [Case.of(robot), Case.of(robot, com_offset=(0.01, -0.004, 0.006)),
              Case.of(robot, lag=0.02, damping=0.05)]
+    monkeypatch.setenv(compiled.SWITCH, "0")
     plain = simulate_cases(robot, rows, cases)
+    monkeypatch.delenv(compiled.SWITCH)
     simulate_module._compiled_block.cache_clear()
-    with compiling():
-        fast = simulate_cases(robot, rows, cases)
+    assert not compiled.wanted() and compiled.available()
+    fast = simulate_cases(robot, rows, cases)
     assert simulate_module._compiled_block(simulate_module.BLOCK).class_name() == "External"
     simulate_module._compiled_block.cache_clear()
     for a, b in zip(plain, fast):

@@ -89,7 +89,16 @@ def compiling() -> Iterator[None]:
 def wanted() -> bool:
     """True inside :func:`compiling`, unless ``PLANNER_COMPILE=0`` or a
     compilation failed in this process."""
-    return _depth > 0 and os.environ.get(SWITCH, "1") != "0" and _failed is None
+    return _depth > 0 and available()
+
+
+def available() -> bool:
+    """True unless ``PLANNER_COMPILE=0`` or a compilation failed in this
+    process: for a function the same for every robot and problem (the
+    simulator's step map, :mod:`planner.simulate.kernel`), compiled once
+    and kept under :func:`cache_dir`, so that it pays outside
+    :func:`compiling` too."""
+    return os.environ.get(SWITCH, "1") != "0" and _failed is None
 
 
 def cache_dir() -> Path:
@@ -133,7 +142,8 @@ def compile_functions(functions: dict) -> Optional[dict]:
         return {name: ca.external(name, str(library)) for name in functions}
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
         _failed = f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
-        _log.warning("stage derivatives stay uncompiled in this process (%s)", _failed)
+        _log.warning("stage derivatives and the simulator's step map stay uncompiled in this "
+                     "process (%s)", _failed)
         return None
 
 

@@ -334,13 +334,15 @@ def _kernel_steps(model, state, l0, l0_dot, dt, n_sub, step0, out):
     map: as :func:`_reference_steps`, a case at a time over each stretch of
     :data:`RENORM_ROWS` rows (the cases are independent), :data:`BLOCK`
     steps a call through a :meth:`casadi.Function.buffer` on numpy memory
-    (the blocks compiled to C inside :func:`planner.optimize.compiled.compiling`)."""
+    (the blocks compiled to C, the same doubles, wherever
+    :func:`planner.optimize.compiled.available`: one library for every
+    robot, built once and kept on disk)."""
     rec_x, rec_q, rec_nu, tension_steps = out
     nb, n_steps = len(state), len(l0)
     period = RENORM_ROWS * n_sub           # steps between two renormalisations
     params = kernel_parameters(model, dt)
     state = np.array(state, dtype=float)
-    block = ((_compiled_block(BLOCK) if compiled.wanted() else None)
+    block = ((_compiled_block(BLOCK) if compiled.available() else None)
              or _step_block(BLOCK)).buffer()
     single = _step_block(1).buffer()
     # The first stretch ends at the next renormalisation of the whole run.
