@@ -9,6 +9,8 @@ import math
 from dataclasses import dataclass, replace
 from typing import Optional
 
+import numpy as np
+
 from .feasibility.constraints import WINCH_ROWS, limit
 from .feasibility.stats import SmoothingBackoff
 from .robot.elastic import lateral_frequency, smoothing_width
@@ -218,11 +220,25 @@ def ringing_kernel(robot, stops) -> float:
     platform with about (beta - beta_ff) m j, which rings those modes where
     the jerk switches; a triangle one period wide passes sinc^2(pi / 2) =
     0.41 of them.  The final kernels of the examples lie within 0.9 to 1.4
-    times this width (docs/theory.md, "Which modes ring").
+    times this width (docs/theory.md, "Which modes ring").  1 (no jump) when
+    the modes are known at no stop (a stop on a frame exit point).
     """
-    omega = min(lateral_frequency(robot, p) for p in stops)
+    omega = min(_lateral(robot, p) for p in stops)
+    if not np.isfinite(omega):
+        return 1.0                               # no stop where the modes are known
     if omega <= 0.0:
         return MAX_SMOOTHING
     period = 2.0 * math.pi / omega / smoothing_width(robot)
     steps = round(math.log(max(period, 1.0)) / math.log(SMOOTHING_GROWTH))
     return min(MAX_SMOOTHING, SMOOTHING_GROWTH ** steps)
+
+
+def _lateral(robot, p) -> float:
+    """:func:`planner.robot.elastic.lateral_frequency` at ``p``, rad/s;
+    infinite where it is not defined (a cable of zero length there)."""
+    with np.errstate(all="ignore"):
+        try:
+            omega = lateral_frequency(robot, p)
+        except np.linalg.LinAlgError:
+            return math.inf
+    return omega if np.isfinite(omega) else math.inf

@@ -103,8 +103,7 @@ def solve(problem, progress: bool = False, simulate: bool = True, warm_start=Non
                              warm_start)
     robot = problem.robot
     tries = ROBUST_ATTEMPTS if simulate and robot.winch is not None else SMOOTHING_ATTEMPTS
-    result, _ = retry(replanning.attempt, replanning.tighten, _first_backoff(problem, simulate),
-                      tries)
+    result, _ = retry(replanning.attempt, replanning.tighten, Backoff(), tries)
     assert result is not None                    # the first try always gives a result
     return result
 
@@ -175,9 +174,19 @@ class _Replanning:
         return smoothed, (bad, gate)
 
     def tighten(self, backoff: Backoff, rejection: tuple) -> Optional[Backoff]:
-        """``backoff`` widened for the rejected try, None when nothing helps."""
+        """``backoff`` widened for the rejected try, None when nothing helps.
+        Before the kernel first widens, a point-to-point motion that the
+        gate plays gets the width a ringing run widens it to
+        (:func:`planner.backoff.ringing_kernel` over its stops, which the
+        plan has reached by then)."""
         bad, gate = rejection
-        return backoff if backoff.widen(self.problem.robot, bad, gate) else None
+        problem = self.problem
+        if backoff.smoothing == 1.0 and gate is not None and problem.motion.type == \
+                "point-to-point":
+            motion = problem.motion
+            end = motion.start if motion.end is None else motion.end
+            backoff.ringing = ringing_kernel(problem.robot, [motion.start, *motion.targets, end])
+        return backoff if backoff.widen(problem.robot, bad, gate) else None
 
     def _planning(self, backoff: Backoff) -> tuple:
         """What the planner sees of ``backoff``: :meth:`Backoff.planning`
@@ -207,17 +216,6 @@ class _Replanning:
         if self.problem.output.lead_in and result.success:
             result = with_lead_in(planning, result, rate)
         return result
-
-
-def _first_backoff(problem, simulate: bool) -> Backoff:
-    """The back-off of the first try: none, and for a point-to-point motion
-    that the elastic gate plays, the kernel a ringing run widens to first
-    (:func:`planner.backoff.ringing_kernel` over its stops)."""
-    motion, robot = problem.motion, problem.robot
-    if not simulate or robot.winch is None or motion.type != "point-to-point":
-        return Backoff()
-    end = motion.start if motion.end is None else motion.end
-    return Backoff(ringing=ringing_kernel(robot, [motion.start, *motion.targets, end]))
 
 
 def _with_backoff(details, backoff):

@@ -181,6 +181,19 @@ def test_the_ringing_kernel_is_the_backoff_step_nearest_the_slow_modes_period():
     assert ringing_kernel(robot, [m.start]) < out <= MAX_SMOOTHING
 
 
+def test_the_ringing_kernel_skips_a_stop_where_the_modes_are_not_defined():
+    """A stop on a frame exit point (a cable of zero length) has no modes:
+    it is left out, without a warning; with no other stop there is no jump."""
+    import warnings
+    robot = planner.load_problem(SEC7).robot
+    exit_point = robot.astar[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert ringing_kernel(robot, [exit_point]) == 1.0
+        assert ringing_kernel(robot, [exit_point, [0.7, 0.0, -1.2]]) == \
+            ringing_kernel(robot, [[0.7, 0.0, -1.2]])
+
+
 def test_rings_discounts_what_the_rigid_tensions_already_lack():
     """A gate 0.3 N short of its 0.5 N threshold rings, unless the smoothed
     motion's rigid tensions already lack 0.25 N of it: the rest (0.05 N) is
