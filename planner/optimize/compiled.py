@@ -111,7 +111,7 @@ def cache_dir() -> Path:
     return Path(base) / "cspr-planner" / "compiled"
 
 
-def compile_functions(functions: dict) -> Optional[dict]:
+def compile_functions(functions: dict, what: str = "stage derivatives") -> Optional[dict]:
     """Functions compiled into one shared library and loaded back.
 
     Parameters
@@ -119,6 +119,8 @@ def compile_functions(functions: dict) -> Optional[dict]:
     functions : dict
         Name (a C identifier) -> :class:`casadi.Function` (SX, or MX of SX
         functions).
+    what : str
+        What they are, in the warning when they cannot be compiled.
 
     Returns
     -------
@@ -142,8 +144,7 @@ def compile_functions(functions: dict) -> Optional[dict]:
         return {name: ca.external(name, str(library)) for name in functions}
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
         _failed = f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
-        _log.warning("stage derivatives and the simulator's step map stay uncompiled in this "
-                     "process (%s)", _failed)
+        _log.warning("%s stay uncompiled in this process (%s)", what, _failed)
         return None
 
 

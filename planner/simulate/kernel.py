@@ -187,7 +187,8 @@ def _compiled_block(n: int):
     ms, mc, mp = ca.MX.sym("s", _N_STATE), ca.MX.sym("c", 12 * n), ca.MX.sym("p", _N_PARAM)
     outputs = loop(ms, ca.reshape(mc, 12, n), ca.repmat(mp, 1, n))[1]
     name = f"sim_block_{n}"
-    done = compile_functions({name: ca.Function(name, [ms, mc, mp], [ca.vec(outputs)])})
+    done = compile_functions({name: ca.Function(name, [ms, mc, mp], [ca.vec(outputs)])},
+                             "the elastic simulation's steps")
     return None if done is None else done[name]
 
 
