@@ -91,7 +91,10 @@ def test_a_plan_for_a_kernel_restarts_from_a_plan_without_its_rows():
     out = restarted.solve()
     assert out.success and restarted.attempts[0].guess == "restart"
     assert not restarted.attempts[0].program.same_layout(first.restart.program)
+    clear_programs()
     _, cold, _ = _plan(SEC7, 3.05)
+    assert cold.restart.program is not out.restart.program       # built anew, same layout
+    assert cold.restart.program.same_layout(out.restart.program)
     assert out.trajectory.duration <= 1.001 * cold.trajectory.duration
     smoothed = smooth(out.trajectory, 2 * half)
     there = smoothed.evaluate(smoothed.stop_times)
