@@ -16,9 +16,16 @@ iterations a solve instead of the online budget, and prints the ratio of
 each online leg's time to its target (``reach - at``) to that offline
 optimum's (p50 / p95 / max; the issue's goal is <= 1.05).
 
+``--first K`` measures instead the issue's two other goals on each robot:
+building the solvers (:meth:`OnlinePlanner.prepare`, timed: its derivatives
+compiled to C, or loaded when an earlier run left them on disk), then K
+first legs from rest to random targets on the ring, each of a new planner
+(the process keeps the programs prepare built), elastic gate on: their
+answers' p50 / p99 / max, ms.
+
 Usage:
     python benchmarks/online.py [--requests 1000] [--session 10] [--seed 0] [--no-gate]
-                                [--optimum K]
+                                [--optimum K] [--first K]
 """
 
 from __future__ import annotations
@@ -128,6 +135,22 @@ def run(name: str, requests: int, session: int, seed: int, gate: bool,
     sys.stdout.flush()
 
 
+def first_legs(name: str, count: int, seed: int, gate: bool) -> None:
+    """``--first``: the solvers built, then ``count`` first legs (module docstring)."""
+    problem = planner.load_problem(ROOT / "problems" / f"{name}.yaml")
+    centre, rng = problem.motion.start, np.random.default_rng(seed)
+    build = OnlinePlanner(problem, simulate=gate).prepare()
+    total, refused = [], 0
+    for _ in range(count):
+        answer = OnlinePlanner(problem, simulate=gate).start(target(rng, centre))
+        if answer.ok:
+            total.append(answer.total_ms)
+        else:
+            refused += 1
+    print(f"| {name} | {build:.2f} | {count} | {len(total)} | {refused} | {figures(total)} |")
+    sys.stdout.flush()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--requests", type=int, default=1000)
@@ -135,7 +158,18 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-gate", action="store_true")
     ap.add_argument("--optimum", type=int, default=0, metavar="K")
+    ap.add_argument("--first", type=int, default=0, metavar="K")
     args = ap.parse_args()
+    if args.first:
+        print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python "
+              f"{platform.python_version()}; seed {args.seed}, elastic gate "
+              f"{'off' if args.no_gate else 'on'}\n")
+        print("| robot | building the solvers (s) | first legs | accepted | refused "
+              "| answer p50 / p99 / max (ms) |")
+        print("|---|---:|---:|---:|---:|---:|")
+        for name in PROBLEMS:
+            first_legs(name, args.first, args.seed, not args.no_gate)
+        return
     print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
           f"sessions of {args.session} requests, seed {args.seed}, "
           f"elastic gate {'off' if args.no_gate else 'on'}\n")

@@ -383,3 +383,49 @@ def test_a_legs_solves_give_up_a_direction_past_the_hessian_bound(sec7, monkeypa
     planned = plan_leg(sec7, (np.asarray(START, float), zero, zero), [0.5, 0.0, -1.2], START,
                        1000.0)
     assert seen["hessian_bound"] == leg.HESSIAN_BOUND == 1e8 and planned.reach == 0.0
+
+
+def test_prepare_builds_the_programs_of_the_requests_and_starts_no_run(monkeypatch):
+    """prepare() plans a first leg and a retarget and forgets them: no run
+    has started, and the same start and retarget after it build no program
+    (another target may need other constraint groups, hence other programs);
+    where a C compiler is, every program kept has its derivatives compiled
+    (at once: their first solve was in prepare)."""
+    import planner.motions.point_to_point.program as program
+    from planner.optimize import compiled
+    from planner.optimize.transcription.cache import _PROGRAMS
+    op = OnlinePlanner(planner.load_problem(SEC7), simulate=False)
+    assert op.prepare() > 0.0
+    assert op.run is None and op._running is None and op._checkpoints == []
+    assert _PROGRAMS and all(p.compiled for p in _PROGRAMS.values()) == compiled.available()
+    built = []
+    real = program.build_program
+    monkeypatch.setattr(program, "build_program",
+                        lambda *args, **kw: built.append(args) or real(*args, **kw))
+    first = op.start(TARGET)
+    assert first.ok, first.error
+    turn = op.retarget(TARGET, 0.5 * (first.at + first.reach))
+    assert turn.ok, turn.error
+    assert built == []
+    started = OnlinePlanner(planner.load_problem(SEC7), simulate=False)
+    assert started.start(TARGET).ok
+    run = started.run
+    assert started.prepare() >= 0.0 and started.run is run
+
+
+def test_a_retarget_to_the_running_target_is_the_rest_of_the_running_leg():
+    """By the principle of optimality, the min-time leg from a state of the
+    running leg to its own target is the rest of that leg.  p2p_general's
+    first leg dips below its plane-Pi back-off between its nodes; half-way,
+    a leg on its own grid would meet such a dip at a check point, with no
+    time to climb back (infeasible, every start failing).  With the
+    back-offs ramped in from the given state it is found from the rest of
+    the running leg, and reaches the target no later."""
+    op = OnlinePlanner(planner.load_problem("problems/p2p_general.yaml"), simulate=False)
+    goal = op.targets[0]
+    first = op.start(goal)
+    assert first.ok, first.error
+    at = 0.5 * (first.at + first.reach)
+    turn = op.retarget(goal, at)
+    assert turn.ok, turn.error
+    assert turn.reach - turn.at <= first.reach - turn.at + 1e-3

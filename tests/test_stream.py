@@ -469,6 +469,20 @@ def test_a_time_budget_is_passed_to_the_planner_and_bounded(tmp_path):
         assert res.exit_code == 2 and res.stdout == "" and "--budget-ms" in res.stderr, bad
 
 
+def test_prepare_builds_the_solvers_before_stdin_is_read(tmp_path, monkeypatch):
+    """--prepare calls OnlinePlanner.prepare once, before the first request,
+    says so on stderr, and the stream then answers as without it."""
+    from planner.online import OnlinePlanner
+    calls = []
+    monkeypatch.setattr(OnlinePlanner, "prepare",
+                        lambda self, target=None: calls.append(self.run) or 0.25)
+    lines = request("a", [0.7, 0.0, -1.2]) + "\n"
+    res = run([str(ROOT / SEC7), "--out", str(tmp_path / "o"), "--prepare"], stdin=lines)
+    assert res.exit_code == 0 and calls == [None]
+    assert strict_json(res.stdout)["ok"] is True
+    assert "solvers built in 0.25 s" in res.stderr
+
+
 def test_a_run_the_final_check_refuses_is_exit_1_and_not_written(tmp_path, monkeypatch):
     """The joined run refused at EOF (the verifier or the gate; here made
     to): exit 1, one line, the legs' CSVs stay and no run is written."""

@@ -213,3 +213,35 @@ def test_fine_groups_add_their_rows_half_way_between_the_check_points(sec7, m):
     row = 9 * K + k * per + per0 + 3 * q + 1
     when = t[k] + (q + 0.5) / m * (t[k + 1] - t[k])
     assert prog.describe_row(row, legs) == f"tension at cables 3, 4, t = {when:.4f} s"
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_a_start_in_motion_regains_the_back_offs_along_a_ramp(sec7, m):
+    """free_first_node: the first node's path rows are free; a position
+    row's check point at (k + c) h of the first n / RAMP intervals is
+    bounded at its limit plus (k + c) / (n / RAMP) of its back-off (the
+    state a start in motion is given may lie below it); the tension and
+    winch rows, later rows, and a start at rest keep the back-offs whole."""
+    from planner.optimize.transcription.program import RAMP
+    n = 40
+    tr = JerkTranscription(nodes_per_segment=n, samples_per_interval=m,
+                           constraints=("tension", "singularity_plane", "winch_speed"))
+    bare = tr.with_options(length_backoff=0.0, kappa_backoff=0.0)   # plane Pi's and kappa's
+    prog = tr.transcribe(sec7, 2)
+    per, ramp = prog.check_row.size, n // RAMP
+    full_lo = prog._path_block_values(*prog.path.bounds(tr)[0::2])
+    bare_lo = prog._path_block_values(*prog.path.bounds(bare)[0::2])
+    plane = np.array([prog.path.labels[r][0] == "singularity_plane" for r in prog.check_row])
+    assert np.all(full_lo[:per][plane] > bare_lo[:per][plane])
+    assert np.array_equal(full_lo[:per][~plane], bare_lo[:per][~plane])
+    prog.free_first_node(True)
+    lo = prog._lbg[prog._path_block]
+    for k in range(ramp):
+        w = (k + prog.check_at) / ramp
+        rows = slice(k * per, (k + 1) * per)
+        want = np.where(prog.check_at == 0, -np.inf, 0.0) if k == 0 else 0.0
+        expect = bare_lo[rows] + w * (full_lo[rows] - bare_lo[rows]) + want
+        assert np.allclose(lo[rows], expect, rtol=0, atol=1e-12)
+    assert np.array_equal(lo[ramp * per:], full_lo[ramp * per:])
+    prog.free_first_node(False)
+    assert np.array_equal(prog._lbg[prog._path_block], full_lo)

@@ -73,9 +73,14 @@ class Refused(Exception):
               help="The planner's time budget of a request, ms: past it no solve goes on and "
                    "a request with no verified leg is refused (default: none; the checks "
                    "after the plan are not counted).")
+@click.option("--prepare", is_flag=True,
+              help="Build the solvers before reading stdin (a first leg to the problem's "
+                   "first target and a retarget of it, planned and forgotten; their "
+                   "derivatives compiled to C and kept on disk): the first requests are "
+                   "answered without building them.")
 @click.option("--quiet", "-q", is_flag=True,
               help="Print nothing on stderr but errors (stdout carries the answers).")
-def stream(problem, out_dir, budget_ms, quiet):
+def stream(problem, out_dir, budget_ms, prepare, quiet):
     """Plan legs online: JSON requests on stdin, one answer line each on stdout.
 
     \b
@@ -101,7 +106,7 @@ def stream(problem, out_dir, budget_ms, quiet):
     out.to_stderr = True
     with Interrupts(out) as interrupts, np.errstate(all="ignore"):
         try:
-            _serve(problem, out_dir, out, budget_ms)
+            _serve(problem, out_dir, out, budget_ms, prepare)
         except InputError as err:
             out.fail(str(err), EXIT_BAD_INPUT, {}, err.to_dict())
         except OSError as exc:           # stdin or stdout failed (a broken pipe)
@@ -111,9 +116,10 @@ def stream(problem, out_dir, budget_ms, quiet):
             out.fail(interrupts.text("SIGINT"), EXIT_INTERRUPTED, {})
 
 
-def _serve(problem, out_dir, out: Output, budget_ms=None) -> None:
-    """The stream: the problem and the folder checked, then one answer a line
-    (``budget_ms``: :class:`~planner.online.OnlinePlanner`'s)."""
+def _serve(problem, out_dir, out: Output, budget_ms=None, prepare=False) -> None:
+    """The stream: the problem and the folder checked, the solvers built
+    when asked (``prepare``: :meth:`~planner.online.OnlinePlanner.prepare`),
+    then one answer a line (``budget_ms``: :class:`~planner.online.OnlinePlanner`'s)."""
     from ..online import OnlinePlanner
     from ..problem.problem import load_problem
     from ..robot.columns import require_winch
@@ -127,9 +133,12 @@ def _serve(problem, out_dir, out: Output, budget_ms=None) -> None:
     except InputError as err:
         raise (err if err.file else err.located(file=problem)) from None
     folder, made = output_folder(out_dir, problem)
-    session = Session(OnlinePlanner(prob, budget_ms=budget_ms), folder, problem)
+    online = OnlinePlanner(prob, budget_ms=budget_ms)
+    session = Session(online, folder, problem)
     run = Target(session.run_path, ("--out",))
     validate_outputs([run, run.sidecar()], inputs={"the problem file": problem})
+    if prepare:
+        out.say(f"solvers built in {online.prepare():.2f} s")
     source = sys.stdin.buffer
     sink = sys.stdout
     try:

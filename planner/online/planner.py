@@ -212,6 +212,7 @@ class OnlinePlanner:
         self.home = np.asarray(problem.motion.start, dtype=float)
         self.end = self.home if problem.motion.end is None else \
             np.asarray(problem.motion.end, dtype=float)
+        self.targets = np.asarray(problem.motion.targets, dtype=float).reshape(-1, 3)
         self.width = float(smoothing) * smoothing_width(self.robot)
         self.simulate = bool(simulate)
         self.run: Optional[RunMotion] = None
@@ -237,6 +238,33 @@ class OnlinePlanner:
         """Back to ``point`` (of :meth:`checkpoint`): the legs accepted since
         are withdrawn, the running leg then is running again."""
         self.run, self._running, self._checkpoints = point
+
+    def prepare(self, target=None) -> float:
+        """Build the solvers of the requests before the first one: plan a
+        first leg to ``target`` (m, (3,); default the problem's first target)
+        and a retarget of it half-way to the same target, and forget both.
+        Their programs are kept for the requests (the process keeps
+        :data:`~planner.optimize.transcription.cache.PROGRAM_CACHE` of them)
+        and their derivatives compiled to C at once
+        (:func:`planner.optimize.compiled.compiling`), the libraries kept on
+        disk, so that a later process on this machine only loads them.  A
+        planner whose run has started is left as it is.
+
+        Returns
+        -------
+        float
+            Seconds it took.
+        """
+        t0, point = time.perf_counter(), self.checkpoint()
+        goal = self.targets[0] if target is None else target
+        try:
+            with compiling(at_once=True):
+                first = self.start(goal) if self.run is None else None
+                if isinstance(first, Leg):
+                    self.retarget(goal, 0.5 * (first.at + first.reach))
+        finally:
+            self.rollback(point)
+        return time.perf_counter() - t0
 
     def start(self, target) -> Answer:
         """The first leg: from rest at the start to ``target`` (m, (3,)) and

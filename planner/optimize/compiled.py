@@ -71,19 +71,32 @@ MARKER_BYTES = 256
 
 _log = logging.getLogger(__name__)
 _depth = 0
+_at_once = 0
 _failed: Optional[str] = None
 
 
 @contextlib.contextmanager
-def compiling() -> Iterator[None]:
+def compiling(at_once: bool = False) -> Iterator[None]:
     """Within this block, programs solved often compile their derivatives
-    (:data:`COMPILE_AFTER`); blocks may nest and overlap across threads."""
-    global _depth
+    (:data:`COMPILE_AFTER`), or, with ``at_once``, every program at its
+    first solve (:meth:`planner.online.OnlinePlanner.prepare` builds the
+    solvers of a session before its requests); blocks may nest and overlap
+    across threads."""
+    global _depth, _at_once
     _depth += 1
+    _at_once += bool(at_once)
     try:
         yield
     finally:
         _depth -= 1
+        _at_once -= bool(at_once)
+
+
+def compile_after() -> int:
+    """The solve from which a program compiles its derivatives inside
+    :func:`compiling`: :data:`COMPILE_AFTER`, or 1 within a block that
+    compiles at once."""
+    return 1 if _at_once > 0 else COMPILE_AFTER
 
 
 def wanted() -> bool:

@@ -4,7 +4,7 @@ variables, constraints and objective, the boundary conditions."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Optional, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -12,10 +12,14 @@ from numpy.typing import ArrayLike
 from ...feasibility.constraints import CONSTRAINTS
 from ..stagewise import Stage
 from .jerk_flow import JerkTrajectory, flow, node_times
-from .rows import PathRows
+from .rows import POSITION_ROWS, PathRows
 from .solution import Solution
 from .solving import Solving
 from .starting_points import StartingPoints
+
+#: A start in motion regains the back-offs over 1 / RAMP of the intervals
+#: of a segment (:meth:`JerkProgram.free_first_node`).
+RAMP = 10
 
 if TYPE_CHECKING:
     from .options import JerkTranscription
@@ -139,14 +143,42 @@ class JerkProgram(Solving, StartingPoints):
         self.set_bounds(self._last_block, lower, upper)
 
     def free_first_node(self, free: bool) -> None:
-        """Leave the path rows at the first node unbounded (``free``: a start
-        in motion, whose state is given and whose margins are what they are,
-        below a back-off too) or bound them as the transcription does."""
+        """Leave the path rows at the first node unbounded and let the
+        position rows after it regain their back-offs over the first
+        1 / :data:`RAMP` of the intervals of a segment (``free``: a start in
+        motion, whose state is given and whose margins are what they are,
+        below a back-off too), or bound them as the transcription does.
+
+        The state a start in motion is given lies on a verified motion,
+        which may ride a position back-off (plane Pi's, a cable length's,
+        kappa's) at its own nodes and dip below it in between: the back-off
+        is there for such dips.  A grid that puts a check point in one, with
+        no time left to climb back from the given state, makes the program
+        infeasible.  Along the ramp those bounds go linearly, check point by
+        check point, from the limits themselves to the back-offs'.  The
+        tension and winch rows keep theirs whole: the smoothing of the
+        played run takes its margin from them (ramped too, 2 of the 29
+        appends of ``benchmarks/conveyor.py`` lost their exact pass).
+        """
         self._set_path_bounds(self.transcription)
-        if free:
-            first = np.flatnonzero(self.check_at == 0)   # interval 0's rows at its start
-            self._lbg[self._path_block][first] = -np.inf
-            self._ubg[self._path_block][first] = np.inf
+        if not free:
+            return
+        per = self.check_row.size
+        ramp = min(max(1, self.n // RAMP), self.intervals)
+        names = {cast(str, CONSTRAINTS[name].backoff) for name in POSITION_ROWS}
+        bare = self.transcription.with_options(**{name: 0.0 for name in names})
+        lower, upper, jlo, jhi = self.path.bounds(bare)
+        lo0, hi0 = (self._path_block_values(b, j)[:per] for b, j in ((lower, jlo), (upper, jhi)))
+        lbg, ubg = self._lbg[self._path_block], self._ubg[self._path_block]
+        for k in range(ramp):
+            w = (k + self.check_at) / ramp                  # along the ramp, 0..1
+            rows = slice(k * per, (k + 1) * per)
+            for full, zero in ((lbg, lo0), (ubg, hi0)):
+                held = full[rows]
+                with np.errstate(invalid="ignore"):         # inf - inf where no limit
+                    full[rows] = np.where(held == zero, held, zero + w * (held - zero))
+        first = np.flatnonzero(self.check_at == 0)       # interval 0's rows at its start
+        lbg[first], ubg[first] = -np.inf, np.inf
 
     def retune(self, transcription: JerkTranscription, robot: Optional[Robot] = None) -> None:
         """Move to the bounds of another transcription of the same structure

@@ -60,9 +60,10 @@ class Solving(ProgramLayout):
     built there).
 
     Inside :func:`planner.optimize.compiled.compiling`, a program's
-    :data:`~planner.optimize.compiled.COMPILE_AFTER`-th solve builds its NLP again
-    with compiled stage derivatives (the same values, fewer seconds);
-    ``compiled`` tells whether the current NLP has them.
+    :data:`~planner.optimize.compiled.COMPILE_AFTER`-th solve (its first in
+    a block that compiles at once) builds its NLP again with compiled stage
+    derivatives (the same values, fewer seconds); ``compiled`` tells whether
+    the current NLP has them.
     """
 
     # Set by JerkProgram.__init__ (declared here for the type checker only;
@@ -139,7 +140,8 @@ class Solving(ProgramLayout):
         Solution
         """
         self._solves += 1
-        if not self._compiled and self._solves >= compiled.COMPILE_AFTER and compiled.wanted():
+        if not self._compiled and self._solves >= compiled.compile_after() and \
+                compiled.wanted():
             self._compiled, self._nlp = True, None            # the next build compiles
         solver = self._build(options)
         args: dict[str, Any] = dict(x0=z0, lbx=np.concatenate(self._lbz),
