@@ -60,8 +60,7 @@ def row(name, path) -> str:
     """The table's row of the problem file at ``path``."""
     prob = planner.load_problem(path)
     robot, motion, rate = prob.robot, prob.motion, prob.output.rate
-    end = motion.start if motion.end is None else motion.end
-    stops = [motion.start, *motion.targets, end]
+    stops = motion.stops()
     f_bounce = axial_frequency(robot) / (2 * math.pi)
     f_lat = min(lateral_frequency(robot, q) for q in stops) / (2 * math.pi)
     default = smoothing_width(robot)

@@ -121,6 +121,7 @@ class _Replanning:
         self.result: Optional[Result] = None
         self.planned: Any = None                 # the last plan's own warm start
         self.rejected: Optional[str] = None      # why the last gated plan failed
+        self.ringing: Optional[float] = None     # ringing_kernel of the stops, once known
 
     def attempt(self, backoff: Backoff, last) -> tuple:
         """(the smoothed and gated plan, None when it holds, else (its
@@ -183,9 +184,9 @@ class _Replanning:
         problem = self.problem
         if backoff.smoothing == 1.0 and gate is not None and problem.motion.type == \
                 "point-to-point":
-            motion = problem.motion
-            end = motion.start if motion.end is None else motion.end
-            backoff.ringing = ringing_kernel(problem.robot, [motion.start, *motion.targets, end])
+            if self.ringing is None:
+                self.ringing = ringing_kernel(problem.robot, problem.motion.stops())
+            backoff.ringing = self.ringing
         return backoff if backoff.widen(problem.robot, bad, gate) else None
 
     def _planning(self, backoff: Backoff) -> tuple:

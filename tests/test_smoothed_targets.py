@@ -174,6 +174,9 @@ def test_the_ringing_kernel_is_the_backoff_step_nearest_the_slow_modes_period():
     prob = planner.load_problem(SEC7)
     robot, m = prob.robot, prob.motion
     stops = [m.start, *m.targets, m.start]
+    assert m.stops() == stops                            # the spec's stops: out and back
+    back = type(m)(type="point-to-point", start=m.start, targets=[[0.5, 0.1, -1.2]])
+    assert back.stops() == [m.start, [0.5, 0.1, -1.2], m.start]      # no end: the start
     period = 2 * np.pi / min(lateral_frequency(robot, p) for p in stops) / smoothing_width(robot)
     out = ringing_kernel(robot, stops)
     steps = np.log(out) / np.log(SMOOTHING_GROWTH)

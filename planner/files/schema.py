@@ -383,6 +383,11 @@ class PointToPointSpec(Spec):
     end: Optional[Vec3] = None
     objective: Literal["min-time", "min-jerk", "max-margin"] = "min-time"
 
+    def stops(self) -> list:
+        """Where the motion is at rest or turns, in order: the start, the
+        targets, the end (the start when no end is given), m."""
+        return [self.start, *self.targets, self.start if self.end is None else self.end]
+
 
 class PathSpec(Spec):
     type: Literal["path"]
