@@ -160,25 +160,21 @@ def main() -> None:
     ap.add_argument("--optimum", type=int, default=0, metavar="K")
     ap.add_argument("--first", type=int, default=0, metavar="K")
     args = ap.parse_args()
+    sessions = "" if args.first else f"sessions of {args.session} requests, "
+    print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
+          f"{sessions}seed {args.seed}, elastic gate {'off' if args.no_gate else 'on'}\n")
     if args.first:
-        print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python "
-              f"{platform.python_version()}; seed {args.seed}, elastic gate "
-              f"{'off' if args.no_gate else 'on'}\n")
         print("| robot | building the solvers (s) | first legs | accepted | refused "
               "| answer p50 / p99 / max (ms) |")
         print("|---|---:|---:|---:|---:|---:|")
         for name in PROBLEMS:
             first_legs(name, args.first, args.seed, not args.no_gate)
         return
-    print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
-          f"sessions of {args.session} requests, seed {args.seed}, "
-          f"elastic gate {'off' if args.no_gate else 'on'}\n")
     print("| robot | requests | kinds | accepted | refused | solve p50 / p99 / max (ms) "
           "| answer p50 / p99 / max (ms) |")
     print("|---|---:|---|---:|---:|---:|---:|")
     for name in PROBLEMS:
         run(name, args.requests, args.session, args.seed, not args.no_gate, args.optimum)
-
 
 if __name__ == "__main__":
     main()
