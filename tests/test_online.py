@@ -429,3 +429,35 @@ def test_a_retarget_to_the_running_target_is_the_rest_of_the_running_leg():
     turn = op.retarget(goal, at)
     assert turn.ok, turn.error
     assert turn.reach - turn.at <= first.reach - turn.at + 1e-3
+
+
+def test_the_rest_of_a_two_leg_plan_carries_its_multipliers_in_time(swing):
+    """A retarget's warm start from a leg whose final solve has both its
+    segments: the multipliers are those of that solve carried onto the
+    rest's nodes (node k of the leg is node 0 of the rest), not the leg's
+    taken node by node; the same-target leg from there is found from them
+    in fewer iterations, and it is the rest of the leg."""
+    robot, traj = swing
+    res = PointToPointProblem(robot, START, [TARGET], mirror=False).solve()
+    assert res.success, res.message
+    traj, solved = res.trajectory, res.restart
+    found, reach = res.warm_start, float(res.details.motion.durations_s[0])
+    assert found.solved_legs == solved.program.segments == 2
+    k = 20
+    raw = rest_of(traj, k, reach, found, TARGET, START)
+    warm = rest_of(traj, k, reach, found, TARGET, START, solved)
+    assert raw.multipliers is found.multipliers
+    assert warm.multipliers.lam_g.shape == found.multipliers.lam_g.shape
+    # the dynamics' multipliers (first block) at the rest's first interval:
+    # the leg's at its node k
+    off, size, block = solved.program._gblocks[0]
+    assert block[0] == "dynamics"
+    lam = solved.solution.lam_g[off:off + size].reshape(-1, 9)
+    assert np.allclose(warm.multipliers.lam_g[off:off + 9], lam[k], rtol=0, atol=1e-12)
+    s = traj.states[k]
+    legs = [plan_leg(robot, (s[0:3], s[3:6], s[6:9]), TARGET, START, 1000.0, warm_start=w)
+            for w in (raw, warm)]
+    assert all(leg.result.success for leg in legs)
+    its = [leg.result.details.solve.ipopt_iterations for leg in legs]
+    assert its[1] < its[0]
+    assert legs[1].reach == pytest.approx(reach - traj.times[k], abs=2e-3)

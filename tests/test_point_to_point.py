@@ -15,6 +15,7 @@ from planner.motions.point_to_point import (COARSE_NODES_PER_SEGMENT, NODES_PER_
                                             plan_point_to_point, swing_guess)
 from planner.motions.point_to_point.settings import FAR_START_OPTIONS
 from planner.motions.point_to_point.starts import coarse_start
+from planner.optimize.transcription import node_times
 from planner import InfeasibleError
 from planner.solve import check, playable
 from planner.robot.uncertainty import Uncertainty
@@ -129,6 +130,11 @@ def test_resample_carries_a_solution_and_its_multipliers_to_another_grid(sec7):
     n_x = split["X"].size
     assert np.array_equal(mult.lam_x[:n_x], np.zeros(n_x))         # fixed states: none
     assert np.allclose(mult.lam_x[n_x:], sol.lam_x[n_x:], rtol=0, atol=1e-12)
+    # the same with the intervals' ratio measured rather than given
+    t = node_times(sol.durations, coarse.n)
+    measured = coarse.carried(coarse, sol, t, t)
+    assert np.allclose(measured.lam_g, mult.lam_g, rtol=0, atol=1e-12)
+    assert np.allclose(measured.lam_x, mult.lam_x, rtol=0, atol=1e-12)
     # onto a grid four times finer: the path multipliers are spread over 4 x the rows
     fine = problem.program(tr.with_options(nodes_per_segment=40))
     problem.set_objective(fine, "min-time")

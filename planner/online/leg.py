@@ -16,7 +16,7 @@ rarely fits).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, cast
 
 import numpy as np
 
@@ -25,8 +25,9 @@ from ..feasibility.trajectory import Trajectory, played_in_turn
 from ..motions.point_to_point import PointToPointProblem
 from ..motions.point_to_point.program import pass_moments
 from ..motions.swings import swing_guess
-from ..motions.warmstart import WarmStart
-from ..optimize.transcription import JerkTrajectory, node_times
+from ..motions.warmstart import Restart, WarmStart
+from ..optimize.transcription import JerkProgram, JerkTrajectory, node_times
+from ..optimize.transcription.solution import Solution
 
 #: IPOPT iterations a leg's solve may take: a pendulum-swing start that has
 #: not converged by then (most converge in 30-70) gives way to the next.
@@ -153,12 +154,16 @@ def way_round(robot, motion: JerkTrajectory, k: int, target, end) -> tuple:
 
 
 def rest_of(motion: JerkTrajectory, k: int, reach: float, found: WarmStart, target,
-            end) -> Optional[WarmStart]:
+            end, solved: Optional[Restart] = None) -> Optional[WarmStart]:
     """The rest of a running leg from its node ``k`` as the warm start of a
     leg from there to ``target`` (a retarget): its motion on to its own
     target (reached at ``reach``, s on its clock) and to rest, on its grid
     and with its constraint groups (``found``, the running leg's
-    ``Result.warm_start``).
+    ``Result.warm_start``), and with its final solve's multipliers carried
+    in time onto the nodes of that rest (``solved``, the leg's
+    ``Result.restart``, when its program has the leg's two segments:
+    :meth:`~planner.optimize.transcription.JerkProgram.carried`; else
+    ``found``'s as they are, node by node).
 
     From any state a min-time motion passes, the rest of it is the min-time
     motion to its target (the principle of optimality), so for a target
@@ -174,8 +179,14 @@ def rest_of(motion: JerkTrajectory, k: int, reach: float, found: WarmStart, targ
     s = motion.evaluate(t)
     jerks = motion.evaluate(0.5 * (t[1:] + t[:-1])).j
     stops = [motion.states[k][0:3], np.asarray(target, dtype=float), np.asarray(end, float)]
+    multipliers = found.multipliers
+    if multipliers is not None and solved is not None and solved.program is not None \
+            and cast(JerkProgram, solved.program).segments == found.solved_legs == len(durations):
+        program, solution = cast(JerkProgram, solved.program), cast(Solution, solved.solution)
+        multipliers = program.carried(program, solution,
+                                      node_times(solution.durations, program.n), t)
     return WarmStart(np.vstack(stops), durations, np.hstack([s.p, s.v, s.a]), jerks,
-                     found.constraints, found.fine_groups, found.multipliers, found.solved_legs)
+                     found.constraints, found.fine_groups, multipliers, found.solved_legs)
 
 
 def pass_window(motion: JerkTrajectory, reach: float, half: float) -> np.ndarray:

@@ -43,7 +43,7 @@ from ..feasibility.retry import retry
 from ..feasibility.trajectory import Samples, Trajectory, check_rate
 from ..feasibility.stats import GateSummary
 from ..feasibility.verify import verify
-from ..motions.warmstart import WarmStart
+from ..motions.warmstart import Restart, WarmStart
 from ..optimize.compiled import compiling
 from ..optimize.transcription import JerkTrajectory
 from ..robot.elastic import smoothing_width
@@ -156,7 +156,8 @@ Answer = Union[Leg, Refusal]
 class _Running:
     """The running leg: where its motion joins the run (run clock), its
     motion on its own clock, when it reaches its target as planned (its
-    clock), the target, the answer, its plan's ``Result.warm_start``."""
+    clock), the target, the answer, its plan's ``Result.warm_start`` and
+    ``Result.restart`` (its final solve: program and multipliers)."""
 
     start: float
     motion: Trajectory
@@ -164,6 +165,7 @@ class _Running:
     target: np.ndarray
     leg: Leg
     found: WarmStart
+    solved: Restart
 
 
 class OnlinePlanner:
@@ -346,7 +348,7 @@ class OnlinePlanner:
         motion, k, joint, state = self._joint(at)
         guess = None if kept is None else way_round(self.robot, motion, k, target, self.end)
         near = kept is None and np.linalg.norm(np.asarray(target, float) - r.target) <= NEAR
-        warm = rest_of(motion, k, r.reach, r.found, target, self.end) if near else None
+        warm = rest_of(motion, k, r.reach, r.found, target, self.end, r.solved) if near else None
         budget = {} if kept is None else {"iteration_budget": EXACT_ITERATIONS}
         return self._take_over(target, at, joint, state, t0, kept, guess=guess,
                                warm_start=warm, **budget)
@@ -416,7 +418,7 @@ class OnlinePlanner:
                   1e3 * (time.perf_counter() - t0), gate, kept_miss, joint)
         self.run, self._checkpoints = run, checkpoints
         self._running = _Running(joint, planned.result.trajectory, planned.reach, target, leg,
-                                 planned.result.warm_start)
+                                 planned.result.warm_start, planned.result.restart)
         return leg
 
     def _spent(self, t0: float) -> bool:

@@ -68,12 +68,7 @@ class StartingPoints(ProgramLayout):
 
         The primal point samples the solution's motion (:meth:`guess_from`).
         The multipliers, when the two programs have the same path rows, are
-        interpolated in time: the dynamics' (discrete costates) as they are,
-        a path row's as a density over the share of its interval its check
-        point stands for (:meth:`_carried_path_rows`), the jerk bounds'
-        weighing h.  The durations and added variables keep theirs; the
-        planner's constraint blocks of the same label and size keep theirs,
-        the others start at zero.
+        carried in time (:meth:`carried`).
         """
         if program.segments != self.segments:
             raise ValueError(f"resample needs a program of {self.segments} segments, "
@@ -81,13 +76,33 @@ class StartingPoints(ProgramLayout):
         z0 = self.guess_from(program.trajectory(solution), solution.durations, **solution.extras)
         if program.path.labels != self.path.labels:
             return z0, None
-        t_from = node_times(solution.durations, program.n)
-        t_to = node_times(solution.durations, self.n)
-        ratio = program.n / self.n
+        return z0, self.carried(program, solution, node_times(solution.durations, program.n),
+                                node_times(solution.durations, self.n), program.n / self.n)
 
+    def carried(self, program: "JerkProgram", multipliers: Multipliers | Solution,
+                t_from: np.ndarray, t_to: np.ndarray, ratio=None) -> Multipliers:
+        """The multipliers of a solve of ``program`` (the same path rows, node
+        times ``t_from``, s, shape (K' + 1,)) carried onto this program's
+        nodes at the times ``t_to`` (s, shape (K + 1,), on the same clock;
+        a later stretch of it, for the rest of a motion).
+
+        Interpolated in time: the dynamics' (discrete costates) as they are,
+        a path row's as a density over the share of its interval its check
+        point stands for (:meth:`_carried_path_rows`), the jerk bounds'
+        weighing h; ``ratio`` is this program's interval over ``program``'s
+        there (default measured interval by interval).  The durations and
+        added variables keep theirs; the planner's constraint blocks of the
+        same label and size keep theirs, the others start at zero.
+        """
+        lam_g_from, lam_x_from = multipliers.lam_g, multipliers.lam_x
+        assert lam_g_from is not None and lam_x_from is not None  # a solve's solution has them
+        t_from, t_to = np.asarray(t_from, dtype=float), np.asarray(t_to, dtype=float)
         starts = t_to[:-1]
-        assert solution.lam_g is not None       # a solve's solution has its multipliers
-        theirs = {_block_key(block): solution.lam_g[off:off + size]
+        if ratio is None:
+            k = np.clip(np.searchsorted(t_from, starts, side="right") - 1, 0, len(t_from) - 2)
+            ratio = np.diff(t_to) / np.diff(t_from)[k]
+        ratio = np.broadcast_to(np.asarray(ratio, dtype=float), starts.shape)
+        theirs = {_block_key(block): lam_g_from[off:off + size]
                   for off, size, block in program._gblocks}
         lam_g = []
         for _, size, block in self._gblocks:
@@ -97,18 +112,19 @@ class StartingPoints(ProgramLayout):
             elif block[0] == "path":
                 lam_g.append(self._carried_path_rows(program, value, t_from, t_to, ratio))
             elif value.size == size:                     # the last node, a planner's block
-                lam_g.append(value * (ratio if block[0] == "last" else 1.0))
+                lam_g.append(value * (ratio[-1] if block[0] == "last" else 1.0))
             else:
                 lam_g.append(np.zeros(size))
-        theirs_x, lam_x = program._split(solution.lam_x), []
+        theirs_x, lam_x = program._split(lam_x_from), []
         for name, _, shape, _ in self._vars:             # multipliers of the scaled bounds
             if name == "J":                              # column-major (3, K): by interval
-                lam_x.append(_interp(theirs_x["J"], 3, starts, t_from) * ratio)
+                lam_x.append((_interp(theirs_x["J"], 3, starts, t_from).reshape(-1, 3)
+                              * ratio[:, None]).ravel())
             elif name != "X" and theirs_x.get(name, np.zeros(0)).size == shape[0] * shape[1]:
                 lam_x.append(theirs_x[name])
             else:
                 lam_x.append(np.zeros(shape[0] * shape[1]))
-        return z0, Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))
+        return Multipliers(np.concatenate(lam_g), np.concatenate(lam_x))
 
     def same_layout(self, program: "JerkProgram") -> bool:
         """True when ``program`` has this one's variables and constraint
@@ -129,7 +145,8 @@ class StartingPoints(ProgramLayout):
         ``fine_groups``; h for a winch-jerk row at the interval's end), so it
         is carried as a density: divided by that share, interpolated, row by
         row, at this program's check points, multiplied by this program's
-        share (``ratio`` = program.n / self.n).
+        share and by ``ratio`` (shape (K,): this program's interval over
+        ``program``'s there).
         """
         v = np.asarray(value, dtype=float).reshape(program.intervals, -1)
         out = np.empty((self.intervals, self.check_row.size))
@@ -141,7 +158,7 @@ class StartingPoints(ProgramLayout):
             order = np.argsort(since, kind="stable")
             density = (v[:, theirs] / program.check_share[theirs]).ravel()[order]
             out[:, mine] = np.interp(at, since[order], density).reshape(self.intervals, -1) \
-                * (self.check_share[mine] * ratio)
+                * (self.check_share[mine] * ratio[:, None])
         return out.ravel()
 
 
