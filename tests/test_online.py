@@ -12,6 +12,8 @@ from planner.motions.point_to_point import PointToPointProblem
 from planner.online import OnlinePlanner
 from planner.motions.point_to_point.program import smoothed_pass, smoothed_speed, window_sums
 from planner.online.leg import node_after, plan_leg, rest_of, way_round
+from planner.online.answer import Refusal
+from planner.online.planner import LATER_TAKEOVERS
 from planner.online.run import RunMotion, smoothed_run
 from planner.robot.elastic import smoothing_width
 from planner.simulate import simulate
@@ -158,6 +160,32 @@ def test_an_append_from_the_planned_reach_holds_the_pass(session):
     assert miss <= np.sqrt(3) * 2e-5 + 1e-9         # 20 um a coordinate, at most
     assert miss == pytest.approx(leg.kept_miss_m, abs=1e-12)
     assert np.linalg.norm(played.v[0]) <= np.sqrt(3) * 2e-3 + 1e-9
+    op.rollback(point)
+    assert op._running is r
+
+
+def test_an_append_that_cannot_hold_the_pass_takes_over_after_it(session, monkeypatch):
+    """The fallback after that: a leg taking over later, LATER_TAKEOVERS
+    after the pass on the running leg's way to rest, so the played run still
+    passes the running target exactly (the leg holding the moments is made
+    to fail here)."""
+    op, legs = session
+    point = op.checkpoint()
+    r = op._running
+    take_over = op._take_over
+
+    def no_held(*args, **how):
+        if how.get("window") is not None:
+            return Refusal("no held leg, for the test")
+        return take_over(*args, **how)
+
+    monkeypatch.setattr(op, "_take_over", no_held)
+    leg = op._from_reach([0.6, 0.0, -1.2], 0.0, (r.leg.reach, r.target))
+    assert leg.ok, leg.error
+    assert leg.at == pytest.approx(r.leg.reach + LATER_TAKEOVERS[0], abs=1e-9)
+    played = smoothed_run(op.run, op.width).evaluate([r.leg.reach])
+    assert np.linalg.norm(played.p[0] - r.target) < 1e-6 and leg.kept_miss_m < 1e-6
+    assert np.linalg.norm(played.v[0]) < 1e-5
     op.rollback(point)
     assert op._running is r
 

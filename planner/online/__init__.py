@@ -6,14 +6,15 @@ run they make together, smoothed for elastic cables (:mod:`.run`), and
 :class:`~planner.online.planner.OnlinePlanner`, which starts a run from
 rest, appends a leg at the instant the running one reaches its target, or
 retargets the running leg at a time of the run, and answers each request
-with a verified :class:`~planner.online.planner.Leg` or a one-line
-:class:`~planner.online.planner.Refusal` (the running leg, its way to
+with a verified :class:`~planner.online.answer.Leg` or a one-line
+:class:`~planner.online.answer.Refusal` (the running leg, its way to
 rest included, then stands).
 
 May import every layer up to the dispatch (``motions``, ``optimize``,
 ``feasibility``, ``simulate``, ``export``); the command layer imports it.
 """
 
-from .planner import Leg, OnlinePlanner, Refusal
+from .answer import Leg, Refusal
+from .planner import OnlinePlanner
 
 __all__ = ["Leg", "OnlinePlanner", "Refusal"]

@@ -33,15 +33,14 @@ as they were played, and so is their simulation).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Optional, Union, cast
+from dataclasses import dataclass
+from typing import Optional, cast
 
 import numpy as np
 
 from ..export.export import csv_columns
 from ..feasibility.retry import retry
 from ..feasibility.trajectory import Samples, Trajectory, check_rate
-from ..feasibility.stats import GateSummary
 from ..feasibility.verify import verify
 from ..motions.warmstart import Restart, WarmStart
 from ..optimize.compiled import compiling
@@ -50,6 +49,7 @@ from ..robot.elastic import smoothing_width
 from ..simulate.checkpoint import StepChanged, last_before
 from ..simulate.gate import elastic_gate_since
 from ..solve import Backoff
+from .answer import Answer, Leg, Refusal
 from .leg import node_after, pass_window, plan_leg, rest_of, way_round
 from .run import RunMotion, smoothed_run
 
@@ -72,6 +72,14 @@ TRIES = 2
 #: budget is 2000.
 EXACT_ITERATIONS = 450
 
+#: Delays (s) after the pass of the running leg's target at which an append
+#: takes over when no leg from the pass and none from the planned reach
+#: holding the pass is found (:meth:`OnlinePlanner.append`): the pass stays
+#: exact.  On the conveyor demo's last append (benchmarks/conveyor.py, its
+#: requests planned in one process) the first found a leg, 4.7e-11 m off
+#: the pass, where the leg with the moments free passed 1.5 mm off.
+LATER_TAKEOVERS = (0.05, 0.1, 0.2)
+
 #: A retarget whose target moved at most this far (m) starts from the rest
 #: of the running leg (:func:`.leg.rest_of`): 26-50 mm shifts (the conveyor
 #: demo's) converge from it in fewer iterations than from the swings, while
@@ -84,72 +92,6 @@ NEAR = 0.1
 #: leg gets :data:`TRIES` plans where an offline plan gets
 #: :data:`planner.solve.ROBUST_ATTEMPTS`.
 OVERSHOOT = 1.5
-
-
-@dataclass(frozen=True)
-class Leg:
-    """An accepted leg.
-
-    Attributes
-    ----------
-    at : float
-        The run time at which it takes over, s (on the row grid).
-    reach : float
-        When the played motion passes closest to the target, s.
-    end : float
-        When it has come to rest at the end point, s.
-    target : ndarray, shape (3,)
-        m.
-    miss_m : float
-        How far the played motion passes from the target, m: the leg's
-        rows hold the smoothed pass on the target at rest
-        (:func:`planner.motions.point_to_point.program.smoothed_targets`),
-        so this is the solver's tolerance, micrometres.
-    rows : dict of str -> ndarray
-        The CSV's columns (:func:`planner.export.export.csv_columns`) of the
-        rows t = k / rate from ``at`` to ``end``, on the run's clock.
-    solve_ms, total_ms : float
-        The planner's time (its last plan), and the whole request's (every
-        plan and check included), ms.
-    gate : GateSummary or None
-        The elastic gate's figures of the run from its last checkpoint before
-        ``at`` on (None when not simulated).
-    kept_miss_m : float or None
-        For an append: how far the played run now passes the target of the
-        leg it took over from, m.  An append from the pass leaves it as it
-        was (the solver's tolerance); one from the planned reach
-        (:meth:`OnlinePlanner.append`'s fallback) holds it within 20 um, or
-        says what leaving it free cost (up to about a millimetre).  None for
-        a start or a retarget.
-    joint : float
-        The run time at which its motion joins the run, s: the running
-        leg's first node at or after ``at`` (:func:`.leg.node_after`; the
-        rows between are the running leg's); 0 for a start.
-    """
-
-    at: float
-    reach: float
-    end: float
-    target: np.ndarray
-    miss_m: float
-    rows: dict = field(repr=False)
-    solve_ms: float
-    total_ms: float
-    gate: Optional[GateSummary] = field(default=None, repr=False)
-    kept_miss_m: Optional[float] = None
-    joint: float = 0.0
-    ok = True
-
-
-@dataclass(frozen=True)
-class Refusal:
-    """A refused request: ``error``, one line; the running leg stands."""
-
-    error: str
-    ok = False
-
-
-Answer = Union[Leg, Refusal]
 
 
 @dataclass
@@ -299,9 +241,12 @@ class OnlinePlanner:
         the running leg's planned reach, half the kernel's width before the
         pass, so that the two legs share it.  It holds the running leg's
         jerk moments over that half width (:func:`.leg.pass_window`, within
-        ``program.WINDOW_TOLERANCE``), or, when no such leg is found, leaves
-        them free (:attr:`Leg.kept_miss_m` then says what that cost: up to
-        about a millimetre)."""
+        ``program.WINDOW_TOLERANCE``).  When no such leg is found, a leg
+        taking over later than the pass, :data:`LATER_TAKEOVERS` after it on
+        the running leg's way to rest (the pass stays exact; the run is
+        longer); and when none of those is found either, the leg from the
+        planned reach with the moments free (:attr:`Leg.kept_miss_m` then
+        says what that cost: up to about 1.5 mm)."""
         assert self._running is not None
         r = self._running
         motion, k, at, state = self._joint(r.start + r.reach)
@@ -310,6 +255,12 @@ class OnlinePlanner:
         held = self._take_over(target, at, at, state, t0, kept, guess=guess, window=window)
         if held.ok or self._spent(t0):
             return held
+        for delay in LATER_TAKEOVERS:
+            if r.leg.reach + delay >= r.start + r.motion.duration or self._spent(t0):
+                break
+            later = self._from(target, r.leg.reach + delay, t0, kept)
+            if later.ok:
+                return later
         return self._take_over(target, at, at, state, t0, kept, guess=guess)
 
     def retarget(self, target, at: float) -> Answer:

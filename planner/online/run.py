@@ -119,7 +119,7 @@ def joined_rows(run_rows: Optional[dict], leg_rows: dict, at: float) -> dict:
     run_rows : dict of str -> ndarray, shape (N,), or None
         The rows so far, on the run's clock (None before the first leg).
     leg_rows : dict of str -> ndarray, shape (M,)
-        The accepted leg's (:attr:`planner.online.planner.Leg.rows`), the
+        The accepted leg's (:attr:`planner.online.answer.Leg.rows`), the
         same columns.
     at : float
         The leg's ``at``, s.
