@@ -19,8 +19,8 @@ from planner.simulate.gate import DAMPING_POINTS, damping_cases, elastic_gate
 from planner.motions.transitions import RuckigMove
 from planner.optimize.smoothing import smooth
 from planner.files.bounds import MAX_DAMPING_RATIO
-from planner.robot.uncertainty import (DEFAULT_DAMPING_FACTOR, Uncertainty,
-                                 damping_range, default_damping_range)
+from planner.robot.uncertainty import (DEFAULT_DAMPING_FACTOR, DEFAULT_DAMPING_FLOOR,
+                                      Uncertainty, damping_range, default_damping_range)
 
 SEC7 = "problems/p2p_single_sec7.yaml"
 
@@ -64,7 +64,7 @@ def test_an_unknown_playback_exits_2_with_the_valid_names(tmp_path):
         and "'linear'" in res.output
 
 
-def test_without_the_key_the_range_is_zero_to_four_times_the_nominal_ratio(tmp_path):
+def test_without_the_key_the_range_is_zero_to_four_times_the_nominal_ratio_or_more(tmp_path):
     robot = planner.load_problem(SEC7).robot
     zeta = robot.elasticity.damping
     assert robot.uncertainty is None
@@ -78,7 +78,11 @@ def test_without_the_key_the_range_is_zero_to_four_times_the_nominal_ratio(tmp_p
     # capped at critical damping, never below the nominal ratio
     assert default_damping_range(0.4) == (0.0, MAX_DAMPING_RATIO)
     assert default_damping_range(3.0) == (0.0, 3.0)
-    assert default_damping_range(0.0) == (0.0, 0.0)
+    # and reaching at least DEFAULT_DAMPING_FLOOR: a low nominal ratio is a guess
+    assert default_damping_range(0.0) == (0.0, DEFAULT_DAMPING_FLOOR)
+    assert default_damping_range(0.02) == (0.0, DEFAULT_DAMPING_FLOOR)
+    assert default_damping_range(0.1) == (0.0, pytest.approx(0.4))
+    assert DEFAULT_DAMPING_FLOOR == DEFAULT_DAMPING_FACTOR * 0.05
 
 
 def test_the_command_feeds_forward_the_least_ratio_of_the_range():

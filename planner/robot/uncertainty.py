@@ -21,8 +21,14 @@ if TYPE_CHECKING:
     from .robot import Robot
 
 #: Without ``uncertainty.damping``, the damping ratio of a real cable is
-#: taken to lie anywhere from 0 to this many times the nominal one.
+#: taken to lie anywhere from 0 to this many times the nominal one...
 DEFAULT_DAMPING_FACTOR = 4.0
+
+#: ... and at least to this ratio (4 times the default nominal 0.05): a
+#: nominal ratio of 0 or 0.01 is a guess, not a measurement (a measured
+#: range is ``uncertainty.damping``).  Without it, a robot file saying
+#: ``damping: 0`` was proven undamped only, and went slack at 0.1 and 0.2.
+DEFAULT_DAMPING_FLOOR = 0.2
 
 
 @dataclass(frozen=True)
@@ -45,8 +51,8 @@ class Uncertainty:
     damping : (float, float) or None
         The damping ratio of the cable bounce mode lies in [lo, hi]
         (0 <= lo <= hi <= :data:`planner.files.bounds.MAX_DAMPING_RATIO`); None: from 0 to
-        :data:`DEFAULT_DAMPING_FACTOR` times the nominal ratio
-        (:func:`damping_range`).
+        :data:`DEFAULT_DAMPING_FACTOR` times the nominal ratio, and at least
+        to :data:`DEFAULT_DAMPING_FLOOR` (:func:`default_damping_range`).
     """
 
     mass: float = 0.0
@@ -128,11 +134,13 @@ class Uncertainty:
 
 
 def default_damping_range(nominal: float) -> tuple:
-    """(0, :data:`DEFAULT_DAMPING_FACTOR` x ``nominal``), capped at
+    """(0, :data:`DEFAULT_DAMPING_FACTOR` x ``nominal``), widened to at least
+    :data:`DEFAULT_DAMPING_FLOOR`, capped at
     :data:`planner.files.bounds.MAX_DAMPING_RATIO`, critical damping (and never
     below the nominal ratio)."""
     nominal = float(nominal)
-    return (0.0, max(nominal, min(MAX_DAMPING_RATIO, DEFAULT_DAMPING_FACTOR * nominal)))
+    top = max(DEFAULT_DAMPING_FACTOR * nominal, DEFAULT_DAMPING_FLOOR)
+    return (0.0, max(nominal, min(MAX_DAMPING_RATIO, top)))
 
 
 def damping_range(robot: Robot) -> tuple:
