@@ -190,6 +190,29 @@ def test_an_append_that_cannot_hold_the_pass_takes_over_after_it(session, monkey
     assert op._running is r
 
 
+def test_an_append_that_cannot_take_over_in_motion_takes_over_at_rest(session, monkeypatch):
+    """The last fallback that keeps the pass exact: the leg from where the
+    running leg comes to rest (the legs in motion made to fail here)."""
+    op, legs = session
+    point = op.checkpoint()
+    r = op._running
+    take_over = op._take_over
+
+    def at_rest_only(target, at, joint, state, t0, kept=None, **how):
+        if np.abs(state[1]).max() > 0 or np.abs(state[2]).max() > 0:
+            return Refusal("no leg in motion, for the test")
+        return take_over(target, at, joint, state, t0, kept, **how)
+
+    monkeypatch.setattr(op, "_take_over", at_rest_only)
+    leg = op._from_reach([0.6, 0.0, -1.2], 0.0, (r.leg.reach, r.target))
+    assert leg.ok, leg.error
+    assert leg.at == pytest.approx(r.start + r.motion.duration, abs=1e-12)
+    played = smoothed_run(op.run, op.width).evaluate([r.leg.reach])
+    assert np.linalg.norm(played.p[0] - r.target) < 1e-6 and leg.kept_miss_m < 1e-6
+    op.rollback(point)
+    assert op._running is r
+
+
 def test_way_round_is_the_running_legs_way_to_rest_then_a_swing(swing):
     """The first guess of a leg taking over at a node: the running motion
     from that node (its state there, to rest at the end), then a swing out

@@ -44,9 +44,10 @@ class Leg:
         leg it took over from, m.  An append from the pass leaves it as it
         was (the solver's tolerance); one from the planned reach
         (:meth:`~planner.online.planner.OnlinePlanner.append`'s fallback)
-        holds it within 20 um, one taking over after the pass leaves it as
-        it was, and the last fallback says what leaving it free cost (up to
-        about 1.5 mm).  None for a start or a retarget.
+        holds it within 20 um, one taking over after the pass (0.05 s
+        after it, or where the running leg comes to rest) leaves it as it
+        was, and the last fallback says what leaving it free cost (up to
+        about 2 mm).  None for a start or a retarget.
     joint : float
         The run time at which its motion joins the run, s: the running
         leg's first node at or after ``at`` (:func:`.leg.node_after`; the

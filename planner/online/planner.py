@@ -74,11 +74,15 @@ EXACT_ITERATIONS = 450
 
 #: Delays (s) after the pass of the running leg's target at which an append
 #: takes over when no leg from the pass and none from the planned reach
-#: holding the pass is found (:meth:`OnlinePlanner.append`): the pass stays
-#: exact.  On the conveyor demo's last append (benchmarks/conveyor.py, its
-#: requests planned in one process) the first found a leg, 4.7e-11 m off
-#: the pass, where the leg with the moments free passed 1.5 mm off.
-LATER_TAKEOVERS = (0.05, 0.1, 0.2)
+#: holding the pass is found (:meth:`OnlinePlanner.append`), before it takes
+#: over where the running leg comes to rest: the pass stays exact.  On the
+#: conveyor demo's last append (benchmarks/conveyor.py, seed 27, planned in
+#: one process) 0.05 s found a leg passing 4.7e-11 m off, where the leg
+#: with the moments free passed 1.5 mm off; on two streams of unseen
+#: requests (a 5 kg platform with tau_min 2 N; retargets at a leg's start)
+#: 0.05, 0.1 and 0.2 s all failed, 2-3.5 s each, and the leg from rest was
+#: found in 0.2 s (free legs: 2.2 and 1.6 mm off).
+LATER_TAKEOVERS = (0.05,)
 
 #: A retarget whose target moved at most this far (m) starts from the rest
 #: of the running leg (:func:`.leg.rest_of`): 26-50 mm shifts (the conveyor
@@ -243,10 +247,11 @@ class OnlinePlanner:
         jerk moments over that half width (:func:`.leg.pass_window`, within
         ``program.WINDOW_TOLERANCE``).  When no such leg is found, a leg
         taking over later than the pass, :data:`LATER_TAKEOVERS` after it on
-        the running leg's way to rest (the pass stays exact; the run is
-        longer); and when none of those is found either, the leg from the
-        planned reach with the moments free (:attr:`Leg.kept_miss_m` then
-        says what that cost: up to about 1.5 mm)."""
+        the running leg's way to rest, then where that way ends, at rest
+        (the pass stays exact; the run is longer); and when none of those
+        is found either, the leg from the planned reach with the moments
+        free (:attr:`Leg.kept_miss_m` then says what that cost: up to about
+        2 mm)."""
         assert self._running is not None
         r = self._running
         motion, k, at, state = self._joint(r.start + r.reach)
@@ -255,12 +260,15 @@ class OnlinePlanner:
         held = self._take_over(target, at, at, state, t0, kept, guess=guess, window=window)
         if held.ok or self._spent(t0):
             return held
-        for delay in LATER_TAKEOVERS:
-            if r.leg.reach + delay >= r.start + r.motion.duration or self._spent(t0):
-                break
-            later = self._from(target, r.leg.reach + delay, t0, kept)
-            if later.ok:
+        rest = r.start + r.motion.duration              # the running leg at rest
+        for when in [r.leg.reach + d for d in LATER_TAKEOVERS if r.leg.reach + d < rest]:
+            later = self._from(target, when, t0, kept)
+            if later.ok or self._spent(t0):
                 return later
+        _, _, joint, still = self._joint(rest)
+        stopped = self._take_over(target, rest, joint, still, t0, kept)
+        if stopped.ok or self._spent(t0):
+            return stopped
         return self._take_over(target, at, at, state, t0, kept, guess=guess)
 
     def retarget(self, target, at: float) -> Answer:
