@@ -123,3 +123,21 @@ def test_the_orbit_wraps_on_the_trajectory_it_repeats():
     p0, v0, a0, _ = sol.orbit(np.array([0.0]))
     for x, x0 in ((p, p0), (v, v0), (a, a0)):
         assert np.max(np.abs(x - x0)) < 1e-9
+
+
+def test_a_failed_swing_up_says_on_which_motion_its_times_are(tmp_path):
+    """The refusal quotes times of motions the user never sees (the longest
+    swing tried, the optimised move from rest): it says which, and how
+    that swing's time splits."""
+    import yaml
+    data = yaml.safe_load(open("problems/figure_eight_sec7.yaml"))
+    data["motion"] = {"type": "periodic", "shape": "rounded-square", "center": [0, 0, -1.2],
+                      "u": [0.4, 0, 0], "v": [0, 0.4, 0], "period": [2.0, 4.0], "cycles": 2}
+    path = tmp_path / "square.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = solve(load_problem(path), simulate=False)
+    assert not result.success
+    assert "(the 24-cycle swing, t from its start: " in result.message
+    assert " s up, " in result.message and " s on the orbit, " in result.message
+    assert "the optimised move from rest to the orbit failed (t from its start)" \
+        in result.message

@@ -445,19 +445,21 @@ def _core(robot, spec, orbit, period, rate, progress, details, optimise_moves):
     if report.feasible:
         return (swing, f"swing-up and swing-down of {swing.up_cycles} cycles each",
                 _with(details, swing_cycles=int(swing.up_cycles)))
+    failed = (f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables feasible "
+              f"(the {swing.up_cycles}-cycle swing, t from its start: {swing.t_up:.3f} s up, "
+              f"{swing.t_steady:.3f} s on the orbit, {swing.t_down:.3f} s down): "
+              f"{report.violations[0].describe()}")
     if optimise_moves:
-        return _optimised_core(robot, spec, orbit, period, rate, details, report)
-    worst = report.violations[0]
-    return Result(False, swing, report,
-                  f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables feasible: "
-                  f"{worst.describe()}", details)
+        return _optimised_core(robot, spec, orbit, period, rate, details, report, failed)
+    return Result(False, swing, report, failed, details)
 
 
-def _optimised_core(robot, spec, orbit, period, rate, details, report):
+def _optimised_core(robot, spec, orbit, period, rate, details, report, failed):
     """The core with optimised C2 moves between rest and the orbit, started
     from the growth and decay of a 4-cycle swing
     (:func:`planner.motions.periodic_opt.optimise_transition`): (core, how,
-    details), or the failed Result (``report`` the last swing's)."""
+    details), or the failed Result (``report`` the last swing's, ``failed``
+    what it says)."""
     center = np.asarray(spec.center, dtype=float)
     swing = Swing(orbit, center, period, spec.cycles, 4, 4)
     start = tuple(x[0] for x in orbit(np.array([0.0])))
@@ -468,11 +470,10 @@ def _optimised_core(robot, spec, orbit, period, rate, details, report):
         robot, Window(swing, swing.t_up + swing.t_steady, swing.t_down), center, start,
         False, nodes, rate)
     if up is None or down is None:
-        worst = report.violations[0]
+        move = "from rest to the orbit" if up is None else "from the orbit to rest"
         return Result(False, None, report,
-                      f"no swing-up of up to {SWING_CYCLES[-1]} cycles keeps the cables "
-                      f"feasible ({worst.describe()}), and the optimised transition "
-                      f"failed: {why or why_down}", details)
+                      f"{failed}; and the optimised move {move} failed (t from its start): "
+                      f"{why or why_down}", details)
     steady = Trajectory(spec.cycles * period, orbit)
     core = Piecewise([up, steady, down], tol=1e-6)
     return core, (f"optimised transitions of {up.duration:.3f} s from rest and "
