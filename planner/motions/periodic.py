@@ -458,8 +458,7 @@ def _optimised_core(robot, spec, orbit, period, rate, details, report, failed):
     """The core with optimised C2 moves between rest and the orbit, started
     from the growth and decay of a 4-cycle swing
     (:func:`planner.motions.periodic_opt.optimise_transition`): (core, how,
-    details), or the failed Result (``report`` the last swing's, ``failed``
-    what it says)."""
+    details), or the failed Result (``report``, ``failed``: the last swing's)."""
     center = np.asarray(spec.center, dtype=float)
     swing = Swing(orbit, center, period, spec.cycles, 4, 4)
     start = tuple(x[0] for x in orbit(np.array([0.0])))
