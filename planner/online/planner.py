@@ -84,6 +84,12 @@ EXACT_ITERATIONS = 450
 #: found in 0.2 s (free legs: 2.2 and 1.6 mm off).
 LATER_TAKEOVERS = (0.05,)
 
+#: IPOPT iterations a start of those later takeovers may take (a leg's are
+#: :data:`planner.online.leg.MAX_ITER`): on ``benchmarks/online.py``'s 16th
+#: request (seed 0) its swing start converged in 185 (offline) where 150
+#: gave way to a guess that led to a leg 1.35 times slower.
+LATER_MAX_ITER = 300
+
 #: A retarget whose target moved at most this far (m) starts from the rest
 #: of the running leg (:func:`.leg.rest_of`): 26-50 mm shifts (the conveyor
 #: demo's) converge from it in fewer iterations than from the swings, while
@@ -262,7 +268,7 @@ class OnlinePlanner:
             return held
         rest = r.start + r.motion.duration              # the running leg at rest
         for when in [r.leg.reach + d for d in LATER_TAKEOVERS if r.leg.reach + d < rest]:
-            later = self._from(target, when, t0, kept)
+            later = self._from(target, when, t0, kept, max_iter=LATER_MAX_ITER)
             if later.ok or self._spent(t0):
                 return later
         _, _, joint, still = self._joint(rest)
@@ -292,7 +298,7 @@ class OnlinePlanner:
         k = min(max(k, int(np.ceil(lo * self.rate - 1e-9))), int(np.floor(hi * self.rate + 1e-9)))
         return self._from(target, max(lo, k / self.rate), t0)
 
-    def _from(self, target, at: float, t0: float, kept=None) -> Answer:
+    def _from(self, target, at: float, t0: float, kept=None, **how) -> Answer:
         """The leg to ``target`` taking over the running one at ``at`` (s):
         its motion from the running leg's first node at or after ``at``
         (:func:`.leg.node_after`; the rows between are the running leg's).
@@ -301,7 +307,8 @@ class OnlinePlanner:
         from the swings; an append (``kept``, (time, target) of the pass the
         run keeps, to measure) from the swings and that leg's way round
         (:func:`.leg.way_round`: from the pass, the running leg is on its
-        way back), within :data:`EXACT_ITERATIONS` IPOPT iterations."""
+        way back), within :data:`EXACT_ITERATIONS` IPOPT iterations.  ``how``:
+        more keywords of :func:`.leg.plan_leg` (``max_iter``)."""
         assert self._running is not None
         r = self._running
         motion, k, joint, state = self._joint(at)
@@ -310,7 +317,7 @@ class OnlinePlanner:
         warm = rest_of(motion, k, r.reach, r.found, target, self.end, r.solved) if near else None
         budget = {} if kept is None else {"iteration_budget": EXACT_ITERATIONS}
         return self._take_over(target, at, joint, state, t0, kept, guess=guess,
-                               warm_start=warm, **budget)
+                               warm_start=warm, **budget, **how)
 
     def _joint(self, at: float) -> tuple:
         """Where a leg taking over at the run time ``at`` (s) joins the run:
