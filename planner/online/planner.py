@@ -85,9 +85,10 @@ EXACT_ITERATIONS = 450
 LATER_TAKEOVERS = (0.05,)
 
 #: IPOPT iterations a start of those later takeovers may take (a leg's are
-#: :data:`planner.online.leg.MAX_ITER`): on ``benchmarks/online.py``'s 16th
-#: request (seed 0) its swing start converged in 185 (offline) where 150
-#: gave way to a guess that led to a leg 1.35 times slower.
+#: :data:`planner.online.leg.MAX_ITER`): on ``benchmarks/online.py``'s
+#: request 16 (seed 0, counting from 0) its swing start converged in 185
+#: (offline) where 150 gave way to a guess that led to a leg 1.35 times
+#: slower (docs/api.md).
 LATER_MAX_ITER = 300
 
 #: A retarget whose target moved at most this far (m) starts from the rest
