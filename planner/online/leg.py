@@ -180,11 +180,12 @@ def rest_of(motion: JerkTrajectory, k: int, reach: float, found: WarmStart, targ
     jerks = motion.evaluate(0.5 * (t[1:] + t[:-1])).j
     stops = [motion.states[k][0:3], np.asarray(target, dtype=float), np.asarray(end, float)]
     multipliers = found.multipliers
-    if multipliers is not None and solved is not None and solved.program is not None \
-            and cast(JerkProgram, solved.program).segments == found.solved_legs == len(durations):
-        program, solution = cast(JerkProgram, solved.program), cast(Solution, solved.solution)
-        multipliers = program.carried(program, solution,
-                                      node_times(solution.durations, program.n), t)
+    if multipliers is not None and solved is not None:
+        program = cast(Optional[JerkProgram], solved.program)
+        solution = cast(Solution, solved.solution)
+        if program is not None and program.segments == found.solved_legs == len(durations):
+            multipliers = program.carried(program, solution,
+                                          node_times(solution.durations, program.n), t)
     return WarmStart(np.vstack(stops), durations, np.hstack([s.p, s.v, s.a]), jerks,
                      found.constraints, found.fine_groups, multipliers, found.solved_legs)
 
