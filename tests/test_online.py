@@ -9,6 +9,7 @@ import planner
 from planner.export.export import ALL_COLUMNS
 from planner.feasibility.verify import verify
 from planner.motions.point_to_point import PointToPointProblem
+from planner.motions.point_to_point.search import start_order
 from planner.online import OnlinePlanner
 from planner.motions.point_to_point.program import smoothed_pass, smoothed_speed, window_sums
 from planner.online.leg import node_after, plan_leg, rest_of, way_round
@@ -229,6 +230,24 @@ def test_way_round_is_the_running_legs_way_to_rest_then_a_swing(swing):
     assert np.allclose(there.p[0], [0.0, 0.6, -1.2], atol=1e-12) and np.abs(there.v).max() < 1e-9
     end = guess.evaluate([guess.duration])
     assert np.allclose(end.p[0], START, atol=1e-12)
+
+
+def test_the_way_round_is_tried_after_the_swing_and_the_first_back_swing(swing):
+    """The swings land in the faster optima where they converge (an append
+    whose way round came right after the swing took 1.10 times the offline
+    plan's time to its target, where the first back-swing finds that plan):
+    a leg tries the given motion third, before the further back-swings."""
+    robot, traj = swing
+    state = tuple(traj.states[17][i:i + 3] for i in (0, 3, 6))
+    free = PointToPointProblem(robot, state[0], [[0.0, 0.6, -1.2]], START,
+                               start_velocity=state[1], start_acceleration=state[2])
+    guided = PointToPointProblem(robot, state[0], [[0.0, 0.6, -1.2]], START,
+                                 start_velocity=state[1], start_acceleration=state[2],
+                                 guess=way_round(robot, traj, 17, [0.0, 0.6, -1.2], START))
+    plain = [label for label, _ in start_order(free)]
+    assert plain == ["swing", "1 back-swing(s)", "2 back-swing(s)", "continuation"]
+    assert [label for label, _ in start_order(guided)] == plain[:2] + ["given motion"] + plain[2:]
+    assert dict(start_order(guided))["given motion"] == 0
 
 
 def test_rest_of_a_leg_is_its_motion_on_its_grid_from_a_node(swing):

@@ -15,9 +15,9 @@ running leg, its way to rest included, then stands):
 A leg's motion joins the run at a node of the running leg, the first at or
 after its ``at`` (:func:`.leg.node_after`), and is solved from the rest of
 the running leg for a retarget to a target nearby (:func:`.leg.rest_of`),
-then from the pendulum swings; an append's first swing is followed by the
-running leg's own way to rest and a swing to the new target
-(:func:`.leg.way_round`).
+then from the pendulum swings; an append's swing and first back-swing are
+followed by the running leg's own way to rest and a swing to the new
+target (:func:`.leg.way_round`).
 Each leg is planned on the robot with tau_min raised by
 ``tension_backoff`` (the smoothing's loss of margin), its programs kept
 between requests and their derivatives compiled to C from their third

@@ -102,9 +102,10 @@ class PointToPointProblem:
         (an online append); default free.
     guess : tuple, optional
         (trajectory, leg durations (S,), s): a motion through this problem's
-        stops, or near them, solved from after the first pendulum swing
-        (which lands in the faster optima where it converges), from the
-        motion itself on the default grid (:mod:`planner.online` gives the
+        stops, or near them, solved from after the pendulum swing and the
+        first back-swing (which land in the faster optima where they
+        converge, :func:`.search.start_order`), from the motion itself on
+        the default grid (:mod:`planner.online` gives the
         running leg's way to rest, then a swing to the new target and back).
     """
 

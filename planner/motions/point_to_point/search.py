@@ -36,11 +36,7 @@ def min_time(problem, progress: bool):
     planner.motions.attempts.Attempt or None
     """
     tr0 = problem.transcription
-    starts: list[tuple[str, Optional[int]]] = [
-        ("swing" if k == 1 else f"{k - 1} back-swing(s)", k) for k in HALF_SWINGS]
-    if problem.guess is not None:          # after the swing, which finds the faster optima
-        starts.insert(1, ("given motion", 0))
-    starts.append(("continuation", None))
+    starts = start_order(problem)
     if progress:
         from tqdm import tqdm
         starts = tqdm(starts, desc="point-to-point starts", unit="start", leave=False)
@@ -53,7 +49,7 @@ def min_time(problem, progress: bool):
         if attempt is not None and attempt.verified:
             return attempt
     for label, k in starts:
-        if spent(problem):
+        if spent(problem, iterations=k != 0):        # the given motion past the budget too
             break
         if k == 0:
             attempt = from_guess(problem, *problem.guess)
@@ -69,6 +65,28 @@ def min_time(problem, progress: bool):
         if attempt is not None and attempt.verified:
             return attempt
     return closest(problem.robot, problem.attempts)
+
+
+def start_order(problem) -> list[tuple[str, Optional[int]]]:
+    """The starts of :func:`min_time` in turn, (label, half swings a leg:
+    0 the given motion, None the continuation): the pendulum swings
+    (:data:`~.settings.HALF_SWINGS`), the given motion (``problem.guess``)
+    after the swing and the first back-swing, the continuation last.
+
+    The given motion of an online append (the running leg's way round,
+    :func:`planner.online.leg.way_round`) lands in slower optima than the
+    swings where they converge: tried after the swing alone, one of 40 legs
+    of ``benchmarks/online.py --optimum 40`` (p2p_single_sec7, seed 0,
+    request 41) took 1.1046 times the offline plan's time to its target,
+    where the first back-swing converges to that plan.  The given motion
+    is tried even when the swings before it used up the iteration budget
+    (:func:`min_time`): it is the start an append relies on when they fail
+    (the time budget still ends the search)."""
+    starts: list[tuple[str, Optional[int]]] = [
+        ("swing" if k == 1 else f"{k - 1} back-swing(s)", k) for k in HALF_SWINGS]
+    if problem.guess is not None:
+        starts.insert(2, ("given motion", 0))
+    return starts + [("continuation", None)]
 
 
 def other_objective(problem, best):

@@ -96,11 +96,12 @@ def ipopt_options(problem, options=None) -> dict:
     return out
 
 
-def spent(problem) -> bool:
-    """True when the solves so far used up ``problem.iteration_budget``, or
-    the plan its ``time_budget`` (from ``problem.started``, a
-    :func:`time.perf_counter` time)."""
+def spent(problem, iterations: bool = True) -> bool:
+    """True when the plan used up its ``time_budget`` (from
+    ``problem.started``, a :func:`time.perf_counter` time), or, with
+    ``iterations``, the solves so far ``problem.iteration_budget``."""
     if problem.time_budget is not None and \
             time.perf_counter() - problem.started >= problem.time_budget:
         return True
-    return sum(max(a.iterations, 0) for a in problem.attempts) >= problem.iteration_budget
+    return iterations and \
+        sum(max(a.iterations, 0) for a in problem.attempts) >= problem.iteration_budget
