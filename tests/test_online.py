@@ -250,6 +250,22 @@ def test_the_way_round_is_tried_after_the_swing_and_the_first_back_swing(swing):
     assert dict(start_order(guided))["given motion"] == 0
 
 
+def test_the_way_round_is_tried_past_the_iteration_budget(swing):
+    """A budget of one iteration is spent by the first start: the swings
+    after it are not begun, the given motion is (an append relies on it
+    when the swings fail), and nothing after it."""
+    robot, traj = swing
+    state = tuple(traj.states[17][i:i + 3] for i in (0, 3, 6))
+    problem = PointToPointProblem(robot, state[0], [[0.0, 0.6, -1.2]], START,
+                                  start_velocity=state[1], start_acceleration=state[2],
+                                  guess=way_round(robot, traj, 17, [0.0, 0.6, -1.2], START),
+                                  iteration_budget=1)
+    problem.solve()
+    tried = [a.guess for a in problem.attempts]
+    assert tried[0] == "swing" and not problem.attempts[0].verified   # one unverified solve
+    assert set(tried) == {"swing", "given motion"}
+
+
 def test_rest_of_a_leg_is_its_motion_on_its_grid_from_a_node(swing):
     """A retarget's warm start: the running leg's motion from its node on,
     its first segment ending where it reaches its own target, on the leg's

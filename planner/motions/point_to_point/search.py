@@ -50,7 +50,7 @@ def min_time(problem, progress: bool):
             return attempt
     for label, k in starts:
         if spent(problem, iterations=k != 0):        # the given motion past the budget too
-            break
+            continue
         if k == 0:
             attempt = from_guess(problem, *problem.guess)
         elif k is not None:
