@@ -16,7 +16,6 @@ from .robot.elastic import smoothing_width
 from .errors import InputError
 from .export.export import csv_columns
 from .simulate.gate import elastic_gate, tension_threshold
-from .motions.path import plan_path
 from .motions.periodic import plan_periodic
 from .motions.point_to_point import plan_point_to_point
 from .motions.warmstart import WarmStart
@@ -29,6 +28,14 @@ from .backoff import (MAX_SMOOTHING, SMALL_DEFICIT, SMOOTHING_GROWTH,  # noqa: F
 from .feasibility.stats import SmoothingStats
 from .optimize.smoothing import smooth
 from .feasibility.trajectory import Piecewise, Trajectory
+
+
+def plan_path(*args, **kwargs) -> Result:
+    """:func:`planner.motions.path.plan_path`, imported when a path is
+    planned: its splines are SciPy's, whose import (0.4 s) the other
+    motions do without."""
+    from .motions.path import plan_path as plan
+    return plan(*args, **kwargs)
 
 
 #: The planner of each ``motion.type``: ``plan(robot, spec, rate, progress)``

@@ -46,7 +46,7 @@ class Checkpoint:
     step : int
         Integration steps run so far.
     lags : tuple
-        Each case's winch-lag filter (:class:`planner.simulate.rows.Lag`) or None, copied.
+        Each case's winch-lag filter (:class:`planner.simulate.lag.Lag`) or None, copied.
     cmd_min : ndarray, shape (3,)
         The shortest length each pair was commanded up to here, m.
     setup : types.SimpleNamespace

@@ -44,7 +44,8 @@ from .case import Case
 from .model import Model
 from .outcome import SimResult
 from .rotation import quat_to_matrix
-from .rows import Lag, array_source, commanded_windows
+from .lag import Lag
+from .rows import array_source, commanded_windows
 from .stream import DEFAULT_TOLERANCE, _first_pass, _Records, _start_states, _step_size, \
     resolve_playback
 

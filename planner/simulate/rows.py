@@ -2,8 +2,8 @@
 read in chunks), the first pass that checks them (:class:`Overview`), the
 windows of the second, and the winch command between rows as the drive
 plays it (:func:`command`: cubic Hermite through (theta, omega), or straight
-lines between the thetas, ``robot.winch.playback``), and the first-order
-lag."""
+lines between the thetas, ``robot.winch.playback``); the winch's lag is
+:mod:`planner.simulate.lag`'s."""
 
 from __future__ import annotations
 
@@ -384,28 +384,3 @@ def command(h: float, y: np.ndarray, dy: np.ndarray, n_sub: int, playback: str =
     if playback == "linear":
         return linear(h, y, n_sub, after)
     raise ValueError(f"playback must be one of {', '.join(PLAYBACKS)}, got {playback!r}")
-
-
-class Lag:
-    """First-order lag T y' = u - y of a command u sampled every dt (piecewise
-    linear between samples, integrated exactly), starting at rest (y_0 =
-    u_0), fed window by window: the filter's state carries over, so the
-    output is that of one pass over all samples.  The ``linear`` playback's
-    command is piecewise linear between its samples (the rows are samples),
-    so its lag is exact; the ``cubic`` one's is exact for the Hermite
-    sampled at the step (an error O(dt^2) between the samples)."""
-
-    def __init__(self, dt: float, lag: float):
-        a = math.exp(-dt / lag)
-        c = lag / dt * (1 - a)
-        self.b, self.a, self.lag = [1 - c, c - a], [1.0, -a], lag
-        self.u0 = self.zi = None
-
-    def __call__(self, cmd):
-        """y and y' = (u - y) / T of the next samples ``cmd`` (M, k)."""
-        from scipy.signal import lfilter
-        if self.u0 is None:                 # offset by u_0 so the filter starts at rest
-            self.u0, self.zi = cmd[0].copy(), np.zeros((1, cmd.shape[1]))
-        y, self.zi = lfilter(self.b, self.a, cmd - self.u0, axis=0, zi=self.zi)
-        y += self.u0
-        return y, (cmd - y) / self.lag

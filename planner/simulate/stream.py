@@ -21,7 +21,8 @@ from .kernel import RENORM_ROWS, Integrator
 from .model import Model
 from .outcome import SimResult, SlackEvent, verdict
 from .rotation import quat_to_matrix, roll_pitch_yaw
-from .rows import Lag, Overview, commanded_windows, stack_columns
+from .lag import Lag
+from .rows import Overview, commanded_windows, stack_columns
 from .simrecord import Figures, Series, SlackRuns
 from .startstate import case_start
 
