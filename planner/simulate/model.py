@@ -155,11 +155,16 @@ class Model:
         rot = quat_to_matrix(q)
         r = self.bc @ np.swapaxes(rot, -1, -2)                          # R b_i, (..., B, 6, 3)
         u = self.frame - x[..., None, :] - r
-        stretch = np.linalg.norm(u, axis=-1) - l0
-        elastic = 0.5 * np.sum((self.ea / l0) * np.maximum(stretch, 0.0) ** 2, axis=-1)
-        iw = np.einsum("bij,...bj->...bi", self.inertia, w)
-        kinetic = 0.5 * self.masses * np.sum(v * v, axis=-1) + 0.5 * np.sum(w * iw, axis=-1)
+        stretch = np.maximum(np.sqrt(_dot(u, u)) - l0, 0.0)
+        elastic = 0.5 * _dot((self.ea / l0) * stretch, stretch)
+        iw = (self.inertia @ w[..., None])[..., 0]
+        kinetic = 0.5 * self.masses * _dot(v, v) + 0.5 * _dot(w, iw)
         return kinetic + self.masses * self.robot.gravity * x[..., 2] + elastic
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """sum(a * b) over the last axis (einsum: no temporary of the product)."""
+    return np.einsum("...i,...i->...", a, b)
 
 
 def advance(q: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:

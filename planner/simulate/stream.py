@@ -106,13 +106,18 @@ def _start_states(robot, model, first):
     at_rest = max(np.abs(first["v"]).max(), np.abs(first["a"]).max()) <= REST_TOL
     x0, q0 = np.empty((nb, 3)), np.empty((nb, 4))
     residuals, omega_max, omega_ax = [], np.empty(nb), np.empty(nb)
+    betas: dict = {}                 # the cases' beta by (EA, zeta): few distinct ones
     for k in range(nb):
         # hanging still in its own static equilibrium, or moving as the first
         # row says with the plan's attitude (remembered: :mod:`.startstate`)
         x0[k], q0[k], res, omega_max[k], omega_ax[k] = case_start(
             model, k, first["p"], first["cmd"][_PAIR_OF] + offset[k], at_rest)
         residuals.append(res)
-        model.beta[k, 0] = damping_time(robot, model.cases[k].stiffness, model.cases[k].damping)
+        case = model.cases[k]
+        key = (np.asarray(case.stiffness, dtype=float).tobytes(), case.damping)
+        if key not in betas:
+            betas[key] = damping_time(robot, case.stiffness, case.damping)
+        model.beta[k, 0] = betas[key]
     v_start = np.zeros(3) if at_rest else first["v"]
     nu0 = np.array([np.r_[v_start + c.initial_velocity, c.initial_angular_velocity]
                     for c in model.cases])
