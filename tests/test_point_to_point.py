@@ -79,19 +79,62 @@ def test_each_start_is_solved_on_a_coarse_grid_first(sec7, single):
     assert options == WARM_NEAR_OPTIMUM and multipliers is not None
     assert np.allclose(z0, prog.guess_from(coarse.program.trajectory(coarse.solution),
                                            coarse.solution.durations))
-    # a coarse solve that fails (one iteration allowed) leaves the guess as the
-    # start, with fewer iterations: a start that fails there rarely converges
+    # a coarse solve that fails (one iteration allowed) gives no start: the
+    # search solves its guess on the fine grid later (far_start), if at all
     problem.max_iter = 1
-    z0, options, multipliers = coarse_start(problem, tr, guess, legs, "swing")
-    assert options == FAR_START_OPTIONS and options["ipopt.max_iter"] == 150
-    assert multipliers is None
+    assert coarse_start(problem, tr, guess, legs, "swing") is None
     assert not problem.attempts[-1].success
-    assert np.allclose(z0, prog.guess_from(guess, legs))
     # and a grid not much finer than the coarse one is solved from the guess directly
     small = tr.with_options(nodes_per_segment=COARSE_NODES_PER_SEGMENT + 4)
     count = len(problem.attempts)
     z0, options, multipliers = coarse_start(problem, small, guess, legs, "swing")
     assert options is None and multipliers is None and len(problem.attempts) == count
+
+
+def far_calls(monkeypatch, fail):
+    """The far starts min_time makes (their labels, in order) when the
+    coarse solves of the starts in ``fail`` fail (their coarse attempt
+    recorded as failed; the others' as they are)."""
+    from planner.motions.point_to_point import search
+    calls, real_coarse, real_far = [], search.coarse_start, search.far_start
+
+    def coarse(problem, tr, guess, legs, label):
+        if label not in fail:
+            return real_coarse(problem, tr, guess, legs, label)
+        calls.append(("coarse", label))
+        return None
+
+    def far(problem, tr, guess, legs, label):
+        calls.append(("far", label))
+        return real_far(problem, tr, guess, legs, label)
+
+    monkeypatch.setattr(search, "coarse_start", coarse)
+    monkeypatch.setattr(search, "far_start", far)
+    return calls
+
+
+def test_a_start_whose_coarse_solve_fails_waits_for_the_other_starts(sec7, monkeypatch):
+    """The swing's coarse solve failing, the first back-swing gives the plan
+    and the swing is never solved from its guess (the 8- and 16-target ring
+    tours spent 3.5 and 6.3 s there, and failed)."""
+    calls = far_calls(monkeypatch, {"swing"})
+    res = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]]).solve()
+    assert res.success and res.details.motion.start == "1 back-swing(s)"
+    assert calls == [("coarse", "swing")]
+    assert "swing" not in [s.guess for s in res.details.solve.solves]
+
+
+def test_far_starts_come_before_the_continuation_when_no_coarse_solve_converges(
+        sec7, monkeypatch):
+    from planner.motions.point_to_point.settings import HALF_SWINGS
+    labels = ["swing" if k == 1 else f"{k - 1} back-swing(s)" for k in HALF_SWINGS]
+    calls = far_calls(monkeypatch, set(labels))
+    res = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]]).solve()
+    assert calls[:len(labels)] == [("coarse", label) for label in labels]
+    assert calls[len(labels)] == ("far", "swing")       # in the order of the starts
+    assert res.success and res.details.motion.start == calls[-1][1]
+    first = next(s for s in res.details.solve.solves if s.guess == "swing")
+    assert first.iterations <= FAR_START_OPTIONS["ipopt.max_iter"]
 
 
 @pytest.mark.parametrize("factor, enters", [(1.5, True), (3.0, False)])

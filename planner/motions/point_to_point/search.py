@@ -2,7 +2,8 @@
 
 Owns the search: min-time over the starts in turn -- an earlier plan's
 restart, a warm start, the pendulum swings of ``HALF_SWINGS`` half-periods
-(a given motion after the first), the continuation -- until one gives a
+(a given motion after the first; a swing whose coarse solve fails solved
+from its guess after the others), the continuation -- until one gives a
 verified motion or the iteration budget is spent (:func:`min_time`), then
 the min-jerk or max-margin motion from the min-time one stretched in time
 (:func:`other_objective`).
@@ -15,7 +16,7 @@ from typing import Optional
 from ..attempts import closest
 from ..swings import stretched, swing_guess
 from .program import cached_program
-from .starts import coarse_start, continuation, from_guess, from_restart, \
+from .starts import coarse_start, continuation, far_start, from_guess, from_restart, \
     from_warm_start
 from .settings import HALF_SWINGS
 from .solving import spent, verified
@@ -48,6 +49,7 @@ def min_time(problem, progress: bool):
         attempt = from_warm_start(problem, problem.warm_start.moved(problem.stops))
         if attempt is not None and attempt.verified:
             return attempt
+    far: list = []                                   # starts whose coarse solve failed
     for label, k in starts:
         if spent(problem, iterations=k != 0):        # the given motion past the budget too
             continue
@@ -57,14 +59,31 @@ def min_time(problem, progress: bool):
             guess, legs = swing_guess(problem.robot, problem.plan_stops, k,
                                       not problem.mirrored)
             tr = tr0.with_options(constraints=problem.screen(guess))
-            z0, options, multipliers = coarse_start(problem, tr, guess, legs, label)
+            start = coarse_start(problem, tr, guess, legs, label)
+            if start is None:
+                far.append((tr, guess, legs, label))
+                continue
+            z0, options, multipliers = start
             attempt = verified(problem, tr, z0, "min-time", None, label, warm=multipliers,
                                options=options)
         else:
-            attempt = continuation(problem, tr0)
+            attempt = _far_starts(problem, far) or continuation(problem, tr0)
         if attempt is not None and attempt.verified:
             return attempt
     return closest(problem.robot, problem.attempts)
+
+
+def _far_starts(problem, far: list):
+    """The first verified :func:`~.starts.far_start` of the starts ``far``
+    (their transcription, guess, leg durations and label, in turn) within
+    the iteration budget, else None."""
+    for tr, guess, legs, label in far:
+        if spent(problem, iterations=True):
+            return None
+        attempt = far_start(problem, tr, guess, legs, label)
+        if attempt.verified:
+            return attempt
+    return None
 
 
 def start_order(problem) -> list[tuple[str, Optional[int]]]:

@@ -45,7 +45,8 @@ RESTART_ITERATIONS = 100
 REFINE_ITERATIONS = 150
 #: IPOPT options of a first solve that starts far from an optimum or from a
 #: carried one: a fine solve from the guess itself after its coarse solve
-#: failed, and a warm start's solve with its multipliers.  Measured on the
+#: failed (:func:`~.starts.far_start`), and a warm start's solve with its
+#: multipliers.  Measured on the
 #: smoothing re-plans of the examples and the ``init`` tours: those that
 #: converged took 48 to 50 iterations; those that did not ran to 314-400
 #: (5 to 37 s each) before the next start found the plan, 68-140 ms an

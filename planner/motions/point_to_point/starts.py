@@ -2,7 +2,8 @@
 starts, restarts and the continuation.
 
 Owns how a start's first solve begins: a guess solved on a coarse grid
-first (:func:`coarse_start`), a neighbouring motion carried onto the stops
+first (:func:`coarse_start`), or from itself when that failed
+(:func:`far_start`), a neighbouring motion carried onto the stops
 (:func:`from_warm_start`), an earlier plan's final solve of the same stops
 (:func:`from_restart`), and the targets pulled towards the start and pushed
 back out (:func:`continuation`).  Each runs its verified solves with
@@ -19,18 +20,18 @@ from .settings import COARSE_NODES_PER_SEGMENT, CONTINUATION, FAR_START_OPTIONS,
 from .solving import attempt_of, ipopt_options, spent, verified
 
 
-def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
+def coarse_start(problem, tr, guess, legs, label):
     """How a start's first solve on the grid of ``tr`` begins: (scaled z0,
-    IPOPT options, multipliers or None).
+    IPOPT options, multipliers or None), or None when its coarse solve fails.
 
     The guess is first solved on a coarse grid (``COARSE_NODES_PER_SEGMENT``
     intervals per leg, each iteration about a third of the cost), and the
     fine program starts from that motion and its multipliers
     (:meth:`planner.optimize.transcription.JerkProgram.resample`), with
     ``NEAR_OPTIMUM_OPTIONS``; if the grid is not much finer, from the guess
-    itself with IPOPT's defaults; if the coarse solve fails, from the guess
-    itself with ``FAR_START_OPTIONS`` (None instead when not
-    ``fallback``).
+    itself with IPOPT's defaults.  A start whose coarse solve fails may
+    still be solved from the guess itself on the fine grid
+    (:func:`far_start`), after the other starts.
 
     Parameters
     ----------
@@ -43,8 +44,6 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
         Its leg durations, s.
     label : str
         The start's name in the attempts (``"<label> (coarse)"``).
-    fallback : bool
-        Start from the guess when the coarse solve fails.
 
     Returns
     -------
@@ -61,9 +60,22 @@ def coarse_start(problem, tr, guess, legs, label, fallback: bool = True):
     problem.attempts.append(attempt_of(f"{label} (coarse)", sol, coarse, coarse_tr,
                                        intermediate=True))
     if not sol.success:
-        return (prog.guess_from(guess, legs), FAR_START_OPTIONS, None) if fallback else None
+        return None
     z0, multipliers = prog.resample(coarse, sol)
     return z0, WARM_NEAR_OPTIMUM, multipliers
+
+
+def far_start(problem, tr, guess, legs, label):
+    """The verified solves of a start whose coarse solve failed
+    (:func:`coarse_start`): on the grid of ``tr`` from the guess itself,
+    with ``FAR_START_OPTIONS``.  :func:`~.search.min_time` tries them after
+    the other pendulum starts: on the examples, the ``init`` tours, ring
+    tours of 4 to 16 targets and 80 first legs of ``benchmarks/online.py``
+    only the swings of the 8- and 16-target rings came here, and neither
+    converged (150 iterations, 3.5 and 6.3 s) before a back-swing found the
+    plan (docs/point-to-point.md, "Warm starts")."""
+    z0 = cached_program(problem, tr, "min-time").guess_from(guess, legs)
+    return verified(problem, tr, z0, "min-time", None, label, options=FAR_START_OPTIONS)
 
 
 def from_warm_start(problem, warm_start):
@@ -99,8 +111,7 @@ def from_warm_start(problem, warm_start):
     else:
         # a warm start whose coarse solve fails is not refined on the fine
         # grid (that fine solve fails too, at length): the cold starts follow
-        start = coarse_start(problem, tr, guess, warm_start.durations, "warm start",
-                             fallback=False)
+        start = coarse_start(problem, tr, guess, warm_start.durations, "warm start")
         if start is None:
             return None
         z0, options, warm = start
