@@ -69,11 +69,9 @@ def far_start(problem, tr, guess, legs, label):
     """The verified solves of a start whose coarse solve failed
     (:func:`coarse_start`): on the grid of ``tr`` from the guess itself,
     with ``FAR_START_OPTIONS``.  :func:`~.search.min_time` tries them after
-    the other pendulum starts: on the examples, the ``init`` tours, ring
-    tours of 4 to 16 targets and 80 first legs of ``benchmarks/online.py``
-    only the swings of the 8- and 16-target rings came here, and neither
-    converged (150 iterations, 3.5 and 6.3 s) before a back-swing found the
-    plan (docs/point-to-point.md, "Warm starts")."""
+    the other pendulum starts, which find the plan in the measured cases
+    where this start fails and cost less than it where it converges
+    (docs/point-to-point.md, "Warm starts")."""
     z0 = cached_program(problem, tr, "min-time").guess_from(guess, legs)
     return verified(problem, tr, z0, "min-time", None, label, options=FAR_START_OPTIONS)
 
