@@ -129,6 +129,7 @@ class _Replanning:
         self.planned: Any = None                 # the last plan's own warm start
         self.rejected: Optional[str] = None      # why the last gated plan failed
         self.ringing: Optional[float] = None     # ringing_kernel of the stops, once known
+        self.holds_pass = True                   # targets hold a wide kernel's pass (_plan)
 
     def attempt(self, backoff: Backoff, last) -> tuple:
         """(the smoothed and gated plan, None when it holds, else (its
@@ -203,14 +204,24 @@ class _Replanning:
         smoothed motion for (:func:`stop_kernel`).  At the default kernel
         the stop correction puts back a millimetre or two: the targets are
         the plan's own nodes, and the program has no rows of the smoothed
-        pass (a cheaper plan, which a wider kernel's re-plan starts from)."""
-        if self.problem.motion.type != "point-to-point" or backoff.smoothing <= 1.0:
+        pass (a cheaper plan, which a wider kernel's re-plan starts from);
+        so too after a plan with those rows failed (:meth:`_plan`)."""
+        if self.problem.motion.type != "point-to-point" or backoff.smoothing <= 1.0 \
+                or not self.holds_pass:
             return backoff.planning()
         return backoff.planning() + (stop_kernel(self.problem.robot, backoff),)
 
     def _plan(self, backoff: Backoff) -> Result:
         """The planner's motion on the robot narrowed by ``backoff``, from the
-        warm starts so far, with its lead-in moves when asked."""
+        warm starts so far, with its lead-in moves when asked.
+
+        A point-to-point plan whose targets hold a wide kernel's pass that
+        finds no motion is made again without those rows, as at the
+        default kernel (its stop correction puts the pass back), and so is
+        every later try: a 20-target ring tour's re-plan for a kernel 2.44
+        times the default found none (every fine solve stopped at IPOPT's
+        iteration limit), where the same plan without the rows converged
+        in its first start (docs/point-to-point.md, "How it is planned")."""
         robot, rate = self.problem.robot, self.problem.output.rate
         planning, self.planned_for = backoff.apply(robot), self._planning(backoff)
         warm = {k: v for k, v in (("warm_start", self.warm_start), ("restart", self.restart))
@@ -218,6 +229,10 @@ class _Replanning:
         if len(self.planned_for) > 2:
             warm["stop_kernel"] = self.planned_for[2]
         result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
+        if not result.success and "stop_kernel" in warm:
+            self.holds_pass, self.planned_for = False, self._planning(backoff)
+            del warm["stop_kernel"]
+            result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
         # a re-plan starts from it
         self.planned, self.warm_start = result.warm_start, result.warm_start or self.warm_start
         self.restart = result.restart or self.restart

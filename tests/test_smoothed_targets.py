@@ -166,6 +166,34 @@ def test_the_ladder_jumps_to_the_slow_modes_kernel_and_plans_each_kernel_once(mo
     assert plans[-1] == pytest.approx(0.5 * default * factor)
 
 
+def test_a_plan_whose_pass_rows_find_no_motion_is_made_again_without_them(monkeypatch):
+    """Every plan asked to hold a wide kernel's pass fails here (as a
+    20-target ring tour's re-plan did): the ladder plans again without the
+    rows, and so on, the stop correction putting the pass back; the plan
+    holds, its stops on the targets at rest."""
+    plans = []
+    plan = PLANNERS["point-to-point"]
+
+    def no_pass(robot, spec, rate, progress, **kwargs):
+        plans.append(kwargs.get("stop_kernel"))
+        if kwargs.get("stop_kernel"):
+            failed = plan(robot, spec, rate, progress, **kwargs)
+            return planner.Result(False, None, None, "no motion was found (test)",
+                                  failed.details)
+        return plan(robot, spec, rate, progress, **kwargs)
+
+    monkeypatch.setitem(PLANNERS, "point-to-point", no_pass)
+    prob = planner.load_problem(SEC7)
+    out = solve(prob)
+    assert out.success, out.message
+    assert out.details.smoothing.backoff.smoothing_factor > 1.0
+    assert sum(1 for k in plans if k) == 1 and plans[-1] is None
+    stops = np.asarray(out.trajectory.stop_times)
+    there = out.trajectory.evaluate(stops)
+    assert np.abs(there.p - np.asarray(prob.motion.targets)).max() < 1e-7
+    assert np.abs(there.v).max() < 1e-7
+
+
 def test_the_ringing_kernel_is_the_backoff_step_nearest_the_slow_modes_period():
     """One period of the slowest sideways mode over the stops (2 pi /
     lateral_frequency) over the default kernel, snapped to the nearest power
