@@ -215,27 +215,23 @@ class _Replanning:
         """The planner's motion on the robot narrowed by ``backoff``, from the
         warm starts so far, with its lead-in moves when asked.
 
-        A point-to-point plan whose targets hold a wide kernel's pass
-        starts from the last plan only (``restart_only``); when that finds
-        no motion it is made again without those rows, as at the default
-        kernel (its stop correction puts the pass back), and so is every
-        later try.  On the examples, the ``init`` tours and six tours of an
-        unseen-problem sweep, all 29 such plans came from the restart; a
-        20-target ring tour's found none from any start (every fine solve
-        stopped at IPOPT's iteration limit, 95 s), where the same plan
-        without the rows converged from its first start
-        (docs/point-to-point.md, "How it is planned")."""
+        A point-to-point plan whose targets hold a wide kernel's pass that
+        finds no motion is made again without those rows, as at the
+        default kernel (its stop correction puts the pass back), and so is
+        every later try: a 20-target ring tour's re-plan for a kernel 2.44
+        times the default found none (every fine solve stopped at IPOPT's
+        iteration limit), where the same plan without the rows converged
+        in its first start (docs/point-to-point.md, "How it is planned")."""
         robot, rate = self.problem.robot, self.problem.output.rate
         planning, self.planned_for = backoff.apply(robot), self._planning(backoff)
         warm = {k: v for k, v in (("warm_start", self.warm_start), ("restart", self.restart))
                 if v is not None}
         if len(self.planned_for) > 2:
             warm["stop_kernel"] = self.planned_for[2]
-            warm["restart_only"] = "restart" in warm
         result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
         if not result.success and "stop_kernel" in warm:
             self.holds_pass, self.planned_for = False, self._planning(backoff)
-            del warm["stop_kernel"], warm["restart_only"]
+            del warm["stop_kernel"]
             result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
         # a re-plan starts from it
         self.planned, self.warm_start = result.warm_start, result.warm_start or self.warm_start

@@ -137,31 +137,6 @@ def test_far_starts_come_before_the_continuation_when_no_coarse_solve_converges(
     assert first.iterations <= FAR_START_OPTIONS["ipopt.max_iter"]
 
 
-@pytest.mark.parametrize("only", [True, False])
-def test_restart_only_ends_the_search_at_a_restart_that_fails(sec7, single, monkeypatch, only):
-    """A restart that gives no verified motion (made to look so here) ends
-    the search with ``restart_only``; without it the cold starts follow."""
-    from planner.motions.point_to_point import search
-    _, res = single
-    starts, real = [], search.from_restart
-
-    def failing(problem, restart):
-        attempt = real(problem, restart)
-        return replace(attempt, verified=False)
-
-    def coarse(problem, tr, guess, legs, label):
-        starts.append(label)
-        return None
-
-    monkeypatch.setattr(search, "from_restart", failing)
-    monkeypatch.setattr(search, "coarse_start", coarse)
-    monkeypatch.setattr(search, "continuation", lambda problem, tr: None)
-    problem = PointToPointProblem(sec7, START, [[0.7, 0.0, -1.2]], restart=res.restart,
-                                  restart_only=only)
-    problem.solve()
-    assert (starts == []) if only else (starts[0] == "swing")
-
-
 @pytest.mark.parametrize("factor, enters", [(1.5, True), (3.0, False)])
 def test_screen_adds_a_group_the_guess_brings_within_half_its_limit(sec7, factor, enters):
     """winch_jerk and cable_length enter the first program only when the guess

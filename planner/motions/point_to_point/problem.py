@@ -68,9 +68,6 @@ class PointToPointProblem:
         (``Result.restart``, e.g. before the limits were narrowed): solved
         from first, on its grid with its groups, from its solution and
         multipliers (no coarse solve); ignored for other stops.
-    restart_only : bool
-        With a ``restart`` of these stops: when it gives no verified motion,
-        the search ends there (no warm or cold start follows).
     mirror : bool
         Plan a min-time swing out to one target and back to the start as a
         half swing and its time reverse (:attr:`mirrored`); False plans both
@@ -120,7 +117,7 @@ class PointToPointProblem:
                  restart: Optional[Restart] = None, start_velocity=None,
                  start_acceleration=None, stop_kernel: float = 0.0,
                  start_window=None, time_budget: Optional[float] = None, guess=None,
-                 hessian_bound: Optional[float] = None, restart_only: bool = False):
+                 hessian_bound: Optional[float] = None):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -155,7 +152,7 @@ class PointToPointProblem:
         self.max_iter = int(max_iter)
         self.iteration_budget = int(iteration_budget)
         self.warm_start = warm_start
-        self.restart, self.restart_only = restart, restart_only
+        self.restart = restart
         self.stop_kernel = float(stop_kernel)
         self.start_window = None if start_window is None else \
             np.asarray(start_window, dtype=float).reshape(6)
@@ -245,7 +242,7 @@ class PointToPointProblem:
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
                         transcription: Optional[JerkTranscription] = None,
                         warm_start: Optional[WarmStart] = None, restart: Optional[Restart] = None,
-                        stop_kernel: float = 0.0, restart_only: bool = False):
+                        stop_kernel: float = 0.0):
     """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
 
     Parameters
@@ -263,8 +260,6 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         A neighbouring min-time motion to start from (``Result.warm_start``).
     restart : planner.motions.warmstart.Restart, optional
         An earlier plan's final solve of the same stops (``Result.restart``).
-    restart_only : bool
-        No other start when the restart gives no verified motion.
     stop_kernel : float
         s: the half-width of the triangular kernel the motion will be
         smoothed over (:func:`planner.solve.playable`); when > 0 each target
@@ -282,5 +277,5 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
                                   rate, transcription, warm_start=warm_start, restart=restart,
-                                  stop_kernel=stop_kernel, restart_only=restart_only)
+                                  stop_kernel=stop_kernel)
     return problem.solve(progress)

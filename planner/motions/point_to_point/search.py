@@ -45,8 +45,6 @@ def min_time(problem, progress: bool):
         attempt = from_restart(problem, problem.restart)
         if attempt.verified:
             return attempt
-        if problem.restart_only:
-            return closest(problem.robot, problem.attempts)
     if problem.warm_start is not None:
         attempt = from_warm_start(problem, problem.warm_start.moved(problem.stops))
         if attempt is not None and attempt.verified:
