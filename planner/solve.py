@@ -227,11 +227,11 @@ class _Replanning:
         warm = {k: v for k, v in (("warm_start", self.warm_start), ("restart", self.restart))
                 if v is not None}
         if len(self.planned_for) > 2:
-            warm["stop_kernel"] = self.planned_for[2]
+            warm.update(stop_kernel=self.planned_for[2], smoothed_tension=_smoothed(robot))
         result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
         if not result.success and "stop_kernel" in warm:
             self.holds_pass, self.planned_for = False, self._planning(backoff)
-            del warm["stop_kernel"]
+            del warm["stop_kernel"], warm["smoothed_tension"]
             result = self.plan(planning, self.problem.motion, rate, self.progress, **warm)
         # a re-plan starts from it
         self.planned, self.warm_start = result.warm_start, result.warm_start or self.warm_start
@@ -239,6 +239,20 @@ class _Replanning:
         if self.problem.output.lead_in and result.success:
             result = with_lead_in(planning, result, rate)
         return result
+
+
+def _smoothed(robot) -> bool:
+    """Whether a re-plan for a wide kernel holds its tension rows on the
+    smoothed motion too (``smoothed_tension`` of
+    :func:`planner.motions.point_to_point.plan_point_to_point`): not with
+    an uncertainty set, whose worst corners ring slack at the widest kernel
+    and raise tau_min by 0.61 N a try, which the rows of the played
+    tensions pay for more dearly than the planned ones (the whole set of
+    p2p_single_sec7_uncertain over the default damping range: 3.816 s
+    against 2.982 s, docs/simulation.md)."""
+    unc = robot.uncertainty
+    return unc is None or not any((unc.mass, unc.com_offset, unc.length_error, unc.stiffness,
+                                   unc.winch_lag))
 
 
 def _with_backoff(details, backoff):

@@ -266,13 +266,13 @@ def test_a_restart_of_other_stops_is_ignored(sec7, planned):
 
 
 def test_a_smoothing_replan_starts_from_the_plan_it_narrows():
-    """The swing to (1.1, 1.1, -1.2) loses a tension margin when smoothed:
-    solve plans it again with tau_min raised, from the first plan's final
-    solve (the re-plan's first solve; a raise as large as this one, 0.85 N,
-    may need another start after it); the result holds and the restart is
-    not passed on."""
+    """The swing to (1.1, 1.1, -1.2) rings on the elastic gate: solve plans
+    it again for a wider kernel (its tension rows on the smoothed motion;
+    before they were, with tau_min raised by 0.85 N too), from the first
+    plan's final solve (the re-plan's first solve); the result holds and the
+    restart is not passed on."""
     data = yaml.safe_load(open("problems/p2p_single_sec7.yaml"))
     data["motion"]["targets"] = [[1.1, 1.1, -1.2]]
     out = solve(problem_from_dict(data))
-    assert out.success and out.details.smoothing.backoff.tension_N > 0
+    assert out.success and out.details.smoothing.backoff.smoothing_factor > 1
     assert out.details.solve.solves[0].guess == "restart" and out.restart is None

@@ -21,7 +21,8 @@ from ...optimize.transcription import JerkTranscription
 from ..attempts import Attempt, solve_details
 from ..warmstart import Restart, WarmStart
 from . import program as _program, report, search
-from .settings import JERK_WEIGHT, TIME_FACTOR, default_transcription
+from .settings import JERK_WEIGHT, SHORTEST_LEG, SHORTEST_SHARE, TIME_FACTOR, \
+    default_transcription
 from .stops import unusable_stop
 
 
@@ -94,6 +95,12 @@ class PointToPointProblem:
         (:mod:`planner.online`): each target is then held where that
         smoothed motion passes it at rest (:func:`.program.smoothed_targets`),
         not at p = target.
+    smoothed_tension : bool
+        With ``stop_kernel``: hold the tension rows on the smoothed motion
+        too, at every node (the transcription's ``smoothed_reach``,
+        :mod:`planner.optimize.transcription.smoothed`): the played
+        tensions, which the smoothing moves by up to a newton where the
+        jerk changes within the kernel.
     start_window : array_like, shape (6,), optional
         With ``stop_kernel``: what the jerk's moments over h from the start
         add to the smoothed position (m) and velocity (m/s) of the motion
@@ -117,7 +124,7 @@ class PointToPointProblem:
                  restart: Optional[Restart] = None, start_velocity=None,
                  start_acceleration=None, stop_kernel: float = 0.0,
                  start_window=None, time_budget: Optional[float] = None, guess=None,
-                 hessian_bound: Optional[float] = None):
+                 hessian_bound: Optional[float] = None, smoothed_tension: bool = False):
         if objective not in ("min-time", "min-jerk", "max-margin"):
             raise ValueError(f"unknown objective {objective!r}")
         self.robot = robot
@@ -154,6 +161,8 @@ class PointToPointProblem:
         self.warm_start = warm_start
         self.restart = restart
         self.stop_kernel = float(stop_kernel)
+        #: The shortest leg (s) of the smoothed-tension rows (:func:`_shortest_leg`), or None.
+        self.shortest_leg = _shortest_leg(restart) if smoothed_tension and stop_kernel else None
         self.start_window = None if start_window is None else \
             np.asarray(start_window, dtype=float).reshape(6)
         self.time_budget = None if time_budget is None else float(time_budget)
@@ -239,10 +248,18 @@ class PointToPointProblem:
         return report.succeeded(self, best, final, details)
 
 
+def _shortest_leg(restart: Optional[Restart]) -> float:
+    """The shortest leg (s) a plan's smoothed-tension rows are made for:
+    ``SHORTEST_SHARE`` of the shortest leg of the plan it re-plans
+    (``restart``), else ``SHORTEST_LEG``."""
+    last = getattr(getattr(restart, "solution", None), "durations", None)
+    return SHORTEST_LEG if last is None else SHORTEST_SHARE * float(np.min(last))
+
+
 def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = False,
                         transcription: Optional[JerkTranscription] = None,
                         warm_start: Optional[WarmStart] = None, restart: Optional[Restart] = None,
-                        stop_kernel: float = 0.0):
+                        stop_kernel: float = 0.0, smoothed_tension: bool = False):
     """Plan ``type: point-to-point``: rest -> targets (zero velocity) -> rest.
 
     Parameters
@@ -264,6 +281,9 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
         s: the half-width of the triangular kernel the motion will be
         smoothed over (:func:`planner.solve.playable`); when > 0 each target
         holds that smoothed motion's pass at rest (:class:`PointToPointProblem`).
+    smoothed_tension : bool
+        With ``stop_kernel``: the tension rows held on that smoothed motion
+        too (:class:`PointToPointProblem`).
 
     Returns
     -------
@@ -277,5 +297,5 @@ def plan_point_to_point(robot, spec, rate: float = 1000.0, progress: bool = Fals
     """
     problem = PointToPointProblem(robot, spec.start, spec.targets, spec.end, spec.objective,
                                   rate, transcription, warm_start=warm_start, restart=restart,
-                                  stop_kernel=stop_kernel)
+                                  stop_kernel=stop_kernel, smoothed_tension=smoothed_tension)
     return problem.solve(progress)

@@ -18,11 +18,13 @@ import numpy as np
 from ...feasibility.constraints import CONSTRAINTS, limit
 from ...feasibility.verify import margins
 from ...optimize.transcription import BASE_GROUPS, GROUPS, JerkTranscription
+from ...optimize.transcription import smoothed
 from ...optimize.transcription.cache import cached, fingerprint
 
 
-#: The program variable of :func:`smoothed_targets`: the kernel's half-width, s.
-KERNEL = "kernel_half"
+#: The program variable of :func:`smoothed_targets`: the kernel's half-width,
+#: s (that of the smoothed-tension rows too).
+KERNEL = smoothed.KERNEL
 
 #: The rows of :func:`smoothed_targets` of a plan from rest read 1 / REACH
 #: of each leg's intervals on either side of a target (rows of all of them
@@ -53,7 +55,7 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
     -------
     planner.optimize.transcription.JerkProgram
     """
-    prog = transcription.transcribe(problem.robot, problem.legs)
+    prog = smoothed_reach(problem, transcription).transcribe(problem.robot, problem.legs)
     if problem.stop_kernel:
         smoothed_targets(prog, len(problem.targets), problem.stop_kernel, problem.mirrored,
                          window_reach(problem, prog.n))
@@ -62,6 +64,18 @@ def build_program(problem, transcription: JerkTranscription, stops=None):
               problem.start_state, problem.start_window)
     balance_stop_jerks(prog, problem.legs)
     return prog
+
+
+def smoothed_reach(problem, tr: JerkTranscription) -> JerkTranscription:
+    """``tr`` with the smoothed-tension rows of a plan whose
+    ``shortest_leg`` is set (``smoothed_tension``): reading as many
+    intervals on either side as the kernel's half-width needs on a leg that
+    short (:func:`planner.optimize.transcription.smoothed.reach`); else as
+    it is."""
+    if problem.shortest_leg is None:
+        return tr
+    return tr.with_options(smoothed_reach=smoothed.reach(
+        tr.nodes_per_segment, problem.stop_kernel, problem.shortest_leg))
 
 
 def window_reach(problem, n: int) -> Optional[int]:
@@ -157,7 +171,8 @@ def smoothed_targets(prog, targets: int, half: float, mirrored: bool = False,
     import casadi as ca
     n = prog.n
     r = n if reach is None else min(int(reach), n)
-    h = prog.add_variable(KERNEL, 1, lb=float(half), ub=float(half), init=float(half))
+    h = prog.kernel if prog.kernel is not None else \
+        prog.add_variable(KERNEL, 1, lb=float(half), ub=float(half), init=float(half))
     target = _target_rows(r, n, mirrored)
     moments = []
     for i in range(1, targets + 1):
@@ -287,6 +302,7 @@ def cached_program(problem, tr: JerkTranscription, kind: str, total_time=None, s
     -------
     planner.optimize.transcription.JerkProgram
     """
+    tr = smoothed_reach(problem, tr)
     # tension limits: bounds alone, but for the max-margin objective's rows
     key = (fingerprint(problem.robot, tension=kind == "max-margin"), problem.legs,
            problem.mirrored, tr.structure(), kind, problem.jerk_weight, bool(problem.stop_kernel),

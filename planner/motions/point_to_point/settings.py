@@ -106,3 +106,14 @@ def default_transcription(robot) -> JerkTranscription:
         jl = 0.5 * max_jerk / (motor_scale(w) * np.sqrt(3.0))
     return JerkTranscription(nodes_per_segment=NODES_PER_SEGMENT, samples_per_interval=1,
                              tension_backoff=0.1, jerk_limit=jl)
+
+
+#: The shortest leg (s) the smoothed-tension rows of a plan with no earlier
+#: plan to go by read far enough for
+#: (:func:`planner.optimize.transcription.smoothed.reach`) ...
+SHORTEST_LEG = 0.5
+#: ... and, re-planning an earlier plan, this share of its shortest leg:
+#: every interval more on either side adds to each node's rows and to the
+#: factorisation's fill (p2p_general's re-plans on 80 intervals a leg took
+#: 56 ms an iteration reading 10 intervals on either side).
+SHORTEST_SHARE = 0.75

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from ...feasibility.result import check
+from ...optimize.smoothing import smooth
 from ...optimize.transcription.refine import POINT_TO_POINT, solve_refined
 from ..attempts import Attempt
 from .program import cached_program, grid
@@ -39,7 +40,11 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
     ``options`` are IPOPT options of the first solve (the re-solves use
     ``NEAR_OPTIMUM_OPTIONS``, at most ``REFINE_ITERATIONS`` iterations).
     ``stops`` other than the problem's (a continuation step) are solved
-    once, without verification rounds.  A start whose solve (the first or
+    once, without verification rounds, and their attempt is never
+    ``verified``: its motion goes through those stops, not the plan's (a
+    continuation that ran out of budget after such a step returned it as
+    the plan: a 20-target ring's, whose stop correction then cost 41 N).
+    A start whose solve (the first or
     a round's) lands on a motion another start already refined from (same
     duration to 1e-6 s, same transcription) returns that outcome instead of
     repeating it (``problem.outcomes``).
@@ -63,8 +68,10 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
             ipopt = dict(WARM_NEAR_OPTIMUM if same else NEAR_OPTIMUM_OPTIONS,
                          **{"ipopt.max_iter": REFINE_ITERATIONS})
         sol = prog.solve(z0, warm=warm if same else None, options=ipopt_options(problem, ipopt))
-        report = check(problem.robot, whole(problem, prog.trajectory(sol)), problem.rate)
-        attempt = attempt_of(label, sol, prog, tr, report, bool(sol.success and report.feasible),
+        report = check(problem.robot, played(problem, prog, sol, stops), problem.rate)
+        # a continuation step's motion goes through other stops: never this plan's
+        attempt = attempt_of(label, sol, prog, tr, report,
+                             bool(sol.success and report.feasible and stops is None),
                              intermediate=stops is not None)
         problem.attempts.append(attempt)
         if not sol.success or attempt.verified or stops is not None:
@@ -78,6 +85,23 @@ def verified(problem, tr, z0, kind, total_time, label, stops=None, warm=None, op
     for key in keys:
         problem.outcomes.setdefault(key, attempt)
     return attempt
+
+
+def played(problem, prog, sol, stops=None):
+    """What the verifier checks of a solve ``sol`` of ``prog``: the whole
+    motion (:func:`.report.whole`); when the plan's tension rows hold the
+    motion smoothed over the kernel of ``stop_kernel`` (``shortest_leg``
+    set, :mod:`planner.optimize.transcription.smoothed`), that smoothed
+    motion with its targets put back at rest (``stops``, default the
+    problem's: :func:`planner.optimize.smoothing.smooth`), the one the drive
+    plays and :func:`planner.solve.playable` checks."""
+    motion = whole(problem, prog.trajectory(sol))
+    if problem.shortest_leg is None:
+        return motion
+    stops = problem.plan_stops if stops is None else np.asarray(stops, dtype=float)
+    motion.stop_times = np.cumsum(np.tile(sol.durations, 2 if problem.mirrored else 1))[:-1]
+    motion.stop_points = stops[1:1 + len(problem.targets)].copy()
+    return smooth(motion, 2.0 * problem.stop_kernel)
 
 
 def ipopt_options(problem, options=None) -> dict:

@@ -136,10 +136,16 @@ def from_restart(problem, restart):
     :class:`~planner.motions.warmstart.WarmStart` lands, in fewer iterations
     than a warm start without multipliers; the plan's raised back-offs are
     not kept, since they move the durations to other local optima
-    (docs/point-to-point.md, "Warm starts").
+    (docs/point-to-point.md, "Warm starts").  A plan whose tension rows hold
+    the smoothed motion (``shortest_leg`` set) starts on the default grid
+    whatever grid the earlier plan ended on: its verifier checks the
+    smoothed motion, which the dips between the nodes that refined the
+    earlier plan do not reach.
     """
     last = restart.transcription
-    tr = problem.transcription.with_options(nodes_per_segment=last.nodes_per_segment,
+    n = problem.transcription.nodes_per_segment if problem.shortest_leg is not None \
+        else last.nodes_per_segment
+    tr = problem.transcription.with_options(nodes_per_segment=n,
                                             constraints=last.constraints,
                                             fine_groups=last.fine_groups)
     sol, z0, warm = restart.solution, restart.solution.z, restart.solution

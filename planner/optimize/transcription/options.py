@@ -44,6 +44,12 @@ class JerkTranscription:
         Optional bound on each Cartesian jerk component, m/s^3.
     duration_bounds : (float, float)
         Bounds on each segment duration T_s, s.
+    smoothed_reach : int
+        > 0: hold the tension rows on the motion smoothed by a triangular
+        kernel too, at every node, from the jerks of this many intervals on
+        either side (:mod:`.smoothed`; the kernel's half-width is the
+        program's variable ``kernel_half``, which the planner fixes); 0:
+        no such rows.
 
     The back-offs, ``jerk_limit`` and ``duration_bounds`` only set bounds:
     two transcriptions with the same :meth:`structure` give the same
@@ -61,6 +67,7 @@ class JerkTranscription:
     constraints: tuple = GROUPS
     jerk_limit: Optional[float] = None
     duration_bounds: tuple[float, float] = (0.05, 60.0)
+    smoothed_reach: int = 0
 
     def with_options(self, **changes) -> "JerkTranscription":
         """A copy with some options changed (e.g. a larger back-off)."""
@@ -69,7 +76,7 @@ class JerkTranscription:
     def structure(self) -> tuple:
         """The options that shape the program (the others are bounds only)."""
         return (self.nodes_per_segment, self.samples_per_interval, tuple(self.constraints),
-                tuple(self.fine_groups))
+                tuple(self.fine_groups), self.smoothed_reach)
 
     def transcribe(self, robot: Robot, segments: int) -> "JerkProgram":
         """Build the program of ``segments`` segments for ``robot``.

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike
 from ...feasibility.constraints import CONSTRAINTS
 from ..stagewise import Stage
 from .jerk_flow import JerkTrajectory, flow, node_times
+from . import smoothed
 from .rows import POSITION_ROWS, PathRows
 from .solution import Solution
 from .solving import Solving
@@ -79,6 +80,11 @@ class JerkProgram(Solving, StartingPoints):
         self.J = self._variable("J", (3, K), 10.0 * g, -jl, jl)
         self.T = self._variable("T", (segments, 1), 1.0, *tr.duration_bounds, init=1.0)
         self._extras = []
+        #: The kernel's half-width h, s, of the smoothed-tension rows (None without).
+        self.kernel = None
+        if tr.smoothed_reach > 0:
+            self.kernel = self._variable(smoothed.KERNEL, (1, 1), 1.0, init=0.05)
+            self._extras.append(smoothed.KERNEL)
 
         # One interval as an SX function of its scaled variables, applied at
         # every interval; the last node's rows as another (planner.optimize.stagewise).
@@ -88,7 +94,8 @@ class JerkProgram(Solving, StartingPoints):
         per = self.check_row.size
         k = np.arange(K)
         i9, i3 = np.arange(9)[:, None], np.arange(3)[:, None]
-        at = dict(zip(("X", "J", "T"), np.cumsum([0] + [v[2][0] * v[2][1] for v in self._vars])))
+        at = dict(zip([v[0] for v in self._vars],
+                      np.cumsum([0] + [v[2][0] * v[2][1] for v in self._vars])))
         x_at, j_at = at["X"] + 9 * k + i9, at["J"] + 3 * k + i3         # (9, K), (3, K)
         t_at = at["T"] + k // n
         path_rows = 9 * K + per * k + np.arange(per)[:, None]           # (per, K)
@@ -106,7 +113,27 @@ class JerkProgram(Solving, StartingPoints):
         self._add_g(None, 0.0, 0.0, ("dynamics", 9), size=9 * K)
         self._path_block = self._add_g(None, 0.0, 0.0, ("path", per), size=per * K)
         self._last_block = self._add_g(None, 0.0, 0.0, ("last", path.size), size=path.size)
+        self._smoothed_rows(tr, at, 9 * K + per * K + path.size)
         self._set_path_bounds(tr)
+
+    def _smoothed_rows(self, tr, at: dict, first_row: int) -> None:
+        """The tension rows of the smoothed motion at every node, when
+        ``tr.smoothed_reach`` (:mod:`.smoothed`): their stages, their block
+        and the rows that keep every segment longer than the kernel's reach."""
+        self.tension_path = None
+        if self.kernel is None:
+            return
+        self.tension_path = PathRows(self.robot, tr.with_options(
+            constraints=("tension",), fine_groups=(), samples_per_interval=1))
+        r = int(tr.smoothed_reach)
+        rows, size = smoothed.stages(self.tension_path, self.n, self.intervals, r,
+                                     self.robot.gravity, at, first_row)
+        self._stages += rows
+        self._smoothed_block = self._add_g(None, 0.0, 0.0,
+                                           ("smoothed tension", self.tension_path.size),
+                                           size=size)
+        self.subject_to(self.T * (r / self.n) - self.kernel, 0.0, np.inf,
+                        "segments longer than the smoothed-tension rows' reach")
 
     def _layout(self, path, m):
         """The rows of one interval's path block (``per`` of them), in order:
@@ -141,6 +168,10 @@ class JerkProgram(Solving, StartingPoints):
         self.set_bounds(self._path_block, self._path_block_values(lower, jlo),
                         self._path_block_values(upper, jhi))
         self.set_bounds(self._last_block, lower, upper)
+        if self.tension_path is not None:
+            lower, upper = self.tension_path.bounds(tr)[:2]
+            nodes = self.intervals + 1
+            self.set_bounds(self._smoothed_block, np.tile(lower, nodes), np.tile(upper, nodes))
 
     def free_first_node(self, free: bool) -> None:
         """Leave the path rows at the first node unbounded and let the
@@ -201,6 +232,8 @@ class JerkProgram(Solving, StartingPoints):
         self._lbz[2][:], self._ubz[2][:] = transcription.duration_bounds
         if robot is not None:
             self.robot = self.path.robot = robot
+            if self.tension_path is not None:
+                self.tension_path.robot = robot
         self._set_path_bounds(transcription)
         self.transcription = transcription
 
