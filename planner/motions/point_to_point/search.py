@@ -26,6 +26,13 @@ def min_time(problem, progress: bool):
     """The first verified min-time attempt over the starts, else the best one
     (:func:`~planner.motions.attempts.closest`; None without any).
 
+    A plan with the smoothed-tension rows (``shortest_leg`` set: a re-plan
+    of :func:`planner.solve.solve` for a wide kernel) and a ``restart``
+    starts from it only: on the examples, the ``init`` tours and 30 unseen
+    problems every such plan that was found came from it, and the one that
+    was not (a 20-target ring) spent 296 s in the other starts before the
+    ladder fell back to the plan without the rows (docs/point-to-point.md).
+
     Parameters
     ----------
     problem : PointToPointProblem
@@ -45,6 +52,8 @@ def min_time(problem, progress: bool):
         attempt = from_restart(problem, problem.restart)
         if attempt.verified:
             return attempt
+        if problem.shortest_leg is not None:     # smoothed-tension rows: the restart only
+            return closest(problem.robot, problem.attempts)
     if problem.warm_start is not None:
         attempt = from_warm_start(problem, problem.warm_start.moved(problem.stops))
         if attempt is not None and attempt.verified:
