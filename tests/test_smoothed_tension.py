@@ -4,6 +4,7 @@ motion against the kernel integrated numerically, the rows held at the
 solution, and their bounds under a raised tau_min."""
 
 import copy
+import dataclasses
 from dataclasses import replace
 
 import numpy as np
@@ -141,3 +142,33 @@ def test_a_continuation_out_of_budget_returns_no_verified_motion(monkeypatch):
     attempt = starts.continuation(problem, problem.transcription)
     assert calls and attempt is not None and attempt.intermediate and attempt.success
     assert attempt.report.feasible and not attempt.verified
+
+
+def test_a_plan_with_the_rows_starts_from_its_restart_only(monkeypatch):
+    """When the restart of a plan with the smoothed-tension rows gives no
+    verified motion, no other start follows: the search returns its closest
+    attempt (unverified), and planner.solve falls back to the plan without
+    the rows."""
+    import planner.motions.point_to_point.search as search
+    clear_programs()
+    robot = planner.load_problem(SEC7).robot
+    first = PointToPointProblem(robot, [0, 0, -1.2], [[0.7, 0.0, -1.2]]).solve()
+    assert first.success and first.restart is not None
+    starts = []
+    real = search.from_restart
+
+    def failing(problem, restart):
+        attempt = dataclasses.replace(real(problem, restart), verified=False)
+        problem.attempts[-1] = attempt                  # as if the verifier refused it
+        return attempt
+
+    monkeypatch.setattr(search, "from_restart", failing)
+    monkeypatch.setattr(search, "coarse_start", lambda *a, **k: starts.append(a) or None)
+    problem = PointToPointProblem(robot, [0, 0, -1.2], [[0.7, 0.0, -1.2]], stop_kernel=0.04,
+                                  smoothed_tension=True, restart=first.restart)
+    out = problem.solve()
+    assert not out.success and starts == []
+    plain = PointToPointProblem(robot, [0, 0, -1.2], [[0.7, 0.0, -1.2]], stop_kernel=0.04,
+                                restart=first.restart)
+    plain.solve()
+    assert starts                                     # without the rows the swings follow
