@@ -183,3 +183,19 @@ def test_without_a_working_compiler_the_functions_stay_as_they_are(how, monkeypa
     prog, z0 = program(sec7)
     z = ca.vertcat(*[v[1] for v in prog._vars])
     assert not Stagewise(z, prog._stages, compiled=True).compiled
+
+
+def test_the_compiler_s_temporaries_stay_in_the_cache_s_build_folder(monkeypatch, tmp_path):
+    """A compiler killed half-way (a Ctrl-C to the process group) leaves its
+    temporaries where it wrote them: it runs with TMPDIR in the build
+    folder, which the cache removes, never in the user's TMPDIR."""
+    user = tmp_path / "user-tmp"
+    user.mkdir()
+    fake = tmp_path / "cc"
+    fake.write_text('#!/bin/sh\necho half > "$TMPDIR/cc1half.s"\nexit 1\n')
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    monkeypatch.setenv("TMPDIR", str(user))
+    assert compile_functions(square()) is None
+    assert os.listdir(user) == []
+    assert not list((tmp_path / "compiled").glob(".build-*"))

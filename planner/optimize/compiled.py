@@ -174,8 +174,11 @@ def _built(source: str, command: list, library: Path) -> Path:
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as tmp:
         c_file, so_file = Path(tmp) / "stages.c", Path(tmp) / "stages.so"
         c_file.write_text(source)
+        # the compiler's own temporaries (its .s files) go in the build folder too: a
+        # compiler killed by a Ctrl-C to the process group leaves them there (removed
+        # with that folder), not in the user's TMPDIR
         run = subprocess.run([*command, str(c_file), "-o", str(so_file)], capture_output=True,
-                             text=True, timeout=TIMEOUT)
+                             text=True, timeout=TIMEOUT, env=dict(os.environ, TMPDIR=tmp))
         if run.returncode != 0:
             raise RuntimeError(f"{command[0]} exited {run.returncode}: "
                                f"{(run.stderr or run.stdout).strip()[:200]}")
