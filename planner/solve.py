@@ -251,8 +251,7 @@ def _smoothed(robot) -> bool:
     p2p_single_sec7_uncertain over the default damping range: 3.816 s
     against 2.982 s, docs/simulation.md)."""
     unc = robot.uncertainty
-    return unc is None or not any((unc.mass, unc.com_offset, unc.length_error, unc.stiffness,
-                                   unc.winch_lag))
+    return unc is None or not (unc.elastic or unc.com_offset)
 
 
 def _with_backoff(details, backoff):

@@ -30,16 +30,24 @@ def whole(problem, trajectory):
 
 
 def motion(problem, attempt) -> tuple:
-    """The whole motion of an attempt (:func:`whole`), its ``stop_times``
-    set at the targets (the joints of the legs), and its leg durations, s
-    (each of a mirrored plan's half swing twice).  With a ``stop_kernel``
-    its ``stop_points`` are the targets: the program put the smoothed
-    motion there (:func:`.program.smoothed_targets`), not the motion itself."""
-    out = whole(problem, attempt.program.trajectory(attempt.solution))
-    durations = np.tile(attempt.solution.durations, 2 if problem.mirrored else 1)
+    """:func:`stopped` of an attempt's solve."""
+    return stopped(problem, attempt.program, attempt.solution)
+
+
+def stopped(problem, prog, sol, stops=None) -> tuple:
+    """The whole motion of a solve ``sol`` of ``prog`` (:func:`whole`), its
+    ``stop_times`` set at the targets (the joints of the legs), and its leg
+    durations, s (each of a mirrored plan's half swing twice).  With a
+    ``stop_kernel`` its ``stop_points`` are the targets of ``stops`` (default
+    the problem's ``plan_stops``; a continuation step's are others): the
+    program put the smoothed motion there (:func:`.program.smoothed_targets`),
+    not the motion itself."""
+    out = whole(problem, prog.trajectory(sol))
+    durations = np.tile(sol.durations, 2 if problem.mirrored else 1)
     out.stop_times = np.cumsum(durations)[:-1]
     if problem.stop_kernel:
-        out.stop_points = problem.targets.copy()
+        stops = problem.plan_stops if stops is None else np.asarray(stops, dtype=float)
+        out.stop_points = stops[1:1 + len(problem.targets)].copy()
     return out, durations
 
 

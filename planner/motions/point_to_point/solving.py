@@ -20,7 +20,7 @@ from ...optimize.smoothing import smooth
 from ...optimize.transcription.refine import POINT_TO_POINT, solve_refined
 from ..attempts import Attempt
 from .program import cached_program, grid
-from .report import whole
+from .report import stopped, whole
 from .settings import NEAR_OPTIMUM_OPTIONS, REFINE_ITERATIONS, WARM_NEAR_OPTIMUM
 
 
@@ -93,14 +93,11 @@ def played(problem, prog, sol, stops=None):
     motion smoothed over the kernel of ``stop_kernel`` (``shortest_leg``
     set, :mod:`planner.optimize.transcription.smoothed`), that smoothed
     motion with its targets put back at rest (``stops``, default the
-    problem's: :func:`planner.optimize.smoothing.smooth`), the one the drive
-    plays and :func:`planner.solve.playable` checks."""
-    motion = whole(problem, prog.trajectory(sol))
+    problem's: :func:`.report.stopped`, as the plan's result sets them), the
+    one the drive plays and :func:`planner.solve.playable` checks."""
     if problem.shortest_leg is None:
-        return motion
-    stops = problem.plan_stops if stops is None else np.asarray(stops, dtype=float)
-    motion.stop_times = np.cumsum(np.tile(sol.durations, 2 if problem.mirrored else 1))[:-1]
-    motion.stop_points = stops[1:1 + len(problem.targets)].copy()
+        return whole(problem, prog.trajectory(sol))
+    motion, _ = stopped(problem, prog, sol, stops)
     return smooth(motion, 2.0 * problem.stop_kernel)
 
 
